@@ -1,0 +1,7 @@
+"""``python -m reconkin``: the command line."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

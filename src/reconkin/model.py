@@ -1,0 +1,299 @@
+"""Joints and machines: a serial chain described by a standard Denavit–Hartenberg table.
+
+Every joint follows the paper's link transform (Filiposka, Djuric, ElMaraghy 2014,
+equation 1 as reconstructed in DESIGN.md), standard DH:
+``A_i = Rz(θ_i) · Tz(d_i) · Tx(a_i) · Rx(α_i)``.
+The joint variable ``q_i`` adds to the table value: ``θ_i = q_i + θ_table`` for a
+rotational joint (type ``"R"``), ``d_i = q_i + d_table`` for a translational joint
+(type ``"T"``); this is the paper's ``R_i θ_i + T_i θ_DHi`` and ``R_i d_DHi + T_i d_i``
+(Table 1, equation 3) with the table values as offsets.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING, NamedTuple, Sequence
+
+import numpy as np
+
+from .errors import MachineError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import sympy
+
+__all__ = ["Joint", "Machine", "DHRow", "JOINT_TYPES", "ANGLE_UNITS", "METHODS", "FRAMES"]
+
+JOINT_TYPES = ("R", "T")
+ANGLE_UNITS = ("deg", "rad")
+METHODS = ("vector", "newton-euler")
+FRAMES = ("base", "end-effector")
+
+
+def _finite_number(value: object, what: str) -> float:
+    """Return ``value`` as a float, or raise MachineError naming ``what``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise MachineError(f"{what} must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise MachineError(f"{what} must be finite, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One joint and its link: a row of a standard DH table.
+
+    Parameters
+    ----------
+    type : {"R", "T"}
+        ``"R"`` rotational (the joint variable adds to θ), ``"T"`` translational
+        (the joint variable adds to d). The paper's ``R_i = 1, T_i = 0`` and
+        ``R_i = 0, T_i = 1`` (equation 3).
+    theta : float
+        θ of the table, in ``angle_unit``: the offset added to q for an R joint, the
+        fixed angle of a T joint.
+    d : float
+        d of the table, in the machine's length unit: the offset added to q for a T
+        joint, the fixed offset of an R joint.
+    a : float
+        Link length, in the machine's length unit.
+    alpha : float
+        Link twist, in ``angle_unit``; any value (the GKM's restricted set of
+        twists is a property of :mod:`reconkin.gkm`, not of a joint).
+    angle_unit : {"rad", "deg"}
+        Unit of ``theta`` and ``alpha`` as written; kept so that a machine file
+        saves back exactly as it was read.
+
+    Examples
+    --------
+    >>> j = Joint("R", theta=0, d=317, a=0, alpha=-90, angle_unit="deg")
+    >>> round(j.alpha_rad, 6)
+    -1.570796
+    """
+
+    type: str
+    theta: float = 0.0
+    d: float = 0.0
+    a: float = 0.0
+    alpha: float = 0.0
+    angle_unit: str = "rad"
+
+    def __post_init__(self) -> None:
+        if self.type not in JOINT_TYPES:
+            raise MachineError(f"joint 'type' must be 'R' or 'T', got {self.type!r}")
+        if self.angle_unit not in ANGLE_UNITS:
+            raise MachineError(f"'angle_unit' must be 'deg' or 'rad', got {self.angle_unit!r}")
+        for key in ("theta", "d", "a", "alpha"):
+            _finite_number(getattr(self, key), f"joint '{key}'")
+
+    @property
+    def is_rotational(self) -> bool:
+        """True for an R joint (the paper's R_i = 1)."""
+        return self.type == "R"
+
+    def _to_rad(self, value: float) -> float:
+        return math.radians(value) if self.angle_unit == "deg" else float(value)
+
+    @property
+    def theta_rad(self) -> float:
+        """θ of the table in radians."""
+        return self._to_rad(self.theta)
+
+    @property
+    def alpha_rad(self) -> float:
+        """α of the table in radians."""
+        return self._to_rad(self.alpha)
+
+
+@dataclass(frozen=True)
+class Machine:
+    """A serial machine: a named chain of :class:`Joint` rows of a standard DH table.
+
+    Parameters
+    ----------
+    name : str
+        Human-readable name.
+    joints : sequence of Joint
+        At least one joint; all written in ``angle_unit``.
+    source : str
+        Where the DH table was published.
+    length_unit : str
+        A label for the unit of every length (d, a, and the joint variable of a T
+        joint); lengths are never rescaled.
+    angle_unit : {"deg", "rad"}
+        Unit of θ and α in the table. Joint variables of R joints are always radians
+        in the library (the command-line tool reads degrees with ``--degrees``).
+
+    Notes
+    -----
+    Conventions shared by every method: the Jacobian is the geometric Jacobian of
+    the origin of the last frame, rows ``(v, ω)``, columns the joints; a joint's
+    column is ``[z × (p_n − p_{i−1}); z]`` for R and ``[z; 0]`` for T.
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> m = reconkin.load("pa10-6c")
+    >>> m.n, m.types
+    (6, 'RRRRRR')
+    >>> m.fkine([0, 0, 0, 0, 0, 0])[:3, 3].round(6)
+    array([   0.,    0., 1317.])
+    """
+
+    name: str
+    joints: tuple[Joint, ...]
+    source: str = ""
+    length_unit: str = ""
+    angle_unit: str = "rad"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "joints", tuple(self.joints))
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise MachineError("machine 'name' must be a non-empty string")
+        if self.angle_unit not in ANGLE_UNITS:
+            raise MachineError(f"'angle_unit' must be 'deg' or 'rad', got {self.angle_unit!r}")
+        if not self.joints:
+            raise MachineError(f"machine {self.name!r} has no joints")
+        for i, joint in enumerate(self.joints, start=1):
+            if not isinstance(joint, Joint):
+                raise MachineError(f"joint {i} must be a Joint, got {type(joint).__name__}")
+            if joint.angle_unit != self.angle_unit:
+                raise MachineError(
+                    f"joint {i}: angle unit {joint.angle_unit!r} differs from the machine's "
+                    f"{self.angle_unit!r}")
+
+    # --- description -----------------------------------------------------------
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.joints)
+
+    @property
+    def types(self) -> str:
+        """Joint types as a string, e.g. ``'TTTRRR'``."""
+        return "".join(j.type for j in self.joints)
+
+    @cached_property
+    def dh(self) -> "tuple[DHRow, ...]":
+        """The table as rows of floats in radians, for the numeric kernels (cached)."""
+        return tuple(DHRow.of(j) for j in self.joints)
+
+    def check_q(self, q: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Return ``q`` as a float array of shape ``(n,)`` or raise MachineError.
+
+        Parameters
+        ----------
+        q : array_like, shape (n,)
+            Joint variables: radians for R joints, the length unit for T joints.
+        """
+        if type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (self.n,):
+            if np.isfinite(q).all():
+                return q
+        try:
+            arr = np.asarray(q, dtype=float)
+        except (TypeError, ValueError):
+            raise MachineError(f"joint values must be numbers, got {q!r}") from None
+        if arr.shape != (self.n,):
+            raise MachineError(
+                f"{self.name}: expected {self.n} joint values, got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise MachineError(f"{self.name}: joint values must be finite, got {arr.tolist()}")
+        return arr
+
+    # --- numeric ----------------------------------------------------------------
+    def fkine(self, q: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Pose of the last frame in the base frame, ``^0T_n``, shape ``(4, 4)``.
+
+        Parameters
+        ----------
+        q : array_like, shape (n,)
+            Joint variables (radians for R joints, length unit for T joints).
+        """
+        from .transforms import fkine_all
+        return fkine_all(self, self.check_q(q))[-1]
+
+    def fkine_all(self, q: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Every frame ``^0T_i`` for i = 0..n, shape ``(n + 1, 4, 4)``; index 0 is identity."""
+        from .transforms import fkine_all
+        return fkine_all(self, self.check_q(q))
+
+    def jacobian(self, q: Sequence[float] | np.ndarray, method: str = "vector",
+                 frame: str = "base") -> np.ndarray:
+        """Geometric Jacobian at ``q``, shape ``(6, n)``, rows ``(v, ω)``.
+
+        Parameters
+        ----------
+        q : array_like, shape (n,)
+            Joint variables (radians for R joints, length unit for T joints).
+        method : {"vector", "newton-euler"}
+            ``"vector"``: vector cross products in the base frame (paper eq. 14–17).
+            ``"newton-euler"``: recursive velocity propagation through the link
+            frames (paper eq. 8–11, corrected as in DESIGN.md).
+        frame : {"base", "end-effector"}
+            Coordinates of the result; the two are related by
+            ``J_base = diag(⁰R_n, ⁰R_n) · J_ee`` (paper eq. 21).
+
+        Returns
+        -------
+        ndarray, shape (6, n)
+            Linear velocity of the last frame's origin, then angular velocity, per
+            unit joint rate. This is the geometric Jacobian, not a velocity twist.
+        """
+        from .jacobian import numeric_jacobian
+        return numeric_jacobian(self, self.check_q(q), method=method, frame=frame)
+
+    # --- symbolic ---------------------------------------------------------------
+    def symbolic_fkine(self, geometry: str = "numeric") -> "list[sympy.Matrix]":
+        """Every ``^0T_i`` (i = 0..n) as SymPy 4×4 matrices in the symbols q1..qn.
+
+        See :func:`reconkin.transforms.symbolic_frames` for ``geometry``.
+        """
+        from .transforms import symbolic_frames
+        return symbolic_frames(self, geometry=geometry)
+
+    def symbolic_jacobian(self, method: str = "vector", frame: str = "base",
+                          geometry: str = "numeric") -> "sympy.Matrix":
+        """The Jacobian as a SymPy ``(6, n)`` Matrix in q1..qn.
+
+        Parameters
+        ----------
+        method, frame
+            As for :meth:`jacobian`.
+        geometry : {"numeric", "symbolic"}
+            ``"numeric"``: the table's values, exact (degrees become rational
+            multiples of π). ``"symbolic"``: θ, d, a of every row and the twist's
+            sine and cosine (``Ks_i``, ``Kc_i``, paper eq. 4–5) become symbols too.
+
+        Examples
+        --------
+        >>> import reconkin
+        >>> J = reconkin.load("cnc-fig1b").symbolic_jacobian()
+        >>> J[:, 0].T
+        Matrix([[0, 0, 1, 0, 0, 0]])
+        """
+        from .jacobian import symbolic_jacobian
+        return symbolic_jacobian(self, method=method, frame=frame, geometry=geometry)
+
+
+class DHRow(NamedTuple):
+    """One row of a machine's table as plain floats in radians, for the numeric kernels.
+
+    ``ca``/``sa`` are cos α / sin α (the paper's K_c, K_s, eq. 4–5); a twist that is
+    a multiple of 90° gets exact 0 and ±1 (a float ``cos(pi/2)`` would be 6e-17).
+    """
+
+    rot: bool
+    theta: float
+    d: float
+    a: float
+    ca: float
+    sa: float
+
+    @classmethod
+    def of(cls, joint: Joint) -> "DHRow":
+        """The row of ``joint``."""
+        alpha = joint.alpha_rad
+        ca, sa = math.cos(alpha), math.sin(alpha)
+        return cls(joint.is_rotational, joint.theta_rad, float(joint.d), float(joint.a),
+                   0.0 if abs(ca) < 1e-15 else ca, 0.0 if abs(sa) < 1e-15 else sa)
