@@ -1,0 +1,36 @@
+"""``reconkin fk``: forward kinematics, the pose ``^0T_n`` at q."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from .. import io
+from ..cli import add_machine_argument, format_matrix, parse_q, print_json, q_units
+
+NAME = "fk"
+HELP = "forward kinematics: the pose ^0T_n at q"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_machine_argument(parser)
+    parser.add_argument("--q", required=True, metavar="Q1,...,Qn",
+                        help="joint values: rad (R joints) and length unit (T joints)")
+    parser.add_argument("--degrees", action="store_true", help="read R joint values in degrees")
+    parser.add_argument("--json", action="store_true", help="print JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    m = io.load(args.machine)
+    q = parse_q(args.q, m, args.degrees)
+    T = m.fkine(q)
+    if args.json:
+        print_json({"machine": m.name, "q": q.tolist(), "q_units": q_units(m),
+                    "pose": T.tolist(), "position": T[:3, 3].tolist(),
+                    "length_unit": m.length_unit})
+    else:
+        print(f"{m.name}: ^0T_{m.n} at q = {np.round(q, 6).tolist()}")
+        print(format_matrix(T, ["", "", "", ""], ["x", "y", "z", "p"]))
+        print(f"position: {np.round(T[:3, 3], 6).tolist()} {m.length_unit}")
+    return 0

@@ -1,0 +1,64 @@
+"""``reconkin jacobian``: the geometric Jacobian at q, or symbolic."""
+
+from __future__ import annotations
+
+import argparse
+
+from .. import io
+from ..cli import add_machine_argument, format_matrix, parse_q, print_json, q_units
+from ..errors import MachineError
+from ..model import FRAMES, METHODS, Machine
+
+NAME = "jacobian"
+HELP = "the geometric Jacobian (rows v, ω), numeric at q or symbolic"
+ROWS = ("vx", "vy", "vz", "wx", "wy", "wz")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_machine_argument(parser)
+    parser.add_argument("--q", metavar="Q1,...,Qn",
+                        help="joint values: rad (R joints), length unit (T joints)")
+    parser.add_argument("--method", default="vector", choices=METHODS)
+    parser.add_argument("--frame", default="base", choices=FRAMES)
+    parser.add_argument("--degrees", action="store_true", help="read R joint values in degrees")
+    parser.add_argument("--json", action="store_true", help="print JSON")
+    parser.add_argument("--symbolic", action="store_true", help="print the symbolic Jacobian")
+    parser.add_argument("--latex", action="store_true", help="with --symbolic: LaTeX")
+
+
+def run(args: argparse.Namespace) -> int:
+    m = io.load(args.machine)
+    if args.symbolic:
+        return _symbolic(m, args)
+    if args.q is None:
+        raise MachineError("jacobian: give --q Q1,...,Qn, or --symbolic")
+    if args.latex:
+        raise MachineError("jacobian: --latex goes with --symbolic")
+    q = parse_q(args.q, m, args.degrees)
+    J = m.jacobian(q, method=args.method, frame=args.frame)
+    if args.json:
+        print_json({"machine": m.name, "q": q.tolist(), "q_units": q_units(m),
+                    "method": args.method, "frame": args.frame, "rows": list(ROWS),
+                    "jacobian": J.tolist()})
+    else:
+        print(f"{m.name}: geometric Jacobian, {args.method} method, {args.frame} frame, "
+              f"rows (v, ω)")
+        print(format_matrix(J, ROWS, [f"q{i}" for i in range(1, m.n + 1)]))
+    return 0
+
+
+def _symbolic(m: Machine, args: argparse.Namespace) -> int:
+    import sympy as sp
+    if args.q is not None or args.degrees or args.json:
+        raise MachineError("jacobian: --symbolic takes no --q, --degrees or --json")
+    J = m.symbolic_jacobian(method=args.method, frame=args.frame)
+    temps, (reduced,) = sp.cse(J)
+    show = sp.latex if args.latex else sp.sstr
+    print(f"# {m.name}: geometric Jacobian, {args.method} method, {args.frame} frame, "
+          f"rows (v, ω), in q1..q{m.n}")
+    for sym, expr in temps:
+        print(f"{show(sym)} = {show(expr)}")
+    for i in range(J.rows):
+        for j in range(J.cols):
+            print(f"J[{ROWS[i]}, q{j + 1}] = {show(reduced[i, j])}")
+    return 0
