@@ -1,0 +1,100 @@
+"""The command line: output for people and programs, and one-line errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import reconkin
+from reconkin.cli import main
+
+
+def run(capsys, *argv):
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def test_machines(capsys):
+    status, out, _ = run(capsys, "machines", "--json")
+    assert status == 0
+    names = {m["name"] for m in json.loads(out)["machines"]}
+    assert {"pa10-6c", "cnc-fig1b"} <= names
+
+
+def test_jacobian_json_matches_library(capsys):
+    status, out, _ = run(capsys, "jacobian", "pa10-6c", "--q", "0,30,60,0,45,0", "--degrees",
+                         "--method", "newton-euler", "--frame", "end-effector", "--json")
+    assert status == 0
+    data = json.loads(out)
+    assert {"machine", "q", "method", "frame", "jacobian"} <= data.keys()
+    assert data["method"] == "newton-euler" and data["frame"] == "end-effector"
+    q = np.radians([0, 30, 60, 0, 45, 0])
+    assert np.allclose(data["q"], q)
+    J = reconkin.load("pa10-6c").jacobian(q, method="newton-euler", frame="end-effector")
+    assert len(data["jacobian"]) == 6 and np.allclose(data["jacobian"], J)
+
+
+def test_degrees_only_for_rotational_joints(capsys):
+    status, out, _ = run(capsys, "fk", "cnc-fig1b", "--q", "-100,50,10,90,45,0", "--degrees",
+                         "--json")
+    assert status == 0
+    q = json.loads(out)["q"]
+    assert q[:3] == [-100, 50, 10] and np.allclose(q[3:], np.radians([90, 45, 0]))
+
+
+def test_fk_text(capsys):
+    status, out, _ = run(capsys, "fk", "pa10-6c", "--q", "0,0,0,0,0,0")
+    assert status == 0 and "1317" in out
+
+
+def test_jacobian_text(capsys):
+    status, out, _ = run(capsys, "jacobian", "cnc-fig1b", "--q", "0,0,0,0,0.5,0")
+    assert status == 0 and "vx" in out and "q6" in out
+
+
+def test_symbolic_jacobian(capsys):
+    status, out, _ = run(capsys, "jacobian", "cnc-fig1b", "--symbolic")
+    assert status == 0 and "q5" in out and "J[" in out
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["jacobian", "puma", "--q", "0"], "unknown machine 'puma'"),
+    (["jacobian", "missing.toml", "--q", "0"], "missing.toml: no such file"),
+    (["jacobian", "pa10-6c", "--q", "1,2"], "has 6 joints, got 2 values"),
+    (["jacobian", "pa10-6c", "--q", "1,2,3,4,5,x"], "value 6 'x' is not a number"),
+    (["jacobian", "pa10-6c", "--q", "1,2,3,4,5,inf"], "value 6 'inf' is not finite"),
+    (["jacobian", "pa10-6c", "--q", "0,0,0,0,0,0", "--method", "rne"], "invalid choice: 'rne'"),
+    (["jacobian", "pa10-6c", "--q", "0,0,0,0,0,0", "--frame", "tool"], "invalid choice: 'tool'"),
+    (["jacobian", "pa10-6c"], "give --q"),
+    (["fk", "pa10-6c"], "required: --q"),
+    ([], "required: command"),
+])
+def test_bad_input_one_line_exit_2(capsys, argv, message):
+    status, out, err = run(capsys, *argv)
+    assert status == 2
+    assert out == ""
+    assert err.count("\n") == 1 and err.startswith("reconkin: error: ")
+    assert message in err
+
+
+def test_bad_machine_file_from_the_shell(tmp_path):
+    """A real process: exit status 2, one line on stderr, no traceback."""
+    path = tmp_path / "bad.toml"
+    path.write_text('name = "x"\nlength_unit = "mm"\nangle_unit = "deg"\n[[joints]]\n'
+                    'type = "Q"\ntheta = 0\nd = 0\na = 0\nalpha = 0\n')
+    proc = subprocess.run([sys.executable, "-m", "reconkin", "jacobian", str(path), "--q", "0"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert proc.stdout == ""
+    assert proc.stderr.strip().splitlines() == [
+        f"reconkin: error: {path}:5: joint 1: 'type' must be 'R' or 'T', got 'Q'"]
+
+
+def test_negative_joint_values(capsys):
+    status, out, _ = run(capsys, "fk", "pa10-6c", "--q", "-0.5,0,0,0,0,0", "--json")
+    assert status == 0 and json.loads(out)["q"][0] == -0.5
