@@ -78,7 +78,7 @@ def format_matrix(M: np.ndarray, row_labels: Sequence[str], col_labels: Sequence
     head = " " * 6 + "".join(f"{c:>{width}}" for c in col_labels)
     lines = [head]
     for label, row in zip(row_labels, M):
-        lines.append(f"{label:<6}" + "".join(f" {v:>{width - 1}.6g}" for v in row))
+        lines.append(f"{label:<6}" + "".join(f" {v + 0.0:>{width - 1}.6g}" for v in row))
     return "\n".join(lines)
 
 
