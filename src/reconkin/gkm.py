@@ -41,15 +41,19 @@ import itertools
 import math
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Sequence
+from typing import Any, NamedTuple, Sequence
+
+import numpy as np
 
 from .errors import MachineError
-from .model import ANGLE_UNITS, Joint, Machine
+from .model import ANGLE_UNITS, FRAMES, METHODS, Joint, Machine
 
 __all__ = [
     "Configuration", "Geometry", "TWIST_CHOICES", "TYPE_CHOICES", "N_JOINTS",
     "N_CONFIGURATIONS", "configurations", "configuration_of", "geometry_of", "specialise",
-    "control_values",
+    "control_values", "GKMSymbols", "gkm_symbols", "raw_link_parameters", "derive",
+    "sampler", "substitution", "unified_form", "unified_jacobian", "unified_rotation",
+    "specialised_jacobian", "METHOD_FRAME",
 ]
 
 N_JOINTS = 6
@@ -316,3 +320,296 @@ def specialise(config: Configuration | str, geometry: Geometry,
         for kind, tw, (th, d, a) in zip(config.types, config.twists, geometry.rows))
     return Machine(name or f"GKM {config.code}", joints, source=source,
                    length_unit=geometry.length_unit, angle_unit=geometry.angle_unit)
+
+
+# --- the unified symbolic family -----------------------------------------------------
+
+#: The frame each method gives natively: vector -> base (eq. 19), Newton–Euler ->
+#: end-effector (eq. 18).
+METHOD_FRAME = {"vector": "base", "newton-euler": "end-effector"}
+
+
+class GKMSymbols(NamedTuple):
+    """The symbols of the unified model, in one engine.
+
+    ``q`` joint variables q1..q6; ``R``, ``T`` the joint-type controls of joints 1–3
+    (eq. 3); ``theta``, ``d``, ``a`` the geometry θ_DHi, d_DHi, a_i; ``Ks``, ``Kc`` the
+    twist controls (eq. 4, 5). Names as :func:`reconkin.transforms.geometry_symbols`
+    (``theta1``, ``d1``, ``a1``, ``Ks1``, ``Kc1``), plus ``R1..R3``, ``T1..T3``.
+    """
+
+    q: tuple
+    R: tuple
+    T: tuple
+    theta: tuple
+    d: tuple
+    a: tuple
+    Ks: tuple
+    Kc: tuple
+
+
+@lru_cache(maxsize=None)
+def gkm_symbols(engine: str = "sympy") -> GKMSymbols:
+    """The unified model's symbols in ``engine`` (``"sympy"`` or ``"symengine"``)."""
+    from .engines import get_engine
+    eng = get_engine(engine)
+
+    def many(prefix: str, n: int = N_JOINTS) -> tuple:
+        return tuple(eng.symbol(f"{prefix}{i}") for i in range(1, n + 1))
+    return GKMSymbols(many("q"), many("R", 3), many("T", 3), many("theta"), many("d"),
+                      many("a"), many("Ks"), many("Kc"))
+
+
+def raw_link_parameters(S: GKMSymbols, i: int) -> tuple[Any, Any]:
+    """Angle and offset of link ``i`` (0-based) as Table 1 writes them.
+
+    Joints 1–3: ``R_i (q_i + θ_DHi) + T_i θ_DHi`` and ``R_i d_DHi + T_i (q_i + d_DHi)``
+    (the joint variable is added to the table value, DESIGN.md); joints 4–6:
+    ``q_i + θ_DHi`` and ``d_DHi``.
+    """
+    if i < 3:
+        return (S.R[i] * (S.q[i] + S.theta[i]) + S.T[i] * S.theta[i],
+                S.R[i] * S.d[i] + S.T[i] * (S.q[i] + S.d[i]))
+    return S.q[i] + S.theta[i], S.d[i]
+
+
+def _links(S: GKMSymbols, eng) -> list[tuple[list, list]]:
+    """``(rotation 3×3 as rows, position 3)`` of every link, the paper's eq. 1, 12, 13."""
+    out = []
+    for i in range(N_JOINTS):
+        angle, d = raw_link_parameters(S, i)
+        C, Sn = eng.cos(angle), eng.sin(angle)
+        Ks, Kc, a = S.Ks[i], S.Kc[i], S.a[i]
+        zero = eng.number(0)
+        out.append(([[C, -Kc * Sn, Ks * Sn], [Sn, Kc * C, -Ks * C], [zero, Ks, Kc]],
+                    [a * C, a * Sn, d]))
+    return out
+
+
+def _mm(A: list, B: list) -> list:
+    return [[sum((A[r][k] * B[k][c] for k in range(1, 3)), A[r][0] * B[0][c])
+             for c in range(3)] for r in range(3)]
+
+
+def _mv(A: list, v: list) -> list:
+    return [A[r][0] * v[0] + A[r][1] * v[1] + A[r][2] * v[2] for r in range(3)]
+
+
+def _tmv(A: list, v: list) -> list:
+    return [A[0][c] * v[0] + A[1][c] * v[1] + A[2][c] * v[2] for c in range(3)]
+
+
+def _cross(u: list, v: list) -> list:
+    return [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+
+
+def derive(method: str = "vector", engine: str = "sympy") -> tuple[list, list]:
+    """The unified Jacobian as derived, unsimplified, and ``^0R_6``.
+
+    Parameters
+    ----------
+    method : {"vector", "newton-euler"}
+        ``"vector"``: the paper's eq. 14–17 and 19, base frame; column i is
+        ``R_i [z_{i−1} × (p_6 − p_{i−1}); z_{i−1}] + T_i [z_{i−1}; 0]``.
+        ``"newton-euler"``: eq. 8–11 (corrected, DESIGN.md) and 18, end-effector
+        frame; joint i starts with ``ω = R_i z``, ``v = T_i z``.
+    engine : {"sympy", "symengine"}
+
+    Returns
+    -------
+    entries : list, length 36
+        Row-major ``(6, 6)`` Jacobian, rows ``(v, ω)`` of the origin of frame 6.
+    rotation : list, length 9
+        Row-major ``^0R_6`` (for eq. 21).
+    """
+    from .engines import get_engine
+    if method not in METHODS:
+        raise MachineError(f"unknown method {method!r}: expected one of {', '.join(METHODS)}")
+    eng = get_engine(engine)
+    S = gkm_symbols(engine)
+    links = _links(S, eng)
+    zero, one = eng.number(0), eng.number(1)
+    Rs = [[[one, zero, zero], [zero, one, zero], [zero, zero, one]]]
+    ps = [[zero, zero, zero]]
+    for Rl, P in links:
+        ps.append([a + b for a, b in zip(ps[-1], _mv(Rs[-1], P))])
+        Rs.append(_mm(Rs[-1], Rl))
+    cols = []
+    if method == "vector":
+        for i in range(N_JOINTS):
+            z = [Rs[i][r][2] for r in range(3)]
+            lin = _cross(z, [a - b for a, b in zip(ps[-1], ps[i])])
+            if i < 3:
+                cols.append([S.R[i] * v + S.T[i] * w for v, w in zip(lin, z)]
+                            + [S.R[i] * w for w in z])
+            else:
+                cols.append(lin + z)
+    else:
+        V: list = []
+        W: list = []
+        for i, (Rl, P) in enumerate(links):
+            W.append([zero, zero, S.R[i] if i < 3 else one])
+            V.append([zero, zero, S.T[i] if i < 3 else zero])
+            for j in range(len(W)):
+                V[j] = _tmv(Rl, [a + b for a, b in zip(V[j], _cross(W[j], P))])
+                W[j] = _tmv(Rl, W[j])
+        cols = [v + w for v, w in zip(V, W)]
+    entries = [cols[c][r] for r in range(6) for c in range(N_JOINTS)]
+    return entries, [Rs[-1][r][c] for r in range(3) for c in range(3)]
+
+
+def sampler(engine: str = "sympy", lengths: float = 500.0):
+    """Random points of the family: allowed configurations, geometry, joint values.
+
+    Returns a callable ``(n, rng) -> {symbol: ndarray (n,)}`` for
+    :func:`reconkin.simplify.check_equal`; each point draws its own configuration
+    (R_i ∈ {0, 1}, T_i = 1 − R_i, (K_s, K_c) from Table 2), angles in [−π, π] and
+    lengths in [−``lengths``, ``lengths``].
+    """
+    S = gkm_symbols(engine)
+
+    def sample(n: int, rng: np.random.Generator) -> dict:
+        out: dict = {}
+        for i in range(3):
+            r = rng.integers(0, 2, n).astype(float)
+            out[S.R[i]], out[S.T[i]] = r, 1.0 - r
+        for i in range(N_JOINTS):
+            ks = np.array([control_values(t) for t in TWIST_CHOICES[i]], dtype=float)
+            pick = ks[rng.integers(0, len(ks), n)]
+            out[S.Ks[i]], out[S.Kc[i]] = pick[:, 0], pick[:, 1]
+            out[S.theta[i]] = rng.uniform(-math.pi, math.pi, n)
+            out[S.q[i]] = rng.uniform(-math.pi, math.pi, n)
+            out[S.d[i]] = rng.uniform(-lengths, lengths, n)
+            out[S.a[i]] = rng.uniform(-lengths, lengths, n)
+        return out
+    return sample
+
+
+def unified_form(method: str = "vector", engine: str = "sympy", check: bool = True,
+                 rtol: float = 1e-9):
+    """The unified Jacobian simplified (:func:`reconkin.simplify.simplify_unified`).
+
+    Returns
+    -------
+    reconkin.simplify.CSEForm
+        Shape ``(6, 6)``, in the method's own frame (:data:`METHOD_FRAME`), checked
+        against the raw derivation at random points of the family unless ``check``
+        is False.
+
+    Examples
+    --------
+    >>> f = unified_form("vector")
+    >>> f.shape, f.nonzero()
+    ((6, 6), 33)
+    """
+    from .engines import get_engine
+    from .simplify import simplify_unified
+    raw, _ = derive(method, engine)
+    return simplify_unified(raw, gkm_symbols(engine), get_engine(engine), sampler(engine),
+                            check=check, rtol=rtol)
+
+
+def unified_rotation(simplified: bool = True) -> "Any":
+    """``^0R_6`` of the family as a SymPy 3×3 Matrix (for eq. 21)."""
+    import sympy as sp
+    from .engines import get_engine
+    from .simplify import gkm_identities
+    _, rot = derive("vector")
+    if simplified:
+        rot = get_engine("sympy").replace(rot, gkm_identities(gkm_symbols(), get_engine("sympy")))
+    return sp.Matrix(3, 3, rot)
+
+
+def unified_jacobian(method: str = "vector", frame: str | None = None,
+                     simplified: bool = True) -> "Any":
+    """The unified CNC-R GKM Jacobian (the paper's eq. 18, 19) as a SymPy ``(6, 6)`` Matrix.
+
+    Parameters
+    ----------
+    method : {"vector", "newton-euler"}
+    frame : {"base", "end-effector"}, optional
+        Default: the method's own (:data:`METHOD_FRAME`); the other one is reached by
+        eq. 21, ``J_base = diag(⁰R_6, ⁰R_6) · J_ee``.
+    simplified : bool, default True
+        Apply the family's identities (checked at random points); otherwise the raw
+        derivation.
+
+    Returns
+    -------
+    sympy.Matrix, shape (6, 6)
+        In the symbols of :func:`gkm_symbols`; rows ``(v, ω)`` of the origin of
+        frame 6; geometric Jacobian.
+    """
+    import sympy as sp
+    from .jacobian.frames import symbolic_base_to_ee, symbolic_ee_to_base
+    frame = METHOD_FRAME[method] if frame is None and method in METHOD_FRAME else frame
+    if frame not in FRAMES:
+        raise MachineError(f"unknown frame {frame!r}: expected one of {', '.join(FRAMES)}")
+    if simplified:
+        J = unified_form(method).matrix()
+    else:
+        J = sp.Matrix(6, 6, derive(method)[0])
+    if frame == METHOD_FRAME[method]:
+        return J
+    R = unified_rotation(simplified)
+    return symbolic_ee_to_base(J, R) if frame == "base" else symbolic_base_to_ee(J, R)
+
+
+def substitution(config: Configuration, geometry: Geometry | None = None) -> dict:
+    """Exact values of the reconfigurable parameters (and geometry) of one structure.
+
+    Returns
+    -------
+    dict
+        SymPy symbol -> exact number: ``R_i``, ``T_i``, ``Ks_i``, ``Kc_i``; with
+        ``geometry`` also ``theta_i`` (radians, exact), ``d_i``, ``a_i``.
+    """
+    import sympy as sp
+    from .transforms import exact_angle, exact_length
+    S = gkm_symbols()
+    out: dict = {}
+    for i in range(3):
+        out[S.R[i]], out[S.T[i]] = sp.Integer(config.R[i]), sp.Integer(config.T[i])
+    for i in range(N_JOINTS):
+        out[S.Ks[i]], out[S.Kc[i]] = sp.Integer(config.Ks[i]), sp.Integer(config.Kc[i])
+    if geometry is not None:
+        for i, (th, d, a) in enumerate(geometry.rows):
+            out[S.theta[i]] = exact_angle(th, geometry.angle_unit)
+            out[S.d[i]], out[S.a[i]] = exact_length(d), exact_length(a)
+    return out
+
+
+def specialised_jacobian(config: Configuration | str, geometry: Geometry,
+                         method: str = "vector", simplify: bool = True,
+                         check: bool = True) -> "Any":
+    """The unified Jacobian with one structure substituted, a SymPy ``(6, 6)`` Matrix.
+
+    Equal to ``specialise(config, geometry).symbolic_jacobian(method, frame)`` in the
+    method's own frame; with ``simplify`` the entries go through
+    :func:`reconkin.simplify.simplify_machine_jacobian`.
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> pa10 = reconkin.load("pa10-6c")
+    >>> J = specialised_jacobian(configuration_of(pa10), geometry_of(pa10))
+    >>> J[:3, 5].T
+    Matrix([[0, 0, 0]])
+    """
+    import sympy as sp
+    from .simplify import check_equal, simplify_machine_jacobian
+    if isinstance(config, str):
+        config = Configuration.from_code(config)
+    form = unified_form(method).subs(substitution(config, geometry))
+    J = form.matrix()
+    machine = specialise(config, geometry)
+    if check:
+        direct = machine.symbolic_jacobian(method, METHOD_FRAME[method])
+        check_equal(list(direct), list(J), _q_sampler(machine),
+                    what=f"specialised {config.code} Jacobian")
+    return simplify_machine_jacobian(machine, J, check=check) if simplify else J
+
+
+def _q_sampler(machine: Machine):
+    from .simplify import _machine_sampler
+    return _machine_sampler(machine)

@@ -1,0 +1,456 @@
+"""Exact automatic simplification of Jacobians, checked at random points.
+
+Two simplifiers, no manual step:
+
+- **The unified CNC-R GKM** (:func:`simplify_unified`): the identities that hold on
+  every structure Tables 1 and 2 allow (DESIGN.md, "What makes the unified model
+  small"): with ``R_i + T_i = 1`` and ``R_i ∈ {0, 1}``,
+  ``cos(R_i(q_i + θ_i) + T_i θ_i) = cos(θ_i + R_i q_i)`` (the binary form
+  ``R cos(q+θ) + T cos θ`` collapses to this), ``R_i d_i + T_i(q_i + d_i) = d_i + T_i q_i``,
+  ``K_c1 = K_c4 = K_c5 = 0`` (Table 2), ``R_i² = R_i``, ``K_s1² = K_s4² = K_s5² = 1``;
+  then the nested expressions are kept nested and common subexpressions are
+  eliminated (full expansion would blow up to some 400,000 operations for ``^0T_6``).
+- **A concrete machine** (:func:`simplify_machine_jacobian`): every entry becomes a
+  polynomial in ``cos q_i``, ``sin q_i`` (R joints) and ``q_i`` (T joints), reduced
+  modulo ``sin² + cos² = 1``; sums of angles of parallel consecutive axes
+  (twist 0 → ``q_i + q_j``, twist 180° → ``q_i − q_j``) replace their parts where that
+  is smaller; the result is written in nested (Horner) form.
+
+Every result is compared with the unsimplified input at random points
+(:func:`check_equal`); a mismatch raises :class:`SimplificationError` — it is a bug,
+never a result.
+
+Examples
+--------
+>>> import reconkin
+>>> m = reconkin.load("pa10-6c")
+>>> J = simplify_machine_jacobian(m, m.symbolic_jacobian())
+>>> J[5, 0], J[0, 5]
+(1, 0)
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+import sympy as sp
+
+from .model import Machine
+from .transforms import joint_symbols
+
+__all__ = [
+    "SimplificationError", "CSEForm", "evaluate", "check_equal", "count_ops",
+    "gkm_identities", "simplify_unified", "trig_simplify", "simplify_machine_jacobian",
+    "parallel_axis_sums",
+]
+
+Sampler = Callable[[int, np.random.Generator], dict]
+
+
+class SimplificationError(RuntimeError):
+    """A simplified expression differs from its input at a random point (a bug)."""
+
+
+# --- numeric evaluation of expression trees (SymPy or SymEngine) -------------------
+
+def evaluate(exprs: Sequence[Any], values: Mapping[Any, np.ndarray],
+             memo: dict | None = None) -> list[np.ndarray]:
+    """Evaluate expression trees at many points at once, sharing common subtrees.
+
+    Parameters
+    ----------
+    exprs : sequence of SymPy or SymEngine expressions
+        Built from symbols, numbers, ``+``, ``*``, powers, ``sin``, ``cos``.
+    values : mapping symbol -> ndarray, shape (N,)
+        A value per point for every free symbol.
+    memo : dict, optional
+        Cache of evaluated subtrees, to share between calls.
+
+    Returns
+    -------
+    list of ndarray, each shape (N,)
+
+    Examples
+    --------
+    >>> x = sp.Symbol("x")
+    >>> evaluate([sp.cos(x) ** 2 + 1], {x: np.array([0.0, np.pi])})[0]
+    array([2., 2.])
+    """
+    memo = {} if memo is None else memo
+    n = len(next(iter(values.values()))) if values else 1
+
+    def ev(e):
+        hit = memo.get(e)
+        if hit is not None:
+            return hit
+        if e in values:
+            out = np.asarray(values[e], dtype=float)
+        else:
+            kind = type(e).__name__
+            args = e.args
+            if kind == "Add":
+                out = ev(args[0])
+                for a in args[1:]:
+                    out = out + ev(a)
+            elif kind == "Mul":
+                out = ev(args[0])
+                for a in args[1:]:
+                    out = out * ev(a)
+            elif kind == "Pow":
+                out = ev(args[0]) ** float(args[1]) if not args[1].free_symbols \
+                    else ev(args[0]) ** ev(args[1])
+            elif kind == "sin":
+                out = np.sin(ev(args[0]))
+            elif kind == "cos":
+                out = np.cos(ev(args[0]))
+            elif not e.free_symbols:
+                out = np.full(n, float(e))
+            else:
+                raise ValueError(f"cannot evaluate {kind} in {e}")
+        memo[e] = out
+        return out
+
+    return [np.broadcast_to(ev(e), (n,)) if hasattr(e, "args") else np.full(n, float(e))
+            for e in exprs]
+
+
+def count_ops(exprs: Sequence[Any]) -> int:
+    """Total ``sympy.count_ops`` of a sequence of expressions (SymEngine converted)."""
+    return sum(int(sp.count_ops(sp.sympify(e))) for e in exprs)
+
+
+@dataclass(frozen=True)
+class CSEForm:
+    """Expressions as a straight-line program: temporaries, then the entries.
+
+    Attributes
+    ----------
+    temps : tuple of (symbol, expr)
+        Each temporary may use the earlier ones.
+    entries : tuple of expr
+        The result, row-major, in the symbols and the temporaries.
+    shape : tuple of int
+    """
+
+    temps: tuple
+    entries: tuple
+    shape: tuple[int, int]
+
+    def count_ops(self) -> int:
+        """Operations of the temporaries plus those of the entries."""
+        return count_ops([e for _, e in self.temps]) + count_ops(self.entries)
+
+    def nonzero(self) -> int:
+        """Number of entries that are not exactly zero."""
+        return sum(1 for e in self.entries if e != 0)
+
+    def evaluate(self, values: Mapping[Any, np.ndarray]) -> list[np.ndarray]:
+        """Entries at many points (see :func:`evaluate`)."""
+        vals = dict(values)
+        memo: dict = {}
+        for sym, expr in self.temps:
+            vals[sym] = evaluate([expr], vals, memo)[0]
+        return evaluate(self.entries, vals, memo)
+
+    def matrix(self) -> sp.Matrix:
+        """The entries with every temporary substituted back, a SymPy Matrix."""
+        sub: dict = {}
+        for sym, expr in self.temps:
+            sub[sp.sympify(sym)] = sp.sympify(expr).xreplace(sub)
+        return sp.Matrix(*self.shape, [sp.sympify(e).xreplace(sub) for e in self.entries])
+
+    def subs(self, values: Mapping[Any, Any]) -> "CSEForm":
+        """Substitute exact values for symbols (SymPy), keeping the program form."""
+        values = {sp.sympify(k): sp.sympify(v) for k, v in values.items()}
+        temps, sub = [], dict(values)
+        for sym, expr in self.temps:
+            new = sp.sympify(expr).xreplace(sub)
+            if new.is_Atom or (new.is_Mul and len(new.args) == 2 and new.args[0] == -1
+                               and new.args[1].is_Atom):
+                sub[sp.sympify(sym)] = new
+            else:
+                temps.append((sp.sympify(sym), new))
+        return CSEForm(tuple(temps), tuple(sp.sympify(e).xreplace(sub) for e in self.entries),
+                       self.shape)
+
+
+def check_equal(original: Sequence[Any], simplified: Sequence[Any] | CSEForm,
+                sampler: Sampler, *, n_points: int = 16, rtol: float = 1e-9,
+                seed: int = 20140218, what: str = "expression") -> float:
+    """Compare two forms of the same expressions at random points; raise if they differ.
+
+    Parameters
+    ----------
+    original, simplified : sequence of expressions, or CSEForm for ``simplified``
+    sampler : callable (n, rng) -> dict symbol -> ndarray (n,)
+        Random values of every free symbol, drawn where the identities used hold.
+    n_points : int, default 16
+    rtol : float, default 1e-9
+        Allowed ``|a − b| ≤ rtol · (1 + max|a|)``, per entry.
+    seed : int
+        Seed of the points (deterministic).
+    what : str
+        Named in the error.
+
+    Returns
+    -------
+    float
+        The largest difference seen.
+
+    Raises
+    ------
+    SimplificationError
+        The forms differ at some point.
+    """
+    values = sampler(n_points, np.random.default_rng(seed))
+    a = np.array(evaluate(original, values))
+    b = np.array(simplified.evaluate(values) if isinstance(simplified, CSEForm)
+                 else evaluate(simplified, values))
+    diff = np.abs(a - b)
+    scale = 1.0 + np.abs(a).max(axis=1, keepdims=True)
+    bad = diff > rtol * scale
+    if bad.any():
+        k = int(np.argwhere(bad.any(axis=1))[0][0])
+        raise SimplificationError(f"simplified {what} differs from the original at entry "
+                                  f"{k} by {diff[k].max():.3g}: a bug in reconkin.simplify")
+    return float(diff.max()) if diff.size else 0.0
+
+
+# --- the unified CNC-R GKM ---------------------------------------------------------
+
+def gkm_identities(S, eng) -> dict:
+    """Replacements valid on every CNC-R GKM structure (Tables 1, 2; DESIGN.md).
+
+    Parameters
+    ----------
+    S : reconkin.gkm.GKMSymbols
+        The family's symbols in engine ``eng``.
+    eng : reconkin.engines.Engine
+
+    Returns
+    -------
+    dict
+        Raw subexpression -> simpler exact equal, for ``xreplace``.
+    """
+    from .gkm import raw_link_parameters
+    rules: dict = {}
+    for i in range(3):
+        angle, d = raw_link_parameters(S, i)
+        short = S.theta[i] + S.R[i] * S.q[i]          # R + T = 1
+        rules[eng.cos(angle)] = eng.cos(short)
+        rules[eng.sin(angle)] = eng.sin(short)
+        rules[d] = S.d[i] + S.T[i] * S.q[i]
+        rules[S.R[i] ** 2] = S.R[i]                    # R binary
+        rules[S.T[i] ** 2] = S.T[i]
+    for i in (0, 3, 4):                                # alpha = ±90: Kc = 0, Ks² = 1
+        rules[S.Kc[i]] = eng.number(0)
+        rules[S.Ks[i] ** 2] = eng.number(1)
+    return rules
+
+
+def simplify_unified(raw: Sequence[Any], S, eng, sampler: Sampler,
+                     shape: tuple[int, int] = (6, 6), check: bool = True,
+                     rtol: float = 1e-9) -> CSEForm:
+    """Simplify unified-GKM expressions exactly: identities, then CSE; checked.
+
+    Parameters
+    ----------
+    raw : sequence of expressions
+        As derived (row-major entries of a ``shape`` matrix).
+    S, eng
+        The family's symbols and their engine (see :func:`gkm_identities`).
+    sampler : callable
+        Random points of the family (allowed configurations only).
+    shape : (rows, cols)
+    check : bool, default True
+        Compare with ``raw`` at random points (:func:`check_equal`).
+    rtol : float, default 1e-9
+
+    Returns
+    -------
+    CSEForm
+    """
+    reduced = eng.replace(raw, gkm_identities(S, eng))
+    temps, entries = eng.cse(reduced)
+    form = CSEForm(tuple(temps), tuple(entries), tuple(shape))
+    if check:
+        check_equal(raw, form, sampler, rtol=rtol, what="unified GKM Jacobian")
+    return form
+
+
+# --- concrete machines: trigonometric simplification --------------------------------
+
+def parallel_axis_sums(machine: Machine, tol: float = 1e-12) -> list[tuple[int, int, int]]:
+    """Consecutive rotational joints about parallel axes, ``(i, j, sign)`` 0-based.
+
+    Joint ``j = i + 1`` turns about an axis parallel to joint ``i``'s when the twist
+    of link ``i`` is 0 (``sign = +1``: angles add) or 180° (``sign = −1``: they
+    subtract), so ``q_i + sign·q_j`` is one angle of the chain.
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> parallel_axis_sums(reconkin.load("pa10-6c"))
+    [(1, 2, 1)]
+    """
+    out = []
+    for i in range(machine.n - 1):
+        a, b = machine.dh[i], machine.dh[i + 1]
+        if a.rot and b.rot and abs(a.sa) < tol:
+            out.append((i, i + 1, 1 if a.ca > 0 else -1))
+    return out
+
+
+def _pythagoras(poly: dict, pairs: list[tuple[int, int]]) -> dict:
+    """Reduce a polynomial {exponents: coefficient} modulo s² = 1 − c² for (c, s) pairs."""
+    out: dict = {}
+    stack = list(poly.items())
+    while stack:
+        mon, co = stack.pop()
+        for ci, si in pairs:
+            if mon[si] >= 2:
+                m1 = list(mon)
+                m1[si] -= 2
+                stack.append((tuple(m1), co))
+                m1[ci] += 2
+                stack.append((tuple(m1), -co))
+                break
+        else:
+            out[mon] = out.get(mon, 0) + co
+    return {k: v for k, v in out.items() if v != 0}
+
+
+def _horner(poly: dict, gens: Sequence[sp.Expr]) -> sp.Expr:
+    """A polynomial in nested form: factor out the most frequent generator, recursively."""
+    if not poly:
+        return sp.Integer(0)
+    counts: Counter = Counter()
+    for mon in poly:
+        for k, e in enumerate(mon):
+            if e:
+                counts[k] += 1
+    if not counts or counts.most_common(1)[0][1] == 1:
+        return sp.Add(*[co * sp.Mul(*[g ** e for g, e in zip(gens, mon)])
+                        for mon, co in poly.items()])
+    k = counts.most_common(1)[0][0]
+    with_k, without = {}, {}
+    for mon, co in poly.items():
+        if mon[k]:
+            m1 = list(mon)
+            m1[k] -= 1
+            with_k[tuple(m1)] = co
+        else:
+            without[mon] = co
+    return gens[k] * _horner(with_k, gens) + _horner(without, gens)
+
+
+def trig_simplify(expr: sp.Expr, rotational: Sequence[sp.Symbol],
+                  sums: Sequence[tuple[int, int, int]] = (),
+                  translational: Sequence[sp.Symbol] = ()) -> sp.Expr:
+    """Exact trigonometric simplification of a Jacobian entry of a concrete machine.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+        In ``sin``/``cos`` of the rotational joint variables (plus exact offsets)
+        and polynomial in the translational ones.
+    rotational : sequence of Symbol
+        Joint variables of the R joints, indexed as in ``sums``.
+    sums : sequence of (i, j, sign)
+        Angles ``q_i + sign·q_j`` of parallel axes (:func:`parallel_axis_sums`),
+        indices into ``rotational``-by-joint order (see
+        :func:`simplify_machine_jacobian`).
+    translational : sequence of Symbol
+
+    Returns
+    -------
+    sympy.Expr
+        The smaller (by ``count_ops``) of the forms with and without the angle
+        sums, reduced modulo ``sin² + cos² = 1`` and nested.
+
+    Examples
+    --------
+    >>> q2, q3 = sp.symbols("q2 q3", real=True)
+    >>> e = sp.cos(q2) * sp.cos(q3) - sp.sin(q2) * sp.sin(q3) + sp.sin(q2) ** 2
+    >>> trig_simplify(e, {1: q2, 2: q3}, [(1, 2, 1)])
+    -cos(q2)**2 + cos(q2 + q3) + 1
+    """
+    rot = dict(rotational) if isinstance(rotational, Mapping) else dict(enumerate(rotational))
+    c = {k: sp.Dummy(f"c{k}") for k in rot}
+    s = {k: sp.Dummy(f"s{k}") for k in rot}
+    atoms = {sp.cos(q): c[k] for k, q in rot.items()}
+    atoms.update({sp.sin(q): s[k] for k, q in rot.items()})
+    base = sp.expand(sp.expand_trig(expr).xreplace(atoms))
+    gens = [c[k] for k in rot] + [s[k] for k in rot] + list(translational)
+    back = {c[k]: sp.cos(q) for k, q in rot.items()}
+    back.update({s[k]: sp.sin(q) for k, q in rot.items()})
+    pairs = [(gens.index(c[k]), gens.index(s[k])) for k in rot]
+    candidates = [_nested(base, gens, pairs).xreplace(back)]
+    if sums:
+        p, g2, pr, b2 = base, list(gens), list(pairs), dict(back)
+        prev = {k: (c[k], s[k], rot[k]) for k in rot}     # current angle of joint k's chain
+        for i, j, sign in sums:
+            if i not in prev or j not in rot:
+                continue
+            ci, si, angle_i = prev[i]
+            angle = angle_i + sign * rot[j]
+            cu, su = sp.Dummy("cu"), sp.Dummy("su")
+            # q_j = sign·(u − angle_i): cos q_j = cos(u − a_i), sin q_j = sign·sin(u − a_i)
+            p = sp.expand(p.xreplace({c[j]: cu * ci + su * si,
+                                      s[j]: sign * (su * ci - cu * si)}))
+            g2 += [cu, su]
+            pr.append((len(g2) - 2, len(g2) - 1))
+            b2.update({cu: sp.cos(angle), su: sp.sin(angle)})
+            prev[j] = (cu, su, angle)
+        candidates.append(_nested(p, g2, pr).xreplace(b2))
+    return min(candidates, key=sp.count_ops)
+
+
+def _nested(expr: sp.Expr, gens: list, pairs: list) -> sp.Expr:
+    if expr == 0:
+        return sp.Integer(0)
+    poly = sp.Poly(expr, *gens)
+    return _horner(_pythagoras(dict(poly.as_dict()), pairs), gens)
+
+
+def _machine_sampler(machine: Machine) -> Sampler:
+    qs = joint_symbols(machine.n)
+
+    def sample(n: int, rng: np.random.Generator) -> dict:
+        return {q: (rng.uniform(-math.pi, math.pi, n) if j.is_rotational
+                    else rng.uniform(-500, 500, n)) for q, j in zip(qs, machine.joints)}
+    return sample
+
+
+def simplify_machine_jacobian(machine: Machine, J: sp.Matrix, check: bool = True,
+                              rtol: float = 1e-9) -> sp.Matrix:
+    """Simplify a concrete machine's symbolic Jacobian (or any matrix in q1..qn) exactly.
+
+    Parameters
+    ----------
+    machine : Machine
+        Gives the joint types and the parallel axes (:func:`parallel_axis_sums`).
+    J : sympy.Matrix
+        In the joint variables ``q1..qn`` only (numeric geometry), e.g.
+        ``machine.symbolic_jacobian(...)``, shape ``(6, n)``.
+    check : bool, default True
+        Compare with ``J`` at random joint values (:func:`check_equal`).
+    rtol : float, default 1e-9
+
+    Returns
+    -------
+    sympy.Matrix, same shape as ``J``
+    """
+    qs = joint_symbols(machine.n)
+    rot = {k: q for k, (q, j) in enumerate(zip(qs, machine.joints)) if j.is_rotational}
+    trans = [q for q, j in zip(qs, machine.joints) if not j.is_rotational]
+    sums = parallel_axis_sums(machine)
+    out = sp.Matrix(J.rows, J.cols, [trig_simplify(e, rot, sums, trans) for e in J])
+    if check:
+        check_equal(list(J), list(out), _machine_sampler(machine), rtol=rtol,
+                    what=f"{machine.name} Jacobian")
+    return out
