@@ -1,0 +1,667 @@
+"""Symbolic singular conditions of a machine: det J factored, each factor classified.
+
+The paper (Filiposka, Djuric, ElMaraghy 2014) ends: "The next step is to find singular
+conditions for this complex model". :func:`conditions` takes that step for any machine.
+
+Method
+------
+1. The Jacobian (paper eq. 14–17, rows ``(v, ω)``) is built as polynomials in the sines
+   and cosines of the angles (:mod:`reconkin.singularity.polys`), in frame-1
+   coordinates. A rotation ``diag(R, R)`` of all columns and a change of the reference
+   point, ``v_c = v_p + ω × (c − p)`` (a unimodular block-triangular factor), both keep
+   det J.
+2. ``"wrist-decoupled"`` (n = 6, joints 4–6 rotational, axes 4–6 meeting in one point,
+   checked as an exact polynomial identity): at the wrist centre c the Jacobian is
+   block lower-triangular, so ``det J = det J11 · det J22`` (DESIGN.md), with J11 the
+   linear velocity of c produced by joints 1–3 and J22 the wrist axes
+   ``[z3 z4 z5]``, computed in frame 3. ``"full"``: the 6×6 determinant (n = 6,
+   otherwise). ``"gram"`` (n ≠ 6): ``det(JᵀJ)`` for n < 6, ``det(JJᵀ)`` for n > 6, by
+   the Cauchy–Binet sum of squared maximal minors; it vanishes exactly where the rank
+   drops below ``min(6, n)``.
+3. Determinants of polynomial matrices are expanded without division and reduced with
+   ``sin² + cos² = 1`` after every product; the result is factored over the rationals
+   (``PolyElement.factor_list``), each factor is put back in trigonometric form and
+   passed through ``sympy.trigsimp``, which recognises sums of angles
+   (``s2·c3 + c2·s3 → sin(q2 + q3)``).
+4. Checks, always run (``check=True`` cannot be turned off by accident: the keyword
+   exists for timing the algebra alone): every simplified factor equals its polynomial
+   at random points; the product of the factors equals the numeric ``det J`` (or Gram
+   determinant) of the core Jacobian :meth:`reconkin.Machine.jacobian` at random
+   poses; points on each condition are found numerically and the Jacobian is verified
+   rank-deficient there. A failure raises :class:`CheckError`.
+
+Classes
+-------
+Decided geometrically at the points found on each condition (tolerance ``geom_tol``):
+
+- ``"wrist"``: the last three axes (all rotational) are coplanar, typically two of them
+  aligned (``sin q5 = 0``);
+- ``"elbow"``: two rotational arm joints (1–3) move the wrist centre along the same
+  line: the arm is stretched or folded;
+- ``"shoulder"``: the wrist centre lies on the first axis (rotational joint 1) or, for
+  an arm with a shoulder offset, joint 1 moves it within the plane that joints 2 and 3
+  still span (their two velocity columns of J11 independent);
+- ``"translational"``: the axes of the translational joints become dependent
+  (parallel, or three coplanar);
+- ``"geometry"``: a factor in the geometry symbols only (no joint): where it holds the
+  structure is singular everywhere;
+- ``"other"``: none of these, or no real point was found on the condition.
+
+Symbolic geometry
+-----------------
+``geometry="symbolic"`` makes every θ, d, a and the twist's sine and cosine of the
+table a symbol (``theta{i}``, ``d{i}``, ``a{i}``, ``Ks{i}``, ``Kc{i}``, as in
+:func:`reconkin.transforms.geometry_symbols`); ``substitutions`` fixes any of them to
+numbers, so a partially symbolic structure is one call::
+
+    subs = {**table_values(m, ("theta", "Ks", "Kc")), "a4": 0, "a5": 0, "d5": 0}
+    conditions(m, geometry="symbolic", substitutions=subs)
+
+keeps the twists and offsets of ``m``, fixes a spherical wrist and leaves the other
+lengths symbolic. Conditions then read in those symbols; the checks use random values
+for the symbols left.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Iterable, Mapping
+
+import numpy as np
+import sympy as sp
+
+from ..errors import MachineError
+from ..model import Joint, Machine
+from ..transforms import exact_angle, exact_length, geometry_symbols, joint_symbols
+from .polys import GEOMETRY_KINDS, HalfAngleFactorizer, PolyChain, TooLarge
+
+__all__ = ["conditions", "Condition", "SingularityReport", "CheckError", "table_values",
+           "METHODS", "CLASSES", "has_spherical_wrist"]
+
+METHODS = ("auto", "wrist-decoupled", "full", "gram")
+CLASSES = ("wrist", "elbow", "shoulder", "translational", "geometry", "other")
+
+
+class CheckError(RuntimeError):
+    """A symbolic result disagreed with the numeric Jacobian: a bug, never bad input."""
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One irreducible factor ``expr`` of the determinant: the machine is singular
+    where ``expr = 0``.
+
+    Attributes
+    ----------
+    expr : sympy.Expr
+        The factor, in q1..qn and the geometry symbols left symbolic.
+    joints : tuple of int
+        The joints (1-based) whose variables appear in ``expr``.
+    cls : str
+        One of :data:`CLASSES` (see the module docstring).
+    power : int
+        Multiplicity of the factor in the determinant.
+    block : {"arm", "wrist", "full", "gram"}
+        Where it came from: ``det J11``, ``det J22``, the full det J, or the Gram
+        determinant.
+    points : int
+        Number of points found on ``expr = 0`` at which the Jacobian was verified
+        rank-deficient (0: none found, e.g. a factor without real zeros).
+    """
+
+    expr: sp.Expr
+    joints: tuple[int, ...]
+    cls: str
+    power: int = 1
+    block: str = "full"
+    points: int = 0
+
+    def __str__(self) -> str:
+        return f"{sp.sstr(self.expr)} = 0"
+
+    def to_json(self) -> dict:
+        """A dict whose ``expr`` is a string that ``sympy.sympify`` parses."""
+        return {"expr": sp.sstr(self.expr), "condition": str(self), "class": self.cls,
+                "joints": list(self.joints), "power": self.power, "block": self.block,
+                "points_checked": self.points}
+
+
+@dataclass(frozen=True)
+class SingularityReport:
+    """What :func:`conditions` found.
+
+    Attributes
+    ----------
+    machine : str
+    n : int
+    method : {"wrist-decoupled", "full", "gram"}
+    quantity : str
+        ``"det J"``, ``"det(J^T J)"`` (n < 6) or ``"det(J J^T)"`` (n > 6).
+    constant : sympy.Expr
+        The numeric (or geometric) constant of the factorisation.
+    factors : tuple of Condition
+    determinant : sympy.Expr or None
+        ``constant · Π factor**power``; ``None`` when not computed (``complete`` False).
+    singular_everywhere : bool
+        The quantity is identically zero: the structure never has full rank.
+    complete : bool
+        False when the polynomials grew past ``max_terms`` (then ``notes`` says so).
+    geometry : {"numeric", "symbolic"}
+    substitutions : dict
+        Geometry symbol name -> value, as applied.
+    notes : tuple of str
+    seconds : float
+        Wall time of the call.
+    """
+
+    machine: str
+    n: int
+    method: str
+    quantity: str
+    constant: sp.Expr
+    factors: tuple[Condition, ...]
+    determinant: sp.Expr | None
+    singular_everywhere: bool
+    complete: bool = True
+    geometry: str = "numeric"
+    substitutions: dict = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
+    seconds: float = 0.0
+
+    def to_json(self) -> dict:
+        """A JSON-ready dict; every expression is a string ``sympy.sympify`` parses."""
+        return {
+            "machine": self.machine, "n": self.n, "method": self.method,
+            "quantity": self.quantity, "geometry": self.geometry,
+            "substitutions": {k: sp.sstr(v) for k, v in self.substitutions.items()},
+            "constant": sp.sstr(self.constant),
+            "determinant": None if self.determinant is None else sp.sstr(self.determinant),
+            "singular_everywhere": self.singular_everywhere, "complete": self.complete,
+            "factors": [c.to_json() for c in self.factors], "notes": list(self.notes),
+            "seconds": round(self.seconds, 4),
+        }
+
+
+def table_values(machine: Machine, kinds: Iterable[str] = GEOMETRY_KINDS
+                 ) -> dict[str, sp.Expr]:
+    """The machine's own table values as exact substitutions, by geometry-symbol name.
+
+    Parameters
+    ----------
+    machine : Machine
+    kinds : iterable of {"theta", "d", "a", "Ks", "Kc"}
+        Which columns to take (θ in radians; ``Ks``/``Kc`` the twist's sine and cosine,
+        paper eq. 4–5).
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> table_values(reconkin.load("pa10-6c"), ("Ks",))["Ks1"]
+    -1
+    """
+    kinds = tuple(kinds)
+    bad = [k for k in kinds if k not in GEOMETRY_KINDS]
+    if bad:
+        raise MachineError(f"table_values: unknown kind {bad[0]!r}: expected one of "
+                           f"{', '.join(GEOMETRY_KINDS)}")
+    out: dict[str, sp.Expr] = {}
+    for i, j in enumerate(machine.joints, start=1):
+        alpha = exact_angle(j.alpha, j.angle_unit)
+        values = {"theta": exact_angle(j.theta, j.angle_unit), "d": exact_length(j.d),
+                  "a": exact_length(j.a), "Ks": sp.sin(alpha), "Kc": sp.cos(alpha)}
+        for k in kinds:
+            out[f"{k}{i}"] = values[k]
+    return out
+
+
+# --- the polynomial determinants --------------------------------------------------------
+
+def has_spherical_wrist(pc: PolyChain) -> bool:
+    """Joints n−2..n rotational and their axes through one point, the origin of frame
+    n−1 (standard DH: ``a_{n-2} = a_{n-1} = d_{n-1} = 0`` in the usual case), checked
+    as exact polynomial identities: ``z × (c − o) = 0`` for each of the three axes."""
+    m = pc.machine
+    if m.n != 6 or m.types[3:] != "RRR":
+        return False
+    F = pc.frames_from(3)                 # ^3T_3 .. ^3T_6
+    c = F[2][1]                           # origin of frame 5 in frame 3
+    for k in (0, 1, 2):
+        R, p = F[k]
+        z = [R[r][2] for r in range(3)]
+        if any(pc.cross(z, [pc.reduce(a - b) for a, b in zip(c, p)])):
+            return False
+    return True
+
+
+def _wrist_decoupled(pc: PolyChain):
+    F = pc.frames_in_1()
+    c = F[5][1]                                           # wrist centre, frame 1
+    arm = pc.jacobian_columns(F, c, (1, 2, 3))
+    J11 = [[arm[j][0][r] for j in range(3)] for r in range(3)]
+    F3 = pc.frames_from(3)
+    J22 = [[F3[j][0][r][2] for j in range(3)] for r in range(3)]   # [z3 z4 z5], frame 3
+    return [("arm", pc.det(J11)), ("wrist", pc.det(J22))]
+
+
+def _rows(pc: PolyChain):
+    """The Jacobian, 6 lists of n ring elements, frame-1 axes, at the last origin."""
+    F = pc.frames_in_1()
+    cols = pc.jacobian_columns(F, F[pc.machine.n][1], range(1, pc.machine.n + 1))
+    return [[cols[j][0][r] if r < 3 else cols[j][1][r - 3] for j in range(len(cols))]
+            for r in range(6)]
+
+
+def _full(pc: PolyChain):
+    return [("full", pc.det(_rows(pc)))]
+
+
+def _gram(pc: PolyChain):
+    """Cauchy–Binet: det(JᵀJ) (n < 6) or det(JJᵀ) (n > 6) = Σ (maximal minor)²."""
+    M = _rows(pc)
+    n = pc.machine.n
+    total = pc.ring.zero
+    if n < 6:
+        subsets = ([[M[r][j] for j in range(n)] for r in S]
+                   for S in itertools.combinations(range(6), n))
+    else:
+        subsets = ([[M[r][j] for j in S] for r in range(6)]
+                   for S in itertools.combinations(range(n), 6))
+    for sub in subsets:
+        minor = pc.det(sub)
+        total = pc.reduce(total + minor * minor)
+    return [("gram", total)]
+
+
+# --- numeric instances for the checks ---------------------------------------------------
+
+@dataclass
+class _Instance:
+    """A numeric machine standing for a (possibly symbolic) structure."""
+
+    machine: Machine
+    values: dict            # geometry symbol -> float, for the symbols left
+    length: float           # characteristic length of this instance
+
+
+def _instances(machine: Machine, pc: PolyChain, count: int, rng) -> list[_Instance]:
+    if pc.geometry == "numeric":
+        return [_Instance(machine, {}, _scale(machine))]
+    out = []
+    for _ in range(count):
+        values, joints = {}, []
+        for i, j in enumerate(machine.joints, start=1):
+            g = geometry_symbols(i)
+            val = {}
+            for kind in ("theta", "d", "a"):
+                sym = g[kind]
+                if sym in pc.subs:
+                    val[kind] = float(pc.subs[sym])
+                else:
+                    val[kind] = (rng.uniform(-np.pi, np.pi) if kind == "theta"
+                                 else rng.choice([-1, 1]) * rng.uniform(0.3, 1.5))
+                    values[sym] = val[kind]
+            if g["Ks"] in pc.subs:
+                alpha = math.atan2(float(pc.subs[g["Ks"]]), float(pc.subs[g["Kc"]]))
+            else:
+                alpha = rng.uniform(-np.pi, np.pi)
+                values[g["Ks"]], values[g["Kc"]] = math.sin(alpha), math.cos(alpha)
+            joints.append(Joint(j.type, theta=val["theta"], d=val["d"], a=val["a"],
+                                alpha=alpha, angle_unit="rad"))
+        inst = Machine(machine.name, tuple(joints), machine.source, machine.length_unit, "rad")
+        out.append(_Instance(inst, values, _scale(inst)))
+    return out
+
+
+def _scale(m: Machine) -> float:
+    """A characteristic length of ``m``: Σ|a_i| + Σ|d_i| of its rotational joints, or 1."""
+    total = sum(abs(j.a) for j in m.joints) + sum(abs(j.d) for j in m.joints
+                                                  if j.is_rotational)
+    return total if total > 0 else 1.0
+
+
+def _random_q(inst: _Instance, rng, k: int) -> np.ndarray:
+    rot = np.array([j.is_rotational for j in inst.machine.joints])
+    Q = rng.uniform(-np.pi, np.pi, (k, inst.machine.n))
+    Q[:, ~rot] = rng.uniform(-2, 2, (k, int((~rot).sum()))) * inst.length
+    return Q
+
+
+def _quantity(J: np.ndarray) -> float:
+    n = J.shape[1]
+    if n == 6:
+        return float(np.linalg.det(J))
+    return float(np.linalg.det(J.T @ J if n < 6 else J @ J.T))
+
+
+def _quantity_scale(J: np.ndarray) -> float:
+    """Hadamard-type bound of |quantity|: product of column (or row) norms, squared for
+    the Gram determinants."""
+    n = J.shape[1]
+    if n == 6:
+        return float(np.prod(np.linalg.norm(J, axis=0)))
+    if n < 6:
+        return float(np.prod(np.linalg.norm(J, axis=0)) ** 2)
+    return float(np.prod(np.sort(np.linalg.norm(J, axis=0))[-6:]) ** 2)
+
+
+def _rank_ratio(J: np.ndarray) -> float:
+    """σ_min/σ_max of J with unit columns: 0 exactly where the rank drops below min(6, n)."""
+    norms = np.linalg.norm(J, axis=0)
+    norms[norms == 0] = 1.0
+    s = np.linalg.svd(J / norms, compute_uv=False)
+    return float(s[-1] / s[0]) if s[0] > 0 else 0.0
+
+
+class _Evaluator:
+    """Numeric evaluation of expressions in q1..qn and geometry symbols."""
+
+    def __init__(self, n: int, geo_symbols: list[sp.Symbol]):
+        self.q = list(joint_symbols(n))
+        self.geo = geo_symbols
+
+    def __call__(self, expr: sp.Expr, Q: np.ndarray, values: dict) -> np.ndarray:
+        f = sp.lambdify(self.q + self.geo, expr, "numpy")
+        out = f(*Q.T, *[values[g] for g in self.geo])
+        return np.broadcast_to(np.asarray(out, dtype=float), (Q.shape[0],))
+
+
+# --- main -----------------------------------------------------------------------------
+
+def conditions(machine: Machine, geometry: str = "numeric", *,
+               substitutions: Mapping | None = None, method: str = "auto",
+               max_terms: int = 10000, check: bool = True, samples: int = 4,
+               zero_points: int = 2, rtol: float = 1e-7, zero_tol: float = 1e-7,
+               geom_tol: float = 1e-6, seed: int = 0) -> SingularityReport:
+    """Singular conditions of ``machine``: its determinant factored and classified.
+
+    Parameters
+    ----------
+    machine : Machine
+    geometry : {"numeric", "symbolic"}
+        Table values exact, or lengths/offsets/twists as symbols (see the module
+        docstring; ``substitutions`` fixes some of them).
+    substitutions : mapping, optional
+        Geometry symbol (or its name, e.g. ``"a4"``) -> number; ``geometry="symbolic"``
+        only. Fix a twist with both ``Ks_i`` and ``Kc_i``; :func:`table_values` gives
+        the machine's own values.
+    method : {"auto", "wrist-decoupled", "full", "gram"}
+        ``"auto"``: wrist-decoupled when n = 6 and axes 4–6 meet in one point, full
+        when n = 6 otherwise, gram when n ≠ 6.
+    max_terms : int, default 10000
+        Stop (``complete=False``, a note says why) when a polynomial passes this size.
+    check : bool, default True
+        Run the numeric checks of the module docstring (raise :class:`CheckError` on a
+        mismatch); only a benchmark of the algebra alone should turn them off.
+    samples : int, default 4
+        Random poses for the product check (per random geometry instance; two
+        instances with symbolic geometry).
+    zero_points : int, default 2
+        Points sought on each condition for its verification and classification.
+    rtol : float, default 1e-7
+        Product check: ``|Π − det| ≤ rtol · Π‖J_col‖`` (Hadamard's bound).
+    zero_tol : float, default 1e-7
+        On a condition, σ_min/σ_max of J with unit columns must be at most this.
+    geom_tol : float, default 1e-6
+        Relative tolerance of the geometric tests deciding the class.
+    seed : int, default 0
+        Seed of the random poses and geometry values (results are deterministic).
+
+    Returns
+    -------
+    SingularityReport
+
+    Raises
+    ------
+    MachineError
+        Unknown method or geometry, bad substitutions, ``"wrist-decoupled"`` without a
+        spherical wrist, ``"full"`` for n ≠ 6, ``"gram"`` for n = 6.
+    CheckError
+        A check failed.
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> r = conditions(reconkin.load("cnc-fig1b"))
+    >>> r.method, [str(c) for c in r.factors], r.constant
+    ('wrist-decoupled', ['sin(q5) = 0'], -1)
+    >>> r.factors[0].cls
+    'wrist'
+    """
+    start = time.perf_counter()
+    if method not in METHODS:
+        raise MachineError(f"unknown method {method!r}: expected one of {', '.join(METHODS)}")
+    n = machine.n
+    if method == "full" and n != 6:
+        raise MachineError(f"method 'full' needs a square Jacobian: {machine.name} has "
+                           f"{n} joints (use 'gram')")
+    if method == "gram" and n == 6:
+        raise MachineError(f"method 'gram' is for n != 6: {machine.name} has 6 joints")
+    pc = PolyChain(machine, geometry, substitutions, max_terms=max_terms)
+    if method == "wrist-decoupled" and not has_spherical_wrist(pc):
+        raise MachineError(f"method 'wrist-decoupled': {machine.name} has no spherical "
+                           f"wrist (axes 4-6 do not meet in one point)")
+    if method == "auto":
+        method = ("gram" if n != 6 else
+                  "wrist-decoupled" if has_spherical_wrist(pc) else "full")
+    quantity = "det J" if n == 6 else ("det(J^T J)" if n < 6 else "det(J J^T)")
+    subs_out = {s.name: v for s, v in pc.subs.items()}
+    base = dict(machine=machine.name, n=n, method=method, quantity=quantity,
+                geometry=geometry, substitutions=subs_out)
+    try:
+        pieces = {"wrist-decoupled": _wrist_decoupled, "full": _full,
+                  "gram": _gram}[method](pc)
+    except TooLarge as exc:
+        return SingularityReport(constant=sp.nan, factors=(), determinant=None,
+                                 singular_everywhere=False, complete=False,
+                                 notes=(f"{quantity} not computed symbolically: {exc}",),
+                                 seconds=time.perf_counter() - start, **base)
+    rng = np.random.default_rng(seed)
+    geo_syms = sorted(set().union(*[e.free_symbols for e in pc.to_expr.values()]) -
+                      set(joint_symbols(n)), key=lambda s: s.name)
+    ev = _Evaluator(n, geo_syms)
+    insts = _instances(machine, pc, 2, rng) if check else []
+    if any(not p for _, p in pieces):
+        notes = _everywhere_notes(pieces, insts, rng, zero_tol, geom_tol)
+        return SingularityReport(constant=sp.Integer(0), factors=(),
+                                 determinant=sp.Integer(0), singular_everywhere=True,
+                                 notes=notes, seconds=time.perf_counter() - start, **base)
+    constant, factors = _factor(pc, pieces, ev, insts, rng, rtol, check)
+    determinant = constant * sp.Mul(*[c.expr ** c.power for c in factors])
+    if check:
+        _check_product(determinant, ev, insts, rng, samples, rtol)
+        factors = [_classify(c, ev, insts, pc, rng, zero_points, zero_tol, geom_tol)
+                   for c in factors]
+    return SingularityReport(constant=constant, factors=tuple(factors),
+                             determinant=determinant, singular_everywhere=False,
+                             seconds=time.perf_counter() - start, **base)
+
+
+def _factor(pc, pieces, ev, insts, rng, rtol, check):
+    """Factor every piece, return (constant, [Condition]) with trig-form factors."""
+    constant = sp.Integer(1)
+    out = []
+    qnames = {q: i for i, q in enumerate(joint_symbols(pc.machine.n), start=1)}
+    factorizer = HalfAngleFactorizer(pc)
+    for block, poly in pieces:
+        coeff, fl = factorizer.factor(poly)
+        constant *= coeff
+        for f, k in fl:
+            raw = pc.as_expr(f)
+            expr = sp.trigsimp(raw)
+            if check:
+                _check_equal(raw, expr, ev, insts, rng, rtol)
+            if expr.could_extract_minus_sign():
+                expr = -expr
+                constant *= (-1) ** k
+            if expr.is_number:                          # a constant factor (e.g. sqrt 2)
+                constant *= expr ** k
+                continue
+            joints = tuple(sorted(qnames[s] for s in expr.free_symbols if s in qnames))
+            out.append(Condition(expr, joints, "geometry" if not joints else "other",
+                                 int(k), block))
+    return sp.nsimplify(constant) if constant.is_Float else constant, out
+
+
+def _check_equal(raw, simple, ev, insts, rng, rtol):
+    """A simplified factor equals its unsimplified form at random points."""
+    for inst in insts:
+        Q = _random_q(inst, rng, 3)
+        a, b = ev(raw, Q, inst.values), ev(simple, Q, inst.values)
+        scale = np.maximum(1.0, np.abs(a))
+        if not np.all(np.abs(a - b) <= 1e3 * rtol * scale):
+            raise CheckError(f"simplification changed a factor: {raw} -> {simple}")
+
+
+def _check_product(determinant, ev, insts, rng, samples, rtol):
+    for inst in insts:
+        Q = _random_q(inst, rng, samples)
+        got = ev(determinant, Q, inst.values)
+        for q, g in zip(Q, got):
+            J = inst.machine.jacobian(q)
+            want, scale = _quantity(J), _quantity_scale(J)
+            if not abs(g - want) <= rtol * max(scale, 1e-300):
+                raise CheckError(f"{inst.machine.name}: product of factors {g:.12g} != "
+                                 f"numeric {want:.12g} at q={q.tolist()}")
+
+
+def _everywhere_notes(pieces, insts, rng, zero_tol, geom_tol) -> tuple[str, ...]:
+    zero = [b for b, p in pieces if not p]
+    notes = [f"identically zero: {', '.join(zero)} block; the structure is singular "
+             f"everywhere"]
+    for inst in insts:
+        for q in _random_q(inst, rng, 3):
+            J = inst.machine.jacobian(q)
+            if _rank_ratio(J) > zero_tol:
+                raise CheckError(f"{inst.machine.name}: symbolic determinant is 0 but the "
+                                 f"numeric Jacobian has full rank at q={q.tolist()}")
+    if insts:
+        inst = insts[0]
+        q = _random_q(inst, rng, 1)[0]
+        cls = _class_at(inst, q, geom_tol, has_wrist=False)
+        if cls != "other":
+            notes.append(f"class at random poses: {cls}")
+    return tuple(notes)
+
+
+# --- points on a condition and classification --------------------------------------------
+
+def _points_on(expr, ev, inst, rng, joints, count, zero_tol):
+    """Up to ``count`` poses on ``expr = 0``: random poses, one joint swept and the root
+    refined by bisection (or, without a sign change, by a golden-section search on
+    |expr|, accepted when |expr| is tiny against its range)."""
+    n = inst.machine.n
+    points = []
+    for attempt in range(4 * count):
+        if len(points) >= count:
+            break
+        q0 = _random_q(inst, rng, 1)[0]
+        for j in rng.permutation(joints):
+            j = int(j) - 1
+            rot = inst.machine.joints[j].is_rotational
+            lo, hi = (-np.pi, np.pi) if rot else (-2 * inst.length, 2 * inst.length)
+            t = np.linspace(lo, hi, 181)
+            Q = np.tile(q0, (t.size, 1))
+            Q[:, j] = t
+            v = ev(expr, Q, inst.values)
+            root = _root_along(lambda x: ev(expr, _with(q0, j, x), inst.values), t, v)
+            if root is not None:
+                points.append(_with(q0, j, np.array([root]))[0])
+                break
+    return points
+
+
+def _with(q0, j, x):
+    Q = np.tile(q0, (np.size(x), 1))
+    Q[:, j] = x
+    return Q
+
+
+def _root_along(f, t, v):
+    idx = np.nonzero(v == 0)[0]
+    if idx.size:
+        return float(t[idx[0]])
+    sign = np.nonzero(np.sign(v[:-1]) * np.sign(v[1:]) < 0)[0]
+    if sign.size:
+        a, b = t[sign[0]], t[sign[0] + 1]
+        fa = f(np.array([a]))[0]
+        for _ in range(80):
+            mid = 0.5 * (a + b)
+            fm = f(np.array([mid]))[0]
+            if fm == 0:
+                return float(mid)
+            if np.sign(fm) == np.sign(fa):
+                a, fa = mid, fm
+            else:
+                b = mid
+        return float(0.5 * (a + b))
+    span = float(np.max(np.abs(v)))
+    if span == 0:
+        return None
+    i = int(np.argmin(np.abs(v)))
+    a, b = t[max(i - 1, 0)], t[min(i + 1, t.size - 1)]
+    g = (math.sqrt(5) - 1) / 2
+    for _ in range(100):
+        c, d = b - g * (b - a), a + g * (b - a)
+        if abs(f(np.array([c]))[0]) < abs(f(np.array([d]))[0]):
+            b = d
+        else:
+            a = c
+    x = 0.5 * (a + b)
+    return float(x) if abs(f(np.array([x]))[0]) <= 1e-10 * span else None
+
+
+def _classify(cond, ev, insts, pc, rng, zero_points, zero_tol, geom_tol):
+    if not cond.joints:
+        return cond
+    inst = insts[0]
+    pts = _points_on(cond.expr, ev, inst, rng, cond.joints, zero_points, zero_tol)
+    wrist = has_spherical_wrist(pc)
+    classes = []
+    for q in pts:
+        J = inst.machine.jacobian(q)
+        if _rank_ratio(J) > zero_tol:
+            raise CheckError(f"{inst.machine.name}: condition {cond} holds at "
+                             f"q={q.tolist()} but the Jacobian has full rank there")
+        classes.append(_class_at(inst, q, geom_tol, wrist))
+    cls = classes[0] if classes and all(c == classes[0] for c in classes) else "other"
+    return Condition(cond.expr, cond.joints, cls, cond.power, cond.block, len(pts))
+
+
+def _class_at(inst: _Instance, q: np.ndarray, tol: float, has_wrist: bool) -> str:
+    """The geometric class of a singular pose ``q`` (module docstring, "Classes")."""
+    m = inst.machine
+    T = m.fkine_all(q)
+    z = T[:, :3, 2]                      # z_k, k = 0..n
+    o = T[:, :3, 3]
+    n, L = m.n, inst.length
+    if n >= 3 and m.types[-3:] == "RRR":
+        s = np.linalg.svd(z[n - 3:n].T, compute_uv=False)
+        if s[-1] <= tol * s[0]:
+            return "wrist"
+    if has_wrist:
+        c = o[5]
+        cols = [np.cross(z[i], c - o[i]) if m.joints[i].is_rotational else z[i]
+                for i in range(3)]                  # J11: wrist-centre velocity, joints 1-3
+        for i, j in itertools.combinations(range(3), 2):
+            if not (m.joints[i].is_rotational and m.joints[j].is_rotational):
+                continue
+            u, w = cols[i], cols[j]
+            nu, nw = np.linalg.norm(u), np.linalg.norm(w)
+            if nu > tol * L and nw > tol * L and np.linalg.norm(np.cross(u, w)) <= tol * nu * nw:
+                return "elbow"
+        if m.joints[0].is_rotational:
+            if np.linalg.norm(cols[0]) <= tol * L:
+                return "shoulder"               # wrist centre on axis 1
+            s23 = np.linalg.svd(np.array(cols[1:]).T, compute_uv=False)
+            s = np.linalg.svd(np.array(cols).T, compute_uv=False)
+            if s23[-1] > tol * s23[0] and s[-1] <= tol * s[0]:
+                return "shoulder"               # joint 1 moves c within joints 2-3's plane
+    tcols = [z[i] for i in range(n) if not m.joints[i].is_rotational]
+    if len(tcols) >= 2:
+        s = np.linalg.svd(np.array(tcols), compute_uv=False)
+        if s[-1] <= tol * s[0]:
+            return "translational"
+    return "other"
