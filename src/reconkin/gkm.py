@@ -485,9 +485,13 @@ def sampler(engine: str = "sympy", lengths: float = 500.0):
     return sample
 
 
+@lru_cache(maxsize=8)
 def unified_form(method: str = "vector", engine: str = "sympy", check: bool = True,
                  rtol: float = 1e-9):
     """The unified Jacobian simplified (:func:`reconkin.simplify.simplify_unified`).
+
+    Cached per arguments (the result is immutable); :func:`derive` and
+    :func:`reconkin.simplify.simplify_unified` do the work uncached.
 
     Returns
     -------

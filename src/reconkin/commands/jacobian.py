@@ -27,6 +27,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.machine == "gkm":
+        if not args.symbolic:
+            raise MachineError("jacobian gkm: the unified CNC-R GKM is symbolic: give "
+                               "--symbolic")
+        return _symbolic(None, args)
     m = io.load(args.machine)
     if args.symbolic:
         return _symbolic(m, args)
@@ -47,18 +52,35 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _symbolic(m: Machine, args: argparse.Namespace) -> int:
+def _symbolic(m: Machine | None, args: argparse.Namespace) -> int:
+    """Print the simplified symbolic Jacobian of ``m``, or of the unified GKM (``None``)."""
     import sympy as sp
+    from .. import gkm
+    from ..simplify import simplify_machine_jacobian
     if args.q is not None or args.degrees or args.json:
         raise MachineError("jacobian: --symbolic takes no --q, --degrees or --json")
-    J = m.symbolic_jacobian(method=args.method, frame=args.frame)
-    temps, (reduced,) = sp.cse(J)
     show = sp.latex if args.latex else sp.sstr
-    print(f"# {m.name}: geometric Jacobian, {args.method} method, {args.frame} frame, "
-          f"rows (v, ω), in q1..q{m.n}")
+    if m is None:
+        if args.frame != gkm.METHOD_FRAME[args.method]:
+            J = gkm.unified_jacobian(args.method, args.frame)
+            temps, (reduced,) = sp.cse(J)
+        else:
+            form = gkm.unified_form(args.method)
+            temps, reduced = form.temps, sp.Matrix(6, 6, form.entries)
+        print(f"# CNC-R GKM (unified, simplified): geometric Jacobian, {args.method} method, "
+              f"{args.frame} frame, rows (v, ω), in q1..q6, R1..R3, T1..T3 (R_i + T_i = 1), "
+              f"theta_i, d_i, a_i, Ks_i, Kc_i (Kc1 = Kc4 = Kc5 = 0 by Table 2)")
+        n = 6
+    else:
+        J = simplify_machine_jacobian(m, m.symbolic_jacobian(method=args.method,
+                                                             frame=args.frame))
+        temps, reduced = (), J
+        print(f"# {m.name}: geometric Jacobian, {args.method} method, {args.frame} frame, "
+              f"rows (v, ω), in q1..q{m.n}, simplified")
+        n = m.n
     for sym, expr in temps:
         print(f"{show(sym)} = {show(expr)}")
-    for i in range(J.rows):
-        for j in range(J.cols):
+    for i in range(6):
+        for j in range(n):
             print(f"J[{ROWS[i]}, q{j + 1}] = {show(reduced[i, j])}")
     return 0

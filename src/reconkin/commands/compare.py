@@ -1,0 +1,41 @@
+"""``reconkin compare``: the complexity of the two Jacobian methods (the paper's Table 3)."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..cli import print_json
+from ..engines import ENGINES
+
+NAME = "compare"
+HELP = "measure the vector and Newton-Euler methods: time, memory, size (Table 3)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("target", metavar="TARGET",
+                        help="'gkm' (the unified CNC-R GKM) or a machine (built-in or .toml)")
+    parser.add_argument("--engine", action="append", choices=ENGINES,
+                        help="symbolic engine; repeat to compare engines (default sympy)")
+    parser.add_argument("--repeat", type=int, default=3, help="repetitions (default 3)")
+    parser.add_argument("--json", action="store_true", help="print JSON")
+    parser.add_argument("--report", metavar="FILE.md|FILE.html",
+                        help="write a report with a bar chart")
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import complexity
+    from ..errors import MachineError
+    if args.report and not args.report.endswith((".md", ".html")):
+        raise MachineError(f"--report {args.report}: expected a .md or .html file name")
+    engines = tuple(dict.fromkeys(args.engine or ["sympy"]))
+    result = complexity.measure(args.target, engines, repeat=args.repeat)
+    if args.report:
+        written = complexity.write_report(result, args.report)
+        result["report"] = [str(p) for p in written]
+    if args.json:
+        print_json(result)
+    else:
+        print(complexity.table3_markdown(result))
+        if args.report:
+            print(f"\nreport: {', '.join(result['report'])}")
+    return 0

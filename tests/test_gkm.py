@@ -1,0 +1,140 @@
+"""The CNC-R GKM: configurations (Tables 1, 2) and the unified Jacobian (eq. 18, 19).
+
+The unified Jacobian with a structure substituted is checked against the core's
+numeric Jacobian of the concrete machine (an independent, purely numeric reference).
+"""
+
+import math
+
+import numpy as np
+import pytest
+import sympy as sp
+from hypothesis import given, strategies as st
+
+import reconkin
+from reconkin import MachineError, gkm
+from reconkin.cli import main
+from reconkin.simplify import evaluate
+
+PA10 = reconkin.load("pa10-6c")
+CNC = reconkin.load("cnc-fig1b")
+
+
+def test_there_are_3072_distinct_structures():
+    codes = [c.code for c in gkm.configurations()]
+    assert len(codes) == len(set(codes)) == 3072 == gkm.N_CONFIGURATIONS
+
+
+def test_validation_machines_are_recognised():
+    assert gkm.configuration_of(PA10).code == "R-90.R0.R90.R-90.R90.R0"
+    assert gkm.configuration_of(CNC).code == "T90.T90.T0.R-90.R90.R0"
+    assert gkm.configuration_of(CNC).T == (1, 1, 1, 0, 0, 0)
+
+
+@pytest.mark.parametrize("joint, change, words", [
+    (1, {"alpha": 0}, ["joint 1", "α1 must be ±90°"]),
+    (4, {"type": "T"}, ["joint 4", "joints 4-6 are rotational"]),
+    (6, {"alpha": 180}, ["joint 6", "α6 must be 0° or ±90°"]),
+    (2, {"alpha": 45}, ["joint 2", "α2 must be 0°, ±90° or 180°"]),
+])
+def test_machine_outside_the_gkm_names_joint_and_rule(joint, change, words, tmp_path):
+    import dataclasses
+    js = list(PA10.joints)
+    js[joint - 1] = dataclasses.replace(js[joint - 1], **change)
+    m = reconkin.Machine("bent", js, angle_unit="deg")
+    with pytest.raises(MachineError) as err:
+        gkm.configuration_of(m)
+    for w in words:
+        assert w in str(err.value)
+
+
+def test_minus_180_is_the_same_structure_as_180():
+    c = gkm.Configuration("RRRRRR", (90, -180, 0, 90, 90, 0))
+    assert c.twists[1] == 180 and c.Kc[1] == -1 and c.Ks[1] == 0
+
+
+@given(st.sampled_from(gkm.configurations()))
+def test_code_and_specialise_round_trip(c):
+    assert gkm.Configuration.from_code(c.code) == c
+    g = gkm.Geometry((10, 20, 30, 40, 50, 60), (1, 2, 3, 4, 5, 6), (7, 8, 9, 10, 11, 12))
+    m = gkm.specialise(c, g)
+    assert gkm.configuration_of(m) == c and gkm.geometry_of(m) == g
+
+
+def _values(config, geometry, q):
+    """Symbol values (shape (1,)) of one structure at joint values q."""
+    sub = gkm.substitution(config, geometry)
+    S = gkm.gkm_symbols()
+    vals = {k: np.array([float(v)]) for k, v in sub.items()}
+    vals.update({s: np.array([x]) for s, x in zip(S.q, q)})
+    return vals
+
+
+def _unified_at(method, config, geometry, q):
+    form = gkm.unified_form(method)
+    return np.array(form.evaluate(_values(config, geometry, q)))[:, 0].reshape(6, 6)
+
+
+@pytest.mark.parametrize("machine", [PA10, CNC], ids=["pa10", "cnc"])
+@pytest.mark.parametrize("method", ["vector", "newton-euler"])
+def test_unified_jacobian_specialises_to_the_machine(machine, method):
+    c, g = gkm.configuration_of(machine), gkm.geometry_of(machine)
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        q = rng.uniform(-2, 2, 6) * np.where(np.array(c.R) == 1, 1.0, 300.0)
+        J = _unified_at(method, c, g, q)
+        ref = machine.jacobian(q, method=method, frame=gkm.METHOD_FRAME[method])
+        np.testing.assert_allclose(J, ref, atol=1e-8 * (1 + abs(ref).max()))
+
+
+@given(st.sampled_from(gkm.configurations()), st.integers(0, 2 ** 32 - 1))
+def test_unified_jacobian_specialises_to_any_structure(c, seed):
+    rng = np.random.default_rng(seed)
+    g = gkm.Geometry(tuple(rng.uniform(-180, 180, 6).round(2)),
+                     tuple(rng.uniform(-500, 500, 6).round(2)),
+                     tuple(rng.uniform(-500, 500, 6).round(2)))
+    m = gkm.specialise(c, g)
+    q = rng.uniform(-3, 3, 6) * np.where(np.array(c.R) == 1, 1.0, 100.0)
+    for method in ("vector", "newton-euler"):
+        ref = m.jacobian(q, method=method, frame=gkm.METHOD_FRAME[method])
+        np.testing.assert_allclose(_unified_at(method, c, g, q), ref,
+                                   atol=1e-8 * (1 + abs(ref).max()))
+
+
+def test_raw_and_simplified_unified_jacobians_agree_and_frames_change_by_eq21():
+    values = gkm.sampler()(8, np.random.default_rng(11))
+    raw = np.array(evaluate(gkm.derive("newton-euler")[0], values)).T.reshape(-1, 6, 6)
+    simp = np.array(gkm.unified_form("newton-euler").evaluate(values)).T.reshape(-1, 6, 6)
+    np.testing.assert_allclose(raw, simp, atol=1e-7)
+    R = np.array(evaluate(gkm.derive("vector")[1], values)).T.reshape(-1, 3, 3)
+    JV = np.array(gkm.unified_form("vector").evaluate(values)).T.reshape(-1, 6, 6)
+    np.testing.assert_allclose(JV, np.concatenate([R @ simp[:, :3], R @ simp[:, 3:]], 1),
+                               atol=1e-7)
+
+
+def test_unified_jacobian_matrix_has_the_family_symbols():
+    J = gkm.unified_jacobian("vector")
+    assert J.shape == (6, 6)
+    names = {s.name for s in J.free_symbols}
+    assert {"R1", "T1", "Ks2", "Kc2", "theta3", "d2", "a2", "q6"} <= names
+    assert "Kc1" not in names                       # Table 2: Kc1 = 0
+    assert J[3:, 0] == sp.Matrix([0, 0, gkm.gkm_symbols().R[0]])   # ω of joint 1 = R1·z0
+
+
+def test_pa10_specialised_and_simplified_is_small_and_exact():
+    c, g = gkm.configuration_of(PA10), gkm.geometry_of(PA10)
+    J = gkm.specialised_jacobian(c, g, "vector")
+    assert sum(sp.count_ops(e) for e in J) <= 400
+    q = np.array([0.3, -0.7, 1.1, 0.2, -1.3, 0.5])
+    num = np.array(sp.lambdify(reconkin.transforms.joint_symbols(6), J)(*q), dtype=float)
+    np.testing.assert_allclose(num, PA10.jacobian(q), atol=1e-9)
+    assert any(isinstance(a, sp.cos) and a.args[0] == sp.Symbol("q2", real=True)
+               + sp.Symbol("q3", real=True) for a in J.atoms(sp.cos))
+
+
+def test_cli_jacobian_gkm(capsys):
+    assert main(["jacobian", "gkm", "--symbolic", "--method", "newton-euler"]) == 0
+    out = capsys.readouterr().out
+    assert "J[wz, q6]" in out and "x0 =" in out
+    assert main(["jacobian", "gkm"]) == 2
+    assert "--symbolic" in capsys.readouterr().err
