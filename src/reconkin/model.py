@@ -219,7 +219,7 @@ class Machine:
         return fkine_all(self, self.check_q(q))
 
     def jacobian(self, q: Sequence[float] | np.ndarray, method: str = "vector",
-                 frame: str = "base") -> np.ndarray:
+                 frame: str = "base", backend: str = "auto") -> np.ndarray:
         """Geometric Jacobian at ``q``, shape ``(6, n)``, rows ``(v, ω)``.
 
         Parameters
@@ -233,6 +233,11 @@ class Machine:
         frame : {"base", "end-effector"}
             Coordinates of the result; the two are related by
             ``J_base = diag(⁰R_n, ⁰R_n) · J_ee`` (paper eq. 21).
+        backend : {"auto", "reference", "numpy", "c"}
+            ``"auto"``: a compiled kernel if this process already has one for this
+            table, method and frame, else the scalar reference; it never compiles.
+            ``"c"`` compiles (once, cached on disk) and uses the generated C kernel;
+            see :mod:`reconkin.kernels` for the policy and the backends.
 
         Returns
         -------
@@ -240,8 +245,28 @@ class Machine:
             Linear velocity of the last frame's origin, then angular velocity, per
             unit joint rate. This is the geometric Jacobian, not a velocity twist.
         """
-        from .jacobian import numeric_jacobian
-        return numeric_jacobian(self, self.check_q(q), method=method, frame=frame)
+        from .kernels import jacobian
+        return jacobian(self, q, method=method, frame=frame, backend=backend)
+
+    def jacobian_batch(self, Q: Sequence[Sequence[float]] | np.ndarray, method: str = "vector",
+                       frame: str = "base", backend: str = "numpy") -> np.ndarray:
+        """Geometric Jacobians at N poses, shape ``(N, 6, n)``, rows ``(v, ω)``.
+
+        ``Q`` has shape ``(N, n)``; ``method`` and ``frame`` as for :meth:`jacobian`;
+        ``backend`` one of ``"numpy"``, ``"c"``, ``"reference"``. See
+        :func:`reconkin.kernels.jacobian_batch`.
+        """
+        from .kernels import jacobian_batch
+        return jacobian_batch(self, Q, method=method, frame=frame, backend=backend)
+
+    def fkine_batch(self, Q: Sequence[Sequence[float]] | np.ndarray,
+                    backend: str = "numpy") -> np.ndarray:
+        """Poses ``^0T_n`` at N poses, shape ``(N, 4, 4)``, for ``Q`` of shape ``(N, n)``.
+
+        See :func:`reconkin.kernels.fkine_batch`.
+        """
+        from .kernels import fkine_batch
+        return fkine_batch(self, Q, backend=backend)
 
     # --- symbolic ---------------------------------------------------------------
     def symbolic_fkine(self, geometry: str = "numeric") -> "list[sympy.Matrix]":
