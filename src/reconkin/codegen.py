@@ -88,6 +88,18 @@ class CSEForm:
     angle_unit: str
     length_unit: str
 
+    def used_joints(self) -> list[int]:
+        """0-based indices of the joint values the code reads (a Jacobian never reads
+        the last joint's value: it cannot move the last frame's origin nor turn
+        its axes relative to the others)."""
+        names = set()
+        for step in self.steps:
+            for expr in step[2:]:
+                names |= {s.name for s in expr.free_symbols}
+        for expr in self.outputs:
+            names |= {s.name for s in expr.free_symbols}
+        return [i for i in range(self.n) if f"q{i + 1}" in names]
+
     def operation_count(self) -> int:
         """Arithmetic operations of the straight-line code (SymPy ``count_ops``), each
         ``sincos`` counted as one."""
@@ -305,7 +317,7 @@ def python_source(form: CSEForm, name: str | None = None) -> str:
            f"def {name}_into(Q, out):",
            f'    """Evaluate at ``Q`` (shape ``(..., {form.n})``) into ``out`` '
            f'(shape ``(..., {rows}, {cols})``)."""']
-    out += [f"    q{i + 1} = Q[..., {i}]" for i in range(form.n)]
+    out += [f"    q{i + 1} = Q[..., {i}]" for i in form.used_joints()]
     for step in form.steps:
         if step[0] == "let":
             out.append(f"    {step[1]} = {p.doprint(step[2])}")
@@ -412,7 +424,8 @@ def c_source(form: CSEForm, name: str | None = None) -> str:
     p = _CPrinter()
     rows, cols = form.shape
     n = form.n
-    body = [f"    const double q{i + 1} = q[{i}];" for i in range(n)]
+    body = ["    (void)q;"] if not form.used_joints() else []
+    body += [f"    const double q{i + 1} = q[{i}];" for i in form.used_joints()]
     for step in form.steps:
         if step[0] == "let":
             body.append(f"    const double {step[1]} = {p.doprint(step[2])};")

@@ -73,7 +73,7 @@ _LINK_FLAGS = ("-shared", "-fPIC")
 _lock = threading.RLock()
 _KERNELS: dict[tuple, "Kernel"] = {}         # (joints, kind, method, frame, backend)
 _generation = 0                             # bumped when a compiled kernel is added
-_AUTO: dict[int, tuple] = {}                # id(machine) -> (weakref, {(method, frame): ...})
+_BY_ID: dict[int, tuple] = {}               # id(machine) -> (weakref, {key: kernel or slot})
 _COMPILER_IDS: dict[tuple, str] = {}
 
 
@@ -295,9 +295,14 @@ def get_kernel(machine: Machine, kind: str = "jacobian", method: str = "vector",
     >>> get_kernel(reconkin.load("cnc-fig1b"))
     <NumpyKernel jacobian, vector, base, n=6, 19 operations>
     """
+    local = _per_machine(machine)
+    kernel = local.get((kind, method, frame, backend))
+    if kernel is not None:
+        return kernel
     key = (machine.joints, kind, method, frame, backend)
     kernel = _KERNELS.get(key)
     if kernel is not None:
+        local[(kind, method, frame, backend)] = kernel
         return kernel
     _check_backend(backend, ("numpy", "c"))
     with _lock:
@@ -312,6 +317,7 @@ def get_kernel(machine: Machine, kind: str = "jacobian", method: str = "vector",
             if backend == "c":
                 global _generation
                 _generation += 1
+    local[(kind, method, frame, backend)] = kernel
     return kernel
 
 
@@ -320,21 +326,31 @@ def clear_cache() -> None:
     global _generation
     with _lock:
         _KERNELS.clear()
-        _AUTO.clear()
+        _BY_ID.clear()
         _generation += 1
 
 
-def _auto_kernel(machine: Machine, method: str, frame: str) -> Kernel | None:
-    """The compiled kernel auto would use for ``machine``, or None (reference)."""
-    entry = _AUTO.get(id(machine))
+def _per_machine(machine: Machine) -> dict:
+    """This machine object's own view of the cache, found by ``id`` (fast: no hashing
+    of the table) and dropped when the object is."""
+    entry = _BY_ID.get(id(machine))
     if entry is None or entry[0]() is not machine:
         key = id(machine)
-        entry = (weakref.ref(machine, lambda _ref, key=key: _AUTO.pop(key, None)), {})
-        _AUTO[key] = entry
-    slot = entry[1].get((method, frame))
+        entry = (weakref.ref(machine, lambda _ref, key=key: _BY_ID.pop(key, None)), {})
+        _BY_ID[key] = entry
+    return entry[1]
+
+
+def _auto_kernel(machine: Machine, method: str, frame: str) -> Kernel | None:
+    """The compiled kernel auto would use for ``machine``, or None (reference).
+
+    The answer is remembered per machine object until a compiled kernel is added
+    (or the cache cleared) anywhere in the process."""
+    local = _per_machine(machine)
+    slot = local.get(("auto", method, frame))
     if slot is None or slot[0] != _generation:
         slot = (_generation, _KERNELS.get((machine.joints, "jacobian", method, frame, "c")))
-        entry[1][(method, frame)] = slot
+        local[("auto", method, frame)] = slot
     return slot[1]
 
 
@@ -384,12 +400,15 @@ def jacobian(machine: Machine, q: Sequence[float] | np.ndarray, method: str = "v
         if kernel is None:
             return numeric_jacobian(machine, machine.check_q(q), method=method, frame=frame)
         return kernel.single(machine, q)
-    _check_backend(backend, SINGLE_BACKENDS)
     if backend == "reference":
         return numeric_jacobian(machine, machine.check_q(q), method=method, frame=frame)
-    check_method(method)
-    check_frame(frame)
-    return get_kernel(machine, "jacobian", method, frame, backend).single(machine, q)
+    kernel = _per_machine(machine).get(("jacobian", method, frame, backend))
+    if kernel is None:
+        _check_backend(backend, SINGLE_BACKENDS)
+        check_method(method)
+        check_frame(frame)
+        kernel = get_kernel(machine, "jacobian", method, frame, backend)
+    return kernel.single(machine, q)
 
 
 def check_batch(machine: Machine, Q, chunk: int = DEFAULT_CHUNK) -> np.ndarray:

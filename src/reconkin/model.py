@@ -31,6 +31,19 @@ METHODS = ("vector", "newton-euler")
 FRAMES = ("base", "end-effector")
 
 
+_LAZY: dict = {}
+
+
+def _kernels():
+    """:mod:`reconkin.kernels`, imported on first use and then kept (an import
+    statement per call would cost about a microsecond of a single Jacobian)."""
+    module = _LAZY.get("kernels")
+    if module is None:
+        from . import kernels as module
+        _LAZY["kernels"] = module
+    return module
+
+
 def _finite_number(value: object, what: str) -> float:
     """Return ``value`` as a float, or raise MachineError naming ``what``."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
@@ -245,8 +258,7 @@ class Machine:
             Linear velocity of the last frame's origin, then angular velocity, per
             unit joint rate. This is the geometric Jacobian, not a velocity twist.
         """
-        from .kernels import jacobian
-        return jacobian(self, q, method=method, frame=frame, backend=backend)
+        return _kernels().jacobian(self, q, method=method, frame=frame, backend=backend)
 
     def jacobian_batch(self, Q: Sequence[Sequence[float]] | np.ndarray, method: str = "vector",
                        frame: str = "base", backend: str = "numpy") -> np.ndarray:
@@ -256,8 +268,7 @@ class Machine:
         ``backend`` one of ``"numpy"``, ``"c"``, ``"reference"``. See
         :func:`reconkin.kernels.jacobian_batch`.
         """
-        from .kernels import jacobian_batch
-        return jacobian_batch(self, Q, method=method, frame=frame, backend=backend)
+        return _kernels().jacobian_batch(self, Q, method=method, frame=frame, backend=backend)
 
     def fkine_batch(self, Q: Sequence[Sequence[float]] | np.ndarray,
                     backend: str = "numpy") -> np.ndarray:
@@ -265,8 +276,7 @@ class Machine:
 
         See :func:`reconkin.kernels.fkine_batch`.
         """
-        from .kernels import fkine_batch
-        return fkine_batch(self, Q, backend=backend)
+        return _kernels().fkine_batch(self, Q, backend=backend)
 
     # --- symbolic ---------------------------------------------------------------
     def symbolic_fkine(self, geometry: str = "numeric") -> "list[sympy.Matrix]":

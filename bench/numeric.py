@@ -1,0 +1,257 @@
+"""Side-by-side benchmark of numeric Jacobians: reconkin against Pinocchio and the Robotics Toolbox.
+
+On the PA10-6C and the CNC machine of the paper (Filiposka, Djuric, ElMaraghy 2014,
+Fig. 1), in one run:
+
+- reconkin, one call: ``m.jacobian(q, backend=...)`` for the scalar reference, the
+  NumPy kernel and the compiled C kernel;
+- reconkin, batch: ``m.jacobian_batch(Q, backend=...)`` per Jacobian for N = 10^5 and
+  10^6 (NumPy and C; a fresh output each call, and into a reused ``out=``), and the
+  peak memory of a batch relative to its output;
+- Pinocchio ``computeFrameJacobian`` (LOCAL_WORLD_ALIGNED), the Robotics Toolbox's
+  ``ETS.jacob0`` and ``DHRobot.jacob0``, one Python call per pose (bench/_peers.py);
+
+after checking every implementation against reconkin's reference at random poses.
+Times are medians of timeit repeats (single calls) or of repeated batch calls, on one
+core (every kernel here is single-threaded). Ratios are Pinocchio's per-call time over
+each row's time per Jacobian (above 1: faster than Pinocchio).
+
+Usage::
+
+    python bench/numeric.py                # full run (a few minutes)
+    python bench/numeric.py --quick        # tiny N, few repeats: a smoke run
+    python bench/numeric.py --json         # machine-readable results on stdout
+
+Peers are optional (``pip install -e ".[bench]"``); a missing one is reported and
+skipped. The C backend needs a C compiler; without one its rows are skipped with the
+reason.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _peers  # noqa: E402  (bench/_peers.py: no reconkin import)
+
+import reconkin  # noqa: E402
+from reconkin import MachineError, kernels  # noqa: E402
+
+MACHINES = ("pa10-6c", "cnc-fig1b")
+PINOCCHIO = "pinocchio.computeFrameJacobian"
+PEER_CHECK_TOL = 1e-9
+
+
+def peer_table(m: reconkin.Machine) -> list:
+    """The machine's DH table in bench/_peers.py's format (radians)."""
+    return [(j.type, j.theta_rad, float(j.d), float(j.a), j.alpha_rad) for j in m.joints]
+
+
+def batch_time(fn, repeat: int) -> float:
+    """Median seconds of ``repeat`` calls of ``fn()`` after one untimed call."""
+    fn()
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def peak_memory(fn) -> int:
+    """Peak bytes traced by tracemalloc (NumPy reports its buffers) during ``fn()``."""
+    tracemalloc.start()
+    try:
+        fn()
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+def check_peers(m: reconkin.Machine, peers: dict, backends: list[str], poses: int = 5
+                ) -> dict:
+    """Relative error of every implementation against reconkin's reference."""
+    Q = kernels.sample_poses(m, poses, seed=12345)
+    ref = kernels.jacobian_batch(m, Q, backend="reference")
+    errors = {}
+    for b in backends:
+        errors[f"reconkin batch {b}"] = kernels.relative_error(
+            m.jacobian_batch(Q, backend=b), ref)
+        errors[f"reconkin single {b}"] = kernels.relative_error(
+            np.array([m.jacobian(q, backend=b) for q in Q]), ref)
+    for key, (fn, _reason) in peers.items():
+        if fn is not None:
+            errors[key] = kernels.relative_error(np.array([fn(q) for q in Q]), ref)
+    bad = {k: v for k, v in errors.items() if not v <= PEER_CHECK_TOL}
+    if bad:
+        raise SystemExit(f"{m.name}: implementations disagree with the reference: {bad}")
+    return errors
+
+
+def run_machine(name: str, args, progress, task) -> dict:
+    m = reconkin.load(name)
+    result: dict = {"machine": m.name, "key": name, "types": m.types, "rows": [],
+                    "skipped": {}, "build_s": {}, "memory": {}}
+    backends = ["numpy"]
+    start = time.perf_counter()
+    kernels.get_kernel(m, backend="numpy")
+    result["build_s"]["numpy"] = time.perf_counter() - start
+    try:
+        start = time.perf_counter()
+        kernels.get_kernel(m, backend="c")
+        result["build_s"]["c"] = time.perf_counter() - start
+        backends.append("c")
+    except MachineError as exc:
+        result["skipped"]["reconkin c"] = str(exc)
+    peers = {} if args.no_peers else _peers.build_all(peer_table(m))
+    for key, (fn, reason) in peers.items():
+        if fn is None:
+            result["skipped"][key] = reason
+    if args.no_peers:
+        result["skipped"]["peers"] = "--no-peers"
+    live_peers = sum(fn is not None for fn, _reason in peers.values())
+    progress.update(task, total=progress.tasks[task].total + 2 + len(backends)
+                    + ("c" in backends) + live_peers + len(args.sizes) * len(backends))
+    result["errors"] = check_peers(m, peers, backends)
+    progress.advance(task)
+
+    q = kernels.sample_poses(m, 1, seed=7)[0]
+    timing = dict(repeat=args.repeat, number=args.number, min_time=args.min_time)
+
+    def single(label: str, fn) -> None:
+        progress.update(task, description=f"{name}: {label}")
+        result["rows"].append({"what": label, "N": 1,
+                               "seconds": _peers.time_per_call(fn, q, **timing)})
+        progress.advance(task)
+
+    single("reconkin m.jacobian(q, backend='reference')",
+           lambda x: m.jacobian(x, backend="reference"))
+    for b in backends:
+        single(f"reconkin m.jacobian(q, backend='{b}')", lambda x, b=b: m.jacobian(x, backend=b))
+    if "c" in backends:
+        single("reconkin m.jacobian(q) (auto, compiled kernel present)", m.jacobian)
+    for key, (fn, _reason) in peers.items():
+        if fn is not None:
+            single(key, fn)
+
+    for N in args.sizes:
+        Q = kernels.sample_poses(m, N, seed=N)
+        out = np.empty((N, 6, m.n))
+        repeat = max(3, args.repeat // 2) if N >= 10 ** 6 else args.repeat
+        for b in backends:
+            progress.update(task, description=f"{name}: batch {b} N={N}")
+            t = batch_time(lambda: m.jacobian_batch(Q, backend=b), repeat)
+            result["rows"].append({"what": f"reconkin m.jacobian_batch(Q, backend='{b}')",
+                                   "N": N, "seconds": t / N})
+            t = batch_time(lambda: kernels.jacobian_batch(m, Q, backend=b, out=out), repeat)
+            result["rows"].append({"what": f"reconkin jacobian_batch(..., backend='{b}', out=)",
+                                   "N": N, "seconds": t / N})
+            progress.advance(task)
+        del out
+    N = max(args.sizes)
+    Q = kernels.sample_poses(m, N, seed=1)
+    for b in backends:
+        progress.update(task, description=f"{name}: memory {b} N={N}")
+        peak = peak_memory(lambda: m.jacobian_batch(Q, backend=b))
+        result["memory"][b] = {"N": N, "peak_bytes": peak, "output_bytes": N * 6 * m.n * 8,
+                               "ratio": peak / (N * 6 * m.n * 8)}
+    progress.advance(task)
+    pin = next((r["seconds"] for r in result["rows"] if r["what"] == PINOCCHIO), None)
+    for row in result["rows"]:
+        row["vs_pinocchio"] = pin / row["seconds"] if pin else None
+    return result
+
+
+def markdown(results: list[dict]) -> str:
+    lines = []
+    for res in results:
+        lines += [f"### {res['machine']} ({res['types']})", "",
+                  "| what | N | time per Jacobian | Pinocchio / this |",
+                  "| --- | ---: | ---: | ---: |"]
+        for row in res["rows"]:
+            t = row["seconds"]
+            shown = f"{t * 1e9:.0f} ns" if t < 1e-6 else f"{t * 1e6:.2f} µs"
+            ratio = f"{row['vs_pinocchio']:.2f}" if row["vs_pinocchio"] else "n/a"
+            lines.append(f"| {row['what']} | {row['N']:,} | {shown} | {ratio} |")
+        lines.append("")
+        for b, mem in res["memory"].items():
+            lines.append(f"- peak memory, batch {b}, N = {mem['N']:,}: "
+                         f"{mem['peak_bytes'] / 1e6:.1f} MB = {mem['ratio']:.2f} × the output")
+        lines.append("- kernel build (symbolic + CSE + codegen; C: + compile or disk cache): "
+                     + ", ".join(f"{b} {s:.2f} s" for b, s in res["build_s"].items()))
+        worst = max(res["errors"].values())
+        lines.append(f"- agreement with reconkin's reference at 5 random poses: worst "
+                     f"{worst:.1e} (relative)")
+        for what, why in res["skipped"].items():
+            lines.append(f"- skipped {what}: {why}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def environment() -> dict:
+    avail = _peers.available()
+    return {"python": platform.python_version(), "numpy": np.__version__,
+            "machine": platform.machine(), "processor": platform.processor(),
+            "cpus": os.cpu_count(), "cflags": " ".join(kernels.compiler_flags()),
+            "peers": {k: v[1] for k, v in avail.items()}}
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true",
+                   help="tiny N and few repeats (a smoke run, not a measurement)")
+    p.add_argument("--machines", nargs="+", default=list(MACHINES))
+    p.add_argument("--sizes", nargs="+", type=int, default=None,
+                   help="batch sizes N (default 100000 1000000; --quick: 500 2000)")
+    p.add_argument("--repeat", type=int, default=None, help="timing repeats (default 7)")
+    p.add_argument("--no-peers", action="store_true", help="skip Pinocchio and the toolbox")
+    p.add_argument("--json", action="store_true", help="print JSON instead of Markdown")
+    args = p.parse_args(argv)
+    if args.sizes is None:
+        args.sizes = [500, 2000] if args.quick else [10 ** 5, 10 ** 6]
+    if args.repeat is None:
+        args.repeat = 3 if args.quick else 7
+    args.number = 20 if args.quick else 0        # 0: timeit picks it (>= 0.2 s a repeat)
+    args.min_time = 0.2
+    return args
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    from rich.console import Console
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                               TimeElapsedColumn, TimeRemainingColumn)
+    results = []
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                  console=Console(stderr=True), disable=not sys.stderr.isatty()) as progress:
+        task = progress.add_task("benchmark", total=1)     # grows as machines are set up
+        for name in args.machines:
+            results.append(run_machine(name, args, progress, task))
+        progress.update(task, total=progress.tasks[task].total - 1, description="done")
+    report = {"environment": environment(), "quick": args.quick, "results": results}
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        env = report["environment"]
+        print(f"Python {env['python']}, NumPy {env['numpy']}, {env['cpus']} CPUs "
+              f"({env['machine']}), C flags: {env['cflags']}")
+        for peer, what in env["peers"].items():
+            print(f"- {peer}: {what}")
+        print()
+        print(markdown(results))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,63 @@
+"""bench/numeric.py runs (tiny N, ``--quick``) so that it cannot rot; it is not a timing test.
+
+The peers (Pinocchio, the Robotics Toolbox; the ``bench`` extra) are used if they are
+installed and reported as skipped, with the reason, if not.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCH = Path(__file__).resolve().parents[1] / "bench"
+
+
+def peers_installed() -> dict:
+    return {name: importlib.util.find_spec(module) is not None
+            for name, module in (("pinocchio", "pinocchio"), ("rtb", "roboticstoolbox"))}
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    env = {**os.environ, "RECONKIN_CACHE_DIR": str(tmp_path_factory.mktemp("bench-cache"))}
+    run = subprocess.run([sys.executable, str(BENCH / "numeric.py"), "--quick", "--json"],
+                         capture_output=True, text=True, env=env, timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    return json.loads(run.stdout)
+
+
+def test_quick_run_covers_both_machines(report):
+    assert report["quick"] is True
+    assert [r["key"] for r in report["results"]] == ["pa10-6c", "cnc-fig1b"]
+    for res in report["results"]:
+        whats = {row["what"] for row in res["rows"]}
+        assert "reconkin m.jacobian(q, backend='reference')" in whats
+        assert "reconkin m.jacobian_batch(Q, backend='numpy')" in whats
+        assert all(row["seconds"] > 0 for row in res["rows"])
+        assert max(res["errors"].values()) < 1e-9
+        assert res["memory"]["numpy"]["ratio"] > 1.0
+        compiled = "reconkin m.jacobian_batch(Q, backend='c')" in whats
+        assert compiled != ("reconkin c" in res["skipped"])      # measured or explained
+
+
+def test_peers_measured_or_skipped_with_reason(report):
+    installed = peers_installed()
+    for res in report["results"]:
+        whats = {row["what"] for row in res["rows"]}
+        pin = "pinocchio.computeFrameJacobian"
+        if installed["pinocchio"]:
+            assert pin in whats
+            assert all(row["vs_pinocchio"] > 0 for row in res["rows"])
+        else:
+            assert "pip install pin" in res["skipped"][pin]
+        for key in ("rtb.ETS.jacob0", "rtb.DHRobot.jacob0"):
+            if installed["rtb"]:
+                assert key in whats
+            else:
+                assert "roboticstoolbox-python" in res["skipped"][key]

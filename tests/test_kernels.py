@@ -1,0 +1,385 @@
+"""Generated kernels (reconkin.kernels) against the reference implementation.
+
+Every backend must equal the core's scalar reference (jacobian/vector.py,
+jacobian/newton_euler.py, transforms.fkine_all) at 1e-12 relative, on the paper's
+machines, on random machines mixing R and T joints, and near singular poses; plus an
+independent check by finite differences, the batch API's input checks, the single-call
+policy, chunking, memory and the on-disk cache of compiled kernels.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import shutil
+import subprocess
+import tracemalloc
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+import reconkin
+from reconkin import MachineError, codegen, kernels
+from reconkin.jacobian import numeric_jacobian
+from strategies import machines
+
+HAVE_CC = bool(shutil.which("cc") or shutil.which("gcc"))
+needs_cc = pytest.mark.skipif(not HAVE_CC, reason="no C compiler (cc or gcc) on PATH: "
+                              "the 'c' backend cannot be built here")
+RTOL = 1e-12
+COMBOS = [(m, f) for m in ("vector", "newton-euler") for f in ("base", "end-effector")]
+BACKENDS = ["numpy", pytest.param("c", marks=needs_cc)]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def private_cache(tmp_path_factory):
+    """Compiled kernels go to a temporary cache; no kernel outlives this module."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("RECONKIN_CACHE_DIR", str(tmp_path_factory.mktemp("kernel-cache")))
+        mp.delenv("CC", raising=False)
+        mp.delenv("RECONKIN_CFLAGS", raising=False)
+        kernels.clear_cache()
+        yield
+        kernels.clear_cache()
+
+
+@pytest.fixture(scope="module")
+def pa10():
+    return reconkin.load("pa10-6c")
+
+
+@pytest.fixture(scope="module")
+def cnc():
+    return reconkin.load("cnc-fig1b")
+
+
+# --- equality with the reference ---------------------------------------------------------
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("name", ["pa10-6c", "cnc-fig1b"])
+def test_builtin_machines_every_method_and_frame(name, backend):
+    m = reconkin.load(name)
+    Q = kernels.sample_poses(m, 200, seed=3)
+    for method, frame in COMBOS:
+        ref = kernels.reference_batch(m, Q, "jacobian", method, frame)
+        got = m.jacobian_batch(Q, method=method, frame=frame, backend=backend)
+        assert got.shape == (200, 6, 6)
+        assert kernels.relative_error(got, ref) < RTOL, (method, frame)
+        one = m.jacobian(Q[0], method=method, frame=frame, backend=backend)
+        assert kernels.relative_error(one[None], ref[:1]) < RTOL
+    T = m.fkine_batch(Q, backend=backend)
+    assert kernels.relative_error(T, kernels.reference_batch(m, Q, "fkine")) < RTOL
+
+
+def _random_case(data, max_joints):
+    m = data.draw(machines(max_joints=max_joints), label="machine")
+    method, frame = data.draw(st.sampled_from(COMBOS), label="method, frame")
+    seed = data.draw(st.integers(0, 2 ** 16), label="seed")
+    return m, method, frame, kernels.sample_poses(m, 40, seed=seed)
+
+
+@settings(max_examples=12)
+@given(st.data())
+def test_random_machines_numpy(data):
+    m, method, frame, Q = _random_case(data, max_joints=6)
+    ref = kernels.reference_batch(m, Q, "jacobian", method, frame)
+    got = m.jacobian_batch(Q, method=method, frame=frame, backend="numpy")
+    assert kernels.relative_error(got, ref) < RTOL
+
+
+@needs_cc
+@settings(max_examples=6)
+@given(st.data())
+def test_random_machines_c(data):
+    m, method, frame, Q = _random_case(data, max_joints=5)
+    ref = kernels.reference_batch(m, Q, "jacobian", method, frame)
+    got = m.jacobian_batch(Q, method=method, frame=frame, backend="c")
+    assert kernels.relative_error(got, ref) < RTOL
+    assert kernels.relative_error(m.fkine_batch(Q, backend="c"),
+                                  kernels.reference_batch(m, Q, "fkine")) < RTOL
+
+
+def _pa10_singular_poses() -> np.ndarray:
+    """Near the PA10-6C's three singularities (DESIGN.md: det J = -450·480 sin q3 sin q5
+    (450 sin q2 + 480 sin(q2 + q3))): wrist q5 -> 0, elbow q3 -> 0, shoulder (wrist
+    centre on axis 1), and exactly on each."""
+    rng = np.random.default_rng(11)
+    poses = []
+    for eps in (0.0, 1e-12, 1e-9, -1e-6):
+        q = rng.uniform(-np.pi, np.pi, 6)
+        q[4] = eps
+        poses.append(q)
+        q = rng.uniform(-np.pi, np.pi, 6)
+        q[2] = eps
+        poses.append(q)
+        q = rng.uniform(-np.pi, np.pi, 6)
+        # 450 sin q2 + 480 sin(q2 + q3) = 0  <=>  tan q2 = -480 sin q3 / (450 + 480 cos q3)
+        q[1] = math.atan2(-480 * math.sin(q[2]), 450 + 480 * math.cos(q[2])) + eps
+        poses.append(q)
+    return np.array(poses)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_near_singular_poses(pa10, cnc, backend):
+    Q = _pa10_singular_poses()
+    det = np.linalg.det(kernels.reference_batch(pa10, Q))
+    assert np.abs(det).min() < 1e-3 * 450 * 480 * 450     # the poses are (near) singular
+    for method, frame in COMBOS:
+        ref = kernels.reference_batch(pa10, Q, "jacobian", method, frame)
+        got = pa10.jacobian_batch(Q, method=method, frame=frame, backend=backend)
+        assert kernels.relative_error(got, ref) < RTOL
+    Qc = kernels.sample_poses(cnc, 6, seed=5)
+    Qc[:, 4] = [0.0, 1e-12, -1e-9, 1e-6, np.pi, np.pi + 1e-9]     # det J = ± sin q5
+    for method, frame in COMBOS:
+        ref = kernels.reference_batch(cnc, Qc, "jacobian", method, frame)
+        got = cnc.jacobian_batch(Qc, method=method, frame=frame, backend=backend)
+        assert kernels.relative_error(got, ref) < RTOL
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_against_finite_differences_of_the_pose_kernel(pa10, cnc, backend):
+    """Independent of the reference: the Jacobian kernel against central differences
+    of the (separately generated) pose kernel."""
+    h = 1e-6
+    for m in (pa10, cnc):
+        Q = kernels.sample_poses(m, 4, seed=2)
+        J = m.jacobian_batch(Q, backend=backend)
+        for i in range(m.n):
+            dQ = np.zeros_like(Q)
+            dQ[:, i] = h
+            Tp, Tm = m.fkine_batch(Q + dQ, backend=backend), m.fkine_batch(Q - dQ, backend=backend)
+            T = m.fkine_batch(Q, backend=backend)
+            v = (Tp[:, :3, 3] - Tm[:, :3, 3]) / (2 * h)
+            W = (Tp[:, :3, :3] - Tm[:, :3, :3]) / (2 * h) @ np.swapaxes(T[:, :3, :3], 1, 2)
+            w = np.stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]], axis=1)
+            fd = np.concatenate([v, w], axis=1)
+            scale = np.abs(J).max()
+            assert np.abs(J[:, :, i] - fd).max() < 1e-6 * scale, (m.name, i)
+
+
+# --- batch API -------------------------------------------------------------------------
+
+def test_chunking_does_not_change_the_result(pa10):
+    Q = kernels.sample_poses(pa10, 1001, seed=4)
+    whole = kernels.jacobian_batch(pa10, Q, chunk=4096)
+    pieces = kernels.jacobian_batch(pa10, Q, chunk=7)
+    assert np.array_equal(whole, pieces)
+    assert np.array_equal(kernels.fkine_batch(pa10, Q, chunk=10),
+                          kernels.fkine_batch(pa10, Q, chunk=2000))
+
+
+@pytest.mark.parametrize("backend", BACKENDS + ["reference"])
+def test_empty_batch(pa10, backend):
+    assert pa10.jacobian_batch(np.empty((0, 6)), backend=backend).shape == (0, 6, 6)
+    assert pa10.fkine_batch(np.empty((0, 6)), backend=backend).shape == (0, 4, 4)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_dtypes_and_layouts(cnc, backend):
+    Q = kernels.sample_poses(cnc, 30, seed=8).round(0)
+    expected = cnc.jacobian_batch(Q, backend=backend)
+    for variant in (Q.astype(np.int64), Q.astype(np.float32), np.asfortranarray(Q),
+                    np.repeat(Q, 2, axis=0)[::2], Q.tolist()):
+        assert np.array_equal(cnc.jacobian_batch(variant, backend=backend), expected)
+
+
+def test_out_argument(pa10):
+    Q = kernels.sample_poses(pa10, 10, seed=1)
+    out = np.full((10, 6, 6), np.nan)
+    got = kernels.jacobian_batch(pa10, Q, out=out)
+    assert got is out and np.array_equal(out, pa10.jacobian_batch(Q))
+    with pytest.raises(MachineError, match=r"out must be .* shape \(10, 6, 6\)"):
+        kernels.jacobian_batch(pa10, Q, out=np.empty((10, 6, 5)))
+    with pytest.raises(MachineError, match="out must be"):
+        kernels.jacobian_batch(pa10, Q, out=np.empty((10, 6, 6), dtype=np.float32))
+
+
+@pytest.mark.parametrize("Q, message", [
+    (np.zeros(6), r"shape \(N, 6\).*got shape \(6,\)"),
+    (np.zeros((3, 5)), r"shape \(N, 6\).*got shape \(3, 5\)"),
+    (np.zeros((3, 6, 1)), r"got shape \(3, 6, 1\)"),
+    (np.zeros((3, 6), dtype=complex), "real numbers.*complex128"),
+    (np.zeros((3, 6), dtype=bool), "real numbers.*bool"),
+    (np.array([["a"] * 6]), "real numbers"),
+    ([[0, 0, 0], [0, 0]], "Q must be an array of shape"),
+])
+def test_bad_shape_or_dtype(pa10, Q, message):
+    with pytest.raises(MachineError, match=message):
+        pa10.jacobian_batch(Q)
+    with pytest.raises(MachineError, match=message):
+        pa10.fkine_batch(Q)
+
+
+@pytest.mark.parametrize("backend", ["numpy", "reference", pytest.param("c", marks=needs_cc)])
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_rows_are_named(pa10, backend, bad):
+    Q = np.zeros((9000, 6))
+    Q[8765, 3] = bad
+    with pytest.raises(MachineError, match="Q row 8765 is not finite"):
+        pa10.jacobian_batch(Q, backend=backend)
+
+
+def test_unknown_options(pa10):
+    Q = np.zeros((2, 6))
+    with pytest.raises(MachineError, match="unknown backend 'numba': expected one of numpy, c"):
+        pa10.jacobian_batch(Q, backend="numba")
+    with pytest.raises(MachineError, match="unknown backend 'fast'"):
+        pa10.jacobian(Q[0], backend="fast")
+    with pytest.raises(MachineError, match="unknown method"):
+        pa10.jacobian_batch(Q, method="lagrange")
+    with pytest.raises(MachineError, match="unknown frame"):
+        pa10.jacobian_batch(Q, frame="tool")
+    with pytest.raises(MachineError, match="unknown method"):
+        pa10.jacobian(Q[0], method="lagrange", backend="numpy")
+    with pytest.raises(MachineError, match="chunk must be a positive integer"):
+        kernels.jacobian_batch(pa10, Q, chunk=0)
+    with pytest.raises(MachineError, match="backend 'reference'"):
+        kernels.get_kernel(pa10, backend="reference")
+    with pytest.raises(MachineError, match="unknown kind"):
+        kernels.get_kernel(pa10, kind="hessian")
+
+
+def test_missing_compiler_is_an_error_not_a_fallback(monkeypatch, pa10):
+    kernels.clear_cache()
+    monkeypatch.setenv("CC", "/nonexistent/gcc-13")
+    with pytest.raises(MachineError, match="needs a C compiler: CC='/nonexistent/gcc-13'"):
+        pa10.jacobian_batch(np.zeros((2, 6)), backend="c")
+    monkeypatch.delenv("CC")
+    monkeypatch.setenv("PATH", "")
+    with pytest.raises(MachineError, match="gcc .* not found on PATH"):
+        pa10.jacobian(np.zeros(6), backend="c")
+    assert kernels.single_call_backend(pa10) == "reference"
+    # the NumPy backend needs no compiler
+    assert pa10.jacobian_batch(np.zeros((2, 6))).shape == (2, 6, 6)
+
+
+@needs_cc
+def test_compiler_failure_is_reported(monkeypatch, cnc):
+    kernels.clear_cache()
+    monkeypatch.setenv("RECONKIN_CFLAGS", "-fno-such-option-reconkin")
+    with pytest.raises(MachineError, match="failed with status"):
+        cnc.jacobian_batch(np.zeros((1, 6)), backend="c")
+
+
+# --- single calls and the auto policy ------------------------------------------------------
+
+@needs_cc
+def test_auto_policy(pa10):
+    kernels.clear_cache()
+    q = kernels.sample_poses(pa10, 1, seed=9)[0]
+    assert kernels.single_call_backend(pa10) == "reference"
+    assert np.array_equal(pa10.jacobian(q), numeric_jacobian(pa10, q))    # the reference
+    assert kernels.single_call_backend(pa10) == "reference"               # nothing built
+    pa10.jacobian(q, backend="c")                                          # builds it
+    twin = reconkin.load("pa10-6c")                                        # same table
+    for m in (pa10, twin):
+        assert kernels.single_call_backend(m) == "c"
+        assert kernels.single_call_backend(m, "newton-euler") == "reference"
+        J = m.jacobian(q)
+        assert kernels.relative_error(J[None], numeric_jacobian(m, q)[None]) < RTOL
+    first, second = pa10.jacobian(q), pa10.jacobian(q)
+    first[0, 0] = 1e9
+    assert second[0, 0] != 1e9                                             # fresh arrays
+    kernels.clear_cache()
+    assert kernels.single_call_backend(pa10) == "reference"
+
+
+@pytest.mark.parametrize("backend", ["auto", "reference", "numpy", pytest.param("c", marks=needs_cc)])
+def test_single_call_input_checks(cnc, backend):
+    q = [0.1, 20, -3, 0.4, 0.5, 0.6]
+    J = cnc.jacobian(q, backend=backend)
+    assert J.shape == (6, 6)
+    assert kernels.relative_error(J[None], numeric_jacobian(cnc, np.array(q))[None]) < RTOL
+    with pytest.raises(MachineError, match="expected 6 joint values"):
+        cnc.jacobian([0.0] * 5, backend=backend)
+    with pytest.raises(MachineError, match="must be finite"):
+        cnc.jacobian(np.array([0, 0, 0, np.nan, 0, 0.0]), backend=backend)
+    with pytest.raises(MachineError, match="must be numbers"):
+        cnc.jacobian(["a"] * 6, backend=backend)
+
+
+def test_verify_kernel_detects_a_wrong_kernel(pa10):
+    kernel = kernels.get_kernel(pa10)
+    assert kernels.verify_kernel(kernel, pa10) < RTOL
+    joints = list(pa10.joints)
+    joints[3] = reconkin.Joint("R", theta=0, d=480.001, a=0, alpha=-90, angle_unit="deg")
+    other = reconkin.Machine("PA10 with d4 + 1 µm", tuple(joints), angle_unit="deg")
+    with pytest.raises(RuntimeError, match="differs from the reference"):
+        kernels.verify_kernel(kernel, other)
+
+
+# --- memory and the disk cache -------------------------------------------------------------
+
+@pytest.mark.parametrize("backend, limit", [("numpy", 2.0), pytest.param("c", 1.05, marks=needs_cc)])
+def test_peak_memory_at_most_twice_the_output(pa10, backend, limit):
+    Q = kernels.sample_poses(pa10, 20000, seed=6)
+    pa10.jacobian_batch(Q[:10], backend=backend)              # kernel built outside
+    tracemalloc.start()
+    try:
+        J = pa10.jacobian_batch(Q, backend=backend)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert J.nbytes <= peak <= limit * J.nbytes
+
+
+@needs_cc
+def test_compiled_kernel_is_cached_on_disk(monkeypatch, cnc):
+    kernels.clear_cache()
+    cnc.jacobian_batch(np.zeros((1, 6)), method="newton-euler", backend="c")
+    folder = kernels.cache_dir()
+    libraries = sorted(folder.glob("rk_*.so"))
+    assert libraries and sorted(folder.glob("rk_*.c"))
+    assert not list(folder.glob(".build-*"))                 # no leftovers
+    kernels.clear_cache()
+
+    def no_compiling(command, *args, **kwargs):
+        if "--version" not in command:
+            raise AssertionError(f"compiled again: {command}")
+        return subprocess.CompletedProcess(command, 0, stdout="cc (test) 1.0\n", stderr="")
+
+    monkeypatch.setattr(kernels, "_COMPILER_IDS", dict(kernels._COMPILER_IDS))
+    monkeypatch.setattr(subprocess, "run", no_compiling)
+    J = cnc.jacobian_batch(np.zeros((1, 6)), method="newton-euler", backend="c")
+    assert kernels.relative_error(J, kernels.reference_batch(
+        cnc, np.zeros((1, 6)), "jacobian", "newton-euler")) < RTOL
+    assert sorted(folder.glob("rk_*.so")) == libraries
+
+
+def test_cache_dir_precedence(monkeypatch, tmp_path):
+    monkeypatch.setenv("RECONKIN_CACHE_DIR", str(tmp_path / "a"))
+    assert kernels.cache_dir() == tmp_path / "a"
+    monkeypatch.delenv("RECONKIN_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert kernels.cache_dir() == tmp_path / "xdg" / "reconkin"
+
+
+# --- the C sine/cosine ----------------------------------------------------------------------
+
+@needs_cc
+def test_c_sincos_accuracy(tmp_path):
+    src = ("#include <math.h>\n#include <stdint.h>\n#include <string.h>\n"
+           + codegen.c_sincos_source()
+           + "void batch(long n, const double *x, double *s, double *c)\n"
+             "{ for (long i = 0; i < n; i++) rk_sincos(x[i], s + i, c + i); }\n")
+    (tmp_path / "t.c").write_text(src)
+    cc = kernels.find_compiler()
+    subprocess.run([*cc, "-O2", "-shared", "-fPIC", "-o", str(tmp_path / "t.so"),
+                    str(tmp_path / "t.c"), "-lm"], check=True)
+    lib = ctypes.CDLL(str(tmp_path / "t.so"))
+    lib.batch.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * 3
+    rng = np.random.default_rng(0)
+    k = np.arange(-2000, 2001)
+    x = np.concatenate([
+        np.linspace(-20, 20, 400001), rng.uniform(-1e5, 1e5, 200000),
+        k * np.pi / 2, np.nextafter(k * np.pi / 2, np.inf), k * np.pi / 4,
+        [0.0, -0.0, 5e-324, 1e-300, 1e-9, -1e-9, codegen.TRIG_FAST_LIMIT,
+         -codegen.TRIG_FAST_LIMIT, np.nextafter(codegen.TRIG_FAST_LIMIT, np.inf), 1e6, 1e15,
+         -1e300]])
+    s, c = np.empty_like(x), np.empty_like(x)
+    lib.batch(x.size, x.ctypes.data, s.ctypes.data, c.ctypes.data)
+    assert np.abs(s - np.sin(x)).max() <= 4.5e-16
+    assert np.abs(c - np.cos(x)).max() <= 4.5e-16
+    small = np.abs(x) < 1e-3                     # relative accuracy near zero too
+    assert np.all(np.abs(s[small] - np.sin(x[small])) <= 2.3e-16 * np.abs(np.sin(x[small])))
