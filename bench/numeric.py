@@ -21,6 +21,7 @@ Usage::
     python bench/numeric.py                # full run (a few minutes)
     python bench/numeric.py --quick        # tiny N, few repeats: a smoke run
     python bench/numeric.py --json         # machine-readable results on stdout
+    python bench/numeric.py --extra-cflags "-O3 -march=native"   # a second C build too
 
 Peers are optional (``pip install -e ".[bench]"``); a missing one is reported and
 skipped. The C backend needs a C compiler; without one its rows are skipped with the
@@ -78,6 +79,22 @@ def peak_memory(fn) -> int:
         tracemalloc.stop()
 
 
+def build_with_flags(m: reconkin.Machine, flags: str) -> kernels.CKernel:
+    """A compiled Jacobian kernel built with other compiler flags (checked like any)."""
+    from reconkin.codegen import cse_form
+    saved = os.environ.get("RECONKIN_CFLAGS")
+    os.environ["RECONKIN_CFLAGS"] = flags
+    try:
+        kernel = kernels.CKernel(cse_form(m), kernels.find_compiler())
+    finally:
+        if saved is None:
+            del os.environ["RECONKIN_CFLAGS"]
+        else:
+            os.environ["RECONKIN_CFLAGS"] = saved
+    kernels.verify_kernel(kernel, m)
+    return kernel
+
+
 def check_peers(m: reconkin.Machine, peers: dict, backends: list[str], poses: int = 5
                 ) -> dict:
     """Relative error of every implementation against reconkin's reference."""
@@ -113,6 +130,9 @@ def run_machine(name: str, args, progress, task) -> dict:
         backends.append("c")
     except MachineError as exc:
         result["skipped"]["reconkin c"] = str(exc)
+    extra = None
+    if args.extra_cflags and "c" in backends:
+        extra = build_with_flags(m, args.extra_cflags)
     peers = {} if args.no_peers else _peers.build_all(peer_table(m))
     for key, (fn, reason) in peers.items():
         if fn is None:
@@ -121,7 +141,8 @@ def run_machine(name: str, args, progress, task) -> dict:
         result["skipped"]["peers"] = "--no-peers"
     live_peers = sum(fn is not None for fn, _reason in peers.values())
     progress.update(task, total=progress.tasks[task].total + 2 + len(backends)
-                    + ("c" in backends) + live_peers + len(args.sizes) * len(backends))
+                    + ("c" in backends) + live_peers
+                    + len(args.sizes) * (len(backends) + (extra is not None)))
     result["errors"] = check_peers(m, peers, backends)
     progress.advance(task)
 
@@ -155,6 +176,17 @@ def run_machine(name: str, args, progress, task) -> dict:
                                    "N": N, "seconds": t / N})
             t = batch_time(lambda: kernels.jacobian_batch(m, Q, backend=b, out=out), repeat)
             result["rows"].append({"what": f"reconkin jacobian_batch(..., backend='{b}', out=)",
+                                   "N": N, "seconds": t / N})
+            progress.advance(task)
+        if extra is not None:
+            progress.update(task, description=f"{name}: batch c ({args.extra_cflags}) N={N}")
+
+            def run_extra():
+                out_x = np.empty((N, 6, m.n))
+                extra.evaluate(kernels.check_batch(m, Q), out_x)
+
+            t = batch_time(run_extra, repeat)
+            result["rows"].append({"what": f"reconkin batch c, RECONKIN_CFLAGS='{args.extra_cflags}'",
                                    "N": N, "seconds": t / N})
             progress.advance(task)
         del out
@@ -215,6 +247,8 @@ def parse_args(argv=None):
                    help="batch sizes N (default 100000 1000000; --quick: 500 2000)")
     p.add_argument("--repeat", type=int, default=None, help="timing repeats (default 7)")
     p.add_argument("--no-peers", action="store_true", help="skip Pinocchio and the toolbox")
+    p.add_argument("--extra-cflags", metavar="FLAGS",
+                   help="also time a C kernel built with these flags, e.g. '-O3 -march=native'")
     p.add_argument("--json", action="store_true", help="print JSON instead of Markdown")
     args = p.parse_args(argv)
     if args.sizes is None:

@@ -138,6 +138,31 @@ def test_near_singular_poses(pa10, cnc, backend):
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
+def test_large_angles_and_no_angles(pa10, backend):
+    """Angles beyond the C kernel's fast sine/cosine range (codegen.TRIG_FAST_LIMIT)
+    go to the C library, inside a block of poses or alone; a chain of T joints has no
+    angle at all."""
+    Q = kernels.sample_poses(pa10, 70, seed=12)
+    limit = codegen.TRIG_FAST_LIMIT
+    # joints 1, 4, 5 have no θ offset: with one, the reference rounds q + θ at large q
+    # while the symbolic form may fold it exactly (cos(q2 - π/2) = sin q2)
+    Q[5, 0], Q[40, 3], Q[69, 4] = 3.3e5, -limit * (1 + 1e-15), 1e12      # block, block, tail
+    Q[6, 0], Q[7, 4] = limit, -limit
+    for method, frame in COMBOS:
+        ref = kernels.reference_batch(pa10, Q, "jacobian", method, frame)
+        assert kernels.relative_error(
+            pa10.jacobian_batch(Q, method=method, frame=frame, backend=backend), ref) < RTOL
+    cartesian = reconkin.Machine("gantry", tuple(
+        reconkin.Joint("T", theta=th, d=10.0, a=a, alpha=al, angle_unit="deg")
+        for th, a, al in ((0, 5, 90), (90, 0, 90), (0, 0, 0))), angle_unit="deg")
+    Qg = kernels.sample_poses(cartesian, 40, seed=1)
+    assert kernels.relative_error(cartesian.jacobian_batch(Qg, backend=backend),
+                                  kernels.reference_batch(cartesian, Qg)) < RTOL
+    assert kernels.relative_error(cartesian.fkine_batch(Qg, backend=backend),
+                                  kernels.reference_batch(cartesian, Qg, "fkine")) < RTOL
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_against_finite_differences_of_the_pose_kernel(pa10, cnc, backend):
     """Independent of the reference: the Jacobian kernel against central differences
     of the (separately generated) pose kernel."""
@@ -368,6 +393,7 @@ def test_c_sincos_accuracy(tmp_path):
     subprocess.run([*cc, "-O2", "-shared", "-fPIC", "-o", str(tmp_path / "t.so"),
                     str(tmp_path / "t.c"), "-lm"], check=True)
     lib = ctypes.CDLL(str(tmp_path / "t.so"))
+    assert "rk_sincos_fast" in src      # the fast path is what rk_sincos uses in range
     lib.batch.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * 3
     rng = np.random.default_rng(0)
     k = np.arange(-2000, 2001)

@@ -88,14 +88,17 @@ class CSEForm:
     angle_unit: str
     length_unit: str
 
-    def used_joints(self) -> list[int]:
+    def used_joints(self, outside_angles: bool = False) -> list[int]:
         """0-based indices of the joint values the code reads (a Jacobian never reads
         the last joint's value: it cannot move the last frame's origin nor turn
-        its axes relative to the others)."""
+        its axes relative to the others); with ``outside_angles``, other than in
+        the arguments of sincos steps."""
         names = set()
         for step in self.steps:
-            for expr in step[2:]:
-                names |= {s.name for s in expr.free_symbols}
+            if step[0] == "let":
+                names |= {s.name for s in step[2].free_symbols}
+            elif not outside_angles:
+                names |= {s.name for s in step[3].free_symbols}
         for expr in self.outputs:
             names |= {s.name for s in expr.free_symbols}
         return [i for i in range(self.n) if f"q{i + 1}" in names]
@@ -369,37 +372,91 @@ def _pio2_parts() -> tuple[float, float, float]:
 
 
 def c_sincos_source() -> str:
-    """C source of ``rk_sincos(x, &s, &c)``: sine and cosine of one angle, branch-free.
+    """C source of ``rk_sincos_fast`` and ``rk_sincos``: sine and cosine of one angle.
 
-    Reduction by the nearest multiple k of π/2 in three parts (Cody–Waite, exact for
-    |x| <= :data:`TRIG_FAST_LIMIT`), then the Taylor series of sin to r^17 and cos to
-    r^18 on |r| <= π/4 (truncation below 1e-19), the quadrant chosen by bit masks (no
-    branch to mispredict). Beyond the limit, or for a non-finite x, the C library's
-    ``sin`` and ``cos``. Error about 1 ulp (tested against NumPy).
+    ``rk_sincos_fast(x, &s, &c)``, for |x| <= :data:`TRIG_FAST_LIMIT`, is
+    straight-line code that the compiler can vectorize: reduction by the nearest
+    multiple k of π/2 in three parts (Cody–Waite, exact in that range), then the
+    Taylor series of sin to r^17 and cos to r^18 on |r| <= π/4 (truncation below
+    1e-19), the quadrant taken from the bits of the rounded k and applied with bit
+    masks (no branch). ``rk_sincos(x, &s, &c)`` takes any x: beyond the limit (or not
+    finite) it calls the C library's ``sin`` and ``cos``.
+    Error about 1 ulp (tested against NumPy).
     """
     p1, p2, p3 = _pio2_parts()
-    return f"""\
-/* sin and cos of x: reduction by k*pi/2 (Cody-Waite, three parts), Taylor series on
-   |r| <= pi/4 (truncation < 1e-19), quadrant by bit masks; libm beyond |x| > {TRIG_FAST_LIMIT!r}. */
-static inline void rk_sincos(double x, double *s, double *c)
+    return f"""\\
+/* sin and cos of x for |x| <= {TRIG_FAST_LIMIT!r}: reduction by k*pi/2 (Cody-Waite, three
+   parts), Taylor series on |r| <= pi/4 (truncation < 1e-19), quadrant from the bits of
+   k applied by bit masks. Straight-line code: a loop of it vectorizes. */
+static inline void rk_sincos_fast(double x, double *s, double *c)
 {{
-    if (!(fabs(x) <= {TRIG_FAST_LIMIT!r})) {{ *s = sin(x); *c = cos(x); return; }}
-    const double k = (x * {2 / math.pi!r} + 6755399441055744.0) - 6755399441055744.0;
+    const double kd = x * {2 / math.pi!r} + 6755399441055744.0;   /* 1.5 * 2^52 */
+    const double k = kd - 6755399441055744.0;                 /* nearest integer to 2x/pi */
     const double r = ((x - k * {p1!r}) - k * {p2!r}) - k * {p3!r};
-    const int64_t q = (int64_t)k;
     const double z = r * r;
     const double sr = r + r * z * {_horner(_taylor(1, 8), "z")};
     const double cr = 1.0 - 0.5 * z + z * z * {_horner(_taylor(0, 9)[1:], "z")};
-    const uint64_t odd = (uint64_t)0 - (uint64_t)(q & 1);   /* all ones in quadrants 1, 3 */
-    uint64_t bs, bc, us, uc;
+    uint64_t q, bs, bc, us, uc;
+    memcpy(&q, &kd, 8);                       /* low bits of the significand: k mod 4 */
+    const uint64_t odd = (uint64_t)0 - (q & 1);         /* all ones in quadrants 1, 3 */
     memcpy(&bs, &sr, 8);
     memcpy(&bc, &cr, 8);
-    us = ((bs & ~odd) | (bc & odd)) ^ ((uint64_t)(q & 2) << 62);
-    uc = ((bc & ~odd) | (bs & odd)) ^ ((uint64_t)((q + 1) & 2) << 62);
+    us = ((bs & ~odd) | (bc & odd)) ^ ((q & 2) << 62);
+    uc = ((bc & ~odd) | (bs & odd)) ^ (((q + 1) & 2) << 62);
     memcpy(s, &us, 8);
     memcpy(c, &uc, 8);
 }}
+
+/* sin and cos of any x: rk_sincos_fast, or the C library beyond its range */
+static inline void rk_sincos(double x, double *s, double *c)
+{{
+    if (fabs(x) <= {TRIG_FAST_LIMIT!r})
+        rk_sincos_fast(x, s, c);
+    else {{
+        *s = sin(x);
+        *c = cos(x);
+    }}
+}}
 """
+
+
+_C_BLOCK = 32
+
+
+def _c_body(form: CSEForm, p: _CPrinter, blocked: bool) -> list[str]:
+    """Statements of one pose: joint values, temporaries, sincos pairs, outputs.
+
+    ``blocked``: the sines and cosines are read from the block's arrays ``S``, ``C``
+    (pair k of this pose at ``[k * RK_BLOCK]``) instead of being computed."""
+    used = form.used_joints(outside_angles=blocked)
+    body = [] if used else ["    (void)q;"]
+    body += [f"    const double q{i + 1} = q[{i}];" for i in used]
+    k = 0
+    for step in form.steps:
+        if step[0] == "let":
+            body.append(f"    const double {step[1]} = {p.doprint(step[2])};")
+        elif blocked:
+            body.append(f"    const double {step[1]} = S[{k} * RK_BLOCK], "
+                        f"{step[2]} = C[{k} * RK_BLOCK];")
+            k += 1
+        else:
+            body.append(f"    double {step[1]}, {step[2]};")
+            body.append(f"    rk_sincos({p.doprint(step[3])}, &{step[1]}, &{step[2]});")
+    body += [f"    out[{k}] = {p.doprint(expr)};" for k, expr in enumerate(form.outputs)]
+    return body
+
+
+def _angles_in_q(form: CSEForm) -> list[sp.Expr]:
+    """The argument of each sincos pair written in q1..qn only (temporaries inlined)."""
+    lets = {step[1]: step[2] for step in form.steps if step[0] == "let"}
+    angles = []
+    for step in form.steps:
+        if step[0] == "sincos":
+            arg = step[3]
+            while arg.free_symbols & lets.keys():
+                arg = arg.xreplace(lets)
+            angles.append(arg)
+    return angles
 
 
 def c_source(form: CSEForm, name: str | None = None) -> str:
@@ -411,7 +468,9 @@ def c_source(form: CSEForm, name: str | None = None) -> str:
         int  NAME_args(double q1, ..., double qn, double *out);   /* the same, q by value */
         void NAME_batch(long N, const double *Q, double *out);    /* Q[N*n] -> out[N*K] */
 
-    ``NAME_batch`` does not check its input (the caller does).
+    ``NAME_batch`` does not check its input (the caller does). It works in blocks of
+    32 poses: first every sine and cosine of the block in one branch-free loop (which
+    the compiler can vectorize), then the rest of each pose.
 
     Examples
     --------
@@ -423,33 +482,73 @@ def c_source(form: CSEForm, name: str | None = None) -> str:
     name = _check_name(name or default_function_name(form.machine_name, form.kind))
     p = _CPrinter()
     rows, cols = form.shape
-    n = form.n
-    body = ["    (void)q;"] if not form.used_joints() else []
-    body += [f"    const double q{i + 1} = q[{i}];" for i in form.used_joints()]
-    for step in form.steps:
-        if step[0] == "let":
-            body.append(f"    const double {step[1]} = {p.doprint(step[2])};")
-        else:
-            _, s, c, arg = step
-            body.append(f"    double {s}, {c};")
-            body.append(f"    rk_sincos({p.doprint(arg)}, &{s}, &{c});")
-    for k, expr in enumerate(form.outputs):
-        body.append(f"    out[{k}] = {p.doprint(expr)};")
+    n, size = form.n, rows * cols
+    angles = _angles_in_q(form)
+    pairs = len(angles)
     args = ", ".join(f"double q{i + 1}" for i in range(n))
     finite = " && ".join(f"isfinite(q[{i}])" for i in range(n))
     header = "\n".join(["/*", *_describe(form, " * "), " */"])
+    nl = "\n"
+    if pairs:
+        used = sorted({int(str(sym)[1:]) for a in angles for sym in a.free_symbols})
+        q_of_j = [f"        const double q{i} = q[{i - 1}];" for i in used]
+        angle_of_j = [f"        A[{k} * RK_BLOCK + j] = {p.doprint(a)};"
+                      for k, a in enumerate(angles)]
+        block = f"""
+/* the rest of one pose, its sines and cosines given (pair k at S[k * RK_BLOCK]) */
+static inline void {name}_tail(const double *restrict q, const double *restrict S,
+                               const double *restrict C, double *restrict out)
+{{
+{nl.join(_c_body(form, p, blocked=True))}
+}}
+
+/* RK_BLOCK poses: the angles, then all their sines and cosines in one branch-free loop
+   (vectorized by the compiler), the C library for any angle beyond its range, then the
+   rest of each pose */
+static void {name}_block(const double *restrict Q, double *restrict out)
+{{
+    double A[{pairs} * RK_BLOCK], S[{pairs} * RK_BLOCK], C[{pairs} * RK_BLOCK];
+    for (int j = 0; j < RK_BLOCK; j++) {{
+        const double *q = Q + j * {n};
+{nl.join(q_of_j)}
+{nl.join(angle_of_j)}
+    }}
+    int slow = 0;
+    for (int j = 0; j < {pairs} * RK_BLOCK; j++)
+        slow |= !(fabs(A[j]) <= {TRIG_FAST_LIMIT!r});
+    for (int j = 0; j < {pairs} * RK_BLOCK; j++)
+        rk_sincos_fast(A[j], &S[j], &C[j]);
+    if (slow)
+        for (int j = 0; j < {pairs} * RK_BLOCK; j++)
+            if (!(fabs(A[j]) <= {TRIG_FAST_LIMIT!r}))
+                rk_sincos(A[j], &S[j], &C[j]);
+    for (int j = 0; j < RK_BLOCK; j++)
+        {name}_tail(Q + j * {n}, S + j, C + j, out + j * {size});
+}}
+"""
+        loop = f"""    long i = 0;
+    for (; i + RK_BLOCK <= N; i += RK_BLOCK)
+        {name}_block(Q + i * {n}, out + i * {size});
+    for (; i < N; i++)
+        {name}_eval(Q + i * {n}, out + i * {size});"""
+    else:
+        block = ""
+        loop = f"""    for (long i = 0; i < N; i++)
+        {name}_eval(Q + i * {n}, out + i * {size});"""
     return f"""{header}
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
 
+#define RK_BLOCK {_C_BLOCK}
+
 {c_sincos_source()}
-/* one pose: q[{n}] -> out[{rows * cols}] ({rows}x{cols}, row-major) */
+/* one pose: q[{n}] -> out[{size}] ({rows}x{cols}, row-major) */
 static inline void {name}_eval(const double *restrict q, double *restrict out)
 {{
-{chr(10).join(body)}
+{nl.join(_c_body(form, p, blocked=False))}
 }}
-
+{block}
 /* one pose; returns 1 (out untouched) if a joint value is not finite, else 0 */
 int {name}(const double *q, double *out)
 {{
@@ -465,11 +564,10 @@ int {name}_args({args}, double *out)
     return {name}(q, out);
 }}
 
-/* N poses: Q[N*{n}] row-major -> out[N*{rows * cols}]; Q is not checked */
+/* N poses: Q[N*{n}] row-major -> out[N*{size}]; Q is not checked */
 void {name}_batch(long N, const double *Q, double *out)
 {{
-    for (long i = 0; i < N; i++)
-        {name}_eval(Q + i * {n}, out + i * {rows * cols});
+{loop}
 }}
 """
 

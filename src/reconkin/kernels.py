@@ -11,7 +11,7 @@ of eq. 1, common subexpressions shared), run by one of the backends:
     The generated C source compiled with the machine's C compiler (``$CC``, else ``cc``
     or ``gcc``; flags ``-O2`` or ``$RECONKIN_CFLAGS``, plus ``-shared -fPIC``) and loaded
     with :mod:`ctypes`. The library is cached on disk, keyed by a hash of the source,
-    the compiler and the flags, in ``$RECONKIN_CACHE_DIR``, else
+    the compiler, the flags and the processor, in ``$RECONKIN_CACHE_DIR``, else
     ``$XDG_CACHE_HOME/reconkin``, else ``~/.cache/reconkin``. No compiler: MachineError;
     never a silent fallback.
 ``"reference"``
@@ -37,12 +37,14 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
+import platform
 import shlex
 import shutil
 import subprocess
 import tempfile
 import threading
 import weakref
+from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Sequence
 
@@ -229,12 +231,26 @@ def _compiler_id(compiler: list[str]) -> str:
     return _COMPILER_IDS[key]
 
 
+@lru_cache(maxsize=1)
+def _cpu_id() -> str:
+    """The processor (architecture, model and feature flags), part of the cache key so
+    that a library built with ``-march=native`` is never loaded on another CPU."""
+    parts = [platform.machine(), platform.processor()]
+    try:
+        info = Path("/proc/cpuinfo").read_text(errors="replace").splitlines()
+        parts += [next((line for line in info if line.startswith(key)), "")
+                  for key in ("model name", "flags", "Features", "CPU part")]
+    except OSError:
+        pass
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:16]
+
+
 def _build_library(source: str, compiler: list[str]) -> Path:
     """Path of the shared library compiled from ``source``, compiling it if it is not
     in the cache. Written to a temporary name and renamed: never half written."""
     flags = compiler_flags()
-    key = hashlib.sha256("\n".join([_compiler_id(compiler), " ".join(flags), source])
-                         .encode()).hexdigest()[:32]
+    key = hashlib.sha256("\n".join([_compiler_id(compiler), " ".join(flags), _cpu_id(),
+                                    source]).encode()).hexdigest()[:32]
     folder = cache_dir()
     target = folder / f"rk_{key}.so"
     if target.exists():
