@@ -278,6 +278,26 @@ class Machine:
         """
         return _kernels().fkine_batch(self, Q, backend=backend)
 
+    # --- singularity measures (reconkin.singularity.measures) ---------------------
+    def manipulability(self, q, *, length: float | None = None):
+        """Yoshikawa manipulability of the scaled Jacobian at ``q`` (``(n,)`` -> float,
+        ``(N, n)`` -> ``(N,)``); ``length`` is the characteristic length L.
+        See :func:`reconkin.singularity.measures.manipulability`."""
+        from .singularity.measures import manipulability
+        return manipulability(self, q, length=length)
+
+    def condition_number(self, q, *, length: float | None = None):
+        """``σ_max/σ_min`` of the scaled Jacobian (``inf`` when singular).
+        See :func:`reconkin.singularity.measures.condition_number`."""
+        from .singularity.measures import condition_number
+        return condition_number(self, q, length=length)
+
+    def sigma_min(self, q, *, length: float | None = None):
+        """Smallest singular value of the scaled Jacobian.
+        See :func:`reconkin.singularity.measures.sigma_min`."""
+        from .singularity.measures import sigma_min
+        return sigma_min(self, q, length=length)
+
     # --- symbolic ---------------------------------------------------------------
     def symbolic_fkine(self, geometry: str = "numeric") -> "list[sympy.Matrix]":
         """Every ``^0T_i`` (i = 0..n) as SymPy 4×4 matrices in the symbols q1..qn.

@@ -15,9 +15,13 @@ Method
    block lower-triangular, so ``det J = det J11 · det J22`` (DESIGN.md), with J11 the
    linear velocity of c produced by joints 1–3 and J22 the wrist axes
    ``[z3 z4 z5]``, computed in frame 3. ``"full"``: the 6×6 determinant (n = 6,
-   otherwise). ``"gram"`` (n ≠ 6): ``det(JᵀJ)`` for n < 6, ``det(JJᵀ)`` for n > 6, by
-   the Cauchy–Binet sum of squared maximal minors; it vanishes exactly where the rank
-   drops below ``min(6, n)``.
+   otherwise). ``"gram"`` (n ≠ 6): ``det(JᵀJ)`` for n < 6, ``det(JJᵀ)`` for n > 6,
+   equal (Cauchy–Binet) to the sum of the squared maximal minors of J; it vanishes
+   exactly where the rank drops below ``min(6, n)``, i.e. where every maximal minor
+   does. The conditions reported are the factors of the greatest common divisor of
+   the maximal minors (the hypersurfaces on which the rank drops); the Gram
+   determinant itself is expanded when it is small enough (``determinant``), else
+   ``None`` with a note.
 3. Determinants of polynomial matrices are expanded without division and reduced with
    ``sin² + cos² = 1`` after every product; the result is factored over the rationals
    (``PolyElement.factor_list``), each factor is put back in trigonometric form and
@@ -36,8 +40,8 @@ Decided geometrically at the points found on each condition (tolerance ``geom_to
 
 - ``"wrist"``: the last three axes (all rotational) are coplanar, typically two of them
   aligned (``sin q5 = 0``);
-- ``"elbow"``: two rotational arm joints (1–3) move the wrist centre along the same
-  line: the arm is stretched or folded;
+- ``"elbow"``: rotational joints 2 and 3 move the wrist centre along the same line:
+  the arm is stretched or folded;
 - ``"shoulder"``: the wrist centre lies on the first axis (rotational joint 1) or, for
   an arm with a shoulder offset, joint 1 moves it within the plane that joints 2 and 3
   still span (their two velocity columns of J11 independent);
@@ -237,6 +241,7 @@ def has_spherical_wrist(pc: PolyChain) -> bool:
 
 
 def _wrist_decoupled(pc: PolyChain):
+    """[("arm", det J11), ("wrist", det J22)] at the wrist centre (DESIGN.md)."""
     F = pc.frames_in_1()
     c = F[5][1]                                           # wrist centre, frame 1
     arm = pc.jacobian_columns(F, c, (1, 2, 3))
@@ -255,24 +260,22 @@ def _rows(pc: PolyChain):
 
 
 def _full(pc: PolyChain):
+    """[("full", det J)], J in frame-1 axes at the origin of the last frame."""
     return [("full", pc.det(_rows(pc)))]
 
 
-def _gram(pc: PolyChain):
-    """Cauchy–Binet: det(JᵀJ) (n < 6) or det(JJᵀ) (n > 6) = Σ (maximal minor)²."""
+def _maximal_minors(pc: PolyChain) -> list:
+    """Every maximal minor of J: the n×n row subsets (n < 6) or 6×6 column subsets
+    (n > 6). By Cauchy–Binet det(JᵀJ) (or det(JJᵀ)) is the sum of their squares."""
     M = _rows(pc)
     n = pc.machine.n
-    total = pc.ring.zero
     if n < 6:
-        subsets = ([[M[r][j] for j in range(n)] for r in S]
-                   for S in itertools.combinations(range(6), n))
+        subs = ([[M[r][j] for j in range(n)] for r in S]
+                for S in itertools.combinations(range(6), n))
     else:
-        subsets = ([[M[r][j] for j in S] for r in range(6)]
-                   for S in itertools.combinations(range(n), 6))
-    for sub in subsets:
-        minor = pc.det(sub)
-        total = pc.reduce(total + minor * minor)
-    return [("gram", total)]
+        subs = ([[M[r][j] for j in S] for r in range(6)]
+                for S in itertools.combinations(range(n), 6))
+    return [pc.det(sub) for sub in subs]
 
 
 # --- numeric instances for the checks ---------------------------------------------------
@@ -362,8 +365,12 @@ class _Evaluator:
         self.q = list(joint_symbols(n))
         self.geo = geo_symbols
 
+        self.cache: dict = {}
+
     def __call__(self, expr: sp.Expr, Q: np.ndarray, values: dict) -> np.ndarray:
-        f = sp.lambdify(self.q + self.geo, expr, "numpy")
+        f = self.cache.get(expr)
+        if f is None:
+            f = self.cache[expr] = sp.lambdify(self.q + self.geo, expr, "numpy")
         out = f(*Q.T, *[values[g] for g in self.geo])
         return np.broadcast_to(np.asarray(out, dtype=float), (Q.shape[0],))
 
@@ -450,43 +457,78 @@ def conditions(machine: Machine, geometry: str = "numeric", *,
     subs_out = {s.name: v for s, v in pc.subs.items()}
     base = dict(machine=machine.name, n=n, method=method, quantity=quantity,
                 geometry=geometry, substitutions=subs_out)
-    try:
-        pieces = {"wrist-decoupled": _wrist_decoupled, "full": _full,
-                  "gram": _gram}[method](pc)
-    except TooLarge as exc:
-        return SingularityReport(constant=sp.nan, factors=(), determinant=None,
-                                 singular_everywhere=False, complete=False,
-                                 notes=(f"{quantity} not computed symbolically: {exc}",),
-                                 seconds=time.perf_counter() - start, **base)
     rng = np.random.default_rng(seed)
     geo_syms = sorted(set().union(*[e.free_symbols for e in pc.to_expr.values()]) -
                       set(joint_symbols(n)), key=lambda s: s.name)
     ev = _Evaluator(n, geo_syms)
     insts = _instances(machine, pc, 2, rng) if check else []
-    if any(not p for _, p in pieces):
-        notes = _everywhere_notes(pieces, insts, rng, zero_tol, geom_tol)
-        return SingularityReport(constant=sp.Integer(0), factors=(),
-                                 determinant=sp.Integer(0), singular_everywhere=True,
-                                 notes=notes, seconds=time.perf_counter() - start, **base)
-    constant, factors = _factor(pc, pieces, ev, insts, rng, rtol, check)
-    determinant = constant * sp.Mul(*[c.expr ** c.power for c in factors])
+    factorizer = HalfAngleFactorizer(pc)
+    notes: list[str] = []
+    try:
+        if method == "gram":
+            minors = _maximal_minors(pc)
+            pieces = [("gram", factorizer.gcd(minors))]
+            determinant = _gram_expression(pc, minors, notes)
+        else:
+            pieces = (_wrist_decoupled if method == "wrist-decoupled" else _full)(pc)
+        if any(not p for _, p in pieces):
+            notes += _everywhere_notes(pieces, insts, rng, zero_tol, geom_tol)
+            return SingularityReport(constant=sp.Integer(0), factors=(),
+                                     determinant=sp.Integer(0), singular_everywhere=True,
+                                     notes=tuple(notes),
+                                     seconds=time.perf_counter() - start, **base)
+        constant, factors = _factor(pc, factorizer, pieces, ev, insts, rng, rtol, check,
+                                    half=method == "gram")
+    except TooLarge as exc:
+        return SingularityReport(constant=sp.nan, factors=(), determinant=None,
+                                 singular_everywhere=False, complete=False,
+                                 notes=(f"{quantity} not computed symbolically: {exc}",),
+                                 seconds=time.perf_counter() - start, **base)
+    if method == "gram":
+        constant = sp.Integer(1)
+        factors = [Condition(f.expr, f.joints, f.cls, f.power, f.block) for f in factors]
+        if not factors:
+            notes.append(f"the maximal minors have no common factor: the rank never drops "
+                         f"below {min(6, n)} on a hypersurface (only, if at all, where "
+                         f"all of them vanish together)")
+    else:
+        determinant = constant * sp.Mul(*[c.expr ** c.power for c in factors])
     if check:
-        _check_product(determinant, ev, insts, rng, samples, rtol)
+        if determinant is not None:
+            _check_product(determinant, ev, insts, rng, samples, rtol)
         factors = [_classify(c, ev, insts, pc, rng, zero_points, zero_tol, geom_tol)
                    for c in factors]
+        missed = [str(c) for c in factors if c.joints and not c.points]
+        if missed:
+            notes.append("no real pose found on: " + "; ".join(missed))
     return SingularityReport(constant=constant, factors=tuple(factors),
                              determinant=determinant, singular_everywhere=False,
-                             seconds=time.perf_counter() - start, **base)
+                             notes=tuple(notes), seconds=time.perf_counter() - start,
+                             **base)
 
 
-def _factor(pc, pieces, ev, insts, rng, rtol, check):
-    """Factor every piece, return (constant, [Condition]) with trig-form factors."""
+def _gram_expression(pc: PolyChain, minors: list, notes: list) -> sp.Expr | None:
+    """det(JᵀJ) (or det(JJᵀ)) = Σ minor², when small enough; else None and a note."""
+    size = sum(len(p) ** 2 for p in minors)
+    if size > pc.max_terms:
+        notes.append(f"Gram determinant not expanded (about {size} terms > max_terms="
+                     f"{pc.max_terms}); conditions come from the maximal minors")
+        return None
+    total = pc.ring.zero
+    for p in minors:
+        total = pc.reduce(total + p * p)
+    return sp.factor_terms(pc.as_expr(total))
+
+
+def _factor(pc, factorizer, pieces, ev, insts, rng, rtol, check, half=False):
+    """Factor every piece, return (constant, [Condition]) with trig-form factors.
+    ``half``: the pieces are already half-angle polynomials (a gcd of minors)."""
     constant = sp.Integer(1)
     out = []
     qnames = {q: i for i, q in enumerate(joint_symbols(pc.machine.n), start=1)}
-    factorizer = HalfAngleFactorizer(pc)
     for block, poly in pieces:
-        coeff, fl = factorizer.factor(poly)
+        coeff, fl = (factorizer.factor_half(poly) if half and factorizer.npair
+                     else factorizer.factor(poly))
         constant *= coeff
         for f, k in fl:
             raw = pc.as_expr(f)
@@ -619,49 +661,61 @@ def _classify(cond, ev, insts, pc, rng, zero_points, zero_tol, geom_tol):
     inst = insts[0]
     pts = _points_on(cond.expr, ev, inst, rng, cond.joints, zero_points, zero_tol)
     wrist = has_spherical_wrist(pc)
+    generic = frozenset(_tests_at(inst, _random_q(inst, rng, 1)[0], geom_tol, wrist))
     classes = []
     for q in pts:
         J = inst.machine.jacobian(q)
         if _rank_ratio(J) > zero_tol:
             raise CheckError(f"{inst.machine.name}: condition {cond} holds at "
                              f"q={q.tolist()} but the Jacobian has full rank there")
-        classes.append(_class_at(inst, q, geom_tol, wrist))
+        classes.append(_class_at(inst, q, geom_tol, wrist, generic))
     cls = classes[0] if classes and all(c == classes[0] for c in classes) else "other"
     return Condition(cond.expr, cond.joints, cls, cond.power, cond.block, len(pts))
 
 
-def _class_at(inst: _Instance, q: np.ndarray, tol: float, has_wrist: bool) -> str:
-    """The geometric class of a singular pose ``q`` (module docstring, "Classes")."""
+def _class_at(inst: _Instance, q: np.ndarray, tol: float, has_wrist: bool,
+              generic: frozenset = frozenset()) -> str:
+    """The geometric class of a singular pose ``q`` (module docstring, "Classes"):
+    the first of wrist, elbow, shoulder, translational whose test holds at ``q`` and
+    not in ``generic`` (the tests that already hold at a generic pose, e.g. the
+    parallel axes of a planar arm, which tell nothing)."""
+    for name in _tests_at(inst, q, tol, has_wrist):
+        if name not in generic:
+            return name
+    return "other"
+
+
+def _tests_at(inst: _Instance, q: np.ndarray, tol: float, has_wrist: bool) -> list[str]:
+    """Every geometric test that holds at ``q``, in the order of :data:`CLASSES`."""
     m = inst.machine
     T = m.fkine_all(q)
     z = T[:, :3, 2]                      # z_k, k = 0..n
     o = T[:, :3, 3]
     n, L = m.n, inst.length
+    out = []
     if n >= 3 and m.types[-3:] == "RRR":
         s = np.linalg.svd(z[n - 3:n].T, compute_uv=False)
         if s[-1] <= tol * s[0]:
-            return "wrist"
+            out.append("wrist")
     if has_wrist:
         c = o[5]
         cols = [np.cross(z[i], c - o[i]) if m.joints[i].is_rotational else z[i]
                 for i in range(3)]                  # J11: wrist-centre velocity, joints 1-3
-        for i, j in itertools.combinations(range(3), 2):
-            if not (m.joints[i].is_rotational and m.joints[j].is_rotational):
-                continue
-            u, w = cols[i], cols[j]
+        if m.joints[1].is_rotational and m.joints[2].is_rotational:
+            u, w = cols[1], cols[2]
             nu, nw = np.linalg.norm(u), np.linalg.norm(w)
             if nu > tol * L and nw > tol * L and np.linalg.norm(np.cross(u, w)) <= tol * nu * nw:
-                return "elbow"
+                out.append("elbow")
         if m.joints[0].is_rotational:
-            if np.linalg.norm(cols[0]) <= tol * L:
-                return "shoulder"               # wrist centre on axis 1
             s23 = np.linalg.svd(np.array(cols[1:]).T, compute_uv=False)
             s = np.linalg.svd(np.array(cols).T, compute_uv=False)
-            if s23[-1] > tol * s23[0] and s[-1] <= tol * s[0]:
-                return "shoulder"               # joint 1 moves c within joints 2-3's plane
+            if np.linalg.norm(cols[0]) <= tol * L:
+                out.append("shoulder")          # wrist centre on axis 1
+            elif s23[-1] > tol * s23[0] and s[-1] <= tol * s[0]:
+                out.append("shoulder")          # joint 1 moves c within joints 2-3's plane
     tcols = [z[i] for i in range(n) if not m.joints[i].is_rotational]
     if len(tcols) >= 2:
         s = np.linalg.svd(np.array(tcols), compute_uv=False)
         if s[-1] <= tol * s[0]:
-            return "translational"
-    return "other"
+            out.append("translational")
+    return out

@@ -418,11 +418,30 @@ class HalfAngleFactorizer:
     def factor(self, p: PolyElement):
         """``(constant, [(f, k)])`` with ``p = constant · Π f^k`` as functions, each f an
         irreducible trigonometric polynomial in normal form (s, c)."""
-        pc = self.pc
         if not self.npair:
             coeff, fl = p.factor_list()
-            return pc.ring.domain.to_sympy(coeff), [(f, int(k)) for f, k in fl]
-        h = self.to_half(p)
+            return self.pc.ring.domain.to_sympy(coeff), [(f, int(k)) for f, k in fl]
+        return self.factor_half(self.to_half(p))
+
+    def gcd(self, polys: list[PolyElement]) -> PolyElement:
+        """Greatest common divisor of normal forms, in the half-angle ring (a UFD)."""
+        g = None
+        for p in polys:
+            if not p:
+                continue
+            h = self.to_half(p) if self.npair else p
+            g = h if g is None else g.gcd(h)
+            if g.is_ground:
+                break
+        return g if g is not None else self.H.zero
+
+    def factor_half(self, h: PolyElement):
+        """Factor a half-angle polynomial; see :meth:`factor`. A group of half-angle
+        factors that stays odd in some pair (possible for a gcd) is squared: same zeros."""
+        pc = self.pc
+        if len(h) > pc.max_terms:
+            raise TooLarge(f"the half-angle form has {len(h)} terms "
+                           f"(max_terms={pc.max_terms})")
         coeff, fl = h.factor_list()
         constant = self.H.domain.to_sympy(coeff)
         even, odd = [], []
@@ -431,16 +450,15 @@ class HalfAngleFactorizer:
             if sum(deg.values()) == 2 and any(
                     f == self.S[j] ** 2 + self.C[j] ** 2 for j in deg if deg[j] == 2):
                 continue                              # sin² + cos² of a half angle: 1
-            par = _parity(deg)
-            if not par:
+            if not _parity(deg):
                 even.append((f, int(k)))
-                continue
-            odd.extend([f] * int(k))
+            else:
+                odd.extend([f] * int(k))
         for group in self._pair(odd):
             g = self.H.one
             for f in group:
                 g *= f
-            even.append((g, 1))
+            even.append((g * g if _parity(self.degrees(g)) else g, 1))
         out: dict = {}
         for f, k in even:
             back = self.from_half(f)

@@ -1,0 +1,169 @@
+"""Numeric distance-to-singularity measures: manipulability, condition number, σ_min.
+
+All act on the geometric Jacobian, rows ``(v, ω)``, base frame (paper eq. 14–17). Its
+linear rows carry a length (mm/rad for a rotational column) while the angular rows do
+not, so singular values mix units. Every measure therefore works on the scaled
+Jacobian ``Ĵ = diag(I₃/L, I₃) · J · diag(L^{T_i})``, with L a characteristic length:
+the linear rows are divided by L and the column of each translational joint is
+multiplied by L (its variable is counted in units of L). Every entry of Ĵ is then
+dimensionless, and the measures do not change when the machine's length unit does
+(with L in that unit). ``length=None`` takes :func:`characteristic_length`; pass
+``length=1`` to use J as it is.
+
+Single poses ``q`` of shape ``(n,)`` give floats; batches ``Q`` of shape ``(N, n)``
+give arrays of shape ``(N,)``. Jacobians come from
+:meth:`reconkin.Machine.jacobian_batch` (vector method, base frame).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import MachineError
+from ..model import Machine
+
+__all__ = ["characteristic_length", "scaled_jacobian", "singular_values",
+           "manipulability", "condition_number", "sigma_min", "MEASURES", "measure"]
+
+
+def characteristic_length(machine: Machine) -> float:
+    """``Σ|a_i| + Σ|d_i|`` over the rotational joints' d (the lengths that make the arm),
+    in the machine's length unit; 1 when that sum is 0.
+
+    The d of a translational joint is an offset of its variable, not a link length,
+    and is left out.
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> characteristic_length(reconkin.load("pa10-6c"))
+    1317.0
+    """
+    total = sum(abs(j.a) for j in machine.joints) + sum(
+        abs(j.d) for j in machine.joints if j.is_rotational)
+    return float(total) if total > 0 else 1.0
+
+
+def _length(machine: Machine, length: float | None) -> float:
+    if length is None:
+        return characteristic_length(machine)
+    if isinstance(length, bool) or not np.isfinite(length) or length <= 0:
+        raise MachineError(f"characteristic length must be a positive number, got {length!r}")
+    return float(length)
+
+
+def scaled_jacobian(machine: Machine, J: np.ndarray, length: float | None = None
+                    ) -> np.ndarray:
+    """``diag(I/L, I) · J · diag(L for T columns, 1 for R)``, for J of shape ``(..., 6, n)``."""
+    L = _length(machine, length)
+    out = np.array(J, dtype=float, copy=True)
+    out[..., :3, :] /= L
+    tcols = [i for i, j in enumerate(machine.joints) if not j.is_rotational]
+    out[..., :, tcols] *= L
+    return out
+
+
+def _check_Q(machine: Machine, q) -> tuple[np.ndarray, bool]:
+    """``(Q of shape (N, n), single)`` from one pose ``(n,)`` or a batch ``(N, n)``."""
+    try:
+        arr = np.asarray(q, dtype=float)
+    except (TypeError, ValueError):
+        raise MachineError(f"joint values must be numbers, got {q!r}") from None
+    single = arr.ndim == 1
+    Q = arr[None, :] if single else arr
+    if Q.ndim != 2 or Q.shape[1] != machine.n:
+        raise MachineError(f"{machine.name}: expected joint values of shape ({machine.n},) "
+                           f"or (N, {machine.n}), got {arr.shape}")
+    if not np.all(np.isfinite(Q)):
+        raise MachineError(f"{machine.name}: joint values must be finite")
+    return Q, single
+
+
+def singular_values(machine: Machine, q, *, length: float | None = None) -> np.ndarray:
+    """Singular values of the scaled Jacobian (module docstring), descending:
+    shape ``(min(6, n),)`` for one pose, ``(N, min(6, n))`` for a batch."""
+    Q, single = _check_Q(machine, q)
+    J = machine.jacobian_batch(Q)                       # (N, 6, n), base frame, (v, ω)
+    s = np.linalg.svd(scaled_jacobian(machine, J, length), compute_uv=False)
+    return s[0] if single else s
+
+
+def _out(x: np.ndarray, single: bool):
+    return float(x[0]) if single else x
+
+
+def manipulability(machine: Machine, q, *, length: float | None = None):
+    """Yoshikawa's manipulability ``w = sqrt(det(Ĵ Ĵᵀ))`` (n ≥ 6) or ``sqrt(det(ĴᵀĴ))``
+    (n < 6): the product of the singular values of the scaled Jacobian Ĵ.
+
+    Parameters
+    ----------
+    machine : Machine
+    q : array_like, shape (n,) or (N, n)
+    length : float, optional
+        Characteristic length L (module docstring); default
+        :func:`characteristic_length`.
+
+    Returns
+    -------
+    float or ndarray of shape (N,)
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> m = reconkin.load("pa10-6c")
+    >>> manipulability(m, [0.3, 0.5, 0.0, 0.2, 0.7, 0.1])   # q3 = 0: elbow singular
+    0.0
+    """
+    Q, single = _check_Q(machine, q)
+    s = singular_values(machine, Q, length=length)
+    return _out(np.prod(s, axis=1), single)
+
+
+def sigma_min(machine: Machine, q, *, length: float | None = None):
+    """Smallest singular value of the scaled Jacobian; 0 at a singular pose.
+    Shapes and ``length`` as for :func:`manipulability`."""
+    Q, single = _check_Q(machine, q)
+    return _out(singular_values(machine, Q, length=length)[:, -1], single)
+
+
+def condition_number(machine: Machine, q, *, length: float | None = None):
+    """``σ_max / σ_min`` of the scaled Jacobian, ≥ 1, ``inf`` at a singular pose.
+    Shapes and ``length`` as for :func:`manipulability`.
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> m = reconkin.load("cnc-fig1b")
+    >>> condition_number(m, [0, 0, 0, 0, 0, 0])   # sin q5 = 0: wrist singular
+    inf
+    """
+    Q, single = _check_Q(machine, q)
+    s = singular_values(machine, Q, length=length)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.where(s[:, -1] > s[:, 0] * 1e-15, s[:, 0] / s[:, -1], np.inf)
+    return _out(k, single)
+
+
+def _inverse_condition(machine: Machine, q, *, length: float | None = None):
+    Q, single = _check_Q(machine, q)
+    s = singular_values(machine, Q, length=length)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(s[:, 0] > 0, s[:, -1] / s[:, 0], 0.0)
+    return _out(r, single)
+
+
+MEASURES = {
+    "manipulability": manipulability,
+    "sigma-min": sigma_min,
+    "inverse-condition": _inverse_condition,
+    "condition": condition_number,
+}
+"""Measures by name (``inverse-condition`` is ``σ_min/σ_max`` ∈ [0, 1])."""
+
+
+def measure(name: str, machine: Machine, q, *, length: float | None = None):
+    """The measure ``name`` of :data:`MEASURES` at ``q`` (one pose or a batch)."""
+    if name not in MEASURES:
+        raise MachineError(f"unknown measure {name!r}: expected one of {', '.join(MEASURES)}")
+    return MEASURES[name](machine, q, length=length)
