@@ -1,0 +1,48 @@
+"""Benchmark: the symbolic Jacobians against the targets of issue 3.
+
+Runs ``reconkin.complexity.measure`` (each repetition in a fresh Python process, cold
+caches) for the unified CNC-R GKM with SymPy and SymEngine and for the PA10-6C, and
+prints a Markdown table of medians against the targets, plus the full Table 3.
+Usage: ``python bench/symbolic.py [--repeat N] [--json FILE]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from reconkin import complexity
+
+TARGETS = {  # issue 3, one core of this 2-core machine
+    ("gkm", "sympy", "vector"): 0.5, ("gkm", "sympy", "newton-euler"): 1.0,
+    ("gkm", "symengine", "vector"): 0.05, ("gkm", "symengine", "newton-euler"): 0.05,
+    ("pa10-6c", "sympy", "vector"): 2.0, ("pa10-6c", "sympy", "newton-euler"): 2.0,
+}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--repeat", type=int, default=5)
+    p.add_argument("--json", metavar="FILE")
+    args = p.parse_args()
+    results = {"gkm": complexity.measure("gkm", ("sympy", "symengine"), args.repeat),
+               "pa10-6c": complexity.measure("pa10-6c", ("sympy",), args.repeat)}
+    print("| target | engine | method | total s (median) | target s | peak Python MB "
+          "| ≤ 50 MB | ops after CSE | ops simplified | meets |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for (t, e, m), limit in TARGETS.items():
+        r = results[t]["results"][e][m]
+        total, mem = r["total_s"]["median"], r["python_peak_mb"]["median"]
+        ok = total <= limit and mem <= 50 and (t != "pa10-6c" or r["ops_simplified"] <= 400)
+        print(f"| {t} | {e} | {m} | {total:.4f} | {limit} | {mem:.2f} | {mem <= 50} | "
+              f"{r['ops_cse']} | {r['ops_simplified']} | {'yes' if ok else 'NO'} |")
+    for t, res in results.items():
+        print()
+        print(complexity.table3_markdown(res))
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(results, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()
