@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import math
+import sys
 
 from .. import io
 from ..cli import add_machine_argument, format_matrix, parse_q, print_json, q_units
@@ -24,6 +26,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print JSON")
     parser.add_argument("--symbolic", action="store_true", help="print the symbolic Jacobian")
     parser.add_argument("--latex", action="store_true", help="with --symbolic: LaTeX")
+    parser.add_argument("--length", type=float, default=None, metavar="L",
+                        help="characteristic length for the condition number (linear rows "
+                             "/ L; default: sum of the arm's link lengths)")
+    parser.add_argument("--warn-cond", type=float, default=1e3, metavar="K",
+                        help="warn on stderr when the condition number exceeds K "
+                             "(default 1000)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -39,17 +47,35 @@ def run(args: argparse.Namespace) -> int:
         raise MachineError("jacobian: give --q Q1,...,Qn, or --symbolic")
     if args.latex:
         raise MachineError("jacobian: --latex goes with --symbolic")
+    from ..singularity.measures import characteristic_length, condition_number
+    if not args.warn_cond > 1:
+        raise MachineError(f"jacobian: --warn-cond must be a number above 1, got "
+                           f"{args.warn_cond}")
     q = parse_q(args.q, m, args.degrees)
+    length = characteristic_length(m) if args.length is None else args.length
     J = m.jacobian(q, method=args.method, frame=args.frame)
+    cond = condition_number(m, q, length=length)
     if args.json:
         print_json({"machine": m.name, "q": q.tolist(), "q_units": q_units(m),
                     "method": args.method, "frame": args.frame, "rows": list(ROWS),
-                    "jacobian": J.tolist()})
+                    "jacobian": J.tolist(), "condition_number": _json_number(cond),
+                    "length": length, "near_singular": bool(cond > args.warn_cond)})
     else:
         print(f"{m.name}: geometric Jacobian, {args.method} method, {args.frame} frame, "
               f"rows (v, ω)")
         print(format_matrix(J, ROWS, [f"q{i}" for i in range(1, m.n + 1)]))
+        print(f"condition number: {cond:.6g} (linear rows / L, L = {length:g} "
+              f"{m.length_unit})")
+    if cond > args.warn_cond:
+        print(f"reconkin: warning: near a singular pose: condition number {cond:.3g} > "
+              f"{args.warn_cond:g} (see 'reconkin singularities {args.machine}')",
+              file=sys.stderr)
     return 0
+
+
+def _json_number(x: float) -> float | None:
+    """A float for JSON: ``None`` for an infinite condition number (singular pose)."""
+    return float(x) if math.isfinite(x) else None
 
 
 def _symbolic(m: Machine | None, args: argparse.Namespace) -> int:

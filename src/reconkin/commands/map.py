@@ -1,0 +1,85 @@
+"""``reconkin map``: a heat map of a singularity measure over two joints, with the
+symbolic singular curves drawn over it."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from .. import io
+from ..cli import add_machine_argument, parse_q
+from ..errors import MachineError
+from ..singularity.maps import MAX_BYTES, plot_map, singularity_map, write_csv
+from ..singularity.measures import MEASURES
+
+NAME = "map"
+HELP = "heat map of a singularity measure over two joints, singular curves drawn over it"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_machine_argument(parser)
+    parser.add_argument("--joints", required=True, metavar="I,J",
+                        help="the two joints (1-based) of the x and y axes")
+    parser.add_argument("--grid", type=int, default=200, metavar="N",
+                        help="points per axis (default 200)")
+    parser.add_argument("--fix", metavar="Q1,...,Qn", default=None,
+                        help="values of the other joints (rad for R, or degrees with "
+                             "--degrees; length unit for T); default zeros")
+    parser.add_argument("--degrees", action="store_true", help="read --fix R values in degrees")
+    parser.add_argument("--measure", choices=tuple(MEASURES), default="manipulability")
+    parser.add_argument("--length", type=float, default=None, metavar="L",
+                        help="characteristic length (default: sum of the arm's lengths)")
+    parser.add_argument("--xrange", metavar="LO,HI", default=None,
+                        help="x axis range (deg for R, length unit for T)")
+    parser.add_argument("--yrange", metavar="LO,HI", default=None, help="y axis range")
+    parser.add_argument("--no-curves", action="store_true",
+                        help="do not compute and draw the symbolic singular curves")
+    parser.add_argument("-o", "--output", required=True, metavar="MAP.png",
+                        help="image file to write")
+    parser.add_argument("--csv", metavar="FILE", default=None, help="also write the numbers")
+
+
+def _pair(text: str, what: str, kind=float):
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != 2:
+        raise MachineError(f"{what}: expected two values A,B, got {text!r}")
+    try:
+        values = [kind(p) for p in parts]
+    except ValueError:
+        raise MachineError(f"{what}: expected two {'integers' if kind is int else 'numbers'}"
+                           f", got {text!r}") from None
+    if kind is float and not all(math.isfinite(v) for v in values):
+        raise MachineError(f"{what}: values must be finite, got {text!r}")
+    return values
+
+
+def run(args: argparse.Namespace) -> int:
+    m = io.load(args.machine)
+    joints = _pair(args.joints, "--joints", int)
+    fixed = parse_q(args.fix, m, args.degrees) if args.fix is not None else None
+    ranges = None
+    if args.xrange or args.yrange:
+        ranges = [_pair(args.xrange, "--xrange") if args.xrange else None,
+                  _pair(args.yrange, "--yrange") if args.yrange else None]
+        for k, j in enumerate(joints):
+            if ranges[k] is None and 1 <= j <= m.n:
+                ranges[k] = ((-180.0, 180.0) if m.joints[j - 1].is_rotational else None)
+        if any(r is None for r in ranges):
+            raise MachineError("--xrange/--yrange: give both for a translational axis")
+    smap = singularity_map(m, joints, grid=args.grid, fixed=fixed, measure_name=args.measure,
+                           ranges=ranges, length=args.length, max_bytes=MAX_BYTES)
+    report = None
+    if not args.no_curves:
+        from ..singularity.conditions import conditions
+        report = conditions(m)
+        if not report.complete:
+            print(f"reconkin: note: no singular curves: {'; '.join(report.notes)}",
+                  file=sys.stderr)
+            report = None
+    plot_map(smap, args.output, report)
+    if args.csv:
+        write_csv(smap, args.csv)
+    print(f"{m.name}: {args.measure} over q{joints[0]}, q{joints[1]} "
+          f"({args.grid}x{args.grid}) -> {args.output}" + (f", {args.csv}" if args.csv else ""))
+    return 0

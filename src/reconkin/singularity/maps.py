@@ -1,0 +1,306 @@
+"""Maps of a singularity measure over two joints, with the symbolic singular curves.
+
+:func:`singularity_map` evaluates a measure of :mod:`reconkin.singularity.measures` on
+a grid over joints I and J, the other joints fixed; :func:`plot_map` draws it as a heat
+map (matplotlib, Agg backend) with the zero curves of every condition from
+:func:`reconkin.singularity.conditions` drawn over it; :func:`write_csv` writes the
+numbers. Axes are in degrees for rotational joints, the machine's length unit for
+translational ones.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import sympy as sp
+
+from ..errors import MachineError
+from ..model import Machine
+from ..transforms import joint_symbols
+from .measures import MEASURES, characteristic_length, measure
+
+__all__ = ["SingularityMap", "singularity_map", "map_curves", "plot_map", "write_csv",
+           "MAX_BYTES", "map_bytes"]
+
+MAX_BYTES = 1 << 30
+"""Default memory budget of a map (1 GiB): the grid, its joint values and the image."""
+
+
+@dataclass(frozen=True)
+class SingularityMap:
+    """A measure on a grid over two joints.
+
+    Attributes
+    ----------
+    machine : Machine
+    joints : tuple of int
+        The two joints (1-based) of the x and y axes.
+    x, y : ndarray, shape (N,)
+        Axis values in display units (degrees for R joints, the length unit for T).
+    values : ndarray, shape (N, N)
+        ``values[iy, ix]``: the measure at ``(x[ix], y[iy])``.
+    measure : str
+    fixed : ndarray, shape (n,)
+        Joint values of the other joints (rad / length unit); entries I, J unused.
+    length : float
+        Characteristic length used by the measure.
+    """
+
+    machine: Machine
+    joints: tuple[int, int]
+    x: np.ndarray
+    y: np.ndarray
+    values: np.ndarray
+    measure: str
+    fixed: np.ndarray
+    length: float
+
+    def axis_unit(self, k: int) -> str:
+        """``"deg"`` or the length unit, for axis 0 (x) or 1 (y)."""
+        return _unit(self.machine, self.joints[k])
+
+    def poses(self, ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
+        """Joint vectors (rad / length unit), shape ``(len(ix), n)``, of grid cells."""
+        return _poses(self.machine, self.joints, self.fixed, self.x[ix], self.y[iy])
+
+
+def _unit(m: Machine, joint: int) -> str:
+    return "deg" if m.joints[joint - 1].is_rotational else (m.length_unit or "length")
+
+
+def _to_internal(m: Machine, joint: int, v: np.ndarray) -> np.ndarray:
+    return np.radians(v) if m.joints[joint - 1].is_rotational else v
+
+
+def _poses(m, joints, fixed, xv, yv) -> np.ndarray:
+    Q = np.tile(np.asarray(fixed, dtype=float), (np.size(xv), 1))
+    Q[:, joints[0] - 1] = _to_internal(m, joints[0], np.asarray(xv, dtype=float))
+    Q[:, joints[1] - 1] = _to_internal(m, joints[1], np.asarray(yv, dtype=float))
+    return Q
+
+
+def map_bytes(machine: Machine, grid: int) -> int:
+    """Memory a ``grid × grid`` map needs: values, axes and one plotted image, in bytes."""
+    return int(grid) ** 2 * 8 * 4
+
+
+def _check_joints(machine: Machine, joints: Sequence[int]) -> tuple[int, int]:
+    if len(joints) != 2:
+        raise MachineError(f"--joints: give two joints I,J, got {len(joints)}")
+    for j in joints:
+        if isinstance(j, bool) or not isinstance(j, (int, np.integer)) or not 1 <= j <= machine.n:
+            raise MachineError(f"--joints: {machine.name} has joints 1..{machine.n}, got {j!r}")
+    if joints[0] == joints[1]:
+        raise MachineError(f"--joints: two different joints needed, got {joints[0]} twice")
+    return int(joints[0]), int(joints[1])
+
+
+def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
+                    fixed: Sequence[float] | np.ndarray | None = None,
+                    measure_name: str = "manipulability",
+                    ranges: Sequence[Sequence[float]] | None = None,
+                    length: float | None = None, max_bytes: int = MAX_BYTES,
+                    chunk: int = 65536) -> SingularityMap:
+    """Evaluate a measure over a ``grid × grid`` grid of joints I and J.
+
+    Parameters
+    ----------
+    machine : Machine
+    joints : (int, int)
+        1-based joints of the x and y axes.
+    grid : int, default 200
+        Points per axis (≥ 2).
+    fixed : array_like, shape (n,), optional
+        Values of the other joints (rad for R, length unit for T); default zeros.
+    measure_name : str, default "manipulability"
+        A key of :data:`reconkin.singularity.measures.MEASURES`.
+    ranges : ((lo, hi), (lo, hi)), optional
+        Axis ranges in display units; default ``(-180, 180)`` degrees for an R joint,
+        ``±L`` (the characteristic length) for a T joint.
+    length : float, optional
+        Characteristic length of the measure (default
+        :func:`~reconkin.singularity.measures.characteristic_length`).
+    max_bytes : int, default :data:`MAX_BYTES`
+        Refuse (MachineError) a grid needing more memory than this (:func:`map_bytes`).
+    chunk : int, default 65536
+        Poses per batch of Jacobians (bounds the working memory).
+
+    Returns
+    -------
+    SingularityMap
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> m = reconkin.load("pa10-6c")
+    >>> s = singularity_map(m, (3, 5), grid=5)
+    >>> s.values.shape, float(s.values[2, 2])       # q3 = q5 = 0: singular
+    ((5, 5), 0.0)
+    """
+    I, J = _check_joints(machine, joints)
+    if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 2:
+        raise MachineError(f"--grid must be an integer of at least 2, got {grid!r}")
+    need = map_bytes(machine, grid)
+    if need > max_bytes:
+        raise MachineError(f"--grid {grid}: the map needs about {need / 2**30:.1f} GiB, more "
+                           f"than the {max_bytes / 2**30:.1f} GiB allowed")
+    if measure_name not in MEASURES:
+        raise MachineError(f"unknown measure {measure_name!r}: expected one of "
+                           f"{', '.join(MEASURES)}")
+    fixed = np.zeros(machine.n) if fixed is None else machine.check_q(fixed).copy()
+    L = characteristic_length(machine) if length is None else length
+    axes = []
+    for k, j in enumerate((I, J)):
+        if ranges is not None:
+            lo, hi = (float(v) for v in ranges[k])
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise MachineError(f"range of q{j}: need finite LO < HI, got {lo}, {hi}")
+        elif machine.joints[j - 1].is_rotational:
+            lo, hi = -180.0, 180.0
+        else:
+            lo, hi = -L, L
+        axes.append(np.linspace(lo, hi, grid))
+    x, y = axes
+    X, Y = np.meshgrid(x, y)                       # (N, N): row iy, column ix
+    flat_x, flat_y = X.ravel(), Y.ravel()
+    values = np.empty(flat_x.size)
+    for start in range(0, flat_x.size, chunk):
+        sl = slice(start, start + chunk)
+        Q = _poses(machine, (I, J), fixed, flat_x[sl], flat_y[sl])
+        values[sl] = measure(measure_name, machine, Q, length=L)
+    return SingularityMap(machine, (I, J), x, y, values.reshape(grid, grid), measure_name,
+                          fixed, float(L))
+
+
+def map_curves(smap: SingularityMap, report, fine: int = 400):
+    """Zero sets of each condition on the map's slice, for contouring.
+
+    Parameters
+    ----------
+    smap : SingularityMap
+    report : SingularityReport
+        From :func:`reconkin.singularity.conditions` with numeric geometry.
+    fine : int, default 400
+        Points per axis of the grid the curves are traced on.
+
+    Returns
+    -------
+    list of (Condition, X, Y, Z)
+        ``Z`` of shape ``(fine, fine)`` is the factor on the slice (X, Y in display
+        units); its level-0 contour is the singular curve. Conditions constant on the
+        slice are left out (a nonzero constant has no curve; one that is zero makes the
+        whole slice singular, which the map itself shows).
+    """
+    m = smap.machine
+    qs = joint_symbols(m.n)
+    I, J = smap.joints
+    x = np.linspace(smap.x[0], smap.x[-1], fine)
+    y = np.linspace(smap.y[0], smap.y[-1], fine)
+    X, Y = np.meshgrid(x, y)
+    out = []
+    for cond in report.factors:
+        if not (set(cond.joints) & {I, J}):
+            continue
+        subs = {qs[k]: float(smap.fixed[k]) for k in range(m.n) if k + 1 not in (I, J)}
+        expr = cond.expr.subs(subs)
+        f = sp.lambdify((qs[I - 1], qs[J - 1]), expr, "numpy")
+        Z = np.broadcast_to(np.asarray(
+            f(_to_internal(m, I, X), _to_internal(m, J, Y)), dtype=float), X.shape)
+        out.append((cond, X, Y, Z))
+    return out
+
+
+def _atomic_write(path: str | os.PathLike, write) -> None:
+    """Write through a temporary file in the same folder, then rename: nothing half
+    written if ``write`` fails."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise MachineError(f"{path}: folder {folder} does not exist")
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_csv(smap: SingularityMap, path: str | os.PathLike) -> None:
+    """Write ``x, y, value`` rows (display units), one per grid point, atomically."""
+    I, J = smap.joints
+    X, Y = np.meshgrid(smap.x, smap.y)
+    data = np.column_stack([X.ravel(), Y.ravel(), smap.values.ravel()])
+    header = (f"q{I} [{smap.axis_unit(0)}],q{J} [{smap.axis_unit(1)}],{smap.measure}")
+    _atomic_write(path, lambda tmp: np.savetxt(tmp, data, delimiter=",", header=header,
+                                               comments="", fmt="%.10g"))
+
+
+_STYLES = ("-", "--", "-.", ":")
+_COLOURS = ("white", "red", "orange", "cyan", "magenta", "yellow")
+
+
+def plot_map(smap: SingularityMap, path: str | os.PathLike, report=None,
+             fine: int = 400) -> None:
+    """Draw ``smap`` as a heat map with a colour bar and write it to ``path`` (PNG, or any
+    format matplotlib infers from the suffix), atomically.
+
+    The condition number is drawn as its base-10 logarithm (infinite at a singular
+    pose: shown at the largest finite value). With ``report`` (numeric geometry), the
+    zero curve of every condition that involves one of the two joints is drawn over
+    the map, labelled with its class.
+    """
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+
+    m = smap.machine
+    I, J = smap.joints
+    data, label = smap.values, smap.measure
+    if smap.measure == "condition":
+        finite = np.isfinite(data)
+        top = data[finite].max() if finite.any() else 1.0
+        data, label = np.log10(np.where(finite, data, top)), "log10 condition number"
+    fig, ax = plt.subplots(figsize=(8, 6.4), dpi=110)
+    im = ax.imshow(data, origin="lower", aspect="auto", cmap="viridis",
+                   extent=(smap.x[0], smap.x[-1], smap.y[0], smap.y[-1]))
+    fig.colorbar(im, ax=ax, label=f"{label} (L = {smap.length:g} {m.length_unit})")
+    handles = []
+    if report is not None:
+        for k, (cond, X, Y, Z) in enumerate(map_curves(smap, report, fine)):
+            if not (np.nanmin(Z) <= 0 <= np.nanmax(Z)):
+                continue
+            style, colour = _STYLES[k % len(_STYLES)], _COLOURS[k % len(_COLOURS)]
+            ax.contour(X, Y, Z, levels=[0.0], colors=[colour], linestyles=[style],
+                       linewidths=1.8)
+            handles.append(Line2D([], [], color=colour, linestyle=style, linewidth=1.8,
+                                  label=f"{cond.cls}: {cond}"))
+    if handles:
+        leg = ax.legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.75)
+        leg.get_frame().set_facecolor("0.25")
+        for text in leg.get_texts():
+            text.set_color("white")
+    ax.set_xlabel(f"q{I} [{smap.axis_unit(0)}]")
+    ax.set_ylabel(f"q{J} [{smap.axis_unit(1)}]")
+    others = ", ".join(
+        f"q{k + 1}={np.degrees(v) if m.joints[k].is_rotational else v:.4g}"
+        f"{'°' if m.joints[k].is_rotational else ' ' + (m.length_unit or '')}"
+        for k, v in enumerate(smap.fixed) if k + 1 not in (I, J))
+    ax.set_title(f"{m.name}: {label} over q{I}, q{J}\n"
+                 f"{others}" + ("; singular curves from det J" if handles else ""),
+                 fontsize=10)
+    fig.tight_layout()
+    fmt = Path(path).suffix.lstrip(".") or "png"
+    try:
+        _atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt))
+    finally:
+        plt.close(fig)
