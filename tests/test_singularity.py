@@ -1,0 +1,305 @@
+"""Singular conditions, their classes, and the numeric measures (issue 5).
+
+Known answers (DESIGN.md; tables of Filiposka, Djuric, ElMaraghy 2014, Fig. 1):
+PA10-6C det J = −450·480·sin q3·sin q5·(450 sin q2 + 480 sin(q2+q3)) (mm³), and the
+CNC machine of Fig. 1b det J = −sin q5. Compared by substituting values, never strings.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+
+import numpy as np
+import pytest
+import sympy as sp
+from hypothesis import given
+from hypothesis import strategies as st
+
+import reconkin
+from reconkin import Joint, Machine, MachineError
+from reconkin.cli import main
+from reconkin.singularity import (CheckError, conditions, manipulability, condition_number,
+                                  scaled_jacobian, sigma_min, table_values)
+from reconkin.transforms import joint_symbols
+
+from strategies import lengths, right_angles
+
+# the package's `conditions` is the function; the submodule by its full name:
+cond_mod = importlib.import_module("reconkin.singularity.conditions")
+Q = joint_symbols(6)
+q1, q2, q3, q4, q5, q6 = Q
+RNG = np.random.default_rng(7)
+
+
+def machine(rows, name="test"):
+    return Machine(name, tuple(Joint(t, theta=th, d=d, a=a, alpha=al, angle_unit="deg")
+                               for t, th, d, a, al in rows), "test", "mm", "deg")
+
+
+def values_at(expr, q, extra=None):
+    subs = {s: v for s, v in zip(joint_symbols(len(q)), q)}
+    subs.update(extra or {})
+    return float(expr.subs(subs).evalf())
+
+
+@pytest.fixture(scope="module")
+def pa10():
+    return reconkin.load("pa10-6c")
+
+
+@pytest.fixture(scope="module")
+def pa10_report(pa10):
+    return conditions(pa10)
+
+
+def test_pa10_known_determinant(pa10, pa10_report):
+    known = -450 * 480 * sp.sin(q3) * sp.sin(q5) * (450 * sp.sin(q2) + 480 * sp.sin(q2 + q3))
+    assert pa10_report.method == "wrist-decoupled"
+    for q in RNG.uniform(-np.pi, np.pi, (5, 6)):
+        want = values_at(known, q)
+        assert values_at(pa10_report.determinant, q) == pytest.approx(want, rel=1e-9, abs=1e-3)
+        assert np.linalg.det(pa10.jacobian(q)) == pytest.approx(want, rel=1e-7, abs=1e-3)
+
+
+def test_pa10_classes_and_joints(pa10_report):
+    got = {c.cls: c.joints for c in pa10_report.factors}
+    assert got == {"wrist": (5,), "elbow": (3,), "shoulder": (2, 3)}
+    assert all(c.points >= 1 and c.power == 1 for c in pa10_report.factors)
+
+
+def test_cnc_known_determinant():
+    m = reconkin.load("cnc-fig1b")
+    r = conditions(m)
+    for q in RNG.uniform(-np.pi, np.pi, (4, 6)) * [500, 500, 500, 1, 1, 1]:
+        assert values_at(r.determinant, q) == pytest.approx(-np.sin(q[4]), abs=1e-12)
+        assert np.linalg.det(m.jacobian(q)) == pytest.approx(-np.sin(q[4]), abs=1e-9)
+    assert [(c.cls, c.joints) for c in r.factors] == [("wrist", (5,))]
+
+
+def _point_on(expr, q0, joint, lo=-np.pi, hi=np.pi):
+    """A root of expr along one joint, by bisection on a sign change (test's own)."""
+    f = sp.lambdify(Q, expr)
+    t = np.linspace(lo, hi, 720)
+    v = np.array([f(*np.r_[q0[:joint - 1], x, q0[joint:]]) for x in t])
+    i = np.nonzero(np.sign(v[:-1]) * np.sign(v[1:]) < 0)[0][0]
+    a, b = t[i], t[i + 1]
+    for _ in range(70):
+        mid = (a + b) / 2
+        fa = f(*np.r_[q0[:joint - 1], a, q0[joint:]])
+        fm = f(*np.r_[q0[:joint - 1], mid, q0[joint:]])
+        a, b = (mid, b) if np.sign(fa) == np.sign(fm) else (a, mid)
+    q = q0.copy()
+    q[joint - 1] = (a + b) / 2
+    return q
+
+
+def test_each_factor_vanishes_on_its_condition(pa10, pa10_report):
+    for c in pa10_report.factors:
+        for _ in range(3):
+            q0 = RNG.uniform(-np.pi, np.pi, 6)
+            q = _point_on(c.expr, q0, c.joints[-1])
+            J = pa10.jacobian(q)
+            hadamard = np.prod(np.linalg.norm(J, axis=0))
+            assert abs(np.linalg.det(J)) <= 1e-9 * hadamard
+            assert sigma_min(pa10, q) <= 1e-9
+            assert sigma_min(pa10, q0) > 1e-6          # the random start is regular
+
+
+def test_json_parses_with_sympify(pa10_report):
+    data = json.loads(json.dumps(pa10_report.to_json()))
+    names = {s.name: s for s in Q}
+    prod = sp.sympify(data["constant"])
+    for f in data["factors"]:
+        prod *= sp.sympify(f["expr"], locals=names) ** f["power"]
+        assert f["condition"].endswith("= 0") and f["class"] in cond_mod.CLASSES
+    q = RNG.uniform(-np.pi, np.pi, 6)
+    assert values_at(prod, q) == pytest.approx(values_at(pa10_report.determinant, q), rel=1e-12)
+
+
+def test_symbolic_geometry_calibration(pa10):
+    """Issue 6 calibration: PA10 structure, θ offsets 0, spherical wrist, lengths symbols."""
+    subs = {**table_values(pa10, ("Ks", "Kc")), **{f"theta{i}": 0 for i in range(1, 7)},
+            "a4": 0, "a5": 0, "d5": 0}
+    r = conditions(pa10, geometry="symbolic", substitutions=subs)
+    a1, a2, a3, d4 = sp.symbols("a1 a2 a3 d4", real=True)
+    J11 = a2 * (a3 * sp.sin(q3) - d4 * sp.cos(q3)) * (
+        a1 + a2 * sp.cos(q2) + a3 * sp.cos(q2 + q3) + d4 * sp.sin(q2 + q3))
+    known = J11 * -sp.sin(q5)
+    assert r.method == "wrist-decoupled" and r.complete
+    for _ in range(4):
+        geo = {s: RNG.uniform(-2, 2) for s in (a1, a2, a3, d4)}
+        q = RNG.uniform(-np.pi, np.pi, 6)
+        got = float(r.determinant.subs(geo).subs(dict(zip(Q, q))))
+        assert got == pytest.approx(values_at(known, q, geo), rel=1e-9, abs=1e-12)
+    by_cls = {c.cls for c in r.factors}
+    assert {"wrist", "elbow", "shoulder", "geometry"} <= by_cls
+    assert {str(s) for s in r.determinant.free_symbols} <= {"a1", "a2", "a3", "d4", "q2",
+                                                            "q3", "q5"}
+
+
+def test_partially_symbolic_is_fast_enough_for_the_catalogue(pa10):
+    subs = {**table_values(pa10, ("theta", "Ks", "Kc")), "a4": 0, "a5": 0, "d5": 0}
+    r = conditions(pa10, geometry="symbolic", substitutions=subs)
+    assert r.method == "wrist-decoupled"
+    assert any("d4" in str(c.expr) for c in r.factors)
+
+
+def test_singular_everywhere_parallel_translational_axes():
+    m = machine([("T", 0, 0, 0, 0), ("T", 0, 100, 0, 0), ("T", 0, 0, 0, 90),
+                 ("R", 0, 0, 0, -90), ("R", 0, 0, 0, 90), ("R", 0, 50, 0, 0)])
+    r = conditions(m)
+    assert r.singular_everywhere and r.determinant == 0 and not r.factors
+    assert any("translational" in n for n in r.notes)
+    assert np.linalg.matrix_rank(m.jacobian(RNG.uniform(-1, 1, 6))) < 6
+
+
+def test_offset_wrist_uses_full_determinant():
+    m = machine([("R", 0, 317, 0, -90), ("R", -90, 0, 450, 0), ("R", 90, 0, 0, 90),
+                 ("R", 0, 480, 0, -90), ("R", 0, 0, 30, 90), ("R", 0, 70, 0, 0)])
+    r = conditions(m)
+    assert r.method == "full"
+    for q in RNG.uniform(-np.pi, np.pi, (3, 6)):
+        assert values_at(r.determinant, q) == pytest.approx(np.linalg.det(m.jacobian(q)),
+                                                            rel=1e-8, abs=1e-3)
+    with pytest.raises(MachineError, match="no spherical wrist"):
+        conditions(m, method="wrist-decoupled")
+
+
+def test_gram_rank_drop_for_planar_arm():
+    m = machine([("R", 0, 0, 300, 0), ("R", 0, 0, 200, 0), ("R", 0, 0, 100, 0)])
+    r = conditions(m)
+    assert r.method == "gram" and r.quantity == "det(J^T J)"
+    assert [c.joints for c in r.factors] == [(2,)]
+    q = np.array([0.4, 0.0, 0.9])                   # arm stretched: rank 2 < 3
+    assert values_at(r.factors[0].expr, q) == pytest.approx(0, abs=1e-12)
+    assert np.linalg.matrix_rank(m.jacobian(q)) == 2
+    qr = RNG.uniform(-3, 3, 3)
+    JtJ = m.jacobian(qr).T @ m.jacobian(qr)
+    assert values_at(r.determinant, qr) == pytest.approx(np.linalg.det(JtJ), rel=1e-8)
+    with pytest.raises(MachineError, match="square"):
+        conditions(m, method="full")
+
+
+def test_gram_without_common_factor_says_so():
+    m = machine([("R", 0, 0, 300, 0), ("R", 0, 0, 200, 0)])
+    r = conditions(m)
+    assert not r.factors and any("no common factor" in n for n in r.notes)
+
+
+def test_too_large_is_reported_not_hidden(pa10):
+    r = conditions(pa10, method="full", max_terms=3)
+    assert not r.complete and r.determinant is None and "max_terms" in r.notes[0]
+
+
+def test_bad_substitutions(pa10):
+    with pytest.raises(MachineError, match="unknown geometry symbol"):
+        conditions(pa10, geometry="symbolic", substitutions={"z9": 0})
+    with pytest.raises(MachineError, match="both Ks2 and Kc2"):
+        conditions(pa10, geometry="symbolic", substitutions={"Ks2": 1})
+    with pytest.raises(MachineError, match="geometry='symbolic'"):
+        conditions(pa10, substitutions={"a4": 0})
+    with pytest.raises(MachineError, match="unknown method"):
+        conditions(pa10, method="berkowitz")
+
+
+def test_check_catches_a_wrong_product(pa10):
+    pc = cond_mod.PolyChain(pa10)
+    ev = cond_mod._Evaluator(6, [])
+    insts = cond_mod._instances(pa10, pc, 1, RNG)
+    wrong = -6480000 * sp.sin(q3) * sp.sin(q5) * (15 * sp.sin(q2) + 16 * sp.sin(q2 - q3))
+    with pytest.raises(CheckError):
+        cond_mod._check_product(wrong, ev, insts, RNG, 4, 1e-7)
+
+
+@given(st.lists(st.tuples(st.sampled_from("RT"), right_angles, lengths, lengths, right_angles),
+                min_size=6, max_size=6))
+def test_random_structures_product_equals_det(rows):
+    m = machine(rows)
+    r = conditions(m)                                # checks run inside (CheckError)
+    if not r.complete or r.singular_everywhere:
+        return
+    for q in RNG.uniform(-np.pi, np.pi, (3, 6)):
+        J = m.jacobian(q)
+        scale = np.prod(np.linalg.norm(J, axis=0))
+        assert abs(values_at(r.determinant, q) - np.linalg.det(J)) <= 1e-7 * max(scale, 1)
+
+
+# --- numeric measures ------------------------------------------------------------------
+
+def test_measures_match_definitions(pa10):
+    L = 800.0
+    Qs = RNG.uniform(-np.pi, np.pi, (20, 6))
+    w = pa10.manipulability(Qs, length=L)
+    k = pa10.condition_number(Qs, length=L)
+    s = pa10.sigma_min(Qs, length=L)
+    for i, q in enumerate(Qs):
+        J = pa10.jacobian(q)
+        Jh = np.vstack([J[:3] / L, J[3:]])
+        sv = np.linalg.svd(Jh, compute_uv=False)
+        assert w[i] == pytest.approx(np.sqrt(np.linalg.det(Jh @ Jh.T)), rel=1e-8)
+        assert k[i] == pytest.approx(sv[0] / sv[-1], rel=1e-8)
+        assert s[i] == pytest.approx(sv[-1], rel=1e-8)
+        assert pa10.manipulability(q, length=L) == pytest.approx(w[i], rel=1e-12)
+    assert manipulability(pa10, Qs[0]) == pytest.approx(pa10.manipulability(Qs[0]))
+
+
+def test_measures_independent_of_length_unit(pa10):
+    metres = Machine("pa10 m", tuple(Joint(j.type, j.theta, j.d / 1000, j.a / 1000, j.alpha,
+                                           j.angle_unit) for j in pa10.joints),
+                     "", "m", pa10.angle_unit)
+    cnc = reconkin.load("cnc-fig1b")
+    cnc_m = Machine("cnc m", tuple(Joint(j.type, j.theta, j.d / 1000, j.a / 1000, j.alpha,
+                                         j.angle_unit) for j in cnc.joints),
+                    "", "m", cnc.angle_unit)
+    for a, b, scale_q in ((pa10, metres, None), (cnc, cnc_m, [1e-3] * 3 + [1] * 3)):
+        Qs = RNG.uniform(-1, 1, (5, 6)) * ([300] * 3 + [1] * 3 if scale_q else 1)
+        Qb = Qs * scale_q if scale_q else Qs
+        assert np.allclose(condition_number(a, Qs), condition_number(b, Qb), rtol=1e-8)
+        assert np.allclose(manipulability(a, Qs), manipulability(b, Qb), rtol=1e-8)
+
+
+def test_measures_at_singular_poses(pa10):
+    q = np.array([0.3, 0.5, 0.0, 0.2, 0.7, 0.1])          # sin q3 = 0
+    assert pa10.sigma_min(q) < 1e-12 and pa10.condition_number(q) > 1e12
+    assert scaled_jacobian(pa10, pa10.jacobian(q), 2.0)[0, 0] == pytest.approx(
+        pa10.jacobian(q)[0, 0] / 2)
+    with pytest.raises(MachineError, match="positive"):
+        pa10.manipulability(q, length=-1)
+    with pytest.raises(MachineError, match="shape"):
+        pa10.sigma_min(np.zeros((3, 5)))
+
+
+# --- command line --------------------------------------------------------------------
+
+def test_cli_singularities_json(capsys):
+    assert main(["singularities", "pa10-6c", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert sorted(f["class"] for f in data["factors"]) == ["elbow", "shoulder", "wrist"]
+    assert data["method"] == "wrist-decoupled"
+
+
+def test_cli_singularities_symbolic_text(capsys):
+    assert main(["singularities", "pa10-6c", "--geometry", "symbolic", "--keep",
+                 "theta,Ks,Kc", "--subs", "a4=0,a5=0,d5=0"]) == 0
+    out = capsys.readouterr().out
+    assert "wrist" in out and "d4" in out
+
+
+def test_cli_bad_input(capsys):
+    assert main(["singularities", "pa10-6c", "--subs", "a4=0"]) == 2
+    assert main(["singularities", "pa10-6c", "--geometry", "symbolic", "--subs", "a4"]) == 2
+    assert main(["singularities", "pa10-6c", "--method", "gram"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("reconkin: error:") == 3 and "Traceback" not in err
+
+
+def test_cli_jacobian_condition_number_and_warning(capsys):
+    assert main(["jacobian", "pa10-6c", "--q", "0.1,0.7,0.8,0.4,0.5,0.6"]) == 0
+    cap = capsys.readouterr()
+    assert "condition number:" in cap.out and "warning" not in cap.err
+    assert main(["jacobian", "pa10-6c", "--q", "0.1,0.7,0.8,0.4,0.0001,0.6", "--json"]) == 0
+    cap = capsys.readouterr()
+    data = json.loads(cap.out)
+    assert data["near_singular"] and data["condition_number"] > 1e3
+    assert "near a singular pose" in cap.err
