@@ -1,0 +1,221 @@
+"""Analysis of one structure with symbolic geometry: the record a catalogue row holds.
+
+For a structure and a :class:`~reconkin.catalogue.structures.GeometryTemplate`,
+:func:`analyse` builds both of the paper's Jacobians symbolically from the link
+transforms (eq. 1) — the vector method in the base frame (eq. 14–17) and the
+Newton–Euler propagation in the end-effector frame (eq. 8–11) — and records
+
+- ``ops_vector``, ``ops_newton_euler``: operation counts of each Jacobian after
+  common-subexpression elimination (SymPy ``cse``, then
+  :meth:`reconkin.simplify.CSEForm.count_ops`: every temporary and every entry; no
+  other simplification);
+- ``generic_rank``: the rank of the ``(6, n)`` Jacobian at random geometry and joint
+  values (the generic rank with probability 1), from the core's numeric Jacobian;
+- ``wall_time`` in seconds.
+
+Both symbolic Jacobians (in their counted CSE form) are checked equal to the core's
+numeric Jacobian of the same concrete machine at a random point before anything is
+recorded; a mismatch raises.
+
+Examples
+--------
+>>> from reconkin.catalogue import analyse, parse_code
+>>> r = analyse(parse_code("R-90.R0.R90.R-90.R90.R0"))
+>>> r["status"], r["generic_rank"], r["ops_vector"] > 0
+('ok', 6, True)
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import zlib
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..errors import MachineError
+if TYPE_CHECKING:  # pragma: no cover
+    from ..simplify import CSEForm
+from .structures import (DEFAULT_TEMPLATE, GeometryTemplate, Structure, family_of,
+                         structure_machine, template_links)
+
+__all__ = ["analyse", "jacobians", "cse_ops", "generic_rank", "random_values",
+           "model_of", "RECORD_FIELDS"]
+
+#: Keys of the record :func:`analyse` returns (the catalogue's columns, see store.py).
+RECORD_FIELDS = ("code", "model", "n", "types", "twists", "family", "status",
+                 "generic_rank", "ops_vector", "ops_newton_euler", "singularity",
+                 "message", "wall_time")
+
+
+def model_of(structure: Structure) -> str:
+    """``"cnc-r"`` for a CNC-R GKM configuration, ``"chain"`` for a general chain."""
+    from .. import gkm
+    return "cnc-r" if isinstance(structure, gkm.Configuration) else "chain"
+
+
+def jacobians(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE):
+    """Both symbolic Jacobians of a structure under ``template``, unsimplified.
+
+    Returns
+    -------
+    (sympy.Matrix, sympy.Matrix)
+        The vector-method Jacobian in the base frame (eq. 14–17) and the
+        Newton–Euler Jacobian in the end-effector frame (eq. 8–11), each of shape
+        ``(6, n)``, rows ``(v, ω)`` of the last frame's origin, in q1..qn and the
+        template's symbols.
+    """
+    from ..jacobian.newton_euler import symbolic_newton_euler_jacobian
+    from ..jacobian.vector import symbolic_vector_jacobian
+    from ..transforms import symbolic_frames
+    links = template_links(structure, template)
+    machine = structure_machine(structure)          # joint types for the core's methods
+    frames = symbolic_frames(machine, links=links)
+    return (symbolic_vector_jacobian(machine, frames=frames),
+            symbolic_newton_euler_jacobian(machine, links=links))
+
+
+def cse_ops(J) -> tuple[int, "CSEForm"]:
+    """Operation count of a SymPy matrix after common-subexpression elimination.
+
+    Returns
+    -------
+    (int, reconkin.simplify.CSEForm)
+        The count (:meth:`CSEForm.count_ops <reconkin.simplify.CSEForm.count_ops>`: every
+        temporary and every entry) and the counted form itself, so it can be checked.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x")
+    >>> cse_ops(sp.Matrix([[sp.sin(x) + 1, sp.sin(x) * 2]]))[0]
+    3
+    """
+    import sympy as sp
+    from ..simplify import CSEForm
+    temps, (reduced,) = sp.cse(J)
+    form = CSEForm(tuple(temps), tuple(reduced), (J.rows, J.cols))
+    return form.count_ops(), form
+
+
+def random_values(structure: Structure, template: GeometryTemplate, rng: np.random.Generator
+                  ) -> tuple[dict[str, float], np.ndarray]:
+    """Random DH values for the template's symbols and random joint values.
+
+    Lengths and T-joint variables in ±[0.5, 2] (unit-free), angles uniform in (−π, π].
+
+    Returns
+    -------
+    (dict, ndarray of shape (n,))
+        Values by symbol name, and q.
+    """
+    from .structures import template_symbols
+    import sympy as sp
+    values = {}
+    for row in template_symbols(structure, template):
+        for key, sym in row.items():
+            if isinstance(sym, sp.Symbol):
+                values[sym.name] = (float(rng.uniform(-math.pi, math.pi)) if key == "theta"
+                                    else float(rng.choice((-1, 1)) * rng.uniform(0.5, 2)))
+    q = np.array([rng.uniform(-math.pi, math.pi) if k == "R"
+                  else rng.choice((-1, 1)) * rng.uniform(0.5, 2) for k in structure.types])
+    return values, q
+
+
+def generic_rank(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE, *,
+                 samples: int = 3, rtol: float = 1e-9, seed: int | None = None) -> int:
+    """The generic rank of a structure's ``(6, n)`` Jacobian.
+
+    The largest numeric rank at ``samples`` random points (random geometry of the
+    template and random q); a random point attains the generic rank with probability 1.
+
+    Parameters
+    ----------
+    structure, template
+    samples : int
+        Number of random points (default 3).
+    rtol : float
+        A singular value counts if it exceeds ``rtol`` times the largest (default 1e-9).
+    seed : int, optional
+        Seed of the random points; default derived from the code (reproducible).
+
+    Examples
+    --------
+    >>> from reconkin.catalogue import TEMPLATES, parse_code
+    >>> generic_rank(parse_code("T90.T90.T0.R-90.R90.R0"))
+    6
+    >>> generic_rank(parse_code("T0.T0", model="chain"), TEMPLATES["general"])
+    1
+    """
+    rng = np.random.default_rng(zlib.crc32(structure.code.encode()) if seed is None else seed)
+    best = 0
+    for _ in range(samples):
+        values, q = random_values(structure, template, rng)
+        J = structure_machine(structure, values).jacobian(q)
+        s = np.linalg.svd(J, compute_uv=False)
+        best = max(best, int(np.sum(s > rtol * max(s[0], 1e-300))))
+    return best
+
+
+def _check_against_core(structure: Structure, template: GeometryTemplate, forms,
+                        rng: np.random.Generator, rtol: float, points: int = 2) -> None:
+    """Raise unless each counted CSE form equals the core's numeric Jacobian at random points.
+
+    ``forms`` are the vector-method (base frame) and Newton–Euler (end-effector frame)
+    :class:`~reconkin.simplify.CSEForm`; the reference is
+    :meth:`reconkin.model.Machine.jacobian` of the concrete machine at each point.
+    """
+    import sympy as sp
+    from ..transforms import joint_symbols
+    qs = joint_symbols(len(structure.types))
+    for _ in range(points):
+        values, q = random_values(structure, template, rng)
+        machine = structure_machine(structure, values)
+        env = {sp.Symbol(k, real=True): np.array([v]) for k, v in values.items()}
+        env.update({sym: np.array([float(v)]) for sym, v in zip(qs, q)})
+        for form, (method, frame) in zip(forms, (("vector", "base"),
+                                                 ("newton-euler", "end-effector"))):
+            got = np.array(form.evaluate(env))[:, 0].reshape(form.shape)
+            ref = machine.jacobian(q, method=method, frame=frame)
+            scale = max(1.0, float(np.abs(ref).max()))
+            if not np.allclose(got, ref, rtol=0, atol=rtol * scale):
+                raise MachineError(f"{structure.code}: symbolic {method} Jacobian differs "
+                                   f"from the numeric one by {np.abs(got - ref).max():.3g}")
+
+
+def analyse(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE, *,
+            rank_samples: int = 3, rank_rtol: float = 1e-9, check_rtol: float = 1e-9
+            ) -> dict[str, Any]:
+    """Analyse one structure with symbolic geometry; the record of its catalogue row.
+
+    Parameters
+    ----------
+    structure : gkm.Configuration or Chain
+    template : GeometryTemplate
+        Which DH values are symbols (default: all of Table 1 but a4 = a5 = d5 = 0).
+    rank_samples, rank_rtol
+        See :func:`generic_rank`.
+    check_rtol : float
+        Tolerance of the check of the symbolic Jacobians against the numeric ones,
+        relative to the largest entry (default 1e-9).
+
+    Returns
+    -------
+    dict
+        Keys :data:`RECORD_FIELDS`; ``status`` is ``"ok"``. ``singularity`` is None:
+        singular conditions are not computed here.
+    """
+    start = time.perf_counter()
+    rng = np.random.default_rng(zlib.crc32(structure.code.encode()))
+    Jv, Jn = jacobians(structure, template)
+    ops_v, form_v = cse_ops(Jv)
+    ops_n, form_n = cse_ops(Jn)
+    _check_against_core(structure, template, (form_v, form_n), rng, check_rtol)
+    rank = generic_rank(structure, template, samples=rank_samples, rtol=rank_rtol,
+                        seed=int(rng.integers(2**32)))
+    return {"code": structure.code, "model": model_of(structure), "n": len(structure.types),
+            "types": structure.types, "twists": list(structure.twists),
+            "family": family_of(structure), "status": "ok", "generic_rank": rank,
+            "ops_vector": ops_v, "ops_newton_euler": ops_n, "singularity": None,
+            "message": None, "wall_time": time.perf_counter() - start}

@@ -1,0 +1,344 @@
+"""The sweep that fills a catalogue: a local process pool, or a Dask cluster.
+
+:func:`build` enumerates the structures, skips those whose rows are present already,
+analyses the rest on worker processes (:class:`~reconkin.catalogue.worker.Sandbox`) and
+writes their rows in transactions as they arrive. Interrupt it at any point (Ctrl-C,
+``kill -9``, a crash) and run it again: it analyses only what is missing, and every
+structure ends up present exactly once.
+
+Examples
+--------
+>>> import os, tempfile
+>>> db = os.path.join(tempfile.mkdtemp(), "c.sqlite")
+>>> s = build(db, types="TTT", family="cnc", workers=1, limit=2, progress=False)
+>>> s.added, s.statuses
+(2, {'ok': 2})
+>>> build(db, types="TTT", family="cnc", workers=1, limit=2, progress=False).added
+0
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import selectors
+import time
+from dataclasses import dataclass, field
+from typing import Iterable, Iterator, Sequence
+
+from ..errors import MachineError
+from ..progress import progress_bar
+from .analysis import model_of
+from .store import STATUSES, Catalogue, check_file
+from .structures import DEFAULT_TEMPLATE, GeometryTemplate, Structure, structures
+from .worker import DEFAULT_GRACE, Sandbox, dask_task, failure_record
+
+__all__ = ["build", "BuildSummary", "run_local", "run_dask", "dask_client", "default_workers",
+           "DEFAULT_TIME_LIMIT", "DEFAULT_CONNECT_TIMEOUT"]
+
+#: Seconds one structure may take before it is stored as ``timeout``.
+DEFAULT_TIME_LIMIT = 60.0
+#: Seconds to wait for a Dask scheduler to answer.
+DEFAULT_CONNECT_TIMEOUT = 5.0
+
+
+def default_workers() -> int:
+    """All the cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+@dataclass
+class BuildSummary:
+    """What a :func:`build` did.
+
+    Attributes
+    ----------
+    selected : int
+        Structures the filters selected.
+    present : int
+        Of those, rows already in the catalogue and not retried.
+    added : int
+        Rows written by this run.
+    statuses : dict
+        Status counts of the rows written by this run.
+    elapsed : float
+        Seconds.
+    executor : str
+        ``"local:N"`` or ``"dask:ADDRESS"``.
+    """
+
+    selected: int
+    present: int
+    added: int = 0
+    statuses: dict = field(default_factory=dict)
+    elapsed: float = 0.0
+    executor: str = ""
+
+    def to_json(self) -> dict:
+        """The summary as a JSON-ready dict."""
+        return {"selected": self.selected, "present": self.present, "added": self.added,
+                "statuses": self.statuses, "elapsed": self.elapsed, "executor": self.executor}
+
+
+def _task(s: Structure, template: GeometryTemplate, time_limit: float) -> dict:
+    return {"code": s.code, "model": model_of(s), "template": template.to_json(),
+            "time_limit": float(time_limit)}
+
+
+def run_local(tasks: Sequence[dict], workers: int, grace: float = DEFAULT_GRACE
+              ) -> Iterator[dict]:
+    """Analyse tasks on ``workers`` child processes; yield each record as it finishes.
+
+    A child that passes its deadline is killed and replaced (its structure: ``timeout``);
+    one that dies is replaced (its structure: ``error``); the pool goes on.
+    """
+    pending = list(reversed(tasks))
+    boxes = [Sandbox(grace=grace) for _ in range(min(workers, len(tasks)))]
+    try:
+        for box in boxes:
+            box.launch()
+        for box in boxes:
+            box.wait_ready()
+        while pending or any(b.task is not None for b in boxes):
+            for box in boxes:
+                if box.task is None and pending:
+                    box.submit(pending.pop())
+            busy = [b for b in boxes if b.task is not None]
+            wait = max(0.0, min(b.deadline for b in busy) - time.monotonic())
+            with selectors.DefaultSelector() as sel:
+                for b in busy:
+                    sel.register(b.fileno(), selectors.EVENT_READ, b)
+                ready = [key.data for key, _ in sel.select(min(wait, 1.0))]
+            for box in ready:
+                rec = box.poll()
+                if rec is not None:
+                    yield rec
+            now = time.monotonic()
+            for box in busy:
+                if box.task is not None and box not in ready and now >= box.deadline:
+                    yield box.expire()
+    finally:
+        for box in boxes:
+            box.close()
+
+
+def dask_client(address: str, workers: int | None, connect_timeout: float):
+    """Connect to Dask: ``(client, cluster)``; ``cluster`` is the LocalCluster or None.
+
+    Parameters
+    ----------
+    address : str
+        A scheduler address (``tcp://host:8786``) or ``"local"`` for a LocalCluster of
+        ``workers`` single-threaded worker processes on this machine.
+    workers : int, optional
+        Only with ``"local"`` (default: all cores).
+    connect_timeout : float
+        Seconds to wait for the scheduler to answer.
+
+    Raises
+    ------
+    MachineError
+        distributed is not installed, or the scheduler did not answer in time.
+    """
+    try:
+        import logging
+
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise MachineError("--dask needs the 'dask' extra: pip install 'reconkin[dask]'") \
+            from None
+    if address == "local":
+        cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1,
+                               processes=True, dashboard_address=None,
+                               silence_logs=logging.ERROR)
+        return Client(cluster), cluster
+    if workers is not None:
+        raise MachineError("--workers sets the size of the local pool or of --dask local; "
+                           "a running Dask cluster has the workers it has")
+    _probe_scheduler(address, connect_timeout)
+    try:
+        return Client(address, timeout=connect_timeout), None
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise MachineError(f"--dask {address}: no Dask scheduler answered within "
+                           f"{connect_timeout:g} s ({type(exc).__name__}: {exc})") from None
+
+
+def _probe_scheduler(address: str, timeout: float) -> None:
+    """Ask ``address`` for its identity, every step bounded by ``timeout`` seconds.
+
+    ``distributed.Client(timeout=...)`` waits forever on a peer that accepts the TCP
+    connection and then stays silent; this probe does not.
+    """
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def identity() -> dict:
+        comm = await asyncio.wait_for(connect(address, timeout=timeout), timeout)
+        try:
+            await asyncio.wait_for(comm.write({"op": "identity", "reply": True}), timeout)
+            return await asyncio.wait_for(comm.read(), timeout)
+        finally:
+            comm.abort()
+
+    try:
+        reply = asyncio.run(identity())
+    except (OSError, TimeoutError, asyncio.TimeoutError, ValueError, TypeError) as exc:
+        raise MachineError(f"--dask {address}: no Dask scheduler answered within "
+                           f"{timeout:g} s ({type(exc).__name__}: {exc})") from None
+    if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
+        raise MachineError(f"--dask {address}: the peer is not a Dask scheduler "
+                           f"(it answered {str(reply)[:80]!r})")
+
+
+def run_dask(tasks: Sequence[dict], client, grace: float = DEFAULT_GRACE) -> Iterator[dict]:
+    """Analyse tasks on a Dask cluster; yield each record as it finishes.
+
+    Parameters
+    ----------
+    tasks : sequence of dict
+    client : distributed.Client
+        Connected to the cluster (see :func:`dask_client`).
+    grace : float
+        See :class:`~reconkin.catalogue.worker.Sandbox`.
+
+    Notes
+    -----
+    Each task runs in a sandbox child of its Dask worker, which enforces the time
+    limit. When a worker dies, the scheduler runs its tasks again elsewhere; a task may
+    thus finish twice, and the catalogue keeps one row (its key is the code).
+    """
+    from distributed import as_completed
+    stamp = f"{os.getpid()}-{time.time_ns()}"
+    futures = client.map(dask_task, list(tasks), grace=grace, pure=False, retries=1,
+                         key=[f"reconkin-catalogue-{t['code']}-{stamp}" for t in tasks])
+    by_key = {f.key: t for f, t in zip(futures, tasks)}
+    try:
+        for fut in as_completed(futures):
+            try:
+                rec = fut.result()
+            except Exception as exc:  # recorded as the structure's error, never dropped
+                rec = failure_record(by_key[fut.key], "error",
+                                     f"dask: {type(exc).__name__}: {exc}", 0.0)
+            fut.release()
+            yield rec
+    finally:
+        client.cancel(futures)
+
+
+def build(db: str | os.PathLike, *, types: str | Sequence[str] | None = None,
+          family: str | None = None, workers: int | None = None, dask: str | None = None,
+          time_limit: float = DEFAULT_TIME_LIMIT, template: GeometryTemplate = DEFAULT_TEMPLATE,
+          retry: Iterable[str] = (), limit: int | None = None, grace: float = DEFAULT_GRACE,
+          connect_timeout: float = DEFAULT_CONNECT_TIMEOUT, progress: bool | None = None,
+          batch_seconds: float = 1.0) -> BuildSummary:
+    """Fill (or complete) the catalogue ``db`` with the CNC-R GKM's structures.
+
+    Parameters
+    ----------
+    db : path-like
+        The SQLite file; created if missing or empty; a foreign file is refused.
+    types, family
+        Filters of :func:`~reconkin.catalogue.structures.structures` (a subset).
+    workers : int, optional
+        Local worker processes (default: all cores), or the size of ``dask="local"``.
+    dask : str, optional
+        Run on Dask: a scheduler address, or ``"local"`` for a LocalCluster.
+    time_limit : float
+        Seconds per structure (default :data:`DEFAULT_TIME_LIMIT`); a structure that
+        takes longer is stored with status ``timeout``.
+    template : GeometryTemplate
+        The geometry template; must match the catalogue's.
+    retry : iterable of {"timeout", "error"}
+        Analyse again the rows with these statuses (their rows are replaced).
+    limit : int, optional
+        Take only the first ``limit`` selected structures.
+    grace : float
+        Seconds past the limit before a worker that does not answer is killed.
+    connect_timeout : float
+        Seconds to wait for a Dask scheduler.
+    progress : bool, optional
+        Show a progress bar on stderr (default: when stderr is a terminal).
+    batch_seconds : float
+        Rows are committed at least this often (each commit is one transaction).
+
+    Returns
+    -------
+    BuildSummary
+    """
+    start = time.perf_counter()
+    retry = tuple(retry)
+    for st in retry:
+        if st not in STATUSES or st == "ok":
+            raise MachineError(f"--retry {st!r}: expected 'timeout' or 'error'")
+    if not time_limit > 0:
+        raise MachineError(f"--time-limit must be positive, got {time_limit!r}")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise MachineError(f"--workers must be a positive integer, got {workers!r}")
+    if limit is not None and limit < 0:
+        raise MachineError(f"--limit must be >= 0, got {limit!r}")
+    selected = list(itertools.islice(structures(types=types, family=family), limit))
+    check_file(db, create=True)           # refuse a foreign file before anything else
+    client = cluster = None
+    if dask is not None:
+        client, cluster = dask_client(dask, workers, connect_timeout)
+    summary = BuildSummary(selected=len(selected), present=0)
+    try:
+        with Catalogue.open(db, create=True, model="cnc-r", template=template) as cat:
+            present = cat.codes()
+            again = cat.codes(retry) if retry else set()
+            todo = [s for s in selected if s.code not in present or s.code in again]
+            summary.present = len(selected) - len(todo)
+            tasks = [_task(s, template, time_limit) for s in todo]
+            if client is not None:
+                summary.executor = f"dask:{dask}"
+                records = run_dask(tasks, client, grace) if tasks else iter(())
+            else:
+                n = workers or default_workers()
+                summary.executor = f"local:{n}"
+                records = run_local(tasks, n, grace) if tasks else iter(())
+            _write(cat, records, len(tasks), again, time_limit, summary, progress,
+                   batch_seconds)
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    summary.elapsed = time.perf_counter() - start
+    return summary
+
+
+def _write(cat: Catalogue, records: Iterator[dict], total: int, again: set[str],
+           time_limit: float, summary: BuildSummary, progress: bool | None,
+           batch_seconds: float) -> None:
+    """Commit records in batches as they arrive; flush what is there on interruption."""
+    batch: list[dict] = []
+    last = time.monotonic()
+
+    def flush() -> None:
+        nonlocal batch, last
+        fresh = [r for r in batch if r["code"] not in again]
+        retried = [r for r in batch if r["code"] in again]
+        summary.added += cat.insert(fresh, time_limit) if fresh else 0
+        summary.added += cat.insert(retried, time_limit, replace=True) if retried else 0
+        again.difference_update(r["code"] for r in retried)
+        batch, last = [], time.monotonic()
+
+    try:
+        with progress_bar(total, "catalogue", enabled=progress, unit="structures") as bar:
+            for rec in records:
+                batch.append(rec)
+                summary.statuses[rec["status"]] = summary.statuses.get(rec["status"], 0) + 1
+                bar.advance()
+                if time.monotonic() - last >= batch_seconds:
+                    flush()
+    finally:
+        close = getattr(records, "close", None)
+        if close is not None:
+            close()                      # stop the workers before the last commit
+        if batch:
+            flush()

@@ -1,0 +1,309 @@
+"""Worker processes that analyse structures under a per-structure time limit.
+
+A :class:`Sandbox` is one child process (``python -m reconkin.catalogue.worker``) that
+reads tasks as JSON lines on its stdin and answers each with one JSON line: the record of
+:func:`~reconkin.catalogue.analysis.analyse`, or a ``timeout`` / ``error`` record. The time
+limit is enforced twice:
+
+1. in the child, by ``SIGALRM`` (``signal.setitimer``): the analysis is interrupted at the
+   limit and the child answers ``timeout`` and goes on with the next task;
+2. in the parent, as a backstop for code that does not return to the interpreter (a long
+   call into C): a child that has not answered ``grace`` seconds after the limit is
+   killed and replaced, and the structure is recorded as ``timeout``.
+
+So a structure never hangs a sweep, and a dying child never takes the pool down. The
+same sandboxes run inside Dask workers (:func:`dask_task`), where signals cannot reach
+worker threads.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import selectors
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from typing import Any
+
+from ..errors import MachineError
+
+__all__ = ["Sandbox", "failure_record", "run_task", "dask_task", "DEFAULT_GRACE",
+           "DEFAULT_START_TIMEOUT"]
+
+#: Seconds past the time limit before the parent kills a child that does not answer.
+DEFAULT_GRACE = 5.0
+#: Seconds a new child may take to import reconkin and say it is ready.
+DEFAULT_START_TIMEOUT = 120.0
+
+
+class _SoftTimeout(BaseException):
+    """Raised by SIGALRM in the child; a BaseException so ``except Exception`` passes it."""
+
+
+def _structure(task: dict):
+    from .structures import parse_code
+    return parse_code(task["code"], model=task["model"])
+
+
+def failure_record(task: dict, status: str, message: str, wall_time: float) -> dict[str, Any]:
+    """A ``timeout`` or ``error`` record for ``task`` (no analysis results)."""
+    from .analysis import model_of
+    from .structures import family_of
+    s = _structure(task)
+    return {"code": s.code, "model": model_of(s), "n": len(s.types), "types": s.types,
+            "twists": list(s.twists), "family": family_of(s), "status": status,
+            "generic_rank": None, "ops_vector": None, "ops_newton_euler": None,
+            "singularity": None, "classes": [], "message": message, "wall_time": wall_time}
+
+
+def run_task(task: dict) -> dict[str, Any]:
+    """Analyse one task in this process, under its time limit (main thread only).
+
+    ``task`` has ``code``, ``model``, ``template`` (JSON) and ``time_limit`` (seconds).
+    """
+    from .analysis import analyse
+    from .structures import GeometryTemplate
+    limit = float(task["time_limit"])
+    start = time.perf_counter()
+
+    def _alarm(signum, frame):
+        raise _SoftTimeout
+
+    previous = signal.signal(signal.SIGALRM, _alarm)
+    try:
+        signal.setitimer(signal.ITIMER_REAL, limit)
+        try:
+            record = analyse(_structure(task), GeometryTemplate.from_json(task["template"]))
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+    except _SoftTimeout:
+        return failure_record(task, "timeout", f"exceeded the time limit of {limit:g} s",
+                              time.perf_counter() - start)
+    except Exception as exc:  # recorded as the row's status and message, never dropped
+        return failure_record(task, "error", f"{type(exc).__name__}: {exc}",
+                              time.perf_counter() - start)
+    finally:
+        signal.signal(signal.SIGALRM, previous)
+    return record
+
+
+def _child_main() -> int:
+    """The child's loop: one JSON task per stdin line, one JSON record per stdout line."""
+    proto = os.fdopen(os.dup(1), "w", buffering=1)
+    os.dup2(2, 1)                      # anything printed by libraries goes to stderr
+    import sympy  # noqa: F401  (import the heavy modules before saying "ready")
+    from . import analysis  # noqa: F401
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    proto.write(json.dumps({"ready": worker}) + "\n")
+    for line in sys.stdin:
+        if not line.strip():
+            continue
+        record = run_task(json.loads(line))
+        record["worker"] = worker
+        try:
+            proto.write(json.dumps(record) + "\n")
+        except BrokenPipeError:
+            return 0
+    return 0
+
+
+class Sandbox:
+    """One child process analysing one structure at a time.
+
+    Parameters
+    ----------
+    grace : float
+        Seconds past a task's time limit before the child is killed (default
+        :data:`DEFAULT_GRACE`).
+    start_timeout : float
+        Seconds the child may take to start (default :data:`DEFAULT_START_TIMEOUT`).
+
+    Attributes
+    ----------
+    worker : str
+        ``host:pid`` of the current child.
+    task : dict or None
+        The task being analysed.
+    deadline : float
+        ``time.monotonic()`` after which :meth:`expire` is due.
+    """
+
+    def __init__(self, grace: float = DEFAULT_GRACE,
+                 start_timeout: float = DEFAULT_START_TIMEOUT) -> None:
+        self.grace = grace
+        self.start_timeout = start_timeout
+        self.proc: subprocess.Popen | None = None
+        self.worker = ""
+        self.task: dict | None = None
+        self.deadline = 0.0
+        self.started = 0.0
+        self._buf = b""
+        self._err = None
+
+    # --- life cycle -----------------------------------------------------------------
+    def start(self) -> None:
+        """Start the child and wait until it says it is ready."""
+        self.launch()
+        self.wait_ready()
+
+    def launch(self) -> None:
+        """Start the child without waiting (then :meth:`wait_ready`)."""
+        self._err = tempfile.TemporaryFile()
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "reconkin.catalogue.worker"], stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE, stderr=self._err, bufsize=0)
+        os.set_blocking(self.proc.stdout.fileno(), False)
+        self._buf = b""
+
+    def wait_ready(self) -> None:
+        """Wait for a launched child's "ready" line (at most ``start_timeout`` s)."""
+        deadline = time.monotonic() + self.start_timeout
+        line = None
+        while line is None and self.proc is not None and time.monotonic() < deadline:
+            if self._wait_readable(deadline):
+                line = self._read_line()
+        if line is None:
+            detail = self._stderr_tail()
+            self.kill()
+            raise MachineError(f"catalogue worker did not start: {detail or 'no answer'}")
+        self.worker = json.loads(line)["ready"]
+
+    def kill(self) -> None:
+        """Kill the child (if any) and forget its task."""
+        if self.proc is not None:
+            if self.proc.poll() is None:
+                self.proc.kill()
+            self.proc.wait()
+            for f in (self.proc.stdin, self.proc.stdout):
+                f.close()
+            self.proc = None
+        if self._err is not None:
+            self._err.close()
+            self._err = None
+        self.task = None
+
+    def close(self) -> None:
+        """Let the child finish (end of its stdin), then make sure it is gone."""
+        if self.proc is not None and self.proc.poll() is None:
+            try:
+                self.proc.stdin.close()
+                self.proc.wait(timeout=2)
+            except (OSError, subprocess.TimeoutExpired):
+                pass
+        self.kill()
+
+    def _stderr_tail(self, limit: int = 400) -> str:
+        if self._err is None:
+            return ""
+        self._err.seek(0)
+        text = self._err.read().decode(errors="replace").strip()
+        return " ".join(text.splitlines()[-3:])[-limit:]
+
+    # --- reading --------------------------------------------------------------------
+    def fileno(self) -> int:
+        """The child's stdout, for a selector."""
+        return self.proc.stdout.fileno()
+
+    def _wait_readable(self, deadline: float) -> bool:
+        left = deadline - time.monotonic()
+        if left <= 0:
+            return False
+        with selectors.DefaultSelector() as sel:
+            sel.register(self.fileno(), selectors.EVENT_READ)
+            return bool(sel.select(left))
+
+    def _read_line(self) -> bytes | None:
+        """Read what is there; a complete line, or None. On end of file, kill()."""
+        try:
+            chunk = os.read(self.fileno(), 1 << 16)
+        except BlockingIOError:
+            return None
+        if not chunk:
+            self._status = self.proc.wait()
+            self._detail = self._stderr_tail()
+            task = self.task
+            self.kill()
+            self.task = task
+            return None
+        self._buf += chunk
+        if b"\n" not in self._buf:
+            return None
+        line, self._buf = self._buf.split(b"\n", 1)
+        return line
+
+    # --- one task -------------------------------------------------------------------
+    def submit(self, task: dict) -> None:
+        """Send one task; its record comes from :meth:`poll` (or :meth:`expire`)."""
+        if self.proc is None:
+            self.start()
+        self.task = task
+        self.started = time.monotonic()
+        self.deadline = self.started + float(task["time_limit"]) + self.grace
+        self.proc.stdin.write((json.dumps(task) + "\n").encode())
+        self.proc.stdin.flush()
+
+    def poll(self) -> dict | None:
+        """After the child's stdout became readable: its record, or None if incomplete.
+
+        A child that died is gone afterwards (the next :meth:`submit` starts another);
+        its structure gets an ``error`` record.
+        """
+        line = self._read_line()
+        if line is not None:
+            self.task = None
+            return json.loads(line)
+        if self.proc is None:
+            task, self.task = self.task, None
+            detail = f": {self._detail}" if self._detail else ""
+            rec = failure_record(task, "error", f"worker process died (exit status "
+                                 f"{self._status}){detail}", time.monotonic() - self.started)
+            rec["worker"] = self.worker
+            return rec
+        return None
+
+    def expire(self) -> dict:
+        """Kill a child past its deadline; the ``timeout`` record of its structure."""
+        task = self.task
+        self.kill()
+        limit = float(task["time_limit"])
+        rec = failure_record(task, "timeout", f"exceeded the time limit of {limit:g} s "
+                             f"(worker killed {self.grace:g} s after it)",
+                             time.monotonic() - self.started)
+        rec["worker"] = self.worker
+        return rec
+
+    def run(self, task: dict) -> dict:
+        """Analyse one task and wait for its record (never longer than limit + grace)."""
+        self.submit(task)
+        while True:
+            if self._wait_readable(self.deadline):
+                rec = self.poll()
+                if rec is not None:
+                    return rec
+            elif time.monotonic() >= self.deadline:
+                return self.expire()
+
+
+_local = threading.local()
+
+
+def dask_task(task: dict, grace: float = DEFAULT_GRACE) -> dict:
+    """Run one task in a sandbox of this (Dask worker) thread; its record.
+
+    Dask runs tasks in worker threads, where ``SIGALRM`` cannot interrupt them; the
+    sandbox child enforces the limit, and the wait here is bounded by limit + grace.
+    """
+    box = getattr(_local, "sandbox", None)
+    if box is None or box.proc is None:
+        box = _local.sandbox = Sandbox(grace=grace)
+        box.start()
+    return box.run(task)
+
+
+if __name__ == "__main__":
+    sys.exit(_child_main())

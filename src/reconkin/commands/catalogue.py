@@ -1,0 +1,177 @@
+"""``reconkin catalogue``: build the configuration catalogue, ask it questions.
+
+``build`` analyses every structure of the CNC-R GKM (or a filtered subset) into one
+SQLite file, resumably; ``query`` lists the structures that match filters; ``show``
+prints one structure's row. The file's schema is public (docs/catalogue.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..cli import print_json
+from ..errors import MachineError
+
+NAME = "catalogue"
+HELP = "the configuration catalogue of the CNC-R GKM: build, query, show"
+DEFAULT_DB = "reconkin-catalogue.sqlite"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ..catalogue.store import STATUSES
+    from ..catalogue.structures import FAMILIES, TEMPLATES
+    from ..catalogue.sweep import DEFAULT_CONNECT_TIMEOUT, DEFAULT_TIME_LIMIT
+    sub = parser.add_subparsers(dest="action", required=True, metavar="ACTION")
+
+    b = sub.add_parser("build", help="analyse the structures into the catalogue (resumable)",
+                       description="Analyse every structure of the CNC-R GKM (or those the "
+                       "filters select) with symbolic geometry and store a row per structure. "
+                       "Run it again after an interruption: it does only what is missing.")
+    _db(b)
+    b.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes (default: all cores); with --dask local, its size")
+    b.add_argument("--dask", metavar="ADDRESS|local",
+                   help="run on a Dask cluster: a scheduler address, or 'local' for a "
+                   "LocalCluster on this machine")
+    b.add_argument("--time-limit", type=float, default=DEFAULT_TIME_LIMIT, metavar="S",
+                   help=f"seconds per structure before it is stored as 'timeout' "
+                   f"(default {DEFAULT_TIME_LIMIT:g})")
+    b.add_argument("--connect-timeout", type=float, default=DEFAULT_CONNECT_TIMEOUT,
+                   metavar="S", help=f"seconds to wait for a Dask scheduler "
+                   f"(default {DEFAULT_CONNECT_TIMEOUT:g})")
+    _filters(b, FAMILIES)
+    b.add_argument("--limit", type=int, metavar="N", help="only the first N selected structures")
+    b.add_argument("--template", choices=sorted(TEMPLATES), default="wrist-centre",
+                   help="geometry template: 'wrist-centre' (every DH value a symbol but "
+                   "a4 = a5 = d5 = 0, the default) or 'general' (no zeros)")
+    b.add_argument("--retry", action="append", choices=[s for s in STATUSES if s != "ok"],
+                   default=[], help="analyse again the rows with this status (repeatable)")
+    b.add_argument("--no-progress", action="store_true", help="no progress bar")
+    b.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+    q = sub.add_parser("query", help="list the structures that match filters",
+                       description="List the catalogue's structures that match every filter "
+                       "given. No match is an empty result (exit status 0).")
+    _db(q)
+    _filters(q, FAMILIES)
+    q.add_argument("--singularity-class", action="append", metavar="CLASS",
+                   help="structures having this class of singularity (repeatable: all of them)")
+    q.add_argument("--max-ops", type=int, metavar="N",
+                   help="structures whose Jacobian has at most N operations")
+    q.add_argument("--ops-method", choices=("vector", "newton-euler"), default="vector",
+                   help="the method whose operation count --max-ops bounds (default vector)")
+    q.add_argument("--status", action="append", choices=STATUSES,
+                   help="only rows with this status (repeatable)")
+    q.add_argument("--limit", type=int, metavar="N", help="at most N rows")
+    q.add_argument("--json", action="store_true", help="print JSON")
+
+    s = sub.add_parser("show", help="one structure's row",
+                       description="Print the catalogue row of one structure.")
+    s.add_argument("code", metavar="CODE", help="structure code, e.g. R-90.R0.R90.R-90.R90.R0")
+    _db(s)
+    s.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _db(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--db", default=DEFAULT_DB, metavar="FILE",
+                   help=f"the catalogue file (default {DEFAULT_DB})")
+
+
+def _filters(p: argparse.ArgumentParser, families) -> None:
+    p.add_argument("--types", nargs="+", metavar="PATTERN",
+                   help="joint types, R, T or ? (either) per joint from joint 1, e.g. RRT "
+                   "or 'T??' (any pattern matches)")
+    p.add_argument("--family", choices=families, help="branch of the paper's Fig. 2")
+
+
+def run(args: argparse.Namespace) -> int:
+    return {"build": _build, "query": _query, "show": _show}[args.action](args)
+
+
+def _build(args: argparse.Namespace) -> int:
+    from ..catalogue.structures import TEMPLATES
+    from ..catalogue.sweep import build
+    summary = build(args.db, types=args.types, family=args.family, workers=args.workers,
+                    dask=args.dask, time_limit=args.time_limit,
+                    template=TEMPLATES[args.template], retry=args.retry, limit=args.limit,
+                    connect_timeout=args.connect_timeout,
+                    progress=False if args.no_progress else None)
+    if args.json:
+        print_json(dict(summary.to_json(), db=str(args.db)))
+    else:
+        st = ", ".join(f"{v} {k}" for k, v in sorted(summary.statuses.items())) or "nothing to do"
+        print(f"{args.db}: {summary.selected} structures selected, {summary.present} present "
+              f"already, {summary.added} added ({st}) in {summary.elapsed:.1f} s on "
+              f"{summary.executor}")
+    return 0
+
+
+def _open(db):
+    from ..catalogue.store import Catalogue
+    return Catalogue.open(db, readonly=True)
+
+
+_HEAD = ("code", "family", "status", "rank", "ops_v", "ops_ne", "classes")
+
+
+def _row_cells(r: dict) -> tuple:
+    def v(x):
+        return "-" if x is None else str(x)
+    return (r["code"], v(r["family"]), r["status"], v(r["generic_rank"]), v(r["ops_vector"]),
+            v(r["ops_newton_euler"]), ",".join(r["classes"]) or "-")
+
+
+def _query(args: argparse.Namespace) -> int:
+    with _open(args.db) as cat:
+        if args.singularity_class and not cat.has_singularity():
+            raise MachineError(f"{args.db}: no row records singular conditions, so "
+                               f"--singularity-class cannot be answered")
+        rows = cat.query(types=args.types, family=args.family,
+                         singularity_class=args.singularity_class, max_ops=args.max_ops,
+                         ops_method=args.ops_method, status=args.status, limit=args.limit)
+    if args.json:
+        print_json({"db": str(args.db), "count": len(rows), "structures": rows})
+        return 0
+    if not rows:
+        print("no structure matches", file=sys.stderr)
+        return 0
+    cells = [_HEAD] + [_row_cells(r) for r in rows]
+    widths = [max(len(c[k]) for c in cells) for k in range(len(_HEAD))]
+    for c in cells:
+        print("  ".join(x.ljust(w) for x, w in zip(c, widths)).rstrip())
+    print(f"{len(rows)} structures", file=sys.stderr)
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    from ..catalogue.structures import parse_code
+    with _open(args.db) as cat:
+        code = parse_code(args.code, model=cat.meta.get("model", "cnc-r")).code
+        row = cat.get(code)
+        template = cat.template
+    if row is None:
+        raise MachineError(f"{args.db}: structure {code} is not in the catalogue (yet)")
+    if args.json:
+        print_json(dict(row, template=template.to_json()))
+        return 0
+    print(f"{row['code']}  ({row['types']}, twists {row['twists']}°, family "
+          f"{row['family'] or '-'})")
+    print(f"  status            {row['status']}" + (f": {row['message']}" if row["message"]
+                                                    else ""))
+    print(f"  generic rank      {row['generic_rank'] if row['generic_rank'] is not None else '-'}")
+    print(f"  ops vector        {row['ops_vector'] if row['ops_vector'] is not None else '-'}"
+          "  (base frame, after CSE)")
+    print(f"  ops Newton-Euler  "
+          f"{row['ops_newton_euler'] if row['ops_newton_euler'] is not None else '-'}"
+          "  (end-effector frame, after CSE)")
+    print(f"  singularity       {'-' if row['singularity'] is None else ''}")
+    if row["singularity"] is not None:
+        import json
+        for line in json.dumps(row["singularity"], indent=2).splitlines():
+            print(f"    {line}")
+    print(f"  classes           {', '.join(row['classes']) or '-'}")
+    print(f"  wall time         {row['wall_time']:.3f} s (limit {row['time_limit']:g} s, "
+          f"{row['worker'] or '-'})")
+    print(f"  template          {template.name} {template.to_json()}")
+    return 0

@@ -1,0 +1,372 @@
+"""The configuration catalogue: enumeration, analysis, storage, sweeps (local and Dask).
+
+References: the structure count of the paper's Tables 1–2 (8 · 2·4·4·2·2·3 = 3072); the
+PA10-6C determinants of the issue (det J11 = a2·(a3 s3 − d4 c3)·(a1 + a2 c2 + a3 c23 +
+d4 s23), det J22 = −s5 with θ offsets 0) and the CNC machine's (det J = ±sin q5); the
+core's numeric Jacobian.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from reconkin import MachineError, gkm
+from reconkin.catalogue import (DEFAULT_TEMPLATE, TEMPLATES, Chain, GeometryTemplate,
+                                analyse, count, family_of, jacobians, parse_code,
+                                structures)
+from reconkin.catalogue.analysis import cse_ops, generic_rank
+from reconkin.catalogue.store import APPLICATION_ID, Catalogue, check_file
+from reconkin.catalogue.sweep import build
+from reconkin.catalogue.worker import Sandbox
+from reconkin.cli import main
+from reconkin.transforms import joint_symbols
+
+PA10 = "R-90.R0.R90.R-90.R90.R0"
+CNC = "T90.T90.T0.R-90.R90.R0"
+
+
+# --- enumeration ----------------------------------------------------------------
+
+def test_cnc_r_gkm_has_3072_distinct_structures_from_gkm():
+    codes = [s.code for s in structures()]
+    assert len(codes) == len(set(codes)) == 8 * 2 * 4 * 4 * 2 * 2 * 3 == count()
+    assert codes == [c.code for c in gkm.configurations()]      # one source of truth
+    assert PA10 in codes and CNC in codes
+    assert all(parse_code(c).code == c for c in codes[::97])
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_general_chains_are_8_to_the_n_distinct(n):
+    codes = [s.code for s in structures(n=n)]
+    assert len(codes) == len(set(codes)) == 8 ** n == count(n)
+    assert all(t in {0, 90, -90, 180} for s in structures(n=n) for t in s.twists)
+
+
+def test_filters_by_types_and_family():
+    t_first = list(structures(types="T"))
+    assert len(t_first) == 1536 and all(s.types[0] == "T" for s in t_first)
+    cnc = list(structures(family="cnc"))
+    assert len(cnc) == 384 and {s.types for s in cnc} == {"TTTRRR"}
+    assert {family_of(s) for s in structures(types="RRR")} == {"robot"}
+    assert list(structures(types="RRR", family="cnc")) == []
+    assert len(list(structures(types=["RRR", "TTT"]))) == 768
+    assert len(list(structures(types="?T?", n=3))) == 256
+
+
+def test_codes_parse_normalise_and_refuse():
+    assert Chain("RT", (90, -180)).code == "R90.T180"
+    assert parse_code("R-90.R0.R-180.R-90.R90.R0").code == "R-90.R0.R180.R-90.R90.R0"
+    for bad in ["X", "R90.R0", "R45.R0.R0.R90.R90.R0", "R90.R0.R0.T90.R90.R0", "R0"]:
+        with pytest.raises(MachineError):
+            parse_code(bad)
+    with pytest.raises(MachineError, match="twist"):
+        parse_code("R45", model="chain")
+    with pytest.raises(MachineError, match="types"):
+        list(structures(types="RX"))
+    with pytest.raises(MachineError, match="family"):
+        list(structures(family="robot", n=2))
+
+
+# --- analysis of one structure ------------------------------------------------------
+
+def _det_at(J, rng, points=4, values=None):
+    """det of a symbolic 6x6 J at random values of its symbols: [(det, values by name)]."""
+    syms = sorted(J.free_symbols, key=str)
+    f = sp.lambdify(syms, J, "numpy")
+    out = []
+    for _ in range(points):
+        vals = values or {s.name: rng.uniform(-2, 2) for s in syms}
+        out.append((np.linalg.det(np.array(f(*[vals[s.name] for s in syms]), dtype=float)),
+                    vals))
+    return out
+
+
+def test_pa10_template_determinant_is_the_issues_calibration():
+    Jv, Jn = jacobians(parse_code(PA10))
+    rng = np.random.default_rng(1)
+    for det, v in _det_at(Jv, rng):
+        s3, c2, c3 = np.sin(v["q3"]), np.cos(v["q2"]), np.cos(v["q3"])
+        s23, c23 = np.sin(v["q2"] + v["q3"]), np.cos(v["q2"] + v["q3"])
+        det11 = v["a2"] * (v["a3"] * s3 - v["d4"] * c3) * (
+            v["a1"] + v["a2"] * c2 + v["a3"] * c23 + v["d4"] * s23)
+        det22 = -np.sin(v["q5"])
+        assert det == pytest.approx(det11 * det22, rel=1e-9, abs=1e-12)
+        # Newton-Euler, end-effector frame: det diag(R, R) = 1, the same determinant
+        (det_ne, _), = _det_at(Jn, rng, points=1, values=v)
+        assert det_ne == pytest.approx(det, rel=1e-9, abs=1e-12)
+    # every symbol of Table 1 but a4 = a5 = d5 = 0 (d1 only shifts the chain along z0)
+    assert {s.name for s in Jv.free_symbols} == {
+        "q1", "q2", "q3", "q4", "q5", "q6", "a1", "a2", "a3", "a6", "d2", "d3", "d4", "d6"}
+
+
+def test_cnc_structure_determinant_is_plus_minus_sin_q5():
+    # det [z0 z1 z2] = sin θ2 for α1 = α2 = 90°: with the paper's θ2 = 90°, det J = ±sin q5
+    Jv, _ = jacobians(parse_code(CNC))
+    for det, v in _det_at(Jv, np.random.default_rng(2)):
+        assert abs(det) == pytest.approx(abs(np.sin(v["theta2"]) * np.sin(v["q5"])), rel=1e-9)
+
+
+def test_analyse_records_rank_and_op_counts():
+    r = analyse(parse_code(PA10))
+    assert r["status"] == "ok" and r["generic_rank"] == 6 and r["family"] == "robot"
+    Jv, Jn = jacobians(parse_code(PA10))
+    assert r["ops_vector"] == cse_ops(Jv)[0] > 50
+    assert r["ops_newton_euler"] == cse_ops(Jn)[0] > 50
+    assert r["singularity"] is None             # not computed here, not faked
+    # parallel translations along z1 = z2: generic rank 5
+    assert analyse(parse_code("T90.T0.T0.R90.R90.R0"))["generic_rank"] == 5
+    assert generic_rank(Chain("TT", (0, 0)), TEMPLATES["general"]) == 1
+    assert generic_rank(Chain("RRRR", (0, 0, 0, 0)), TEMPLATES["general"]) == 3  # planar
+
+
+def test_template_options():
+    s = parse_code(PA10)
+    off = GeometryTemplate(theta_offsets=True)
+    Jv, _ = jacobians(s, off)
+    assert {"theta4", "theta5"} <= {x.name for x in Jv.free_symbols}
+    assert generic_rank(s, off) == 6
+    Jg, _ = jacobians(s, TEMPLATES["general"])
+    assert {"a4", "a5", "d5"} <= {x.name for x in Jg.free_symbols}
+    with pytest.raises(MachineError, match="a4 does not exist"):
+        jacobians(Chain("RR", (0, 0)), DEFAULT_TEMPLATE)
+    with pytest.raises(MachineError):
+        GeometryTemplate(zero=("b4",))
+    assert GeometryTemplate.from_json(off.to_json()) == off
+
+
+# --- storage ------------------------------------------------------------------------
+
+def _record(code="R0", status="ok"):
+    return {"code": code, "model": "chain", "n": 1, "types": "R", "twists": [0],
+            "family": None, "status": status, "generic_rank": 1, "ops_vector": 1,
+            "ops_newton_euler": 1, "singularity": None, "message": None, "wall_time": 0.1}
+
+
+def test_foreign_files_are_refused_and_left_untouched(tmp_path):
+    text = tmp_path / "notes.txt"
+    text.write_bytes(b"precious notes\n" * 20)
+    other = tmp_path / "other.sqlite"
+    con = sqlite3.connect(other)
+    con.execute("CREATE TABLE t (x)")
+    con.commit()
+    con.close()
+    before = {p: p.read_bytes() for p in (text, other)}
+    for p in (text, other):
+        with pytest.raises(MachineError, match="refusing"):
+            Catalogue.open(p, create=True)
+        with pytest.raises(MachineError):
+            build(p, limit=1, workers=1, progress=False)
+        assert main(["catalogue", "build", "--db", str(p), "--limit", "1"]) == 2
+        assert main(["catalogue", "query", "--db", str(p)]) == 2
+    assert {p: p.read_bytes() for p in (text, other)} == before
+    with pytest.raises(MachineError, match="directory"):
+        check_file(tmp_path, create=True)
+    with pytest.raises(MachineError, match="no such catalogue"):
+        Catalogue.open(tmp_path / "missing.sqlite", readonly=True)
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root reads any file")
+def test_unreadable_file_is_refused(tmp_path):
+    p = tmp_path / "locked.sqlite"
+    p.write_bytes(b"x")
+    p.chmod(0)
+    with pytest.raises(MachineError, match="cannot read"):
+        Catalogue.open(p, create=True)
+
+
+def test_store_is_idempotent_and_checks_template(tmp_path):
+    p = tmp_path / "c.sqlite"
+    p.write_bytes(b"")                                     # an empty file may become one
+    with Catalogue.open(p, create=True, model="chain") as cat:
+        assert cat.insert([_record()], time_limit=1) == 1
+        assert cat.insert([_record(status="timeout")], time_limit=1) == 0   # kept as is
+        assert cat.get("R0")["status"] == "ok"
+        assert cat.insert([_record(status="timeout")], time_limit=1, replace=True) == 1
+        assert cat.counts() == {"timeout": 1}
+    header = p.read_bytes()[:100]
+    assert int.from_bytes(header[68:72], "big") == APPLICATION_ID
+    with pytest.raises(MachineError, match="template"):
+        Catalogue.open(p, create=True, model="chain", template=TEMPLATES["general"])
+    with pytest.raises(MachineError, match="model"):
+        Catalogue.open(p, create=True, model="cnc-r")
+    with Catalogue.open(p, readonly=True) as cat:
+        with pytest.raises(MachineError, match="read-only"):
+            cat.insert([_record()], time_limit=1)
+
+
+# --- sweeps -------------------------------------------------------------------------
+
+def _rows(db):
+    con = sqlite3.connect(db)
+    try:
+        assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+        return con.execute("SELECT code, status, generic_rank, ops_vector, ops_newton_euler "
+                           "FROM structures").fetchall()
+    finally:
+        con.close()
+
+
+def test_local_build_resumes_and_times_out_then_retries(tmp_path):
+    db = tmp_path / "c.sqlite"
+    s = build(db, types="TTT", limit=3, workers=2, time_limit=0.001, progress=False)
+    assert s.added == 3 and s.statuses == {"timeout": 3}
+    s = build(db, types="TTT", limit=4, workers=2, progress=False)
+    assert (s.present, s.added, s.statuses) == (3, 1, {"ok": 1})
+    s = build(db, types="TTT", limit=4, workers=2, retry=["timeout"], progress=False)
+    assert (s.present, s.added, s.statuses) == (1, 3, {"ok": 3})
+    rows = _rows(db)
+    want = [x.code for x in list(structures(types="TTT"))[:4]]
+    assert sorted(r[0] for r in rows) == sorted(want)
+    assert all(r[1] == "ok" and None not in r for r in rows)
+
+
+def test_sandbox_kills_a_worker_that_does_not_answer_and_goes_on():
+    box = Sandbox(grace=0.3)
+    box.start()
+    try:
+        task = {"code": PA10, "model": "cnc-r", "template": DEFAULT_TEMPLATE.to_json(),
+                "time_limit": 0.3}
+        os.kill(box.proc.pid, signal.SIGSTOP)        # the soft limit cannot fire
+        t = time.monotonic()
+        rec = box.run(task)
+        assert rec["status"] == "timeout" and "killed" in rec["message"]
+        assert time.monotonic() - t < 5
+        rec = box.run(dict(task, time_limit=60))      # a fresh child takes over
+        assert rec["status"] == "ok" and rec["generic_rank"] == 6
+    finally:
+        box.close()
+
+
+def test_kill_9_mid_build_then_resume(tmp_path):
+    db = tmp_path / "c.sqlite"
+    cmd = [sys.executable, "-m", "reconkin", "catalogue", "build", "--db", str(db),
+           "--types", "RRR", "--limit", "40", "--workers", "2", "--no-progress"]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    n = 0
+    while time.monotonic() < deadline and proc.poll() is None:
+        try:
+            n = len(_rows(db)) if db.exists() else 0
+        except sqlite3.OperationalError:          # locked or not created yet
+            n = 0
+        if n >= 1:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert 1 <= n < 40, "the build should have been killed mid-sweep"
+    before = _rows(db)
+    assert all(r[1] == "ok" and None not in r for r in before)          # no half rows
+    out = subprocess.run(cmd + ["--json"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    summary = json.loads(out.stdout)
+    assert summary["present"] == len(before) and summary["added"] == 40 - len(before)
+    rows = _rows(db)
+    assert len(rows) == len({r[0] for r in rows}) == 40
+    assert all(r[1] == "ok" for r in rows)
+
+
+def test_dask_local_cluster_survives_a_killed_worker(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    db = tmp_path / "c.sqlite"
+    codes = [s.code for s in list(structures(types="TT"))[:24]]
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None, silence_logs=50) as cluster, \
+            distributed.Client(cluster) as client:
+        pids = list(client.run(os.getpid).values())
+        seen = {}
+
+        def killer():
+            t = time.monotonic() + 60
+            while time.monotonic() < t:
+                try:
+                    k = len(_rows(db)) if db.exists() else 0
+                except sqlite3.OperationalError:
+                    k = 0
+                if k >= 1:
+                    seen["rows"] = k
+                    os.kill(pids[0], signal.SIGKILL)
+                    return
+                time.sleep(0.05)
+
+        th = threading.Thread(target=killer)
+        th.start()
+        s = build(db, types="TT", limit=24, dask=cluster.scheduler_address, progress=False,
+                  batch_seconds=0.1)
+        th.join()
+    assert 1 <= seen.get("rows", 0) < 24, "the worker should have died mid-sweep"
+    rows = _rows(db)
+    assert sorted(r[0] for r in rows) == sorted(codes)
+    assert len(rows) == len({r[0] for r in rows}) == 24
+    assert all(r[1] == "ok" for r in rows), [r for r in rows if r[1] != "ok"]
+    assert s.executor.startswith("dask:")
+
+
+def test_scheduler_that_does_not_answer_is_a_clear_error_in_seconds(tmp_path):
+    silent = socket.socket()
+    silent.bind(("127.0.0.1", 0))
+    silent.listen()
+    db = tmp_path / "c.sqlite"
+    try:
+        t = time.monotonic()
+        with pytest.raises(MachineError, match="no Dask scheduler answered within 2 s"):
+            build(db, dask=f"tcp://127.0.0.1:{silent.getsockname()[1]}", connect_timeout=2,
+                  progress=False)
+        assert time.monotonic() - t < 10
+    finally:
+        silent.close()
+    assert not db.exists()
+    with pytest.raises(MachineError, match="--workers"):
+        build(db, dask="tcp://127.0.0.1:1", workers=2, progress=False)
+
+
+# --- command line -------------------------------------------------------------------
+
+def test_cli_query_show_and_empty_results(tmp_path, capsys):
+    db = str(tmp_path / "c.sqlite")
+    assert main(["catalogue", "build", "--db", db, "--types", "RRR", "--limit", "2",
+                 "--workers", "1", "--no-progress"]) == 0
+    capsys.readouterr()
+    assert main(["catalogue", "query", "--db", db, "--family", "cnc", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == {"db": db, "count": 0, "structures": []}
+    assert main(["catalogue", "query", "--db", db, "--types", "T"]) == 0
+    out = capsys.readouterr()
+    assert out.out == "" and "no structure matches" in out.err
+    assert main(["catalogue", "query", "--db", db, "--types", "R?R", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)["structures"]
+    assert len(rows) == 2 and all(r["generic_rank"] is not None for r in rows)
+    small = min(r["ops_vector"] for r in rows)
+    assert main(["catalogue", "query", "--db", db, "--max-ops", str(small), "--json"]) == 0
+    assert all(r["ops_vector"] <= small for r in json.loads(capsys.readouterr().out)["structures"])
+    code = rows[0]["code"]
+    assert main(["catalogue", "show", code, "--db", db]) == 0
+    assert code in capsys.readouterr().out
+    assert main(["catalogue", "show", code, "--db", db, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["code"] == code
+    assert main(["catalogue", "show", PA10, "--db", db]) == 2      # valid, not built
+    assert main(["catalogue", "show", "R1", "--db", db]) == 2       # malformed
+    assert main(["catalogue", "query", "--db", db, "--singularity-class", "wrist"]) == 2
+    assert "reconkin: error:" in capsys.readouterr().err
+
+
+def test_progress_bar_shows_rate_and_eta(capsys):
+    from reconkin.progress import progress_bar
+    with progress_bar(4, "work", enabled=True, unit="items") as bar:
+        for _ in range(4):
+            bar.advance()
+            time.sleep(0.01)
+    err = capsys.readouterr().err
+    assert "4/4" in err and "ETA" in err and "/s" in err
