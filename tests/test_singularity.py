@@ -303,3 +303,9 @@ def test_cli_jacobian_condition_number_and_warning(capsys):
     data = json.loads(cap.out)
     assert data["near_singular"] and data["condition_number"] > 1e3
     assert "near a singular pose" in cap.err
+
+
+def test_check_false_skips_only_the_product_checks(pa10, pa10_report):
+    r = conditions(pa10, check=False)
+    assert [(c.cls, c.joints, c.points > 0) for c in r.factors] == [
+        (c.cls, c.joints, True) for c in pa10_report.factors]

@@ -27,12 +27,12 @@ Method
    (``PolyElement.factor_list``), each factor is put back in trigonometric form and
    passed through ``sympy.trigsimp``, which recognises sums of angles
    (``s2·c3 + c2·s3 → sin(q2 + q3)``).
-4. Checks, always run (``check=True`` cannot be turned off by accident: the keyword
-   exists for timing the algebra alone): every simplified factor equals its polynomial
-   at random points; the product of the factors equals the numeric ``det J`` (or Gram
-   determinant) of the core Jacobian :meth:`reconkin.Machine.jacobian` at random
-   poses; points on each condition are found numerically and the Jacobian is verified
-   rank-deficient there. A failure raises :class:`CheckError`.
+4. Checks (the first two can be skipped with ``check=False``, for timing only): every
+   simplified factor equals its polynomial at random points; the product of the
+   factors equals the numeric ``det J`` (or Gram determinant) of the core Jacobian
+   :meth:`reconkin.Machine.jacobian` at random poses; points on each condition are
+   found numerically and the Jacobian is verified rank-deficient there. A failure
+   raises :class:`CheckError`.
 
 Classes
 -------
@@ -400,8 +400,10 @@ def conditions(machine: Machine, geometry: str = "numeric", *,
     max_terms : int, default 10000
         Stop (``complete=False``, a note says why) when a polynomial passes this size.
     check : bool, default True
-        Run the numeric checks of the module docstring (raise :class:`CheckError` on a
-        mismatch); only a benchmark of the algebra alone should turn them off.
+        Check every simplified factor against its polynomial and the product against
+        the numeric determinant at random poses (raise :class:`CheckError` on a
+        mismatch). ``False`` skips these two checks only (for timing the algebra); the
+        points on each condition, their rank test and the classification always run.
     samples : int, default 4
         Random poses for the product check (per random geometry instance; two
         instances with symbolic geometry).
@@ -461,7 +463,7 @@ def conditions(machine: Machine, geometry: str = "numeric", *,
     geo_syms = sorted(set().union(*[e.free_symbols for e in pc.to_expr.values()]) -
                       set(joint_symbols(n)), key=lambda s: s.name)
     ev = _Evaluator(n, geo_syms)
-    insts = _instances(machine, pc, 2, rng) if check else []
+    insts = _instances(machine, pc, 2, rng)
     factorizer = HalfAngleFactorizer(pc)
     notes: list[str] = []
     try:
@@ -493,14 +495,13 @@ def conditions(machine: Machine, geometry: str = "numeric", *,
                          f"all of them vanish together)")
     else:
         determinant = constant * sp.Mul(*[c.expr ** c.power for c in factors])
-    if check:
-        if determinant is not None:
-            _check_product(determinant, ev, insts, rng, samples, rtol)
-        factors = [_classify(c, ev, insts, pc, rng, zero_points, zero_tol, geom_tol)
-                   for c in factors]
-        missed = [str(c) for c in factors if c.joints and not c.points]
-        if missed:
-            notes.append("no real pose found on: " + "; ".join(missed))
+    if check and determinant is not None:
+        _check_product(determinant, ev, insts, rng, samples, rtol)
+    factors = [_classify(c, ev, insts, pc, rng, zero_points, zero_tol, geom_tol)
+               for c in factors]
+    missed = [str(c) for c in factors if c.joints and not c.points]
+    if missed:
+        notes.append("no real pose found on: " + "; ".join(missed))
     return SingularityReport(constant=constant, factors=tuple(factors),
                              determinant=determinant, singular_everywhere=False,
                              notes=tuple(notes), seconds=time.perf_counter() - start,
