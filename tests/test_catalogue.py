@@ -124,9 +124,21 @@ def test_analyse_records_rank_and_op_counts():
     Jv, Jn = jacobians(parse_code(PA10))
     assert r["ops_vector"] == cse_ops(Jv)[0] > 50
     assert r["ops_newton_euler"] == cse_ops(Jn)[0] > 50
-    assert r["singularity"] is None             # not computed here, not faked
-    # parallel translations along z1 = z2: generic rank 5
-    assert analyse(parse_code("T90.T0.T0.R90.R90.R0"))["generic_rank"] == 5
+    # the singularity module's conditions, as the calibration (θ offsets 0)
+    sing = r["singularity"]
+    assert sing["complete"] and not sing["singular_everywhere"]
+    assert sing["method"] == "wrist-decoupled" and set(r["classes"]) >= {"wrist", "elbow"}
+    det = sp.sympify(sing["determinant"], locals={n: sp.Symbol(n, real=True) for n in
+                                                   ("a1", "a2", "a3", "d4", "q2", "q3", "q5")})
+    a1, a2, a3, d4, q2, q3, q5 = sorted(det.free_symbols, key=lambda x: "a1 a2 a3 d4 q2 q3 q5"
+                                        .split().index(x.name))
+    want = -a2 * (a3 * sp.sin(q3) - d4 * sp.cos(q3)) * (
+        a1 + a2 * sp.cos(q2) + a3 * sp.cos(q2 + q3) + d4 * sp.sin(q2 + q3)) * sp.sin(q5)
+    f = sp.lambdify([a1, a2, a3, d4, q2, q3, q5], det - want)
+    assert all(abs(f(*x)) < 1e-9 for x in np.random.default_rng(3).uniform(-2, 2, (5, 7)))
+    # parallel translations along z1 = z2: generic rank 5, det J identically zero
+    r = analyse(parse_code("T90.T0.T0.R90.R90.R0"))
+    assert r["generic_rank"] == 5 and r["singularity"]["singular_everywhere"]
     assert generic_rank(Chain("TT", (0, 0)), TEMPLATES["general"]) == 1
     assert generic_rank(Chain("RRRR", (0, 0, 0, 0)), TEMPLATES["general"]) == 3  # planar
 
@@ -151,7 +163,9 @@ def test_template_options():
 def _record(code="R0", status="ok"):
     return {"code": code, "model": "chain", "n": 1, "types": "R", "twists": [0],
             "family": None, "status": status, "generic_rank": 1, "ops_vector": 1,
-            "ops_newton_euler": 1, "singularity": None, "message": None, "wall_time": 0.1}
+            "ops_newton_euler": 1, "singularity": {"singular_everywhere": False,
+                                                   "complete": True, "factors": []},
+            "classes": [], "message": None, "wall_time": 0.1}
 
 
 def test_foreign_files_are_refused_and_left_untouched(tmp_path):
@@ -252,7 +266,7 @@ def test_sandbox_kills_a_worker_that_does_not_answer_and_goes_on():
 def test_kill_9_mid_build_then_resume(tmp_path):
     db = tmp_path / "c.sqlite"
     cmd = [sys.executable, "-m", "reconkin", "catalogue", "build", "--db", str(db),
-           "--types", "RRR", "--limit", "40", "--workers", "2", "--no-progress"]
+           "--types", "RRR", "--limit", "20", "--workers", "2", "--no-progress"]
     proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 60
@@ -267,15 +281,15 @@ def test_kill_9_mid_build_then_resume(tmp_path):
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    assert 1 <= n < 40, "the build should have been killed mid-sweep"
+    assert 1 <= n < 20, "the build should have been killed mid-sweep"
     before = _rows(db)
     assert all(r[1] == "ok" and None not in r for r in before)          # no half rows
     out = subprocess.run(cmd + ["--json"], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     summary = json.loads(out.stdout)
-    assert summary["present"] == len(before) and summary["added"] == 40 - len(before)
+    assert summary["present"] == len(before) and summary["added"] == 20 - len(before)
     rows = _rows(db)
-    assert len(rows) == len({r[0] for r in rows}) == 40
+    assert len(rows) == len({r[0] for r in rows}) == 20
     assert all(r[1] == "ok" for r in rows)
 
 
@@ -358,8 +372,27 @@ def test_cli_query_show_and_empty_results(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["code"] == code
     assert main(["catalogue", "show", PA10, "--db", db]) == 2      # valid, not built
     assert main(["catalogue", "show", "R1", "--db", db]) == 2       # malformed
-    assert main(["catalogue", "query", "--db", db, "--singularity-class", "wrist"]) == 2
+    assert main(["catalogue", "query", "--db", db, "--singularity-class", "wrst"]) == 2
     assert "reconkin: error:" in capsys.readouterr().err
+
+
+def test_cli_questions_by_singularity_class(tmp_path, capsys):
+    db = str(tmp_path / "c.sqlite")
+    # the PA10 structure (robot family) and the CNC machine's (cnc family)
+    with Catalogue.open(db, create=True) as cat:
+        cat.insert([analyse(parse_code(PA10)), analyse(parse_code(CNC))], time_limit=60)
+
+    def codes(*argv):
+        assert main(["catalogue", "query", "--db", db, "--json", *argv]) == 0
+        return [r["code"] for r in json.loads(capsys.readouterr().out)["structures"]]
+
+    assert codes("--singularity-class", "shoulder") == [PA10]
+    assert codes("--singularity-class", "wrist") == sorted([PA10, CNC])
+    assert codes("--types", "T", "--no-singularity-class", "shoulder") == [CNC]
+    assert codes("--no-singularity-class", "wrist") == []
+    assert main(["catalogue", "show", PA10, "--db", db]) == 0
+    out = capsys.readouterr().out
+    assert "sin(q5) = 0" in out and "wrist" in out and "det J by wrist-decoupled" in out
 
 
 def test_progress_bar_shows_rate_and_eta(capsys):

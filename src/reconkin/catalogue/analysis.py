@@ -11,18 +11,24 @@ Newton–Euler propagation in the end-effector frame (eq. 8–11) — and record
   other simplification);
 - ``generic_rank``: the rank of the ``(6, n)`` Jacobian at random geometry and joint
   values (the generic rank with probability 1), from the core's numeric Jacobian;
+- ``singularity``: the report of :func:`reconkin.singularity.conditions` for the
+  structure with the template's symbols left symbolic (its ``to_json()``: the
+  determinant's factors, each a condition with its class and joints), and
+  ``classes``, the set of those classes;
 - ``wall_time`` in seconds.
 
 Both symbolic Jacobians (in their counted CSE form) are checked equal to the core's
-numeric Jacobian of the same concrete machine at a random point before anything is
-recorded; a mismatch raises.
+numeric Jacobian of the same concrete machine at random points before anything is
+recorded, and the generic rank is checked against the singularity report (full rank
+``min(6, n)`` exactly when det J, or the Gram determinant, is not identically zero); a
+mismatch raises.
 
 Examples
 --------
 >>> from reconkin.catalogue import analyse, parse_code
 >>> r = analyse(parse_code("R-90.R0.R90.R-90.R90.R0"))
->>> r["status"], r["generic_rank"], r["ops_vector"] > 0
-('ok', 6, True)
+>>> r["status"], r["generic_rank"], r["ops_vector"] > 0, r["classes"]
+('ok', 6, True, ['elbow', 'geometry', 'shoulder', 'wrist'])
 """
 
 from __future__ import annotations
@@ -41,12 +47,12 @@ from .structures import (DEFAULT_TEMPLATE, GeometryTemplate, Structure, family_o
                          structure_machine, template_links)
 
 __all__ = ["analyse", "jacobians", "cse_ops", "generic_rank", "random_values",
-           "model_of", "RECORD_FIELDS"]
+           "model_of", "singular_conditions", "template_substitutions", "RECORD_FIELDS"]
 
 #: Keys of the record :func:`analyse` returns (the catalogue's columns, see store.py).
 RECORD_FIELDS = ("code", "model", "n", "types", "twists", "family", "status",
                  "generic_rank", "ops_vector", "ops_newton_euler", "singularity",
-                 "message", "wall_time")
+                 "classes", "message", "wall_time")
 
 
 def model_of(structure: Structure) -> str:
@@ -184,9 +190,52 @@ def _check_against_core(structure: Structure, template: GeometryTemplate, forms,
                                    f"from the numeric one by {np.abs(got - ref).max():.3g}")
 
 
+def template_substitutions(structure: Structure, template: GeometryTemplate
+                           = DEFAULT_TEMPLATE) -> dict[str, Any]:
+    """The values :func:`reconkin.singularity.conditions` fixes for a structure.
+
+    Its twists (``Ks{i}``, ``Kc{i}``, exact, paper eq. 4–5), and every DH value the
+    template does not keep as a symbol (:func:`~.structures.template_symbols`): 0.
+
+    Examples
+    --------
+    >>> from reconkin.catalogue import parse_code
+    >>> subs = template_substitutions(parse_code("T90.T90.T0.R-90.R90.R0"))
+    >>> subs["Ks1"], subs["Kc3"], subs["d1"], subs["a4"], "theta1" in subs, "d4" in subs
+    (1, 1, 0, 0, False, False)
+    """
+    import sympy as sp
+    from .. import gkm
+    from .structures import template_symbols
+    subs: dict[str, Any] = {}
+    for i, (twist, row) in enumerate(zip(structure.twists,
+                                         template_symbols(structure, template)), start=1):
+        subs[f"Ks{i}"], subs[f"Kc{i}"] = gkm.control_values(twist)
+        for key, value in row.items():
+            if not isinstance(value, sp.Symbol):
+                subs[f"{key}{i}"] = 0
+    return subs
+
+
+def singular_conditions(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE,
+                        **kwargs):
+    """The singularity report of a structure under ``template``.
+
+    :func:`reconkin.singularity.conditions` with ``geometry="symbolic"`` and
+    :func:`template_substitutions`; ``kwargs`` go to it (e.g. ``max_terms``).
+
+    Returns
+    -------
+    reconkin.singularity.SingularityReport
+    """
+    from ..singularity import conditions
+    return conditions(structure_machine(structure), geometry="symbolic",
+                      substitutions=template_substitutions(structure, template), **kwargs)
+
+
 def analyse(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE, *,
-            rank_samples: int = 3, rank_rtol: float = 1e-9, check_rtol: float = 1e-9
-            ) -> dict[str, Any]:
+            rank_samples: int = 3, rank_rtol: float = 1e-9, check_rtol: float = 1e-9,
+            max_terms: int = 10000) -> dict[str, Any]:
     """Analyse one structure with symbolic geometry; the record of its catalogue row.
 
     Parameters
@@ -199,12 +248,19 @@ def analyse(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE,
     check_rtol : float
         Tolerance of the check of the symbolic Jacobians against the numeric ones,
         relative to the largest entry (default 1e-9).
+    max_terms : int
+        Passed to :func:`reconkin.singularity.conditions` (default 10000): past this
+        polynomial size the report is stored with ``complete`` false.
 
     Returns
     -------
     dict
-        Keys :data:`RECORD_FIELDS`; ``status`` is ``"ok"``. ``singularity`` is None:
-        singular conditions are not computed here.
+        Keys :data:`RECORD_FIELDS`; ``status`` is ``"ok"``.
+
+    Raises
+    ------
+    MachineError
+        A cross-check failed (a bug; the sweep stores the structure as ``error``).
     """
     start = time.perf_counter()
     rng = np.random.default_rng(zlib.crc32(structure.code.encode()))
@@ -214,8 +270,14 @@ def analyse(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE,
     _check_against_core(structure, template, (form_v, form_n), rng, check_rtol)
     rank = generic_rank(structure, template, samples=rank_samples, rtol=rank_rtol,
                         seed=int(rng.integers(2**32)))
+    report = singular_conditions(structure, template, max_terms=max_terms)
+    full = rank == min(6, len(structure.types))
+    if report.complete and report.singular_everywhere == full:
+        raise MachineError(f"{structure.code}: generic rank {rank} but the singularity "
+                           f"report says singular everywhere: {report.singular_everywhere}")
     return {"code": structure.code, "model": model_of(structure), "n": len(structure.types),
             "types": structure.types, "twists": list(structure.twists),
             "family": family_of(structure), "status": "ok", "generic_rank": rank,
-            "ops_vector": ops_v, "ops_newton_euler": ops_n, "singularity": None,
-            "message": None, "wall_time": time.perf_counter() - start}
+            "ops_vector": ops_v, "ops_newton_euler": ops_n,
+            "singularity": report.to_json(),
+            "classes": sorted({c.cls for c in report.factors}), "message": None, "wall_time": time.perf_counter() - start}

@@ -4,8 +4,9 @@ The schema is public (docs/catalogue.md) so that any SQLite client can ask quest
 
     meta(key TEXT PRIMARY KEY, value TEXT)          -- format, schema, model, template
     structures(code TEXT PRIMARY KEY, model, n, types, twists, family, status,
-               generic_rank, ops_vector, ops_newton_euler, singularity, message,
-               wall_time, time_limit, worker, finished_at)
+               generic_rank, ops_vector, ops_newton_euler, singularity,
+               singular_everywhere, singularity_complete, message, wall_time,
+               time_limit, worker, finished_at)
     singular_classes(code, class)                   -- one row per class of a structure
 
 A file is recognised as a catalogue by its SQLite header (``PRAGMA application_id`` is
@@ -22,11 +23,10 @@ Examples
 --------
 >>> import tempfile, os
 >>> path = os.path.join(tempfile.mkdtemp(), "c.sqlite")
->>> with Catalogue.open(path, create=True) as cat:
+>>> with Catalogue.open(path, create=True, model="chain") as cat:
 ...     cat.insert([{"code": "R0", "model": "chain", "n": 1, "types": "R", "twists": [0],
-...                  "family": None, "status": "ok", "generic_rank": 1, "ops_vector": 0,
-...                  "ops_newton_euler": 0, "singularity": None, "message": None,
-...                  "wall_time": 0.01}], time_limit=1.0)
+...                  "family": None, "status": "timeout", "message": "too slow",
+...                  "wall_time": 1.0}], time_limit=1.0)
 ...     sorted(cat.codes())
 1
 ['R0']
@@ -73,13 +73,17 @@ CREATE TABLE structures (
     ops_vector       INTEGER,               -- operations, vector method (base frame), after CSE
     ops_newton_euler INTEGER,               -- operations, Newton-Euler (end-effector frame)
     singularity      TEXT,                  -- JSON report of the singular conditions, or NULL
+    singular_everywhere INTEGER,            -- 1: det J identically 0 (rank < 6 everywhere)
+    singularity_complete INTEGER,           -- 1: all conditions found, 0: too large (see report)
     message          TEXT,                  -- why a row is 'timeout' or 'error'
     wall_time        REAL NOT NULL,         -- seconds spent on this structure
     time_limit       REAL NOT NULL,         -- the per-structure limit it ran under, seconds
     worker           TEXT,                  -- host:pid of the process that analysed it
     finished_at      TEXT NOT NULL,         -- UTC, ISO 8601
     CHECK (status != 'ok' OR (generic_rank IS NOT NULL AND ops_vector IS NOT NULL
-                              AND ops_newton_euler IS NOT NULL))
+                              AND ops_newton_euler IS NOT NULL AND singularity IS NOT NULL
+                              AND singular_everywhere IS NOT NULL
+                              AND singularity_complete IS NOT NULL))
 );
 CREATE TABLE singular_classes (
     code  TEXT NOT NULL REFERENCES structures(code) ON DELETE CASCADE,
@@ -94,8 +98,9 @@ PRAGMA user_version = {SCHEMA_VERSION};
 """
 
 _COLUMNS = ("code", "model", "n", "types", "twists", "family", "status", "generic_rank",
-            "ops_vector", "ops_newton_euler", "singularity", "message", "wall_time",
-            "time_limit", "worker", "finished_at")
+            "ops_vector", "ops_newton_euler", "singularity", "singular_everywhere",
+            "singularity_complete", "message", "wall_time", "time_limit", "worker",
+            "finished_at")
 
 
 def check_file(path: str | os.PathLike, create: bool) -> bool:
@@ -162,6 +167,19 @@ def _is_empty_sqlite(p: Path) -> bool:
         raise MachineError(f"{p}: unreadable SQLite database ({exc}); refusing to use it") \
             from None
     return n == 0
+
+
+def _statements(script: str) -> list[str]:
+    """The complete SQL statements of ``script``, in order."""
+    out, current = [], ""
+    for line in script.splitlines(keepends=True):
+        current += line
+        if sqlite3.complete_statement(current):
+            out.append(current.strip())
+            current = ""
+    if current.strip():
+        raise ValueError(f"incomplete SQL statement: {current.strip()[:60]}")
+    return out
 
 
 def _now() -> str:
@@ -240,9 +258,8 @@ class Catalogue:
         try:
             # another process may have created it between check_file and here
             if con.execute("SELECT count(*) FROM sqlite_master").fetchone()[0] == 0:
-                for statement in SCHEMA.split(";"):
-                    if statement.strip():
-                        con.execute(statement)
+                for statement in _statements(SCHEMA):
+                    con.execute(statement)
                 con.executemany("INSERT INTO meta VALUES (?, ?)", [
                     ("format", FORMAT), ("schema_version", str(SCHEMA_VERSION)),
                     ("model", model), ("template", template.to_json()),
@@ -307,6 +324,8 @@ class Catalogue:
                          r.get("family"), r["status"], r.get("generic_rank"),
                          r.get("ops_vector"), r.get("ops_newton_euler"),
                          None if sing is None else json.dumps(sing, sort_keys=True),
+                         None if sing is None else int(bool(sing["singular_everywhere"])),
+                         None if sing is None else int(bool(sing["complete"])),
                          r.get("message"), float(r["wall_time"]), float(time_limit),
                          r.get("worker"), finished))
             classes.extend((r["code"], c) for c in r.get("classes") or ())
@@ -342,18 +361,14 @@ class Catalogue:
         return dict(self._con.execute(
             "SELECT status, count(*) FROM structures GROUP BY status ORDER BY status"))
 
-    def has_singularity(self) -> bool:
-        """Whether any row records singular conditions."""
-        q = "SELECT EXISTS (SELECT 1 FROM structures WHERE singularity IS NOT NULL)"
-        return bool(self._con.execute(q).fetchone()[0])
-
     def get(self, code: str) -> dict[str, Any] | None:
         """The row of ``code`` as a dict (JSON columns decoded), or None."""
         rows = self._select("WHERE s.code = ?", [code])
         return rows[0] if rows else None
 
     def query(self, types: Iterable[str] | None = None, family: str | None = None,
-              singularity_class: Iterable[str] | None = None, max_ops: int | None = None,
+              singularity_class: Iterable[str] | None = None,
+              without_class: Iterable[str] | None = None, max_ops: int | None = None,
               ops_method: str = "vector", status: Iterable[str] | None = None,
               limit: int | None = None) -> list[dict[str, Any]]:
         """Rows matching every given filter, ordered by code.
@@ -366,6 +381,9 @@ class Catalogue:
         family : {"robot", "cnc"}, optional
         singularity_class : iterable of str, optional
             Keep structures that have every one of these singularity classes.
+        without_class : iterable of str, optional
+            Keep structures whose singular conditions are complete (status ``ok``,
+            ``singularity_complete``) and have none of these classes.
         max_ops : int, optional
             Keep structures whose Jacobian by ``ops_method`` has at most this many
             operations.
@@ -390,6 +408,11 @@ class Catalogue:
             args.append(family)
         for cls in singularity_class or ():
             where.append("EXISTS (SELECT 1 FROM singular_classes c WHERE c.code = s.code "
+                         "AND c.class = ?)")
+            args.append(cls)
+        for cls in without_class or ():
+            where.append("s.status = 'ok' AND s.singularity_complete = 1 AND NOT EXISTS "
+                         "(SELECT 1 FROM singular_classes c WHERE c.code = s.code "
                          "AND c.class = ?)")
             args.append(cls)
         if max_ops is not None:

@@ -57,6 +57,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     _filters(q, FAMILIES)
     q.add_argument("--singularity-class", action="append", metavar="CLASS",
                    help="structures having this class of singularity (repeatable: all of them)")
+    q.add_argument("--no-singularity-class", action="append", metavar="CLASS",
+                   help="structures whose singular conditions are complete and have no "
+                   "condition of this class (repeatable)")
     q.add_argument("--max-ops", type=int, metavar="N",
                    help="structures whose Jacobian has at most N operations")
     q.add_argument("--ops-method", choices=("vector", "newton-euler"), default="vector",
@@ -123,12 +126,16 @@ def _row_cells(r: dict) -> tuple:
 
 
 def _query(args: argparse.Namespace) -> int:
+    from ..singularity import CLASSES
     with _open(args.db) as cat:
-        if args.singularity_class and not cat.has_singularity():
-            raise MachineError(f"{args.db}: no row records singular conditions, so "
-                               f"--singularity-class cannot be answered")
+        classes = (args.singularity_class or []) + (args.no_singularity_class or [])
+        for cls in classes:
+            if cls not in CLASSES:
+                raise MachineError(f"unknown singularity class {cls!r}: expected one of "
+                                   f"{', '.join(CLASSES)}")
         rows = cat.query(types=args.types, family=args.family,
-                         singularity_class=args.singularity_class, max_ops=args.max_ops,
+                         singularity_class=args.singularity_class,
+                         without_class=args.no_singularity_class, max_ops=args.max_ops,
                          ops_method=args.ops_method, status=args.status, limit=args.limit)
     if args.json:
         print_json({"db": str(args.db), "count": len(rows), "structures": rows})
@@ -165,11 +172,20 @@ def _show(args: argparse.Namespace) -> int:
     print(f"  ops Newton-Euler  "
           f"{row['ops_newton_euler'] if row['ops_newton_euler'] is not None else '-'}"
           "  (end-effector frame, after CSE)")
-    print(f"  singularity       {'-' if row['singularity'] is None else ''}")
-    if row["singularity"] is not None:
-        import json
-        for line in json.dumps(row["singularity"], indent=2).splitlines():
-            print(f"    {line}")
+    sing = row["singularity"]
+    if sing is None:
+        print("  singularity       -")
+    else:
+        print(f"  singularity       {sing['quantity']} by {sing['method']}"
+              + ("" if sing["complete"] else " (incomplete)")
+              + (": singular everywhere" if sing["singular_everywhere"] else ""))
+        if sing["determinant"] is not None:
+            print(f"    {sing['quantity']} = {sing['determinant']}")
+        for f in sing["factors"]:
+            joints = ",".join(map(str, f["joints"])) or "-"
+            print(f"    {f['condition']:<48} {f['class']:<13} joints {joints}")
+        for note in sing["notes"]:
+            print(f"    note: {note}")
     print(f"  classes           {', '.join(row['classes']) or '-'}")
     print(f"  wall time         {row['wall_time']:.3f} s (limit {row['time_limit']:g} s, "
           f"{row['worker'] or '-'})")
