@@ -22,7 +22,7 @@ def diag_rr(R: np.ndarray) -> np.ndarray:
     return D
 
 
-def fd_jacobian(m: reconkin.Machine, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
+def fd_jacobian(m: reconkin.Machine, q: np.ndarray, h: float = 1e-5) -> np.ndarray:
     """Central finite differences of fkine: linear rows from the position, angular
     rows from the rotation (vee of dR·Rᵀ)."""
     J = np.zeros((6, m.n))
@@ -57,7 +57,8 @@ def test_both_frames_of_both_methods_agree(mq):
 @given(machine_and_q())
 def test_vector_jacobian_equals_finite_differences(mq):
     m, q = mq
-    assert rel_err(m.jacobian(q), fd_jacobian(m, q)) < 1e-7
+    # central differences: truncation ~h²·|p|, rounding ~eps·|p|/h (lengths up to ~3000 mm)
+    assert rel_err(m.jacobian(q), fd_jacobian(m, q)) < 1e-6
 
 
 @settings(max_examples=8)
