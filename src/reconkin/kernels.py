@@ -30,6 +30,11 @@ first call is as fast as the reference and nothing depends on a compiler being t
 Build the compiled kernel once, explicitly, with ``m.jacobian(q, backend="c")``,
 ``m.jacobian_batch(Q, backend="c")`` or ``get_kernel(m, backend="c")``; from then on
 auto uses it. :func:`single_call_backend` tells which one auto would use.
+
+Every backend equals the reference to 1e-12 relative (:func:`relative_error`) for joint
+angles of ordinary size; at |q| of 10^4 rad and more the two can differ by the rounding
+of q itself, because the generated code may fold a table offset that is a multiple of
+π/2 exactly (``cos(q − π/2) = sin q``) where the reference rounds ``q + θ``.
 """
 
 from __future__ import annotations
