@@ -92,3 +92,18 @@ def test_cli_map_bad_input_writes_nothing(tmp_path, capsys, argv, message):
 def test_library_refuses_bad_grid(pa10):
     with pytest.raises(MachineError, match="GiB"):
         singularity_map(pa10, (1, 2), grid=5000, max_bytes=10**6)
+
+
+def test_default_fixed_pose_is_off_the_fixed_joints_singularities():
+    """At zeros the PA10-6C is on its wrist singularity (q5 = 0): a map over q2, q3
+    with the other joints at zero would be zero everywhere. The default moves q5."""
+    import numpy as np
+    import reconkin
+    from reconkin.singularity.maps import default_fixed, singularity_map
+    m = reconkin.load("pa10-6c")
+    fixed = default_fixed(m, (2, 3))
+    assert fixed[4] != 0 and np.count_nonzero(fixed) == 1
+    smap = singularity_map(m, (2, 3), grid=20)
+    assert np.array_equal(smap.fixed, fixed)
+    assert smap.values.max() > 1e-3
+    assert singularity_map(m, (2, 3), grid=20, fixed=np.zeros(6)).values.max() < 1e-12

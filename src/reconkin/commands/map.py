@@ -10,7 +10,7 @@ import sys
 from .. import io
 from ..cli import add_machine_argument, parse_q
 from ..errors import MachineError
-from ..singularity.maps import MAX_BYTES, plot_map, singularity_map, write_csv
+from ..singularity.maps import MAX_BYTES, default_fixed, plot_map, singularity_map, write_csv
 from ..singularity.measures import MEASURES
 
 NAME = "map"
@@ -25,7 +25,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="points per axis (default 200)")
     parser.add_argument("--fix", metavar="Q1,...,Qn", default=None,
                         help="values of the other joints (rad for R, or degrees with "
-                             "--degrees; length unit for T); default zeros")
+                             "--degrees; length unit for T); default zeros, moved "
+                             "off the singular conditions of the fixed joints")
     parser.add_argument("--degrees", action="store_true", help="read --fix R values in degrees")
     parser.add_argument("--measure", choices=tuple(MEASURES), default="manipulability")
     parser.add_argument("--length", type=float, default=None, metavar="L",
@@ -67,16 +68,20 @@ def run(args: argparse.Namespace) -> int:
                 ranges[k] = ((-180.0, 180.0) if m.joints[j - 1].is_rotational else None)
         if any(r is None for r in ranges):
             raise MachineError("--xrange/--yrange: give both for a translational axis")
-    smap = singularity_map(m, joints, grid=args.grid, fixed=fixed, measure_name=args.measure,
-                           ranges=ranges, length=args.length, max_bytes=MAX_BYTES)
     report = None
-    if not args.no_curves:
+    if not args.no_curves or fixed is None:
         from ..singularity.conditions import conditions
         report = conditions(m)
-        if not report.complete:
-            print(f"reconkin: note: no singular curves: {'; '.join(report.notes)}",
-                  file=sys.stderr)
-            report = None
+    if fixed is None:
+        fixed = default_fixed(m, joints, report)
+    smap = singularity_map(m, joints, grid=args.grid, fixed=fixed, measure_name=args.measure,
+                           ranges=ranges, length=args.length, max_bytes=MAX_BYTES)
+    if args.no_curves:
+        report = None
+    elif not report.complete:
+        print(f"reconkin: note: no singular curves: {'; '.join(report.notes)}",
+              file=sys.stderr)
+        report = None
     plot_map(smap, args.output, report)
     if args.csv:
         write_csv(smap, args.csv)

@@ -25,7 +25,7 @@ from ..model import Machine
 from ..transforms import joint_symbols
 from .measures import MEASURES, characteristic_length, measure
 
-__all__ = ["SingularityMap", "singularity_map", "map_curves", "plot_map", "write_csv",
+__all__ = ["SingularityMap", "singularity_map", "default_fixed", "map_curves", "plot_map", "write_csv",
            "MAX_BYTES", "map_bytes"]
 
 MAX_BYTES = 1 << 30
@@ -101,6 +101,61 @@ def _check_joints(machine: Machine, joints: Sequence[int]) -> tuple[int, int]:
     return int(joints[0]), int(joints[1])
 
 
+def default_fixed(machine: Machine, joints: Sequence[int], report=None,
+                  tol: float = 1e-9) -> np.ndarray:
+    """Values for the joints a map does not sweep: zeros, moved off every singular
+    condition that involves only those fixed joints.
+
+    At zeros many machines sit on a wrist singularity (the PA10-6C's ``sin q5 = 0``),
+    which would make the whole map zero. Each condition of ``report`` whose joints are
+    all fixed and which vanishes (``|factor| < tol``) at the current values has its
+    joints moved to 30° (R) or a quarter of the characteristic length (T), then 60° /
+    half the length if it still vanishes.
+
+    Parameters
+    ----------
+    machine : Machine
+    joints : (int, int)
+        The swept joints (1-based); they are left at 0 here.
+    report : SingularityReport, optional
+        From :func:`reconkin.singularity.conditions`; computed if not given. When it
+        is incomplete, the zeros are returned as they are.
+    tol : float, default 1e-9
+        A factor below this in absolute value counts as vanishing.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> import numpy as np
+    >>> np.degrees(default_fixed(reconkin.load("pa10-6c"), (2, 3))).round(6).tolist()
+    [0.0, 0.0, 0.0, 0.0, 30.0, 0.0]
+    """
+    I, J = _check_joints(machine, joints)
+    fixed = np.zeros(machine.n)
+    if report is None:
+        from .conditions import conditions
+        report = conditions(machine)
+    if not report.complete:
+        return fixed
+    qs = joint_symbols(machine.n)
+    L = characteristic_length(machine)
+    for cond in report.factors:
+        if not cond.joints or set(cond.joints) & {I, J}:
+            continue
+        f = sp.lambdify([qs[k - 1] for k in cond.joints], cond.expr, "math")
+        for step in (1, 2, None):
+            if abs(float(f(*(fixed[k - 1] for k in cond.joints)))) >= tol or step is None:
+                break
+            for k in cond.joints:
+                rot = machine.joints[k - 1].is_rotational
+                fixed[k - 1] = step * math.pi / 6 if rot else step * L / 4
+    return fixed
+
+
 def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
                     fixed: Sequence[float] | np.ndarray | None = None,
                     measure_name: str = "manipulability",
@@ -117,7 +172,8 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
     grid : int, default 200
         Points per axis (≥ 2).
     fixed : array_like, shape (n,), optional
-        Values of the other joints (rad for R, length unit for T); default zeros.
+        Values of the other joints (rad for R, length unit for T); default
+        :func:`default_fixed` (zeros, moved off the singularities of the fixed joints).
     measure_name : str, default "manipulability"
         A key of :data:`reconkin.singularity.measures.MEASURES`.
     ranges : ((lo, hi), (lo, hi)), optional
@@ -138,8 +194,9 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
     Examples
     --------
     >>> import reconkin
+    >>> import numpy as np
     >>> m = reconkin.load("pa10-6c")
-    >>> s = singularity_map(m, (3, 5), grid=5)
+    >>> s = singularity_map(m, (3, 5), grid=5, fixed=np.zeros(6))
     >>> s.values.shape, float(s.values[2, 2])       # q3 = q5 = 0: singular
     ((5, 5), 0.0)
     """
@@ -153,7 +210,8 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
     if measure_name not in MEASURES:
         raise MachineError(f"unknown measure {measure_name!r}: expected one of "
                            f"{', '.join(MEASURES)}")
-    fixed = np.zeros(machine.n) if fixed is None else machine.check_q(fixed).copy()
+    fixed = (default_fixed(machine, (I, J)) if fixed is None
+             else machine.check_q(fixed).copy())
     L = characteristic_length(machine) if length is None else length
     axes = []
     for k, j in enumerate((I, J)):
