@@ -100,7 +100,7 @@ def cse_ops(J) -> tuple[int, "CSEForm"]:
     """
     import sympy as sp
     from ..simplify import CSEForm
-    temps, (reduced,) = sp.cse(J)
+    temps, (reduced,) = sp.cse(J, order="none")    # same count as "canonical", faster
     form = CSEForm(tuple(temps), tuple(reduced), (J.rows, J.cols))
     return form.count_ops(), form
 
