@@ -22,6 +22,7 @@ from __future__ import annotations
 import itertools
 import os
 import selectors
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Iterable, Iterator, Sequence
@@ -96,7 +97,9 @@ def run_local(tasks: Sequence[dict], workers: int, grace: float = DEFAULT_GRACE
     one that dies is replaced (its structure: ``error``); the pool goes on.
     """
     pending = list(reversed(tasks))
-    boxes = [Sandbox(grace=grace) for _ in range(min(workers, len(tasks)))]
+    boxes = [Sandbox(grace=grace, die_with_parent=threading.current_thread()
+                     is threading.main_thread()) for _ in range(min(workers, len(tasks)))]
+    finished = False
     try:
         for box in boxes:
             box.launch()
@@ -105,7 +108,7 @@ def run_local(tasks: Sequence[dict], workers: int, grace: float = DEFAULT_GRACE
         while pending or any(b.task is not None for b in boxes):
             for box in boxes:
                 if box.task is None and pending:
-                    box.submit(pending.pop())
+                    box.submit(pending.pop())     # (re)starts a replaced child first
             busy = [b for b in boxes if b.task is not None]
             wait = max(0.0, min(b.deadline for b in busy) - time.monotonic())
             with selectors.DefaultSelector() as sel:
@@ -119,10 +122,16 @@ def run_local(tasks: Sequence[dict], workers: int, grace: float = DEFAULT_GRACE
             now = time.monotonic()
             for box in busy:
                 if box.task is not None and box not in ready and now >= box.deadline:
-                    yield box.expire()
+                    # an answer may have arrived while another child was starting
+                    rec = box.poll()
+                    yield rec if rec is not None else box.expire()
+        finished = True
     finally:
         for box in boxes:
-            box.close()
+            if finished:
+                box.close()       # idle children: they exit at the end of their input
+            else:
+                box.kill()        # interrupted: do not wait for running analyses
 
 
 def dask_client(address: str, workers: int | None, connect_timeout: float):

@@ -92,8 +92,29 @@ def run_task(task: dict) -> dict[str, Any]:
     return record
 
 
+def _die_with_parent(parent: int) -> None:
+    """Linux: be killed (SIGKILL) when the parent process exits (``PR_SET_PDEATHSIG``).
+
+    Elsewhere nothing happens: an orphaned child still ends at the end of its current
+    task, within the time limit, when it finds its input closed.
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    libc = ctypes.CDLL(None, use_errno=True)
+    PR_SET_PDEATHSIG = 1
+    if libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) != 0:
+        raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
+    if os.getppid() != parent:          # the parent died before prctl took effect
+        os._exit(0)
+
+
 def _child_main() -> int:
     """The child's loop: one JSON task per stdin line, one JSON record per stdout line."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)   # the parent decides when we stop
+    parent = os.environ.get("RECONKIN_SANDBOX_PARENT")
+    if parent:
+        _die_with_parent(int(parent))
     proto = os.fdopen(os.dup(1), "w", buffering=1)
     os.dup2(2, 1)                      # anything printed by libraries goes to stderr
     import sympy  # noqa: F401  (import the heavy modules before saying "ready")
@@ -122,6 +143,10 @@ class Sandbox:
         :data:`DEFAULT_GRACE`).
     start_timeout : float
         Seconds the child may take to start (default :data:`DEFAULT_START_TIMEOUT`).
+    die_with_parent : bool
+        Have the kernel kill the child when this process exits (Linux; default False).
+        Only for a child started from the main thread: the kernel ties it to the
+        thread that started it, and Dask runs tasks in threads it may retire.
 
     Attributes
     ----------
@@ -134,8 +159,10 @@ class Sandbox:
     """
 
     def __init__(self, grace: float = DEFAULT_GRACE,
-                 start_timeout: float = DEFAULT_START_TIMEOUT) -> None:
+                 start_timeout: float = DEFAULT_START_TIMEOUT,
+                 die_with_parent: bool = False) -> None:
         self.grace = grace
+        self.die_with_parent = die_with_parent
         self.start_timeout = start_timeout
         self.proc: subprocess.Popen | None = None
         self.worker = ""
@@ -154,9 +181,13 @@ class Sandbox:
     def launch(self) -> None:
         """Start the child without waiting (then :meth:`wait_ready`)."""
         self._err = tempfile.TemporaryFile()
+        env = dict(os.environ)
+        env.pop("RECONKIN_SANDBOX_PARENT", None)
+        if self.die_with_parent:
+            env["RECONKIN_SANDBOX_PARENT"] = str(os.getpid())
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "reconkin.catalogue.worker"], stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE, stderr=self._err, bufsize=0)
+            stdout=subprocess.PIPE, stderr=self._err, bufsize=0, env=env)
         os.set_blocking(self.proc.stdout.fileno(), False)
         self._buf = b""
 
