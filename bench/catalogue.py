@@ -56,7 +56,7 @@ def per_structure(sample: int) -> dict:
 
 def sweep(limit: int, repeats: int, **kwargs) -> dict:
     """Median wall time of ``repeats`` fresh builds of the first ``limit`` structures
-    (taken evenly from the whole catalogue by joint types)."""
+    of the enumeration (the RRR block, the heaviest)."""
     times, statuses = [], {}
     for _ in range(repeats):
         with tempfile.TemporaryDirectory() as tmp:

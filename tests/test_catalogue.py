@@ -304,28 +304,35 @@ def test_dask_local_cluster_survives_a_killed_worker(tmp_path):
         seen = {}
 
         def killer():
-            t = time.monotonic() + 60
-            while time.monotonic() < t:
-                try:
-                    k = len(_rows(db)) if db.exists() else 0
-                except sqlite3.OperationalError:
-                    k = 0
-                if k >= 1:
-                    seen["rows"] = k
-                    os.kill(pids[0], signal.SIGKILL)
-                    return
-                time.sleep(0.05)
+            try:
+                t = time.monotonic() + 60
+                while time.monotonic() < t:
+                    try:
+                        k = len(_rows(db)) if db.exists() else 0
+                    except sqlite3.OperationalError:
+                        k = 0
+                    if k >= 1:
+                        seen["rows"] = k
+                        os.kill(pids[0], signal.SIGKILL)
+                        return
+                    time.sleep(0.05)
+            except BaseException as exc:   # shown by the assertion below
+                seen["error"] = repr(exc)
 
         th = threading.Thread(target=killer)
         th.start()
         s = build(db, types="TT", limit=24, dask=cluster.scheduler_address, progress=False,
                   batch_seconds=0.1)
         th.join()
-    assert 1 <= seen.get("rows", 0) < 24, "the worker should have died mid-sweep"
+    assert 1 <= seen.get("rows", 0) < 24, f"the worker should have died mid-sweep: {seen}"
     rows = _rows(db)
-    assert sorted(r[0] for r in rows) == sorted(codes)
+    assert sorted(r[0] for r in rows) == sorted(codes), s.to_json()
     assert len(rows) == len({r[0] for r in rows}) == 24
-    assert all(r[1] == "ok" for r in rows), [r for r in rows if r[1] != "ok"]
+    con = sqlite3.connect(db)
+    bad = con.execute("SELECT code, status, message FROM structures WHERE status != 'ok'"
+                      ).fetchall()
+    con.close()
+    assert not bad
     assert s.executor.startswith("dask:")
 
 

@@ -42,7 +42,10 @@ import numpy as np
 
 from ..errors import MachineError
 if TYPE_CHECKING:  # pragma: no cover
+    import sympy
+
     from ..simplify import CSEForm
+    from ..singularity import SingularityReport
 from .structures import (DEFAULT_TEMPLATE, GeometryTemplate, Structure, family_of,
                          structure_machine, template_links)
 
@@ -61,7 +64,8 @@ def model_of(structure: Structure) -> str:
     return "cnc-r" if isinstance(structure, gkm.Configuration) else "chain"
 
 
-def jacobians(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE):
+def jacobians(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE
+              ) -> tuple["sympy.Matrix", "sympy.Matrix"]:
     """Both symbolic Jacobians of a structure under ``template``, unsimplified.
 
     Returns
@@ -82,7 +86,7 @@ def jacobians(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLAT
             symbolic_newton_euler_jacobian(machine, links=links))
 
 
-def cse_ops(J) -> tuple[int, "CSEForm"]:
+def cse_ops(J: "sympy.Matrix") -> tuple[int, "CSEForm"]:
     """Operation count of a SymPy matrix after common-subexpression elimination.
 
     Returns
@@ -218,7 +222,7 @@ def template_substitutions(structure: Structure, template: GeometryTemplate
 
 
 def singular_conditions(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE,
-                        **kwargs):
+                        **kwargs: Any) -> "SingularityReport":
     """The singularity report of a structure under ``template``.
 
     :func:`reconkin.singularity.conditions` with ``geometry="symbolic"`` and

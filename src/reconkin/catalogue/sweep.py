@@ -25,9 +25,12 @@ import selectors
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Iterable, Iterator, Sequence
+from typing import TYPE_CHECKING, Iterable, Iterator, Sequence
 
 from ..errors import MachineError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import distributed
 from ..progress import progress_bar
 from .analysis import model_of
 from .store import STATUSES, Catalogue, check_file
@@ -134,7 +137,8 @@ def run_local(tasks: Sequence[dict], workers: int, grace: float = DEFAULT_GRACE
                 box.kill()        # interrupted: do not wait for running analyses
 
 
-def dask_client(address: str, workers: int | None, connect_timeout: float):
+def dask_client(address: str, workers: int | None, connect_timeout: float
+                ) -> tuple["distributed.Client", "distributed.LocalCluster | None"]:
     """Connect to Dask: ``(client, cluster)``; ``cluster`` is the LocalCluster or None.
 
     Parameters
@@ -195,7 +199,10 @@ def _probe_scheduler(address: str, timeout: float) -> None:
 
     try:
         reply = asyncio.run(identity())
-    except (OSError, TimeoutError, asyncio.TimeoutError, ValueError, TypeError) as exc:
+    except (ValueError, TypeError) as exc:
+        raise MachineError(f"--dask {address}: not a scheduler address like "
+                           f"tcp://host:8786 or 'local' ({exc})") from None
+    except (OSError, TimeoutError, asyncio.TimeoutError) as exc:
         raise MachineError(f"--dask {address}: no Dask scheduler answered within "
                            f"{timeout:g} s ({type(exc).__name__}: {exc})") from None
     if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
@@ -203,7 +210,8 @@ def _probe_scheduler(address: str, timeout: float) -> None:
                            f"(it answered {str(reply)[:80]!r})")
 
 
-def run_dask(tasks: Sequence[dict], client, grace: float = DEFAULT_GRACE) -> Iterator[dict]:
+def run_dask(tasks: Sequence[dict], client: "distributed.Client",
+             grace: float = DEFAULT_GRACE) -> Iterator[dict]:
     """Analyse tasks on a Dask cluster; yield each record as it finishes.
 
     Parameters

@@ -13,6 +13,8 @@ import sys
 from ..cli import print_json
 from ..errors import MachineError
 
+__all__ = ["NAME", "HELP", "add_arguments", "run"]
+
 NAME = "catalogue"
 HELP = "the configuration catalogue of the CNC-R GKM: build, query, show"
 DEFAULT_DB = "reconkin-catalogue.sqlite"
