@@ -397,6 +397,13 @@ def test_cli_questions_by_singularity_class(tmp_path, capsys):
     assert codes("--singularity-class", "wrist") == sorted([PA10, CNC])
     assert codes("--types", "T", "--no-singularity-class", "shoulder") == [CNC]
     assert codes("--no-singularity-class", "wrist") == []
+    with Catalogue.open(db, create=True) as cat:     # a structure singular everywhere
+        cat.insert([analyse(parse_code("T90.T0.T0.R90.R90.R0"))], time_limit=60)
+    assert codes("--types", "T", "--no-singularity-class", "shoulder") == sorted(
+        [CNC, "T90.T0.T0.R90.R90.R0"])
+    assert codes("--types", "T", "--full-rank") == [CNC]
+    assert main(["catalogue", "query", "--db", db, "--types", "TTT"]) == 0
+    assert "singular everywhere" in capsys.readouterr().out
     assert main(["catalogue", "show", PA10, "--db", db]) == 0
     out = capsys.readouterr().out
     assert "sin(q5) = 0" in out and "wrist" in out and "det J by wrist-decoupled" in out

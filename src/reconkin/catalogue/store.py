@@ -368,7 +368,8 @@ class Catalogue:
 
     def query(self, types: Iterable[str] | None = None, family: str | None = None,
               singularity_class: Iterable[str] | None = None,
-              without_class: Iterable[str] | None = None, max_ops: int | None = None,
+              without_class: Iterable[str] | None = None, full_rank: bool = False,
+              max_ops: int | None = None,
               ops_method: str = "vector", status: Iterable[str] | None = None,
               limit: int | None = None) -> list[dict[str, Any]]:
         """Rows matching every given filter, ordered by code.
@@ -384,6 +385,9 @@ class Catalogue:
         without_class : iterable of str, optional
             Keep structures whose singular conditions are complete (status ``ok``,
             ``singularity_complete``) and have none of these classes.
+        full_rank : bool
+            Keep only structures whose generic rank is ``min(6, n)`` (not singular
+            everywhere).
         max_ops : int, optional
             Keep structures whose Jacobian by ``ops_method`` has at most this many
             operations.
@@ -415,6 +419,8 @@ class Catalogue:
                          "(SELECT 1 FROM singular_classes c WHERE c.code = s.code "
                          "AND c.class = ?)")
             args.append(cls)
+        if full_rank:
+            where.append("s.generic_rank = min(6, s.n)")
         if max_ops is not None:
             column = {"vector": "ops_vector", "newton-euler": "ops_newton_euler"}.get(ops_method)
             if column is None:

@@ -62,6 +62,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     q.add_argument("--no-singularity-class", action="append", metavar="CLASS",
                    help="structures whose singular conditions are complete and have no "
                    "condition of this class (repeatable)")
+    q.add_argument("--full-rank", action="store_true",
+                   help="only structures of full generic rank (not singular everywhere)")
     q.add_argument("--max-ops", type=int, metavar="N",
                    help="structures whose Jacobian has at most N operations")
     q.add_argument("--ops-method", choices=("vector", "newton-euler"), default="vector",
@@ -123,8 +125,11 @@ _HEAD = ("code", "family", "status", "rank", "ops_v", "ops_ne", "classes")
 def _row_cells(r: dict) -> tuple:
     def v(x):
         return "-" if x is None else str(x)
+    classes = ",".join(r["classes"]) or "-"
+    if r["singular_everywhere"]:
+        classes = "singular everywhere"
     return (r["code"], v(r["family"]), r["status"], v(r["generic_rank"]), v(r["ops_vector"]),
-            v(r["ops_newton_euler"]), ",".join(r["classes"]) or "-")
+            v(r["ops_newton_euler"]), classes)
 
 
 def _query(args: argparse.Namespace) -> int:
@@ -137,7 +142,8 @@ def _query(args: argparse.Namespace) -> int:
                                    f"{', '.join(CLASSES)}")
         rows = cat.query(types=args.types, family=args.family,
                          singularity_class=args.singularity_class,
-                         without_class=args.no_singularity_class, max_ops=args.max_ops,
+                         without_class=args.no_singularity_class,
+                         full_rank=args.full_rank, max_ops=args.max_ops,
                          ops_method=args.ops_method, status=args.status, limit=args.limit)
     if args.json:
         print_json({"db": str(args.db), "count": len(rows), "structures": rows})
