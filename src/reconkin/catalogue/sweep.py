@@ -211,7 +211,7 @@ def _probe_scheduler(address: str, timeout: float) -> None:
 
 
 def run_dask(tasks: Sequence[dict], client: "distributed.Client",
-             grace: float = DEFAULT_GRACE) -> Iterator[dict]:
+             grace: float = DEFAULT_GRACE, resubmit: int = 3) -> Iterator[dict]:
     """Analyse tasks on a Dask cluster; yield each record as it finishes.
 
     Parameters
@@ -221,6 +221,12 @@ def run_dask(tasks: Sequence[dict], client: "distributed.Client",
         Connected to the cluster (see :func:`dask_client`).
     grace : float
         See :class:`~reconkin.catalogue.worker.Sandbox`.
+    resubmit : int
+        How many times a task whose Dask execution fails is submitted again (default
+        3). The task function never raises for a structure (an analysis that fails is
+        an ``error`` record), so such a failure is the cluster's: a lost worker past
+        the scheduler's allowed failures, a communication error. After that many, the
+        structure is stored as ``error`` with the exception.
 
     Notes
     -----
@@ -230,20 +236,35 @@ def run_dask(tasks: Sequence[dict], client: "distributed.Client",
     """
     from distributed import as_completed
     stamp = f"{os.getpid()}-{time.time_ns()}"
-    futures = client.map(dask_task, list(tasks), grace=grace, pure=False, retries=1,
-                         key=[f"reconkin-catalogue-{t['code']}-{stamp}" for t in tasks])
-    by_key = {f.key: t for f, t in zip(futures, tasks)}
+
+    def submit(task: dict, attempt: int):
+        return client.submit(dask_task, task, grace=grace, pure=False,
+                             key=f"reconkin-catalogue-{task['code']}-{stamp}-{attempt}")
+
+    live: dict[str, tuple[dict, int, object]] = {}     # key -> (task, attempt, future)
+    for t in tasks:
+        f = submit(t, 0)
+        live[f.key] = (t, 0, f)
+    done = as_completed([f for _, _, f in live.values()])
     try:
-        for fut in as_completed(futures):
+        for fut in done:
+            task, attempt, _ = live.pop(fut.key)
             try:
                 rec = fut.result()
-            except Exception as exc:  # recorded as the structure's error, never dropped
-                rec = failure_record(by_key[fut.key], "error",
-                                     f"dask: {type(exc).__name__}: {exc}", 0.0)
+            except Exception as exc:  # the cluster's failure: submit again, or record it
+                if attempt < resubmit:
+                    again = submit(task, attempt + 1)
+                    live[again.key] = (task, attempt + 1, again)
+                    done.add(again)
+                    fut.release()
+                    continue
+                rec = failure_record(task, "error", f"dask: {type(exc).__name__}: {exc} "
+                                     f"(after {attempt + 1} attempts)", 0.0)
             fut.release()
             yield rec
     finally:
-        client.cancel(futures)
+        if live:
+            client.cancel([f for _, _, f in live.values()])
 
 
 def build(db: str | os.PathLike, *, types: str | Sequence[str] | None = None,
