@@ -31,9 +31,11 @@ class _Parser(argparse.ArgumentParser):
         raise MachineError(f"{self.prog}: {message}")
 
 
-def parse_q(text: str, machine: Machine, degrees: bool = False) -> np.ndarray:
+def parse_q(text: str, machine: Machine, degrees: bool = False, option: str = "--q"
+            ) -> np.ndarray:
     """Joint values from ``"Q1,...,Qn"``: radians (or degrees with ``degrees``) for R
-    joints, the machine's length unit for T joints; shape ``(n,)``.
+    joints, the machine's length unit for T joints; shape ``(n,)``. ``option`` names
+    the command-line option in error messages.
 
     Examples
     --------
@@ -47,13 +49,13 @@ def parse_q(text: str, machine: Machine, degrees: bool = False) -> np.ndarray:
         try:
             value = float(part)
         except ValueError:
-            raise MachineError(f"--q: value {k} {part!r} is not a number") from None
+            raise MachineError(f"{option}: value {k} {part!r} is not a number") from None
         if not math.isfinite(value):
-            raise MachineError(f"--q: value {k} {part!r} is not finite")
+            raise MachineError(f"{option}: value {k} {part!r} is not finite")
         values.append(value)
     if len(values) != machine.n:
-        raise MachineError(f"--q: {machine.name} has {machine.n} joints, got {len(values)} "
-                           f"values")
+        raise MachineError(f"{option}: {machine.name} has {machine.n} joints, got "
+                           f"{len(values)} values")
     q = np.array(values)
     if degrees:
         rot = np.array([j.is_rotational for j in machine.joints])
@@ -108,12 +110,19 @@ def _parser() -> tuple[argparse.ArgumentParser, dict]:
     return p, runners
 
 
+_VALUE_OPTIONS = ("--q", "--fix", "--xrange", "--yrange")
+
+
 def _join_negative_values(argv: list[str]) -> list[str]:
-    """Let ``--q -90,0`` through: argparse would take ``-90,0`` for an option."""
+    """Let ``--q -90,0`` through: argparse would take ``-90,0`` for an option.
+
+    Applies to the options of :data:`_VALUE_OPTIONS`, whose values are comma lists
+    that may start with a minus sign.
+    """
     out: list[str] = []
     it = iter(argv)
     for arg in it:
-        if arg in ("--q", "--fix"):
+        if arg in _VALUE_OPTIONS:
             nxt = next(it, None)
             out.append(arg if nxt is None else f"{arg}={nxt}")
         else:
