@@ -126,6 +126,7 @@ alpha = 0
     (GOOD.replace("d = 1\n", ""), r"bad\.toml:5: joint 1: missing key 'd'"),
     (GOOD.replace("d = 1\n", "d = 1\nlength = 3\n"), r"bad\.toml:9: joint 1: unknown key 'length'"),
     (GOOD.replace('name = "two"\n', ""), r"bad\.toml: missing key 'name'"),
+    (GOOD.replace('name = "two"', 'name = ""'), r"bad\.toml:1: 'name' must be a non-empty string"),
     (GOOD.replace('angle_unit = "deg"', 'angle_unit = "grad"'), r"bad\.toml:3: 'angle_unit' must be 'deg' or 'rad'"),
     (GOOD.replace('name = "two"', 'name = "two"\ncolour = "red"'), r"bad\.toml:2: unknown key 'colour'"),
     (GOOD.split("[[joints]]")[0], r"bad\.toml: missing key 'joints'"),

@@ -121,6 +121,8 @@ def loads(text: str, origin: str = "<string>") -> Machine:
         raise fail("'joints' must be an array of tables ([[joints]])", key="joints")
     if not rows:
         raise fail("no joints: add one [[joints]] table per joint")
+    if not data["name"].strip():
+        raise fail("'name' must be a non-empty string", key="name")
     joints = [_joint(row, i, data["angle_unit"], fail) for i, row in enumerate(rows, 1)]
     return Machine(name=data["name"], joints=tuple(joints), source=data.get("source", ""),
                    length_unit=data["length_unit"], angle_unit=data["angle_unit"])
