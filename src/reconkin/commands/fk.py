@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
 from .. import io
 from ..cli import add_machine_argument, format_matrix, parse_q, print_json, q_units
 
@@ -21,6 +19,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print JSON")
 
 
+def _values(v, digits: int = 10) -> str:
+    """Comma-separated values to ``digits`` significant digits (no overflow)."""
+    return ", ".join(f"{x + 0.0:.{digits}g}" for x in v)
+
+
 def run(args: argparse.Namespace) -> int:
     m = io.load(args.machine)
     q = parse_q(args.q, m, args.degrees)
@@ -30,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
                     "pose": T.tolist(), "position": T[:3, 3].tolist(),
                     "length_unit": m.length_unit})
     else:
-        print(f"{m.name}: ^0T_{m.n} at q = {np.round(q, 6).tolist()}")
+        print(f"{m.name}: ^0T_{m.n} at q = [{_values(q)}]")
         print(format_matrix(T, ["", "", "", ""], ["x", "y", "z", "p"]))
-        print(f"position: {np.round(T[:3, 3], 6).tolist()} {m.length_unit}")
+        print(f"position: [{_values(T[:3, 3])}] {m.length_unit}")
     return 0
