@@ -72,6 +72,10 @@ def test_symbolic_jacobian(capsys):
     (["jacobian", "pa10-6c", "--q", "0,0,0,0,0,0", "--frame", "tool"], "invalid choice: 'tool'"),
     (["jacobian", "pa10-6c"], "give --q"),
     (["fk", "pa10-6c"], "required: --q"),
+    (["jacobian", "pa10-6c", "--symbolic", "--length", "5"], "--symbolic takes no --length"),
+    (["jacobian", "pa10-6c", "--symbolic", "--warn-cond", "5"], "takes no --warn-cond"),
+    (["jacobian", "pa10-6c", "--q", "0,1,1,0,1,0", "--length", "-1"], "--length must be"),
+    (["jacobian", "pa10-6c", "--q", "0,1,1,0,1,0", "--warn-cond", "1"], "--warn-cond must"),
     ([], "required: command"),
 ])
 def test_bad_input_one_line_exit_2(capsys, argv, message):
@@ -98,3 +102,8 @@ def test_bad_machine_file_from_the_shell(tmp_path):
 def test_negative_joint_values(capsys):
     status, out, _ = run(capsys, "fk", "pa10-6c", "--q", "-0.5,0,0,0,0,0", "--json")
     assert status == 0 and json.loads(out)["q"][0] == -0.5
+
+
+def test_fk_text_of_huge_values_is_not_inf(capsys):
+    status, out, err = run(capsys, "fk", "cnc-fig1b", "--q", "1e308,0,0,0,0,0")
+    assert status == 0 and "inf" not in out and "1e+308" in out and err == ""

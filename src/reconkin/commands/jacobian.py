@@ -14,6 +14,7 @@ from ..model import FRAMES, METHODS, Machine
 NAME = "jacobian"
 HELP = "the geometric Jacobian (rows v, ω), numeric at q or symbolic"
 ROWS = ("vx", "vy", "vz", "wx", "wy", "wz")
+WARN_COND = 1e3   # default of --warn-cond
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -29,7 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--length", type=float, default=None, metavar="L",
                         help="characteristic length for the condition number (linear rows "
                              "/ L; default: sum of the arm's link lengths)")
-    parser.add_argument("--warn-cond", type=float, default=1e3, metavar="K",
+    parser.add_argument("--warn-cond", type=float, default=None, metavar="K",
                         help="warn on stderr when the condition number exceeds K "
                              "(default 1000)")
 
@@ -48,9 +49,12 @@ def run(args: argparse.Namespace) -> int:
     if args.latex:
         raise MachineError("jacobian: --latex goes with --symbolic")
     from ..singularity.measures import characteristic_length, condition_number
-    if not args.warn_cond > 1:
+    warn_cond = WARN_COND if args.warn_cond is None else args.warn_cond
+    if not warn_cond > 1:
         raise MachineError(f"jacobian: --warn-cond must be a number above 1, got "
-                           f"{args.warn_cond}")
+                           f"{warn_cond}")
+    if args.length is not None and not (math.isfinite(args.length) and args.length > 0):
+        raise MachineError(f"jacobian: --length must be a positive length, got {args.length}")
     q = parse_q(args.q, m, args.degrees)
     length = characteristic_length(m) if args.length is None else args.length
     J = m.jacobian(q, method=args.method, frame=args.frame)
@@ -59,16 +63,16 @@ def run(args: argparse.Namespace) -> int:
         print_json({"machine": m.name, "q": q.tolist(), "q_units": q_units(m),
                     "method": args.method, "frame": args.frame, "rows": list(ROWS),
                     "jacobian": J.tolist(), "condition_number": _json_number(cond),
-                    "length": length, "near_singular": bool(cond > args.warn_cond)})
+                    "length": length, "near_singular": bool(cond > warn_cond)})
     else:
         print(f"{m.name}: geometric Jacobian, {args.method} method, {args.frame} frame, "
               f"rows (v, ω)")
         print(format_matrix(J, ROWS, [f"q{i}" for i in range(1, m.n + 1)]))
         print(f"condition number: {cond:.6g} (linear rows / L, L = {length:g} "
               f"{m.length_unit})")
-    if cond > args.warn_cond:
+    if cond > warn_cond:
         print(f"reconkin: warning: near a singular pose: condition number {cond:.3g} > "
-              f"{args.warn_cond:g} (see 'reconkin singularities {args.machine}')",
+              f"{warn_cond:g} (see 'reconkin singularities {args.machine}')",
               file=sys.stderr)
     return 0
 
@@ -83,8 +87,11 @@ def _symbolic(m: Machine | None, args: argparse.Namespace) -> int:
     import sympy as sp
     from .. import gkm
     from ..simplify import simplify_machine_jacobian
-    if args.q is not None or args.degrees or args.json:
-        raise MachineError("jacobian: --symbolic takes no --q, --degrees or --json")
+    given = [name for name, value in (("--q", args.q), ("--degrees", args.degrees),
+                                      ("--json", args.json), ("--length", args.length),
+                                      ("--warn-cond", args.warn_cond)) if value]
+    if given:
+        raise MachineError(f"jacobian: --symbolic takes no {', '.join(given)}")
     show = sp.latex if args.latex else sp.sstr
     if m is None:
         if args.frame != gkm.METHOD_FRAME[args.method]:
