@@ -444,3 +444,19 @@ def test_dask_task_failures_are_submitted_again(tmp_path, monkeypatch):
                                 resubmit=1)
         assert rec["status"] == "error" and "ZeroDivisionError" in rec["message"]
         assert "after 2 attempts" in rec["message"]
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["build", "--connect-timeout", "2"], "--connect-timeout goes with --dask"),
+    (["build", "--connect-timeout", "-1", "--dask", "127.0.0.1:1"],
+     "--connect-timeout must be a positive number"),
+    (["query", "--ops-method", "newton-euler"], "--ops-method goes with --max-ops"),
+    (["query", "--limit", "-1"], "--limit must be 0 or more"),
+])
+def test_options_that_would_be_ignored_are_refused(tmp_path, capsys, argv, message):
+    from reconkin.cli import main
+    db = tmp_path / "cat.sqlite"
+    status = main(["catalogue", argv[0], "--db", str(db), *argv[1:]])
+    out, err = capsys.readouterr()
+    assert status == 2 and out == "" and err.count("\n") == 1 and message in err
+    assert not db.exists()

@@ -8,6 +8,7 @@ prints one structure's row. The file's schema is public (docs/catalogue.md).
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from ..cli import print_json
@@ -39,8 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     b.add_argument("--time-limit", type=float, default=DEFAULT_TIME_LIMIT, metavar="S",
                    help=f"seconds per structure before it is stored as 'timeout' "
                    f"(default {DEFAULT_TIME_LIMIT:g})")
-    b.add_argument("--connect-timeout", type=float, default=DEFAULT_CONNECT_TIMEOUT,
-                   metavar="S", help=f"seconds to wait for a Dask scheduler "
+    b.add_argument("--connect-timeout", type=float, default=None,
+                   metavar="S", help=f"with --dask: seconds to wait for the scheduler "
                    f"(default {DEFAULT_CONNECT_TIMEOUT:g})")
     _filters(b, FAMILIES)
     b.add_argument("--limit", type=int, metavar="N", help="only the first N selected structures")
@@ -66,8 +67,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="only structures of full generic rank (not singular everywhere)")
     q.add_argument("--max-ops", type=int, metavar="N",
                    help="structures whose Jacobian has at most N operations")
-    q.add_argument("--ops-method", choices=("vector", "newton-euler"), default="vector",
-                   help="the method whose operation count --max-ops bounds (default vector)")
+    q.add_argument("--ops-method", choices=("vector", "newton-euler"), default=None,
+                   help="with --max-ops: the method whose operation count it bounds "
+                   "(default vector)")
     q.add_argument("--status", action="append", choices=STATUSES,
                    help="only rows with this status (repeatable)")
     q.add_argument("--limit", type=int, metavar="N", help="at most N rows")
@@ -97,12 +99,20 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _build(args: argparse.Namespace) -> int:
+    if args.connect_timeout is not None:
+        if not args.dask:
+            raise MachineError("catalogue build: --connect-timeout goes with --dask")
+        if not (math.isfinite(args.connect_timeout) and args.connect_timeout > 0):
+            raise MachineError(f"catalogue build: --connect-timeout must be a positive number "
+                               f"of seconds, got {args.connect_timeout}")
+    connect_timeout = (DEFAULT_CONNECT_TIMEOUT if args.connect_timeout is None
+                       else args.connect_timeout)
     from ..catalogue.structures import TEMPLATES
     from ..catalogue.sweep import build
     summary = build(args.db, types=args.types, family=args.family, workers=args.workers,
                     dask=args.dask, time_limit=args.time_limit,
                     template=TEMPLATES[args.template], retry=args.retry, limit=args.limit,
-                    connect_timeout=args.connect_timeout,
+                    connect_timeout=connect_timeout,
                     progress=False if args.no_progress else None)
     if args.json:
         print_json(dict(summary.to_json(), db=str(args.db)))
@@ -134,6 +144,10 @@ def _row_cells(r: dict) -> tuple:
 
 def _query(args: argparse.Namespace) -> int:
     from ..singularity import CLASSES
+    if args.ops_method is not None and args.max_ops is None:
+        raise MachineError("catalogue query: --ops-method goes with --max-ops")
+    if args.limit is not None and args.limit < 0:
+        raise MachineError(f"catalogue query: --limit must be 0 or more, got {args.limit}")
     with _open(args.db) as cat:
         classes = (args.singularity_class or []) + (args.no_singularity_class or [])
         for cls in classes:
@@ -144,7 +158,8 @@ def _query(args: argparse.Namespace) -> int:
                          singularity_class=args.singularity_class,
                          without_class=args.no_singularity_class,
                          full_rank=args.full_rank, max_ops=args.max_ops,
-                         ops_method=args.ops_method, status=args.status, limit=args.limit)
+                         ops_method=args.ops_method or "vector", status=args.status,
+                         limit=args.limit)
     if args.json:
         print_json({"db": str(args.db), "count": len(rows), "structures": rows})
         return 0
