@@ -127,9 +127,24 @@ def sigma_min(machine: Machine, q, *, length: float | None = None):
     return _out(singular_values(machine, Q, length=length)[:, -1], single)
 
 
-def condition_number(machine: Machine, q, *, length: float | None = None):
+def condition_number(machine: Machine, q, *, length: float | None = None,
+                     singular_rtol: float = 1e-15):
     """``σ_max / σ_min`` of the scaled Jacobian, ≥ 1, ``inf`` at a singular pose.
-    Shapes and ``length`` as for :func:`manipulability`.
+
+    Parameters
+    ----------
+    machine : Machine
+    q : array_like, shape (n,) or (N, n)
+        One pose or a batch.
+    length : float, optional
+        Characteristic length L, as for :func:`manipulability`.
+    singular_rtol : float, default 1e-15
+        A pose counts as singular (result ``inf``) when ``σ_min ≤ singular_rtol · σ_max``
+        (about the rounding level of the SVD in double precision); must be ≥ 0.
+
+    Returns
+    -------
+    float or ndarray of shape (N,)
 
     Examples
     --------
@@ -137,11 +152,17 @@ def condition_number(machine: Machine, q, *, length: float | None = None):
     >>> m = reconkin.load("cnc-fig1b")
     >>> condition_number(m, [0, 0, 0, 0, 0, 0])   # sin q5 = 0: wrist singular
     inf
+    >>> condition_number(m, [0, 0, 0, 0, 1e-9, 0], singular_rtol=1e-6)
+    inf
     """
+    if (isinstance(singular_rtol, bool) or not np.isfinite(singular_rtol)
+            or singular_rtol < 0):
+        raise MachineError(f"singular_rtol must be a finite number >= 0, got "
+                           f"{singular_rtol!r}")
     Q, single = _check_Q(machine, q)
     s = singular_values(machine, Q, length=length)
     with np.errstate(divide="ignore", invalid="ignore"):
-        k = np.where(s[:, -1] > s[:, 0] * 1e-15, s[:, 0] / s[:, -1], np.inf)
+        k = np.where(s[:, -1] > s[:, 0] * singular_rtol, s[:, 0] / s[:, -1], np.inf)
     return _out(k, single)
 
 
