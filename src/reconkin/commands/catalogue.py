@@ -105,10 +105,10 @@ def _build(args: argparse.Namespace) -> int:
         if not (math.isfinite(args.connect_timeout) and args.connect_timeout > 0):
             raise MachineError(f"catalogue build: --connect-timeout must be a positive number "
                                f"of seconds, got {args.connect_timeout}")
+    from ..catalogue.structures import TEMPLATES
+    from ..catalogue.sweep import DEFAULT_CONNECT_TIMEOUT, build
     connect_timeout = (DEFAULT_CONNECT_TIMEOUT if args.connect_timeout is None
                        else args.connect_timeout)
-    from ..catalogue.structures import TEMPLATES
-    from ..catalogue.sweep import build
     summary = build(args.db, types=args.types, family=args.family, workers=args.workers,
                     dask=args.dask, time_limit=args.time_limit,
                     template=TEMPLATES[args.template], retry=args.retry, limit=args.limit,
