@@ -266,9 +266,29 @@ def default_function_name(machine_name: str, kind: str = "jacobian") -> str:
     return f"{slug}_{kind}"
 
 
+_C_KEYWORDS = frozenset("""auto break case char const continue default do double else enum
+extern float for goto if inline int long register restrict return short signed sizeof static
+struct switch typedef union unsigned void volatile while _Bool _Complex _Imaginary""".split())
+_C_MATH = frozenset("""sin cos tan asin acos atan atan2 sinh cosh tanh exp log log10 pow sqrt
+fabs floor ceil fmod round trunc nearbyint rint lround modf frexp ldexp hypot cbrt fma fmin fmax
+isnan isinf isfinite signbit copysign nan memcpy memset strlen main""".split())
+# names the generated sources use themselves (module globals, locals, helpers)
+_USED = frozenset({"np", "N_JOINTS", "SHAPE", "Q", "out", "q", "S", "C", "A", "N", "i", "j"})
+_LOCAL = re.compile(r"(q|s|c|x)\d+|rk_\w*")
+
+
 def _check_name(name: str) -> str:
+    """``name`` if it can name the generated function in both languages, else
+    MachineError: an identifier that is no keyword of C or Python, no name from
+    ``<math.h>``/``<string.h>``, and none the generated code uses itself."""
+    import keyword
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name or ""):
         raise MachineError(f"function name {name!r} is not a valid C/Python identifier")
+    if keyword.iskeyword(name) or name in _C_KEYWORDS:
+        raise MachineError(f"function name {name!r} is a keyword of Python or C")
+    if name in _C_MATH or name in _USED or _LOCAL.fullmatch(name):
+        raise MachineError(f"function name {name!r} clashes with a name the generated code "
+                           f"uses (the C library, numpy as np, or its own variables)")
     return name
 
 
