@@ -74,6 +74,11 @@ def run(args: argparse.Namespace) -> int:
             joints = ",".join(f"q{j}" for j in c.joints) or "none"
             power = f" (power {c.power})" if c.power > 1 else ""
             print(f"  {c.cls:<13} {str(c)}{power}   joints: {joints}")
+        for f in report.nonvanishing:
+            joints = ",".join(f"q{j}" for j in f.joints)
+            power = f" (power {f.power})" if f.power > 1 else ""
+            print(f"  {'never zero':<13} {str(f)}{power}   joints: {joints}   "
+                  f"(sign {f.sign:+d}, |f| >= {f.lower_bound:.3g}: not a condition)")
     for note in report.notes:
         print(f"  note: {note}")
     return 0

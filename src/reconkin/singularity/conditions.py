@@ -82,8 +82,8 @@ from ..model import Joint, Machine
 from ..transforms import exact_angle, exact_length, geometry_symbols, joint_symbols
 from .polys import GEOMETRY_KINDS, HalfAngleFactorizer, PolyChain, TooLarge
 
-__all__ = ["conditions", "Condition", "SingularityReport", "CheckError", "table_values",
-           "METHODS", "CLASSES", "has_spherical_wrist"]
+__all__ = ["conditions", "Condition", "NonvanishingFactor", "SingularityReport",
+           "CheckError", "table_values", "METHODS", "CLASSES", "has_spherical_wrist"]
 
 METHODS = ("auto", "wrist-decoupled", "full", "gram")
 CLASSES = ("wrist", "elbow", "shoulder", "translational", "geometry", "other")
@@ -134,6 +134,51 @@ class Condition:
 
 
 @dataclass(frozen=True)
+class NonvanishingFactor:
+    """A factor of the determinant that never vanishes on the joint space: not a
+    singular condition, but part of the product (``determinant = constant · Π
+    factors · Π nonvanishing``).
+
+    Proved by a grid over ``[-π, π]^k`` of its k (rotational) joints and a bound of
+    its partial derivatives (see :func:`conditions`, "Factors of constant sign").
+
+    Attributes
+    ----------
+    expr : sympy.Expr
+        The factor, in q1..qn only (numeric coefficients).
+    joints : tuple of int
+        The joints (1-based) whose variables appear in ``expr``.
+    power : int
+        Multiplicity of the factor in the determinant.
+    block : {"arm", "wrist", "full", "gram"}
+        As for :class:`Condition`.
+    sign : {1, -1}
+        The sign of ``expr`` everywhere.
+    lower_bound : float
+        A proved lower bound of ``|expr|`` over all poses (> 0).
+    grid : int
+        Number of grid points of the proof.
+    """
+
+    expr: sp.Expr
+    joints: tuple[int, ...]
+    power: int
+    block: str
+    sign: int
+    lower_bound: float
+    grid: int
+
+    def __str__(self) -> str:
+        return f"{sp.sstr(self.expr)} != 0"
+
+    def to_json(self) -> dict:
+        """A dict whose ``expr`` is a string that ``sympy.sympify`` parses."""
+        return {"expr": sp.sstr(self.expr), "joints": list(self.joints),
+                "power": self.power, "block": self.block, "sign": self.sign,
+                "lower_bound": self.lower_bound, "grid_points": self.grid}
+
+
+@dataclass(frozen=True)
 class SingularityReport:
     """What :func:`conditions` found.
 
@@ -145,10 +190,16 @@ class SingularityReport:
     quantity : str
         ``"det J"``, ``"det(J^T J)"`` (n < 6) or ``"det(J J^T)"`` (n > 6).
     constant : sympy.Expr
-        The numeric (or geometric) constant of the factorisation.
+        The numeric (or geometric) constant of the factorisation (a Float when the
+        geometry has angles whose sine and cosine are not exact).
     factors : tuple of Condition
+        The singular conditions.
     determinant : sympy.Expr or None
-        ``constant · Π factor**power``; ``None`` when not computed (``complete`` False).
+        ``constant · Π factor**power · Π nonvanishing**power`` (for ``"gram"`` the Gram
+        determinant, its factors being those of the gcd of the maximal minors);
+        ``None`` when not computed (``complete`` False, or a Gram determinant too large).
+    nonvanishing : tuple of NonvanishingFactor
+        Factors proved never to vanish: part of the product, not conditions.
     singular_everywhere : bool
         The quantity is identically zero: the structure never has full rank.
     complete : bool
@@ -174,6 +225,7 @@ class SingularityReport:
     substitutions: dict = field(default_factory=dict)
     notes: tuple[str, ...] = ()
     seconds: float = 0.0
+    nonvanishing: tuple[NonvanishingFactor, ...] = ()
 
     def to_json(self) -> dict:
         """A JSON-ready dict; every expression is a string ``sympy.sympify`` parses."""
@@ -184,7 +236,9 @@ class SingularityReport:
             "constant": sp.sstr(self.constant),
             "determinant": None if self.determinant is None else sp.sstr(self.determinant),
             "singular_everywhere": self.singular_everywhere, "complete": self.complete,
-            "factors": [c.to_json() for c in self.factors], "notes": list(self.notes),
+            "factors": [c.to_json() for c in self.factors],
+            "nonvanishing": [c.to_json() for c in self.nonvanishing],
+            "notes": list(self.notes),
             "seconds": round(self.seconds, 4),
         }
 
@@ -499,13 +553,21 @@ def conditions(machine: Machine, geometry: str = "numeric", *,
         _check_product(determinant, ev, insts, rng, samples, rtol)
     factors = [_classify(c, ev, insts, pc, rng, zero_points, zero_tol, geom_tol)
                for c in factors]
-    missed = [str(c) for c in factors if c.joints and not c.points]
-    if missed:
-        notes.append("no real pose found on: " + "; ".join(missed))
-    return SingularityReport(constant=constant, factors=tuple(factors),
+    kept, never, unproved = [], [], []
+    for c in factors:
+        if c.joints and not c.points:
+            proof = _nonvanishing(c, machine)
+            if isinstance(proof, NonvanishingFactor):
+                never.append(proof)
+                continue
+            unproved.append(f"{c} ({proof})")
+        kept.append(c)
+    if unproved:
+        notes.append("no real pose found on: " + "; ".join(unproved))
+    return SingularityReport(constant=constant, factors=tuple(kept),
                              determinant=determinant, singular_everywhere=False,
                              notes=tuple(notes), seconds=time.perf_counter() - start,
-                             **base)
+                             nonvanishing=tuple(never), **base)
 
 
 def _gram_expression(pc: PolyChain, minors: list, notes: list) -> sp.Expr | None:
@@ -536,16 +598,39 @@ def _factor(pc, factorizer, pieces, ev, insts, rng, rtol, check, half=False):
             expr = sp.trigsimp(raw)
             if check:
                 _check_equal(raw, expr, ev, insts, rng, rtol)
-            if expr.could_extract_minus_sign():
-                expr = -expr
-                constant *= (-1) ** k
             if expr.is_number:                          # a constant factor (e.g. sqrt 2)
                 constant *= expr ** k
                 continue
+            content, expr = _primitive(expr)
+            constant *= content ** k
+            if expr.could_extract_minus_sign():
+                expr = -expr
+                constant *= (-1) ** k
             joints = tuple(sorted(qnames[s] for s in expr.free_symbols if s in qnames))
             out.append(Condition(expr, joints, "geometry" if not joints else "other",
                                  int(k), block))
-    return sp.nsimplify(constant) if constant.is_Float else constant, out
+    return constant, out
+
+
+def _primitive(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+    """``(content, primitive)`` with ``expr = content · primitive``.
+
+    Exact coefficients: the content is divided out exactly
+    (``sympy.Expr.as_content_primitive``: integer, coprime coefficients). Float
+    coefficients (angles whose sine and cosine are not exact): the terms are divided
+    by the largest absolute coefficient, so the largest is ±1 (a rescaling at the
+    rounding level of the floats; the product check covers it).
+    """
+    if not expr.has(sp.Float):
+        content, prim = expr.as_content_primitive()
+        return content, prim
+    terms = [t.as_coeff_Mul() for t in sp.Add.make_args(expr)]
+    scale = max(abs(c) for c, _ in terms)
+    if scale == 0 or scale == 1:
+        return sp.Integer(1), expr
+    coeffs = [c / scale for c, _ in terms]
+    coeffs = [sp.Integer(1 if c > 0 else -1) if float(abs(c)) == 1.0 else c for c in coeffs]
+    return scale, sp.Add(*[c * t for c, (_, t) in zip(coeffs, terms)])
 
 
 def _check_equal(raw, simple, ev, insts, rng, rtol):
@@ -654,6 +739,99 @@ def _root_along(f, t, v):
             a = c
     x = 0.5 * (a + b)
     return float(x) if abs(f(np.array([x]))[0]) <= 1e-10 * span else None
+
+
+# --- factors of constant sign ---------------------------------------------------------
+
+_GRID_BUDGETS = (2 ** 12, 2 ** 16, 2 ** 20)   # grid points tried in turn
+
+
+def _trig_bounds(expr: sp.Expr, syms: list[sp.Symbol]):
+    """``(B, D)``: ``B ≥ sup |expr|`` and ``D[j] ≥ sup |∂expr/∂syms[j]|`` over all real
+    values of ``syms``, for an expression built of numbers, ``+``, ``·``, positive
+    integer powers and ``sin``/``cos`` of ``Σ k_j·q_j + c`` with integer ``k_j`` (then
+    ``expr`` is 2π-periodic in every variable). ``None`` for anything else.
+
+    Rules: ``|sin u| ≤ 1``, ``|∂ sin u/∂q_j| ≤ |∂u/∂q_j|``, sums add, products follow
+    the product rule, ``|∂u^m| ≤ m·B_u^(m-1)·D_u``.
+    """
+    k = len(syms)
+    if expr.is_number:
+        if not expr.is_real:
+            return None
+        return float(abs(expr)), [0.0] * k
+    if isinstance(expr, (sp.sin, sp.cos)):
+        arg = expr.args[0]
+        if not arg.is_polynomial(*syms):
+            return None
+        D = []
+        for q in syms:
+            d = arg.diff(q)
+            if not (d.is_number and d.is_integer):
+                return None
+            D.append(float(abs(d)))
+        return 1.0, D
+    if expr.is_Add or expr.is_Mul:
+        parts = [_trig_bounds(a, syms) for a in expr.args]
+        if any(p is None for p in parts):
+            return None
+        if expr.is_Add:
+            return (sum(b for b, _ in parts),
+                    [sum(d[j] for _, d in parts) for j in range(k)])
+        B = float(np.prod([b for b, _ in parts]))
+        D = [sum(d[j] * float(np.prod([b for l, (b, _) in enumerate(parts) if l != i]))
+                 for i, (_, d) in enumerate(parts)) for j in range(k)]
+        return B, D
+    if expr.is_Pow and expr.exp.is_Integer and expr.exp > 0:
+        inner = _trig_bounds(expr.base, syms)
+        if inner is None:
+            return None
+        b, d = inner
+        m = int(expr.exp)
+        return b ** m, [m * b ** (m - 1) * dj for dj in d]
+    return None
+
+
+def _nonvanishing(cond: Condition, machine: Machine):
+    """A :class:`NonvanishingFactor` when ``cond.expr`` provably never vanishes, else a
+    short reason (str) why that could not be shown.
+
+    Proof: ``expr`` is 2π-periodic in its k rotational joints (:func:`_trig_bounds`),
+    so ``[-π, π]^k`` covers every pose. On a grid of N points per joint (spacing
+    ``h = 2π/(N-1)``) every pose lies within ``h/2`` of a grid point in each joint,
+    hence ``|expr| ≥ min_grid |expr| − Σ_j D_j·h/2``. When that bound is positive
+    (beyond a rounding margin) and the sign is the same at every grid point, ``expr``
+    has the sign of the grid everywhere. Grids of 2^12, 2^16, 2^20 points are tried.
+    """
+    qs = joint_symbols(machine.n)
+    syms = [qs[j - 1] for j in cond.joints]
+    if cond.expr.free_symbols - set(syms):
+        return "coefficients in geometry symbols: sign not decided"
+    if any(not machine.joints[j - 1].is_rotational for j in cond.joints):
+        return "a translational joint: unbounded, sign not decided"
+    bounds = _trig_bounds(cond.expr, syms)
+    if bounds is None:
+        return "not a trigonometric polynomial of the expected form: sign not decided"
+    B, D = bounds
+    f = sp.lambdify(syms, cond.expr, "numpy")
+    k = len(syms)
+    for budget in _GRID_BUDGETS:
+        N = max(3, int(round(budget ** (1.0 / k))))
+        t = np.linspace(-np.pi, np.pi, N)
+        grids = np.meshgrid(*([t] * k), indexing="ij", sparse=True)
+        v = np.broadcast_to(np.asarray(f(*grids), dtype=float), (N,) * k)
+        lo, hi = float(v.min()), float(v.max())
+        if not (np.isfinite(lo) and np.isfinite(hi)):
+            return "not finite on the grid"
+        if lo <= 0 <= hi:
+            return f"it changes sign or vanishes on a {N}^{k} grid"
+        h = 2 * np.pi / (N - 1)
+        bound = min(abs(lo), abs(hi)) - sum(D) * h / 2 - 1e-9 * B
+        if bound > 0:
+            return NonvanishingFactor(cond.expr, cond.joints, cond.power, cond.block,
+                                      1 if lo > 0 else -1, bound, N ** k)
+    return (f"constant sign on a {N}^{k} grid, min |f| = {min(abs(lo), abs(hi)):.3g}, "
+            f"but not proved nonzero")
 
 
 def _classify(cond, ev, insts, pc, rng, zero_points, zero_tol, geom_tol):
