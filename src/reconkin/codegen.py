@@ -274,7 +274,7 @@ fabs floor ceil fmod round trunc nearbyint rint lround modf frexp ldexp hypot cb
 isnan isinf isfinite signbit copysign nan memcpy memset strlen main""".split())
 # names the generated sources use themselves (module globals, locals, helpers)
 _USED = frozenset({"np", "N_JOINTS", "SHAPE", "Q", "out", "q", "S", "C", "A", "N", "i", "j"})
-_LOCAL = re.compile(r"(q|s|c|x)\d+|rk_\w*")
+_LOCAL = re.compile(r"(q|s|c|x)\d+|rk_sincos(_fast)?")
 
 
 def _check_name(name: str) -> str:
