@@ -176,13 +176,7 @@ def dumps(machine: Machine) -> str:
 
 def save(machine: Machine, path: str | os.PathLike) -> None:
     """Write ``machine`` to ``path`` as TOML, atomically (a temporary file, then a
-    rename), so that a failure never leaves a half-written file."""
-    path = Path(path)
-    text = dumps(machine)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise MachineError(f"{path}: cannot write: {exc.strerror or exc}") from None
+    rename), so that a failure never leaves a half-written file; a symbolic link is
+    kept and its target replaced (see :mod:`reconkin.files`)."""
+    from .files import atomic_write_text
+    atomic_write_text(path, dumps(machine))
