@@ -320,7 +320,7 @@ def test_single_call_input_checks(cnc, backend):
         cnc.jacobian([0.0] * 5, backend=backend)
     with pytest.raises(MachineError, match="must be finite"):
         cnc.jacobian(np.array([0, 0, 0, np.nan, 0, 0.0]), backend=backend)
-    with pytest.raises(MachineError, match="must be numbers"):
+    with pytest.raises(MachineError, match="must be real numbers"):
         cnc.jacobian(["a"] * 6, backend=backend)
 
 

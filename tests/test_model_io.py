@@ -81,7 +81,11 @@ def test_machine_needs_joints_and_one_unit():
     ([0.0] * 5, "expected 6 joint values"),
     ([[0.0] * 6], "expected 6 joint values"),
     ([0, 0, 0, 0, 0, float("nan")], "must be finite"),
-    (["a"] * 6, "must be numbers"),
+    (["a"] * 6, "must be real numbers"),
+    ([True] * 6, "must be real numbers"),
+    (None, "must be real numbers"),
+    ([1j] * 6, "must be real numbers"),
+    ([[1.0], [1.0, 2.0]], "must be numbers"),
 ])
 def test_bad_q(q, message):
     with pytest.raises(MachineError, match=message):

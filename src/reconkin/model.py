@@ -204,9 +204,13 @@ class Machine:
             if np.isfinite(q).all():
                 return q
         try:
-            arr = np.asarray(q, dtype=float)
-        except (TypeError, ValueError):
+            raw = np.asarray(q)
+        except (TypeError, ValueError):  # ragged sequences
             raise MachineError(f"joint values must be numbers, got {q!r}") from None
+        if raw.dtype.kind not in "iuf":
+            raise MachineError(f"{self.name}: joint values must be real numbers (integer or "
+                               f"float), got {q!r}")
+        arr = raw.astype(float)
         if arr.shape != (self.n,):
             raise MachineError(
                 f"{self.name}: expected {self.n} joint values, got shape {arr.shape}")
