@@ -350,9 +350,10 @@ class DHRow(NamedTuple):
     sa: float
 
     @classmethod
-    def of(cls, joint: Joint) -> "DHRow":
-        """The row of ``joint``."""
+    def of(cls, joint: Joint, zero_tol: float = 1e-15) -> "DHRow":
+        """The row of ``joint``; |cos α| or |sin α| below ``zero_tol`` becomes exactly 0
+        (the float cos(π/2) is 6.1e-17, not 0)."""
         alpha = joint.alpha_rad
         ca, sa = math.cos(alpha), math.sin(alpha)
         return cls(joint.is_rotational, joint.theta_rad, float(joint.d), float(joint.a),
-                   0.0 if abs(ca) < 1e-15 else ca, 0.0 if abs(sa) < 1e-15 else sa)
+                   0.0 if abs(ca) < zero_tol else ca, 0.0 if abs(sa) < zero_tol else sa)
