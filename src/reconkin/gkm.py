@@ -267,8 +267,15 @@ def geometry_of(machine: Machine) -> Geometry:
                     tuple(j.a for j in js), machine.angle_unit, machine.length_unit)
 
 
-def configuration_of(machine: Machine) -> Configuration:
+def configuration_of(machine: Machine, tol_deg: float = 1e-7) -> Configuration:
     """The reconfigurable parameters (joint types, twists) of a concrete machine.
+
+    Parameters
+    ----------
+    machine : Machine
+    tol_deg : float, default 1e-7
+        A twist within this many degrees of a value of Table 1 counts as that value
+        (a table in radians holds rounded multiples of π/2).
 
     Raises
     ------
@@ -282,7 +289,7 @@ def configuration_of(machine: Machine) -> Configuration:
     twists = []
     for i, j in enumerate(machine.joints, start=1):
         deg = math.degrees(j.alpha_rad) if machine.angle_unit == "rad" else j.alpha
-        t = _normal_twist(deg, tol_deg=1e-7)
+        t = _normal_twist(deg, tol_deg=tol_deg)
         twists.append(t if t is not None else round(deg, 6))
     try:
         return Configuration(machine.types, tuple(twists))
