@@ -30,7 +30,9 @@ def test_run_once_measures():
 def test_compare_json_and_reports(tmp_path, capsys):
     md = tmp_path / "cnc.md"
     assert main(["compare", "cnc-fig1b", "--repeat", "1", "--json", "--report", str(md)]) == 0
-    out = json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    assert captured.err == ""          # stderr is not a terminal: no progress bar
+    out = json.loads(captured.out)
     assert set(out["results"]["sympy"]) == {"vector", "newton-euler"}
     assert out["results"]["sympy"]["vector"]["total_s"]["n"] == 1
     assert out["agreement"] < 1e-8
@@ -45,6 +47,7 @@ def test_compare_json_and_reports(tmp_path, capsys):
 @pytest.mark.parametrize("argv, words", [
     (["compare", "nowhere"], "unknown machine"),
     (["compare", "gkm", "--report", "x.pdf"], ".md or .html"),
+    (["compare", "gkm", "--report", "x.MD.pdf"], ".md or .html"),
     (["compare", "gkm", "--engine", "maple"], "invalid choice"),
 ])
 def test_compare_bad_input(argv, words, capsys):
@@ -64,3 +67,87 @@ def test_engine_not_installed(monkeypatch, capsys):
     monkeypatch.setattr(importlib, "import_module", fake)
     assert main(["compare", "gkm", "--engine", "symengine"]) == 2
     assert "not installed" in capsys.readouterr().err
+
+
+@pytest.fixture
+def no_measure(monkeypatch):
+    """Fail the test if anything is measured: the report path must be refused first."""
+    def refuse(*a, **k):
+        raise AssertionError("measured before the report path was checked")
+    monkeypatch.setattr(complexity, "measure", refuse)
+
+
+@pytest.mark.parametrize("report, words", [
+    ("out2/rep.md", ["--report out2/rep.md", "is a directory"]),
+    ("out2/rep.html", ["--report out2/rep.html", "is a directory"]),
+    ("out2/", ["--report out2/", "is a directory"]),
+    ("/nonexistent/x.md", ["--report /nonexistent/x.md", "does not exist"]),
+    ("fifo.md", ["--report fifo.md", "not a regular file"]),
+    ("chartdir.md", ["chartdir.png", "is a directory"]),
+    ("x.pdf", [".md or .html"]),
+])
+def test_compare_bad_report_path_fails_before_measuring(tmp_path, capsys, monkeypatch,
+                                                         no_measure, report, words):
+    import os
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "out2" / "rep.md").mkdir(parents=True)
+    (tmp_path / "out2" / "rep.html").mkdir()
+    (tmp_path / "chartdir.png").mkdir()
+    os.mkfifo(tmp_path / "fifo.md")
+    before = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*"))
+    assert main(["compare", "cnc-fig1b", "--repeat", "1", "--report", report]) == 2
+    captured = capsys.readouterr()
+    err = captured.err
+    assert err.startswith("reconkin: error: ") and err.count("\n") == 1, err
+    assert "Traceback" not in err and captured.out == ""
+    for w in words:
+        assert w in err, err
+    assert sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*")) == before
+
+
+@pytest.fixture(scope="module")
+def small_result():
+    return complexity.measure("cnc-fig1b", repeat=1, progress=False)
+
+
+def test_report_write_failure_leaves_nothing(tmp_path, small_result, monkeypatch):
+    """The chart and the report go to temporary files and are renamed together, the
+    report last: a failure writing the report leaves no chart either."""
+    from pathlib import Path
+    real = Path.write_text
+
+    def full(self, *a, **k):
+        if ".tmp" in self.name:
+            raise OSError(28, "No space left on device")
+        return real(self, *a, **k)
+    monkeypatch.setattr(Path, "write_text", full)
+    md = tmp_path / "r.md"
+    with pytest.raises(complexity.MachineError,
+                       match=r"--report .*r\.md: cannot write: No space left"):
+        complexity.write_report(small_result, md)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_report_through_a_link_keeps_it(tmp_path, small_result):
+    import os
+    real = tmp_path / "real.html"
+    real.write_text("old")
+    os.chmod(real, 0o604)
+    (tmp_path / "r.html").symlink_to("real.html")
+    written = complexity.write_report(small_result, tmp_path / "r.html")
+    assert [p.name for p in written] == ["r.html"]
+    assert (tmp_path / "r.html").is_symlink() and "data:image/png" in real.read_text()
+    assert os.stat(real).st_mode & 0o777 == 0o604
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.html", "real.html"]
+
+
+def test_measure_progress_bar_only_on_a_terminal(capsys, monkeypatch):
+    """progress=None (the default) draws no bar when stderr is not a terminal;
+    progress=True draws one (on stderr) anyway."""
+    monkeypatch.setattr(complexity, "_fresh_run", lambda target, method, engine:
+                        complexity.run_once(target, method, engine))
+    complexity.measure("cnc-fig1b", repeat=1)
+    assert capsys.readouterr().err == ""
+    complexity.measure("cnc-fig1b", repeat=1, progress=True)
+    err = capsys.readouterr().err
+    assert "measuring" in err and "2/2" in err

@@ -107,3 +107,90 @@ def test_default_fixed_pose_is_off_the_fixed_joints_singularities():
     assert np.array_equal(smap.fixed, fixed)
     assert smap.values.max() > 1e-3
     assert singularity_map(m, (2, 3), grid=20, fixed=np.zeros(6)).values.max() < 1e-12
+
+
+def _one_line_error(capsys, *words):
+    captured = capsys.readouterr()
+    err = captured.err
+    assert err.startswith("reconkin: error: ") and err.count("\n") == 1, err
+    assert "Traceback" not in err and captured.out == ""
+    for w in words:
+        assert w in err, err
+    return err
+
+
+@pytest.fixture
+def no_work(monkeypatch):
+    """Fail the test if the map is computed: the paths must be refused before."""
+    import reconkin.commands.map as cmd
+
+    def refuse(*a, **k):
+        raise AssertionError("the map was computed before the output paths were checked")
+    monkeypatch.setattr(cmd, "singularity_map", refuse)
+
+
+@pytest.mark.parametrize("out, csv, words", [
+    ("x.txt", None, ["-o", "x.txt", "expected a file name ending in", ".png", ".pdf"]),
+    ("noext", None, ["-o", "noext", "expected a file name ending in"]),
+    ("out/", None, ["-o", "is a directory"]),
+    ("out", None, ["-o", "is a directory"]),
+    ("b.png", "out/", ["--csv", "is a directory"]),
+    ("b.png", "out", ["--csv", "is a directory"]),
+    ("ok.png", "/nonexistent/dir/x.csv", ["--csv", "/nonexistent/dir", "does not exist"]),
+    ("/nonexistent/dir/x.png", None, ["-o", "does not exist"]),
+    ("ok.png", "fifo", ["--csv", "not a regular file"]),
+    ("fifo.png", None, ["-o", "not a regular file"]),
+    ("ok.png", "ok.png", ["--csv", "the same file as -o"]),
+    ("ok.png", "link.png", ["--csv", "the same file as -o"]),
+])
+def test_cli_map_bad_output_paths_write_nothing(tmp_path, capsys, monkeypatch, no_work,
+                                                out, csv, words):
+    monkeypatch.chdir(tmp_path)
+    import os
+    (tmp_path / "out").mkdir()
+    os.mkfifo(tmp_path / "fifo")
+    os.mkfifo(tmp_path / "fifo.png")
+    (tmp_path / "link.png").symlink_to("ok.png")
+    before = sorted(p.name for p in tmp_path.iterdir())
+    argv = ["map", "pa10-6c", "--joints", "2,3", "-o", out] + (["--csv", csv] if csv else [])
+    assert main(argv) == 2
+    _one_line_error(capsys, *words)
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+    assert list((tmp_path / "out").iterdir()) == []
+
+
+def test_cli_map_fix_errors_name_fix(tmp_path, capsys):
+    out = tmp_path / "m.png"
+    assert main(["map", "pa10-6c", "--joints", "2,3", "--fix", "1,2", "-o", str(out)]) == 2
+    err = _one_line_error(capsys, "--fix", "6 joints")
+    assert "--q" not in err
+    assert main(["map", "pa10-6c", "--joints", "2,3", "--fix", "0,0,x,0,0,0", "-o",
+                 str(out)]) == 2
+    _one_line_error(capsys, "--fix: value 3")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_cli_map_failed_csv_write_leaves_no_image(tmp_path, capsys, monkeypatch):
+    """Both outputs are rendered to temporary files, then renamed: a failure while
+    writing the CSV leaves neither the image nor a temporary file."""
+    def full(*a, **k):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(np, "savetxt", full)
+    out, csv = tmp_path / "m.png", tmp_path / "m.csv"
+    assert main(["map", "pa10-6c", "--joints", "2,3", "--grid", "8", "--no-curves",
+                 "-o", str(out), "--csv", str(csv)]) == 2
+    _one_line_error(capsys, f"--csv {csv}: cannot write: No space left on device")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_cli_map_through_a_link_keeps_it(tmp_path, capsys):
+    import os
+    real = tmp_path / "real.svg"
+    real.write_text("old")
+    os.chmod(real, 0o640)
+    (tmp_path / "m.svg").symlink_to("real.svg")
+    assert main(["map", "pa10-6c", "--joints", "2,3", "--grid", "8", "--no-curves",
+                 "-o", str(tmp_path / "m.svg")]) == 0
+    assert (tmp_path / "m.svg").is_symlink() and "<svg" in real.read_text()
+    assert os.stat(real).st_mode & 0o777 == 0o640
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.svg", "real.svg"]

@@ -42,10 +42,12 @@ import numpy as np
 import sympy as sp
 
 from .errors import MachineError
+from .files import atomic_write_text, check_writable, write_all
+from .progress import progress_bar
 from .model import METHODS, Machine
 
 __all__ = ["PAPER_TABLE3", "PAPER_RATIO", "measure", "run_once", "sizes", "agreement",
-           "table3_markdown", "write_report", "summary"]
+           "table3_markdown", "write_report", "check_report", "REPORT_SUFFIXES", "summary"]
 
 #: The paper's Table 3 (Maple 16), as published.
 PAPER_TABLE3 = {
@@ -56,6 +58,8 @@ PAPER_TABLE3 = {
 }
 #: Newton–Euler time over vector time in the paper ("almost 2.5 times").
 PAPER_RATIO = PAPER_TABLE3["newton-euler"]["time_s"] / PAPER_TABLE3["vector"]["time_s"]
+#: The report formats of :func:`write_report`: Markdown (chart beside it) or HTML.
+REPORT_SUFFIXES = (".md", ".html")
 
 _NATIVE = {"vector": "base", "newton-euler": "end-effector"}
 
@@ -189,7 +193,7 @@ def summary(values: list[float]) -> dict:
 
 
 def measure(target: str = "gkm", engines: tuple[str, ...] = ("sympy",), repeat: int = 3,
-            progress: bool = True) -> dict:
+            progress: bool | None = None) -> dict:
     """Measure both methods on ``target`` with every engine in ``engines``.
 
     Parameters
@@ -201,8 +205,9 @@ def measure(target: str = "gkm", engines: tuple[str, ...] = ("sympy",), repeat: 
         core in SymPy).
     repeat : int, default 3
         Repetitions (each in a fresh process); at least 3 for median and spread.
-    progress : bool
-        A progress bar on stderr.
+    progress : bool, optional
+        A progress bar on stderr (:func:`reconkin.progress.progress_bar`): always
+        (True), never (False), or only when stderr is a terminal (None, the default).
 
     Returns
     -------
@@ -227,22 +232,12 @@ def measure(target: str = "gkm", engines: tuple[str, ...] = ("sympy",), repeat: 
     jobs = [(e, m) for e in engines for m in METHODS]
     results: dict = {e: {} for e in engines}
     runs: dict = {job: [] for job in jobs}
-    from rich.console import Console
-    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, ProgressColumn,
-                               TextColumn, TimeElapsedColumn, TimeRemainingColumn)
-    from rich.text import Text
-
-    class _Rate(ProgressColumn):
-        def render(self, task) -> Text:
-            return Text(f"{task.speed:.2f} runs/s" if task.speed else "– runs/s")
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  _Rate(), TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
-                  console=Console(stderr=True), disable=not progress) as bar:
-        task = bar.add_task(f"measuring {name}", total=len(jobs) * repeat)
+    with progress_bar(len(jobs) * repeat, f"measuring {name}", enabled=progress,
+                      unit="runs") as bar:
         for _ in range(repeat):
             for job in jobs:
                 runs[job].append(_fresh_run(target, job[1], job[0]))
-                bar.advance(task)
+                bar.advance()
     for (e, m), rs in runs.items():
         entry = {k: summary([r[k] for r in rs]) for k in rs[0]}
         entry.update(sizes(target, m, e))
@@ -328,19 +323,56 @@ def _chart_png(result: dict) -> bytes:
     return buf.getvalue()
 
 
-def write_report(result: dict, path: str | os.PathLike) -> list[Path]:
-    """Write a Markdown (``.md``) or HTML (``.html``) report with a bar chart.
+def check_report(path: str | os.PathLike, *, option: str | None = "--report") -> list[Path]:
+    """Check, before measuring, that a report can be written at ``path``.
 
-    Markdown: the chart is written beside the report as ``<stem>.png``; HTML: embedded.
+    The suffix must be one of :data:`REPORT_SUFFIXES`; the report (and, for Markdown,
+    the chart ``<stem>.png`` beside it) must name regular files or nothing yet, in a
+    writable folder (:func:`reconkin.files.check_writable`).
 
     Returns
     -------
     list of Path
-        The files written.
+        The paths that :func:`write_report` will write, the report last.
+
+    Raises
+    ------
+    MachineError
+        One line naming ``option`` and the path.
+
+    Examples
+    --------
+    >>> check_report("r.pdf")
+    Traceback (most recent call last):
+    ...
+    reconkin.errors.MachineError: --report r.pdf: expected a file name ending in .md or .html
+    >>> [p.name for p in check_report("r.md")]
+    ['r.png', 'r.md']
     """
+    check_writable(path, REPORT_SUFFIXES, option=option)
     path = Path(path)
-    if path.suffix not in (".md", ".html"):
-        raise MachineError(f"--report {path}: expected a .md or .html file name")
+    if path.suffix.lower() != ".md":
+        return [path]
+    chart = path.with_suffix(".png")
+    check_writable(chart, option=f"{option} chart" if option else "chart")
+    return [chart, path]
+
+
+def write_report(result: dict, path: str | os.PathLike, *,
+                 option: str | None = "--report") -> list[Path]:
+    """Write a Markdown (``.md``) or HTML (``.html``) report with a bar chart.
+
+    Markdown: the chart is written beside the report as ``<stem>.png``; HTML: embedded.
+    The paths are checked first (:func:`check_report`); both files are written to
+    temporary files and renamed, the report last (:func:`reconkin.files.write_all`),
+    so an error leaves neither.
+
+    Returns
+    -------
+    list of Path
+        The files written, the report first.
+    """
+    paths = check_report(path, option=option)
     png = _chart_png(result)
     table = table3_markdown(result)
     intro = (f"# Complexity of the Jacobian methods: {result['target']}\n\n"
@@ -348,21 +380,20 @@ def write_report(result: dict, path: str | os.PathLike) -> list[Path]:
              "Table 3 (Filiposka, Djuric, ElMaraghy 2014), whose Maple 16 figures are "
              "published, not measured here. The simplification is exact and automatic and "
              "includes its check at random points.\n")
-    try:
-        if path.suffix == ".md":
-            chart = path.with_suffix(".png")
-            chart.write_bytes(png)
-            path.write_text(f"{intro}\n![bar chart]({chart.name})\n\n{table}\n", encoding="utf-8")
-            return [path, chart]
-        html = _markdown_table_html(table)
-        b64 = base64.b64encode(png).decode()
-        path.write_text(f"<!doctype html><html><head><meta charset='utf-8'><title>reconkin "
-                        f"complexity</title></head><body>{_md_para_html(intro)}"
-                        f"<img alt='bar chart' src='data:image/png;base64,{b64}'>{html}"
-                        f"</body></html>\n", encoding="utf-8")
-    except OSError as exc:
-        raise MachineError(f"--report {path}: cannot write: {exc.strerror}") from None
-    return [path]
+    if len(paths) == 2:
+        chart, report = paths
+        text = f"{intro}\n![bar chart]({chart.name})\n\n{table}\n"
+        write_all([(chart, lambda name: Path(name).write_bytes(png)),
+                   (report, lambda name: Path(name).write_text(text, encoding="utf-8"))],
+                  option=[f"{option} chart" if option else "chart", option])
+        return [report, chart]
+    html = _markdown_table_html(table)
+    b64 = base64.b64encode(png).decode()
+    atomic_write_text(path, f"<!doctype html><html><head><meta charset='utf-8'><title>reconkin "
+                            f"complexity</title></head><body>{_md_para_html(intro)}"
+                            f"<img alt='bar chart' src='data:image/png;base64,{b64}'>{html}"
+                            f"</body></html>\n", option=option)
+    return [Path(path)]
 
 
 def _md_para_html(text: str) -> str:

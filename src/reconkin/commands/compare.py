@@ -24,9 +24,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from .. import complexity
-    from ..errors import MachineError
-    if args.report and not args.report.endswith((".md", ".html")):
-        raise MachineError(f"--report {args.report}: expected a .md or .html file name")
+    if args.report is not None:                     # before the (long) measurement
+        complexity.check_report(args.report)
     engines = tuple(dict.fromkeys(args.engine or ["sympy"]))
     result = complexity.measure(args.target, engines, repeat=args.repeat)
     if args.report:

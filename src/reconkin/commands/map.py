@@ -10,7 +10,8 @@ import sys
 from .. import io
 from ..cli import add_machine_argument, parse_q
 from ..errors import MachineError
-from ..singularity.maps import MAX_BYTES, default_fixed, plot_map, singularity_map, write_csv
+from ..singularity.maps import (MAX_BYTES, check_outputs, default_fixed, save_map,
+                                singularity_map)
 from ..singularity.measures import MEASURES
 
 NAME = "map"
@@ -37,7 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-curves", action="store_true",
                         help="do not compute and draw the symbolic singular curves")
     parser.add_argument("-o", "--output", required=True, metavar="MAP.png",
-                        help="image file to write")
+                        help="image file to write (any format matplotlib writes: .png, .pdf, "
+                             ".svg, ...)")
     parser.add_argument("--csv", metavar="FILE", default=None, help="also write the numbers")
 
 
@@ -56,9 +58,11 @@ def _pair(text: str, what: str, kind=float):
 
 
 def run(args: argparse.Namespace) -> int:
+    check_outputs(args.output, args.csv)            # before any work: fail fast
     m = io.load(args.machine)
     joints = _pair(args.joints, "--joints", int)
-    fixed = parse_q(args.fix, m, args.degrees) if args.fix is not None else None
+    fixed = (parse_q(args.fix, m, args.degrees, option="--fix") if args.fix is not None
+             else None)
     ranges = None
     if args.xrange or args.yrange:
         ranges = [_pair(args.xrange, "--xrange") if args.xrange else None,
@@ -82,9 +86,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"reconkin: note: no singular curves: {'; '.join(report.notes)}",
               file=sys.stderr)
         report = None
-    plot_map(smap, args.output, report)
-    if args.csv:
-        write_csv(smap, args.csv)
+    save_map(smap, args.output, args.csv, report)   # both written, or neither
     print(f"{m.name}: {args.measure} over q{joints[0]}, q{joints[1]} "
           f"({args.grid}x{args.grid}) -> {args.output}" + (f", {args.csv}" if args.csv else ""))
     return 0

@@ -4,7 +4,8 @@
 a grid over joints I and J, the other joints fixed; :func:`plot_map` draws it as a heat
 map (matplotlib, Agg backend) with the zero curves of every condition from
 :func:`reconkin.singularity.conditions` drawn over it; :func:`write_csv` writes the
-numbers. Axes are in degrees for rotational joints, the machine's length unit for
+numbers; :func:`save_map` writes both, checked first (:func:`check_outputs`) and renamed
+only once both are complete (:mod:`reconkin.files`). Axes are in degrees for rotational joints, the machine's length unit for
 translational ones.
 """
 
@@ -12,7 +13,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
@@ -21,11 +21,13 @@ import numpy as np
 import sympy as sp
 
 from ..errors import MachineError
+from ..files import atomic_write, check_writable, write_all
 from ..model import Machine
 from ..transforms import joint_symbols
 from .measures import MEASURES, characteristic_length, measure
 
 __all__ = ["SingularityMap", "singularity_map", "default_fixed", "map_curves", "plot_map", "write_csv",
+           "save_map", "check_outputs", "image_suffixes",
            "MAX_BYTES", "map_bytes"]
 
 MAX_BYTES = 1 << 30
@@ -274,32 +276,57 @@ def map_curves(smap: SingularityMap, report, fine: int = 400):
     return out
 
 
-def _atomic_write(path: str | os.PathLike, write) -> None:
-    """Write through a temporary file in the same folder, then rename: nothing half
-    written if ``write`` fails."""
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise MachineError(f"{path}: folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def write_csv(smap: SingularityMap, path: str | os.PathLike) -> None:
-    """Write ``x, y, value`` rows (display units), one per grid point, atomically."""
+def _csv_writer(smap: SingularityMap):
     I, J = smap.joints
     X, Y = np.meshgrid(smap.x, smap.y)
     data = np.column_stack([X.ravel(), Y.ravel(), smap.values.ravel()])
     header = (f"q{I} [{smap.axis_unit(0)}],q{J} [{smap.axis_unit(1)}],{smap.measure}")
-    _atomic_write(path, lambda tmp: np.savetxt(tmp, data, delimiter=",", header=header,
-                                               comments="", fmt="%.10g"))
+    return lambda name: np.savetxt(name, data, delimiter=",", header=header,
+                                   comments="", fmt="%.10g")
+
+
+def write_csv(smap: SingularityMap, path: str | os.PathLike) -> None:
+    """Write ``x, y, value`` rows (display units), one per grid point, atomically
+    (:func:`reconkin.files.atomic_write`: a link is kept, a non-regular file refused)."""
+    atomic_write(path, _csv_writer(smap))
+
+
+def image_suffixes() -> tuple[str, ...]:
+    """The file-name endings matplotlib can write (``".png"``, ``".pdf"``, ``".svg"``, ...).
+
+    Examples
+    --------
+    >>> {".png", ".pdf", ".svg"} <= set(image_suffixes())
+    True
+    """
+    from matplotlib.figure import Figure
+    return tuple(sorted("." + k for k in Figure().canvas.get_supported_filetypes()))
+
+
+def check_outputs(image: str | os.PathLike, csv: str | os.PathLike | None = None, *,
+                  options: tuple[str, str] = ("-o", "--csv")) -> None:
+    """Check, before any work, that the image (and the CSV) of a map can be written.
+
+    The image's suffix must be one matplotlib writes (:func:`image_suffixes`); both
+    paths must name regular files (or nothing yet) in writable folders, and not the
+    same file (:func:`reconkin.files.check_writable`).
+
+    Raises
+    ------
+    MachineError
+        Naming the option (``options``) and the path.
+
+    Examples
+    --------
+    >>> check_outputs("map.txt")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    reconkin.errors.MachineError: -o map.txt: expected a file name ending in ... .png, ...
+    """
+    target = check_writable(image, image_suffixes(), option=options[0])
+    if csv is not None and check_writable(csv, option=options[1]) == target:
+        raise MachineError(f"{options[1]} {os.fspath(csv)}: the same file as "
+                           f"{options[0]} {os.fspath(image)}")
 
 
 _STYLES = ("-", "--", "-.", ":")
@@ -309,13 +336,48 @@ _COLOURS = ("white", "red", "orange", "cyan", "magenta", "yellow")
 def plot_map(smap: SingularityMap, path: str | os.PathLike, report=None,
              fine: int = 400) -> None:
     """Draw ``smap`` as a heat map with a colour bar and write it to ``path`` (PNG, or any
-    format matplotlib infers from the suffix), atomically.
+    format matplotlib writes, from the suffix), atomically.
 
     The condition number is drawn as its base-10 logarithm (infinite at a singular
     pose: shown at the largest finite value). With ``report`` (numeric geometry), the
     zero curve of every condition that involves one of the two joints is drawn over
     the map, labelled with its class.
+
+    Raises
+    ------
+    MachineError
+        A suffix matplotlib does not write, or a path that cannot be written (checked
+        before drawing; see :func:`check_outputs`).
     """
+    save_map(smap, path, report=report, fine=fine)
+
+
+def save_map(smap: SingularityMap, image: str | os.PathLike,
+             csv: str | os.PathLike | None = None, report=None, fine: int = 400, *,
+             options: tuple[str, str] = ("-o", "--csv")) -> list[Path]:
+    """Write the image of ``smap`` (see :func:`plot_map`) and, with ``csv``, its numbers
+    (see :func:`write_csv`): both paths checked first, both rendered to temporary files,
+    then both renamed — an error leaves neither file written.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    check_outputs(image, csv, options=options)
+    fmt = Path(image).suffix.lstrip(".").lower()
+    fig = _figure(smap, report, fine)
+    import matplotlib.pyplot as plt
+    try:
+        items = [(image, lambda name: fig.savefig(name, format=fmt))]
+        if csv is not None:
+            items.append((csv, _csv_writer(smap)))
+        return write_all(items, option=list(options[:len(items)]))
+    finally:
+        plt.close(fig)
+
+
+def _figure(smap: SingularityMap, report, fine: int):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -357,8 +419,4 @@ def plot_map(smap: SingularityMap, path: str | os.PathLike, report=None,
                  f"{others}" + ("; singular curves from det J" if handles else ""),
                  fontsize=10)
     fig.tight_layout()
-    fmt = Path(path).suffix.lstrip(".") or "png"
-    try:
-        _atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt))
-    finally:
-        plt.close(fig)
+    return fig
