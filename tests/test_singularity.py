@@ -13,7 +13,7 @@ import json
 import numpy as np
 import pytest
 import sympy as sp
-from hypothesis import given
+from hypothesis import assume, given, note
 from hypothesis import strategies as st
 
 import reconkin
@@ -113,6 +113,9 @@ def test_json_parses_with_sympify(pa10_report):
     for f in data["factors"]:
         prod *= sp.sympify(f["expr"], locals=names) ** f["power"]
         assert f["condition"].endswith("= 0") and f["class"] in cond_mod.CLASSES
+    assert data["nonvanishing"] == []
+    for f in data["nonvanishing"]:
+        prod *= sp.sympify(f["expr"], locals=names) ** f["power"]
     q = RNG.uniform(-np.pi, np.pi, 6)
     assert values_at(prod, q) == pytest.approx(values_at(pa10_report.determinant, q), rel=1e-12)
 
@@ -217,12 +220,140 @@ def test_check_catches_a_wrong_product(pa10):
 def test_random_structures_product_equals_det(rows):
     m = machine(rows)
     r = conditions(m)                                # checks run inside (CheckError)
-    if not r.complete or r.singular_everywhere:
+    # an incomplete report (polynomial past max_terms) checks nothing: filter it out, and
+    # hypothesis fails the test (health check) if such reports take over the examples
+    assume(r.complete)
+    rot = np.array([t == "R" for t, *_ in rows])
+    poses = RNG.uniform(-np.pi, np.pi, (3, 6))
+    poses[:, ~rot] *= 300 / np.pi                    # translational variables in mm
+    if r.singular_everywhere:
+        note("singular everywhere")
+        for q in poses:                              # the verdict must be true: rank < 6
+            J = m.jacobian(q)
+            Jn = J / np.linalg.norm(J, axis=0)       # unit columns: mm and rad comparable
+            assert np.linalg.matrix_rank(Jn, tol=1e-9) < 6
         return
-    for q in RNG.uniform(-np.pi, np.pi, (3, 6)):
+    assert r.factors or r.nonvanishing or r.determinant.is_number
+    for q in poses:
         J = m.jacobian(q)
         scale = np.prod(np.linalg.norm(J, axis=0))
         assert abs(values_at(r.determinant, q) - np.linalg.det(J)) <= 1e-7 * max(scale, 1)
+        prod = float(r.constant)
+        for f in (*r.factors, *r.nonvanishing):
+            prod *= values_at(f.expr, q) ** f.power
+        assert abs(prod - np.linalg.det(J)) <= 1e-7 * max(scale, 1)
+        for f in r.nonvanishing:                     # proved sign and bound hold
+            v = values_at(f.expr, q)
+            assert np.sign(v) == f.sign and abs(v) >= f.lower_bound
+
+
+# --- factors that never vanish (not conditions) --------------------------------------
+
+RAND0 = [("R", 1.5707963267948966, -1.0991712400376326, 0.0, -2.9684081726065514),
+         ("T", 0.0, 0.0, -0.8862975515969067, 1.5707963267948966),
+         ("R", 1.5707963267948966, 1.1706476768550123, 0.0, -1.7081478105864063),
+         ("R", 0.0, 0.019581619736846356, 0.0, -1.5707963267948966),
+         ("R", 0.0, 0.0, 0.0, 1.5707963267948966),
+         ("R", 0.0, 0.1, 0.0, 0.0)]
+"""A random structure of the review (radians): det J has the factor c·cos(q3) + d with
+|c| < |d|, and twists whose sines and cosines are floats."""
+
+
+def rand0_file(tmp_path):
+    lines = ['name = "rand0"', 'source = ""', 'length_unit = ""', 'angle_unit = "rad"']
+    for t, th, d, a, al in RAND0:
+        lines += ["[[joints]]", f'type = "{t}"', f"theta = {th!r}", f"d = {d!r}",
+                  f"a = {a!r}", f"alpha = {al!r}"]
+    path = tmp_path / "rand0.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_factor_of_constant_sign_is_not_a_condition(tmp_path):
+    """Review finding: c·cos(q3) + d with |c| < |d| was reported as a condition."""
+    m = reconkin.load(str(rand0_file(tmp_path)))
+    r = conditions(m)
+    assert [(c.cls, c.joints) for c in r.factors] == [("other", (3,)), ("wrist", (5,))]
+    assert all(c.points > 0 for c in r.factors)          # every condition has real poses
+    (f,) = r.nonvanishing
+    assert f.joints == (3,) and f.sign == 1 and f.lower_bound > 0
+    t = np.linspace(-np.pi, np.pi, 100001)
+    v = sp.lambdify(q3, f.expr, "numpy")(t)
+    assert np.all(v >= f.lower_bound) and f.lower_bound >= 0.9 * v.min()
+    # float coefficients: scaled so that the largest is 1 (no 1e17 coefficients shown)
+    coeffs = [abs(float(c)) for c, _ in (t.as_coeff_Mul() for t in sp.Add.make_args(f.expr))]
+    assert max(coeffs) == 1.0
+    assert abs(float(r.constant)) < 1.0
+    for q in RNG.uniform(-np.pi, np.pi, (4, 6)):         # product still equals det J
+        J = m.jacobian(q)
+        prod = float(r.constant) * values_at(f.expr, q) * np.prod(
+            [values_at(c.expr, q) for c in r.factors])
+        assert prod == pytest.approx(np.linalg.det(J), rel=1e-9)
+        assert values_at(r.determinant, q) == pytest.approx(np.linalg.det(J), rel=1e-9)
+    data = json.loads(json.dumps(r.to_json()))
+    assert len(data["factors"]) == 2 and len(data["nonvanishing"]) == 1
+    assert data["nonvanishing"][0]["sign"] == 1
+    assert not any("no real pose" in n for n in r.notes)
+
+
+def test_constant_sign_with_exact_twists_and_the_cli(tmp_path, capsys):
+    """The same structure in degrees (exact twists): exact coefficients, still proved."""
+    rows = [(t, np.degrees(th), d, a, np.degrees(al)) for t, th, d, a, al in RAND0]
+    r = conditions(machine([(t, round(th, 5), d, a, round(al, 5))
+                            for t, th, d, a, al in rows]))
+    assert [c.joints for c in r.factors] == [(3,), (5,)] and len(r.nonvanishing) == 1
+    assert not r.nonvanishing[0].expr.has(sp.Float)
+    assert main(["singularities", str(rand0_file(tmp_path))]) == 0
+    out = capsys.readouterr().out
+    conds = [ln for ln in out.splitlines() if " = 0   joints" in ln]
+    assert len(conds) == 2 and all("cos(q3)" not in ln for ln in conds)
+    assert "never zero" in out and "e+15" not in out and "e+17" not in out
+
+
+@pytest.mark.parametrize("expr, joints, sign", [
+    (sp.cos(q3) + 2, (3,), 1),
+    (-3 - sp.cos(q2) * sp.sin(q2 + q3), (2, 3), -1),
+    (sp.sin(q2) ** 2 + 2 * sp.cos(2 * q3 - q2) ** 2 + sp.Rational(1, 10), (2, 3), 1),
+    (sp.cos(q3) + 1, (3,), None),                        # touches 0 at q3 = π
+    (sp.sin(q2) ** 2 + sp.sin(q3) ** 2, (2, 3), None),   # zero on points, no sign change
+    (sp.cos(q3) + sp.Rational(1, 2), (3,), None),        # changes sign
+])
+def test_nonvanishing_proof(expr, joints, sign):
+    m = machine([("R", 0, 0, 100, 90)] * 6)
+    got = cond_mod._nonvanishing(cond_mod.Condition(expr, joints, "other"), m)
+    if sign is None:
+        assert isinstance(got, str)
+        return
+    assert isinstance(got, cond_mod.NonvanishingFactor) and got.sign == sign
+    syms = [Q[j - 1] for j in joints]
+    pts = RNG.uniform(-np.pi, np.pi, (20000, len(syms)))
+    v = sp.lambdify(syms, expr, "numpy")(*pts.T)
+    assert np.all(np.sign(v) == sign) and np.abs(v).min() >= got.lower_bound
+
+
+def test_nonvanishing_not_claimed_for_translational_or_geometry():
+    m = machine([("T", 0, 0, 0, 90)] + [("R", 0, 0, 100, 90)] * 5)
+    a1 = sp.Symbol("a1", real=True)
+    assert isinstance(cond_mod._nonvanishing(
+        cond_mod.Condition(q1 ** 2 + 1, (1,), "other"), m), str)
+    assert isinstance(cond_mod._nonvanishing(
+        cond_mod.Condition(sp.cos(q2) + a1, (2,), "other"), m), str)
+
+
+def test_trig_bounds_bound_the_gradient():
+    expr = 3 * sp.sin(q2) * sp.cos(q2 + 2 * q3) + sp.cos(q3) ** 3 - sp.Rational(1, 2)
+    B, D = cond_mod._trig_bounds(expr, [q2, q3])
+    pts = RNG.uniform(-np.pi, np.pi, (5000, 2))
+    f = sp.lambdify([q2, q3], [expr, expr.diff(q2), expr.diff(q3)], "numpy")
+    v, d2, d3 = (np.asarray(x) for x in f(*pts.T))
+    assert np.abs(v).max() <= B and np.abs(d2).max() <= D[0] and np.abs(d3).max() <= D[1]
+    assert cond_mod._trig_bounds(sp.sin(q2 / 2), [q2]) is None       # not 2π-periodic
+    assert cond_mod._trig_bounds(sp.sqrt(2 + sp.cos(q2)), [q2]) is None
+
+
+def test_factors_are_primitive(pa10_report):
+    for c in pa10_report.factors:
+        assert c.expr.as_content_primitive()[0] == 1
 
 
 # --- numeric measures ------------------------------------------------------------------
