@@ -34,6 +34,25 @@ Method
    found numerically and the Jacobian is verified rank-deficient there. A failure
    raises :class:`CheckError`.
 
+Factors of constant sign
+------------------------
+A factor on which no real pose is found may have no real zero at all (e.g.
+``0.022·cos q3 + 1``): it is then no singular condition. When the factor has numeric
+coefficients and involves rotational joints only, it is a 2π-periodic trigonometric
+polynomial; a grid over ``[-π, π]^k`` of its k joints and a bound ``D_j`` of each
+partial derivative (:func:`_trig_bounds`) prove ``|f| ≥ min_grid |f| − Σ_j D_j·h/2``
+(h the grid spacing). When that bound is positive and the grid has one sign, the
+factor goes to :attr:`SingularityReport.nonvanishing` (a :class:`NonvanishingFactor`
+with the sign and the bound), not to ``factors``; it stays in ``determinant``
+(``constant · Π factors · Π nonvanishing``), which the product check verifies. A factor
+with geometry symbols or a translational joint, or whose bound cannot be proved, is
+kept as a condition and a note says so.
+
+Display: each factor is shown primitive: its rational content is divided out exactly
+into ``constant`` (integer coprime coefficients when they are rational); a factor with
+float coefficients (twists whose sine and cosine are not exact) is divided by its
+largest absolute coefficient, so the largest is ±1.
+
 Classes
 -------
 Decided geometrically at the points found on each condition (tolerance ``geom_tol``):
@@ -140,7 +159,7 @@ class NonvanishingFactor:
     factors · Π nonvanishing``).
 
     Proved by a grid over ``[-π, π]^k`` of its k (rotational) joints and a bound of
-    its partial derivatives (see :func:`conditions`, "Factors of constant sign").
+    its partial derivatives (module docstring, "Factors of constant sign").
 
     Attributes
     ----------
