@@ -440,3 +440,11 @@ def test_check_false_skips_only_the_product_checks(pa10, pa10_report):
     r = conditions(pa10, check=False)
     assert [(c.cls, c.joints, c.points > 0) for c in r.factors] == [
         (c.cls, c.joints, True) for c in pa10_report.factors]
+
+
+def test_subs_given_twice_is_refused(capsys):
+    from reconkin.cli import main
+    status = main(["singularities", "pa10-6c", "--geometry", "symbolic", "--subs", "a4=1,a4=2"])
+    out, err = capsys.readouterr()
+    assert status == 2 and out == "" and err.strip() == ("reconkin: error: --subs: a4 is "
+                                                         "given twice")

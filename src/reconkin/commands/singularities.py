@@ -38,6 +38,8 @@ def _parse_subs(text: str) -> dict[str, float]:
         name, eq, value = item.partition("=")
         if not eq or not name.strip():
             raise MachineError(f"--subs: item {k} {item!r} is not NAME=VALUE")
+        if name.strip() in out:
+            raise MachineError(f"--subs: {name.strip()} is given twice")
         try:
             out[name.strip()] = sp.Rational(value.strip())
         except (TypeError, ValueError, SyntaxError):
