@@ -31,7 +31,6 @@ from reconkin.catalogue.store import APPLICATION_ID, Catalogue, check_file
 from reconkin.catalogue.sweep import build
 from reconkin.catalogue.worker import Sandbox
 from reconkin.cli import main
-from reconkin.transforms import joint_symbols
 
 PA10 = "R-90.R0.R90.R-90.R90.R0"
 CNC = "T90.T90.T0.R-90.R90.R0"

@@ -4,7 +4,6 @@ The unified Jacobian with a structure substituted is checked against the core's
 numeric Jacobian of the concrete machine (an independent, purely numeric reference).
 """
 
-import math
 
 import numpy as np
 import pytest

@@ -28,7 +28,6 @@ from __future__ import annotations
 import base64
 import io as _io
 import json
-import math
 import os
 import statistics
 import subprocess

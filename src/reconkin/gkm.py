@@ -41,7 +41,7 @@ import itertools
 import math
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any, NamedTuple, Sequence
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -607,7 +607,6 @@ def specialised_jacobian(config: Configuration | str, geometry: Geometry,
     >>> J[:3, 5].T
     Matrix([[0, 0, 0]])
     """
-    import sympy as sp
     from .simplify import check_equal, simplify_machine_jacobian
     if isinstance(config, str):
         config = Configuration.from_code(config)

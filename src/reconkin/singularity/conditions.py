@@ -699,7 +699,6 @@ def _points_on(expr, ev, inst, rng, joints, count, zero_tol):
     """Up to ``count`` poses on ``expr = 0``: random poses, one joint swept and the root
     refined by bisection (or, without a sign change, by a golden-section search on
     |expr|, accepted when |expr| is tiny against its range)."""
-    n = inst.machine.n
     points = []
     for attempt in range(4 * count):
         if len(points) >= count:
