@@ -266,12 +266,34 @@ def default_function_name(machine_name: str, kind: str = "jacobian") -> str:
     return f"{slug}_{kind}"
 
 
+# Names a generated function may not take. Keywords of C (C89 to C23) and Python:
 _C_KEYWORDS = frozenset("""auto break case char const continue default do double else enum
 extern float for goto if inline int long register restrict return short signed sizeof static
-struct switch typedef union unsigned void volatile while _Bool _Complex _Imaginary""".split())
-_C_MATH = frozenset("""sin cos tan asin acos atan atan2 sinh cosh tanh exp log log10 pow sqrt
-fabs floor ceil fmod round trunc nearbyint rint lround modf frexp ldexp hypot cbrt fma fmin fmax
-isnan isinf isfinite signbit copysign nan memcpy memset strlen main""".split())
+struct switch typedef union unsigned void volatile while _Bool _Complex _Imaginary _Alignas
+_Alignof _Atomic _Generic _Noreturn _Static_assert _Thread_local _BitInt _Decimal32 _Decimal64
+_Decimal128 alignas alignof bool constexpr false nullptr static_assert thread_local true typeof
+typeof_unqual asm fortran""".split())
+# <math.h> functions (C99 and the GNU/POSIX extras that gcc's default mode declares), each
+# also with its float ("f") and long double ("l") variant:
+_C_MATH_BASE = """acos asin atan atan2 cos sin tan acosh asinh atanh cosh sinh tanh exp exp2
+expm1 exp10 pow10 frexp ilogb ldexp log log10 log1p log2 logb modf scalbn scalbln scalb cbrt fabs
+hypot pow sqrt erf erfc lgamma tgamma gamma lgamma_r gamma_r ceil floor nearbyint rint lrint
+llrint round lround llround trunc fmod remainder remquo drem copysign nan nextafter nexttoward
+fdim fmax fmin fma sincos significand finite isinf isnan j0 j1 jn y0 y1 yn""".split()
+_C_LIBRARY = frozenset(
+    [f + suffix for f in _C_MATH_BASE for suffix in ("", "f", "l")]
+    + """fpclassify isfinite isnormal signbit isgreater isgreaterequal isless islessequal
+islessgreater isunordered math_errhandling signgam float_t double_t
+memcpy memmove memset memcmp memchr memccpy strcpy strncpy strcat strncat strcmp strncmp strcoll
+strxfrm strchr strrchr strspn strcspn strpbrk strstr strtok strlen strerror strdup strndup
+strnlen stpcpy stpncpy strsep strsignal strcasecmp strncasecmp bcmp bcopy bzero explicit_bzero
+index rindex ffs ffsl ffsll size_t ptrdiff_t wchar_t locale_t intmax_t uintmax_t intptr_t
+uintptr_t main errno assert abs labs malloc free exit abort linux unix i386""".split())
+# Reserved for the C library or its macros: leading underscores (reserved at file scope),
+# names ending in "_t" (POSIX types), names with no lower-case letter (macros: NAN,
+# INFINITY, M_PI, INT8_C, ...), the prefixes str/mem/wcs/is/to + lower case (C's future
+# library directions).
+_RESERVED = re.compile(r"_.*|.*_t|[^a-z]*|(str|mem|wcs|is|to)[a-z].*")
 # names the generated sources use themselves (module globals, locals, helpers)
 _USED = frozenset({"np", "N_JOINTS", "SHAPE", "Q", "out", "q", "S", "C", "A", "N", "i", "j"})
 _LOCAL = re.compile(r"(q|s|c|x)\d+|rk_sincos(_fast)?")
@@ -279,17 +301,50 @@ _LOCAL = re.compile(r"(q|s|c|x)\d+|rk_sincos(_fast)?")
 
 def _check_name(name: str) -> str:
     """``name`` if it can name the generated function in both languages, else
-    MachineError: an identifier that is no keyword of C or Python, no name from
-    ``<math.h>``/``<string.h>``, and none the generated code uses itself."""
+    MachineError.
+
+    Refused: anything but an ASCII identifier; keywords of C (to C23) and Python; the
+    builtins of Python; every name that ``<math.h>``, ``<stdint.h>`` and ``<string.h>``
+    declare or define, including their float/long double variants, GNU extensions and
+    macros; names the C standard or POSIX reserve (a leading underscore, a ``_t``
+    ending, no lower-case letter, ``str``/``mem``/``wcs``/``is``/``to`` followed by a
+    lower-case letter); and the names the generated code uses itself (``np``,
+    its helpers ``rk_sincos``, ``rk_sincos_fast``, its temporaries ``q1``, ``s1``, ``c1``,
+    ``x1``, ...).
+    """
+    import builtins
     import keyword
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name or ""):
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
         raise MachineError(f"function name {name!r} is not a valid C/Python identifier")
-    if keyword.iskeyword(name) or name in _C_KEYWORDS:
+    if keyword.iskeyword(name) or keyword.issoftkeyword(name) or name in _C_KEYWORDS:
         raise MachineError(f"function name {name!r} is a keyword of Python or C")
-    if name in _C_MATH or name in _USED or _LOCAL.fullmatch(name):
-        raise MachineError(f"function name {name!r} clashes with a name the generated code "
-                           f"uses (the C library, numpy as np, or its own variables)")
+    if name in _C_LIBRARY or name in _USED or _LOCAL.fullmatch(name) \
+            or _RESERVED.fullmatch(name) or hasattr(builtins, name):
+        raise MachineError(f"function name {name!r} clashes with a name of the C library, "
+                           f"the Python builtins or the generated code (or one reserved "
+                           f"for them)")
     return name
+
+
+_COMMENT_SAFE = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789"
+                          " .,:;()[]{}<>+-=_/'&%#@!~|^$")
+
+
+def comment_text(text: str) -> str:
+    r"""``text`` as ASCII that is inert inside a generated comment or docstring.
+
+    Every character outside a fixed set of letters, digits, space and punctuation is
+    written as ``<U+XXXX>``. The set holds no quote ``"``, no backslash, no ``*``, no
+    ``?`` and no control character, so the result can close neither a Python
+    triple-quoted string nor a C block comment, nor form an escape, a trigraph or a
+    line splice: text from a machine file can never become code.
+
+    Examples
+    --------
+    >>> comment_text('ab */ "x" \\ ü\n')
+    'ab <U+002A>/ <U+0022>x<U+0022> <U+005C> <U+00FC><U+000A>'
+    """
+    return "".join(ch if ch in _COMMENT_SAFE else f"<U+{ord(ch):04X}>" for ch in str(text))
 
 
 def _describe(form: CSEForm, comment: str) -> list[str]:
@@ -299,16 +354,17 @@ def _describe(form: CSEForm, comment: str) -> list[str]:
             f"of the last frame's origin, shape {form.shape}"
             if form.kind == "jacobian" else f"pose ^0T_{form.n} of the last frame, shape (4, 4)")
     lines = [
-        f"{form.machine_name}: {what}.",
-        f"Source of the DH table: {form.machine_source or 'not given'}.",
+        f"{comment_text(form.machine_name)}: {what}.",
+        f"Source of the DH table: {comment_text(form.machine_source) or 'not given'}.",
         f"Standard DH, A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha) (Filiposka, Djuric, ElMaraghy "
         f"2014, eq. 1); joint types {form.types}.",
         f"Joint values q1..q{form.n}: rad for R joints (added to theta), "
-        f"{form.length_unit or 'length unit'} for T joints (added to d).",
-        f"Output row-major; lengths in {form.length_unit or 'the table unit'}.",
-        f"DH table (type, theta, d, a, alpha), angles in {form.angle_unit}:",
+        f"{comment_text(form.length_unit) or 'length unit'} for T joints (added to d).",
+        f"Output row-major; lengths in {comment_text(form.length_unit) or 'the table unit'}.",
+        f"DH table (type, theta, d, a, alpha), angles in {comment_text(form.angle_unit)}:",
     ]
-    lines += [f"  {t} {th!r} {d!r} {a!r} {al!r}" for t, th, d, a, al in form.table]
+    lines += [f"  {comment_text(t)} {float(th)!r} {float(d)!r} {float(a)!r} {float(al)!r}"
+              for t, th, d, a, al in form.table]
     lines.append(f"Generated by reconkin {__version__} (SymPy {sp.__version__}) from the "
                  f"symbolic model with common subexpressions eliminated; "
                  f"{form.operation_count()} operations.")
@@ -404,7 +460,7 @@ def c_sincos_source() -> str:
     Error about 1 ulp (tested against NumPy).
     """
     p1, p2, p3 = _pio2_parts()
-    return f"""\\
+    return f"""\
 /* sin and cos of x for |x| <= {TRIG_FAST_LIMIT!r}: reduction by k*pi/2 (Cody-Waite, three
    parts), Taylor series on |r| <= pi/4 (truncation < 1e-19), quadrant from the bits of
    k applied by bit masks. Straight-line code: a loop of it vectorizes. */
