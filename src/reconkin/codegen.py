@@ -283,7 +283,8 @@ fdim fmax fmin fma sincos significand finite isinf isnan j0 j1 jn y0 y1 yn""".sp
 _C_LIBRARY = frozenset(
     [f + suffix for f in _C_MATH_BASE for suffix in ("", "f", "l")]
     + """fpclassify isfinite isnormal signbit isgreater isgreaterequal isless islessequal
-islessgreater isunordered math_errhandling signgam float_t double_t
+islessgreater isunordered math_errhandling signgam float_t double_t lgammaf_r lgammal_r
+gammaf_r gammal_r
 memcpy memmove memset memcmp memchr memccpy strcpy strncpy strcat strncat strcmp strncmp strcoll
 strxfrm strchr strrchr strspn strcspn strpbrk strstr strtok strlen strerror strdup strndup
 strnlen stpcpy stpncpy strsep strsignal strcasecmp strncasecmp bcmp bcopy bzero explicit_bzero
