@@ -12,6 +12,10 @@ goes through this module, so that all writers behave the same way:
 * The new file gets the mode of the file it replaces, or ``0o666 & ~umask`` for a new
   file (the permissions ``open()`` would have given it; ``mkstemp`` alone gives 0600).
 * Any ``OSError`` becomes one :class:`~reconkin.errors.MachineError` line naming the path.
+* A path inside the installed reconkin package (its built-in machines, its code) is
+  refused, and so is a path that is the same file (``os.path.samefile``: by device and
+  inode, so through links and other spellings) as an input of the running command
+  (:func:`set_inputs`): an output never destroys an input.
 
 :func:`check_writable` runs the checks alone, so that a command can refuse a bad output
 path *before* a long computation; :func:`write_all` writes several files and renames
@@ -46,7 +50,7 @@ from typing import Callable, Iterable, Sequence
 from .errors import MachineError
 
 __all__ = ["check_writable", "atomic_write", "atomic_write_text", "atomic_write_bytes",
-           "write_all", "new_file_mode"]
+           "write_all", "new_file_mode", "set_inputs", "inputs", "package_folder"]
 
 WriteFn = Callable[[str], None]
 """Writes the whole content to the (temporary) file name it is given."""
@@ -54,6 +58,58 @@ WriteFn = Callable[[str], None]
 
 def _label(path: str | os.PathLike, option: str | None) -> str:
     return f"{option} {os.fspath(path)}" if option else os.fspath(path)
+
+
+_INPUTS: tuple[tuple[str, Path], ...] = ()
+
+
+def set_inputs(*paths: str | os.PathLike | None) -> None:
+    """Declare the input files of the running command; no output may be one of them.
+
+    Replaces the previous declaration. ``None`` and paths that are no existing file
+    (a built-in machine's name, say) are skipped. A command-line sub-command that
+    writes files calls this first with every file it reads.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> path = os.path.join(tempfile.mkdtemp(), "machine.toml")
+    >>> _ = open(path, "w").write("name = 'x'\\n")
+    >>> set_inputs(path)
+    >>> check_writable(path, option="-o")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    reconkin.errors.MachineError: -o ...machine.toml: is an input of this command (...machine.toml); refusing to overwrite it
+    >>> set_inputs()
+    """
+    global _INPUTS
+    _INPUTS = tuple((os.fspath(p), Path(os.path.realpath(os.fspath(p))))
+                    for p in paths if p is not None and os.path.isfile(os.fspath(p)))
+
+
+def inputs() -> tuple[Path, ...]:
+    """The input files declared by :func:`set_inputs` (resolved)."""
+    return tuple(path for _, path in _INPUTS)
+
+
+def package_folder() -> Path:
+    """The folder of the installed reconkin package (resolved); never written to."""
+    return Path(os.path.realpath(__file__)).parent
+
+
+def _refuse_inputs(target: Path, label: str) -> None:
+    """MachineError if ``target`` lies in the package or is the same file as an input."""
+    if target.is_relative_to(package_folder()):
+        raise MachineError(f"{label}: lies inside the installed reconkin package "
+                           f"({package_folder()}); refusing to write there")
+    for given, path in _INPUTS:
+        try:
+            same = os.path.samefile(target, path)
+        except OSError:
+            same = target == path
+        if same:
+            raise MachineError(f"{label}: is an input of this command ({given}); "
+                               f"refusing to overwrite it")
 
 
 def new_file_mode() -> int:
@@ -96,7 +152,8 @@ def check_writable(path: str | os.PathLike, suffixes: Sequence[str] | None = Non
     MachineError
         A suffix not in ``suffixes``; ``path`` names a directory or exists and is not a
         regular file (FIFO, device, socket, a link loop); its folder does not exist, is
-        not a folder or is not writable.
+        not a folder or is not writable; ``path`` lies inside the installed package or
+        is the same file as an input declared by :func:`set_inputs`.
 
     Examples
     --------
@@ -125,6 +182,7 @@ def check_writable(path: str | os.PathLike, suffixes: Sequence[str] | None = Non
             raise MachineError(f"{label}: is a directory, expected a file name")
         if not stat.S_ISREG(st.st_mode):
             raise MachineError(f"{label}: not a regular file")
+    _refuse_inputs(target, label)
     if suffixes is not None:
         wanted = tuple(s.lower() for s in suffixes)
         if Path(text).suffix.lower() not in wanted:

@@ -10,7 +10,7 @@ from .. import io
 from ..cli import add_machine_argument, print_json
 from ..codegen import KINDS, LANGS, cse_form, default_function_name, python_source, c_source
 from ..errors import MachineError
-from ..files import atomic_write_text, check_writable
+from ..files import atomic_write_text, check_writable, set_inputs
 from ..model import FRAMES, METHODS
 
 NAME = "codegen"
@@ -34,6 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    set_inputs(args.machine)
     m = io.load(args.machine)
     if args.output:
         check_writable(args.output, option="-o")

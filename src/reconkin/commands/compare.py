@@ -6,6 +6,7 @@ import argparse
 
 from ..cli import print_json
 from ..engines import ENGINES
+from ..files import set_inputs
 
 NAME = "compare"
 HELP = "measure the vector and Newton-Euler methods: time, memory, size (Table 3)"
@@ -24,6 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from .. import complexity
+    set_inputs(args.target)
     if args.report is not None:                     # before the (long) measurement
         complexity.check_report(args.report)
     engines = tuple(dict.fromkeys(args.engine or ["sympy"]))

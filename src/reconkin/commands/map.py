@@ -10,6 +10,7 @@ import sys
 from .. import io
 from ..cli import add_machine_argument, parse_q
 from ..errors import MachineError
+from ..files import set_inputs
 from ..singularity.maps import (MAX_BYTES, check_outputs, default_fixed, save_map,
                                 singularity_map)
 from ..singularity.measures import MEASURES
@@ -58,6 +59,7 @@ def _pair(text: str, what: str, kind=float):
 
 
 def run(args: argparse.Namespace) -> int:
+    set_inputs(args.machine)
     check_outputs(args.output, args.csv)            # before any work: fail fast
     m = io.load(args.machine)
     joints = _pair(args.joints, "--joints", int)
