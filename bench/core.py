@@ -1,4 +1,4 @@
-"""Single-call time of the reference numeric Jacobian (issue: core; target ≤ 30 µs).
+"""Single-call time of the reference numeric Jacobian (target ≤ 30 µs).
 
 Run: ``python bench/core.py``. Prints the median over repeats of the per-call time of
 ``m.jacobian(q)`` for each method and frame, on the built-in machines. Not a test:

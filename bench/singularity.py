@@ -1,4 +1,4 @@
-"""Benchmark of issue 5: PA10-6C singular conditions (target <= 2 s on one core) and a
+"""Benchmark: PA10-6C singular conditions (target <= 2 s on one core) and a
 200x200 singularity map (target <= 2 s). Medians of repeated runs; prints a Markdown
 table (copy it into docs/singularity.md).
 

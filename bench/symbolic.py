@@ -1,4 +1,4 @@
-"""Benchmark: the symbolic Jacobians against the targets of issue 3.
+"""Benchmark: the symbolic Jacobians against their performance targets.
 
 Runs ``reconkin.complexity.measure`` (each repetition in a fresh Python process, cold
 caches) for the unified CNC-R GKM with SymPy and SymEngine and for the PA10-6C, and
@@ -13,7 +13,7 @@ import json
 
 from reconkin import complexity
 
-TARGETS = {  # issue 3, one core of this 2-core machine
+TARGETS = {  # one core of this 2-core machine
     ("gkm", "sympy", "vector"): 0.5, ("gkm", "sympy", "newton-euler"): 1.0,
     ("gkm", "symengine", "vector"): 0.05, ("gkm", "symengine", "newton-euler"): 0.05,
     ("pa10-6c", "sympy", "vector"): 2.0, ("pa10-6c", "sympy", "newton-euler"): 2.0,

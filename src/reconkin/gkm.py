@@ -218,7 +218,7 @@ class Geometry:
 
     For a rotational joint θ_DHi is the offset added to the joint variable and d_DHi
     the fixed offset; for a translational joint θ_DHi is the fixed angle and d_DHi
-    the offset added to the joint variable (DESIGN.md).
+    the offset added to the joint variable, as for concrete machines.
 
     Parameters
     ----------
@@ -371,7 +371,7 @@ def raw_link_parameters(S: GKMSymbols, i: int) -> tuple[Any, Any]:
     """Angle and offset of link ``i`` (0-based) as Table 1 writes them.
 
     Joints 1–3: ``R_i (q_i + θ_DHi) + T_i θ_DHi`` and ``R_i d_DHi + T_i (q_i + d_DHi)``
-    (the joint variable is added to the table value, DESIGN.md); joints 4–6:
+    (the joint variable is added to the table value); joints 4–6:
     ``q_i + θ_DHi`` and ``d_DHi``.
     """
     if i < 3:
@@ -418,7 +418,7 @@ def derive(method: str = "vector", engine: str = "sympy") -> tuple[list, list]:
     method : {"vector", "newton-euler"}
         ``"vector"``: the paper's eq. 14–17 and 19, base frame; column i is
         ``R_i [z_{i−1} × (p_6 − p_{i−1}); z_{i−1}] + T_i [z_{i−1}; 0]``.
-        ``"newton-euler"``: eq. 8–11 (corrected, DESIGN.md) and 18, end-effector
+        ``"newton-euler"``: eq. 8–11 (corrected: a T joint adds no angular velocity) and 18, end-effector
         frame; joint i starts with ``ω = R_i z``, ``v = T_i z``.
     engine : {"sympy", "symengine"}
 

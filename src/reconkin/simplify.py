@@ -3,8 +3,7 @@
 Two simplifiers, no manual step:
 
 - **The unified CNC-R GKM** (:func:`simplify_unified`): the identities that hold on
-  every structure Tables 1 and 2 allow (DESIGN.md, "What makes the unified model
-  small"): with ``R_i + T_i = 1`` and ``R_i ∈ {0, 1}``,
+  every structure Tables 1 and 2 allow: with ``R_i + T_i = 1`` and ``R_i ∈ {0, 1}``,
   ``cos(R_i(q_i + θ_i) + T_i θ_i) = cos(θ_i + R_i q_i)`` (the binary form
   ``R cos(q+θ) + T cos θ`` collapses to this), ``R_i d_i + T_i(q_i + d_i) = d_i + T_i q_i``,
   ``K_c1 = K_c4 = K_c5 = 0`` (Table 2), ``R_i² = R_i``, ``K_s1² = K_s4² = K_s5² = 1``;
@@ -223,7 +222,7 @@ def check_equal(original: Sequence[Any], simplified: Sequence[Any] | CSEForm,
 # --- the unified CNC-R GKM ---------------------------------------------------------
 
 def gkm_identities(S, eng) -> dict:
-    """Replacements valid on every CNC-R GKM structure (Tables 1, 2; DESIGN.md).
+    """Replacements valid on every CNC-R GKM structure (Tables 1, 2).
 
     Parameters
     ----------
