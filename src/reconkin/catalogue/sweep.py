@@ -20,14 +20,18 @@ Examples
 from __future__ import annotations
 
 import itertools
+import math
 import os
+import random
 import selectors
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Iterable, Iterator, Sequence
 
 from ..errors import MachineError
+from ..files import check_writable
 
 if TYPE_CHECKING:  # pragma: no cover
     import distributed
@@ -37,13 +41,24 @@ from .store import STATUSES, Catalogue, check_file
 from .structures import DEFAULT_TEMPLATE, GeometryTemplate, Structure, structures
 from .worker import DEFAULT_GRACE, Sandbox, dask_task, failure_record
 
-__all__ = ["build", "BuildSummary", "run_local", "run_dask", "dask_client", "default_workers",
-           "DEFAULT_TIME_LIMIT", "DEFAULT_CONNECT_TIMEOUT"]
+__all__ = ["build", "BuildSummary", "BuildInterrupted", "run_local", "run_dask", "dask_client",
+           "default_workers", "check_db_writable", "DEFAULT_TIME_LIMIT",
+           "DEFAULT_CONNECT_TIMEOUT", "MAX_TIME_LIMIT", "MAX_CONNECT_TIMEOUT", "MAX_WORKERS",
+           "PROGRESS_LINE_SECONDS"]
 
 #: Seconds one structure may take before it is stored as ``timeout``.
 DEFAULT_TIME_LIMIT = 60.0
 #: Seconds to wait for a Dask scheduler to answer.
 DEFAULT_CONNECT_TIMEOUT = 5.0
+#: Largest ``--time-limit`` (seconds): about 11.6 days.
+MAX_TIME_LIMIT = 1e6
+#: Largest ``--connect-timeout`` (seconds): a day.
+MAX_CONNECT_TIMEOUT = 86400.0
+#: Most local worker processes (each one a Python with SymPy, ~100 MB).
+MAX_WORKERS = 256
+#: Seconds between progress lines when stderr is not a terminal.
+PROGRESS_LINE_SECONDS = 30.0
+_ORDER_SEED = 20140101          # the order in which a build analyses its structures
 
 
 def default_workers() -> int:
@@ -72,6 +87,9 @@ class BuildSummary:
         Seconds.
     executor : str
         ``"local:N"`` or ``"dask:ADDRESS"``.
+    unfinished : dict
+        Selected structures stored as ``timeout`` or ``error`` after the build, by
+        status (empty when every selected structure is ``ok``).
     """
 
     selected: int
@@ -80,11 +98,13 @@ class BuildSummary:
     statuses: dict = field(default_factory=dict)
     elapsed: float = 0.0
     executor: str = ""
+    unfinished: dict = field(default_factory=dict)
 
     def to_json(self) -> dict:
         """The summary as a JSON-ready dict."""
         return {"selected": self.selected, "present": self.present, "added": self.added,
-                "statuses": self.statuses, "elapsed": self.elapsed, "executor": self.executor}
+                "statuses": self.statuses, "elapsed": self.elapsed, "executor": self.executor,
+                "unfinished": self.unfinished}
 
 
 def _task(s: Structure, template: GeometryTemplate, time_limit: float) -> dict:
@@ -267,27 +287,98 @@ def run_dask(tasks: Sequence[dict], client: "distributed.Client",
             client.cancel([f for _, _, f in live.values()])
 
 
+class BuildInterrupted(KeyboardInterrupt):
+    """A :func:`build` stopped by Ctrl-C (SIGINT): what the catalogue holds then.
+
+    Attributes
+    ----------
+    db : str
+        The catalogue file.
+    stored : int or None
+        Rows in the file after the interruption (None: it was not opened yet).
+    summary : BuildSummary
+        What the build did until then (``added``: rows it wrote).
+    """
+
+    def __init__(self, db: str, stored: int | None, summary: "BuildSummary") -> None:
+        super().__init__(db)
+        self.db = db
+        self.stored = stored
+        self.summary = summary
+
+    @property
+    def message(self) -> str:
+        """One line: how many rows are stored, and that running again resumes."""
+        if self.stored is None:
+            return f"interrupted before {self.db} was opened; nothing was written"
+        return (f"interrupted: {self.db} holds {self.stored} structures "
+                f"({self.summary.added} added by this run); run the same command again "
+                f"to resume")
+
+
+def _check_options(time_limit: float, workers: int | None, limit: int | None,
+                   retry: tuple, connect_timeout: float) -> None:
+    for st in retry:
+        if st not in STATUSES or st == "ok":
+            raise MachineError(f"--retry {st!r}: expected 'timeout' or 'error'")
+    if (isinstance(time_limit, bool) or not isinstance(time_limit, (int, float))
+            or not math.isfinite(time_limit) or not 0 < time_limit <= MAX_TIME_LIMIT):
+        raise MachineError(f"--time-limit must be a positive number of seconds up to "
+                           f"{MAX_TIME_LIMIT:g}, got {time_limit!r}")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or not 1 <= workers <= MAX_WORKERS):
+        raise MachineError(f"--workers must be an integer from 1 to {MAX_WORKERS}, got "
+                           f"{workers!r}")
+    if limit is not None and (isinstance(limit, bool) or not isinstance(limit, int)
+                              or limit < 0):
+        raise MachineError(f"--limit must be >= 0, got {limit!r}")
+    if not (math.isfinite(connect_timeout) and 0 < connect_timeout <= MAX_CONNECT_TIMEOUT):
+        raise MachineError(f"--connect-timeout must be a positive number of seconds up to "
+                           f"{MAX_CONNECT_TIMEOUT:g}, got {connect_timeout!r}")
+
+
+def check_db_writable(db: str | os.PathLike) -> None:
+    """Refuse, before any analysis, a catalogue file or folder that cannot be written.
+
+    SQLite writes the file itself and a ``-journal`` file beside it, so both the file
+    (if it exists) and its folder must be writable.
+
+    Raises
+    ------
+    MachineError
+        One line naming the file or the folder.
+    """
+    target = check_writable(db, option="--db")
+    if target.exists() and not os.access(target, os.W_OK):
+        raise MachineError(f"--db {os.fspath(db)}: the file is read-only; nothing was "
+                           f"analysed")
+
+
 def build(db: str | os.PathLike, *, types: str | Sequence[str] | None = None,
           family: str | None = None, workers: int | None = None, dask: str | None = None,
           time_limit: float = DEFAULT_TIME_LIMIT, template: GeometryTemplate = DEFAULT_TEMPLATE,
           retry: Iterable[str] = (), limit: int | None = None, grace: float = DEFAULT_GRACE,
           connect_timeout: float = DEFAULT_CONNECT_TIMEOUT, progress: bool | None = None,
-          batch_seconds: float = 1.0) -> BuildSummary:
+          batch_seconds: float = 1.0, progress_every: float = PROGRESS_LINE_SECONDS
+          ) -> BuildSummary:
     """Fill (or complete) the catalogue ``db`` with the CNC-R GKM's structures.
 
     Parameters
     ----------
     db : path-like
-        The SQLite file; created if missing or empty; a foreign file is refused.
+        The SQLite file; created if missing or empty; a foreign, damaged or read-only
+        file (or folder) is refused before anything is analysed.
     types, family
         Filters of :func:`~reconkin.catalogue.structures.structures` (a subset).
     workers : int, optional
-        Local worker processes (default: all cores), or the size of ``dask="local"``.
+        Local worker processes (default: all cores, at most :data:`MAX_WORKERS`), or the
+        size of ``dask="local"``.
     dask : str, optional
         Run on Dask: a scheduler address, or ``"local"`` for a LocalCluster.
     time_limit : float
-        Seconds per structure (default :data:`DEFAULT_TIME_LIMIT`); a structure that
-        takes longer is stored with status ``timeout``.
+        Seconds per structure (default :data:`DEFAULT_TIME_LIMIT`, at most
+        :data:`MAX_TIME_LIMIT`); a structure that takes longer is stored with status
+        ``timeout``.
     template : GeometryTemplate
         The geometry template; must match the catalogue's.
     retry : iterable of {"timeout", "error"}
@@ -299,37 +390,51 @@ def build(db: str | os.PathLike, *, types: str | Sequence[str] | None = None,
     connect_timeout : float
         Seconds to wait for a Dask scheduler.
     progress : bool, optional
-        Show a progress bar on stderr (default: when stderr is a terminal).
+        Show progress on stderr: a bar on a terminal, else a line every
+        ``progress_every`` seconds (default: both; False: none; True: a bar anyway).
     batch_seconds : float
         Rows are committed at least this often (each commit is one transaction).
+    progress_every : float
+        Seconds between progress lines when stderr is not a terminal.
 
     Returns
     -------
     BuildSummary
+        ``unfinished`` counts the selected structures stored as ``timeout`` or
+        ``error`` after the build.
+
+    Raises
+    ------
+    MachineError
+        Bad options; the file refused (see :func:`~reconkin.catalogue.store.check_file`,
+        :func:`check_db_writable`); the file could not be written during the build.
+    BuildInterrupted
+        Ctrl-C: what was analysed until then is stored (rerun to resume).
+
+    Notes
+    -----
+    The structures are analysed in a fixed pseudo-random order (the same for every run),
+    not in enumeration order, which puts the heaviest block (RRR) first: so the rate of
+    the recent completions, and the ETA, are representative from the start.
     """
     start = time.perf_counter()
     retry = tuple(retry)
-    for st in retry:
-        if st not in STATUSES or st == "ok":
-            raise MachineError(f"--retry {st!r}: expected 'timeout' or 'error'")
-    if not time_limit > 0:
-        raise MachineError(f"--time-limit must be positive, got {time_limit!r}")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
-                                or workers < 1):
-        raise MachineError(f"--workers must be a positive integer, got {workers!r}")
-    if limit is not None and limit < 0:
-        raise MachineError(f"--limit must be >= 0, got {limit!r}")
-    selected = list(itertools.islice(structures(types=types, family=family), limit))
+    _check_options(time_limit, workers, limit, retry, connect_timeout)
+    selected = list(itertools.islice(structures(types=types, family=family),
+                                     None if limit is None else min(limit, sys.maxsize)))
     check_file(db, create=True)           # refuse a foreign file before anything else
+    check_db_writable(db)                 # and one that cannot be written
     client = cluster = None
-    if dask is not None:
-        client, cluster = dask_client(dask, workers, connect_timeout)
     summary = BuildSummary(selected=len(selected), present=0)
+    cat = None
     try:
+        if dask is not None:
+            client, cluster = dask_client(dask, workers, connect_timeout)
         with Catalogue.open(db, create=True, model="cnc-r", template=template) as cat:
             present = cat.codes()
             again = cat.codes(retry) if retry else set()
             todo = [s for s in selected if s.code not in present or s.code in again]
+            random.Random(_ORDER_SEED).shuffle(todo)       # see Notes
             summary.present = len(selected) - len(todo)
             tasks = [_task(s, template, time_limit) for s in todo]
             if client is not None:
@@ -339,8 +444,18 @@ def build(db: str | os.PathLike, *, types: str | Sequence[str] | None = None,
                 n = workers or default_workers()
                 summary.executor = f"local:{n}"
                 records = run_local(tasks, n, grace) if tasks else iter(())
-            _write(cat, records, len(tasks), again, time_limit, summary, progress,
-                   batch_seconds)
+            try:
+                _write(cat, records, len(tasks), again, time_limit, summary, progress,
+                       batch_seconds, progress_every)
+            except KeyboardInterrupt:
+                raise BuildInterrupted(os.fspath(db), len(cat), summary) from None
+            summary.unfinished = cat.counts({s.code for s in selected})
+            summary.unfinished.pop("ok", None)
+    except BuildInterrupted:
+        raise
+    except KeyboardInterrupt:
+        raise BuildInterrupted(os.fspath(db), None if cat is None else _rows_in(db),
+                               summary) from None
     finally:
         if client is not None:
             client.close()
@@ -350,10 +465,23 @@ def build(db: str | os.PathLike, *, types: str | Sequence[str] | None = None,
     return summary
 
 
+def _rows_in(db: str | os.PathLike) -> int | None:
+    try:
+        with Catalogue.open(db, readonly=True) as cat:
+            return len(cat)
+    except MachineError:
+        return None
+
+
 def _write(cat: Catalogue, records: Iterator[dict], total: int, again: set[str],
            time_limit: float, summary: BuildSummary, progress: bool | None,
-           batch_seconds: float) -> None:
-    """Commit records in batches as they arrive; flush what is there on interruption."""
+           batch_seconds: float, progress_every: float = PROGRESS_LINE_SECONDS) -> None:
+    """Commit records in batches as they arrive; flush what is there on interruption.
+
+    A failed commit (a :class:`MachineError`: disk full, file locked) stops the build:
+    the workers are stopped and the rows not yet committed are lost, those committed
+    before stay.
+    """
     batch: list[dict] = []
     last = time.monotonic()
 
@@ -366,17 +494,22 @@ def _write(cat: Catalogue, records: Iterator[dict], total: int, again: set[str],
         again.difference_update(r["code"] for r in retried)
         batch, last = [], time.monotonic()
 
+    failed = False
     try:
-        with progress_bar(total, "catalogue", enabled=progress, unit="structures") as bar:
+        with progress_bar(total, "catalogue", enabled=progress, unit="structures",
+                          lines_every=progress_every) as bar:
             for rec in records:
                 batch.append(rec)
                 summary.statuses[rec["status"]] = summary.statuses.get(rec["status"], 0) + 1
                 bar.advance()
                 if time.monotonic() - last >= batch_seconds:
                     flush()
+    except MachineError:
+        failed = True
+        raise
     finally:
         close = getattr(records, "close", None)
         if close is not None:
             close()                      # stop the workers before the last commit
-        if batch:
+        if batch and not failed:
             flush()

@@ -32,8 +32,8 @@ from typing import Any
 
 from ..errors import MachineError
 
-__all__ = ["Sandbox", "failure_record", "run_task", "dask_task", "DEFAULT_GRACE",
-           "DEFAULT_START_TIMEOUT"]
+__all__ = ["Sandbox", "failure_record", "describe_exit", "run_task", "dask_task",
+           "DEFAULT_GRACE", "DEFAULT_START_TIMEOUT"]
 
 #: Seconds past the time limit before the parent kills a child that does not answer.
 DEFAULT_GRACE = 5.0
@@ -48,6 +48,25 @@ class _SoftTimeout(BaseException):
 def _structure(task: dict):
     from .structures import parse_code
     return parse_code(task["code"], model=task["model"])
+
+
+def describe_exit(status: int | None) -> str:
+    """How a child ended, from its ``returncode``: ``"was killed by signal 9 (SIGKILL)"``.
+
+    Examples
+    --------
+    >>> describe_exit(-9), describe_exit(1)
+    ('was killed by signal 9 (SIGKILL)', 'exited with status 1')
+    """
+    if status is None:
+        return "stopped"
+    if status < 0:
+        try:
+            name = f" ({signal.Signals(-status).name})"
+        except ValueError:
+            name = ""
+        return f"was killed by signal {-status}{name}"
+    return f"exited with status {status}"
 
 
 def failure_record(task: dict, status: str, message: str, wall_time: float) -> dict[str, Any]:
@@ -82,7 +101,8 @@ def run_task(task: dict) -> dict[str, Any]:
         finally:
             signal.setitimer(signal.ITIMER_REAL, 0)
     except _SoftTimeout:
-        return failure_record(task, "timeout", f"exceeded the time limit of {limit:g} s",
+        return failure_record(task, "timeout", f"exceeded the time limit of {limit:g} s; "
+                              f"'reconkin catalogue build --retry timeout' analyses it again",
                               time.perf_counter() - start)
     except Exception as exc:  # recorded as the row's status and message, never dropped
         return failure_record(task, "error", f"{type(exc).__name__}: {exc}",
@@ -171,6 +191,8 @@ class Sandbox:
         self.started = 0.0
         self._buf = b""
         self._err = None
+        self._status: int | None = None
+        self._detail = ""
 
     # --- life cycle -----------------------------------------------------------------
     def start(self) -> None:
@@ -196,13 +218,23 @@ class Sandbox:
         deadline = time.monotonic() + self.start_timeout
         line = None
         while line is None and self.proc is not None and time.monotonic() < deadline:
-            if self._wait_readable(deadline):
+            if self._buf_line() is not None or self._wait_readable(deadline):
                 line = self._read_line()
         if line is None:
-            detail = self._stderr_tail()
+            if self.proc is None:          # it died: its exit and last words are kept
+                detail = describe_exit(self._status) + (f": {self._detail}" if self._detail
+                                                         else "")
+            else:
+                detail = (f"no answer within {self.start_timeout:g} s"
+                          + (f": {self._stderr_tail()}" if self._stderr_tail() else ""))
             self.kill()
-            raise MachineError(f"catalogue worker did not start: {detail or 'no answer'}")
-        self.worker = json.loads(line)["ready"]
+            raise MachineError(f"catalogue worker did not start ({detail})")
+        try:
+            self.worker = json.loads(line)["ready"]
+        except (ValueError, KeyError, TypeError):
+            self.kill()
+            raise MachineError(f"catalogue worker did not start: it answered "
+                               f"{line[:80]!r}") from None
 
     def kill(self) -> None:
         """Kill the child (if any) and forget its task."""
@@ -228,12 +260,18 @@ class Sandbox:
                 pass
         self.kill()
 
-    def _stderr_tail(self, limit: int = 400) -> str:
+    def _stderr_tail(self, limit: int = 300) -> str:
+        """The child's last non-empty line on stderr (at most ``limit`` characters)."""
         if self._err is None:
             return ""
-        self._err.seek(0)
-        text = self._err.read().decode(errors="replace").strip()
-        return " ".join(text.splitlines()[-3:])[-limit:]
+        try:
+            size = self._err.seek(0, os.SEEK_END)
+            self._err.seek(max(0, size - 8192))
+            text = self._err.read().decode(errors="replace")
+        except (OSError, ValueError):
+            return ""
+        lines = [" ".join(x.split()) for x in text.splitlines() if x.strip()]
+        return lines[-1][-limit:] if lines else ""
 
     # --- reading --------------------------------------------------------------------
     def fileno(self) -> int:
@@ -248,35 +286,64 @@ class Sandbox:
             sel.register(self.fileno(), selectors.EVENT_READ)
             return bool(sel.select(left))
 
-    def _read_line(self) -> bytes | None:
-        """Read what is there; a complete line, or None. On end of file, kill()."""
-        try:
-            chunk = os.read(self.fileno(), 1 << 16)
-        except BlockingIOError:
-            return None
-        if not chunk:
-            self._status = self.proc.wait()
-            self._detail = self._stderr_tail()
-            task = self.task
-            self.kill()
-            self.task = task
-            return None
-        self._buf += chunk
+    def _buf_line(self) -> bytes | None:
+        """A complete line already read (without reading more), or None."""
         if b"\n" not in self._buf:
             return None
         line, self._buf = self._buf.split(b"\n", 1)
         return line
 
+    def _read_line(self) -> bytes | None:
+        """A complete line: one already read, else from what is there, else None.
+
+        All that is there is read (the pipe is non-blocking), so no complete line is
+        ever left in the pipe, and a line read with an earlier one is returned before
+        the pipe is looked at. On end of file the child is reaped (its exit status and
+        last stderr line are kept for the record) and gone.
+        """
+        line = self._buf_line()
+        if line is not None:
+            return line
+        while True:
+            try:
+                chunk = os.read(self.fileno(), 1 << 16)
+            except BlockingIOError:
+                return self._buf_line()
+            if not chunk:
+                self._status = self.proc.wait()
+                self._detail = self._stderr_tail()
+                task = self.task
+                self.kill()
+                self.task = task
+                return None
+            self._buf += chunk
+            if b"\n" in chunk:
+                return self._buf_line()
+
     # --- one task -------------------------------------------------------------------
     def submit(self, task: dict) -> None:
-        """Send one task; its record comes from :meth:`poll` (or :meth:`expire`)."""
-        if self.proc is None:
-            self.start()
+        """Send one task; its record comes from :meth:`poll` (or :meth:`expire`).
+
+        A child that is gone (killed, or died while idle) is replaced first; its
+        start-up does not count against the task's deadline.
+        """
+        data = (json.dumps(task) + "\n").encode()
+        for attempt in (1, 2):
+            if self.proc is None or self.proc.poll() is not None:
+                self.kill()
+                self.start()
+            try:
+                self.proc.stdin.write(data)
+                self.proc.stdin.flush()
+                break
+            except (BrokenPipeError, ConnectionResetError):
+                if attempt == 2:
+                    raise MachineError(f"catalogue worker {self.worker} stopped reading "
+                                       f"its tasks") from None
+                self.kill()           # it died since it last answered: start another
         self.task = task
         self.started = time.monotonic()
         self.deadline = self.started + float(task["time_limit"]) + self.grace
-        self.proc.stdin.write((json.dumps(task) + "\n").encode())
-        self.proc.stdin.flush()
 
     def poll(self) -> dict | None:
         """After the child's stdout became readable: its record, or None if incomplete.
@@ -286,13 +353,27 @@ class Sandbox:
         """
         line = self._read_line()
         if line is not None:
-            self.task = None
-            return json.loads(line)
+            task, self.task = self.task, None
+            try:
+                rec = json.loads(line)
+            except ValueError:
+                rec = None
+            if isinstance(rec, dict) and rec.get("code") == task["code"]:
+                return rec
+            self.kill()                  # out of step: do not trust it with another task
+            rec = failure_record(task, "error", f"the worker process {self.worker} answered "
+                                 f"{line[:60]!r}, not the record of this structure; "
+                                 f"'reconkin catalogue build --retry error' analyses it "
+                                 f"again", time.monotonic() - self.started)
+            rec["worker"] = self.worker
+            return rec
         if self.proc is None:
             task, self.task = self.task, None
-            detail = f": {self._detail}" if self._detail else ""
-            rec = failure_record(task, "error", f"worker process died (exit status "
-                                 f"{self._status}){detail}", time.monotonic() - self.started)
+            detail = f" (its last words: {self._detail})" if self._detail else ""
+            rec = failure_record(task, "error", f"the worker process {self.worker} "
+                                 f"{describe_exit(self._status)} while analysing it{detail}; "
+                                 f"'reconkin catalogue build --retry error' analyses it again",
+                                 time.monotonic() - self.started)
             rec["worker"] = self.worker
             return rec
         return None
@@ -303,7 +384,8 @@ class Sandbox:
         self.kill()
         limit = float(task["time_limit"])
         rec = failure_record(task, "timeout", f"exceeded the time limit of {limit:g} s "
-                             f"(worker killed {self.grace:g} s after it)",
+                             f"(worker killed {self.grace:g} s after it); 'reconkin catalogue "
+                             f"build --retry timeout' analyses it again",
                              time.monotonic() - self.started)
         rec["worker"] = self.worker
         return rec

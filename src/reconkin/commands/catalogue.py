@@ -8,10 +8,10 @@ prints one structure's row. The file's schema is public (docs/catalogue.md).
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 
-from ..cli import print_json
 from ..errors import MachineError
 
 __all__ = ["NAME", "HELP", "add_arguments", "run"]
@@ -106,22 +106,58 @@ def _build(args: argparse.Namespace) -> int:
             raise MachineError(f"catalogue build: --connect-timeout must be a positive number "
                                f"of seconds, got {args.connect_timeout}")
     from ..catalogue.structures import TEMPLATES
-    from ..catalogue.sweep import DEFAULT_CONNECT_TIMEOUT, build
+    from ..catalogue.sweep import DEFAULT_CONNECT_TIMEOUT, BuildInterrupted, build
     connect_timeout = (DEFAULT_CONNECT_TIMEOUT if args.connect_timeout is None
                        else args.connect_timeout)
-    summary = build(args.db, types=args.types, family=args.family, workers=args.workers,
-                    dask=args.dask, time_limit=args.time_limit,
-                    template=TEMPLATES[args.template], retry=args.retry, limit=args.limit,
-                    connect_timeout=connect_timeout,
-                    progress=False if args.no_progress else None)
+    try:
+        summary = build(args.db, types=args.types, family=args.family, workers=args.workers,
+                        dask=args.dask, time_limit=args.time_limit,
+                        template=TEMPLATES[args.template], retry=args.retry,
+                        limit=args.limit, connect_timeout=connect_timeout,
+                        progress=False if args.no_progress else None)
+    except BuildInterrupted as exc:
+        print(f"reconkin: {exc.message}", file=sys.stderr)
+        return 130
     if args.json:
-        print_json(dict(summary.to_json(), db=str(args.db)))
+        _print_json(dict(summary.to_json(), db=str(args.db)))
     else:
         st = ", ".join(f"{v} {k}" for k, v in sorted(summary.statuses.items())) or "nothing to do"
         print(f"{args.db}: {summary.selected} structures selected, {summary.present} present "
               f"already, {summary.added} added ({st}) in {summary.elapsed:.1f} s on "
               f"{summary.executor}")
+    if summary.unfinished:
+        counts = " and ".join(f"{n} as {st}" for st, n in sorted(summary.unfinished.items()))
+        again = " ".join(f"--retry {st}" for st in sorted(summary.unfinished))
+        print(f"reconkin: {sum(summary.unfinished.values())} of the {summary.selected} "
+              f"selected structures are stored {counts} (see 'reconkin catalogue query "
+              f"--status ...'); run the build again with {again} to analyse them again",
+              file=sys.stderr)
+        return 1
     return 0
+
+
+def _finite(obj):
+    """``obj`` with every non-finite float (NaN, ±Infinity) replaced by None."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def _print_json(obj: dict) -> None:
+    """Print ``obj`` as indented JSON on stdout: strict JSON, null for NaN and ±Infinity."""
+    print(json.dumps(_finite(obj), indent=2, allow_nan=False))
+
+
+def _printable(text) -> str:
+    """A value from the file for a terminal: control characters shown as escapes."""
+    text = "-" if text is None else str(text)
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def _open(db):
@@ -133,13 +169,12 @@ _HEAD = ("code", "family", "status", "rank", "ops_v", "ops_ne", "classes")
 
 
 def _row_cells(r: dict) -> tuple:
-    def v(x):
-        return "-" if x is None else str(x)
     classes = ",".join(r["classes"]) or "-"
     if r["singular_everywhere"]:
         classes = "singular everywhere"
-    return (r["code"], v(r["family"]), r["status"], v(r["generic_rank"]), v(r["ops_vector"]),
-            v(r["ops_newton_euler"]), classes)
+    return tuple(_printable(x) for x in (
+        r["code"], r["family"], r["status"], r["generic_rank"], r["ops_vector"],
+        r["ops_newton_euler"], classes))
 
 
 def _query(args: argparse.Namespace) -> int:
@@ -161,7 +196,7 @@ def _query(args: argparse.Namespace) -> int:
                          ops_method=args.ops_method or "vector", status=args.status,
                          limit=args.limit)
     if args.json:
-        print_json({"db": str(args.db), "count": len(rows), "structures": rows})
+        _print_json({"db": str(args.db), "count": len(rows), "structures": rows})
         return 0
     if not rows:
         print("no structure matches", file=sys.stderr)
@@ -183,34 +218,35 @@ def _show(args: argparse.Namespace) -> int:
     if row is None:
         raise MachineError(f"{args.db}: structure {code} is not in the catalogue (yet)")
     if args.json:
-        print_json(dict(row, template=template.to_json()))
+        _print_json(dict(row, template=template.to_json()))
         return 0
-    print(f"{row['code']}  ({row['types']}, twists {row['twists']}°, family "
-          f"{row['family'] or '-'})")
-    print(f"  status            {row['status']}" + (f": {row['message']}" if row["message"]
-                                                    else ""))
-    print(f"  generic rank      {row['generic_rank'] if row['generic_rank'] is not None else '-'}")
-    print(f"  ops vector        {row['ops_vector'] if row['ops_vector'] is not None else '-'}"
-          "  (base frame, after CSE)")
-    print(f"  ops Newton-Euler  "
-          f"{row['ops_newton_euler'] if row['ops_newton_euler'] is not None else '-'}"
-          "  (end-effector frame, after CSE)")
+    p = _printable
+    twists = ", ".join(str(t) for t in row["twists"])
+    print(f"{p(row['code'])}  ({p(row['types'])}, twists [{twists}]°, family "
+          f"{p(row['family'])})")
+    print(f"  status            {p(row['status'])}"
+          + (f": {p(row['message'])}" if row["message"] else ""))
+    print(f"  generic rank      {p(row['generic_rank'])}")
+    print(f"  ops vector        {p(row['ops_vector'])}  (base frame, after CSE)")
+    print(f"  ops Newton-Euler  {p(row['ops_newton_euler'])}  (end-effector frame, after CSE)")
     sing = row["singularity"]
     if sing is None:
         print("  singularity       -")
     else:
-        print(f"  singularity       {sing['quantity']} by {sing['method']}"
+        quantity = p(sing.get("quantity") or "det J")
+        print(f"  singularity       {quantity} by {p(sing.get('method'))}"
               + ("" if sing["complete"] else " (incomplete)")
               + (": singular everywhere" if sing["singular_everywhere"] else ""))
         if sing["determinant"] is not None:
-            print(f"    {sing['quantity']} = {sing['determinant']}")
+            print(f"    {quantity} = {p(sing['determinant'])}")
         for f in sing["factors"]:
             joints = ",".join(map(str, f["joints"])) or "-"
-            print(f"    {f['condition']:<48} {f['class']:<13} joints {joints}")
+            print(f"    {p(f['condition']):<48} {p(f['class']):<13} joints {joints}")
         for note in sing["notes"]:
-            print(f"    note: {note}")
-    print(f"  classes           {', '.join(row['classes']) or '-'}")
-    print(f"  wall time         {row['wall_time']:.3f} s (limit {row['time_limit']:g} s, "
-          f"{row['worker'] or '-'})")
+            print(f"    note: {p(note)}")
+    print(f"  classes           {p(', '.join(row['classes']) or '-')}")
+    wall = "-" if row["wall_time"] is None else f"{row['wall_time']:.3f} s"
+    limit = "-" if row["time_limit"] is None else f"{row['time_limit']:g} s"
+    print(f"  wall time         {wall} (limit {limit}, {p(row['worker'])})")
     print(f"  template          {template.name} {template.to_json()}")
     return 0
