@@ -273,7 +273,8 @@ def test_factor_of_constant_sign_is_not_a_condition(tmp_path):
     """Review finding: c·cos(q3) + d with |c| < |d| was reported as a condition."""
     m = reconkin.load(str(rand0_file(tmp_path)))
     r = conditions(m)
-    assert [(c.cls, c.joints) for c in r.factors] == [("other", (3,)), ("wrist", (5,))]
+    # joint 3 alone: its wrist-centre velocity turns parallel to the T axis of joint 2
+    assert [(c.cls, c.joints) for c in r.factors] == [("elbow", (3,)), ("wrist", (5,))]
     assert all(c.points > 0 for c in r.factors)          # every condition has real poses
     (f,) = r.nonvanishing
     assert f.joints == (3,) and f.sign == 1 and f.lower_bound > 0

@@ -16,13 +16,16 @@ import math
 
 import numpy as np
 import sympy as sp
+from sympy.printing.precedence import precedence
+from sympy.printing.str import StrPrinter
 
 from .errors import MachineError
 from .model import Joint, Machine
 
 __all__ = [
     "link_matrix", "link_frames", "chain_frames", "fkine_all", "symbolic_frames", "symbolic_links", "joint_symbols",
-    "geometry_symbols", "exact_angle", "exact_length", "GEOMETRIES",
+    "geometry_symbols", "exact_angle", "exact_length", "GEOMETRIES", "decimal_text",
+    "format_expr",
 ]
 
 GEOMETRIES = ("numeric", "symbolic")
@@ -117,7 +120,8 @@ def fkine_all(machine: Machine, q) -> np.ndarray:
 
 def exact_length(value: float) -> sp.Expr:
     """A table length as an exact SymPy number: integers stay integers, a float
-    becomes the rational of its shortest decimal (``4715.22 -> 235761/50``)."""
+    becomes the rational of its shortest decimal (``4715.22 -> 235761/50``), which
+    :func:`format_expr` prints back as ``4715.22``."""
     if float(value).is_integer():
         return sp.Integer(int(value))
     return sp.Rational(repr(float(value)))
@@ -137,6 +141,107 @@ def exact_angle(value: float, unit: str) -> sp.Expr:
     if abs(ratio - k) < 1e-12 * max(1.0, abs(ratio)):
         return sp.pi * sp.Rational(k, 12)
     return sp.Float(value)
+
+
+# --- printing exact values as the decimals they came from ------------------------
+
+_SIGNIFICANT = 17
+"""Significant digits a decimal is printed with at most (those of a double)."""
+
+
+def decimal_text(value: sp.Rational) -> str | None:
+    """``value`` as a decimal string when it is one the user could have written, else
+    ``None``.
+
+    A rational whose denominator is ``2^a·5^b`` (the shortest decimal of a float, as
+    :func:`exact_length` makes it, and products of such) prints as that decimal:
+    exactly when it has at most 17 significant digits (``2159/5 -> "431.8"``), else as
+    the shortest ``repr`` of the nearest float (a product of table lengths with 30
+    digits, shown to double precision). Integers and rationals with any other
+    denominator (``1/3``) give ``None``: they print as SymPy prints them.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> decimal_text(sp.Rational(2159, 5)), decimal_text(sp.Rational(-1, 8)), decimal_text(sp.Rational(1, 3))
+    ('431.8', '-0.125', None)
+    >>> decimal_text(sp.Rational(30000000000000004, 10**17) ** 2)
+    '0.09000000000000002'
+    """
+    p, q = int(value.p), int(value.q)
+    if q == 1:
+        return None
+    r, fives = q, 0
+    while r % 5 == 0:
+        r //= 5
+        fives += 1
+    while r % 2 == 0:
+        r //= 2
+    if r != 1:
+        return None
+    import decimal
+    twos = (q // 5 ** fives).bit_length() - 1
+    places = max(twos, fives)                         # q divides 10**places
+    digits = str(abs(p) * (10 ** places // q))
+    sign = "-" if p < 0 else ""
+    if len(digits.lstrip("0").rstrip("0")) > _SIGNIFICANT:
+        f = float(value)
+        if f != 0 and math.isfinite(f):
+            return repr(f)
+        with decimal.localcontext() as ctx:
+            ctx.prec = _SIGNIFICANT
+            return str(+(decimal.Decimal(p) / decimal.Decimal(q)))
+    d = decimal.Decimal(f"{sign}{digits}").scaleb(-places).normalize()
+    exponent = d.adjusted()
+    if -5 <= exponent < 16:
+        text = format(d, "f")
+    else:
+        text = format(d, "e").replace("e+", "e")
+    return text
+
+
+class _DecimalPrinter(StrPrinter):
+    """``sympy.sstr`` with the rationals of :func:`decimal_text` as decimals (never in
+    an exponent)."""
+
+    _exponent = 0
+
+    def _print_Rational(self, expr):
+        text = None if self._exponent else decimal_text(expr)
+        return text if text is not None else super()._print_Rational(expr)
+
+    def _print_Mul(self, expr):
+        c, rest = expr.as_coeff_Mul()
+        text = None if self._exponent or not c.is_Rational else decimal_text(abs(c))
+        if text is None or rest == 1:
+            return super()._print_Mul(expr)
+        body = self.parenthesize(rest, precedence(expr))
+        return f"{'-' if c < 0 else ''}{text}*{body}"
+
+    def _print_Pow(self, expr, rational=False):
+        if not (expr.exp.is_Rational and not expr.exp.is_Integer):
+            return super()._print_Pow(expr, rational)
+        self._exponent += 1
+        try:
+            return super()._print_Pow(expr, rational)
+        finally:
+            self._exponent -= 1
+
+
+def format_expr(expr) -> str:
+    """``sympy.sstr(expr)`` with exact decimals shown as decimals (:func:`decimal_text`):
+    a table length 431.8, held exactly as ``2159/5``, prints as ``431.8``. The text
+    still parses with ``sympy.sympify`` (``rational=True`` gives the exact value back
+    when it has at most 17 significant digits).
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> q = sp.Symbol("q2")
+    >>> format_expr(sp.Rational(2159, 5) * sp.cos(q) - sp.Rational(127, 100) + sp.sqrt(3) / 3)
+    '431.8*cos(q2) - 1.27 + sqrt(3)/3'
+    """
+    return _DecimalPrinter().doprint(sp.sympify(expr))
 
 
 # --- symbols -----------------------------------------------------------------------

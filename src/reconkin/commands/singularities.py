@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 import sympy as sp
 
@@ -10,6 +11,8 @@ from .. import io
 from ..cli import add_machine_argument, print_json
 from ..errors import MachineError
 from ..singularity.conditions import METHODS, conditions, table_values
+from ..singularity.polys import GEOMETRY_KINDS
+from ..transforms import format_expr
 
 NAME = "singularities"
 HELP = "singular conditions: det J factored, each factor classified (wrist, elbow, ...)"
@@ -20,32 +23,62 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print JSON")
     parser.add_argument("--geometry", choices=("numeric", "symbolic"), default="numeric",
                         help="table values, or lengths/offsets/twists as symbols a_i, d_i, ...")
-    parser.add_argument("--keep", metavar="KINDS", default=None,
+    parser.add_argument("--keep", metavar="KINDS", action="append", default=None,
                         help="with --geometry symbolic: keep the machine's own values of "
                              "these columns, e.g. 'theta,Ks,Kc' (twists and offsets "
-                             "numeric, lengths symbolic)")
-    parser.add_argument("--subs", metavar="NAME=VALUE,...", default=None,
+                             "numeric, lengths symbolic); may be repeated")
+    parser.add_argument("--subs", metavar="NAME=VALUE,...", action="append", default=None,
                         help="with --geometry symbolic: fix geometry symbols, e.g. "
-                             "'a4=0,a5=0,d5=0' (theta in radians)")
+                             "'a4=0,a5=0,d5=0' (theta in radians); may be repeated (the "
+                             "lists are merged, a name given twice is refused)")
     parser.add_argument("--method", choices=METHODS, default="auto")
     parser.add_argument("--max-terms", type=int, default=10000, metavar="N",
                         help="give up (and say so) past N terms in a polynomial")
 
 
-def _parse_subs(text: str) -> dict[str, float]:
-    out = {}
-    for k, item in enumerate(text.split(","), start=1):
-        name, eq, value = item.partition("=")
-        if not eq or not name.strip():
-            raise MachineError(f"--subs: item {k} {item!r} is not NAME=VALUE")
-        if name.strip() in out:
-            raise MachineError(f"--subs: {name.strip()} is given twice")
-        try:
-            out[name.strip()] = sp.Rational(value.strip())
-        except (TypeError, ValueError, SyntaxError):
-            raise MachineError(f"--subs: {name.strip()}: {value.strip()!r} is not a "
-                               f"number") from None
+def _parse_keep(texts: list[str]) -> list[str]:
+    kinds: list[str] = []
+    for text in texts:
+        for item in text.split(","):
+            kind = item.strip()
+            if kind not in GEOMETRY_KINDS:
+                raise MachineError(f"--keep: unknown column {kind!r}: expected one of "
+                                   f"{', '.join(GEOMETRY_KINDS)}")
+            if kind not in kinds:
+                kinds.append(kind)
+    return kinds
+
+
+def _parse_subs(texts: list[str] | str) -> dict[str, sp.Rational]:
+    """``NAME=VALUE`` items of every ``--subs`` option, merged; a name given twice (in
+    one option or two) is refused. Values are exact (``0.1 -> 1/10``) and finite."""
+    out: dict[str, sp.Rational] = {}
+    for text in [texts] if isinstance(texts, str) else texts:
+        for k, item in enumerate(text.split(","), start=1):
+            name, eq, value = item.partition("=")
+            name, value = name.strip(), value.strip()
+            if not eq or not name:
+                raise MachineError(f"--subs: item {k} {item!r} is not NAME=VALUE")
+            if name in out:
+                raise MachineError(f"--subs: {name} is given twice")
+            try:
+                number = sp.Rational(value)
+            except (TypeError, ValueError, SyntaxError):
+                raise MachineError(f"--subs: {name}: {value!r} is not a number") from None
+            try:
+                finite = math.isfinite(float(number))
+            except OverflowError:
+                finite = False
+            if not finite:
+                raise MachineError(f"--subs: {name}: {value!r} is out of range (more than "
+                                   f"1.8e308 in magnitude)")
+            out[name] = number
     return out
+
+
+_HINT = ("fix part of the geometry to make it smaller: --keep theta,Ks,Kc (the "
+         "machine's own offsets and twists) and/or --subs NAME=VALUE,... (e.g. "
+         "--subs a4=0,a5=0,d5=0 for a spherical wrist), or raise --max-terms")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -55,15 +88,22 @@ def run(args: argparse.Namespace) -> int:
         if args.geometry != "symbolic":
             raise MachineError("singularities: --keep and --subs go with --geometry symbolic")
         if args.keep:
-            subs.update(table_values(m, [k.strip() for k in args.keep.split(",")]))
+            subs.update(table_values(m, _parse_keep(args.keep)))
         if args.subs:
             subs.update(_parse_subs(args.subs))
     if args.max_terms < 1:
         raise MachineError(f"--max-terms must be positive, got {args.max_terms}")
     report = conditions(m, args.geometry, substitutions=subs or None, method=args.method,
                         max_terms=args.max_terms)
+    notes = list(report.notes)
+    if not report.complete and args.geometry == "symbolic":
+        notes.append(_HINT)
+    elif not report.complete:
+        notes.append("raise --max-terms to let the polynomials grow larger")
     if args.json:
-        print_json(report.to_json())
+        data = report.to_json()
+        data["notes"] = notes
+        print_json(data)
         return 0
     print(f"{m.name}: {report.quantity}, {report.method} method, {args.geometry} geometry "
           f"({report.seconds:.2f} s)")
@@ -71,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {report.quantity} = 0 identically: singular everywhere")
     elif report.complete:
         if report.determinant is not None:
-            print(f"  {report.quantity} = {sp.sstr(report.determinant)}")
+            print(f"  {report.quantity} = {format_expr(report.determinant)}")
         for c in report.factors:
             joints = ",".join(f"q{j}" for j in c.joints) or "none"
             power = f" (power {c.power})" if c.power > 1 else ""
@@ -81,6 +121,6 @@ def run(args: argparse.Namespace) -> int:
             power = f" (power {f.power})" if f.power > 1 else ""
             print(f"  {'never zero':<13} {str(f)}{power}   joints: {joints}   "
                   f"(sign {f.sign:+d}, |f| >= {f.lower_bound:.3g}: not a condition)")
-    for note in report.notes:
+    for note in notes:
         print(f"  note: {note}")
     return 0

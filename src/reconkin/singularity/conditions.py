@@ -98,8 +98,10 @@ import sympy as sp
 
 from ..errors import MachineError
 from ..model import Joint, Machine
-from ..transforms import exact_angle, exact_length, geometry_symbols, joint_symbols
-from .polys import GEOMETRY_KINDS, HalfAngleFactorizer, PolyChain, TooLarge
+from ..transforms import (exact_angle, exact_length, format_expr, geometry_symbols,
+                          joint_symbols)
+from .polys import (GEOMETRY_KINDS, HalfAngleFactorizer, PolyChain, TooLarge,
+                    parse_substitutions)
 
 __all__ = ["conditions", "Condition", "NonvanishingFactor", "SingularityReport",
            "CheckError", "table_values", "METHODS", "CLASSES", "has_spherical_wrist"]
@@ -143,11 +145,11 @@ class Condition:
     points: int = 0
 
     def __str__(self) -> str:
-        return f"{sp.sstr(self.expr)} = 0"
+        return f"{format_expr(self.expr)} = 0"
 
     def to_json(self) -> dict:
         """A dict whose ``expr`` is a string that ``sympy.sympify`` parses."""
-        return {"expr": sp.sstr(self.expr), "condition": str(self), "class": self.cls,
+        return {"expr": format_expr(self.expr), "condition": str(self), "class": self.cls,
                 "joints": list(self.joints), "power": self.power, "block": self.block,
                 "points_checked": self.points}
 
@@ -188,11 +190,11 @@ class NonvanishingFactor:
     grid: int
 
     def __str__(self) -> str:
-        return f"{sp.sstr(self.expr)} != 0"
+        return f"{format_expr(self.expr)} != 0"
 
     def to_json(self) -> dict:
         """A dict whose ``expr`` is a string that ``sympy.sympify`` parses."""
-        return {"expr": sp.sstr(self.expr), "joints": list(self.joints),
+        return {"expr": format_expr(self.expr), "joints": list(self.joints),
                 "power": self.power, "block": self.block, "sign": self.sign,
                 "lower_bound": self.lower_bound, "grid_points": self.grid}
 
@@ -251,15 +253,26 @@ class SingularityReport:
         return {
             "machine": self.machine, "n": self.n, "method": self.method,
             "quantity": self.quantity, "geometry": self.geometry,
-            "substitutions": {k: sp.sstr(v) for k, v in self.substitutions.items()},
-            "constant": sp.sstr(self.constant),
-            "determinant": None if self.determinant is None else sp.sstr(self.determinant),
+            "substitutions": {k: format_expr(v) for k, v in self.substitutions.items()},
+            "constant": _json_expr(self.constant),
+            "determinant": _json_expr(self.determinant),
             "singular_everywhere": self.singular_everywhere, "complete": self.complete,
             "factors": [c.to_json() for c in self.factors],
             "nonvanishing": [c.to_json() for c in self.nonvanishing],
             "notes": list(self.notes),
             "seconds": round(self.seconds, 4),
         }
+
+
+def _json_expr(expr) -> str | None:
+    """``format_expr(expr)``, or ``None`` (JSON null) for a value that is missing or not
+    finite (the ``nan`` constant of an incomplete report): JSON has no NaN/Infinity."""
+    if expr is None:
+        return None
+    expr = sp.sympify(expr)
+    if expr.has(sp.nan, sp.zoo, sp.oo, -sp.oo):
+        return None
+    return format_expr(expr)
 
 
 def table_values(machine: Machine, kinds: Iterable[str] = GEOMETRY_KINDS
@@ -521,14 +534,27 @@ def conditions(machine: Machine, geometry: str = "numeric", *,
                            f"{n} joints (use 'gram')")
     if method == "gram" and n == 6:
         raise MachineError(f"method 'gram' is for n != 6: {machine.name} has 6 joints")
-    pc = PolyChain(machine, geometry, substitutions, max_terms=max_terms)
-    if method == "wrist-decoupled" and not has_spherical_wrist(pc):
+    quantity = "det J" if n == 6 else ("det(J^T J)" if n < 6 else "det(J J^T)")
+    try:
+        pc = PolyChain(machine, geometry, substitutions, max_terms=max_terms)
+        wrist = method in ("auto", "wrist-decoupled") and has_spherical_wrist(pc)
+    except TooLarge as exc:         # max_terms tiny: even a link or the wrist test
+        if method == "auto":
+            method = "gram" if n != 6 else "full"
+        subs = parse_substitutions(machine, substitutions)
+        return SingularityReport(machine=machine.name, n=n, method=method,
+                                 quantity=quantity, geometry=geometry,
+                                 substitutions={s.name: v for s, v in subs.items()},
+                                 constant=sp.nan, factors=(), determinant=None,
+                                 singular_everywhere=False, complete=False,
+                                 notes=(f"{quantity} not computed symbolically: {exc}",),
+                                 seconds=time.perf_counter() - start)
+    if method == "wrist-decoupled" and not wrist:
         raise MachineError(f"method 'wrist-decoupled': {machine.name} has no spherical "
                            f"wrist (axes 4-6 do not meet in one point)")
     if method == "auto":
         method = ("gram" if n != 6 else
-                  "wrist-decoupled" if has_spherical_wrist(pc) else "full")
-    quantity = "det J" if n == 6 else ("det(J^T J)" if n < 6 else "det(J J^T)")
+                  "wrist-decoupled" if wrist else "full")
     subs_out = {s.name: v for s, v in pc.subs.items()}
     base = dict(machine=machine.name, n=n, method=method, quantity=quantity,
                 geometry=geometry, substitutions=subs_out)
@@ -542,8 +568,12 @@ def conditions(machine: Machine, geometry: str = "numeric", *,
     try:
         if method == "gram":
             minors = _maximal_minors(pc)
-            pieces = [("gram", factorizer.gcd(minors))]
-            determinant = _gram_expression(pc, minors, notes)
+            g = factorizer.gcd(minors)
+            # only the zero set of the gcd matters: its square-free part (sin q4 rather
+            # than sin q4·(1 + cos q4), the half-angle factors S·C² of the gcd)
+            pieces = [("gram", g.sqf_part() if g else g)]
+            determinant = _gram_expression(pc, factorizer, minors, notes, ev, insts, rng,
+                                           rtol, check)
         else:
             pieces = (_wrist_decoupled if method == "wrist-decoupled" else _full)(pc)
         if any(not p for _, p in pieces):
@@ -567,7 +597,7 @@ def conditions(machine: Machine, geometry: str = "numeric", *,
                          f"below {min(6, n)} on a hypersurface (only, if at all, where "
                          f"all of them vanish together)")
     else:
-        determinant = constant * sp.Mul(*[c.expr ** c.power for c in factors])
+        determinant = _product(constant, [c.expr ** c.power for c in factors])
     if check and determinant is not None:
         _check_product(determinant, ev, insts, rng, samples, rtol)
     factors = [_classify(c, ev, insts, pc, rng, zero_points, zero_tol, geom_tol)
@@ -589,8 +619,12 @@ def conditions(machine: Machine, geometry: str = "numeric", *,
                              nonvanishing=tuple(never), **base)
 
 
-def _gram_expression(pc: PolyChain, minors: list, notes: list) -> sp.Expr | None:
-    """det(JᵀJ) (or det(JJᵀ)) = Σ minor², when small enough; else None and a note."""
+def _gram_expression(pc: PolyChain, factorizer, minors: list, notes: list, ev, insts,
+                     rng, rtol, check) -> sp.Expr | None:
+    """det(JᵀJ) (or det(JJᵀ)) = Σ minor² (Cauchy–Binet), factored like det J
+    (``11025000000*sin(q2)**2``, not ``11025000000*(1 - cos(q2)**2)``) when small enough;
+    expanded when its factorisation passes ``max_terms``; ``None`` and a note when the
+    sum itself is too large."""
     size = sum(len(p) ** 2 for p in minors)
     if size > pc.max_terms:
         notes.append(f"Gram determinant not expanded (about {size} terms > max_terms="
@@ -599,7 +633,29 @@ def _gram_expression(pc: PolyChain, minors: list, notes: list) -> sp.Expr | None
     total = pc.ring.zero
     for p in minors:
         total = pc.reduce(total + p * p)
-    return sp.factor_terms(pc.as_expr(total))
+    if not total:
+        return sp.Integer(0)
+    try:
+        constant, fl = factorizer.factor(total)
+    except TooLarge:
+        return sp.factor_terms(pc.as_expr(total))
+    parts = []
+    for f, k in fl:
+        raw = pc.as_expr(f)
+        expr = _trig_form(raw, len(f))
+        if check and expr is not raw:
+            _check_equal(raw, expr, ev, insts, rng, rtol)
+        parts.append(expr ** k)
+    return _product(constant, parts)
+
+
+def _product(constant: sp.Expr, parts) -> sp.Expr:
+    """``constant · Π parts``, the constant kept outside a single sum (SymPy would
+    distribute ``c·(a + b)`` into ``c·a + c·b``)."""
+    prod = sp.Mul(*parts)
+    if prod.is_Add and constant != 1:
+        return sp.Mul(constant, prod, evaluate=False)
+    return constant * prod
 
 
 def _factor(pc, factorizer, pieces, ev, insts, rng, rtol, check, half=False):
@@ -614,8 +670,8 @@ def _factor(pc, factorizer, pieces, ev, insts, rng, rtol, check, half=False):
         constant *= coeff
         for f, k in fl:
             raw = pc.as_expr(f)
-            expr = sp.trigsimp(raw)
-            if check:
+            expr = _trig_form(raw, len(f))
+            if check and expr is not raw:
                 _check_equal(raw, expr, ev, insts, rng, rtol)
             if expr.is_number:                          # a constant factor (e.g. sqrt 2)
                 constant *= expr ** k
@@ -631,17 +687,46 @@ def _factor(pc, factorizer, pieces, ev, insts, rng, rtol, check, half=False):
     return constant, out
 
 
+TRIGSIMP_TERMS = 12
+"""Factors of more terms are shown in their normal form, without ``sympy.trigsimp``:
+on large factors it takes tens of seconds and seldom shortens them."""
+
+
+def _trig_form(raw: sp.Expr, terms: int) -> sp.Expr:
+    """``sympy.trigsimp(raw)`` (sums of angles: ``s2·c3 + c2·s3 → sin(q2 + q3)``) for a
+    factor of at most :data:`TRIGSIMP_TERMS` terms, kept only when it is not longer
+    (``sympy.count_ops``); else ``raw`` itself, the normal form (every sine of an angle,
+    and every ``Ks_i``, at most linear)."""
+    if terms > TRIGSIMP_TERMS:
+        return raw
+    simple = sp.trigsimp(raw)
+    return simple if sp.count_ops(simple) <= sp.count_ops(raw) else raw
+
+
+_BIG_COEFFICIENT = 10 ** 6
+
+
 def _primitive(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
     """``(content, primitive)`` with ``expr = content · primitive``.
 
     Exact coefficients: the content is divided out exactly
-    (``sympy.Expr.as_content_primitive``: integer, coprime coefficients). Float
+    (``sympy.Expr.as_content_primitive``: integer, coprime coefficients); when the
+    largest of these integers reaches 10^6 (lengths computed in floating point give
+    17 digits), a power of ten is divided out instead, so the largest coefficient lies
+    in [1, 10) and they print as decimals (:func:`reconkin.transforms.format_expr`). Float
     coefficients (angles whose sine and cosine are not exact): the terms are divided
     by the largest absolute coefficient, so the largest is ±1 (a rescaling at the
     rounding level of the floats; the product check covers it).
     """
     if not expr.has(sp.Float):
         content, prim = expr.as_content_primitive()
+        terms = [t.as_coeff_Mul() for t in sp.Add.make_args(prim)]
+        big = max(abs(c) for c, _ in terms)
+        if big.is_Integer and big >= _BIG_COEFFICIENT:
+            # integers of 17 digits (lengths computed in floating point): a power of ten
+            # out instead, the largest coefficient in [1, 10), still exact decimals
+            scale = sp.Integer(10) ** (len(str(big)) - 1)
+            content, prim = content * scale, sp.Add(*[(c / scale) * t for c, t in terms])
         return content, prim
     terms = [t.as_coeff_Mul() for t in sp.Add.make_args(expr)]
     scale = max(abs(c) for c, _ in terms)
@@ -858,31 +943,75 @@ def _classify(cond, ev, insts, pc, rng, zero_points, zero_tol, geom_tol):
     inst = insts[0]
     pts = _points_on(cond.expr, ev, inst, rng, cond.joints, zero_points, zero_tol)
     wrist = has_spherical_wrist(pc)
-    generic = frozenset(_tests_at(inst, _random_q(inst, rng, 1)[0], geom_tol, wrist))
+    q_generic = _random_q(inst, rng, 1)[0]
+    generic = frozenset(_tests_at(inst, q_generic, geom_tol, wrist))
+    elbow = None
+    if len(cond.joints) == 1:
+        elbow = (cond.joints[0], _arm_rank(inst, q_generic, geom_tol))
     classes = []
     for q in pts:
         J = inst.machine.jacobian(q)
         if _rank_ratio(J) > zero_tol:
             raise CheckError(f"{inst.machine.name}: condition {cond} holds at "
                              f"q={q.tolist()} but the Jacobian has full rank there")
-        classes.append(_class_at(inst, q, geom_tol, wrist, generic))
+        classes.append(_class_at(inst, q, geom_tol, wrist, generic, elbow))
     cls = classes[0] if classes and all(c == classes[0] for c in classes) else "other"
     return Condition(cond.expr, cond.joints, cls, cond.power, cond.block, len(pts))
 
 
 def _class_at(inst: _Instance, q: np.ndarray, tol: float, has_wrist: bool,
-              generic: frozenset = frozenset()) -> str:
+              generic: frozenset = frozenset(), elbow=None) -> str:
     """The geometric class of a singular pose ``q`` (module docstring, "Classes"):
     the first of wrist, elbow, shoulder, translational whose test holds at ``q`` and
     not in ``generic`` (the tests that already hold at a generic pose, e.g. the
-    parallel axes of a planar arm, which tell nothing)."""
-    for name in _tests_at(inst, q, tol, has_wrist):
+    parallel axes of a planar arm, which tell nothing). ``elbow``: ``(k, rank)`` for
+    a condition in the single joint k, ``rank`` the arm's generic rank
+    (:func:`_arm_rank`)."""
+    for name in _tests_at(inst, q, tol, has_wrist, elbow):
         if name not in generic:
             return name
     return "other"
 
 
-def _tests_at(inst: _Instance, q: np.ndarray, tol: float, has_wrist: bool) -> list[str]:
+def _wrist_point(m: Machine, T: np.ndarray, tol: float, L: float):
+    """``(W, arm)``: the point where the last three (rotational) axes meet and the
+    number of joints before them, or the origin of the last frame and ``n`` when they
+    do not meet (numerically, at this pose)."""
+    n = m.n
+    if n >= 4 and m.types[-3:] == "RRR":
+        z, o = T[n - 3:n, :3, 2], T[n - 3:n, :3, 3]
+        P = [np.eye(3) - np.outer(zi, zi) for zi in z]     # projectors across each axis
+        x = np.linalg.lstsq(sum(P), sum(Pi @ oi for Pi, oi in zip(P, o)), rcond=None)[0]
+        if all(np.linalg.norm(np.cross(zi, x - oi)) <= tol * L for zi, oi in zip(z, o)):
+            return x, n - 3
+    return T[n, :3, 3], n
+
+
+def _arm_columns(m: Machine, T: np.ndarray, tol: float, L: float):
+    """``(cols, W)``: velocities of the point W of :func:`_wrist_point` produced by the
+    arm's joints (R columns divided by L, so both kinds are dimensionless)."""
+    W, arm = _wrist_point(m, T, tol, L)
+    z, o = T[:, :3, 2], T[:, :3, 3]
+    cols = [np.cross(z[i], W - o[i]) / L if m.joints[i].is_rotational else z[i]
+            for i in range(arm)]
+    return cols, W
+
+
+def _rank(cols, tol: float) -> int:
+    if not cols:
+        return 0
+    s = np.linalg.svd(np.array(cols).T, compute_uv=False)
+    return int(np.sum(s > tol * max(s[0], 1e-300))) if s[0] > 0 else 0
+
+
+def _arm_rank(inst: _Instance, q: np.ndarray, tol: float) -> int:
+    """Rank of the arm's velocities of the wrist centre (:func:`_arm_columns`) at ``q``."""
+    T = inst.machine.fkine_all(q)
+    return _rank(_arm_columns(inst.machine, T, tol, inst.length)[0], tol)
+
+
+def _tests_at(inst: _Instance, q: np.ndarray, tol: float, has_wrist: bool,
+              elbow=None) -> list[str]:
     """Every geometric test that holds at ``q``, in the order of :data:`CLASSES`."""
     m = inst.machine
     T = m.fkine_all(q)
@@ -910,9 +1039,30 @@ def _tests_at(inst: _Instance, q: np.ndarray, tol: float, has_wrist: bool) -> li
                 out.append("shoulder")          # wrist centre on axis 1
             elif s23[-1] > tol * s23[0] and s[-1] <= tol * s[0]:
                 out.append("shoulder")          # joint 1 moves c within joints 2-3's plane
+    if elbow is not None and "elbow" not in out and _stretched(m, T, tol, L, *elbow):
+        out.append("elbow")
     tcols = [z[i] for i in range(n) if not m.joints[i].is_rotational]
     if len(tcols) >= 2:
         s = np.linalg.svd(np.array(tcols), compute_uv=False)
         if s[-1] <= tol * s[0]:
             out.append("translational")
     return out
+
+
+def _stretched(m: Machine, T: np.ndarray, tol: float, L: float, k: int,
+               generic_rank: int) -> bool:
+    """The elbow test of any arm, for a condition in the single joint ``k``: joint k is
+    rotational, neither the first joint nor one of the wrist, it moves the wrist centre
+    W (:func:`_wrist_point`; the last origin without a wrist), W is off the first axis,
+    and the arm's velocities of W lose rank against a generic pose. Since the
+    condition involves q_k alone, the distance from the joints before k to W changes
+    with q_k only, and the lost direction is that distance: the arm is stretched or
+    folded at joint k (the SCARA's ``sin q2 = 0``, a 7-joint arm's ``sin q4 = 0``)."""
+    cols, W = _arm_columns(m, T, tol, L)
+    if not (2 <= k <= len(cols)) or not m.joints[k - 1].is_rotational:
+        return False
+    if np.linalg.norm(cols[k - 1]) <= tol:
+        return False
+    if m.joints[0].is_rotational and np.linalg.norm(cols[0]) <= tol:
+        return False                                  # W on the first axis: shoulder
+    return _rank(cols, tol) < generic_rank

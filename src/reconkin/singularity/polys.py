@@ -67,7 +67,15 @@ def parse_substitutions(machine: Machine, substitutions: Mapping | None
             if not math.isfinite(value):
                 raise MachineError(f"substitutions: {name} must be finite, got {value!r}")
             value = exact_length(value)
-        out[known[name]] = sp.sympify(value)
+        value = sp.sympify(value)
+        try:
+            finite = value.is_real is not False and math.isfinite(float(value))
+        except (OverflowError, TypeError):
+            finite = False
+        if not finite:
+            raise MachineError(f"substitutions: {name} must be a finite real number, got "
+                               f"{value}")
+        out[known[name]] = value
     for i in range(1, machine.n + 1):
         g = geometry_symbols(i)
         ks, kc = g["Ks"] in out, g["Kc"] in out
@@ -87,6 +95,7 @@ class _Angle:
     c: sp.Symbol
     sin: sp.Expr
     cos: sp.Expr
+    twist: bool = False       # a symbolic twist (Ks_i, Kc_i): no half angles
 
 
 @dataclass
@@ -167,6 +176,8 @@ class PolyChain:
         self.ring = PolyRing(gens, QQ) if gens else PolyRing([sp.Symbol("_unused")], QQ)
         self.gens = tuple(gens)
         self.pairs = [(gens.index(a.s), gens.index(a.c)) for a in self.angles]
+        self.twist_pairs = [(gens.index(a.s), gens.index(a.c)) for a in self.angles
+                            if a.twist]
         self.links = [self._link(*[self._ring(v) for v in row]) for row in rows]
 
     def _scalar(self, value, gens):
@@ -182,7 +193,7 @@ class PolyChain:
         s, c = symbols if symbols else (sp.Symbol(sname, real=True), sp.Symbol(cname, real=True))
         gens.extend((s, c))
         self.to_expr[s], self.to_expr[c] = sin, cos
-        a = _Angle(s, c, sin, cos)
+        a = _Angle(s, c, sin, cos, twist=symbols is not None)
         self.angles.append(a)
         return a
 
@@ -342,17 +353,20 @@ class HalfAngleFactorizer:
     def __init__(self, pc: PolyChain):
         self.pc = pc
         old = pc.gens
+        # symbolic twists (Ks_i, Kc_i) stay as they are: free generators here, reduced
+        # with Ks² + Kc² = 1 by PolyChain.reduce (half angles of them only cost time)
+        self.pairs = [p for p in pc.pairs if p not in pc.twist_pairs]
         pair_of = {}
-        for k, (si, ci) in enumerate(pc.pairs):
+        for k, (si, ci) in enumerate(self.pairs):
             pair_of[si], pair_of[ci] = (k, "s"), (k, "c")
         gens, self.index = [], {}
-        for k in range(len(pc.pairs)):
+        for k in range(len(self.pairs)):
             gens += [sp.Symbol(f"_S{k}"), sp.Symbol(f"_C{k}")]
         self.other = [i for i in range(len(old)) if i not in pair_of]
         gens += [old[i] for i in self.other]
         self.H = PolyRing(gens, QQ) if gens else pc.ring
         self.pair_of = pair_of
-        npair = len(pc.pairs)
+        npair = len(self.pairs)
         self.npair = npair
         H = self.H
         self.S = [H.gens[2 * k] for k in range(npair)]
@@ -361,14 +375,14 @@ class HalfAngleFactorizer:
         half = R.domain.convert(sp.Rational(1, 2))
         # S², C², SC in the (s, c) ring
         self.back = [((R.one - R.gens[ci]) * half, (R.one + R.gens[ci]) * half,
-                      R.gens[si] * half) for si, ci in pc.pairs]
+                      R.gens[si] * half) for si, ci in self.pairs]
 
     def to_half(self, p: PolyElement) -> PolyElement:
         """The homogeneous half-angle form of normal form ``p`` (degree 2·k_i in pair i)."""
         pc, H = self.pc, self.H
         k = [0] * self.npair
         for mon in p.monoms():
-            for j, (si, ci) in enumerate(pc.pairs):
+            for j, (si, ci) in enumerate(self.pairs):
                 k[j] = max(k[j], mon[si] + mon[ci])
         s_img = [2 * self.S[j] * self.C[j] for j in range(self.npair)]
         c_img = [self.C[j] ** 2 - self.S[j] ** 2 for j in range(self.npair)]
@@ -376,7 +390,7 @@ class HalfAngleFactorizer:
         out = H.zero
         for mon, coef in p.items():
             term = H.ground_new(coef)
-            for j, (si, ci) in enumerate(pc.pairs):
+            for j, (si, ci) in enumerate(self.pairs):
                 es, ec = mon[si], mon[ci]
                 term *= s_img[j] ** es * c_img[j] ** ec * one[j] ** (k[j] - es - ec)
             for pos, i in enumerate(self.other):
