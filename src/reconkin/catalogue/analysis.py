@@ -33,10 +33,11 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 import zlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Iterator
 
 import numpy as np
 
@@ -50,7 +51,8 @@ from .structures import (DEFAULT_TEMPLATE, GeometryTemplate, Structure, family_o
                          structure_machine, template_links)
 
 __all__ = ["analyse", "jacobians", "cse_ops", "generic_rank", "random_values",
-           "model_of", "singular_conditions", "template_substitutions", "RECORD_FIELDS"]
+           "model_of", "singular_conditions", "template_substitutions", "sympy_random_state",
+           "RECORD_FIELDS"]
 
 #: Keys of the record :func:`analyse` returns (the catalogue's columns, see store.py).
 RECORD_FIELDS = ("code", "model", "n", "types", "twists", "family", "status",
@@ -266,6 +268,47 @@ def analyse(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE,
     MachineError
         A cross-check failed (a bug; the sweep stores the structure as ``error``).
     """
+    with sympy_random_state(zlib.crc32(structure.code.encode())):
+        return _analyse(structure, template, rank_samples, rank_rtol, check_rtol, max_terms)
+
+
+@contextlib.contextmanager
+def sympy_random_state(seed: int) -> Iterator[None]:
+    """Run with SymPy's random generator seeded by ``seed``; restore its state after.
+
+    SymPy's multivariate factorisation (Wang's EEZ algorithm, used by the singular
+    conditions) draws its evaluation points from the process-wide generator
+    ``sympy.core.random.rng``, seeded from the operating system at import. How long a
+    factorisation takes depends on those draws — for some structures by a factor of
+    a hundred or more — so without a seed a structure's time depended on everything
+    the process had factorised before it: a structure that takes a second alone
+    could pass the time limit in a long-lived worker. Seeded per structure, its
+    analysis draws the same numbers, and takes the same time, in any process.
+
+    Examples
+    --------
+    >>> import sympy.core.random as sr
+    >>> with sympy_random_state(7):
+    ...     a = sr.randint(0, 10**9)
+    >>> with sympy_random_state(7):
+    ...     b = sr.randint(0, 10**9)
+    >>> a == b
+    True
+    """
+    from sympy.core import random as sympy_random
+    rngs = [sympy_random.rng, sympy_random._assumptions_rng]
+    states = [r.getstate() for r in rngs]
+    try:
+        for r in rngs:
+            r.seed(seed)
+        yield
+    finally:
+        for r, state in zip(rngs, states):
+            r.setstate(state)
+
+
+def _analyse(structure: Structure, template: GeometryTemplate, rank_samples: int,
+             rank_rtol: float, check_rtol: float, max_terms: int) -> dict[str, Any]:
     start = time.perf_counter()
     rng = np.random.default_rng(zlib.crc32(structure.code.encode()))
     Jv, Jn = jacobians(structure, template)
@@ -284,4 +327,5 @@ def analyse(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE,
             "family": family_of(structure), "status": "ok", "generic_rank": rank,
             "ops_vector": ops_v, "ops_newton_euler": ops_n,
             "singularity": report.to_json(),
-            "classes": sorted({c.cls for c in report.factors}), "message": None, "wall_time": time.perf_counter() - start}
+            "classes": sorted({c.cls for c in report.factors}), "message": None,
+            "wall_time": time.perf_counter() - start}
