@@ -11,6 +11,7 @@ translational ones.
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 from dataclasses import dataclass
@@ -28,10 +29,19 @@ from .measures import MEASURES, characteristic_length, measure
 
 __all__ = ["SingularityMap", "singularity_map", "default_fixed", "map_curves", "plot_map", "write_csv",
            "save_map", "check_outputs", "image_suffixes",
-           "MAX_BYTES", "map_bytes"]
+           "MAX_BYTES", "SINGULAR_RTOL", "CONSTANT_RTOL", "map_bytes"]
 
 MAX_BYTES = 1 << 30
 """Default memory budget of a map (1 GiB): the grid, its joint values and the image."""
+
+SINGULAR_RTOL = 1e-12
+"""A grid point counts as singular when σ_min ≤ SINGULAR_RTOL · σ_max (scaled Jacobian)."""
+
+CONSTANT_RTOL = 1e-9
+"""A map is constant when ``max − min ≤ CONSTANT_RTOL · max |value|`` over its finite
+values."""
+
+_log = logging.getLogger("reconkin")
 
 
 @dataclass(frozen=True)
@@ -52,6 +62,20 @@ class SingularityMap:
         Joint values of the other joints (rad / length unit); entries I, J unused.
     length : float
         Characteristic length used by the measure.
+    singular_everywhere : bool
+        Every grid point is numerically singular (σ_min/σ_max of the scaled Jacobian at
+        most :data:`SINGULAR_RTOL`): e.g. a fixed joint on a wrist singularity. The
+        values are then zero (or infinite) up to rounding noise.
+    constant : float or None
+        The value of a (numerically) constant map — all its finite values within
+        :data:`CONSTANT_RTOL` of each other — as drawn; 0 (manipulability, σ_min,
+        inverse condition) or inf (condition number) when singular everywhere; else
+        None.
+    notes : tuple of str
+        One line each: what a reader of the map must know (singular everywhere,
+        constant). :func:`plot_map` and :func:`save_map` put them in the figure, and
+        log them when the map is singular everywhere (logger ``"reconkin"``, level
+        WARNING: one line on stderr when logging is not configured).
     """
 
     machine: Machine
@@ -62,6 +86,9 @@ class SingularityMap:
     measure: str
     fixed: np.ndarray
     length: float
+    singular_everywhere: bool = False
+    constant: float | None = None
+    notes: tuple[str, ...] = ()
 
     def axis_unit(self, k: int) -> str:
         """``"deg"`` or the length unit, for axis 0 (x) or 1 (y)."""
@@ -180,7 +207,10 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
         A key of :data:`reconkin.singularity.measures.MEASURES`.
     ranges : ((lo, hi), (lo, hi)), optional
         Axis ranges in display units; default ``(-180, 180)`` degrees for an R joint,
-        ``±L`` (the characteristic length) for a T joint.
+        ``±L`` for a T joint, L the characteristic length
+        (:func:`~reconkin.singularity.measures.characteristic_length`: the arm's
+        lengths, else the offsets of the T joints, else one metre in the machine's
+        length unit).
     length : float, optional
         Characteristic length of the measure (default
         :func:`~reconkin.singularity.measures.characteristic_length`).
@@ -230,12 +260,52 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
     X, Y = np.meshgrid(x, y)                       # (N, N): row iy, column ix
     flat_x, flat_y = X.ravel(), Y.ravel()
     values = np.empty(flat_x.size)
-    for start in range(0, flat_x.size, chunk):
-        sl = slice(start, start + chunk)
-        Q = _poses(machine, (I, J), fixed, flat_x[sl], flat_y[sl])
-        values[sl] = measure(measure_name, machine, Q, length=L)
-    return SingularityMap(machine, (I, J), x, y, values.reshape(grid, grid), measure_name,
-                          fixed, float(L))
+    with np.errstate(all="ignore"):       # inf/0 at singular poses are results, not noise
+        for start in range(0, flat_x.size, chunk):
+            sl = slice(start, start + chunk)
+            Q = _poses(machine, (I, J), fixed, flat_x[sl], flat_y[sl])
+            values[sl] = measure(measure_name, machine, Q, length=L)
+        values = values.reshape(grid, grid)
+        everywhere = _singular_everywhere(machine, (I, J), fixed, x, y, L, chunk)
+    constant, notes = _constant(values, measure_name, everywhere, (I, J), machine, fixed)
+    return SingularityMap(machine, (I, J), x, y, values, measure_name, fixed, float(L),
+                          everywhere, constant, notes)
+
+
+def _singular_everywhere(machine, joints, fixed, x, y, L, chunk) -> bool:
+    """Every grid point singular (σ_min ≤ :data:`SINGULAR_RTOL`·σ_max)? A subgrid of at
+    most 17 × 17 points first; all points only when every one of those is singular."""
+    def singular(xv, yv):
+        Q = _poses(machine, joints, fixed, xv, yv)
+        return np.all(measure("inverse-condition", machine, Q, length=L) <= SINGULAR_RTOL)
+    step = max(1, (x.size - 1) // 16)
+    X, Y = np.meshgrid(x[::step], y[::step])
+    if not singular(X.ravel(), Y.ravel()):
+        return False
+    X, Y = np.meshgrid(x, y)
+    fx, fy = X.ravel(), Y.ravel()
+    return all(singular(fx[k:k + chunk], fy[k:k + chunk]) for k in range(0, fx.size, chunk))
+
+
+def _constant(values, measure_name, everywhere, joints, machine, fixed):
+    """``(constant value or None, notes)`` of a map (see :class:`SingularityMap`)."""
+    I, J = joints
+    if everywhere:
+        value = math.inf if measure_name == "condition" else 0.0
+        others = [k + 1 for k in range(machine.n) if k + 1 not in joints]
+        where = (f"the fixed joints ({', '.join(f'q{k}' for k in others)}) hold a singular "
+                 f"pose, or the structure is singular everywhere" if others
+                 else "the structure is singular everywhere")
+        return value, (f"every point of the map over q{I}, q{J} is singular: {where}; "
+                       f"the {measure_name} is {value:g} up to rounding",)
+    finite = values[np.isfinite(values)]
+    if finite.size == values.size and finite.size:
+        lo, hi = float(finite.min()), float(finite.max())
+        if hi - lo <= CONSTANT_RTOL * max(abs(lo), abs(hi)):
+            value = float(np.median(finite))
+            return value, (f"the {measure_name} does not change over q{I}, q{J}: constant "
+                           f"{value:.6g}",)
+    return None, ()
 
 
 def map_curves(smap: SingularityMap, report, fine: int = 400):
@@ -341,7 +411,10 @@ def plot_map(smap: SingularityMap, path: str | os.PathLike, report=None,
     The condition number is drawn as its base-10 logarithm (infinite at a singular
     pose: shown at the largest finite value). With ``report`` (numeric geometry), the
     zero curve of every condition that involves one of the two joints is drawn over
-    the map, labelled with its class.
+    the map, labelled with its class; the title names their source, det J (n = 6) or
+    the Gram determinant (n ≠ 6). A constant map (:attr:`SingularityMap.constant`) is
+    drawn in one colour with its value on the colour bar, and its notes (e.g. every
+    point singular) in the figure and logged as warnings (logger ``"reconkin"``).
 
     Raises
     ------
@@ -366,7 +439,11 @@ def save_map(smap: SingularityMap, image: str | os.PathLike,
     """
     check_outputs(image, csv, options=options)
     fmt = Path(image).suffix.lstrip(".").lower()
-    fig = _figure(smap, report, fine)
+    with np.errstate(all="ignore"):       # curves of factors evaluated where they blow up
+        fig = _figure(smap, report, fine)
+    if smap.singular_everywhere:
+        for note in smap.notes:
+            _log.warning("reconkin: warning: %s", note)
     import matplotlib.pyplot as plt
     try:
         items = [(image, lambda name: fig.savefig(name, format=fmt))]
@@ -385,19 +462,32 @@ def _figure(smap: SingularityMap, report, fine: int):
 
     m = smap.machine
     I, J = smap.joints
-    data, label = smap.values, smap.measure
-    if smap.measure == "condition":
-        finite = np.isfinite(data)
-        top = data[finite].max() if finite.any() else 1.0
-        data, label = np.log10(np.where(finite, data, top)), "log10 condition number"
+    data, label = smap.values, _measure_label(smap)
+    extent = (smap.x[0], smap.x[-1], smap.y[0], smap.y[-1])
     fig, ax = plt.subplots(figsize=(8, 6.4), dpi=110)
-    im = ax.imshow(data, origin="lower", aspect="auto", cmap="viridis",
-                   extent=(smap.x[0], smap.x[-1], smap.y[0], smap.y[-1]))
-    fig.colorbar(im, ax=ax, label=f"{label} (L = {smap.length:g} {m.length_unit})")
+    bar_label = f"{label} (L = {smap.length:g} {m.length_unit})"
+    if smap.constant is not None:
+        # a constant field: one colour and its value, not rounding noise stretched
+        # over the whole colour scale
+        im = ax.imshow(np.zeros_like(data), origin="lower", aspect="auto", cmap="viridis",
+                       vmin=-1.0, vmax=1.0, extent=extent)
+        bar = fig.colorbar(im, ax=ax, label=bar_label, ticks=[0.0])
+        bar.ax.set_yticklabels([f"{smap.constant:.6g}"])
+        ax.text(0.5, 0.5, "\n".join(_wrap(n, 60) for n in smap.notes),
+                transform=ax.transAxes, ha="center", va="center", fontsize=9,
+                color="white", bbox=dict(facecolor="0.2", alpha=0.8, edgecolor="none"))
+    else:
+        if smap.measure == "condition":
+            finite = np.isfinite(data)
+            top = data[finite].max() if finite.any() else 1.0
+            data = np.log10(np.where(finite, data, top))
+        im = ax.imshow(data, origin="lower", aspect="auto", cmap="viridis", extent=extent)
+        fig.colorbar(im, ax=ax, label=bar_label)
     handles = []
     if report is not None:
         for k, (cond, X, Y, Z) in enumerate(map_curves(smap, report, fine)):
-            if not (np.nanmin(Z) <= 0 <= np.nanmax(Z)):
+            finite = Z[np.isfinite(Z)]
+            if not (finite.size and finite.min() <= 0 <= finite.max()):
                 continue
             style, colour = _STYLES[k % len(_STYLES)], _COLOURS[k % len(_COLOURS)]
             ax.contour(X, Y, Z, levels=[0.0], colors=[colour], linestyles=[style],
@@ -415,8 +505,31 @@ def _figure(smap: SingularityMap, report, fine: int):
         f"q{k + 1}={np.degrees(v) if m.joints[k].is_rotational else v:.4g}"
         f"{'°' if m.joints[k].is_rotational else ' ' + (m.length_unit or '')}"
         for k, v in enumerate(smap.fixed) if k + 1 not in (I, J))
-    ax.set_title(f"{m.name}: {label} over q{I}, q{J}\n"
-                 f"{others}" + ("; singular curves from det J" if handles else ""),
-                 fontsize=10)
+    source = ("det J" if m.n == 6 else
+              f"the Gram determinant {'det(JᵀJ)' if m.n < 6 else 'det(JJᵀ)'}")
+    title = (f"{m.name}: {label} over q{I}, q{J}\n{others}"
+             + (f"; singular curves: zeros of {source}" if handles else ""))
+    if smap.singular_everywhere:
+        title += "\nWARNING: every point is singular"
+    elif smap.constant is not None:
+        title += f"\nconstant: {smap.constant:.6g}"
+    ax.set_title(title, fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def _measure_label(smap: SingularityMap) -> str:
+    """The colour-bar name of the measure; the manipulability says which determinant
+    it is the root of (``det(ĴĴᵀ)`` for n ≥ 6, ``det(ĴᵀĴ)`` for n < 6, Ĵ the scaled
+    Jacobian)."""
+    if smap.measure == "manipulability":
+        return ("manipulability sqrt(det(Ĵ Ĵᵀ))" if smap.machine.n >= 6
+                else "manipulability sqrt(det(Ĵᵀ Ĵ))")
+    if smap.measure == "condition":
+        return "condition number" if smap.constant is not None else "log10 condition number"
+    return smap.measure
+
+
+def _wrap(text: str, width: int) -> str:
+    import textwrap
+    return "\n".join(textwrap.wrap(text, width))

@@ -26,12 +26,22 @@ __all__ = ["characteristic_length", "scaled_jacobian", "singular_values",
            "manipulability", "condition_number", "sigma_min", "MEASURES", "measure"]
 
 
-def characteristic_length(machine: Machine) -> float:
-    """``Σ|a_i| + Σ|d_i|`` over the rotational joints' d (the lengths that make the arm),
-    in the machine's length unit; 1 when that sum is 0.
+_METRE = {"m": 1.0, "dm": 10.0, "cm": 100.0, "mm": 1000.0, "um": 1e6, "µm": 1e6,
+          "in": 1000 / 25.4, "inch": 1000 / 25.4, "ft": 1000 / 304.8}
+"""One metre in each length unit :func:`characteristic_length` knows."""
 
-    The d of a translational joint is an offset of its variable, not a link length,
-    and is left out.
+
+def characteristic_length(machine: Machine) -> float:
+    """A length scale of the machine, in its length unit.
+
+    1. ``Σ|a_i| + Σ|d_i|`` over the rotational joints' d (the lengths that make the
+       arm). The d of a translational joint is an offset of its variable, not a link
+       length, and is left out here;
+    2. when that sum is 0 (a gantry: translational joints and a wrist without
+       offsets), ``Σ|d_i|`` of the translational joints: their offsets, the size of
+       the machine's frame;
+    3. when that is 0 too, one metre in the machine's length unit (1000 for ``"mm"``;
+       m, dm, cm, mm, um, in, ft are known), or 1 when the unit is none of these.
 
     Examples
     --------
@@ -41,7 +51,12 @@ def characteristic_length(machine: Machine) -> float:
     """
     total = sum(abs(j.a) for j in machine.joints) + sum(
         abs(j.d) for j in machine.joints if j.is_rotational)
-    return float(total) if total > 0 else 1.0
+    if total > 0:
+        return float(total)
+    offsets = sum(abs(j.d) for j in machine.joints if not j.is_rotational)
+    if offsets > 0:
+        return float(offsets)
+    return float(_METRE.get((machine.length_unit or "").strip().lower(), 1.0))
 
 
 def _length(machine: Machine, length: float | None) -> float:
