@@ -212,7 +212,8 @@ class _DecimalPrinter(StrPrinter):
 
     def _print_Mul(self, expr):
         c, rest = expr.as_coeff_Mul()
-        text = None if self._exponent or not c.is_Rational else decimal_text(abs(c))
+        text = (None if self._exponent or not c.is_Rational or rest.is_number
+                else decimal_text(abs(c)))      # pi/2 and sqrt(2)/2 stay as they are
         if text is None or rest == 1:
             return super()._print_Mul(expr)
         body = self.parenthesize(rest, precedence(expr))

@@ -457,7 +457,8 @@ class _Evaluator:
         f = self.cache.get(expr)
         if f is None:
             f = self.cache[expr] = sp.lambdify(self.q + self.geo, expr, "numpy")
-        out = f(*Q.T, *[values[g] for g in self.geo])
+        with np.errstate(all="ignore"):     # a non-finite value fails the checks itself
+            out = f(*Q.T, *[values[g] for g in self.geo])
         return np.broadcast_to(np.asarray(out, dtype=float), (Q.shape[0],))
 
 
@@ -922,7 +923,8 @@ def _nonvanishing(cond: Condition, machine: Machine):
         N = max(3, int(round(budget ** (1.0 / k))))
         t = np.linspace(-np.pi, np.pi, N)
         grids = np.meshgrid(*([t] * k), indexing="ij", sparse=True)
-        v = np.broadcast_to(np.asarray(f(*grids), dtype=float), (N,) * k)
+        with np.errstate(all="ignore"):     # non-finite: refused just below
+            v = np.broadcast_to(np.asarray(f(*grids), dtype=float), (N,) * k)
         lo, hi = float(v.min()), float(v.max())
         if not (np.isfinite(lo) and np.isfinite(hi)):
             return "not finite on the grid"
@@ -975,8 +977,9 @@ def _class_at(inst: _Instance, q: np.ndarray, tol: float, has_wrist: bool,
 
 def _wrist_point(m: Machine, T: np.ndarray, tol: float, L: float):
     """``(W, arm)``: the point where the last three (rotational) axes meet and the
-    number of joints before them, or the origin of the last frame and ``n`` when they
-    do not meet (numerically, at this pose)."""
+    number of joints before them; when they do not meet (numerically, at this pose),
+    the origin of frame n−1 (on the last axis) and n − 1 if the last joint is
+    rotational, else the origin of the last frame and n."""
     n = m.n
     if n >= 4 and m.types[-3:] == "RRR":
         z, o = T[n - 3:n, :3, 2], T[n - 3:n, :3, 3]
@@ -984,6 +987,8 @@ def _wrist_point(m: Machine, T: np.ndarray, tol: float, L: float):
         x = np.linalg.lstsq(sum(P), sum(Pi @ oi for Pi, oi in zip(P, o)), rcond=None)[0]
         if all(np.linalg.norm(np.cross(zi, x - oi)) <= tol * L for zi, oi in zip(z, o)):
             return x, n - 3
+    if m.joints[-1].is_rotational:
+        return T[n - 1, :3, 3], n - 1          # on the last axis: that joint does not move it
     return T[n, :3, 3], n
 
 

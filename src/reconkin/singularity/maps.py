@@ -340,8 +340,9 @@ def map_curves(smap: SingularityMap, report, fine: int = 400):
         subs = {qs[k]: float(smap.fixed[k]) for k in range(m.n) if k + 1 not in (I, J)}
         expr = cond.expr.subs(subs)
         f = sp.lambdify((qs[I - 1], qs[J - 1]), expr, "numpy")
-        Z = np.broadcast_to(np.asarray(
-            f(_to_internal(m, I, X), _to_internal(m, J, Y)), dtype=float), X.shape)
+        with np.errstate(all="ignore"):     # non-finite values: no contour there
+            Z = np.broadcast_to(np.asarray(
+                f(_to_internal(m, I, X), _to_internal(m, J, Y)), dtype=float), X.shape)
         out.append((cond, X, Y, Z))
     return out
 
