@@ -243,17 +243,20 @@ def _is_empty_sqlite(p: Path) -> bool:
     return n == 0
 
 
-def _sqlite_message(p: Path, exc: sqlite3.Error, what: str = "cannot use the catalogue"
+def _sqlite_message(p: Path, exc: Exception, what: str = "cannot use the catalogue"
                     ) -> str:
-    """One line for an SQLite error on the catalogue ``p``."""
+    """One line for an SQLite error (or undecodable text) in the catalogue ``p``."""
+    if isinstance(exc, UnicodeDecodeError):
+        return (f"{p}: damaged catalogue: text that is not UTF-8 ({exc.reason} at byte "
+                f"{exc.start}); refusing to use it")
     name = getattr(exc, "sqlite_errorname", "") or ""
     text = " ".join(str(exc).split())[:200]
     if name == "SQLITE_READONLY_ROLLBACK":
         return (f"{p}: an interrupted write left {p.name}-journal to be rolled back, which "
                 f"a read-only command does not do; 'reconkin catalogue build --db {p}' "
                 f"(or any SQLite client) recovers the file")
-    if name.startswith("SQLITE_CORRUPT") or name == "SQLITE_NOTADB" or \
-            "malformed" in text or "not a database" in text:
+    if name.startswith("SQLITE_CORRUPT") or name == "SQLITE_NOTADB" or any(
+            w in text for w in ("malformed", "not a database", "unsupported file format")):
         return f"{p}: damaged SQLite database ({text}); refusing to use it"
     if name.startswith(("SQLITE_BUSY", "SQLITE_LOCKED")) or "locked" in text:
         return f"{p}: locked by another process ({text}); try again when it is done"
@@ -310,7 +313,7 @@ class Catalogue:
         self.readonly = readonly
         try:
             self._verify()
-        except sqlite3.Error as exc:
+        except (sqlite3.Error, UnicodeDecodeError) as exc:
             con.close()
             raise MachineError(_sqlite_message(path, exc)) from None
         except BaseException:
@@ -465,7 +468,7 @@ class Catalogue:
         """All rows of one read; an SQLite error is one line naming the file."""
         try:
             return self._con.execute(sql, tuple(args)).fetchall()
-        except sqlite3.Error as exc:
+        except (sqlite3.Error, UnicodeDecodeError) as exc:
             raise MachineError(_sqlite_message(self.path, exc, "cannot read the catalogue")) \
                 from None
 
