@@ -12,21 +12,24 @@ Method
    det J.
 2. ``"wrist-decoupled"`` (n = 6, joints 4–6 rotational, axes 4–6 meeting in one point,
    checked as an exact polynomial identity): at the wrist centre c the Jacobian is
-   block lower-triangular, so ``det J = det J11 · det J22`` (DESIGN.md), with J11 the
+   block lower-triangular, so ``det J = det J11 · det J22``, with J11 the
    linear velocity of c produced by joints 1–3 and J22 the wrist axes
    ``[z3 z4 z5]``, computed in frame 3. ``"full"``: the 6×6 determinant (n = 6,
    otherwise). ``"gram"`` (n ≠ 6): ``det(JᵀJ)`` for n < 6, ``det(JJᵀ)`` for n > 6,
    equal (Cauchy–Binet) to the sum of the squared maximal minors of J; it vanishes
    exactly where the rank drops below ``min(6, n)``, i.e. where every maximal minor
-   does. The conditions reported are the factors of the greatest common divisor of
-   the maximal minors (the hypersurfaces on which the rank drops); the Gram
-   determinant itself is expanded when it is small enough (``determinant``), else
+   does. The conditions reported are the factors of the square-free part of the
+   greatest common divisor of the maximal minors (the hypersurfaces on which the rank
+   drops); the Gram determinant itself is computed and factored like det J when it is
+   small enough (``determinant``, e.g. ``11025000000*sin(q2)**2`` for a SCARA), else
    ``None`` with a note.
 3. Determinants of polynomial matrices are expanded without division and reduced with
    ``sin² + cos² = 1`` after every product; the result is factored over the rationals
-   (``PolyElement.factor_list``), each factor is put back in trigonometric form and
-   passed through ``sympy.trigsimp``, which recognises sums of angles
-   (``s2·c3 + c2·s3 → sin(q2 + q3)``).
+   (``PolyElement.factor_list``), each factor is put back in trigonometric form and,
+   when it has at most :data:`TRIGSIMP_TERMS` terms, passed through
+   ``sympy.trigsimp``, which recognises sums of angles (``s2·c3 + c2·s3 → sin(q2 +
+   q3)``); larger factors are shown in their normal form (trigsimp took tens of
+   seconds on them and made them longer).
 4. Checks (the first two can be skipped with ``check=False``, for timing only): every
    simplified factor equals its polynomial at random points; the product of the
    factors equals the numeric ``det J`` (or Gram determinant) of the core Jacobian
@@ -53,6 +56,11 @@ into ``constant`` (integer coprime coefficients when they are rational); a facto
 float coefficients (twists whose sine and cosine are not exact) is divided by its
 largest absolute coefficient, so the largest is ±1.
 
+Numbers are exact internally; they print (:func:`reconkin.transforms.format_expr`) as
+the decimals they came from: a length 431.8, held as ``2159/5``, shows as ``431.8``.
+Factors whose integer coefficients would reach 10^6 (lengths computed in floating
+point) have a power of ten divided out instead, so they show as short decimals.
+
 Classes
 -------
 Decided geometrically at the points found on each condition (tolerance ``geom_tol``):
@@ -60,7 +68,12 @@ Decided geometrically at the points found on each condition (tolerance ``geom_to
 - ``"wrist"``: the last three axes (all rotational) are coplanar, typically two of them
   aligned (``sin q5 = 0``);
 - ``"elbow"``: rotational joints 2 and 3 move the wrist centre along the same line:
-  the arm is stretched or folded;
+  the arm is stretched or folded. For any arm (n ≠ 6, no spherical wrist, a
+  translational joint 2): a condition in one rotational joint k (not joint 1, not a
+  wrist joint) where the velocities of the wrist centre (the meeting point of the
+  last three axes; else a point on the last rotational axis; else the last origin)
+  produced by the arm's joints lose rank, joint k moving that point and the point off
+  the first axis: the SCARA's ``sin q2 = 0``, a 7-joint arm's ``sin q4 = 0``;
 - ``"shoulder"``: the wrist centre lies on the first axis (rotational joint 1) or, for
   an arm with a shoulder offset, joint 1 moves it within the plane that joints 2 and 3
   still span (their two velocity columns of J11 independent);
@@ -82,7 +95,10 @@ numbers, so a partially symbolic structure is one call::
 
 keeps the twists and offsets of ``m``, fixes a spherical wrist and leaves the other
 lengths symbolic. Conditions then read in those symbols; the checks use random values
-for the symbols left.
+for the symbols left. A symbolic twist (``Ks_i``, ``Kc_i`` not substituted) is
+reduced with ``Ks_i² + Kc_i² = 1`` in the ring (``Ks_i`` at most linear) and kept out
+of the half-angle factorisation (:class:`~reconkin.singularity.polys.HalfAngleFactorizer`):
+the PA10 with only ``a4 = a5 = d5 = 0`` fixed took about 40 s, now about 4 s.
 """
 
 from __future__ import annotations
@@ -327,7 +343,8 @@ def has_spherical_wrist(pc: PolyChain) -> bool:
 
 
 def _wrist_decoupled(pc: PolyChain):
-    """[("arm", det J11), ("wrist", det J22)] at the wrist centre (DESIGN.md)."""
+    """[("arm", det J11), ("wrist", det J22)] at the wrist centre (module docstring,
+    step 2; the columns are the paper's eq. 14–15)."""
     F = pc.frames_in_1()
     c = F[5][1]                                           # wrist centre, frame 1
     arm = pc.jacobian_columns(F, c, (1, 2, 3))
