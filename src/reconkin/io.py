@@ -3,22 +3,36 @@
 A file names the machine, its source, its units, and one ``[[joints]]`` table per
 joint with exactly the keys ``type``, ``theta``, ``d``, ``a``, ``alpha``. Every
 error names the file, the line where it can be found, and the key or joint.
+
+Files from strangers are safe to load: only a regular file of at most
+:data:`MAX_FILE_BYTES` (1 MiB) in UTF-8 is read (a FIFO, a device, a socket or a
+directory is refused without being opened for reading, so nothing blocks), TOML
+nested too deeply is refused, and the values must lie within the limits of
+:mod:`reconkin.model` (:data:`~reconkin.model.MAX_JOINTS` joints,
+|d|, |a| ≤ :data:`~reconkin.model.MAX_LENGTH`, |θ|, |α| ≤
+:data:`~reconkin.model.MAX_ANGLE`). Nothing from a file is ever evaluated.
 """
 
 from __future__ import annotations
 
-import json
-import math
 import os
 import re
+import stat
 import tomllib
 from importlib import resources
 from pathlib import Path
 
-from .errors import MachineError
-from .model import ANGLE_UNITS, JOINT_TYPES, Joint, Machine
+import numpy as np
 
-__all__ = ["load", "loads", "save", "dumps", "builtin_names", "builtin_path"]
+from .errors import MachineError
+from .model import (ANGLE_UNITS, JOINT_TYPES, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH, Joint,
+                    Machine, _finite_number, short_repr)
+
+__all__ = ["load", "loads", "save", "dumps", "builtin_names", "builtin_path",
+           "MAX_FILE_BYTES"]
+
+#: Largest machine file that :func:`load` reads (1 MiB; a 64-joint table is 5 kB).
+MAX_FILE_BYTES = 1 << 20
 
 _TOP_REQUIRED = ("name", "length_unit", "angle_unit", "joints")
 _TOP_KEYS = ("name", "source", "length_unit", "angle_unit", "joints")
@@ -42,33 +56,103 @@ def builtin_path(name: str) -> Path:
 def load(name_or_path: str | os.PathLike) -> Machine:
     """Load a machine: a built-in name (``"pa10-6c"``) or the path of a TOML file.
 
+    Only a regular file is read, of at most :data:`MAX_FILE_BYTES` bytes (1 MiB), in
+    UTF-8; anything else (a FIFO, a device, a socket, a directory) is refused before
+    it is opened for reading, so that loading never blocks.
+
     Raises
     ------
     MachineError
-        Unknown name, missing or unreadable file, bad TOML, bad keys or values;
-        the message names the file, line and key.
+        Unknown name, missing, unreadable, special or oversized file, bad TOML, bad
+        keys or values; the message names the file, line and key.
 
     Examples
     --------
     >>> load("cnc-fig1b").types
     'TTTRRR'
     """
-    text = str(name_or_path)
+    if isinstance(name_or_path, os.PathLike):
+        name_or_path = os.fspath(name_or_path)
+    if not isinstance(name_or_path, str):
+        raise MachineError(f"a machine is a built-in name or the path of a .toml file "
+                           f"(a str or a path), got {type(name_or_path).__name__}")
+    text = name_or_path
     if text in builtin_names():
         path = builtin_path(text)
     else:
         path = Path(text)
-        if not path.exists():
+        try:
+            os.stat(path)
+        except (FileNotFoundError, NotADirectoryError):
             if path.suffix or os.sep in text or "/" in text:
-                raise MachineError(f"{text}: no such file")
+                raise MachineError(f"{text}: no such file") from None
             raise MachineError(f"unknown machine {text!r}: built-ins are "
-                               f"{', '.join(builtin_names())}, or give a path to a .toml file")
+                               f"{', '.join(builtin_names())}, or give a path to a .toml "
+                               f"file") from None
+        except OSError as exc:       # a name too long, a loop of links, no permission
+            raise MachineError(f"{text}: cannot read: {exc.strerror or exc}") from None
+        except ValueError:           # a NUL character
+            raise MachineError(f"{short_repr(text)}: cannot read: a file name cannot hold "
+                               f"a NUL character") from None
+    return loads(_read_text(path), origin=str(path))
+
+
+def _kind(mode: int) -> str:
+    for test, name in ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO"),
+                       (stat.S_ISSOCK, "a socket"), (stat.S_ISCHR, "a character device"),
+                       (stat.S_ISBLK, "a block device")):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def _read_text(path: Path) -> str:
+    """The UTF-8 text of the regular file ``path``, at most :data:`MAX_FILE_BYTES`.
+
+    The type and size are checked with ``stat`` before opening, and again on the open
+    descriptor (opened non-blocking, so a FIFO swapped in meanwhile cannot block)."""
+    def refuse(reason: str) -> MachineError:
+        return MachineError(f"{path}: cannot read: {reason}")
+
+    def check(info: os.stat_result) -> None:
+        if not stat.S_ISREG(info.st_mode):
+            raise refuse(f"{_kind(info.st_mode)}, not a machine file")
+        if info.st_size > MAX_FILE_BYTES:
+            raise refuse(f"{info.st_size} bytes; a machine file has at most "
+                         f"{MAX_FILE_BYTES} bytes (1 MiB)")
+
     try:
-        content = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        raise MachineError(f"{path}: cannot read: {reason}") from None
-    return loads(content, origin=str(path))
+        check(os.stat(path))
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0)
+                     | getattr(os, "O_CLOEXEC", 0))
+        try:
+            check(os.fstat(fd))
+            chunks, size = [], 0
+            while size <= MAX_FILE_BYTES:
+                chunk = os.read(fd, MAX_FILE_BYTES + 1 - size)
+                if not chunk:
+                    break
+                chunks.append(chunk)
+                size += len(chunk)
+        finally:
+            os.close(fd)
+    except MachineError:
+        raise
+    except OSError as exc:
+        raise refuse(exc.strerror or str(exc)) from None
+    except ValueError:               # a NUL character in the path
+        raise MachineError(f"{short_repr(str(path))}: cannot read: a file name cannot "
+                           f"hold a NUL character") from None
+    if size > MAX_FILE_BYTES:
+        raise refuse(f"more than {MAX_FILE_BYTES} bytes (1 MiB), the most a machine file "
+                     f"may have")
+    data = b"".join(chunks)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise MachineError(f"{path}:{line}: not UTF-8 text (byte 0x{data[exc.start]:02x} "
+                           f"at offset {exc.start})") from None
 
 
 def _line_of(text: str, joint: int | None, key: str | None) -> int | None:
@@ -77,7 +161,7 @@ def _line_of(text: str, joint: int | None, key: str | None) -> int | None:
     absent there; None if not found."""
     count, header = 0, None
     in_target = joint is None
-    for number, line in enumerate(text.splitlines(), start=1):
+    for number, line in enumerate(text.split("\n"), start=1):    # TOML newlines only
         stripped = line.strip()
         if stripped.startswith("["):
             in_target = False
@@ -93,10 +177,21 @@ def _line_of(text: str, joint: int | None, key: str | None) -> int | None:
 
 def loads(text: str, origin: str = "<string>") -> Machine:
     """Parse machine-file TOML ``text``; ``origin`` names it in error messages."""
+    if not isinstance(origin, str):
+        origin = str(origin)
+    if not isinstance(text, str):
+        raise MachineError(f"{origin}: machine-file text must be a str, got "
+                           f"{type(text).__name__}")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise MachineError(f"{origin}: TOML syntax error: {exc}") from None
+    except RecursionError:
+        raise MachineError(f"{origin}: TOML nested too deeply (arrays or tables inside "
+                           f"one another, thousands of levels); not a machine file"
+                           ) from None
+    except ValueError as exc:       # an integer of more than 4300 digits
+        raise MachineError(f"{origin}: TOML value out of range: {exc}") from None
 
     def fail(message: str, joint: int | None = None, key: str | None = None) -> MachineError:
         line = _line_of(text, joint, key)
@@ -106,21 +201,24 @@ def loads(text: str, origin: str = "<string>") -> Machine:
 
     for key in data:
         if key not in _TOP_KEYS:
-            raise fail(f"unknown key {key!r} (expected {', '.join(_TOP_KEYS)})", key=key)
+            raise fail(f"unknown key {short_repr(key)} (expected {', '.join(_TOP_KEYS)})",
+                       key=key)
     for key in _TOP_REQUIRED:
         if key not in data:
             raise fail(f"missing key {key!r}")
     for key in ("name", "source", "length_unit", "angle_unit"):
         if key in data and not isinstance(data[key], str):
-            raise fail(f"{key!r} must be a string, got {data[key]!r}", key=key)
+            raise fail(f"{key!r} must be a string, got {short_repr(data[key])}", key=key)
     if data["angle_unit"] not in ANGLE_UNITS:
-        raise fail(f"'angle_unit' must be 'deg' or 'rad', got {data['angle_unit']!r}",
-                   key="angle_unit")
+        raise fail(f"'angle_unit' must be 'deg' or 'rad', got "
+                   f"{short_repr(data['angle_unit'])}", key="angle_unit")
     rows = data["joints"]
     if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
         raise fail("'joints' must be an array of tables ([[joints]])", key="joints")
     if not rows:
         raise fail("no joints: add one [[joints]] table per joint")
+    if len(rows) > MAX_JOINTS:
+        raise fail(f"{len(rows)} joints; at most {MAX_JOINTS} are supported")
     if not data["name"].strip():
         raise fail("'name' must be a non-empty string", key="name")
     joints = [_joint(row, i, data["angle_unit"], fail) for i, row in enumerate(rows, 1)]
@@ -132,28 +230,50 @@ def _joint(row: dict, i: int, angle_unit: str, fail) -> Joint:
     """One ``[[joints]]`` table as a Joint; ``fail`` builds a located MachineError."""
     for key in row:
         if key not in _JOINT_KEYS:
-            raise fail(f"unknown key {key!r} (expected {', '.join(_JOINT_KEYS)})", i, key)
+            raise fail(f"unknown key {short_repr(key)} (expected {', '.join(_JOINT_KEYS)})",
+                       i, key)
     for key in _JOINT_KEYS:
         if key not in row:
             raise fail(f"missing key {key!r}", i)
-    if row["type"] not in JOINT_TYPES:
-        raise fail(f"'type' must be 'R' or 'T', got {row['type']!r}", i, "type")
+    if not isinstance(row["type"], str) or row["type"] not in JOINT_TYPES:
+        raise fail(f"'type' must be 'R' or 'T', got {short_repr(row['type'])}", i, "type")
     for key in _JOINT_KEYS[1:]:
-        value = row[key]
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise fail(f"{key!r} must be a number, got {value!r}", i, key)
-        if not math.isfinite(value):
-            raise fail(f"{key!r} must be finite, got {value!r}", i, key)
+        bound, unit = ((MAX_ANGLE, f" {angle_unit}") if key in ("theta", "alpha")
+                       else (MAX_LENGTH, ""))
+        try:
+            _finite_number(row[key], repr(key), bound, unit)
+        except MachineError as exc:
+            raise fail(str(exc), i, key) from None
     return Joint(row["type"], row["theta"], row["d"], row["a"], row["alpha"], angle_unit)
+
+
+_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n",
+            "\f": "\\f", "\r": "\\r"}
+
+
+def _toml_string(text: str) -> str:
+    """``text`` as a TOML basic string: quotes, backslashes and every control
+    character escaped (so are U+0085, U+2028 and U+2029, which some editors take for
+    line breaks); anything else as it is, in UTF-8."""
+    out = []
+    for ch in text:
+        code = ord(ch)
+        if ch in _ESCAPES:
+            out.append(_ESCAPES[ch])
+        elif code < 0x20 or 0x7F <= code <= 0x9F or code in (0x2028, 0x2029):
+            out.append(f"\\u{code:04X}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
 
 
 def _toml_value(value) -> str:
     if isinstance(value, str):
-        return json.dumps(value, ensure_ascii=False)
-    if isinstance(value, bool):  # pragma: no cover - refused by Joint
+        return _toml_string(value)
+    if isinstance(value, (bool, np.bool_)):  # pragma: no cover - refused by Joint
         raise MachineError(f"cannot write {value!r}")
-    if isinstance(value, int):
-        return str(value)
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
     return repr(float(value))
 
 
@@ -166,6 +286,8 @@ def dumps(machine: Machine) -> str:
     >>> loads(dumps(m)) == m
     True
     """
+    if not isinstance(machine, Machine):
+        raise MachineError(f"dumps: expected a Machine, got {type(machine).__name__}")
     lines = [f"{key} = {_toml_value(getattr(machine, key))}"
              for key in ("name", "source", "length_unit", "angle_unit")]
     for joint in machine.joints:
@@ -177,6 +299,18 @@ def dumps(machine: Machine) -> str:
 def save(machine: Machine, path: str | os.PathLike) -> None:
     """Write ``machine`` to ``path`` as TOML, atomically (a temporary file, then a
     rename), so that a failure never leaves a half-written file; a symbolic link is
-    kept and its target replaced (see :mod:`reconkin.files`)."""
+    kept and its target replaced (see :mod:`reconkin.files`).
+
+    The file holds exactly what :func:`load` reads back: strings are written with
+    TOML escapes (control characters, quotes, backslashes), numbers with ``repr``.
+    """
+    if not isinstance(machine, Machine):
+        raise MachineError(f"save: expected a Machine, got {type(machine).__name__}")
+    if isinstance(path, os.PathLike):
+        path = os.fspath(path)
+    if not isinstance(path, str):
+        raise MachineError(f"save: the path must be a str or a path, got "
+                           f"{type(path).__name__}")
+    text = dumps(machine)
     from .files import atomic_write_text
-    atomic_write_text(path, dumps(machine))
+    atomic_write_text(path, text)

@@ -68,6 +68,7 @@ __all__ = [
     "NumpyKernel", "CKernel", "get_kernel", "jacobian", "jacobian_batch", "fkine_batch",
     "check_batch", "reference_batch", "relative_error", "sample_poses", "verify_kernel",
     "single_call_backend", "cache_dir", "find_compiler", "compiler_flags", "clear_cache",
+    "available_memory", "check_memory", "MEMORY_CHECK_BYTES",
 ]
 
 BACKENDS = ("numpy", "c", "reference")
@@ -432,12 +433,48 @@ def jacobian(machine: Machine, q: Sequence[float] | np.ndarray, method: str = "v
     return kernel.single(machine, q)
 
 
-def check_batch(machine: Machine, Q, chunk: int = DEFAULT_CHUNK) -> np.ndarray:
+#: Allocations below this many bytes are made without asking how much memory is free.
+MEMORY_CHECK_BYTES = 1 << 26
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to a new allocation now: ``MemAvailable`` of
+    ``/proc/meminfo`` (Linux), else the free physical pages; None when unknown."""
+    try:
+        with open("/proc/meminfo", "rb") as f:
+            for line in f:
+                if line.startswith(b"MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def check_memory(nbytes: int, what: str) -> None:
+    """Raise MachineError, before anything is allocated, if ``what`` needs ``nbytes``
+    bytes and fewer are available (:func:`available_memory`); small needs (below
+    :data:`MEMORY_CHECK_BYTES`) are not checked."""
+    if nbytes < MEMORY_CHECK_BYTES:
+        return
+    free = available_memory()
+    if free is not None and nbytes > free:
+        raise MachineError(f"{what} needs {nbytes / 2**30:.3g} GiB of memory and "
+                           f"{free / 2**30:.3g} GiB are available: give fewer poses at a "
+                           f"time")
+
+
+def check_batch(machine: Machine, Q, chunk: int = DEFAULT_CHUNK,
+                out_per_row: int = 0) -> np.ndarray:
     """``Q`` as a C-contiguous float64 array of shape ``(N, n)``, or MachineError.
 
     Integer and floating dtypes are accepted (converted to float64); anything else,
     any other shape, and a non-finite value (the message names its row) are refused.
-    Finiteness is checked ``chunk`` rows at a time.
+    Finiteness is checked ``chunk`` rows at a time. The memory of the copy of ``Q``
+    (if one is needed) and of ``out_per_row`` output doubles per pose is checked
+    against the memory available before anything is allocated (:func:`check_memory`).
     """
     n = machine.n
     expected = f"an array of shape (N, {n}): one row of {n} joint values per pose"
@@ -450,6 +487,9 @@ def check_batch(machine: Machine, Q, chunk: int = DEFAULT_CHUNK) -> np.ndarray:
                            f"dtype), got dtype {arr.dtype}")
     if arr.ndim != 2 or arr.shape[1] != n:
         raise MachineError(f"{machine.name}: Q must be {expected}, got shape {arr.shape}")
+    copy = not (arr.dtype == np.float64 and arr.flags.c_contiguous)
+    check_memory(arr.shape[0] * (n * copy + out_per_row) * 8,
+                 f"{machine.name}: a batch of {arr.shape[0]} poses")
     arr = np.ascontiguousarray(arr, dtype=np.float64)
     for start in range(0, arr.shape[0], chunk):
         if not np.isfinite(arr[start:start + chunk]).all():
@@ -498,7 +538,8 @@ def _batch(machine: Machine, Q, kind: str, method: str, frame: str, backend: str
     check_method(method)
     check_frame(frame)
     chunk = _check_chunk(chunk)
-    Q = check_batch(machine, Q, chunk)
+    per_row = 0 if out is not None else (6 * machine.n if kind == "jacobian" else 16)
+    Q = check_batch(machine, Q, chunk, out_per_row=per_row)
     shape = (Q.shape[0], 6, machine.n) if kind == "jacobian" else (Q.shape[0], 4, 4)
     if out is not None:
         _check_out(out, shape)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from fractions import Fraction
 from functools import cached_property
 from typing import TYPE_CHECKING, NamedTuple, Sequence
 
@@ -23,12 +24,25 @@ from .errors import MachineError
 if TYPE_CHECKING:  # pragma: no cover
     import sympy
 
-__all__ = ["Joint", "Machine", "DHRow", "JOINT_TYPES", "ANGLE_UNITS", "METHODS", "FRAMES"]
+__all__ = ["Joint", "Machine", "DHRow", "JOINT_TYPES", "ANGLE_UNITS", "METHODS", "FRAMES",
+           "MAX_JOINTS", "MAX_LENGTH", "MAX_ANGLE", "check_text"]
 
 JOINT_TYPES = ("R", "T")
 ANGLE_UNITS = ("deg", "rad")
 METHODS = ("vector", "newton-euler")
 FRAMES = ("base", "end-effector")
+
+#: Most joints of a machine. The numeric work is linear in n, but the symbolic work
+#: (codegen, singularities, ``jacobian --symbolic``) grows exponentially with n: a
+#: general 12-joint table already takes seconds, a 16-joint one minutes.
+MAX_JOINTS = 64
+#: Largest ``|d|`` and ``|a|`` of a table, in its length unit (a million km in mm):
+#: positions and Jacobians of MAX_JOINTS such links stay far from overflow (and so
+#: do the kernels' random test poses, drawn within ± the largest length).
+MAX_LENGTH = 1e12
+#: Largest ``|theta|`` and ``|alpha|`` of a table, in its angle unit. Degrees are
+#: reduced modulo 360 exactly (1e9° is 280°); see :attr:`Joint.theta_rad`.
+MAX_ANGLE = 1e9
 
 
 _LAZY: dict = {}
@@ -44,13 +58,83 @@ def _kernels():
     return module
 
 
-def _finite_number(value: object, what: str) -> float:
-    """Return ``value`` as a float, or raise MachineError naming ``what``."""
+def short_repr(value: object, limit: int = 40) -> str:
+    """``repr(value)``, shortened in the middle beyond ``limit`` characters (a
+    400-digit integer or a long string stays readable in a one-line message)."""
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit // 2]}...{text[-(limit // 2):]} ({len(text)} characters)"
+
+
+def _finite_number(value: object, what: str, bound: float | None = None,
+                   unit: str = "") -> float:
+    """Return ``value`` if it is a finite real number (within ``±bound``), or raise
+    MachineError naming ``what``."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise MachineError(f"{what} must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise MachineError(f"{what} must be finite, got {value!r}")
+        raise MachineError(f"{what} must be a number, got {short_repr(value)}")
+    try:
+        number = float(value)
+    except OverflowError:                   # an integer beyond the range of a float
+        number = math.inf
+        if bound is None:
+            raise MachineError(f"{what} must be finite, got {short_repr(value)}") from None
+    if math.isnan(number) or (bound is None and math.isinf(number)):
+        raise MachineError(f"{what} must be finite, got {short_repr(value)}")
+    if bound is not None and not abs(number) <= bound:
+        raise MachineError(f"{what} must be finite and within ±{bound:g}{unit}, got "
+                           f"{short_repr(value)}")
     return value
+
+
+def check_text(value: object, what: str) -> str:
+    """Return ``value`` if it is a string that can be written to a UTF-8 file (no lone
+    surrogates), or raise MachineError naming ``what``."""
+    if not isinstance(value, str):
+        raise MachineError(f"{what} must be a string, got {type(value).__name__}")
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError as exc:
+        raise MachineError(f"{what} holds a lone surrogate {value[exc.start]!r} at "
+                           f"character {exc.start + 1}, which no UTF-8 file can hold"
+                           ) from None
+    return value
+
+
+def reduced_radians(value: float, unit: str) -> float:
+    """A table angle in radians, the same angle as the exact value of the symbolic
+    model (:func:`reconkin.transforms.exact_angle`), so that the numeric reference
+    and the generated kernels agree at any size of angle.
+
+    Degrees are read as the decimal written (an integer, or the shortest decimal of
+    the float) and reduced modulo 360 exactly into (-180, 180] before the conversion:
+    ``1e20`` degrees is 10^20 mod 360 = 160 degrees, not ``radians(1e20)`` (which has
+    lost every digit of the angle). Radians within 1e-12 of a multiple of π/12 become
+    that multiple, reduced into (-π, π]; any other value in radians stays as it is.
+    """
+    if unit == "deg":
+        if -180.0 <= value <= 180.0:
+            return math.radians(value)
+        x = float(value)
+        exact = Fraction(int(x)) if x.is_integer() else Fraction(repr(x))
+        reduced = exact % 360
+        if reduced > 180:
+            reduced -= 360
+        return math.radians(float(reduced))
+    x = float(value)
+    ratio = x / (math.pi / 12)
+    k = round(ratio)
+    if abs(ratio - k) < 1e-12 * max(1.0, abs(ratio)):
+        k = (k + 11) % 24 - 11                  # into (-12, 12]
+        return math.pi * k / 12
+    return x
+
+
+def _check_options(**options: object) -> None:
+    """Raise MachineError for an option (method, frame, backend) that is not a string."""
+    for key, value in options.items():
+        if not isinstance(value, str):
+            raise MachineError(f"{key} must be a string, got {short_repr(value)}")
 
 
 @dataclass(frozen=True)
@@ -93,30 +177,32 @@ class Joint:
     angle_unit: str = "rad"
 
     def __post_init__(self) -> None:
-        if self.type not in JOINT_TYPES:
-            raise MachineError(f"joint 'type' must be 'R' or 'T', got {self.type!r}")
-        if self.angle_unit not in ANGLE_UNITS:
-            raise MachineError(f"'angle_unit' must be 'deg' or 'rad', got {self.angle_unit!r}")
-        for key in ("theta", "d", "a", "alpha"):
-            _finite_number(getattr(self, key), f"joint '{key}'")
+        if not isinstance(self.type, str) or self.type not in JOINT_TYPES:
+            raise MachineError(f"joint 'type' must be 'R' or 'T', got {short_repr(self.type)}")
+        if not isinstance(self.angle_unit, str) or self.angle_unit not in ANGLE_UNITS:
+            raise MachineError(f"'angle_unit' must be 'deg' or 'rad', got "
+                               f"{short_repr(self.angle_unit)}")
+        for key in ("d", "a"):
+            _finite_number(getattr(self, key), f"joint '{key}'", MAX_LENGTH)
+        for key in ("theta", "alpha"):
+            _finite_number(getattr(self, key), f"joint '{key}'", MAX_ANGLE,
+                           f" {self.angle_unit}")
 
     @property
     def is_rotational(self) -> bool:
         """True for an R joint (the paper's R_i = 1)."""
         return self.type == "R"
 
-    def _to_rad(self, value: float) -> float:
-        return math.radians(value) if self.angle_unit == "deg" else float(value)
-
     @property
     def theta_rad(self) -> float:
-        """θ of the table in radians."""
-        return self._to_rad(self.theta)
+        """θ of the table in radians; degrees beyond ±180 reduced modulo 360 exactly
+        first (see :func:`reduced_radians`)."""
+        return reduced_radians(self.theta, self.angle_unit)
 
     @property
     def alpha_rad(self) -> float:
-        """α of the table in radians."""
-        return self._to_rad(self.alpha)
+        """α of the table in radians, as :attr:`theta_rad`."""
+        return reduced_radians(self.alpha, self.angle_unit)
 
 
 @dataclass(frozen=True)
@@ -161,13 +247,27 @@ class Machine:
     angle_unit: str = "rad"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "joints", tuple(self.joints))
         if not isinstance(self.name, str) or not self.name.strip():
             raise MachineError("machine 'name' must be a non-empty string")
-        if self.angle_unit not in ANGLE_UNITS:
-            raise MachineError(f"'angle_unit' must be 'deg' or 'rad', got {self.angle_unit!r}")
+        check_text(self.name, "machine 'name'")
+        check_text(self.source, "machine 'source'")
+        check_text(self.length_unit, "machine 'length_unit'")
+        if not isinstance(self.angle_unit, str) or self.angle_unit not in ANGLE_UNITS:
+            raise MachineError(f"'angle_unit' must be 'deg' or 'rad', got "
+                               f"{short_repr(self.angle_unit)}")
+        if isinstance(self.joints, (str, bytes, dict)):
+            raise MachineError(f"machine 'joints' must be a sequence of Joint, got "
+                               f"{type(self.joints).__name__}")
+        try:
+            object.__setattr__(self, "joints", tuple(self.joints))
+        except TypeError:
+            raise MachineError(f"machine 'joints' must be a sequence of Joint, got "
+                               f"{type(self.joints).__name__}") from None
         if not self.joints:
             raise MachineError(f"machine {self.name!r} has no joints")
+        if len(self.joints) > MAX_JOINTS:
+            raise MachineError(f"machine {short_repr(self.name)} has {len(self.joints)} "
+                               f"joints; at most {MAX_JOINTS} are supported")
         for i, joint in enumerate(self.joints, start=1):
             if not isinstance(joint, Joint):
                 raise MachineError(f"joint {i} must be a Joint, got {type(joint).__name__}")
@@ -262,7 +362,11 @@ class Machine:
             Linear velocity of the last frame's origin, then angular velocity, per
             unit joint rate. This is the geometric Jacobian, not a velocity twist.
         """
-        return _kernels().jacobian(self, q, method=method, frame=frame, backend=backend)
+        try:
+            return _kernels().jacobian(self, q, method=method, frame=frame, backend=backend)
+        except TypeError:       # an unhashable option (a list, say) met a cache lookup
+            _check_options(method=method, frame=frame, backend=backend)
+            raise
 
     def jacobian_batch(self, Q: Sequence[Sequence[float]] | np.ndarray, method: str = "vector",
                        frame: str = "base", backend: str = "numpy") -> np.ndarray:
@@ -272,7 +376,12 @@ class Machine:
         ``backend`` one of ``"numpy"``, ``"c"``, ``"reference"``. See
         :func:`reconkin.kernels.jacobian_batch`.
         """
-        return _kernels().jacobian_batch(self, Q, method=method, frame=frame, backend=backend)
+        try:
+            return _kernels().jacobian_batch(self, Q, method=method, frame=frame,
+                                             backend=backend)
+        except TypeError:
+            _check_options(method=method, frame=frame, backend=backend)
+            raise
 
     def fkine_batch(self, Q: Sequence[Sequence[float]] | np.ndarray,
                     backend: str = "numpy") -> np.ndarray:
@@ -280,7 +389,11 @@ class Machine:
 
         See :func:`reconkin.kernels.fkine_batch`.
         """
-        return _kernels().fkine_batch(self, Q, backend=backend)
+        try:
+            return _kernels().fkine_batch(self, Q, backend=backend)
+        except TypeError:
+            _check_options(backend=backend)
+            raise
 
     # --- singularity measures (reconkin.singularity.measures) ---------------------
     def manipulability(self, q, *, length: float | None = None):
