@@ -4,7 +4,9 @@
 analyses the rest on worker processes (:class:`~reconkin.catalogue.worker.Sandbox`) and
 writes their rows in transactions as they arrive. Interrupt it at any point (Ctrl-C,
 ``kill -9``, a crash) and run it again: it analyses only what is missing, and every
-structure ends up present exactly once.
+structure ends up present exactly once. A file that cannot be used or written is
+refused before anything is analysed; Ctrl-C raises :class:`BuildInterrupted`, which
+says how many rows the file holds.
 
 Examples
 --------
@@ -134,10 +136,12 @@ def run_local(tasks: Sequence[dict], workers: int, grace: float = DEFAULT_GRACE
                     box.submit(pending.pop())     # (re)starts a replaced child first
             busy = [b for b in boxes if b.task is not None]
             wait = max(0.0, min(b.deadline for b in busy) - time.monotonic())
+            buffered = [b for b in busy if b.has_line()]     # read with an earlier line
             with selectors.DefaultSelector() as sel:
                 for b in busy:
                     sel.register(b.fileno(), selectors.EVENT_READ, b)
-                ready = [key.data for key, _ in sel.select(min(wait, 1.0))]
+                ready = [key.data for key, _ in sel.select(0 if buffered else min(wait, 1.0))]
+            ready = list(dict.fromkeys(buffered + ready))
             for box in ready:
                 rec = box.poll()
                 if rec is not None:

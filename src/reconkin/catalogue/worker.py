@@ -286,6 +286,10 @@ class Sandbox:
             sel.register(self.fileno(), selectors.EVENT_READ)
             return bool(sel.select(left))
 
+    def has_line(self) -> bool:
+        """A complete line was read already (the pipe's readiness does not show it)."""
+        return b"\n" in self._buf
+
     def _buf_line(self) -> bytes | None:
         """A complete line already read (without reading more), or None."""
         if b"\n" not in self._buf:
@@ -394,7 +398,7 @@ class Sandbox:
         """Analyse one task and wait for its record (never longer than limit + grace)."""
         self.submit(task)
         while True:
-            if self._wait_readable(self.deadline):
+            if self.has_line() or self._wait_readable(self.deadline):
                 rec = self.poll()
                 if rec is not None:
                     return rec

@@ -3,6 +3,12 @@
 ``build`` analyses every structure of the CNC-R GKM (or a filtered subset) into one
 SQLite file, resumably; ``query`` lists the structures that match filters; ``show``
 prints one structure's row. The file's schema is public (docs/catalogue.md).
+
+Exit status: 0; 1 when ``build`` leaves selected structures stored as ``timeout`` or
+``error`` (its last line says so, and which ``--retry`` analyses them again); 2 for bad
+input — a refused file (foreign, damaged, special, read-only for ``build``) or option —
+in one line; 130 after Ctrl-C, in one line saying what the catalogue holds.
+``--json`` output is strict JSON: ``null`` for numbers that are not finite.
 """
 
 from __future__ import annotations
@@ -30,7 +36,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     b = sub.add_parser("build", help="analyse the structures into the catalogue (resumable)",
                        description="Analyse every structure of the CNC-R GKM (or those the "
                        "filters select) with symbolic geometry and store a row per structure. "
-                       "Run it again after an interruption: it does only what is missing.")
+                       "Run it again after an interruption: it does only what is missing. "
+                       "Exit status 1 when selected structures are stored as timeout or "
+                       "error (see --retry).")
     _db(b)
     b.add_argument("--workers", type=int, metavar="N",
                    help="worker processes (default: all cores); with --dask local, its size")
@@ -50,7 +58,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    "a4 = a5 = d5 = 0, the default) or 'general' (no zeros)")
     b.add_argument("--retry", action="append", choices=[s for s in STATUSES if s != "ok"],
                    default=[], help="analyse again the rows with this status (repeatable)")
-    b.add_argument("--no-progress", action="store_true", help="no progress bar")
+    b.add_argument("--no-progress", action="store_true",
+                   help="no progress bar (on a terminal) or progress lines (elsewhere)")
     b.add_argument("--json", action="store_true", help="print the summary as JSON")
 
     q = sub.add_parser("query", help="list the structures that match filters",
