@@ -33,8 +33,8 @@ def test_jacobian_json_matches_library(capsys):
     data = json.loads(out)
     assert {"machine", "q", "method", "frame", "jacobian"} <= data.keys()
     assert data["method"] == "newton-euler" and data["frame"] == "end-effector"
+    assert data["q"] == [0, 30, 60, 0, 45, 0] and data["q_units"] == ["deg"] * 6  # as given
     q = np.radians([0, 30, 60, 0, 45, 0])
-    assert np.allclose(data["q"], q)
     J = reconkin.load("pa10-6c").jacobian(q, method="newton-euler", frame="end-effector")
     assert len(data["jacobian"]) == 6 and np.allclose(data["jacobian"], J)
 
@@ -43,8 +43,11 @@ def test_degrees_only_for_rotational_joints(capsys):
     status, out, _ = run(capsys, "fk", "cnc-fig1b", "--q", "-100,50,10,90,45,0", "--degrees",
                          "--json")
     assert status == 0
-    q = json.loads(out)["q"]
-    assert q[:3] == [-100, 50, 10] and np.allclose(q[3:], np.radians([90, 45, 0]))
+    data = json.loads(out)
+    assert data["q"] == [-100, 50, 10, 90, 45, 0]             # echoed as given
+    assert data["q_units"] == ["mm", "mm", "mm", "deg", "deg", "deg"]
+    pose = reconkin.load("cnc-fig1b").fkine([-100, 50, 10, *np.radians([90, 45, 0])])
+    assert np.allclose(data["pose"], pose)
 
 
 def test_fk_text(capsys):

@@ -4,6 +4,20 @@ Each sub-command lives in its own module of :mod:`reconkin.commands`, which
 defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``; this
 module finds them, builds the parser and turns every :class:`MachineError` into one
 line on stderr (``reconkin: error: ...``) and exit status 2, never a traceback.
+
+Exit statuses of :func:`main`:
+
+* 0: done;
+* 2: bad input (one line on stderr, naming what and where), or the output cannot be
+  written (``reconkin: error: cannot write output: No space left on device``);
+* 130: interrupted (Ctrl-C), one line on stderr;
+* 141: the reader of the output went away (``reconkin machines | head -1``): the rest
+  of the output is dropped quietly, the status a program killed by SIGPIPE has.
+
+A command may return another status of its own (``catalogue build``: 1 when some
+structures failed). Text on stdout and stderr that the terminal's encoding cannot
+show is written with backslash escapes; control characters of names and messages are
+escaped, so that an error is always one line.
 """
 
 from __future__ import annotations
@@ -12,8 +26,10 @@ import argparse
 import importlib
 import json
 import math
+import os
 import pkgutil
 import sys
+import unicodedata
 from typing import Sequence
 
 import numpy as np
@@ -21,7 +37,13 @@ import numpy as np
 from .errors import MachineError
 from .model import Machine
 
-__all__ = ["main", "parse_q", "q_units", "print_json", "format_matrix", "add_machine_argument"]
+__all__ = ["main", "parse_q", "parse_values", "q_units", "print_json", "json_safe",
+           "format_matrix", "add_machine_argument", "printable", "EXIT_BAD_INPUT",
+           "EXIT_INTERRUPTED", "EXIT_BROKEN_PIPE"]
+
+EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+EXIT_BROKEN_PIPE = 141
 
 
 class _Parser(argparse.ArgumentParser):
@@ -31,11 +53,32 @@ class _Parser(argparse.ArgumentParser):
         raise MachineError(f"{self.prog}: {message}")
 
 
+def parse_values(text: str, machine: Machine, option: str = "--q") -> np.ndarray:
+    """The numbers of ``"Q1,...,Qn"`` as written, shape ``(n,)``: one per joint of
+    ``machine``, each finite, else MachineError naming ``option`` and the value."""
+    parts = [p.strip() for p in text.split(",")]
+    values = []
+    for k, part in enumerate(parts, start=1):
+        try:
+            value = float(part)
+        except ValueError:
+            raise MachineError(f"{option}: value {k} {part[:40]!r} is not a "
+                               f"number") from None
+        if not math.isfinite(value):
+            raise MachineError(f"{option}: value {k} {part[:40]!r} is not finite")
+        values.append(value)
+    if len(values) != machine.n:
+        raise MachineError(f"{option}: {machine.name} has {machine.n} joints, got "
+                           f"{len(values)} values")
+    return np.array(values)
+
+
 def parse_q(text: str, machine: Machine, degrees: bool = False, option: str = "--q"
             ) -> np.ndarray:
     """Joint values from ``"Q1,...,Qn"``: radians (or degrees with ``degrees``) for R
-    joints, the machine's length unit for T joints; shape ``(n,)``. ``option`` names
-    the command-line option in error messages.
+    joints, the machine's length unit for T joints; shape ``(n,)``, in radians for R
+    joints. ``option`` names the command-line option in error messages. Degrees are
+    reduced modulo 360 exactly before the conversion (``1e20`` degrees is 160°).
 
     Examples
     --------
@@ -43,35 +86,51 @@ def parse_q(text: str, machine: Machine, degrees: bool = False, option: str = "-
     >>> parse_q("0,90,0,0,0,0", reconkin.load("pa10-6c"), degrees=True).round(4)
     array([0.    , 1.5708, 0.    , 0.    , 0.    , 0.    ])
     """
-    parts = [p.strip() for p in text.split(",")]
-    values = []
-    for k, part in enumerate(parts, start=1):
-        try:
-            value = float(part)
-        except ValueError:
-            raise MachineError(f"{option}: value {k} {part!r} is not a number") from None
-        if not math.isfinite(value):
-            raise MachineError(f"{option}: value {k} {part!r} is not finite")
-        values.append(value)
-    if len(values) != machine.n:
-        raise MachineError(f"{option}: {machine.name} has {machine.n} joints, got "
-                           f"{len(values)} values")
-    q = np.array(values)
+    q = parse_values(text, machine, option)
     if degrees:
         rot = np.array([j.is_rotational for j in machine.joints])
-        q[rot] = np.radians(q[rot])
+        q[rot] = np.radians(np.fmod(q[rot], 360.0))
     return q
 
 
-def q_units(machine: Machine) -> list[str]:
-    """Unit of each joint variable: ``"rad"`` for R, the length unit for T."""
-    return ["rad" if j.is_rotational else (machine.length_unit or "length")
-            for j in machine.joints]
+def q_units(machine: Machine, degrees: bool = False) -> list[str]:
+    """Unit of each joint variable: ``"rad"`` (``"deg"`` with ``degrees``) for R, the
+    length unit for T."""
+    return [("deg" if degrees else "rad") if j.is_rotational
+            else (machine.length_unit or "length") for j in machine.joints]
+
+
+def json_safe(obj):
+    """``obj`` with every non-finite float (inf, nan) replaced by ``None``, NumPy
+    scalars and arrays as Python numbers and lists: valid JSON (no ``Infinity``)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {key: json_safe(value) for key, value in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(value) for value in obj]
+    if isinstance(obj, np.ndarray):
+        return json_safe(obj.tolist())
+    if isinstance(obj, np.generic):
+        return json_safe(obj.item())
+    return obj
 
 
 def print_json(obj: dict) -> None:
-    """Print ``obj`` as indented JSON on stdout."""
-    print(json.dumps(obj, indent=2))
+    """Print ``obj`` as indented JSON on stdout; inf and nan become ``null``."""
+    print(json.dumps(json_safe(obj), indent=2, allow_nan=False))
+
+
+_ESCAPED_CATEGORIES = frozenset(("Cc", "Cf", "Cs", "Zl", "Zp"))
+
+
+def printable(text: str) -> str:
+    """``text`` with control, format and line-separator characters written as
+    escapes (``\\n``, ``\\x1b``, ``\\u202e``): one line, no terminal escapes."""
+    if text.isprintable():
+        return text
+    return "".join(ascii(ch)[1:-1] if unicodedata.category(ch) in _ESCAPED_CATEGORIES
+                   else ch for ch in text)
 
 
 def format_matrix(M: np.ndarray, row_labels: Sequence[str], col_labels: Sequence[str]) -> str:
@@ -130,19 +189,131 @@ def _join_negative_values(argv: list[str]) -> list[str]:
     return out
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status (0, or 2 for bad input)."""
+class _OutputError(Exception):
+    """A write to stdout failed (``error``: the OSError); raised by _GuardedStdout."""
+
+    def __init__(self, error: OSError) -> None:
+        super().__init__(str(error))
+        self.error = error
+
+
+class _GuardedStdout:
+    """``sys.stdout`` while a command runs: an OSError of a write or a flush (a closed
+    pipe, a full disk) becomes :class:`_OutputError`, told apart from the errors of
+    the files a command reads or writes."""
+
+    def __init__(self, stream) -> None:
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        try:
+            return self._stream.write(text)
+        except OSError as exc:
+            raise _OutputError(exc) from None
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except OSError as exc:
+            raise _OutputError(exc) from None
+
+    def __getattr__(self, name: str):
+        return getattr(self._stream, name)
+
+
+def _tolerant_encoding() -> None:
+    """Characters that stdout's or stderr's encoding cannot write (a name in
+    Cyrillic with ``PYTHONIOENCODING=ascii``) become backslash escapes, not errors."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            if getattr(stream, "errors", "backslashreplace") == "strict":
+                stream.reconfigure(errors="backslashreplace")
+        except (AttributeError, ValueError, OSError):
+            pass
+
+
+def _say(line: str) -> None:
+    """One line on stderr, never an error of its own (stderr may be closed or full)."""
+    try:
+        print(printable(line), file=sys.stderr, flush=True)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def _silence(stream) -> None:
+    """Point the file descriptor under ``stream`` at /dev/null, so that what is still
+    buffered is dropped at exit instead of failing again (the recipe of the Python
+    documentation for SIGPIPE)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        try:
+            os.dup2(devnull, stream.fileno())
+        finally:
+            os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def _output_failed(error: BaseException, stream) -> int:
+    _silence(stream)
+    if isinstance(error, BrokenPipeError):
+        return EXIT_BROKEN_PIPE
+    reason = getattr(error, "strerror", None) or str(error)
+    _say(f"reconkin: error: cannot write output: {reason}")
+    return EXIT_BAD_INPUT
+
+
+def _dispatch(argv: Sequence[str] | None, stream) -> int:
     args_list = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
     try:
         parser, runners = _parser()
         args = parser.parse_args(args_list)
         return runners[args.command](args)
     except MachineError as exc:
-        print(f"reconkin: error: {exc}", file=sys.stderr)
-        return 2
+        _say(f"reconkin: error: {exc}")
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print("reconkin: interrupted", file=sys.stderr)
-        return 130
+        _say("reconkin: interrupted")
+        return EXIT_INTERRUPTED
+    except _OutputError as exc:
+        return _output_failed(exc.error, stream)
+    except BrokenPipeError as exc:          # written to stdout's binary buffer
+        return _output_failed(exc, stream)
+    except RecursionError:
+        _say("reconkin: error: the input is nested too deeply to be processed")
+        return EXIT_BAD_INPUT
+    except MemoryError:
+        _say("reconkin: error: not enough memory for this input")
+        return EXIT_BAD_INPUT
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status: 0, 2 for bad input or output
+    that cannot be written, 130 when interrupted, 141 when stdout was closed early
+    (see the module docstring)."""
+    _tolerant_encoding()
+    stream = sys.stdout
+    if stream is not None and not isinstance(stream, _GuardedStdout):
+        sys.stdout = _GuardedStdout(stream)
+    try:
+        try:
+            status = _dispatch(argv, stream)
+        except SystemExit as exc:           # --help, or a command's own exit
+            status = exc
+        try:
+            if sys.stdout is not None:
+                sys.stdout.flush()
+        except _OutputError as exc:
+            return _output_failed(exc.error, stream)
+        except KeyboardInterrupt:
+            _say("reconkin: interrupted")
+            return EXIT_INTERRUPTED
+        if isinstance(status, SystemExit):
+            raise status
+        return status
+    finally:
+        if isinstance(sys.stdout, _GuardedStdout):
+            sys.stdout = stream
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -221,12 +221,13 @@ def loads(text: str, origin: str = "<string>") -> Machine:
         raise fail(f"{len(rows)} joints; at most {MAX_JOINTS} are supported")
     if not data["name"].strip():
         raise fail("'name' must be a non-empty string", key="name")
-    joints = [_joint(row, i, data["angle_unit"], fail) for i, row in enumerate(rows, 1)]
+    joints = [_joint(row, i, data["angle_unit"], fail, data["length_unit"])
+              for i, row in enumerate(rows, 1)]
     return Machine(name=data["name"], joints=tuple(joints), source=data.get("source", ""),
                    length_unit=data["length_unit"], angle_unit=data["angle_unit"])
 
 
-def _joint(row: dict, i: int, angle_unit: str, fail) -> Joint:
+def _joint(row: dict, i: int, angle_unit: str, fail, length_unit: str = "") -> Joint:
     """One ``[[joints]]`` table as a Joint; ``fail`` builds a located MachineError."""
     for key in row:
         if key not in _JOINT_KEYS:
@@ -239,7 +240,7 @@ def _joint(row: dict, i: int, angle_unit: str, fail) -> Joint:
         raise fail(f"'type' must be 'R' or 'T', got {short_repr(row['type'])}", i, "type")
     for key in _JOINT_KEYS[1:]:
         bound, unit = ((MAX_ANGLE, f" {angle_unit}") if key in ("theta", "alpha")
-                       else (MAX_LENGTH, ""))
+                       else (MAX_LENGTH, f" {length_unit}" if length_unit.strip() else ""))
         try:
             _finite_number(row[key], repr(key), bound, unit)
         except MachineError as exc:

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 
 from .. import io
-from ..cli import add_machine_argument, format_matrix, parse_q, print_json, q_units
+from ..cli import (add_machine_argument, format_matrix, parse_q, parse_values, print_json,
+                   printable, q_units)
 
 NAME = "fk"
 HELP = "forward kinematics: the pose ^0T_n at q"
@@ -26,14 +27,17 @@ def _values(v, digits: int = 10) -> str:
 
 def run(args: argparse.Namespace) -> int:
     m = io.load(args.machine)
+    given = parse_values(args.q, m)
     q = parse_q(args.q, m, args.degrees)
     T = m.fkine(q)
-    if args.json:
-        print_json({"machine": m.name, "q": q.tolist(), "q_units": q_units(m),
+    units = q_units(m, args.degrees)
+    if args.json:      # q as given, in q_units; inf/nan (overflow) as null
+        print_json({"machine": m.name, "q": given.tolist(), "q_units": units,
                     "pose": T.tolist(), "position": T[:3, 3].tolist(),
                     "length_unit": m.length_unit})
     else:
-        print(f"{m.name}: ^0T_{m.n} at q = [{_values(q)}]")
+        unit = " (R joints in degrees)" if args.degrees and "R" in m.types else ""
+        print(f"{printable(m.name)}: ^0T_{m.n} at q = [{_values(given)}]{unit}")
         print(format_matrix(T, ["", "", "", ""], ["x", "y", "z", "p"]))
-        print(f"position: [{_values(T[:3, 3])}] {m.length_unit}")
+        print(f"position: [{_values(T[:3, 3])}] {printable(m.length_unit)}")
     return 0

@@ -6,8 +6,11 @@ import argparse
 import math
 import sys
 
+import numpy as np
+
 from .. import io
-from ..cli import add_machine_argument, format_matrix, parse_q, print_json, q_units
+from ..cli import (add_machine_argument, format_matrix, parse_q, parse_values, print_json,
+                   printable, q_units)
 from ..errors import MachineError
 from ..model import FRAMES, METHODS, Machine
 
@@ -48,33 +51,47 @@ def run(args: argparse.Namespace) -> int:
         raise MachineError("jacobian: give --q Q1,...,Qn, or --symbolic")
     if args.latex:
         raise MachineError("jacobian: --latex goes with --symbolic")
-    from ..singularity.measures import characteristic_length, condition_number
+    from ..singularity.measures import characteristic_length, scaled_jacobian
     warn_cond = WARN_COND if args.warn_cond is None else args.warn_cond
     if not warn_cond > 1:
         raise MachineError(f"jacobian: --warn-cond must be a number above 1, got "
                            f"{warn_cond}")
     if args.length is not None and not (math.isfinite(args.length) and args.length > 0):
         raise MachineError(f"jacobian: --length must be a positive length, got {args.length}")
+    given = parse_values(args.q, m)
     q = parse_q(args.q, m, args.degrees)
     length = characteristic_length(m) if args.length is None else args.length
     J = m.jacobian(q, method=args.method, frame=args.frame)
-    cond = condition_number(m, q, length=length)
-    if args.json:
-        print_json({"machine": m.name, "q": q.tolist(), "q_units": q_units(m),
+    cond = _condition_number(scaled_jacobian(m, m.jacobian(q), length))
+    name = printable(m.name)
+    if args.json:      # q as given, in q_units; inf/nan as null
+        print_json({"machine": m.name, "q": given.tolist(),
+                    "q_units": q_units(m, args.degrees),
                     "method": args.method, "frame": args.frame, "rows": list(ROWS),
                     "jacobian": J.tolist(), "condition_number": _json_number(cond),
                     "length": length, "near_singular": bool(cond > warn_cond)})
     else:
-        print(f"{m.name}: geometric Jacobian, {args.method} method, {args.frame} frame, "
+        print(f"{name}: geometric Jacobian, {args.method} method, {args.frame} frame, "
               f"rows (v, ω)")
         print(format_matrix(J, ROWS, [f"q{i}" for i in range(1, m.n + 1)]))
         print(f"condition number: {cond:.6g} (linear rows / L, L = {length:g} "
-              f"{m.length_unit})")
+              f"{printable(m.length_unit)})")
     if cond > warn_cond:
         print(f"reconkin: warning: near a singular pose: condition number {cond:.3g} > "
-              f"{warn_cond:g} (see 'reconkin singularities {args.machine}')",
+              f"{warn_cond:g} (see 'reconkin singularities {printable(args.machine)}')",
               file=sys.stderr)
     return 0
+
+
+def _condition_number(J: np.ndarray, singular_rtol: float = 1e-15) -> float:
+    """``σ_max / σ_min`` of the scaled Jacobian ``J`` (inf when σ_min ≤ singular_rtol ·
+    σ_max), as :func:`reconkin.singularity.measures.condition_number` computes it, but
+    from the Jacobian already at hand: no kernel is generated, so a single pose costs
+    the same for any number of joints."""
+    if not np.isfinite(J).all():
+        return math.inf
+    s = np.linalg.svd(J, compute_uv=False)
+    return float(s[0] / s[-1]) if s[-1] > s[0] * singular_rtol else math.inf
 
 
 def _json_number(x: float) -> float | None:
@@ -108,7 +125,7 @@ def _symbolic(m: Machine | None, args: argparse.Namespace) -> int:
         J = simplify_machine_jacobian(m, m.symbolic_jacobian(method=args.method,
                                                              frame=args.frame))
         temps, reduced = (), J
-        print(f"# {m.name}: geometric Jacobian, {args.method} method, {args.frame} frame, "
+        print(f"# {printable(m.name)}: geometric Jacobian, {args.method} method, {args.frame} frame, "
               f"rows (v, ω), in q1..q{m.n}, simplified")
         n = m.n
     for sym, expr in temps:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from .. import io
-from ..cli import print_json
+from ..cli import print_json, printable
 
 NAME = "machines"
 HELP = "list the built-in machines"
@@ -25,5 +25,6 @@ def run(args: argparse.Namespace) -> int:
         print_json({"machines": rows})
     else:
         for r in rows:
-            print(f"{r['name']:<12} {r['types']:<8} {r['title']}  ({r['source']})")
+            print(f"{r['name']:<12} {r['types']:<8} {printable(r['title'])}  "
+                  f"({printable(r['source'])})")
     return 0
