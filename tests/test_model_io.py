@@ -3,14 +3,45 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
 from hypothesis import given
+from hypothesis import strategies as st
 
 import reconkin
 from reconkin import Joint, Machine, MachineError
+from reconkin.model import MAX_ANGLE, MAX_JOINTS, MAX_LENGTH
 from strategies import machines
+
+# Any text a UTF-8 file can hold: control characters, quotes, backslashes, non-ASCII
+# (lone surrogates cannot be encoded, and are refused: test_lone_surrogates_refused).
+texts = st.text(st.characters(blacklist_categories=("Cs",)), max_size=30)
+awkward = st.lists(st.sampled_from(['"', "\\", "\\u0041", "'''", '"""', "\n", "\r\n", "\r",
+                                    "\t", "\x00", "\x1b", "\x7f", "\x85", "\u2028", "é",
+                                    "Ω", "\U0001f916", "# not a comment", "[[joints]]",
+                                    "a = 1", " "]), max_size=8).map("".join)
+strings = st.one_of(texts, awkward, st.tuples(texts, awkward).map("".join))
+
+
+def numbers_in(bound: float):
+    return st.one_of(st.floats(-bound, bound, allow_nan=False),
+                     st.integers(-int(bound), int(bound)))
+
+
+@st.composite
+def awkward_machines(draw) -> Machine:
+    """Machines whose strings hold anything encodable and whose values reach the limits."""
+    unit = draw(st.sampled_from(["deg", "rad"]))
+    n = draw(st.integers(1, 4))
+    joints = tuple(Joint(draw(st.sampled_from("RT")), theta=draw(numbers_in(MAX_ANGLE)),
+                         d=draw(numbers_in(MAX_LENGTH)), a=draw(numbers_in(MAX_LENGTH)),
+                         alpha=draw(numbers_in(MAX_ANGLE)), angle_unit=unit)
+                   for _ in range(n))
+    name = draw(strings.filter(lambda s: s.strip()))
+    return Machine(name, joints, source=draw(strings), length_unit=draw(strings),
+                   angle_unit=unit)
 
 
 def test_builtins_listed_and_loadable():
@@ -35,6 +66,80 @@ def test_paper_tables():
 @given(machines())
 def test_toml_round_trip_exact(m):
     assert reconkin.loads(reconkin.dumps(m)) == m
+
+
+@given(awkward_machines())
+def test_toml_round_trip_of_awkward_strings_and_values(m):
+    text = reconkin.dumps(m)
+    assert reconkin.loads(text) == m
+    assert not any(ord(c) < 0x20 and c != "\n" for c in text)    # every control escaped
+    assert text.count("\n[[joints]]\n") == m.n                   # no table injected
+
+
+def test_save_round_trip_of_control_characters(tmp_path):
+    m = Machine('a "quoted" \\ name\n[[joints]]\x00\x1b', (Joint("R"),),
+                source="line 1\r\nline 2\u2028\U0001f916", length_unit="µm")
+    path = tmp_path / "m.toml"
+    reconkin.save(m, path)
+    assert reconkin.load(path) == m
+    assert len(path.read_text(encoding="utf-8").split("\n")) == 4 + 7 + 1
+
+
+@pytest.mark.parametrize("field", ["name", "source", "length_unit"])
+def test_lone_surrogates_refused(field):
+    kwargs = dict(name="m", source="", length_unit="mm") | {field: "bad \ud800 text"}
+    with pytest.raises(MachineError, match=f"'{field}' holds a lone surrogate"):
+        Machine(kwargs.pop("name"), (Joint("R"),), **kwargs)
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda: reconkin.loads(None), "must be a str, got NoneType"),
+    (lambda: reconkin.loads(b"name = 1"), "must be a str, got bytes"),
+    (lambda: reconkin.load(None), "got NoneType"),
+    (lambda: reconkin.load(3), "got int"),
+    (lambda: Machine("x", None), "'joints' must be a sequence of Joint, got NoneType"),
+    (lambda: Machine("x", 5), "'joints' must be a sequence of Joint, got int"),
+    (lambda: Machine("x", "RR"), "'joints' must be a sequence of Joint, got str"),
+    (lambda: Machine("x", [Joint("R")], source=None), "'source' must be a string"),
+    (lambda: Machine("x", [Joint("R")], source=3), "'source' must be a string"),
+    (lambda: Machine("x", [Joint("R")], length_unit=["mm"]), "'length_unit' must be a string"),
+    (lambda: Machine("x", [Joint("R")], angle_unit=["deg"]), "'angle_unit' must be"),
+    (lambda: Machine("x", [Joint("R")] * (MAX_JOINTS + 1)), f"at most {MAX_JOINTS}"),
+    (lambda: Joint(["R"]), "'type' must be 'R' or 'T'"),
+    (lambda: Joint("R", d=10 ** 400), "'d' must be finite and within"),
+    (lambda: Joint("R", a=-2e12), "'a' must be finite and within"),
+    (lambda: Joint("R", alpha=2e9, angle_unit="deg"), "'alpha' must be finite and within"),
+    (lambda: Joint("R", theta=-1e300), "'theta' must be finite and within"),
+    (lambda: reconkin.save(reconkin.load("pa10-6c"), None), "path must be a str"),
+    (lambda: reconkin.save("pa10-6c", "x.toml"), "expected a Machine, got str"),
+    (lambda: reconkin.dumps(None), "expected a Machine"),
+])
+def test_wrong_argument_types_give_machine_error(make, message):
+    with pytest.raises(MachineError, match=re.escape(message)):
+        make()
+
+
+@pytest.mark.parametrize("call", [
+    lambda m: m.jacobian(np.zeros(6), method=["vector"]),
+    lambda m: m.jacobian(np.zeros(6), frame={"base"}),
+    lambda m: m.jacobian(np.zeros(6), backend=["auto"]),
+    lambda m: m.jacobian(np.zeros(6), method=None),
+    lambda m: m.jacobian_batch(np.zeros((2, 6)), method=["vector"]),
+    lambda m: m.jacobian_batch(np.zeros((2, 6)), backend=["numpy"]),
+    lambda m: m.fkine_batch(np.zeros((2, 6)), backend=["numpy"]),
+])
+def test_unhashable_options_give_machine_error(call):
+    with pytest.raises(MachineError):
+        call(reconkin.load("pa10-6c"))
+
+
+def test_batch_too_large_for_memory_refused_before_allocating():
+    m = reconkin.load("pa10-6c")
+    Q = np.broadcast_to(np.zeros(6), (10 ** 12, 6))      # no memory of its own
+    with pytest.raises(MachineError, match=r"batch of 1000000000000 poses needs .* GiB"):
+        m.jacobian_batch(Q)
+    with pytest.raises(MachineError, match="GiB"):
+        m.fkine_batch(Q)
 
 
 def test_save_and_load_file(tmp_path):
