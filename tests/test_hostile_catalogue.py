@@ -234,7 +234,7 @@ def test_killed_or_failing_worker_leaves_its_real_error(tmp_path):
     try:
         def record():
             while True:
-                if box._buf_line() is not None or box._wait_readable(box.deadline):
+                if box.has_line() or box._wait_readable(box.deadline):
                     rec = box.poll()
                     if rec is not None:
                         return rec

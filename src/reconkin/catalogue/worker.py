@@ -218,10 +218,10 @@ class Sandbox:
         deadline = time.monotonic() + self.start_timeout
         line = None
         while line is None and self.proc is not None and time.monotonic() < deadline:
-            if self._buf_line() is not None or self._wait_readable(deadline):
+            if self.has_line() or self._wait_readable(deadline):
                 line = self._read_line()
         if line is None:
-            if self.proc is None:          # it died: its exit and last words are kept
+            if self.proc is None:          # it died: its exit and last line are kept
                 detail = describe_exit(self._status) + (f": {self._detail}" if self._detail
                                                          else "")
             else:
@@ -373,7 +373,7 @@ class Sandbox:
             return rec
         if self.proc is None:
             task, self.task = self.task, None
-            detail = f" (its last words: {self._detail})" if self._detail else ""
+            detail = f" (last line on its stderr: {self._detail})" if self._detail else ""
             rec = failure_record(task, "error", f"the worker process {self.worker} "
                                  f"{describe_exit(self._status)} while analysing it{detail}; "
                                  f"'reconkin catalogue build --retry error' analyses it again",
