@@ -345,8 +345,10 @@ class GeometryTemplate:
         try:
             obj = json.loads(text)
             return cls(tuple(obj["zero"]), bool(obj["theta_offsets"]), bool(obj["d_offsets"]))
-        except (ValueError, KeyError, TypeError) as exc:
-            raise MachineError(f"geometry template {text!r} is not valid: {exc}") from None
+        except (ValueError, KeyError, TypeError, RecursionError) as exc:
+            shown = repr(text) if len(repr(text)) <= 120 else repr(text)[:117] + "..."
+            raise MachineError(f"geometry template {shown} is not valid: "
+                               f"{str(exc)[:120]}") from None
 
 
 TEMPLATES: dict[str, GeometryTemplate] = {
