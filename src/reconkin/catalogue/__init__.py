@@ -16,9 +16,9 @@ from .store import Catalogue
 from .structures import (DEFAULT_TEMPLATE, FAMILIES, TEMPLATES, Chain, GeometryTemplate,
                          count, family_of, match_types, parse_code, structure_machine,
                          structures, template_links)
-from .sweep import BuildSummary, build
+from .sweep import BuildInterrupted, BuildSummary, build
 
 __all__ = ["structures", "parse_code", "count", "family_of", "match_types", "Chain",
            "GeometryTemplate", "TEMPLATES", "DEFAULT_TEMPLATE", "FAMILIES", "template_links",
            "structure_machine", "analyse", "generic_rank", "jacobians",
-           "singular_conditions", "Catalogue", "build", "BuildSummary"]
+           "singular_conditions", "Catalogue", "build", "BuildSummary", "BuildInterrupted"]
