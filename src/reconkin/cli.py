@@ -78,7 +78,7 @@ def parse_q(text: str, machine: Machine, degrees: bool = False, option: str = "-
     """Joint values from ``"Q1,...,Qn"``: radians (or degrees with ``degrees``) for R
     joints, the machine's length unit for T joints; shape ``(n,)``, in radians for R
     joints. ``option`` names the command-line option in error messages. Degrees are
-    reduced modulo 360 exactly before the conversion (``1e20`` degrees is 160°).
+    reduced modulo 360 exactly before the conversion (``1e20`` degrees is 280°).
 
     Examples
     --------

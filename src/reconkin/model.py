@@ -108,7 +108,7 @@ def reduced_radians(value: float, unit: str) -> float:
 
     Degrees are read as the decimal written (an integer, or the shortest decimal of
     the float) and reduced modulo 360 exactly into (-180, 180] before the conversion:
-    ``1e20`` degrees is 10^20 mod 360 = 160 degrees, not ``radians(1e20)`` (which has
+    ``1e20`` degrees is 10^20 mod 360 = 280 degrees, not ``radians(1e20)`` (which has
     lost every digit of the angle). Radians within 1e-12 of a multiple of π/12 become
     that multiple, reduced into (-π, π]; any other value in radians stays as it is.
     """

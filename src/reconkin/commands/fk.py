@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+import numpy as np
+
 from .. import io
 from ..cli import (add_machine_argument, format_matrix, parse_q, parse_values, print_json,
                    printable, q_units)
@@ -29,7 +31,8 @@ def run(args: argparse.Namespace) -> int:
     m = io.load(args.machine)
     given = parse_values(args.q, m)
     q = parse_q(args.q, m, args.degrees)
-    T = m.fkine(q)
+    with np.errstate(over="ignore", invalid="ignore"):   # an overflow shows as inf/null
+        T = m.fkine(q)
     units = q_units(m, args.degrees)
     if args.json:      # q as given, in q_units; inf/nan (overflow) as null
         print_json({"machine": m.name, "q": given.tolist(), "q_units": units,

@@ -61,8 +61,9 @@ def run(args: argparse.Namespace) -> int:
     given = parse_values(args.q, m)
     q = parse_q(args.q, m, args.degrees)
     length = characteristic_length(m) if args.length is None else args.length
-    J = m.jacobian(q, method=args.method, frame=args.frame)
-    cond = _condition_number(scaled_jacobian(m, m.jacobian(q), length))
+    with np.errstate(over="ignore", invalid="ignore"):   # an overflow shows as inf/null
+        J = m.jacobian(q, method=args.method, frame=args.frame)
+        cond = _condition_number(scaled_jacobian(m, m.jacobian(q), length))
     name = printable(m.name)
     if args.json:      # q as given, in q_units; inf/nan as null
         print_json({"machine": m.name, "q": given.tolist(),
