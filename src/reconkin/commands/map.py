@@ -32,7 +32,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--degrees", action="store_true", help="read --fix R values in degrees")
     parser.add_argument("--measure", choices=tuple(MEASURES), default="manipulability")
     parser.add_argument("--length", type=float, default=None, metavar="L",
-                        help="characteristic length (default: sum of the arm's lengths)")
+                        help="characteristic length: scales T columns for the condition "
+                             "number and the default range of a T axis (+-L); default the "
+                             "sum of the arm's lengths, else of the T joints' offsets, else "
+                             "one metre in the machine's length unit")
     parser.add_argument("--xrange", metavar="LO,HI", default=None,
                         help="x axis range (deg for R, length unit for T)")
     parser.add_argument("--yrange", metavar="LO,HI", default=None, help="y axis range")
