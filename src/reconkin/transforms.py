@@ -1,6 +1,6 @@
 """Link transforms ``^{i-1}A_i`` and their chains ``^0T_i``, numeric and symbolic.
 
-The link transform is the paper's equation 1 (reconstructed in DESIGN.md), standard
+The link transform is the paper's equation 1 (named in its text, not printed there), standard
 DH ``A_i = Rz(θ)·Tz(d)·Tx(a)·Rx(α)`` with the twist written through its control
 values ``K_s = sin α``, ``K_c = cos α`` (paper eq. 4, 5, 12, 13)::
 
