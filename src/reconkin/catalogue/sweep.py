@@ -299,25 +299,31 @@ class BuildInterrupted(KeyboardInterrupt):
     db : str
         The catalogue file.
     stored : int or None
-        Rows in the file after the interruption (None: it was not opened yet).
+        Rows in the file after the interruption (None: not known).
+    started : bool
+        False if the interruption came before the file was opened.
     summary : BuildSummary
         What the build did until then (``added``: rows it wrote).
     """
 
-    def __init__(self, db: str, stored: int | None, summary: "BuildSummary") -> None:
+    def __init__(self, db: str, stored: int | None, summary: "BuildSummary",
+                 started: bool = True) -> None:
         super().__init__(db)
         self.db = db
         self.stored = stored
         self.summary = summary
+        self.started = started
 
     @property
     def message(self) -> str:
         """One line: how many rows are stored, and that running again resumes."""
-        if self.stored is None:
-            return f"interrupted before {self.db} was opened; nothing was written"
-        return (f"interrupted: {self.db} holds {self.stored} structures "
-                f"({self.summary.added} added by this run); run the same command again "
-                f"to resume")
+        if not self.started:
+            return (f"interrupted before any structure was analysed; {self.db} holds no "
+                    f"new row; run the same command again to start")
+        added = f"{self.summary.added} added by this run"
+        held = (f"interrupted ({added})" if self.stored is None else
+                f"interrupted: {self.db} holds {self.stored} structures ({added})")
+        return f"{held}; run the same command again to resume"
 
 
 def _check_options(time_limit: float, workers: int | None, limit: int | None,
@@ -452,14 +458,14 @@ def build(db: str | os.PathLike, *, types: str | Sequence[str] | None = None,
                 _write(cat, records, len(tasks), again, time_limit, summary, progress,
                        batch_seconds, progress_every)
             except KeyboardInterrupt:
-                raise BuildInterrupted(os.fspath(db), len(cat), summary) from None
+                raise BuildInterrupted(os.fspath(db), _rows_in(cat), summary) from None
             summary.unfinished = cat.counts({s.code for s in selected})
             summary.unfinished.pop("ok", None)
     except BuildInterrupted:
         raise
     except KeyboardInterrupt:
-        raise BuildInterrupted(os.fspath(db), None if cat is None else _rows_in(db),
-                               summary) from None
+        raise BuildInterrupted(os.fspath(db), None if cat is None else _rows_in(cat),
+                               summary, started=cat is not None) from None
     finally:
         if client is not None:
             client.close()
@@ -469,10 +475,10 @@ def build(db: str | os.PathLike, *, types: str | Sequence[str] | None = None,
     return summary
 
 
-def _rows_in(db: str | os.PathLike) -> int | None:
+def _rows_in(cat: Catalogue) -> int | None:
+    """Rows in the catalogue, or None if they cannot be counted now."""
     try:
-        with Catalogue.open(db, readonly=True) as cat:
-            return len(cat)
+        return len(cat)
     except MachineError:
         return None
 
