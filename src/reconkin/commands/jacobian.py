@@ -126,7 +126,8 @@ def _symbolic(m: Machine | None, args: argparse.Namespace) -> int:
         J = simplify_machine_jacobian(m, m.symbolic_jacobian(method=args.method,
                                                              frame=args.frame))
         temps, reduced = (), J
-        print(f"# {printable(m.name)}: geometric Jacobian, {args.method} method, {args.frame} frame, "
+        print(f"# {printable(m.name)}: geometric Jacobian, {args.method} method, "
+              f"{args.frame} frame, "
               f"rows (v, ω), in q1..q{m.n}, simplified")
         n = m.n
     for sym, expr in temps:
