@@ -211,6 +211,10 @@ class _GuardedStdout:
         except OSError as exc:
             raise _OutputError(exc) from None
 
+    def writelines(self, lines) -> None:
+        for line in lines:
+            self.write(line)
+
     def flush(self) -> None:
         try:
             self._stream.flush()
@@ -304,7 +308,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             if sys.stdout is not None:
                 sys.stdout.flush()
         except _OutputError as exc:
-            return _output_failed(exc.error, stream)
+            failed = _output_failed(exc.error, stream)
+            if isinstance(status, SystemExit) and status.code not in (0, None):
+                raise status from None      # a command's own status (Ctrl-C: 130) wins
+            return failed
         except KeyboardInterrupt:
             _say("reconkin: interrupted")
             return EXIT_INTERRUPTED
