@@ -24,6 +24,7 @@ from pathlib import Path
 
 import pytest
 
+from reconkin import MachineError
 from reconkin.catalogue import analyse, parse_code, structures
 from reconkin.catalogue.store import APPLICATION_ID, SCHEMA_VERSION, Catalogue
 from reconkin.catalogue.worker import Sandbox, failure_record
@@ -256,6 +257,20 @@ def test_killed_or_failing_worker_leaves_its_real_error(tmp_path):
         assert "\n" not in rec["message"]
     finally:
         box.close()
+
+
+def test_worker_that_cannot_start_is_one_line_with_its_error(tmp_path, monkeypatch):
+    fake = tmp_path / "fake" / "reconkin"
+    fake.mkdir(parents=True)
+    (fake / "__init__.py").write_text("raise RuntimeError('no SymPy here')\n")
+    monkeypatch.setenv("PYTHONPATH", str(fake.parent))
+    box = Sandbox(start_timeout=60)
+    with pytest.raises(MachineError) as info:
+        box.start()
+    message = str(info.value)
+    assert message.startswith("catalogue worker did not start (exited with status 1: ")
+    assert "RuntimeError: no SymPy here" in message and "\n" not in message
+    assert box.proc is None
 
 
 def test_timeout_rows_make_the_build_say_so_and_exit_1(tmp_path, capsys):
