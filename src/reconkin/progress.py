@@ -95,10 +95,12 @@ class RateEstimate:
             self._times.append(now)
 
     def rate(self) -> float | None:
-        """Steps per second, or None before ``min_steps`` completions."""
-        if self.completed < self.min_steps or len(self._times) < 2:
+        """Steps per second, or None before ``min_steps`` completions (once all are done:
+        the rate up to the last one)."""
+        done = self.completed >= self.total
+        if len(self._times) < 2 or (self.completed < self.min_steps and not done):
             return None
-        span = self.clock() - self._times[0]
+        span = (self._times[-1] if done else self.clock()) - self._times[0]
         return (len(self._times) - 1) / span if span > 0 else None
 
     def eta(self) -> float | None:
