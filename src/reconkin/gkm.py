@@ -380,34 +380,18 @@ def raw_link_parameters(S: GKMSymbols, i: int) -> tuple[Any, Any]:
     return S.q[i] + S.theta[i], S.d[i]
 
 
-def _links(S: GKMSymbols, eng) -> list[tuple[list, list]]:
-    """``(rotation 3×3 as rows, position 3)`` of every link, the paper's eq. 1, 12, 13."""
+def _links(S: GKMSymbols, eng) -> list[tuple]:
+    """The links ``(C, S, d, a, Ks, Kc)`` of the unified model (Table 1, eq. 1, 4, 5)."""
     out = []
     for i in range(N_JOINTS):
         angle, d = raw_link_parameters(S, i)
-        C, Sn = eng.cos(angle), eng.sin(angle)
-        Ks, Kc, a = S.Ks[i], S.Kc[i], S.a[i]
-        zero = eng.number(0)
-        out.append(([[C, -Kc * Sn, Ks * Sn], [Sn, Kc * C, -Ks * C], [zero, Ks, Kc]],
-                    [a * C, a * Sn, d]))
+        out.append((eng.cos(angle), eng.sin(angle), d, S.a[i], S.Ks[i], S.Kc[i]))
     return out
 
 
-def _mm(A: list, B: list) -> list:
-    return [[sum((A[r][k] * B[k][c] for k in range(1, 3)), A[r][0] * B[0][c])
-             for c in range(3)] for r in range(3)]
-
-
-def _mv(A: list, v: list) -> list:
-    return [A[r][0] * v[0] + A[r][1] * v[1] + A[r][2] * v[2] for r in range(3)]
-
-
-def _tmv(A: list, v: list) -> list:
-    return [A[0][c] * v[0] + A[1][c] * v[1] + A[2][c] * v[2] for c in range(3)]
-
-
-def _cross(u: list, v: list) -> list:
-    return [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+def _weights(S: GKMSymbols) -> list[tuple]:
+    """``(R_i, T_i)`` of the paper's eq. 3: symbols for joints 1–3, rotational 4–6."""
+    return [(S.R[i], S.T[i]) for i in range(3)] + [(1, 0)] * (N_JOINTS - 3)
 
 
 def derive(method: str = "vector", engine: str = "sympy") -> tuple[list, list]:
@@ -429,40 +413,19 @@ def derive(method: str = "vector", engine: str = "sympy") -> tuple[list, list]:
     rotation : list, length 9
         Row-major ``^0R_6`` (for eq. 21).
     """
+    from .algebra import Algebra
     from .engines import get_engine
+    from .kinematics import chain, jacobian_columns, rotation_of
     if method not in METHODS:
         raise MachineError(f"unknown method {method!r}: expected one of {', '.join(METHODS)}")
     eng = get_engine(engine)
     S = gkm_symbols(engine)
+    alg = Algebra(engine, eng.number(0), eng.number(1), eng.sin, eng.cos)
     links = _links(S, eng)
-    zero, one = eng.number(0), eng.number(1)
-    Rs = [[[one, zero, zero], [zero, one, zero], [zero, zero, one]]]
-    ps = [[zero, zero, zero]]
-    for Rl, P in links:
-        ps.append([a + b for a, b in zip(ps[-1], _mv(Rs[-1], P))])
-        Rs.append(_mm(Rs[-1], Rl))
-    cols = []
-    if method == "vector":
-        for i in range(N_JOINTS):
-            z = [Rs[i][r][2] for r in range(3)]
-            lin = _cross(z, [a - b for a, b in zip(ps[-1], ps[i])])
-            if i < 3:
-                cols.append([S.R[i] * v + S.T[i] * w for v, w in zip(lin, z)]
-                            + [S.R[i] * w for w in z])
-            else:
-                cols.append(lin + z)
-    else:
-        V: list = []
-        W: list = []
-        for i, (Rl, P) in enumerate(links):
-            W.append([zero, zero, S.R[i] if i < 3 else one])
-            V.append([zero, zero, S.T[i] if i < 3 else zero])
-            for j in range(len(W)):
-                V[j] = _tmv(Rl, [a + b for a, b in zip(V[j], _cross(W[j], P))])
-                W[j] = _tmv(Rl, W[j])
-        cols = [v + w for v, w in zip(V, W)]
+    cols, frames = jacobian_columns(links, _weights(S), alg, method)
+    tip = (frames if frames is not None else chain(links, alg))[-1]
     entries = [cols[c][r] for r in range(6) for c in range(N_JOINTS)]
-    return entries, [Rs[-1][r][c] for r in range(3) for c in range(3)]
+    return entries, list(rotation_of(tip))
 
 
 def sampler(engine: str = "sympy", lengths: float = 500.0):

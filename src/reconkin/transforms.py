@@ -13,93 +13,67 @@ values ``K_s = sin α``, ``K_c = cos α`` (paper eq. 4, 5, 12, 13)::
 from __future__ import annotations
 
 import math
+from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
-import sympy as sp
-from sympy.printing.precedence import precedence
-from sympy.printing.str import StrPrinter
 
+from .algebra import FLOAT, Algebra, sympy_algebra
 from .errors import MachineError
+from .kinematics import Frame, Link, chain, link_transform
 from .model import Joint, Machine
 
+if TYPE_CHECKING:
+    import sympy as sp
+
 __all__ = [
-    "link_matrix", "link_frames", "chain_frames", "fkine_all", "symbolic_frames", "symbolic_links", "joint_symbols",
-    "geometry_symbols", "exact_angle", "exact_length", "GEOMETRIES", "decimal_text",
-    "format_expr",
+    "numeric_links", "joint_weights", "link_matrix", "link_frames", "chain_frames",
+    "fkine_all", "symbolic_link_values", "symbolic_links", "symbolic_frames",
+    "symbolic_chain", "frame_matrix", "joint_symbols", "geometry_symbols", "exact_angle",
+    "exact_length", "GEOMETRIES", "decimal_text", "format_expr",
 ]
 
 GEOMETRIES = ("numeric", "symbolic")
 
 
-def link_matrix(C, S, d, a, Ks, Kc) -> sp.Matrix:
-    """The paper's link transform (eq. 1) from cos θ, sin θ, d, a, sin α, cos α.
+# --- a machine's table as the links of the generic kinematics -----------------------
 
-    Works on any scalars that SymPy accepts (symbols or numbers).
+def numeric_links(machine: Machine, q, alg: Algebra = FLOAT) -> list[Link]:
+    """The links ``(C, S, d, a, Ks, Kc)`` of the table at ``q`` (the inputs of eq. 1).
 
-    Returns
-    -------
-    sympy.Matrix, shape (4, 4)
-
-    Examples
-    --------
-    >>> import sympy as sp
-    >>> q = sp.Symbol("q")
-    >>> link_matrix(sp.cos(q), sp.sin(q), 317, 0, -1, 0)[:3, :3]
-    Matrix([
-    [cos(q),  0, -sin(q)],
-    [sin(q),  0,  cos(q)],
-    [     0, -1,       0]])
-    """
-    return sp.Matrix([
-        [C, -Kc * S, Ks * S, a * C],
-        [S, Kc * C, -Ks * C, a * S],
-        [0, Ks, Kc, d],
-        [0, 0, 0, 1],
-    ])
-
-
-def link_frames(machine: Machine, q) -> list[tuple[float, ...]]:
-    """Link transforms ``^{i-1}A_i`` (eq. 1), i = 1..n, as 12-tuples of floats.
-
-    Each tuple is the top 3×4 block of A_i, row-major. ``q`` must already be checked.
-    Scalar code: for a handful of joints it is several times faster than NumPy.
+    The joint variable adds to θ (R joint) or d (T joint). With :data:`FLOAT`, ``q`` is
+    a checked ``(n,)`` sequence of floats; with :data:`~reconkin.algebra.ARRAY`, ``q``
+    may be an ``(n, N)`` array (one row per joint), giving links of arrays ``(N,)``.
     """
     out = []
     for (rot, th, d, a, ca, sa), qi in zip(machine.dh, q):
         if rot:
-            th += qi
+            th = th + qi
         else:
-            d += qi
-        C, S = math.cos(th), math.sin(th)
-        out.append((C, -ca * S, sa * S, a * C,
-                    S, ca * C, -sa * C, a * S,
-                    0.0, sa, ca, d))
+            d = d + qi
+        out.append((alg.cos(th), alg.sin(th), d, a, sa, ca))
     return out
 
 
-def chain_frames(machine: Machine, q) -> list[tuple[float, ...]]:
+def joint_weights(machine: Machine) -> list[tuple[int, int]]:
+    """``(R_i, T_i)`` of every joint (the paper's eq. 3): (1, 0) for R, (0, 1) for T."""
+    return [(1, 0) if j.is_rotational else (0, 1) for j in machine.joints]
+
+
+def link_frames(machine: Machine, q) -> list[Frame]:
+    """Link transforms ``^{i-1}A_i`` (eq. 1), i = 1..n, as 12-tuples of floats.
+
+    Each tuple is the top 3×4 block of A_i, row-major. ``q`` must already be checked.
+    """
+    return [link_transform(link, FLOAT) for link in numeric_links(machine, q)]
+
+
+def chain_frames(machine: Machine, q) -> list[Frame]:
     """Frames ``^0T_i``, i = 0..n, as 12-tuples (top 3×4 block, row-major).
 
     ``q`` must already be checked (shape ``(n,)``, finite).
     """
-    T = (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)
-    out = [T]
-    for (rot, th, d, a, ca, sa), qi in zip(machine.dh, q):
-        if rot:
-            th += qi
-        else:
-            d += qi
-        C, S = math.cos(th), math.sin(th)
-        r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz = T
-        yx, yy, zx, zy, ax, ay = -ca * S, ca * C, sa * S, -sa * C, a * C, a * S
-        T = (r00 * C + r01 * S, r00 * yx + r01 * yy + r02 * sa, r00 * zx + r01 * zy + r02 * ca,
-             px + r00 * ax + r01 * ay + r02 * d,
-             r10 * C + r11 * S, r10 * yx + r11 * yy + r12 * sa, r10 * zx + r11 * zy + r12 * ca,
-             py + r10 * ax + r11 * ay + r12 * d,
-             r20 * C + r21 * S, r20 * yx + r21 * yy + r22 * sa, r20 * zx + r21 * zy + r22 * ca,
-             pz + r20 * ax + r21 * ay + r22 * d)
-        out.append(T)
-    return out
+    return chain(numeric_links(machine, q), FLOAT)
 
 
 _BOTTOM = np.array([0.0, 0.0, 0.0, 1.0])
@@ -122,6 +96,7 @@ def exact_length(value: float) -> sp.Expr:
     """A table length as an exact SymPy number: integers stay integers, a float
     becomes the rational of its shortest decimal (``4715.22 -> 235761/50``), which
     :func:`format_expr` prints back as ``4715.22``."""
+    import sympy as sp
     if float(value).is_integer():
         return sp.Integer(int(value))
     return sp.Rational(repr(float(value)))
@@ -134,6 +109,7 @@ def exact_angle(value: float, unit: str) -> sp.Expr:
     that is a multiple of π/12 to within 1e-12 becomes that exact multiple
     (``1.5707963267948966 -> pi/2``); any other value in radians stays a Float.
     """
+    import sympy as sp
     if unit == "deg":
         return sp.pi * exact_length(value) / 180
     ratio = float(value) / (math.pi / 12)
@@ -200,33 +176,40 @@ def decimal_text(value: sp.Rational) -> str | None:
     return text
 
 
-class _DecimalPrinter(StrPrinter):
-    """``sympy.sstr`` with the rationals of :func:`decimal_text` as decimals (never in
-    an exponent)."""
+@lru_cache(maxsize=1)
+def _decimal_printer() -> type:
+    """The printer class (made on first use: SymPy is imported only then)."""
+    from sympy.printing.precedence import precedence
+    from sympy.printing.str import StrPrinter
 
-    _exponent = 0
+    class _DecimalPrinter(StrPrinter):
+        """``sympy.sstr`` with the rationals of :func:`decimal_text` as decimals (never in
+        an exponent)."""
 
-    def _print_Rational(self, expr):
-        text = None if self._exponent else decimal_text(expr)
-        return text if text is not None else super()._print_Rational(expr)
+        _exponent = 0
 
-    def _print_Mul(self, expr):
-        c, rest = expr.as_coeff_Mul()
-        text = (None if self._exponent or not c.is_Rational or rest.is_number
-                else decimal_text(abs(c)))      # pi/2 and sqrt(2)/2 stay as they are
-        if text is None or rest == 1:
-            return super()._print_Mul(expr)
-        body = self.parenthesize(rest, precedence(expr))
-        return f"{'-' if c < 0 else ''}{text}*{body}"
+        def _print_Rational(self, expr):
+            text = None if self._exponent else decimal_text(expr)
+            return text if text is not None else super()._print_Rational(expr)
 
-    def _print_Pow(self, expr, rational=False):
-        if not (expr.exp.is_Rational and not expr.exp.is_Integer):
-            return super()._print_Pow(expr, rational)
-        self._exponent += 1
-        try:
-            return super()._print_Pow(expr, rational)
-        finally:
-            self._exponent -= 1
+        def _print_Mul(self, expr):
+            c, rest = expr.as_coeff_Mul()
+            text = (None if self._exponent or not c.is_Rational or rest.is_number
+                    else decimal_text(abs(c)))      # pi/2 and sqrt(2)/2 stay as they are
+            if text is None or rest == 1:
+                return super()._print_Mul(expr)
+            body = self.parenthesize(rest, precedence(expr))
+            return f"{'-' if c < 0 else ''}{text}*{body}"
+
+        def _print_Pow(self, expr, rational=False):
+            if not (expr.exp.is_Rational and not expr.exp.is_Integer):
+                return super()._print_Pow(expr, rational)
+            self._exponent += 1
+            try:
+                return super()._print_Pow(expr, rational)
+            finally:
+                self._exponent -= 1
+    return _DecimalPrinter
 
 
 def format_expr(expr) -> str:
@@ -242,13 +225,15 @@ def format_expr(expr) -> str:
     >>> format_expr(sp.Rational(2159, 5) * sp.cos(q) - sp.Rational(127, 100) + sp.sqrt(3) / 3)
     '431.8*cos(q2) - 1.27 + sqrt(3)/3'
     """
-    return _DecimalPrinter().doprint(sp.sympify(expr))
+    import sympy as sp
+    return _decimal_printer()().doprint(sp.sympify(expr))
 
 
 # --- symbols -----------------------------------------------------------------------
 
 def joint_symbols(n: int) -> tuple[sp.Symbol, ...]:
     """The joint variables ``q1..qn`` (real symbols)."""
+    import sympy as sp
     return tuple(sp.symbols(f"q1:{n + 1}", real=True))
 
 
@@ -257,12 +242,14 @@ def geometry_symbols(i: int) -> dict[str, sp.Symbol]:
 
     Names: ``theta{i}``, ``d{i}``, ``a{i}``, ``Ks{i}``, ``Kc{i}``; all real.
     """
+    import sympy as sp
     names = ("theta", "d", "a", "Ks", "Kc")
     return {name: sp.Symbol(f"{name}{i}", real=True) for name in names}
 
 
-def _link_parameters(joint: Joint, i: int, q: sp.Symbol, geometry: str):
+def _link_parameters(joint: Joint, i: int, q: "sp.Symbol", geometry: str):
     """(θ, d, a, Ks, Kc) of row i with its joint variable ``q`` added."""
+    import sympy as sp
     if geometry == "symbolic":
         g = geometry_symbols(i)
         theta, d, a, Ks, Kc = g["theta"], g["d"], g["a"], g["Ks"], g["Kc"]
@@ -280,18 +267,72 @@ def _link_parameters(joint: Joint, i: int, q: sp.Symbol, geometry: str):
     return theta, d, a, Ks, Kc
 
 
-def symbolic_links(machine: Machine, geometry: str = "numeric") -> list[sp.Matrix]:
-    """Every link transform ``^{i-1}A_i`` (i = 1..n) in the symbols q1..qn (eq. 1)."""
-    qs = joint_symbols(machine.n)
+def symbolic_link_values(machine: Machine, geometry: str = "numeric") -> list[Link]:
+    """The links ``(C, S, d, a, Ks, Kc)`` as SymPy expressions in q1..qn (eq. 1's inputs).
+
+    Parameters
+    ----------
+    machine : Machine
+    geometry : {"numeric", "symbolic"}
+        Table values exact (:func:`exact_length`, :func:`exact_angle`), or every θ, d,
+        a and the twist's sine and cosine as symbols (:func:`geometry_symbols`).
+    """
+    import sympy as sp
     links = []
-    for i, (joint, q) in enumerate(zip(machine.joints, qs), start=1):
+    for i, (joint, q) in enumerate(zip(machine.joints, joint_symbols(machine.n)), start=1):
         theta, d, a, Ks, Kc = _link_parameters(joint, i, q, geometry)
-        links.append(link_matrix(sp.cos(theta), sp.sin(theta), d, a, Ks, Kc))
+        links.append((sp.cos(theta), sp.sin(theta), d, a, Ks, Kc))
     return links
 
 
+def frame_matrix(frame: Frame) -> "sp.Matrix":
+    """A 12-tuple frame (top 3×4 block, row-major) as a SymPy 4×4 Matrix."""
+    import sympy as sp
+    return sp.Matrix(3, 4, list(frame)).col_join(sp.Matrix([[0, 0, 0, 1]]))
+
+
+def link_matrix(C, S, d, a, Ks, Kc) -> "sp.Matrix":
+    """The paper's link transform (eq. 1) from cos θ, sin θ, d, a, sin α, cos α.
+
+    Works on any scalars that SymPy accepts (symbols or numbers).
+
+    Returns
+    -------
+    sympy.Matrix, shape (4, 4)
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> q = sp.Symbol("q")
+    >>> link_matrix(sp.cos(q), sp.sin(q), 317, 0, -1, 0)[:3, :3]
+    Matrix([
+    [cos(q),  0, -sin(q)],
+    [sin(q),  0,  cos(q)],
+    [     0, -1,       0]])
+    """
+    return frame_matrix(link_transform((C, S, d, a, Ks, Kc), sympy_algebra()))
+
+
+def symbolic_links(machine: Machine, geometry: str = "numeric") -> list["sp.Matrix"]:
+    """Every link transform ``^{i-1}A_i`` (i = 1..n) in the symbols q1..qn (eq. 1)."""
+    alg = sympy_algebra()
+    return [frame_matrix(link_transform(link, alg))
+            for link in symbolic_link_values(machine, geometry)]
+
+
+def symbolic_chain(machine: Machine, geometry: str = "numeric",
+                   links: list[Link] | None = None) -> list[Frame]:
+    """The frames ``^0T_i`` (i = 0..n) as 12-tuples of SymPy expressions.
+
+    ``links``: precomputed :func:`symbolic_link_values` (or links of the same form),
+    to share them with other work.
+    """
+    return chain(links if links is not None else symbolic_link_values(machine, geometry),
+                 sympy_algebra())
+
+
 def symbolic_frames(machine: Machine, geometry: str = "numeric",
-                    links: list[sp.Matrix] | None = None) -> list[sp.Matrix]:
+                    links: list[Link] | None = None) -> list["sp.Matrix"]:
     """Every frame ``^0T_i`` (i = 0..n) as SymPy matrices; index 0 is the identity.
 
     Parameters
@@ -300,8 +341,8 @@ def symbolic_frames(machine: Machine, geometry: str = "numeric",
     geometry : {"numeric", "symbolic"}
         Table values exact, or every θ, d, a and the twist's sine and cosine as
         symbols (see :func:`geometry_symbols`).
-    links : list of sympy.Matrix, optional
-        Precomputed link transforms from :func:`symbolic_links`, to share them.
+    links : list of Link, optional
+        Precomputed :func:`symbolic_link_values`, to share them.
 
     Examples
     --------
@@ -310,7 +351,4 @@ def symbolic_frames(machine: Machine, geometry: str = "numeric",
     >>> T[1][2, 3]
     317
     """
-    frames = [sp.eye(4)]
-    for A in links if links is not None else symbolic_links(machine, geometry):
-        frames.append(frames[-1] * A)
-    return frames
+    return [frame_matrix(T) for T in symbolic_chain(machine, geometry, links)]

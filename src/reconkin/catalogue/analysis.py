@@ -80,10 +80,10 @@ def jacobians(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLAT
     """
     from ..jacobian.newton_euler import symbolic_newton_euler_jacobian
     from ..jacobian.vector import symbolic_vector_jacobian
-    from ..transforms import symbolic_frames
+    from ..transforms import symbolic_chain
     links = template_links(structure, template)
     machine = structure_machine(structure)          # joint types for the core's methods
-    frames = symbolic_frames(machine, links=links)
+    frames = symbolic_chain(machine, links=links)
     return (symbolic_vector_jacobian(machine, frames=frames),
             symbolic_newton_euler_jacobian(machine, links=links))
 
@@ -234,7 +234,7 @@ def singular_conditions(structure: Structure, template: GeometryTemplate = DEFAU
     -------
     reconkin.singularity.SingularityReport
     """
-    from ..singularity import conditions
+    from ..singularity import singular_conditions as conditions
     return conditions(structure_machine(structure), geometry="symbolic",
                       substitutions=template_substitutions(structure, template), **kwargs)
 

@@ -394,21 +394,25 @@ def template_symbols(structure: Structure, template: GeometryTemplate = DEFAULT_
 
 
 def template_links(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE
-                   ) -> list["sympy.Matrix"]:
-    """The link transforms ``^{i-1}A_i`` (paper eq. 1), i = 1..n, under ``template``.
+                   ) -> list[tuple]:
+    """The links ``(C, S, d, a, Ks, Kc)`` (the inputs of the paper's eq. 1), i = 1..n,
+    under ``template``, for :mod:`reconkin.kinematics`.
 
-    Each is a SymPy 4×4 matrix in the joint variables q1..qn
+    Each entry is a SymPy expression in the joint variables q1..qn
     (:func:`reconkin.transforms.joint_symbols`) and the template's symbols; the
     twists enter through exact ``K_s, K_c`` (eq. 4, 5) from :func:`gkm.control_values`.
 
     Examples
     --------
-    >>> A = template_links(parse_code("T90.T90.T0.R-90.R90.R0"))
-    >>> A[0][:, 3].T
+    >>> from reconkin.transforms import frame_matrix
+    >>> from reconkin.kinematics import link_transform
+    >>> from reconkin.algebra import sympy_algebra
+    >>> links = template_links(parse_code("T90.T90.T0.R-90.R90.R0"))
+    >>> frame_matrix(link_transform(links[0], sympy_algebra()))[:, 3].T
     Matrix([[a1*cos(theta1), a1*sin(theta1), q1, 1]])
     """
     import sympy as sp
-    from ..transforms import joint_symbols, link_matrix
+    from ..transforms import joint_symbols
     qs = joint_symbols(len(structure.types))
     links = []
     for q, kind, twist, row in zip(qs, structure.types, structure.twists,
@@ -416,7 +420,7 @@ def template_links(structure: Structure, template: GeometryTemplate = DEFAULT_TE
         Ks, Kc = gkm.control_values(twist)
         theta = row["theta"] + q if kind == "R" else row["theta"]
         d = row["d"] + q if kind == "T" else row["d"]
-        links.append(link_matrix(sp.cos(theta), sp.sin(theta), d, row["a"], Ks, Kc))
+        links.append((sp.cos(theta), sp.sin(theta), d, row["a"], Ks, Kc))
     return links
 
 

@@ -1,0 +1,300 @@
+"""The paper's kinematics, each equation written once, over any scalar algebra.
+
+Every function here uses only ``+``, ``-``, ``*`` on its scalars, plus the zero, one and
+reduction hook of an :class:`~reconkin.algebra.Algebra`, so the same code computes with
+Python floats (the scalar reference), NumPy arrays of shape ``(N,)`` (batches), SymPy
+and SymEngine expressions (symbolic Jacobians, the unified CNC-R GKM) and polynomials
+in the sines and cosines of the angles (singularity analysis).
+
+Representations (all tuples, whatever the scalars):
+
+* a **link** is ``(C, S, d, a, Ks, Kc)``: cos θ, sin θ, the offset d, the length a, and
+  the twist's control values K_s = sin α, K_c = cos α (paper eq. 4, 5), with the joint
+  variable already added to θ (R joint) or d (T joint);
+* a **frame** is the top 3×4 block of a homogeneous transform, row-major, 12 scalars
+  ``(r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz)``;
+* a **column** of the geometric Jacobian is ``(vx, vy, vz, ωx, ωy, ωz)``: rows (v, ω);
+* a joint's **weights** are ``(R_i, T_i)`` of the paper's eq. 3: the integers ``(1, 0)``
+  for a rotational and ``(0, 1)`` for a translational joint of a concrete machine (the
+  vanishing parts are then never computed), symbols for the unified model.
+
+Standard DH throughout: ``A_i = Rz(θ)·Tz(d)·Tx(a)·Rx(α)``; the Jacobian is the
+geometric Jacobian of the origin of the last frame (not a velocity twist).
+
+Examples
+--------
+>>> from reconkin.algebra import FLOAT
+>>> links = [(1.0, 0.0, 0.0, 1.0, 0.0, 1.0), (1.0, 0.0, 0.0, 1.0, 0.0, 1.0)]  # planar RR
+>>> frames = chain(links, FLOAT)
+>>> frames[-1][3], frames[-1][7]                     # tip at (2, 0)
+(2.0, 0.0)
+>>> [c[:2] for c in vector_columns(frames, [(1, 0), (1, 0)], FLOAT)]
+[(0.0, 2.0), (0.0, 1.0)]
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+from .algebra import Algebra
+
+__all__ = ["link_transform", "chain", "vector_columns", "newton_euler_columns", "jacobian_columns", "OWN_FRAME",
+           "rotate_columns", "rotation_of", "position_of", "Frame", "Column", "Link"]
+
+Frame = tuple
+"""12 scalars: the top 3×4 block of a homogeneous transform, row-major."""
+Column = tuple
+"""6 scalars: one column ``(vx, vy, vz, ωx, ωy, ωz)`` of a geometric Jacobian."""
+Link = tuple
+"""6 scalars ``(C, S, d, a, Ks, Kc)`` of one DH row, the joint variable included."""
+
+
+def _is_int(w: Any, value: int) -> bool:
+    """Whether the weight ``w`` is the Python integer ``value`` (a concrete joint type)."""
+    return type(w) is int and w == value
+
+
+def _weighted(w: Any, x: Any, zero: Any) -> Any:
+    """``w·x``, with an integer weight 1 or 0 (a concrete joint type) not multiplied."""
+    if type(w) is int:
+        return x if w == 1 else (zero if w == 0 else w * x)
+    return w * x
+
+
+def link_transform(link: Link, alg: Algebra) -> Frame:
+    """The link transform ``^{i-1}A_i`` of the paper's equation 1.
+
+    ::
+
+        [ C   -Kc·S    Ks·S   a·C ]
+        [ S    Kc·C   -Ks·C   a·S ]      rotation: eq. 12 (transposed); position: eq. 13
+        [ 0    Ks      Kc     d   ]
+
+    Parameters
+    ----------
+    link : (C, S, d, a, Ks, Kc)
+    alg : Algebra
+
+    Returns
+    -------
+    Frame
+        12 scalars, row-major 3×4.
+    """
+    C, S, d, a, Ks, Kc = link
+    return (C, -Kc * S, Ks * S, a * C,
+            S, Kc * C, -Ks * C, a * S,
+            alg.zero, Ks, Kc, d)
+
+
+def _compose(T: Frame, link: Link, alg: Algebra) -> Frame:
+    """``T · A`` for the link transform ``A`` of ``link`` (eq. 1), using its zero."""
+    C, S, d, a, Ks, Kc = link
+    r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz = T
+    yx, yy, zx, zy, ax, ay = -Kc * S, Kc * C, Ks * S, -Ks * C, a * C, a * S
+    out = (r00 * C + r01 * S, r00 * yx + r01 * yy + r02 * Ks, r00 * zx + r01 * zy + r02 * Kc,
+           px + r00 * ax + r01 * ay + r02 * d,
+           r10 * C + r11 * S, r10 * yx + r11 * yy + r12 * Ks, r10 * zx + r11 * zy + r12 * Kc,
+           py + r10 * ax + r11 * ay + r12 * d,
+           r20 * C + r21 * S, r20 * yx + r21 * yy + r22 * Ks, r20 * zx + r21 * zy + r22 * Kc,
+           pz + r20 * ax + r21 * ay + r22 * d)
+    return out if alg.reduce is None else tuple(alg.reduce(x) for x in out)
+
+
+def chain(links: Sequence[Link], alg: Algebra) -> list[Frame]:
+    """The frames ``^0T_i = ^0T_{i-1} · ^{i-1}A_i``, i = 0..n (index 0 the identity).
+
+    The products of the paper's equation 1; ``^0T_n`` is the forward kinematics.
+
+    Parameters
+    ----------
+    links : sequence of Link
+    alg : Algebra
+        Its ``reduce`` hook is applied to every entry of every frame.
+
+    Returns
+    -------
+    list of Frame, length n + 1
+    """
+    o, z = alg.one, alg.zero
+    frames = [(o, z, z, z, z, o, z, z, z, z, o, z)]
+    for link in links:
+        frames.append(_compose(frames[-1], link, alg))
+    return frames
+
+
+def _cross(u: Sequence, v: Sequence) -> tuple:
+    return (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+
+
+def vector_columns(frames: Sequence[Frame], weights: Sequence[tuple], alg: Algebra
+                   ) -> list[Column]:
+    """Columns of the base-frame geometric Jacobian by vector cross products.
+
+    The paper's equations 14–17 (and 19 for the unified model): with ``z_{i-1}`` the
+    third column of ``^0R_{i-1}`` (eq. 16) and ``p_j`` the origin of frame j (eq. 17),
+    column i is ``R_i [z_{i-1} × (p_n − p_{i-1}); z_{i-1}] + T_i [z_{i-1}; 0]``.
+
+    Parameters
+    ----------
+    frames : sequence of Frame, length n + 1
+        :func:`chain` of the links.
+    weights : sequence of (R_i, T_i), length n
+    alg : Algebra
+
+    Returns
+    -------
+    list of Column, length n
+        Rows ``(v, ω)`` in base coordinates.
+    """
+    zero = alg.zero
+    tip = frames[-1]
+    columns = []
+    for Ti, (rw, tw) in zip(frames, weights):
+        z = (Ti[2], Ti[6], Ti[10])                                     # z_{i-1}
+        if _is_int(rw, 0):
+            v = w = (zero, zero, zero)
+        else:
+            lin = _cross(z, (tip[3] - Ti[3], tip[7] - Ti[7], tip[11] - Ti[11]))
+            v = tuple(_weighted(rw, x, zero) for x in lin)
+            w = tuple(_weighted(rw, x, zero) for x in z)
+        if not _is_int(tw, 0):
+            t = tuple(_weighted(tw, x, zero) for x in z)
+            v = t if _is_int(rw, 0) else tuple(a + b for a, b in zip(v, t))
+        col = v + w
+        columns.append(col if alg.reduce is None else tuple(alg.reduce(x) for x in col))
+    return columns
+
+
+def newton_euler_columns(links: Sequence[Link], weights: Sequence[tuple], alg: Algebra
+                         ) -> list[Column]:
+    """Columns of the end-effector-frame geometric Jacobian by velocity propagation.
+
+    The paper's equations 8–11 (and 18 for the unified model), with equation 11 read
+    consistently (a translational joint adds no angular velocity): with ``R = ^{i-1}R_i``
+    and ``P = ^{i-1}P_i`` of link i (eq. 12, 13) and ``z = (0, 0, 1)``::
+
+        ω_i = Rᵀ (ω_{i−1} + R_i q̇_i z)
+        v_i = Rᵀ (v_{i−1} + (ω_{i−1} + R_i q̇_i z) × P + T_i q̇_i z)
+
+    Both are linear in q̇, so each column propagates directly: column j starts at link
+    j as ``(v, ω) = (T_j z, R_j z)`` and is carried through links j..n.
+
+    Parameters
+    ----------
+    links : sequence of Link, length n
+    weights : sequence of (R_i, T_i), length n
+    alg : Algebra
+
+    Returns
+    -------
+    list of Column, length n
+        Rows ``(v, ω)`` in the coordinates of the last frame.
+    """
+    zero = alg.zero
+    reduce = alg.reduce
+    V: list[tuple] = []
+    W: list[tuple] = []
+    for link, (rw, tw) in zip(links, weights):
+        A = link_transform(link, alg)
+        r00, r01, r02, Px, r10, r11, r12, Py, r20, r21, r22, Pz = A
+        W.append((zero, zero, _weighted(rw, alg.one, zero)))
+        V.append((zero, zero, _weighted(tw, alg.one, zero)))
+        for j in range(len(W)):
+            wx, wy, wz = W[j]
+            vx, vy, vz = V[j]
+            vx, vy, vz = vx + wy * Pz - wz * Py, vy + wz * Px - wx * Pz, vz + wx * Py - wy * Px
+            v = (r00 * vx + r10 * vy + r20 * vz,                       # Rᵀ v
+                 r01 * vx + r11 * vy + r21 * vz,
+                 r02 * vx + r12 * vy + r22 * vz)
+            w = (r00 * wx + r10 * wy + r20 * wz,                       # Rᵀ ω
+                 r01 * wx + r11 * wy + r21 * wz,
+                 r02 * wx + r12 * wy + r22 * wz)
+            if reduce is not None:
+                v, w = tuple(reduce(x) for x in v), tuple(reduce(x) for x in w)
+            V[j], W[j] = v, w
+    return [v + w for v, w in zip(V, W)]
+
+
+def rotation_of(frame: Frame) -> tuple:
+    """The rotation of a frame, 9 scalars row-major."""
+    return frame[0:3] + frame[4:7] + frame[8:11]
+
+
+def position_of(frame: Frame) -> tuple:
+    """The origin of a frame, 3 scalars."""
+    return frame[3], frame[7], frame[11]
+
+
+def rotate_columns(columns: Sequence[Column], rotation: Sequence, transpose: bool = False,
+                   alg: Algebra | None = None) -> list[Column]:
+    """Change the coordinates of Jacobian columns: ``diag(R, R) · J`` (paper eq. 21).
+
+    ``J_base = diag(⁰R_n, ⁰R_n) · J_ee``: the same rotation applied to the linear and
+    the angular rows; the reference point (the origin of the last frame) is unchanged.
+
+    Parameters
+    ----------
+    columns : sequence of Column
+    rotation : 9 scalars
+        ``⁰R_n`` row-major (:func:`rotation_of` of the last frame).
+    transpose : bool, default False
+        Apply ``diag(Rᵀ, Rᵀ)`` instead: base to end-effector coordinates.
+    alg : Algebra, optional
+        Its ``reduce`` hook, if any, is applied to every entry.
+    """
+    r = rotation
+    if transpose:
+        r = (r[0], r[3], r[6], r[1], r[4], r[7], r[2], r[5], r[8])
+
+    def rot(x: Sequence) -> tuple:
+        return (r[0] * x[0] + r[1] * x[1] + r[2] * x[2],
+                r[3] * x[0] + r[4] * x[1] + r[5] * x[2],
+                r[6] * x[0] + r[7] * x[1] + r[8] * x[2])
+    reduce = alg.reduce if alg is not None else None
+    out = []
+    for c in columns:
+        col = rot(c[:3]) + rot(c[3:])
+        out.append(col if reduce is None else tuple(reduce(x) for x in col))
+    return out
+
+
+OWN_FRAME = {"vector": "base", "newton-euler": "end-effector"}
+"""The frame each method computes in: vector cross products in the base frame (eq. 14–17),
+velocity propagation in the end-effector frame (eq. 8–11)."""
+
+
+def jacobian_columns(links: Sequence[Link], weights: Sequence[tuple], alg: Algebra,
+                     method: str = "vector", frame: str | None = None
+                     ) -> tuple[list[Column], list[Frame] | None]:
+    """The geometric Jacobian's columns by either of the paper's methods, in either frame.
+
+    Parameters
+    ----------
+    links : sequence of Link, length n
+    weights : sequence of (R_i, T_i), length n
+    alg : Algebra
+    method : {"vector", "newton-euler"}
+        Eq. 14–17 (base frame) or eq. 8–11 (end-effector frame). Not checked here: the
+        callers check their arguments.
+    frame : {"base", "end-effector"}, optional
+        Default the method's own frame (:data:`OWN_FRAME`); the other one is reached by
+        eq. 21 (:func:`rotate_columns`).
+
+    Returns
+    -------
+    columns : list of Column, length n
+        Rows ``(v, ω)`` of the origin of the last frame.
+    frames : list of Frame or None
+        The chain ``^0T_0..^0T_n`` when it was computed (vector method or a change of
+        frame), else None.
+    """
+    frame = OWN_FRAME[method] if frame is None else frame
+    frames = chain(links, alg) if (method == "vector" or frame != OWN_FRAME[method]) else None
+    if method == "vector":
+        columns = vector_columns(frames, weights, alg)
+    else:
+        columns = newton_euler_columns(links, weights, alg)
+    if frame != OWN_FRAME[method]:
+        columns = rotate_columns(columns, rotation_of(frames[-1]),
+                                 transpose=(frame == "end-effector"), alg=alg)
+    return columns, frames
