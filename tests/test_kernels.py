@@ -20,7 +20,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import reconkin
-from reconkin import MachineError, codegen, kernels
+from reconkin import InternalError, MachineError, codegen, kernel_cache, kernels
 from reconkin.jacobian import numeric_jacobian
 from strategies import machines
 
@@ -330,8 +330,9 @@ def test_verify_kernel_detects_a_wrong_kernel(pa10):
     joints = list(pa10.joints)
     joints[3] = reconkin.Joint("R", theta=0, d=480.001, a=0, alpha=-90, angle_unit="deg")
     other = reconkin.Machine("PA10 with d4 + 1 µm", tuple(joints), angle_unit="deg")
-    with pytest.raises(RuntimeError, match="differs from the reference"):
+    with pytest.raises(InternalError, match="differs from the reference") as caught:
         kernels.verify_kernel(kernel, other)
+    assert not isinstance(caught.value, MachineError)     # a bug, not bad input
 
 
 # --- memory and the disk cache -------------------------------------------------------------
@@ -364,7 +365,7 @@ def test_compiled_kernel_is_cached_on_disk(monkeypatch, cnc):
             raise AssertionError(f"compiled again: {command}")
         return subprocess.CompletedProcess(command, 0, stdout="cc (test) 1.0\n", stderr="")
 
-    monkeypatch.setattr(kernels, "_COMPILER_IDS", dict(kernels._COMPILER_IDS))
+    monkeypatch.setattr(kernel_cache, "_COMPILER_IDS", dict(kernel_cache._COMPILER_IDS))
     monkeypatch.setattr(subprocess, "run", no_compiling)
     J = cnc.jacobian_batch(np.zeros((1, 6)), method="newton-euler", backend="c")
     assert kernels.relative_error(J, kernels.reference_batch(

@@ -11,23 +11,29 @@ Examples
 >>> J = m.jacobian([0.1, 0.2, 0.3, 0.4, 0.5, 0.6])
 >>> J.shape
 (6, 6)
+
+:class:`Machine` holds a machine's data (:mod:`reconkin.model`); its methods
+(``fkine``, ``jacobian``, ``manipulability``, ...) are the functions of
+:mod:`reconkin.api`. One pose's numbers (load, ``fkine``, ``jacobian``, the measures)
+never import SymPy; symbolic results and generated batch kernels do.
 """
 
 import importlib as _importlib
 
-from .errors import MachineError
+from . import api as _api  # noqa: F401  (attaches the methods of Machine)
+from .errors import InternalError, MachineError
 from .io import builtin_names, dumps, load, loads, save
 from .model import Joint, Machine
 
-__all__ = ["MachineError", "Joint", "Machine", "load", "loads", "save", "dumps",
-           "builtin_names"]
+__all__ = ["MachineError", "InternalError", "Joint", "Machine", "load", "loads", "save",
+           "dumps", "builtin_names"]
 __version__ = "0.1.0"
 
 #: Submodules reachable as attributes (``reconkin.gkm``), imported on first use so
 #: that ``import reconkin`` stays light (SymPy is imported only by what needs it).
-SUBMODULES = ("catalogue", "cli", "codegen", "complexity", "engines", "errors", "files",
-              "gkm", "io", "jacobian", "kernels", "model", "progress", "simplify",
-              "singularity", "transforms")
+SUBMODULES = ("api", "catalogue", "cli", "codegen", "complexity", "engines", "errors",
+              "files", "gkm", "io", "jacobian", "kernel_cache", "kernels", "model",
+              "options", "poses", "progress", "simplify", "singularity", "transforms")
 
 
 def __getattr__(name: str):

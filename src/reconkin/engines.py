@@ -21,10 +21,9 @@ from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
 from .errors import MachineError
+from .options import ENGINES, check_engine
 
 __all__ = ["Engine", "ENGINES", "get_engine", "available_engines"]
-
-ENGINES = ("sympy", "symengine")
 
 
 @dataclass(frozen=True)
@@ -97,8 +96,7 @@ def get_engine(name: str) -> Engine:
     MachineError
         Unknown engine, or one that is not installed (one line naming it).
     """
-    if name not in ENGINES:
-        raise MachineError(f"unknown engine {name!r}: expected one of {', '.join(ENGINES)}")
+    check_engine(name)
     try:
         module = importlib.import_module(name)
     except ImportError:

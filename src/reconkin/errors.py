@@ -1,15 +1,16 @@
-"""The one exception that reconkin raises for bad input."""
+"""The exceptions of reconkin: bad input, and a failed internal cross-check."""
 
 from __future__ import annotations
 
-__all__ = ["MachineError"]
+__all__ = ["MachineError", "InternalError"]
 
 
 class MachineError(ValueError):
     """Bad input: a machine file, a machine definition, a joint vector, an option.
 
     The message is one line that names what is wrong and where (file, line, key,
-    joint), so the command-line tool can print it as it is and exit with status 2.
+    joint, parameter), so the command-line tool can print it as it is and exit with
+    status 2.
 
     Examples
     --------
@@ -17,4 +18,18 @@ class MachineError(ValueError):
     Traceback (most recent call last):
     ...
     reconkin.errors.MachineError: pa10.toml: joint 2: 'type' must be 'R' or 'T', got 'X'
+    """
+
+
+class InternalError(RuntimeError):
+    """A result of the library failed its own cross-check: a bug, not bad input.
+
+    Raised, for example, when a generated kernel disagrees with the reference
+    implementation (:func:`reconkin.kernels.verify_kernel`). Input was accepted;
+    please report the machine and the message.
+
+    Examples
+    --------
+    >>> issubclass(InternalError, RuntimeError), issubclass(InternalError, ValueError)
+    (True, False)
     """

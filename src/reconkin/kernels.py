@@ -35,29 +35,30 @@ Every backend equals the reference to 1e-12 relative (:func:`relative_error`) fo
 angles of ordinary size; at |q| of 10^4 rad and more the two can differ by the rounding
 of q itself, because the generated code may fold a table offset that is a multiple of
 π/2 exactly (``cos(q − π/2) = sin q``) where the reference rounds ``q + θ``.
+
+Generating a kernel needs SymPy (:mod:`reconkin.codegen`); importing this module, the
+reference backend and ``"auto"`` without a compiled kernel do not. The compiler and
+the disk cache are in :mod:`reconkin.kernel_cache`, the checks of a batch and the
+random poses in :mod:`reconkin.poses`; their public names are importable from here.
 """
 
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import platform
-import shlex
-import shutil
-import subprocess
-import tempfile
 import threading
 import weakref
-from functools import lru_cache
-from pathlib import Path
 from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
-from .errors import MachineError
-from .jacobian import check_frame, check_method, numeric_jacobian
+from .errors import InternalError, MachineError
+from .jacobian import numeric_jacobian
+from .kernel_cache import (DEFAULT_CFLAGS, build_library, cache_dir, compiler_flags,
+                           find_compiler)
 from .model import Machine
+from .options import BACKENDS, SINGLE_BACKENDS, check_backend, check_frame, check_method
+from .poses import (DEFAULT_CHUNK, MEMORY_CHECK_BYTES, available_memory, check_batch,
+                    check_chunk, check_memory, check_out, relative_error, sample_poses)
 from .transforms import fkine_all
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -71,18 +72,10 @@ __all__ = [
     "available_memory", "check_memory", "MEMORY_CHECK_BYTES",
 ]
 
-BACKENDS = ("numpy", "c", "reference")
-SINGLE_BACKENDS = ("auto",) + BACKENDS
-#: Poses per chunk: the NumPy backend's temporaries are ``steps × chunk`` doubles.
-DEFAULT_CHUNK = 4096
-DEFAULT_CFLAGS = ("-O2",)
-_LINK_FLAGS = ("-shared", "-fPIC")
-
 _lock = threading.RLock()
 _KERNELS: dict[tuple, "Kernel"] = {}         # (joints, kind, method, frame, backend)
 _generation = 0                             # bumped when a compiled kernel is added
 _BY_ID: dict[int, tuple] = {}               # id(machine) -> (weakref, {key: kernel or slot})
-_COMPILER_IDS: dict[tuple, str] = {}
 
 
 # --- kernels -----------------------------------------------------------------------
@@ -153,7 +146,7 @@ class CKernel(Kernel):
     def __init__(self, form: "CSEForm", compiler: list[str]) -> None:
         from .codegen import c_source
         super().__init__(form, c_source(form, name="rk_kernel"))
-        self.library_path = _build_library(self.source, compiler)
+        self.library_path = build_library(self.source, compiler)
         try:
             lib = ctypes.CDLL(str(self.library_path))
         except OSError as exc:
@@ -181,117 +174,7 @@ class CKernel(Kernel):
         return np.ndarray(self.shape, np.float64, buffer)
 
 
-# --- the compiler and the disk cache -------------------------------------------------
-
-def cache_dir() -> Path:
-    """Directory of compiled kernels: ``$RECONKIN_CACHE_DIR``, else
-    ``$XDG_CACHE_HOME/reconkin``, else ``~/.cache/reconkin``."""
-    env = os.environ.get("RECONKIN_CACHE_DIR")
-    if env:
-        return Path(env)
-    base = os.environ.get("XDG_CACHE_HOME")
-    return (Path(base) if base else Path.home() / ".cache") / "reconkin"
-
-
-def find_compiler() -> list[str]:
-    """The C compiler command: ``$CC`` if set, else ``cc``, else ``gcc`` from PATH.
-
-    Raises
-    ------
-    MachineError
-        No such compiler; the message names what was looked for.
-    """
-    env = os.environ.get("CC", "").strip()
-    if env:
-        command = shlex.split(env)
-        if shutil.which(command[0]) is None:
-            raise MachineError(f"backend 'c' needs a C compiler: CC={env!r} is not found "
-                               f"on PATH")
-        return command
-    for name in ("cc", "gcc"):
-        path = shutil.which(name)
-        if path:
-            return [path]
-    raise MachineError("backend 'c' needs a C compiler: gcc (or cc) is not found on PATH; "
-                       "install gcc or set CC, or use backend 'numpy'")
-
-
-def compiler_flags() -> list[str]:
-    """Compiler flags: ``$RECONKIN_CFLAGS`` (split like a shell) or ``-O2``, then
-    ``-shared -fPIC``."""
-    env = os.environ.get("RECONKIN_CFLAGS")
-    return [*(shlex.split(env) if env is not None else DEFAULT_CFLAGS), *_LINK_FLAGS]
-
-
-def _compiler_id(compiler: list[str]) -> str:
-    """The compiler's path and first line of ``--version`` (part of the cache key)."""
-    key = tuple(compiler)
-    if key not in _COMPILER_IDS:
-        try:
-            run = subprocess.run([*compiler, "--version"], capture_output=True, text=True,
-                                 timeout=60)
-            version = (run.stdout or run.stderr).splitlines()[0] if run.returncode == 0 else ""
-        except (OSError, subprocess.SubprocessError, IndexError) as exc:
-            raise MachineError(f"backend 'c': cannot run {compiler[0]}: {exc}") from None
-        _COMPILER_IDS[key] = f"{shutil.which(compiler[0])} {' '.join(compiler[1:])}: {version}"
-    return _COMPILER_IDS[key]
-
-
-@lru_cache(maxsize=1)
-def _cpu_id() -> str:
-    """The processor (architecture, model and feature flags), part of the cache key so
-    that a library built with ``-march=native`` is never loaded on another CPU."""
-    parts = [platform.machine(), platform.processor()]
-    try:
-        info = Path("/proc/cpuinfo").read_text(errors="replace").splitlines()
-        parts += [next((line for line in info if line.startswith(key)), "")
-                  for key in ("model name", "flags", "Features", "CPU part")]
-    except OSError:
-        pass
-    return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:16]
-
-
-def _build_library(source: str, compiler: list[str]) -> Path:
-    """Path of the shared library compiled from ``source``, compiling it if it is not
-    in the cache. Written to a temporary name and renamed: never half written."""
-    flags = compiler_flags()
-    key = hashlib.sha256("\n".join([_compiler_id(compiler), " ".join(flags), _cpu_id(),
-                                    source]).encode()).hexdigest()[:32]
-    folder = cache_dir()
-    target = folder / f"rk_{key}.so"
-    if target.exists():
-        return target
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        build = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
-    except OSError as exc:
-        raise MachineError(f"backend 'c': cannot write the kernel cache {folder}: "
-                           f"{exc.strerror or exc}; set RECONKIN_CACHE_DIR") from None
-    try:
-        c_file, so_file = build / f"rk_{key}.c", build / f"rk_{key}.so"
-        c_file.write_text(source, encoding="utf-8")
-        try:
-            run = subprocess.run([*compiler, *flags, "-o", str(so_file), str(c_file), "-lm"],
-                                 capture_output=True, text=True, timeout=300)
-        except (OSError, subprocess.SubprocessError) as exc:
-            raise MachineError(f"backend 'c': cannot run {compiler[0]}: {exc}") from None
-        if run.returncode != 0:
-            first = (run.stderr.strip().splitlines() or ["no message"])[0]
-            raise MachineError(f"backend 'c': {' '.join(compiler)} failed with status "
-                               f"{run.returncode}: {first}")
-        os.replace(c_file, folder / c_file.name)     # the source, for inspection
-        os.replace(so_file, target)
-    finally:
-        shutil.rmtree(build, ignore_errors=True)
-    return target
-
-
 # --- the process cache ---------------------------------------------------------------
-
-def _check_backend(backend: str, allowed: Sequence[str]) -> None:
-    if backend not in allowed:
-        raise MachineError(f"unknown backend {backend!r}: expected one of {', '.join(allowed)}")
-
 
 def get_kernel(machine: Machine, kind: str = "jacobian", method: str = "vector",
                frame: str = "base", backend: str = "numpy") -> Kernel:
@@ -326,7 +209,7 @@ def get_kernel(machine: Machine, kind: str = "jacobian", method: str = "vector",
     if kernel is not None:
         local[(kind, method, frame, backend)] = kernel
         return kernel
-    _check_backend(backend, ("numpy", "c"))
+    _check_options(method, frame, backend, ("numpy", "c"))
     with _lock:
         kernel = _KERNELS.get(key)
         if kernel is None:
@@ -417,103 +300,34 @@ def jacobian(machine: Machine, q: Sequence[float] | np.ndarray, method: str = "v
     ...      < 1e-12 * 1000)
     True
     """
-    if backend == "auto":
-        kernel = _auto_kernel(machine, method, frame)
-        if kernel is None:
-            return numeric_jacobian(machine, machine.check_q(q), method=method, frame=frame)
-        return kernel.single(machine, q)
-    if backend == "reference":
-        return numeric_jacobian(machine, machine.check_q(q), method=method, frame=frame)
-    kernel = _per_machine(machine).get(("jacobian", method, frame, backend))
+    try:
+        if backend == "auto":
+            kernel = _auto_kernel(machine, method, frame)
+        elif backend == "reference":
+            kernel = None
+        else:
+            kernel = (_per_machine(machine).get(("jacobian", method, frame, backend))
+                      or _single_kernel(machine, method, frame, backend))
+    except TypeError:       # an unhashable option (a list, say) met a cache lookup
+        _check_options(method, frame, backend)
+        raise
     if kernel is None:
-        _check_backend(backend, SINGLE_BACKENDS)
-        check_method(method)
-        check_frame(frame)
-        kernel = get_kernel(machine, "jacobian", method, frame, backend)
+        return numeric_jacobian(machine, machine.check_q(q), method=method, frame=frame)
     return kernel.single(machine, q)
 
 
-#: Allocations below this many bytes are made without asking how much memory is free.
-MEMORY_CHECK_BYTES = 1 << 26
+def _check_options(method: object, frame: object, backend: object,
+                   backends: Sequence[str] = SINGLE_BACKENDS) -> None:
+    """Raise MachineError for a method, frame or backend that is not a valid name."""
+    check_backend(backend, backends)
+    check_method(method)
+    check_frame(frame)
 
 
-def available_memory() -> int | None:
-    """Bytes of memory available to a new allocation now: ``MemAvailable`` of
-    ``/proc/meminfo`` (Linux), else the free physical pages; None when unknown."""
-    try:
-        with open("/proc/meminfo", "rb") as f:
-            for line in f:
-                if line.startswith(b"MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (AttributeError, ValueError, OSError):
-        return None
-
-
-def check_memory(nbytes: int, what: str) -> None:
-    """Raise MachineError, before anything is allocated, if ``what`` needs ``nbytes``
-    bytes and fewer are available (:func:`available_memory`); small needs (below
-    :data:`MEMORY_CHECK_BYTES`) are not checked."""
-    if nbytes < MEMORY_CHECK_BYTES:
-        return
-    free = available_memory()
-    if free is not None and nbytes > free:
-        raise MachineError(f"{what} needs {nbytes / 2**30:.3g} GiB of memory and "
-                           f"{free / 2**30:.3g} GiB are available: give fewer poses at a "
-                           f"time")
-
-
-def check_batch(machine: Machine, Q, chunk: int = DEFAULT_CHUNK,
-                out_per_row: int = 0) -> np.ndarray:
-    """``Q`` as a C-contiguous float64 array of shape ``(N, n)``, or MachineError.
-
-    Integer and floating dtypes are accepted (converted to float64); anything else,
-    any other shape, and a non-finite value (the message names its row) are refused.
-    Finiteness is checked ``chunk`` rows at a time. The memory of the copy of ``Q``
-    (if one is needed) and of ``out_per_row`` output doubles per pose is checked
-    against the memory available before anything is allocated (:func:`check_memory`).
-    """
-    n = machine.n
-    expected = f"an array of shape (N, {n}): one row of {n} joint values per pose"
-    try:
-        arr = Q if isinstance(Q, np.ndarray) else np.asarray(Q)
-    except (TypeError, ValueError):
-        raise MachineError(f"{machine.name}: Q must be {expected}") from None
-    if arr.dtype.kind not in "iuf":
-        raise MachineError(f"{machine.name}: Q must hold real numbers (an integer or float "
-                           f"dtype), got dtype {arr.dtype}")
-    if arr.ndim != 2 or arr.shape[1] != n:
-        raise MachineError(f"{machine.name}: Q must be {expected}, got shape {arr.shape}")
-    copy = not (arr.dtype == np.float64 and arr.flags.c_contiguous)
-    check_memory(arr.shape[0] * (n * copy + out_per_row) * 8,
-                 f"{machine.name}: a batch of {arr.shape[0]} poses")
-    arr = np.ascontiguousarray(arr, dtype=np.float64)
-    for start in range(0, arr.shape[0], chunk):
-        if not np.isfinite(arr[start:start + chunk]).all():
-            row = start + int(np.argmin(np.isfinite(arr[start:start + chunk]).all(axis=1)))
-            raise MachineError(f"{machine.name}: Q row {row} is not finite: "
-                               f"{arr[row].tolist()}")
-    return arr
-
-
-def _check_out(out, shape: tuple) -> np.ndarray:
-    """``out`` if it is a writeable C-contiguous float64 array of ``shape``."""
-    if not isinstance(out, np.ndarray) or out.dtype != np.float64 or out.shape != shape \
-            or not out.flags.c_contiguous or not out.flags.writeable:
-        got = (f"{out.dtype} array of shape {out.shape}" if isinstance(out, np.ndarray)
-               else type(out).__name__)
-        raise MachineError(f"out must be a writeable C-contiguous float64 array of shape "
-                           f"{shape}, got {got}")
-    return out
-
-
-def _check_chunk(chunk: int) -> int:
-    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
-        raise MachineError(f"chunk must be a positive integer, got {chunk!r}")
-    return int(chunk)
+def _single_kernel(machine: Machine, method: str, frame: str, backend: str) -> Kernel:
+    """The ``"numpy"`` or ``"c"`` Jacobian kernel of a single call, options checked."""
+    _check_options(method, frame, backend)
+    return get_kernel(machine, "jacobian", method, frame, backend)
 
 
 def reference_batch(machine: Machine, Q: np.ndarray, kind: str = "jacobian",
@@ -534,15 +348,13 @@ def reference_batch(machine: Machine, Q: np.ndarray, kind: str = "jacobian",
 
 def _batch(machine: Machine, Q, kind: str, method: str, frame: str, backend: str,
            chunk: int, out: np.ndarray | None) -> np.ndarray:
-    _check_backend(backend, BACKENDS)
-    check_method(method)
-    check_frame(frame)
-    chunk = _check_chunk(chunk)
+    _check_options(method, frame, backend, BACKENDS)
+    chunk = check_chunk(chunk)
     per_row = 0 if out is not None else (6 * machine.n if kind == "jacobian" else 16)
     Q = check_batch(machine, Q, chunk, out_per_row=per_row)
     shape = (Q.shape[0], 6, machine.n) if kind == "jacobian" else (Q.shape[0], 4, 4)
     if out is not None:
-        _check_out(out, shape)
+        check_out(out, shape)
     if backend == "reference":
         return reference_batch(machine, Q, kind, method, frame, out=out)
     kernel = get_kernel(machine, kind, method, frame, backend)
@@ -614,31 +426,6 @@ def fkine_batch(machine: Machine, Q, backend: str = "numpy", chunk: int = DEFAUL
 
 # --- checks ------------------------------------------------------------------------------
 
-def relative_error(got: np.ndarray, ref: np.ndarray) -> float:
-    """Largest ``max|got − ref| / max|ref|`` over the poses of ``(N, rows, cols)`` arrays.
-
-    The scale is the pose's largest entry (a Jacobian has a unit vector or a unit
-    translation column, a pose a rotation, so the scale is at least about 0.58).
-    """
-    if got.shape != ref.shape:
-        raise ValueError(f"shapes differ: {got.shape} and {ref.shape}")
-    if got.size == 0:
-        return 0.0
-    axes = tuple(range(1, ref.ndim))
-    scale = np.maximum(np.abs(ref).max(axis=axes), np.finfo(float).tiny)
-    return float((np.abs(got - ref).max(axis=axes) / scale).max())
-
-
-def sample_poses(machine: Machine, count: int, seed: int = 0) -> np.ndarray:
-    """``count`` random poses, shape ``(count, n)``: R joints uniform in [−π, π], T joints
-    uniform within ± the table's largest length (at least 1)."""
-    rng = np.random.default_rng(seed)
-    reach = max([1.0] + [abs(v) for j in machine.joints for v in (j.d, j.a)])
-    rot = np.array([j.is_rotational for j in machine.joints])
-    return np.where(rot, rng.uniform(-np.pi, np.pi, (count, machine.n)),
-                    rng.uniform(-reach, reach, (count, machine.n)))
-
-
 def verify_kernel(kernel: Kernel, machine: Machine, poses: int = 5, rtol: float = 1e-12,
                   seed: int = 0) -> float:
     """Check ``kernel`` against the reference at ``poses`` random poses and q = 0.
@@ -660,8 +447,9 @@ def verify_kernel(kernel: Kernel, machine: Machine, poses: int = 5, rtol: float 
 
     Raises
     ------
-    RuntimeError
-        The kernel disagrees with the reference (a bug in the code generator).
+    InternalError
+        The kernel disagrees with the reference (a bug in the code generator, not
+        bad input: never a MachineError).
     """
     Q = np.vstack([np.zeros((1, machine.n)), sample_poses(machine, poses, seed)])
     got = np.empty((Q.shape[0], *kernel.shape))
@@ -670,7 +458,7 @@ def verify_kernel(kernel: Kernel, machine: Machine, poses: int = 5, rtol: float 
                                               kernel.method or "vector",
                                               kernel.frame or "base"))
     if not err <= rtol:
-        raise RuntimeError(f"reconkin.codegen: the {kernel.backend} kernel {kernel!r} for "
+        raise InternalError(f"reconkin.codegen: the {kernel.backend} kernel {kernel!r} for "
                            f"{machine.name} differs from the reference by {err:.1e} "
                            f"(relative, limit {rtol:.0e})")
     return err

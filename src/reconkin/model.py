@@ -1,5 +1,10 @@
 """Joints and machines: a serial chain described by a standard Denavit–Hartenberg table.
 
+This module holds the data and its validation only and imports nothing of the
+package but :mod:`reconkin.errors` and :mod:`reconkin.options`; the algorithms are
+functions of a machine in the modules above it, gathered as methods by
+:mod:`reconkin.api`.
+
 Every joint follows the paper's link transform (Filiposka, Djuric, ElMaraghy 2014,
 equation 1 as reconstructed in DESIGN.md), standard DH:
 ``A_i = Rz(θ_i) · Tz(d_i) · Tx(a_i) · Rx(α_i)``.
@@ -15,22 +20,19 @@ import math
 from dataclasses import dataclass
 from fractions import Fraction
 from functools import cached_property
-from typing import TYPE_CHECKING, NamedTuple, Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 
 from .errors import MachineError
-
-if TYPE_CHECKING:  # pragma: no cover
-    import sympy
+from .options import FRAMES, METHODS, short_repr
 
 __all__ = ["Joint", "Machine", "DHRow", "JOINT_TYPES", "ANGLE_UNITS", "METHODS", "FRAMES",
-           "MAX_JOINTS", "MAX_LENGTH", "MAX_ANGLE", "check_text"]
+           "MAX_JOINTS", "MAX_LENGTH", "MAX_ANGLE", "check_text", "short_repr",
+           "reduced_radians"]
 
 JOINT_TYPES = ("R", "T")
 ANGLE_UNITS = ("deg", "rad")
-METHODS = ("vector", "newton-euler")
-FRAMES = ("base", "end-effector")
 
 #: Most joints of a machine. The numeric work is linear in n, but the symbolic work
 #: (codegen, singularities, ``jacobian --symbolic``) grows exponentially with n: a
@@ -43,28 +45,6 @@ MAX_LENGTH = 1e12
 #: Largest ``|theta|`` and ``|alpha|`` of a table, in its angle unit. Degrees are
 #: reduced modulo 360 exactly (1e9° is 280°); see :attr:`Joint.theta_rad`.
 MAX_ANGLE = 1e9
-
-
-_LAZY: dict = {}
-
-
-def _kernels():
-    """:mod:`reconkin.kernels`, imported on first use and then kept (an import
-    statement per call would cost about a microsecond of a single Jacobian)."""
-    module = _LAZY.get("kernels")
-    if module is None:
-        from . import kernels as module
-        _LAZY["kernels"] = module
-    return module
-
-
-def short_repr(value: object, limit: int = 40) -> str:
-    """``repr(value)``, shortened in the middle beyond ``limit`` characters (a
-    400-digit integer or a long string stays readable in a one-line message)."""
-    text = repr(value)
-    if len(text) <= limit:
-        return text
-    return f"{text[:limit // 2]}...{text[-(limit // 2):]} ({len(text)} characters)"
 
 
 def _finite_number(value: object, what: str, bound: float | None = None,
@@ -128,13 +108,6 @@ def reduced_radians(value: float, unit: str) -> float:
         k = (k + 11) % 24 - 11                  # into (-12, 12]
         return math.pi * k / 12
     return x
-
-
-def _check_options(**options: object) -> None:
-    """Raise MachineError for an option (method, frame, backend) that is not a string."""
-    for key, value in options.items():
-        if not isinstance(value, str):
-            raise MachineError(f"{key} must be a string, got {short_repr(value)}")
 
 
 @dataclass(frozen=True)
@@ -226,6 +199,11 @@ class Machine:
 
     Notes
     -----
+    This class is the data only. The kinematics (``fkine``, ``jacobian``,
+    ``jacobian_batch``, ``manipulability``, ``symbolic_jacobian``, ...) are functions
+    of a machine, in :mod:`reconkin.api`, and are available as methods of every
+    Machine once :mod:`reconkin` is imported.
+
     Conventions shared by every method: the Jacobian is the geometric Jacobian of
     the origin of the last frame, rows ``(v, ω)``, columns the joints; a joint's
     column is ``[z × (p_n − p_{i−1}); z]`` for R and ``[z; 0]`` for T.
@@ -236,8 +214,6 @@ class Machine:
     >>> m = reconkin.load("pa10-6c")
     >>> m.n, m.types
     (6, 'RRRRRR')
-    >>> m.fkine([0, 0, 0, 0, 0, 0])[:3, 3].round(6)
-    array([   0.,    0., 1317.])
     """
 
     name: str
@@ -317,135 +293,6 @@ class Machine:
         if not np.all(np.isfinite(arr)):
             raise MachineError(f"{self.name}: joint values must be finite, got {arr.tolist()}")
         return arr
-
-    # --- numeric ----------------------------------------------------------------
-    def fkine(self, q: Sequence[float] | np.ndarray) -> np.ndarray:
-        """Pose of the last frame in the base frame, ``^0T_n``, shape ``(4, 4)``.
-
-        Parameters
-        ----------
-        q : array_like, shape (n,)
-            Joint variables (radians for R joints, length unit for T joints).
-        """
-        from .transforms import fkine_all
-        return fkine_all(self, self.check_q(q))[-1]
-
-    def fkine_all(self, q: Sequence[float] | np.ndarray) -> np.ndarray:
-        """Every frame ``^0T_i`` for i = 0..n, shape ``(n + 1, 4, 4)``; index 0 is identity."""
-        from .transforms import fkine_all
-        return fkine_all(self, self.check_q(q))
-
-    def jacobian(self, q: Sequence[float] | np.ndarray, method: str = "vector",
-                 frame: str = "base", backend: str = "auto") -> np.ndarray:
-        """Geometric Jacobian at ``q``, shape ``(6, n)``, rows ``(v, ω)``.
-
-        Parameters
-        ----------
-        q : array_like, shape (n,)
-            Joint variables (radians for R joints, length unit for T joints).
-        method : {"vector", "newton-euler"}
-            ``"vector"``: vector cross products in the base frame (paper eq. 14–17).
-            ``"newton-euler"``: recursive velocity propagation through the link
-            frames (paper eq. 8–11, corrected as in DESIGN.md).
-        frame : {"base", "end-effector"}
-            Coordinates of the result; the two are related by
-            ``J_base = diag(⁰R_n, ⁰R_n) · J_ee`` (paper eq. 21).
-        backend : {"auto", "reference", "numpy", "c"}
-            ``"auto"``: a compiled kernel if this process already has one for this
-            table, method and frame, else the scalar reference; it never compiles.
-            ``"c"`` compiles (once, cached on disk) and uses the generated C kernel;
-            see :mod:`reconkin.kernels` for the policy and the backends.
-
-        Returns
-        -------
-        ndarray, shape (6, n)
-            Linear velocity of the last frame's origin, then angular velocity, per
-            unit joint rate. This is the geometric Jacobian, not a velocity twist.
-        """
-        try:
-            return _kernels().jacobian(self, q, method=method, frame=frame, backend=backend)
-        except TypeError:       # an unhashable option (a list, say) met a cache lookup
-            _check_options(method=method, frame=frame, backend=backend)
-            raise
-
-    def jacobian_batch(self, Q: Sequence[Sequence[float]] | np.ndarray, method: str = "vector",
-                       frame: str = "base", backend: str = "numpy") -> np.ndarray:
-        """Geometric Jacobians at N poses, shape ``(N, 6, n)``, rows ``(v, ω)``.
-
-        ``Q`` has shape ``(N, n)``; ``method`` and ``frame`` as for :meth:`jacobian`;
-        ``backend`` one of ``"numpy"``, ``"c"``, ``"reference"``. See
-        :func:`reconkin.kernels.jacobian_batch`.
-        """
-        try:
-            return _kernels().jacobian_batch(self, Q, method=method, frame=frame,
-                                             backend=backend)
-        except TypeError:
-            _check_options(method=method, frame=frame, backend=backend)
-            raise
-
-    def fkine_batch(self, Q: Sequence[Sequence[float]] | np.ndarray,
-                    backend: str = "numpy") -> np.ndarray:
-        """Poses ``^0T_n`` at N poses, shape ``(N, 4, 4)``, for ``Q`` of shape ``(N, n)``.
-
-        See :func:`reconkin.kernels.fkine_batch`.
-        """
-        try:
-            return _kernels().fkine_batch(self, Q, backend=backend)
-        except TypeError:
-            _check_options(backend=backend)
-            raise
-
-    # --- singularity measures (reconkin.singularity.measures) ---------------------
-    def manipulability(self, q, *, length: float | None = None):
-        """Yoshikawa manipulability of the scaled Jacobian at ``q`` (``(n,)`` -> float,
-        ``(N, n)`` -> ``(N,)``); ``length`` is the characteristic length L.
-        See :func:`reconkin.singularity.measures.manipulability`."""
-        from .singularity.measures import manipulability
-        return manipulability(self, q, length=length)
-
-    def condition_number(self, q, *, length: float | None = None):
-        """``σ_max/σ_min`` of the scaled Jacobian (``inf`` when singular).
-        See :func:`reconkin.singularity.measures.condition_number`."""
-        from .singularity.measures import condition_number
-        return condition_number(self, q, length=length)
-
-    def sigma_min(self, q, *, length: float | None = None):
-        """Smallest singular value of the scaled Jacobian.
-        See :func:`reconkin.singularity.measures.sigma_min`."""
-        from .singularity.measures import sigma_min
-        return sigma_min(self, q, length=length)
-
-    # --- symbolic ---------------------------------------------------------------
-    def symbolic_fkine(self, geometry: str = "numeric") -> "list[sympy.Matrix]":
-        """Every ``^0T_i`` (i = 0..n) as SymPy 4×4 matrices in the symbols q1..qn.
-
-        See :func:`reconkin.transforms.symbolic_frames` for ``geometry``.
-        """
-        from .transforms import symbolic_frames
-        return symbolic_frames(self, geometry=geometry)
-
-    def symbolic_jacobian(self, method: str = "vector", frame: str = "base",
-                          geometry: str = "numeric") -> "sympy.Matrix":
-        """The Jacobian as a SymPy ``(6, n)`` Matrix in q1..qn.
-
-        Parameters
-        ----------
-        method, frame
-            As for :meth:`jacobian`.
-        geometry : {"numeric", "symbolic"}
-            ``"numeric"``: the table's values, exact (degrees become rational
-            multiples of π). ``"symbolic"``: θ, d, a of every row and the twist's
-            sine and cosine (``Ks_i``, ``Kc_i``, paper eq. 4–5) become symbols too.
-
-        Examples
-        --------
-        >>> import reconkin
-        >>> J = reconkin.load("cnc-fig1b").symbolic_jacobian()
-        >>> J[:, 0].T
-        Matrix([[0, 0, 1, 0, 0, 0]])
-        """
-        from .jacobian import symbolic_jacobian
-        return symbolic_jacobian(self, method=method, frame=frame, geometry=geometry)
 
 
 class DHRow(NamedTuple):

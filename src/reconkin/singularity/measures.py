@@ -11,8 +11,11 @@ dimensionless, and the measures do not change when the machine's length unit doe
 ``length=1`` to use J as it is.
 
 Single poses ``q`` of shape ``(n,)`` give floats; batches ``Q`` of shape ``(N, n)``
-give arrays of shape ``(N,)``. Jacobians come from
-:meth:`reconkin.Machine.jacobian_batch` (vector method, base frame).
+give arrays of shape ``(N,)``. The Jacobian of one pose is the numeric reference
+(:func:`reconkin.jacobian.numeric_jacobian`, vector method, base frame): nothing is
+generated and SymPy is not imported. A batch's Jacobians come from the batch kernels
+(:func:`reconkin.kernels.jacobian_batch`, generated on first use); both give the same
+measures to rounding.
 """
 
 from __future__ import annotations
@@ -20,7 +23,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import MachineError
+from ..jacobian import numeric_jacobian
+from ..kernels import jacobian_batch
 from ..model import Machine
+from ..options import check_option
 
 __all__ = ["characteristic_length", "scaled_jacobian", "singular_values",
            "manipulability", "condition_number", "sigma_min", "MEASURES", "measure"]
@@ -62,8 +68,11 @@ def characteristic_length(machine: Machine) -> float:
 def _length(machine: Machine, length: float | None) -> float:
     if length is None:
         return characteristic_length(machine)
-    if isinstance(length, bool) or not np.isfinite(length) or length <= 0:
-        raise MachineError(f"characteristic length must be a positive number, got {length!r}")
+    if (isinstance(length, bool) or not isinstance(length, (int, float, np.integer,
+                                                                np.floating))
+            or not np.isfinite(length) or length <= 0):
+        raise MachineError(f"length (the characteristic length) must be a positive "
+                           f"number, got {length!r}")
     return float(length)
 
 
@@ -74,7 +83,8 @@ def scaled_jacobian(machine: Machine, J: np.ndarray, length: float | None = None
     out = np.array(J, dtype=float, copy=True)
     out[..., :3, :] /= L
     tcols = [i for i, j in enumerate(machine.joints) if not j.is_rotational]
-    out[..., :, tcols] *= L
+    if tcols:
+        out[..., :, tcols] *= L
     return out
 
 
@@ -89,17 +99,33 @@ def _check_Q(machine: Machine, q) -> tuple[np.ndarray, bool]:
     if Q.ndim != 2 or Q.shape[1] != machine.n:
         raise MachineError(f"{machine.name}: expected joint values of shape ({machine.n},) "
                            f"or (N, {machine.n}), got {arr.shape}")
-    if not np.all(np.isfinite(Q)):
+    if not np.isfinite(Q).all():
         raise MachineError(f"{machine.name}: joint values must be finite")
     return Q, single
 
 
+def _singular_values(machine: Machine, q, length: float | None) -> tuple[np.ndarray, bool]:
+    """``(s of shape (N, min(6, n)), single)``: the singular values of the scaled
+    Jacobian, descending, at one pose (numeric Jacobian) or a batch (kernels)."""
+    Q, single = _check_Q(machine, q)
+    if single:      # eq. 14-17 at one pose: no generated code, no SymPy
+        J = numeric_jacobian(machine, Q[0], method="vector", frame="base")[None]
+    else:
+        J = jacobian_batch(machine, Q)                  # (N, 6, n), base frame, (v, ω)
+    return np.linalg.svd(scaled_jacobian(machine, J, length), compute_uv=False), single
+
+
 def singular_values(machine: Machine, q, *, length: float | None = None) -> np.ndarray:
     """Singular values of the scaled Jacobian (module docstring), descending:
-    shape ``(min(6, n),)`` for one pose, ``(N, min(6, n))`` for a batch."""
-    Q, single = _check_Q(machine, q)
-    J = machine.jacobian_batch(Q)                       # (N, 6, n), base frame, (v, ω)
-    s = np.linalg.svd(scaled_jacobian(machine, J, length), compute_uv=False)
+    shape ``(min(6, n),)`` for one pose, ``(N, min(6, n))`` for a batch.
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> singular_values(reconkin.load("cnc-fig1b"), [0.0] * 6).round(3)
+    array([1.414, 1.049, 1.   , 1.   , 0.953, 0.   ])
+    """
+    s, single = _singular_values(machine, q, length)
     return s[0] if single else s
 
 
@@ -130,16 +156,15 @@ def manipulability(machine: Machine, q, *, length: float | None = None):
     >>> manipulability(m, [0.3, 0.5, 0.0, 0.2, 0.7, 0.1])   # q3 = 0: elbow singular
     0.0
     """
-    Q, single = _check_Q(machine, q)
-    s = singular_values(machine, Q, length=length)
+    s, single = _singular_values(machine, q, length)
     return _out(np.prod(s, axis=1), single)
 
 
 def sigma_min(machine: Machine, q, *, length: float | None = None):
     """Smallest singular value of the scaled Jacobian; 0 at a singular pose.
     Shapes and ``length`` as for :func:`manipulability`."""
-    Q, single = _check_Q(machine, q)
-    return _out(singular_values(machine, Q, length=length)[:, -1], single)
+    s, single = _singular_values(machine, q, length)
+    return _out(s[:, -1], single)
 
 
 def condition_number(machine: Machine, q, *, length: float | None = None,
@@ -174,16 +199,14 @@ def condition_number(machine: Machine, q, *, length: float | None = None,
             or singular_rtol < 0):
         raise MachineError(f"singular_rtol must be a finite number >= 0, got "
                            f"{singular_rtol!r}")
-    Q, single = _check_Q(machine, q)
-    s = singular_values(machine, Q, length=length)
+    s, single = _singular_values(machine, q, length)
     with np.errstate(divide="ignore", invalid="ignore"):
         k = np.where(s[:, -1] > s[:, 0] * singular_rtol, s[:, 0] / s[:, -1], np.inf)
     return _out(k, single)
 
 
 def _inverse_condition(machine: Machine, q, *, length: float | None = None):
-    Q, single = _check_Q(machine, q)
-    s = singular_values(machine, Q, length=length)
+    s, single = _singular_values(machine, q, length)
     with np.errstate(divide="ignore", invalid="ignore"):
         r = np.where(s[:, 0] > 0, s[:, -1] / s[:, 0], 0.0)
     return _out(r, single)
@@ -200,6 +223,5 @@ MEASURES = {
 
 def measure(name: str, machine: Machine, q, *, length: float | None = None):
     """The measure ``name`` of :data:`MEASURES` at ``q`` (one pose or a batch)."""
-    if name not in MEASURES:
-        raise MachineError(f"unknown measure {name!r}: expected one of {', '.join(MEASURES)}")
+    check_option("measure", name, tuple(MEASURES))
     return MEASURES[name](machine, q, length=length)

@@ -1,0 +1,127 @@
+"""The names every option of the library accepts, and the one check of each.
+
+Each option has a :data:`typing.Literal` alias for annotations, a tuple of its valid
+values, and a validator that returns the value or raises
+:class:`~reconkin.errors.MachineError` with a message naming the parameter (``method``,
+``frame``, ...); the command-line tool maps these names to its flags.
+
+========== ============================================= ==========================
+parameter  values                                        validator
+========== ============================================= ==========================
+method     ``"vector"`` (eq. 14–17), ``"newton-euler"``  :func:`check_method`
+           (eq. 8–11)
+frame      ``"base"``, ``"end-effector"`` (eq. 21)       :func:`check_frame`
+geometry   ``"numeric"``, ``"symbolic"``                 :func:`check_geometry`
+engine     ``"sympy"``, ``"symengine"``                  :func:`check_engine`
+backend    ``"numpy"``, ``"c"``, ``"reference"``         :func:`check_backend`
+           (and ``"auto"`` for one pose)
+========== ============================================= ==========================
+
+Examples
+--------
+>>> check_method("vector")
+'vector'
+>>> check_frame("tool")
+Traceback (most recent call last):
+...
+reconkin.errors.MachineError: unknown frame 'tool': expected one of base, end-effector
+"""
+
+from __future__ import annotations
+
+from typing import Literal, Sequence
+
+from .errors import MachineError
+
+__all__ = ["Method", "Frame", "Geometry", "EngineName", "Backend", "METHODS", "FRAMES",
+           "GEOMETRIES", "ENGINES", "BACKENDS", "SINGLE_BACKENDS", "check_option",
+           "check_method", "check_frame", "check_geometry", "check_engine",
+           "check_backend", "short_repr"]
+
+Method = Literal["vector", "newton-euler"]
+Frame = Literal["base", "end-effector"]
+Geometry = Literal["numeric", "symbolic"]
+EngineName = Literal["sympy", "symengine"]
+Backend = Literal["auto", "numpy", "c", "reference"]
+
+#: Jacobian methods: vector cross products (eq. 14–17), velocity propagation (eq. 8–11).
+METHODS: tuple[str, ...] = ("vector", "newton-euler")
+#: Coordinates of a Jacobian; eq. 21 relates them.
+FRAMES: tuple[str, ...] = ("base", "end-effector")
+#: Geometry of a symbolic model: the table's exact values, or symbols for them.
+GEOMETRIES: tuple[str, ...] = ("numeric", "symbolic")
+#: Symbolic engines (SymEngine optional).
+ENGINES: tuple[str, ...] = ("sympy", "symengine")
+#: Backends of batches and of explicit single calls.
+BACKENDS: tuple[str, ...] = ("numpy", "c", "reference")
+#: Backends of a single Jacobian call: ``"auto"`` and :data:`BACKENDS`.
+SINGLE_BACKENDS: tuple[str, ...] = ("auto",) + BACKENDS
+
+
+def short_repr(value: object, limit: int = 40) -> str:
+    """``repr(value)``, shortened in the middle beyond ``limit`` characters (a
+    400-digit integer or a long string stays readable in a one-line message).
+
+    Examples
+    --------
+    >>> short_repr("x" * 100, limit=10)
+    "'xxxx...xxxx' (102 characters)"
+    """
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit // 2]}...{text[-(limit // 2):]} ({len(text)} characters)"
+
+
+def check_option(parameter: str, value: object, allowed: Sequence[str]) -> str:
+    """Return ``value`` if it is one of ``allowed``, else raise MachineError naming
+    ``parameter`` and listing ``allowed``.
+
+    Parameters
+    ----------
+    parameter : str
+        The parameter's name as the library spells it (``"method"``).
+    value : object
+        What the caller passed; anything (a list, None) gives a MachineError.
+    allowed : sequence of str
+
+    Examples
+    --------
+    >>> check_option("backend", "numba", ("numpy", "c"))
+    Traceback (most recent call last):
+    ...
+    reconkin.errors.MachineError: unknown backend 'numba': expected one of numpy, c
+    """
+    if isinstance(value, str) and value in allowed:
+        return value
+    if not isinstance(value, str):
+        raise MachineError(f"{parameter} must be a string, one of {', '.join(allowed)}; "
+                           f"got {short_repr(value)}")
+    raise MachineError(f"unknown {parameter} {short_repr(value)}: expected one of "
+                       f"{', '.join(allowed)}")
+
+
+def check_method(method: object) -> str:
+    """``method`` if it is one of :data:`METHODS`, else MachineError."""
+    return check_option("method", method, METHODS)
+
+
+def check_frame(frame: object) -> str:
+    """``frame`` if it is one of :data:`FRAMES`, else MachineError."""
+    return check_option("frame", frame, FRAMES)
+
+
+def check_geometry(geometry: object) -> str:
+    """``geometry`` if it is one of :data:`GEOMETRIES`, else MachineError."""
+    return check_option("geometry", geometry, GEOMETRIES)
+
+
+def check_engine(engine: object) -> str:
+    """``engine`` if it is one of :data:`ENGINES`, else MachineError."""
+    return check_option("engine", engine, ENGINES)
+
+
+def check_backend(backend: object, allowed: Sequence[str] = BACKENDS) -> str:
+    """``backend`` if it is one of ``allowed`` (default :data:`BACKENDS`), else
+    MachineError."""
+    return check_option("backend", backend, allowed)

@@ -1,0 +1,148 @@
+"""Batches of poses: the input check, the memory check, a random sampler, an error.
+
+Shared by the batch kernels (:mod:`reconkin.kernels`), the measures
+(:mod:`reconkin.singularity.measures`) and every cross-check that needs random poses
+of a machine (:func:`sample_poses`, scaled to the machine's table). Imports only
+NumPy and the data model.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from .errors import MachineError
+from .model import Machine
+
+__all__ = ["DEFAULT_CHUNK", "MEMORY_CHECK_BYTES", "available_memory", "check_memory",
+           "check_batch", "check_out", "check_chunk", "relative_error", "sample_poses"]
+
+#: Poses per chunk: the NumPy backend's temporaries are ``steps × chunk`` doubles.
+DEFAULT_CHUNK = 4096
+
+
+#: Allocations below this many bytes are made without asking how much memory is free.
+MEMORY_CHECK_BYTES = 1 << 26
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to a new allocation now: ``MemAvailable`` of
+    ``/proc/meminfo`` (Linux), else the free physical pages; None when unknown."""
+    try:
+        with open("/proc/meminfo", "rb") as f:
+            for line in f:
+                if line.startswith(b"MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def check_memory(nbytes: int, what: str) -> None:
+    """Raise MachineError, before anything is allocated, if ``what`` needs ``nbytes``
+    bytes and fewer are available (:func:`available_memory`); small needs (below
+    :data:`MEMORY_CHECK_BYTES`) are not checked."""
+    if nbytes < MEMORY_CHECK_BYTES:
+        return
+    free = available_memory()
+    if free is not None and nbytes > free:
+        raise MachineError(f"{what} needs {nbytes / 2**30:.3g} GiB of memory and "
+                           f"{free / 2**30:.3g} GiB are available: give fewer poses at a "
+                           f"time")
+
+
+def check_batch(machine: Machine, Q, chunk: int = DEFAULT_CHUNK,
+                out_per_row: int = 0) -> np.ndarray:
+    """``Q`` as a C-contiguous float64 array of shape ``(N, n)``, or MachineError.
+
+    Integer and floating dtypes are accepted (converted to float64); anything else,
+    any other shape, and a non-finite value (the message names its row) are refused.
+    Finiteness is checked ``chunk`` rows at a time. The memory of the copy of ``Q``
+    (if one is needed) and of ``out_per_row`` output doubles per pose is checked
+    against the memory available before anything is allocated (:func:`check_memory`).
+    """
+    n = machine.n
+    expected = f"an array of shape (N, {n}): one row of {n} joint values per pose"
+    try:
+        arr = Q if isinstance(Q, np.ndarray) else np.asarray(Q)
+    except (TypeError, ValueError):
+        raise MachineError(f"{machine.name}: Q must be {expected}") from None
+    if arr.dtype.kind not in "iuf":
+        raise MachineError(f"{machine.name}: Q must hold real numbers (an integer or float "
+                           f"dtype), got dtype {arr.dtype}")
+    if arr.ndim != 2 or arr.shape[1] != n:
+        raise MachineError(f"{machine.name}: Q must be {expected}, got shape {arr.shape}")
+    copy = not (arr.dtype == np.float64 and arr.flags.c_contiguous)
+    check_memory(arr.shape[0] * (n * copy + out_per_row) * 8,
+                 f"{machine.name}: a batch of {arr.shape[0]} poses")
+    arr = np.ascontiguousarray(arr, dtype=np.float64)
+    for start in range(0, arr.shape[0], chunk):
+        if not np.isfinite(arr[start:start + chunk]).all():
+            row = start + int(np.argmin(np.isfinite(arr[start:start + chunk]).all(axis=1)))
+            raise MachineError(f"{machine.name}: Q row {row} is not finite: "
+                               f"{arr[row].tolist()}")
+    return arr
+
+
+def check_out(out, shape: tuple) -> np.ndarray:
+    """``out`` if it is a writeable C-contiguous float64 array of ``shape``."""
+    if not isinstance(out, np.ndarray) or out.dtype != np.float64 or out.shape != shape \
+            or not out.flags.c_contiguous or not out.flags.writeable:
+        got = (f"{out.dtype} array of shape {out.shape}" if isinstance(out, np.ndarray)
+               else type(out).__name__)
+        raise MachineError(f"out must be a writeable C-contiguous float64 array of shape "
+                           f"{shape}, got {got}")
+    return out
+
+
+def check_chunk(chunk: int) -> int:
+    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise MachineError(f"chunk must be a positive integer, got {chunk!r}")
+    return int(chunk)
+
+
+def relative_error(got: np.ndarray, ref: np.ndarray) -> float:
+    """Largest ``max|got − ref| / max|ref|`` over the poses of ``(N, rows, cols)`` arrays.
+
+    The scale is the pose's largest entry (a Jacobian has a unit vector or a unit
+    translation column, a pose a rotation, so the scale is at least about 0.58).
+    """
+    if got.shape != ref.shape:
+        raise ValueError(f"shapes differ: {got.shape} and {ref.shape}")
+    if got.size == 0:
+        return 0.0
+    axes = tuple(range(1, ref.ndim))
+    scale = np.maximum(np.abs(ref).max(axis=axes), np.finfo(float).tiny)
+    return float((np.abs(got - ref).max(axis=axes) / scale).max())
+
+
+def sample_poses(machine: Machine, count: int, seed: int = 0) -> np.ndarray:
+    """``count`` random poses of ``machine``, shape ``(count, n)``, scaled to its table.
+
+    R joints are uniform in [−π, π]; T joints uniform within ± the table's largest
+    ``|d|`` or ``|a|`` (at least 1), so a test pose of a machine in millimetres moves
+    its slides by millimetres, not by fractions of one.
+
+    Parameters
+    ----------
+    machine : Machine
+    count : int
+    seed : int, default 0
+        Seed of :func:`numpy.random.default_rng`: the same seed gives the same poses.
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> Q = sample_poses(reconkin.load("cnc-fig1b"), 3)
+    >>> Q.shape, bool(abs(Q[:, 3:]).max() <= 3.1416)
+    ((3, 6), True)
+    """
+    rng = np.random.default_rng(seed)
+    reach = max([1.0] + [abs(v) for j in machine.joints for v in (j.d, j.a)])
+    rot = np.array([j.is_rotational for j in machine.joints])
+    return np.where(rot, rng.uniform(-np.pi, np.pi, (count, machine.n)),
+                    rng.uniform(-reach, reach, (count, machine.n)))
