@@ -38,8 +38,9 @@ from typing import Any, Sequence
 
 from .algebra import Algebra
 
-__all__ = ["link_transform", "chain", "vector_columns", "newton_euler_columns", "jacobian_columns", "OWN_FRAME",
-           "rotate_columns", "rotation_of", "position_of", "Frame", "Column", "Link"]
+__all__ = ["link_transform", "chain", "vector_columns", "newton_euler_columns",
+           "jacobian_columns", "OWN_FRAME", "rotate_columns", "rotation_of", "position_of",
+           "inverse", "cross", "Frame", "Column", "Link"]
 
 Frame = tuple
 """12 scalars: the top 3×4 block of a homogeneous transform, row-major."""
@@ -100,7 +101,7 @@ def _compose(T: Frame, link: Link, alg: Algebra) -> Frame:
     return out if alg.reduce is None else tuple(alg.reduce(x) for x in out)
 
 
-def chain(links: Sequence[Link], alg: Algebra) -> list[Frame]:
+def chain(links: Sequence[Link], alg: Algebra, start: Frame | None = None) -> list[Frame]:
     """The frames ``^0T_i = ^0T_{i-1} · ^{i-1}A_i``, i = 0..n (index 0 the identity).
 
     The products of the paper's equation 1; ``^0T_n`` is the forward kinematics.
@@ -110,24 +111,28 @@ def chain(links: Sequence[Link], alg: Algebra) -> list[Frame]:
     links : sequence of Link
     alg : Algebra
         Its ``reduce`` hook is applied to every entry of every frame.
+    start : Frame, optional
+        The first frame (default the identity): the chain is then expressed in the
+        coordinates that ``start`` is given in.
 
     Returns
     -------
     list of Frame, length n + 1
     """
     o, z = alg.one, alg.zero
-    frames = [(o, z, z, z, z, o, z, z, z, z, o, z)]
+    frames = [start if start is not None else (o, z, z, z, z, o, z, z, z, z, o, z)]
     for link in links:
         frames.append(_compose(frames[-1], link, alg))
     return frames
 
 
-def _cross(u: Sequence, v: Sequence) -> tuple:
+def cross(u: Sequence, v: Sequence) -> tuple:
+    """The cross product ``u × v`` of two 3-vectors."""
     return (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
 
 
-def vector_columns(frames: Sequence[Frame], weights: Sequence[tuple], alg: Algebra
-                   ) -> list[Column]:
+def vector_columns(frames: Sequence[Frame], weights: Sequence[tuple], alg: Algebra,
+                   point: Sequence | None = None) -> list[Column]:
     """Columns of the base-frame geometric Jacobian by vector cross products.
 
     The paper's equations 14–17 (and 19 for the unified model): with ``z_{i-1}`` the
@@ -136,25 +141,30 @@ def vector_columns(frames: Sequence[Frame], weights: Sequence[tuple], alg: Algeb
 
     Parameters
     ----------
-    frames : sequence of Frame, length n + 1
-        :func:`chain` of the links.
-    weights : sequence of (R_i, T_i), length n
+    frames : sequence of Frame
+        ``frames[i]`` is ``^0T_i`` (:func:`chain` of the links): its z axis and origin
+        serve column i + 1; the last one gives ``p_n`` unless ``point`` is given.
+    weights : sequence of (R_i, T_i)
+        One per column wanted (the first ``len(weights)`` frames are used).
     alg : Algebra
+    point : 3 scalars, optional
+        The point whose velocity the columns give (default ``p_n``, the origin of the
+        last frame; the singularity analysis uses the wrist centre).
 
     Returns
     -------
-    list of Column, length n
-        Rows ``(v, ω)`` in base coordinates.
+    list of Column, length ``len(weights)``
+        Rows ``(v, ω)`` in the frames' coordinates.
     """
     zero = alg.zero
-    tip = frames[-1]
+    tip = point if point is not None else position_of(frames[-1])
     columns = []
     for Ti, (rw, tw) in zip(frames, weights):
         z = (Ti[2], Ti[6], Ti[10])                                     # z_{i-1}
         if _is_int(rw, 0):
             v = w = (zero, zero, zero)
         else:
-            lin = _cross(z, (tip[3] - Ti[3], tip[7] - Ti[7], tip[11] - Ti[11]))
+            lin = cross(z, (tip[0] - Ti[3], tip[1] - Ti[7], tip[2] - Ti[11]))
             v = tuple(_weighted(rw, x, zero) for x in lin)
             w = tuple(_weighted(rw, x, zero) for x in z)
         if not _is_int(tw, 0):
@@ -213,6 +223,15 @@ def newton_euler_columns(links: Sequence[Link], weights: Sequence[tuple], alg: A
                 v, w = tuple(reduce(x) for x in v), tuple(reduce(x) for x in w)
             V[j], W[j] = v, w
     return [v + w for v, w in zip(V, W)]
+
+
+def inverse(frame: Frame, alg: Algebra) -> Frame:
+    """The inverse of a rigid frame: ``(Rᵀ, −Rᵀ p)``."""
+    r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz = frame
+    out = (r00, r10, r20, -(r00 * px + r10 * py + r20 * pz),
+           r01, r11, r21, -(r01 * px + r11 * py + r21 * pz),
+           r02, r12, r22, -(r02 * px + r12 * py + r22 * pz))
+    return out if alg.reduce is None else tuple(alg.reduce(x) for x in out)
 
 
 def rotation_of(frame: Frame) -> tuple:

@@ -25,7 +25,9 @@ import sympy as sp
 from sympy import QQ
 from sympy.polys.rings import PolyElement, PolyRing
 
+from ..algebra import Algebra
 from ..errors import MachineError
+from ..kinematics import chain, cross, inverse, link_transform, position_of, vector_columns
 from ..model import Machine
 from ..transforms import exact_angle, exact_length, geometry_symbols, joint_symbols
 
@@ -178,7 +180,8 @@ class PolyChain:
         self.pairs = [(gens.index(a.s), gens.index(a.c)) for a in self.angles]
         self.twist_pairs = [(gens.index(a.s), gens.index(a.c)) for a in self.angles
                             if a.twist]
-        self.links = [self._link(*[self._ring(v) for v in row]) for row in rows]
+        self.algebra = Algebra("ring", self.ring.zero, self.ring.one, reduce=self.reduce)
+        self.link_values = [tuple(self._ring(v) for v in row) for row in rows]
 
     def _scalar(self, value, gens):
         """A length: exact number, or a generator when it is a symbol."""
@@ -213,11 +216,6 @@ class PolyChain:
             return self.ring(value)
         return self.ring.ground_new(QQ.convert(value)) if value else self.ring.zero
 
-    def _link(self, C, S, d, a, Ks, Kc):
-        """The paper's eq. 1 as (R 3×3, p 3) of ring elements."""
-        R = [[C, -Kc * S, Ks * S], [S, Kc * C, -Ks * C], [self.ring.zero, Ks, Kc]]
-        return [[self.reduce(x) for x in row] for row in R], [a * C, a * S, d]
-
     # --- algebra ------------------------------------------------------------------
     def reduce(self, p: PolyElement) -> PolyElement:
         """Normal form of ``p`` modulo every ``s² + c² − 1``: each ``s`` at most linear."""
@@ -246,29 +244,19 @@ class PolyChain:
             raise TooLarge(f"a polynomial reached {len(r)} terms (max_terms={self.max_terms})")
         return r
 
-    def matmul(self, A, B):
-        """Product of two 3×3 matrices of ring elements, reduced."""
-        return [[self.reduce(sum((A[i][k] * B[k][j] for k in range(3)), self.ring.zero))
-                 for j in range(3)] for i in range(3)]
-
-    def matvec(self, A, v):
-        return [self.reduce(sum((A[i][k] * v[k] for k in range(3)), self.ring.zero))
-                for i in range(3)]
-
     def cross(self, u, v):
-        return [self.reduce(u[1] * v[2] - u[2] * v[1]), self.reduce(u[2] * v[0] - u[0] * v[2]),
-                self.reduce(u[0] * v[1] - u[1] * v[0])]
+        """``u × v`` of two 3-vectors of ring elements, reduced."""
+        return [self.reduce(x) for x in cross(u, v)]
+
+    @staticmethod
+    def _pair(frame):
+        """A 12-tuple frame as ``(R as 3 rows, p as a list)``."""
+        return [list(frame[0:3]), list(frame[4:7]), list(frame[8:11])], list(position_of(frame))
 
     def frames_from(self, k: int):
-        """Frames ``^kT_j`` for j = k..n as (R, p), in frame k's coordinates."""
-        eye = [[self.ring.one if i == j else self.ring.zero for j in range(3)]
-               for i in range(3)]
-        out = [(eye, [self.ring.zero] * 3)]
-        for R, p in self.links[k:]:
-            R0, p0 = out[-1]
-            out.append((self.matmul(R0, R),
-                        [self.reduce(a + b) for a, b in zip(p0, self.matvec(R0, p))]))
-        return out
+        """Frames ``^kT_j`` for j = k..n as (R, p), in frame k's coordinates (the chain
+        of eq. 1, :func:`reconkin.kinematics.chain`)."""
+        return [self._pair(T) for T in chain(self.link_values[k:], self.algebra)]
 
     def frames_in_1(self):
         """Frames ``^1T_j`` for j = 0..n (index j), in frame 1's coordinates.
@@ -277,23 +265,19 @@ class PolyChain:
         Jacobian (its axis z_0 is fixed in frame 1), which keeps the polynomials small;
         a rotation of all columns keeps det J and det(JᵀJ).
         """
-        R1, p1 = self.links[0]
-        R1t = [[R1[j][i] for j in range(3)] for i in range(3)]
-        inv = (R1t, [-x for x in self.matvec(R1t, p1)])
-        return [inv] + self.frames_from(1)
+        start = inverse(link_transform(self.link_values[0], self.algebra), self.algebra)
+        return [self._pair(start)] + self.frames_from(1)
 
     def jacobian_columns(self, frames, point, joints):
         """Columns (linear 3, angular 3) at ``point`` for the 1-based ``joints``,
-        with ``frames[j] = (R, p)`` of frame j (paper eq. 14–15)."""
-        cols = []
-        for i in joints:
-            R, p = frames[i - 1]
-            z = [R[r][2] for r in range(3)]
-            if self.machine.joints[i - 1].is_rotational:
-                cols.append((self.cross(z, [self.reduce(a - b) for a, b in zip(point, p)]), z))
-            else:
-                cols.append((z, [self.ring.zero] * 3))
-        return cols
+        with ``frames[j] = (R, p)`` of frame j (paper eq. 14–15,
+        :func:`reconkin.kinematics.vector_columns`)."""
+        selected = [tuple(R[0]) + (p[0],) + tuple(R[1]) + (p[1],) + tuple(R[2]) + (p[2],)
+                    for R, p in (frames[i - 1] for i in joints)]
+        weights = [(1, 0) if self.machine.joints[i - 1].is_rotational else (0, 1)
+                   for i in joints]
+        cols = vector_columns(selected, weights, self.algebra, point=tuple(point))
+        return [(list(c[:3]), list(c[3:])) for c in cols]
 
     def det(self, M) -> PolyElement:
         """Determinant of a square matrix of ring elements (list of rows), reduced.
