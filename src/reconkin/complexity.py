@@ -16,6 +16,8 @@ clean memory figures), and records
 
 Timings are summarised by median and spread (min, max). :data:`PAPER_TABLE3` holds
 the figures the paper published for Maple 16 — published, not measured here.
+:func:`write_report` writes the result as Markdown or HTML (the conversion:
+:mod:`reconkin.markdown_html`).
 
 Examples
 --------
@@ -42,6 +44,7 @@ import sympy as sp
 
 from .errors import MachineError
 from .files import atomic_write_text, check_writable, write_all
+from .markdown_html import paragraphs_html, tables_html
 from .progress import progress_bar
 from .model import METHODS, Machine
 
@@ -306,7 +309,8 @@ def _chart_png(result: dict) -> bytes:
                 v = res[m][key]
                 if isinstance(v, dict):
                     vals.append(v["median"] * scale)
-                    errs.append([(v["median"] - v["min"]) * scale, (v["max"] - v["median"]) * scale])
+                    errs.append([(v["median"] - v["min"]) * scale,
+                                 (v["max"] - v["median"]) * scale])
                 else:
                     vals.append(v)
                     errs.append([0, 0])
@@ -386,48 +390,10 @@ def write_report(result: dict, path: str | os.PathLike, *,
                    (report, lambda name: Path(name).write_text(text, encoding="utf-8"))],
                   option=[f"{option} chart" if option else "chart", option])
         return [report, chart]
-    html = _markdown_table_html(table)
+    html = tables_html(table)
     b64 = base64.b64encode(png).decode()
     atomic_write_text(path, f"<!doctype html><html><head><meta charset='utf-8'><title>reconkin "
-                            f"complexity</title></head><body>{_md_para_html(intro)}"
+                            f"complexity</title></head><body>{paragraphs_html(intro)}"
                             f"<img alt='bar chart' src='data:image/png;base64,{b64}'>{html}"
                             f"</body></html>\n", option=option)
     return [Path(path)]
-
-
-def _md_para_html(text: str) -> str:
-    import html
-    out = []
-    for block in text.strip().split("\n\n"):
-        if block.startswith("# "):
-            out.append(f"<h1>{html.escape(block[2:])}</h1>")
-        else:
-            out.append(f"<p>{html.escape(block)}</p>")
-    return "".join(out)
-
-
-def _markdown_table_html(md: str) -> str:
-    import html
-    out, in_table = [], False
-    for line in md.splitlines():
-        if line.startswith("|"):
-            cells = [c.strip() for c in line.strip("|").split("|")]
-            if set("".join(cells)) <= set("-"):
-                continue
-            if not in_table:
-                out.append("<table border='1' cellpadding='4'>")
-                in_table = True
-                out.append("<tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in cells) + "</tr>")
-            else:
-                out.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in cells) + "</tr>")
-        else:
-            if in_table:
-                out.append("</table>")
-                in_table = False
-            if line.startswith("### "):
-                out.append(f"<h3>{html.escape(line[4:])}</h3>")
-            elif line.strip():
-                out.append(f"<p>{html.escape(line.replace('**', ''))}</p>")
-    if in_table:
-        out.append("</table>")
-    return "".join(out)

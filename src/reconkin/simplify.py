@@ -323,7 +323,7 @@ def _pythagoras(poly: dict, pairs: list[tuple[int, int]]) -> dict:
     return {k: v for k, v in out.items() if v != 0}
 
 
-def _horner(poly: dict, gens: Sequence[sp.Expr]) -> sp.Expr:
+def _nested_horner(poly: dict, gens: Sequence[sp.Expr]) -> sp.Expr:
     """A polynomial in nested form: factor out the most frequent generator, recursively."""
     if not poly:
         return sp.Integer(0)
@@ -344,7 +344,7 @@ def _horner(poly: dict, gens: Sequence[sp.Expr]) -> sp.Expr:
             with_k[tuple(m1)] = co
         else:
             without[mon] = co
-    return gens[k] * _horner(with_k, gens) + _horner(without, gens)
+    return gens[k] * _nested_horner(with_k, gens) + _nested_horner(without, gens)
 
 
 def trig_simplify(expr: sp.Expr, rotational: Sequence[sp.Symbol],
@@ -413,7 +413,7 @@ def _nested(expr: sp.Expr, gens: list, pairs: list) -> sp.Expr:
     if expr == 0:
         return sp.Integer(0)
     poly = sp.Poly(expr, *gens)
-    return _horner(_pythagoras(dict(poly.as_dict()), pairs), gens)
+    return _nested_horner(_pythagoras(dict(poly.as_dict()), pairs), gens)
 
 
 def _machine_sampler(machine: Machine) -> Sampler:

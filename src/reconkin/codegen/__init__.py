@@ -36,7 +36,7 @@ from ..errors import MachineError
 from ..model import Machine
 from .c import c_source
 from .form import KINDS, KernelForm, cse_form
-from .names import _COMMENT_SAFE, _check_name, comment_text, default_function_name
+from .names import _COMMENT_SAFE, _check_name, comment_text, default_function_name  # noqa: F401
 from .python import python_source
 from .sincos import TRIG_FAST_LIMIT, c_sincos_source
 
