@@ -495,8 +495,9 @@ def test_broken_pipe_is_not_turned_into_an_error(tmp_path):
 # --- fuzz -----------------------------------------------------------------------------
 
 def test_fuzzed_catalogue_bytes_give_exit_0_or_one_line(tmp_path, capsys, good_db):
-    """Random byte changes (and truncations) of a valid catalogue: ``query`` and
-    ``show`` answer or refuse in one line, never a traceback; seeded, bounded time."""
+    """Random byte changes (and truncations) of a valid catalogue: ``query``, ``show``
+    and a ``build`` with nothing to analyse answer or refuse in one line, never a
+    traceback, and never change the file; seeded, bounded time."""
     rng = random.Random(20140101)
     db = tmp_path / "c.sqlite"
     outcomes = {0: 0, 2: 0}
@@ -515,7 +516,8 @@ def test_fuzzed_catalogue_bytes_give_exit_0_or_one_line(tmp_path, capsys, good_d
                 data[pos] = rng.randrange(256)
         db.write_bytes(bytes(data))
         for argv in (["query", "--db", db, "--json"], ["query", "--db", db],
-                     ["show", CNC, "--db", db]):
+                     ["show", CNC, "--db", db],
+                     ["build", "--db", db, "--types", "TTT", "--limit", "0", "--no-progress"]):
             try:
                 status, out, err = _cli(capsys, *argv)
             except Exception as exc:                 # the case, to reproduce it
@@ -528,6 +530,7 @@ def test_fuzzed_catalogue_bytes_give_exit_0_or_one_line(tmp_path, capsys, good_d
             elif argv[-1] == "--json":
                 _strict(out)
             outcomes[status] += 1
+            assert db.read_bytes() == data, (i, argv)         # read, never written
         for extra in ("c.sqlite-journal", "c.sqlite-wal"):
             assert not (tmp_path / extra).exists()
     assert outcomes[0] and outcomes[2], outcomes

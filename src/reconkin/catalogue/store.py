@@ -256,7 +256,8 @@ def _sqlite_message(p: Path, exc: Exception, what: str = "cannot use the catalog
                 f"a read-only command does not do; 'reconkin catalogue build --db {p}' "
                 f"(or any SQLite client) recovers the file")
     if name.startswith("SQLITE_CORRUPT") or name == "SQLITE_NOTADB" or any(
-            w in text for w in ("malformed", "not a database", "unsupported file format")):
+            w in text for w in ("malformed", "not a database", "unsupported file format",
+                                "Could not decode")):
         return f"{p}: damaged SQLite database ({text}); refusing to use it"
     if name.startswith(("SQLITE_BUSY", "SQLITE_LOCKED")) or "locked" in text:
         return f"{p}: locked by another process ({text}); try again when it is done"
