@@ -102,3 +102,14 @@ def test_single_pose_measures_do_not_build_a_kernel():
     m.manipulability([0.1] * 6)
     m.condition_number([0.1] * 6)
     assert not kernels._KERNELS
+
+
+def test_measure_length_is_checked_every_call():
+    m = reconkin.load("pa10-6c")
+    q = [0.1] * 6
+    assert m.manipulability(q, length=1) == pytest.approx(m.manipulability(q, length=1.0))
+    for bad in (True, 0, -1.0, float("nan"), "1"):
+        with pytest.raises(reconkin.MachineError, match="length"):
+            m.manipulability(q, length=bad)
+    w1, w2 = m.manipulability(q, length=1.0), m.manipulability(q, length=2.0)
+    assert w1 == pytest.approx(w2 * 2.0 ** 3)     # three linear rows of a 6R arm over L

@@ -20,6 +20,8 @@ measures to rounding.
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from ..errors import MachineError
@@ -76,16 +78,29 @@ def _length(machine: Machine, length: float | None) -> float:
     return float(length)
 
 
+_SCALES: dict[int, tuple] = {}     # id(machine) -> (weakref, length, scale (6, n))
+
+
+def _scale(machine: Machine, length: float | None) -> np.ndarray:
+    """The entrywise scale of the Jacobian, shape ``(6, n)``: ``1/L`` on the linear
+    rows, times ``L`` on the columns of T joints; kept per machine object."""
+    entry = _SCALES.get(id(machine))
+    if (entry is not None and entry[0]() is machine and type(entry[1]) is type(length)
+            and entry[1] == length):
+        return entry[2]
+    L = _length(machine, length)
+    rows = np.array([[1.0 / L]] * 3 + [[1.0]] * 3)
+    scale = rows * np.array([1.0 if row.rot else L for row in machine.dh])
+    scale.flags.writeable = False
+    key = id(machine)
+    _SCALES[key] = (weakref.ref(machine, lambda _ref: _SCALES.pop(key, None)), length, scale)
+    return scale
+
+
 def scaled_jacobian(machine: Machine, J: np.ndarray, length: float | None = None
                     ) -> np.ndarray:
     """``diag(I/L, I) · J · diag(L for T columns, 1 for R)``, for J of shape ``(..., 6, n)``."""
-    L = _length(machine, length)
-    out = np.array(J, dtype=float, copy=True)
-    out[..., :3, :] /= L
-    tcols = [i for i, j in enumerate(machine.joints) if not j.is_rotational]
-    if tcols:
-        out[..., :, tcols] *= L
-    return out
+    return np.asarray(J, dtype=float) * _scale(machine, length)
 
 
 def _check_Q(machine: Machine, q) -> tuple[np.ndarray, bool]:
