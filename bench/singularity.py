@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 import reconkin
-from reconkin.singularity import conditions, plot_map, singularity_map, table_values
+from reconkin.singularity import plot_map, singular_conditions, singularity_map, table_values
 
 
 def median_time(fn, repeat):
@@ -33,22 +33,22 @@ def main() -> None:
     pa10, cnc = reconkin.load("pa10-6c"), reconkin.load("cnc-fig1b")
     wrist = {"a4": 0, "a5": 0, "d5": 0}
     sym = {**table_values(pa10, ("theta", "Ks", "Kc")), **wrist}
-    conditions(pa10)                                 # warm-up: imports, lambdify
+    singular_conditions(pa10)                                 # warm-up: imports, lambdify
     pa10.jacobian_batch(np.zeros((2, 6)))            # warm-up: generated kernel
     rows = [
-        ("PA10-6C conditions, numeric (with checks)", lambda: conditions(pa10), 2.0),
-        ("PA10-6C conditions, numeric, check=False", lambda: conditions(pa10, check=False),
+        ("PA10-6C conditions, numeric (with checks)", lambda: singular_conditions(pa10), 2.0),
+        ("PA10-6C conditions, numeric, check=False", lambda: singular_conditions(pa10, check=False),
          None),
         ("PA10-6C conditions, full 6x6 (no decoupling)",
-         lambda: conditions(pa10, method="full"), None),
-        ("CNC (TTTRRR) conditions", lambda: conditions(cnc), None),
+         lambda: singular_conditions(pa10, method="full"), None),
+        ("CNC (TTTRRR) conditions", lambda: singular_conditions(cnc), None),
         ("PA10 structure, lengths symbolic (catalogue form)",
-         lambda: conditions(pa10, geometry="symbolic", substitutions=sym), 0.4),
+         lambda: singular_conditions(pa10, geometry="symbolic", substitutions=sym), 0.4),
         ("200x200 map, manipulability, q2-q3",
          lambda: singularity_map(pa10, (2, 3), grid=200), 2.0),
         ("200x200 map + conditions + PNG",
          lambda: plot_map(singularity_map(pa10, (2, 3), grid=200), "/tmp/_bench_map.png",
-                          conditions(pa10)), None),
+                          singular_conditions(pa10)), None),
     ]
     print(f"| task | median s | min s | max s | target s |\n|---|---|---|---|---|")
     for name, fn, target in rows:

@@ -23,10 +23,9 @@ import sympy as sp
 
 import reconkin
 from reconkin.cli import main
-from reconkin.singularity import conditions, singularity_map
+from reconkin.singularity import factoring, singular_conditions, singularity_map, table_values
 from reconkin.transforms import decimal_text, exact_length, format_expr, joint_symbols
 
-cond_mod = importlib.import_module("reconkin.singularity.conditions")
 maps_mod = importlib.import_module("reconkin.singularity.maps")
 RNG = np.random.default_rng(11)
 
@@ -93,7 +92,7 @@ def run_cli(capsys, argv, status=0):
 
 def test_scara_elbow_and_gram_determinant_as_sine_squared(files, capsys):
     m = reconkin.loads(SCARA)
-    r = conditions(m)
+    r = singular_conditions(m)
     assert [(c.cls, c.joints, str(c)) for c in r.factors] == [("elbow", (2,), "sin(q2) = 0")]
     assert format_expr(r.determinant) == "11025000000*sin(q2)**2"
     for q in RNG.uniform(-3, 3, (4, 4)) * [1, 1, 100, 1]:
@@ -106,7 +105,7 @@ def test_scara_elbow_and_gram_determinant_as_sine_squared(files, capsys):
 
 def test_seven_joint_arm_elbow():
     m = reconkin.loads(IIWA)
-    r = conditions(m)
+    r = singular_conditions(m)
     assert r.quantity == "det(J J^T)"
     # one condition: the square-free gcd of the minors (no separate cos(q4) + 1 = 0)
     assert [(c.cls, c.joints, str(c)) for c in r.factors] == [("elbow", (4,), "sin(q4) = 0")]
@@ -121,8 +120,8 @@ def test_seven_joint_arm_elbow():
 
 def test_symbolic_scara_elbow():
     m = reconkin.loads(SCARA)
-    subs = {**cond_mod.table_values(m, ("theta", "Ks", "Kc")), "a1": 350, "d1": 400}
-    r = conditions(m, geometry="symbolic", substitutions=subs)
+    subs = {**table_values(m, ("theta", "Ks", "Kc")), "a1": 350, "d1": 400}
+    r = singular_conditions(m, geometry="symbolic", substitutions=subs)
     assert {(c.cls, c.joints) for c in r.factors} == {("elbow", (2,)), ("geometry", ())}
 
 
@@ -133,9 +132,9 @@ def test_trig_form_and_product_equal_the_raw_form():
            + 16 * sp.cos(q2) * sp.sin(q3)]
     Q = RNG.uniform(-np.pi, np.pi, (50, 3))
     for e in raw:
-        simple = cond_mod._trig_form(e, len(sp.Add.make_args(e)))
+        simple = factoring._trig_form(e, len(sp.Add.make_args(e)))
         assert np.allclose(values(simple, Q, 3), values(e, Q, 3), rtol=1e-12, atol=1e-12)
-    p = cond_mod._product(sp.Integer(-6480000), [raw[2]])
+    p = factoring._product(sp.Integer(-6480000), [raw[2]])
     assert p.args[0] == -6480000                     # not distributed over the sum
     assert np.allclose(values(p, Q, 3), -6480000 * values(raw[2], Q, 3))
 
@@ -164,21 +163,21 @@ def test_printed_expressions_equal_the_exact_ones():
 
 def test_lengths_print_as_written(files, capsys):
     m = reconkin.loads(PUMA)
-    subs = {**cond_mod.table_values(m, ("theta", "Ks", "Kc", "d")), "a4": 0, "a5": 0}
-    data = conditions(m, geometry="symbolic", substitutions=subs).to_json()
+    subs = {**table_values(m, ("theta", "Ks", "Kc", "d")), "a4": 0, "a5": 0}
+    data = singular_conditions(m, geometry="symbolic", substitutions=subs).to_json()
     assert data["substitutions"]["d2"] == "149.09" and data["substitutions"]["d4"] == "433.07"
     before = files()
     out = run_cli(capsys, ["singularities", "puma.toml", "--json"]).out
     assert "/5" not in out and "/50000" not in out
     report = json.loads(out)
-    r = conditions(m)
+    r = singular_conditions(m)
     assert float(sp.sympify(report["constant"])) == pytest.approx(float(r.constant), rel=1e-15)
     assert files() == before
 
 
 def test_computed_floats_give_no_17_digit_integers(files, capsys):
     m = reconkin.loads(COMPUTED)
-    r = conditions(m)
+    r = singular_conditions(m)
     text = run_cli(capsys, ["singularities", "computed.toml"]).out
     text += run_cli(capsys, ["singularities", "computed.toml", "--json"]).out
     assert re.findall(r"(?<![\d.])\d{17,}(?![\d.])", text) == [], text
@@ -203,7 +202,7 @@ def test_symbolic_twists_stay_reduced_and_fast():
     """Symbolic twists (Ks_i, Kc_i): no half angles of them, every Ks_i at most linear
     (Ks² + Kc² = 1 applied in the ring); was about 40 s, now a few seconds."""
     pa10 = reconkin.load("pa10-6c")
-    r = conditions(pa10, geometry="symbolic", substitutions={"a4": 0, "a5": 0, "d5": 0})
+    r = singular_conditions(pa10, geometry="symbolic", substitutions={"a4": 0, "a5": 0, "d5": 0})
     assert r.complete and r.method == "wrist-decoupled" and r.seconds < 30
     ks = [s for s in r.determinant.free_symbols if s.name.startswith("Ks")]
     for c in r.factors:
@@ -258,7 +257,7 @@ def test_repeated_subs_and_keep_are_merged(files, capsys):
 
 def test_substitutions_out_of_range_in_the_library():
     with pytest.raises(reconkin.MachineError, match="a4 must be a finite"):
-        conditions(reconkin.load("pa10-6c"), geometry="symbolic",
+        singular_conditions(reconkin.load("pa10-6c"), geometry="symbolic",
                    substitutions={"a4": sp.Integer(10) ** 400})
 
 
@@ -313,7 +312,7 @@ def test_map_title_names_the_gram_determinant():
     for text, joints in ((SCARA, (1, 2)), (IIWA, (2, 4))):
         m = reconkin.loads(text)
         s = singularity_map(m, joints, grid=8)
-        fig = maps_mod._figure(s, conditions(m), 60)
+        fig = maps_mod._figure(s, singular_conditions(m), 60)
         title = fig.axes[0].get_title()
         assert "Gram determinant" in title and "det J" not in title
         assert "sqrt(det(" in fig.axes[1].get_ylabel()

@@ -8,7 +8,7 @@ import pytest
 import reconkin
 from reconkin import MachineError
 from reconkin.cli import main
-from reconkin.singularity import (conditions, map_curves, plot_map, singularity_map,
+from reconkin.singularity import (singular_conditions, map_curves, plot_map, singularity_map,
                                   write_csv)
 
 
@@ -32,7 +32,7 @@ def test_map_values_are_the_measure_at_each_cell(pa10):
 def test_curves_follow_the_singular_set(pa10):
     fixed = np.array([0.0, 0.0, 0.0, 0.0, 0.5, 0.0])
     s = singularity_map(pa10, (2, 3), grid=11, fixed=fixed)
-    curves = map_curves(s, conditions(pa10), fine=101)
+    curves = map_curves(s, singular_conditions(pa10), fine=101)
     assert {c.cls for c, *_ in curves} == {"shoulder", "elbow"}
     for cond, X, Y, Z in curves:
         iy, ix = np.unravel_index(np.argmin(np.abs(Z)), Z.shape)
@@ -51,7 +51,7 @@ def test_translational_axis_in_length_unit():
 def test_plot_and_csv(tmp_path, pa10):
     s = singularity_map(pa10, (3, 5), grid=30)
     png, csv = tmp_path / "m.png", tmp_path / "m.csv"
-    plot_map(s, png, conditions(pa10))
+    plot_map(s, png, singular_conditions(pa10))
     write_csv(s, csv)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     data = np.loadtxt(csv, delimiter=",", skiprows=1)

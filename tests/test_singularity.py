@@ -7,7 +7,6 @@ CNC machine of Fig. 1b det J = −sin q5. Compared by substituting values, never
 
 from __future__ import annotations
 
-import importlib
 import json
 
 import numpy as np
@@ -19,14 +18,13 @@ from hypothesis import strategies as st
 import reconkin
 from reconkin import Joint, Machine, MachineError
 from reconkin.cli import main
-from reconkin.singularity import (CheckError, conditions, manipulability, condition_number,
-                                  scaled_jacobian, sigma_min, table_values)
+from reconkin.singularity import (CheckError, singular_conditions, manipulability,
+                                  condition_number, scaled_jacobian, sigma_min, table_values)
+from reconkin.singularity import checks, polys, report, signs, values
 from reconkin.transforms import joint_symbols
 
 from strategies import lengths, right_angles
 
-# the package's `conditions` is the function; the submodule by its full name:
-cond_mod = importlib.import_module("reconkin.singularity.conditions")
 Q = joint_symbols(6)
 q1, q2, q3, q4, q5, q6 = Q
 RNG = np.random.default_rng(7)
@@ -50,7 +48,7 @@ def pa10():
 
 @pytest.fixture(scope="module")
 def pa10_report(pa10):
-    return conditions(pa10)
+    return singular_conditions(pa10)
 
 
 def test_pa10_known_determinant(pa10, pa10_report):
@@ -70,7 +68,7 @@ def test_pa10_classes_and_joints(pa10_report):
 
 def test_cnc_known_determinant():
     m = reconkin.load("cnc-fig1b")
-    r = conditions(m)
+    r = singular_conditions(m)
     for q in RNG.uniform(-np.pi, np.pi, (4, 6)) * [500, 500, 500, 1, 1, 1]:
         assert values_at(r.determinant, q) == pytest.approx(-np.sin(q[4]), abs=1e-12)
         assert np.linalg.det(m.jacobian(q)) == pytest.approx(-np.sin(q[4]), abs=1e-9)
@@ -112,7 +110,7 @@ def test_json_parses_with_sympify(pa10_report):
     prod = sp.sympify(data["constant"])
     for f in data["factors"]:
         prod *= sp.sympify(f["expr"], locals=names) ** f["power"]
-        assert f["condition"].endswith("= 0") and f["class"] in cond_mod.CLASSES
+        assert f["condition"].endswith("= 0") and f["class"] in report.CLASSES
     assert data["nonvanishing"] == []
     for f in data["nonvanishing"]:
         prod *= sp.sympify(f["expr"], locals=names) ** f["power"]
@@ -124,7 +122,7 @@ def test_symbolic_geometry_calibration(pa10):
     """Issue 6 calibration: PA10 structure, θ offsets 0, spherical wrist, lengths symbols."""
     subs = {**table_values(pa10, ("Ks", "Kc")), **{f"theta{i}": 0 for i in range(1, 7)},
             "a4": 0, "a5": 0, "d5": 0}
-    r = conditions(pa10, geometry="symbolic", substitutions=subs)
+    r = singular_conditions(pa10, geometry="symbolic", substitutions=subs)
     a1, a2, a3, d4 = sp.symbols("a1 a2 a3 d4", real=True)
     J11 = a2 * (a3 * sp.sin(q3) - d4 * sp.cos(q3)) * (
         a1 + a2 * sp.cos(q2) + a3 * sp.cos(q2 + q3) + d4 * sp.sin(q2 + q3))
@@ -143,7 +141,7 @@ def test_symbolic_geometry_calibration(pa10):
 
 def test_partially_symbolic_is_fast_enough_for_the_catalogue(pa10):
     subs = {**table_values(pa10, ("theta", "Ks", "Kc")), "a4": 0, "a5": 0, "d5": 0}
-    r = conditions(pa10, geometry="symbolic", substitutions=subs)
+    r = singular_conditions(pa10, geometry="symbolic", substitutions=subs)
     assert r.method == "wrist-decoupled"
     assert any("d4" in str(c.expr) for c in r.factors)
 
@@ -151,7 +149,7 @@ def test_partially_symbolic_is_fast_enough_for_the_catalogue(pa10):
 def test_singular_everywhere_parallel_translational_axes():
     m = machine([("T", 0, 0, 0, 0), ("T", 0, 100, 0, 0), ("T", 0, 0, 0, 90),
                  ("R", 0, 0, 0, -90), ("R", 0, 0, 0, 90), ("R", 0, 50, 0, 0)])
-    r = conditions(m)
+    r = singular_conditions(m)
     assert r.singular_everywhere and r.determinant == 0 and not r.factors
     assert any("translational" in n for n in r.notes)
     assert np.linalg.matrix_rank(m.jacobian(RNG.uniform(-1, 1, 6))) < 6
@@ -160,18 +158,18 @@ def test_singular_everywhere_parallel_translational_axes():
 def test_offset_wrist_uses_full_determinant():
     m = machine([("R", 0, 317, 0, -90), ("R", -90, 0, 450, 0), ("R", 90, 0, 0, 90),
                  ("R", 0, 480, 0, -90), ("R", 0, 0, 30, 90), ("R", 0, 70, 0, 0)])
-    r = conditions(m)
+    r = singular_conditions(m)
     assert r.method == "full"
     for q in RNG.uniform(-np.pi, np.pi, (3, 6)):
         assert values_at(r.determinant, q) == pytest.approx(np.linalg.det(m.jacobian(q)),
                                                             rel=1e-8, abs=1e-3)
     with pytest.raises(MachineError, match="no spherical wrist"):
-        conditions(m, method="wrist-decoupled")
+        singular_conditions(m, method="wrist-decoupled")
 
 
 def test_gram_rank_drop_for_planar_arm():
     m = machine([("R", 0, 0, 300, 0), ("R", 0, 0, 200, 0), ("R", 0, 0, 100, 0)])
-    r = conditions(m)
+    r = singular_conditions(m)
     assert r.method == "gram" and r.quantity == "det(J^T J)"
     assert [c.joints for c in r.factors] == [(2,)]
     q = np.array([0.4, 0.0, 0.9])                   # arm stretched: rank 2 < 3
@@ -181,45 +179,45 @@ def test_gram_rank_drop_for_planar_arm():
     JtJ = m.jacobian(qr).T @ m.jacobian(qr)
     assert values_at(r.determinant, qr) == pytest.approx(np.linalg.det(JtJ), rel=1e-8)
     with pytest.raises(MachineError, match="square"):
-        conditions(m, method="full")
+        singular_conditions(m, method="full")
 
 
 def test_gram_without_common_factor_says_so():
     m = machine([("R", 0, 0, 300, 0), ("R", 0, 0, 200, 0)])
-    r = conditions(m)
+    r = singular_conditions(m)
     assert not r.factors and any("no common factor" in n for n in r.notes)
 
 
 def test_too_large_is_reported_not_hidden(pa10):
-    r = conditions(pa10, method="full", max_terms=3)
+    r = singular_conditions(pa10, method="full", max_terms=3)
     assert not r.complete and r.determinant is None and "max_terms" in r.notes[0]
 
 
 def test_bad_substitutions(pa10):
     with pytest.raises(MachineError, match="unknown geometry symbol"):
-        conditions(pa10, geometry="symbolic", substitutions={"z9": 0})
+        singular_conditions(pa10, geometry="symbolic", substitutions={"z9": 0})
     with pytest.raises(MachineError, match="both Ks2 and Kc2"):
-        conditions(pa10, geometry="symbolic", substitutions={"Ks2": 1})
+        singular_conditions(pa10, geometry="symbolic", substitutions={"Ks2": 1})
     with pytest.raises(MachineError, match="geometry='symbolic'"):
-        conditions(pa10, substitutions={"a4": 0})
+        singular_conditions(pa10, substitutions={"a4": 0})
     with pytest.raises(MachineError, match="unknown method"):
-        conditions(pa10, method="berkowitz")
+        singular_conditions(pa10, method="berkowitz")
 
 
 def test_check_catches_a_wrong_product(pa10):
-    pc = cond_mod.PolyChain(pa10)
-    ev = cond_mod._Evaluator(6, [])
-    insts = cond_mod._instances(pa10, pc, 1, RNG)
+    pc = polys.PolyChain(pa10)
+    ev = values._Evaluator(6, [])
+    insts = values._instances(pa10, pc, 1, RNG)
     wrong = -6480000 * sp.sin(q3) * sp.sin(q5) * (15 * sp.sin(q2) + 16 * sp.sin(q2 - q3))
     with pytest.raises(CheckError):
-        cond_mod._check_product(wrong, ev, insts, RNG, 4, 1e-7)
+        checks._check_product(wrong, ev, insts, RNG, 4, 1e-7)
 
 
 @given(st.lists(st.tuples(st.sampled_from("RT"), right_angles, lengths, lengths, right_angles),
                 min_size=6, max_size=6))
 def test_random_structures_product_equals_det(rows):
     m = machine(rows)
-    r = conditions(m)                                # checks run inside (CheckError)
+    r = singular_conditions(m)                                # checks run inside (CheckError)
     # an incomplete report (polynomial past max_terms) checks nothing: filter it out, and
     # hypothesis fails the test (health check) if such reports take over the examples
     assume(r.complete)
@@ -272,7 +270,7 @@ def rand0_file(tmp_path):
 def test_factor_of_constant_sign_is_not_a_condition(tmp_path):
     """Review finding: c·cos(q3) + d with |c| < |d| was reported as a condition."""
     m = reconkin.load(str(rand0_file(tmp_path)))
-    r = conditions(m)
+    r = singular_conditions(m)
     # joint 3 alone: its wrist-centre velocity turns parallel to the T axis of joint 2
     assert [(c.cls, c.joints) for c in r.factors] == [("elbow", (3,)), ("wrist", (5,))]
     assert all(c.points > 0 for c in r.factors)          # every condition has real poses
@@ -300,7 +298,7 @@ def test_factor_of_constant_sign_is_not_a_condition(tmp_path):
 def test_constant_sign_with_exact_twists_and_the_cli(tmp_path, capsys):
     """The same structure in degrees (exact twists): exact coefficients, still proved."""
     rows = [(t, np.degrees(th), d, a, np.degrees(al)) for t, th, d, a, al in RAND0]
-    r = conditions(machine([(t, round(th, 5), d, a, round(al, 5))
+    r = singular_conditions(machine([(t, round(th, 5), d, a, round(al, 5))
                             for t, th, d, a, al in rows]))
     assert [c.joints for c in r.factors] == [(3,), (5,)] and len(r.nonvanishing) == 1
     assert not r.nonvanishing[0].expr.has(sp.Float)
@@ -321,11 +319,11 @@ def test_constant_sign_with_exact_twists_and_the_cli(tmp_path, capsys):
 ])
 def test_nonvanishing_proof(expr, joints, sign):
     m = machine([("R", 0, 0, 100, 90)] * 6)
-    got = cond_mod._nonvanishing(cond_mod.Condition(expr, joints, "other"), m)
+    got = signs._nonvanishing(report.Condition(expr, joints, "other"), m)
     if sign is None:
         assert isinstance(got, str)
         return
-    assert isinstance(got, cond_mod.NonvanishingFactor) and got.sign == sign
+    assert isinstance(got, report.NonvanishingFactor) and got.sign == sign
     syms = [Q[j - 1] for j in joints]
     pts = RNG.uniform(-np.pi, np.pi, (20000, len(syms)))
     v = sp.lambdify(syms, expr, "numpy")(*pts.T)
@@ -335,21 +333,21 @@ def test_nonvanishing_proof(expr, joints, sign):
 def test_nonvanishing_not_claimed_for_translational_or_geometry():
     m = machine([("T", 0, 0, 0, 90)] + [("R", 0, 0, 100, 90)] * 5)
     a1 = sp.Symbol("a1", real=True)
-    assert isinstance(cond_mod._nonvanishing(
-        cond_mod.Condition(q1 ** 2 + 1, (1,), "other"), m), str)
-    assert isinstance(cond_mod._nonvanishing(
-        cond_mod.Condition(sp.cos(q2) + a1, (2,), "other"), m), str)
+    assert isinstance(signs._nonvanishing(
+        report.Condition(q1 ** 2 + 1, (1,), "other"), m), str)
+    assert isinstance(signs._nonvanishing(
+        report.Condition(sp.cos(q2) + a1, (2,), "other"), m), str)
 
 
 def test_trig_bounds_bound_the_gradient():
     expr = 3 * sp.sin(q2) * sp.cos(q2 + 2 * q3) + sp.cos(q3) ** 3 - sp.Rational(1, 2)
-    B, D = cond_mod._trig_bounds(expr, [q2, q3])
+    B, D = signs._trig_bounds(expr, [q2, q3])
     pts = RNG.uniform(-np.pi, np.pi, (5000, 2))
     f = sp.lambdify([q2, q3], [expr, expr.diff(q2), expr.diff(q3)], "numpy")
     v, d2, d3 = (np.asarray(x) for x in f(*pts.T))
     assert np.abs(v).max() <= B and np.abs(d2).max() <= D[0] and np.abs(d3).max() <= D[1]
-    assert cond_mod._trig_bounds(sp.sin(q2 / 2), [q2]) is None       # not 2π-periodic
-    assert cond_mod._trig_bounds(sp.sqrt(2 + sp.cos(q2)), [q2]) is None
+    assert signs._trig_bounds(sp.sin(q2 / 2), [q2]) is None       # not 2π-periodic
+    assert signs._trig_bounds(sp.sqrt(2 + sp.cos(q2)), [q2]) is None
 
 
 def test_factors_are_primitive(pa10_report):
@@ -438,7 +436,7 @@ def test_cli_jacobian_condition_number_and_warning(capsys):
 
 
 def test_check_false_skips_only_the_product_checks(pa10, pa10_report):
-    r = conditions(pa10, check=False)
+    r = singular_conditions(pa10, check=False)
     assert [(c.cls, c.joints, c.points > 0) for c in r.factors] == [
         (c.cls, c.joints, True) for c in pa10_report.factors]
 

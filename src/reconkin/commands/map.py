@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
             raise MachineError("--xrange/--yrange: give both for a translational axis")
     report = None
     if not args.no_curves or fixed is None:
-        from ..singularity.conditions import conditions
+        from ..singularity.conditions import singular_conditions as conditions
         report = conditions(m)
     if fixed is None:
         fixed = default_fixed(m, joints, report)

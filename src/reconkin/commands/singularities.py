@@ -10,7 +10,7 @@ import sympy as sp
 from .. import io
 from ..cli import add_machine_argument, print_json
 from ..errors import MachineError
-from ..singularity.conditions import METHODS, conditions, table_values
+from ..singularity import METHODS, singular_conditions, table_values
 from ..singularity.polys import GEOMETRY_KINDS
 from ..transforms import format_expr
 
@@ -93,8 +93,8 @@ def run(args: argparse.Namespace) -> int:
             subs.update(_parse_subs(args.subs))
     if args.max_terms < 1:
         raise MachineError(f"--max-terms must be positive, got {args.max_terms}")
-    report = conditions(m, args.geometry, substitutions=subs or None, method=args.method,
-                        max_terms=args.max_terms)
+    report = singular_conditions(m, args.geometry, substitutions=subs or None,
+                                 method=args.method, max_terms=args.max_terms)
     notes = list(report.notes)
     if not report.complete and args.geometry == "symbolic":
         notes.append(_HINT)

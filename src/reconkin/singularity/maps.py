@@ -3,10 +3,10 @@
 :func:`singularity_map` evaluates a measure of :mod:`reconkin.singularity.measures` on
 a grid over joints I and J, the other joints fixed; :func:`plot_map` draws it as a heat
 map (matplotlib, Agg backend) with the zero curves of every condition from
-:func:`reconkin.singularity.conditions` drawn over it; :func:`write_csv` writes the
-numbers; :func:`save_map` writes both, checked first (:func:`check_outputs`) and renamed
-only once both are complete (:mod:`reconkin.files`). Axes are in degrees for rotational joints, the machine's length unit for
-translational ones.
+:func:`reconkin.singularity.singular_conditions` drawn over it; :func:`write_csv`
+writes the numbers; :func:`save_map` writes both, checked first (:func:`check_outputs`)
+and renamed only once both are complete (:mod:`reconkin.files`). Axes are in degrees
+for rotational joints, the machine's length unit for translational ones.
 """
 
 from __future__ import annotations
@@ -147,7 +147,7 @@ def default_fixed(machine: Machine, joints: Sequence[int], report=None,
     joints : (int, int)
         The swept joints (1-based); they are left at 0 here.
     report : SingularityReport, optional
-        From :func:`reconkin.singularity.conditions`; computed if not given. When it
+        From :func:`reconkin.singularity.singular_conditions`; computed if not given. When it
         is incomplete, the zeros are returned as they are.
     tol : float, default 1e-9
         A factor below this in absolute value counts as vanishing.
@@ -166,8 +166,8 @@ def default_fixed(machine: Machine, joints: Sequence[int], report=None,
     I, J = _check_joints(machine, joints)
     fixed = np.zeros(machine.n)
     if report is None:
-        from .conditions import conditions
-        report = conditions(machine)
+        from .conditions import singular_conditions
+        report = singular_conditions(machine)
     if not report.complete:
         return fixed
     qs = joint_symbols(machine.n)
@@ -315,7 +315,7 @@ def map_curves(smap: SingularityMap, report, fine: int = 400):
     ----------
     smap : SingularityMap
     report : SingularityReport
-        From :func:`reconkin.singularity.conditions` with numeric geometry.
+        From :func:`reconkin.singularity.singular_conditions` with numeric geometry.
     fine : int, default 400
         Points per axis of the grid the curves are traced on.
 

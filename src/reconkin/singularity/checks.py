@@ -1,0 +1,75 @@
+"""Numeric checks of the symbolic results against the Jacobian of the machine.
+
+The Jacobian checked against is :meth:`reconkin.Machine.jacobian` (paper eq. 14–17,
+Filiposka, Djuric, ElMaraghy 2014), evaluated at random poses of numeric instances
+(:mod:`~reconkin.singularity.values`):
+
+- ``_check_equal``: a simplified factor equals its unsimplified polynomial;
+- ``_check_product``: ``constant · Π factors`` equals the numeric det J, or
+  ``det(JᵀJ)`` / ``det(JJᵀ)`` for n ≠ 6 (``_quantity``), within ``rtol`` times a
+  Hadamard-type bound (``_quantity_scale``);
+- ``_rank_ratio``: σ_min/σ_max of J with unit columns, 0 exactly where the rank drops,
+  the test that a pose on a condition is singular.
+
+A failure raises :class:`~reconkin.singularity.report.CheckError`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .report import CheckError
+from .values import _random_q
+
+__all__: list[str] = []
+
+
+def _quantity(J: np.ndarray) -> float:
+    n = J.shape[1]
+    if n == 6:
+        return float(np.linalg.det(J))
+    return float(np.linalg.det(J.T @ J if n < 6 else J @ J.T))
+
+
+def _quantity_scale(J: np.ndarray) -> float:
+    """Hadamard-type bound of |quantity|: product of column (or row) norms, squared for
+    the Gram determinants."""
+    n = J.shape[1]
+    if n == 6:
+        return float(np.prod(np.linalg.norm(J, axis=0)))
+    if n < 6:
+        return float(np.prod(np.linalg.norm(J, axis=0)) ** 2)
+    return float(np.prod(np.sort(np.linalg.norm(J, axis=0))[-6:]) ** 2)
+
+
+def _rank_ratio(J: np.ndarray) -> float:
+    """σ_min/σ_max of J with unit columns: 0 exactly where the rank drops below min(6, n)."""
+    norms = np.linalg.norm(J, axis=0)
+    norms[norms == 0] = 1.0
+    s = np.linalg.svd(J / norms, compute_uv=False)
+    return float(s[-1] / s[0]) if s[0] > 0 else 0.0
+
+
+def _check_equal(raw, simple, ev, insts, rng, rtol):
+    """A simplified factor equals its unsimplified form at random points."""
+    for inst in insts:
+        Q = _random_q(inst, rng, 3)
+        a, b = ev(raw, Q, inst.values), ev(simple, Q, inst.values)
+        scale = np.maximum(1.0, np.abs(a))
+        if not np.all(np.abs(a - b) <= 1e3 * rtol * scale):
+            raise CheckError(f"simplification changed a factor: {raw} -> {simple}")
+
+
+def _check_product(determinant, ev, insts, rng, samples, rtol):
+    """The product of the factors equals the numeric det J (or Gram determinant) of
+    :meth:`reconkin.Machine.jacobian` at random poses, within ``rtol`` times the
+    Hadamard-type bound of :func:`_quantity_scale`."""
+    for inst in insts:
+        Q = _random_q(inst, rng, samples)
+        got = ev(determinant, Q, inst.values)
+        for q, g in zip(Q, got):
+            J = inst.machine.jacobian(q)
+            want, scale = _quantity(J), _quantity_scale(J)
+            if not abs(g - want) <= rtol * max(scale, 1e-300):
+                raise CheckError(f"{inst.machine.name}: product of factors {g:.12g} != "
+                                 f"numeric {want:.12g} at q={q.tolist()}")

@@ -1,0 +1,85 @@
+"""Determinant strategies: the polynomial det J (or its maximal minors) of a machine.
+
+All three work on the Jacobian (paper eq. 14–17, Filiposka, Djuric, ElMaraghy 2014,
+rows ``(v, ω)``) held as polynomials in the sines and cosines of the angles
+(:class:`~reconkin.singularity.polys.PolyChain`), in frame-1 coordinates (the frame
+change of eq. 21). A rotation ``diag(R, R)`` of all columns and a change of the
+reference point, ``v_c = v_p + ω × (c − p)`` (a unimodular block-triangular factor),
+both keep det J.
+
+- ``"wrist-decoupled"`` (n = 6, joints 4–6 rotational, axes 4–6 meeting in one point,
+  :func:`has_spherical_wrist`, an exact polynomial identity): at the wrist centre c the
+  Jacobian is block lower-triangular, so ``det J = det J11 · det J22``, with J11 the
+  linear velocity of c produced by joints 1–3 (eq. 14–15) and J22 the wrist axes
+  ``[z3 z4 z5]``, computed in frame 3;
+- ``"full"``: the 6×6 determinant, at the origin of the last frame;
+- ``"gram"`` (n ≠ 6): the maximal minors of J, whose squares sum (Cauchy–Binet) to
+  ``det(JᵀJ)`` (n < 6) or ``det(JJᵀ)`` (n > 6).
+
+Determinants are expanded without division and reduced with ``sin² + cos² = 1`` after
+every product (:meth:`~reconkin.singularity.polys.PolyChain.det`).
+"""
+
+from __future__ import annotations
+
+import itertools
+
+from .polys import PolyChain
+
+__all__ = ["has_spherical_wrist"]
+
+
+def has_spherical_wrist(pc: PolyChain) -> bool:
+    """Joints n−2..n rotational and their axes through one point, the origin of frame
+    n−1 (standard DH: ``a_{n-2} = a_{n-1} = d_{n-1} = 0`` in the usual case), checked
+    as exact polynomial identities: ``z × (c − o) = 0`` for each of the three axes."""
+    m = pc.machine
+    if m.n != 6 or m.types[3:] != "RRR":
+        return False
+    F = pc.frames_from(3)                 # ^3T_3 .. ^3T_6
+    c = F[2][1]                           # origin of frame 5 in frame 3
+    for k in (0, 1, 2):
+        R, p = F[k]
+        z = [R[r][2] for r in range(3)]
+        if any(pc.cross(z, [pc.reduce(a - b) for a, b in zip(c, p)])):
+            return False
+    return True
+
+
+def _wrist_decoupled(pc: PolyChain):
+    """[("arm", det J11), ("wrist", det J22)] at the wrist centre (module docstring;
+    the columns are the paper's eq. 14–15)."""
+    F = pc.frames_in_1()
+    c = F[5][1]                                           # wrist centre, frame 1
+    arm = pc.jacobian_columns(F, c, (1, 2, 3))
+    J11 = [[arm[j][0][r] for j in range(3)] for r in range(3)]
+    F3 = pc.frames_from(3)
+    J22 = [[F3[j][0][r][2] for j in range(3)] for r in range(3)]   # [z3 z4 z5], frame 3
+    return [("arm", pc.det(J11)), ("wrist", pc.det(J22))]
+
+
+def _rows(pc: PolyChain):
+    """The Jacobian, 6 lists of n ring elements, frame-1 axes, at the last origin."""
+    F = pc.frames_in_1()
+    cols = pc.jacobian_columns(F, F[pc.machine.n][1], range(1, pc.machine.n + 1))
+    return [[cols[j][0][r] if r < 3 else cols[j][1][r - 3] for j in range(len(cols))]
+            for r in range(6)]
+
+
+def _full(pc: PolyChain):
+    """[("full", det J)], J in frame-1 axes at the origin of the last frame."""
+    return [("full", pc.det(_rows(pc)))]
+
+
+def _maximal_minors(pc: PolyChain) -> list:
+    """Every maximal minor of J: the n×n row subsets (n < 6) or 6×6 column subsets
+    (n > 6). By Cauchy–Binet det(JᵀJ) (or det(JJᵀ)) is the sum of their squares."""
+    M = _rows(pc)
+    n = pc.machine.n
+    if n < 6:
+        subs = ([[M[r][j] for j in range(n)] for r in S]
+                for S in itertools.combinations(range(6), n))
+    else:
+        subs = ([[M[r][j] for j in S] for r in range(6)]
+                for S in itertools.combinations(range(n), 6))
+    return [pc.det(sub) for sub in subs]
