@@ -208,6 +208,38 @@ def test_a_journal_that_is_not_a_file_is_refused(tmp_path, capsys, good_db):
     _refused(capsys, tmp_path, _three(db), "-journal", "not a regular file")
 
 
+_INTERRUPTED_WRITE = """
+import os, sqlite3, sys
+con = sqlite3.connect(sys.argv[1], isolation_level=None)
+con.execute("PRAGMA cache_size = 1")        # spill the changes into the file at once
+con.execute("BEGIN IMMEDIATE")
+for i in range(500):
+    con.execute("INSERT INTO meta VALUES (?, ?)", (f"junk{i}", "x" * 400))
+os._exit(0)                                  # killed mid-transaction: a hot journal
+"""
+
+
+def test_an_interrupted_write_is_recovered_by_build_and_not_read_meanwhile(tmp_path, capsys,
+                                                                          good_db):
+    db = tmp_path / "c.sqlite"
+    db.write_bytes(good_db)
+    subprocess.run([sys.executable, "-c", _INTERRUPTED_WRITE, str(db)], check=True,
+                   timeout=60)
+    journal = Path(f"{db}-journal")
+    assert journal.read_bytes()[:8] == bytes.fromhex("d9d505f920a163d7")
+    _refused(capsys, tmp_path, [["query", "--db", db], ["show", CNC, "--db", db]],
+             "interrupted write", f"reconkin catalogue build --db {db}")
+    status, out, err = _cli(capsys, "build", "--db", db, "--types", "TTT", "--limit", "0",
+                            "--no-progress")
+    assert status == 0, err
+    assert not journal.exists()                     # rolled back, as SQLite does
+    status, out, err = _cli(capsys, "query", "--db", db, "--json")
+    assert status == 0 and json.loads(out)["count"] == 3
+    con = sqlite3.connect(db)
+    assert con.execute("SELECT count(*) FROM meta WHERE key LIKE 'junk%'").fetchone() == (0,)
+    con.close()
+
+
 def test_read_only_folder_or_file_is_refused_before_any_analysis(tmp_path, capsys, good_db):
     folder = tmp_path / "ro"
     folder.mkdir()
