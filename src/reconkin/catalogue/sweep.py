@@ -401,7 +401,7 @@ def build(db: str | os.PathLike, *, types: str | Sequence[str] | None = None,
         Seconds to wait for a Dask scheduler.
     progress : bool, optional
         Show progress on stderr: a bar on a terminal, else a line every
-        ``progress_every`` seconds (default: both; False: none; True: a bar anyway).
+        ``progress_every`` seconds (None or True, the default None); False: none.
     batch_seconds : float
         Rows are committed at least this often (each commit is one transaction).
     progress_every : float
