@@ -29,7 +29,8 @@ if TYPE_CHECKING:
 __all__ = [
     "numeric_links", "joint_weights", "link_matrix", "link_frames", "chain_frames",
     "fkine_all", "symbolic_link_values", "symbolic_links", "symbolic_frames",
-    "symbolic_chain", "frame_matrix", "joint_symbols", "geometry_symbols", "exact_angle",
+    "symbolic_chain", "frame_matrix", "joint_symbols", "geometry_symbols", "exact_row",
+    "exact_angle",
     "exact_length", "GEOMETRIES", "decimal_text", "format_expr",
 ]
 
@@ -247,19 +248,32 @@ def geometry_symbols(i: int) -> dict[str, sp.Symbol]:
     return {name: sp.Symbol(f"{name}{i}", real=True) for name in names}
 
 
+def exact_row(joint: Joint) -> dict[str, "sp.Expr"]:
+    """The table row of ``joint`` as exact SymPy values: ``theta`` (radians), ``d``,
+    ``a`` (:func:`exact_length`, :func:`exact_angle`) and the twist's control values
+    ``Ks = sin α``, ``Kc = cos α`` (paper eq. 4, 5).
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> exact_row(reconkin.load("pa10-6c").joints[1])
+    {'theta': -pi/2, 'd': 0, 'a': 450, 'Ks': 0, 'Kc': 1}
+    """
+    import sympy as sp
+    alpha = exact_angle(joint.alpha, joint.angle_unit)
+    return {"theta": exact_angle(joint.theta, joint.angle_unit), "d": exact_length(joint.d),
+            "a": exact_length(joint.a), "Ks": sp.sin(alpha), "Kc": sp.cos(alpha)}
+
+
 def _link_parameters(joint: Joint, i: int, q: "sp.Symbol", geometry: str):
     """(θ, d, a, Ks, Kc) of row i with its joint variable ``q`` added."""
-    import sympy as sp
     if geometry == "symbolic":
-        g = geometry_symbols(i)
-        theta, d, a, Ks, Kc = g["theta"], g["d"], g["a"], g["Ks"], g["Kc"]
+        row = geometry_symbols(i)
     elif geometry == "numeric":
-        alpha = exact_angle(joint.alpha, joint.angle_unit)
-        theta = exact_angle(joint.theta, joint.angle_unit)
-        d, a = exact_length(joint.d), exact_length(joint.a)
-        Ks, Kc = sp.sin(alpha), sp.cos(alpha)
+        row = exact_row(joint)
     else:
         raise MachineError(f"unknown geometry {geometry!r}: expected 'numeric' or 'symbolic'")
+    theta, d, a, Ks, Kc = (row[k] for k in ("theta", "d", "a", "Ks", "Kc"))
     if joint.is_rotational:
         theta = theta + q
     else:

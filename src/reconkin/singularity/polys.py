@@ -29,7 +29,7 @@ from ..algebra import Algebra
 from ..errors import MachineError
 from ..kinematics import chain, cross, inverse, link_transform, position_of, vector_columns
 from ..model import Machine
-from ..transforms import exact_angle, exact_length, geometry_symbols, joint_symbols
+from ..transforms import exact_length, exact_row, geometry_symbols, joint_symbols
 
 __all__ = ["PolyChain", "HalfAngleFactorizer", "TooLarge", "parse_substitutions", "GEOMETRY_KINDS"]
 
@@ -140,12 +140,7 @@ class PolyChain:
         if self.geometry == "symbolic":
             sym = geometry_symbols(i)[kind]
             return self.subs.get(sym, sym)
-        if kind == "theta":
-            return exact_angle(joint.theta, joint.angle_unit)
-        if kind in ("d", "a"):
-            return exact_length(getattr(joint, kind))
-        alpha = exact_angle(joint.alpha, joint.angle_unit)
-        return sp.sin(alpha) if kind == "Ks" else sp.cos(alpha)
+        return exact_row(joint)[kind]
 
     def _build(self) -> None:
         m = self.machine
