@@ -17,6 +17,8 @@ import pytest
 
 BENCH = Path(__file__).resolve().parents[1] / "bench"
 
+pytestmark = pytest.mark.slow       # a benchmark process: about 15 s
+
 
 def peers_installed() -> dict:
     return {name: importlib.util.find_spec(module) is not None
@@ -37,9 +39,11 @@ def test_quick_run_covers_both_machines(report):
     assert [r["key"] for r in report["results"]] == ["pa10-6c", "cnc-fig1b"]
     for res in report["results"]:
         whats = {row["what"] for row in res["rows"]}
+        keys = [(row["what"], row["N"]) for row in res["rows"]]
+        assert len(keys) == len(set(keys))                # one row per measurement and N
         assert "reconkin m.jacobian(q, backend='reference')" in whats
         assert "reconkin m.jacobian_batch(Q, backend='numpy')" in whats
-        assert all(row["seconds"] > 0 for row in res["rows"])
+        assert {"reconkin batch numpy", "reconkin single numpy"} <= res["errors"].keys()
         assert max(res["errors"].values()) < 1e-9
         assert res["memory"]["numpy"]["ratio"] > 1.0
         compiled = "reconkin m.jacobian_batch(Q, backend='c')" in whats
@@ -52,12 +56,16 @@ def test_peers_measured_or_skipped_with_reason(report):
         whats = {row["what"] for row in res["rows"]}
         pin = "pinocchio.computeFrameJacobian"
         if installed["pinocchio"]:
-            assert pin in whats
-            assert all(row["vs_pinocchio"] > 0 for row in res["rows"])
+            assert pin in whats and pin in res["errors"]         # timed and checked
+            (own,) = [row for row in res["rows"] if row["what"] == pin]
+            assert own["vs_pinocchio"] == pytest.approx(1.0)
+            assert all(row["vs_pinocchio"] == pytest.approx(own["seconds"] / row["seconds"])
+                       for row in res["rows"])
         else:
             assert "pip install pin" in res["skipped"][pin]
+            assert all(row["vs_pinocchio"] is None for row in res["rows"])
         for key in ("rtb.ETS.jacob0", "rtb.DHRobot.jacob0"):
             if installed["rtb"]:
-                assert key in whats
+                assert key in whats and res["errors"][key] < 1e-9    # timed and checked
             else:
                 assert "roboticstoolbox-python" in res["skipped"][key]

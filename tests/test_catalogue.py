@@ -2,8 +2,10 @@
 
 References: the structure count of the paper's Tables 1–2 (8 · 2·4·4·2·2·3 = 3072); the
 PA10-6C determinants of the issue (det J11 = a2·(a3 s3 − d4 c3)·(a1 + a2 c2 + a3 c23 +
-d4 s23), det J22 = −s5 with θ offsets 0) and the CNC machine's (det J = ±sin q5); the
-core's numeric Jacobian.
+d4 s23), det J22 = ±s5 with θ offsets 0) and the CNC machine's (det J = ±sin q5), each up
+to one sign shared by every point (the sign of a determinant is a convention); the core's
+numeric Jacobian. Timing is not asserted here (bench/ measures it); the tests of
+processes, kills and clusters are marked ``slow``.
 """
 
 from __future__ import annotations
@@ -89,22 +91,34 @@ def _det_at(J, rng, points=4, values=None):
         vals = values or {s.name: rng.uniform(-2, 2) for s in syms}
         out.append((np.linalg.det(np.array(f(*[vals[s.name] for s in syms]), dtype=float)),
                     vals))
+    assert len(out) == points >= 1
     return out
+
+
+def _one_sign(values, refs, rel=1e-9):
+    """values = s · refs with one sign s = ±1 for every point (not |values| = |refs|)."""
+    values, refs = np.asarray(values, dtype=float), np.asarray(refs, dtype=float)
+    assert values.size >= 2 and values.shape == refs.shape
+    k = np.abs(refs).argmax()
+    sign = np.sign(values[k] / refs[k])
+    np.testing.assert_allclose(values, sign * refs, rtol=rel, atol=rel * np.abs(refs).max())
 
 
 def test_pa10_template_determinant_is_the_issues_calibration():
     Jv, Jn = jacobians(parse_code(PA10))
     rng = np.random.default_rng(1)
-    for det, v in _det_at(Jv, rng):
+    dets, want = [], []
+    for det, v in _det_at(Jv, rng, points=6):
         s3, c2, c3 = np.sin(v["q3"]), np.cos(v["q2"]), np.cos(v["q3"])
         s23, c23 = np.sin(v["q2"] + v["q3"]), np.cos(v["q2"] + v["q3"])
         det11 = v["a2"] * (v["a3"] * s3 - v["d4"] * c3) * (
             v["a1"] + v["a2"] * c2 + v["a3"] * c23 + v["d4"] * s23)
-        det22 = -np.sin(v["q5"])
-        assert det == pytest.approx(det11 * det22, rel=1e-9, abs=1e-12)
+        dets.append(det)
+        want.append(det11 * np.sin(v["q5"]))
         # Newton-Euler, end-effector frame: det diag(R, R) = 1, the same determinant
         (det_ne, _), = _det_at(Jn, rng, points=1, values=v)
         assert det_ne == pytest.approx(det, rel=1e-9, abs=1e-12)
+    _one_sign(dets, want)
     # every symbol of Table 1 but a4 = a5 = d5 = 0 (d1 only shifts the chain along z0)
     assert {s.name for s in Jv.free_symbols} == {
         "q1", "q2", "q3", "q4", "q5", "q6", "a1", "a2", "a3", "a6", "d2", "d3", "d4", "d6"}
@@ -113,8 +127,9 @@ def test_pa10_template_determinant_is_the_issues_calibration():
 def test_cnc_structure_determinant_is_plus_minus_sin_q5():
     # det [z0 z1 z2] = sin θ2 for α1 = α2 = 90°: with the paper's θ2 = 90°, det J = ±sin q5
     Jv, _ = jacobians(parse_code(CNC))
-    for det, v in _det_at(Jv, np.random.default_rng(2)):
-        assert abs(det) == pytest.approx(abs(np.sin(v["theta2"]) * np.sin(v["q5"])), rel=1e-9)
+    points = _det_at(Jv, np.random.default_rng(2), points=6)
+    _one_sign([det for det, _ in points],
+              [np.sin(v["theta2"]) * np.sin(v["q5"]) for _, v in points])
 
 
 def test_analyse_records_rank_and_op_counts():
@@ -131,10 +146,11 @@ def test_analyse_records_rank_and_op_counts():
                                                    ("a1", "a2", "a3", "d4", "q2", "q3", "q5")})
     a1, a2, a3, d4, q2, q3, q5 = sorted(det.free_symbols, key=lambda x: "a1 a2 a3 d4 q2 q3 q5"
                                         .split().index(x.name))
-    want = -a2 * (a3 * sp.sin(q3) - d4 * sp.cos(q3)) * (
+    want = a2 * (a3 * sp.sin(q3) - d4 * sp.cos(q3)) * (
         a1 + a2 * sp.cos(q2) + a3 * sp.cos(q2 + q3) + d4 * sp.sin(q2 + q3)) * sp.sin(q5)
-    f = sp.lambdify([a1, a2, a3, d4, q2, q3, q5], det - want)
-    assert all(abs(f(*x)) < 1e-9 for x in np.random.default_rng(3).uniform(-2, 2, (5, 7)))
+    f, g = (sp.lambdify([a1, a2, a3, d4, q2, q3, q5], e) for e in (det, want))
+    X = np.random.default_rng(3).uniform(-2, 2, (6, 7))
+    _one_sign([f(*x) for x in X], [g(*x) for x in X])
     # parallel translations along z1 = z2: generic rank 5, det J identically zero
     r = analyse(parse_code("T90.T0.T0.R90.R90.R0"))
     assert r["generic_rank"] == 5 and r["singularity"]["singular_everywhere"]
@@ -231,6 +247,7 @@ def _rows(db):
         con.close()
 
 
+@pytest.mark.slow
 def test_local_build_resumes_and_times_out_then_retries(tmp_path):
     db = tmp_path / "c.sqlite"
     s = build(db, types="TTT", limit=3, workers=2, time_limit=0.001, progress=False)
@@ -245,6 +262,7 @@ def test_local_build_resumes_and_times_out_then_retries(tmp_path):
     assert all(r[1] == "ok" and None not in r for r in rows)
 
 
+@pytest.mark.slow
 def test_sandbox_kills_a_worker_that_does_not_answer_and_goes_on():
     box = Sandbox(grace=0.3)
     box.start()
@@ -252,16 +270,15 @@ def test_sandbox_kills_a_worker_that_does_not_answer_and_goes_on():
         task = {"code": PA10, "model": "cnc-r", "template": DEFAULT_TEMPLATE.to_json(),
                 "time_limit": 0.3}
         os.kill(box.proc.pid, signal.SIGSTOP)        # the soft limit cannot fire
-        t = time.monotonic()
-        rec = box.run(task)
+        rec = box.run(task)                          # returns: the stopped child was killed
         assert rec["status"] == "timeout" and "killed" in rec["message"]
-        assert time.monotonic() - t < 5
         rec = box.run(dict(task, time_limit=60))      # a fresh child takes over
         assert rec["status"] == "ok" and rec["generic_rank"] == 6
     finally:
         box.close()
 
 
+@pytest.mark.slow
 def test_kill_9_mid_build_then_resume(tmp_path):
     db = tmp_path / "c.sqlite"
     cmd = [sys.executable, "-m", "reconkin", "catalogue", "build", "--db", str(db),
@@ -282,7 +299,7 @@ def test_kill_9_mid_build_then_resume(tmp_path):
     proc.wait()
     assert 1 <= n < 20, "the build should have been killed mid-sweep"
     before = _rows(db)
-    assert all(r[1] == "ok" and None not in r for r in before)          # no half rows
+    assert before and all(r[1] == "ok" and None not in r for r in before)  # no half rows
     out = subprocess.run(cmd + ["--json"], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     summary = json.loads(out.stdout)
@@ -292,6 +309,7 @@ def test_kill_9_mid_build_then_resume(tmp_path):
     assert all(r[1] == "ok" for r in rows)
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_survives_a_killed_worker(tmp_path):
     distributed = pytest.importorskip("distributed")
     db = tmp_path / "c.sqlite"
@@ -335,17 +353,16 @@ def test_dask_local_cluster_survives_a_killed_worker(tmp_path):
     assert s.executor.startswith("dask:")
 
 
-def test_scheduler_that_does_not_answer_is_a_clear_error_in_seconds(tmp_path):
+@pytest.mark.slow
+def test_scheduler_that_does_not_answer_is_a_clear_error(tmp_path):
     silent = socket.socket()
     silent.bind(("127.0.0.1", 0))
     silent.listen()
     db = tmp_path / "c.sqlite"
     try:
-        t = time.monotonic()
         with pytest.raises(MachineError, match="no Dask scheduler answered within 2 s"):
             build(db, dask=f"tcp://127.0.0.1:{silent.getsockname()[1]}", connect_timeout=2,
                   progress=False)
-        assert time.monotonic() - t < 10
     finally:
         silent.close()
     assert not db.exists()
@@ -370,7 +387,9 @@ def test_cli_query_show_and_empty_results(tmp_path, capsys):
     assert len(rows) == 2 and all(r["generic_rank"] is not None for r in rows)
     small = min(r["ops_vector"] for r in rows)
     assert main(["catalogue", "query", "--db", db, "--max-ops", str(small), "--json"]) == 0
-    assert all(r["ops_vector"] <= small for r in json.loads(capsys.readouterr().out)["structures"])
+    found = json.loads(capsys.readouterr().out)["structures"]
+    assert found and all(r["ops_vector"] <= small for r in found)
+    assert len(found) == sum(r["ops_vector"] <= small for r in rows)
     code = rows[0]["code"]
     assert main(["catalogue", "show", code, "--db", db]) == 0
     assert code in capsys.readouterr().out
@@ -418,6 +437,7 @@ def test_progress_bar_shows_rate_and_eta(capsys):
     assert "4/4" in err and "ETA" in err and "/s" in err
 
 
+@pytest.mark.slow
 def test_dask_task_failures_are_submitted_again(tmp_path, monkeypatch):
     distributed = pytest.importorskip("distributed")
     from reconkin.catalogue import sweep

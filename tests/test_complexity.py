@@ -21,10 +21,26 @@ def test_methods_agree_through_eq21(target):
     assert complexity.agreement(target, n_points=16) < 1e-8
 
 
-def test_run_once_measures():
+def test_run_once_reports_the_timed_pass_and_the_traced_peak(monkeypatch):
+    """The times are those of the first (timed) pass of the pipeline, the memory peak
+    that of the second (traced) pass: a fake pipeline with known times and a known
+    16 MiB allocation in its second pass only."""
+    calls = []
+
+    def fake(target, method, engine):
+        calls.append((target, method, engine))
+        if len(calls) == 1:
+            return None, None, 1.25, 2.5
+        block = bytearray(16 * 2 ** 20)
+        del block
+        return None, None, 99.0, 99.0
+    monkeypatch.setattr(complexity, "_pipeline", fake)
     r = complexity.run_once("gkm", "vector", "sympy")
-    assert r["derive_s"] > 0 and r["simplify_s"] > 0 and r["python_peak_mb"] > 0
-    assert r["total_s"] == pytest.approx(r["derive_s"] + r["simplify_s"])
+    assert calls == [("gkm", "vector", "sympy")] * 2
+    assert set(r) == {"derive_s", "simplify_s", "total_s", "rss_mb", "python_peak_mb"}
+    assert (r["derive_s"], r["simplify_s"], r["total_s"]) == (1.25, 2.5, 3.75)
+    assert 16 <= r["python_peak_mb"] < 24
+    assert r["rss_mb"] >= 0
 
 
 def test_compare_json_and_reports(tmp_path, capsys):

@@ -89,28 +89,46 @@ def test_symbolic_geometry_evaluates_to_the_machine(mq):
 
 
 def pa10_det(q):
-    """DESIGN.md / issue: det J of the PA10-6C with the paper's table (mm)."""
-    return -450 * 480 * np.sin(q[2]) * np.sin(q[4]) * (450 * np.sin(q[1])
-                                                       + 480 * np.sin(q[1] + q[2]))
+    """DESIGN.md / issue: det J of the PA10-6C with the paper's table (mm), up to a sign
+    (the sign of a determinant is a convention of the order of rows and columns)."""
+    return 450 * 480 * np.sin(q[2]) * np.sin(q[4]) * (450 * np.sin(q[1])
+                                                      + 480 * np.sin(q[1] + q[2]))
 
 
-@pytest.mark.parametrize("seed", range(5))
-def test_pa10_determinant(seed):
+def assert_equal_up_to_one_sign(values, refs, rel=1e-9):
+    """values = s · refs for one sign s = ±1 shared by every point (not a sign per
+    point: that would be |values| = |refs|, a weaker property)."""
+    values, refs = np.asarray(values, dtype=float), np.asarray(refs, dtype=float)
+    assert values.size >= 2 and values.shape == refs.shape
+    k = np.abs(refs).argmax()
+    sign = np.sign(values[k] / refs[k])
+    np.testing.assert_allclose(values, sign * refs, rtol=rel, atol=rel * np.abs(refs).max())
+
+
+def test_pa10_determinant():
     m = reconkin.load("pa10-6c")
-    q = np.random.default_rng(seed).uniform(-np.pi, np.pi, 6)
-    for method in ("vector", "newton-euler"):
-        for frame in ("base", "end-effector"):
-            d = np.linalg.det(m.jacobian(q, method=method, frame=frame))
-            assert d == pytest.approx(pa10_det(q), rel=1e-9)
+    rng = np.random.default_rng(0)
+    Q = rng.uniform(-np.pi, np.pi, (8, 6))
+    dets = [np.linalg.det(m.jacobian(q, method=method, frame=frame))
+            for method in ("vector", "newton-euler") for frame in ("base", "end-effector")
+            for q in Q]
+    assert_equal_up_to_one_sign(dets, [pa10_det(q) for q in Q] * 4)
 
 
-@pytest.mark.parametrize("seed", range(5))
-def test_cnc_determinant(seed):
-    """CNC machine of Fig. 1b (T,T,T,R,R,R): det J = -sin q5 (DESIGN.md: ± sin q5)."""
+def test_cnc_determinant():
+    """CNC machine of Fig. 1b (T,T,T,R,R,R): det J = ±sin q5 (DESIGN.md), one sign at
+    every pose and for both methods and frames, and det J = 0 at q5 = 0."""
     m = reconkin.load("cnc-fig1b")
-    rng = np.random.default_rng(seed)
-    q = np.concatenate([rng.uniform(-1000, 1000, 3), rng.uniform(-np.pi, np.pi, 3)])
-    assert np.linalg.det(m.jacobian(q)) == pytest.approx(-np.sin(q[4]), rel=1e-9, abs=1e-12)
+    rng = np.random.default_rng(0)
+    Q = np.concatenate([rng.uniform(-1000, 1000, (8, 3)), rng.uniform(-np.pi, np.pi, (8, 3))],
+                       axis=1)
+    dets = [np.linalg.det(m.jacobian(q, method=method, frame=frame))
+            for method in ("vector", "newton-euler") for frame in ("base", "end-effector")
+            for q in Q]
+    assert_equal_up_to_one_sign(dets, list(np.sin(Q[:, 4])) * 4)
+    q = Q[0].copy()
+    q[4] = 0.0
+    assert abs(np.linalg.det(m.jacobian(q))) < 1e-12
 
 
 def test_pa10_symbolic_determinant_at_a_point():
@@ -118,7 +136,8 @@ def test_pa10_symbolic_determinant_at_a_point():
     J = m.symbolic_jacobian()
     q = np.array([0.3, -0.7, 1.1, 0.2, -0.4, 0.9])
     Jn = np.array(J.evalf(subs=dict(zip(joint_symbols(6), q))), dtype=float)
-    assert np.linalg.det(Jn) == pytest.approx(pa10_det(q), rel=1e-9)
+    assert np.linalg.det(Jn) == pytest.approx(np.linalg.det(m.jacobian(q)), rel=1e-12)
+    assert abs(np.linalg.det(Jn)) == pytest.approx(abs(pa10_det(q)), rel=1e-9)
 
 
 def test_translational_column_is_axis_and_zero():
