@@ -26,7 +26,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["Algebra", "FLOAT", "ARRAY", "sympy_algebra", "symengine_algebra"]
+__all__ = ["Algebra", "FLOAT", "ARRAY", "sympy_algebra", "symengine_algebra",
+           "symbolic_algebra"]
 
 
 @dataclass(frozen=True)
@@ -67,3 +68,18 @@ def symengine_algebra(reduce: Callable | None = None) -> Algebra:
     """SymEngine expressions (the ``symengine`` extra)."""
     import symengine as se
     return Algebra("symengine", se.Integer(0), se.Integer(1), se.sin, se.cos, reduce)
+
+
+def symbolic_algebra(engine: str = "sympy", reduce: Callable | None = None) -> Algebra:
+    """The algebra of a symbolic engine by name: ``"sympy"`` or ``"symengine"``.
+
+    Examples
+    --------
+    >>> symbolic_algebra("sympy").name
+    'sympy'
+    """
+    from .errors import MachineError
+    makers = {"sympy": sympy_algebra, "symengine": symengine_algebra}
+    if not isinstance(engine, str) or engine not in makers:
+        raise MachineError(f"unknown engine {engine!r}: expected one of {', '.join(makers)}")
+    return makers[engine](reduce)

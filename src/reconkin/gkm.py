@@ -413,14 +413,14 @@ def derive(method: str = "vector", engine: str = "sympy") -> tuple[list, list]:
     rotation : list, length 9
         Row-major ``^0R_6`` (for eq. 21).
     """
-    from .algebra import Algebra
+    from .algebra import symbolic_algebra
     from .engines import get_engine
     from .kinematics import chain, jacobian_columns, rotation_of
     if method not in METHODS:
         raise MachineError(f"unknown method {method!r}: expected one of {', '.join(METHODS)}")
     eng = get_engine(engine)
     S = gkm_symbols(engine)
-    alg = Algebra(engine, eng.number(0), eng.number(1), eng.sin, eng.cos)
+    alg = symbolic_algebra(engine)
     links = _links(S, eng)
     cols, frames = jacobian_columns(links, _weights(S), alg, method)
     tip = (frames if frames is not None else chain(links, alg))[-1]
