@@ -26,7 +26,7 @@ from reconkin.cli import main
 from reconkin.singularity import factoring, singular_conditions, singularity_map, table_values
 from reconkin.transforms import decimal_text, exact_length, format_expr, joint_symbols
 
-maps_mod = importlib.import_module("reconkin.singularity.maps")
+plots_mod = importlib.import_module("reconkin.singularity.plots")
 RNG = np.random.default_rng(11)
 
 
@@ -282,8 +282,8 @@ def test_map_singular_everywhere_in_the_library(caplog, tmp_path):
         s = singularity_map(pa10, (2, 3), grid=10, fixed=np.zeros(6), measure_name=measure)
         assert s.singular_everywhere and s.constant == value and "singular" in s.notes[0]
         with caplog.at_level("WARNING", logger="reconkin"):
-            maps_mod.save_map(s, tmp_path / f"{measure}.png")
-        fig = maps_mod._figure(s, None, 50)
+            plots_mod.save_map(s, tmp_path / f"{measure}.png")
+        fig = plots_mod._figure(s, None, 50)
         assert "every point is singular" in fig.axes[0].get_title()
         assert [t.get_text() for t in fig.axes[1].get_yticklabels()] == [f"{value:.6g}"]
     assert sum("every point" in r.getMessage() for r in caplog.records) == 2
@@ -312,7 +312,7 @@ def test_map_title_names_the_gram_determinant():
     for text, joints in ((SCARA, (1, 2)), (IIWA, (2, 4))):
         m = reconkin.loads(text)
         s = singularity_map(m, joints, grid=8)
-        fig = maps_mod._figure(s, singular_conditions(m), 60)
+        fig = plots_mod._figure(s, singular_conditions(m), 60)
         title = fig.axes[0].get_title()
         assert "Gram determinant" in title and "det J" not in title
         assert "sqrt(det(" in fig.axes[1].get_ylabel()

@@ -11,8 +11,8 @@ from .. import io
 from ..cli import add_machine_argument, parse_q
 from ..errors import MachineError
 from ..files import set_inputs
-from ..singularity.maps import (MAX_BYTES, check_outputs, default_fixed, save_map,
-                                singularity_map)
+from ..singularity.maps import MAX_BYTES, default_fixed, singularity_map
+from ..singularity.plots import check_outputs, save_map
 from ..singularity.measures import MEASURES
 
 NAME = "map"

@@ -12,14 +12,16 @@
   :mod:`~reconkin.singularity.report` (the report types);
 - :mod:`~reconkin.singularity.polys`: the Jacobian as polynomials in sines and cosines;
 - :mod:`~reconkin.singularity.measures`: manipulability, condition number, σ_min;
-- :mod:`~reconkin.singularity.maps`: a measure over a grid of two joints, and its plot.
+- :mod:`~reconkin.singularity.maps`: a measure over a grid of two joints;
+- :mod:`~reconkin.singularity.plots`: its image, with the singular curves.
 """
 
 from .conditions import singular_conditions
 from .determinants import has_spherical_wrist
-from .maps import SingularityMap, map_curves, plot_map, singularity_map, write_csv
+from .maps import SingularityMap, map_curves, singularity_map, write_csv
 from .measures import (MEASURES, characteristic_length, condition_number, manipulability,
                        measure, scaled_jacobian, sigma_min, singular_values)
+from .plots import plot_map
 from .report import (CLASSES, METHODS, CheckError, Condition, NonvanishingFactor,
                      SingularityReport)
 from .values import table_values

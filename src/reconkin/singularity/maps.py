@@ -1,34 +1,30 @@
 """Maps of a singularity measure over two joints, with the symbolic singular curves.
 
 :func:`singularity_map` evaluates a measure of :mod:`reconkin.singularity.measures` on
-a grid over joints I and J, the other joints fixed; :func:`plot_map` draws it as a heat
-map (matplotlib, Agg backend) with the zero curves of every condition from
-:func:`reconkin.singularity.singular_conditions` drawn over it; :func:`write_csv`
-writes the numbers; :func:`save_map` writes both, checked first (:func:`check_outputs`)
-and renamed only once both are complete (:mod:`reconkin.files`). Axes are in degrees
-for rotational joints, the machine's length unit for translational ones.
+a grid over joints I and J, the other joints fixed; :func:`map_curves` traces the zero
+sets of every condition from :func:`reconkin.singularity.singular_conditions` on that
+slice; :func:`write_csv` writes the numbers. Axes are in degrees for rotational joints,
+the machine's length unit for translational ones. The image is drawn by
+:mod:`reconkin.singularity.plots`.
 """
 
 from __future__ import annotations
 
-import logging
 import math
 import os
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 import sympy as sp
 
 from ..errors import MachineError
-from ..files import atomic_write, check_writable, write_all
+from ..files import atomic_write
 from ..model import Machine
 from ..transforms import joint_symbols
 from .measures import MEASURES, characteristic_length, measure
 
-__all__ = ["SingularityMap", "singularity_map", "default_fixed", "map_curves", "plot_map", "write_csv",
-           "save_map", "check_outputs", "image_suffixes",
+__all__ = ["SingularityMap", "singularity_map", "default_fixed", "map_curves", "write_csv",
            "MAX_BYTES", "SINGULAR_RTOL", "CONSTANT_RTOL", "map_bytes"]
 
 MAX_BYTES = 1 << 30
@@ -40,9 +36,6 @@ SINGULAR_RTOL = 1e-12
 CONSTANT_RTOL = 1e-9
 """A map is constant when ``max − min ≤ CONSTANT_RTOL · max |value|`` over its finite
 values."""
-
-_log = logging.getLogger("reconkin")
-
 
 @dataclass(frozen=True)
 class SingularityMap:
@@ -73,7 +66,8 @@ class SingularityMap:
         None.
     notes : tuple of str
         One line each: what a reader of the map must know (singular everywhere,
-        constant). :func:`plot_map` and :func:`save_map` put them in the figure, and
+        constant). :func:`~reconkin.singularity.plots.plot_map` and
+        :func:`~reconkin.singularity.plots.save_map` put them in the figure, and
         log them when the map is singular everywhere (logger ``"reconkin"``, level
         WARNING: one line on stderr when logging is not configured).
     """
@@ -233,6 +227,23 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
     ((5, 5), 0.0)
     """
     I, J = _check_joints(machine, joints)
+    _check_grid(machine, grid, max_bytes, measure_name)
+    fixed = (default_fixed(machine, (I, J)) if fixed is None
+             else machine.check_q(fixed).copy())
+    L = characteristic_length(machine) if length is None else length
+    x, y = (_axis(machine, j, None if ranges is None else ranges[k], L, grid)
+            for k, j in enumerate((I, J)))
+    with np.errstate(all="ignore"):       # inf/0 at singular poses are results, not noise
+        values = _grid_values(machine, (I, J), fixed, x, y, measure_name, L, chunk)
+        everywhere = _singular_everywhere(machine, (I, J), fixed, x, y, L, chunk)
+    constant, notes = _constant(values, measure_name, everywhere, (I, J), machine, fixed)
+    return SingularityMap(machine, (I, J), x, y, values, measure_name, fixed, float(L),
+                          everywhere, constant, notes)
+
+
+def _check_grid(machine: Machine, grid, max_bytes: int, measure_name: str) -> None:
+    """Refuse a grid that is no integer ≥ 2 or needs more than ``max_bytes``, and an
+    unknown measure."""
     if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 2:
         raise MachineError(f"--grid must be an integer of at least 2, got {grid!r}")
     need = map_bytes(machine, grid)
@@ -242,34 +253,33 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
     if measure_name not in MEASURES:
         raise MachineError(f"unknown measure {measure_name!r}: expected one of "
                            f"{', '.join(MEASURES)}")
-    fixed = (default_fixed(machine, (I, J)) if fixed is None
-             else machine.check_q(fixed).copy())
-    L = characteristic_length(machine) if length is None else length
-    axes = []
-    for k, j in enumerate((I, J)):
-        if ranges is not None:
-            lo, hi = (float(v) for v in ranges[k])
-            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-                raise MachineError(f"range of q{j}: need finite LO < HI, got {lo}, {hi}")
-        elif machine.joints[j - 1].is_rotational:
-            lo, hi = -180.0, 180.0
-        else:
-            lo, hi = -L, L
-        axes.append(np.linspace(lo, hi, grid))
-    x, y = axes
+
+
+def _axis(machine: Machine, j: int, span, L: float, grid: int) -> np.ndarray:
+    """The ``grid`` values of joint ``j`` in display units: over ``span`` (checked) or
+    by default ``(-180, 180)`` degrees for an R joint, ``±L`` for a T joint."""
+    if span is not None:
+        lo, hi = (float(v) for v in span)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise MachineError(f"range of q{j}: need finite LO < HI, got {lo}, {hi}")
+    elif machine.joints[j - 1].is_rotational:
+        lo, hi = -180.0, 180.0
+    else:
+        lo, hi = -L, L
+    return np.linspace(lo, hi, grid)
+
+
+def _grid_values(machine: Machine, joints, fixed, x, y, measure_name: str, L: float,
+                 chunk: int) -> np.ndarray:
+    """The measure at every grid point, ``values[iy, ix]``, in batches of ``chunk``."""
     X, Y = np.meshgrid(x, y)                       # (N, N): row iy, column ix
     flat_x, flat_y = X.ravel(), Y.ravel()
     values = np.empty(flat_x.size)
-    with np.errstate(all="ignore"):       # inf/0 at singular poses are results, not noise
-        for start in range(0, flat_x.size, chunk):
-            sl = slice(start, start + chunk)
-            Q = _poses(machine, (I, J), fixed, flat_x[sl], flat_y[sl])
-            values[sl] = measure(measure_name, machine, Q, length=L)
-        values = values.reshape(grid, grid)
-        everywhere = _singular_everywhere(machine, (I, J), fixed, x, y, L, chunk)
-    constant, notes = _constant(values, measure_name, everywhere, (I, J), machine, fixed)
-    return SingularityMap(machine, (I, J), x, y, values, measure_name, fixed, float(L),
-                          everywhere, constant, notes)
+    for start in range(0, flat_x.size, chunk):
+        sl = slice(start, start + chunk)
+        Q = _poses(machine, joints, fixed, flat_x[sl], flat_y[sl])
+        values[sl] = measure(measure_name, machine, Q, length=L)
+    return values.reshape(y.size, x.size)
 
 
 def _singular_everywhere(machine, joints, fixed, x, y, L, chunk) -> bool:
@@ -360,177 +370,3 @@ def write_csv(smap: SingularityMap, path: str | os.PathLike) -> None:
     """Write ``x, y, value`` rows (display units), one per grid point, atomically
     (:func:`reconkin.files.atomic_write`: a link is kept, a non-regular file refused)."""
     atomic_write(path, _csv_writer(smap))
-
-
-def image_suffixes() -> tuple[str, ...]:
-    """The file-name endings matplotlib can write (``".png"``, ``".pdf"``, ``".svg"``, ...).
-
-    Examples
-    --------
-    >>> {".png", ".pdf", ".svg"} <= set(image_suffixes())
-    True
-    """
-    from matplotlib.figure import Figure
-    return tuple(sorted("." + k for k in Figure().canvas.get_supported_filetypes()))
-
-
-def check_outputs(image: str | os.PathLike, csv: str | os.PathLike | None = None, *,
-                  options: tuple[str, str] = ("-o", "--csv")) -> None:
-    """Check, before any work, that the image (and the CSV) of a map can be written.
-
-    The image's suffix must be one matplotlib writes (:func:`image_suffixes`); both
-    paths must name regular files (or nothing yet) in writable folders, and not the
-    same file (:func:`reconkin.files.check_writable`).
-
-    Raises
-    ------
-    MachineError
-        Naming the option (``options``) and the path.
-
-    Examples
-    --------
-    >>> check_outputs("map.txt")  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    reconkin.errors.MachineError: -o map.txt: expected a file name ending in ... .png, ...
-    """
-    target = check_writable(image, image_suffixes(), option=options[0])
-    if csv is not None and check_writable(csv, option=options[1]) == target:
-        raise MachineError(f"{options[1]} {os.fspath(csv)}: the same file as "
-                           f"{options[0]} {os.fspath(image)}")
-
-
-_STYLES = ("-", "--", "-.", ":")
-_COLOURS = ("white", "red", "orange", "cyan", "magenta", "yellow")
-
-
-def plot_map(smap: SingularityMap, path: str | os.PathLike, report=None,
-             fine: int = 400) -> None:
-    """Draw ``smap`` as a heat map with a colour bar and write it to ``path`` (PNG, or any
-    format matplotlib writes, from the suffix), atomically.
-
-    The condition number is drawn as its base-10 logarithm (infinite at a singular
-    pose: shown at the largest finite value). With ``report`` (numeric geometry), the
-    zero curve of every condition that involves one of the two joints is drawn over
-    the map, labelled with its class; the title names their source, det J (n = 6) or
-    the Gram determinant (n ≠ 6). A constant map (:attr:`SingularityMap.constant`) is
-    drawn in one colour with its value on the colour bar, and its notes (e.g. every
-    point singular) in the figure and logged as warnings (logger ``"reconkin"``).
-
-    Raises
-    ------
-    MachineError
-        A suffix matplotlib does not write, or a path that cannot be written (checked
-        before drawing; see :func:`check_outputs`).
-    """
-    save_map(smap, path, report=report, fine=fine)
-
-
-def save_map(smap: SingularityMap, image: str | os.PathLike,
-             csv: str | os.PathLike | None = None, report=None, fine: int = 400, *,
-             options: tuple[str, str] = ("-o", "--csv")) -> list[Path]:
-    """Write the image of ``smap`` (see :func:`plot_map`) and, with ``csv``, its numbers
-    (see :func:`write_csv`): both paths checked first, both rendered to temporary files,
-    then both renamed — an error leaves neither file written.
-
-    Returns
-    -------
-    list of Path
-        The files written.
-    """
-    check_outputs(image, csv, options=options)
-    fmt = Path(image).suffix.lstrip(".").lower()
-    with np.errstate(all="ignore"):       # curves of factors evaluated where they blow up
-        fig = _figure(smap, report, fine)
-    if smap.singular_everywhere:
-        for note in smap.notes:
-            _log.warning("reconkin: warning: %s", note)
-    import matplotlib.pyplot as plt
-    try:
-        items = [(image, lambda name: fig.savefig(name, format=fmt))]
-        if csv is not None:
-            items.append((csv, _csv_writer(smap)))
-        return write_all(items, option=list(options[:len(items)]))
-    finally:
-        plt.close(fig)
-
-
-def _figure(smap: SingularityMap, report, fine: int):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.lines import Line2D
-
-    m = smap.machine
-    I, J = smap.joints
-    data, label = smap.values, _measure_label(smap)
-    extent = (smap.x[0], smap.x[-1], smap.y[0], smap.y[-1])
-    fig, ax = plt.subplots(figsize=(8, 6.4), dpi=110)
-    bar_label = f"{label} (L = {smap.length:g} {m.length_unit})"
-    if smap.constant is not None:
-        # a constant field: one colour and its value, not rounding noise stretched
-        # over the whole colour scale
-        im = ax.imshow(np.zeros_like(data), origin="lower", aspect="auto", cmap="viridis",
-                       vmin=-1.0, vmax=1.0, extent=extent)
-        bar = fig.colorbar(im, ax=ax, label=bar_label, ticks=[0.0])
-        bar.ax.set_yticklabels([f"{smap.constant:.6g}"])
-        ax.text(0.5, 0.5, "\n".join(_wrap(n, 60) for n in smap.notes),
-                transform=ax.transAxes, ha="center", va="center", fontsize=9,
-                color="white", bbox=dict(facecolor="0.2", alpha=0.8, edgecolor="none"))
-    else:
-        if smap.measure == "condition":
-            finite = np.isfinite(data)
-            top = data[finite].max() if finite.any() else 1.0
-            data = np.log10(np.where(finite, data, top))
-        im = ax.imshow(data, origin="lower", aspect="auto", cmap="viridis", extent=extent)
-        fig.colorbar(im, ax=ax, label=bar_label)
-    handles = []
-    if report is not None:
-        for k, (cond, X, Y, Z) in enumerate(map_curves(smap, report, fine)):
-            finite = Z[np.isfinite(Z)]
-            if not (finite.size and finite.min() <= 0 <= finite.max()):
-                continue
-            style, colour = _STYLES[k % len(_STYLES)], _COLOURS[k % len(_COLOURS)]
-            ax.contour(X, Y, Z, levels=[0.0], colors=[colour], linestyles=[style],
-                       linewidths=1.8)
-            handles.append(Line2D([], [], color=colour, linestyle=style, linewidth=1.8,
-                                  label=f"{cond.cls}: {cond}"))
-    if handles:
-        leg = ax.legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.75)
-        leg.get_frame().set_facecolor("0.25")
-        for text in leg.get_texts():
-            text.set_color("white")
-    ax.set_xlabel(f"q{I} [{smap.axis_unit(0)}]")
-    ax.set_ylabel(f"q{J} [{smap.axis_unit(1)}]")
-    others = ", ".join(
-        f"q{k + 1}={np.degrees(v) if m.joints[k].is_rotational else v:.4g}"
-        f"{'°' if m.joints[k].is_rotational else ' ' + (m.length_unit or '')}"
-        for k, v in enumerate(smap.fixed) if k + 1 not in (I, J))
-    source = ("det J" if m.n == 6 else
-              f"the Gram determinant {'det(JᵀJ)' if m.n < 6 else 'det(JJᵀ)'}")
-    title = (f"{m.name}: {label} over q{I}, q{J}\n{others}"
-             + (f"; singular curves: zeros of {source}" if handles else ""))
-    if smap.singular_everywhere:
-        title += "\nWARNING: every point is singular"
-    elif smap.constant is not None:
-        title += f"\nconstant: {smap.constant:.6g}"
-    ax.set_title(title, fontsize=10)
-    fig.tight_layout()
-    return fig
-
-
-def _measure_label(smap: SingularityMap) -> str:
-    """The colour-bar name of the measure; the manipulability says which determinant
-    it is the root of (``det(ĴĴᵀ)`` for n ≥ 6, ``det(ĴᵀĴ)`` for n < 6, Ĵ the scaled
-    Jacobian)."""
-    if smap.measure == "manipulability":
-        return ("manipulability sqrt(det(Ĵ Ĵᵀ))" if smap.machine.n >= 6
-                else "manipulability sqrt(det(Ĵᵀ Ĵ))")
-    if smap.measure == "condition":
-        return "condition number" if smap.constant is not None else "log10 condition number"
-    return smap.measure
-
-
-def _wrap(text: str, width: int) -> str:
-    import textwrap
-    return "\n".join(textwrap.wrap(text, width))
