@@ -50,19 +50,52 @@ def test_degrees_only_for_rotational_joints(capsys):
     assert np.allclose(data["pose"], pose)
 
 
+def table_rows(out: str, labels: list[str]) -> np.ndarray:
+    """The numbers of the text table's rows named ``labels`` (in that order)."""
+    rows = {line.split()[0]: line.split()[1:] for line in out.splitlines() if line.split()}
+    assert set(labels) <= rows.keys(), out
+    return np.array([[float(x) for x in rows[k]] for k in labels])
+
+
 def test_fk_text(capsys):
-    status, out, _ = run(capsys, "fk", "pa10-6c", "--q", "0,0,0,0,0,0")
-    assert status == 0 and "1317" in out
+    q = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
+    status, out, _ = run(capsys, "fk", "pa10-6c", "--q", ",".join(map(str, q)))
+    assert status == 0
+    lines = [line.split() for line in out.splitlines()]
+    header = next(i for i, w in enumerate(lines) if w == ["x", "y", "z", "p"])
+    T = np.array([[float(x) for x in w] for w in lines[header + 1:header + 5]])
+    np.testing.assert_allclose(T, reconkin.load("pa10-6c").fkine(q), rtol=1e-5, atol=1e-5)
 
 
 def test_jacobian_text(capsys):
-    status, out, _ = run(capsys, "jacobian", "cnc-fig1b", "--q", "0,0,0,0,0.5,0")
-    assert status == 0 and "vx" in out and "q6" in out
+    q = [10.0, -20.0, 30.0, 0.3, 0.5, -0.7]
+    status, out, _ = run(capsys, "jacobian", "cnc-fig1b", "--q", ",".join(map(str, q)))
+    assert status == 0
+    J = table_rows(out, ["vx", "vy", "vz", "wx", "wy", "wz"])
+    ref = reconkin.load("cnc-fig1b").jacobian(q)
+    np.testing.assert_allclose(J, ref, rtol=1e-5, atol=1e-5 * abs(ref).max())
 
 
 def test_symbolic_jacobian(capsys):
+    """Every entry ``J[row, qk] = expression`` printed, evaluated at a pose, is the
+    numeric Jacobian there."""
+    import sympy as sp
     status, out, _ = run(capsys, "jacobian", "cnc-fig1b", "--symbolic")
-    assert status == 0 and "q5" in out and "J[" in out
+    assert status == 0
+    rows, cols = ["vx", "vy", "vz", "wx", "wy", "wz"], [f"q{k}" for k in range(1, 7)]
+    qs = sp.symbols("q1:7", real=True)
+    entries = {}
+    for line in out.splitlines():
+        if line.startswith("J["):
+            key, expr = line.split(" = ", 1)
+            r, c = key[2:-1].split(", ")
+            entries[rows.index(r), cols.index(c)] = sp.sympify(
+                expr, locals={str(x): x for x in qs})
+    assert sorted(entries) == [(i, j) for i in range(6) for j in range(6)]
+    q = [10.0, -20.0, 30.0, 0.3, 0.5, -0.7]
+    J = np.array([[float(entries[i, j].subs(dict(zip(qs, q)))) for j in range(6)]
+                  for i in range(6)])
+    np.testing.assert_allclose(J, reconkin.load("cnc-fig1b").jacobian(q), atol=1e-9)
 
 
 @pytest.mark.parametrize("argv, message", [
