@@ -313,8 +313,8 @@ def test_timeout_rows_make_the_build_say_so_and_exit_1(tmp_path, capsys):
     assert status == 1, err
     lines = err.splitlines()
     assert "Traceback" not in err
-    assert lines[-1].startswith("reconkin: 2 of the 2 selected structures are stored 2 as "
-                                "timeout") and "--retry timeout" in lines[-1]
+    assert lines[-1].startswith("reconkin: 2 of the 2 selected structures are not analysed: "
+                                "2 stored as timeout") and "--retry timeout" in lines[-1]
     # no terminal: progress as plain lines (here the last one only: a short build)
     assert lines[0].startswith("catalogue: 2/2 structures (100%)") and "ETA" in lines[0]
     assert "2 added (2 timeout)" in out

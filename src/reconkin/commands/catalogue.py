@@ -135,12 +135,12 @@ def _build(args: argparse.Namespace) -> int:
               f"already, {summary.added} added ({st}) in {summary.elapsed:.1f} s on "
               f"{summary.executor}")
     if summary.unfinished:
-        counts = " and ".join(f"{n} as {st}" for st, n in sorted(summary.unfinished.items()))
+        counts = ", ".join(f"{n} stored as {st}" for st, n in sorted(summary.unfinished.items()))
         again = " ".join(f"--retry {st}" for st in sorted(summary.unfinished))
         print(f"reconkin: {sum(summary.unfinished.values())} of the {summary.selected} "
-              f"selected structures are stored {counts} (see 'reconkin catalogue query "
-              f"--status ...'); run the build again with {again} to analyse them again",
-              file=sys.stderr)
+              f"selected structures are not analysed: {counts} (see 'reconkin catalogue "
+              f"query --status ...'); run the build again with {again} to analyse them "
+              f"again", file=sys.stderr)
         return 1
     return 0
 
