@@ -102,8 +102,9 @@ def singular_conditions(machine: Machine, geometry: str = "numeric", *,
         docstring; ``substitutions`` fixes some of them).
     substitutions : mapping, optional
         Geometry symbol (or its name, e.g. ``"a4"``) -> number; ``geometry="symbolic"``
-        only. Fix a twist with both ``Ks_i`` and ``Kc_i``; :func:`table_values` gives
-        the machine's own values.
+        only. Fix a twist with both ``Ks_i`` and ``Kc_i``;
+        :func:`~reconkin.singularity.values.table_values` gives the machine's own
+        values.
     method : {"auto", "wrist-decoupled", "full", "gram"}
         ``"auto"``: wrist-decoupled when n = 6 and axes 4–6 meet in one point, full
         when n = 6 otherwise, gram when n ≠ 6.
@@ -111,8 +112,8 @@ def singular_conditions(machine: Machine, geometry: str = "numeric", *,
         Stop (``complete=False``, a note says why) when a polynomial passes this size.
     check : bool, default True
         Check every simplified factor against its polynomial and the product against
-        the numeric determinant at random poses (raise :class:`CheckError` on a
-        mismatch). ``False`` skips these two checks only (for timing the algebra); the
+        the numeric determinant at random poses (raise
+        :class:`~reconkin.singularity.report.CheckError` on a mismatch). ``False`` skips these two checks only (for timing the algebra); the
         points on each condition, their rank test and the classification always run.
     samples : int, default 4
         Random poses for the product check (per random geometry instance; two
@@ -137,7 +138,7 @@ def singular_conditions(machine: Machine, geometry: str = "numeric", *,
     MachineError
         Unknown method or geometry, bad substitutions, ``"wrist-decoupled"`` without a
         spherical wrist, ``"full"`` for n ≠ 6, ``"gram"`` for n = 6.
-    CheckError
+    ~reconkin.singularity.report.CheckError
         A check failed.
 
     Examples
