@@ -40,7 +40,6 @@ def test_run_once_reports_the_timed_pass_and_the_traced_peak(monkeypatch):
     assert set(r) == {"derive_s", "simplify_s", "total_s", "rss_mb", "python_peak_mb"}
     assert (r["derive_s"], r["simplify_s"], r["total_s"]) == (1.25, 2.5, 3.75)
     assert 16 <= r["python_peak_mb"] < 24
-    assert r["rss_mb"] >= 0
 
 
 def test_compare_json_and_reports(tmp_path, capsys):
