@@ -50,9 +50,14 @@ Link = tuple
 """6 scalars ``(C, S, d, a, Ks, Kc)`` of one DH row, the joint variable included."""
 
 
-def _is_int(w: Any, value: int) -> bool:
-    """Whether the weight ``w`` is the Python integer ``value`` (a concrete joint type)."""
-    return type(w) is int and w == value
+def _scale3(w: Any, x: tuple, zero: Any) -> tuple:
+    """``w·x`` for a 3-vector; an integer weight 1 or 0 is not multiplied."""
+    if type(w) is int:
+        if w == 1:
+            return x
+        if w == 0:
+            return (zero, zero, zero)
+    return (w * x[0], w * x[1], w * x[2])
 
 
 def _weighted(w: Any, x: Any, zero: Any) -> Any:
@@ -87,20 +92,6 @@ def link_transform(link: Link, alg: Algebra) -> Frame:
             alg.zero, Ks, Kc, d)
 
 
-def _compose(T: Frame, link: Link, alg: Algebra) -> Frame:
-    """``T · A`` for the link transform ``A`` of ``link`` (eq. 1), using its zero."""
-    C, S, d, a, Ks, Kc = link
-    r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz = T
-    yx, yy, zx, zy, ax, ay = -Kc * S, Kc * C, Ks * S, -Ks * C, a * C, a * S
-    out = (r00 * C + r01 * S, r00 * yx + r01 * yy + r02 * Ks, r00 * zx + r01 * zy + r02 * Kc,
-           px + r00 * ax + r01 * ay + r02 * d,
-           r10 * C + r11 * S, r10 * yx + r11 * yy + r12 * Ks, r10 * zx + r11 * zy + r12 * Kc,
-           py + r10 * ax + r11 * ay + r12 * d,
-           r20 * C + r21 * S, r20 * yx + r21 * yy + r22 * Ks, r20 * zx + r21 * zy + r22 * Kc,
-           pz + r20 * ax + r21 * ay + r22 * d)
-    return out if alg.reduce is None else tuple(alg.reduce(x) for x in out)
-
-
 def chain(links: Sequence[Link], alg: Algebra, start: Frame | None = None) -> list[Frame]:
     """The frames ``^0T_i = ^0T_{i-1} · ^{i-1}A_i``, i = 0..n (index 0 the identity).
 
@@ -119,10 +110,21 @@ def chain(links: Sequence[Link], alg: Algebra, start: Frame | None = None) -> li
     -------
     list of Frame, length n + 1
     """
-    o, z = alg.one, alg.zero
-    frames = [start if start is not None else (o, z, z, z, z, o, z, z, z, z, o, z)]
-    for link in links:
-        frames.append(_compose(frames[-1], link, alg))
+    o, z, reduce = alg.one, alg.zero, alg.reduce
+    T = start if start is not None else (o, z, z, z, z, o, z, z, z, z, o, z)
+    frames = [T]
+    for C, S, d, a, Ks, Kc in links:            # T · A, A of eq. 1 (third row 0, Ks, Kc)
+        r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz = T
+        yx, yy, zx, zy, ax, ay = -Kc * S, Kc * C, Ks * S, -Ks * C, a * C, a * S
+        T = (r00 * C + r01 * S, r00 * yx + r01 * yy + r02 * Ks,
+             r00 * zx + r01 * zy + r02 * Kc, px + r00 * ax + r01 * ay + r02 * d,
+             r10 * C + r11 * S, r10 * yx + r11 * yy + r12 * Ks,
+             r10 * zx + r11 * zy + r12 * Kc, py + r10 * ax + r11 * ay + r12 * d,
+             r20 * C + r21 * S, r20 * yx + r21 * yy + r22 * Ks,
+             r20 * zx + r21 * zy + r22 * Kc, pz + r20 * ax + r21 * ay + r22 * d)
+        if reduce is not None:
+            T = tuple(map(reduce, T))
+        frames.append(T)
     return frames
 
 
@@ -157,21 +159,24 @@ def vector_columns(frames: Sequence[Frame], weights: Sequence[tuple], alg: Algeb
         Rows ``(v, ω)`` in the frames' coordinates.
     """
     zero = alg.zero
-    tip = point if point is not None else position_of(frames[-1])
+    zeros = (zero, zero, zero)
+    tx, ty, tz = point if point is not None else position_of(frames[-1])
+    reduce = alg.reduce
     columns = []
     for Ti, (rw, tw) in zip(frames, weights):
         z = (Ti[2], Ti[6], Ti[10])                                     # z_{i-1}
-        if _is_int(rw, 0):
-            v = w = (zero, zero, zero)
-        else:
-            lin = cross(z, (tip[0] - Ti[3], tip[1] - Ti[7], tip[2] - Ti[11]))
-            v = tuple(_weighted(rw, x, zero) for x in lin)
-            w = tuple(_weighted(rw, x, zero) for x in z)
-        if not _is_int(tw, 0):
-            t = tuple(_weighted(tw, x, zero) for x in z)
-            v = t if _is_int(rw, 0) else tuple(a + b for a, b in zip(v, t))
-        col = v + w
-        columns.append(col if alg.reduce is None else tuple(alg.reduce(x) for x in col))
+        concrete = type(rw) is int and type(tw) is int
+        if concrete and rw == 0 and tw == 1:                           # T joint: [z; 0]
+            columns.append(z + zeros if reduce is None else tuple(map(reduce, z + zeros)))
+            continue
+        rx, ry, rz = tx - Ti[3], ty - Ti[7], tz - Ti[11]
+        lin = (z[1] * rz - z[2] * ry, z[2] * rx - z[0] * rz, z[0] * ry - z[1] * rx)
+        if concrete and rw == 1 and tw == 0:                           # R joint: [z × r; z]
+            col = lin + z
+        else:                                        # R_i [z × r; z] + T_i [z; 0]
+            v, t = _scale3(rw, lin, zero), _scale3(tw, z, zero)
+            col = (v[0] + t[0], v[1] + t[1], v[2] + t[2]) + _scale3(rw, z, zero)
+        columns.append(col if reduce is None else tuple(map(reduce, col)))
     return columns
 
 
@@ -200,29 +205,24 @@ def newton_euler_columns(links: Sequence[Link], weights: Sequence[tuple], alg: A
     list of Column, length n
         Rows ``(v, ω)`` in the coordinates of the last frame.
     """
-    zero = alg.zero
-    reduce = alg.reduce
-    V: list[tuple] = []
-    W: list[tuple] = []
+    zero, one, reduce = alg.zero, alg.one, alg.reduce
+    columns: list[list] = []                 # per joint: [vx, vy, vz, ωx, ωy, ωz]
     for link, (rw, tw) in zip(links, weights):
-        A = link_transform(link, alg)
-        r00, r01, r02, Px, r10, r11, r12, Py, r20, r21, r22, Pz = A
-        W.append((zero, zero, _weighted(rw, alg.one, zero)))
-        V.append((zero, zero, _weighted(tw, alg.one, zero)))
-        for j in range(len(W)):
-            wx, wy, wz = W[j]
-            vx, vy, vz = V[j]
+        r00, r01, r02, Px, r10, r11, r12, Py, r20, r21, r22, Pz = link_transform(link, alg)
+        columns.append([zero, zero, _weighted(tw, one, zero),
+                        zero, zero, _weighted(rw, one, zero)])
+        for c in columns:
+            vx, vy, vz, wx, wy, wz = c
             vx, vy, vz = vx + wy * Pz - wz * Py, vy + wz * Px - wx * Pz, vz + wx * Py - wy * Px
-            v = (r00 * vx + r10 * vy + r20 * vz,                       # Rᵀ v
-                 r01 * vx + r11 * vy + r21 * vz,
-                 r02 * vx + r12 * vy + r22 * vz)
-            w = (r00 * wx + r10 * wy + r20 * wz,                       # Rᵀ ω
-                 r01 * wx + r11 * wy + r21 * wz,
-                 r02 * wx + r12 * wy + r22 * wz)
+            c[0] = r00 * vx + r10 * vy + r20 * vz                      # Rᵀ v
+            c[1] = r01 * vx + r11 * vy + r21 * vz
+            c[2] = r02 * vx + r12 * vy + r22 * vz
+            c[3] = r00 * wx + r10 * wy + r20 * wz                      # Rᵀ ω
+            c[4] = r01 * wx + r11 * wy + r21 * wz
+            c[5] = r02 * wx + r12 * wy + r22 * wz
             if reduce is not None:
-                v, w = tuple(reduce(x) for x in v), tuple(reduce(x) for x in w)
-            V[j], W[j] = v, w
-    return [v + w for v, w in zip(V, W)]
+                c[:] = map(reduce, c)
+    return [tuple(c) for c in columns]
 
 
 def inverse(frame: Frame, alg: Algebra) -> Frame:

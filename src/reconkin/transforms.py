@@ -46,19 +46,23 @@ def numeric_links(machine: Machine, q, alg: Algebra = FLOAT) -> list[Link]:
     a checked ``(n,)`` sequence of floats; with :data:`~reconkin.algebra.ARRAY`, ``q``
     may be an ``(n, N)`` array (one row per joint), giving links of arrays ``(N,)``.
     """
+    cos, sin = alg.cos, alg.sin
     out = []
     for (rot, th, d, a, ca, sa), qi in zip(machine.dh, q):
         if rot:
             th = th + qi
         else:
             d = d + qi
-        out.append((alg.cos(th), alg.sin(th), d, a, sa, ca))
+        out.append((cos(th), sin(th), d, a, sa, ca))
     return out
+
+
+_ROTATIONAL, _TRANSLATIONAL = (1, 0), (0, 1)
 
 
 def joint_weights(machine: Machine) -> list[tuple[int, int]]:
     """``(R_i, T_i)`` of every joint (the paper's eq. 3): (1, 0) for R, (0, 1) for T."""
-    return [(1, 0) if j.is_rotational else (0, 1) for j in machine.joints]
+    return [_ROTATIONAL if row.rot else _TRANSLATIONAL for row in machine.dh]
 
 
 def link_frames(machine: Machine, q) -> list[Frame]:
