@@ -47,17 +47,12 @@ def test_wrong_simplification_raises():
 
 
 def test_a_wrong_identity_is_caught_in_the_library(monkeypatch):
-    real = simplify.gkm_identities
-
-    def broken(S, eng):
-        rules = real(S, eng)
-        rules[S.Kc[1]] = eng.number(0)          # false: Kc2 may be ±1
-        return rules
-    monkeypatch.setattr(simplify, "gkm_identities", broken)
+    eng, S = reconkin.engines.get_engine("sympy"), gkm.gkm_symbols()
+    rules = gkm.gkm_identities(S, eng)
+    rules[S.Kc[1]] = eng.number(0)              # false: Kc2 may be ±1
     raw, _ = gkm.derive("vector")
     with pytest.raises(SimplificationError):
-        simplify.simplify_unified(raw, gkm.gkm_symbols(), reconkin.engines.get_engine("sympy"),
-                                  gkm.sampler())
+        simplify.simplify_unified(raw, rules, eng, gkm.sampler())
 
 
 @pytest.mark.parametrize("method", ["vector", "newton-euler"])

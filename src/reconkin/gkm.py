@@ -53,7 +53,7 @@ __all__ = [
     "N_CONFIGURATIONS", "configurations", "configuration_of", "geometry_of", "specialise",
     "control_values", "GKMSymbols", "gkm_symbols", "raw_link_parameters", "derive",
     "sampler", "substitution", "unified_form", "unified_jacobian", "unified_rotation",
-    "specialised_jacobian", "METHOD_FRAME",
+    "specialised_jacobian", "METHOD_FRAME", "gkm_identities",
 ]
 
 N_JOINTS = 6
@@ -394,6 +394,35 @@ def _weights(S: GKMSymbols) -> list[tuple]:
     return [(S.R[i], S.T[i]) for i in range(3)] + [(1, 0)] * (N_JOINTS - 3)
 
 
+def gkm_identities(S, eng) -> dict:
+    """Replacements valid on every CNC-R GKM structure (Tables 1, 2).
+
+    Parameters
+    ----------
+    S : reconkin.gkm.GKMSymbols
+        The family's symbols in engine ``eng``.
+    eng : reconkin.engines.Engine
+
+    Returns
+    -------
+    dict
+        Raw subexpression -> simpler exact equal, for ``xreplace``.
+    """
+    rules: dict = {}
+    for i in range(3):
+        angle, d = raw_link_parameters(S, i)
+        short = S.theta[i] + S.R[i] * S.q[i]          # R + T = 1
+        rules[eng.cos(angle)] = eng.cos(short)
+        rules[eng.sin(angle)] = eng.sin(short)
+        rules[d] = S.d[i] + S.T[i] * S.q[i]
+        rules[S.R[i] ** 2] = S.R[i]                    # R binary
+        rules[S.T[i] ** 2] = S.T[i]
+    for i in (0, 3, 4):                                # alpha = ±90: Kc = 0, Ks² = 1
+        rules[S.Kc[i]] = eng.number(0)
+        rules[S.Ks[i] ** 2] = eng.number(1)
+    return rules
+
+
 def derive(method: str = "vector", engine: str = "sympy") -> tuple[list, list]:
     """The unified Jacobian as derived, unsimplified, and ``^0R_6``.
 
@@ -479,7 +508,8 @@ def unified_form(method: str = "vector", engine: str = "sympy", check: bool = Tr
     from .engines import get_engine
     from .simplify import simplify_unified
     raw, _ = derive(method, engine)
-    return simplify_unified(raw, gkm_symbols(engine), get_engine(engine), sampler(engine),
+    eng = get_engine(engine)
+    return simplify_unified(raw, gkm_identities(gkm_symbols(engine), eng), eng, sampler(engine),
                             check=check, rtol=rtol)
 
 
@@ -487,7 +517,6 @@ def unified_rotation(simplified: bool = True) -> "Any":
     """``^0R_6`` of the family as a SymPy 3×3 Matrix (for eq. 21)."""
     import sympy as sp
     from .engines import get_engine
-    from .simplify import gkm_identities
     _, rot = derive("vector")
     if simplified:
         rot = get_engine("sympy").replace(rot, gkm_identities(gkm_symbols(), get_engine("sympy")))

@@ -43,7 +43,7 @@ from .transforms import joint_symbols
 
 __all__ = [
     "SimplificationError", "CSEForm", "evaluate", "check_equal", "count_ops",
-    "gkm_identities", "simplify_unified", "trig_simplify", "simplify_machine_jacobian",
+    "simplify_unified", "trig_simplify", "simplify_machine_jacobian",
     "parallel_axis_sums",
 ]
 
@@ -221,37 +221,7 @@ def check_equal(original: Sequence[Any], simplified: Sequence[Any] | CSEForm,
 
 # --- the unified CNC-R GKM ---------------------------------------------------------
 
-def gkm_identities(S, eng) -> dict:
-    """Replacements valid on every CNC-R GKM structure (Tables 1, 2).
-
-    Parameters
-    ----------
-    S : reconkin.gkm.GKMSymbols
-        The family's symbols in engine ``eng``.
-    eng : reconkin.engines.Engine
-
-    Returns
-    -------
-    dict
-        Raw subexpression -> simpler exact equal, for ``xreplace``.
-    """
-    from .gkm import raw_link_parameters
-    rules: dict = {}
-    for i in range(3):
-        angle, d = raw_link_parameters(S, i)
-        short = S.theta[i] + S.R[i] * S.q[i]          # R + T = 1
-        rules[eng.cos(angle)] = eng.cos(short)
-        rules[eng.sin(angle)] = eng.sin(short)
-        rules[d] = S.d[i] + S.T[i] * S.q[i]
-        rules[S.R[i] ** 2] = S.R[i]                    # R binary
-        rules[S.T[i] ** 2] = S.T[i]
-    for i in (0, 3, 4):                                # alpha = ±90: Kc = 0, Ks² = 1
-        rules[S.Kc[i]] = eng.number(0)
-        rules[S.Ks[i] ** 2] = eng.number(1)
-    return rules
-
-
-def simplify_unified(raw: Sequence[Any], S, eng, sampler: Sampler,
+def simplify_unified(raw: Sequence[Any], rules: dict, eng, sampler: Sampler,
                      shape: tuple[int, int] = (6, 6), check: bool = True,
                      rtol: float = 1e-9) -> CSEForm:
     """Simplify unified-GKM expressions exactly: identities, then CSE; checked.
@@ -260,8 +230,11 @@ def simplify_unified(raw: Sequence[Any], S, eng, sampler: Sampler,
     ----------
     raw : sequence of expressions
         As derived (row-major entries of a ``shape`` matrix).
-    S, eng
-        The family's symbols and their engine (see :func:`gkm_identities`).
+    rules : dict
+        Exact identities of the family, subexpression -> simpler equal
+        (:func:`reconkin.gkm.gkm_identities`), applied by ``xreplace``.
+    eng : reconkin.engines.Engine
+        The engine of the expressions.
     sampler : callable
         Random points of the family (allowed configurations only).
     shape : (rows, cols)
@@ -273,7 +246,7 @@ def simplify_unified(raw: Sequence[Any], S, eng, sampler: Sampler,
     -------
     CSEForm
     """
-    reduced = eng.replace(raw, gkm_identities(S, eng))
+    reduced = eng.replace(raw, rules)
     temps, entries = eng.cse(reduced)
     form = CSEForm(tuple(temps), tuple(entries), tuple(shape))
     if check:
