@@ -16,18 +16,37 @@
 - :mod:`~reconkin.singularity.plots`: its image, with the singular curves.
 """
 
-from .conditions import singular_conditions
-from .determinants import has_spherical_wrist
-from .maps import SingularityMap, map_curves, singularity_map, write_csv
+from __future__ import annotations
+
+import importlib as _importlib
+
 from .measures import (MEASURES, characteristic_length, condition_number, manipulability,
                        measure, scaled_jacobian, sigma_min, singular_values)
-from .plots import plot_map
-from .report import (CLASSES, METHODS, CheckError, Condition, NonvanishingFactor,
-                     SingularityReport)
-from .values import table_values
+
+#: The names of the symbolic part, each imported from its module on first use, so that
+#: the numeric measures (imported above) never import SymPy.
+_LAZY = {
+    "singular_conditions": "conditions", "has_spherical_wrist": "determinants",
+    "SingularityMap": "maps", "map_curves": "maps", "singularity_map": "maps",
+    "write_csv": "maps", "plot_map": "plots", "CLASSES": "report", "METHODS": "report",
+    "CheckError": "report", "Condition": "report", "NonvanishingFactor": "report",
+    "SingularityReport": "report", "table_values": "values",
+}
 
 __all__ = ["singular_conditions", "Condition", "NonvanishingFactor", "SingularityReport",
            "CheckError", "table_values", "has_spherical_wrist", "METHODS", "CLASSES",
            "manipulability", "condition_number", "sigma_min", "singular_values",
            "scaled_jacobian", "characteristic_length", "measure", "MEASURES",
            "SingularityMap", "singularity_map", "map_curves", "plot_map", "write_csv"]
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(_importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
