@@ -62,7 +62,7 @@ from .poses import (DEFAULT_CHUNK, MEMORY_CHECK_BYTES, available_memory, check_b
 from .transforms import fkine_all
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .codegen import CSEForm
+    from .codegen import KernelForm
 
 __all__ = [
     "BACKENDS", "SINGLE_BACKENDS", "DEFAULT_CHUNK", "DEFAULT_CFLAGS", "Kernel",
@@ -98,7 +98,7 @@ class Kernel:
 
     backend = ""
 
-    def __init__(self, form: "CSEForm", source: str) -> None:
+    def __init__(self, form: "KernelForm", source: str) -> None:
         self.kind, self.method, self.frame = form.kind, form.method, form.frame
         self.n, self.shape = form.n, form.shape
         self.operations = form.operation_count()
@@ -123,7 +123,7 @@ class NumpyKernel(Kernel):
 
     backend = "numpy"
 
-    def __init__(self, form: "CSEForm") -> None:
+    def __init__(self, form: "KernelForm") -> None:
         from .codegen import python_source
         super().__init__(form, python_source(form, name="rk_kernel"))
         namespace: dict = {}
@@ -143,7 +143,7 @@ class CKernel(Kernel):
 
     backend = "c"
 
-    def __init__(self, form: "CSEForm", compiler: list[str]) -> None:
+    def __init__(self, form: "KernelForm", compiler: list[str]) -> None:
         from .codegen import c_source
         super().__init__(form, c_source(form, name="rk_kernel"))
         self.library_path = build_library(self.source, compiler)

@@ -11,7 +11,7 @@ Newton–Euler propagation in the end-effector frame (eq. 8–11) — and record
   other simplification);
 - ``generic_rank``: the rank of the ``(6, n)`` Jacobian at random geometry and joint
   values (the generic rank with probability 1), from the core's numeric Jacobian;
-- ``singularity``: the report of :func:`reconkin.singularity.conditions` for the
+- ``singularity``: the report of :func:`reconkin.singularity.singular_conditions` for the
   structure with the template's symbols left symbolic (its ``to_json()``: the
   determinant's factors, each a condition with its class and joints), and
   ``classes``, the set of those classes;
@@ -198,7 +198,7 @@ def _check_against_core(structure: Structure, template: GeometryTemplate, forms,
 
 def template_substitutions(structure: Structure, template: GeometryTemplate
                            = DEFAULT_TEMPLATE) -> dict[str, Any]:
-    """The values :func:`reconkin.singularity.conditions` fixes for a structure.
+    """The values :func:`reconkin.singularity.singular_conditions` fixes for a structure.
 
     Its twists (``Ks{i}``, ``Kc{i}``, exact, paper eq. 4–5), and every DH value the
     template does not keep as a symbol (:func:`~.structures.template_symbols`): 0.
@@ -227,16 +227,16 @@ def singular_conditions(structure: Structure, template: GeometryTemplate = DEFAU
                         **kwargs: Any) -> "SingularityReport":
     """The singularity report of a structure under ``template``.
 
-    :func:`reconkin.singularity.conditions` with ``geometry="symbolic"`` and
+    :func:`reconkin.singularity.singular_conditions` with ``geometry="symbolic"`` and
     :func:`template_substitutions`; ``kwargs`` go to it (e.g. ``max_terms``).
 
     Returns
     -------
     reconkin.singularity.SingularityReport
     """
-    from ..singularity import singular_conditions as conditions
-    return conditions(structure_machine(structure), geometry="symbolic",
-                      substitutions=template_substitutions(structure, template), **kwargs)
+    from ..singularity import singular_conditions as machine_conditions
+    return machine_conditions(structure_machine(structure), geometry="symbolic",
+                              substitutions=template_substitutions(structure, template), **kwargs)
 
 
 def analyse(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE, *,
@@ -255,7 +255,7 @@ def analyse(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE,
         Tolerance of the check of the symbolic Jacobians against the numeric ones,
         relative to the largest entry (default 1e-9).
     max_terms : int
-        Passed to :func:`reconkin.singularity.conditions` (default 10000): past this
+        Passed to :func:`reconkin.singularity.singular_conditions` (default 10000): past this
         polynomial size the report is stored with ``complete`` false.
 
     Returns

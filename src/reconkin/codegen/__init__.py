@@ -47,10 +47,6 @@ __all__ = [
 
 LANGS = ("python", "c")
 
-#: The former name of :class:`KernelForm`, kept for ``reconkin.kernels``'s type hints.
-CSEForm = KernelForm
-
-
 def source(machine: Machine, lang: str, kind: str = "jacobian", method: str = "vector",
            frame: str = "base", name: str | None = None) -> str:
     """Self-contained source in ``lang`` ("python" or "c") for a machine's kernel.

@@ -79,8 +79,8 @@ def run(args: argparse.Namespace) -> int:
             raise MachineError("--xrange/--yrange: give both for a translational axis")
     report = None
     if not args.no_curves or fixed is None:
-        from ..singularity.conditions import singular_conditions as conditions
-        report = conditions(m)
+        from ..singularity.conditions import singular_conditions
+        report = singular_conditions(m)
     if fixed is None:
         fixed = default_fixed(m, joints, report)
     smap = singularity_map(m, joints, grid=args.grid, fixed=fixed, measure_name=args.measure,
