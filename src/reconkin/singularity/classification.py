@@ -32,7 +32,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..algebra import FLOAT
+from ..kinematics import vector_columns
 from ..model import Machine
+from ..transforms import joint_weights
 from .checks import _rank_ratio
 from .determinants import has_spherical_wrist
 from .report import CheckError, Condition
@@ -98,13 +101,21 @@ def _wrist_point(m: Machine, T: np.ndarray, tol: float, L: float):
     return T[n, :3, 3], n
 
 
+def _point_columns(m: Machine, T: np.ndarray, point, joints: int) -> list[np.ndarray]:
+    """Velocity of ``point`` per unit rate of each of the first ``joints`` joints: the
+    linear rows of the vector method's columns (eq. 14–15,
+    :func:`reconkin.kinematics.vector_columns`), ``T`` from ``fkine_all``."""
+    frames = [tuple(Ti[:3].ravel()) for Ti in T[:joints]]
+    cols = vector_columns(frames, joint_weights(m)[:joints], FLOAT, point=tuple(point))
+    return [np.array(c[:3]) for c in cols]
+
+
 def _arm_columns(m: Machine, T: np.ndarray, tol: float, L: float):
     """``(cols, W)``: velocities of the point W of :func:`_wrist_point` produced by the
     arm's joints (R columns divided by L, so both kinds are dimensionless)."""
     W, arm = _wrist_point(m, T, tol, L)
-    z, o = T[:, :3, 2], T[:, :3, 3]
-    cols = [np.cross(z[i], W - o[i]) / L if m.joints[i].is_rotational else z[i]
-            for i in range(arm)]
+    cols = [c / L if m.joints[i].is_rotational else c
+            for i, c in enumerate(_point_columns(m, T, W, arm))]
     return cols, W
 
 
@@ -136,9 +147,7 @@ def _tests_at(inst: _Instance, q: np.ndarray, tol: float, has_wrist: bool,
         if s[-1] <= tol * s[0]:
             out.append("wrist")
     if has_wrist:
-        c = o[5]
-        cols = [np.cross(z[i], c - o[i]) if m.joints[i].is_rotational else z[i]
-                for i in range(3)]                  # J11: wrist-centre velocity, joints 1-3
+        cols = _point_columns(m, T, o[5], 3)        # J11: wrist-centre velocity, joints 1-3
         if m.joints[1].is_rotational and m.joints[2].is_rotational:
             u, w = cols[1], cols[2]
             nu, nw = np.linalg.norm(u), np.linalg.norm(w)

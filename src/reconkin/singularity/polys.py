@@ -358,7 +358,7 @@ class HalfAngleFactorizer:
 
     def to_half(self, p: PolyElement) -> PolyElement:
         """The homogeneous half-angle form of normal form ``p`` (degree 2·k_i in pair i)."""
-        pc, H = self.pc, self.H
+        H = self.H
         k = [0] * self.npair
         for mon in p.monoms():
             for j, (si, ci) in enumerate(self.pairs):

@@ -22,7 +22,7 @@ import sympy as sp
 
 from ..errors import MachineError
 from ..model import Joint, Machine
-from ..transforms import exact_angle, exact_length, geometry_symbols, joint_symbols
+from ..transforms import exact_row, geometry_symbols, joint_symbols
 from .polys import GEOMETRY_KINDS, PolyChain
 
 __all__ = ["table_values"]
@@ -52,9 +52,7 @@ def table_values(machine: Machine, kinds: Iterable[str] = GEOMETRY_KINDS
                            f"{', '.join(GEOMETRY_KINDS)}")
     out: dict[str, sp.Expr] = {}
     for i, j in enumerate(machine.joints, start=1):
-        alpha = exact_angle(j.alpha, j.angle_unit)
-        values = {"theta": exact_angle(j.theta, j.angle_unit), "d": exact_length(j.d),
-                  "a": exact_length(j.a), "Ks": sp.sin(alpha), "Kc": sp.cos(alpha)}
+        values = exact_row(j)
         for k in kinds:
             out[f"{k}{i}"] = values[k]
     return out
