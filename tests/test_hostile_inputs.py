@@ -392,3 +392,24 @@ def test_no_inf_in_condition_number_text(capsys):
     status, out, _ = run(capsys, "jacobian", "cnc-fig1b", "--q", "0,0,0,0,0,0", "--json")
     assert status == 0 and json.loads(out)["condition_number"] is None
     assert math.isinf(reconkin.load("cnc-fig1b").condition_number(np.zeros(6)))
+
+
+def test_an_internal_error_is_one_line_and_status_3(monkeypatch, capsys):
+    """A failed cross-check is a bug, not bad input: status 3, one line that says so."""
+    from reconkin import InternalError, cli
+    from reconkin.commands import fk
+
+    def broken(args):
+        raise InternalError("kernel of x differs from the reference by 1e-3")
+    monkeypatch.setattr(fk, "run", broken)
+    assert cli.main(["fk", "pa10-6c", "--q", "0,0,0,0,0,0"]) == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "internal error" in err[0] and "bug" in err[0]
+
+
+def test_the_bug_errors_are_internal_errors():
+    from reconkin import InternalError, MachineError
+    from reconkin.simplify import SimplificationError
+    from reconkin.singularity import CheckError
+    for cls in (SimplificationError, CheckError):
+        assert issubclass(cls, InternalError) and not issubclass(cls, MachineError)

@@ -10,6 +10,8 @@ Exit statuses of :func:`main`:
 * 0: done;
 * 2: bad input (one line on stderr, naming what and where), or the output cannot be
   written (``reconkin: error: cannot write output: No space left on device``);
+* 3: an internal cross-check failed (a bug in reconkin, not in the input): one line
+  saying so;
 * 130: interrupted (Ctrl-C), one line on stderr;
 * 141: the reader of the output went away (``reconkin machines | head -1``): the rest
   of the output is dropped quietly, the status a program killed by SIGPIPE has.
@@ -34,16 +36,17 @@ from typing import Sequence
 
 import numpy as np
 
-from .errors import MachineError
+from .errors import InternalError, MachineError
 from .model import Machine
 
 __all__ = ["main", "parse_q", "parse_values", "q_units", "print_json", "json_safe",
            "format_matrix", "add_machine_argument", "printable", "EXIT_BAD_INPUT",
-           "EXIT_INTERRUPTED", "EXIT_BROKEN_PIPE"]
+           "EXIT_INTERRUPTED", "EXIT_BROKEN_PIPE", "EXIT_INTERNAL"]
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 EXIT_BROKEN_PIPE = 141
+EXIT_INTERNAL = 3
 
 
 class _Parser(argparse.ArgumentParser):
@@ -276,6 +279,10 @@ def _dispatch(argv: Sequence[str] | None, stream) -> int:
     except MachineError as exc:
         _say(f"reconkin: error: {exc}")
         return EXIT_BAD_INPUT
+    except InternalError as exc:
+        _say(f"reconkin: internal error (a bug in reconkin, not in the input; please "
+             f"report it with the command): {exc}")
+        return EXIT_INTERNAL
     except KeyboardInterrupt:
         _say("reconkin: interrupted")
         return EXIT_INTERRUPTED

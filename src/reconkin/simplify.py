@@ -38,6 +38,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 import sympy as sp
 
+from .errors import InternalError
 from .model import Machine
 from .transforms import joint_symbols
 
@@ -50,7 +51,7 @@ __all__ = [
 Sampler = Callable[[int, np.random.Generator], dict]
 
 
-class SimplificationError(RuntimeError):
+class SimplificationError(InternalError):
     """A simplified expression differs from its input at a random point (a bug)."""
 
 

@@ -16,13 +16,14 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
+from ..errors import InternalError
 from ..transforms import format_expr
 
 __all__ = ["Condition", "NonvanishingFactor", "SingularityReport", "CheckError",
            "METHODS", "CLASSES"]
 
 
-class CheckError(RuntimeError):
+class CheckError(InternalError):
     """A symbolic result disagreed with the numeric Jacobian: a bug, never bad input."""
 
 
