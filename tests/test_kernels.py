@@ -22,7 +22,7 @@ from hypothesis import given, settings, strategies as st
 import reconkin
 from reconkin import InternalError, MachineError, codegen, kernel_cache, kernels
 from reconkin.jacobian import numeric_jacobian
-from strategies import machines
+from strategies import machine_and_q, machines
 
 HAVE_CC = bool(shutil.which("cc") or shutil.which("gcc"))
 needs_cc = pytest.mark.skipif(not HAVE_CC, reason="no C compiler (cc or gcc) on PATH: "
@@ -410,3 +410,21 @@ def test_c_sincos_accuracy(tmp_path):
     assert np.abs(c - np.cos(x)).max() <= 4.5e-16
     small = np.abs(x) < 1e-3                     # relative accuracy near zero too
     assert np.all(np.abs(s[small] - np.sin(x[small])) <= 2.3e-16 * np.abs(np.sin(x[small])))
+
+
+@given(machine_and_q())
+def test_reference_batch_over_arrays_equals_the_scalar_reference(mq):
+    """The equations over NumPy arrays (a batch at once) equal them over floats."""
+    from reconkin.jacobian import numeric_jacobian
+    from reconkin.kernels import reference_batch
+    from reconkin.transforms import fkine_all
+    m, q = mq
+    Q = np.stack([q, q * 0.5 + 0.1, -q])
+    for method in ("vector", "newton-euler"):
+        for frame in ("base", "end-effector"):
+            got = reference_batch(m, Q, "jacobian", method, frame, chunk=2)
+            want = np.stack([numeric_jacobian(m, x, method, frame) for x in Q])
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-9)
+    poses = reference_batch(m, Q, "fkine", chunk=2)
+    np.testing.assert_allclose(poses, np.stack([fkine_all(m, x)[-1] for x in Q]),
+                               rtol=1e-12, atol=1e-9)

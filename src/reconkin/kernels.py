@@ -59,7 +59,9 @@ from .model import Machine
 from .options import BACKENDS, SINGLE_BACKENDS, check_backend, check_frame, check_method
 from .poses import (DEFAULT_CHUNK, MEMORY_CHECK_BYTES, available_memory, check_batch,
                     check_chunk, check_memory, check_out, relative_error, sample_poses)
-from .transforms import fkine_all
+from .algebra import ARRAY
+from .kinematics import chain, jacobian_columns
+from .transforms import joint_weights, numeric_links
 
 if TYPE_CHECKING:  # pragma: no cover
     from .codegen import KernelForm
@@ -332,17 +334,30 @@ def _single_kernel(machine: Machine, method: str, frame: str, backend: str) -> K
 
 def reference_batch(machine: Machine, Q: np.ndarray, kind: str = "jacobian",
                     method: str = "vector", frame: str = "base",
-                    out: np.ndarray | None = None) -> np.ndarray:
-    """The reference implementation at every row of checked ``Q`` (a Python loop):
-    shape ``(N, 6, n)`` for a Jacobian, ``(N, 4, 4)`` for a pose (into ``out`` if given)."""
-    if kind == "jacobian":
-        out = np.empty((Q.shape[0], 6, machine.n)) if out is None else out
-        for i, q in enumerate(Q):
-            out[i] = numeric_jacobian(machine, q, method=method, frame=frame)
-    else:
-        out = np.empty((Q.shape[0], 4, 4)) if out is None else out
-        for i, q in enumerate(Q):
-            out[i] = fkine_all(machine, q)[-1]
+                    out: np.ndarray | None = None, chunk: int = DEFAULT_CHUNK) -> np.ndarray:
+    """The reference implementation at every row of checked ``Q``: shape ``(N, 6, n)``
+    for a Jacobian, ``(N, 4, 4)`` for a pose (into ``out`` if given).
+
+    The paper's equations as :mod:`reconkin.kinematics` writes them, evaluated over
+    NumPy arrays of ``chunk`` poses at a time (:data:`reconkin.algebra.ARRAY`): the
+    same code as the single-pose reference, no generated code, no SymPy.
+    """
+    N = Q.shape[0]
+    shape = (N, 6, machine.n) if kind == "jacobian" else (N, 4, 4)
+    out = np.empty(shape) if out is None else out
+    weights = joint_weights(machine)
+    for start in range(0, N, chunk):
+        block = out[start:start + chunk]
+        links = numeric_links(machine, Q[start:start + chunk].T, ARRAY)   # arrays (chunk,)
+        if kind == "jacobian":
+            columns, _ = jacobian_columns(links, weights, ARRAY, method, frame)
+            for j, column in enumerate(columns):
+                for r, x in enumerate(column):
+                    block[:, r, j] = x
+        else:
+            for k, x in enumerate(chain(links, ARRAY)[-1]):
+                block[:, k // 4, k % 4] = x
+            block[:, 3, :] = (0.0, 0.0, 0.0, 1.0)
     return out
 
 
@@ -356,7 +371,7 @@ def _batch(machine: Machine, Q, kind: str, method: str, frame: str, backend: str
     if out is not None:
         check_out(out, shape)
     if backend == "reference":
-        return reference_batch(machine, Q, kind, method, frame, out=out)
+        return reference_batch(machine, Q, kind, method, frame, out=out, chunk=chunk)
     kernel = get_kernel(machine, kind, method, frame, backend)
     out = np.empty(shape) if out is None else out
     kernel.evaluate(Q, out, chunk)
