@@ -46,7 +46,8 @@ from .errors import MachineError
 from .files import atomic_write_text, check_writable, write_all
 from .markdown_html import paragraphs_html, tables_html
 from .progress import progress_bar
-from .model import METHODS, Machine
+from .model import Machine
+from .options import METHODS, check_engine, check_method
 
 __all__ = ["PAPER_TABLE3", "PAPER_RATIO", "measure", "run_once", "sizes", "agreement",
            "table3_markdown", "write_report", "check_report", "REPORT_SUFFIXES", "summary"]
@@ -76,6 +77,8 @@ def _target(name: str) -> "str | Machine":
 
 def _pipeline(target: str, method: str, engine: str) -> tuple[Any, Any, float, float]:
     """Derive then simplify; returns (raw, simplified, derive_s, simplify_s)."""
+    check_method(method)
+    check_engine(engine)
     t0 = time.perf_counter()
     if target == "gkm":
         from . import gkm
@@ -83,7 +86,8 @@ def _pipeline(target: str, method: str, engine: str) -> tuple[Any, Any, float, f
         from .simplify import simplify_unified
         raw, _ = gkm.derive(method, engine)
         t1 = time.perf_counter()
-        simp = simplify_unified(raw, gkm.gkm_symbols(engine), get_engine(engine),
+        eng = get_engine(engine)
+        simp = simplify_unified(raw, gkm.gkm_identities(gkm.gkm_symbols(engine), eng), eng,
                                 gkm.sampler(engine))
     else:
         from .simplify import simplify_machine_jacobian
@@ -226,6 +230,9 @@ def measure(target: str = "gkm", engines: tuple[str, ...] = ("sympy",), repeat: 
     if repeat < 1:
         raise MachineError(f"--repeat must be at least 1, got {repeat}")
     name = target if target == "gkm" else _target(target).name
+    if isinstance(engines, str) or not isinstance(engines, (tuple, list)):
+        raise MachineError(f"engines must be a tuple of engine names, got "
+                           f"{type(engines).__name__}")
     for e in engines:
         get_engine(e)
         if e != "sympy" and target != "gkm":

@@ -39,7 +39,7 @@ from typing import Any, Sequence
 from .algebra import Algebra
 
 __all__ = ["link_transform", "chain", "vector_columns", "newton_euler_columns",
-           "jacobian_columns", "OWN_FRAME", "rotate_columns", "rotation_of", "position_of",
+           "jacobian_columns", "METHOD_FRAME", "rotate_columns", "rotation_of", "position_of",
            "inverse", "cross", "Frame", "Column", "Link"]
 
 Frame = tuple
@@ -277,7 +277,7 @@ def rotate_columns(columns: Sequence[Column], rotation: Sequence, transpose: boo
     return out
 
 
-OWN_FRAME = {"vector": "base", "newton-euler": "end-effector"}
+METHOD_FRAME = {"vector": "base", "newton-euler": "end-effector"}
 """The frame each method computes in: vector cross products in the base frame (eq. 14–17),
 velocity propagation in the end-effector frame (eq. 8–11)."""
 
@@ -296,7 +296,7 @@ def jacobian_columns(links: Sequence[Link], weights: Sequence[tuple], alg: Algeb
         Eq. 14–17 (base frame) or eq. 8–11 (end-effector frame). Not checked here: the
         callers check their arguments.
     frame : {"base", "end-effector"}, optional
-        Default the method's own frame (:data:`OWN_FRAME`); the other one is reached by
+        Default the method's own frame (:data:`METHOD_FRAME`); the other one is reached by
         eq. 21 (:func:`rotate_columns`).
 
     Returns
@@ -307,13 +307,13 @@ def jacobian_columns(links: Sequence[Link], weights: Sequence[tuple], alg: Algeb
         The chain ``^0T_0..^0T_n`` when it was computed (vector method or a change of
         frame), else None.
     """
-    frame = OWN_FRAME[method] if frame is None else frame
-    frames = chain(links, alg) if (method == "vector" or frame != OWN_FRAME[method]) else None
+    frame = METHOD_FRAME[method] if frame is None else frame
+    frames = chain(links, alg) if (method == "vector" or frame != METHOD_FRAME[method]) else None
     if method == "vector":
         columns = vector_columns(frames, weights, alg)
     else:
         columns = newton_euler_columns(links, weights, alg)
-    if frame != OWN_FRAME[method]:
+    if frame != METHOD_FRAME[method]:
         columns = rotate_columns(columns, rotation_of(frames[-1]),
                                  transpose=(frame == "end-effector"), alg=alg)
     return columns, frames
