@@ -327,4 +327,5 @@ def test_no_numpy_warnings_from_the_commands(files, capsys):
                       "--measure", "condition", "-o", "s.png"],
                      ["map", "pa10-6c", "--joints", "3,5", "--grid", "9", "--measure",
                       "inverse-condition", "-o", "p.png"]):
-            run_cli(capsys, argv)
+            cap = run_cli(capsys, argv)
+            assert "RuntimeWarning" not in cap.err
