@@ -182,7 +182,7 @@ def test_source_is_deterministic():
 
 def test_library_errors():
     m = reconkin.load("cnc-fig1b")
-    with pytest.raises(MachineError, match="unknown language 'rust'"):
+    with pytest.raises(MachineError, match="unknown lang 'rust': expected one of python, c"):
         codegen.source(m, "rust")
     with pytest.raises(MachineError, match="kind 'fkine' takes no method or frame"):
         codegen.cse_form(m, "fkine", method="newton-euler")

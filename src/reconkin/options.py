@@ -15,7 +15,15 @@ geometry   ``"numeric"``, ``"symbolic"``                 :func:`check_geometry`
 engine     ``"sympy"``, ``"symengine"``                  :func:`check_engine`
 backend    ``"numpy"``, ``"c"``, ``"reference"``         :func:`check_backend`
            (and ``"auto"`` for one pose)
+kind       ``"jacobian"``, ``"fkine"`` (generated code)  :func:`check_kind`
+lang       ``"python"``, ``"c"`` (generated code)        :func:`check_lang`
+method     ``"auto"``, ``"wrist-decoupled"``,            :func:`check_singularity_method`
+           ``"full"``, ``"gram"`` (singular
+           conditions)
 ========== ============================================= ==========================
+
+The names of the singularity measures are the keys of their registry,
+:data:`reconkin.singularity.measures.MEASURES`, checked with :func:`check_option`.
 
 Examples
 --------
@@ -34,15 +42,20 @@ from typing import Literal, Sequence
 from .errors import MachineError
 
 __all__ = ["Method", "Frame", "Geometry", "EngineName", "Backend", "METHODS", "FRAMES",
-           "GEOMETRIES", "ENGINES", "BACKENDS", "SINGLE_BACKENDS", "check_option",
+           "GEOMETRIES", "ENGINES", "BACKENDS", "SINGLE_BACKENDS", "Kind", "Lang",
+           "SingularityMethod", "KINDS", "LANGS", "SINGULARITY_METHODS", "check_option",
            "check_method", "check_frame", "check_geometry", "check_engine",
-           "check_backend", "short_repr"]
+           "check_backend", "check_kind", "check_lang", "check_singularity_method",
+           "short_repr"]
 
 Method = Literal["vector", "newton-euler"]
 Frame = Literal["base", "end-effector"]
 Geometry = Literal["numeric", "symbolic"]
 EngineName = Literal["sympy", "symengine"]
 Backend = Literal["auto", "numpy", "c", "reference"]
+Kind = Literal["jacobian", "fkine"]
+Lang = Literal["python", "c"]
+SingularityMethod = Literal["auto", "wrist-decoupled", "full", "gram"]
 
 #: Jacobian methods: vector cross products (eq. 14–17), velocity propagation (eq. 8–11).
 METHODS: tuple[str, ...] = ("vector", "newton-euler")
@@ -56,6 +69,14 @@ ENGINES: tuple[str, ...] = ("sympy", "symengine")
 BACKENDS: tuple[str, ...] = ("numpy", "c", "reference")
 #: Backends of a single Jacobian call: ``"auto"`` and :data:`BACKENDS`.
 SINGLE_BACKENDS: tuple[str, ...] = ("auto",) + BACKENDS
+#: What generated code computes: the geometric Jacobian, or the pose ``^0T_n`` (eq. 1).
+KINDS: tuple[str, ...] = ("jacobian", "fkine")
+#: Languages of generated code.
+LANGS: tuple[str, ...] = ("python", "c")
+#: Methods of the symbolic singular conditions: ``"auto"`` picks one of the others;
+#: ``"full"`` factors det J (n = 6), ``"wrist-decoupled"`` its two 3×3 blocks,
+#: ``"gram"`` the Gram determinant (n ≠ 6).
+SINGULARITY_METHODS: tuple[str, ...] = ("auto", "wrist-decoupled", "full", "gram")
 
 
 def short_repr(value: object, limit: int = 40) -> str:
@@ -125,3 +146,19 @@ def check_backend(backend: object, allowed: Sequence[str] = BACKENDS) -> str:
     """``backend`` if it is one of ``allowed`` (default :data:`BACKENDS`), else
     MachineError."""
     return check_option("backend", backend, allowed)
+
+
+def check_kind(kind: object) -> str:
+    """``kind`` if it is one of :data:`KINDS`, else MachineError."""
+    return check_option("kind", kind, KINDS)
+
+
+def check_lang(lang: object) -> str:
+    """``lang`` if it is one of :data:`LANGS`, else MachineError."""
+    return check_option("lang", lang, LANGS)
+
+
+def check_singularity_method(method: object) -> str:
+    """``method`` if it is one of :data:`SINGULARITY_METHODS`, else MachineError
+    (the parameter of :func:`reconkin.singularity.singular_conditions`)."""
+    return check_option("method", method, SINGULARITY_METHODS)

@@ -120,12 +120,19 @@ def relative_error(got: np.ndarray, ref: np.ndarray) -> float:
     return float((np.abs(got - ref).max(axis=axes) / scale).max())
 
 
-def sample_poses(machine: Machine, count: int, seed: int = 0) -> np.ndarray:
+def sample_poses(machine: Machine, count: int, seed: int = 0, *,
+                 rng: np.random.Generator | None = None,
+                 reach: float | None = None) -> np.ndarray:
     """``count`` random poses of ``machine``, shape ``(count, n)``, scaled to its table.
 
     R joints are uniform in [−π, π]; T joints uniform within ± the table's largest
     ``|d|`` or ``|a|`` (at least 1), so a test pose of a machine in millimetres moves
     its slides by millimetres, not by fractions of one.
+
+    The one random-pose sampler of the package: the batch kernels' checks
+    (:mod:`reconkin.kernels`), the random-point checks of simplified Jacobians
+    (:mod:`reconkin.simplify`) and of the singular conditions
+    (:mod:`reconkin.singularity`) all draw their poses here.
 
     Parameters
     ----------
@@ -133,6 +140,11 @@ def sample_poses(machine: Machine, count: int, seed: int = 0) -> np.ndarray:
     count : int
     seed : int, default 0
         Seed of :func:`numpy.random.default_rng`: the same seed gives the same poses.
+    rng : numpy.random.Generator, optional
+        Draw from this generator instead (``seed`` is then not used), so a caller
+        drawing several batches continues one stream.
+    reach : float, optional
+        Half-width of the T joints' range instead of the table's largest length.
 
     Examples
     --------
@@ -141,8 +153,10 @@ def sample_poses(machine: Machine, count: int, seed: int = 0) -> np.ndarray:
     >>> Q.shape, bool(abs(Q[:, 3:]).max() <= 3.1416)
     ((3, 6), True)
     """
-    rng = np.random.default_rng(seed)
-    reach = max([1.0] + [abs(v) for j in machine.joints for v in (j.d, j.a)])
+    if rng is None:
+        rng = np.random.default_rng(seed)
+    if reach is None:
+        reach = max([1.0] + [abs(v) for j in machine.joints for v in (j.d, j.a)])
     rot = np.array([j.is_rotational for j in machine.joints])
     return np.where(rot, rng.uniform(-np.pi, np.pi, (count, machine.n)),
                     rng.uniform(-reach, reach, (count, machine.n)))

@@ -17,7 +17,9 @@ Two simplifiers, no manual step:
 
 Every result is compared with the unsimplified input at random points
 (:func:`check_equal`); a mismatch raises :class:`SimplificationError` — it is a bug,
-never a result.
+never a result. :func:`check_equal` is the package's one random-point equality check
+(the singular conditions' factors are checked with it too), and a machine's random
+joint values come from its one pose sampler, :func:`reconkin.poses.sample_poses`.
 
 Examples
 --------
@@ -30,7 +32,6 @@ Examples
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Sequence
@@ -40,6 +41,7 @@ import sympy as sp
 
 from .errors import InternalError
 from .model import Machine
+from .poses import sample_poses
 from .transforms import joint_symbols
 
 __all__ = [
@@ -64,7 +66,8 @@ def evaluate(exprs: Sequence[Any], values: Mapping[Any, np.ndarray],
     Parameters
     ----------
     exprs : sequence of SymPy or SymEngine expressions
-        Built from symbols, numbers, ``+``, ``*``, powers, ``sin``, ``cos``.
+        Built from symbols, numbers, ``+``, ``*``, powers, ``sin``, ``cos`` (evaluated
+        here); any other subexpression is evaluated by ``sympy.lambdify``.
     values : mapping symbol -> ndarray, shape (N,)
         A value per point for every free symbol.
     memo : dict, optional
@@ -110,12 +113,24 @@ def evaluate(exprs: Sequence[Any], values: Mapping[Any, np.ndarray],
             elif not e.free_symbols:
                 out = np.full(n, float(e))
             else:
-                raise ValueError(f"cannot evaluate {kind} in {e}")
+                out = _lambdified(e, values)
         memo[e] = out
         return out
 
     return [np.broadcast_to(ev(e), (n,)) if hasattr(e, "args") else np.full(n, float(e))
             for e in exprs]
+
+
+def _lambdified(e: Any, values: Mapping[Any, np.ndarray]) -> np.ndarray:
+    """``e`` (a function :func:`evaluate` does not know, e.g. ``tan``) by
+    ``sympy.lambdify`` at the points of ``values``."""
+    expr = sp.sympify(e)
+    syms = sorted(expr.free_symbols, key=lambda s: s.name)
+    missing = [s for s in syms if s not in values]
+    if missing:
+        raise ValueError(f"cannot evaluate {e}: no values for {missing[0]}")
+    f = sp.lambdify(syms, expr, "numpy")
+    return np.asarray(f(*[np.asarray(values[s], dtype=float) for s in syms]), dtype=float)
 
 
 def count_ops(exprs: Sequence[Any]) -> int:
@@ -180,8 +195,13 @@ class CSEForm:
 
 def check_equal(original: Sequence[Any], simplified: Sequence[Any] | CSEForm,
                 sampler: Sampler, *, n_points: int = 16, rtol: float = 1e-9,
-                seed: int = 20140218, what: str = "expression") -> float:
+                seed: int = 20140218, rng: np.random.Generator | None = None,
+                what: str = "expression") -> float:
     """Compare two forms of the same expressions at random points; raise if they differ.
+
+    The package's one random-point equality check: simplified Jacobians
+    (:func:`simplify_unified`, :func:`simplify_machine_jacobian`) and the simplified
+    factors of the singular conditions (:mod:`reconkin.singularity.checks`) use it.
 
     Parameters
     ----------
@@ -193,6 +213,8 @@ def check_equal(original: Sequence[Any], simplified: Sequence[Any] | CSEForm,
         Allowed ``|a − b| ≤ rtol · (1 + max|a|)``, per entry.
     seed : int
         Seed of the points (deterministic).
+    rng : numpy.random.Generator, optional
+        Draw the points from this generator instead of a new one seeded by ``seed``.
     what : str
         Named in the error.
 
@@ -204,15 +226,24 @@ def check_equal(original: Sequence[Any], simplified: Sequence[Any] | CSEForm,
     Raises
     ------
     SimplificationError
-        The forms differ at some point.
+        The forms differ at some point (a value that is not finite in one form only,
+        or NaN in either, is a difference).
+
+    Examples
+    --------
+    >>> x = sp.Symbol("x")
+    >>> sample = lambda n, rng: {x: rng.uniform(-3, 3, n)}
+    >>> check_equal([sp.sin(2 * x)], [2 * sp.sin(x) * sp.cos(x)], sample) < 1e-12
+    True
     """
-    values = sampler(n_points, np.random.default_rng(seed))
+    values = sampler(n_points, np.random.default_rng(seed) if rng is None else rng)
     a = np.array(evaluate(original, values))
     b = np.array(simplified.evaluate(values) if isinstance(simplified, CSEForm)
                  else evaluate(simplified, values))
-    diff = np.abs(a - b)
-    scale = 1.0 + np.abs(a).max(axis=1, keepdims=True)
-    bad = diff > rtol * scale
+    with np.errstate(invalid="ignore", over="ignore"):
+        diff = np.where(a == b, 0.0, np.abs(a - b))      # equal infinities agree
+        scale = 1.0 + np.abs(np.where(np.isfinite(a), a, 0.0)).max(axis=1, keepdims=True)
+        bad = ~(diff <= rtol * scale)                    # NaN is a difference
     if bad.any():
         k = int(np.argwhere(bad.any(axis=1))[0][0])
         raise SimplificationError(f"simplified {what} differs from the original at entry "
@@ -390,12 +421,14 @@ def _nested(expr: sp.Expr, gens: list, pairs: list) -> sp.Expr:
     return _nested_horner(_pythagoras(dict(poly.as_dict()), pairs), gens)
 
 
-def _machine_sampler(machine: Machine) -> Sampler:
+def _machine_sampler(machine: Machine, reach: float | None = None) -> Sampler:
+    """A :data:`Sampler` of the joint symbols ``q1..qn``: poses of
+    :func:`reconkin.poses.sample_poses` (``reach``: see there)."""
     qs = joint_symbols(machine.n)
 
     def sample(n: int, rng: np.random.Generator) -> dict:
-        return {q: (rng.uniform(-math.pi, math.pi, n) if j.is_rotational
-                    else rng.uniform(-500, 500, n)) for q, j in zip(qs, machine.joints)}
+        Q = sample_poses(machine, n, rng=rng, reach=reach)
+        return {q: Q[:, k] for k, q in enumerate(qs)}
     return sample
 
 

@@ -32,8 +32,8 @@ Modules: :mod:`~reconkin.codegen.form` (the straight-line form),
 
 from __future__ import annotations
 
-from ..errors import MachineError
 from ..model import Machine
+from ..options import LANGS, check_lang
 from .c import c_source
 from .form import KINDS, KernelForm, cse_form
 from .names import _COMMENT_SAFE, _check_name, comment_text, default_function_name  # noqa: F401
@@ -45,7 +45,6 @@ __all__ = [
     "c_source", "source", "default_function_name", "c_sincos_source", "comment_text",
 ]
 
-LANGS = ("python", "c")
 
 def source(machine: Machine, lang: str, kind: str = "jacobian", method: str = "vector",
            frame: str = "base", name: str | None = None) -> str:
@@ -53,8 +52,7 @@ def source(machine: Machine, lang: str, kind: str = "jacobian", method: str = "v
 
     See :func:`cse_form`, :func:`python_source`, :func:`c_source`.
     """
-    if lang not in LANGS:
-        raise MachineError(f"unknown language {lang!r}: expected one of {', '.join(LANGS)}")
+    check_lang(lang)
     if name is not None:
         _check_name(name)
     form = cse_form(machine, kind=kind, method=method, frame=frame)

@@ -16,11 +16,11 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..errors import MachineError
-from ..model import FRAMES, METHODS, Machine
+from ..model import Machine
+from ..options import FRAMES, KINDS, METHODS, check_frame, check_kind, check_method
 
 __all__ = ["KINDS", "KernelForm", "cse_form"]
 
-KINDS = ("jacobian", "fkine")
 _EVALF_DIGITS = 30
 
 
@@ -86,12 +86,10 @@ class KernelForm:
 
 
 def _check_kind(kind: str, method: str, frame: str) -> None:
-    if kind not in KINDS:
-        raise MachineError(f"unknown kind {kind!r}: expected one of {', '.join(KINDS)}")
-    if method not in METHODS:
-        raise MachineError(f"unknown method {method!r}: expected one of {', '.join(METHODS)}")
-    if frame not in FRAMES:
-        raise MachineError(f"unknown frame {frame!r}: expected one of {', '.join(FRAMES)}")
+    """``kind``, ``method`` and ``frame`` checked by :mod:`reconkin.options`."""
+    check_kind(kind)
+    check_method(method)
+    check_frame(frame)
 
 
 def _symbolic_matrix(machine: Machine, kind: str, method: str, frame: str) -> sp.Matrix:

@@ -8,10 +8,10 @@ import sys
 
 from .. import io
 from ..cli import add_machine_argument, print_json
-from ..codegen import KINDS, LANGS, cse_form, default_function_name, python_source, c_source
+from ..codegen import cse_form, default_function_name, python_source, c_source
 from ..errors import MachineError
 from ..files import atomic_write_text, check_writable, set_inputs
-from ..model import FRAMES, METHODS
+from ..options import FRAMES, KINDS, LANGS, METHODS
 
 NAME = "codegen"
 HELP = "write a self-contained Python or C function (CSE'd) for the Jacobian or the pose"

@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 
 from ..cli import print_json
-from ..engines import ENGINES
 from ..files import set_inputs
+from ..options import ENGINES
 
 NAME = "compare"
 HELP = "measure the vector and Newton-Euler methods: time, memory, size (Table 3)"

@@ -12,7 +12,8 @@ from .. import io
 from ..cli import (add_machine_argument, format_matrix, parse_q, parse_values, print_json,
                    printable, q_units)
 from ..errors import MachineError
-from ..model import FRAMES, METHODS, Machine
+from ..model import Machine
+from ..options import FRAMES, METHODS
 
 NAME = "jacobian"
 HELP = "the geometric Jacobian (rows v, ω), numeric at q or symbolic"

@@ -10,7 +10,8 @@ import sympy as sp
 from .. import io
 from ..cli import add_machine_argument, print_json
 from ..errors import MachineError
-from ..singularity import METHODS, singular_conditions, table_values
+from ..options import GEOMETRIES, SINGULARITY_METHODS, check_option
+from ..singularity import singular_conditions, table_values
 from ..singularity.polys import GEOMETRY_KINDS
 from ..transforms import format_expr
 
@@ -21,7 +22,7 @@ HELP = "singular conditions: det J factored, each factor classified (wrist, elbo
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_machine_argument(parser)
     parser.add_argument("--json", action="store_true", help="print JSON")
-    parser.add_argument("--geometry", choices=("numeric", "symbolic"), default="numeric",
+    parser.add_argument("--geometry", choices=GEOMETRIES, default="numeric",
                         help="table values, or lengths/offsets/twists as symbols a_i, d_i, ...")
     parser.add_argument("--keep", metavar="KINDS", action="append", default=None,
                         help="with --geometry symbolic: keep the machine's own values of "
@@ -31,7 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="with --geometry symbolic: fix geometry symbols, e.g. "
                              "'a4=0,a5=0,d5=0' (theta in radians); may be repeated (the "
                              "lists are merged, a name given twice is refused)")
-    parser.add_argument("--method", choices=METHODS, default="auto")
+    parser.add_argument("--method", choices=SINGULARITY_METHODS, default="auto")
     parser.add_argument("--max-terms", type=int, default=10000, metavar="N",
                         help="give up (and say so) past N terms in a polynomial")
 
@@ -41,9 +42,10 @@ def _parse_keep(texts: list[str]) -> list[str]:
     for text in texts:
         for item in text.split(","):
             kind = item.strip()
-            if kind not in GEOMETRY_KINDS:
-                raise MachineError(f"--keep: unknown column {kind!r}: expected one of "
-                                   f"{', '.join(GEOMETRY_KINDS)}")
+            try:
+                check_option("column", kind, GEOMETRY_KINDS)
+            except MachineError as exc:
+                raise MachineError(f"--keep: {exc}") from None
             if kind not in kinds:
                 kinds.append(kind)
     return kinds

@@ -9,6 +9,9 @@ Each formula is written once, in :mod:`reconkin.kinematics`, over any scalar alg
 :func:`numeric_jacobian` and :func:`symbolic_jacobian` call it with floats and with
 SymPy expressions. All Jacobians are geometric, rows ``(v, ω)`` of the last frame's
 origin (not a velocity twist).
+
+:func:`check_method` and :func:`check_frame` are :func:`reconkin.options.check_method`
+and :func:`reconkin.options.check_frame`, re-exported.
 """
 
 from __future__ import annotations
@@ -18,10 +21,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..algebra import FLOAT, sympy_algebra
-from ..errors import MachineError
 from ..kinematics import jacobian_columns
-from ..model import FRAMES, METHODS, Machine
-from ..transforms import GEOMETRIES, joint_weights, numeric_links, symbolic_link_values
+from ..model import Machine
+from ..options import check_frame, check_geometry, check_method
+from ..transforms import joint_weights, numeric_links, symbolic_link_values
 from .frames import base_to_ee, ee_to_base
 from .newton_euler import newton_euler_jacobian, symbolic_newton_euler_jacobian
 from .vector import symbolic_vector_jacobian, vector_jacobian
@@ -34,20 +37,6 @@ __all__ = [
     "vector_jacobian", "newton_euler_jacobian", "symbolic_vector_jacobian",
     "symbolic_newton_euler_jacobian", "ee_to_base", "base_to_ee",
 ]
-
-
-def check_method(method: str) -> str:
-    """Return ``method`` or raise MachineError listing the valid ones."""
-    if not isinstance(method, str) or method not in METHODS:
-        raise MachineError(f"unknown method {method!r}: expected one of {', '.join(METHODS)}")
-    return method
-
-
-def check_frame(frame: str) -> str:
-    """Return ``frame`` or raise MachineError listing the valid ones."""
-    if not isinstance(frame, str) or frame not in FRAMES:
-        raise MachineError(f"unknown frame {frame!r}: expected one of {', '.join(FRAMES)}")
-    return frame
 
 
 def numeric_jacobian(machine: Machine, q: np.ndarray, method: str = "vector",
@@ -79,8 +68,7 @@ def symbolic_jacobian(machine: Machine, method: str = "vector", frame: str = "ba
     import sympy as sp
     check_method(method)
     check_frame(frame)
-    if geometry not in GEOMETRIES:
-        raise MachineError(f"unknown geometry {geometry!r}: expected 'numeric' or 'symbolic'")
+    check_geometry(geometry)
     columns, _ = jacobian_columns(symbolic_link_values(machine, geometry),
                                   joint_weights(machine), sympy_algebra(), method, frame)
     return sp.Matrix(columns).T

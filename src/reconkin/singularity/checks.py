@@ -4,7 +4,8 @@ The Jacobian checked against is :meth:`reconkin.Machine.jacobian` (paper eq. 14�
 Filiposka, Djuric, ElMaraghy 2014), evaluated at random poses of numeric instances
 (:mod:`~reconkin.singularity.values`):
 
-- ``_check_equal``: a simplified factor equals its unsimplified polynomial;
+- ``_check_equal``: a simplified factor equals its unsimplified polynomial (the
+  package's one random-point equality check, :func:`reconkin.simplify.check_equal`);
 - ``_check_product``: ``constant · Π factors`` equals the numeric det J, or
   ``det(JᵀJ)`` / ``det(JJᵀ)`` for n ≠ 6 (``_quantity``), within ``rtol`` times a
   Hadamard-type bound (``_quantity_scale``);
@@ -18,8 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..simplify import SimplificationError, check_equal
 from .report import CheckError
-from .values import _random_q
+from .values import _random_q, _sampler
 
 __all__: list[str] = []
 
@@ -50,14 +52,15 @@ def _rank_ratio(J: np.ndarray) -> float:
     return float(s[-1] / s[0]) if s[0] > 0 else 0.0
 
 
-def _check_equal(raw, simple, ev, insts, rng, rtol):
-    """A simplified factor equals its unsimplified form at random points."""
+def _check_equal(raw, simple, insts, rng, rtol, points: int = 3):
+    """A simplified factor equals its unsimplified form at ``points`` random poses of
+    every instance (:func:`reconkin.simplify.check_equal`, within ``1000·rtol``)."""
     for inst in insts:
-        Q = _random_q(inst, rng, 3)
-        a, b = ev(raw, Q, inst.values), ev(simple, Q, inst.values)
-        scale = np.maximum(1.0, np.abs(a))
-        if not np.all(np.abs(a - b) <= 1e3 * rtol * scale):
-            raise CheckError(f"simplification changed a factor: {raw} -> {simple}")
+        try:
+            check_equal([raw], [simple], _sampler(inst), n_points=points, rtol=1e3 * rtol,
+                        rng=rng, what="factor")
+        except SimplificationError:
+            raise CheckError(f"simplification changed a factor: {raw} -> {simple}") from None
 
 
 def _check_product(determinant, ev, insts, rng, samples, rtol):

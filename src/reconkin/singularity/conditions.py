@@ -74,13 +74,14 @@ import sympy as sp
 
 from ..errors import MachineError
 from ..model import Machine
+from ..options import check_geometry, check_singularity_method
 from ..transforms import joint_symbols
 from .checks import _check_product
 from .classification import _classify, _everywhere_notes
 from .determinants import _full, _maximal_minors, _wrist_decoupled, has_spherical_wrist
 from .factoring import _factor, _gram_expression, _product
 from .polys import HalfAngleFactorizer, PolyChain, TooLarge, parse_substitutions
-from .report import METHODS, Condition, NonvanishingFactor, SingularityReport
+from .report import Condition, NonvanishingFactor, SingularityReport
 from .signs import _nonvanishing
 from .values import _Evaluator, _instances
 
@@ -151,6 +152,7 @@ def singular_conditions(machine: Machine, geometry: str = "numeric", *,
     'wrist'
     """
     start = time.perf_counter()
+    check_geometry(geometry)
     quantity = _quantity_name(machine, method)
     try:
         pc = PolyChain(machine, geometry, substitutions, max_terms=max_terms)
@@ -207,8 +209,7 @@ def _analyse(machine: Machine, pc: PolyChain, method: str, base: dict, start: fl
 def _quantity_name(machine: Machine, method: str) -> str:
     """The quantity factored for ``machine``, after refusing a method that does not fit."""
     n = machine.n
-    if method not in METHODS:
-        raise MachineError(f"unknown method {method!r}: expected one of {', '.join(METHODS)}")
+    check_singularity_method(method)
     if method == "full" and n != 6:
         raise MachineError(f"method 'full' needs a square Jacobian: {machine.name} has "
                            f"{n} joints (use 'gram')")

@@ -56,7 +56,7 @@ def _gram_expression(pc: PolyChain, factorizer, minors: list, notes: list, ev, i
         raw = pc.as_expr(f)
         expr = _trig_form(raw, len(f))
         if check and expr is not raw:
-            _check_equal(raw, expr, ev, insts, rng, rtol)
+            _check_equal(raw, expr, insts, rng, rtol)
         parts.append(expr ** k)
     return _product(constant, parts)
 
@@ -84,7 +84,7 @@ def _factor(pc, factorizer, pieces, ev, insts, rng, rtol, check, half=False):
             raw = pc.as_expr(f)
             expr = _trig_form(raw, len(f))
             if check and expr is not raw:
-                _check_equal(raw, expr, ev, insts, rng, rtol)
+                _check_equal(raw, expr, insts, rng, rtol)
             if expr.is_number:                          # a constant factor (e.g. sqrt 2)
                 constant *= expr ** k
                 continue

@@ -21,6 +21,7 @@ import sympy as sp
 from ..errors import MachineError
 from ..files import atomic_write
 from ..model import Machine
+from ..options import check_option
 from ..transforms import joint_symbols
 from .measures import MEASURES, characteristic_length, measure
 
@@ -250,9 +251,7 @@ def _check_grid(machine: Machine, grid, max_bytes: int, measure_name: str) -> No
     if need > max_bytes:
         raise MachineError(f"--grid {grid}: the map needs about {need / 2**30:.1f} GiB, more "
                            f"than the {max_bytes / 2**30:.1f} GiB allowed")
-    if measure_name not in MEASURES:
-        raise MachineError(f"unknown measure {measure_name!r}: expected one of "
-                           f"{', '.join(MEASURES)}")
+    check_option("measure_name", measure_name, tuple(MEASURES))
 
 
 def _axis(machine: Machine, j: int, span, L: float, grid: int) -> np.ndarray:

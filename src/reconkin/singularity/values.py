@@ -6,7 +6,9 @@
 - ``_instances``: numeric machines standing for a (possibly symbolic) structure, the
   symbols left given random values, on which the symbolic results are checked;
 - ``_random_q``: random poses of an instance (angles in ``[-π, π]``, translations
-  scaled by its characteristic length);
+  within ± twice its characteristic length), drawn by the package's one pose sampler,
+  :func:`reconkin.poses.sample_poses`; ``_sampler``: the same poses with the
+  instance's geometry values, for :func:`reconkin.simplify.check_equal`;
 - ``_Evaluator``: numeric evaluation of an expression in q1..qn and the geometry
   symbols, at many poses at once.
 """
@@ -21,6 +23,8 @@ import numpy as np
 import sympy as sp
 
 from ..errors import MachineError
+from ..options import check_option, short_repr
+from ..poses import sample_poses
 from ..model import Joint, Machine
 from ..transforms import exact_row, geometry_symbols, joint_symbols
 from .polys import GEOMETRY_KINDS, PolyChain
@@ -45,11 +49,15 @@ def table_values(machine: Machine, kinds: Iterable[str] = GEOMETRY_KINDS
     >>> table_values(reconkin.load("pa10-6c"), ("Ks",))["Ks1"]
     -1
     """
+    if isinstance(kinds, str):
+        raise MachineError(f"table_values: kinds must be a sequence of column names, "
+                           f"got the string {short_repr(kinds)}")
     kinds = tuple(kinds)
-    bad = [k for k in kinds if k not in GEOMETRY_KINDS]
-    if bad:
-        raise MachineError(f"table_values: unknown kind {bad[0]!r}: expected one of "
-                           f"{', '.join(GEOMETRY_KINDS)}")
+    for k in kinds:
+        try:
+            check_option("kind", k, GEOMETRY_KINDS)
+        except MachineError as exc:
+            raise MachineError(f"table_values: {exc}") from None
     out: dict[str, sp.Expr] = {}
     for i, j in enumerate(machine.joints, start=1):
         values = exact_row(j)
@@ -104,10 +112,23 @@ def _scale(m: Machine) -> float:
 
 
 def _random_q(inst: _Instance, rng, k: int) -> np.ndarray:
-    rot = np.array([j.is_rotational for j in inst.machine.joints])
-    Q = rng.uniform(-np.pi, np.pi, (k, inst.machine.n))
-    Q[:, ~rot] = rng.uniform(-2, 2, (k, int((~rot).sum()))) * inst.length
-    return Q
+    """``k`` random poses of ``inst``, shape ``(k, n)``, from ``rng``
+    (:func:`reconkin.poses.sample_poses`, T joints within ± 2 · ``inst.length``)."""
+    return sample_poses(inst.machine, k, rng=rng, reach=2.0 * inst.length)
+
+
+def _sampler(inst: _Instance):
+    """A sampler ``(n, rng) -> {symbol: ndarray (n,)}`` of
+    :func:`reconkin.simplify.check_equal`: ``q1..qn`` at :func:`_random_q` poses, the
+    geometry symbols at the instance's values."""
+    qs = joint_symbols(inst.machine.n)
+
+    def sample(n: int, rng) -> dict:
+        Q = _random_q(inst, rng, n)
+        out = {q: Q[:, k] for k, q in enumerate(qs)}
+        out.update({g: np.full(n, float(v)) for g, v in inst.values.items()})
+        return out
+    return sample
 
 
 class _Evaluator:
