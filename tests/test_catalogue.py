@@ -440,8 +440,9 @@ def test_progress_bar_shows_rate_and_eta(capsys):
 @pytest.mark.slow
 def test_dask_task_failures_are_submitted_again(tmp_path, monkeypatch):
     distributed = pytest.importorskip("distributed")
+    from reconkin.catalogue import cluster as dask_path
     from reconkin.catalogue import sweep
-    real = sweep.dask_task
+    real = dask_path.dask_task
 
     def flaky(task, grace):            # (tasks are pickled: count calls in files)
         with open(tmp_path / task["code"], "a") as f:
@@ -450,17 +451,17 @@ def test_dask_task_failures_are_submitted_again(tmp_path, monkeypatch):
             raise OSError("simulated lost connection")
         return real(task, grace)
 
-    monkeypatch.setattr(sweep, "dask_task", flaky)
+    monkeypatch.setattr(dask_path, "dask_task", flaky)
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                                   dashboard_address=None, silence_logs=50) as cluster, \
             distributed.Client(cluster) as client:
-        recs = list(sweep.run_dask([sweep._task(s, DEFAULT_TEMPLATE, 60) for s in
-                                    list(structures(types="TTT"))[:3]], client))
+        recs = list(dask_path.run_dask([sweep._task(s, DEFAULT_TEMPLATE, 60) for s in
+                                        list(structures(types="TTT"))[:3]], client))
         assert sorted(r["status"] for r in recs) == ["ok"] * 3
         assert sorted((tmp_path / r["code"]).read_text() for r in recs) == ["xx"] * 3
-        monkeypatch.setattr(sweep, "dask_task", lambda task, grace: 1 / 0)
-        (rec,) = sweep.run_dask([sweep._task(parse_code(CNC), DEFAULT_TEMPLATE, 60)], client,
-                                resubmit=1)
+        monkeypatch.setattr(dask_path, "dask_task", lambda task, grace: 1 / 0)
+        (rec,) = dask_path.run_dask([sweep._task(parse_code(CNC), DEFAULT_TEMPLATE, 60)],
+                                    client, resubmit=1)
         assert rec["status"] == "error" and "ZeroDivisionError" in rec["message"]
         assert "after 2 attempts" in rec["message"]
 

@@ -6,7 +6,8 @@ writes their rows in transactions as they arrive. Interrupt it at any point (Ctr
 ``kill -9``, a crash) and run it again: it analyses only what is missing, and every
 structure ends up present exactly once. A file that cannot be used or written is
 refused before anything is analysed; Ctrl-C raises :class:`BuildInterrupted`, which
-says how many rows the file holds.
+says how many rows the file holds. The local pool is :mod:`.pool`, the Dask path
+:mod:`.cluster`; this module chooses one, resumes, and commits the records with progress.
 
 Examples
 --------
@@ -25,23 +26,20 @@ import itertools
 import math
 import os
 import random
-import selectors
 import sys
-import threading
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Iterable, Iterator, Sequence
+from typing import Iterable, Iterator, Sequence
 
 from ..errors import MachineError
 from ..files import check_writable
-
-if TYPE_CHECKING:  # pragma: no cover
-    import distributed
 from ..progress import progress_bar
 from .analysis import model_of
+from .cluster import dask_client, run_dask
+from .pool import default_workers, run_local
 from .store import STATUSES, Catalogue, check_file
 from .structures import DEFAULT_TEMPLATE, GeometryTemplate, Structure, structures
-from .worker import DEFAULT_GRACE, Sandbox, dask_task, failure_record
+from .worker import DEFAULT_GRACE
 
 __all__ = ["build", "BuildSummary", "BuildInterrupted", "run_local", "run_dask", "dask_client",
            "default_workers", "check_db_writable", "DEFAULT_TIME_LIMIT",
@@ -61,14 +59,6 @@ MAX_WORKERS = 256
 #: Seconds between progress lines when stderr is not a terminal.
 PROGRESS_LINE_SECONDS = 30.0
 _ORDER_SEED = 20140101          # the order in which a build analyses its structures
-
-
-def default_workers() -> int:
-    """All the cores this process may use."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        return os.cpu_count() or 1
 
 
 @dataclass
@@ -112,183 +102,6 @@ class BuildSummary:
 def _task(s: Structure, template: GeometryTemplate, time_limit: float) -> dict:
     return {"code": s.code, "model": model_of(s), "template": template.to_json(),
             "time_limit": float(time_limit)}
-
-
-def run_local(tasks: Sequence[dict], workers: int, grace: float = DEFAULT_GRACE
-              ) -> Iterator[dict]:
-    """Analyse tasks on ``workers`` child processes; yield each record as it finishes.
-
-    A child that passes its deadline is killed and replaced (its structure: ``timeout``);
-    one that dies is replaced (its structure: ``error``); the pool goes on.
-    """
-    pending = list(reversed(tasks))
-    boxes = [Sandbox(grace=grace, die_with_parent=threading.current_thread()
-                     is threading.main_thread()) for _ in range(min(workers, len(tasks)))]
-    finished = False
-    try:
-        for box in boxes:
-            box.launch()
-        for box in boxes:
-            box.wait_ready()
-        while pending or any(b.task is not None for b in boxes):
-            for box in boxes:
-                if box.task is None and pending:
-                    box.submit(pending.pop())     # (re)starts a replaced child first
-            busy = [b for b in boxes if b.task is not None]
-            wait = max(0.0, min(b.deadline for b in busy) - time.monotonic())
-            buffered = [b for b in busy if b.has_line()]     # read with an earlier line
-            with selectors.DefaultSelector() as sel:
-                for b in busy:
-                    sel.register(b.fileno(), selectors.EVENT_READ, b)
-                ready = [key.data for key, _ in sel.select(0 if buffered else min(wait, 1.0))]
-            ready = list(dict.fromkeys(buffered + ready))
-            for box in ready:
-                rec = box.poll()
-                if rec is not None:
-                    yield rec
-            now = time.monotonic()
-            for box in busy:
-                if box.task is not None and box not in ready and now >= box.deadline:
-                    # an answer may have arrived while another child was starting
-                    rec = box.poll()
-                    yield rec if rec is not None else box.expire()
-        finished = True
-    finally:
-        for box in boxes:
-            if finished:
-                box.close()       # idle children: they exit at the end of their input
-            else:
-                box.kill()        # interrupted: do not wait for running analyses
-
-
-def dask_client(address: str, workers: int | None, connect_timeout: float
-                ) -> tuple["distributed.Client", "distributed.LocalCluster | None"]:
-    """Connect to Dask: ``(client, cluster)``; ``cluster`` is the LocalCluster or None.
-
-    Parameters
-    ----------
-    address : str
-        A scheduler address (``tcp://host:8786``) or ``"local"`` for a LocalCluster of
-        ``workers`` single-threaded worker processes on this machine.
-    workers : int, optional
-        Only with ``"local"`` (default: all cores).
-    connect_timeout : float
-        Seconds to wait for the scheduler to answer.
-
-    Raises
-    ------
-    MachineError
-        distributed is not installed, or the scheduler did not answer in time.
-    """
-    try:
-        import logging
-
-        from distributed import Client, LocalCluster
-    except ImportError:
-        raise MachineError("--dask needs the 'dask' extra: pip install 'reconkin[dask]'") \
-            from None
-    if address == "local":
-        cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1,
-                               processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR)
-        return Client(cluster), cluster
-    if workers is not None:
-        raise MachineError("--workers sets the size of the local pool or of --dask local; "
-                           "a running Dask cluster has the workers it has")
-    _probe_scheduler(address, connect_timeout)
-    try:
-        return Client(address, timeout=connect_timeout), None
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise MachineError(f"--dask {address}: no Dask scheduler answered within "
-                           f"{connect_timeout:g} s ({type(exc).__name__}: {exc})") from None
-
-
-def _probe_scheduler(address: str, timeout: float) -> None:
-    """Ask ``address`` for its identity, every step bounded by ``timeout`` seconds.
-
-    ``distributed.Client(timeout=...)`` waits forever on a peer that accepts the TCP
-    connection and then stays silent; this probe does not.
-    """
-    import asyncio
-
-    from distributed.comm import connect
-
-    async def identity() -> dict:
-        comm = await asyncio.wait_for(connect(address, timeout=timeout), timeout)
-        try:
-            await asyncio.wait_for(comm.write({"op": "identity", "reply": True}), timeout)
-            return await asyncio.wait_for(comm.read(), timeout)
-        finally:
-            comm.abort()
-
-    try:
-        reply = asyncio.run(identity())
-    except (ValueError, TypeError) as exc:
-        raise MachineError(f"--dask {address}: not a scheduler address like "
-                           f"tcp://host:8786 or 'local' ({exc})") from None
-    except (OSError, TimeoutError, asyncio.TimeoutError) as exc:
-        raise MachineError(f"--dask {address}: no Dask scheduler answered within "
-                           f"{timeout:g} s ({type(exc).__name__}: {exc})") from None
-    if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
-        raise MachineError(f"--dask {address}: the peer is not a Dask scheduler "
-                           f"(it answered {str(reply)[:80]!r})")
-
-
-def run_dask(tasks: Sequence[dict], client: "distributed.Client",
-             grace: float = DEFAULT_GRACE, resubmit: int = 3) -> Iterator[dict]:
-    """Analyse tasks on a Dask cluster; yield each record as it finishes.
-
-    Parameters
-    ----------
-    tasks : sequence of dict
-    client : distributed.Client
-        Connected to the cluster (see :func:`dask_client`).
-    grace : float
-        See :class:`~reconkin.catalogue.worker.Sandbox`.
-    resubmit : int
-        How many times a task whose Dask execution fails is submitted again (default
-        3). The task function never raises for a structure (an analysis that fails is
-        an ``error`` record), so such a failure is the cluster's: a lost worker past
-        the scheduler's allowed failures, a communication error. After that many, the
-        structure is stored as ``error`` with the exception.
-
-    Notes
-    -----
-    Each task runs in a sandbox child of its Dask worker, which enforces the time
-    limit. When a worker dies, the scheduler runs its tasks again elsewhere; a task may
-    thus finish twice, and the catalogue keeps one row (its key is the code).
-    """
-    from distributed import as_completed
-    stamp = f"{os.getpid()}-{time.time_ns()}"
-
-    def submit(task: dict, attempt: int):
-        return client.submit(dask_task, task, grace=grace, pure=False,
-                             key=f"reconkin-catalogue-{task['code']}-{stamp}-{attempt}")
-
-    live: dict[str, tuple[dict, int, object]] = {}     # key -> (task, attempt, future)
-    for t in tasks:
-        f = submit(t, 0)
-        live[f.key] = (t, 0, f)
-    done = as_completed([f for _, _, f in live.values()])
-    try:
-        for fut in done:
-            task, attempt, _ = live.pop(fut.key)
-            try:
-                rec = fut.result()
-            except Exception as exc:  # the cluster's failure: submit again, or record it
-                if attempt < resubmit:
-                    again = submit(task, attempt + 1)
-                    live[again.key] = (task, attempt + 1, again)
-                    done.add(again)
-                    fut.release()
-                    continue
-                rec = failure_record(task, "error", f"dask: {type(exc).__name__}: {exc} "
-                                     f"(after {attempt + 1} attempts)", 0.0)
-            fut.release()
-            yield rec
-    finally:
-        if live:
-            client.cancel([f for _, _, f in live.values()])
 
 
 class BuildInterrupted(KeyboardInterrupt):

@@ -28,11 +28,21 @@ DEFAULT_DB = "reconkin-catalogue.sqlite"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="action", required=True, metavar="ACTION")
+    _build_arguments(sub)
+    _query_arguments(sub)
+    s = sub.add_parser("show", help="one structure's row",
+                       description="Print the catalogue row of one structure.")
+    s.add_argument("code", metavar="CODE", help="structure code, e.g. R-90.R0.R90.R-90.R90.R0")
+    _db(s)
+    s.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _build_arguments(sub) -> None:
+    """The options of ``catalogue build``."""
     from ..catalogue.store import STATUSES
     from ..catalogue.structures import FAMILIES, TEMPLATES
     from ..catalogue.sweep import DEFAULT_CONNECT_TIMEOUT, DEFAULT_TIME_LIMIT
-    sub = parser.add_subparsers(dest="action", required=True, metavar="ACTION")
-
     b = sub.add_parser("build", help="analyse the structures into the catalogue (resumable)",
                        description="Analyse every structure of the CNC-R GKM (or those the "
                        "filters select) with symbolic geometry and store a row per structure. "
@@ -62,6 +72,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="no progress bar (on a terminal) or progress lines (elsewhere)")
     b.add_argument("--json", action="store_true", help="print the summary as JSON")
 
+
+def _query_arguments(sub) -> None:
+    """The options of ``catalogue query``."""
+    from ..catalogue.store import STATUSES
+    from ..catalogue.structures import FAMILIES
     q = sub.add_parser("query", help="list the structures that match filters",
                        description="List the catalogue's structures that match every filter "
                        "given. No match is an empty result (exit status 0).")
@@ -83,12 +98,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="only rows with this status (repeatable)")
     q.add_argument("--limit", type=int, metavar="N", help="at most N rows")
     q.add_argument("--json", action="store_true", help="print JSON")
-
-    s = sub.add_parser("show", help="one structure's row",
-                       description="Print the catalogue row of one structure.")
-    s.add_argument("code", metavar="CODE", help="structure code, e.g. R-90.R0.R90.R-90.R90.R0")
-    _db(s)
-    s.add_argument("--json", action="store_true", help="print JSON")
 
 
 def _db(p: argparse.ArgumentParser) -> None:

@@ -1,0 +1,261 @@
+"""Checks of a catalogue file that may come from a stranger, before it is used.
+
+:func:`check_file` looks at a path before SQLite opens it: a FIFO, device or socket
+is refused without blocking, a file that is not SQLite or is another application's
+database is refused (and left untouched), a write-ahead-log file is refused, and so is
+a file beside it named like its journal that is not a SQLite journal (SQLite would
+delete it silently). :func:`verify` checks an open connection (``PRAGMA quick_check``,
+the tables, the ``meta`` table, no triggers), and :func:`sqlite_message` turns an
+SQLite error into one line naming the file.
+
+Examples
+--------
+>>> import os, tempfile
+>>> path = os.path.join(tempfile.mkdtemp(), "c.sqlite")
+>>> check_file(path, create=True)            # missing: to be created
+False
+>>> with open(path, "w") as f:
+...     _ = f.write("hello")
+>>> check_file(path, create=True)         # doctest: +ELLIPSIS
+Traceback (most recent call last):
+...
+reconkin.errors.MachineError: ...: not a SQLite database, so not a reconkin catalogue; refusing to use it (it is left untouched)
+"""
+
+from __future__ import annotations
+
+import os
+import sqlite3
+import stat
+from pathlib import Path
+
+from ..errors import MachineError
+from .rows import short
+from .schema import APPLICATION_ID, FORMAT, SCHEMA_VERSION, TABLES
+from .structures import GeometryTemplate
+
+__all__ = ["check_file", "verify", "sqlite_message"]
+
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+_JOURNAL_MAGIC = bytes.fromhex("d9d505f920a163d7")
+
+
+def check_file(path: str | os.PathLike, create: bool) -> bool:
+    """Check that ``path`` is a catalogue, or (with ``create``) may become one.
+
+    Looks at the file's header only (and at a ``-journal`` file beside it); nothing is
+    written. A path that is not a regular file (a FIFO, a device, a socket) is refused
+    before it is opened.
+
+    Returns
+    -------
+    bool
+        True if the file exists and is a catalogue already; False if it is to be
+        created (missing, 0 bytes, or an empty SQLite database).
+
+    Raises
+    ------
+    MachineError
+        The file cannot be read, is not a regular file, is not SQLite, is another
+        application's database, uses write-ahead logging, or has a file beside it named
+        like its journal that is not a SQLite journal; or it is missing and ``create``
+        is False.
+    """
+    p = Path(path)
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        if os.path.islink(p):
+            raise MachineError(f"{p}: a symbolic link to a missing file; refusing to use "
+                               f"it") from None
+        if not create:
+            raise MachineError(f"{p}: no such catalogue (build it with 'reconkin catalogue "
+                               f"build --db {p}')") from None
+        if not p.parent.is_dir():
+            raise MachineError(f"{p}: directory {p.parent} does not exist") from None
+        return False
+    except NotADirectoryError:
+        raise MachineError(f"{p}: {p.parent} is not a folder") from None
+    except OSError as exc:
+        raise MachineError(f"{p}: cannot read it ({exc.strerror or exc}); refusing to use "
+                           f"it") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise MachineError(f"{p}: is a directory, not a catalogue file")
+    if not stat.S_ISREG(st.st_mode):
+        raise MachineError(f"{p}: not a regular file ({_kind(st.st_mode)}), not a "
+                           f"catalogue; refusing to use it")
+    header = _read_head(p, 100, "cannot read it")
+    if not header:
+        if not create:
+            raise MachineError(f"{p}: empty file, not a catalogue")
+        _check_journal(p)
+        return False
+    if len(header) < 100 or not header.startswith(_SQLITE_MAGIC):
+        raise MachineError(f"{p}: not a SQLite database, so not a reconkin catalogue; "
+                           f"refusing to use it (it is left untouched)")
+    app_id = int.from_bytes(header[68:72], "big")
+    user_version = int.from_bytes(header[60:64], "big")
+    if app_id == APPLICATION_ID:
+        if user_version != SCHEMA_VERSION:
+            raise MachineError(f"{p}: catalogue schema version {user_version}, this reconkin "
+                               f"reads version {SCHEMA_VERSION}")
+        if header[18] == 2 or header[19] == 2:
+            raise MachineError(f"{p}: the catalogue uses write-ahead logging (WAL); this "
+                               f"reconkin reads catalogues in rollback-journal mode (run "
+                               f"\"sqlite3 {p} 'PRAGMA journal_mode=DELETE'\" to convert it)")
+        _check_journal(p)
+        return True
+    if app_id == 0 and _is_empty_sqlite(p):
+        if not create:
+            raise MachineError(f"{p}: empty SQLite database, not a catalogue")
+        _check_journal(p)
+        return False
+    raise MachineError(f"{p}: a SQLite database of another application (application_id "
+                       f"{app_id:#x}), not a reconkin catalogue; refusing to use it "
+                       f"(it is left untouched)")
+
+
+def _kind(mode: int) -> str:
+    for test, name in ((stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISLNK, "a link")):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def _read_head(p: Path, size: int, what: str) -> bytes:
+    """The first ``size`` bytes of a regular file, never blocking on a FIFO."""
+    try:
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        try:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):     # replaced since it was checked
+                raise MachineError(f"{p}: not a regular file; refusing to use it")
+            return os.read(fd, size)
+        finally:
+            os.close(fd)
+    except OSError as exc:
+        raise MachineError(f"{p}: {what} ({exc.strerror or exc}); refusing to use "
+                           f"it") from None
+
+
+def _check_journal(p: Path) -> None:
+    """Refuse a ``-journal`` file beside ``p`` that SQLite would otherwise delete.
+
+    A journal SQLite wrote starts with its magic number (a transaction in progress, or
+    one interrupted: SQLite rolls it back) or, once finished, with zeros; anything else
+    is not a SQLite journal and would be discarded silently by the next writer.
+    """
+    j = Path(f"{p}-journal")
+    try:
+        st = os.lstat(j)
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise MachineError(f"{j}: cannot read the catalogue's journal ({exc.strerror or exc});"
+                           f" refusing to use {p}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise MachineError(f"{j}: beside the catalogue and named like its journal, but not "
+                           f"a regular file ({_kind(st.st_mode)}); refusing to use {p}")
+    head = _read_head(j, len(_JOURNAL_MAGIC), "cannot read the catalogue's journal")
+    if head and head != _JOURNAL_MAGIC and head.strip(b"\x00"):
+        raise MachineError(f"{j}: beside the catalogue and named like its journal, but not a "
+                           f"SQLite journal; refusing to use {p} (move {j.name} away if it "
+                           f"is not needed; nothing was changed)")
+
+
+def _is_empty_sqlite(p: Path) -> bool:
+    try:
+        con = sqlite3.connect(f"{p.resolve().as_uri()}?mode=ro", uri=True)
+        try:
+            (n,) = con.execute("SELECT count(*) FROM sqlite_master").fetchone()
+        finally:
+            con.close()
+    except sqlite3.Error as exc:
+        raise MachineError(sqlite_message(p, exc, "unreadable SQLite database")) from None
+    return n == 0
+
+
+def sqlite_message(p: Path, exc: Exception, what: str = "cannot use the catalogue"
+                    ) -> str:
+    """One line for an SQLite error (or undecodable text) in the catalogue ``p``."""
+    if isinstance(exc, UnicodeDecodeError):
+        return (f"{p}: damaged catalogue: text that is not UTF-8 ({exc.reason} at byte "
+                f"{exc.start}); refusing to use it")
+    name = getattr(exc, "sqlite_errorname", "") or ""
+    text = " ".join(str(exc).split())[:200]
+    if name == "SQLITE_READONLY_ROLLBACK":
+        return (f"{p}: an interrupted write left {p.name}-journal to be rolled back, which "
+                f"a read-only command does not do; 'reconkin catalogue build --db {p}' "
+                f"(or any SQLite client) recovers the file")
+    if name.startswith("SQLITE_CORRUPT") or name == "SQLITE_NOTADB" or any(
+            w in text for w in ("malformed", "not a database", "unsupported file format",
+                                "Could not decode")):
+        return f"{p}: damaged SQLite database ({text}); refusing to use it"
+    if name.startswith(("SQLITE_BUSY", "SQLITE_LOCKED")) or "locked" in text:
+        return f"{p}: locked by another process ({text}); try again when it is done"
+    if name.startswith("SQLITE_READONLY") or "readonly" in text:
+        return f"{p}: cannot write the catalogue ({text})"
+    if name == "SQLITE_FULL":
+        return f"{p}: cannot write the catalogue: the disk is full ({text})"
+    return f"{p}: {what} ({text})"
+
+
+
+def verify(path: Path, con: sqlite3.Connection, readonly: bool) -> dict[str, str]:
+    """Refuse a damaged file or one without the catalogue's tables, before any use.
+
+    Runs ``PRAGMA quick_check``, checks the tables and columns of :data:`.schema.TABLES`
+    and the ``meta`` table (format, model, template) and, unless ``readonly``, that the
+    file has no triggers.
+
+    Returns
+    -------
+    dict of str
+        The ``meta`` table.
+
+    Raises
+    ------
+    MachineError
+        Naming the file and what is wrong with it.
+    sqlite3.Error, UnicodeDecodeError
+        The file could not be read (see :func:`sqlite_message`).
+    """
+    (problem,) = con.execute("PRAGMA quick_check(1)").fetchone()
+    if problem != "ok":
+        raise MachineError(f"{path}: damaged SQLite database (quick_check: "
+                           f"{short(problem)}); refusing to use it")
+    kinds = dict(con.execute("SELECT name, type FROM sqlite_master "
+                             "WHERE type IN ('table', 'view')"))
+    for table, columns in TABLES.items():
+        if kinds.get(table) != "table":
+            raise MachineError(f"{path}: has no table {table!r}, so it is not a "
+                               f"complete catalogue; refusing to use it")
+        have = {r[1] for r in con.execute(f"PRAGMA table_info({table})")}
+        missing = [c for c in columns if c not in have]
+        if missing:
+            raise MachineError(f"{path}: table {table!r} has no column "
+                               f"{', '.join(missing)}; refusing to use it")
+    meta = {}
+    for key, value in con.execute("SELECT key, value FROM meta"):
+        if not isinstance(key, str) or not isinstance(value, str):
+            raise MachineError(f"{path}: meta key {short(key)} has a value that is not "
+                               f"text; refusing to use it")
+        meta[key] = value
+    if meta.get("format") != FORMAT:
+        raise MachineError(f"{path}: its meta table does not name the format {FORMAT!r}; "
+                           f"refusing to use it")
+    if meta.get("model") not in ("cnc-r", "chain"):
+        raise MachineError(f"{path}: meta model {short(meta.get('model'))} is not "
+                           f"'cnc-r' or 'chain'; refusing to use it")
+    try:
+        GeometryTemplate.from_json(meta.get("template", ""))
+    except MachineError as exc:
+        raise MachineError(f"{path}: meta: {exc}") from None
+    if not readonly:
+        (triggers,) = con.execute("SELECT count(*) FROM sqlite_master "
+                                  "WHERE type = 'trigger'").fetchone()
+        if triggers:
+            raise MachineError(f"{path}: has triggers, which a catalogue never has; "
+                               f"refusing to write it")
+    return meta
