@@ -48,8 +48,10 @@ def test_builtins_listed_and_loadable():
     assert set(reconkin.builtin_names()) >= {"pa10-6c", "cnc-fig1b"}
     assert reconkin.load("pa10-6c").types == "RRRRRR"
     assert reconkin.load("cnc-fig1b").types == "TTTRRR"
-    for name in reconkin.builtin_names():
+    for name in ("pa10-6c", "cnc-fig1b"):
         assert "Filiposka" in reconkin.load(name).source
+    for name in reconkin.builtin_names():            # every built-in cites its source
+        assert reconkin.load(name).source.strip()
 
 
 def test_paper_tables():

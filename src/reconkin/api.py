@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from .model import Machine
-from .options import Backend, Frame, Geometry, Method
+from .options import Backend, Frame, Geometry, Method, check_frame
 
 if TYPE_CHECKING:  # pragma: no cover
     import sympy
@@ -47,10 +47,72 @@ def _module(name: str) -> ModuleType:
     return module
 
 
+# --- base and tool frames ------------------------------------------------------------
+
+_FRAMES_KEY = "_reconkin_frames"
+
+
+def _frames(machine: Machine) -> "tuple[np.ndarray | None, np.ndarray | None]":
+    """``(base, tool)`` as 4×4 arrays, None for an absent or identity placement;
+    computed once per machine object (kept in its ``__dict__``, as ``dh`` is)."""
+    cached = machine.__dict__.get(_FRAMES_KEY)
+    if cached is None:
+        frames = _module("frames")
+        out = []
+        for placement in (machine.base, machine.tool):
+            if placement is None or placement.is_identity:
+                out.append(None)
+            else:
+                T = frames.placement_matrix(placement.xyz,
+                                            placement.rpy_rad(machine.angle_unit))
+                T.flags.writeable = False
+                out.append(T)
+        cached = machine.__dict__[_FRAMES_KEY] = tuple(out)
+    return cached
+
+
+def _place(machine: Machine, T: np.ndarray) -> np.ndarray:
+    """``base · T · tool`` for ``T`` of shape ``(..., 4, 4)`` (``^0T_n``)."""
+    base, tool = _frames(machine)
+    if base is not None:
+        T = base @ T
+    if tool is not None:
+        T = T @ tool
+    return T
+
+
+def _tool_point(machine: Machine, J0: np.ndarray, T0n: np.ndarray, frame: str
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """The 6-row geometric Jacobian of the tool point from ``J0`` (of frame n's
+    origin, frame 0 coordinates) and ``T0n`` (``^0T_n``), stacks allowed; returns
+    ``(J, R_wt)``: J in the world frame (``frame="base"``) or the tool frame
+    (``"end-effector"``), and the world rotation of the tool frame.
+
+    ``J_world = diag(R_b, R_b) · [[I, −[r]×], [0, I]] · J0`` with ``r = ⁰Rₙ · p_tool``;
+    ``J_tool = diag(R_wtᵀ, R_wtᵀ) · J_world``.
+    """
+    frames = _module("frames")
+    base, tool = _frames(machine)
+    R = T0n[..., :3, :3]
+    if tool is not None:
+        J0 = frames.move_jacobian(J0, R @ tool[:3, 3])
+        R = R @ tool[:3, :3]                           # ⁰R_tool
+    R_wt = R if base is None else base[:3, :3] @ R
+    if frame == "base":
+        J = J0 if base is None else frames.rotate_jacobian(J0, base[:3, :3])
+    else:
+        J = frames.rotate_jacobian(J0, R, transpose=True)
+    return J, R_wt
+
+
 # --- poses ------------------------------------------------------------------------
 
 def fkine(machine: Machine, q: Sequence[float] | np.ndarray) -> np.ndarray:
-    """Pose of the last frame in the base frame, ``^0T_n`` (product of eq. 1), ``(4, 4)``.
+    """Pose of the tool in the world frame, ``base · ^0T_n · tool``, shape ``(4, 4)``.
+
+    ``^0T_n`` is the product of the paper's eq. 1 (standard DH); ``base`` and
+    ``tool`` are the machine's placements (identity when absent, so a machine
+    without them gives ``^0T_n`` as before).
 
     Parameters
     ----------
@@ -64,11 +126,16 @@ def fkine(machine: Machine, q: Sequence[float] | np.ndarray) -> np.ndarray:
     >>> reconkin.load("cnc-fig1b").fkine([0] * 6).shape
     (4, 4)
     """
-    return _module("transforms").fkine_all(machine, machine.check_q(q))[-1]
+    T = _module("transforms").fkine_all(machine, machine.check_q(q))[-1]
+    if machine.base is None and machine.tool is None:
+        return T
+    return _place(machine, T)
 
 
 def fkine_all(machine: Machine, q: Sequence[float] | np.ndarray) -> np.ndarray:
-    """Every frame ``^0T_i`` for i = 0..n, shape ``(n + 1, 4, 4)``; index 0 is identity.
+    """Every frame ``^0T_i`` of the DH chain for i = 0..n, shape ``(n + 1, 4, 4)``;
+    index 0 is identity. In frame 0's coordinates: the base and tool placements are
+    not applied (see :func:`fkine` for the tool pose in the world).
 
     Parameters
     ----------
@@ -80,20 +147,26 @@ def fkine_all(machine: Machine, q: Sequence[float] | np.ndarray) -> np.ndarray:
 
 def fkine_batch(machine: Machine, Q: Sequence[Sequence[float]] | np.ndarray,
                 backend: Backend = "numpy") -> np.ndarray:
-    """Poses ``^0T_n`` at N poses, shape ``(N, 4, 4)``, for ``Q`` of shape ``(N, n)``.
+    """Tool poses ``base · ^0T_n · tool`` at N poses, shape ``(N, 4, 4)``, for ``Q``
+    of shape ``(N, n)`` (as :func:`fkine` at each row).
 
     The ``"numpy"`` and ``"c"`` backends generate a kernel (with SymPy) on first use;
     ``"reference"`` loops over the scalar implementation. See
-    :func:`reconkin.kernels.fkine_batch`.
+    :func:`reconkin.kernels.fkine_batch`; the placements are applied to its result.
     """
-    return _module("kernels").fkine_batch(machine, Q, backend=backend)
+    T = _module("kernels").fkine_batch(machine, Q, backend=backend)
+    if machine.base is None and machine.tool is None:
+        return T
+    return _place(machine, T)
 
 
 # --- Jacobians --------------------------------------------------------------------
 
 def jacobian(machine: Machine, q: Sequence[float] | np.ndarray, method: Method = "vector",
-             frame: Frame = "base", backend: Backend = "auto") -> np.ndarray:
-    """Geometric Jacobian at ``q``, shape ``(6, n)``, rows ``(v, ω)``.
+             frame: Frame = "base", backend: Backend = "auto", task: str = "pose"
+             ) -> np.ndarray:
+    """Geometric Jacobian of the tool point at ``q``, shape ``(6, n)``, rows ``(v, ω)``
+    (fewer rows for ``task``).
 
     Parameters
     ----------
@@ -105,19 +178,29 @@ def jacobian(machine: Machine, q: Sequence[float] | np.ndarray, method: Method =
         ``"newton-euler"``: recursive velocity propagation through the link
         frames (paper eq. 8–11, corrected as in DESIGN.md).
     frame : {"base", "end-effector"}
-        Coordinates of the result; the two are related by
-        ``J_base = diag(⁰R_n, ⁰R_n) · J_ee`` (paper eq. 21).
+        Coordinates of the result: the world frame (the ``[base]`` table's frame;
+        frame 0 when there is none) or the tool frame (frame n when there is no
+        ``[tool]``); ``J_ee = diag(R_wtᵀ, R_wtᵀ) · J_base`` with R_wt the tool
+        frame's world rotation (paper eq. 21 when there are no placements).
     backend : {"auto", "reference", "numpy", "c"}
         ``"auto"``: a compiled kernel if this process already has one for this
         table, method and frame, else the scalar reference; it never compiles.
         ``"c"`` compiles (once, cached on disk) and uses the generated C kernel;
-        see :mod:`reconkin.kernels` for the policy and the backends.
+        see :mod:`reconkin.kernels` for the policy and the backends. The kernel
+        gives the Jacobian of frame n's origin; the placements are applied to it.
+    task : {"pose", "position", "tool-axis"}
+        The rows (:mod:`reconkin.tasks`): ``"pose"`` all 6; ``"position"`` the 3
+        linear rows; ``"tool-axis"`` 5 rows, the linear ones and the motion of the
+        tool axis without the spin about it: ``(ωx, ωy)`` of the tool frame for
+        ``frame="end-effector"``, ``(x_t·ż_t, y_t·ż_t)`` for ``frame="base"``.
 
     Returns
     -------
-    ndarray, shape (6, n)
-        Linear velocity of the last frame's origin, then angular velocity, per
-        unit joint rate. This is the geometric Jacobian, not a velocity twist.
+    ndarray, shape (rows, n)
+        Linear velocity of the tool point (``base · ^0T_n · tool`` 's origin), then
+        angular velocity, per unit joint rate. This is the geometric Jacobian, not a
+        velocity twist: ``J_world = diag(R_b, R_b) · [[I, −[r]×], [0, I]] · J_0``
+        with ``r = ⁰Rₙ · p_tool`` and J_0 that of frame n's origin (eq. 14–17).
 
     Examples
     --------
@@ -125,32 +208,112 @@ def jacobian(machine: Machine, q: Sequence[float] | np.ndarray, method: Method =
     >>> reconkin.load("pa10-6c").jacobian([0.1] * 6).shape
     (6, 6)
     """
-    return _module("kernels").jacobian(machine, q, method=method, frame=frame,
+    if task == "pose" and machine.base is None and machine.tool is None:
+        return _module("kernels").jacobian(machine, q, method=method, frame=frame,
+                                           backend=backend)          # the fast path
+    return _task_jacobian(machine, q, method, frame, backend, task, batch=False)
+
+
+def _task_jacobian(machine: Machine, q, method: str, frame: str, backend: str, task: str,
+                   batch: bool) -> np.ndarray:
+    """The task Jacobian of one pose (``batch=False``) or of a batch: the kernel's
+    Jacobian of frame n's origin, then the placements (:func:`_tool_point`), then the
+    rows (:func:`reconkin.tasks.select_rows`)."""
+    tasks = _module("tasks")
+    task = tasks.check_task(task)
+    check_frame(frame)
+    kernels = _module("kernels")
+    if not machine.has_frames and (task != "tool-axis" or frame == "end-effector"):
+        if batch:
+            J = kernels.jacobian_batch(machine, q, method=method, frame=frame,
                                        backend=backend)
+        else:
+            J = kernels.jacobian(machine, q, method=method, frame=frame, backend=backend)
+        return tasks.select_rows(J, task, frame)
+    if batch:
+        J0 = kernels.jacobian_batch(machine, q, method=method, frame="base",
+                                    backend=backend)
+        T0n = kernels.fkine_batch(machine, q, backend=backend)
+    else:
+        J0 = kernels.jacobian(machine, q, method=method, frame="base", backend=backend)
+        T0n = _module("transforms").fkine_all(machine, machine.check_q(q))[-1]
+    J, R_wt = _tool_point(machine, J0, T0n, frame)
+    return tasks.select_rows(J, task, frame, R_wt)
 
 
 def jacobian_batch(machine: Machine, Q: Sequence[Sequence[float]] | np.ndarray,
                    method: Method = "vector", frame: Frame = "base",
-                   backend: Backend = "numpy") -> np.ndarray:
-    """Geometric Jacobians at N poses, shape ``(N, 6, n)``, rows ``(v, ω)``.
+                   backend: Backend = "numpy", task: str = "pose") -> np.ndarray:
+    """Geometric Jacobians of the tool point at N poses, shape ``(N, 6, n)`` (fewer
+    rows for ``task``), rows ``(v, ω)``.
 
-    ``Q`` has shape ``(N, n)``; ``method`` and ``frame`` as for :func:`jacobian`;
-    ``backend`` one of ``"numpy"``, ``"c"``, ``"reference"``. The ``"numpy"`` and
-    ``"c"`` backends generate a kernel (with SymPy) on first use. See
-    :func:`reconkin.kernels.jacobian_batch`.
+    ``Q`` has shape ``(N, n)``; ``method``, ``frame`` and ``task`` as for
+    :func:`jacobian` (each row equals the single call); ``backend`` one of
+    ``"numpy"``, ``"c"``, ``"reference"``. The ``"numpy"`` and ``"c"`` backends
+    generate a kernel (with SymPy) on first use. See
+    :func:`reconkin.kernels.jacobian_batch`; the placements are applied to its
+    result with vectorised NumPy.
     """
-    return _module("kernels").jacobian_batch(machine, Q, method=method, frame=frame,
-                                             backend=backend)
+    if task == "pose" and machine.base is None and machine.tool is None:
+        return _module("kernels").jacobian_batch(machine, Q, method=method, frame=frame,
+                                                 backend=backend)
+    return _task_jacobian(machine, Q, method, frame, backend, task, batch=True)
 
 
 # --- singularity measures -----------------------------------------------------------
 
-def manipulability(machine: Machine, q, *, length: float | None = None):
+def _task_singular_values(machine: Machine, q, length: float | None, task: str | None):
+    """``(s, single)``: singular values (descending) of the scaled task Jacobian,
+    shape ``(N, k)``, at one pose (reference Jacobian) or a batch (kernels).
+
+    The scaling is that of :func:`reconkin.singularity.measures.scaled_jacobian`,
+    applied to the 6-row world Jacobian of the tool point before the task's rows
+    are taken (row selection and the scaling commute)."""
+    measures = _module("singularity.measures")
+    tasks = _module("tasks")
+    task = tasks.check_task("pose" if task is None else task)
+    arr = np.asarray(q, dtype=float) if not isinstance(q, np.ndarray) else q
+    single = arr.ndim == 1
+    if single:
+        J = jacobian(machine, q, backend="reference")[None]
+        T0n = _module("transforms").fkine_all(machine, machine.check_q(q))[-1][None]
+    else:
+        J = jacobian_batch(machine, q)
+        T0n = _module("kernels").fkine_batch(machine, q)
+    R_wt = _place(machine, T0n)[..., :3, :3]
+    Js = tasks.select_rows(measures.scaled_jacobian(machine, J, length), task, "base", R_wt)
+    return np.linalg.svd(Js, compute_uv=False), single
+
+
+def _measure(name: str, machine: Machine, q, length, task):
+    if task is None and not machine.has_frames:     # as before: frame n's origin
+        return getattr(_module("singularity.measures"), name)(machine, q, length=length)
+    s, single = _task_singular_values(machine, q, length, task)
+    if name == "singular_values":
+        out = s
+    elif name == "manipulability":
+        out = np.prod(s, axis=1)
+    elif name == "sigma_min":
+        out = s[:, -1]
+    else:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = np.where(s[:, -1] > s[:, 0] * 1e-15, s[:, 0] / s[:, -1], np.inf)
+    if single:
+        return out[0] if name == "singular_values" else float(out[0])
+    return out
+
+
+def manipulability(machine: Machine, q, *, length: float | None = None,
+                   task: str | None = None):
     """Yoshikawa manipulability of the scaled Jacobian at ``q`` (``(n,)`` -> float,
     ``(N, n)`` -> ``(N,)``); ``length`` is the characteristic length L.
 
     One pose uses the numeric Jacobian, a batch the batch kernels. See
-    :func:`reconkin.singularity.measures.manipulability`.
+    :func:`reconkin.singularity.measures.manipulability`. ``task`` (``"pose"``,
+    ``"position"``, ``"tool-axis"``, :mod:`reconkin.tasks`) takes the task's rows of
+    the tool point's Jacobian (world frame, linear rows / L) first; a machine with a
+    base or tool is measured at its tool point even without ``task`` (as
+    ``"pose"``), one without them exactly as before.
 
     Examples
     --------
@@ -158,25 +321,29 @@ def manipulability(machine: Machine, q, *, length: float | None = None):
     >>> reconkin.load("pa10-6c").manipulability([0.3, 0.5, 0.0, 0.2, 0.7, 0.1])
     0.0
     """
-    return _module("singularity.measures").manipulability(machine, q, length=length)
+    return _measure("manipulability", machine, q, length, task)
 
 
-def condition_number(machine: Machine, q, *, length: float | None = None):
-    """``σ_max/σ_min`` of the scaled Jacobian (``inf`` when singular).
+def condition_number(machine: Machine, q, *, length: float | None = None,
+                     task: str | None = None):
+    """``σ_max/σ_min`` of the scaled (task) Jacobian (``inf`` when singular:
+    σ_min ≤ 1e-15 σ_max). ``task`` as for :func:`manipulability`.
     See :func:`reconkin.singularity.measures.condition_number`."""
-    return _module("singularity.measures").condition_number(machine, q, length=length)
+    return _measure("condition_number", machine, q, length, task)
 
 
-def sigma_min(machine: Machine, q, *, length: float | None = None):
-    """Smallest singular value of the scaled Jacobian.
-    See :func:`reconkin.singularity.measures.sigma_min`."""
-    return _module("singularity.measures").sigma_min(machine, q, length=length)
+def sigma_min(machine: Machine, q, *, length: float | None = None,
+              task: str | None = None):
+    """Smallest singular value of the scaled (task) Jacobian; ``task`` as for
+    :func:`manipulability`. See :func:`reconkin.singularity.measures.sigma_min`."""
+    return _measure("sigma_min", machine, q, length, task)
 
 
-def singular_values(machine: Machine, q, *, length: float | None = None) -> np.ndarray:
-    """Singular values of the scaled Jacobian, descending.
-    See :func:`reconkin.singularity.measures.singular_values`."""
-    return _module("singularity.measures").singular_values(machine, q, length=length)
+def singular_values(machine: Machine, q, *, length: float | None = None,
+                    task: str | None = None) -> np.ndarray:
+    """Singular values of the scaled (task) Jacobian, descending; ``task`` as for
+    :func:`manipulability`. See :func:`reconkin.singularity.measures.singular_values`."""
+    return _measure("singular_values", machine, q, length, task)
 
 
 # --- symbolic ----------------------------------------------------------------------

@@ -1,8 +1,10 @@
 """Machine files: load and save the TOML format of DESIGN.md.
 
 A file names the machine, its source, its units, and one ``[[joints]]`` table per
-joint with exactly the keys ``type``, ``theta``, ``d``, ``a``, ``alpha``. Every
-error names the file, the line where it can be found, and the key or joint.
+joint with the keys ``type``, ``theta``, ``d``, ``a``, ``alpha`` and optionally
+``qlim = [lo, hi]``; optional ``[base]`` and ``[tool]`` tables hold ``xyz`` and
+``rpy`` (see :class:`reconkin.model.Placement`). Every error names the file, the
+line where it can be found, and the key or joint.
 
 Files from strangers are safe to load: only a regular file of at most
 :data:`MAX_FILE_BYTES` (1 MiB) in UTF-8 is read (a FIFO, a device, a socket or a
@@ -26,7 +28,8 @@ import numpy as np
 
 from .errors import MachineError
 from .model import (ANGLE_UNITS, JOINT_TYPES, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH, Joint,
-                    Machine, _finite_number, short_repr)
+                    Machine, Placement, _finite_number, _number_list, check_qlim,
+                    short_repr)
 
 __all__ = ["load", "loads", "save", "dumps", "builtin_names", "builtin_path",
            "MAX_FILE_BYTES"]
@@ -35,8 +38,10 @@ __all__ = ["load", "loads", "save", "dumps", "builtin_names", "builtin_path",
 MAX_FILE_BYTES = 1 << 20
 
 _TOP_REQUIRED = ("name", "length_unit", "angle_unit", "joints")
-_TOP_KEYS = ("name", "source", "length_unit", "angle_unit", "joints")
+_TOP_KEYS = ("name", "source", "length_unit", "angle_unit", "base", "tool", "joints")
 _JOINT_KEYS = ("type", "theta", "d", "a", "alpha")
+_JOINT_OPTIONAL = ("qlim",)
+_PLACEMENT_KEYS = ("xyz", "rpy")
 
 
 def builtin_names() -> list[str]:
@@ -155,12 +160,14 @@ def _read_text(path: Path) -> str:
                            f"at offset {exc.start})") from None
 
 
-def _line_of(text: str, joint: int | None, key: str | None) -> int | None:
+def _line_of(text: str, joint: int | None, key: str | None,
+             table: str | None = None) -> int | None:
     """1-based line of ``key`` (in the ``joint``-th ``[[joints]]`` table, 1-based,
-    or at top level when ``joint`` is None); the table's header line if the key is
-    absent there; None if not found."""
+    in the ``[table]`` table (``"base"``, ``"tool"``), or at top level when both are
+    None); the table's header line if the key is absent there (for an inline table
+    ``tool = {...}``, its line); None if not found."""
     count, header = 0, None
-    in_target = joint is None
+    in_target = joint is None and table is None
     for number, line in enumerate(text.split("\n"), start=1):    # TOML newlines only
         stripped = line.strip()
         if stripped.startswith("["):
@@ -169,9 +176,14 @@ def _line_of(text: str, joint: int | None, key: str | None) -> int | None:
                 count += 1
                 if joint == count:
                     in_target, header = True, number
+            elif table is not None and re.match(rf"^\[\s*\"?{re.escape(table)}\"?\s*\]",
+                                                stripped):
+                in_target, header = True, number
             continue
         if in_target and key and re.match(rf"^\s*\"?{re.escape(key)}\"?\s*=", line):
             return number
+    if header is None and table is not None:
+        return _line_of(text, None, table)
     return header
 
 
@@ -193,10 +205,12 @@ def loads(text: str, origin: str = "<string>") -> Machine:
     except ValueError as exc:       # an integer of more than 4300 digits
         raise MachineError(f"{origin}: TOML value out of range: {exc}") from None
 
-    def fail(message: str, joint: int | None = None, key: str | None = None) -> MachineError:
-        line = _line_of(text, joint, key)
+    def fail(message: str, joint: int | None = None, key: str | None = None,
+             table: str | None = None) -> MachineError:
+        line = _line_of(text, joint, key, table)
         where = f"{origin}:{line}" if line else origin
-        prefix = f"joint {joint}: " if joint is not None else ""
+        prefix = (f"joint {joint}: " if joint is not None
+                  else f"[{table}]: " if table is not None else "")
         return MachineError(f"{where}: {prefix}{message}")
 
     for key in data:
@@ -223,16 +237,42 @@ def loads(text: str, origin: str = "<string>") -> Machine:
         raise fail("'name' must be a non-empty string", key="name")
     joints = [_joint(row, i, data["angle_unit"], fail, data["length_unit"])
               for i, row in enumerate(rows, 1)]
+    base, tool = (_placement(data[key], key, fail, data["length_unit"],
+                             data["angle_unit"]) if key in data else None
+                  for key in ("base", "tool"))
     return Machine(name=data["name"], joints=tuple(joints), source=data.get("source", ""),
-                   length_unit=data["length_unit"], angle_unit=data["angle_unit"])
+                   length_unit=data["length_unit"], angle_unit=data["angle_unit"],
+                   base=base, tool=tool)
+
+
+def _placement(table: object, which: str, fail, length_unit: str,
+               angle_unit: str) -> Placement:
+    """A ``[base]`` or ``[tool]`` table as a Placement; both keys optional (0, 0, 0)."""
+    if not isinstance(table, dict):
+        raise fail(f"{which!r} must be a table ([{which}]) with keys xyz and rpy, got "
+                   f"{short_repr(table)}", key=which)
+    for key in table:
+        if key not in _PLACEMENT_KEYS:
+            raise fail(f"unknown key {short_repr(key)} (expected "
+                       f"{', '.join(_PLACEMENT_KEYS)})", key=key, table=which)
+    values = {}
+    for key, bound, unit in (("xyz", MAX_LENGTH, length_unit), ("rpy", MAX_ANGLE,
+                                                                angle_unit)):
+        if key in table:
+            try:
+                values[key] = _number_list(table[key], repr(key), 3, bound,
+                                           f" {unit}" if unit.strip() else "")
+            except MachineError as exc:
+                raise fail(str(exc), key=key, table=which) from None
+    return Placement(**values)
 
 
 def _joint(row: dict, i: int, angle_unit: str, fail, length_unit: str = "") -> Joint:
     """One ``[[joints]]`` table as a Joint; ``fail`` builds a located MachineError."""
     for key in row:
-        if key not in _JOINT_KEYS:
-            raise fail(f"unknown key {short_repr(key)} (expected {', '.join(_JOINT_KEYS)})",
-                       i, key)
+        if key not in _JOINT_KEYS + _JOINT_OPTIONAL:
+            raise fail(f"unknown key {short_repr(key)} (expected "
+                       f"{', '.join(_JOINT_KEYS + _JOINT_OPTIONAL)})", i, key)
     for key in _JOINT_KEYS:
         if key not in row:
             raise fail(f"missing key {key!r}", i)
@@ -245,7 +285,14 @@ def _joint(row: dict, i: int, angle_unit: str, fail, length_unit: str = "") -> J
             _finite_number(row[key], repr(key), bound, unit)
         except MachineError as exc:
             raise fail(str(exc), i, key) from None
-    return Joint(row["type"], row["theta"], row["d"], row["a"], row["alpha"], angle_unit)
+    qlim = None
+    if "qlim" in row:
+        try:
+            qlim = check_qlim(row["qlim"], row["type"], angle_unit, length_unit)
+        except MachineError as exc:
+            raise fail(str(exc), i, "qlim") from None
+    return Joint(row["type"], row["theta"], row["d"], row["a"], row["alpha"], angle_unit,
+                 qlim=qlim)
 
 
 _ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n",
@@ -278,6 +325,11 @@ def _toml_value(value) -> str:
     return repr(float(value))
 
 
+def _toml_list(values) -> str:
+    """A TOML array of numbers, each as :func:`_toml_value` writes it."""
+    return "[" + ", ".join(_toml_value(v) for v in values) + "]"
+
+
 def dumps(machine: Machine) -> str:
     """The machine as machine-file TOML; ``loads(dumps(m)) == m`` exactly.
 
@@ -291,9 +343,16 @@ def dumps(machine: Machine) -> str:
         raise MachineError(f"dumps: expected a Machine, got {type(machine).__name__}")
     lines = [f"{key} = {_toml_value(getattr(machine, key))}"
              for key in ("name", "source", "length_unit", "angle_unit")]
+    for key in ("base", "tool"):
+        placement = getattr(machine, key)
+        if placement is not None:
+            lines += ["", f"[{key}]"]
+            lines += [f"{k} = {_toml_list(getattr(placement, k))}" for k in _PLACEMENT_KEYS]
     for joint in machine.joints:
         lines += ["", "[[joints]]"]
         lines += [f"{key} = {_toml_value(getattr(joint, key))}" for key in _JOINT_KEYS]
+        if joint.qlim is not None:
+            lines.append(f"qlim = {_toml_list(joint.qlim)}")
     return "\n".join(lines) + "\n"
 
 

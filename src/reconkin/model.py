@@ -27,7 +27,7 @@ import numpy as np
 from .errors import MachineError
 from .options import FRAMES, METHODS, short_repr
 
-__all__ = ["Joint", "Machine", "DHRow", "JOINT_TYPES", "ANGLE_UNITS", "METHODS", "FRAMES",
+__all__ = ["Joint", "Machine", "Placement", "DHRow", "JOINT_TYPES", "ANGLE_UNITS", "METHODS", "FRAMES",
            "MAX_JOINTS", "MAX_LENGTH", "MAX_ANGLE", "check_text", "short_repr",
            "reduced_radians"]
 
@@ -65,6 +65,36 @@ def _finite_number(value: object, what: str, bound: float | None = None,
         raise MachineError(f"{what} must be finite and within ±{bound:g}{unit}, got "
                            f"{short_repr(value)}")
     return value
+
+
+def _number_list(value: object, what: str, length: int, bound: float,
+                 unit: str = "") -> tuple:
+    """``value`` as a tuple of ``length`` finite numbers within ``±bound`` (as given:
+    ints stay ints), or MachineError naming ``what``."""
+    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__len__"):
+        raise MachineError(f"{what} must be a list of {length} numbers, got "
+                           f"{short_repr(value)}")
+    items = tuple(value.tolist() if isinstance(value, np.ndarray) else value)
+    if len(items) != length:
+        raise MachineError(f"{what} must be a list of {length} numbers, got {len(items)}: "
+                           f"{short_repr(list(items))}")
+    for item in items:
+        _finite_number(item, what, bound, unit)
+    return items
+
+
+def check_qlim(value: object, joint_type: str, angle_unit: str, length_unit: str = ""
+               ) -> tuple:
+    """A joint's ``qlim = [lo, hi]`` as a tuple (``lo <= hi``, finite; the angle unit
+    for an R joint, the length unit for a T joint), or MachineError."""
+    unit = f" {angle_unit}" if joint_type == "R" else (f" {length_unit}"
+                                                       if length_unit.strip() else "")
+    bound = MAX_ANGLE if joint_type == "R" else MAX_LENGTH
+    lo, hi = _number_list(value, "'qlim'", 2, bound, unit)
+    if not lo <= hi:
+        raise MachineError(f"'qlim' must be [lo, hi] with lo <= hi, got "
+                           f"{short_repr([lo, hi])}")
+    return (lo, hi)
 
 
 def check_text(value: object, what: str) -> str:
@@ -134,6 +164,11 @@ class Joint:
     angle_unit : {"rad", "deg"}
         Unit of ``theta`` and ``alpha`` as written; kept so that a machine file
         saves back exactly as it was read.
+    qlim : (lo, hi), optional
+        Range of the joint variable ``q`` (not of θ or d): ``angle_unit`` for an R
+        joint, the machine's length unit for a T joint; ``lo <= hi``, finite. None
+        (the default): no limits. Stored as written, so that a file saves back
+        exactly; :attr:`Machine.limits` gives them in the library's units.
 
     Examples
     --------
@@ -148,6 +183,7 @@ class Joint:
     a: float = 0.0
     alpha: float = 0.0
     angle_unit: str = "rad"
+    qlim: "tuple[float, float] | None" = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.type, str) or self.type not in JOINT_TYPES:
@@ -160,6 +196,21 @@ class Joint:
         for key in ("theta", "alpha"):
             _finite_number(getattr(self, key), f"joint '{key}'", MAX_ANGLE,
                            f" {self.angle_unit}")
+        if self.qlim is not None:
+            object.__setattr__(self, "qlim", check_qlim(self.qlim, self.type,
+                                                        self.angle_unit))
+
+    @property
+    def limits(self) -> tuple[float, float]:
+        """``qlim`` in the library's units (rad for R, the length unit for T) as
+        floats; ``(-inf, inf)`` when the joint has none. Degrees are converted with
+        ``math.radians``, never reduced (a range of [-360, 360] stays two turns)."""
+        if self.qlim is None:
+            return (-math.inf, math.inf)
+        lo, hi = (float(x) for x in self.qlim)
+        if self.is_rotational and self.angle_unit == "deg":
+            return (math.radians(lo), math.radians(hi))
+        return (lo, hi)
 
     @property
     def is_rotational(self) -> bool:
@@ -176,6 +227,46 @@ class Joint:
     def alpha_rad(self) -> float:
         """α of the table in radians, as :attr:`theta_rad`."""
         return reduced_radians(self.alpha, self.angle_unit)
+
+
+@dataclass(frozen=True)
+class Placement:
+    """A fixed frame: the base of a machine on its table (world), or its tool on
+    the last DH frame.
+
+    Parameters
+    ----------
+    xyz : (x, y, z)
+        Origin, in the machine's length unit.
+    rpy : (roll, pitch, yaw)
+        Orientation in the machine's angle unit, about fixed axes (the URDF
+        convention): ``R = Rz(yaw) · Ry(pitch) · Rx(roll)``.
+
+    The transform is ``[[R, xyz], [0, 1]]`` (:func:`reconkin.frames.placement_matrix`).
+    Values are stored as written (ints stay ints) so that a file saves back exactly.
+
+    Examples
+    --------
+    >>> Placement(xyz=(0, 0, 120)).is_identity
+    False
+    """
+
+    xyz: tuple = (0, 0, 0)
+    rpy: tuple = (0, 0, 0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "xyz", _number_list(self.xyz, "'xyz'", 3, MAX_LENGTH))
+        object.__setattr__(self, "rpy", _number_list(self.rpy, "'rpy'", 3, MAX_ANGLE))
+
+    @property
+    def is_identity(self) -> bool:
+        """True when every value is 0 (the transform is the identity)."""
+        return not any(self.xyz) and not any(self.rpy)
+
+    def rpy_rad(self, angle_unit: str) -> tuple[float, float, float]:
+        """``rpy`` in radians, read in ``angle_unit`` (as θ and α are: see
+        :func:`reduced_radians`)."""
+        return tuple(reduced_radians(float(a), angle_unit) for a in self.rpy)
 
 
 @dataclass(frozen=True)
@@ -196,6 +287,12 @@ class Machine:
     angle_unit : {"deg", "rad"}
         Unit of θ and α in the table. Joint variables of R joints are always radians
         in the library (the command-line tool reads degrees with ``--degrees``).
+    base : Placement, optional
+        Where frame 0 of the DH table stands in the world (the machine's table, or
+        workshop); None: the world frame is frame 0.
+    tool : Placement, optional
+        The tool frame in the last DH frame n (tool length, tool orientation); None:
+        the tool point is the origin of frame n.
 
     Notes
     -----
@@ -205,8 +302,10 @@ class Machine:
     Machine once :mod:`reconkin` is imported.
 
     Conventions shared by every method: the Jacobian is the geometric Jacobian of
-    the origin of the last frame, rows ``(v, ω)``, columns the joints; a joint's
-    column is ``[z × (p_n − p_{i−1}); z]`` for R and ``[z; 0]`` for T.
+    the tool point (the origin of the last frame when there is no tool), rows
+    ``(v, ω)``, columns the joints; a joint's column is ``[z × (p − p_{i−1}); z]``
+    for R and ``[z; 0]`` for T, in the world frame (``base · ⁰T_i``). The pose is
+    ``base · ⁰Tₙ · tool``; see :mod:`reconkin.frames`.
 
     Examples
     --------
@@ -221,8 +320,15 @@ class Machine:
     source: str = ""
     length_unit: str = ""
     angle_unit: str = "rad"
+    base: "Placement | None" = None
+    tool: "Placement | None" = None
 
     def __post_init__(self) -> None:
+        for key in ("base", "tool"):
+            value = getattr(self, key)
+            if value is not None and not isinstance(value, Placement):
+                raise MachineError(f"machine {key!r} must be a Placement or None, got "
+                                   f"{type(value).__name__}")
         if not isinstance(self.name, str) or not self.name.strip():
             raise MachineError("machine 'name' must be a non-empty string")
         check_text(self.name, "machine 'name'")
@@ -262,6 +368,26 @@ class Machine:
     def types(self) -> str:
         """Joint types as a string, e.g. ``'TTTRRR'``."""
         return "".join(j.type for j in self.joints)
+
+    @property
+    def limits(self) -> np.ndarray:
+        """Joint limits in the library's units, shape ``(n, 2)``: rad for R joints,
+        the length unit for T joints; ``-inf``/``inf`` where a joint has no ``qlim``.
+
+        Examples
+        --------
+        >>> Machine("m", (Joint("R", qlim=(-90, 90), angle_unit="deg"),),
+        ...         angle_unit="deg").limits.round(4)
+        array([[-1.5708,  1.5708]])
+        """
+        return np.array([j.limits for j in self.joints], dtype=float).reshape(self.n, 2)
+
+    @property
+    def has_frames(self) -> bool:
+        """True when the base or the tool is not the identity (the frame maths of
+        :mod:`reconkin.frames` applies)."""
+        return ((self.base is not None and not self.base.is_identity)
+                or (self.tool is not None and not self.tool.is_identity))
 
     @cached_property
     def dh(self) -> "tuple[DHRow, ...]":

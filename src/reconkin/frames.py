@@ -1,0 +1,147 @@
+"""Base and tool frames: roll-pitch-yaw rotations, placements, and the screw transform
+of a geometric Jacobian from the last DH frame's origin to the tool point.
+
+Conventions
+-----------
+* ``rpy = (roll, pitch, yaw)`` about **fixed** axes, the URDF convention:
+  ``R = Rz(yaw) · Ry(pitch) · Rx(roll)``.
+* A placement ``(xyz, rpy)`` is the homogeneous transform ``[[R, xyz], [0, 1]]``.
+* Forward kinematics of a machine with frames is ``base · ⁰Tₙ · tool``.
+* A geometric Jacobian has rows ``(v, ω)``. Moving the reference point from the origin
+  of frame n to the tool point ``p_n + r`` (``r = ⁰Rₙ · p_tool``) keeps ω and changes
+  ``v`` to ``v + ω × r``: ``J_tool = [[I, −[r]×], [0, I]] · J_0``; expressing it in the
+  world (base-table) frame multiplies both blocks by ``R_base``.
+
+This module imports NumPy only (no SymPy, nothing of the package but the errors), so
+the numeric path stays light. Every function accepts stacks: a Jacobian of shape
+``(..., 6, n)`` with rotations ``(..., 3, 3)`` and vectors ``(..., 3)``.
+
+Examples
+--------
+>>> import numpy as np
+>>> R = rpy_to_rotation(0.1, -0.4, 2.0)
+>>> np.allclose(rotation_to_rpy(R), (0.1, -0.4, 2.0))
+True
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+__all__ = ["rpy_to_rotation", "rotation_to_rpy", "placement_matrix", "skew",
+           "move_jacobian", "rotate_jacobian", "rotation_log", "rotation_vector_between"]
+
+
+def _snap(x: float, tol: float = 1e-15) -> float:
+    """0.0 for |x| < tol (``cos(π/2)`` is 6e-17, not 0), else x."""
+    return 0.0 if abs(x) < tol else x
+
+
+def rpy_to_rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """``Rz(yaw) · Ry(pitch) · Rx(roll)`` (radians, fixed axes, URDF), shape ``(3, 3)``.
+
+    Sines and cosines below 1e-15 become exactly 0, so right angles give exact
+    0 and ±1 entries.
+
+    Examples
+    --------
+    >>> rpy_to_rotation(0, 0, math.pi / 2)
+    array([[ 0., -1.,  0.],
+           [ 1.,  0.,  0.],
+           [ 0.,  0.,  1.]])
+    """
+    cr, sr = _snap(math.cos(roll)), _snap(math.sin(roll))
+    cp, sp = _snap(math.cos(pitch)), _snap(math.sin(pitch))
+    cy, sy = _snap(math.cos(yaw)), _snap(math.sin(yaw))
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr]]) + 0.0
+
+
+def rotation_to_rpy(R: np.ndarray) -> tuple[float, float, float]:
+    """``(roll, pitch, yaw)`` in radians with ``rpy_to_rotation(*rpy) == R``;
+    pitch in [−π/2, π/2]. At gimbal lock (pitch = ±π/2) roll is set to 0."""
+    R = np.asarray(R, dtype=float)
+    pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
+    if math.hypot(R[0, 0], R[1, 0]) < 1e-12:
+        return 0.0, pitch, math.atan2(-R[0, 1], R[1, 1])
+    return (math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0]))
+
+
+def placement_matrix(xyz: Sequence[float], rpy_rad: Sequence[float]) -> np.ndarray:
+    """The 4×4 transform ``[[rpy_to_rotation(*rpy_rad), xyz], [0, 0, 0, 1]]``."""
+    T = np.eye(4)
+    T[:3, :3] = rpy_to_rotation(*(float(a) for a in rpy_rad))
+    T[:3, 3] = [float(x) for x in xyz]
+    return T
+
+
+def skew(r: np.ndarray) -> np.ndarray:
+    """``[r]×`` with ``[r]× · u = r × u``; ``r`` of shape ``(..., 3)`` gives ``(..., 3, 3)``."""
+    r = np.asarray(r, dtype=float)
+    S = np.zeros(r.shape[:-1] + (3, 3))
+    S[..., 0, 1], S[..., 0, 2] = -r[..., 2], r[..., 1]
+    S[..., 1, 0], S[..., 1, 2] = r[..., 2], -r[..., 0]
+    S[..., 2, 0], S[..., 2, 1] = -r[..., 1], r[..., 0]
+    return S
+
+
+def move_jacobian(J: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """The geometric Jacobian of the point displaced by ``r`` (same coordinates as J):
+    ``[[I, −[r]×], [0, I]] · J``, i.e. ``v ← v + ω × r``. ``J`` ``(..., 6, n)``,
+    ``r`` ``(..., 3)``; a new array."""
+    out = np.array(J, dtype=float, copy=True)
+    out[..., :3, :] -= skew(r) @ out[..., 3:, :]
+    return out
+
+
+def rotate_jacobian(J: np.ndarray, R: np.ndarray, transpose: bool = False) -> np.ndarray:
+    """``diag(R, R) · J`` (or ``diag(Rᵀ, Rᵀ) · J``): the same Jacobian in other
+    coordinates. ``J`` ``(..., 6, n)``, ``R`` ``(..., 3, 3)``."""
+    R = np.asarray(R, dtype=float)
+    if transpose:
+        R = np.swapaxes(R, -1, -2)
+    out = np.empty(np.broadcast_shapes(np.shape(J)[:-2], R.shape[:-2]) + np.shape(J)[-2:])
+    out[..., :3, :] = R @ J[..., :3, :]
+    out[..., 3:, :] = R @ J[..., 3:, :]
+    return out
+
+
+def rotation_log(R: np.ndarray) -> np.ndarray:
+    """The rotation vector ``θ·u`` (θ in [0, π]) of the rotation matrix ``R``:
+    ``R = exp([θu]×)``. Robust near θ = 0 and θ = π."""
+    R = np.asarray(R, dtype=float)
+    v = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    s = float(np.linalg.norm(v))
+    c = max(-1.0, min(1.0, 0.5 * (float(np.trace(R)) - 1.0)))
+    angle = math.atan2(s, c)
+    if s > 1e-6 or c > 0:
+        return v * (angle / s) if s > 0 else np.zeros(3)
+    # near π: the axis from the symmetric part, R + I = 2 u uᵀ (for θ = π)
+    B = (0.5 * (R + R.T) - c * np.eye(3)) / (1.0 - c)
+    k = int(np.argmax(np.diag(B)))
+    u = B[:, k] / math.sqrt(max(B[k, k], 1e-300))
+    if u @ v < 0:
+        u = -u
+    return u * angle
+
+
+def rotation_vector_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The shortest rotation vector turning the unit vector ``a`` into ``b``:
+    ``θ · (a × b)/|a × b|``, θ the angle between them (0 when they coincide; about an
+    axis perpendicular to ``a`` when they are opposite)."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    w = np.cross(a, b)
+    s, c = float(np.linalg.norm(w)), float(a @ b)
+    angle = math.atan2(s, c)
+    if s > 1e-12:
+        return w * (angle / s)
+    if c > 0:
+        return np.zeros(3)
+    perp = np.cross(a, np.eye(3)[int(np.argmin(np.abs(a)))])
+    return perp / np.linalg.norm(perp) * angle
