@@ -7,6 +7,7 @@ from hypothesis import given, strategies as st
 
 import reconkin
 import reconkin.engines
+import reconkin.poses
 from reconkin import gkm, simplify
 from reconkin.simplify import SimplificationError, check_equal, trig_simplify
 from tests.strategies import machine_and_q, right_angles
@@ -44,6 +45,34 @@ def test_wrong_simplification_raises():
     with pytest.raises(SimplificationError):
         check_equal([sp.sin(q1) ** 2], [sp.cos(q1) ** 2], sample)
     assert check_equal([sp.sin(q1) ** 2], [1 - sp.cos(q1) ** 2], sample) < 1e-12
+
+
+def test_a_nan_or_an_infinity_is_a_difference():
+    sample = lambda n, rng: {q1: rng.uniform(1, 3, n)}  # noqa: E731
+    with pytest.raises(SimplificationError):
+        check_equal([q1], [q1 + sp.nan], sample)
+    with pytest.raises(SimplificationError):
+        check_equal([q1], [q1 + sp.oo], sample)
+    assert check_equal([sp.tan(q1)], [sp.sin(q1) / sp.cos(q1)], sample) < 1e-12
+
+
+def test_check_equal_draws_from_a_given_generator():
+    seen = []
+
+    def sample(n, rng):
+        seen.append(rng)
+        return {q1: rng.uniform(-3, 3, n)}
+    rng = np.random.default_rng(1)
+    check_equal([q1], [q1], sample, rng=rng)
+    assert seen == [rng]
+
+
+def test_machine_points_are_the_pose_sampler_s():
+    m = reconkin.load("cnc-fig1b")
+    values = simplify._machine_sampler(m)(5, np.random.default_rng(3))
+    Q = reconkin.poses.sample_poses(m, 5, rng=np.random.default_rng(3))
+    np.testing.assert_array_equal(np.array([values[q] for q in
+                                            reconkin.transforms.joint_symbols(6)]).T, Q)
 
 
 def test_a_wrong_identity_is_caught_in_the_library(monkeypatch):

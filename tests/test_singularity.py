@@ -16,6 +16,7 @@ from hypothesis import assume, given, note
 from hypothesis import strategies as st
 
 import reconkin
+import reconkin.poses
 from reconkin import Joint, Machine, MachineError
 from reconkin.cli import main
 from reconkin.singularity import (CheckError, singular_conditions, manipulability,
@@ -211,6 +212,35 @@ def test_check_catches_a_wrong_product(pa10):
     wrong = -6480000 * sp.sin(q3) * sp.sin(q5) * (15 * sp.sin(q2) + 16 * sp.sin(q2 - q3))
     with pytest.raises(CheckError):
         checks._check_product(wrong, ev, insts, RNG, 4, 1e-7)
+
+
+def test_check_catches_a_changed_factor(pa10):
+    pc = polys.PolyChain(pa10)
+    insts = values._instances(pa10, pc, 1, RNG)
+    checks._check_equal(sp.sin(q2) * sp.cos(q3) + sp.cos(q2) * sp.sin(q3), sp.sin(q2 + q3),
+                        insts, RNG, 1e-7)
+    with pytest.raises(CheckError, match="simplification changed a factor"):
+        checks._check_equal(sp.sin(q2) * sp.cos(q3), sp.sin(q2 + q3), insts, RNG, 1e-7)
+
+
+def test_symbolic_instances_are_checked_at_their_geometry(pa10):
+    pc = polys.PolyChain(pa10, "symbolic")
+    insts = values._instances(pa10, pc, 2, RNG)
+    assert any(s.name == "a2" for s in insts[0].values)
+    a2 = next(s for s in insts[0].values if s.name == "a2")
+    checks._check_equal(a2 * sp.sin(q2) ** 2, a2 - a2 * sp.cos(q2) ** 2, insts, RNG, 1e-7)
+    with pytest.raises(CheckError):
+        checks._check_equal(a2 * sp.sin(q2), sp.sin(q2), insts, RNG, 1e-7)
+
+
+def test_random_poses_come_from_the_pose_sampler():
+    m = machine([("T", 0, 0, 0, 90), ("R", 0, 0, 100, 0)] + [("R", 0, 0, 0, 90)] * 4)
+    inst = values._Instance(m, {}, values._scale(m))
+    Q = values._random_q(inst, np.random.default_rng(4), 500)
+    assert Q.shape == (500, 6) and np.abs(Q[:, 1:]).max() <= np.pi
+    assert 100 < np.abs(Q[:, 0]).max() <= 2 * inst.length == 200
+    np.testing.assert_array_equal(Q, reconkin.poses.sample_poses(
+        m, 500, rng=np.random.default_rng(4), reach=200))
 
 
 @given(st.lists(st.tuples(st.sampled_from("RT"), right_angles, lengths, lengths, right_angles),
