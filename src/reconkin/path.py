@@ -1,0 +1,291 @@
+"""Following a path: inverse kinematics pose after pose, each warm-started from the last.
+
+:func:`follow` solves :func:`reconkin.ik.ikine` along a sequence of targets, starting
+each from the previous solution so that the machine moves continuously, and reports
+per pose whether it was reached, the joint values, the smallest singular value and
+the condition number of the (scaled) task Jacobian there, the margin to the joint
+limits, and the *jumps*: consecutive poses between which a joint moves more than a
+threshold (the solver had to leave the branch it was on, e.g. after a restart).
+:func:`read_poses` reads a path from CSV.
+
+Examples
+--------
+>>> import numpy as np, reconkin
+>>> from reconkin.path import follow
+>>> m = reconkin.load("pa10-6c")
+>>> Q = np.linspace([0.1, 0.5, 1.0, 0.2, 0.7, 0.1], [0.4, 0.6, 1.2, 0.3, 0.9, 0.2], 5)
+>>> result = follow(m, m.fkine_batch(Q), q0=Q[0])
+>>> result.reachable_fraction, result.jumps
+(1.0, [])
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from .errors import MachineError
+from .ik import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _check_task, _constants,
+                 check_targets, ikine, pose_from_xyzrpy)
+from .model import Machine
+
+__all__ = ["PathResult", "follow", "read_poses", "HEADERS", "MAX_CSV_BYTES",
+           "task_singular_values"]
+
+#: The CSV headers and the task each one gives.
+HEADERS = {("x", "y", "z", "roll", "pitch", "yaw"): "pose",
+           ("x", "y", "z"): "position",
+           ("x", "y", "z", "i", "j", "k"): "tool-axis"}
+
+#: Largest CSV file :func:`read_poses` reads.
+MAX_CSV_BYTES = 64 << 20
+
+
+@dataclass
+class PathResult:
+    """The result of :func:`follow`; arrays over the N poses of the path.
+
+    Attributes
+    ----------
+    task : str
+    reached : ndarray of bool, shape (N,)
+    q : ndarray, shape (N, n)
+        The solution at each pose (the best found where not reached).
+    residual_position, residual_angle : ndarray, shape (N,)
+        Length unit, rad.
+    iterations : ndarray of int, shape (N,)
+    sigma_min, condition : ndarray, shape (N,)
+        Smallest singular value and condition number (``inf`` when singular) of the
+        scaled task Jacobian (:mod:`reconkin.singularity.measures`) at ``q``.
+    margin : ndarray, shape (N, n)
+        Distance of each joint to its nearer limit (rad for R, length unit for T;
+        ``inf`` without limits).
+    jumps : list of int
+        Indices k ≥ 1 where some joint moved more than the threshold from pose k − 1.
+    joint_travel : ndarray, shape (n,)
+        Sum of ``|Δq|`` per joint along the path.
+    """
+
+    task: str
+    reached: np.ndarray
+    q: np.ndarray
+    residual_position: np.ndarray
+    residual_angle: np.ndarray
+    iterations: np.ndarray
+    sigma_min: np.ndarray
+    condition: np.ndarray
+    margin: np.ndarray
+    jumps: list = field(default_factory=list)
+    joint_travel: np.ndarray = None
+
+    @property
+    def reachable_fraction(self) -> float:
+        """Share of the poses reached, in [0, 1]."""
+        return float(self.reached.mean()) if len(self.reached) else 0.0
+
+    @property
+    def worst_condition(self) -> float:
+        """Largest condition number over the reached poses (``inf`` when one is
+        singular; ``nan`` when none was reached)."""
+        return float(self.condition[self.reached].max()) if self.reached.any() else math.nan
+
+    def summary(self) -> dict:
+        """The summary as a dictionary of plain numbers and lists."""
+        return {"poses": int(len(self.reached)), "reached": int(self.reached.sum()),
+                "reachable_fraction": self.reachable_fraction,
+                "worst_condition": self.worst_condition,
+                "min_sigma_min": (float(self.sigma_min[self.reached].min())
+                                  if self.reached.any() else math.nan),
+                "jumps": list(self.jumps), "joint_travel": self.joint_travel.tolist()}
+
+
+def task_singular_values(machine: Machine, Q: np.ndarray, task: str) -> np.ndarray:
+    """Singular values (descending) of the scaled task Jacobian at the poses ``Q`` (N, n).
+
+    The scaling is that of :func:`reconkin.singularity.measures.scaled_jacobian`
+    (linear rows / L, translational columns × L); the tool-axis task keeps the
+    position rows and the two angular directions perpendicular to the tool axis.
+    """
+    from .singularity.measures import scaled_jacobian
+    if len(Q) == 0:
+        return np.zeros((0, min(6, machine.n)))
+    J = scaled_jacobian(machine, machine.jacobian_batch(Q))
+    if task == "position":
+        Jt = J[:, :3]
+    elif task == "tool-axis":      # the angular rows along the tool's x and y axes
+        R = machine.fkine_batch(Q)[:, :3, :3]
+        Jt = np.concatenate([J[:, :3], np.swapaxes(R[:, :, :2], 1, 2) @ J[:, 3:]], axis=1)
+    else:
+        Jt = J
+    return np.linalg.svd(Jt, compute_uv=False)
+
+
+def follow(machine: Machine, poses, task: str = "pose", q0=None, *,
+           jump_angle: float = math.radians(30), jump_length: float | None = None,
+           tol_position: float | None = None, tol_angle: float = 1e-6,
+           max_iterations: int = DEFAULT_MAX_ITERATIONS, restarts: int = DEFAULT_RESTARTS,
+           seed=0, singular_rtol: float = 1e-15,
+           progress: Callable[[], None] | None = None) -> PathResult:
+    """Inverse kinematics along a path, each pose warm-started from the previous one.
+
+    Parameters
+    ----------
+    machine : Machine
+    poses : array_like, shape (N, 4, 4)
+        The targets in order (see :func:`reconkin.ik.check_targets`).
+    task : {"pose", "position", "tool-axis"}
+    q0 : array_like, shape (n,), optional
+        Start of the first pose (default zeros, clipped to the limits).
+    jump_angle : float, default 30° in rad
+        A change of an R joint larger than this between consecutive poses is a jump.
+    jump_length : float, optional
+        The same for T joints, in the length unit; default 0.1 × L.
+    tol_position, tol_angle, max_iterations, restarts, seed
+        As for :func:`reconkin.ik.ikine`; the joint values are not wrapped, so a
+        joint turning past ±π stays continuous.
+    singular_rtol : float
+        A pose counts as singular (condition ``inf``) when σ_min ≤ singular_rtol · σ_max.
+    progress : callable, optional
+        Called once per pose solved.
+
+    Returns
+    -------
+    PathResult
+    """
+    task = _check_task(task)
+    Ts, single = check_targets(poses, "poses")
+    if single:
+        raise MachineError("poses must have shape (N, 4, 4)")
+    L, lo, hi, rot, *_ = _constants(machine)
+    if jump_length is None:
+        jump_length = 0.1 * L
+    for value, what in ((jump_angle, "jump_angle"), (jump_length, "jump_length")):
+        if (isinstance(value, bool) or not isinstance(value, (int, float))
+                or not value > 0 or not math.isfinite(value)):
+            raise MachineError(f"{what} must be a positive number, got {value!r}")
+    N, n = len(Ts), machine.n
+    Q = np.zeros((N, n))
+    reached = np.zeros(N, dtype=bool)
+    rp, ra, its = np.zeros(N), np.zeros(N), np.zeros(N, dtype=int)
+    q = q0
+    for k in range(N):
+        sol = ikine(machine, Ts[k], q0=q, task=task, tol_position=tol_position,
+                    tol_angle=tol_angle, max_iterations=max_iterations, restarts=restarts,
+                    seed=None if seed is None else (seed, k), wrap=False)
+        Q[k], reached[k], its[k] = sol.q, sol.success, sol.iterations
+        rp[k], ra[k] = sol.residual
+        q = sol.q
+        if progress is not None:
+            progress()
+    with np.errstate(over="ignore", invalid="ignore"):
+        s = task_singular_values(machine, Q, task)
+    smin = s[:, -1] if N else np.zeros(0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cond = np.where(smin > s[:, 0] * singular_rtol, s[:, 0] / smin, np.inf) if N \
+            else np.zeros(0)
+    margin = np.minimum(Q - lo, hi - Q)
+    dq = np.abs(np.diff(Q, axis=0))
+    threshold = np.where(rot, jump_angle, jump_length)
+    jumps = [int(k) + 1 for k in np.flatnonzero((dq > threshold).any(axis=1))]
+    return PathResult(task, reached, Q, rp, ra, its, smin, cond, margin, jumps,
+                      dq.sum(axis=0) if N > 1 else np.zeros(n))
+
+
+def read_poses(path: str | os.PathLike, degrees: bool = False) -> tuple[str, np.ndarray]:
+    """Read a path from a CSV file: ``(task, poses (N, 4, 4))``.
+
+    The first line is the header, one of :data:`HEADERS` (case and spaces ignored):
+
+    * ``x,y,z,roll,pitch,yaw``: task ``"pose"``, rotation ``Rz(yaw)·Ry(pitch)·Rx(roll)``,
+      angles in rad (degrees with ``degrees``);
+    * ``x,y,z``: task ``"position"`` (rotation identity, unused);
+    * ``x,y,z,i,j,k``: task ``"tool-axis"``, the tool's z axis along ``(i, j, k)``
+      (normalised; a zero axis is refused).
+
+    Lengths are in the machine's length unit. Empty lines are skipped.
+
+    Raises
+    ------
+    MachineError
+        The file cannot be read, is too large (:data:`MAX_CSV_BYTES`), has another
+        header, or a value that is missing, not a number or not finite: one line
+        naming the file, the line and the column.
+    """
+    name = os.fspath(path)
+    try:
+        if not os.path.isfile(name):
+            raise MachineError(f"{name}: not a regular file" if os.path.exists(name)
+                               else f"{name}: no such file")
+        if os.path.getsize(name) > MAX_CSV_BYTES:
+            raise MachineError(f"{name}: larger than {MAX_CSV_BYTES >> 20} MiB")
+        with open(name, newline="", encoding="utf-8") as f:
+            text = f.read()
+    except OSError as exc:
+        raise MachineError(f"{name}: cannot read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise MachineError(f"{name}: not UTF-8 text (byte {exc.start + 1})") from None
+    rows = csv.reader(text.splitlines())
+    header = None
+    values: list[list[float]] = []
+    for line_no, row in enumerate(rows, start=1):
+        if not row or all(not cell.strip() for cell in row):
+            continue
+        if header is None:
+            key = tuple(cell.strip().lower() for cell in row)
+            if key not in HEADERS:
+                raise MachineError(f"{name}: line {line_no}: header must be one of "
+                                   + "; ".join(",".join(h) for h in HEADERS)
+                                   + f", got {','.join(row)[:80]!r}")
+            header = key
+            continue
+        if len(row) != len(header):
+            raise MachineError(f"{name}: line {line_no}: expected {len(header)} values "
+                               f"({','.join(header)}), got {len(row)}")
+        numbers = []
+        for col, (cell, label) in enumerate(zip(row, header), start=1):
+            try:
+                value = float(cell)
+            except ValueError:
+                raise MachineError(f"{name}: line {line_no}, column {col} ({label}): "
+                                   f"{cell.strip()[:40]!r} is not a number") from None
+            if not math.isfinite(value):
+                raise MachineError(f"{name}: line {line_no}, column {col} ({label}): "
+                                   f"{cell.strip()[:40]!r} is not finite")
+            numbers.append(value)
+        if HEADERS[header] == "tool-axis":
+            axis = np.array(numbers[3:])
+            norm = float(np.linalg.norm(axis))
+            if not norm > 1e-12 * max(1.0, float(np.abs(axis).max())) or norm == 0:
+                raise MachineError(f"{name}: line {line_no}, columns 4-6 (i,j,k): the tool "
+                                   f"axis is zero")
+        values.append(numbers)
+    if header is None:
+        raise MachineError(f"{name}: empty: expected a header line such as x,y,z")
+    if not values:
+        raise MachineError(f"{name}: no poses after the header")
+    task = HEADERS[header]
+    V = np.array(values)
+    if task == "pose":
+        angles = np.radians(V[:, 3:]) if degrees else V[:, 3:]
+        Ts = pose_from_xyzrpy(V[:, 0], V[:, 1], V[:, 2], angles[:, 0], angles[:, 1],
+                              angles[:, 2])
+    else:
+        Ts = pose_from_xyzrpy(V[:, 0], V[:, 1], V[:, 2])
+        if task == "tool-axis":
+            Ts[:, :3, :3] = _frames_with_z(V[:, 3:])
+    return task, Ts
+
+
+def _frames_with_z(axes: np.ndarray) -> np.ndarray:
+    """Rotations (N, 3, 3) whose z column is along ``axes`` (N, 3), normalised."""
+    z = axes / np.linalg.norm(axes, axis=1)[:, None]
+    other = np.where((np.abs(z[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+    y = np.cross(z, other)
+    y /= np.linalg.norm(y, axis=1)[:, None]
+    x = np.cross(y, z)
+    return np.stack([x, y, z], axis=-1)

@@ -1,0 +1,195 @@
+"""Inverse kinematics (reconkin.ik): solutions checked with fkine, independently of the
+solver; reachable targets found, unreachable ones never a success; bad inputs refused."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import reconkin
+from reconkin.errors import MachineError
+from reconkin.ik import ORTHONORMAL_TOL, ikine, ikine_batch, pose_from_xyzrpy
+from reconkin.poses import sample_poses
+from reconkin.singularity.measures import characteristic_length
+
+
+def _random_q(m, count, seed):
+    """q uniform within the limits, R joints without limits in ±π, T joints in ±L."""
+    Q = sample_poses(m, count, seed=seed)
+    lim = m.limits
+    rng = np.random.default_rng(seed + 100)
+    finite = np.isfinite(lim).all(axis=1)
+    Q[:, finite] = rng.uniform(lim[finite, 0], lim[finite, 1], (count, int(finite.sum())))
+    return Q
+
+
+def _angle(Ra, Rb):
+    c = (np.trace(Ra.T @ Rb) - 1) / 2
+    return float(np.arccos(np.clip(c, -1, 1)))
+
+
+def _check(m, sol_q, T, task, L):
+    """fkine(q) against T, recomputed here (not the solver's residual)."""
+    F = m.fkine(sol_q)
+    assert np.linalg.norm(F[:3, 3] - T[:3, 3]) <= 1e-6 * L * 1.0001
+    if task == "pose":
+        assert _angle(F[:3, :3], T[:3, :3]) <= 2e-6
+    elif task == "tool-axis":
+        assert np.arccos(np.clip(F[:3, 2] @ T[:3, 2], -1, 1)) <= 2e-6
+    lim = m.limits
+    assert np.all(sol_q >= lim[:, 0]) and np.all(sol_q <= lim[:, 1])
+
+
+@pytest.mark.parametrize("name", ["pa10-6c", "cnc-fig1b", "five-axis-head-head"])
+@pytest.mark.parametrize("task", ["pose", "position", "tool-axis"])
+def test_random_reachable_targets(name, task):
+    m = reconkin.load(name)
+    if m.n < 6 and task == "pose":
+        pytest.skip("a 5-axis machine cannot reach every pose")
+    L = characteristic_length(m)
+    Q = _random_q(m, 30, seed=3)
+    Ts = m.fkine_batch(Q)
+    found = 0
+    for T in Ts:
+        sol = ikine(m, T, task=task)
+        if sol.success:
+            found += 1
+            _check(m, sol.q, T, task, L)
+            assert sol.reason == "converged"
+    assert found == len(Ts)
+    batch = ikine_batch(m, Ts, task=task)
+    assert batch.success.all()
+    for q, T in zip(batch.q, Ts):
+        _check(m, q, T, task, L)
+
+
+@pytest.mark.parametrize("name", ["pa10-6c", "cnc-fig1b"])
+def test_unreachable_is_never_success(name):
+    m = reconkin.load(name)
+    L = characteristic_length(m)
+    rng = np.random.default_rng(5)
+    d = rng.normal(size=(10, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    # beyond any point of the arm: farther than the sum of all lengths, T strokes included
+    far = 3 * (L + sum(abs(j.d) for j in m.joints) + 5 * L)
+    Ts = np.array([pose_from_xyzrpy(*(far * v)) for v in d])
+    if m.types.startswith("TTT"):      # slides without limits reach any position:
+        m = _with_limits(m)           # give them strokes of ± L
+    for task in ("pose", "position"):
+        batch = ikine_batch(m, Ts, task=task, restarts=2)
+        assert not batch.success.any()
+        assert (batch.residual_position > 1e-6 * L).all()
+        sol = ikine(m, Ts[0], task=task, restarts=2)
+        assert not sol.success and sol.residual.position > 0 and "not reached" in sol.reason
+
+
+def _with_limits(m):
+    import dataclasses
+    L = characteristic_length(m)
+    joints = tuple(dataclasses.replace(j, qlim=(-L, L)) if not j.is_rotational else j
+                   for j in m.joints)
+    return dataclasses.replace(m, joints=joints)
+
+
+def test_limits_respected_and_singular_start():
+    m = reconkin.load("five-axis-head-head")
+    lim = m.limits
+    Q = _random_q(m, 10, seed=9)
+    for q, T in zip(Q, m.fkine_batch(Q)):
+        sol = ikine(m, T, q0=lim[:, 1] + 1.0, task="tool-axis")   # q0 clipped into limits
+        assert sol.success
+        assert np.all(sol.q >= lim[:, 0]) and np.all(sol.q <= lim[:, 1])
+    pa = reconkin.load("pa10-6c")                  # q = 0 is singular (elbow, wrist)
+    T = pa.fkine([0.2, 0.3, 0.9, 0.1, 0.4, 0.2])
+    sol = ikine(pa, T, q0=np.zeros(6))
+    assert sol.success
+
+
+def test_singular_target_stable():
+    m = reconkin.load("pa10-6c")
+    T = m.fkine([0.3, 0.2, 0.0, 0.1, 0.0, 0.2])        # elbow and wrist singular
+    sol = ikine(m, T)
+    assert np.isfinite(sol.q).all()
+    assert sol.residual.position < 1e-3 * characteristic_length(m)
+
+
+def test_seeded_restarts_reproducible():
+    m = reconkin.load("pa10-6c")
+    T = pose_from_xyzrpy(5000.0, 0, 0)
+    a, b = ikine(m, T, restarts=3, seed=7), ikine(m, T, restarts=3, seed=7)
+    assert np.array_equal(a.q, b.q) and a.iterations == b.iterations
+
+
+def _one_line(exc):
+    return "\n" not in str(exc.value)
+
+
+@pytest.mark.parametrize("T, message", [
+    (np.eye(3), "shape"),
+    ([[1, 2], [3, 4]], "shape"),
+    (np.full((4, 4), np.nan), "finite"),
+    (np.diag([1.0, 1.0, 1.0, 2.0]), "last row"),
+    (np.diag([1.0, 1.0, 1.0 + 10 * ORTHONORMAL_TOL, 1.0]), "orthonormal"),
+    (np.diag([1.0, 1.0, -1.0, 1.0]), "orthonormal"),
+    ("pose", "4x4"),
+])
+def test_bad_targets(T, message):
+    m = reconkin.load("pa10-6c")
+    with pytest.raises(MachineError, match=message) as exc:
+        ikine(m, T)
+    assert _one_line(exc)
+
+
+def test_bad_options():
+    m = reconkin.load("pa10-6c")
+    T = m.fkine([0.1] * 6)
+    for kwargs, message in [({"q0": [0.0] * 5}, "joint values"), ({"q0": [np.inf] * 6}, "finite"),
+                            ({"task": "orient"}, "task"), ({"tol_angle": 0}, "tol_angle"),
+                            ({"max_iterations": 0}, "max_iterations"),
+                            ({"restarts": -1}, "restarts")]:
+        with pytest.raises(MachineError, match=message) as exc:
+            ikine(m, T, **kwargs)
+        assert _one_line(exc)
+    with pytest.raises(MachineError, match="shape"):
+        ikine_batch(m, T)
+    with pytest.raises(MachineError, match=r"Ts\[1\]"):
+        ikine_batch(m, np.stack([T, np.zeros((4, 4))]))
+    # a rotation within the stated tolerance is accepted
+    R = T.copy()
+    R[:3, :3] *= 1 + ORTHONORMAL_TOL / 10
+    assert ikine(m, R).residual.position < 1e-3
+
+
+def test_cli_exit_statuses(capsys):
+    import json
+    from reconkin.cli import main
+    assert main(["ik", "pa10-6c", "--pose", "300,200,900,0.1,0.2,0.3", "--task", "position",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"machine", "task", "q", "success", "residual", "iterations"} <= set(out)
+    assert out["success"] is True
+    assert main(["ik", "pa10-6c", "--pose", "9000,0,0,0,0,0", "--json"]) == 1
+    assert json.loads(capsys.readouterr().out)["success"] is False
+    assert main(["ik", "pa10-6c", "--pose", "1,2,3"]) == 2
+    assert main(["ik", "pa10-6c", "--pose", "300,200,900,0,0,0", "--task", "bogus"]) == 2
+    assert main(["ik", "pa10-6c", "--pose", "300,200,900,0,0,0", "--q0", "0,0"]) == 2
+    err = capsys.readouterr().err
+    assert all(line.startswith("reconkin") for line in err.strip().splitlines())
+    assert main(["ik", "cnc-fig1b", "--pose", "100,200,-300,10,20,30", "--degrees"]) == 0
+
+
+def test_rtb_ik_lm_agrees():
+    rtb = pytest.importorskip("roboticstoolbox")
+    m = reconkin.load("pa10-6c")
+    robot = rtb.DHRobot([rtb.RevoluteDH(d=j.d / 1000, a=j.a / 1000, alpha=j.alpha_rad,
+                                        offset=j.theta_rad) for j in m.joints])
+    q = np.array([0.3, 0.5, 1.0, 0.2, 0.7, 0.1])
+    T = m.fkine(q)
+    Tm = T.copy()
+    Tm[:3, 3] /= 1000
+    sol = robot.ik_LM(Tm)
+    ours = ikine(m, T)
+    assert ours.success
+    if sol.success:      # both reach it: the same pose
+        F = robot.fkine(sol.q).A
+        assert np.allclose(F[:3, :3], m.fkine(ours.q)[:3, :3], atol=1e-5)
