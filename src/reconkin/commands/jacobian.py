@@ -14,10 +14,18 @@ from ..cli import (add_machine_argument, format_matrix, parse_q, parse_values, p
 from ..errors import MachineError
 from ..model import Machine
 from ..options import FRAMES, METHODS
+from ..tasks import TASKS
+from .fk import describe, placements
 
 NAME = "jacobian"
 HELP = "the geometric Jacobian (rows v, ω), numeric at q or symbolic"
 ROWS = ("vx", "vy", "vz", "wx", "wy", "wz")
+#: Row labels of each task (reconkin.tasks); tool-axis in the base frame: the tool
+#: axis' rate along the tool's x and y axes.
+TASK_ROWS = {("pose", "base"): ROWS, ("pose", "end-effector"): ROWS,
+             ("position", "base"): ROWS[:3], ("position", "end-effector"): ROWS[:3],
+             ("tool-axis", "end-effector"): ROWS[:5],
+             ("tool-axis", "base"): ROWS[:3] + ("xt.dz", "yt.dz")}
 WARN_COND = 1e3   # default of --warn-cond
 
 
@@ -27,6 +35,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="joint values: rad (R joints), length unit (T joints)")
     parser.add_argument("--method", default="vector", choices=METHODS)
     parser.add_argument("--frame", default="base", choices=FRAMES)
+    parser.add_argument("--task", default="pose", choices=TASKS,
+                        help="rows: pose (6), position (3 linear), tool-axis (5: linear "
+                             "and the tool axis' motion, no spin about it)")
     parser.add_argument("--degrees", action="store_true", help="read R joint values in degrees")
     parser.add_argument("--json", action="store_true", help="print JSON")
     parser.add_argument("--symbolic", action="store_true", help="print the symbolic Jacobian")
@@ -52,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
         raise MachineError("jacobian: give --q Q1,...,Qn, or --symbolic")
     if args.latex:
         raise MachineError("jacobian: --latex goes with --symbolic")
-    from ..singularity.measures import characteristic_length, scaled_jacobian
+    from ..singularity.measures import characteristic_length
     warn_cond = WARN_COND if args.warn_cond is None else args.warn_cond
     if not warn_cond > 1:
         raise MachineError(f"jacobian: --warn-cond must be a number above 1, got "
@@ -63,19 +74,25 @@ def run(args: argparse.Namespace) -> int:
     q = parse_q(args.q, m, args.degrees)
     length = characteristic_length(m) if args.length is None else args.length
     with np.errstate(over="ignore", invalid="ignore"):   # an overflow shows as inf/null
-        J = m.jacobian(q, method=args.method, frame=args.frame)
-        cond = _condition_number(scaled_jacobian(m, m.jacobian(q), length))
+        J = m.jacobian(q, method=args.method, frame=args.frame, task=args.task)
+        cond = _task_condition(m, q, length, args.task)
+    rows = TASK_ROWS[(args.task, args.frame)]
     name = printable(m.name)
     if args.json:      # q as given, in q_units; inf/nan as null
         print_json({"machine": m.name, "q": given.tolist(),
                     "q_units": q_units(m, args.degrees),
-                    "method": args.method, "frame": args.frame, "rows": list(ROWS),
+                    "method": args.method, "frame": args.frame, "rows": list(rows),
                     "jacobian": J.tolist(), "condition_number": _json_number(cond),
-                    "length": length, "near_singular": bool(cond > warn_cond)})
+                    "length": length, "near_singular": bool(cond > warn_cond),
+                    "task": args.task, **placements(m)})
     else:
-        print(f"{name}: geometric Jacobian, {args.method} method, {args.frame} frame, "
-              f"rows (v, ω)")
-        print(format_matrix(J, ROWS, [f"q{i}" for i in range(1, m.n + 1)]))
+        point = "tool point" if m.tool is not None else f"origin of frame {m.n}"
+        print(f"{name}: geometric Jacobian of the {point}, {args.method} method, "
+              f"{args.frame} frame, rows (v, ω)"
+              + ("" if args.task == "pose" else f", task {args.task}"))
+        for line in describe(m):
+            print(line)
+        print(format_matrix(J, rows, [f"q{i}" for i in range(1, m.n + 1)]))
         print(f"condition number: {cond:.6g} (linear rows / L, L = {length:g} "
               f"{printable(m.length_unit)})")
     if cond > warn_cond:
@@ -83,6 +100,18 @@ def run(args: argparse.Namespace) -> int:
               f"{warn_cond:g} (see 'reconkin singularities {printable(args.machine)}')",
               file=sys.stderr)
     return 0
+
+
+def _task_condition(m: Machine, q: np.ndarray, length: float, task: str) -> float:
+    """The condition number of the scaled task Jacobian (world frame) at ``q``: as
+    before for a machine without placements and the pose task, else from the task
+    Jacobian of the tool point (:func:`reconkin.api.condition_number`)."""
+    if task == "pose" and not m.has_frames:
+        from ..singularity.measures import scaled_jacobian
+        return _condition_number(scaled_jacobian(m, m.jacobian(q), length))
+    if not np.isfinite(q).all():
+        return math.inf
+    return float(m.condition_number(q, length=length, task=task))
 
 
 def _condition_number(J: np.ndarray, singular_rtol: float = 1e-15) -> float:
@@ -108,7 +137,8 @@ def _symbolic(m: Machine | None, args: argparse.Namespace) -> int:
     from ..simplify import simplify_machine_jacobian
     given = [name for name, value in (("--q", args.q), ("--degrees", args.degrees),
                                       ("--json", args.json), ("--length", args.length),
-                                      ("--warn-cond", args.warn_cond)) if value]
+                                      ("--warn-cond", args.warn_cond),
+                                      ("--task", args.task != "pose")) if value]
     if given:
         raise MachineError(f"jacobian: --symbolic takes no {', '.join(given)}")
     show = sp.latex if args.latex else sp.sstr
@@ -124,6 +154,10 @@ def _symbolic(m: Machine | None, args: argparse.Namespace) -> int:
               f"theta_i, d_i, a_i, Ks_i, Kc_i (Kc1 = Kc4 = Kc5 = 0 by Table 2)")
         n = 6
     else:
+        if m.has_frames:
+            raise MachineError(f"jacobian --symbolic: {printable(m.name)} has a [base] or "
+                               f"[tool] frame; the symbolic Jacobian of the tool point is "
+                               f"not implemented yet (it is that of frame {m.n}'s origin)")
         J = simplify_machine_jacobian(m, m.symbolic_jacobian(method=args.method,
                                                              frame=args.frame))
         temps, reduced = (), J
