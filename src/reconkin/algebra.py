@@ -78,8 +78,6 @@ def symbolic_algebra(engine: str = "sympy", reduce: Callable | None = None) -> A
     >>> symbolic_algebra("sympy").name
     'sympy'
     """
-    from .errors import MachineError
+    from .options import check_engine
     makers = {"sympy": sympy_algebra, "symengine": symengine_algebra}
-    if not isinstance(engine, str) or engine not in makers:
-        raise MachineError(f"unknown engine {engine!r}: expected one of {', '.join(makers)}")
-    return makers[engine](reduce)
+    return makers[check_engine(engine)](reduce)

@@ -19,9 +19,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .algebra import FLOAT, Algebra, sympy_algebra
-from .errors import MachineError
 from .kinematics import Frame, Link, chain, link_transform
 from .model import Joint, Machine
+from .options import GEOMETRIES as _GEOMETRIES, check_geometry
 
 if TYPE_CHECKING:
     import sympy as sp
@@ -34,7 +34,7 @@ __all__ = [
     "exact_length", "GEOMETRIES", "decimal_text", "format_expr",
 ]
 
-GEOMETRIES = ("numeric", "symbolic")
+GEOMETRIES = _GEOMETRIES
 
 
 # --- a machine's table as the links of the generic kinematics -----------------------
@@ -271,12 +271,7 @@ def exact_row(joint: Joint) -> dict[str, "sp.Expr"]:
 
 def _link_parameters(joint: Joint, i: int, q: "sp.Symbol", geometry: str):
     """(θ, d, a, Ks, Kc) of row i with its joint variable ``q`` added."""
-    if geometry == "symbolic":
-        row = geometry_symbols(i)
-    elif geometry == "numeric":
-        row = exact_row(joint)
-    else:
-        raise MachineError(f"unknown geometry {geometry!r}: expected 'numeric' or 'symbolic'")
+    row = geometry_symbols(i) if check_geometry(geometry) == "symbolic" else exact_row(joint)
     theta, d, a, Ks, Kc = (row[k] for k in ("theta", "d", "a", "Ks", "Kc"))
     if joint.is_rotational:
         theta = theta + q

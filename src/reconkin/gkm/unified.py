@@ -14,9 +14,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..errors import MachineError
 from ..kinematics import METHOD_FRAME
-from ..model import FRAMES, METHODS, Machine
+from ..model import Machine
+from ..options import check_frame, check_method
 from .configurations import (N_JOINTS, TWIST_CHOICES, Configuration, Geometry,
                              control_values, specialise)
 
@@ -135,8 +135,7 @@ def derive(method: str = "vector", engine: str = "sympy") -> tuple[list, list]:
     from ..algebra import symbolic_algebra
     from ..engines import get_engine
     from ..kinematics import chain, jacobian_columns, rotation_of
-    if method not in METHODS:
-        raise MachineError(f"unknown method {method!r}: expected one of {', '.join(METHODS)}")
+    check_method(method)
     eng = get_engine(engine)
     S = gkm_symbols(engine)
     alg = symbolic_algebra(engine)
@@ -235,9 +234,8 @@ def unified_jacobian(method: str = "vector", frame: str | None = None,
     """
     import sympy as sp
     from ..jacobian.frames import symbolic_base_to_ee, symbolic_ee_to_base
-    frame = METHOD_FRAME[method] if frame is None and method in METHOD_FRAME else frame
-    if frame not in FRAMES:
-        raise MachineError(f"unknown frame {frame!r}: expected one of {', '.join(FRAMES)}")
+    check_method(method)
+    frame = check_frame(METHOD_FRAME[method] if frame is None else frame)
     if simplified:
         J = unified_form(method).matrix()
     else:

@@ -27,6 +27,7 @@ from sympy.polys.rings import PolyElement, PolyRing
 
 from ..algebra import Algebra
 from ..errors import MachineError
+from ..options import check_geometry
 from ..kinematics import chain, cross, inverse, link_transform, position_of, vector_columns
 from ..model import Machine
 from ..transforms import exact_length, exact_row, geometry_symbols, joint_symbols
@@ -125,9 +126,7 @@ class PolyChain:
     angles: list[_Angle] = field(init=False)
 
     def __post_init__(self) -> None:
-        if self.geometry not in ("numeric", "symbolic"):
-            raise MachineError(f"unknown geometry {self.geometry!r}: expected 'numeric' or "
-                               f"'symbolic'")
+        check_geometry(self.geometry)
         if self.substitutions and self.geometry != "symbolic":
             raise MachineError("substitutions apply to geometry='symbolic' only")
         self.subs = parse_substitutions(self.machine, self.substitutions)

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from ..errors import InternalError
+from ..options import SINGULARITY_METHODS
 from ..transforms import format_expr
 
 __all__ = ["Condition", "NonvanishingFactor", "SingularityReport", "CheckError",
@@ -188,7 +189,7 @@ def _json_expr(expr) -> str | None:
     return format_expr(expr)
 
 
-METHODS = ("auto", "wrist-decoupled", "full", "gram")
+METHODS = SINGULARITY_METHODS
 """The determinant strategies of :func:`~reconkin.singularity.conditions.singular_conditions`
 (:mod:`~reconkin.singularity.determinants`)."""
 
