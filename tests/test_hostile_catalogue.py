@@ -526,6 +526,7 @@ def test_broken_pipe_is_not_turned_into_an_error(tmp_path):
 
 # --- fuzz -----------------------------------------------------------------------------
 
+@pytest.mark.slow               # up to 12 s (its time bound): 6-12 s measured here
 def test_fuzzed_catalogue_bytes_give_exit_0_or_one_line(tmp_path, capsys, good_db):
     """Random byte changes (and truncations) of a valid catalogue: ``query``, ``show``
     and a ``build`` with nothing to analyse answer or refuse in one line, never a

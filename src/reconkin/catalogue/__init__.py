@@ -1,8 +1,10 @@
 """The configuration catalogue: every structure of the CNC-R GKM analysed once, stored.
 
 See :mod:`.structures` (enumeration, codes, geometry template), :mod:`.analysis`
-(one structure), :mod:`.store` (the SQLite file), :mod:`.worker` (time-limited worker
-processes) and :mod:`.sweep` (the build, local or on Dask); docs/catalogue.md.
+(one structure), :mod:`.store` (the SQLite file; its :mod:`.schema`, the
+:mod:`.integrity` checks of a file, the :mod:`.rows`), :mod:`.worker` (time-limited
+worker processes) and :mod:`.sweep` (the build, on the local :mod:`.pool` or a Dask
+:mod:`.cluster`); docs/catalogue.md.
 
 Examples
 --------

@@ -1,21 +1,15 @@
 """The catalogue file: one SQLite database, a row per structure keyed by its code.
 
-The schema is public (docs/catalogue.md) so that any SQLite client can ask questions::
-
-    meta(key TEXT PRIMARY KEY, value TEXT)          -- format, schema, model, template
-    structures(code TEXT PRIMARY KEY, model, n, types, twists, family, status,
-               generic_rank, ops_vector, ops_newton_euler, singularity,
-               singular_everywhere, singularity_complete, message, wall_time,
-               time_limit, worker, finished_at)
-    singular_classes(code, class)                   -- one row per class of a structure
+The schema (tables ``meta``, ``structures``, ``singular_classes``) is in :mod:`.schema`
+and public (docs/catalogue.md), so that any SQLite client can ask questions.
 
 A file is recognised as a catalogue by its SQLite header (``PRAGMA application_id`` is
 :data:`APPLICATION_ID`, ``PRAGMA user_version`` is :data:`SCHEMA_VERSION`) and its
 ``meta`` table. Any other existing file is refused and never written: a file that is not
 SQLite, a SQLite database of another application, an unreadable file. Only an empty
-(0-byte) file or an empty SQLite database becomes a new catalogue. The schema lives in
-:mod:`.schema`, the checks of a file in :mod:`.integrity`, the values of a row in
-:mod:`.rows`; this module opens the file, writes rows and answers queries.
+(0-byte) file or an empty SQLite database becomes a new catalogue. The checks of a file are in
+:mod:`.integrity`, the values of a row in :mod:`.rows`; this module opens the file,
+writes rows and answers queries.
 
 Every write is one transaction (``BEGIN IMMEDIATE`` … ``COMMIT``), so a killed process
 leaves either the whole row or none of it; inserting a code that is present already is

@@ -229,7 +229,7 @@ def build(db: str | os.PathLike, *, types: str | Sequence[str] | None = None,
     Raises
     ------
     MachineError
-        Bad options; the file refused (see :func:`~reconkin.catalogue.store.check_file`,
+        Bad options; the file refused (see :func:`~reconkin.catalogue.integrity.check_file`,
         :func:`check_db_writable`); the file could not be written during the build.
     BuildInterrupted
         Ctrl-C: what was analysed until then is stored (rerun to resume).

@@ -365,21 +365,13 @@ class Sandbox:
             if isinstance(rec, dict) and rec.get("code") == task["code"]:
                 return rec
             self.kill()                  # out of step: do not trust it with another task
-            rec = failure_record(task, "error", f"the worker process {self.worker} answered "
-                                 f"{line[:60]!r}, not the record of this structure; "
-                                 f"'reconkin catalogue build --retry error' analyses it "
-                                 f"again", time.monotonic() - self.started)
-            rec["worker"] = self.worker
-            return rec
+            return self._failure(task, "error", f"the worker process {self.worker} "
+                                 f"answered {line[:60]!r}, not the record of this structure")
         if self.proc is None:
             task, self.task = self.task, None
             detail = f" (last line on its stderr: {self._detail})" if self._detail else ""
-            rec = failure_record(task, "error", f"the worker process {self.worker} "
-                                 f"{describe_exit(self._status)} while analysing it{detail}; "
-                                 f"'reconkin catalogue build --retry error' analyses it again",
-                                 time.monotonic() - self.started)
-            rec["worker"] = self.worker
-            return rec
+            return self._failure(task, "error", f"the worker process {self.worker} "
+                                 f"{describe_exit(self._status)} while analysing it{detail}")
         return None
 
     def expire(self) -> dict:
@@ -387,10 +379,13 @@ class Sandbox:
         task = self.task
         self.kill()
         limit = float(task["time_limit"])
-        rec = failure_record(task, "timeout", f"exceeded the time limit of {limit:g} s "
-                             f"(worker killed {self.grace:g} s after it); 'reconkin catalogue "
-                             f"build --retry timeout' analyses it again",
-                             time.monotonic() - self.started)
+        return self._failure(task, "timeout", f"exceeded the time limit of {limit:g} s "
+                             f"(worker killed {self.grace:g} s after it)")
+
+    def _failure(self, task: dict, status: str, why: str) -> dict:
+        """The ``status`` record of ``task``: why, and which ``--retry`` analyses it again."""
+        rec = failure_record(task, status, f"{why}; 'reconkin catalogue build --retry "
+                             f"{status}' analyses it again", time.monotonic() - self.started)
         rec["worker"] = self.worker
         return rec
 
