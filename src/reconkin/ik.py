@@ -57,6 +57,7 @@ from typing import Callable, NamedTuple
 import numpy as np
 
 from .errors import MachineError
+from .kinematics import cross
 from .model import Machine
 from .options import short_repr
 from .tasks import TASKS as _TASKS, check_task
@@ -492,8 +493,7 @@ def _error_one(T: np.ndarray, Tt: np.ndarray, task: str, L: float):
         c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
     else:
         z, zt = T[:3, 2], Tt[:3, 2]
-        vx, vy, vz = (z[1] * zt[2] - z[2] * zt[1], z[2] * zt[0] - z[0] * zt[2],
-                      z[0] * zt[1] - z[1] * zt[0])
+        vx, vy, vz = cross(z, zt)
         c = z[0] * zt[0] + z[1] * zt[1] + z[2] * zt[2]
     s = math.sqrt(vx * vx + vy * vy + vz * vz)
     angle = math.atan2(s, c)
