@@ -93,9 +93,14 @@ def skew(r: np.ndarray) -> np.ndarray:
 def move_jacobian(J: np.ndarray, r: np.ndarray) -> np.ndarray:
     """The geometric Jacobian of the point displaced by ``r`` (same coordinates as J):
     ``[[I, −[r]×], [0, I]] · J``, i.e. ``v ← v + ω × r``. ``J`` ``(..., 6, n)``,
-    ``r`` ``(..., 3)``; a new array."""
+    ``r`` ``(..., 3)``; a new array (the cross product written out: no stack of
+    3×3 matrices is built)."""
     out = np.array(J, dtype=float, copy=True)
-    out[..., :3, :] -= skew(r) @ out[..., 3:, :]
+    r = np.asarray(r, dtype=float)[..., :, None]          # (..., 3, 1)
+    wx, wy, wz = out[..., 3, :], out[..., 4, :], out[..., 5, :]
+    out[..., 0, :] += wy * r[..., 2, :] - wz * r[..., 1, :]
+    out[..., 1, :] += wz * r[..., 0, :] - wx * r[..., 2, :]
+    out[..., 2, :] += wx * r[..., 1, :] - wy * r[..., 0, :]
     return out
 
 
