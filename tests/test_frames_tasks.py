@@ -377,3 +377,11 @@ def test_cli_fk_and_jacobian_report_tool_frame(capsys):
     assert main(["jacobian", "pa10-6c", "--q", "0.1,0.2,0.3,0.4,0.5,0.6", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["task"] == "pose" and "tool" not in out and len(out["jacobian"]) == 6
+
+
+def test_measures_bad_q_is_machine_error():
+    m = reconkin.load("five-axis-head-head")
+    with pytest.raises(MachineError):
+        m.sigma_min([[1, 2], [3]], task="tool-axis")
+    with pytest.raises(MachineError):
+        m.manipulability([0, 0, 0], task="position")

@@ -272,7 +272,11 @@ def _task_singular_values(machine: Machine, q, length: float | None, task: str |
     measures = _module("singularity.measures")
     tasks = _module("tasks")
     task = tasks.check_task("pose" if task is None else task)
-    arr = np.asarray(q, dtype=float) if not isinstance(q, np.ndarray) else q
+    try:
+        arr = q if isinstance(q, np.ndarray) else np.asarray(q, dtype=float)
+    except (TypeError, ValueError):       # ragged or not numbers
+        raise _module("errors").MachineError(f"joint values must be numbers, got "
+                                             f"{q!r}") from None
     single = arr.ndim == 1
     if single:
         J = jacobian(machine, q, backend="reference")[None]
