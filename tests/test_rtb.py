@@ -139,3 +139,19 @@ def test_the_comparison_sees_a_wrong_table():
     robot = dh_robot(bent)
     assert rel_err(m.fkine(q), robot.fkine(q).A) > TOL
     assert rel_err(m.jacobian(q), robot.jacob0(q)) > TOL
+
+
+def test_builtin_puma560_is_the_toolbox_model():
+    """The built-in PUMA 560 is the Robotics Toolbox's own Puma560 (m there, mm here),
+    its limits included."""
+    m, r = reconkin.load("puma560"), rtb.models.DH.Puma560()
+    rng = np.random.default_rng(7)
+    for _ in range(25):
+        q = rng.uniform(-np.pi, np.pi, 6)
+        T = r.fkine(q).A
+        T[:3, 3] *= 1000.0
+        J = r.jacob0(q)
+        J[:3] *= 1000.0
+        assert rel_err(m.fkine(q), T) < TOL
+        assert rel_err(m.jacobian(q), J) < TOL
+    np.testing.assert_allclose(m.limits, np.array([L.qlim for L in r.links]), rtol=1e-12)
