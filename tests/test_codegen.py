@@ -189,3 +189,14 @@ def test_library_errors():
     with pytest.raises(MachineError, match="unknown kind"):
         codegen.cse_form(m, "hessian")
     assert codegen.default_function_name("9 axis", "fkine") == "m_9_axis_fkine"
+
+
+def test_a_machine_with_a_tool_frame_is_not_exported_without_it(capsys):
+    """Generated code covers the DH chain; a machine measured at its tool point is
+    refused (one line, exit 2), never exported with its frames left out."""
+    from reconkin.cli import main
+    assert main(["codegen", "five-axis-head-head", "--lang", "c"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "base or tool frame" in err[0]
+    with pytest.raises(MachineError, match="base or tool frame"):
+        codegen.source(reconkin.load("five-axis-head-head"), "python")

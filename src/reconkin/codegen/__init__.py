@@ -32,6 +32,7 @@ Modules: :mod:`~reconkin.codegen.form` (the straight-line form),
 
 from __future__ import annotations
 
+from ..errors import MachineError
 from ..model import Machine
 from ..options import LANGS, check_lang
 from .c import c_source
@@ -43,16 +44,34 @@ from .sincos import TRIG_FAST_LIMIT, c_sincos_source
 __all__ = [
     "KINDS", "LANGS", "TRIG_FAST_LIMIT", "KernelForm", "cse_form", "python_source",
     "c_source", "source", "default_function_name", "c_sincos_source", "comment_text",
+    "check_exportable",
 ]
+
+
+def check_exportable(machine: Machine) -> Machine:
+    """``machine`` if exported code computes what its methods compute, else MachineError.
+
+    Generated code evaluates the DH chain, frame 0 to frame n (the paper's equations);
+    a machine with a ``[base]`` or ``[tool]`` frame is measured at its tool point in the
+    world frame, which the generated code does not include, so it is refused rather
+    than exported with the frames silently left out.
+    """
+    if machine.base is not None or machine.tool is not None:
+        raise MachineError(f"codegen: {machine.name} has a base or tool frame; generated "
+                           f"code covers the DH chain only (frame 0 to frame n), so it is "
+                           f"not exported: remove [base] and [tool] to export the chain")
+    return machine
 
 
 def source(machine: Machine, lang: str, kind: str = "jacobian", method: str = "vector",
            frame: str = "base", name: str | None = None) -> str:
     """Self-contained source in ``lang`` ("python" or "c") for a machine's kernel.
 
-    See :func:`cse_form`, :func:`python_source`, :func:`c_source`.
+    See :func:`cse_form`, :func:`python_source`, :func:`c_source`; refused for a machine
+    with base or tool frames (:func:`check_exportable`).
     """
     check_lang(lang)
+    check_exportable(machine)
     if name is not None:
         _check_name(name)
     form = cse_form(machine, kind=kind, method=method, frame=frame)

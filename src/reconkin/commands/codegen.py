@@ -8,7 +8,8 @@ import sys
 
 from .. import io
 from ..cli import add_machine_argument, print_json
-from ..codegen import cse_form, default_function_name, python_source, c_source
+from ..codegen import (c_source, check_exportable, cse_form, default_function_name,
+                       python_source)
 from ..errors import MachineError
 from ..files import atomic_write_text, check_writable, set_inputs
 from ..options import FRAMES, KINDS, LANGS, METHODS
@@ -35,7 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     set_inputs(args.machine)
-    m = io.load(args.machine)
+    m = check_exportable(io.load(args.machine))
     if args.output:
         check_writable(args.output, option="-o")
     if args.kind == "fkine" and (args.method, args.frame) != (METHODS[0], FRAMES[0]):
