@@ -31,9 +31,10 @@ __version__ = "0.1.0"
 
 #: Submodules reachable as attributes (``reconkin.gkm``), imported on first use so
 #: that ``import reconkin`` stays light (SymPy is imported only by what needs it).
-SUBMODULES = ("api", "catalogue", "cli", "codegen", "complexity", "engines", "errors",
-              "files", "gkm", "io", "jacobian", "kernel_cache", "kernels", "model",
-              "options", "poses", "progress", "simplify", "singularity", "transforms")
+SUBMODULES = ("algebra", "api", "catalogue", "cli", "codegen", "complexity", "engines",
+              "errors", "files", "frames", "gkm", "ik", "io", "jacobian", "kernel_cache",
+              "kernels", "kinematics", "markdown_html", "model", "options", "path", "poses",
+              "progress", "simplify", "singularity", "tasks", "transforms")
 
 
 def __getattr__(name: str):

@@ -178,6 +178,12 @@ class CKernel(Kernel):
 
 # --- the process cache ---------------------------------------------------------------
 
+def _table(machine: Machine) -> tuple:
+    """What a kernel depends on: each joint's type, θ, d, a, α and angle unit (not its
+    limits, nor the machine's name, base or tool)."""
+    return tuple((j.type, j.theta, j.d, j.a, j.alpha, j.angle_unit) for j in machine.joints)
+
+
 def get_kernel(machine: Machine, kind: str = "jacobian", method: str = "vector",
                frame: str = "base", backend: str = "numpy") -> Kernel:
     """The kernel of ``machine`` for ``kind`` ("jacobian" or "fkine"), generated and
@@ -206,7 +212,7 @@ def get_kernel(machine: Machine, kind: str = "jacobian", method: str = "vector",
     kernel = local.get((kind, method, frame, backend))
     if kernel is not None:
         return kernel
-    key = (machine.joints, kind, method, frame, backend)
+    key = (_table(machine), kind, method, frame, backend)
     kernel = _KERNELS.get(key)
     if kernel is not None:
         local[(kind, method, frame, backend)] = kernel
@@ -256,7 +262,7 @@ def _auto_kernel(machine: Machine, method: str, frame: str) -> Kernel | None:
     local = _per_machine(machine)
     slot = local.get(("auto", method, frame))
     if slot is None or slot[0] != _generation:
-        slot = (_generation, _KERNELS.get((machine.joints, "jacobian", method, frame, "c")))
+        slot = (_generation, _KERNELS.get((_table(machine), "jacobian", method, frame, "c")))
         local[("auto", method, frame)] = slot
     return slot[1]
 
