@@ -50,7 +50,8 @@ from typing import Callable, Iterable, Sequence
 from .errors import MachineError
 
 __all__ = ["check_writable", "atomic_write", "atomic_write_text", "atomic_write_bytes",
-           "write_all", "new_file_mode", "set_inputs", "inputs", "package_folder"]
+           "write_all", "new_file_mode", "set_inputs", "inputs", "package_folder",
+           "file_kind"]
 
 WriteFn = Callable[[str], None]
 """Writes the whole content to the (temporary) file name it is given."""
@@ -110,6 +111,25 @@ def _refuse_inputs(target: Path, label: str) -> None:
         if same:
             raise MachineError(f"{label}: is an input of this command ({given}); "
                                f"refusing to overwrite it")
+
+
+def file_kind(mode: int) -> str:
+    """What a ``stat`` mode that is not a regular file names, for a one-line message:
+    ``"a directory"``, ``"a FIFO"``, ``"a socket"``, ``"a character device"``, ``"a block
+    device"``, ``"a link"`` (from ``lstat``), else ``"not a regular file"``.
+
+    Examples
+    --------
+    >>> import stat
+    >>> file_kind(stat.S_IFIFO | 0o644)
+    'a FIFO'
+    """
+    for test, name in ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO"),
+                       (stat.S_ISSOCK, "a socket"), (stat.S_ISCHR, "a character device"),
+                       (stat.S_ISBLK, "a block device"), (stat.S_ISLNK, "a link")):
+        if test(mode):
+            return name
+    return "not a regular file"
 
 
 def new_file_mode() -> int:

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import MachineError
+from .files import file_kind
 from .model import (ANGLE_UNITS, JOINT_TYPES, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH, Joint,
                     Machine, Placement, _finite_number, _number_list, check_qlim,
                     short_repr)
@@ -102,15 +103,6 @@ def load(name_or_path: str | os.PathLike) -> Machine:
     return loads(_read_text(path), origin=str(path))
 
 
-def _kind(mode: int) -> str:
-    for test, name in ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO"),
-                       (stat.S_ISSOCK, "a socket"), (stat.S_ISCHR, "a character device"),
-                       (stat.S_ISBLK, "a block device")):
-        if test(mode):
-            return name
-    return "not a regular file"
-
-
 def _read_text(path: Path) -> str:
     """The UTF-8 text of the regular file ``path``, at most :data:`MAX_FILE_BYTES`.
 
@@ -121,7 +113,7 @@ def _read_text(path: Path) -> str:
 
     def check(info: os.stat_result) -> None:
         if not stat.S_ISREG(info.st_mode):
-            raise refuse(f"{_kind(info.st_mode)}, not a machine file")
+            raise refuse(f"{file_kind(info.st_mode)}, not a machine file")
         if info.st_size > MAX_FILE_BYTES:
             raise refuse(f"{info.st_size} bytes; a machine file has at most "
                          f"{MAX_FILE_BYTES} bytes (1 MiB)")

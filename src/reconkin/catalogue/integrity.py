@@ -30,6 +30,7 @@ import stat
 from pathlib import Path
 
 from ..errors import MachineError
+from ..files import file_kind
 from .rows import short
 from .schema import APPLICATION_ID, FORMAT, SCHEMA_VERSION, TABLES
 from .structures import GeometryTemplate
@@ -82,7 +83,7 @@ def check_file(path: str | os.PathLike, create: bool) -> bool:
     if stat.S_ISDIR(st.st_mode):
         raise MachineError(f"{p}: is a directory, not a catalogue file")
     if not stat.S_ISREG(st.st_mode):
-        raise MachineError(f"{p}: not a regular file ({_kind(st.st_mode)}), not a "
+        raise MachineError(f"{p}: not a regular file ({file_kind(st.st_mode)}), not a "
                            f"catalogue; refusing to use it")
     header = _read_head(p, 100, "cannot read it")
     if not header:
@@ -113,15 +114,6 @@ def check_file(path: str | os.PathLike, create: bool) -> bool:
     raise MachineError(f"{p}: a SQLite database of another application (application_id "
                        f"{app_id:#x}), not a reconkin catalogue; refusing to use it "
                        f"(it is left untouched)")
-
-
-def _kind(mode: int) -> str:
-    for test, name in ((stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"),
-                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
-                       (stat.S_ISLNK, "a link")):
-        if test(mode):
-            return name
-    return "not a regular file"
 
 
 def _read_head(p: Path, size: int, what: str) -> bytes:
@@ -156,7 +148,7 @@ def _check_journal(p: Path) -> None:
                            f" refusing to use {p}") from None
     if not stat.S_ISREG(st.st_mode):
         raise MachineError(f"{j}: beside the catalogue and named like its journal, but not "
-                           f"a regular file ({_kind(st.st_mode)}); refusing to use {p}")
+                           f"a regular file ({file_kind(st.st_mode)}); refusing to use {p}")
     head = _read_head(j, len(_JOURNAL_MAGIC), "cannot read the catalogue's journal")
     if head and head != _JOURNAL_MAGIC and head.strip(b"\x00"):
         raise MachineError(f"{j}: beside the catalogue and named like its journal, but not a "
