@@ -3,7 +3,8 @@
 Decided geometrically at the real poses found on each condition
 (:mod:`~reconkin.singularity.roots`), with the numeric frames of the machine
 (tolerance ``geom_tol``); at each pose the Jacobian (paper eq. 14–17, Filiposka,
-Djuric, ElMaraghy 2014) is first verified rank-deficient:
+Djuric, ElMaraghy 2014; the task Jacobian of :mod:`reconkin.tasks` at the tool point
+for ``task=``) is first verified rank-deficient:
 
 - ``"wrist"``: the last three axes (all rotational) are coplanar, typically two of them
   aligned (``sin q5 = 0``);
@@ -19,6 +20,10 @@ Djuric, ElMaraghy 2014) is first verified rank-deficient:
   still span (their two velocity columns of J11 independent);
 - ``"translational"``: the axes of the translational joints become dependent
   (parallel, or three coplanar);
+- ``"tool-axis"`` (task ``"tool-axis"`` only): the joints turn the tool axis in fewer
+  than two directions: the two tool-axis rows ``(y_tᵀω, −x_tᵀω)`` of the task Jacobian
+  lose rank, e.g. a rotary axis parallel to the tool axis (a head-head mill at A = 0,
+  the tool along C: turning C only spins the tool);
 - ``"geometry"``: a factor in the geometry symbols only (no joint): where it holds the
   structure is singular everywhere;
 - ``"other"``: none of these, or no real point was found on the condition.
@@ -36,7 +41,7 @@ from ..algebra import FLOAT
 from ..kinematics import vector_columns
 from ..model import Machine
 from ..transforms import joint_weights
-from .checks import _rank_ratio
+from .checks import _rank_ratio, _task_jacobian
 from .determinants import has_spherical_wrist
 from .report import CheckError, Condition
 from .roots import _points_on
@@ -45,40 +50,41 @@ from .values import _Instance, _random_q
 __all__: list[str] = []
 
 
-def _classify(cond, ev, insts, pc, rng, zero_points, zero_tol, geom_tol):
+def _classify(cond, ev, insts, pc, rng, zero_points, zero_tol, geom_tol, task="pose"):
     """``cond`` with its class and the number of points found on it, each verified
-    rank-deficient (:class:`~reconkin.singularity.report.CheckError` otherwise); the
-    class is the one all points agree on, else ``"other"``."""
+    rank-deficient (the task Jacobian of ``task``;
+    :class:`~reconkin.singularity.report.CheckError` otherwise); the class is the one
+    all points agree on, else ``"other"``."""
     if not cond.joints:
         return cond
     inst = insts[0]
     pts = _points_on(cond.expr, ev, inst, rng, cond.joints, zero_points, zero_tol)
     wrist = has_spherical_wrist(pc)
     q_generic = _random_q(inst, rng, 1)[0]
-    generic = frozenset(_tests_at(inst, q_generic, geom_tol, wrist))
+    generic = frozenset(_tests_at(inst, q_generic, geom_tol, wrist, task=task))
     elbow = None
     if len(cond.joints) == 1:
         elbow = (cond.joints[0], _arm_rank(inst, q_generic, geom_tol))
     classes = []
     for q in pts:
-        J = inst.machine.jacobian(q)
+        J = _task_jacobian(inst.machine, q, task)
         if _rank_ratio(J) > zero_tol:
             raise CheckError(f"{inst.machine.name}: condition {cond} holds at "
-                             f"q={q.tolist()} but the Jacobian has full rank there")
-        classes.append(_class_at(inst, q, geom_tol, wrist, generic, elbow))
+                             f"q={q.tolist()} but the {task} Jacobian has full rank there")
+        classes.append(_class_at(inst, q, geom_tol, wrist, generic, elbow, task))
     cls = classes[0] if classes and all(c == classes[0] for c in classes) else "other"
     return Condition(cond.expr, cond.joints, cls, cond.power, cond.block, len(pts))
 
 
 def _class_at(inst: _Instance, q: np.ndarray, tol: float, has_wrist: bool,
-              generic: frozenset = frozenset(), elbow=None) -> str:
+              generic: frozenset = frozenset(), elbow=None, task: str = "pose") -> str:
     """The geometric class of a singular pose ``q`` (module docstring):
     the first of wrist, elbow, shoulder, translational whose test holds at ``q`` and
     not in ``generic`` (the tests that already hold at a generic pose, e.g. the
     parallel axes of a planar arm, which tell nothing). ``elbow``: ``(k, rank)`` for
     a condition in the single joint k, ``rank`` the arm's generic rank
-    (:func:`_arm_rank`)."""
-    for name in _tests_at(inst, q, tol, has_wrist, elbow):
+    (:func:`_arm_rank`); ``task`` adds the tool-axis test for ``"tool-axis"``."""
+    for name in _tests_at(inst, q, tol, has_wrist, elbow, task):
         if name not in generic:
             return name
     return "other"
@@ -134,7 +140,7 @@ def _arm_rank(inst: _Instance, q: np.ndarray, tol: float) -> int:
 
 
 def _tests_at(inst: _Instance, q: np.ndarray, tol: float, has_wrist: bool,
-              elbow=None) -> list[str]:
+              elbow=None, task: str = "pose") -> list[str]:
     """Every geometric test that holds at ``q``, in the order of :data:`CLASSES`."""
     m = inst.machine
     T = m.fkine_all(q)
@@ -167,6 +173,11 @@ def _tests_at(inst: _Instance, q: np.ndarray, tol: float, has_wrist: bool,
         s = np.linalg.svd(np.array(tcols), compute_uv=False)
         if s[-1] <= tol * s[0]:
             out.append("translational")
+    if task == "tool-axis":
+        turn = _task_jacobian(m, q, task)[3:5]         # (y_tᵀω, −x_tᵀω): dimensionless
+        s = np.linalg.svd(turn, compute_uv=False)
+        if s[0] == 0 or s[-1] <= tol * s[0] or s[0] <= tol:
+            out.append("tool-axis")
     return out
 
 
@@ -189,23 +200,25 @@ def _stretched(m: Machine, T: np.ndarray, tol: float, L: float, k: int,
     return _rank(cols, tol) < generic_rank
 
 
-def _everywhere_notes(pieces, insts, rng, zero_tol, geom_tol) -> tuple[str, ...]:
+def _everywhere_notes(pieces, insts, rng, zero_tol, geom_tol, task="pose"
+                      ) -> tuple[str, ...]:
     """Notes for a structure singular everywhere (a block identically zero), after
-    checking the numeric Jacobian is rank-deficient at random poses; its class at a
-    random pose when one test holds."""
+    checking the numeric (task) Jacobian is rank-deficient at random poses; its class
+    at a random pose when one test holds."""
     zero = [b for b, p in pieces if not p]
     notes = [f"identically zero: {', '.join(zero)} block; the structure is singular "
              f"everywhere"]
     for inst in insts:
         for q in _random_q(inst, rng, 3):
-            J = inst.machine.jacobian(q)
+            J = _task_jacobian(inst.machine, q, task)
             if _rank_ratio(J) > zero_tol:
                 raise CheckError(f"{inst.machine.name}: symbolic determinant is 0 but the "
-                                 f"numeric Jacobian has full rank at q={q.tolist()}")
+                                 f"numeric {task} Jacobian has full rank at "
+                                 f"q={q.tolist()}")
     if insts:
         inst = insts[0]
         q = _random_q(inst, rng, 1)[0]
-        cls = _class_at(inst, q, geom_tol, has_wrist=False)
+        cls = _class_at(inst, q, geom_tol, has_wrist=False, task=task)
         if cls != "other":
             notes.append(f"class at random poses: {cls}")
     return tuple(notes)

@@ -75,6 +75,7 @@ import sympy as sp
 from ..errors import MachineError
 from ..model import Machine
 from ..options import check_geometry, check_singularity_method
+from ..tasks import check_task, task_rows
 from ..transforms import joint_symbols
 from .checks import _check_product
 from .classification import _classify, _everywhere_notes
@@ -90,6 +91,7 @@ __all__ = ["singular_conditions"]
 
 def singular_conditions(machine: Machine, geometry: str = "numeric", *,
                         substitutions: Mapping | None = None, method: str = "auto",
+                        task: str = "pose",
                         max_terms: int = 10000, check: bool = True, samples: int = 4,
                         zero_points: int = 2, rtol: float = 1e-7, zero_tol: float = 1e-7,
                         geom_tol: float = 1e-6, seed: int = 0) -> SingularityReport:
@@ -107,8 +109,15 @@ def singular_conditions(machine: Machine, geometry: str = "numeric", *,
         :func:`~reconkin.singularity.values.table_values` gives the machine's own
         values.
     method : {"auto", "wrist-decoupled", "full", "gram"}
-        ``"auto"``: wrist-decoupled when n = 6 and axes 4–6 meet in one point, full
-        when n = 6 otherwise, gram when n ≠ 6.
+        ``"auto"``: for the pose, wrist-decoupled when n = 6 and axes 4–6 meet in one
+        point, full when n = 6 otherwise, gram when n ≠ 6; for the other tasks full
+        when the task Jacobian is square (n = rows), else gram.
+    task : {"pose", "position", "tool-axis"}
+        The rows analysed (:mod:`reconkin.tasks`), at the tool point (the ``[tool]``
+        placement's origin): ``"pose"`` the 6 rows ``(v, ω)``; ``"position"`` the 3
+        rows of v; ``"tool-axis"`` the 5 rows of v and the rate of the tool axis along
+        the tool's x and y axes (the spin about the tool axis is free). The
+        ``[base]`` placement changes no condition (it rotates every row).
     max_terms : int, default 10000
         Stop (``complete=False``, a note says why) when a polynomial passes this size.
     check : bool, default True
@@ -137,8 +146,9 @@ def singular_conditions(machine: Machine, geometry: str = "numeric", *,
     Raises
     ------
     MachineError
-        Unknown method or geometry, bad substitutions, ``"wrist-decoupled"`` without a
-        spherical wrist, ``"full"`` for n ≠ 6, ``"gram"`` for n = 6.
+        Unknown task, method or geometry, bad substitutions, ``"wrist-decoupled"``
+        without a spherical wrist or for a task other than ``"pose"``, ``"full"`` for
+        a task Jacobian that is not square, ``"gram"`` for one that is.
     ~reconkin.singularity.report.CheckError
         A check failed.
 
@@ -150,20 +160,26 @@ def singular_conditions(machine: Machine, geometry: str = "numeric", *,
     ('wrist-decoupled', ['sin(q5) = 0'], -1)
     >>> r.factors[0].cls
     'wrist'
+    >>> hh = reconkin.load("five-axis-head-head")
+    >>> [(str(c), c.cls) for c in singular_conditions(hh, task="tool-axis").factors]
+    [('sin(q5) = 0', 'tool-axis')]
     """
     start = time.perf_counter()
     check_geometry(geometry)
-    quantity = _quantity_name(machine, method)
+    task = check_task(task)
+    rows = task_rows(task)
+    quantity = _quantity_name(machine, method, task)
     try:
         pc = PolyChain(machine, geometry, substitutions, max_terms=max_terms)
-        wrist = method in ("auto", "wrist-decoupled") and has_spherical_wrist(pc)
+        wrist = (task == "pose" and method in ("auto", "wrist-decoupled")
+                 and has_spherical_wrist(pc))
     except TooLarge as exc:         # max_terms tiny: even a link or the wrist test
-        method = method if method != "auto" else "gram" if machine.n != 6 else "full"
+        method = method if method != "auto" else "gram" if machine.n != rows else "full"
         base = _base(machine, method, quantity, geometry,
-                     parse_substitutions(machine, substitutions))
+                     parse_substitutions(machine, substitutions), task)
         return _incomplete(base, exc, start)
-    method = _resolve_method(machine, method, wrist)
-    base = _base(machine, method, quantity, geometry, pc.subs)
+    method = _resolve_method(machine, method, wrist, task)
+    base = _base(machine, method, quantity, geometry, pc.subs, task)
     return _analyse(machine, pc, method, base, start, np.random.default_rng(seed),
                     check=check, samples=samples, zero_points=zero_points, rtol=rtol,
                     zero_tol=zero_tol, geom_tol=geom_tol)
@@ -176,13 +192,14 @@ def _analyse(machine: Machine, pc: PolyChain, method: str, base: dict, start: fl
     its factors, the checks, the classes and the nonvanishing factors."""
     ev = _Evaluator(machine.n, _geometry_symbols(pc))
     insts = _instances(machine, pc, 2, rng)
+    task = base["task"]
     factorizer = HalfAngleFactorizer(pc)
     notes: list[str] = []
     try:
         pieces, determinant = _pieces(pc, method, factorizer, notes, ev, insts, rng,
-                                      rtol, check)
+                                      rtol, check, task)
         if any(not p for _, p in pieces):
-            notes += _everywhere_notes(pieces, insts, rng, zero_tol, geom_tol)
+            notes += _everywhere_notes(pieces, insts, rng, zero_tol, geom_tol, task)
             return SingularityReport(constant=sp.Integer(0), factors=(),
                                      determinant=sp.Integer(0), singular_everywhere=True,
                                      notes=tuple(notes),
@@ -192,12 +209,12 @@ def _analyse(machine: Machine, pc: PolyChain, method: str, base: dict, start: fl
     except TooLarge as exc:
         return _incomplete(base, exc, start)
     if method == "gram":
-        constant, factors = _gram_factors(factors, machine.n, notes)
+        constant, factors = _gram_factors(factors, machine.n, notes, base["rows"])
     else:
         determinant = _product(constant, [c.expr ** c.power for c in factors])
     if check and determinant is not None:
-        _check_product(determinant, ev, insts, rng, samples, rtol)
-    factors = [_classify(c, ev, insts, pc, rng, zero_points, zero_tol, geom_tol)
+        _check_product(determinant, ev, insts, rng, samples, rtol, task)
+    factors = [_classify(c, ev, insts, pc, rng, zero_points, zero_tol, geom_tol, task)
                for c in factors]
     kept, never = _split_nonvanishing(factors, machine, notes)
     return SingularityReport(constant=constant, factors=tuple(kept),
@@ -206,34 +223,42 @@ def _analyse(machine: Machine, pc: PolyChain, method: str, base: dict, start: fl
                              nonvanishing=tuple(never), **base)
 
 
-def _quantity_name(machine: Machine, method: str) -> str:
-    """The quantity factored for ``machine``, after refusing a method that does not fit."""
-    n = machine.n
+def _quantity_name(machine: Machine, method: str, task: str = "pose") -> str:
+    """The quantity factored for ``machine`` and ``task``, after refusing a method that
+    does not fit."""
+    n, rows = machine.n, task_rows(task)
     check_singularity_method(method)
-    if method == "full" and n != 6:
-        raise MachineError(f"method 'full' needs a square Jacobian: {machine.name} has "
+    what = "Jacobian" if task == "pose" else f"{task} Jacobian ({rows} rows)"
+    if method == "full" and n != rows:
+        raise MachineError(f"method 'full' needs a square {what}: {machine.name} has "
                            f"{n} joints (use 'gram')")
-    if method == "gram" and n == 6:
-        raise MachineError(f"method 'gram' is for n != 6: {machine.name} has 6 joints")
-    return "det J" if n == 6 else ("det(J^T J)" if n < 6 else "det(J J^T)")
+    if method == "gram" and n == rows:
+        raise MachineError(f"method 'gram' is for n != {rows} ({what}): {machine.name} "
+                           f"has {n} joints")
+    if method == "wrist-decoupled" and task != "pose":
+        raise MachineError(f"method 'wrist-decoupled' is for the pose task, not {task!r}")
+    return "det J" if n == rows else ("det(J^T J)" if n < rows else "det(J J^T)")
 
 
-def _resolve_method(machine: Machine, method: str, wrist: bool) -> str:
+def _resolve_method(machine: Machine, method: str, wrist: bool, task: str = "pose"
+                    ) -> str:
     """The method used: ``"auto"`` resolved, ``"wrist-decoupled"`` refused without a
     spherical wrist."""
     if method == "wrist-decoupled" and not wrist:
         raise MachineError(f"method 'wrist-decoupled': {machine.name} has no spherical "
                            f"wrist (axes 4-6 do not meet in one point)")
     if method == "auto":
-        return "gram" if machine.n != 6 else "wrist-decoupled" if wrist else "full"
+        rows = task_rows(task)
+        return "gram" if machine.n != rows else "wrist-decoupled" if wrist else "full"
     return method
 
 
 def _base(machine: Machine, method: str, quantity: str, geometry: str,
-          subs: Mapping) -> dict:
+          subs: Mapping, task: str = "pose") -> dict:
     """The report fields every outcome shares."""
     return dict(machine=machine.name, n=machine.n, method=method, quantity=quantity,
-                geometry=geometry, substitutions={s.name: v for s, v in subs.items()})
+                geometry=geometry, substitutions={s.name: v for s, v in subs.items()},
+                task=task, rows=task_rows(task))
 
 
 def _incomplete(base: dict, exc: TooLarge, start: float) -> SingularityReport:
@@ -251,12 +276,14 @@ def _geometry_symbols(pc: PolyChain) -> list[sp.Symbol]:
 
 
 def _pieces(pc: PolyChain, method: str, factorizer, notes: list, ev, insts, rng, rtol,
-            check):
+            check, task="pose"):
     """``(pieces, determinant)``: the ``(block, polynomial)`` pieces to factor, and for
     ``"gram"`` the Gram determinant (``None`` otherwise, the product of the factors)."""
+    if method == "wrist-decoupled":
+        return _wrist_decoupled(pc), None
     if method != "gram":
-        return (_wrist_decoupled if method == "wrist-decoupled" else _full)(pc), None
-    minors = _maximal_minors(pc)
+        return _full(pc, task), None
+    minors = _maximal_minors(pc, task)
     g = factorizer.gcd(minors)
     # only the zero set of the gcd matters: its square-free part (sin q4 rather
     # than sin q4·(1 + cos q4), the half-angle factors S·C² of the gcd)
@@ -265,13 +292,14 @@ def _pieces(pc: PolyChain, method: str, factorizer, notes: list, ev, insts, rng,
                                     check)
 
 
-def _gram_factors(factors: list, n: int, notes: list) -> tuple[sp.Expr, list]:
+def _gram_factors(factors: list, n: int, notes: list, rows: int = 6
+                  ) -> tuple[sp.Expr, list]:
     """``(1, factors)`` of the gcd of the maximal minors (its constant tells nothing);
     a note when there are none."""
     factors = [Condition(f.expr, f.joints, f.cls, f.power, f.block) for f in factors]
     if not factors:
         notes.append(f"the maximal minors have no common factor: the rank never drops "
-                     f"below {min(6, n)} on a hypersurface (only, if at all, where "
+                     f"below {min(rows, n)} on a hypersurface (only, if at all, where "
                      f"all of them vanish together)")
     return sp.Integer(1), factors
 

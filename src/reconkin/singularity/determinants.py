@@ -12,9 +12,22 @@ both keep det J.
   Jacobian is block lower-triangular, so ``det J = det J11 · det J22``, with J11 the
   linear velocity of c produced by joints 1–3 (eq. 14–15) and J22 the wrist axes
   ``[z3 z4 z5]``, computed in frame 3;
-- ``"full"``: the 6×6 determinant, at the origin of the last frame;
-- ``"gram"`` (n ≠ 6): the maximal minors of J, whose squares sum (Cauchy–Binet) to
-  ``det(JᵀJ)`` (n < 6) or ``det(JJᵀ)`` (n > 6).
+- ``"full"``: the determinant of the square task Jacobian (6×6 for the pose, 3×3 for
+  the position, 5×5 for the tool axis), at the tool point;
+- ``"gram"`` (n ≠ rows): the maximal minors of the task Jacobian J, whose squares sum
+  (Cauchy–Binet) to ``det(JᵀJ)`` (n < rows) or ``det(JJᵀ)`` (n > rows).
+
+Task rows (:mod:`reconkin.tasks`), at the tool point ``p = p_n + R_n·t`` (the tool
+offset t of the ``[tool]`` placement, :meth:`PolyChain.tool_frame`):
+
+- ``"pose"``: ``(v, ω)``, 6 rows;
+- ``"position"``: ``v``, 3 rows;
+- ``"tool-axis"``: ``v`` and ``(y_tᵀω, −x_tᵀω)``, 5 rows, x_t and y_t the tool
+  frame's axes: the rate of the tool axis along them, without the spin about it.
+
+All are taken in frame-1 axes: a rotation of the linear rows and of ω together (the
+``[base]`` placement, the frame change of eq. 21) leaves ``x_tᵀω`` unchanged and
+multiplies every maximal minor by a determinant 1, so no condition depends on it.
 
 Determinants are expanded without division and reduced with ``sin² + cos² = 1`` after
 every product (:meth:`~reconkin.singularity.polys.PolyChain.det`).
@@ -58,28 +71,41 @@ def _wrist_decoupled(pc: PolyChain):
     return [("arm", pc.det(J11)), ("wrist", pc.det(J22))]
 
 
-def _rows(pc: PolyChain):
-    """The Jacobian, 6 lists of n ring elements, frame-1 axes, at the last origin."""
+def _rows(pc: PolyChain, task: str = "pose"):
+    """The task Jacobian (module docstring) as lists of n ring elements, one per row,
+    frame-1 axes, at the tool point (the columns of eq. 14–15)."""
     F = pc.frames_in_1()
-    cols = pc.jacobian_columns(F, F[pc.machine.n][1], range(1, pc.machine.n + 1))
-    return [[cols[j][0][r] if r < 3 else cols[j][1][r - 3] for j in range(len(cols))]
-            for r in range(6)]
+    R, p = pc.tool_frame(F)
+    cols = pc.jacobian_columns(F, p, range(1, pc.machine.n + 1))
+    v = [[c[0][r] for c in cols] for r in range(3)]
+    w = [[c[1][r] for c in cols] for r in range(3)]
+    if task == "position":
+        return v
+    if task == "pose":
+        return v + w
+    x, y = [R[r][0] for r in range(3)], [R[r][1] for r in range(3)]
+
+    def dot(u, j):
+        return pc.reduce(sum((u[r] * w[r][j] for r in range(3)), pc.ring.zero))
+    n = len(cols)
+    return v + [[dot(y, j) for j in range(n)], [-dot(x, j) for j in range(n)]]
 
 
-def _full(pc: PolyChain):
-    """[("full", det J)], J in frame-1 axes at the origin of the last frame."""
-    return [("full", pc.det(_rows(pc)))]
+def _full(pc: PolyChain, task: str = "pose"):
+    """[("full", det J)], J the square task Jacobian in frame-1 axes at the tool point."""
+    return [("full", pc.det(_rows(pc, task)))]
 
 
-def _maximal_minors(pc: PolyChain) -> list:
-    """Every maximal minor of J: the n×n row subsets (n < 6) or 6×6 column subsets
-    (n > 6). By Cauchy–Binet det(JᵀJ) (or det(JJᵀ)) is the sum of their squares."""
-    M = _rows(pc)
-    n = pc.machine.n
-    if n < 6:
+def _maximal_minors(pc: PolyChain, task: str = "pose") -> list:
+    """Every maximal minor of the task Jacobian J (k rows): the n×n row subsets
+    (n < k) or k×k column subsets (n > k). By Cauchy–Binet det(JᵀJ) (or det(JJᵀ)) is
+    the sum of their squares."""
+    M = _rows(pc, task)
+    n, k = pc.machine.n, len(M)
+    if n < k:
         subs = ([[M[r][j] for j in range(n)] for r in S]
-                for S in itertools.combinations(range(6), n))
+                for S in itertools.combinations(range(k), n))
     else:
-        subs = ([[M[r][j] for j in S] for r in range(6)]
-                for S in itertools.combinations(range(n), 6))
+        subs = ([[M[r][j] for j in S] for r in range(k)]
+                for S in itertools.combinations(range(n), k))
     return [pc.det(sub) for sub in subs]

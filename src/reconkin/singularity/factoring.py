@@ -16,7 +16,8 @@ would reach 10^6 (lengths computed in floating point) have a power of ten divide
 instead, so they show as short decimals.
 
 For n ≠ 6 the Gram determinant ``det(JᵀJ)`` (or ``det(JJᵀ)``) is the sum of the
-squared maximal minors (Cauchy–Binet), factored the same way when small enough.
+squared maximal minors (Cauchy–Binet), factored the same way when small enough
+(:data:`GRAM_FACTOR_TERMS`), else shown expanded.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from .checks import _check_equal
 from .polys import PolyChain, TooLarge
 from .report import Condition
 
-__all__ = ["TRIGSIMP_TERMS"]
+__all__ = ["TRIGSIMP_TERMS", "GRAM_FACTOR_TERMS"]
 
 
 def _gram_expression(pc: PolyChain, factorizer, minors: list, notes: list, ev, insts,
@@ -47,6 +48,12 @@ def _gram_expression(pc: PolyChain, factorizer, minors: list, notes: list, ev, i
         total = pc.reduce(total + p * p)
     if not total:
         return sp.Integer(0)
+    half = len(factorizer.to_half(total)) if factorizer.npair else len(total)
+    if half > GRAM_FACTOR_TERMS:
+        notes.append(f"Gram determinant shown expanded, not factored (its half-angle "
+                     f"form has {half} terms > {GRAM_FACTOR_TERMS}); the conditions "
+                     f"come from the maximal minors")
+        return sp.factor_terms(pc.as_expr(total))
     try:
         constant, fl = factorizer.factor(total)
     except TooLarge:
@@ -146,3 +153,9 @@ TRIGSIMP_TERMS = 12
 on large factors it takes tens of seconds and seldom shortens them."""
 
 _BIG_COEFFICIENT = 10 ** 6
+
+GRAM_FACTOR_TERMS = 1000
+"""A Gram determinant whose half-angle form has more terms is shown expanded, not
+factored: its conditions come from the gcd of the maximal minors anyway, and factoring
+it can take tens of seconds (the PA10-6C's 3×6 position Gram determinant, 1747 terms:
+about 20 s)."""

@@ -30,7 +30,8 @@ from ..errors import MachineError
 from ..options import check_geometry
 from ..kinematics import chain, cross, inverse, link_transform, position_of, vector_columns
 from ..model import Machine
-from ..transforms import exact_length, exact_row, geometry_symbols, joint_symbols
+from ..transforms import (exact_angle, exact_length, exact_row, geometry_symbols,
+                          joint_symbols)
 
 __all__ = ["PolyChain", "HalfAngleFactorizer", "TooLarge", "parse_substitutions", "GEOMETRY_KINDS"]
 
@@ -169,6 +170,7 @@ class PolyChain:
             else:
                 Ks, Kc = self._sincos(f"_sa{i}", f"_ca{i}", ks, kc, gens)
             rows.append((C, S, d, self._scalar(self._value(i, "a"), gens), Ks, Kc))
+        tool = self._tool_values(gens)
         self.ring = PolyRing(gens, QQ) if gens else PolyRing([sp.Symbol("_unused")], QQ)
         self.gens = tuple(gens)
         self.pairs = [(gens.index(a.s), gens.index(a.c)) for a in self.angles]
@@ -176,6 +178,32 @@ class PolyChain:
                             if a.twist]
         self.algebra = Algebra("ring", self.ring.zero, self.ring.one, reduce=self.reduce)
         self.link_values = [tuple(self._ring(v) for v in row) for row in rows]
+        self._build_tool(*tool)
+
+    def _tool_values(self, gens):
+        """``(xyz, [(sin, cos) of roll, pitch, yaw])`` of the ``[tool]`` placement:
+        exact lengths; each sine/cosine a rational or a generator (:meth:`_sincos`)."""
+        tool = self.machine.tool
+        if tool is None:
+            return [0, 0, 0], [(0, 1)] * 3
+        xyz = [exact_length(v) for v in tool.xyz]
+        sc = []
+        for k, (name, value) in enumerate(zip(("roll", "pitch", "yaw"), tool.rpy)):
+            phi = exact_angle(float(value), self.machine.angle_unit)
+            sc.append(self._sincos(f"_stool{k}", f"_ctool{k}", sp.sin(phi), sp.cos(phi),
+                                   gens))
+        return xyz, sc
+
+    def _build_tool(self, xyz, sc) -> None:
+        """:attr:`tool_t` (3 ring elements) and :attr:`tool_R` (3 rows of 3):
+        ``R_t = Rz(yaw) · Ry(pitch) · Rx(roll)``, the convention of
+        :func:`reconkin.frames.rpy_to_rotation`."""
+        (sr, cr), (sp_, cp), (sy, cy) = [(self._ring(s), self._ring(c)) for s, c in sc]
+        R = [[cy * cp, cy * sp_ * sr - sy * cr, cy * sp_ * cr + sy * sr],
+             [sy * cp, sy * sp_ * sr + cy * cr, sy * sp_ * cr - cy * sr],
+             [-sp_, cp * sr, cp * cr]]
+        self.tool_R = [[self.reduce(x) for x in row] for row in R]
+        self.tool_t = [self._ring(v) for v in xyz]
 
     def _scalar(self, value, gens):
         """A length: exact number, or a generator when it is a symbol."""
@@ -261,6 +289,16 @@ class PolyChain:
         """
         start = inverse(link_transform(self.link_values[0], self.algebra), self.algebra)
         return [self._pair(start)] + self.frames_from(1)
+
+    def tool_frame(self, frames):
+        """``(R, p)`` of the tool frame from ``frames[n] = (R_n, p_n)`` (any common
+        coordinates): ``R = R_n · R_t``, ``p = p_n + R_n · t`` (the tool point)."""
+        Rn, pn = frames[self.machine.n]
+        R = [[self.reduce(sum((Rn[r][k] * self.tool_R[k][c] for k in range(3)),
+                              self.ring.zero)) for c in range(3)] for r in range(3)]
+        p = [self.reduce(pn[r] + sum((Rn[r][k] * self.tool_t[k] for k in range(3)),
+                                     self.ring.zero)) for r in range(3)]
+        return R, p
 
     def jacobian_columns(self, frames, point, joints):
         """Columns (linear 3, angular 3) at ``point`` for the 1-based ``joints``,

@@ -44,8 +44,8 @@ class Condition:
     power : int
         Multiplicity of the factor in the determinant.
     block : {"arm", "wrist", "full", "gram"}
-        Where it came from: ``det J11``, ``det J22``, the full det J, or the Gram
-        determinant.
+        Where it came from: ``det J11``, ``det J22``, the full det J (of the square
+        task Jacobian), or the Gram determinant.
     points : int
         Number of points found on ``expr = 0`` at which the Jacobian was verified
         rank-deficient (0: none found, e.g. a factor without real zeros).
@@ -123,7 +123,8 @@ class SingularityReport:
     n : int
     method : {"wrist-decoupled", "full", "gram"}
     quantity : str
-        ``"det J"``, ``"det(J^T J)"`` (n < 6) or ``"det(J J^T)"`` (n > 6).
+        ``"det J"`` (square task Jacobian), ``"det(J^T J)"`` (n < rows) or
+        ``"det(J J^T)"`` (n > rows).
     constant : sympy.Expr
         The numeric (or geometric) constant of the factorisation (a Float when the
         geometry has angles whose sine and cosine are not exact).
@@ -145,6 +146,11 @@ class SingularityReport:
     notes : tuple of str
     seconds : float
         Wall time of the call.
+    task : {"pose", "position", "tool-axis"}
+        The task whose Jacobian (:mod:`reconkin.tasks`, at the tool point) was
+        analysed.
+    rows : int
+        Its number of rows (6, 3, 5).
     """
 
     machine: str
@@ -161,11 +167,14 @@ class SingularityReport:
     notes: tuple[str, ...] = ()
     seconds: float = 0.0
     nonvanishing: tuple[NonvanishingFactor, ...] = ()
+    task: str = "pose"
+    rows: int = 6
 
     def to_json(self) -> dict:
         """A JSON-ready dict; every expression is a string ``sympy.sympify`` parses."""
         return {
-            "machine": self.machine, "n": self.n, "method": self.method,
+            "machine": self.machine, "n": self.n, "task": self.task, "rows": self.rows,
+            "method": self.method,
             "quantity": self.quantity, "geometry": self.geometry,
             "substitutions": {k: format_expr(v) for k, v in self.substitutions.items()},
             "constant": _json_expr(self.constant),
@@ -193,5 +202,5 @@ METHODS = SINGULARITY_METHODS
 """The determinant strategies of :func:`~reconkin.singularity.conditions.singular_conditions`
 (:mod:`~reconkin.singularity.determinants`)."""
 
-CLASSES = ("wrist", "elbow", "shoulder", "translational", "geometry", "other")
+CLASSES = ("wrist", "elbow", "shoulder", "translational", "tool-axis", "geometry", "other")
 """The classes of a condition (:mod:`~reconkin.singularity.classification`)."""

@@ -99,9 +99,23 @@ def _instances(machine: Machine, pc: PolyChain, count: int, rng) -> list[_Instan
                 values[g["Ks"]], values[g["Kc"]] = math.sin(alpha), math.cos(alpha)
             joints.append(Joint(j.type, theta=val["theta"], d=val["d"], a=val["a"],
                                 alpha=alpha, angle_unit="rad"))
-        inst = Machine(machine.name, tuple(joints), machine.source, machine.length_unit, "rad")
+        # the placements are in the machine's angle unit: carried over only when the
+        # instance reads angles in that unit too (radians), else their rpy would change
+        frames = ({"base": machine.base, "tool": machine.tool}
+                  if machine.angle_unit == "rad" or not machine.has_frames
+                  else {"base": _in_radians(machine.base, machine.angle_unit),
+                        "tool": _in_radians(machine.tool, machine.angle_unit)})
+        inst = Machine(machine.name, tuple(joints), machine.source, machine.length_unit,
+                       "rad", **frames)
         out.append(_Instance(inst, values, _scale(inst)))
     return out
+
+
+def _in_radians(placement, unit: str):
+    """``placement`` with its rpy read in ``unit`` and written in radians (None stays)."""
+    if placement is None:
+        return None
+    return type(placement)(xyz=placement.xyz, rpy=placement.rpy_rad(unit))
 
 
 def _scale(m: Machine) -> float:
