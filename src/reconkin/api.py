@@ -260,6 +260,22 @@ def jacobian_batch(machine: Machine, Q: Sequence[Sequence[float]] | np.ndarray,
     return _task_jacobian(machine, Q, method, frame, backend, task, batch=True)
 
 
+def _tool_pose_jacobian(machine: Machine, Q: np.ndarray, task: str, backend: str
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """``(T, J)`` at N poses for inverse kinematics: the tool poses in the world
+    (``base · ^0T_n · tool``, ``(N, 4, 4)``) and the task Jacobians of the tool point
+    (world frame, ``(N, rows, n)``), from one fkine and one Jacobian batch kernel
+    call (``^0T_n`` serves both)."""
+    kernels = _module("kernels")
+    T0n = kernels.fkine_batch(machine, Q, backend=backend)
+    J0 = kernels.jacobian_batch(machine, Q, backend=backend)
+    T = _place(machine, T0n) if machine.has_frames else T0n
+    if task == "pose" and not machine.has_frames:
+        return T, J0
+    J, R_wt = _tool_point(machine, J0, T0n, "base")
+    return T, _module("tasks").select_rows(J, task, "base", R_wt)
+
+
 # --- singularity measures -----------------------------------------------------------
 
 def _task_singular_values(machine: Machine, q, length: float | None, task: str | None):

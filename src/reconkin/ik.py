@@ -52,18 +52,20 @@ from __future__ import annotations
 import math
 import weakref
 from dataclasses import dataclass
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
 from .errors import MachineError
-from .kinematics import cross
+from .algebra import FLOAT
+from .kinematics import chain, vector_columns
 from .model import Machine
-from .options import short_repr
-from .tasks import TASKS as _TASKS, check_task
+from .options import BACKENDS, check_option, short_repr
+from .tasks import TASKS as _TASKS, check_task, error_rows, task_error_batch
+from .transforms import numeric_links
 
 __all__ = ["TASKS", "IKSolution", "IKBatch", "Residual", "ikine", "ikine_batch",
-           "pose_from_xyzrpy", "rpy_matrix", "task_error", "task_jacobian", "check_targets",
+           "pose_from_xyzrpy", "rpy_matrix", "check_targets",
            "ORTHONORMAL_TOL", "DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS", "limits_of"]
 
 #: The task names (:data:`reconkin.tasks.TASKS`).
@@ -79,7 +81,7 @@ DEFAULT_MAX_ITERATIONS = 100
 DEFAULT_RESTARTS = 10
 
 _BIAS = 1e-8            # b: smallest damping (dimensionless, scaled units)
-_C_MIN, _C_MAX = 1.0, 1e12
+_MU_MIN, _MU_MAX = 1e-6, 1e12   # bounds of the damping factor μ (λ = μ (E + b))
 _STALL_STEPS = 8        # iterations without a 1e-4 relative decrease of E: a stall
 
 
@@ -245,88 +247,6 @@ def pose_from_xyzrpy(x, y, z, roll=0.0, pitch=0.0, yaw=0.0) -> np.ndarray:
     return T
 
 
-def _rotation_vector(R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rotation vectors ``θ·u`` of rotations ``R`` (N, 3, 3) and their angles θ ∈ [0, π]."""
-    v = 0.5 * np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0],
-                        R[:, 1, 0] - R[:, 0, 1]], axis=-1)
-    s = np.sqrt((v * v).sum(axis=1))
-    c = 0.5 * (R[:, 0, 0] + R[:, 1, 1] + R[:, 2, 2] - 1.0)
-    angle = np.arctan2(s, c)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        factor = np.where(s > 1e-300, angle / s, 1.0)
-    e = v * factor[:, None]
-    near = (c < 0) & (s < 1e-6)               # near a half turn: axis from R + I
-    if near.any():
-        B = 0.5 * (R[near] + np.eye(3))
-        k = np.argmax(np.diagonal(B, axis1=1, axis2=2), axis=1)
-        rows = np.arange(len(k))
-        axis = B[rows, :, k] / np.sqrt(np.maximum(B[rows, k, k], 1e-300))[:, None]
-        sign = np.where((axis * v[near]).sum(axis=1) < 0, -1.0, 1.0)
-        e[near] = axis * (sign * angle[near])[:, None]
-    return e, angle
-
-
-def _axis_error(z: np.ndarray, zt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The rotation vectors taking unit vectors ``z`` to ``zt`` (N, 3) about an axis
-    perpendicular to both, and their angles."""
-    u = np.cross(z, zt)
-    s = np.sqrt((u * u).sum(axis=1))
-    c = (z * zt).sum(axis=1)
-    angle = np.arctan2(s, c)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        factor = np.where(s > 1e-300, angle / s, 1.0)
-    e = u * factor[:, None]
-    anti = (c < 0) & (s < 1e-9)                # opposite: any axis perpendicular to z
-    if anti.any():
-        za = z[anti]
-        other = np.where((np.abs(za[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-        p = np.cross(za, other)
-        p /= np.sqrt((p * p).sum(axis=1))[:, None]
-        e[anti] = p * angle[anti][:, None]
-    return e, angle
-
-
-def task_error(T: np.ndarray, Tt: np.ndarray, task: str, length: float
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The scaled task error of poses ``T`` against targets ``Tt`` (both (N, 4, 4)).
-
-    Returns
-    -------
-    e : ndarray, shape (N, r)
-        ``[(p* − p)/L; rotation error]``, r = 6 (pose, tool-axis) or 3 (position).
-    position : ndarray, shape (N,)
-        ``|p* − p|`` in the length unit.
-    angle : ndarray, shape (N,)
-        Rotation angle between the orientations (pose) or between the z axes
-        (tool-axis), rad; 0 for the position task.
-    """
-    dp = Tt[:, :3, 3] - T[:, :3, 3]
-    position = np.sqrt((dp * dp).sum(axis=1))
-    if task == "position":
-        return dp / length, position, np.zeros(len(T))
-    if task == "pose":
-        rot, angle = _rotation_vector(Tt[:, :3, :3] @ np.swapaxes(T[:, :3, :3], 1, 2))
-    else:
-        rot, angle = _axis_error(T[:, :3, 2], Tt[:, :3, 2])
-    return np.concatenate([dp / length, rot], axis=1), position, angle
-
-
-def task_jacobian(J: np.ndarray, T: np.ndarray, task: str, length: float,
-                  col_scale: np.ndarray) -> np.ndarray:
-    """The scaled task Jacobian ``(N, r, n)`` from geometric Jacobians ``J`` (N, 6, n)
-    (rows (v, ω), world frame) at poses ``T``: linear rows / L, T columns × L; for
-    the tool-axis task the angular rows projected on the plane perpendicular to z
-    (a rotation about z changes nothing)."""
-    Jv = J[:, :3, :] * (col_scale / length)
-    if task == "position":
-        return Jv
-    Jw = J[:, 3:, :] * col_scale
-    if task == "tool-axis":
-        z = T[:, :3, 2]
-        Jw = Jw - z[:, :, None] * np.einsum("ni,nij->nj", z, Jw)[:, None, :]
-    return np.concatenate([Jv, Jw], axis=1)
-
-
 # --- results ---------------------------------------------------------------------
 
 class Residual(NamedTuple):
@@ -389,6 +309,146 @@ class IKBatch:
 
 
 # --- the solver ----------------------------------------------------------------------
+#
+# One iteration evaluates the chain once: kinematics.chain from the base placement
+# gives every frame in world coordinates, so ⁰Tₙ (then the tool pose) and the
+# vector-method columns at the tool point (kinematics.vector_columns with
+# point = the tool point) come from the same products; there is no separate fkine
+# and Jacobian, and no screw transform. The damped normal equations
+# (ĴᵀĴ + λI) h = Ĵᵀê are solved with NumPy (one small system per iteration for one
+# target, stacked systems for a batch).
+
+class _Context:
+    """What the solver needs of one machine, computed once per machine object."""
+
+    def __init__(self, machine: Machine) -> None:
+        from . import api
+        from .transforms import joint_weights
+        L, lo, hi, rot, col_scale, free = _constants(machine)
+        self.machine, self.n, self.L = machine, machine.n, L
+        self.lo, self.hi, self.rot, self.col_scale = lo, hi, rot, col_scale
+        self.lo_list, self.hi_list = lo.tolist(), hi.tolist()
+        self.cs = col_scale.tolist()
+        self.weights = joint_weights(machine)
+        base, tool = api._frames(machine)
+        self.base = None if base is None else tuple(base[:3].ravel().tolist())
+        self.tool = (None if tool is None else
+                     (tuple(tool[:3, :3].ravel().tolist()), tuple(tool[:3, 3].tolist())))
+        self.eye = np.eye(self.n)
+
+
+_CONTEXT_KEY = "_reconkin_ik"
+
+
+def _context(machine: Machine) -> _Context:
+    """The :class:`_Context` of ``machine``, kept in its ``__dict__`` (as the
+    placements of :mod:`reconkin.api` are), so it lives as long as the machine."""
+    ctx = machine.__dict__.get(_CONTEXT_KEY)
+    if ctx is None:
+        ctx = machine.__dict__[_CONTEXT_KEY] = _Context(machine)
+    return ctx
+
+
+def _evaluate(ctx: _Context, q: list) -> tuple:
+    """``(R, p, columns)`` at ``q``: the tool's world rotation (9 floats row-major)
+    and position, and the geometric Jacobian's columns ``(v, ω)`` of the tool point
+    in the world frame, from one chain (see above)."""
+    frames = chain(numeric_links(ctx.machine, q), FLOAT, ctx.base)
+    r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz = frames[-1]
+    if ctx.tool is not None:
+        (t00, t01, t02, t10, t11, t12, t20, t21, t22), (a, b, d) = ctx.tool
+        px, py, pz = (px + r00 * a + r01 * b + r02 * d, py + r10 * a + r11 * b + r12 * d,
+                      pz + r20 * a + r21 * b + r22 * d)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = (
+            r00 * t00 + r01 * t10 + r02 * t20, r00 * t01 + r01 * t11 + r02 * t21,
+            r00 * t02 + r01 * t12 + r02 * t22, r10 * t00 + r11 * t10 + r12 * t20,
+            r10 * t01 + r11 * t11 + r12 * t21, r10 * t02 + r11 * t12 + r12 * t22,
+            r20 * t00 + r21 * t10 + r22 * t20, r20 * t01 + r21 * t11 + r22 * t21,
+            r20 * t02 + r21 * t12 + r22 * t22)
+    p = (px, py, pz)
+    return ((r00, r01, r02, r10, r11, r12, r20, r21, r22), p,
+            vector_columns(frames, ctx.weights, FLOAT, p))
+
+
+def _scaled_error(ctx: _Context, R, p, Rt, pt, task: str) -> tuple:
+    """``(ê, E, position residual, angle residual)``: the rows of
+    :func:`reconkin.tasks.error_rows` with the position divided by L."""
+    e = error_rows(R, p, Rt, pt, task)
+    L = ctx.L
+    dx, dy, dz = e[0], e[1], e[2]
+    pos2 = dx * dx + dy * dy + dz * dz
+    ang2 = 0.0
+    for x in e[3:]:
+        ang2 += x * x
+    return ((dx / L, dy / L, dz / L) + e[3:], 0.5 * (pos2 / (L * L) + ang2),
+            math.sqrt(pos2), math.sqrt(ang2))
+
+
+def _scaled_columns(ctx: _Context, R, columns, task: str) -> np.ndarray:
+    """The scaled task Jacobian, transposed: ``(n, rows)`` (linear rows / L, T
+    columns × L; the tool-axis rows of :func:`reconkin.tasks.select_rows`)."""
+    L = ctx.L
+    out = []
+    if task == "tool-axis":
+        x0, y0, x1, y1, x2, y2 = R[0], R[1], R[3], R[4], R[6], R[7]
+    for (vx, vy, vz, wx, wy, wz), s in zip(columns, ctx.cs):
+        k = s / L
+        if task == "pose":
+            out.append((vx * k, vy * k, vz * k, wx * s, wy * s, wz * s))
+        elif task == "position":
+            out.append((vx * k, vy * k, vz * k))
+        else:
+            out.append((vx * k, vy * k, vz * k, (wx * y0 + wy * y1 + wz * y2) * s,
+                        -(wx * x0 + wy * x1 + wz * x2) * s))
+    return np.array(out)
+
+
+def _gain_update(mu: float, nu: float, rho: float) -> tuple[float, float]:
+    """Nielsen's update of the damping factor after an accepted step of gain
+    ratio ``rho``."""
+    return max(mu * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), _MU_MIN), 2.0
+
+
+def _attempt_one(ctx: _Context, q: list, Rt: tuple, pt: tuple, task: str, tol_p: float,
+                 tol_a: float, max_iterations: int) -> tuple:
+    """One attempt from ``q`` (a list, within the limits): ``(q, success, iterations,
+    position, angle, E)`` of the last accepted point (the attempt's best)."""
+    lo, hi, cs = ctx.lo_list, ctx.hi_list, ctx.cs
+    R, p, cols = _evaluate(ctx, q)
+    e, E, pos, ang = _scaled_error(ctx, R, p, Rt, pt, task)
+    if pos <= tol_p and ang <= tol_a:
+        return q, True, 0, pos, ang, E
+    Jt = _scaled_columns(ctx, R, cols, task)
+    A, g = Jt @ Jt.T, Jt @ e
+    eye = ctx.eye
+    mu, nu, flat = 1.0, 2.0, 0
+    for it in range(1, max_iterations + 1):
+        lam = mu * (E + _BIAS)
+        h = np.linalg.solve(A + lam * eye, g).tolist()
+        q_new = [min(max(qi + hj * sj, a), b) for qi, hj, sj, a, b in zip(q, h, cs, lo, hi)]
+        R, p, cols = _evaluate(ctx, q_new)
+        e_new, E_new, p_new, a_new = _scaled_error(ctx, R, p, Rt, pt, task)
+        if E_new < E:
+            pred = 0.0
+            for hj, gj in zip(h, g.tolist()):
+                pred += hj * (lam * hj + gj)
+            rho = (E - E_new) / (0.5 * pred) if pred > 0 else 1.0
+            mu, nu = _gain_update(mu, nu, rho)
+            flat = 0 if E_new < E * (1 - 1e-4) else flat + 1
+            q, e, E, pos, ang = q_new, e_new, E_new, p_new, a_new
+            if pos <= tol_p and ang <= tol_a:
+                return q, True, it, pos, ang, E
+            Jt = _scaled_columns(ctx, R, cols, task)
+            A, g = Jt @ Jt.T, Jt @ e
+        else:
+            flat += 1
+            mu, nu = mu * nu, nu * 2.0
+            if mu >= _MU_MAX:
+                return q, False, it, pos, ang, E
+        if flat >= _STALL_STEPS:
+            return q, False, it, pos, ang, E
+    return q, False, max_iterations, pos, ang, E
+
 
 def _random_q(rng: np.random.Generator, count: int, lo: np.ndarray, hi: np.ndarray,
               rot: np.ndarray, length: float) -> np.ndarray:
@@ -400,179 +460,156 @@ def _random_q(rng: np.random.Generator, count: int, lo: np.ndarray, hi: np.ndarr
     return rng.uniform(a, b, (count, len(lo)))
 
 
-def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray, task: str,
-           fk: Callable[[np.ndarray], np.ndarray], jac: Callable[[np.ndarray], np.ndarray],
-           tol_position: float | None, tol_angle: float, max_iterations: int,
-           restarts: int, seed) -> tuple:
-    """The Levenberg–Marquardt iteration over N targets at once (see the module
-    docstring). Returns q, success, iterations, position and angle residuals, and
-    the number of attempts each target used."""
-    N, n = Q0.shape
-    L, lo, hi, rot, col_scale, _ = _constants(machine)
-    tol_p = 1e-6 * L if tol_position is None else float(tol_position)
-    rng = np.random.default_rng(seed)
-    eye = np.eye(n)
-
-    q = Q0.copy()
-    T = fk(q)
-    e, pres, ares = task_error(T, Tt, task, L)
-    E = 0.5 * (e * e).sum(axis=1)
-    Jt = task_jacobian(jac(q), T, task, L, col_scale)
-    c = np.full(N, _C_MIN)
-    iterations = np.zeros(N, dtype=int)
-    attempt_it = np.zeros(N, dtype=int)
-    attempts = np.ones(N, dtype=int)
-    flat = np.zeros(N, dtype=int)
-    best = (q.copy(), E.copy(), pres.copy(), ares.copy())
-    inside = lambda Q: ((Q >= lo) & (Q <= hi)).all(axis=1)
-
-    def done_mask(pr, ar, Q):
-        return (pr <= tol_p) & (ar <= tol_angle) & inside(Q)
-
-    success = done_mask(pres, ares, q)
-    active = ~success
-    while active.any():
-        idx = np.flatnonzero(active)
-        Ja = Jt[idx]
-        JT = np.swapaxes(Ja, 1, 2)
-        lam = c[idx] * (E[idx] + _BIAS)
-        A = JT @ Ja + lam[:, None, None] * eye
-        g = (JT @ e[idx][:, :, None])[:, :, 0]
-        step = np.linalg.solve(A, g[:, :, None])[:, :, 0] * col_scale
-        q_new = np.clip(q[idx] + step, lo, hi)
-        T_new = fk(q_new)
-        e_new, p_new, a_new = task_error(T_new, Tt[idx], task, L)
-        E_new = 0.5 * (e_new * e_new).sum(axis=1)
-        iterations[idx] += 1
-        attempt_it[idx] += 1
-        better = E_new < E[idx]
-        significant = E_new < E[idx] * (1 - 1e-4)
-        acc = idx[better]
-        if acc.size:
-            q[acc], T[acc], e[acc] = q_new[better], T_new[better], e_new[better]
-            E[acc], pres[acc], ares[acc] = E_new[better], p_new[better], a_new[better]
-            Jt[acc] = task_jacobian(jac(q[acc]), T[acc], task, L, col_scale)
-        c[idx] = np.where(better, np.maximum(c[idx] / 10, _C_MIN),
-                          np.minimum(c[idx] * 10, _C_MAX))
-        flat[idx] = np.where(significant, 0, flat[idx] + 1)
-        success[idx] = done_mask(pres[idx], ares[idx], q[idx])
-        improved = idx[E[idx] < best[1][idx]]
-        for arr, src in zip(best, (q, E, pres, ares)):
-            arr[improved] = src[improved]
-        finished = success[idx]
-        over = ~finished & ((attempt_it[idx] >= max_iterations) | (flat[idx] >= _STALL_STEPS)
-                            | (c[idx] >= _C_MAX))
-        restart = idx[over & (attempts[idx] <= restarts)]
-        if restart.size:
-            q[restart] = _random_q(rng, restart.size, lo, hi, rot, L)
-            T[restart] = fk(q[restart])
-            e[restart], pres[restart], ares[restart] = task_error(T[restart], Tt[restart],
-                                                                  task, L)
-            E[restart] = 0.5 * (e[restart] ** 2).sum(axis=1)
-            Jt[restart] = task_jacobian(jac(q[restart]), T[restart], task, L, col_scale)
-            c[restart], attempt_it[restart], flat[restart] = _C_MIN, 0, 0
-            attempts[restart] += 1
-            success[restart] = done_mask(pres[restart], ares[restart], q[restart])
-        active[idx] = ~success[idx] & ~(over & (attempts[idx] > restarts))
-        active[restart] = ~success[restart]
-    # the best of every attempt where there is no success
-    fail = ~success
-    q[fail], pres[fail], ares[fail] = best[0][fail], best[2][fail], best[3][fail]
-    return q, success, iterations, pres, ares, attempts
+def _tolerance(ctx: _Context, tol_position) -> float:
+    return 1e-6 * ctx.L if tol_position is None else float(tol_position)
 
 
-def _error_one(T: np.ndarray, Tt: np.ndarray, task: str, L: float):
-    """:func:`task_error` of one pose, with scalar arithmetic (no batch overhead)."""
-    dx, dy, dz = Tt[0, 3] - T[0, 3], Tt[1, 3] - T[1, 3], Tt[2, 3] - T[2, 3]
-    position = math.sqrt(dx * dx + dy * dy + dz * dz)
-    if task == "position":
-        return np.array([dx / L, dy / L, dz / L]), position, 0.0
-    if task == "pose":
-        R = Tt[:3, :3] @ T[:3, :3].T
-        vx, vy, vz = 0.5 * (R[2, 1] - R[1, 2]), 0.5 * (R[0, 2] - R[2, 0]), 0.5 * (R[1, 0] - R[0, 1])
-        c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
-    else:
-        z, zt = T[:3, 2], Tt[:3, 2]
-        vx, vy, vz = cross(z, zt)
-        c = z[0] * zt[0] + z[1] * zt[1] + z[2] * zt[2]
-    s = math.sqrt(vx * vx + vy * vy + vz * vz)
-    angle = math.atan2(s, c)
-    if c < 0 and s < 1e-6:                  # near a half turn: the batch code's branches
-        TT, TTt = T[None], Tt[None]
-        rot = (_rotation_vector(TTt[:, :3, :3] @ np.swapaxes(TT[:, :3, :3], 1, 2))[0]
-               if task == "pose" else _axis_error(TT[:, :3, 2], TTt[:, :3, 2])[0])[0]
-        return np.array([dx / L, dy / L, dz / L, *rot]), position, angle
-    f = angle / s if s > 1e-300 else 1.0
-    return np.array([dx / L, dy / L, dz / L, vx * f, vy * f, vz * f]), position, angle
-
-
-def _jacobian_one(J: np.ndarray, T: np.ndarray, task: str, L: float,
-                  col_scale: np.ndarray) -> np.ndarray:
-    """:func:`task_jacobian` of one pose."""
-    if task == "position":
-        return J[:3] * (col_scale / L)
-    Jt = J * col_scale
-    Jt[:3] /= L
-    if task == "tool-axis":
-        z = T[:3, 2]
-        Jt[3:] -= np.outer(z, z @ Jt[3:])
-    return Jt
+def _target(Tt: np.ndarray) -> tuple[tuple, tuple]:
+    return tuple(Tt[:3, :3].ravel().tolist()), tuple(Tt[:3, 3].tolist())
 
 
 def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray, task: str,
                tol_position: float | None, tol_angle: float, max_iterations: int,
                restarts: int, seed) -> tuple:
-    """:func:`_solve` for one target, with the scalar fkine and jacobian."""
-    n = machine.n
-    L, lo, hi, rot, col_scale, _ = _constants(machine)
-    tol_p = 1e-6 * L if tol_position is None else float(tol_position)
-    eye = np.eye(n)
-    fkine, jacobian = machine.fkine, machine.jacobian
+    """One target: the first attempt from ``q0``, then up to ``restarts`` from random
+    joint values; returns q, success, iterations, position and angle residuals and
+    the number of attempts."""
+    ctx = _context(machine)
+    tol_p = _tolerance(ctx, tol_position)
+    Rt, pt = _target(Tt)
     rng = None
     best = None
     iterations = 0
-    q = q0
+    q = q0.tolist()
     for attempt in range(restarts + 1):
         if attempt:
             if rng is None:
                 rng = np.random.default_rng(seed)
-            q = _random_q(rng, 1, lo, hi, rot, L)[0]
-        T = fkine(q)
-        e, pres, ares = _error_one(T, Tt, task, L)
-        E = 0.5 * float(e @ e)
+            q = _random_q(rng, 1, ctx.lo, ctx.hi, ctx.rot, ctx.L)[0].tolist()
+        q, ok, it, pos, ang, E = _attempt_one(ctx, q, Rt, pt, task, tol_p, tol_angle,
+                                              max_iterations)
+        iterations += it
+        if ok:
+            return np.array(q), True, iterations, pos, ang, attempt + 1
         if best is None or E < best[1]:
-            best = (q, E, pres, ares)
-        if pres <= tol_p and ares <= tol_angle:
-            return q, True, iterations, pres, ares, attempt + 1
-        Jt = _jacobian_one(jacobian(q), T, task, L, col_scale)
-        c, flat = _C_MIN, 0
-        for _ in range(max_iterations):
-            iterations += 1
-            JT = Jt.T
-            step = np.linalg.solve(JT @ Jt + (c * (E + _BIAS)) * eye, JT @ e) * col_scale
-            q_new = np.clip(q + step, lo, hi)
-            T_new = fkine(q_new)
-            e_new, p_new, a_new = _error_one(T_new, Tt, task, L)
-            E_new = 0.5 * float(e_new @ e_new)
-            if E_new < E:
-                flat = 0 if E_new < E * (1 - 1e-4) else flat + 1
-                q, T, e, E, pres, ares = q_new, T_new, e_new, E_new, p_new, a_new
-                if E < best[1]:
-                    best = (q, E, pres, ares)
-                if pres <= tol_p and ares <= tol_angle:
-                    return q, True, iterations, pres, ares, attempt + 1
-                Jt = _jacobian_one(jacobian(q), T, task, L, col_scale)
-                c = max(c / 10, _C_MIN)
-            else:
-                flat += 1
-                c *= 10
-                if c >= _C_MAX:
-                    break
-            if flat >= _STALL_STEPS:
-                break
-    q, _, pres, ares = best
-    return q, False, iterations, pres, ares, restarts + 1
+            best = (q, E, pos, ang)
+    q, _, pos, ang = best
+    return np.array(q), False, iterations, pos, ang, restarts + 1
 
+
+def _batch_backend(backend: str) -> str:
+    """``"auto"``: ``"c"`` when a C compiler is found, else ``"numpy"``."""
+    if backend != "auto":
+        return backend
+    from .kernels import find_compiler
+    try:
+        find_compiler()
+    except MachineError:
+        return "numpy"
+    return "c"
+
+
+#: Below this many unsolved rows, a batch attempt finishes them one by one (the
+#: scalar iteration costs less than NumPy's per-call overhead on tiny arrays).
+_SCALAR_TAIL = 24
+
+
+def _attempt_batch(ctx: _Context, Tt: np.ndarray, targets: list, Q: np.ndarray, task: str,
+                   tol_p: float, tol_a: float, max_iterations: int, backend: str) -> tuple:
+    """One attempt for every row of ``Q`` (within the limits), vectorised: returns
+    q, success, iterations, position, angle and E arrays (the last accepted point)."""
+    from . import api
+    N, n = Q.shape
+    L, lo, hi, cs = ctx.L, ctx.lo, ctx.hi, ctx.col_scale
+    machine = ctx.machine
+
+    def evaluate(Qa, Tta):
+        T, J = api._tool_pose_jacobian(machine, Qa, task, backend)
+        e = task_error_batch(T, Tta, task)
+        dp2 = (e[:, :3] ** 2).sum(axis=1)
+        a2 = (e[:, 3:] ** 2).sum(axis=1)
+        e[:, :3] /= L
+        J[:, :3, :] /= L
+        J *= cs
+        return e, J, 0.5 * (dp2 / (L * L) + a2), np.sqrt(dp2), np.sqrt(a2)
+
+    q = Q.copy()
+    e, J, E, pos, ang = evaluate(q, Tt)
+    its = np.zeros(N, dtype=int)
+    success = (pos <= tol_p) & (ang <= tol_a)
+    active = np.flatnonzero(~success)
+    mu, nu = np.ones(N), np.full(N, 2.0)
+    flat = np.zeros(N, dtype=int)
+    eye = ctx.eye
+    for it in range(1, max_iterations + 1):
+        if active.size <= _SCALAR_TAIL:
+            break
+        Ja, ea = J[active], e[active]
+        JT = np.swapaxes(Ja, 1, 2)
+        lam = mu[active] * (E[active] + _BIAS)
+        g = np.einsum("krn,kr->kn", Ja, ea)
+        h = np.linalg.solve(JT @ Ja + lam[:, None, None] * eye, g[:, :, None])[:, :, 0]
+        q_new = np.clip(q[active] + h * cs, lo, hi)
+        e_new, J_new, E_new, p_new, a_new = evaluate(q_new, Tt[active])
+        its[active] = it
+        better = E_new < E[active]
+        pred = 0.5 * (h * (lam[:, None] * h + g)).sum(axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rho = np.where(pred > 0, (E[active] - E_new) / pred, 1.0)
+        factor = np.maximum(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+        mu_a, nu_a = mu[active], nu[active]
+        mu[active] = np.where(better, np.maximum(mu_a * factor, _MU_MIN), mu_a * nu_a)
+        nu[active] = np.where(better, 2.0, nu_a * 2.0)
+        flat[active] = np.where(better & (E_new < E[active] * (1 - 1e-4)), 0,
+                                flat[active] + 1)
+        acc = active[better]
+        if acc.size:
+            q[acc], e[acc], J[acc] = q_new[better], e_new[better], J_new[better]
+            E[acc], pos[acc], ang[acc] = E_new[better], p_new[better], a_new[better]
+            success[acc] = (pos[acc] <= tol_p) & (ang[acc] <= tol_a)
+        keep = ~success[active] & (flat[active] < _STALL_STEPS) & (mu[active] < _MU_MAX)
+        active = active[keep]
+        if not active.size:
+            break
+    else:
+        active = active[:0]
+    for k in active:                  # the few left: scalar iterations, same rule
+        left = max_iterations - int(its[k])
+        Rt, pt = targets[k]
+        qk, ok, it, pk, ak, Ek = _attempt_one(ctx, q[k].tolist(), Rt, pt, task, tol_p,
+                                              tol_a, max(left, 1))
+        q[k], success[k], its[k], pos[k], ang[k], E[k] = qk, ok, its[k] + it, pk, ak, Ek
+    return q, success, its, pos, ang, E
+
+
+def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray, task: str,
+           tol_position: float | None, tol_angle: float, max_iterations: int,
+           restarts: int, seed, backend: str) -> tuple:
+    """N targets: a vectorised first attempt from ``Q0``, then the restarts as
+    smaller batches of the rows not yet solved. Returns q, success, iterations,
+    position and angle residuals, and the attempts of each row."""
+    ctx = _context(machine)
+    tol_p = _tolerance(ctx, tol_position)
+    rng = np.random.default_rng(seed)
+    targets = [_target(T) for T in Tt]
+    q, success, its, pos, ang, E = _attempt_batch(ctx, Tt, targets, Q0, task, tol_p,
+                                                  tol_angle, max_iterations, backend)
+    attempts = np.ones(len(Tt), dtype=int)
+    for _ in range(restarts):
+        rows = np.flatnonzero(~success)
+        if not rows.size:
+            break
+        Qr = _random_q(rng, rows.size, ctx.lo, ctx.hi, ctx.rot, ctx.L)
+        r = _attempt_batch(ctx, Tt[rows], [targets[k] for k in rows], Qr, task, tol_p,
+                           tol_angle, max_iterations, backend)
+        its[rows] += r[2]
+        attempts[rows] += 1
+        take = r[1] | (r[5] < E[rows])          # solved, or the best so far
+        sel = rows[take]
+        q[sel], success[sel], pos[sel], ang[sel], E[sel] = (r[0][take], r[1][take],
+                                                            r[3][take], r[4][take],
+                                                            r[5][take])
+    return q, success, its, pos, ang, attempts
 
 def _options(machine, tol_position, tol_angle, max_iterations, restarts):
     if tol_position is not None:
@@ -659,7 +696,7 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
 def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
                 tol_position: float | None = None, tol_angle: float = 1e-6,
                 max_iterations: int = DEFAULT_MAX_ITERATIONS,
-                restarts: int = DEFAULT_RESTARTS, seed=0, backend: str = "numpy",
+                restarts: int = DEFAULT_RESTARTS, seed=0, backend: str = "auto",
                 wrap: bool = True) -> IKBatch:
     """:func:`ikine` for N targets at once, vectorised over N.
 
@@ -672,8 +709,14 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
         Start values: one for all, or one per target.
     task, tol_position, tol_angle, max_iterations, restarts, seed, wrap
         As for :func:`ikine`.
-    backend : {"numpy", "c", "reference"}
-        Backend of :meth:`Machine.fkine_batch` and :meth:`Machine.jacobian_batch`.
+    backend : {"auto", "c", "numpy", "reference"}
+        Backend of the batch kernels (:mod:`reconkin.kernels`) that evaluate the
+        poses and Jacobians. ``"auto"`` (default): the compiled C kernel when a C
+        compiler is found (built once, cached on disk, checked against the
+        reference like every kernel), else ``"numpy"``. The backends agree to
+        1e-12 relative, so the choice changes the speed, not the answers (beyond
+        rounding). The last few unsolved rows of an attempt are finished with the
+        scalar iteration of :func:`ikine`.
 
     Returns
     -------
@@ -691,10 +734,9 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
     if N == 0:
         return IKBatch(np.zeros((0, machine.n)), np.zeros(0, bool), np.zeros(0, int),
                        np.zeros(0), np.zeros(0))
-    fk = lambda Q: machine.fkine_batch(Q, backend=backend)
-    jac = lambda Q: machine.jacobian_batch(Q, backend=backend)
+    backend = _batch_backend(check_option("backend", backend, ("auto",) + BACKENDS))
     with np.errstate(over="ignore", invalid="ignore"):
         q, ok, it, pres, ares, _ = _solve(machine, Tt, np.array(Q0, dtype=float), task,
-                                          fk, jac, tol_position, tol_angle,
-                                          max_iterations, restarts, seed)
+                                          tol_position, tol_angle, max_iterations,
+                                          restarts, seed, backend)
     return IKBatch(_wrap(machine, q) if wrap else q, ok, it, pres, ares)

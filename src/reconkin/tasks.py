@@ -33,12 +33,15 @@ Examples
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .frames import rotation_log, rotation_vector_between
 from .options import check_option
 
-__all__ = ["TASKS", "check_task", "task_rows", "select_rows", "task_error"]
+__all__ = ["TASKS", "check_task", "task_rows", "select_rows", "task_error",
+           "task_error_batch", "error_rows"]
 
 #: The task spaces of :meth:`reconkin.Machine.jacobian` (``task=``).
 TASKS: tuple[str, ...] = ("pose", "position", "tool-axis")
@@ -90,6 +93,50 @@ def select_rows(J: np.ndarray, task: str, frame: str, R_tool: np.ndarray | None 
     return out
 
 
+def error_rows(R: tuple, p: tuple, Rt: tuple, pt: tuple, task: str) -> tuple:
+    """:func:`task_error` in the world frame, with plain floats: the core that the
+    array versions and the inverse kinematics (:mod:`reconkin.ik`, per iteration)
+    share.
+
+    ``R``, ``Rt``: rotations of the pose and the target, 9 floats row-major; ``p``,
+    ``pt``: positions, 3 floats. Returns a tuple of 3 (position), 6 (pose) or 5
+    (tool-axis) floats, the rows of :func:`task_error` with ``frame="base"``.
+    ``task`` is not checked here.
+    """
+    dp = (pt[0] - p[0], pt[1] - p[1], pt[2] - p[2])
+    if task == "position":
+        return dp
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
+    if task == "pose":
+        t00, t01, t02, t10, t11, t12, t20, t21, t22 = Rt
+        m01 = t00 * r10 + t01 * r11 + t02 * r12       # M = R* Rᵀ: M_ij = R*_i · R_j
+        m02 = t00 * r20 + t01 * r21 + t02 * r22
+        m10 = t10 * r00 + t11 * r01 + t12 * r02
+        m12 = t10 * r20 + t11 * r21 + t12 * r22
+        m20 = t20 * r00 + t21 * r01 + t22 * r02
+        m21 = t20 * r10 + t21 * r11 + t22 * r12
+        trace = (t00 * r00 + t01 * r01 + t02 * r02 + t10 * r10 + t11 * r11 + t12 * r12
+                 + t20 * r20 + t21 * r21 + t22 * r22)
+        vx, vy, vz = 0.5 * (m21 - m12), 0.5 * (m02 - m20), 0.5 * (m10 - m01)
+        s = math.sqrt(vx * vx + vy * vy + vz * vz)
+        c = 0.5 * (trace - 1.0)
+        if s > 1e-6 or c > 0:
+            f = math.atan2(s, c) / s if s > 0 else 0.0
+            return dp + (vx * f, vy * f, vz * f)
+        M = np.array(Rt, dtype=float).reshape(3, 3) @ np.array(R, dtype=float).reshape(3, 3).T
+        return dp + tuple(rotation_log(M).tolist())          # near a half turn
+    zx, zy, zz = r02, r12, r22                                # tool axis z, target z*
+    tx, ty, tz = Rt[2], Rt[5], Rt[8]
+    ux, uy, uz = zy * tz - zz * ty, zz * tx - zx * tz, zx * ty - zy * tx
+    s = math.sqrt(ux * ux + uy * uy + uz * uz)
+    if s > 1e-12:
+        f = math.atan2(s, zx * tx + zy * ty + zz * tz) / s
+        wx, wy, wz = ux * f, uy * f, uz * f
+    else:
+        wx, wy, wz = rotation_vector_between((zx, zy, zz), (tx, ty, tz)).tolist()
+    return dp + (wx * r01 + wy * r11 + wz * r21, -(wx * r00 + wy * r10 + wz * r20))
+
+
 def task_error(T: np.ndarray, T_target: np.ndarray, task: str = "pose",
                frame: str = "base") -> np.ndarray:
     """The error from the tool pose ``T`` to ``T_target`` (4×4, world frame), in the
@@ -115,18 +162,67 @@ def task_error(T: np.ndarray, T_target: np.ndarray, task: str = "pose",
     task = check_task(task)
     T = np.asarray(T, dtype=float)
     T_target = np.asarray(T_target, dtype=float)
-    R, Rt = T[:3, :3], T_target[:3, :3]
-    dp = T_target[:3, 3] - T[:3, 3]
-    ee = frame == "end-effector"
-    if ee:
-        dp = R.T @ dp
+    R = T[:3, :3]
+    rows = np.array(error_rows(tuple(R.ravel().tolist()), tuple(T[:3, 3].tolist()),
+                               tuple(T_target[:3, :3].ravel().tolist()),
+                               tuple(T_target[:3, 3].tolist()), task))
+    if frame != "end-effector":
+        return rows
+    out = rows.copy()
+    out[:3] = R.T @ rows[:3]
+    if task == "pose":
+        out[3:] = R.T @ rows[3:]
+    elif task == "tool-axis":              # (w·x_t, w·y_t) from (w·y_t, −w·x_t)
+        out[3], out[4] = -rows[4], rows[3]
+    return out
+
+
+def task_error_batch(T: np.ndarray, T_target: np.ndarray, task: str = "pose"
+                     ) -> np.ndarray:
+    """:func:`task_error` (``frame="base"``) of N poses at once: ``T`` and
+    ``T_target`` of shape ``(N, 4, 4)``, result ``(N, rows)``, vectorised (the rows
+    near a half turn, where the axis comes from the symmetric part, one by one).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> T = np.stack([np.eye(4)] * 2); Tt = T.copy(); Tt[1, :3, 3] = [1, 2, 3]
+    >>> task_error_batch(T, Tt, "position")
+    array([[0., 0., 0.],
+           [1., 2., 3.]])
+    """
+    task = check_task(task)
+    T = np.asarray(T, dtype=float)
+    T_target = np.asarray(T_target, dtype=float)
+    dp = T_target[:, :3, 3] - T[:, :3, 3]
     if task == "position":
         return dp
+    R, Rt = T[:, :3, :3], T_target[:, :3, :3]
     if task == "pose":
-        w = rotation_log(Rt @ R.T)
-        return np.concatenate([dp, R.T @ w if ee else w])
-    w = rotation_vector_between(R[:, 2], Rt[:, 2])
-    if ee:
-        w_tool = R.T @ w
-        return np.concatenate([dp, w_tool[:2]])
-    return np.concatenate([dp, [w @ R[:, 1], -(w @ R[:, 0])]])
+        M = Rt @ np.swapaxes(R, 1, 2)
+        v = 0.5 * np.stack([M[:, 2, 1] - M[:, 1, 2], M[:, 0, 2] - M[:, 2, 0],
+                            M[:, 1, 0] - M[:, 0, 1]], axis=1)
+        c = 0.5 * (M[:, 0, 0] + M[:, 1, 1] + M[:, 2, 2] - 1.0)
+        limit = 1e-6
+    else:
+        z, zt = R[:, :, 2], Rt[:, :, 2]
+        v = np.cross(z, zt)
+        c = (z * zt).sum(axis=1)
+        limit = 1e-12
+    s = np.sqrt((v * v).sum(axis=1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w = v * np.where(s > 0, np.arctan2(s, c) / s, 0.0)[:, None]
+    if task == "pose":
+        out = np.concatenate([dp, w], axis=1)
+        odd = np.flatnonzero((s <= limit) & (c <= 0))
+    else:
+        out = np.empty((len(T), 5))
+        out[:, :3] = dp
+        out[:, 3] = (w * R[:, :, 1]).sum(axis=1)
+        out[:, 4] = -(w * R[:, :, 0]).sum(axis=1)
+        odd = np.flatnonzero(s <= limit)
+    for k in odd:                              # the scalar core's special branches
+        out[k] = error_rows(tuple(R[k].ravel().tolist()), tuple(T[k, :3, 3].tolist()),
+                            tuple(Rt[k].ravel().tolist()), tuple(T_target[k, :3, 3].tolist()),
+                            task)
+    return out
