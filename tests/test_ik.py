@@ -193,3 +193,51 @@ def test_rtb_ik_lm_agrees():
     if sol.success:      # both reach it: the same pose
         F = robot.fkine(sol.q).A
         assert np.allclose(F[:3, :3], m.fkine(ours.q)[:3, :3], atol=1e-5)
+
+
+def test_machine_methods():
+    m = reconkin.load("pa10-6c")
+    T = m.fkine([0.3, 0.5, 1.0, 0.2, 0.7, 0.1])
+    sol = m.ikine(T)
+    assert sol.success
+    _check(m, sol.q, T, "pose", characteristic_length(m))
+    Q = _random_q(m, 5, seed=21)
+    r = m.ikine_batch(m.fkine_batch(Q), task="position", backend="numpy")
+    assert r.success.all() and r.q.shape == (5, 6)
+
+
+@pytest.mark.parametrize("name", ["five-axis-head-head", "five-axis-table-table"])
+def test_five_axis_tool_axis(name):
+    """Random reachable targets: the tool point and the tool axis reached (recomputed
+    here with fkine), q within the limits, single and batch."""
+    m = reconkin.load(name)
+    L = characteristic_length(m)
+    Q = _random_q(m, 40, seed=11)
+    Ts = m.fkine_batch(Q)
+    lim = m.limits
+    for T in Ts:
+        sol = m.ikine(T, task="tool-axis")
+        assert sol.success
+        F = m.fkine(sol.q)
+        assert np.linalg.norm(F[:3, 3] - T[:3, 3]) <= 1e-6 * L * 1.0001
+        assert np.arccos(np.clip(F[:3, 2] @ T[:3, 2], -1, 1)) <= 2e-6
+        assert np.all(sol.q >= lim[:, 0]) and np.all(sol.q <= lim[:, 1])
+    for backend in ("numpy", "auto"):
+        batch = m.ikine_batch(Ts, task="tool-axis", backend=backend)
+        assert batch.success.all()
+        F = m.fkine_batch(batch.q)
+        assert (np.linalg.norm(F[:, :3, 3] - Ts[:, :3, 3], axis=1) <= 1e-6 * L * 1.0001).all()
+        assert (np.einsum("ni,ni->n", F[:, :3, 2], Ts[:, :3, 2]) >= np.cos(2e-6)).all()
+
+
+def test_task_error_batch_matches_single():
+    from reconkin.tasks import task_error, task_error_batch
+    m = reconkin.load("puma560")
+    Q = _random_q(m, 6, seed=2)
+    T, Tt = m.fkine_batch(Q), m.fkine_batch(Q[::-1])
+    Tt[0] = T[0]                                   # zero error
+    Tt[1, :3, :3] = T[1, :3, :3] @ np.diag([1.0, -1.0, -1.0])   # a half turn
+    for task in ("pose", "position", "tool-axis"):
+        E = task_error_batch(T, Tt, task)
+        for k in range(len(T)):
+            assert np.allclose(E[k], task_error(T[k], Tt[k], task), atol=1e-12)

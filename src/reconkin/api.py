@@ -33,7 +33,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["fkine", "fkine_all", "jacobian", "jacobian_batch", "fkine_batch",
            "manipulability", "condition_number", "sigma_min", "singular_values",
-           "symbolic_fkine", "symbolic_jacobian", "METHOD_NAMES"]
+           "symbolic_fkine", "symbolic_jacobian", "ikine", "ikine_batch", "METHOD_NAMES"]
 
 _MODULES: dict[str, ModuleType] = {}
 
@@ -401,10 +401,50 @@ def symbolic_jacobian(machine: Machine, method: Method = "vector", frame: Frame 
                                                  geometry=geometry)
 
 
+# --- inverse kinematics ------------------------------------------------------------
+
+def ikine(machine: Machine, T, q0=None, task: str = "pose", **options):
+    """Joint values that bring the tool to the pose ``T`` (4×4, world frame):
+    :func:`reconkin.ik.ikine` (damped least squares; ``task`` ``"pose"``,
+    ``"position"`` or ``"tool-axis"``; options ``tol_position``, ``tol_angle``,
+    ``max_iterations``, ``restarts``, ``seed``, ``wrap``). Returns an
+    :class:`~reconkin.ik.IKSolution` (``q``, ``success``, ``iterations``,
+    ``residual``, ``reason``).
+
+    Examples
+    --------
+    >>> import numpy as np, reconkin
+    >>> m = reconkin.load("five-axis-head-head")
+    >>> T = m.fkine([100, -50, -200, 0.5, 0.3])
+    >>> sol = m.ikine(T, task="tool-axis")
+    >>> F = m.fkine(sol.q)
+    >>> bool(sol.success), bool(np.allclose(F[:3, 3], T[:3, 3], atol=1e-3))
+    (True, True)
+    """
+    return _module("ik").ikine(machine, T, q0=q0, task=task, **options)
+
+
+def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose", **options):
+    """:meth:`ikine` for N targets ``(N, 4, 4)`` at once: :func:`reconkin.ik.ikine_batch`
+    (vectorised; ``backend="auto"`` uses the compiled batch kernels when a C compiler
+    is found). Returns an :class:`~reconkin.ik.IKBatch` of arrays.
+
+    Examples
+    --------
+    >>> import numpy as np, reconkin
+    >>> m = reconkin.load("pa10-6c")
+    >>> Q = np.array([[0.3, 0.5, 1.0, 0.2, 0.7, 0.1], [0.1, 0.4, 1.2, -0.3, 0.6, 0.2]])
+    >>> r = m.ikine_batch(m.fkine_batch(Q), backend="numpy")
+    >>> r.success.tolist(), bool(np.allclose(m.fkine_batch(r.q), m.fkine_batch(Q), atol=1e-4))
+    ([True, True], True)
+    """
+    return _module("ik").ikine_batch(machine, Ts, q0=q0, task=task, **options)
+
+
 #: The functions above that are methods of :class:`~reconkin.model.Machine`.
 METHOD_NAMES = ("fkine", "fkine_all", "fkine_batch", "jacobian", "jacobian_batch",
                 "manipulability", "condition_number", "sigma_min", "singular_values",
-                "symbolic_fkine", "symbolic_jacobian")
+                "symbolic_fkine", "symbolic_jacobian", "ikine", "ikine_batch")
 
 
 def _attach() -> None:

@@ -172,7 +172,7 @@ def _parser() -> tuple[argparse.ArgumentParser, dict]:
     return p, runners
 
 
-_VALUE_OPTIONS = ("--q", "--fix", "--xrange", "--yrange")
+_VALUE_OPTIONS = ("--q", "--fix", "--xrange", "--yrange", "--pose", "--q0")
 
 
 def _join_negative_values(argv: list[str]) -> list[str]:

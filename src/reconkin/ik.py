@@ -83,6 +83,7 @@ DEFAULT_RESTARTS = 10
 _BIAS = 1e-8            # b: smallest damping (dimensionless, scaled units)
 _MU_MIN, _MU_MAX = 1e-6, 1e12   # bounds of the damping factor μ (λ = μ (E + b))
 _STALL_STEPS = 8        # iterations without a 1e-4 relative decrease of E: a stall
+_WINDOW = 10            # ... or E not halved over a window of this many iterations
 
 
 # --- inputs -----------------------------------------------------------------------
@@ -421,8 +422,12 @@ def _attempt_one(ctx: _Context, q: list, Rt: tuple, pt: tuple, task: str, tol_p:
     Jt = _scaled_columns(ctx, R, cols, task)
     A, g = Jt @ Jt.T, Jt @ e
     eye = ctx.eye
-    mu, nu, flat = 1.0, 2.0, 0
+    mu, nu, flat, E_ref = 1.0, 2.0, 0, E
     for it in range(1, max_iterations + 1):
+        if it % _WINDOW == 0:                # slow progress: a local minimum
+            if E > 0.5 * E_ref:
+                return q, False, it - 1, pos, ang, E
+            E_ref = E
         lam = mu * (E + _BIAS)
         h = np.linalg.solve(A + lam * eye, g).tolist()
         q_new = [min(max(qi + hj * sj, a), b) for qi, hj, sj, a, b in zip(q, h, cs, lo, hi)]
@@ -541,7 +546,12 @@ def _attempt_batch(ctx: _Context, Tt: np.ndarray, targets: list, Q: np.ndarray, 
     mu, nu = np.ones(N), np.full(N, 2.0)
     flat = np.zeros(N, dtype=int)
     eye = ctx.eye
+    E_ref = E.copy()
     for it in range(1, max_iterations + 1):
+        if it % _WINDOW == 0:
+            slow = E[active] > 0.5 * E_ref[active]
+            active = active[~slow]
+            E_ref[active] = E[active]
         if active.size <= _SCALAR_TAIL:
             break
         Ja, ea = J[active], e[active]
