@@ -14,6 +14,7 @@ from ..files import set_inputs
 from ..singularity.maps import MAX_BYTES, default_fixed, singularity_map
 from ..singularity.plots import check_outputs, save_map
 from ..singularity.measures import MEASURES
+from ..tasks import TASKS
 
 NAME = "map"
 HELP = "heat map of a singularity measure over two joints, singular curves drawn over it"
@@ -31,6 +32,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "off the singular conditions of the fixed joints")
     parser.add_argument("--degrees", action="store_true", help="read --fix R values in degrees")
     parser.add_argument("--measure", choices=tuple(MEASURES), default="manipulability")
+    parser.add_argument("--task", choices=TASKS, default=None,
+                        help="measure this task's Jacobian of the tool point (pose, "
+                             "position, tool-axis) and draw its singular curves; default "
+                             "the 6-row Jacobian of the last DH frame, pose curves")
     parser.add_argument("--length", type=float, default=None, metavar="L",
                         help="characteristic length: scales T columns for the condition "
                              "number and the default range of a T axis (+-L); default the "
@@ -80,11 +85,12 @@ def run(args: argparse.Namespace) -> int:
     report = None
     if not args.no_curves or fixed is None:
         from ..singularity.conditions import singular_conditions
-        report = singular_conditions(m)
+        report = singular_conditions(m, task=args.task or "pose")
     if fixed is None:
         fixed = default_fixed(m, joints, report)
     smap = singularity_map(m, joints, grid=args.grid, fixed=fixed, measure_name=args.measure,
-                           ranges=ranges, length=args.length, max_bytes=MAX_BYTES)
+                           ranges=ranges, length=args.length, max_bytes=MAX_BYTES,
+                           task=args.task)
     if args.no_curves:
         report = None
     elif not report.complete:
@@ -92,6 +98,7 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         report = None
     save_map(smap, args.output, args.csv, report)   # both written, or neither
-    print(f"{m.name}: {args.measure} over q{joints[0]}, q{joints[1]} "
+    print(f"{m.name}: {args.measure}"
+          + (f" ({args.task} task)" if args.task else "") + f" over q{joints[0]}, q{joints[1]} "
           f"({args.grid}x{args.grid}) -> {args.output}" + (f", {args.csv}" if args.csv else ""))
     return 0

@@ -13,6 +13,7 @@ from ..errors import MachineError
 from ..options import GEOMETRIES, SINGULARITY_METHODS, check_option
 from ..singularity import singular_conditions, table_values
 from ..singularity.polys import GEOMETRY_KINDS
+from ..tasks import TASKS
 from ..transforms import format_expr
 
 NAME = "singularities"
@@ -33,6 +34,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "'a4=0,a5=0,d5=0' (theta in radians); may be repeated (the "
                              "lists are merged, a name given twice is refused)")
     parser.add_argument("--method", choices=SINGULARITY_METHODS, default="auto")
+    parser.add_argument("--task", choices=TASKS, default="pose",
+                        help="rows of the tool point's Jacobian analysed: pose (6), "
+                             "position (3), tool-axis (5: the spin about the tool axis "
+                             "is free); default pose")
     parser.add_argument("--max-terms", type=int, default=10000, metavar="N",
                         help="give up (and say so) past N terms in a polynomial")
 
@@ -96,7 +101,8 @@ def run(args: argparse.Namespace) -> int:
     if args.max_terms < 1:
         raise MachineError(f"--max-terms must be positive, got {args.max_terms}")
     report = singular_conditions(m, args.geometry, substitutions=subs or None,
-                                 method=args.method, max_terms=args.max_terms)
+                                 method=args.method, task=args.task,
+                                 max_terms=args.max_terms)
     notes = list(report.notes)
     if not report.complete and args.geometry == "symbolic":
         notes.append(_HINT)
@@ -107,7 +113,8 @@ def run(args: argparse.Namespace) -> int:
         data["notes"] = notes
         print_json(data)
         return 0
-    print(f"{m.name}: {report.quantity}, {report.method} method, {args.geometry} geometry "
+    print(f"{m.name}: {report.quantity} of the {report.task} Jacobian ({report.rows}x"
+          f"{report.n}), {report.method} method, {args.geometry} geometry "
           f"({report.seconds:.2f} s)")
     if report.singular_everywhere:
         print(f"  {report.quantity} = 0 identically: singular everywhere")

@@ -6,6 +6,11 @@ sets of every condition from :func:`reconkin.singularity.singular_conditions` on
 slice; :func:`write_csv` writes the numbers. Axes are in degrees for rotational joints,
 the machine's length unit for translational ones. The image is drawn by
 :mod:`reconkin.singularity.plots`.
+
+``task=`` (``"pose"``, ``"position"``, ``"tool-axis"``, :mod:`reconkin.tasks`) maps the
+measure of that task's Jacobian at the tool point, and the curves are those of the
+same task's conditions (``singular_conditions(machine, task=...)``); without it the
+measure is that of the last DH frame's origin's 6-row Jacobian, as always.
 """
 
 from __future__ import annotations
@@ -65,6 +70,9 @@ class SingularityMap:
         :data:`CONSTANT_RTOL` of each other — as drawn; 0 (manipulability, σ_min,
         inverse condition) or inf (condition number) when singular everywhere; else
         None.
+    task : {"pose", "position", "tool-axis"} or None
+        The task whose Jacobian is measured (None: the 6-row Jacobian of the last DH
+        frame's origin).
     notes : tuple of str
         One line each: what a reader of the map must know (singular everywhere,
         constant). :func:`~reconkin.singularity.plots.plot_map` and
@@ -84,6 +92,13 @@ class SingularityMap:
     singular_everywhere: bool = False
     constant: float | None = None
     notes: tuple[str, ...] = ()
+    task: str | None = None
+
+    @property
+    def rows(self) -> int:
+        """Rows of the Jacobian measured (6 without a task)."""
+        from ..tasks import task_rows
+        return 6 if self.task is None else task_rows(self.task)
 
     def axis_unit(self, k: int) -> str:
         """``"deg"`` or the length unit, for axis 0 (x) or 1 (y)."""
@@ -126,7 +141,7 @@ def _check_joints(machine: Machine, joints: Sequence[int]) -> tuple[int, int]:
 
 
 def default_fixed(machine: Machine, joints: Sequence[int], report=None,
-                  tol: float = 1e-9) -> np.ndarray:
+                  tol: float = 1e-9, task: str | None = None) -> np.ndarray:
     """Values for the joints a map does not sweep: zeros, moved off every singular
     condition that involves only those fixed joints.
 
@@ -142,10 +157,12 @@ def default_fixed(machine: Machine, joints: Sequence[int], report=None,
     joints : (int, int)
         The swept joints (1-based); they are left at 0 here.
     report : SingularityReport, optional
-        From :func:`reconkin.singularity.singular_conditions`; computed if not given. When it
-        is incomplete, the zeros are returned as they are.
+        From :func:`reconkin.singularity.singular_conditions`; computed (for ``task``)
+        if not given. When it is incomplete, the zeros are returned as they are.
     tol : float, default 1e-9
         A factor below this in absolute value counts as vanishing.
+    task : {"pose", "position", "tool-axis"}, optional
+        The task whose conditions are avoided when ``report`` is not given.
 
     Returns
     -------
@@ -162,7 +179,7 @@ def default_fixed(machine: Machine, joints: Sequence[int], report=None,
     fixed = np.zeros(machine.n)
     if report is None:
         from .conditions import singular_conditions
-        report = singular_conditions(machine)
+        report = singular_conditions(machine, task="pose" if task is None else task)
     if not report.complete:
         return fixed
     qs = joint_symbols(machine.n)
@@ -185,7 +202,7 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
                     measure_name: str = "manipulability",
                     ranges: Sequence[Sequence[float]] | None = None,
                     length: float | None = None, max_bytes: int = MAX_BYTES,
-                    chunk: int = 65536) -> SingularityMap:
+                    chunk: int = 65536, task: str | None = None) -> SingularityMap:
     """Evaluate a measure over a ``grid × grid`` grid of joints I and J.
 
     Parameters
@@ -213,6 +230,8 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
         Refuse (MachineError) a grid needing more memory than this (:func:`map_bytes`).
     chunk : int, default 65536
         Poses per batch of Jacobians (bounds the working memory).
+    task : {"pose", "position", "tool-axis"}, optional
+        Measure this task's Jacobian at the tool point (module docstring).
 
     Returns
     -------
@@ -228,18 +247,21 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
     ((5, 5), 0.0)
     """
     I, J = _check_joints(machine, joints)
+    if task is not None:
+        from ..tasks import check_task
+        task = check_task(task)
     _check_grid(machine, grid, max_bytes, measure_name)
-    fixed = (default_fixed(machine, (I, J)) if fixed is None
+    fixed = (default_fixed(machine, (I, J), task=task) if fixed is None
              else machine.check_q(fixed).copy())
     L = characteristic_length(machine) if length is None else length
     x, y = (_axis(machine, j, None if ranges is None else ranges[k], L, grid)
             for k, j in enumerate((I, J)))
     with np.errstate(all="ignore"):       # inf/0 at singular poses are results, not noise
-        values = _grid_values(machine, (I, J), fixed, x, y, measure_name, L, chunk)
-        everywhere = _singular_everywhere(machine, (I, J), fixed, x, y, L, chunk)
+        values = _grid_values(machine, (I, J), fixed, x, y, measure_name, L, chunk, task)
+        everywhere = _singular_everywhere(machine, (I, J), fixed, x, y, L, chunk, task)
     constant, notes = _constant(values, measure_name, everywhere, (I, J), machine, fixed)
     return SingularityMap(machine, (I, J), x, y, values, measure_name, fixed, float(L),
-                          everywhere, constant, notes)
+                          everywhere, constant, notes, task)
 
 
 def _check_grid(machine: Machine, grid, max_bytes: int, measure_name: str) -> None:
@@ -269,7 +291,7 @@ def _axis(machine: Machine, j: int, span, L: float, grid: int) -> np.ndarray:
 
 
 def _grid_values(machine: Machine, joints, fixed, x, y, measure_name: str, L: float,
-                 chunk: int) -> np.ndarray:
+                 chunk: int, task: str | None = None) -> np.ndarray:
     """The measure at every grid point, ``values[iy, ix]``, in batches of ``chunk``."""
     X, Y = np.meshgrid(x, y)                       # (N, N): row iy, column ix
     flat_x, flat_y = X.ravel(), Y.ravel()
@@ -277,16 +299,17 @@ def _grid_values(machine: Machine, joints, fixed, x, y, measure_name: str, L: fl
     for start in range(0, flat_x.size, chunk):
         sl = slice(start, start + chunk)
         Q = _poses(machine, joints, fixed, flat_x[sl], flat_y[sl])
-        values[sl] = measure(measure_name, machine, Q, length=L)
+        values[sl] = measure(measure_name, machine, Q, length=L, task=task)
     return values.reshape(y.size, x.size)
 
 
-def _singular_everywhere(machine, joints, fixed, x, y, L, chunk) -> bool:
+def _singular_everywhere(machine, joints, fixed, x, y, L, chunk, task=None) -> bool:
     """Every grid point singular (σ_min ≤ :data:`SINGULAR_RTOL`·σ_max)? A subgrid of at
     most 17 × 17 points first; all points only when every one of those is singular."""
     def singular(xv, yv):
         Q = _poses(machine, joints, fixed, xv, yv)
-        return np.all(measure("inverse-condition", machine, Q, length=L) <= SINGULAR_RTOL)
+        return np.all(measure("inverse-condition", machine, Q, length=L, task=task)
+                      <= SINGULAR_RTOL)
     step = max(1, (x.size - 1) // 16)
     X, Y = np.meshgrid(x[::step], y[::step])
     if not singular(X.ravel(), Y.ravel()):
@@ -324,7 +347,8 @@ def map_curves(smap: SingularityMap, report, fine: int = 400):
     ----------
     smap : SingularityMap
     report : SingularityReport
-        From :func:`reconkin.singularity.singular_conditions` with numeric geometry.
+        From :func:`reconkin.singularity.singular_conditions` with numeric geometry
+        (for the map's task).
     fine : int, default 400
         Points per axis of the grid the curves are traced on.
 

@@ -16,6 +16,12 @@ give arrays of shape ``(N,)``. The Jacobian of one pose is the numeric reference
 generated and SymPy is not imported. A batch's Jacobians come from the batch kernels
 (:func:`reconkin.kernels.jacobian_batch`, generated on first use); both give the same
 measures to rounding.
+
+``task=`` (``"pose"``, ``"position"``, ``"tool-axis"``, :mod:`reconkin.tasks`) measures
+the task Jacobian of the tool point instead (world frame,
+:meth:`reconkin.Machine.jacobian` with ``task=``; its linear rows divided by L, the
+tool-axis rows dimensionless like ω). Without ``task`` the Jacobian is that of the last
+DH frame's origin, as it always was.
 """
 
 from __future__ import annotations
@@ -119,10 +125,32 @@ def _check_Q(machine: Machine, q) -> tuple[np.ndarray, bool]:
     return Q, single
 
 
-def _singular_values(machine: Machine, q, length: float | None) -> tuple[np.ndarray, bool]:
-    """``(s of shape (N, min(6, n)), single)``: the singular values of the scaled
-    Jacobian, descending, at one pose (numeric Jacobian) or a batch (kernels)."""
+def _task_scale(machine: Machine, task: str, length: float | None) -> np.ndarray:
+    """The entrywise scale of the task Jacobian, shape ``(rows, n)``: ``1/L`` on its 3
+    linear rows, times ``L`` on the columns of T joints (row selection commutes with
+    this scaling: the tool-axis rows are combinations of the ω rows)."""
+    from ..tasks import task_rows
+    base = _scale(machine, length)
+    rows = task_rows(task)
+    if rows == 6 or rows == 3:
+        return base[:rows]
+    return np.vstack([base[:3], base[3:5]])
+
+
+def _singular_values(machine: Machine, q, length: float | None, task: str | None = None
+                     ) -> tuple[np.ndarray, bool]:
+    """``(s of shape (N, min(rows, n)), single)``: the singular values of the scaled
+    (task) Jacobian, descending, at one pose (numeric Jacobian) or a batch (kernels)."""
     Q, single = _check_Q(machine, q)
+    if task is not None:
+        from ..tasks import check_task
+        task = check_task(task)
+        scale = _task_scale(machine, task, length)
+        if single:
+            J = machine.jacobian(Q[0], task=task, backend="reference")[None]
+        else:
+            J = machine.jacobian_batch(Q, task=task)
+        return np.linalg.svd(J * scale, compute_uv=False), single
     if single:      # eq. 14-17 at one pose: no generated code, no SymPy
         J = numeric_jacobian(machine, Q[0], method="vector", frame="base")[None]
     else:
@@ -130,9 +158,11 @@ def _singular_values(machine: Machine, q, length: float | None) -> tuple[np.ndar
     return np.linalg.svd(scaled_jacobian(machine, J, length), compute_uv=False), single
 
 
-def singular_values(machine: Machine, q, *, length: float | None = None) -> np.ndarray:
+def singular_values(machine: Machine, q, *, length: float | None = None,
+                    task: str | None = None) -> np.ndarray:
     """Singular values of the scaled Jacobian (module docstring), descending:
-    shape ``(min(6, n),)`` for one pose, ``(N, min(6, n))`` for a batch.
+    shape ``(min(6, n),)`` for one pose, ``(N, min(6, n))`` for a batch (``rows``
+    instead of 6 for ``task``).
 
     Examples
     --------
@@ -140,7 +170,7 @@ def singular_values(machine: Machine, q, *, length: float | None = None) -> np.n
     >>> singular_values(reconkin.load("cnc-fig1b"), [0.0] * 6).round(3)
     array([1.414, 1.049, 1.   , 1.   , 0.953, 0.   ])
     """
-    s, single = _singular_values(machine, q, length)
+    s, single = _singular_values(machine, q, length, task)
     return s[0] if single else s
 
 
@@ -148,9 +178,11 @@ def _out(x: np.ndarray, single: bool):
     return float(x[0]) if single else x
 
 
-def manipulability(machine: Machine, q, *, length: float | None = None):
-    """Yoshikawa's manipulability ``w = sqrt(det(Ĵ Ĵᵀ))`` (n ≥ 6) or ``sqrt(det(ĴᵀĴ))``
-    (n < 6): the product of the singular values of the scaled Jacobian Ĵ.
+def manipulability(machine: Machine, q, *, length: float | None = None,
+                   task: str | None = None):
+    """Yoshikawa's manipulability ``w = sqrt(det(Ĵ Ĵᵀ))`` (n ≥ rows) or
+    ``sqrt(det(ĴᵀĴ))`` (n < rows): the product of the singular values of the scaled
+    (task) Jacobian Ĵ.
 
     Parameters
     ----------
@@ -159,6 +191,9 @@ def manipulability(machine: Machine, q, *, length: float | None = None):
     length : float, optional
         Characteristic length L (module docstring); default
         :func:`characteristic_length`.
+    task : {"pose", "position", "tool-axis"}, optional
+        Measure the task Jacobian of the tool point (module docstring); default the
+        6-row Jacobian of the last DH frame's origin.
 
     Returns
     -------
@@ -170,20 +205,24 @@ def manipulability(machine: Machine, q, *, length: float | None = None):
     >>> m = reconkin.load("pa10-6c")
     >>> manipulability(m, [0.3, 0.5, 0.0, 0.2, 0.7, 0.1])   # q3 = 0: elbow singular
     0.0
+    >>> hh = reconkin.load("five-axis-head-head")           # A = 0: tool along C
+    >>> manipulability(hh, [0, 0, -100, 0.4, 0.0], task="tool-axis")
+    0.0
     """
-    s, single = _singular_values(machine, q, length)
+    s, single = _singular_values(machine, q, length, task)
     return _out(np.prod(s, axis=1), single)
 
 
-def sigma_min(machine: Machine, q, *, length: float | None = None):
+def sigma_min(machine: Machine, q, *, length: float | None = None,
+              task: str | None = None):
     """Smallest singular value of the scaled Jacobian; 0 at a singular pose.
-    Shapes and ``length`` as for :func:`manipulability`."""
-    s, single = _singular_values(machine, q, length)
+    Shapes, ``length`` and ``task`` as for :func:`manipulability`."""
+    s, single = _singular_values(machine, q, length, task)
     return _out(s[:, -1], single)
 
 
 def condition_number(machine: Machine, q, *, length: float | None = None,
-                     singular_rtol: float = 1e-15):
+                     singular_rtol: float = 1e-15, task: str | None = None):
     """``σ_max / σ_min`` of the scaled Jacobian, ≥ 1, ``inf`` at a singular pose.
 
     Parameters
@@ -196,6 +235,8 @@ def condition_number(machine: Machine, q, *, length: float | None = None,
     singular_rtol : float, default 1e-15
         A pose counts as singular (result ``inf``) when ``σ_min ≤ singular_rtol · σ_max``
         (about the rounding level of the SVD in double precision); must be ≥ 0.
+    task : {"pose", "position", "tool-axis"}, optional
+        As for :func:`manipulability`.
 
     Returns
     -------
@@ -214,14 +255,15 @@ def condition_number(machine: Machine, q, *, length: float | None = None,
             or singular_rtol < 0):
         raise MachineError(f"singular_rtol must be a finite number >= 0, got "
                            f"{singular_rtol!r}")
-    s, single = _singular_values(machine, q, length)
+    s, single = _singular_values(machine, q, length, task)
     with np.errstate(divide="ignore", invalid="ignore"):
         k = np.where(s[:, -1] > s[:, 0] * singular_rtol, s[:, 0] / s[:, -1], np.inf)
     return _out(k, single)
 
 
-def _inverse_condition(machine: Machine, q, *, length: float | None = None):
-    s, single = _singular_values(machine, q, length)
+def _inverse_condition(machine: Machine, q, *, length: float | None = None,
+                       task: str | None = None):
+    s, single = _singular_values(machine, q, length, task)
     with np.errstate(divide="ignore", invalid="ignore"):
         r = np.where(s[:, 0] > 0, s[:, -1] / s[:, 0], 0.0)
     return _out(r, single)
@@ -236,7 +278,11 @@ MEASURES = {
 """Measures by name (``inverse-condition`` is ``σ_min/σ_max`` ∈ [0, 1])."""
 
 
-def measure(name: str, machine: Machine, q, *, length: float | None = None):
-    """The measure ``name`` of :data:`MEASURES` at ``q`` (one pose or a batch)."""
+def measure(name: str, machine: Machine, q, *, length: float | None = None,
+            task: str | None = None):
+    """The measure ``name`` of :data:`MEASURES` at ``q`` (one pose or a batch), of the
+    task Jacobian for ``task`` (see :func:`manipulability`)."""
     check_option("measure", name, tuple(MEASURES))
-    return MEASURES[name](machine, q, length=length)
+    if task is None:
+        return MEASURES[name](machine, q, length=length)
+    return MEASURES[name](machine, q, length=length, task=task)

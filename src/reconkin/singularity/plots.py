@@ -72,8 +72,9 @@ def plot_map(smap: SingularityMap, path: str | os.PathLike, report=None,
     The condition number is drawn as its base-10 logarithm (infinite at a singular
     pose: shown at the largest finite value). With ``report`` (numeric geometry), the
     zero curve of every condition that involves one of the two joints is drawn over
-    the map, labelled with its class; the title names their source, det J (n = 6) or
-    the Gram determinant (n ≠ 6). A constant map (:attr:`SingularityMap.constant`) is
+    the map, labelled with its class; the title names the task (its Jacobian's rows)
+    and the source of the curves, det J (square task Jacobian) or the Gram
+    determinant (n ≠ rows). A constant map (:attr:`SingularityMap.constant`) is
     drawn in one colour with its value on the colour bar, and its notes (e.g. every
     point singular) in the figure and logged as warnings (logger ``"reconkin"``).
 
@@ -191,9 +192,12 @@ def _title(smap: SingularityMap, label: str, curves: bool) -> str:
         f"q{k + 1}={np.degrees(v) if m.joints[k].is_rotational else v:.4g}"
         f"{'°' if m.joints[k].is_rotational else ' ' + (m.length_unit or '')}"
         for k, v in enumerate(smap.fixed) if k + 1 not in (I, J))
-    source = ("det J" if m.n == 6 else
-              f"the Gram determinant {'det(JᵀJ)' if m.n < 6 else 'det(JJᵀ)'}")
-    title = (f"{m.name}: {label} over q{I}, q{J}\n{others}"
+    rows = smap.rows
+    source = ("det J" if m.n == rows else
+              f"the Gram determinant {'det(JᵀJ)' if m.n < rows else 'det(JJᵀ)'}")
+    task = (f" [{smap.task} task, J {rows}×{m.n}]" if smap.task is not None
+            else f" [J {rows}×{m.n}]")
+    title = (f"{m.name}: {label} over q{I}, q{J}{task}\n{others}"
              + (f"; singular curves: zeros of {source}" if curves else ""))
     if smap.singular_everywhere:
         title += "\nWARNING: every point is singular"
@@ -204,10 +208,13 @@ def _title(smap: SingularityMap, label: str, curves: bool) -> str:
 
 def _measure_label(smap: SingularityMap) -> str:
     """The colour-bar name of the measure; the manipulability says which determinant
-    it is the root of (``det(ĴĴᵀ)`` for n ≥ 6, ``det(ĴᵀĴ)`` for n < 6, Ĵ the scaled
-    Jacobian)."""
+    it is the root of (``det(ĴĴᵀ)`` for n ≥ rows, ``det(ĴᵀĴ)`` for n < rows, Ĵ the
+    scaled (task) Jacobian; ``|det Ĵ|`` when square)."""
     if smap.measure == "manipulability":
-        return ("manipulability sqrt(det(Ĵ Ĵᵀ))" if smap.machine.n >= 6
+        n, rows = smap.machine.n, smap.rows
+        if n == rows and smap.task is not None:
+            return "manipulability |det Ĵ|"
+        return ("manipulability sqrt(det(Ĵ Ĵᵀ))" if n >= rows
                 else "manipulability sqrt(det(Ĵᵀ Ĵ))")
     if smap.measure == "condition":
         return "condition number" if smap.constant is not None else "log10 condition number"
