@@ -42,6 +42,16 @@ Method
    (:mod:`~reconkin.singularity.signs`) is reported as nonvanishing, not as a
    condition.
 
+Tasks
+-----
+``task="position"`` or ``"tool-axis"`` analyses the task's rows of the tool point's
+Jacobian (:mod:`reconkin.tasks`; the 3 rows of v, or v and the tool axis' rate along
+the tool's x and y axes), built exactly with the ``[tool]`` placement
+(:meth:`~reconkin.singularity.polys.PolyChain.tool_frame`); ``"full"`` when it is
+square, ``"gram"`` otherwise; the checks use ``m.jacobian(q, task=...)``. A condition
+where the tool axis can no longer be turned in two directions is classed
+``"tool-axis"``.
+
 Numbers are exact internally; they print (:func:`reconkin.transforms.format_expr`) as
 the decimals they came from: a length 431.8, held as ``2159/5``, shows as ``431.8``.
 
