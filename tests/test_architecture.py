@@ -89,7 +89,6 @@ def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
                     break
             if len(comp) > 1:
                 out.append(sorted(comp))
-    sys.setrecursionlimit(10000)
     for v in graph:
         if v not in index:
             visit(v)

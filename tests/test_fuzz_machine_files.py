@@ -73,7 +73,8 @@ def test_mutated_machine_files(tmp_path, capsys, builtin):
         path = tmp_path / "m.toml"
         path.write_bytes(text.encode("utf-8", errors="surrogateescape"))
         n = len(re.findall(r"^\s*\[\[\s*joints\s*\]\]", text, flags=re.M)) or 6
-        argv = _argv(rng.randrange(4), str(path), n)
+        # codegen is symbolic, exponential in the joints: only on tables of a usual size
+        argv = _argv(rng.randrange(4 if n <= 8 else 3), str(path), n)
         try:
             status = main(argv)
         except SystemExit as exc:                  # argparse
