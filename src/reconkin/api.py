@@ -176,7 +176,7 @@ def jacobian(machine: Machine, q: Sequence[float] | np.ndarray, method: Method =
     method : {"vector", "newton-euler"}
         ``"vector"``: vector cross products in the base frame (paper eq. 14–17).
         ``"newton-euler"``: recursive velocity propagation through the link
-        frames (paper eq. 8–11, corrected as in DESIGN.md).
+        frames (paper eq. 8–11; a translational joint adds no angular velocity).
     frame : {"base", "end-effector"}
         Coordinates of the result: the world frame (the ``[base]`` table's frame;
         frame 0 when there is none) or the tool frame (frame n when there is no

@@ -1,4 +1,4 @@
-"""Machine files: load and save the TOML format of DESIGN.md.
+"""Machine files: load and save the TOML format described in the README.
 
 A file names the machine, its source, its units, and one ``[[joints]]`` table per
 joint with the keys ``type``, ``theta``, ``d``, ``a``, ``alpha`` and optionally

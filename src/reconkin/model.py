@@ -6,7 +6,7 @@ functions of a machine in the modules above it, gathered as methods by
 :mod:`reconkin.api`.
 
 Every joint follows the paper's link transform (Filiposka, Djuric, ElMaraghy 2014,
-equation 1 as reconstructed in DESIGN.md), standard DH:
+equation 1, named in its text but not printed there), standard DH:
 ``A_i = Rz(θ_i) · Tz(d_i) · Tx(a_i) · Rx(α_i)``.
 The joint variable ``q_i`` adds to the table value: ``θ_i = q_i + θ_table`` for a
 rotational joint (type ``"R"``), ``d_i = q_i + d_table`` for a translational joint

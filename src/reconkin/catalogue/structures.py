@@ -167,7 +167,7 @@ def family_of(structure: Structure) -> str | None:
     """The branch of the paper's Fig. 2 a CNC-R GKM structure belongs to.
 
     The paper's text names the branches but does not define them by parameters; this
-    follows DESIGN.md's reading of Fig. 2: the **CNC family** branch has joints 1–3
+    reads Fig. 2 this way: the **CNC family** branch has joints 1–3
     translational (the CNC machine of Fig. 1b), the **robot family** branch is every
     other structure (a rotational joint among joints 1–3, as the PA10-6C). General
     chains belong to neither (None).
