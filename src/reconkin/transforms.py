@@ -47,6 +47,8 @@ def numeric_links(machine: Machine, q, alg: Algebra = FLOAT) -> list[Link]:
     may be an ``(n, N)`` array (one row per joint), giving links of arrays ``(N,)``.
     """
     cos, sin = alg.cos, alg.sin
+    if alg is FLOAT and isinstance(q, np.ndarray):
+        q = q.tolist()                         # Python floats: faster scalar arithmetic
     out = []
     for (rot, th, d, a, ca, sa), qi in zip(machine.dh, q):
         if rot:
