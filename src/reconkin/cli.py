@@ -39,7 +39,7 @@ import numpy as np
 from .errors import InternalError, MachineError
 from .model import Machine
 
-__all__ = ["main", "parse_q", "parse_values", "q_units", "print_json", "json_safe",
+__all__ = ["main", "parse_q", "parse_values", "parse_numbers", "q_units", "print_json", "json_safe",
            "format_matrix", "add_machine_argument", "printable", "EXIT_BAD_INPUT",
            "EXIT_INTERRUPTED", "EXIT_BROKEN_PIPE", "EXIT_INTERNAL"]
 
@@ -56,12 +56,17 @@ class _Parser(argparse.ArgumentParser):
         raise MachineError(f"{self.prog}: {message}")
 
 
-def parse_values(text: str, machine: Machine, option: str = "--q") -> np.ndarray:
-    """The numbers of ``"Q1,...,Qn"`` as written, shape ``(n,)``: one per joint of
-    ``machine``, each finite, else MachineError naming ``option`` and the value."""
-    parts = [p.strip() for p in text.split(",")]
+def parse_numbers(text: str, option: str) -> list[float]:
+    """The finite numbers of ``"A,B,..."``, else MachineError naming ``option``, the
+    value's position and its text.
+
+    Examples
+    --------
+    >>> parse_numbers("1, -2.5,3e2", "--pose")
+    [1.0, -2.5, 300.0]
+    """
     values = []
-    for k, part in enumerate(parts, start=1):
+    for k, part in enumerate((p.strip() for p in text.split(",")), start=1):
         try:
             value = float(part)
         except ValueError:
@@ -70,6 +75,13 @@ def parse_values(text: str, machine: Machine, option: str = "--q") -> np.ndarray
         if not math.isfinite(value):
             raise MachineError(f"{option}: value {k} {part[:40]!r} is not finite")
         values.append(value)
+    return values
+
+
+def parse_values(text: str, machine: Machine, option: str = "--q") -> np.ndarray:
+    """The numbers of ``"Q1,...,Qn"`` as written, shape ``(n,)``: one per joint of
+    ``machine``, each finite, else MachineError naming ``option`` and the value."""
+    values = parse_numbers(text, option)
     if len(values) != machine.n:
         raise MachineError(f"{option}: {machine.name} has {machine.n} joints, got "
                            f"{len(values)} values")

@@ -8,12 +8,11 @@ input.
 from __future__ import annotations
 
 import argparse
-import math
 
 import numpy as np
 
 from .. import io
-from ..cli import add_machine_argument, parse_q, print_json, printable, q_units
+from ..cli import add_machine_argument, parse_numbers, parse_q, print_json, printable, q_units
 from ..errors import MachineError
 from ..ik import TASKS, ikine, pose_from_xyzrpy
 
@@ -40,22 +39,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def parse_pose(text: str, task: str, degrees: bool) -> np.ndarray:
     """The 4×4 target of ``--pose X,Y,Z[,ROLL,PITCH,YAW]``."""
-    parts = [p.strip() for p in text.split(",")]
-    values = []
-    for k, part in enumerate(parts, start=1):
-        try:
-            value = float(part)
-        except ValueError:
-            raise MachineError(f"--pose: value {k} {part[:40]!r} is not a number") from None
-        if not math.isfinite(value):
-            raise MachineError(f"--pose: value {k} {part[:40]!r} is not finite")
-        values.append(value)
+    values = parse_numbers(text, "--pose")
     if len(values) == 3 and task == "position":
         values += [0.0, 0.0, 0.0]
     if len(values) != 6:
-        raise MachineError(f"--pose: expected 6 values X,Y,Z,ROLL,PITCH,YAW"
-                           + (" (or X,Y,Z with --task position)" if task != "position" else "")
-                           + f", got {len(values)}")
+        alternative = " (or X,Y,Z with --task position)" if task != "position" else ""
+        raise MachineError(f"--pose: expected 6 values X,Y,Z,ROLL,PITCH,YAW{alternative}, "
+                           f"got {len(values)}")
     angles = np.radians(values[3:]) if degrees else np.array(values[3:])
     return pose_from_xyzrpy(*values[:3], *angles)
 
