@@ -15,7 +15,8 @@ import time
 import numpy as np
 
 import reconkin
-from reconkin.ik import ikine, ikine_batch, pose_from_xyzrpy
+from reconkin.frames import pose_from_xyzrpy
+from reconkin.ik import ikine, ikine_batch
 from reconkin.path import follow
 from reconkin.poses import sample_poses
 from reconkin.singularity.measures import characteristic_length

@@ -8,7 +8,8 @@ import pytest
 
 import reconkin
 from reconkin.errors import MachineError
-from reconkin.ik import ORTHONORMAL_TOL, ikine, ikine_batch, pose_from_xyzrpy
+from reconkin.frames import pose_from_xyzrpy
+from reconkin.ik import ORTHONORMAL_TOL, ikine, ikine_batch
 from reconkin.poses import sample_poses
 from reconkin.singularity.measures import characteristic_length
 

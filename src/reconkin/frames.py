@@ -31,17 +31,14 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ["rpy_to_rotation", "rotation_to_rpy", "placement_matrix", "skew",
+__all__ = ["rpy_to_rotation", "rotation_to_rpy", "pose_from_xyzrpy", "placement_matrix",
+           "skew",
            "move_jacobian", "rotate_jacobian", "rotation_log", "rotation_vector_between"]
 
 
-def _snap(x: float, tol: float = 1e-15) -> float:
-    """0.0 for |x| < tol (``cos(π/2)`` is 6e-17, not 0), else x."""
-    return 0.0 if abs(x) < tol else x
-
-
-def rpy_to_rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """``Rz(yaw) · Ry(pitch) · Rx(roll)`` (radians, fixed axes, URDF), shape ``(3, 3)``.
+def rpy_to_rotation(roll, pitch, yaw) -> np.ndarray:
+    """``Rz(yaw) · Ry(pitch) · Rx(roll)`` (radians, fixed axes, URDF), shape ``(3, 3)``,
+    or ``(..., 3, 3)`` for array arguments.
 
     Sines and cosines below 1e-15 become exactly 0, so right angles give exact
     0 and ±1 entries.
@@ -53,13 +50,14 @@ def rpy_to_rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
            [ 1.,  0.,  0.],
            [ 0.,  0.,  1.]])
     """
-    cr, sr = _snap(math.cos(roll)), _snap(math.sin(roll))
-    cp, sp = _snap(math.cos(pitch)), _snap(math.sin(pitch))
-    cy, sy = _snap(math.cos(yaw)), _snap(math.sin(yaw))
-    return np.array([
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr]]) + 0.0
+    def trig(a):
+        a = np.asarray(a, dtype=float)
+        c, s = np.cos(a), np.sin(a)
+        return np.where(np.abs(c) < 1e-15, 0.0, c), np.where(np.abs(s) < 1e-15, 0.0, s)
+    (cr, sr), (cp, sp), (cy, sy) = trig(roll), trig(pitch), trig(yaw)
+    return np.stack([np.stack([cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], -1),
+                     np.stack([sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], -1),
+                     np.stack([-sp, cp * sr, cp * cr], -1)], -2) + 0.0
 
 
 def rotation_to_rpy(R: np.ndarray) -> tuple[float, float, float]:
@@ -72,12 +70,27 @@ def rotation_to_rpy(R: np.ndarray) -> tuple[float, float, float]:
     return (math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0]))
 
 
+def pose_from_xyzrpy(x, y, z, roll=0.0, pitch=0.0, yaw=0.0) -> np.ndarray:
+    """A 4×4 pose from a position and roll, pitch, yaw in rad (:func:`rpy_to_rotation`);
+    array arguments give ``(..., 4, 4)``.
+
+    Examples
+    --------
+    >>> pose_from_xyzrpy(1.0, 2.0, 3.0, yaw=math.pi / 2)[:3, 3]
+    array([1., 2., 3.])
+    """
+    R = rpy_to_rotation(roll, pitch, yaw)
+    shape = np.broadcast_shapes(np.shape(x), np.shape(y), np.shape(z), R.shape[:-2])
+    T = np.zeros(shape + (4, 4))
+    T[..., :3, :3] = R
+    T[..., 0, 3], T[..., 1, 3], T[..., 2, 3] = x, y, z
+    T[..., 3, 3] = 1.0
+    return T
+
+
 def placement_matrix(xyz: Sequence[float], rpy_rad: Sequence[float]) -> np.ndarray:
     """The 4×4 transform ``[[rpy_to_rotation(*rpy_rad), xyz], [0, 0, 0, 1]]``."""
-    T = np.eye(4)
-    T[:3, :3] = rpy_to_rotation(*(float(a) for a in rpy_rad))
-    T[:3, 3] = [float(x) for x in xyz]
-    return T
+    return pose_from_xyzrpy(*(float(v) for v in xyz), *(float(a) for a in rpy_rad))
 
 
 def skew(r: np.ndarray) -> np.ndarray:

@@ -65,7 +65,7 @@ from .tasks import TASKS as _TASKS, check_task, error_rows, task_error_batch
 from .transforms import numeric_links
 
 __all__ = ["TASKS", "IKSolution", "IKBatch", "Residual", "ikine", "ikine_batch",
-           "pose_from_xyzrpy", "rpy_matrix", "check_targets",
+           "check_targets",
            "ORTHONORMAL_TOL", "DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS", "limits_of"]
 
 #: The task names (:data:`reconkin.tasks.TASKS`).
@@ -216,36 +216,6 @@ def _positive(value, what: str, integer: bool = False, zero: bool = False):
                            f"{'integer' if integer else 'number'}"
                            f"{' >= 0' if zero else ''}, got {short_repr(value)}")
     return value
-
-
-# --- orientation --------------------------------------------------------------------
-
-def rpy_matrix(roll, pitch, yaw) -> np.ndarray:
-    """``Rz(yaw) · Ry(pitch) · Rx(roll)`` (angles in rad), shape ``(..., 3, 3)``.
-
-    Examples
-    --------
-    >>> rpy_matrix(0.0, 0.0, np.pi / 2).round(6)[:, 0] + 0.0
-    array([0., 1., 0.])
-    """
-    r, p, y = (np.asarray(v, dtype=float) for v in (roll, pitch, yaw))
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    R = np.stack([np.stack([cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], -1),
-                  np.stack([sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], -1),
-                  np.stack([-sp, cp * sr, cp * cr], -1)], -2)
-    return R
-
-
-def pose_from_xyzrpy(x, y, z, roll=0.0, pitch=0.0, yaw=0.0) -> np.ndarray:
-    """A 4×4 pose from a position and roll, pitch, yaw in rad (``Rz·Ry·Rx``);
-    array arguments give ``(..., 4, 4)``."""
-    R = rpy_matrix(roll, pitch, yaw)
-    shape = np.broadcast_shapes(np.shape(x), np.shape(y), np.shape(z), R.shape[:-2])
-    T = np.zeros(shape + (4, 4))
-    T[..., :3, :3] = R
-    T[..., 0, 3], T[..., 1, 3], T[..., 2, 3] = x, y, z
-    T[..., 3, 3] = 1.0
-    return T
 
 
 # --- results ---------------------------------------------------------------------

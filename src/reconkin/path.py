@@ -30,8 +30,9 @@ from typing import Callable
 import numpy as np
 
 from .errors import MachineError
+from .frames import pose_from_xyzrpy
 from .ik import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _check_task, _constants,
-                 check_targets, ikine, pose_from_xyzrpy)
+                 check_targets, ikine)
 from .model import Machine
 
 __all__ = ["PathResult", "follow", "read_poses", "HEADERS", "MAX_CSV_BYTES",

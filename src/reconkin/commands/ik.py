@@ -14,7 +14,8 @@ import numpy as np
 from .. import io
 from ..cli import add_machine_argument, parse_numbers, parse_q, print_json, printable, q_units
 from ..errors import MachineError
-from ..ik import TASKS, ikine, pose_from_xyzrpy
+from ..frames import pose_from_xyzrpy
+from ..ik import TASKS, ikine
 
 NAME = "ik"
 HELP = "inverse kinematics: joint values that reach a pose (exit 1 when not reached)"
