@@ -31,8 +31,8 @@ import numpy as np
 
 from .errors import MachineError
 from .frames import pose_from_xyzrpy
-from .ik import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _check_task, _constants,
-                 check_targets, ikine)
+from .ik import DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, check_targets, ikine
+from .ik.targets import _check_task, _constants
 from .model import Machine
 
 __all__ = ["PathResult", "follow", "read_poses", "HEADERS", "MAX_CSV_BYTES",

@@ -1,0 +1,198 @@
+"""Inverse kinematics: joint values that bring the tool to a target, by damped least squares.
+
+The motivation of the paper (Filiposka, Djuric, ElMaraghy 2014) is the inverse mapping:
+small velocities in the operational space may need large joint velocities near a
+singularity. The solver here is the Levenberg–Marquardt method in the form of
+Sugihara (2011), *Solvability-unconcerned inverse kinematics by the Levenberg–Marquardt
+method*: each step solves
+
+``(ĴᵀĴ + λ I) Δq̂ = Ĵᵀ ê``,   ``λ = c · (E + b)``,   ``E = ½ |ê|²``
+
+where ``ê`` is the task error and ``Ĵ`` the task Jacobian, both scaled so that every
+entry is dimensionless: position errors and the linear rows are divided by the
+machine's characteristic length L (:func:`reconkin.singularity.measures.characteristic_length`)
+and the variables of translational joints are counted in units of L. The damping
+grows with the error (large steps far from the target, Gauss–Newton speed near it)
+and never falls below the bias ``b``, so the step stays bounded at and near
+singular poses, and for unreachable targets (it then converges to the pose of
+least error). A step that does not lower E is rejected and ``c`` is raised tenfold;
+an accepted one lowers ``c`` again. After every step the joint values are clipped
+to the machine's limits. When an attempt does not converge (its iterations are
+used up, or E stops falling), the solver restarts from random joint values within
+the limits (R joints without limits in ±π, T joints in ± L), seeded, and keeps the
+best result.
+
+Tasks (:data:`TASKS`):
+
+* ``"pose"``: position and orientation; error ``[p* − p; θ·u]`` with ``θ·u`` the
+  rotation vector of ``R* Rᵀ`` (world frame);
+* ``"position"``: the translation of the target only;
+* ``"tool-axis"``: the position and the direction of the tool's z axis; the rotation
+  about that axis is free. Error ``[p* − p; θ·u]`` with ``θ·u`` the rotation taking
+  z to z*, whose direction is that of ``z × z*``.
+
+A result is a success when the position residual is within ``tol_position``
+(default 1e-6 × L), the angle residual within ``tol_angle`` (default 1e-6 rad) and
+the joint values within the limits. An unreachable target is never a success: the
+solver reports the best residual it found.
+
+Examples
+--------
+>>> import numpy as np, reconkin
+>>> from reconkin.ik import ikine
+>>> m = reconkin.load("pa10-6c")
+>>> T = m.fkine([0.3, 0.5, 1.0, 0.2, 0.7, 0.1])
+>>> sol = ikine(m, T)
+>>> bool(sol.success), bool(np.allclose(m.fkine(sol.q), T, atol=1e-5))
+(True, True)
+"""
+
+
+from __future__ import annotations
+
+
+import numpy as np
+
+from ..errors import MachineError
+from ..model import Machine
+from ..options import BACKENDS, check_option
+from .results import IKBatch, IKSolution, Residual
+from .solver import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _batch_backend, _solve,
+                     _solve_one)
+from .targets import (ORTHONORMAL_TOL, TASKS, _check_one, _check_q0, _check_task, _constants,
+                      _positive, check_targets, limits_of)
+
+__all__ = ["TASKS", "IKSolution", "IKBatch", "Residual", "ikine", "ikine_batch",
+           "check_targets",
+           "ORTHONORMAL_TOL", "DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS", "limits_of"]
+
+
+def _options(machine, tol_position, tol_angle, max_iterations, restarts):
+    if tol_position is not None:
+        _positive(tol_position, "tol_position")
+    _positive(tol_angle, "tol_angle")
+    _positive(max_iterations, "max_iterations", integer=True)
+    _positive(restarts, "restarts", integer=True, zero=True)
+
+
+def _wrap(machine: Machine, q: np.ndarray) -> np.ndarray:
+    """R joints without limits into (−π, π] (the same pose)."""
+    free = _constants(machine)[5]
+    if free.any():
+        q = q.copy()
+        q[..., free] = np.pi - np.mod(np.pi - q[..., free], 2 * np.pi)
+    return q
+
+
+def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float | None = None,
+          tol_angle: float = 1e-6, max_iterations: int = DEFAULT_MAX_ITERATIONS,
+          restarts: int = DEFAULT_RESTARTS, seed=0, wrap: bool = True) -> IKSolution:
+    """Joint values that bring the tool of ``machine`` to the pose ``T``.
+
+    Parameters
+    ----------
+    machine : Machine
+    T : array_like, shape (4, 4)
+        Target pose in the world frame (a homogeneous transform; see
+        :func:`check_targets`). ``"position"`` uses its translation, ``"tool-axis"``
+        its translation and its z column.
+    q0 : array_like, shape (n,), optional
+        Start values (rad for R, length unit for T), clipped to the limits; default
+        zeros (clipped).
+    task : {"pose", "position", "tool-axis"}
+    tol_position : float, optional
+        Largest position error of a success, in the length unit; default 1e-6 × L
+        (L: :func:`~reconkin.singularity.measures.characteristic_length`).
+    tol_angle : float, default 1e-6
+        Largest angle error of a success, rad.
+    max_iterations : int
+        Iterations per attempt.
+    restarts : int
+        Attempts from random joint values (within the limits) after the first.
+    seed : int or None
+        Seed of the random restarts (the same seed, the same result).
+    wrap : bool, default True
+        Return R joints without limits in (−π, π].
+
+    Returns
+    -------
+    IKSolution
+
+    Raises
+    ------
+    MachineError
+        T not a finite 4×4 homogeneous transform, q0 of the wrong length or not
+        finite, an unknown task, a bad tolerance or count.
+    """
+    task = _check_task(task)
+    fast = _check_one(T)
+    Tt, single = (fast[None], True) if fast is not None else check_targets(T)
+    if not single:
+        raise MachineError(f"T must have shape (4, 4), got {np.shape(T)}; use "
+                           f"ikine_batch for several targets")
+    _options(machine, tol_position, tol_angle, max_iterations, restarts)
+    _, lo, hi, *_ = _constants(machine)
+    Q0 = _check_q0(machine, q0, 1, lo, hi)
+    with np.errstate(over="ignore", invalid="ignore"):
+        q, ok, it, pres, ares, attempts = _solve_one(machine, Tt[0], Q0[0].copy(), task,
+                                                     tol_position, tol_angle,
+                                                     max_iterations, restarts, seed)
+    qs = _wrap(machine, q) if wrap else q
+    success = bool(ok)
+    if success:
+        reason = "converged"
+    else:
+        reason = (f"not reached after {attempts} attempt(s): best position "
+                  f"residual {pres:.3g} {machine.length_unit}".rstrip()
+                  + f", angle {ares:.3g} rad (unreachable, or no attempt converged)")
+    return IKSolution(qs, success, int(it), Residual(float(pres), float(ares)),
+                      reason)
+
+
+def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
+                tol_position: float | None = None, tol_angle: float = 1e-6,
+                max_iterations: int = DEFAULT_MAX_ITERATIONS,
+                restarts: int = DEFAULT_RESTARTS, seed=0, backend: str = "auto",
+                wrap: bool = True) -> IKBatch:
+    """:func:`ikine` for N targets at once, vectorised over N.
+
+    Parameters
+    ----------
+    machine : Machine
+    Ts : array_like, shape (N, 4, 4)
+        Targets.
+    q0 : array_like, shape (n,) or (N, n), optional
+        Start values: one for all, or one per target.
+    task, tol_position, tol_angle, max_iterations, restarts, seed, wrap
+        As for :func:`ikine`.
+    backend : {"auto", "c", "numpy", "reference"}
+        Backend of the batch kernels (:mod:`reconkin.kernels`) that evaluate the
+        poses and Jacobians. ``"auto"`` (default): the compiled C kernel when a C
+        compiler is found (built once, cached on disk, checked against the
+        reference like every kernel), else ``"numpy"``. The backends agree to
+        1e-12 relative, so the choice changes the speed, not the answers (beyond
+        rounding). The last few unsolved rows of an attempt are finished with the
+        scalar iteration of :func:`ikine`.
+
+    Returns
+    -------
+    IKBatch
+    """
+    task = _check_task(task)
+    Tt, single = check_targets(Ts, "Ts")
+    if single:
+        raise MachineError(f"Ts must have shape (N, 4, 4), got {np.shape(Ts)}; use ikine "
+                           f"for one target")
+    _options(machine, tol_position, tol_angle, max_iterations, restarts)
+    N = len(Tt)
+    _, lo, hi, *_ = _constants(machine)
+    Q0 = _check_q0(machine, q0, N, lo, hi)
+    if N == 0:
+        return IKBatch(np.zeros((0, machine.n)), np.zeros(0, bool), np.zeros(0, int),
+                       np.zeros(0), np.zeros(0))
+    backend = _batch_backend(check_option("backend", backend, ("auto",) + BACKENDS))
+    with np.errstate(over="ignore", invalid="ignore"):
+        q, ok, it, pres, ares, _ = _solve(machine, Tt, np.array(Q0, dtype=float), task,
+                                          tol_position, tol_angle, max_iterations,
+                                          restarts, seed, backend)
+    return IKBatch(_wrap(machine, q) if wrap else q, ok, it, pres, ares)

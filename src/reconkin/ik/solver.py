@@ -1,0 +1,345 @@
+"""The Levenberg–Marquardt iteration (Sugihara 2011), one target or a batch.
+
+See :mod:`reconkin.ik` for the method; this module holds the iteration, its damping
+and restarts, over a per-machine context of constants.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..algebra import FLOAT
+from ..errors import MachineError
+from ..kinematics import chain, vector_columns
+from ..model import Machine
+from ..tasks import error_rows, task_error_batch
+from ..transforms import numeric_links
+from .targets import _constants
+
+__all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS"]
+
+#: Iterations of one attempt (the first one and every restart).
+DEFAULT_MAX_ITERATIONS = 100
+#: Restarts from random joint values after the first attempt.
+DEFAULT_RESTARTS = 10
+
+_BIAS = 1e-8            # b: smallest damping (dimensionless, scaled units)
+_MU_MIN, _MU_MAX = 1e-6, 1e12   # bounds of the damping factor μ (λ = μ (E + b))
+_STALL_STEPS = 8        # iterations without a 1e-4 relative decrease of E: a stall
+_WINDOW = 10            # ... or E not halved over a window of this many iterations
+
+
+# --- the solver ----------------------------------------------------------------------
+#
+# One iteration evaluates the chain once: kinematics.chain from the base placement
+# gives every frame in world coordinates, so ⁰Tₙ (then the tool pose) and the
+# vector-method columns at the tool point (kinematics.vector_columns with
+# point = the tool point) come from the same products; there is no separate fkine
+# and Jacobian, and no screw transform. The damped normal equations
+# (ĴᵀĴ + λI) h = Ĵᵀê are solved with NumPy (one small system per iteration for one
+# target, stacked systems for a batch).
+
+class _Context:
+    """What the solver needs of one machine, computed once per machine object."""
+
+    def __init__(self, machine: Machine) -> None:
+        from .. import api
+        from ..transforms import joint_weights
+        L, lo, hi, rot, col_scale, free = _constants(machine)
+        self.machine, self.n, self.L = machine, machine.n, L
+        self.lo, self.hi, self.rot, self.col_scale = lo, hi, rot, col_scale
+        self.lo_list, self.hi_list = lo.tolist(), hi.tolist()
+        self.cs = col_scale.tolist()
+        self.weights = joint_weights(machine)
+        base, tool = api._frames(machine)
+        self.base = None if base is None else tuple(base[:3].ravel().tolist())
+        self.tool = (None if tool is None else
+                     (tuple(tool[:3, :3].ravel().tolist()), tuple(tool[:3, 3].tolist())))
+        self.eye = np.eye(self.n)
+
+
+_CONTEXT_KEY = "_reconkin_ik"
+
+
+def _context(machine: Machine) -> _Context:
+    """The :class:`_Context` of ``machine``, kept in its ``__dict__`` (as the
+    placements of :mod:`reconkin.api` are), so it lives as long as the machine."""
+    ctx = machine.__dict__.get(_CONTEXT_KEY)
+    if ctx is None:
+        ctx = machine.__dict__[_CONTEXT_KEY] = _Context(machine)
+    return ctx
+
+
+def _evaluate(ctx: _Context, q: list) -> tuple:
+    """``(R, p, columns)`` at ``q``: the tool's world rotation (9 floats row-major)
+    and position, and the geometric Jacobian's columns ``(v, ω)`` of the tool point
+    in the world frame, from one chain (see above)."""
+    frames = chain(numeric_links(ctx.machine, q), FLOAT, ctx.base)
+    r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz = frames[-1]
+    if ctx.tool is not None:
+        (t00, t01, t02, t10, t11, t12, t20, t21, t22), (a, b, d) = ctx.tool
+        px, py, pz = (px + r00 * a + r01 * b + r02 * d, py + r10 * a + r11 * b + r12 * d,
+                      pz + r20 * a + r21 * b + r22 * d)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = (
+            r00 * t00 + r01 * t10 + r02 * t20, r00 * t01 + r01 * t11 + r02 * t21,
+            r00 * t02 + r01 * t12 + r02 * t22, r10 * t00 + r11 * t10 + r12 * t20,
+            r10 * t01 + r11 * t11 + r12 * t21, r10 * t02 + r11 * t12 + r12 * t22,
+            r20 * t00 + r21 * t10 + r22 * t20, r20 * t01 + r21 * t11 + r22 * t21,
+            r20 * t02 + r21 * t12 + r22 * t22)
+    p = (px, py, pz)
+    return ((r00, r01, r02, r10, r11, r12, r20, r21, r22), p,
+            vector_columns(frames, ctx.weights, FLOAT, p))
+
+
+def _scaled_error(ctx: _Context, R, p, Rt, pt, task: str) -> tuple:
+    """``(ê, E, position residual, angle residual)``: the rows of
+    :func:`reconkin.tasks.error_rows` with the position divided by L."""
+    e = error_rows(R, p, Rt, pt, task)
+    L = ctx.L
+    dx, dy, dz = e[0], e[1], e[2]
+    pos2 = dx * dx + dy * dy + dz * dz
+    ang2 = 0.0
+    for x in e[3:]:
+        ang2 += x * x
+    return ((dx / L, dy / L, dz / L) + e[3:], 0.5 * (pos2 / (L * L) + ang2),
+            math.sqrt(pos2), math.sqrt(ang2))
+
+
+def _scaled_columns(ctx: _Context, R, columns, task: str) -> np.ndarray:
+    """The scaled task Jacobian, transposed: ``(n, rows)`` (linear rows / L, T
+    columns × L; the tool-axis rows of :func:`reconkin.tasks.select_rows`)."""
+    L = ctx.L
+    out = []
+    if task == "tool-axis":
+        x0, y0, x1, y1, x2, y2 = R[0], R[1], R[3], R[4], R[6], R[7]
+    for (vx, vy, vz, wx, wy, wz), s in zip(columns, ctx.cs):
+        k = s / L
+        if task == "pose":
+            out.append((vx * k, vy * k, vz * k, wx * s, wy * s, wz * s))
+        elif task == "position":
+            out.append((vx * k, vy * k, vz * k))
+        else:
+            out.append((vx * k, vy * k, vz * k, (wx * y0 + wy * y1 + wz * y2) * s,
+                        -(wx * x0 + wy * x1 + wz * x2) * s))
+    return np.array(out)
+
+
+def _gain_update(mu: float, nu: float, rho: float) -> tuple[float, float]:
+    """Nielsen's update of the damping factor after an accepted step of gain
+    ratio ``rho``."""
+    return max(mu * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), _MU_MIN), 2.0
+
+
+def _attempt_one(ctx: _Context, q: list, Rt: tuple, pt: tuple, task: str, tol_p: float,
+                 tol_a: float, max_iterations: int) -> tuple:
+    """One attempt from ``q`` (a list, within the limits): ``(q, success, iterations,
+    position, angle, E)`` of the last accepted point (the attempt's best)."""
+    lo, hi, cs = ctx.lo_list, ctx.hi_list, ctx.cs
+    R, p, cols = _evaluate(ctx, q)
+    e, E, pos, ang = _scaled_error(ctx, R, p, Rt, pt, task)
+    if pos <= tol_p and ang <= tol_a:
+        return q, True, 0, pos, ang, E
+    Jt = _scaled_columns(ctx, R, cols, task)
+    A, g = Jt @ Jt.T, Jt @ e
+    eye = ctx.eye
+    mu, nu, flat, E_ref = 1.0, 2.0, 0, E
+    for it in range(1, max_iterations + 1):
+        if it % _WINDOW == 0:                # slow progress: a local minimum
+            if E > 0.5 * E_ref:
+                return q, False, it - 1, pos, ang, E
+            E_ref = E
+        lam = mu * (E + _BIAS)
+        h = np.linalg.solve(A + lam * eye, g).tolist()
+        q_new = [min(max(qi + hj * sj, a), b) for qi, hj, sj, a, b in zip(q, h, cs, lo, hi)]
+        R, p, cols = _evaluate(ctx, q_new)
+        e_new, E_new, p_new, a_new = _scaled_error(ctx, R, p, Rt, pt, task)
+        if E_new < E:
+            pred = 0.0
+            for hj, gj in zip(h, g.tolist()):
+                pred += hj * (lam * hj + gj)
+            rho = (E - E_new) / (0.5 * pred) if pred > 0 else 1.0
+            mu, nu = _gain_update(mu, nu, rho)
+            flat = 0 if E_new < E * (1 - 1e-4) else flat + 1
+            q, e, E, pos, ang = q_new, e_new, E_new, p_new, a_new
+            if pos <= tol_p and ang <= tol_a:
+                return q, True, it, pos, ang, E
+            Jt = _scaled_columns(ctx, R, cols, task)
+            A, g = Jt @ Jt.T, Jt @ e
+        else:
+            flat += 1
+            mu, nu = mu * nu, nu * 2.0
+            if mu >= _MU_MAX:
+                return q, False, it, pos, ang, E
+        if flat >= _STALL_STEPS:
+            return q, False, it, pos, ang, E
+    return q, False, max_iterations, pos, ang, E
+
+
+def _random_q(rng: np.random.Generator, count: int, lo: np.ndarray, hi: np.ndarray,
+              rot: np.ndarray, length: float) -> np.ndarray:
+    """Random joint values within the limits (±π or ±L where there is none)."""
+    free = np.where(rot, np.pi, length)
+    a = np.where(np.isfinite(lo), lo, np.maximum(-free, np.minimum(hi - 2 * free, -free)))
+    b = np.where(np.isfinite(hi), hi, np.minimum(free, np.maximum(lo + 2 * free, free)))
+    a = np.where(np.isfinite(lo) | np.isfinite(hi), np.minimum(a, b), a)
+    return rng.uniform(a, b, (count, len(lo)))
+
+
+def _tolerance(ctx: _Context, tol_position) -> float:
+    return 1e-6 * ctx.L if tol_position is None else float(tol_position)
+
+
+def _target(Tt: np.ndarray) -> tuple[tuple, tuple]:
+    return tuple(Tt[:3, :3].ravel().tolist()), tuple(Tt[:3, 3].tolist())
+
+
+def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray, task: str,
+               tol_position: float | None, tol_angle: float, max_iterations: int,
+               restarts: int, seed) -> tuple:
+    """One target: the first attempt from ``q0``, then up to ``restarts`` from random
+    joint values; returns q, success, iterations, position and angle residuals and
+    the number of attempts."""
+    ctx = _context(machine)
+    tol_p = _tolerance(ctx, tol_position)
+    Rt, pt = _target(Tt)
+    rng = None
+    best = None
+    iterations = 0
+    q = q0.tolist()
+    for attempt in range(restarts + 1):
+        if attempt:
+            if rng is None:
+                rng = np.random.default_rng(seed)
+            q = _random_q(rng, 1, ctx.lo, ctx.hi, ctx.rot, ctx.L)[0].tolist()
+        q, ok, it, pos, ang, E = _attempt_one(ctx, q, Rt, pt, task, tol_p, tol_angle,
+                                              max_iterations)
+        iterations += it
+        if ok:
+            return np.array(q), True, iterations, pos, ang, attempt + 1
+        if best is None or E < best[1]:
+            best = (q, E, pos, ang)
+    q, _, pos, ang = best
+    return np.array(q), False, iterations, pos, ang, restarts + 1
+
+
+def _batch_backend(backend: str) -> str:
+    """``"auto"``: ``"c"`` when a C compiler is found, else ``"numpy"``."""
+    if backend != "auto":
+        return backend
+    from ..kernels import find_compiler
+    try:
+        find_compiler()
+    except MachineError:
+        return "numpy"
+    return "c"
+
+
+#: Below this many unsolved rows, a batch attempt finishes them one by one (the
+#: scalar iteration costs less than NumPy's per-call overhead on tiny arrays).
+_SCALAR_TAIL = 24
+
+
+def _attempt_batch(ctx: _Context, Tt: np.ndarray, targets: list, Q: np.ndarray, task: str,
+                   tol_p: float, tol_a: float, max_iterations: int, backend: str) -> tuple:
+    """One attempt for every row of ``Q`` (within the limits), vectorised: returns
+    q, success, iterations, position, angle and E arrays (the last accepted point)."""
+    from .. import api
+    N, n = Q.shape
+    L, lo, hi, cs = ctx.L, ctx.lo, ctx.hi, ctx.col_scale
+    machine = ctx.machine
+
+    def evaluate(Qa, Tta):
+        T, J = api._tool_pose_jacobian(machine, Qa, task, backend)
+        e = task_error_batch(T, Tta, task)
+        dp2 = (e[:, :3] ** 2).sum(axis=1)
+        a2 = (e[:, 3:] ** 2).sum(axis=1)
+        e[:, :3] /= L
+        J[:, :3, :] /= L
+        J *= cs
+        return e, J, 0.5 * (dp2 / (L * L) + a2), np.sqrt(dp2), np.sqrt(a2)
+
+    q = Q.copy()
+    e, J, E, pos, ang = evaluate(q, Tt)
+    its = np.zeros(N, dtype=int)
+    success = (pos <= tol_p) & (ang <= tol_a)
+    active = np.flatnonzero(~success)
+    mu, nu = np.ones(N), np.full(N, 2.0)
+    flat = np.zeros(N, dtype=int)
+    eye = ctx.eye
+    E_ref = E.copy()
+    for it in range(1, max_iterations + 1):
+        if it % _WINDOW == 0:
+            slow = E[active] > 0.5 * E_ref[active]
+            active = active[~slow]
+            E_ref[active] = E[active]
+        if active.size <= _SCALAR_TAIL:
+            break
+        Ja, ea = J[active], e[active]
+        JT = np.swapaxes(Ja, 1, 2)
+        lam = mu[active] * (E[active] + _BIAS)
+        g = np.einsum("krn,kr->kn", Ja, ea)
+        h = np.linalg.solve(JT @ Ja + lam[:, None, None] * eye, g[:, :, None])[:, :, 0]
+        q_new = np.clip(q[active] + h * cs, lo, hi)
+        e_new, J_new, E_new, p_new, a_new = evaluate(q_new, Tt[active])
+        its[active] = it
+        better = E_new < E[active]
+        pred = 0.5 * (h * (lam[:, None] * h + g)).sum(axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rho = np.where(pred > 0, (E[active] - E_new) / pred, 1.0)
+        factor = np.maximum(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+        mu_a, nu_a = mu[active], nu[active]
+        mu[active] = np.where(better, np.maximum(mu_a * factor, _MU_MIN), mu_a * nu_a)
+        nu[active] = np.where(better, 2.0, nu_a * 2.0)
+        flat[active] = np.where(better & (E_new < E[active] * (1 - 1e-4)), 0,
+                                flat[active] + 1)
+        acc = active[better]
+        if acc.size:
+            q[acc], e[acc], J[acc] = q_new[better], e_new[better], J_new[better]
+            E[acc], pos[acc], ang[acc] = E_new[better], p_new[better], a_new[better]
+            success[acc] = (pos[acc] <= tol_p) & (ang[acc] <= tol_a)
+        keep = ~success[active] & (flat[active] < _STALL_STEPS) & (mu[active] < _MU_MAX)
+        active = active[keep]
+        if not active.size:
+            break
+    else:
+        active = active[:0]
+    for k in active:                  # the few left: scalar iterations, same rule
+        left = max_iterations - int(its[k])
+        Rt, pt = targets[k]
+        qk, ok, it, pk, ak, Ek = _attempt_one(ctx, q[k].tolist(), Rt, pt, task, tol_p,
+                                              tol_a, max(left, 1))
+        q[k], success[k], its[k], pos[k], ang[k], E[k] = qk, ok, its[k] + it, pk, ak, Ek
+    return q, success, its, pos, ang, E
+
+
+def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray, task: str,
+           tol_position: float | None, tol_angle: float, max_iterations: int,
+           restarts: int, seed, backend: str) -> tuple:
+    """N targets: a vectorised first attempt from ``Q0``, then the restarts as
+    smaller batches of the rows not yet solved. Returns q, success, iterations,
+    position and angle residuals, and the attempts of each row."""
+    ctx = _context(machine)
+    tol_p = _tolerance(ctx, tol_position)
+    rng = np.random.default_rng(seed)
+    targets = [_target(T) for T in Tt]
+    q, success, its, pos, ang, E = _attempt_batch(ctx, Tt, targets, Q0, task, tol_p,
+                                                  tol_angle, max_iterations, backend)
+    attempts = np.ones(len(Tt), dtype=int)
+    for _ in range(restarts):
+        rows = np.flatnonzero(~success)
+        if not rows.size:
+            break
+        Qr = _random_q(rng, rows.size, ctx.lo, ctx.hi, ctx.rot, ctx.L)
+        r = _attempt_batch(ctx, Tt[rows], [targets[k] for k in rows], Qr, task, tol_p,
+                           tol_angle, max_iterations, backend)
+        its[rows] += r[2]
+        attempts[rows] += 1
+        take = r[1] | (r[5] < E[rows])          # solved, or the best so far
+        sel = rows[take]
+        q[sel], success[sel], pos[sel], ang[sel], E[sel] = (r[0][take], r[1][take],
+                                                            r[3][take], r[4][take],
+                                                            r[5][take])
+    return q, success, its, pos, ang, attempts
+
