@@ -50,6 +50,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 
 import numpy as np
 
@@ -57,6 +58,7 @@ from ..errors import MachineError
 from ..model import Machine
 from ..options import BACKENDS, check_option
 from .results import IKBatch, IKSolution, Residual
+from .seeds import DEFAULT_SEEDS
 from .solver import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _batch_backend, _solve,
                      _solve_one)
 from .targets import (ORTHONORMAL_TOL, TASKS, _check_one, _check_q0, _check_task, _constants,
@@ -64,20 +66,33 @@ from .targets import (ORTHONORMAL_TOL, TASKS, _check_one, _check_q0, _check_task
 
 __all__ = ["TASKS", "IKSolution", "IKBatch", "Residual", "ikine", "ikine_batch",
            "check_targets",
-           "ORTHONORMAL_TOL", "DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS", "limits_of"]
+           "ORTHONORMAL_TOL", "DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS", "DEFAULT_SEEDS",
+           "limits_of"]
 
 
-def _options(machine, tol_position, tol_angle, max_iterations, restarts):
+def _options(machine, tol_position, tol_angle, max_iterations, restarts, seeds):
     if tol_position is not None:
         _positive(tol_position, "tol_position")
     _positive(tol_angle, "tol_angle")
     _positive(max_iterations, "max_iterations", integer=True)
     _positive(restarts, "restarts", integer=True, zero=True)
+    _positive(seeds, "seeds", integer=True, zero=True)
+
+
+def _free_list(machine, free):
+    return np.flatnonzero(free).tolist()
 
 
 def _wrap(machine: Machine, q: np.ndarray) -> np.ndarray:
     """R joints without limits into (−π, π] (the same pose)."""
     free = _constants(machine)[5]
+    if q.ndim == 1:
+        idx = _free_list(machine, free)
+        if idx:
+            q = q.copy()
+            for k in idx:
+                q[k] = math.pi - (math.pi - float(q[k])) % (2 * math.pi)
+        return q
     if free.any():
         q = q.copy()
         q[..., free] = np.pi - np.mod(np.pi - q[..., free], 2 * np.pi)
@@ -86,7 +101,8 @@ def _wrap(machine: Machine, q: np.ndarray) -> np.ndarray:
 
 def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float | None = None,
           tol_angle: float = 1e-6, max_iterations: int = DEFAULT_MAX_ITERATIONS,
-          restarts: int = DEFAULT_RESTARTS, seed=0, wrap: bool = True) -> IKSolution:
+          restarts: int = DEFAULT_RESTARTS, seed=0, wrap: bool = True,
+          seeds: int = DEFAULT_SEEDS) -> IKSolution:
     """Joint values that bring the tool of ``machine`` to the pose ``T``.
 
     Parameters
@@ -130,13 +146,14 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
     if not single:
         raise MachineError(f"T must have shape (4, 4), got {np.shape(T)}; use "
                            f"ikine_batch for several targets")
-    _options(machine, tol_position, tol_angle, max_iterations, restarts)
+    _options(machine, tol_position, tol_angle, max_iterations, restarts, seeds)
     _, lo, hi, *_ = _constants(machine)
-    Q0 = _check_q0(machine, q0, 1, lo, hi)
+    Q0 = None if q0 is None else _check_q0(machine, q0, 1, lo, hi)[0].copy()
     with np.errstate(over="ignore", invalid="ignore"):
-        q, ok, it, pres, ares, attempts = _solve_one(machine, Tt[0], Q0[0].copy(), task,
+        q, ok, it, pres, ares, attempts = _solve_one(machine, Tt[0], Q0, task,
                                                      tol_position, tol_angle,
-                                                     max_iterations, restarts, seed)
+                                                     max_iterations, restarts, seed,
+                                                     seeds)
     qs = _wrap(machine, q) if wrap else q
     success = bool(ok)
     if success:
@@ -153,7 +170,7 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
                 tol_position: float | None = None, tol_angle: float = 1e-6,
                 max_iterations: int = DEFAULT_MAX_ITERATIONS,
                 restarts: int = DEFAULT_RESTARTS, seed=0, backend: str = "auto",
-                wrap: bool = True) -> IKBatch:
+                wrap: bool = True, seeds: int = DEFAULT_SEEDS) -> IKBatch:
     """:func:`ikine` for N targets at once, vectorised over N.
 
     Parameters
@@ -183,16 +200,15 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
     if single:
         raise MachineError(f"Ts must have shape (N, 4, 4), got {np.shape(Ts)}; use ikine "
                            f"for one target")
-    _options(machine, tol_position, tol_angle, max_iterations, restarts)
+    _options(machine, tol_position, tol_angle, max_iterations, restarts, seeds)
     N = len(Tt)
     _, lo, hi, *_ = _constants(machine)
-    Q0 = _check_q0(machine, q0, N, lo, hi)
+    Q0 = None if q0 is None else np.array(_check_q0(machine, q0, N, lo, hi), dtype=float)
     if N == 0:
         return IKBatch(np.zeros((0, machine.n)), np.zeros(0, bool), np.zeros(0, int),
                        np.zeros(0), np.zeros(0))
     backend = _batch_backend(check_option("backend", backend, ("auto",) + BACKENDS))
     with np.errstate(over="ignore", invalid="ignore"):
-        q, ok, it, pres, ares, _ = _solve(machine, Tt, np.array(Q0, dtype=float), task,
-                                          tol_position, tol_angle, max_iterations,
-                                          restarts, seed, backend)
+        q, ok, it, pres, ares, _ = _solve(machine, Tt, Q0, task, tol_position, tol_angle,
+                                          max_iterations, restarts, seed, backend, seeds)
     return IKBatch(_wrap(machine, q) if wrap else q, ok, it, pres, ares)

@@ -16,6 +16,7 @@ from ..kinematics import chain, vector_columns
 from ..model import Machine
 from ..tasks import error_rows, task_error_batch
 from ..transforms import numeric_links
+from . import seeds as _seeds
 from .targets import _constants
 
 __all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS"]
@@ -126,6 +127,20 @@ def _scaled_columns(ctx: _Context, R, columns, task: str) -> np.ndarray:
     return np.array(out)
 
 
+try:     # NumPy's gufunc behind np.linalg.solve, without its Python checks (3 µs of 5)
+    from numpy.linalg._umath_linalg import solve1 as _solve1
+except ImportError:          # pragma: no cover - another NumPy layout
+    _solve1 = None
+
+
+def _solve_spd(A: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """``A⁻¹ g`` for the damped normal equations (A symmetric positive definite, as
+    λ > 0): the LAPACK solve of np.linalg.solve, called directly when NumPy has it."""
+    if _solve1 is not None:
+        return _solve1(A, g)
+    return np.linalg.solve(A, g)      # pragma: no cover
+
+
 def _gain_update(mu: float, nu: float, rho: float) -> tuple[float, float]:
     """Nielsen's update of the damping factor after an accepted step of gain
     ratio ``rho``."""
@@ -133,11 +148,12 @@ def _gain_update(mu: float, nu: float, rho: float) -> tuple[float, float]:
 
 
 def _attempt_one(ctx: _Context, q: list, Rt: tuple, pt: tuple, task: str, tol_p: float,
-                 tol_a: float, max_iterations: int) -> tuple:
+                 tol_a: float, max_iterations: int, start: tuple | None = None) -> tuple:
     """One attempt from ``q`` (a list, within the limits): ``(q, success, iterations,
-    position, angle, E)`` of the last accepted point (the attempt's best)."""
+    position, angle, E)`` of the last accepted point (the attempt's best).
+    ``start``: ``_evaluate(ctx, q)`` when it is known (a seed of the table)."""
     lo, hi, cs = ctx.lo_list, ctx.hi_list, ctx.cs
-    R, p, cols = _evaluate(ctx, q)
+    R, p, cols = _evaluate(ctx, q) if start is None else start
     e, E, pos, ang = _scaled_error(ctx, R, p, Rt, pt, task)
     if pos <= tol_p and ang <= tol_a:
         return q, True, 0, pos, ang, E
@@ -151,7 +167,7 @@ def _attempt_one(ctx: _Context, q: list, Rt: tuple, pt: tuple, task: str, tol_p:
                 return q, False, it - 1, pos, ang, E
             E_ref = E
         lam = mu * (E + _BIAS)
-        h = np.linalg.solve(A + lam * eye, g).tolist()
+        h = _solve_spd(A + lam * eye, g).tolist()
         q_new = [min(max(qi + hj * sj, a), b) for qi, hj, sj, a, b in zip(q, h, cs, lo, hi)]
         R, p, cols = _evaluate(ctx, q_new)
         e_new, E_new, p_new, a_new = _scaled_error(ctx, R, p, Rt, pt, task)
@@ -195,26 +211,56 @@ def _target(Tt: np.ndarray) -> tuple[tuple, tuple]:
     return tuple(Tt[:3, :3].ravel().tolist()), tuple(Tt[:3, 3].tolist())
 
 
-def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray, task: str,
+def _seed_order(scores: np.ndarray, first: bool) -> list:
+    """Seed indices by distance (the nearest first; without it when ``first`` is
+    False, as it was the first attempt)."""
+    order = np.argsort(scores, kind="stable")[:_SEED_RESTARTS + 1].tolist()
+    return order if first else order[1:]
+
+
+#: Restarts from the next-nearest seeds of the table before the random ones.
+_SEED_RESTARTS = 5
+
+
+def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: str,
                tol_position: float | None, tol_angle: float, max_iterations: int,
-               restarts: int, seed) -> tuple:
-    """One target: the first attempt from ``q0``, then up to ``restarts`` from random
-    joint values; returns q, success, iterations, position and angle residuals and
-    the number of attempts."""
+               restarts: int, seed, seeds: int = 0) -> tuple:
+    """One target: the first attempt from ``q0`` (None: the nearest seed of the
+    table of size ``seeds``), then up to ``restarts`` from the next-nearest seeds and
+    random joint values; returns q, success, iterations, position and angle
+    residuals and the number of attempts."""
     ctx = _context(machine)
     tol_p = _tolerance(ctx, tol_position)
     Rt, pt = _target(Tt)
     rng = None
     best = None
     iterations = 0
-    q = q0.tolist()
+    tab = _seeds.table(machine, seeds, ctx) if seeds else None
+    scores = order = start = None
+    if q0 is not None:
+        q = q0.tolist()
+    elif tab is not None:
+        scores = tab.scores(Tt, task)
+        k = int(scores.argmin())
+        q, start = tab.q_lists[k], tab.start(ctx, k)
+    else:
+        q = np.clip(np.zeros(ctx.n), ctx.lo, ctx.hi).tolist()
     for attempt in range(restarts + 1):
         if attempt:
-            if rng is None:
-                rng = np.random.default_rng(seed)
-            q = _random_q(rng, 1, ctx.lo, ctx.hi, ctx.rot, ctx.L)[0].tolist()
+            start = None
+            if tab is not None and order is None:
+                if scores is None:
+                    scores = tab.scores(Tt, task)
+                order = _seed_order(scores, q0 is not None)
+            if order:
+                k = order.pop(0)
+                q, start = tab.q_lists[k], tab.start(ctx, k)
+            else:
+                if rng is None:
+                    rng = np.random.default_rng(seed)
+                q = _random_q(rng, 1, ctx.lo, ctx.hi, ctx.rot, ctx.L)[0].tolist()
         q, ok, it, pos, ang, E = _attempt_one(ctx, q, Rt, pt, task, tol_p, tol_angle,
-                                              max_iterations)
+                                              max_iterations, start)
         iterations += it
         if ok:
             return np.array(q), True, iterations, pos, ang, attempt + 1
@@ -314,24 +360,38 @@ def _attempt_batch(ctx: _Context, Tt: np.ndarray, targets: list, Q: np.ndarray, 
     return q, success, its, pos, ang, E
 
 
-def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray, task: str,
+def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray | None, task: str,
            tol_position: float | None, tol_angle: float, max_iterations: int,
-           restarts: int, seed, backend: str) -> tuple:
-    """N targets: a vectorised first attempt from ``Q0``, then the restarts as
-    smaller batches of the rows not yet solved. Returns q, success, iterations,
-    position and angle residuals, and the attempts of each row."""
+           restarts: int, seed, backend: str, seeds: int = 0) -> tuple:
+    """N targets: a vectorised first attempt from ``Q0`` (None: each target's
+    nearest seed of the table of size ``seeds``), then the restarts as smaller
+    batches of the rows not yet solved, from the next-nearest seeds, then random
+    joint values. Returns q, success, iterations, position and angle residuals, and
+    the attempts of each row."""
     ctx = _context(machine)
     tol_p = _tolerance(ctx, tol_position)
     rng = np.random.default_rng(seed)
     targets = [_target(T) for T in Tt]
-    q, success, its, pos, ang, E = _attempt_batch(ctx, Tt, targets, Q0, task, tol_p,
-                                                  tol_angle, max_iterations, backend)
+    tab = _seeds.table(machine, seeds, ctx) if seeds else None
+    first = Q0 is None           # the first attempt from the nearest seed: restarts
+    if Q0 is None:               # from the next ones
+        if tab is not None:
+            Q0 = tab.Q[tab.nearest_batch(Tt, task, 1)[:, 0]]
+        else:
+            Q0 = np.broadcast_to(np.clip(np.zeros(ctx.n), ctx.lo, ctx.hi), (len(Tt), ctx.n))
+    q, success, its, pos, ang, E = _attempt_batch(ctx, Tt, targets, np.array(Q0, dtype=float),
+                                                  task, tol_p, tol_angle, max_iterations,
+                                                  backend)
     attempts = np.ones(len(Tt), dtype=int)
-    for _ in range(restarts):
+    for attempt in range(restarts):
         rows = np.flatnonzero(~success)
         if not rows.size:
             break
-        Qr = _random_q(rng, rows.size, ctx.lo, ctx.hi, ctx.rot, ctx.L)
+        if tab is not None and attempt < _SEED_RESTARTS:
+            rank = attempt + first         # the (rank+1)-th nearest seed of each row
+            Qr = tab.Q[tab.nearest_batch(Tt[rows], task, rank + 1)[:, rank]]
+        else:
+            Qr = _random_q(rng, rows.size, ctx.lo, ctx.hi, ctx.rot, ctx.L)
         r = _attempt_batch(ctx, Tt[rows], [targets[k] for k in rows], Qr, task, tol_p,
                            tol_angle, max_iterations, backend)
         its[rows] += r[2]
@@ -342,4 +402,3 @@ def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray, task: str,
                                                             r[3][take], r[4][take],
                                                             r[5][take])
     return q, success, its, pos, ang, attempts
-

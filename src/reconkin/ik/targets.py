@@ -68,16 +68,27 @@ def _constants(machine: Machine) -> tuple:
 
 def _check_one(T) -> np.ndarray | None:
     """The fast path of :func:`check_targets` for one valid float (4, 4) array, else
-    None (the full check then names what is wrong)."""
+    None (the full check then names what is wrong). Plain Python floats: a few
+    microseconds, where NumPy's small-array calls cost tens."""
     if type(T) is not np.ndarray or T.shape != (4, 4) or T.dtype != np.float64:
         return None
-    R = T[:3, :3]
-    if (not np.isfinite(T).all()
-            or abs(T[3] - _BOTTOM).max() > ORTHONORMAL_TOL
-            or abs(R.T @ R - _EYE3).max() > ORTHONORMAL_TOL
-            or np.dot(np.cross(R[:, 0], R[:, 1]), R[:, 2]) <= 0):
+    (a, b, c, _), (d, e, f, _), (g, h, i, _), bottom = T.tolist()
+    tol = ORTHONORMAL_TOL
+    for x in T.flat:
+        if not math.isfinite(x):
+            return None
+    if (abs(bottom[0]) > tol or abs(bottom[1]) > tol or abs(bottom[2]) > tol
+            or abs(bottom[3] - 1.0) > tol):
         return None
-    return T
+    cols = ((a, d, g), (b, e, h), (c, f, i))
+    for j in range(3):
+        u = cols[j]
+        for k in range(j, 3):
+            v = cols[k]
+            if abs(u[0] * v[0] + u[1] * v[1] + u[2] * v[2] - (j == k)) > tol:
+                return None
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    return T if det > 0 else None
 
 
 _BOTTOM = np.array([0.0, 0.0, 0.0, 1.0])
@@ -124,6 +135,12 @@ def check_targets(T, what: str = "T") -> tuple[np.ndarray, bool]:
 
 def _check_q0(machine: Machine, q0, N: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Start values, shape ``(N, n)``, clipped to the limits; zeros when None."""
+    if N == 1 and type(q0) is np.ndarray and q0.shape == (machine.n,) \
+            and q0.dtype == np.float64:                       # the fast path
+        values = q0.tolist()
+        if all(map(math.isfinite, values)):
+            return np.array([[min(max(x, a), b) for x, a, b
+                              in zip(values, lo.tolist(), hi.tolist())]])
     if q0 is None:
         Q0 = np.zeros((N, machine.n))
     else:

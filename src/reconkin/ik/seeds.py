@@ -1,0 +1,110 @@
+"""The seed table: start values of the inverse kinematics nearest to a target.
+
+Per machine object (and table size K), K joint vectors are drawn once with a fixed
+seed (:data:`TABLE_SEED`) uniformly within the limits (R joints without limits in ±π,
+T joints without limits in ±L, as the random restarts), and their tool poses are
+computed once with ``fkine_batch``. A target starts from the seed whose pose is
+nearest to it, in the solver's own measure of error::
+
+    d² = |p − p*|² / L² + (task's orientation term)
+
+with the orientation term ``3 − tr(R*ᵀ R)`` for ``"pose"`` (``≈ θ²`` for a small
+angle θ), ``2 (1 − z·z*)`` for ``"tool-axis"`` (``≈ θ²`` of the tool axes) and 0 for
+``"position"``. Expanded, ``d²`` is a constant per seed minus one dot product with
+the target's features, so K seeds cost one matrix–vector product per target (one
+matrix product per chunk of targets in a batch). The next-nearest seeds are the
+first restarts. The table is seeded, so results are reproducible.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model import Machine
+
+__all__ = ["DEFAULT_SEEDS", "TABLE_SEED"]
+
+#: Size K of the seed table (``seeds=`` of :func:`reconkin.ik.ikine`).
+DEFAULT_SEEDS = 1024
+#: Seed of the random generator that draws the table (fixed: the same table always).
+TABLE_SEED = 20140101
+
+_KEY = "_reconkin_ik_seeds"
+_CHUNK = 2048      # targets per (chunk, K) distance matrix in a batch
+
+
+class _Table:
+    """K joint vectors and the features of their tool poses, per task."""
+
+    def __init__(self, machine: Machine, K: int, ctx) -> None:
+        from .solver import _random_q
+        rng = np.random.default_rng(TABLE_SEED)
+        Q = _random_q(rng, K, ctx.lo, ctx.hi, ctx.rot, ctx.L)
+        Q = np.clip(Q, ctx.lo, ctx.hi)
+        T = machine.fkine_batch(Q)
+        self.Q = Q
+        self.q_lists = Q.tolist()
+        self._starts: dict = {}          # seed index -> solver._evaluate at the seed
+        P = T[:, :3, 3] / ctx.L
+        self.L = ctx.L
+        c = (P * P).sum(axis=1)
+        # score = c_k − F_k · w(target); d² = score + |p*/L|² + const
+        self.features = {
+            "pose": (np.ascontiguousarray(np.hstack([P, T[:, :3, :3].reshape(K, 9)])), c),
+            "position": (np.ascontiguousarray(P), c),
+            "tool-axis": (np.ascontiguousarray(np.hstack([P, T[:, :3, 2]])), c),
+        }
+
+    def start(self, ctx, k: int) -> tuple:
+        """The solver's evaluation (tool rotation, position, Jacobian columns) at
+        seed ``k``, computed on first use and kept."""
+        value = self._starts.get(k)
+        if value is None:
+            from .solver import _evaluate
+            value = self._starts[k] = _evaluate(ctx, self.q_lists[k])
+        return value
+
+    def weights(self, Tt: np.ndarray, task: str) -> np.ndarray:
+        """The target features ``w`` (shape (..., f)) of ``score = c − F · w``."""
+        pt = Tt[..., :3, 3] * (2.0 / self.L)
+        if task == "pose":
+            return np.concatenate([pt, Tt[..., :3, :3].reshape(Tt.shape[:-2] + (9,))], -1)
+        if task == "position":
+            return pt
+        return np.concatenate([pt, 2.0 * Tt[..., :3, 2]], -1)
+
+    def scores(self, Tt: np.ndarray, task: str) -> np.ndarray:
+        """``d²`` up to a constant per target: shape (K,) for one target (4, 4)."""
+        F, c = self.features[task]
+        return c - F @ self.weights(Tt, task)
+
+    def nearest_batch(self, Tt: np.ndarray, task: str, count: int) -> np.ndarray:
+        """Indices (N, count) of the ``count`` nearest seeds of each target, nearest
+        first."""
+        F, c = self.features[task]
+        K = len(c)
+        count = min(count, K)
+        N = len(Tt)
+        out = np.empty((N, count), dtype=np.intp)
+        W = self.weights(Tt, task)
+        for s in range(0, N, _CHUNK):
+            D = c - W[s:s + _CHUNK] @ F.T                  # (chunk, K)
+            if count == 1:
+                out[s:s + _CHUNK, 0] = D.argmin(axis=1)
+                continue
+            idx = np.argpartition(D, count - 1, axis=1)[:, :count]
+            order = np.argsort(np.take_along_axis(D, idx, 1), axis=1)
+            out[s:s + _CHUNK] = np.take_along_axis(idx, order, 1)
+        return out
+
+
+def table(machine: Machine, K: int, ctx) -> _Table:
+    """The seed table of size ``K`` of ``machine``, kept in its ``__dict__`` (as the
+    solver's context)."""
+    tables = machine.__dict__.get(_KEY)
+    if tables is None:
+        tables = machine.__dict__[_KEY] = {}
+    t = tables.get(K)
+    if t is None:
+        t = tables[K] = _Table(machine, K, ctx)
+    return t
