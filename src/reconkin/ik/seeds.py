@@ -25,12 +25,15 @@ from ..model import Machine
 __all__ = ["DEFAULT_SEEDS", "TABLE_SEED"]
 
 #: Size K of the seed table (``seeds=`` of :func:`reconkin.ik.ikine`).
-DEFAULT_SEEDS = 1024
+DEFAULT_SEEDS = 4096
 #: Seed of the random generator that draws the table (fixed: the same table always).
 TABLE_SEED = 20140101
 
 _KEY = "_reconkin_ik_seeds"
-_CHUNK = 2048      # targets per (chunk, K) distance matrix in a batch
+_CHUNK = 256       # targets per (chunk, K) distance matrix in a batch (in cache)
+#: A batch's first attempt looks for the nearest seed among this many of the
+#: table (the cost of the (N, K) distances); its restarts among all K.
+BATCH_FIRST = 1024
 
 
 class _Table:
@@ -42,8 +45,10 @@ class _Table:
         Q = _random_q(rng, K, ctx.lo, ctx.hi, ctx.rot, ctx.L)
         Q = np.clip(Q, ctx.lo, ctx.hi)
         T = machine.fkine_batch(Q)
-        self.Q = Q
+        self.Q, self.K = Q, K
         self.q_lists = Q.tolist()
+        self.Qs = Q / ctx.col_scale       # scaled joint units (T joints / L)
+        self._aug: dict = {}
         self._starts: dict = {}          # seed index -> solver._evaluate at the seed
         P = T[:, :3, 3] / ctx.L
         self.L = ctx.L
@@ -78,24 +83,35 @@ class _Table:
         F, c = self.features[task]
         return c - F @ self.weights(Tt, task)
 
-    def nearest_batch(self, Tt: np.ndarray, task: str, count: int) -> np.ndarray:
+    def nearest_batch(self, Tt: np.ndarray, task: str, count: int,
+                      limit: int | None = None) -> np.ndarray:
         """Indices (N, count) of the ``count`` nearest seeds of each target, nearest
-        first."""
+        first, among the first ``limit`` seeds of the table (all by default; the
+        table is drawn i.i.d., so a prefix is a smaller table of its own)."""
         F, c = self.features[task]
-        K = len(c)
+        K = len(c) if limit is None else min(limit, len(c))
         count = min(count, K)
+        Fa = self._augmented(task, K)         # [F, −c]: −score = Fa · [w, 1]
         N = len(Tt)
         out = np.empty((N, count), dtype=np.intp)
-        W = self.weights(Tt, task)
+        W = np.concatenate([self.weights(Tt, task), np.ones((N, 1))], axis=1)
         for s in range(0, N, _CHUNK):
-            D = c - W[s:s + _CHUNK] @ F.T                  # (chunk, K)
+            D = W[s:s + _CHUNK] @ Fa                     # (chunk, K): −score
             if count == 1:
-                out[s:s + _CHUNK, 0] = D.argmin(axis=1)
+                out[s:s + _CHUNK, 0] = D.argmax(axis=1)
                 continue
-            idx = np.argpartition(D, count - 1, axis=1)[:, :count]
-            order = np.argsort(np.take_along_axis(D, idx, 1), axis=1)
+            idx = np.argpartition(-D, count - 1, axis=1)[:, :count]
+            order = np.argsort(-np.take_along_axis(D, idx, 1), axis=1)
             out[s:s + _CHUNK] = np.take_along_axis(idx, order, 1)
         return out
+
+    def _augmented(self, task: str, K: int) -> np.ndarray:
+        key = (task, K)
+        Fa = self._aug.get(key)
+        if Fa is None:
+            F, c = self.features[task]
+            Fa = self._aug[key] = np.ascontiguousarray(np.hstack([F[:K], -c[:K, None]]).T)
+        return Fa
 
 
 def table(machine: Machine, K: int, ctx) -> _Table:

@@ -24,8 +24,9 @@ __all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS"]
 #: Iterations of one attempt (the first one and every restart).
 DEFAULT_MAX_ITERATIONS = 100
 #: Restarts from random joint values after the first attempt.
-DEFAULT_RESTARTS = 10
+DEFAULT_RESTARTS = 20
 
+_MU0 = 1.0            # initial damping factor μ
 _BIAS = 1e-8            # b: smallest damping (dimensionless, scaled units)
 _MU_MIN, _MU_MAX = 1e-6, 1e12   # bounds of the damping factor μ (λ = μ (E + b))
 _STALL_STEPS = 8        # iterations without a 1e-4 relative decrease of E: a stall
@@ -160,7 +161,7 @@ def _attempt_one(ctx: _Context, q: list, Rt: tuple, pt: tuple, task: str, tol_p:
     Jt = _scaled_columns(ctx, R, cols, task)
     A, g = Jt @ Jt.T, Jt @ e
     eye = ctx.eye
-    mu, nu, flat, E_ref = 1.0, 2.0, 0, E
+    mu, nu, flat, E_ref = _MU0, 2.0, 0, E
     for it in range(1, max_iterations + 1):
         if it % _WINDOW == 0:                # slow progress: a local minimum
             if E > 0.5 * E_ref:
@@ -211,15 +212,31 @@ def _target(Tt: np.ndarray) -> tuple[tuple, tuple]:
     return tuple(Tt[:3, :3].ravel().tolist()), tuple(Tt[:3, 3].tolist())
 
 
-def _seed_order(scores: np.ndarray, first: bool) -> list:
-    """Seed indices by distance (the nearest first; without it when ``first`` is
-    False, as it was the first attempt)."""
-    order = np.argsort(scores, kind="stable")[:_SEED_RESTARTS + 1].tolist()
+def _seed_order(tab, scores: np.ndarray, first: bool) -> list:
+    """Seed indices for the restarts: by distance, the nearest first (left out when
+    ``first`` is False: it was the first attempt), each one at least
+    :data:`_SEED_SPREAD` (scaled joint units, max norm) from those before it, so
+    that the restarts try other configurations, not the same basin again."""
+    cand = np.argpartition(scores, _SEED_POOL)[:_SEED_POOL] if len(scores) > _SEED_POOL \
+        else np.arange(len(scores))
+    cand = cand[np.argsort(scores[cand], kind="stable")]
+    Qs = tab.Qs[cand]
+    chosen = [0]
+    for j in range(1, len(cand)):
+        if len(chosen) > _SEED_RESTARTS:
+            break
+        if (np.abs(Qs[chosen] - Qs[j]).max(axis=1) > _SEED_SPREAD).all():
+            chosen.append(j)
+    order = cand[chosen].tolist()
     return order if first else order[1:]
 
 
+_SEED_POOL = 64
+_SEED_SPREAD = 1.0
+
+
 #: Restarts from the next-nearest seeds of the table before the random ones.
-_SEED_RESTARTS = 5
+_SEED_RESTARTS = 20
 
 
 def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: str,
@@ -251,7 +268,7 @@ def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: st
             if tab is not None and order is None:
                 if scores is None:
                     scores = tab.scores(Tt, task)
-                order = _seed_order(scores, q0 is not None)
+                order = _seed_order(tab, scores, q0 is not None)
             if order:
                 k = order.pop(0)
                 q, start = tab.q_lists[k], tab.start(ctx, k)
@@ -311,7 +328,7 @@ def _attempt_batch(ctx: _Context, Tt: np.ndarray, targets: list, Q: np.ndarray, 
     its = np.zeros(N, dtype=int)
     success = (pos <= tol_p) & (ang <= tol_a)
     active = np.flatnonzero(~success)
-    mu, nu = np.ones(N), np.full(N, 2.0)
+    mu, nu = np.full(N, _MU0), np.full(N, 2.0)
     flat = np.zeros(N, dtype=int)
     eye = ctx.eye
     E_ref = E.copy()
@@ -360,6 +377,20 @@ def _attempt_batch(ctx: _Context, Tt: np.ndarray, targets: list, Q: np.ndarray, 
     return q, success, its, pos, ang, E
 
 
+class _Targets:
+    """``_target`` of each row of ``Tt``, converted on first use (the scalar tail
+    needs few)."""
+
+    def __init__(self, Tt: np.ndarray, rows: np.ndarray | None = None) -> None:
+        self.Tt, self.rows = Tt, rows
+
+    def __getitem__(self, k):
+        return _target(self.Tt[k if self.rows is None else self.rows[k]])
+
+    def subset(self, rows: np.ndarray) -> "_Targets":
+        return _Targets(self.Tt, rows if self.rows is None else self.rows[rows])
+
+
 def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray | None, task: str,
            tol_position: float | None, tol_angle: float, max_iterations: int,
            restarts: int, seed, backend: str, seeds: int = 0) -> tuple:
@@ -371,12 +402,12 @@ def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray | None, task: str,
     ctx = _context(machine)
     tol_p = _tolerance(ctx, tol_position)
     rng = np.random.default_rng(seed)
-    targets = [_target(T) for T in Tt]
+    targets = _Targets(Tt)
     tab = _seeds.table(machine, seeds, ctx) if seeds else None
     first = Q0 is None           # the first attempt from the nearest seed: restarts
     if Q0 is None:               # from the next ones
         if tab is not None:
-            Q0 = tab.Q[tab.nearest_batch(Tt, task, 1)[:, 0]]
+            Q0 = tab.Q[tab.nearest_batch(Tt, task, 1, _seeds.BATCH_FIRST)[:, 0]]
         else:
             Q0 = np.broadcast_to(np.clip(np.zeros(ctx.n), ctx.lo, ctx.hi), (len(Tt), ctx.n))
     q, success, its, pos, ang, E = _attempt_batch(ctx, Tt, targets, np.array(Q0, dtype=float),
@@ -388,11 +419,11 @@ def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray | None, task: str,
         if not rows.size:
             break
         if tab is not None and attempt < _SEED_RESTARTS:
-            rank = attempt + first         # the (rank+1)-th nearest seed of each row
+            rank = attempt + (first and tab.K <= _seeds.BATCH_FIRST)
             Qr = tab.Q[tab.nearest_batch(Tt[rows], task, rank + 1)[:, rank]]
         else:
             Qr = _random_q(rng, rows.size, ctx.lo, ctx.hi, ctx.rot, ctx.L)
-        r = _attempt_batch(ctx, Tt[rows], [targets[k] for k in rows], Qr, task, tol_p,
+        r = _attempt_batch(ctx, Tt[rows], targets.subset(rows), Qr, task, tol_p,
                            tol_angle, max_iterations, backend)
         its[rows] += r[2]
         attempts[rows] += 1
