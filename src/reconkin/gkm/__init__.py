@@ -39,6 +39,9 @@ True
 from .configurations import (N_CONFIGURATIONS, N_JOINTS, TWIST_CHOICES, TYPE_CHOICES,
                              Configuration, Geometry, configuration_of, configurations,
                              control_values, geometry_of, specialise)
+from .geometry_file import (GKMGeometry, builtin_geometries, builtin_geometry_path,
+                            concrete_machine, dumps_geometry, load_geometry,
+                            loads_geometry, save_geometry)
 from .unified import (METHOD_FRAME, GKMSymbols, derive, gkm_identities, gkm_symbols,
                       raw_link_parameters, sampler, specialised_jacobian, substitution,
                       unified_form, unified_jacobian, unified_rotation)
@@ -49,4 +52,6 @@ __all__ = [
     "control_values", "GKMSymbols", "gkm_symbols", "raw_link_parameters", "derive",
     "sampler", "substitution", "unified_form", "unified_jacobian", "unified_rotation",
     "specialised_jacobian", "METHOD_FRAME", "gkm_identities",
+    "GKMGeometry", "load_geometry", "loads_geometry", "save_geometry", "dumps_geometry",
+    "concrete_machine", "builtin_geometries", "builtin_geometry_path",
 ]

@@ -1,0 +1,424 @@
+"""Choosing the structure for a task: evaluate structures of the CNC-R GKM on a path, rank them.
+
+The CNC-R GKM (Filiposka, Djuric, ElMaraghy 2014, Tables 1 and 2) holds 3,072
+structures, and its stated purpose is a design tool for the optimal selection of the
+kinematic structure. Given the fixed geometry of the modules (a geometry file,
+:mod:`reconkin.gkm.geometry_file`) and a task (a path of poses), this module answers
+which structures can do the task, and how well:
+
+* :func:`evaluate` follows the path with one concrete machine
+  (:func:`reconkin.path.follow`: inverse kinematics pose after pose, warm-started)
+  and measures the result (:class:`Evaluation`): the share of poses reached within
+  the joint limits, the worst and median condition number and the smallest σ_min
+  of the task Jacobian along the path, the joint travel, the jumps between branches
+  of the solution and, when the structure's singular conditions are given, how close
+  the solution comes to each of them;
+* :func:`rank` does that for many structure codes under one geometry and orders them:
+  feasible structures first, then by the default order of :func:`sort_key`; the
+  Pareto front on (reach fraction, worst condition, joint travel) is marked.
+
+A structure is **feasible** for a path when it reaches every pose within its joint
+limits and without a jump. Every pose counted as reached is checked again, apart
+from the solver, by the forward kinematics of the joint values found.
+
+Examples
+--------
+>>> import numpy as np
+>>> from reconkin import gkm
+>>> from reconkin.select import evaluate
+>>> g = gkm.load_geometry("pa10-modules")
+>>> m = gkm.concrete_machine("R-90.R0.R90.R-90.R90.R0", g)
+>>> Q = np.linspace([0.1, 0.5, 1.0, 0.2, 0.7, 0.1], [0.4, 0.6, 1.2, 0.3, 0.9, 0.2], 5)
+>>> e = evaluate(m, m.fkine_batch(Q), q0=Q[0])
+>>> e.feasible, e.reach_fraction, e.jumps
+(True, 1.0, [])
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+
+from .errors import MachineError
+from .model import Machine
+from .path import PathResult, follow
+from .tasks import check_task
+
+__all__ = ["Evaluation", "evaluate", "rank", "sort_key", "pareto_front",
+           "VERIFY_RTOL", "VERIFY_ANGLE"]
+
+#: A reached pose is checked by forward kinematics: position within VERIFY_RTOL · L.
+VERIFY_RTOL = 1e-5
+#: ... and the orientation (or the tool axis) within VERIFY_ANGLE rad.
+VERIFY_ANGLE = 1e-5
+
+
+@dataclass
+class Evaluation:
+    """How one structure does on a path (:func:`evaluate`).
+
+    Attributes
+    ----------
+    name : str
+        The machine's name (``"GKM <code> ..."`` for a machine of
+        :func:`reconkin.gkm.concrete_machine`).
+    code : str or None
+        The structure code, when the machine is a structure of the CNC-R GKM.
+    task : str
+    path : PathResult
+        The full result of :func:`reconkin.path.follow`.
+    reached : ndarray of bool, shape (N,)
+        Pose reached: the solver succeeded, the joint values are within the limits,
+        and the forward kinematics of the joint values reproduces the target
+        (:data:`VERIFY_RTOL`, :data:`VERIFY_ANGLE`).
+    reach_fraction : float
+        Share of the poses reached, in [0, 1].
+    worst_condition, median_condition : float
+        Largest and median condition number of the scaled task Jacobian over the
+        poses reached (``inf`` at a singular pose; ``inf`` when no pose is reached).
+    min_sigma_min : float
+        Smallest σ_min of the scaled task Jacobian over the poses reached (``nan``
+        when none is).
+    joint_travel : ndarray, shape (n,)
+        Σ|Δq| per joint along the path (rad for R joints, the length unit for T).
+    travel : float
+        The joint travel as one number: R joints in rad plus T joints in units of
+        ``travel_length``.
+    travel_length : float
+        The length that makes the travel of a T joint dimensionless.
+    jumps : list of int
+        Indices k where some joint jumped between poses k − 1 and k (a change of
+        branch of the solution).
+    condition_distance : dict of str to float
+        For each singular condition given, the smallest |value| of its factor over
+        the poses reached (0: the path passes through that singular condition). The
+        value is in the factor's own terms: compare it between poses and paths of one
+        structure, not between structures.
+    skipped : list of str
+        Why some given conditions were not evaluated.
+    feasible : bool
+        Every pose reached within the limits, no jump.
+    pareto : bool
+        On the Pareto front of a :func:`rank` (False from :func:`evaluate`).
+    """
+
+    name: str
+    code: str | None
+    task: str
+    path: PathResult
+    reached: np.ndarray
+    reach_fraction: float
+    worst_condition: float
+    median_condition: float
+    min_sigma_min: float
+    joint_travel: np.ndarray
+    travel: float
+    travel_length: float
+    jumps: list
+    condition_distance: dict = field(default_factory=dict)
+    skipped: list = field(default_factory=list)
+    feasible: bool = False
+    pareto: bool = False
+
+    @property
+    def q(self) -> np.ndarray:
+        """The joint values at each pose, shape (N, n)."""
+        return self.path.q
+
+    def summary(self) -> dict:
+        """The evaluation as plain numbers, lists and strings."""
+        return {"name": self.name, "code": self.code, "task": self.task,
+                "feasible": self.feasible, "pareto": self.pareto,
+                "poses": int(len(self.reached)), "reached": int(self.reached.sum()),
+                "reach_fraction": self.reach_fraction,
+                "worst_condition": self.worst_condition,
+                "median_condition": self.median_condition,
+                "min_sigma_min": self.min_sigma_min, "travel": self.travel,
+                "joint_travel": self.joint_travel.tolist(), "jumps": list(self.jumps),
+                "condition_distance": dict(self.condition_distance),
+                "skipped": list(self.skipped)}
+
+
+def _code_of(machine: Machine) -> str | None:
+    from .gkm import configuration_of
+    try:
+        return configuration_of(machine).code
+    except MachineError:
+        return None
+
+
+def _verified(machine: Machine, Q: np.ndarray, Ts: np.ndarray, task: str,
+              L: float) -> np.ndarray:
+    """Per pose: the forward kinematics of ``Q`` reproduces ``Ts`` for ``task``."""
+    F = machine.fkine_batch(Q)
+    ok = np.linalg.norm(F[:, :3, 3] - Ts[:, :3, 3], axis=1) <= VERIFY_RTOL * L
+    if task == "tool-axis":
+        cos = np.clip(np.einsum("ij,ij->i", F[:, :3, 2], Ts[:, :3, 2]), -1.0, 1.0)
+        ok &= np.arccos(cos) <= VERIFY_ANGLE
+    elif task == "pose":
+        diff = np.linalg.norm(F[:, :3, :3] - Ts[:, :3, :3], axis=(1, 2))
+        angle = 2 * np.arcsin(np.clip(diff / (2 * math.sqrt(2)), 0.0, 1.0))
+        ok &= angle <= VERIFY_ANGLE
+    return ok
+
+
+def _condition_exprs(conditions, n: int) -> tuple[list, list[str]]:
+    """``(label, expr)`` pairs of SymPy expressions from reconkin, and skip reasons."""
+    import sympy as sp
+
+    from .singularity.report import Condition, SingularityReport
+    skipped: list[str] = []
+    if isinstance(conditions, dict):
+        return [], ["conditions from a stored catalogue row are text; reconkin has no "
+                    "safe parser for them (text from a file is never evaluated) and they "
+                    "hold the catalogue's geometry, not this one; compute them with "
+                    "reconkin.singularity.singular_conditions(machine, task=...)"]
+    if isinstance(conditions, SingularityReport):
+        if not conditions.complete:
+            skipped.append("the singularity report is incomplete: only the factors it "
+                           "found are evaluated")
+        items = list(conditions.factors)
+    else:
+        items = list(conditions)
+    out = []
+    names = {f"q{i}" for i in range(1, n + 1)}
+    for item in items:
+        if isinstance(item, Condition):
+            label, expr = str(item), item.expr
+        elif isinstance(item, sp.Expr):
+            from .transforms import format_expr
+            label, expr = f"{format_expr(item)} = 0", item
+        else:
+            skipped.append(f"a condition of type {type(item).__name__} (expected a "
+                           f"reconkin Condition or a SymPy expression; text is never "
+                           f"parsed)")
+            continue
+        other = sorted(str(s) for s in expr.free_symbols if str(s) not in names)
+        if other:
+            skipped.append(f"{label}: holds symbols other than q1..q{n} "
+                           f"({', '.join(other)}): the geometry is not fixed")
+            continue
+        out.append((label, expr))
+    return out, skipped
+
+
+def _distances(pairs, Q: np.ndarray) -> dict[str, float]:
+    import sympy as sp
+    n = Q.shape[1]
+    qs = sp.symbols(f"q1:{n + 1}", real=True)
+    out = {}
+    for label, expr in pairs:
+        by_name = {str(s): s for s in expr.free_symbols}
+        args = [by_name.get(str(q), q) for q in qs]
+        f = sp.lambdify(args, expr, "numpy")
+        if len(Q) == 0:
+            out[label] = math.nan
+            continue
+        with np.errstate(all="ignore"):
+            values = np.broadcast_to(np.asarray(f(*Q.T), dtype=float), (len(Q),))
+        out[label] = float(np.min(np.abs(values)))
+    return out
+
+
+def evaluate(machine: Machine, poses, task: str = "pose", *, conditions=None,
+             travel_length: float | None = None, **follow_options) -> Evaluation:
+    """Follow ``poses`` with ``machine`` and measure how well it does the task.
+
+    Parameters
+    ----------
+    machine : Machine
+        E.g. a structure under a geometry file, :func:`reconkin.gkm.concrete_machine`.
+    poses : array_like, shape (N, 4, 4)
+        The path, in the world frame, lengths in the machine's length unit (for
+        ``"position"`` only the translations count, for ``"tool-axis"`` the
+        translations and the z axes).
+    task : {"pose", "position", "tool-axis"}
+    conditions : optional
+        The structure's singular conditions: a
+        :class:`~reconkin.singularity.report.SingularityReport` (e.g.
+        ``reconkin.singularity.singular_conditions(machine, task=task)``), or a
+        sequence of its :class:`~reconkin.singularity.report.Condition` or of SymPy
+        expressions in ``q1..qn``. Each factor is evaluated (``sympy.lambdify``) at
+        the joint values of the poses reached. A catalogue row (a dict) is not
+        evaluated: its conditions are text, and reconkin never parses text from a
+        database; :attr:`Evaluation.skipped` says so.
+    travel_length : float, optional
+        T-joint travel is counted in units of this length in :attr:`Evaluation.travel`;
+        default the machine's characteristic length
+        (:func:`reconkin.singularity.measures.characteristic_length`).
+    **follow_options
+        Passed to :func:`reconkin.path.follow` (``q0``, ``jump_angle``,
+        ``jump_length``, ``tol_position``, ``tol_angle``, ``max_iterations``,
+        ``restarts``, ``seed``).
+
+    Returns
+    -------
+    Evaluation
+
+    Raises
+    ------
+    MachineError
+        A bad task, path or option (as :func:`reconkin.path.follow` raises).
+    """
+    from .ik import check_targets
+    from .singularity.measures import characteristic_length
+    task = check_task(task)
+    if "progress" in follow_options:
+        raise MachineError("evaluate: 'progress' is an option of rank, not of evaluate")
+    result = follow(machine, poses, task=task, **follow_options)
+    Ts, _ = check_targets(poses, "poses")
+    L = characteristic_length(machine)
+    if travel_length is None:
+        travel_length = L
+    if (isinstance(travel_length, bool) or not isinstance(travel_length, (int, float))
+            or not math.isfinite(travel_length) or not travel_length > 0):
+        raise MachineError(f"travel_length must be a positive number, got "
+                           f"{travel_length!r}")
+    N = len(result.reached)
+    within = (result.margin >= 0).all(axis=1) if N else np.zeros(0, dtype=bool)
+    reached = result.reached & within
+    if N:
+        reached &= _verified(machine, result.q, Ts, task, L)
+    frac = float(reached.mean()) if N else 0.0
+    cond = result.condition[reached]
+    worst = float(cond.max()) if cond.size else math.inf
+    median = float(np.median(cond)) if cond.size else math.inf
+    smin = float(result.sigma_min[reached].min()) if cond.size else math.nan
+    rot = np.array([j.is_rotational for j in machine.joints])
+    travel = float(np.sum(np.where(rot, result.joint_travel,
+                                   result.joint_travel / travel_length)))
+    distance, skipped = {}, []
+    if conditions is not None:
+        pairs, skipped = _condition_exprs(conditions, machine.n)
+        distance = _distances(pairs, result.q[reached])
+    feasible = bool(N > 0 and reached.all() and not result.jumps)
+    return Evaluation(machine.name, _code_of(machine), task, result, reached, frac,
+                      worst, median, smin, result.joint_travel, travel,
+                      float(travel_length), list(result.jumps), distance, skipped,
+                      feasible)
+
+
+def sort_key(e: Evaluation) -> tuple:
+    """The default order of :func:`rank`: feasible first; then the larger reach
+    fraction; then the smaller worst condition number; then the smaller joint travel;
+    then fewer jumps; then the code (or name)."""
+    worst = e.worst_condition if not math.isnan(e.worst_condition) else math.inf
+    return (not e.feasible, -e.reach_fraction, worst, e.travel, len(e.jumps),
+            e.code or e.name)
+
+
+def pareto_front(evaluations: Sequence[Evaluation]) -> np.ndarray:
+    """Which evaluations no other one dominates on (reach fraction: larger is better,
+    worst condition: smaller, joint travel: smaller); a bool array.
+
+    ``a`` dominates ``b`` when it is at least as good in all three and better in one.
+    """
+    if not evaluations:
+        return np.zeros(0, dtype=bool)
+    V = np.array([[-e.reach_fraction,
+                   e.worst_condition if not math.isnan(e.worst_condition) else math.inf,
+                   e.travel] for e in evaluations], dtype=float)
+    le = (V[:, None, :] <= V[None, :, :]).all(axis=2)       # [a, b]: a no worse than b
+    lt = (V[:, None, :] < V[None, :, :]).any(axis=2)
+    dominated = (le & lt).any(axis=0)
+    return ~dominated
+
+
+def rank(geometry, poses, codes: Iterable[str] | None = None, task: str = "pose", *,
+         types: "str | Sequence[str] | None" = None, family: str | None = None,
+         top: int | None = None, conditions: Callable[[Machine], object] | None = None,
+         progress: Callable[[Evaluation, int, int], None] | None = None,
+         **follow_options) -> list[Evaluation]:
+    """Evaluate structures of the CNC-R GKM on a path under one geometry, best first.
+
+    Parameters
+    ----------
+    geometry : GKMGeometry, or the path (or shipped name) of a geometry file
+        The fixed θ_DHi, d_DHi, a_i of Table 1, the limits per joint type, base and
+        tool (:mod:`reconkin.gkm.geometry_file`).
+    poses : array_like, shape (N, 4, 4)
+        The path (see :func:`evaluate`).
+    codes : iterable of str, optional
+        Structure codes (``"R-90.R0.R90.R-90.R90.R0"``); default every structure of
+        :func:`reconkin.gkm.configurations` (3,072: minutes to hours, depending on the
+        path) that matches ``types`` and ``family``.
+    task : {"pose", "position", "tool-axis"}
+    types : str or sequence of str, optional
+        Keep the structures whose joint types match a pattern (R, T or ``?`` per
+        joint, a prefix: ``"TTT"``, ``"R?"``; see
+        :func:`reconkin.catalogue.structures.match_types`).
+    family : {"robot", "cnc"}, optional
+        Keep one branch of Fig. 2 (CNC: joints 1–3 translational).
+    top : int, optional
+        Return only the first ``top`` (the Pareto front is marked over all).
+    conditions : callable, optional
+        ``conditions(machine)`` gives the structure's singular conditions (as
+        :func:`evaluate` takes them), e.g.
+        ``lambda m: reconkin.singularity.singular_conditions(m, task="position")``
+        (seconds per structure).
+    progress : callable, optional
+        ``progress(evaluation, done, total)`` after each structure.
+    **follow_options
+        As for :func:`evaluate`. ``jump_length`` defaults to 0.1 × the geometry's
+        length ``Σ|a_i| + Σ|d_i|``, the same for every structure; T-joint travel is
+        counted in units of that length.
+
+    Returns
+    -------
+    list of Evaluation
+        Sorted by :func:`sort_key` (feasible first, then larger reach, smaller worst
+        condition, smaller travel); :attr:`Evaluation.pareto` marks the Pareto front
+        on (reach fraction, worst condition, joint travel).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from reconkin.frames import pose_from_xyzrpy
+    >>> y = np.linspace(-1400, 1400, 29)         # 100 mm steps, out of the arm's reach
+    >>> line = pose_from_xyzrpy(0 * y - 400, y, 0 * y + 300)
+    >>> best = rank("pa10-modules", line, ["R-90.R0.R90.R-90.R90.R0",
+    ...             "T90.T90.T0.R-90.R90.R0"], task="position")
+    >>> [(e.code, e.feasible) for e in best]
+    [('T90.T90.T0.R-90.R90.R0', True), ('R-90.R0.R90.R-90.R90.R0', False)]
+    """
+    from .catalogue.structures import structures
+    from .gkm import Configuration, GKMGeometry, concrete_machine, load_geometry
+    task = check_task(task)
+    if not isinstance(geometry, GKMGeometry):
+        if not isinstance(geometry, (str, os.PathLike)):
+            raise MachineError(f"rank: geometry must be a GKMGeometry or a geometry file, "
+                               f"got {type(geometry).__name__}")
+        geometry = load_geometry(geometry)
+    if top is not None and (isinstance(top, bool) or not isinstance(top, int) or top < 1):
+        raise MachineError(f"top must be a positive integer, got {top!r}")
+    if codes is None:
+        configs = list(structures(types=types, family=family))
+    else:
+        if isinstance(codes, str):
+            codes = [codes]
+        configs = [Configuration.from_code(c) for c in codes]
+        selected = list(structures(types=types, family=family)) \
+            if types is not None or family is not None else None
+        if selected is not None:
+            keep = {c.code for c in selected}
+            configs = [c for c in configs if c.code in keep]
+    g = geometry.geometry
+    length = float(sum(abs(v) for v in g.a) + sum(abs(v) for v in g.d)) or 1.0
+    follow_options.setdefault("jump_length", 0.1 * length)
+    out = []
+    for k, config in enumerate(configs, start=1):
+        m = concrete_machine(config, geometry)
+        e = evaluate(m, poses, task, travel_length=length,
+                     conditions=conditions(m) if conditions is not None else None,
+                     **follow_options)
+        out.append(e)
+        if progress is not None:
+            progress(e, k, len(configs))
+    for e, on in zip(out, pareto_front(out)):
+        e.pareto = bool(on)
+    out.sort(key=sort_key)
+    return out[:top] if top is not None else out
