@@ -345,7 +345,8 @@ def rank(geometry, poses, codes: Iterable[str] | None = None, task: str = "pose"
     codes : iterable of str, optional
         Structure codes (``"R-90.R0.R90.R-90.R90.R0"``); default every structure of
         :func:`reconkin.gkm.configurations` (3,072: minutes to hours, depending on the
-        path) that matches ``types`` and ``family``.
+        path) that matches ``types`` and ``family``. Given codes are filtered by
+        ``types`` and ``family`` too.
     task : {"pose", "position", "tool-axis"}
     types : str or sequence of str, optional
         Keep the structures whose joint types match a pattern (R, T or ``?`` per
