@@ -33,7 +33,7 @@ from .model import (ANGLE_UNITS, JOINT_TYPES, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH,
                     short_repr)
 
 __all__ = ["load", "loads", "save", "dumps", "builtin_names", "builtin_path",
-           "MAX_FILE_BYTES"]
+           "MAX_FILE_BYTES", "read_text"]
 
 #: Largest machine file that :func:`load` reads (1 MiB; a 64-joint table is 5 kB).
 MAX_FILE_BYTES = 1 << 20
@@ -100,22 +100,24 @@ def load(name_or_path: str | os.PathLike) -> Machine:
         except ValueError:           # a NUL character
             raise MachineError(f"{short_repr(text)}: cannot read: a file name cannot hold "
                                f"a NUL character") from None
-    return loads(_read_text(path), origin=str(path))
+    return loads(read_text(path), origin=str(path))
 
 
-def _read_text(path: Path) -> str:
+def read_text(path: Path, what: str = "machine file") -> str:
     """The UTF-8 text of the regular file ``path``, at most :data:`MAX_FILE_BYTES`.
 
     The type and size are checked with ``stat`` before opening, and again on the open
-    descriptor (opened non-blocking, so a FIFO swapped in meanwhile cannot block)."""
+    descriptor (opened non-blocking, so a FIFO swapped in meanwhile cannot block).
+    ``what`` names the kind of file in the messages (a machine file, a geometry file).
+    Raises MachineError (one line naming the path) for anything else."""
     def refuse(reason: str) -> MachineError:
         return MachineError(f"{path}: cannot read: {reason}")
 
     def check(info: os.stat_result) -> None:
         if not stat.S_ISREG(info.st_mode):
-            raise refuse(f"{file_kind(info.st_mode)}, not a machine file")
+            raise refuse(f"{file_kind(info.st_mode)}, not a {what}")
         if info.st_size > MAX_FILE_BYTES:
-            raise refuse(f"{info.st_size} bytes; a machine file has at most "
+            raise refuse(f"{info.st_size} bytes; a {what} has at most "
                          f"{MAX_FILE_BYTES} bytes (1 MiB)")
 
     try:
@@ -141,7 +143,7 @@ def _read_text(path: Path) -> str:
         raise MachineError(f"{short_repr(str(path))}: cannot read: a file name cannot "
                            f"hold a NUL character") from None
     if size > MAX_FILE_BYTES:
-        raise refuse(f"more than {MAX_FILE_BYTES} bytes (1 MiB), the most a machine file "
+        raise refuse(f"more than {MAX_FILE_BYTES} bytes (1 MiB), the most a {what} "
                      f"may have")
     data = b"".join(chunks)
     try:

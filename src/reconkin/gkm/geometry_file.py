@@ -48,7 +48,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import MachineError
-from ..io import _line_of, _read_text, _toml_list, _toml_value
+from ..io import _line_of, _toml_list, _toml_value, read_text
 from ..model import (ANGLE_UNITS, MAX_ANGLE, MAX_LENGTH, Machine, Placement,
                      _finite_number, _number_list, check_qlim, check_text, short_repr)
 from .configurations import N_JOINTS, TYPE_CHOICES, Configuration, Geometry, specialise
@@ -248,7 +248,7 @@ def load_geometry(path: "str | os.PathLike") -> GKMGeometry:
     except ValueError:
         raise MachineError(f"{short_repr(path)}: cannot read: a file name cannot hold "
                            f"a NUL character") from None
-    return loads_geometry(_read_text(Path(path)), origin=path)
+    return loads_geometry(read_text(Path(path), "geometry file"), origin=path)
 
 
 def loads_geometry(text: str, origin: str = "<string>") -> GKMGeometry:
