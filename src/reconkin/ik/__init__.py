@@ -59,8 +59,8 @@ from ..model import Machine
 from ..options import BACKENDS, check_option
 from .results import IKBatch, IKSolution, Residual
 from .seeds import DEFAULT_SEEDS
-from .solver import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _batch_backend, _solve,
-                     _solve_one)
+from .solver import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _batch_backend, _context,
+                     _solve, _solve_one)
 from .targets import (ORTHONORMAL_TOL, TASKS, _check_one, _check_q0, _check_task, _constants,
                       _positive, check_targets, limits_of)
 
@@ -79,20 +79,9 @@ def _options(machine, tol_position, tol_angle, max_iterations, restarts, seeds):
     _positive(seeds, "seeds", integer=True, zero=True)
 
 
-def _free_list(machine, free):
-    return np.flatnonzero(free).tolist()
-
-
 def _wrap(machine: Machine, q: np.ndarray) -> np.ndarray:
     """R joints without limits into (−π, π] (the same pose)."""
     free = _constants(machine)[5]
-    if q.ndim == 1:
-        idx = _free_list(machine, free)
-        if idx:
-            q = q.copy()
-            for k in idx:
-                q[k] = math.pi - (math.pi - float(q[k])) % (2 * math.pi)
-        return q
     if free.any():
         q = q.copy()
         q[..., free] = np.pi - np.mod(np.pi - q[..., free], 2 * np.pi)
@@ -141,20 +130,32 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
         finite, an unknown task, a bad tolerance or count.
     """
     task = _check_task(task)
-    fast = _check_one(T)
-    Tt, single = (fast[None], True) if fast is not None else check_targets(T)
-    if not single:
-        raise MachineError(f"T must have shape (4, 4), got {np.shape(T)}; use "
-                           f"ikine_batch for several targets")
+    Tt = _check_one(T)
+    if Tt is None:
+        Ts, single = check_targets(T)
+        if not single:
+            raise MachineError(f"T must have shape (4, 4), got {np.shape(T)}; use "
+                               f"ikine_batch for several targets")
+        Tt = Ts[0]
     _options(machine, tol_position, tol_angle, max_iterations, restarts, seeds)
-    _, lo, hi, *_ = _constants(machine)
-    Q0 = None if q0 is None else _check_q0(machine, q0, 1, lo, hi)[0].copy()
+    ctx = _context(machine)
+    if q0 is None:
+        Q0 = None
+    elif (type(q0) is np.ndarray and q0.shape == (ctx.n,) and q0.dtype == np.float64
+          and all(map(math.isfinite, Q0 := q0.tolist()))):          # the fast path
+        Q0 = [min(max(x, a), b) for x, a, b in zip(Q0, ctx.lo_list, ctx.hi_list)]
+    else:
+        Q0 = _check_q0(machine, q0, 1, ctx.lo, ctx.hi)[0].copy()
     with np.errstate(over="ignore", invalid="ignore"):
-        q, ok, it, pres, ares, attempts = _solve_one(machine, Tt[0], Q0, task,
+        q, ok, it, pres, ares, attempts = _solve_one(machine, Tt, Q0, task,
                                                      tol_position, tol_angle,
                                                      max_iterations, restarts, seed,
                                                      seeds)
-    qs = _wrap(machine, q) if wrap else q
+    if wrap and ctx.free_list:
+        q = q.copy()
+        for k in ctx.free_list:
+            q[k] = math.pi - (math.pi - float(q[k])) % (2 * math.pi)
+    qs = q
     success = bool(ok)
     if success:
         reason = "converged"

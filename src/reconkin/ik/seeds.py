@@ -79,9 +79,31 @@ class _Table:
         return np.concatenate([pt, 2.0 * Tt[..., :3, 2]], -1)
 
     def scores(self, Tt: np.ndarray, task: str) -> np.ndarray:
-        """``d²`` up to a constant per target: shape (K,) for one target (4, 4)."""
-        F, c = self.features[task]
-        return c - F @ self.weights(Tt, task)
+        """``−d²`` up to a constant per target, shape (K,), for one target (4, 4)
+        (float32):
+        the nearest seed is the argmax. One product of the augmented features
+        ``[F, −c]`` with ``[w, 1]`` (w built from plain floats: cheaper than NumPy's
+        small-array calls)."""
+        (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = Tt.tolist()
+        k = 2.0 / self.L
+        if task == "pose":
+            w = [px * k, py * k, pz * k, r00, r01, r02, r10, r11, r12, r20, r21, r22, 1.0]
+        elif task == "position":
+            w = [px * k, py * k, pz * k, 1.0]
+        else:
+            w = [px * k, py * k, pz * k, 2.0 * r02, 2.0 * r12, 2.0 * r22, 1.0]
+        return np.array(w, dtype=np.float32) @ self._rows(task)
+
+    def _rows(self, task: str) -> np.ndarray:
+        """``[F, −c]ᵀ`` of all K seeds, shape (f + 1, K), in float32 (a ranking
+        needs no more; the product is then twice as fast)."""
+        key = (task, None)
+        Fr = self._aug.get(key)
+        if Fr is None:
+            F, c = self.features[task]
+            Fr = self._aug[key] = np.ascontiguousarray(np.hstack([F, -c[:, None]]).T,
+                                                       dtype=np.float32)
+        return Fr
 
     def nearest_batch(self, Tt: np.ndarray, task: str, count: int,
                       limit: int | None = None) -> np.ndarray:

@@ -60,6 +60,7 @@ class _Context:
         self.tool = (None if tool is None else
                      (tuple(tool[:3, :3].ravel().tolist()), tuple(tool[:3, 3].tolist())))
         self.eye = np.eye(self.n)
+        self.free_list = np.flatnonzero(free).tolist()
 
 
 _CONTEXT_KEY = "_reconkin_ik"
@@ -217,9 +218,9 @@ def _seed_order(tab, scores: np.ndarray, first: bool) -> list:
     ``first`` is False: it was the first attempt), each one at least
     :data:`_SEED_SPREAD` (scaled joint units, max norm) from those before it, so
     that the restarts try other configurations, not the same basin again."""
-    cand = np.argpartition(scores, _SEED_POOL)[:_SEED_POOL] if len(scores) > _SEED_POOL \
+    cand = np.argpartition(-scores, _SEED_POOL)[:_SEED_POOL] if len(scores) > _SEED_POOL \
         else np.arange(len(scores))
-    cand = cand[np.argsort(scores[cand], kind="stable")]
+    cand = cand[np.argsort(-scores[cand], kind="stable")]
     Qs = tab.Qs[cand]
     chosen = [0]
     for j in range(1, len(cand)):
@@ -255,10 +256,10 @@ def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: st
     tab = _seeds.table(machine, seeds, ctx) if seeds else None
     scores = order = start = None
     if q0 is not None:
-        q = q0.tolist()
+        q = q0 if type(q0) is list else q0.tolist()
     elif tab is not None:
         scores = tab.scores(Tt, task)
-        k = int(scores.argmin())
+        k = int(scores.argmax())
         q, start = tab.q_lists[k], tab.start(ctx, k)
     else:
         q = np.clip(np.zeros(ctx.n), ctx.lo, ctx.hi).tolist()

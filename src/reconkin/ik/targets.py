@@ -72,11 +72,10 @@ def _check_one(T) -> np.ndarray | None:
     microseconds, where NumPy's small-array calls cost tens."""
     if type(T) is not np.ndarray or T.shape != (4, 4) or T.dtype != np.float64:
         return None
-    (a, b, c, _), (d, e, f, _), (g, h, i, _), bottom = T.tolist()
+    (a, b, c, x), (d, e, f, y), (g, h, i, z), bottom = T.tolist()
     tol = ORTHONORMAL_TOL
-    for x in T.flat:
-        if not math.isfinite(x):
-            return None
+    if not math.isfinite(a + b + c + x + d + e + f + y + g + h + i + z + sum(bottom)):
+        return None          # a NaN or inf (or an overflow: the full check decides)
     if (abs(bottom[0]) > tol or abs(bottom[1]) > tol or abs(bottom[2]) > tol
             or abs(bottom[3] - 1.0) > tol):
         return None
