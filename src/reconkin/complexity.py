@@ -11,7 +11,7 @@ clean memory figures), and records
   of the process's peak resident set (``VmHWM`` − ``VmRSS`` before the work);
 - size of equations: ``sympy.count_ops`` raw, simplified, and after common
   subexpression elimination; number of non-zero entries;
-- agreement of the two methods: ``max |J_V − diag(⁰R_6, ⁰R_6)·J_NE|`` at random points
+- agreement of the two methods: ``max |J_V − diag(⁰R_n, ⁰R_n)·J_NE|`` at random points
   (paper eq. 21).
 
 Timings are summarised by median and spread (min, max). :data:`PAPER_TABLE3` holds
@@ -167,7 +167,7 @@ def sizes(target: str, method: str, engine: str = "sympy") -> dict:
 
 
 def agreement(target: str, n_points: int = 64, seed: int = 7) -> float:
-    """``max |J_V − diag(⁰R_6, ⁰R_6)·J_NE|`` over random points (eq. 21), simplified forms."""
+    """``max |J_V − diag(⁰R_n, ⁰R_n)·J_NE|`` over random points (eq. 21), simplified forms."""
     from .simplify import evaluate
     rng = np.random.default_rng(seed)
     if target == "gkm":
@@ -187,7 +187,7 @@ def agreement(target: str, n_points: int = 64, seed: int = 7) -> float:
             m, m.symbolic_jacobian("newton-euler", "end-effector"))), values)
         ).T.reshape(-1, 6, m.n)
         qs = np.array([values[q] for q in joint_symbols(m.n)]).T
-        R = np.array([m.fkine(q)[:3, :3] for q in qs])
+        R = np.array([m.fkine_all(q)[-1][:3, :3] for q in qs])   # ⁰Rₙ of the DH chain
     conv = np.concatenate([R @ JN[:, :3], R @ JN[:, 3:]], axis=1)
     return float(np.abs(JV - conv).max())
 
@@ -296,7 +296,7 @@ def table3_markdown(result: dict) -> str:
                   f"{P['newton-euler']['manual']} | {P['vector']['manual']} |", "",
                   f"Newton–Euler / vector time ratio here: **{result['ratio'][e]:.2f}×** "
                   f"(the paper, Maple 16: {result['paper_ratio']:.2f}×, \"almost 2.5\").", ""]
-    lines.append(f"Agreement of the methods, max |J_V − diag(⁰R₆, ⁰R₆)·J_NE| at 64 random "
+    lines.append(f"Agreement of the methods, max |J_V − diag(⁰Rₙ, ⁰Rₙ)·J_NE| at 64 random "
                  f"points: {result['agreement']:.3g}.")
     return "\n".join(lines)
 
