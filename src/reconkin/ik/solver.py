@@ -302,7 +302,7 @@ def _batch_backend(backend: str) -> str:
 
 #: Below this many unsolved rows, a batch attempt finishes them one by one (the
 #: scalar iteration costs less than NumPy's per-call overhead on tiny arrays).
-_SCALAR_TAIL = 24
+_SCALAR_TAIL = 8
 
 
 def _attempt_batch(ctx: _Context, Tt: np.ndarray, targets: list, Q: np.ndarray, task: str,
@@ -405,10 +405,11 @@ def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray | None, task: str,
     rng = np.random.default_rng(seed)
     targets = _Targets(Tt)
     tab = _seeds.table(machine, seeds, ctx) if seeds else None
-    first = Q0 is None           # the first attempt from the nearest seed: restarts
-    if Q0 is None:               # from the next ones
+    start = None                 # the seed of each row's first attempt
+    if Q0 is None:
         if tab is not None:
-            Q0 = tab.Q[tab.nearest_batch(Tt, task, 1, _seeds.BATCH_FIRST)[:, 0]]
+            start = tab.nearest_batch(Tt, task, 1, _seeds.BATCH_FIRST)[:, 0]
+            Q0 = tab.Q[start]
         else:
             Q0 = np.broadcast_to(np.clip(np.zeros(ctx.n), ctx.lo, ctx.hi), (len(Tt), ctx.n))
     q, success, its, pos, ang, E = _attempt_batch(ctx, Tt, targets, np.array(Q0, dtype=float),
@@ -420,8 +421,12 @@ def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray | None, task: str,
         if not rows.size:
             break
         if tab is not None and attempt < _SEED_RESTARTS:
-            rank = attempt + (first and tab.K <= _seeds.BATCH_FIRST)
-            Qr = tab.Q[tab.nearest_batch(Tt[rows], task, rank + 1)[:, rank]]
+            # the attempt-th nearest seed of each row, the first attempt's left out
+            idx = tab.nearest_batch(Tt[rows], task, attempt + 2)
+            if start is not None:
+                other = np.argsort(idx == start[rows, None], axis=1, kind="stable")
+                idx = np.take_along_axis(idx, other, 1)
+            Qr = tab.Q[idx[:, attempt]]
         else:
             Qr = _random_q(rng, rows.size, ctx.lo, ctx.hi, ctx.rot, ctx.L)
         r = _attempt_batch(ctx, Tt[rows], targets.subset(rows), Qr, task, tol_p,
