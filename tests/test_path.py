@@ -105,3 +105,18 @@ def test_cli_path(tmp_path, capsys):
     far = _write(tmp_path, "x,y,z\n9000,0,0\n", "far.csv")
     assert main(["path", "pa10-6c", "--poses", str(far), "--json"]) == 1
     capsys.readouterr()
+
+
+def test_cli_refuses_a_task_the_file_cannot_give(tmp_path, capsys):
+    """A position-only CSV cannot give pose targets, nor take --degrees; a plot file
+    name matplotlib cannot write is refused before any work."""
+    from reconkin.cli import main
+    poses = tmp_path / "p.csv"
+    poses.write_text("x,y,z\n500,0,800\n")
+    for argv, words in ((["--task", "pose"], "gives position targets only"),
+                        (["--degrees"], "has no angles"),
+                        (["-o", str(tmp_path / "x.xyz")], "expected a file name ending")):
+        assert main(["path", "pa10-6c", "--poses", str(poses), *argv]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and words in err[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.csv"]

@@ -9,17 +9,18 @@ from __future__ import annotations
 import argparse
 import csv
 import io as _io
-import math
 from pathlib import Path
 
 import numpy as np
 
 from .. import io
 from ..cli import add_machine_argument, print_json, printable
+from ..errors import MachineError
 from ..files import check_writable, set_inputs, write_all
 from ..ik import TASKS
 from ..path import follow, read_poses
 from ..progress import progress_bar
+from ..singularity.plots import check_outputs
 
 NAME = "path"
 HELP = "inverse kinematics along a path (CSV), with condition number, sigma_min, joints"
@@ -82,14 +83,25 @@ def _plot(m, r, name: str) -> None:
     plt.close(fig)
 
 
+#: What each task needs of a target: a position (1), also a tool axis (2), a pose (3).
+_NEEDS = {"position": 1, "tool-axis": 2, "pose": 3}
+
+
 def run(args: argparse.Namespace) -> int:
     set_inputs(args.machine, args.poses)
-    for path, option in ((args.output, "-o"), (args.csv, "--csv")):
-        if path is not None:
-            check_writable(path, option=option)          # before any work: fail fast
+    if args.output is not None:                           # before any work: fail fast
+        check_outputs(args.output, args.csv)
+    elif args.csv is not None:
+        check_writable(args.csv, option="--csv")
     m = io.load(args.machine)
-    task, Ts = read_poses(args.poses, degrees=args.degrees)
-    task = args.task or task
+    given, Ts = read_poses(args.poses, degrees=args.degrees)
+    if args.degrees and given != "pose":
+        raise MachineError(f"--degrees: {args.poses} has no angles (its header is that of "
+                           f"the {given} task)")
+    task = args.task or given
+    if _NEEDS[task] > _NEEDS[given]:
+        raise MachineError(f"--task {task}: {args.poses} gives {given} targets only (the "
+                           f"header x,y,z,roll,pitch,yaw gives poses, x,y,z,i,j,k tool axes)")
     with progress_bar(len(Ts), "path", enabled=None if len(Ts) >= PROGRESS_FROM else False,
                       unit="poses") as bar:
         r = follow(m, Ts, task=task, progress=bar.advance)
