@@ -243,3 +243,55 @@ def test_task_error_batch_matches_single():
         E = task_error_batch(T, Tt, task)
         for k in range(len(T)):
             assert np.allclose(E[k], task_error(T[k], Tt[k], task), atol=1e-12)
+
+
+def test_seed_table_default_start():
+    """Without q0 the first attempt starts from the nearest seed of a fixed table:
+    reproducible, the table kept per machine and size, seeds=0 the old zero start;
+    every success checked here with fkine (puma560: joint limits, many targets whose
+    one feasible configuration the solver must find)."""
+    from reconkin.ik import DEFAULT_SEEDS, seeds as seeds_module
+    m = reconkin.load("puma560")
+    L = characteristic_length(m)
+    Q = _random_q(m, 60, seed=31)
+    Ts = m.fkine_batch(Q)
+    a = [ikine(m, T) for T in Ts]
+    b = [ikine(m, T) for T in Ts]
+    assert all(np.array_equal(x.q, y.q) and x.iterations == y.iterations for x, y in zip(a, b))
+    assert sum(s.success for s in a) >= 59
+    for s, T in zip(a, Ts):
+        if s.success:
+            _check(m, s.q, T, "pose", L)
+    tables = m.__dict__["_reconkin_ik_seeds"]
+    assert set(tables) == {DEFAULT_SEEDS}
+    t = tables[DEFAULT_SEEDS]
+    lim = m.limits
+    assert t.Q.shape == (DEFAULT_SEEDS, 6)
+    assert np.all(t.Q >= lim[:, 0]) and np.all(t.Q <= lim[:, 1])
+    assert np.allclose(m.fkine_batch(t.Q[:5]), m.fkine_batch(t.Q[:5]))
+    # the same table for a fresh machine object: a fixed seed
+    m2 = reconkin.load("puma560")
+    ikine(m2, Ts[0])
+    assert np.array_equal(m2.__dict__["_reconkin_ik_seeds"][DEFAULT_SEEDS].Q, t.Q)
+    # the nearest seed by the documented distance
+    k = int(t.scores(Ts[0], "pose").argmax())
+    F = m.fkine_batch(t.Q)
+    d2 = (np.linalg.norm(F[:, :3, 3] - Ts[0][:3, 3], axis=1) / L) ** 2 \
+        + 3 - np.einsum("kij,ij->k", F[:, :3, :3], Ts[0][:3, :3])
+    assert d2[k] <= d2.min() + 1e-5
+    # seeds=0: the zero start (clipped) of before
+    z = ikine(m, Ts[0], seeds=0, restarts=0)
+    ref = ikine(m, Ts[0], q0=np.clip(np.zeros(6), lim[:, 0], lim[:, 1]), seeds=0, restarts=0)
+    assert np.array_equal(z.q, ref.q)
+    batch = ikine_batch(m, Ts)
+    assert batch.success.sum() >= 59
+    for q, ok, T in zip(batch.q, batch.success, Ts):
+        if ok:
+            _check(m, q, T, "pose", L)
+    small = ikine_batch(m, Ts[:10], seeds=256, task="position")
+    assert small.success.all() and 256 in tables
+    assert seeds_module.TABLE_SEED == 20140101
+    with pytest.raises(MachineError, match="seeds"):
+        ikine(m, Ts[0], seeds=-1)
+    with pytest.raises(MachineError, match="seeds"):
+        ikine_batch(m, Ts, seeds=1.5)

@@ -17,10 +17,25 @@ and never falls below the bias ``b``, so the step stays bounded at and near
 singular poses, and for unreachable targets (it then converges to the pose of
 least error). A step that does not lower E is rejected and ``c`` is raised tenfold;
 an accepted one lowers ``c`` again. After every step the joint values are clipped
-to the machine's limits. When an attempt does not converge (its iterations are
-used up, or E stops falling), the solver restarts from random joint values within
-the limits (R joints without limits in ±π, T joints in ± L), seeded, and keeps the
-best result.
+to the machine's limits. An attempt stops when it converges, when its iterations are
+used up, or when E stops falling (E not halved within 10 iterations, or 8 steps
+without a 1e-4 relative decrease: checked not to cut off valid convergence, see
+docs/ik.md).
+
+Start values (:mod:`reconkin.ik.seeds`): unless ``q0`` is given, the first attempt
+starts from the nearest of a fixed table of ``seeds`` (default
+:data:`DEFAULT_SEEDS` = 4096) joint vectors, drawn once per machine with a fixed
+seed within the limits (R joints without limits in ±π, T joints without limits in
+±L) and their tool poses computed once with ``fkine_batch``; "nearest" in the
+solver's measure, ``|p − p*|²/L²`` plus the task's orientation term (``3 − tr(R*ᵀR)``
+for ``"pose"``, ``2(1 − z·z*)`` for ``"tool-axis"``). An attempt that fails is
+followed by restarts from the next-nearest seeds (up to 20; in :func:`ikine`, among
+the 64 nearest, each differing from every earlier one by more than 1 rad, or L for a
+T joint, in some joint), then from random joint values (``seed``); the best result
+is kept. The table is seeded, so results are
+reproducible; ``seeds=0`` starts from zeros (clipped), as before the table.
+``ikine_batch`` looks for each first seed among the first 1024 of the table (the
+cost of the N × K distances), its restarts among all of it.
 
 Tasks (:data:`TASKS`):
 
@@ -103,7 +118,7 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
         its translation and its z column.
     q0 : array_like, shape (n,), optional
         Start values (rad for R, length unit for T), clipped to the limits; default
-        zeros (clipped).
+        the nearest seed of the table (see the module docstring).
     task : {"pose", "position", "tool-axis"}
     tol_position : float, optional
         Largest position error of a success, in the length unit; default 1e-6 × L
@@ -112,12 +127,17 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
         Largest angle error of a success, rad.
     max_iterations : int
         Iterations per attempt.
-    restarts : int
-        Attempts from random joint values (within the limits) after the first.
+    restarts : int, default 20
+        Attempts after the first: from the next-nearest seeds of the table (up to
+        20), then from random joint values within the limits.
     seed : int or None
         Seed of the random restarts (the same seed, the same result).
     wrap : bool, default True
         Return R joints without limits in (−π, π].
+    seeds : int, default DEFAULT_SEEDS (4096)
+        Size K of the seed table of the default start and the first restarts (built
+        once per machine and size, fixed seed); 0: no table (start from zeros,
+        clipped; random restarts only).
 
     Returns
     -------
@@ -181,8 +201,9 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
         Targets.
     q0 : array_like, shape (n,) or (N, n), optional
         Start values: one for all, or one per target.
-    task, tol_position, tol_angle, max_iterations, restarts, seed, wrap
-        As for :func:`ikine`.
+    task, tol_position, tol_angle, max_iterations, restarts, seed, wrap, seeds
+        As for :func:`ikine` (the first seed of each target among the first 1024 of
+        the table).
     backend : {"auto", "c", "numpy", "reference"}
         Backend of the batch kernels (:mod:`reconkin.kernels`) that evaluate the
         poses and Jacobians. ``"auto"`` (default): the compiled C kernel when a C

@@ -23,7 +23,7 @@ __all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS"]
 
 #: Iterations of one attempt (the first one and every restart).
 DEFAULT_MAX_ITERATIONS = 100
-#: Restarts from random joint values after the first attempt.
+#: Restarts after the first attempt (next-nearest seeds of the table, then random).
 DEFAULT_RESTARTS = 20
 
 _MU0 = 1.0            # initial damping factor μ
@@ -236,7 +236,8 @@ _SEED_POOL = 64
 _SEED_SPREAD = 1.0
 
 
-#: Restarts from the next-nearest seeds of the table before the random ones.
+#: Restarts from the next-nearest seeds of the table before the random ones
+#: (spread: :func:`_seed_order`).
 _SEED_RESTARTS = 20
 
 
