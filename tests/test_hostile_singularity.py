@@ -329,3 +329,13 @@ def test_no_numpy_warnings_from_the_commands(files, capsys):
                       "inverse-condition", "-o", "p.png"]):
             cap = run_cli(capsys, argv)
             assert "RuntimeWarning" not in cap.err
+
+
+@pytest.mark.parametrize("value", ["1e300000000", "1e-300000000", "1/1e300000000"])
+def test_huge_exponents_in_subs_are_refused_at_once(files, capsys, value):
+    """The size is checked before the exact number is built (it took minutes)."""
+    before = files()
+    cap = run_cli(capsys, ["singularities", "pa10-6c", "--geometry", "symbolic", "--subs",
+                           f"a4={value}"], status=2)
+    assert "out of range" in cap.err
+    assert files() == before

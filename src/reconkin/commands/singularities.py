@@ -56,6 +56,30 @@ def _parse_keep(texts: list[str]) -> list[str]:
     return kinds
 
 
+def _exact_value(name: str, value: str) -> "sp.Rational":
+    """``value`` (a decimal or ``P/Q``) as an exact rational, its size checked before it
+    is built (``1e300000000`` would otherwise take minutes), else MachineError."""
+    import decimal
+    parts = value.split("/")
+    try:
+        numbers = [decimal.Decimal(p.strip()) for p in parts] if len(parts) <= 2 else None
+    except decimal.InvalidOperation:
+        numbers = None
+    if not numbers or any(d.is_nan() for d in numbers):
+        raise MachineError(f"--subs: {name}: {value[:40]!r} is not a number")
+    if any(not d.is_finite() or (d and abs(d.adjusted()) > 308) for d in numbers):
+        raise MachineError(f"--subs: {name}: {value[:40]!r} is out of range (a finite "
+                           f"number, 0 or of magnitude 1e-308 to 1.8e308)")
+    try:
+        number = sp.Rational(value)
+    except (TypeError, ValueError, ZeroDivisionError, SyntaxError):
+        raise MachineError(f"--subs: {name}: {value[:40]!r} is not a number") from None
+    if not math.isfinite(float(number)):
+        raise MachineError(f"--subs: {name}: {value[:40]!r} is out of range (more than "
+                           f"1.8e308 in magnitude)")
+    return number
+
+
 def _parse_subs(texts: list[str] | str) -> dict[str, sp.Rational]:
     """``NAME=VALUE`` items of every ``--subs`` option, merged; a name given twice (in
     one option or two) is refused. Values are exact (``0.1 -> 1/10``) and finite."""
@@ -68,18 +92,7 @@ def _parse_subs(texts: list[str] | str) -> dict[str, sp.Rational]:
                 raise MachineError(f"--subs: item {k} {item!r} is not NAME=VALUE")
             if name in out:
                 raise MachineError(f"--subs: {name} is given twice")
-            try:
-                number = sp.Rational(value)
-            except (TypeError, ValueError, SyntaxError):
-                raise MachineError(f"--subs: {name}: {value!r} is not a number") from None
-            try:
-                finite = math.isfinite(float(number))
-            except OverflowError:
-                finite = False
-            if not finite:
-                raise MachineError(f"--subs: {name}: {value!r} is out of range (more than "
-                                   f"1.8e308 in magnitude)")
-            out[name] = number
+            out[name] = _exact_value(name, value)
     return out
 
 
