@@ -385,3 +385,15 @@ def test_measures_bad_q_is_machine_error():
         m.sigma_min([[1, 2], [3]], task="tool-axis")
     with pytest.raises(MachineError):
         m.manipulability([0, 0, 0], task="position")
+
+
+def test_task_functions_check_their_frame_and_inputs():
+    from reconkin.tasks import select_rows, task_error
+    J = np.zeros((6, 5))
+    for bad in ("wrold", "ee", None):
+        with pytest.raises(MachineError, match="frame"):
+            select_rows(J, "position", bad)
+        with pytest.raises(MachineError, match="frame"):
+            task_error(np.eye(4), np.eye(4), "pose", bad)
+    with pytest.raises(MachineError, match="R_tool"):
+        select_rows(J, "tool-axis", "base")

@@ -38,7 +38,8 @@ import math
 import numpy as np
 
 from .frames import rotation_log, rotation_vector_between
-from .options import check_option
+from .errors import MachineError
+from .options import check_frame, check_option
 
 __all__ = ["TASKS", "check_task", "task_rows", "select_rows", "task_error",
            "task_error_batch", "error_rows"]
@@ -78,12 +79,16 @@ def select_rows(J: np.ndarray, task: str, frame: str, R_tool: np.ndarray | None 
     ndarray, shape (..., rows, n)
     """
     task = check_task(task)
+    frame = check_frame(frame)
     if task == "pose":
         return J
     if task == "position":
         return J[..., :3, :].copy()
     if frame == "end-effector":
         return J[..., :5, :].copy()
+    if R_tool is None:
+        raise MachineError("select_rows: the tool-axis rows in the base frame need R_tool, "
+                           "the world rotation of the tool frame")
     out = np.empty(J.shape[:-2] + (5, J.shape[-1]))
     out[..., :3, :] = J[..., :3, :]
     x, y = R_tool[..., :, 0], R_tool[..., :, 1]          # world vectors (..., 3)
@@ -160,6 +165,7 @@ def task_error(T: np.ndarray, T_target: np.ndarray, task: str = "pose",
     array([1., 2., 3.])
     """
     task = check_task(task)
+    frame = check_frame(frame)
     T = np.asarray(T, dtype=float)
     T_target = np.asarray(T_target, dtype=float)
     R = T[:3, :3]
