@@ -112,7 +112,7 @@ def fkine(machine: Machine, q: Sequence[float] | np.ndarray) -> np.ndarray:
 
     ``^0T_n`` is the product of the paper's eq. 1 (standard DH); ``base`` and
     ``tool`` are the machine's placements (identity when absent, so a machine
-    without them gives ``^0T_n`` as before).
+    without them gives ``^0T_n``).
 
     Parameters
     ----------
@@ -306,7 +306,7 @@ def _task_singular_values(machine: Machine, q, length: float | None, task: str |
 
 
 def _measure(name: str, machine: Machine, q, length, task):
-    if task is None and not machine.has_frames:     # as before: frame n's origin
+    if task is None and not machine.has_frames:     # frame n's origin
         return getattr(_module("singularity.measures"), name)(machine, q, length=length)
     s, single = _task_singular_values(machine, q, length, task)
     if name == "singular_values":
@@ -333,7 +333,7 @@ def manipulability(machine: Machine, q, *, length: float | None = None,
     ``"position"``, ``"tool-axis"``, :mod:`reconkin.tasks`) takes the task's rows of
     the tool point's Jacobian (world frame, linear rows / L) first; a machine with a
     base or tool is measured at its tool point even without ``task`` (as
-    ``"pose"``), one without them exactly as before.
+    ``"pose"``), one without them at the origin of frame n.
 
     Examples
     --------

@@ -3,7 +3,7 @@
 ========== ==== ===============================================================
 task       rows what
 ========== ==== ===============================================================
-pose       6    ``(vx, vy, vz, ωx, ωy, ωz)`` of the tool point, as today
+pose       6    ``(vx, vy, vz, ωx, ωy, ωz)`` of the tool point
 position   3    ``(vx, vy, vz)`` of the tool point
 tool-axis  5    5-axis machining: the tool point's velocity and the motion of the
                 tool axis ``z_t``, without the spin about it (see below)

@@ -21,7 +21,7 @@ measures to rounding.
 the task Jacobian of the tool point instead (world frame,
 :meth:`reconkin.Machine.jacobian` with ``task=``; its linear rows divided by L, the
 tool-axis rows dimensionless like ω). Without ``task`` the Jacobian is that of the last
-DH frame's origin, as it always was.
+DH frame's origin.
 """
 
 from __future__ import annotations
