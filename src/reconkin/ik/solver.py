@@ -26,6 +26,9 @@ DEFAULT_MAX_ITERATIONS = 100
 #: Restarts after the first attempt (next-nearest seeds of the table, then random).
 DEFAULT_RESTARTS = 20
 
+#: A step's joints at a limit that it pushes outwards are held there (their columns
+#: zeroed, the step solved again): the projected step of a box-constrained LM.
+_ACTIVE_SET = True
 _MU0 = 1.0            # initial damping factor μ
 _BIAS = 1e-8            # b: smallest damping (dimensionless, scaled units)
 _MU_MIN, _MU_MAX = 1e-6, 1e12   # bounds of the damping factor μ (λ = μ (E + b))
@@ -170,12 +173,21 @@ def _attempt_one(ctx: _Context, q: list, Rt: tuple, pt: tuple, task: str, tol_p:
             E_ref = E
         lam = mu * (E + _BIAS)
         h = _solve_spd(A + lam * eye, g).tolist()
+        gl = g
+        if _ACTIVE_SET:
+            held = [j for j, (qi, hj, a, b) in enumerate(zip(q, h, lo, hi))
+                    if (qi <= a and hj < 0) or (qi >= b and hj > 0)]
+            if held:                     # joints at a limit pushed outwards: held there
+                Jh = Jt.copy()
+                Jh[held] = 0.0
+                gl = Jh @ e
+                h = _solve_spd(Jh @ Jh.T + lam * eye, gl).tolist()
         q_new = [min(max(qi + hj * sj, a), b) for qi, hj, sj, a, b in zip(q, h, cs, lo, hi)]
         R, p, cols = _evaluate(ctx, q_new)
         e_new, E_new, p_new, a_new = _scaled_error(ctx, R, p, Rt, pt, task)
         if E_new < E:
             pred = 0.0
-            for hj, gj in zip(h, g.tolist()):
+            for hj, gj in zip(h, gl.tolist()):
                 pred += hj * (lam * hj + gj)
             rho = (E - E_new) / (0.5 * pred) if pred > 0 else 1.0
             mu, nu = _gain_update(mu, nu, rho)
@@ -345,8 +357,20 @@ def _attempt_batch(ctx: _Context, Tt: np.ndarray, targets: list, Q: np.ndarray, 
         JT = np.swapaxes(Ja, 1, 2)
         lam = mu[active] * (E[active] + _BIAS)
         g = np.einsum("krn,kr->kn", Ja, ea)
-        h = np.linalg.solve(JT @ Ja + lam[:, None, None] * eye, g[:, :, None])[:, :, 0]
-        q_new = np.clip(q[active] + h * cs, lo, hi)
+        A = JT @ Ja
+        A.reshape(len(A), -1)[:, ::n + 1] += lam[:, None]          # + λI, in place
+        h = _solve_spd(A, g)
+        qa = q[active]
+        if _ACTIVE_SET:                # joints at a limit pushed outwards: held there
+            held = ((qa <= lo) & (h < 0)) | ((qa >= hi) & (h > 0))
+            rows = np.flatnonzero(held.any(axis=1))
+            if rows.size:
+                Jh = Ja[rows] * ~held[rows][:, None, :]
+                gh = np.einsum("krn,kr->kn", Jh, ea[rows])
+                Ah = np.swapaxes(Jh, 1, 2) @ Jh
+                Ah.reshape(len(Ah), -1)[:, ::n + 1] += lam[rows, None]
+                g[rows], h[rows] = gh, _solve_spd(Ah, gh)
+        q_new = np.clip(qa + h * cs, lo, hi)
         e_new, J_new, E_new, p_new, a_new = evaluate(q_new, Tt[active])
         its[active] = it
         better = E_new < E[active]
