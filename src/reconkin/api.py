@@ -278,50 +278,10 @@ def _tool_pose_jacobian(machine: Machine, Q: np.ndarray, task: str, backend: str
 
 # --- singularity measures -----------------------------------------------------------
 
-def _task_singular_values(machine: Machine, q, length: float | None, task: str | None):
-    """``(s, single)``: singular values (descending) of the scaled task Jacobian,
-    shape ``(N, k)``, at one pose (reference Jacobian) or a batch (kernels).
-
-    The scaling is that of :func:`reconkin.singularity.measures.scaled_jacobian`,
-    applied to the 6-row world Jacobian of the tool point before the task's rows
-    are taken (row selection and the scaling commute)."""
-    measures = _module("singularity.measures")
-    tasks = _module("tasks")
-    task = tasks.check_task("pose" if task is None else task)
-    try:
-        arr = q if isinstance(q, np.ndarray) else np.asarray(q, dtype=float)
-    except (TypeError, ValueError):       # ragged or not numbers
-        raise _module("errors").MachineError(f"joint values must be numbers, got "
-                                             f"{q!r}") from None
-    single = arr.ndim == 1
-    if single:
-        J = jacobian(machine, q, backend="reference")[None]
-        T0n = _module("transforms").fkine_all(machine, machine.check_q(q))[-1][None]
-    else:
-        J = jacobian_batch(machine, q)
-        T0n = _module("kernels").fkine_batch(machine, q)
-    R_wt = _place(machine, T0n)[..., :3, :3]
-    Js = tasks.select_rows(measures.scaled_jacobian(machine, J, length), task, "base", R_wt)
-    return np.linalg.svd(Js, compute_uv=False), single
-
-
 def _measure(name: str, machine: Machine, q, length, task):
-    if task is None and not machine.has_frames:     # frame n's origin
-        return getattr(_module("singularity.measures"), name)(machine, q, length=length)
-    s, single = _task_singular_values(machine, q, length, task)
-    if name == "singular_values":
-        out = s
-    elif name == "manipulability":
-        out = np.prod(s, axis=1)
-    elif name == "sigma_min":
-        out = s[:, -1]
-    else:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            out = np.where(s[:, -1] > s[:, 0] * 1e-15, s[:, 0] / s[:, -1], np.inf)
-    if single:
-        return out[0] if name == "singular_values" else float(out[0])
-    return out
-
+    """The measure ``name`` of :mod:`reconkin.singularity.measures` (its one home)."""
+    return getattr(_module("singularity.measures"), name)(machine, q, length=length,
+                                                         task=task)
 
 def manipulability(machine: Machine, q, *, length: float | None = None,
                    task: str | None = None):

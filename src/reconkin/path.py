@@ -106,24 +106,12 @@ class PathResult:
 
 
 def task_singular_values(machine: Machine, Q: np.ndarray, task: str) -> np.ndarray:
-    """Singular values (descending) of the scaled task Jacobian at the poses ``Q`` (N, n).
-
-    The scaling is that of :func:`reconkin.singularity.measures.scaled_jacobian`
-    (linear rows / L, translational columns × L); the tool-axis task keeps the
-    position rows and the two angular directions perpendicular to the tool axis.
-    """
-    from .singularity.measures import scaled_jacobian
+    """Singular values (descending) of the scaled task Jacobian at the poses ``Q`` (N, n):
+    :func:`reconkin.singularity.measures.singular_values` with ``task``."""
+    from .singularity.measures import singular_values
     if len(Q) == 0:
         return np.zeros((0, min(6, machine.n)))
-    J = scaled_jacobian(machine, machine.jacobian_batch(Q))
-    if task == "position":
-        Jt = J[:, :3]
-    elif task == "tool-axis":      # the angular rows along the tool's x and y axes
-        R = machine.fkine_batch(Q)[:, :3, :3]
-        Jt = np.concatenate([J[:, :3], np.swapaxes(R[:, :, :2], 1, 2) @ J[:, 3:]], axis=1)
-    else:
-        Jt = J
-    return np.linalg.svd(Jt, compute_uv=False)
+    return singular_values(machine, Q, task=task)
 
 
 def follow(machine: Machine, poses, task: str = "pose", q0=None, *,

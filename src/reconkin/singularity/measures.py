@@ -20,8 +20,8 @@ measures to rounding.
 ``task=`` (``"pose"``, ``"position"``, ``"tool-axis"``, :mod:`reconkin.tasks`) measures
 the task Jacobian of the tool point instead (world frame,
 :meth:`reconkin.Machine.jacobian` with ``task=``; its linear rows divided by L, the
-tool-axis rows dimensionless like ω). Without ``task`` the Jacobian is that of the last
-DH frame's origin.
+tool-axis rows dimensionless like ω). Without ``task`` it is the pose Jacobian of the
+tool point: the last DH frame's origin when the machine has no ``[base]`` or ``[tool]``.
 """
 
 from __future__ import annotations
@@ -142,9 +142,9 @@ def _singular_values(machine: Machine, q, length: float | None, task: str | None
     """``(s of shape (N, min(rows, n)), single)``: the singular values of the scaled
     (task) Jacobian, descending, at one pose (numeric Jacobian) or a batch (kernels)."""
     Q, single = _check_Q(machine, q)
-    if task is not None:
+    if task is not None or machine.has_frames:          # the tool point's task Jacobian
         from ..tasks import check_task
-        task = check_task(task)
+        task = check_task("pose" if task is None else task)
         scale = _task_scale(machine, task, length)
         if single:
             J = machine.jacobian(Q[0], task=task, backend="reference")[None]
