@@ -90,6 +90,4 @@ def _check_product(determinant, ev, insts, rng, samples, rtol, task="pose"):
 def _task_jacobian(machine, q, task: str = "pose") -> np.ndarray:
     """The numeric task Jacobian at ``q`` (world frame, tool point,
     :meth:`reconkin.Machine.jacobian` with ``task=``); the 6-row one for ``"pose"``."""
-    if task == "pose":
-        return machine.jacobian(q)
     return machine.jacobian(q, task=task)

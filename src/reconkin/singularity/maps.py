@@ -10,7 +10,8 @@ the machine's length unit for translational ones. The image is drawn by
 ``task=`` (``"pose"``, ``"position"``, ``"tool-axis"``, :mod:`reconkin.tasks`) maps the
 measure of that task's Jacobian at the tool point, and the curves are those of the
 same task's conditions (``singular_conditions(machine, task=...)``); without it the
-measure is that of the last DH frame's origin's 6-row Jacobian.
+measure is that of the pose Jacobian of the tool point (the last DH frame's origin
+when the machine has no base or tool frame).
 """
 
 from __future__ import annotations
