@@ -1,7 +1,7 @@
 """Benchmark of reconkin.ik and reconkin.path: success rates, false successes, timings.
 
 Usage: ``python bench/ik.py [--targets 1000] [--batch 10000] [--path 1000]
-[--machines pa10-6c,...] [--backend auto]``; prints a Markdown table (the one in
+[--machines pa10-6c,...] [--backend auto] [--seeds K]``; prints a Markdown table (the one in
 docs/ik.md), then, when the Robotics Toolbox is installed, its ``ik_LM`` (C++) on the
 PA10 on the same targets. Timings are medians (single calls) or totals divided by the
 count (batch, path).
@@ -81,7 +81,10 @@ def main() -> None:
     p.add_argument("--path", type=int, default=1000)
     p.add_argument("--machines", default=",".join(TASKS))
     p.add_argument("--backend", default="auto")
+    p.add_argument("--seeds", type=int, default=None,
+                   help="size of the seed table (default reconkin.ik.DEFAULT_SEEDS; 0: none)")
     a = p.parse_args()
+    opt = {} if a.seeds is None else {"seeds": a.seeds}
     print("| machine | task | success (single) | median µs / ikine | false successes "
           "(unreachable) | µs / pose, ikine_batch N | batch success | path of "
           f"{a.path} poses (s) |")
@@ -90,18 +93,18 @@ def main() -> None:
         m = reconkin.load(name)
         for task in TASKS.get(name, ("pose", "position")):
             ikine_batch(m, m.fkine_batch(random_q(m, 2, 0)), task=task,
-                        backend=a.backend)                     # kernels built here
+                        backend=a.backend, **opt)      # kernels and seed table built here
             Ts = m.fkine_batch(random_q(m, a.targets, 1))
             times, ok = [], 0
             for T in Ts:
                 t = time.perf_counter()
-                ok += ikine(m, T, task=task).success
+                ok += ikine(m, T, task=task, **opt).success
                 times.append(time.perf_counter() - t)
             bad = ikine_batch(m, unreachable(m, a.targets, 2), task=task, restarts=3,
-                              backend=a.backend)
+                              backend=a.backend, **opt)
             Tb = m.fkine_batch(random_q(m, a.batch, 3))
             t = time.perf_counter()
-            b = ikine_batch(m, Tb, task=task, backend=a.backend)
+            b = ikine_batch(m, Tb, task=task, backend=a.backend, **opt)
             per_pose = (time.perf_counter() - t) / a.batch
             Qp = np.linspace(random_q(m, 1, 4)[0], random_q(m, 1, 5)[0], a.path)
             Tp = m.fkine_batch(Qp)
