@@ -31,6 +31,7 @@ TABLE_SEED = 20140101
 
 _KEY = "_reconkin_ik_seeds"
 _CHUNK = 256       # targets per (chunk, K) distance matrix in a batch (in cache)
+_BLAS_ONE_THREAD = 262144
 #: A batch's first attempt looks for the nearest seed among this many of the
 #: table (the cost of the (N, K) distances); its restarts among all K.
 BATCH_FIRST = 1024
@@ -117,14 +118,17 @@ class _Table:
         N = len(Tt)
         out = np.empty((N, count), dtype=np.intp)
         W = np.concatenate([self.weights(Tt, task), np.ones((N, 1))], axis=1)
-        for s in range(0, N, _CHUNK):
-            D = W[s:s + _CHUNK] @ Fa                     # (chunk, K): −score
+        # chunks small enough that OpenBLAS runs each product on one thread (its
+        # threshold: m·n·k < 65536 · 4); threads on busy shared cores cost 3-30x
+        chunk = max(8, min(_CHUNK, _BLAS_ONE_THREAD // (K * Fa.shape[0])))
+        for s in range(0, N, chunk):
+            D = W[s:s + chunk] @ Fa                      # (chunk, K): −score
             if count == 1:
-                out[s:s + _CHUNK, 0] = D.argmax(axis=1)
+                out[s:s + chunk, 0] = D.argmax(axis=1)
                 continue
             idx = np.argpartition(-D, count - 1, axis=1)[:, :count]
             order = np.argsort(-np.take_along_axis(D, idx, 1), axis=1)
-            out[s:s + _CHUNK] = np.take_along_axis(idx, order, 1)
+            out[s:s + chunk] = np.take_along_axis(idx, order, 1)
         return out
 
     def _augmented(self, task: str, K: int) -> np.ndarray:
