@@ -50,7 +50,7 @@ class _Table:
         self.q_lists = Q.tolist()
         self.Qs = Q / ctx.col_scale       # scaled joint units (T joints / L)
         self._aug: dict = {}
-        self._starts: dict = {}          # seed index -> solver._evaluate at the seed
+        self._starts: dict = {}          # (seed index, task) -> the solver's start
         P = T[:, :3, 3] / ctx.L
         self.L = ctx.L
         c = (P * P).sum(axis=1)
@@ -61,13 +61,17 @@ class _Table:
             "tool-axis": (np.ascontiguousarray(np.hstack([P, T[:, :3, 2]])), c),
         }
 
-    def start(self, ctx, k: int) -> tuple:
-        """The solver's evaluation (tool rotation, position, Jacobian columns) at
-        seed ``k``, computed on first use and kept."""
-        value = self._starts.get(k)
+    def start(self, ctx, k: int, task: str) -> tuple:
+        """The solver's evaluation at seed ``k`` (tool rotation, position, Jacobian
+        columns) and the scaled task Jacobian ``Jt`` (transposed) and ``JᵀJ`` of
+        ``task`` there, computed on first use and kept."""
+        key = (k, task)
+        value = self._starts.get(key)
         if value is None:
-            from .solver import _evaluate
-            value = self._starts[k] = _evaluate(ctx, self.q_lists[k])
+            from .solver import _evaluate, _scaled_columns
+            R, p, cols = _evaluate(ctx, self.q_lists[k])
+            Jt = _scaled_columns(ctx, R, cols, task)
+            value = self._starts[key] = (R, p, cols, Jt, Jt @ Jt.T)
         return value
 
     def weights(self, Tt: np.ndarray, task: str) -> np.ndarray:

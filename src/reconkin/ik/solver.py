@@ -156,14 +156,21 @@ def _attempt_one(ctx: _Context, q: list, Rt: tuple, pt: tuple, task: str, tol_p:
                  tol_a: float, max_iterations: int, start: tuple | None = None) -> tuple:
     """One attempt from ``q`` (a list, within the limits): ``(q, success, iterations,
     position, angle, E)`` of the last accepted point (the attempt's best).
-    ``start``: ``_evaluate(ctx, q)`` when it is known (a seed of the table)."""
+    ``start``: ``_evaluate(ctx, q)`` and the scaled task Jacobian (transposed) and
+    its ``JᵀJ`` at ``q``, when they are known (a seed of the table)."""
     lo, hi, cs = ctx.lo_list, ctx.hi_list, ctx.cs
-    R, p, cols = _evaluate(ctx, q) if start is None else start
+    if start is None:
+        R, p, cols = _evaluate(ctx, q)
+        Jt = None
+    else:
+        R, p, cols, Jt, A = start
     e, E, pos, ang = _scaled_error(ctx, R, p, Rt, pt, task)
     if pos <= tol_p and ang <= tol_a:
         return q, True, 0, pos, ang, E
-    Jt = _scaled_columns(ctx, R, cols, task)
-    A, g = Jt @ Jt.T, Jt @ e
+    if Jt is None:
+        Jt = _scaled_columns(ctx, R, cols, task)
+        A = Jt @ Jt.T
+    g = Jt @ e
     eye = ctx.eye
     mu, nu, flat, E_ref = _MU0, 2.0, 0, E
     for it in range(1, max_iterations + 1):
@@ -273,7 +280,7 @@ def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: st
     elif tab is not None:
         scores = tab.scores(Tt, task)
         k = int(scores.argmax())
-        q, start = tab.q_lists[k], tab.start(ctx, k)
+        q, start = tab.q_lists[k], tab.start(ctx, k, task)
     else:
         q = np.clip(np.zeros(ctx.n), ctx.lo, ctx.hi).tolist()
     for attempt in range(restarts + 1):
@@ -285,7 +292,7 @@ def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: st
                 order = _seed_order(tab, scores, q0 is not None)
             if order:
                 k = order.pop(0)
-                q, start = tab.q_lists[k], tab.start(ctx, k)
+                q, start = tab.q_lists[k], tab.start(ctx, k, task)
             else:
                 if rng is None:
                     rng = np.random.default_rng(seed)
