@@ -173,6 +173,7 @@ def _attempt_one(ctx: _Context, q: list, Rt: tuple, pt: tuple, task: str, tol_p:
     g = Jt @ e
     eye = ctx.eye
     mu, nu, flat, E_ref = _MU0, 2.0, 0, E
+    touching = _ACTIVE_SET and any(x <= a or x >= b for x, a, b in zip(q, lo, hi))
     for it in range(1, max_iterations + 1):
         if it % _WINDOW == 0:                # slow progress: a local minimum
             if E > 0.5 * E_ref:
@@ -181,7 +182,8 @@ def _attempt_one(ctx: _Context, q: list, Rt: tuple, pt: tuple, task: str, tol_p:
         lam = mu * (E + _BIAS)
         h = _solve_spd(A + lam * eye, g).tolist()
         gl = g
-        if _ACTIVE_SET:
+        held = None
+        if touching:                     # some joint of q at a limit
             held = [j for j, (qi, hj, a, b) in enumerate(zip(q, h, lo, hi))
                     if (qi <= a and hj < 0) or (qi >= b and hj > 0)]
             if held:                     # joints at a limit pushed outwards: held there
@@ -189,7 +191,8 @@ def _attempt_one(ctx: _Context, q: list, Rt: tuple, pt: tuple, task: str, tol_p:
                 Jh[held] = 0.0
                 gl = Jh @ e
                 h = _solve_spd(Jh @ Jh.T + lam * eye, gl).tolist()
-        q_new = [min(max(qi + hj * sj, a), b) for qi, hj, sj, a, b in zip(q, h, cs, lo, hi)]
+        raw = [qi + hj * sj for qi, hj, sj in zip(q, h, cs)]
+        q_new = [min(max(x, a), b) for x, a, b in zip(raw, lo, hi)]
         R, p, cols = _evaluate(ctx, q_new)
         e_new, E_new, p_new, a_new = _scaled_error(ctx, R, p, Rt, pt, task)
         if E_new < E:
@@ -200,6 +203,8 @@ def _attempt_one(ctx: _Context, q: list, Rt: tuple, pt: tuple, task: str, tol_p:
             mu, nu = _gain_update(mu, nu, rho)
             flat = 0 if E_new < E * (1 - 1e-4) else flat + 1
             q, e, E, pos, ang = q_new, e_new, E_new, p_new, a_new
+            # a joint clipped to a limit, or held at one
+            touching = _ACTIVE_SET and (raw != q_new or bool(held))
             if pos <= tol_p and ang <= tol_a:
                 return q, True, it, pos, ang, E
             Jt = _scaled_columns(ctx, R, cols, task)
