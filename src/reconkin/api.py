@@ -367,7 +367,7 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", **options):
     """Joint values that bring the tool to the pose ``T`` (4×4, world frame):
     :func:`reconkin.ik.ikine` (damped least squares; ``task`` ``"pose"``,
     ``"position"`` or ``"tool-axis"``; options ``tol_position``, ``tol_angle``,
-    ``max_iterations``, ``restarts``, ``seed``, ``wrap``). Returns an
+    ``max_iterations``, ``restarts``, ``seed``, ``seeds``, ``wrap``). Returns an
     :class:`~reconkin.ik.IKSolution` (``q``, ``success``, ``iterations``,
     ``residual``, ``reason``).
 

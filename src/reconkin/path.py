@@ -129,7 +129,8 @@ def follow(machine: Machine, poses, task: str = "pose", q0=None, *,
         The targets in order (see :func:`reconkin.ik.check_targets`).
     task : {"pose", "position", "tool-axis"}
     q0 : array_like, shape (n,), optional
-        Start of the first pose (default zeros, clipped to the limits).
+        Start of the first pose (default: the nearest pose of the solver's seed table,
+        :func:`reconkin.ik.ikine`).
     jump_angle : float, default 30° in rad
         A change of an R joint larger than this between consecutive poses is a jump.
     jump_length : float, optional

@@ -18,9 +18,12 @@ first restarts. The table is seeded, so results are reproducible.
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 
 from ..model import Machine
+from .targets import _random_q
 
 __all__ = ["DEFAULT_SEEDS", "TABLE_SEED"]
 
@@ -41,7 +44,6 @@ class _Table:
     """K joint vectors and the features of their tool poses, per task."""
 
     def __init__(self, machine: Machine, K: int, ctx) -> None:
-        from .solver import _random_q
         rng = np.random.default_rng(TABLE_SEED)
         Q = _random_q(rng, K, ctx.lo, ctx.hi, ctx.rot, ctx.L)
         Q = np.clip(Q, ctx.lo, ctx.hi)
@@ -61,17 +63,15 @@ class _Table:
             "tool-axis": (np.ascontiguousarray(np.hstack([P, T[:, :3, 2]])), c),
         }
 
-    def start(self, ctx, k: int, task: str) -> tuple:
+    def start(self, ctx, k: int, task: str, evaluate: Callable) -> tuple:
         """The solver's evaluation at seed ``k`` (tool rotation, position, Jacobian
         columns) and the scaled task Jacobian ``Jt`` (transposed) and ``JᵀJ`` of
-        ``task`` there, computed on first use and kept."""
+        ``task`` there, computed on first use by ``evaluate(ctx, q, task)`` (the
+        solver's) and kept."""
         key = (k, task)
         value = self._starts.get(key)
         if value is None:
-            from .solver import _evaluate, _scaled_columns
-            R, p, cols = _evaluate(ctx, self.q_lists[k])
-            Jt = _scaled_columns(ctx, R, cols, task)
-            value = self._starts[key] = (R, p, cols, Jt, Jt @ Jt.T)
+            value = self._starts[key] = evaluate(ctx, self.q_lists[k], task)
         return value
 
     def weights(self, Tt: np.ndarray, task: str) -> np.ndarray:

@@ -17,7 +17,7 @@ from ..model import Machine
 from ..tasks import error_rows, task_error_batch
 from ..transforms import numeric_links
 from . import seeds as _seeds
-from .targets import _constants
+from .targets import _constants, _random_q
 
 __all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS"]
 
@@ -219,14 +219,12 @@ def _attempt_one(ctx: _Context, q: list, Rt: tuple, pt: tuple, task: str, tol_p:
     return q, False, max_iterations, pos, ang, E
 
 
-def _random_q(rng: np.random.Generator, count: int, lo: np.ndarray, hi: np.ndarray,
-              rot: np.ndarray, length: float) -> np.ndarray:
-    """Random joint values within the limits (±π or ±L where there is none)."""
-    free = np.where(rot, np.pi, length)
-    a = np.where(np.isfinite(lo), lo, np.maximum(-free, np.minimum(hi - 2 * free, -free)))
-    b = np.where(np.isfinite(hi), hi, np.minimum(free, np.maximum(lo + 2 * free, free)))
-    a = np.where(np.isfinite(lo) | np.isfinite(hi), np.minimum(a, b), a)
-    return rng.uniform(a, b, (count, len(lo)))
+def _seed_start(ctx: _Context, q: list, task: str) -> tuple:
+    """The evaluation at a seed that an attempt starts from: tool rotation, position,
+    Jacobian columns, the scaled task Jacobian ``Jt`` (transposed) and ``JᵀJ``."""
+    R, p, cols = _evaluate(ctx, q)
+    Jt = _scaled_columns(ctx, R, cols, task)
+    return R, p, cols, Jt, Jt @ Jt.T
 
 
 def _tolerance(ctx: _Context, tol_position) -> float:
@@ -285,7 +283,7 @@ def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: st
     elif tab is not None:
         scores = tab.scores(Tt, task)
         k = int(scores.argmax())
-        q, start = tab.q_lists[k], tab.start(ctx, k, task)
+        q, start = tab.q_lists[k], tab.start(ctx, k, task, _seed_start)
     else:
         q = np.clip(np.zeros(ctx.n), ctx.lo, ctx.hi).tolist()
     for attempt in range(restarts + 1):
@@ -297,7 +295,7 @@ def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: st
                 order = _seed_order(tab, scores, q0 is not None)
             if order:
                 k = order.pop(0)
-                q, start = tab.q_lists[k], tab.start(ctx, k, task)
+                q, start = tab.q_lists[k], tab.start(ctx, k, task, _seed_start)
             else:
                 if rng is None:
                     rng = np.random.default_rng(seed)
@@ -356,7 +354,6 @@ def _attempt_batch(ctx: _Context, Tt: np.ndarray, targets: list, Q: np.ndarray, 
     active = np.flatnonzero(~success)
     mu, nu = np.full(N, _MU0), np.full(N, 2.0)
     flat = np.zeros(N, dtype=int)
-    eye = ctx.eye
     E_ref = E.copy()
     for it in range(1, max_iterations + 1):
         if it % _WINDOW == 0:

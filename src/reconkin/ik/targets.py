@@ -173,3 +173,11 @@ def _positive(value, what: str, integer: bool = False, zero: bool = False):
     return value
 
 
+def _random_q(rng: np.random.Generator, count: int, lo: np.ndarray, hi: np.ndarray,
+              rot: np.ndarray, length: float) -> np.ndarray:
+    """Random joint values within the limits (±π or ±L where there is none)."""
+    free = np.where(rot, np.pi, length)
+    a = np.where(np.isfinite(lo), lo, np.maximum(-free, np.minimum(hi - 2 * free, -free)))
+    b = np.where(np.isfinite(hi), hi, np.minimum(free, np.maximum(lo + 2 * free, free)))
+    a = np.where(np.isfinite(lo) | np.isfinite(hi), np.minimum(a, b), a)
+    return rng.uniform(a, b, (count, len(lo)))
