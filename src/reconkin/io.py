@@ -23,6 +23,7 @@ import stat
 import tomllib
 from importlib import resources
 from pathlib import Path
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -181,21 +182,24 @@ def _line_of(text: str, joint: int | None, key: str | None,
     return header
 
 
-def loads(text: str, origin: str = "<string>") -> Machine:
-    """Parse machine-file TOML ``text``; ``origin`` names it in error messages."""
-    if not isinstance(origin, str):
-        origin = str(origin)
-    if not isinstance(text, str):
-        raise MachineError(f"{origin}: machine-file text must be a str, got "
-                           f"{type(text).__name__}")
+def parse_document(text: str, origin: str, what: str, top_keys: Sequence[str],
+                   required: Sequence[str]) -> tuple[dict, Callable[..., MachineError]]:
+    """Read the TOML of a reconkin file (a machine file, a geometry file) and check what
+    every such file shares: its top-level keys, the text fields, ``angle_unit``.
+
+    Returns ``(data, fail)``: the parsed table, and ``fail(message, joint=None,
+    key=None, table=None)``, which makes the one-line MachineError naming
+    ``origin:line`` (of ``key`` in the ``joint``-th ``[[joints]]`` or in ``[table]``).
+    Syntax errors, nesting thousands deep and integers of thousands of digits are
+    one line too.
+    """
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise MachineError(f"{origin}: TOML syntax error: {exc}") from None
     except RecursionError:
         raise MachineError(f"{origin}: TOML nested too deeply (arrays or tables inside "
-                           f"one another, thousands of levels); not a machine file"
-                           ) from None
+                           f"one another, thousands of levels); not a {what}") from None
     except ValueError as exc:       # an integer of more than 4300 digits
         raise MachineError(f"{origin}: TOML value out of range: {exc}") from None
 
@@ -208,18 +212,29 @@ def loads(text: str, origin: str = "<string>") -> Machine:
         return MachineError(f"{where}: {prefix}{message}")
 
     for key in data:
-        if key not in _TOP_KEYS:
-            raise fail(f"unknown key {short_repr(key)} (expected {', '.join(_TOP_KEYS)})",
+        if key not in top_keys:
+            raise fail(f"unknown key {short_repr(key)} (expected {', '.join(top_keys)})",
                        key=key)
-    for key in _TOP_REQUIRED:
+    for key in required:
         if key not in data:
             raise fail(f"missing key {key!r}")
     for key in ("name", "source", "length_unit", "angle_unit"):
         if key in data and not isinstance(data[key], str):
             raise fail(f"{key!r} must be a string, got {short_repr(data[key])}", key=key)
-    if data["angle_unit"] not in ANGLE_UNITS:
+    if "angle_unit" in data and data["angle_unit"] not in ANGLE_UNITS:
         raise fail(f"'angle_unit' must be 'deg' or 'rad', got "
                    f"{short_repr(data['angle_unit'])}", key="angle_unit")
+    return data, fail
+
+
+def loads(text: str, origin: str = "<string>") -> Machine:
+    """Parse machine-file TOML ``text``; ``origin`` names it in error messages."""
+    if not isinstance(origin, str):
+        origin = str(origin)
+    if not isinstance(text, str):
+        raise MachineError(f"{origin}: machine-file text must be a str, got "
+                           f"{type(text).__name__}")
+    data, fail = parse_document(text, origin, "machine file", _TOP_KEYS, _TOP_REQUIRED)
     rows = data["joints"]
     if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
         raise fail("'joints' must be an array of tables ([[joints]])", key="joints")

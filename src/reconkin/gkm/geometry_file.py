@@ -43,14 +43,13 @@ the key.
 from __future__ import annotations
 
 import os
-import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import MachineError
-from ..io import _line_of, _toml_list, _toml_value, read_text
-from ..model import (ANGLE_UNITS, MAX_ANGLE, MAX_LENGTH, Machine, Placement,
-                     _finite_number, _number_list, check_qlim, check_text, short_repr)
+from ..io import _toml_list, _toml_value, parse_document, read_text
+from ..model import (MAX_ANGLE, MAX_LENGTH, Machine, Placement, _finite_number,
+                     _number_list, check_qlim, check_text, short_repr)
 from .configurations import N_JOINTS, TYPE_CHOICES, Configuration, Geometry, specialise
 
 __all__ = ["GKMGeometry", "load_geometry", "loads_geometry", "save_geometry",
@@ -256,38 +255,8 @@ def loads_geometry(text: str, origin: str = "<string>") -> GKMGeometry:
     if not isinstance(text, str):
         raise MachineError(f"{origin}: geometry-file text must be a str, got "
                            f"{type(text).__name__}")
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise MachineError(f"{origin}: TOML syntax error: {exc}") from None
-    except RecursionError:
-        raise MachineError(f"{origin}: TOML nested too deeply; not a geometry file"
-                           ) from None
-    except ValueError as exc:
-        raise MachineError(f"{origin}: TOML value out of range: {exc}") from None
-
-    def fail(message: str, joint: int | None = None, key: str | None = None,
-             table: str | None = None) -> MachineError:
-        line = _line_of(text, joint, key, table)
-        where = f"{origin}:{line}" if line else origin
-        prefix = (f"joint {joint}: " if joint is not None
-                  else f"[{table}]: " if table is not None else "")
-        return MachineError(f"{where}: {prefix}{message}")
-
-    for key in data:
-        if key not in _TOP_KEYS:
-            raise fail(f"unknown key {short_repr(key)} (expected {', '.join(_TOP_KEYS)})",
-                       key=key)
-    for key in _TOP_REQUIRED:
-        if key not in data:
-            raise fail(f"missing key {key!r}")
-    for key in ("name", "source", "length_unit", "angle_unit"):
-        if key in data and not isinstance(data[key], str):
-            raise fail(f"{key!r} must be a string, got {short_repr(data[key])}", key=key)
+    data, fail = parse_document(text, origin, "geometry file", _TOP_KEYS, _TOP_REQUIRED)
     angle_unit, length_unit = data["angle_unit"], data["length_unit"]
-    if angle_unit not in ANGLE_UNITS:
-        raise fail(f"'angle_unit' must be 'deg' or 'rad', got {short_repr(angle_unit)}",
-                   key="angle_unit")
     rows = data["joints"]
     if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
         raise fail("'joints' must be an array of tables ([[joints]])", key="joints")
