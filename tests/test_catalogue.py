@@ -95,7 +95,7 @@ def _det_at(J, rng, points=4, values=None):
     return out
 
 
-def _one_sign(values, refs, rel=1e-9):
+def _assert_one_sign(values, refs, rel=1e-9):
     """values = s · refs with one sign s = ±1 for every point (not |values| = |refs|)."""
     values, refs = np.asarray(values, dtype=float), np.asarray(refs, dtype=float)
     assert values.size >= 2 and values.shape == refs.shape
@@ -118,7 +118,7 @@ def test_pa10_template_determinant_is_the_issues_calibration():
         # Newton-Euler, end-effector frame: det diag(R, R) = 1, the same determinant
         (det_ne, _), = _det_at(Jn, rng, points=1, values=v)
         assert det_ne == pytest.approx(det, rel=1e-9, abs=1e-12)
-    _one_sign(dets, want)
+    _assert_one_sign(dets, want)
     # every symbol of Table 1 but a4 = a5 = d5 = 0 (d1 only shifts the chain along z0)
     assert {s.name for s in Jv.free_symbols} == {
         "q1", "q2", "q3", "q4", "q5", "q6", "a1", "a2", "a3", "a6", "d2", "d3", "d4", "d6"}
@@ -128,7 +128,7 @@ def test_cnc_structure_determinant_is_plus_minus_sin_q5():
     # det [z0 z1 z2] = sin θ2 for α1 = α2 = 90°: with the paper's θ2 = 90°, det J = ±sin q5
     Jv, _ = jacobians(parse_code(CNC))
     points = _det_at(Jv, np.random.default_rng(2), points=6)
-    _one_sign([det for det, _ in points],
+    _assert_one_sign([det for det, _ in points],
               [np.sin(v["theta2"]) * np.sin(v["q5"]) for _, v in points])
 
 
@@ -150,7 +150,7 @@ def test_analyse_records_rank_and_op_counts():
         a1 + a2 * sp.cos(q2) + a3 * sp.cos(q2 + q3) + d4 * sp.sin(q2 + q3)) * sp.sin(q5)
     f, g = (sp.lambdify([a1, a2, a3, d4, q2, q3, q5], e) for e in (det, want))
     X = np.random.default_rng(3).uniform(-2, 2, (6, 7))
-    _one_sign([f(*x) for x in X], [g(*x) for x in X])
+    _assert_one_sign([f(*x) for x in X], [g(*x) for x in X])
     # parallel translations along z1 = z2: generic rank 5, det J identically zero
     r = analyse(parse_code("T90.T0.T0.R90.R90.R0"))
     assert r["generic_rank"] == 5 and r["singularity"]["singular_everywhere"]

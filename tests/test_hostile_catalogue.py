@@ -76,7 +76,7 @@ def _one_line(err: str, *words: str) -> None:
         assert w in err, err
 
 
-def _refused(capsys, folder: Path, argv_list, *words) -> None:
+def _assert_refused(capsys, folder: Path, argv_list, *words) -> None:
     """Each command line of ``argv_list``: exit 2, one line, ``folder`` unchanged."""
     before = _snapshot(folder)
     for argv in argv_list:
@@ -175,14 +175,14 @@ def test_damaged_catalogue_is_refused_by_query_show_and_build(tmp_path, capsys, 
     db = tmp_path / "c.sqlite"
     db.write_bytes(good_db)
     damage(db)
-    _refused(capsys, tmp_path, _three(db), str(db), *words)
+    _assert_refused(capsys, tmp_path, _three(db), str(db), *words)
 
 
 def test_a_row_of_the_wrong_types_is_refused_naming_it(tmp_path, capsys, good_db):
     db = tmp_path / "c.sqlite"
     db.write_bytes(good_db)
     _bad_row(db)
-    _refused(capsys, tmp_path, [["query", "--db", db], ["show", CNC, "--db", db]],
+    _assert_refused(capsys, tmp_path, [["query", "--db", db], ["show", CNC, "--db", db]],
              "column twists")
 
 
@@ -205,7 +205,7 @@ def test_a_journal_that_is_not_a_file_is_refused(tmp_path, capsys, good_db):
     db = tmp_path / "c.sqlite"
     db.write_bytes(good_db)
     os.mkfifo(f"{db}-journal")
-    _refused(capsys, tmp_path, _three(db), "-journal", "not a regular file")
+    _assert_refused(capsys, tmp_path, _three(db), "-journal", "not a regular file")
 
 
 _INTERRUPTED_WRITE = """
@@ -227,7 +227,7 @@ def test_an_interrupted_write_is_recovered_by_build_and_not_read_meanwhile(tmp_p
                    timeout=60)
     journal = Path(f"{db}-journal")
     assert journal.read_bytes()[:8] == bytes.fromhex("d9d505f920a163d7")
-    _refused(capsys, tmp_path, [["query", "--db", db], ["show", CNC, "--db", db]],
+    _assert_refused(capsys, tmp_path, [["query", "--db", db], ["show", CNC, "--db", db]],
              "interrupted write", f"reconkin catalogue build --db {db}")
     status, out, err = _cli(capsys, "build", "--db", db, "--types", "TTT", "--limit", "0",
                             "--no-progress")
@@ -245,13 +245,13 @@ def test_read_only_folder_or_file_is_refused_before_any_analysis(tmp_path, capsy
     folder.mkdir()
     with _read_only(folder):                       # a new catalogue in a read-only folder
         t = time.monotonic()
-        _refused(capsys, tmp_path, [["build", "--db", folder / "new.sqlite", *BUILD]],
+        _assert_refused(capsys, tmp_path, [["build", "--db", folder / "new.sqlite", *BUILD]],
                  "not writable")
         assert time.monotonic() - t < 5                # refused, not analysed and lost
     db = tmp_path / "c.sqlite"
     db.write_bytes(good_db)
     with _read_only(db):                           # an existing, read-only catalogue
-        _refused(capsys, tmp_path, [["build", "--db", db, *BUILD]], "read-only")
+        _assert_refused(capsys, tmp_path, [["build", "--db", db, *BUILD]], "read-only")
         status, out, err = _cli(capsys, "query", "--db", db, "--json")   # reading works
         assert status == 0 and json.loads(out)["count"] == 3
 
