@@ -100,6 +100,14 @@ def check_out(out, shape: tuple) -> np.ndarray:
 
 
 def check_chunk(chunk: int) -> int:
+    """``chunk`` (poses evaluated at a time by a batch) as an int, or MachineError if it
+    is not a positive integer.
+
+    Examples
+    --------
+    >>> check_chunk(4096)
+    4096
+    """
     if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
         raise MachineError(f"chunk must be a positive integer, got {chunk!r}")
     return int(chunk)
