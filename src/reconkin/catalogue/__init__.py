@@ -14,7 +14,7 @@ Examples
 """
 
 from .analysis import analyse, generic_rank, jacobians, singular_conditions
-from .store import Catalogue
+from .store import Catalogue, shipped_path
 from .structures import (DEFAULT_TEMPLATE, FAMILIES, TEMPLATES, Chain, GeometryTemplate,
                          count, family_of, match_types, parse_code, structure_machine,
                          structures, template_links)
@@ -23,4 +23,5 @@ from .sweep import BuildInterrupted, BuildSummary, build
 __all__ = ["structures", "parse_code", "count", "family_of", "match_types", "Chain",
            "GeometryTemplate", "TEMPLATES", "DEFAULT_TEMPLATE", "FAMILIES", "template_links",
            "structure_machine", "analyse", "generic_rank", "jacobians",
-           "singular_conditions", "Catalogue", "build", "BuildSummary", "BuildInterrupted"]
+           "singular_conditions", "Catalogue", "build", "BuildSummary", "BuildInterrupted",
+           "shipped_path"]

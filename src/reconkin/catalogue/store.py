@@ -43,10 +43,17 @@ from .schema import APPLICATION_ID, COLUMNS, FORMAT, SCHEMA, SCHEMA_VERSION, STA
 from .structures import DEFAULT_TEMPLATE, FAMILIES, GeometryTemplate
 
 __all__ = ["Catalogue", "APPLICATION_ID", "SCHEMA_VERSION", "SCHEMA", "STATUSES",
-           "check_file"]
+           "check_file", "shipped_path"]
 
 #: Largest value SQLite stores as an INTEGER.
 _INT64_MAX = 2**63 - 1
+
+
+def shipped_path() -> Path:
+    """The catalogue that ships with reconkin: every structure of the CNC-R GKM analysed
+    under the default (wrist-centre) template by ``reconkin catalogue build``; ``query``
+    and ``show`` read it when no ``--db`` is given (never written)."""
+    return Path(__file__).parent / "data" / "cnc-r-wrist-centre.sqlite"
 
 
 class Catalogue:

@@ -49,7 +49,7 @@ def _build_arguments(sub) -> None:
                        "Run it again after an interruption: it does only what is missing. "
                        "Exit status 1 when selected structures are stored as timeout or "
                        "error (see --retry).")
-    _db(b)
+    _db(b, shipped=False)
     b.add_argument("--workers", type=int, metavar="N",
                    help="worker processes (default: all cores); with --dask local, its size")
     b.add_argument("--dask", metavar="ADDRESS|local",
@@ -100,9 +100,16 @@ def _query_arguments(sub) -> None:
     q.add_argument("--json", action="store_true", help="print JSON")
 
 
-def _db(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--db", default=DEFAULT_DB, metavar="FILE",
-                   help=f"the catalogue file (default {DEFAULT_DB})")
+def _db(p: argparse.ArgumentParser, shipped: bool = True) -> None:
+    """``--db``: for query and show, default the catalogue shipped with reconkin; for
+    build (``shipped=False``), default :data:`DEFAULT_DB` in the current folder."""
+    if shipped:
+        p.add_argument("--db", default=None, metavar="FILE",
+                       help="the catalogue file (default: the one shipped with reconkin, "
+                       "every structure under the wrist-centre template)")
+    else:
+        p.add_argument("--db", default=DEFAULT_DB, metavar="FILE",
+                       help=f"the catalogue file to make or complete (default {DEFAULT_DB})")
 
 
 def _filters(p: argparse.ArgumentParser, families) -> None:
@@ -178,9 +185,15 @@ def _printable(text) -> str:
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
+def _db_path(db):
+    """``--db``, or the shipped catalogue when it is not given."""
+    from ..catalogue.store import shipped_path
+    return shipped_path() if db is None else db
+
+
 def _open(db):
     from ..catalogue.store import Catalogue
-    return Catalogue.open(db, readonly=True)
+    return Catalogue.open(_db_path(db), readonly=True)
 
 
 _HEAD = ("code", "family", "status", "rank", "ops_v", "ops_ne", "classes")
@@ -214,7 +227,7 @@ def _query(args: argparse.Namespace) -> int:
                          ops_method=args.ops_method or "vector", status=args.status,
                          limit=args.limit)
     if args.json:
-        _print_json({"db": str(args.db), "count": len(rows), "structures": rows})
+        _print_json({"db": str(_db_path(args.db)), "count": len(rows), "structures": rows})
         return 0
     if not rows:
         print("no structure matches", file=sys.stderr)
@@ -234,7 +247,8 @@ def _show(args: argparse.Namespace) -> int:
         row = cat.get(code)
         template = cat.template
     if row is None:
-        raise MachineError(f"{args.db}: structure {code} is not in the catalogue (yet)")
+        raise MachineError(f"{_db_path(args.db)}: structure {code} is not in the catalogue "
+                           f"(yet)")
     if args.json:
         _print_json(dict(row, template=template.to_json()))
         return 0
