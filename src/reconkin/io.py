@@ -46,18 +46,30 @@ _JOINT_OPTIONAL = ("qlim",)
 _PLACEMENT_KEYS = ("xyz", "rpy")
 
 
+def shipped_names(folder: str) -> list[str]:
+    """Names (without ``.toml``) of the TOML files shipped in the package's ``folder``."""
+    files = resources.files("reconkin") / folder
+    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml"))
+
+
+def shipped_file(folder: str, name: str, what: str) -> Path:
+    """Path of the shipped ``folder/name.toml``, else MachineError listing the names
+    (``what`` names the kind in the message: "machine", "geometry")."""
+    names = shipped_names(folder)
+    if name not in names:
+        raise MachineError(f"unknown built-in {what} {name!r}: built-ins are "
+                           f"{', '.join(names)}")
+    return Path(str(resources.files("reconkin") / folder / f"{name}.toml"))
+
+
 def builtin_names() -> list[str]:
     """Names of the built-in machines, e.g. ``['cnc-fig1b', 'pa10-6c']``."""
-    folder = resources.files("reconkin") / "machines"
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+    return shipped_names("machines")
 
 
 def builtin_path(name: str) -> Path:
     """Path of the built-in machine file ``name`` (without ``.toml``)."""
-    if name not in builtin_names():
-        raise MachineError(f"unknown built-in machine {name!r}: "
-                           f"built-ins are {', '.join(builtin_names())}")
-    return Path(str(resources.files("reconkin") / "machines" / f"{name}.toml"))
+    return shipped_file("machines", name, "machine")
 
 
 def load(name_or_path: str | os.PathLike) -> Machine:
@@ -246,7 +258,7 @@ def loads(text: str, origin: str = "<string>") -> Machine:
         raise fail("'name' must be a non-empty string", key="name")
     joints = [_joint(row, i, data["angle_unit"], fail, data["length_unit"])
               for i, row in enumerate(rows, 1)]
-    base, tool = (_placement(data[key], key, fail, data["length_unit"],
+    base, tool = (parse_placement(data[key], key, fail, data["length_unit"],
                              data["angle_unit"]) if key in data else None
                   for key in ("base", "tool"))
     return Machine(name=data["name"], joints=tuple(joints), source=data.get("source", ""),
@@ -254,8 +266,8 @@ def loads(text: str, origin: str = "<string>") -> Machine:
                    base=base, tool=tool)
 
 
-def _placement(table: object, which: str, fail, length_unit: str,
-               angle_unit: str) -> Placement:
+def parse_placement(table: object, which: str, fail, length_unit: str,
+                    angle_unit: str) -> Placement:
     """A ``[base]`` or ``[tool]`` table as a Placement; both keys optional (0, 0, 0)."""
     if not isinstance(table, dict):
         raise fail(f"{which!r} must be a table ([{which}]) with keys xyz and rpy, got "
@@ -339,6 +351,16 @@ def _toml_list(values) -> str:
     return "[" + ", ".join(_toml_value(v) for v in values) + "]"
 
 
+def placement_lines(base: Placement | None, tool: Placement | None) -> list[str]:
+    """The ``[base]`` and ``[tool]`` tables (those that are not None) as TOML lines."""
+    lines: list[str] = []
+    for key, placement in (("base", base), ("tool", tool)):
+        if placement is not None:
+            lines += ["", f"[{key}]"]
+            lines += [f"{k} = {_toml_list(getattr(placement, k))}" for k in _PLACEMENT_KEYS]
+    return lines
+
+
 def dumps(machine: Machine) -> str:
     """The machine as machine-file TOML; ``loads(dumps(m)) == m`` exactly.
 
@@ -352,11 +374,7 @@ def dumps(machine: Machine) -> str:
         raise MachineError(f"dumps: expected a Machine, got {type(machine).__name__}")
     lines = [f"{key} = {_toml_value(getattr(machine, key))}"
              for key in ("name", "source", "length_unit", "angle_unit")]
-    for key in ("base", "tool"):
-        placement = getattr(machine, key)
-        if placement is not None:
-            lines += ["", f"[{key}]"]
-            lines += [f"{k} = {_toml_list(getattr(placement, k))}" for k in _PLACEMENT_KEYS]
+    lines += placement_lines(machine.base, machine.tool)
     for joint in machine.joints:
         lines += ["", "[[joints]]"]
         lines += [f"{key} = {_toml_value(getattr(joint, key))}" for key in _JOINT_KEYS]

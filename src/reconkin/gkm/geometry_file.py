@@ -47,9 +47,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import MachineError
-from ..io import _toml_list, _toml_value, parse_document, read_text
+from ..io import (_toml_list, _toml_value, parse_document, parse_placement, placement_lines,
+                  read_text, shipped_file, shipped_names)
 from ..model import (MAX_ANGLE, MAX_LENGTH, Machine, Placement, _finite_number,
-                     _number_list, check_qlim, check_text, short_repr)
+                     check_qlim, check_text, short_repr)
 from .configurations import N_JOINTS, TYPE_CHOICES, Configuration, Geometry, specialise
 
 __all__ = ["GKMGeometry", "load_geometry", "loads_geometry", "save_geometry",
@@ -60,7 +61,6 @@ _TOP_REQUIRED = ("length_unit", "angle_unit", "joints")
 _TOP_KEYS = ("name", "source", "length_unit", "angle_unit", "base", "tool", "joints")
 _JOINT_KEYS = ("theta", "d", "a")
 _JOINT_OPTIONAL = ("qlim_R", "qlim_T")
-_PLACEMENT_KEYS = ("xyz", "rpy")
 
 
 def _limits(values, kind: str, angle_unit: str, length_unit: str, what: str):
@@ -199,18 +199,12 @@ def concrete_machine(config: "Configuration | str", geometry: "GKMGeometry | str
 
 def builtin_geometries() -> list[str]:
     """Names of the geometry files shipped with reconkin, e.g. ``['pa10-modules']``."""
-    from importlib import resources
-    folder = resources.files("reconkin") / "geometries"
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+    return shipped_names("geometries")
 
 
 def builtin_geometry_path(name: str) -> Path:
     """Path of the shipped geometry file ``name`` (without ``.toml``)."""
-    from importlib import resources
-    if name not in builtin_geometries():
-        raise MachineError(f"unknown built-in geometry {name!r}: built-ins are "
-                           f"{', '.join(builtin_geometries())}")
-    return Path(str(resources.files("reconkin") / "geometries" / f"{name}.toml"))
+    return shipped_file("geometries", name, "geometry")
 
 
 def load_geometry(path: "str | os.PathLike") -> GKMGeometry:
@@ -295,27 +289,8 @@ def loads_geometry(text: str, origin: str = "<string>") -> GKMGeometry:
                 except MachineError as exc:
                     raise fail(str(exc).replace("'qlim'", repr(key)), i, key) from None
             cols[key].append(value)
-    placements = {}
-    for which in ("base", "tool"):
-        if which not in data:
-            continue
-        table = data[which]
-        if not isinstance(table, dict):
-            raise fail(f"{which!r} must be a table ([{which}]) with keys xyz and rpy, "
-                       f"got {short_repr(table)}", key=which)
-        values = {}
-        for key in table:
-            if key not in _PLACEMENT_KEYS:
-                raise fail(f"unknown key {short_repr(key)} (expected xyz, rpy)",
-                           key=key, table=which)
-        for key, bound, unit in (("xyz", MAX_LENGTH, lunit),
-                                 ("rpy", MAX_ANGLE, f" {angle_unit}")):
-            if key in table:
-                try:
-                    values[key] = _number_list(table[key], repr(key), 3, bound, unit)
-                except MachineError as exc:
-                    raise fail(str(exc), key=key, table=which) from None
-        placements[which] = Placement(**values)
+    placements = {which: parse_placement(data[which], which, fail, length_unit, angle_unit)
+                  for which in ("base", "tool") if which in data}
     try:
         geometry = Geometry(tuple(cols["theta"]), tuple(cols["d"]), tuple(cols["a"]),
                             angle_unit=angle_unit, length_unit=length_unit)
@@ -345,11 +320,7 @@ def dumps_geometry(geometry: GKMGeometry) -> str:
             lines.append(f"{key} = {_toml_value(value)}")
     lines += [f"length_unit = {_toml_value(g.length_unit)}",
               f"angle_unit = {_toml_value(g.angle_unit)}"]
-    for key in ("base", "tool"):
-        placement = getattr(geometry, key)
-        if placement is not None:
-            lines += ["", f"[{key}]"]
-            lines += [f"{k} = {_toml_list(getattr(placement, k))}" for k in _PLACEMENT_KEYS]
+    lines += placement_lines(geometry.base, geometry.tool)
     for i in range(N_JOINTS):
         lines += ["", "[[joints]]"]
         lines += [f"{key} = {_toml_value(getattr(g, key)[i])}" for key in _JOINT_KEYS]
