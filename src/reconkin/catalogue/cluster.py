@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Iterator, Sequence
 
 from ..errors import MachineError
 from .pool import default_workers
-from .worker import DEFAULT_GRACE, dask_task, failure_record
+from .worker import DEFAULT_GRACE, dask_task, job_failure
 
 if TYPE_CHECKING:  # pragma: no cover
     import distributed
@@ -155,7 +155,7 @@ def run_dask(tasks: Sequence[dict], client: "distributed.Client",
                     done.add(again)
                     fut.release()
                     continue
-                rec = failure_record(task, "error", f"dask: {type(exc).__name__}: {exc} "
+                rec = job_failure(task, "error", f"dask: {type(exc).__name__}: {exc} "
                                      f"(after {attempt + 1} attempts)", 0.0)
             fut.release()
             yield rec

@@ -27,6 +27,7 @@ from __future__ import annotations
 import os
 import sqlite3
 import stat
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import MachineError
@@ -35,14 +36,47 @@ from .rows import short
 from .schema import APPLICATION_ID, FORMAT, SCHEMA_VERSION, TABLES
 from .structures import GeometryTemplate
 
-__all__ = ["check_file", "verify", "sqlite_message"]
+__all__ = ["DatabaseKind", "CATALOGUE", "check_file", "verify", "verify_common",
+           "sqlite_message", "connect", "rollback"]
 
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 _JOURNAL_MAGIC = bytes.fromhex("d9d505f920a163d7")
 
 
-def check_file(path: str | os.PathLike, create: bool) -> bool:
-    """Check that ``path`` is a catalogue, or (with ``create``) may become one.
+@dataclass(frozen=True)
+class DatabaseKind:
+    """What kind of reconkin SQLite file a path must be: its identity and its words.
+
+    Attributes
+    ----------
+    noun : str
+        Named in messages: ``"catalogue"``, ``"results database"``.
+    application_id, schema_version : int
+        ``PRAGMA application_id`` and ``PRAGMA user_version`` of the file.
+    format : str
+        The ``format`` its ``meta`` table names.
+    tables : dict of str to tuple of str
+        Columns each table must have (a file may have more).
+    make : str
+        The command that makes or completes a file, for messages (``{path}`` is
+        replaced by the file).
+    """
+
+    noun: str
+    application_id: int
+    schema_version: int
+    format: str
+    tables: dict
+    make: str
+
+
+#: The configuration catalogue (:mod:`.schema`).
+CATALOGUE = DatabaseKind("catalogue", APPLICATION_ID, SCHEMA_VERSION, FORMAT, TABLES,
+                         "reconkin catalogue build --db {path}")
+
+
+def check_file(path: str | os.PathLike, create: bool, kind: DatabaseKind = CATALOGUE) -> bool:
+    """Check that ``path`` is a ``kind`` file (a catalogue), or (with ``create``) may become one.
 
     Looks at the file's header only (and at a ``-journal`` file beside it); nothing is
     written. A path that is not a regular file (a FIFO, a device, a socket) is refused
@@ -70,8 +104,8 @@ def check_file(path: str | os.PathLike, create: bool) -> bool:
             raise MachineError(f"{p}: a symbolic link to a missing file; refusing to use "
                                f"it") from None
         if not create:
-            raise MachineError(f"{p}: no such catalogue (build it with 'reconkin catalogue "
-                               f"build --db {p}')") from None
+            raise MachineError(f"{p}: no such {kind.noun} (build it with "
+                               f"'{kind.make.format(path=p)}')") from None
         if not p.parent.is_dir():
             raise MachineError(f"{p}: directory {p.parent} does not exist") from None
         return False
@@ -81,38 +115,38 @@ def check_file(path: str | os.PathLike, create: bool) -> bool:
         raise MachineError(f"{p}: cannot read it ({exc.strerror or exc}); refusing to use "
                            f"it") from None
     if stat.S_ISDIR(st.st_mode):
-        raise MachineError(f"{p}: is a directory, not a catalogue file")
+        raise MachineError(f"{p}: is a directory, not a {kind.noun} file")
     if not stat.S_ISREG(st.st_mode):
         raise MachineError(f"{p}: not a regular file ({file_kind(st.st_mode)}), not a "
-                           f"catalogue; refusing to use it")
+                           f"{kind.noun}; refusing to use it")
     header = _read_head(p, 100, "cannot read it")
     if not header:
         if not create:
-            raise MachineError(f"{p}: empty file, not a catalogue")
-        _check_journal(p)
+            raise MachineError(f"{p}: empty file, not a {kind.noun}")
+        _check_journal(p, kind)
         return False
     if len(header) < 100 or not header.startswith(_SQLITE_MAGIC):
-        raise MachineError(f"{p}: not a SQLite database, so not a reconkin catalogue; "
+        raise MachineError(f"{p}: not a SQLite database, so not a reconkin {kind.noun}; "
                            f"refusing to use it (it is left untouched)")
     app_id = int.from_bytes(header[68:72], "big")
     user_version = int.from_bytes(header[60:64], "big")
-    if app_id == APPLICATION_ID:
-        if user_version != SCHEMA_VERSION:
-            raise MachineError(f"{p}: catalogue schema version {user_version}, this reconkin "
-                               f"reads version {SCHEMA_VERSION}")
+    if app_id == kind.application_id:
+        if user_version != kind.schema_version:
+            raise MachineError(f"{p}: {kind.noun} schema version {user_version}, this "
+                               f"reconkin reads version {kind.schema_version}")
         if header[18] == 2 or header[19] == 2:
-            raise MachineError(f"{p}: the catalogue uses write-ahead logging (WAL); this "
-                               f"reconkin reads catalogues in rollback-journal mode (run "
+            raise MachineError(f"{p}: the {kind.noun} uses write-ahead logging (WAL); this "
+                               f"reconkin reads such files in rollback-journal mode (run "
                                f"\"sqlite3 {p} 'PRAGMA journal_mode=DELETE'\" to convert it)")
-        _check_journal(p)
+        _check_journal(p, kind)
         return True
     if app_id == 0 and _is_empty_sqlite(p):
         if not create:
-            raise MachineError(f"{p}: empty SQLite database, not a catalogue")
-        _check_journal(p)
+            raise MachineError(f"{p}: empty SQLite database, not a {kind.noun}")
+        _check_journal(p, kind)
         return False
     raise MachineError(f"{p}: a SQLite database of another application (application_id "
-                       f"{app_id:#x}), not a reconkin catalogue; refusing to use it "
+                       f"{app_id:#x}), not a reconkin {kind.noun}; refusing to use it "
                        f"(it is left untouched)")
 
 
@@ -131,7 +165,7 @@ def _read_head(p: Path, size: int, what: str) -> bytes:
                            f"it") from None
 
 
-def _check_journal(p: Path) -> None:
+def _check_journal(p: Path, kind: DatabaseKind = CATALOGUE) -> None:
     """Refuse a ``-journal`` file beside ``p`` that SQLite would otherwise delete.
 
     A journal SQLite wrote starts with its magic number (a transaction in progress, or
@@ -144,14 +178,14 @@ def _check_journal(p: Path) -> None:
     except FileNotFoundError:
         return
     except OSError as exc:
-        raise MachineError(f"{j}: cannot read the catalogue's journal ({exc.strerror or exc});"
+        raise MachineError(f"{j}: cannot read the {kind.noun}'s journal ({exc.strerror or exc});"
                            f" refusing to use {p}") from None
     if not stat.S_ISREG(st.st_mode):
-        raise MachineError(f"{j}: beside the catalogue and named like its journal, but not "
+        raise MachineError(f"{j}: beside the {kind.noun} and named like its journal, but not "
                            f"a regular file ({file_kind(st.st_mode)}); refusing to use {p}")
-    head = _read_head(j, len(_JOURNAL_MAGIC), "cannot read the catalogue's journal")
+    head = _read_head(j, len(_JOURNAL_MAGIC), f"cannot read the {kind.noun}'s journal")
     if head and head != _JOURNAL_MAGIC and head.strip(b"\x00"):
-        raise MachineError(f"{j}: beside the catalogue and named like its journal, but not a "
+        raise MachineError(f"{j}: beside the {kind.noun} and named like its journal, but not a "
                            f"SQLite journal; refusing to use {p} (move {j.name} away if it "
                            f"is not needed; nothing was changed)")
 
@@ -168,17 +202,19 @@ def _is_empty_sqlite(p: Path) -> bool:
     return n == 0
 
 
-def sqlite_message(p: Path, exc: Exception, what: str = "cannot use the catalogue"
-                    ) -> str:
-    """One line for an SQLite error (or undecodable text) in the catalogue ``p``."""
+def sqlite_message(p: Path, exc: Exception, what: str | None = None,
+                   kind: DatabaseKind = CATALOGUE) -> str:
+    """One line for an SQLite error (or undecodable text) in the ``kind`` file ``p``
+    (``what``: default ``"cannot use the <noun>"``)."""
+    what = what or f"cannot use the {kind.noun}"
     if isinstance(exc, UnicodeDecodeError):
-        return (f"{p}: damaged catalogue: text that is not UTF-8 ({exc.reason} at byte "
+        return (f"{p}: damaged {kind.noun}: text that is not UTF-8 ({exc.reason} at byte "
                 f"{exc.start}); refusing to use it")
     name = getattr(exc, "sqlite_errorname", "") or ""
     text = " ".join(str(exc).split())[:200]
     if name == "SQLITE_READONLY_ROLLBACK":
         return (f"{p}: an interrupted write left {p.name}-journal to be rolled back, which "
-                f"a read-only command does not do; 'reconkin catalogue build --db {p}' "
+                f"a read-only command does not do; '{kind.make.format(path=p)}' "
                 f"(or any SQLite client) recovers the file")
     if name.startswith("SQLITE_CORRUPT") or name == "SQLITE_NOTADB" or any(
             w in text for w in ("malformed", "not a database", "unsupported file format",
@@ -187,19 +223,20 @@ def sqlite_message(p: Path, exc: Exception, what: str = "cannot use the catalogu
     if name.startswith(("SQLITE_BUSY", "SQLITE_LOCKED")) or "locked" in text:
         return f"{p}: locked by another process ({text}); try again when it is done"
     if name.startswith("SQLITE_READONLY") or "readonly" in text:
-        return f"{p}: cannot write the catalogue ({text})"
+        return f"{p}: cannot write the {kind.noun} ({text})"
     if name == "SQLITE_FULL":
-        return f"{p}: cannot write the catalogue: the disk is full ({text})"
+        return f"{p}: cannot write the {kind.noun}: the disk is full ({text})"
     return f"{p}: {what} ({text})"
 
 
 
-def verify(path: Path, con: sqlite3.Connection, readonly: bool) -> dict[str, str]:
-    """Refuse a damaged file or one without the catalogue's tables, before any use.
+def verify_common(path: Path, con: sqlite3.Connection, readonly: bool,
+                  kind: DatabaseKind) -> dict[str, str]:
+    """Refuse a damaged file or one without the tables of ``kind``, before any use.
 
-    Runs ``PRAGMA quick_check``, checks the tables and columns of :data:`.schema.TABLES`
-    and the ``meta`` table (format, model, template) and, unless ``readonly``, that the
-    file has no triggers.
+    Runs ``PRAGMA quick_check``, checks the tables and columns of ``kind.tables``, that
+    the ``meta`` table is text and names ``kind.format`` and, unless ``readonly``, that
+    the file has no triggers.
 
     Returns
     -------
@@ -219,10 +256,10 @@ def verify(path: Path, con: sqlite3.Connection, readonly: bool) -> dict[str, str
                            f"{short(problem)}); refusing to use it")
     kinds = dict(con.execute("SELECT name, type FROM sqlite_master "
                              "WHERE type IN ('table', 'view')"))
-    for table, columns in TABLES.items():
+    for table, columns in kind.tables.items():
         if kinds.get(table) != "table":
             raise MachineError(f"{path}: has no table {table!r}, so it is not a "
-                               f"complete catalogue; refusing to use it")
+                               f"complete {kind.noun}; refusing to use it")
         have = {r[1] for r in con.execute(f"PRAGMA table_info({table})")}
         missing = [c for c in columns if c not in have]
         if missing:
@@ -234,9 +271,36 @@ def verify(path: Path, con: sqlite3.Connection, readonly: bool) -> dict[str, str
             raise MachineError(f"{path}: meta key {short(key)} has a value that is not "
                                f"text; refusing to use it")
         meta[key] = value
-    if meta.get("format") != FORMAT:
-        raise MachineError(f"{path}: its meta table does not name the format {FORMAT!r}; "
-                           f"refusing to use it")
+    if meta.get("format") != kind.format:
+        raise MachineError(f"{path}: its meta table does not name the format "
+                           f"{kind.format!r}; refusing to use it")
+    if not readonly:
+        (triggers,) = con.execute("SELECT count(*) FROM sqlite_master "
+                                  "WHERE type = 'trigger'").fetchone()
+        if triggers:
+            raise MachineError(f"{path}: has triggers, which a {kind.noun} never has; "
+                               f"refusing to write it")
+    return meta
+
+
+def verify(path: Path, con: sqlite3.Connection, readonly: bool) -> dict[str, str]:
+    """Refuse a damaged file or one that is not a complete catalogue, before any use.
+
+    :func:`verify_common` for a catalogue, then the ``meta`` table's model and template.
+
+    Returns
+    -------
+    dict of str
+        The ``meta`` table.
+
+    Raises
+    ------
+    MachineError
+        Naming the file and what is wrong with it.
+    sqlite3.Error, UnicodeDecodeError
+        The file could not be read (see :func:`sqlite_message`).
+    """
+    meta = verify_common(path, con, readonly, CATALOGUE)
     if meta.get("model") not in ("cnc-r", "chain"):
         raise MachineError(f"{path}: meta model {short(meta.get('model'))} is not "
                            f"'cnc-r' or 'chain'; refusing to use it")
@@ -244,10 +308,45 @@ def verify(path: Path, con: sqlite3.Connection, readonly: bool) -> dict[str, str
         GeometryTemplate.from_json(meta.get("template", ""))
     except MachineError as exc:
         raise MachineError(f"{path}: meta: {exc}") from None
-    if not readonly:
-        (triggers,) = con.execute("SELECT count(*) FROM sqlite_master "
-                                  "WHERE type = 'trigger'").fetchone()
-        if triggers:
-            raise MachineError(f"{path}: has triggers, which a catalogue never has; "
-                               f"refusing to write it")
     return meta
+
+
+def connect(p: Path, exists: bool, readonly: bool, kind: DatabaseKind = CATALOGUE
+            ) -> sqlite3.Connection:
+    """Open the SQLite file ``p`` (checked by :func:`check_file`: ``exists`` is what it
+    returned) in autocommit mode, untrusted schema; read-only, or read-write (creating
+    a missing file), with foreign keys on.
+
+    Raises
+    ------
+    MachineError
+        One line naming the file.
+    """
+    try:
+        if readonly:
+            con = sqlite3.connect(f"{p.resolve().as_uri()}?mode=ro", uri=True,
+                                  isolation_level=None)
+        else:
+            con = sqlite3.connect(f"{p.resolve().as_uri()}?mode=rw" if exists else p,
+                                  uri=exists, timeout=30, isolation_level=None)
+    except sqlite3.Error as exc:
+        raise MachineError(sqlite_message(p, exc, f"cannot open the {kind.noun}", kind)) \
+            from None
+    try:
+        con.execute("PRAGMA trusted_schema = OFF")
+        if not readonly:
+            con.execute("PRAGMA foreign_keys = ON")
+    except sqlite3.Error as exc:
+        con.close()
+        raise MachineError(sqlite_message(p, exc, f"cannot open the {kind.noun}", kind)) \
+            from None
+    return con
+
+
+def rollback(con: sqlite3.Connection) -> None:
+    """Roll back the open transaction, if one is open (never raises for that)."""
+    if con.in_transaction:
+        try:
+            con.execute("ROLLBACK")
+        except sqlite3.Error:      # SQLite rolled back by itself (e.g. an I/O error)
+            pass

@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from ..errors import MachineError
-from .integrity import check_file, sqlite_message, verify
+from .integrity import check_file, connect, rollback, sqlite_message, verify
 from .rows import decode_row, encode_record
 from .schema import APPLICATION_ID, COLUMNS, FORMAT, SCHEMA, SCHEMA_VERSION, STATUSES, \
     statements, timestamp
@@ -113,21 +113,10 @@ class Catalogue:
         """
         p = Path(path)
         exists = check_file(p, create=create and not readonly)
+        con = connect(p, exists, readonly)
         try:
-            if readonly:
-                con = sqlite3.connect(f"{p.resolve().as_uri()}?mode=ro", uri=True,
-                                      isolation_level=None)
-            else:
-                con = sqlite3.connect(f"{p.resolve().as_uri()}?mode=rw" if exists else p,
-                                      uri=exists, timeout=30, isolation_level=None)
-        except sqlite3.Error as exc:
-            raise MachineError(sqlite_message(p, exc, "cannot open the catalogue")) from None
-        try:
-            con.execute("PRAGMA trusted_schema = OFF")
-            if not readonly:
-                con.execute("PRAGMA foreign_keys = ON")
-                if not exists:
-                    cls._create(con, model, template)
+            if not readonly and not exists:
+                cls._create(con, model, template)
         except sqlite3.Error as exc:
             con.close()
             raise MachineError(sqlite_message(p, exc, "cannot open the catalogue")) from None
@@ -158,7 +147,7 @@ class Catalogue:
                     ("created_at", timestamp()), ("reconkin_version", __version__)])
             con.execute("COMMIT")
         except BaseException:
-            _rollback(con)
+            rollback(con)
             raise
 
     def _check_same(self, model: str, template: GeometryTemplate) -> None:
@@ -240,7 +229,7 @@ class Catalogue:
                 con.execute("COMMIT")
             except BaseException:
                 # an interrupt may come after COMMIT finished: roll back only what is open
-                _rollback(con)
+                rollback(con)
                 raise
         except sqlite3.Error as exc:
             raise MachineError(sqlite_message(self.path, exc, "cannot write the catalogue")) \
@@ -365,11 +354,3 @@ class Catalogue:
             sql += " ORDER BY s.code"
         return [decode_row(self.path, row) for row in self._run(sql, args)]
 
-
-def _rollback(con: sqlite3.Connection) -> None:
-    """Roll back the open transaction, if one is open (never raises for that)."""
-    if con.in_transaction:
-        try:
-            con.execute("ROLLBACK")
-        except sqlite3.Error:      # SQLite rolled back by itself (e.g. an I/O error)
-            pass

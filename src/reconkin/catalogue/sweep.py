@@ -29,7 +29,7 @@ import random
 import sys
 import time
 from dataclasses import dataclass, field
-from typing import Iterable, Iterator, Sequence
+from typing import Any, Callable, ContextManager, Iterable, Iterator, Sequence
 
 from ..errors import MachineError
 from ..files import check_writable
@@ -41,7 +41,7 @@ from .store import STATUSES, Catalogue, check_file
 from .structures import DEFAULT_TEMPLATE, GeometryTemplate, Structure, structures
 from .worker import DEFAULT_GRACE
 
-__all__ = ["build", "BuildSummary", "BuildInterrupted", "run_local", "run_dask", "dask_client",
+__all__ = ["build", "run_sweep", "BuildSummary", "BuildInterrupted", "run_local", "run_dask", "dask_client",
            "default_workers", "check_db_writable", "DEFAULT_TIME_LIMIT",
            "DEFAULT_CONNECT_TIMEOUT", "MAX_TIME_LIMIT", "MAX_CONNECT_TIMEOUT", "MAX_WORKERS",
            "PROGRESS_LINE_SECONDS"]
@@ -247,19 +247,59 @@ def build(db: str | os.PathLike, *, types: str | Sequence[str] | None = None,
                                      None if limit is None else min(limit, sys.maxsize)))
     check_file(db, create=True)           # refuse a foreign file before anything else
     check_db_writable(db)                 # and one that cannot be written
-    client = cluster = None
     summary = BuildSummary(selected=len(selected), present=0)
-    cat = None
+
+    def plan(cat: Catalogue) -> tuple[list[dict], set[str]]:
+        present = cat.codes()
+        again = cat.codes(retry) if retry else set()
+        todo = [s for s in selected if s.code not in present or s.code in again]
+        random.Random(_ORDER_SEED).shuffle(todo)       # see Notes
+        summary.present = len(selected) - len(todo)
+        return [_task(s, template, time_limit) for s in todo], again
+
+    def finish(cat: Catalogue) -> None:
+        summary.unfinished = cat.counts({s.code for s in selected})
+        summary.unfinished.pop("ok", None)
+
+    run_sweep(db, lambda: Catalogue.open(db, create=True, model="cnc-r", template=template),
+              plan, lambda cat, recs, replace: cat.insert(recs, time_limit, replace=replace),
+              summary, workers=workers, dask=dask, grace=grace,
+              connect_timeout=connect_timeout, progress=progress, label="catalogue",
+              batch_seconds=batch_seconds, progress_every=progress_every, finish=finish)
+    summary.elapsed = time.perf_counter() - start
+    return summary
+
+
+def run_sweep(db: str | os.PathLike, open_store: Callable[[], ContextManager[Any]],
+              plan: Callable[[Any], tuple[list[dict], set[str]]],
+              insert: Callable[[Any, list[dict], bool], int], summary: BuildSummary, *,
+              workers: int | None, dask: str | None, grace: float, connect_timeout: float,
+              progress: bool | None, label: str, batch_seconds: float,
+              progress_every: float, finish: Callable[[Any], None] | None = None) -> None:
+    """The resumable sweep that :func:`build` and :func:`reconkin.select.sweep` share.
+
+    Connects to Dask (if ``dask``), opens the file (``open_store()``, a context manager
+    whose value has ``len``), asks ``plan(store)`` for the tasks still to do and the
+    codes whose rows they replace, runs the tasks on the local pool (``workers``) or
+    Dask, and commits the records in batches as they arrive
+    (``insert(store, records, replace)`` returns the rows added), with progress
+    labelled ``label``; then ``finish(store)``. ``summary`` counts what is done
+    (``added``, ``statuses``, ``executor``).
+
+    Raises
+    ------
+    MachineError
+        From any of these steps.
+    BuildInterrupted
+        Ctrl-C: what was done until then is stored (rerun to resume).
+    """
+    client = cluster = None
+    store = None
     try:
         if dask is not None:
             client, cluster = dask_client(dask, workers, connect_timeout)
-        with Catalogue.open(db, create=True, model="cnc-r", template=template) as cat:
-            present = cat.codes()
-            again = cat.codes(retry) if retry else set()
-            todo = [s for s in selected if s.code not in present or s.code in again]
-            random.Random(_ORDER_SEED).shuffle(todo)       # see Notes
-            summary.present = len(selected) - len(todo)
-            tasks = [_task(s, template, time_limit) for s in todo]
+        with open_store() as store:
+            tasks, again = plan(store)
             if client is not None:
                 summary.executor = f"dask:{dask}"
                 records = run_dask(tasks, client, grace) if tasks else iter(())
@@ -268,37 +308,36 @@ def build(db: str | os.PathLike, *, types: str | Sequence[str] | None = None,
                 summary.executor = f"local:{n}"
                 records = run_local(tasks, n, grace) if tasks else iter(())
             try:
-                _write(cat, records, len(tasks), again, time_limit, summary, progress,
-                       batch_seconds, progress_every)
+                _write(store, records, len(tasks), again, insert, summary, progress,
+                       batch_seconds, progress_every, label)
             except KeyboardInterrupt:
-                raise BuildInterrupted(os.fspath(db), _rows_in(cat), summary) from None
-            summary.unfinished = cat.counts({s.code for s in selected})
-            summary.unfinished.pop("ok", None)
+                raise BuildInterrupted(os.fspath(db), _rows_in(store), summary) from None
+            if finish is not None:
+                finish(store)
     except BuildInterrupted:
         raise
     except KeyboardInterrupt:
-        raise BuildInterrupted(os.fspath(db), None if cat is None else _rows_in(cat),
-                               summary, started=cat is not None) from None
+        raise BuildInterrupted(os.fspath(db), None if store is None else _rows_in(store),
+                               summary, started=store is not None) from None
     finally:
         if client is not None:
             client.close()
         if cluster is not None:
             cluster.close()
-    summary.elapsed = time.perf_counter() - start
-    return summary
 
 
-def _rows_in(cat: Catalogue) -> int | None:
-    """Rows in the catalogue, or None if they cannot be counted now."""
+def _rows_in(store) -> int | None:
+    """Rows in the file, or None if they cannot be counted now."""
     try:
-        return len(cat)
+        return len(store)
     except MachineError:
         return None
 
 
-def _write(cat: Catalogue, records: Iterator[dict], total: int, again: set[str],
-           time_limit: float, summary: BuildSummary, progress: bool | None,
-           batch_seconds: float, progress_every: float = PROGRESS_LINE_SECONDS) -> None:
+def _write(store, records: Iterator[dict], total: int, again: set[str],
+           insert: Callable[[Any, list[dict], bool], int], summary: BuildSummary,
+           progress: bool | None, batch_seconds: float,
+           progress_every: float = PROGRESS_LINE_SECONDS, label: str = "catalogue") -> None:
     """Commit records in batches as they arrive; flush what is there on interruption.
 
     A failed commit (a :class:`MachineError`: disk full, file locked) stops the build:
@@ -312,14 +351,14 @@ def _write(cat: Catalogue, records: Iterator[dict], total: int, again: set[str],
         nonlocal batch, last
         fresh = [r for r in batch if r["code"] not in again]
         retried = [r for r in batch if r["code"] in again]
-        summary.added += cat.insert(fresh, time_limit) if fresh else 0
-        summary.added += cat.insert(retried, time_limit, replace=True) if retried else 0
+        summary.added += insert(store, fresh, False) if fresh else 0
+        summary.added += insert(store, retried, True) if retried else 0
         again.difference_update(r["code"] for r in retried)
         batch, last = [], time.monotonic()
 
     failed = False
     try:
-        with progress_bar(total, "catalogue", enabled=progress, unit="structures",
+        with progress_bar(total, label, enabled=progress, unit="structures",
                           lines_every=progress_every) as bar:
             for rec in records:
                 batch.append(rec)

@@ -14,6 +14,10 @@ limit is enforced twice:
 So a structure never hangs a sweep, and a dying child never takes the pool down. The
 same sandboxes run inside Dask workers (:func:`dask_task`), where signals cannot reach
 worker threads.
+
+A task names its job (``task["job"]``, default ``"analyse"``): one of the fixed table
+:data:`JOBS` — the catalogue's analysis, or the evaluation of a structure on a path of
+:mod:`reconkin.select` — never code to run.
 """
 
 from __future__ import annotations
@@ -28,12 +32,13 @@ import sys
 import tempfile
 import threading
 import time
-from typing import Any
+from importlib import import_module
+from typing import Any, NamedTuple
 
 from ..errors import MachineError
 
-__all__ = ["Sandbox", "failure_record", "describe_exit", "run_task", "dask_task",
-           "DEFAULT_GRACE", "DEFAULT_START_TIMEOUT"]
+__all__ = ["Sandbox", "failure_record", "job_failure", "describe_exit", "run_task", "dask_task",
+           "Job", "JOBS", "DEFAULT_GRACE", "DEFAULT_START_TIMEOUT"]
 
 #: Seconds past the time limit before the parent kills a child that does not answer.
 DEFAULT_GRACE = 5.0
@@ -43,6 +48,60 @@ DEFAULT_START_TIMEOUT = 120.0
 
 class _SoftTimeout(BaseException):
     """Raised by SIGALRM in the child; a BaseException so ``except Exception`` passes it."""
+
+
+class Job(NamedTuple):
+    """A kind of task a worker runs (see :data:`JOBS`).
+
+    Attributes
+    ----------
+    module : str
+        The module of reconkin that holds the two functions (imported on first use).
+    run : str
+        ``run(task) -> record`` (a dict with ``code`` and ``status``).
+    failure : str
+        ``failure(task, status, message, wall_time) -> record`` of a structure that
+        timed out or failed.
+    retry : str
+        What to run to try such a structure again, for messages (``{status}`` is
+        replaced), or ``""``.
+    """
+
+    module: str
+    run: str
+    failure: str
+    retry: str
+
+    def function(self, name: str):
+        """The function ``name`` of the job's module."""
+        return getattr(import_module(self.module), name)
+
+
+#: The jobs a task may name: a fixed table, so that a task never names code to run.
+JOBS = {"analyse": Job("reconkin.catalogue.worker", "analyse_task", "failure_record",
+                       "'reconkin catalogue build --retry {status}' analyses it again"),
+        "evaluate": Job("reconkin.select.worker", "evaluate_task", "failure_record", "")}
+
+
+def _job(task: dict) -> Job:
+    name = task.get("job", "analyse")
+    if name not in JOBS:
+        raise MachineError(f"unknown worker job {str(name)[:40]!r}")
+    return JOBS[name]
+
+
+def _hint(task: dict, status: str) -> str:
+    """``"; <how to retry>"`` for a message, or ``""``."""
+    retry = _job(task).retry
+    return f"; {retry.format(status=status)}" if retry else ""
+
+
+def job_failure(task: dict, status: str, message: str, wall_time: float) -> dict[str, Any]:
+    """The ``status`` record of a task that timed out or failed, by its job's
+    ``failure`` function; ``message`` gets the job's retry hint."""
+    job = _job(task)
+    return job.function(job.failure)(task, status, f"{message}{_hint(task, status)}",
+                                     wall_time)
 
 
 def _structure(task: dict):
@@ -80,13 +139,21 @@ def failure_record(task: dict, status: str, message: str, wall_time: float) -> d
             "singularity": None, "classes": [], "message": message, "wall_time": wall_time}
 
 
-def run_task(task: dict) -> dict[str, Any]:
-    """Analyse one task in this process, under its time limit (main thread only).
-
-    ``task`` has ``code``, ``model``, ``template`` (JSON) and ``time_limit`` (seconds).
-    """
+def analyse_task(task: dict) -> dict[str, Any]:
+    """The catalogue record of one task: ``code``, ``model``, ``template`` (JSON)."""
     from .analysis import analyse
     from .structures import GeometryTemplate
+    return analyse(_structure(task), GeometryTemplate.from_json(task["template"]))
+
+
+def run_task(task: dict) -> dict[str, Any]:
+    """Run one task's job in this process, under its time limit (main thread only).
+
+    ``task`` has ``time_limit`` (seconds), ``job`` (a name of :data:`JOBS`, default
+    ``"analyse"``) and what the job reads: for ``"analyse"``, ``code``, ``model`` and
+    ``template`` (JSON).
+    """
+    job = _job(task)
     limit = float(task["time_limit"])
     start = time.perf_counter()
 
@@ -97,16 +164,15 @@ def run_task(task: dict) -> dict[str, Any]:
     try:
         signal.setitimer(signal.ITIMER_REAL, limit)
         try:
-            record = analyse(_structure(task), GeometryTemplate.from_json(task["template"]))
+            record = job.function(job.run)(task)
         finally:
             signal.setitimer(signal.ITIMER_REAL, 0)
     except _SoftTimeout:
-        return failure_record(task, "timeout", f"exceeded the time limit of {limit:g} s; "
-                              f"'reconkin catalogue build --retry timeout' analyses it again",
-                              time.perf_counter() - start)
+        return job_failure(task, "timeout", f"exceeded the time limit of {limit:g} s",
+                           time.perf_counter() - start)
     except Exception as exc:  # recorded as the row's status and message, never dropped
-        return failure_record(task, "error", f"{type(exc).__name__}: {exc}",
-                              time.perf_counter() - start)
+        return job.function(job.failure)(task, "error", f"{type(exc).__name__}: {exc}",
+                                         time.perf_counter() - start)
     finally:
         signal.signal(signal.SIGALRM, previous)
     return record
@@ -384,8 +450,7 @@ class Sandbox:
 
     def _failure(self, task: dict, status: str, why: str) -> dict:
         """The ``status`` record of ``task``: why, and which ``--retry`` analyses it again."""
-        rec = failure_record(task, status, f"{why}; 'reconkin catalogue build --retry "
-                             f"{status}' analyses it again", time.monotonic() - self.started)
+        rec = job_failure(task, status, why, time.monotonic() - self.started)
         rec["worker"] = self.worker
         return rec
 
