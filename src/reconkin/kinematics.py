@@ -40,7 +40,7 @@ from .algebra import Algebra
 
 __all__ = ["link_transform", "chain", "vector_columns", "newton_euler_columns",
            "jacobian_columns", "METHOD_FRAME", "rotate_columns", "rotation_of", "position_of",
-           "inverse", "cross", "Frame", "Column", "Link"]
+           "inverse", "compose", "cross", "Frame", "Column", "Link"]
 
 Frame = tuple
 """12 scalars: the top 3×4 block of a homogeneous transform, row-major."""
@@ -232,6 +232,18 @@ def inverse(frame: Frame, alg: Algebra) -> Frame:
            r01, r11, r21, -(r01 * px + r11 * py + r21 * pz),
            r02, r12, r22, -(r02 * px + r12 * py + r22 * pz))
     return out if alg.reduce is None else tuple(alg.reduce(x) for x in out)
+
+
+def compose(a: Frame, b: Frame) -> Frame:
+    """The product ``a · b`` of two frames (e.g. ``^0T_n`` and the tool in frame n)."""
+    a00, a01, a02, ax, a10, a11, a12, ay, a20, a21, a22, az = a
+    b00, b01, b02, bx, b10, b11, b12, by, b20, b21, b22, bz = b
+    return (a00 * b00 + a01 * b10 + a02 * b20, a00 * b01 + a01 * b11 + a02 * b21,
+            a00 * b02 + a01 * b12 + a02 * b22, ax + a00 * bx + a01 * by + a02 * bz,
+            a10 * b00 + a11 * b10 + a12 * b20, a10 * b01 + a11 * b11 + a12 * b21,
+            a10 * b02 + a11 * b12 + a12 * b22, ay + a10 * bx + a11 * by + a12 * bz,
+            a20 * b00 + a21 * b10 + a22 * b20, a20 * b01 + a21 * b11 + a22 * b21,
+            a20 * b02 + a21 * b12 + a22 * b22, az + a20 * bx + a21 * by + a22 * bz)
 
 
 def rotation_of(frame: Frame) -> tuple:

@@ -111,7 +111,7 @@ def task_singular_values(machine: Machine, Q: np.ndarray, task: str) -> np.ndarr
     from .singularity.measures import singular_values
     if len(Q) == 0:
         return np.zeros((0, min(6, machine.n)))
-    return singular_values(machine, Q, task=task)
+    return singular_values(machine, Q, task=task, backend="reference")
 
 
 def follow(machine: Machine, poses, task: str = "pose", q0=None, *,
@@ -119,7 +119,7 @@ def follow(machine: Machine, poses, task: str = "pose", q0=None, *,
            tol_position: float | None = None, tol_angle: float = 1e-6,
            max_iterations: int = DEFAULT_MAX_ITERATIONS, restarts: int = DEFAULT_RESTARTS,
            seed=0, singular_rtol: float = 1e-15,
-           progress: Callable[[], None] | None = None) -> PathResult:
+           progress: Callable[[], None] | None = None, backend: str = "auto") -> PathResult:
     """Inverse kinematics along a path, each pose warm-started from the previous one.
 
     Parameters
@@ -142,6 +142,10 @@ def follow(machine: Machine, poses, task: str = "pose", q0=None, *,
         A pose counts as singular (condition ``inf``) when σ_min ≤ singular_rtol · σ_max.
     progress : callable, optional
         Called once per pose solved.
+    backend : {"auto", "c", "reference"}
+        Where the iterations run, as for :func:`reconkin.ik.ikine`. No code is
+        generated for the machine: the singular values along the path come from the
+        reference Jacobians.
 
     Returns
     -------
@@ -166,7 +170,8 @@ def follow(machine: Machine, poses, task: str = "pose", q0=None, *,
     for k in range(N):
         sol = ikine(machine, Ts[k], q0=q, task=task, tol_position=tol_position,
                     tol_angle=tol_angle, max_iterations=max_iterations, restarts=restarts,
-                    seed=None if seed is None else (seed, k), wrap=False)
+                    seed=None if seed is None else (seed, k), wrap=False,
+                    backend=backend)
         Q[k], reached[k], its[k] = sol.q, sol.success, sol.iterations
         rp[k], ra[k] = sol.residual
         q = sol.q

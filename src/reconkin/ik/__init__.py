@@ -26,7 +26,7 @@ Start values (:mod:`reconkin.ik.seeds`): unless ``q0`` is given, the first attem
 starts from the nearest of a fixed table of ``seeds`` (default
 :data:`DEFAULT_SEEDS` = 4096) joint vectors, drawn once per machine with a fixed
 seed within the limits (R joints without limits in ±π, T joints without limits in
-±L) and their tool poses computed once with ``fkine_batch``; "nearest" in the
+±L) and their tool poses computed once; "nearest" in the
 solver's measure, ``|p − p*|²/L²`` plus the task's orientation term (``3 − tr(R*ᵀR)``
 for ``"pose"``, ``2(1 − z·z*)`` for ``"tool-axis"``). An attempt that fails is
 followed by restarts from the next-nearest seeds (up to 20; in :func:`ikine`, among
@@ -72,6 +72,9 @@ import numpy as np
 from ..errors import MachineError
 from ..model import Machine
 from ..options import BACKENDS, check_option
+
+#: Backends of :func:`ikine`: the compiled solver or the Python iteration.
+IK_BACKENDS = ("auto", "c", "reference")
 from .results import IKBatch, IKSolution, Residual
 from .seeds import DEFAULT_SEEDS
 from .solver import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _batch_backend, _context,
@@ -106,7 +109,7 @@ def _wrap(machine: Machine, q: np.ndarray) -> np.ndarray:
 def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float | None = None,
           tol_angle: float = 1e-6, max_iterations: int = DEFAULT_MAX_ITERATIONS,
           restarts: int = DEFAULT_RESTARTS, seed=0, wrap: bool = True,
-          seeds: int = DEFAULT_SEEDS) -> IKSolution:
+          seeds: int = DEFAULT_SEEDS, backend: str = "auto") -> IKSolution:
     """Joint values that bring the tool of ``machine`` to the pose ``T``.
 
     Parameters
@@ -138,6 +141,13 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
         Size K of the seed table of the default start and the first restarts (built
         once per machine and size, fixed seed); 0: no table (start from zeros,
         clipped; random restarts only).
+    backend : {"auto", "c", "reference"}
+        Where the iteration runs. ``"c"``: the compiled solver
+        (:mod:`reconkin.ik.compiled`: one library per number of joints, for every
+        machine, compiled on first use and cached on disk; MachineError without a C
+        compiler). ``"reference"``: the same iteration in Python. ``"auto"``
+        (default): ``"c"`` when a C compiler is found, else ``"reference"``. Both take
+        the same steps (to rounding), so the choice changes the speed, not the answer.
 
     Returns
     -------
@@ -158,6 +168,7 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
                                f"ikine_batch for several targets")
         Tt = Ts[0]
     _options(machine, tol_position, tol_angle, max_iterations, restarts, seeds)
+    backend = _batch_backend(check_option("backend", backend, IK_BACKENDS), "reference")
     ctx = _context(machine)
     if q0 is None:
         Q0 = None
@@ -170,7 +181,7 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
         q, ok, it, pres, ares, attempts = _solve_one(machine, Tt, Q0, task,
                                                      tol_position, tol_angle,
                                                      max_iterations, restarts, seed,
-                                                     seeds)
+                                                     seeds, backend)
     if wrap and ctx.free_list:
         q = q.copy()
         for k in ctx.free_list:
@@ -205,13 +216,15 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
         As for :func:`ikine` (the first seed of each target among the first 1024 of
         the table).
     backend : {"auto", "c", "numpy", "reference"}
-        Backend of the batch kernels (:mod:`reconkin.kernels`) that evaluate the
-        poses and Jacobians. ``"auto"`` (default): the compiled C kernel when a C
-        compiler is found (built once, cached on disk, checked against the
-        reference like every kernel), else ``"numpy"``. The backends agree to
-        1e-12 relative, so the choice changes the speed, not the answers (beyond
-        rounding). The last few unsolved rows of an attempt are finished with the
-        scalar iteration of :func:`ikine`.
+        ``"c"``: the compiled solver runs the iteration of :func:`ikine` on each row
+        (:mod:`reconkin.ik.compiled`; MachineError without a C compiler).
+        ``"numpy"`` and ``"reference"``: the iteration vectorised over the rows with
+        NumPy, the poses and Jacobians from the batch kernels of that backend
+        (:mod:`reconkin.kernels`; ``"numpy"`` generates a kernel per machine, with
+        SymPy); the last few unsolved rows of an attempt are finished with the scalar
+        iteration. ``"auto"`` (default): ``"c"`` when a C compiler is found, else
+        ``"numpy"``. All take the same steps up to rounding, so the choice changes the
+        speed, not the answers.
 
     Returns
     -------

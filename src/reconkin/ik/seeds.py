@@ -3,7 +3,7 @@
 Per machine object (and table size K), K joint vectors are drawn once with a fixed
 seed (:data:`TABLE_SEED`) uniformly within the limits (R joints without limits in ±π,
 T joints without limits in ±L, as the random restarts), and their tool poses are
-computed once with ``fkine_batch``. A target starts from the seed whose pose is
+computed once (no code generated per machine). A target starts from the seed whose pose is
 nearest to it, in the solver's own measure of error::
 
     d² = |p − p*|² / L² + (task's orientation term)
@@ -43,11 +43,11 @@ BATCH_FIRST = 1024
 class _Table:
     """K joint vectors and the features of their tool poses, per task."""
 
-    def __init__(self, machine: Machine, K: int, ctx) -> None:
+    def __init__(self, machine: Machine, K: int, ctx, backend: str) -> None:
         rng = np.random.default_rng(TABLE_SEED)
         Q = _random_q(rng, K, ctx.lo, ctx.hi, ctx.rot, ctx.L)
         Q = np.clip(Q, ctx.lo, ctx.hi)
-        T = machine.fkine_batch(Q)
+        T = ctx.fkine_batch(Q, backend)
         self.Q, self.K = Q, K
         self.q_lists = Q.tolist()
         self.Qs = Q / ctx.col_scale       # scaled joint units (T joints / L)
@@ -144,13 +144,14 @@ class _Table:
         return Fa
 
 
-def table(machine: Machine, K: int, ctx) -> _Table:
+def table(machine: Machine, K: int, ctx, backend: str = "reference") -> _Table:
     """The seed table of size ``K`` of ``machine``, kept in its ``__dict__`` (as the
-    solver's context)."""
+    solver's context); its poses from the compiled solver's kinematics
+    (``backend="c"``) or the reference batch (the same to rounding)."""
     tables = machine.__dict__.get(_KEY)
     if tables is None:
         tables = machine.__dict__[_KEY] = {}
     t = tables.get(K)
     if t is None:
-        t = tables[K] = _Table(machine, K, ctx)
+        t = tables[K] = _Table(machine, K, ctx, backend)
     return t

@@ -12,28 +12,16 @@ import numpy as np
 
 from ..algebra import FLOAT
 from ..errors import MachineError
-from ..kinematics import chain, vector_columns
+from ..kinematics import chain, compose, position_of, rotation_of, vector_columns
 from ..model import Machine
 from ..tasks import error_rows, task_error_batch
 from ..transforms import numeric_links
 from . import seeds as _seeds
+from .constants import (_ACTIVE_SET, _BIAS, _MU0, _MU_MAX, _MU_MIN, _STALL_STEPS, _WINDOW,
+                        DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS)
 from .targets import _constants, _random_q
 
 __all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS"]
-
-#: Iterations of one attempt (the first one and every restart).
-DEFAULT_MAX_ITERATIONS = 100
-#: Restarts after the first attempt (next-nearest seeds of the table, then random).
-DEFAULT_RESTARTS = 20
-
-#: A step's joints at a limit that it pushes outwards are held there (their columns
-#: zeroed, the step solved again): the projected step of a box-constrained LM.
-_ACTIVE_SET = True
-_MU0 = 1.0            # initial damping factor μ
-_BIAS = 1e-8            # b: smallest damping (dimensionless, scaled units)
-_MU_MIN, _MU_MAX = 1e-6, 1e12   # bounds of the damping factor μ (λ = μ (E + b))
-_STALL_STEPS = 8        # iterations without a 1e-4 relative decrease of E: a stall
-_WINDOW = 10            # ... or E not halved over a window of this many iterations
 
 
 # --- the solver ----------------------------------------------------------------------
@@ -60,10 +48,26 @@ class _Context:
         self.weights = joint_weights(machine)
         base, tool = api._frames(machine)
         self.base = None if base is None else tuple(base[:3].ravel().tolist())
-        self.tool = (None if tool is None else
-                     (tuple(tool[:3, :3].ravel().tolist()), tuple(tool[:3, 3].tolist())))
+        self.tool = None if tool is None else tuple(tool[:3].ravel().tolist())
         self.eye = np.eye(self.n)
         self.free_list = np.flatnonzero(free).tolist()
+        self._compiled = None
+
+    @property
+    def compiled(self):
+        """The compiled solver of this machine (:mod:`reconkin.ik.compiled`), loaded
+        on first use (MachineError without a C compiler)."""
+        if self._compiled is None:
+            from .compiled import Solver
+            self._compiled = Solver(self)
+        return self._compiled
+
+    def fkine_batch(self, Q: np.ndarray, backend: str) -> np.ndarray:
+        """Tool poses (N, 4, 4) at ``Q``: the compiled solver's kinematics for
+        ``"c"``, else the reference batch (neither generates code per machine)."""
+        if backend == "c":
+            return self.compiled.pose_jacobian(Q)[0]
+        return self.machine.fkine_batch(Q, backend="reference")
 
 
 _CONTEXT_KEY = "_reconkin_ik"
@@ -83,20 +87,9 @@ def _evaluate(ctx: _Context, q: list) -> tuple:
     and position, and the geometric Jacobian's columns ``(v, ω)`` of the tool point
     in the world frame, from one chain (see above)."""
     frames = chain(numeric_links(ctx.machine, q), FLOAT, ctx.base)
-    r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz = frames[-1]
-    if ctx.tool is not None:
-        (t00, t01, t02, t10, t11, t12, t20, t21, t22), (a, b, d) = ctx.tool
-        px, py, pz = (px + r00 * a + r01 * b + r02 * d, py + r10 * a + r11 * b + r12 * d,
-                      pz + r20 * a + r21 * b + r22 * d)
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = (
-            r00 * t00 + r01 * t10 + r02 * t20, r00 * t01 + r01 * t11 + r02 * t21,
-            r00 * t02 + r01 * t12 + r02 * t22, r10 * t00 + r11 * t10 + r12 * t20,
-            r10 * t01 + r11 * t11 + r12 * t21, r10 * t02 + r11 * t12 + r12 * t22,
-            r20 * t00 + r21 * t10 + r22 * t20, r20 * t01 + r21 * t11 + r22 * t21,
-            r20 * t02 + r21 * t12 + r22 * t22)
-    p = (px, py, pz)
-    return ((r00, r01, r02, r10, r11, r12, r20, r21, r22), p,
-            vector_columns(frames, ctx.weights, FLOAT, p))
+    T = frames[-1] if ctx.tool is None else compose(frames[-1], ctx.tool)
+    p = position_of(T)
+    return rotation_of(T), p, vector_columns(frames, ctx.weights, FLOAT, p)
 
 
 def _scaled_error(ctx: _Context, R, p, Rt, pt, task: str) -> tuple:
@@ -265,25 +258,29 @@ _SEED_RESTARTS = 20
 
 def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: str,
                tol_position: float | None, tol_angle: float, max_iterations: int,
-               restarts: int, seed, seeds: int = 0) -> tuple:
+               restarts: int, seed, seeds: int = 0, backend: str = "reference") -> tuple:
     """One target: the first attempt from ``q0`` (None: the nearest seed of the
     table of size ``seeds``), then up to ``restarts`` from the next-nearest seeds and
     random joint values; returns q, success, iterations, position and angle
-    residuals and the number of attempts."""
+    residuals and the number of attempts. ``backend``: ``"c"`` runs each attempt in
+    the compiled solver, ``"reference"`` in Python (:func:`_attempt_one`)."""
     ctx = _context(machine)
     tol_p = _tolerance(ctx, tol_position)
     Rt, pt = _target(Tt)
     rng = None
     best = None
     iterations = 0
-    tab = _seeds.table(machine, seeds, ctx) if seeds else None
+    compiled = ctx.compiled if backend == "c" else None
+    tab = _seeds.table(machine, seeds, ctx, backend) if seeds else None
     scores = order = start = None
     if q0 is not None:
         q = q0 if type(q0) is list else q0.tolist()
     elif tab is not None:
         scores = tab.scores(Tt, task)
         k = int(scores.argmax())
-        q, start = tab.q_lists[k], tab.start(ctx, k, task, _seed_start)
+        q = tab.q_lists[k]
+        if compiled is None:
+            start = tab.start(ctx, k, task, _seed_start)
     else:
         q = np.clip(np.zeros(ctx.n), ctx.lo, ctx.hi).tolist()
     for attempt in range(restarts + 1):
@@ -295,13 +292,19 @@ def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: st
                 order = _seed_order(tab, scores, q0 is not None)
             if order:
                 k = order.pop(0)
-                q, start = tab.q_lists[k], tab.start(ctx, k, task, _seed_start)
+                q = tab.q_lists[k]
+                if compiled is None:
+                    start = tab.start(ctx, k, task, _seed_start)
             else:
                 if rng is None:
                     rng = np.random.default_rng(seed)
                 q = _random_q(rng, 1, ctx.lo, ctx.hi, ctx.rot, ctx.L)[0].tolist()
-        q, ok, it, pos, ang, E = _attempt_one(ctx, q, Rt, pt, task, tol_p, tol_angle,
-                                              max_iterations, start)
+        if compiled is not None:
+            q, ok, it, pos, ang, E = compiled.attempt(q, Tt, task, tol_p, tol_angle,
+                                                      max_iterations)
+        else:
+            q, ok, it, pos, ang, E = _attempt_one(ctx, q, Rt, pt, task, tol_p, tol_angle,
+                                                  max_iterations, start)
         iterations += it
         if ok:
             return np.array(q), True, iterations, pos, ang, attempt + 1
@@ -311,16 +314,13 @@ def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: st
     return np.array(q), False, iterations, pos, ang, restarts + 1
 
 
-def _batch_backend(backend: str) -> str:
-    """``"auto"``: ``"c"`` when a C compiler is found, else ``"numpy"``."""
+def _batch_backend(backend: str, otherwise: str = "numpy") -> str:
+    """``"auto"``: ``"c"`` (the compiled solver) when a C compiler is found, else
+    ``otherwise``."""
     if backend != "auto":
         return backend
-    from ..kernels import find_compiler
-    try:
-        find_compiler()
-    except MachineError:
-        return "numpy"
-    return "c"
+    from .compiled import available
+    return "c" if available() else otherwise
 
 
 #: Below this many unsolved rows, a batch attempt finishes them one by one (the
@@ -331,7 +331,10 @@ _SCALAR_TAIL = 8
 def _attempt_batch(ctx: _Context, Tt: np.ndarray, targets: list, Q: np.ndarray, task: str,
                    tol_p: float, tol_a: float, max_iterations: int, backend: str) -> tuple:
     """One attempt for every row of ``Q`` (within the limits), vectorised: returns
-    q, success, iterations, position, angle and E arrays (the last accepted point)."""
+    q, success, iterations, position, angle and E arrays (the last accepted point).
+    With ``backend="c"``, the compiled solver runs the scalar iteration on each row."""
+    if backend == "c":
+        return ctx.compiled.attempts(Tt, Q, task, tol_p, tol_a, max_iterations)
     from .. import api
     N, n = Q.shape
     L, lo, hi, cs = ctx.L, ctx.lo, ctx.hi, ctx.col_scale
@@ -438,7 +441,7 @@ def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray | None, task: str,
     tol_p = _tolerance(ctx, tol_position)
     rng = np.random.default_rng(seed)
     targets = _Targets(Tt)
-    tab = _seeds.table(machine, seeds, ctx) if seeds else None
+    tab = _seeds.table(machine, seeds, ctx, backend) if seeds else None
     start = None                 # the seed of each row's first attempt
     if Q0 is None:
         if tab is not None:

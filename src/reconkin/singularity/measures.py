@@ -137,8 +137,8 @@ def _task_scale(machine: Machine, task: str, length: float | None) -> np.ndarray
     return np.vstack([base[:3], base[3:5]])
 
 
-def _singular_values(machine: Machine, q, length: float | None, task: str | None = None
-                     ) -> tuple[np.ndarray, bool]:
+def _singular_values(machine: Machine, q, length: float | None, task: str | None = None,
+                     backend: str = "numpy") -> tuple[np.ndarray, bool]:
     """``(s of shape (N, min(rows, n)), single)``: the singular values of the scaled
     (task) Jacobian, descending, at one pose (numeric Jacobian) or a batch (kernels)."""
     Q, single = _check_Q(machine, q)
@@ -149,20 +149,21 @@ def _singular_values(machine: Machine, q, length: float | None, task: str | None
         if single:
             J = machine.jacobian(Q[0], task=task, backend="reference")[None]
         else:
-            J = machine.jacobian_batch(Q, task=task)
+            J = machine.jacobian_batch(Q, task=task, backend=backend)
         return np.linalg.svd(J * scale, compute_uv=False), single
     if single:      # eq. 14-17 at one pose: no generated code, no SymPy
         J = numeric_jacobian(machine, Q[0], method="vector", frame="base")[None]
     else:
-        J = jacobian_batch(machine, Q)                  # (N, 6, n), base frame, (v, ω)
+        J = jacobian_batch(machine, Q, backend=backend)  # (N, 6, n), base frame, (v, ω)
     return np.linalg.svd(scaled_jacobian(machine, J, length), compute_uv=False), single
 
 
 def singular_values(machine: Machine, q, *, length: float | None = None,
-                    task: str | None = None) -> np.ndarray:
+                    task: str | None = None, backend: str = "numpy") -> np.ndarray:
     """Singular values of the scaled Jacobian (module docstring), descending:
     shape ``(min(6, n),)`` for one pose, ``(N, min(6, n))`` for a batch (``rows``
-    instead of 6 for ``task``).
+    instead of 6 for ``task``). ``backend``: of the batch Jacobians
+    (:func:`reconkin.kernels.jacobian_batch`; ``"reference"`` generates no code).
 
     Examples
     --------
@@ -170,7 +171,8 @@ def singular_values(machine: Machine, q, *, length: float | None = None,
     >>> singular_values(reconkin.load("cnc-fig1b"), [0.0] * 6).round(3)
     array([1.414, 1.049, 1.   , 1.   , 0.953, 0.   ])
     """
-    s, single = _singular_values(machine, q, length, task)
+    from ..options import check_backend
+    s, single = _singular_values(machine, q, length, task, check_backend(backend))
     return s[0] if single else s
 
 
