@@ -1,31 +1,22 @@
-"""Choosing the structure for a task: evaluate structures of the CNC-R GKM on a path, rank them.
+"""One structure on a path: :func:`evaluate` follows it and measures the result.
 
-The CNC-R GKM (Filiposka, Djuric, ElMaraghy 2014, Tables 1 and 2) holds 3,072
-structures, and its stated purpose is a design tool for the optimal selection of the
-kinematic structure. Given the fixed geometry of the modules (a geometry file,
-:mod:`reconkin.gkm.geometry_file`) and a task (a path of poses), this module answers
-which structures can do the task, and how well:
-
-* :func:`evaluate` follows the path with one concrete machine
-  (:func:`reconkin.path.follow`: inverse kinematics pose after pose, warm-started)
-  and measures the result (:class:`Evaluation`): the share of poses reached within
-  the joint limits, the worst and median condition number and the smallest σ_min
-  of the task Jacobian along the path, the joint travel, the jumps between branches
-  of the solution and, when the structure's singular conditions are given, how close
-  the solution comes to each of them;
-* :func:`rank` does that for many structure codes under one geometry and orders them:
-  feasible structures first, then by the default order of :func:`sort_key`; the
-  Pareto front on (reach fraction, worst condition, joint travel) is marked.
+:func:`evaluate` follows the path with one concrete machine
+(:func:`reconkin.path.follow`: inverse kinematics pose after pose, warm-started) and
+measures the result (:class:`Evaluation`): the share of poses reached within the joint
+limits, the worst and median condition number and the smallest σ_min of the task
+Jacobian along the path, the joint travel, the jumps between branches of the solution
+and, when the structure's singular conditions are given, how close the solution comes
+to each of them.
 
 A structure is **feasible** for a path when it reaches every pose within its joint
 limits and without a jump. Every pose counted as reached is checked again, apart
-from the solver, by the forward kinematics of the joint values found.
+from the solver, by the forward kinematics of the joint values found (the reference
+backend: nothing is generated or compiled per structure).
 
 Examples
 --------
 >>> import numpy as np
 >>> from reconkin import gkm
->>> from reconkin.select import evaluate
 >>> g = gkm.load_geometry("pa10-modules")
 >>> m = gkm.concrete_machine("R-90.R0.R90.R-90.R90.R0", g)
 >>> Q = np.linspace([0.1, 0.5, 1.0, 0.2, 0.7, 0.1], [0.4, 0.6, 1.2, 0.3, 0.9, 0.2], 5)
@@ -37,19 +28,16 @@ Examples
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, field
-from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
-from .errors import MachineError
-from .model import Machine
-from .path import PathResult, follow
-from .tasks import check_task
+from ..errors import MachineError
+from ..model import Machine
+from ..path import PathResult, follow
+from ..tasks import check_task
 
-__all__ = ["Evaluation", "evaluate", "rank", "sort_key", "pareto_front",
-           "VERIFY_RTOL", "VERIFY_ANGLE"]
+__all__ = ["Evaluation", "evaluate", "VERIFY_RTOL", "VERIFY_ANGLE"]
 
 #: A reached pose is checked by forward kinematics: position within VERIFY_RTOL · L.
 VERIFY_RTOL = 1e-5
@@ -144,7 +132,7 @@ class Evaluation:
 
 
 def _code_of(machine: Machine) -> str | None:
-    from .gkm import configuration_of
+    from ..gkm import configuration_of
     try:
         return configuration_of(machine).code
     except MachineError:
@@ -154,7 +142,7 @@ def _code_of(machine: Machine) -> str | None:
 def _verified(machine: Machine, Q: np.ndarray, Ts: np.ndarray, task: str,
               L: float) -> np.ndarray:
     """Per pose: the forward kinematics of ``Q`` reproduces ``Ts`` for ``task``."""
-    F = machine.fkine_batch(Q)
+    F = machine.fkine_batch(Q, backend="reference")
     ok = np.linalg.norm(F[:, :3, 3] - Ts[:, :3, 3], axis=1) <= VERIFY_RTOL * L
     if task == "tool-axis":
         cos = np.clip(np.einsum("ij,ij->i", F[:, :3, 2], Ts[:, :3, 2]), -1.0, 1.0)
@@ -170,7 +158,7 @@ def _condition_exprs(conditions, n: int) -> tuple[list, list[str]]:
     """``(label, expr)`` pairs of SymPy expressions from reconkin, and skip reasons."""
     import sympy as sp
 
-    from .singularity.report import Condition, SingularityReport
+    from ..singularity.report import Condition, SingularityReport
     skipped: list[str] = []
     if isinstance(conditions, dict):
         return [], ["conditions from a stored catalogue row are text; reconkin has no "
@@ -190,7 +178,7 @@ def _condition_exprs(conditions, n: int) -> tuple[list, list[str]]:
         if isinstance(item, Condition):
             label, expr = str(item), item.expr
         elif isinstance(item, sp.Expr):
-            from .transforms import format_expr
+            from ..transforms import format_expr
             label, expr = f"{format_expr(item)} = 0", item
         else:
             skipped.append(f"a condition of type {type(item).__name__} (expected a "
@@ -264,11 +252,12 @@ def evaluate(machine: Machine, poses, task: str = "pose", *, conditions=None,
     MachineError
         A bad task, path or option (as :func:`reconkin.path.follow` raises).
     """
-    from .ik import check_targets
-    from .singularity.measures import characteristic_length
+    from ..ik import check_targets
+    from ..singularity.measures import characteristic_length
     task = check_task(task)
     if "progress" in follow_options:
-        raise MachineError("evaluate: 'progress' is an option of rank, not of evaluate")
+        raise MachineError("evaluate: 'progress' is an option of rank and sweep, not of "
+                           "evaluate")
     result = follow(machine, poses, task=task, **follow_options)
     Ts, _ = check_targets(poses, "poses")
     L = characteristic_length(machine)
@@ -300,126 +289,3 @@ def evaluate(machine: Machine, poses, task: str = "pose", *, conditions=None,
                       worst, median, smin, result.joint_travel, travel,
                       float(travel_length), list(result.jumps), distance, skipped,
                       feasible)
-
-
-def sort_key(e: Evaluation) -> tuple:
-    """The default order of :func:`rank`: feasible first; then the larger reach
-    fraction; then the smaller worst condition number; then the smaller joint travel;
-    then fewer jumps; then the code (or name)."""
-    worst = e.worst_condition if not math.isnan(e.worst_condition) else math.inf
-    return (not e.feasible, -e.reach_fraction, worst, e.travel, len(e.jumps),
-            e.code or e.name)
-
-
-def pareto_front(evaluations: Sequence[Evaluation]) -> np.ndarray:
-    """Which evaluations no other one dominates on (reach fraction: larger is better,
-    worst condition: smaller, joint travel: smaller); a bool array.
-
-    ``a`` dominates ``b`` when it is at least as good in all three and better in one.
-    """
-    if not evaluations:
-        return np.zeros(0, dtype=bool)
-    V = np.array([[-e.reach_fraction,
-                   e.worst_condition if not math.isnan(e.worst_condition) else math.inf,
-                   e.travel] for e in evaluations], dtype=float)
-    le = (V[:, None, :] <= V[None, :, :]).all(axis=2)       # [a, b]: a no worse than b
-    lt = (V[:, None, :] < V[None, :, :]).any(axis=2)
-    dominated = (le & lt).any(axis=0)
-    return ~dominated
-
-
-def rank(geometry, poses, codes: Iterable[str] | None = None, task: str = "pose", *,
-         types: "str | Sequence[str] | None" = None, family: str | None = None,
-         top: int | None = None, conditions: Callable[[Machine], object] | None = None,
-         progress: Callable[[Evaluation, int, int], None] | None = None,
-         **follow_options) -> list[Evaluation]:
-    """Evaluate structures of the CNC-R GKM on a path under one geometry, best first.
-
-    Parameters
-    ----------
-    geometry : GKMGeometry, or the path (or shipped name) of a geometry file
-        The fixed θ_DHi, d_DHi, a_i of Table 1, the limits per joint type, base and
-        tool (:mod:`reconkin.gkm.geometry_file`).
-    poses : array_like, shape (N, 4, 4)
-        The path (see :func:`evaluate`).
-    codes : iterable of str, optional
-        Structure codes (``"R-90.R0.R90.R-90.R90.R0"``); default every structure of
-        :func:`reconkin.gkm.configurations` (3,072: minutes to hours, depending on the
-        path) that matches ``types`` and ``family``. Given codes are filtered by
-        ``types`` and ``family`` too.
-    task : {"pose", "position", "tool-axis"}
-    types : str or sequence of str, optional
-        Keep the structures whose joint types match a pattern (R, T or ``?`` per
-        joint, a prefix: ``"TTT"``, ``"R?"``; see
-        :func:`reconkin.catalogue.structures.match_types`).
-    family : {"robot", "cnc"}, optional
-        Keep one branch of Fig. 2 (CNC: joints 1–3 translational).
-    top : int, optional
-        Return only the first ``top`` (the Pareto front is marked over all).
-    conditions : callable, optional
-        ``conditions(machine)`` gives the structure's singular conditions (as
-        :func:`evaluate` takes them), e.g.
-        ``lambda m: reconkin.singularity.singular_conditions(m, task="position")``
-        (seconds per structure).
-    progress : callable, optional
-        ``progress(evaluation, done, total)`` after each structure.
-    **follow_options
-        As for :func:`evaluate`. ``jump_length`` defaults to 0.1 × the geometry's
-        length ``Σ|a_i| + Σ|d_i|``, the same for every structure; T-joint travel is
-        counted in units of that length.
-
-    Returns
-    -------
-    list of Evaluation
-        Sorted by :func:`sort_key` (feasible first, then larger reach, smaller worst
-        condition, smaller travel); :attr:`Evaluation.pareto` marks the Pareto front
-        on (reach fraction, worst condition, joint travel).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from reconkin.frames import pose_from_xyzrpy
-    >>> y = np.linspace(-1400, 1400, 29)         # 100 mm steps, out of the arm's reach
-    >>> line = pose_from_xyzrpy(0 * y - 400, y, 0 * y + 300)
-    >>> best = rank("pa10-modules", line, ["R-90.R0.R90.R-90.R90.R0",
-    ...             "T90.T90.T0.R-90.R90.R0"], task="position")
-    >>> [(e.code, e.feasible) for e in best]
-    [('T90.T90.T0.R-90.R90.R0', True), ('R-90.R0.R90.R-90.R90.R0', False)]
-    """
-    from .catalogue.structures import structures
-    from .gkm import Configuration, GKMGeometry, concrete_machine, load_geometry
-    task = check_task(task)
-    if not isinstance(geometry, GKMGeometry):
-        if not isinstance(geometry, (str, os.PathLike)):
-            raise MachineError(f"rank: geometry must be a GKMGeometry or a geometry file, "
-                               f"got {type(geometry).__name__}")
-        geometry = load_geometry(geometry)
-    if top is not None and (isinstance(top, bool) or not isinstance(top, int) or top < 1):
-        raise MachineError(f"top must be a positive integer, got {top!r}")
-    if codes is None:
-        configs = list(structures(types=types, family=family))
-    else:
-        if isinstance(codes, str):
-            codes = [codes]
-        configs = [Configuration.from_code(c) for c in codes]
-        selected = list(structures(types=types, family=family)) \
-            if types is not None or family is not None else None
-        if selected is not None:
-            keep = {c.code for c in selected}
-            configs = [c for c in configs if c.code in keep]
-    g = geometry.geometry
-    length = float(sum(abs(v) for v in g.a) + sum(abs(v) for v in g.d)) or 1.0
-    follow_options.setdefault("jump_length", 0.1 * length)
-    out = []
-    for k, config in enumerate(configs, start=1):
-        m = concrete_machine(config, geometry)
-        e = evaluate(m, poses, task, travel_length=length,
-                     conditions=conditions(m) if conditions is not None else None,
-                     **follow_options)
-        out.append(e)
-        if progress is not None:
-            progress(e, k, len(configs))
-    for e, on in zip(out, pareto_front(out)):
-        e.pareto = bool(on)
-    out.sort(key=sort_key)
-    return out[:top] if top is not None else out

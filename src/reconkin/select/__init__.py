@@ -1,0 +1,44 @@
+"""Choosing the structure for a task: evaluate structures of the CNC-R GKM on a path, rank them.
+
+The CNC-R GKM (Filiposka, Djuric, ElMaraghy 2014, Tables 1 and 2) holds 3,072
+structures, and its stated purpose is a design tool for the optimal selection of the
+kinematic structure. Given the fixed geometry of the modules (a geometry file,
+:mod:`reconkin.gkm.geometry_file`) and a task (a path of poses), this package answers
+which structures can do the task, and how well:
+
+* :func:`evaluate` (:mod:`.evaluation`) follows the path with one concrete machine and
+  measures the result (:class:`Evaluation`): reach within the joint limits, condition
+  number and σ_min along the path, joint travel, jumps between branches;
+* :func:`rank` (:mod:`.ranking`) does that for many structure codes under one
+  geometry in this process and orders them: feasible structures first, then by the
+  default order of :func:`sort_key`; the Pareto front on (reach fraction, worst
+  condition, joint travel) is marked (:func:`pareto_front`);
+* :func:`sweep` (:mod:`.sweep`) runs the same evaluations on worker processes or Dask,
+  resumably, into a results database (:mod:`.store`); :func:`plot_ranking`
+  (:mod:`.plots`) draws them.
+
+A structure is **feasible** for a path when it reaches every pose within its joint
+limits and without a jump. Every pose counted as reached is checked again, apart
+from the solver, by the forward kinematics of the joint values found.
+
+Examples
+--------
+>>> import numpy as np
+>>> from reconkin import gkm
+>>> from reconkin.select import evaluate
+>>> g = gkm.load_geometry("pa10-modules")
+>>> m = gkm.concrete_machine("R-90.R0.R90.R-90.R90.R0", g)
+>>> Q = np.linspace([0.1, 0.5, 1.0, 0.2, 0.7, 0.1], [0.4, 0.6, 1.2, 0.3, 0.9, 0.2], 5)
+>>> e = evaluate(m, m.fkine_batch(Q), q0=Q[0])
+>>> e.feasible, e.reach_fraction, e.jumps
+(True, 1.0, [])
+"""
+
+from .evaluation import VERIFY_ANGLE, VERIFY_RTOL, Evaluation, evaluate
+from .plots import plot_ranking
+from .ranking import pareto_front, rank, sort_key
+from .sweep import SweepInterrupted, SweepResult, sweep
+
+__all__ = ["Evaluation", "evaluate", "rank", "sort_key", "pareto_front", "sweep",
+           "SweepResult", "SweepInterrupted", "plot_ranking", "VERIFY_RTOL",
+           "VERIFY_ANGLE"]
