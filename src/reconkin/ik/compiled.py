@@ -29,6 +29,7 @@ Nothing from a machine file reaches the C source: the source depends on n alone.
 from __future__ import annotations
 
 import ctypes
+import os
 from functools import lru_cache
 
 import numpy as np
@@ -422,6 +423,33 @@ void rk_attempts(const double *machine, long N, const double *T, double *q, doub
         attempt(&M, task, T + 16 * k, tol_p, tol_a, max_it, q + NJ * k, out + 5 * k);
 }
 
+/* attempts at one target T (4, 4) from the K starts S (K, NJ) in order, until one
+   succeeds: q_out, out (success, iterations of all, position and angle residuals and
+   E of the successful attempt or else of the one of least E, attempts made) */
+void rk_restarts(const double *machine, const double *T, long K, const double *S,
+                 double *q_out, double *out, int task, int max_it, double tol_p,
+                 double tol_a)
+{
+    machine_t M;
+    unpack(machine, &M);
+    double q[NJ], o[5];
+    long its = 0;
+    int have = 0;
+    out[0] = 0; out[5] = (double)K;
+    for (long k = 0; k < K; k++) {
+        for (int j = 0; j < NJ; j++) q[j] = S[NJ * k + j];
+        attempt(&M, task, T, tol_p, tol_a, max_it, q, o);
+        its += (long)o[1];
+        if (o[0] == 1 || !have || o[4] < out[4]) {
+            have = 1;
+            for (int j = 0; j < NJ; j++) q_out[j] = q[j];
+            out[2] = o[2]; out[3] = o[3]; out[4] = o[4];
+        }
+        if (o[0] == 1) { out[0] = 1; out[5] = (double)(k + 1); break; }
+    }
+    out[1] = (double)its;
+}
+
 /* tool poses (N, 12: 3x4 row-major) and world-frame Jacobians (N, NJ, 6) of the tool
    point at the joint values Q (N, NJ) */
 void rk_pose_jacobian(const double *machine, long N, const double *Q, double *T, double *J)
@@ -453,7 +481,13 @@ def source(n: int) -> str:
 
 
 def available() -> bool:
-    """Whether a C compiler is found (the compiled solver can then be built)."""
+    """Whether a C compiler is found (the compiled solver can then be built); looked
+    up once per value of ``$CC`` and ``$PATH``."""
+    return _available(os.environ.get("CC", ""), os.environ.get("PATH", ""))
+
+
+@lru_cache(maxsize=8)
+def _available(cc: str, path: str) -> bool:
     from ..kernel_cache import find_compiler
     try:
         find_compiler()
@@ -479,6 +513,8 @@ def library(n: int) -> ctypes.CDLL:
     p, i, d, lng = ctypes.c_void_p, ctypes.c_int, ctypes.c_double, ctypes.c_long
     lib.rk_attempts.argtypes = [p, lng, p, p, p, i, i, d, d]
     lib.rk_attempts.restype = None
+    lib.rk_restarts.argtypes = [p, p, lng, p, p, p, i, i, d, d]
+    lib.rk_restarts.restype = None
     lib.rk_pose_jacobian.argtypes = [p, lng, p, p, p]
     lib.rk_pose_jacobian.restype = None
     return lib
@@ -540,6 +576,21 @@ class Solver:
                              tol_a)
         return (q, out[:, 0] == 1.0, out[:, 1].astype(int), out[:, 2].copy(),
                 out[:, 3].copy(), out[:, 4].copy())
+
+    def restarts(self, starts: np.ndarray, Tt: np.ndarray, task: str, tol_p: float,
+                 tol_a: float, max_iterations: int) -> tuple:
+        """Attempts at ``Tt`` from the rows of ``starts`` (K, n) in order until one
+        succeeds: ``(q, success, iterations, position, angle, E, attempts)`` of the
+        successful attempt, else of the one of least E (the first of equals)."""
+        S = np.ascontiguousarray(starts, dtype=float)
+        self._T[:] = Tt.ravel()
+        q = np.empty(self.n)
+        out = np.empty(6)
+        self.lib.rk_restarts(self._block, self._addr[1], len(S), S.ctypes.data,
+                             q.ctypes.data, out.ctypes.data, TASK_CODES[task],
+                             max_iterations, tol_p, tol_a)
+        ok, it, pos, ang, E, used = out.tolist()
+        return q, ok == 1.0, int(it), pos, ang, E, int(used)
 
     def pose_jacobian(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Tool poses ``(N, 4, 4)`` in the world and world-frame Jacobians of the tool

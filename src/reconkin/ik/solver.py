@@ -237,12 +237,18 @@ def _seed_order(tab, scores: np.ndarray, first: bool) -> list:
         else np.arange(len(scores))
     cand = cand[np.argsort(-scores[cand], kind="stable")]
     Qs = tab.Qs[cand]
+    D = np.zeros((len(cand), len(cand)))
+    for x in Qs.T:                        # max norm over the joints, one joint at a time
+        np.maximum(D, np.abs(x[:, None] - x[None, :]), out=D)
+    # row j as a bit set: the candidates farther than the spread from candidate j
+    far = np.packbits(D > _SEED_SPREAD, axis=1, bitorder="little")
+    masks = [int.from_bytes(row.tobytes(), "little") for row in far]
     chosen = [0]
-    for j in range(1, len(cand)):
-        if len(chosen) > _SEED_RESTARTS:
-            break
-        if (np.abs(Qs[chosen] - Qs[j]).max(axis=1) > _SEED_SPREAD).all():
-            chosen.append(j)
+    left = masks[0]             # candidates far from every one chosen so far
+    while left and len(chosen) <= _SEED_RESTARTS:
+        j = (left & -left).bit_length() - 1              # the nearest of them
+        chosen.append(j)
+        left &= masks[j]
     order = cand[chosen].tolist()
     return order if first else order[1:]
 
@@ -267,12 +273,9 @@ def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: st
     ctx = _context(machine)
     tol_p = _tolerance(ctx, tol_position)
     Rt, pt = _target(Tt)
-    rng = None
-    best = None
-    iterations = 0
     compiled = ctx.compiled if backend == "c" else None
     tab = _seeds.table(machine, seeds, ctx, backend) if seeds else None
-    scores = order = start = None
+    scores = start = None
     if q0 is not None:
         q = q0 if type(q0) is list else q0.tolist()
     elif tab is not None:
@@ -283,35 +286,61 @@ def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: st
             start = tab.start(ctx, k, task, _seed_start)
     else:
         q = np.clip(np.zeros(ctx.n), ctx.lo, ctx.hi).tolist()
-    for attempt in range(restarts + 1):
-        if attempt:
-            start = None
-            if tab is not None and order is None:
-                if scores is None:
-                    scores = tab.scores(Tt, task)
-                order = _seed_order(tab, scores, q0 is not None)
-            if order:
-                k = order.pop(0)
-                q = tab.q_lists[k]
-                if compiled is None:
-                    start = tab.start(ctx, k, task, _seed_start)
-            else:
-                if rng is None:
-                    rng = np.random.default_rng(seed)
-                q = _random_q(rng, 1, ctx.lo, ctx.hi, ctx.rot, ctx.L)[0].tolist()
-        if compiled is not None:
-            q, ok, it, pos, ang, E = compiled.attempt(q, Tt, task, tol_p, tol_angle,
-                                                      max_iterations)
-        else:
-            q, ok, it, pos, ang, E = _attempt_one(ctx, q, Rt, pt, task, tol_p, tol_angle,
-                                                  max_iterations, start)
+    q, ok, it, pos, ang, E = _run(ctx, compiled, q, start, Tt, Rt, pt, task, tol_p,
+                                  tol_angle, max_iterations)
+    if ok or not restarts:
+        return np.array(q), ok, it, pos, ang, 1
+    Qr, order = _restart_starts(ctx, tab, Tt, task, scores, q0 is not None, restarts, seed)
+    iterations = it
+    if compiled is not None:                 # all restarts in one call
+        rq, rok, rit, rpos, rang, rE, used = compiled.restarts(Qr, Tt, task, tol_p,
+                                                              tol_angle, max_iterations)
+        iterations += rit
+        if rok:
+            return rq, True, iterations, rpos, rang, 1 + used
+        if rE < E:
+            q, pos, ang = rq, rpos, rang
+        return np.array(q), False, iterations, pos, ang, restarts + 1
+    best = (q, E, pos, ang)
+    for i, qs in enumerate(Qr.tolist()):
+        start = tab.start(ctx, order[i], task, _seed_start) if i < len(order) else None
+        q, ok, it, pos, ang, E = _attempt_one(ctx, qs, Rt, pt, task, tol_p, tol_angle,
+                                              max_iterations, start)
         iterations += it
         if ok:
-            return np.array(q), True, iterations, pos, ang, attempt + 1
-        if best is None or E < best[1]:
+            return np.array(q), True, iterations, pos, ang, i + 2
+        if E < best[1]:
             best = (q, E, pos, ang)
     q, _, pos, ang = best
     return np.array(q), False, iterations, pos, ang, restarts + 1
+
+
+def _run(ctx: _Context, compiled, q: list, start, Tt: np.ndarray, Rt: tuple, pt: tuple,
+         task: str, tol_p: float, tol_a: float, max_iterations: int) -> tuple:
+    """One attempt, in the compiled solver when it is given, else in Python."""
+    if compiled is not None:
+        return compiled.attempt(q, Tt, task, tol_p, tol_a, max_iterations)
+    return _attempt_one(ctx, q, Rt, pt, task, tol_p, tol_a, max_iterations, start)
+
+
+def _restart_starts(ctx: _Context, tab, Tt: np.ndarray, task: str, scores, given: bool,
+                    restarts: int, seed) -> tuple[np.ndarray, list]:
+    """The starts of the restarts of one target, in order, shape ``(restarts, n)``:
+    the next-nearest seeds of the table (:func:`_seed_order`; ``given``: the first
+    attempt started from the caller's q0, so the nearest seed comes first), then
+    random joint values (``seed``); and the seed indices of the first rows."""
+    order: list = []
+    if tab is not None:
+        if scores is None:
+            scores = tab.scores(Tt, task)
+        order = _seed_order(tab, scores, given)[:restarts]
+    Q = np.empty((restarts, ctx.n))
+    Q[:len(order)] = tab.Q[order] if order else 0.0
+    if restarts > len(order):
+        rng = np.random.default_rng(seed)
+        Q[len(order):] = _random_q(rng, restarts - len(order), ctx.lo, ctx.hi, ctx.rot,
+                                   ctx.L)
+    return Q, order
 
 
 def _batch_backend(backend: str, otherwise: str = "numpy") -> str:
