@@ -242,7 +242,10 @@ def _seed_order(tab, scores: np.ndarray, first: bool) -> list:
         np.maximum(D, np.abs(x[:, None] - x[None, :]), out=D)
     # row j as a bit set: the candidates farther than the spread from candidate j
     far = np.packbits(D > _SEED_SPREAD, axis=1, bitorder="little")
-    masks = [int.from_bytes(row.tobytes(), "little") for row in far]
+    if far.shape[1] == 8:                             # 64 candidates: one word a row
+        masks = far.view("<u8")[:, 0].tolist()
+    else:
+        masks = [int.from_bytes(row.tobytes(), "little") for row in far]
     chosen = [0]
     left = masks[0]             # candidates far from every one chosen so far
     while left and len(chosen) <= _SEED_RESTARTS:
