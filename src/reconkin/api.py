@@ -33,7 +33,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["fkine", "fkine_all", "jacobian", "jacobian_batch", "fkine_batch",
            "manipulability", "condition_number", "sigma_min", "singular_values",
-           "symbolic_fkine", "symbolic_jacobian", "ikine", "ikine_batch", "METHOD_NAMES"]
+           "symbolic_fkine", "symbolic_jacobian", "ikine", "ikine_batch", "plot", "METHOD_NAMES"]
 
 _MODULES: dict[str, ModuleType] = {}
 
@@ -401,10 +401,27 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose", **options):
     return _module("ik").ikine_batch(machine, Ts, q0=q0, task=task, **options)
 
 
+# --- pictures -------------------------------------------------------------------------
+
+def plot(machine: Machine, q, ax=None, **options):
+    """Draw the machine in 3D at ``q`` (matplotlib): :func:`reconkin.drawing.draw`
+    (links, R joints as cylinders and T joints as boxes along their axes, the base
+    and tool frames, equal axis scales). Returns the 3D axes.
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> ax = reconkin.load("pa10-6c").plot([0, 0.5, 1.0, 0, 0.6, 0])
+    >>> ax.name
+    '3d'
+    """
+    return _module("drawing").draw(machine, q, ax=ax, **options)
+
+
 #: The functions above that are methods of :class:`~reconkin.model.Machine`.
 METHOD_NAMES = ("fkine", "fkine_all", "fkine_batch", "jacobian", "jacobian_batch",
                 "manipulability", "condition_number", "sigma_min", "singular_values",
-                "symbolic_fkine", "symbolic_jacobian", "ikine", "ikine_batch")
+                "symbolic_fkine", "symbolic_jacobian", "ikine", "ikine_batch", "plot")
 
 
 def _attach() -> None:
