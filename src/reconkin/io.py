@@ -29,7 +29,8 @@ import numpy as np
 
 from .errors import MachineError
 from .files import file_kind
-from .model import (ANGLE_UNITS, JOINT_TYPES, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH, Joint,
+from .convention import from_modified
+from .model import (ANGLE_UNITS, CONVENTIONS, JOINT_TYPES, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH, Joint,
                     Machine, Placement, _finite_number, _number_list, check_qlim,
                     short_repr)
 
@@ -40,7 +41,8 @@ __all__ = ["load", "loads", "save", "dumps", "builtin_names", "builtin_path",
 MAX_FILE_BYTES = 1 << 20
 
 _TOP_REQUIRED = ("name", "length_unit", "angle_unit", "joints")
-_TOP_KEYS = ("name", "source", "length_unit", "angle_unit", "base", "tool", "joints")
+_TOP_KEYS = ("name", "source", "length_unit", "angle_unit", "convention", "base", "tool",
+             "joints")
 _JOINT_KEYS = ("type", "theta", "d", "a", "alpha")
 _JOINT_OPTIONAL = ("qlim",)
 _PLACEMENT_KEYS = ("xyz", "rpy")
@@ -261,6 +263,14 @@ def loads(text: str, origin: str = "<string>") -> Machine:
     base, tool = (parse_placement(data[key], key, fail, data["length_unit"],
                              data["angle_unit"]) if key in data else None
                   for key in ("base", "tool"))
+    convention = data.get("convention", "standard")
+    if convention not in CONVENTIONS:
+        raise fail(f"'convention' must be 'standard' or 'modified', got "
+                   f"{short_repr(convention)}", key="convention")
+    if convention == "modified":
+        return from_modified(data["name"], joints, source=data.get("source", ""),
+                             length_unit=data["length_unit"],
+                             angle_unit=data["angle_unit"], base=base, tool=tool)
     return Machine(name=data["name"], joints=tuple(joints), source=data.get("source", ""),
                    length_unit=data["length_unit"], angle_unit=data["angle_unit"],
                    base=base, tool=tool)
@@ -374,8 +384,12 @@ def dumps(machine: Machine) -> str:
         raise MachineError(f"dumps: expected a Machine, got {type(machine).__name__}")
     lines = [f"{key} = {_toml_value(getattr(machine, key))}"
              for key in ("name", "source", "length_unit", "angle_unit")]
-    lines += placement_lines(machine.base, machine.tool)
-    for joint in machine.joints:
+    rows, base = machine.joints, machine.base
+    if machine.modified is not None:               # the table as written
+        lines.append('convention = "modified"')
+        rows, base = machine.modified.joints, machine.modified.base
+    lines += placement_lines(base, machine.tool)
+    for joint in rows:
         lines += ["", "[[joints]]"]
         lines += [f"{key} = {_toml_value(getattr(joint, key))}" for key in _JOINT_KEYS]
         if joint.qlim is not None:

@@ -27,12 +27,16 @@ import numpy as np
 from .errors import MachineError
 from .options import FRAMES, METHODS, short_repr
 
-__all__ = ["Joint", "Machine", "Placement", "DHRow", "JOINT_TYPES", "ANGLE_UNITS", "METHODS", "FRAMES",
+__all__ = ["Joint", "Machine", "Placement", "ModifiedTable", "DHRow", "JOINT_TYPES",
+           "ANGLE_UNITS", "CONVENTIONS", "METHODS", "FRAMES",
            "MAX_JOINTS", "MAX_LENGTH", "MAX_ANGLE", "check_text", "short_repr",
            "reduced_radians"]
 
 JOINT_TYPES = ("R", "T")
 ANGLE_UNITS = ("deg", "rad")
+#: The DH conventions a table may be written in: standard (``A_i = Rz(θ_i) Tz(d_i)
+#: Tx(a_i) Rx(α_i)``) and modified (Craig: ``Rx(α_{i−1}) Tx(a_{i−1}) Rz(θ_i) Tz(d_i)``).
+CONVENTIONS = ("standard", "modified")
 
 #: Most joints of a machine. The numeric work is linear in n, but the symbolic work
 #: (codegen, singularities, ``jacobian --symbolic``) grows exponentially with n: a
@@ -270,6 +274,33 @@ class Placement:
 
 
 @dataclass(frozen=True)
+class ModifiedTable:
+    """A table written in the modified DH convention (Craig; Khalil–Kleinfinger), as
+    written: row i is a :class:`Joint` whose ``alpha`` and ``a`` are α_{i−1} and
+    a_{i−1} (the twist and length of the link *before* joint i), and whose ``theta``,
+    ``d``, ``type`` and ``qlim`` are those of joint i, as in Craig's tables and the
+    Robotics Toolbox's MDH classes. ``base`` is the base placement as written.
+
+    A :class:`Machine` keeps it to describe and save itself as written; its kinematics
+    use the equivalent standard table (:mod:`reconkin.convention`).
+    """
+
+    joints: tuple
+    base: "Placement | None" = None
+
+    def __post_init__(self) -> None:
+        try:
+            object.__setattr__(self, "joints", tuple(self.joints))
+        except TypeError:
+            raise MachineError("modified table: 'joints' must be a sequence of Joint") \
+                from None
+        if not all(isinstance(j, Joint) for j in self.joints):
+            raise MachineError("modified table: every row must be a Joint")
+        if self.base is not None and not isinstance(self.base, Placement):
+            raise MachineError("modified table: 'base' must be a Placement or None")
+
+
+@dataclass(frozen=True)
 class Machine:
     """A serial machine: a named chain of :class:`Joint` rows of a standard DH table.
 
@@ -293,6 +324,11 @@ class Machine:
     tool : Placement, optional
         The tool frame in the last DH frame n (tool length, tool orientation); None:
         the tool point is the origin of frame n.
+    modified : ModifiedTable, optional
+        For a machine described in the modified convention: the table as written.
+        ``joints``, ``base`` and ``tool`` are then its exact standard equivalent
+        (made by :func:`reconkin.convention.from_modified`; the kinematics use
+        them), and :attr:`convention` is ``"modified"``.
 
     Notes
     -----
@@ -322,8 +358,17 @@ class Machine:
     angle_unit: str = "rad"
     base: "Placement | None" = None
     tool: "Placement | None" = None
+    modified: "ModifiedTable | None" = None
 
     def __post_init__(self) -> None:
+        if self.modified is not None:
+            if not isinstance(self.modified, ModifiedTable):
+                raise MachineError(f"machine 'modified' must be a ModifiedTable or None, "
+                                   f"got {type(self.modified).__name__}")
+            if len(self.modified.joints) != len(tuple(self.joints)):
+                raise MachineError("machine 'modified': its table has "
+                                   f"{len(self.modified.joints)} rows, the machine "
+                                   f"{len(tuple(self.joints))} joints")
         for key in ("base", "tool"):
             value = getattr(self, key)
             if value is not None and not isinstance(value, Placement):
@@ -359,6 +404,12 @@ class Machine:
                     f"{self.angle_unit!r}")
 
     # --- description -----------------------------------------------------------
+    @property
+    def convention(self) -> str:
+        """``"modified"`` when the machine was described by a modified DH table
+        (:attr:`modified`), else ``"standard"``."""
+        return "standard" if self.modified is None else "modified"
+
     @property
     def n(self) -> int:
         """Number of joints."""
