@@ -418,10 +418,26 @@ def plot(machine: Machine, q, ax=None, **options):
     return _module("drawing").draw(machine, q, ax=ax, **options)
 
 
+# --- conventions ----------------------------------------------------------------------
+
+def to_convention(machine: Machine, convention: str) -> Machine:
+    """The same machine described in the standard or the modified DH convention:
+    :func:`reconkin.convention.to_convention` (the same tool pose and Jacobians).
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> reconkin.load("puma560").to_convention("modified").convention
+    'modified'
+    """
+    return _module("convention").to_convention(machine, convention)
+
+
 #: The functions above that are methods of :class:`~reconkin.model.Machine`.
 METHOD_NAMES = ("fkine", "fkine_all", "fkine_batch", "jacobian", "jacobian_batch",
                 "manipulability", "condition_number", "sigma_min", "singular_values",
-                "symbolic_fkine", "symbolic_jacobian", "ikine", "ikine_batch", "plot")
+                "symbolic_fkine", "symbolic_jacobian", "ikine", "ikine_batch", "plot",
+                "to_convention")
 
 
 def _attach() -> None:
