@@ -1,4 +1,5 @@
-"""bench/numeric.py runs (tiny N, ``--quick``) so that it cannot rot; it is not a timing test.
+"""bench/numeric.py and bench/select.py run (tiny N, ``--quick``) so that they cannot rot;
+they are not timing tests.
 
 The peers (Pinocchio, the Robotics Toolbox; the ``bench`` extra) are used if they are
 installed and reported as skipped, with the reason, if not.
@@ -69,3 +70,16 @@ def test_peers_measured_or_skipped_with_reason(report):
                 assert key in whats and res["errors"][key] < 1e-9    # timed and checked
             else:
                 assert "roboticstoolbox-python" in res["skipped"][key]
+
+
+def test_select_bench_quick_run():
+    """bench/select.py --quick: a tiny sweep on 1 and 2 workers, projected to all."""
+    run = subprocess.run([sys.executable, str(BENCH / "select.py"), "--quick", "--json"],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-3000:]
+    report = json.loads(run.stdout)
+    assert report["quick"] is True and report["poses"] == 20
+    assert [(r["what"], r["workers"]) for r in report["rows"]] == [("local", 1), ("local", 2)]
+    for r in report["rows"]:
+        assert r["structures"] == 4 and r["s_per_structure"] > 0
+        assert r["projected_all_s"] == pytest.approx(r["s_per_structure"] * 3072)
