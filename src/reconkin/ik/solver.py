@@ -485,17 +485,23 @@ def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray | None, task: str,
                                                   task, tol_p, tol_angle, max_iterations,
                                                   backend)
     attempts = np.ones(len(Tt), dtype=int)
+    near = None
     for attempt in range(restarts):
         rows = np.flatnonzero(~success)
         if not rows.size:
             break
         if tab is not None and attempt < _SEED_RESTARTS:
-            # the attempt-th nearest seed of each row, the first attempt's left out
-            idx = tab.nearest_batch(Tt[rows], task, attempt + 2)
-            if start is not None:
-                other = np.argsort(idx == start[rows, None], axis=1, kind="stable")
-                idx = np.take_along_axis(idx, other, 1)
-            Qr = tab.Q[idx[:, attempt]]
+            # the attempt-th nearest seed of each row, the first attempt's left out;
+            # the nearest seeds of the rows left after the first attempt, found once
+            if near is None:
+                count = min(restarts, _SEED_RESTARTS) + 1
+                near = np.zeros((len(Tt), count), dtype=np.intp)
+                idx = tab.nearest_batch(Tt[rows], task, count)
+                if start is not None:
+                    other = np.argsort(idx == start[rows, None], axis=1, kind="stable")
+                    idx = np.take_along_axis(idx, other, 1)
+                near[rows] = idx
+            Qr = tab.Q[near[rows, attempt]]
         else:
             Qr = _random_q(rng, rows.size, ctx.lo, ctx.hi, ctx.rot, ctx.L)
         r = _attempt_batch(ctx, Tt[rows], targets.subset(rows), Qr, task, tol_p,
