@@ -36,7 +36,7 @@ from .rows import short
 from .schema import APPLICATION_ID, FORMAT, SCHEMA_VERSION, TABLES
 from .structures import GeometryTemplate
 
-__all__ = ["DatabaseKind", "CATALOGUE", "check_file", "verify", "verify_common",
+__all__ = ["DatabaseKind", "CATALOGUE", "OpenDatabase", "check_file", "verify", "verify_common",
            "sqlite_message", "connect", "rollback"]
 
 _SQLITE_MAGIC = b"SQLite format 3\x00"
@@ -73,6 +73,34 @@ class DatabaseKind:
 #: The configuration catalogue (:mod:`.schema`).
 CATALOGUE = DatabaseKind("catalogue", APPLICATION_ID, SCHEMA_VERSION, FORMAT, TABLES,
                          "reconkin catalogue build --db {path}")
+
+
+class OpenDatabase:
+    """An open reconkin SQLite file of :attr:`kind`: a context manager that closes it,
+    whose reads turn an SQLite error into one :class:`~reconkin.errors.MachineError`
+    line naming the file. Subclasses set ``path``, ``_con`` and ``kind``."""
+
+    kind: DatabaseKind = CATALOGUE
+    path: Path
+    _con: sqlite3.Connection
+
+    def close(self) -> None:
+        """Close the connection."""
+        self._con.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _run(self, sql: str, args=()) -> list[tuple]:
+        """All rows of one read; an SQLite error is one line naming the file."""
+        try:
+            return self._con.execute(sql, tuple(args)).fetchall()
+        except (sqlite3.Error, UnicodeDecodeError) as exc:
+            raise MachineError(sqlite_message(self.path, exc, f"cannot read the "
+                                              f"{self.kind.noun}", self.kind)) from None
 
 
 def check_file(path: str | os.PathLike, create: bool, kind: DatabaseKind = CATALOGUE) -> bool:
@@ -286,19 +314,8 @@ def verify_common(path: Path, con: sqlite3.Connection, readonly: bool,
 def verify(path: Path, con: sqlite3.Connection, readonly: bool) -> dict[str, str]:
     """Refuse a damaged file or one that is not a complete catalogue, before any use.
 
-    :func:`verify_common` for a catalogue, then the ``meta`` table's model and template.
-
-    Returns
-    -------
-    dict of str
-        The ``meta`` table.
-
-    Raises
-    ------
-    MachineError
-        Naming the file and what is wrong with it.
-    sqlite3.Error, UnicodeDecodeError
-        The file could not be read (see :func:`sqlite_message`).
+    :func:`verify_common` for a catalogue (it returns and raises the same), then the
+    ``meta`` table's model and template.
     """
     meta = verify_common(path, con, readonly, CATALOGUE)
     if meta.get("model") not in ("cnc-r", "chain"):

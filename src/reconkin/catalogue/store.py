@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from ..errors import MachineError
-from .integrity import check_file, connect, rollback, sqlite_message, verify
+from .integrity import OpenDatabase, check_file, connect, rollback, sqlite_message, verify
 from .rows import decode_row, encode_record
 from .schema import APPLICATION_ID, COLUMNS, FORMAT, SCHEMA, SCHEMA_VERSION, STATUSES, \
     statements, timestamp
@@ -56,7 +56,7 @@ def shipped_path() -> Path:
     return Path(__file__).parent / "data" / "cnc-r-wrist-centre.sqlite"
 
 
-class Catalogue:
+class Catalogue(OpenDatabase):
     """An open catalogue file. Use :meth:`open`; a context manager that closes it.
 
     Every SQLite error on the file becomes one :class:`~reconkin.errors.MachineError`
@@ -164,24 +164,6 @@ class Catalogue:
     def template(self) -> GeometryTemplate:
         """The geometry template the rows were computed with."""
         return GeometryTemplate.from_json(self.meta["template"])
-
-    def close(self) -> None:
-        """Close the connection."""
-        self._con.close()
-
-    def __enter__(self) -> "Catalogue":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def _run(self, sql: str, args: Iterable = ()) -> list[tuple]:
-        """All rows of one read; an SQLite error is one line naming the file."""
-        try:
-            return self._con.execute(sql, tuple(args)).fetchall()
-        except (sqlite3.Error, UnicodeDecodeError) as exc:
-            raise MachineError(sqlite_message(self.path, exc, "cannot read the catalogue")) \
-                from None
 
     # --- writing -------------------------------------------------------------------
     def insert(self, records: Iterable[dict[str, Any]], time_limit: float,

@@ -23,15 +23,11 @@ from the solver, by the forward kinematics of the joint values found.
 
 Examples
 --------
->>> import numpy as np
->>> from reconkin import gkm
->>> from reconkin.select import evaluate
->>> g = gkm.load_geometry("pa10-modules")
->>> m = gkm.concrete_machine("R-90.R0.R90.R-90.R90.R0", g)
->>> Q = np.linspace([0.1, 0.5, 1.0, 0.2, 0.7, 0.1], [0.4, 0.6, 1.2, 0.3, 0.9, 0.2], 5)
->>> e = evaluate(m, m.fkine_batch(Q), q0=Q[0])
->>> e.feasible, e.reach_fraction, e.jumps
-(True, 1.0, [])
+>>> from reconkin.select import sort_key
+>>> best = {"code": "A", "feasible": True, "reach_fraction": 1.0, "worst_condition": 3.0,
+...         "travel": 1.0, "jumps": []}
+>>> sorted([dict(best, code="B", feasible=False), best], key=sort_key)[0]["code"]
+'A'
 """
 
 from .evaluation import VERIFY_ANGLE, VERIFY_RTOL, Evaluation, evaluate

@@ -48,8 +48,8 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from ..catalogue.integrity import (DatabaseKind, check_file, connect, rollback,
-                                   sqlite_message, verify_common)
+from ..catalogue.integrity import (DatabaseKind, OpenDatabase, check_file, connect,
+                                   rollback, sqlite_message, verify_common)
 from ..catalogue.rows import short
 from ..catalogue.schema import STATUSES, statements, timestamp
 from ..errors import MachineError
@@ -104,7 +104,7 @@ _SUMMARY_NUMBERS = ("reach_fraction", "worst_condition", "median_condition",
                     "min_sigma_min", "travel")
 
 
-class Results:
+class Results(OpenDatabase):
     """An open results file. Use :meth:`open`; a context manager that closes it.
 
     Attributes
@@ -114,6 +114,8 @@ class Results:
         The ``meta`` table: ``format``, ``schema_version``, the :data:`IDENTITY` keys,
         ``geometry`` (its name), ``created_at``, ``reconkin_version``.
     """
+
+    kind = RESULTS
 
     def __init__(self, path: Path, con: sqlite3.Connection, meta: dict) -> None:
         self.path = path
@@ -153,23 +155,6 @@ class Results:
             con.close()
             raise
         return cls(p, con, meta)
-
-    def close(self) -> None:
-        """Close the connection."""
-        self._con.close()
-
-    def __enter__(self) -> "Results":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def _run(self, sql: str, args: Iterable = ()) -> list[tuple]:
-        try:
-            return self._con.execute(sql, tuple(args)).fetchall()
-        except (sqlite3.Error, UnicodeDecodeError) as exc:
-            raise MachineError(sqlite_message(self.path, exc, "cannot read the results "
-                                              "database", RESULTS)) from None
 
     def __len__(self) -> int:
         (n,) = self._run("SELECT count(*) FROM evaluations")[0]
