@@ -98,27 +98,22 @@ def world_frames(machine: Machine, q: Sequence[float] | np.ndarray) -> np.ndarra
 
 def joint_frames(machine: Machine, frames: np.ndarray) -> np.ndarray:
     """The frame whose z axis is each joint's axis, through a point of it, shape
-    ``(n, 4, 4)``, from :func:`world_frames`: frame i − 1 for joint i of a standard
-    DH table (``A_i = Rz(θ)·Tz(d)·Tx(a)·Rx(α)`` moves along and about z_{i−1}),
-    frame i of a modified (Craig) one."""
-    n = machine.n
-    if getattr(machine, "convention", "standard") == "modified":
-        return frames[1:n + 1]
-    return frames[:n]
+    ``(n, 4, 4)``, from :func:`world_frames`: frame i − 1 for joint i
+    (``A_i = Rz(θ)·Tz(d)·Tx(a)·Rx(α)`` moves along and about z_{i−1}). A machine
+    described by a modified (Craig) table has the same joints in its equivalent
+    standard table, which the kinematics use."""
+    return frames[:machine.n]
 
 
 def _link_points(machine: Machine, frames: np.ndarray) -> np.ndarray:
-    """The polyline of the links, shape ``(2n + 2, 3)``: frame 0's origin, then per link the corner between its two legs and the next origin, then
-    the tool point. For standard DH the corner is ``o_{i−1} + d_i·z_{i−1}`` (the
-    projection of ``o_i − o_{i−1}`` on z_{i−1}); for modified DH ``o_{i−1} +
-    a_{i−1}·x_{i−1}`` (on x_{i−1})."""
-    n = machine.n
-    modified = getattr(machine, "convention", "standard") == "modified"
+    """The polyline of the links, shape ``(2n + 2, 3)``: frame 0's origin, then per
+    link the corner between its two legs, ``o_{i−1} + d_i·z_{i−1}`` (the projection
+    of ``o_i − o_{i−1}`` on z_{i−1}), and the next origin; then the tool point."""
     points = [frames[0][:3, 3]]
-    for i in range(1, n + 1):
+    for i in range(1, machine.n + 1):
         o0, o1 = frames[i - 1][:3, 3], frames[i][:3, 3]
-        u = frames[i - 1][:3, 0 if modified else 2]
-        points += [o0 + np.dot(o1 - o0, u) * u, o1]
+        z = frames[i - 1][:3, 2]
+        points += [o0 + np.dot(o1 - o0, z) * z, o1]
     points.append(frames[-1][:3, 3])
     return np.array(points)
 

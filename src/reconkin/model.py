@@ -24,6 +24,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
+from .display import Tabular, machine_repr, machine_table
 from .errors import MachineError
 from .options import FRAMES, METHODS, short_repr
 
@@ -301,7 +302,7 @@ class ModifiedTable:
 
 
 @dataclass(frozen=True)
-class Machine:
+class Machine(Tabular):
     """A serial machine: a named chain of :class:`Joint` rows of a standard DH table.
 
     Parameters
@@ -402,6 +403,16 @@ class Machine:
                 raise MachineError(
                     f"joint {i}: angle unit {joint.angle_unit!r} differs from the machine's "
                     f"{self.angle_unit!r}")
+
+    # --- display ----------------------------------------------------------------
+    def __repr__(self) -> str:
+        """One line: name, joints, types, units, base and tool
+        (:func:`reconkin.display.machine_repr`); ``str()``, notebooks and IPython
+        show the DH table (:func:`reconkin.display.machine_table`)."""
+        return machine_repr(self)
+
+    def _table(self):
+        return machine_table(self)
 
     # --- description -----------------------------------------------------------
     @property
