@@ -7,6 +7,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..display import Table, Tabular, number
 
 __all__ = ["Residual", "IKSolution", "IKBatch"]
 
@@ -20,7 +21,7 @@ class Residual(NamedTuple):
 
 
 @dataclass(frozen=True)
-class IKSolution:
+class IKSolution(Tabular):
     """The result of :func:`ikine`.
 
     Attributes
@@ -45,9 +46,18 @@ class IKSolution:
     residual: Residual
     reason: str
 
+    def _table(self) -> Table:
+        """The joint values as a table (``str()``, notebooks), the outcome above."""
+        title = (f"IK solution: {'success' if self.success else 'failed'} "
+                 f"({self.reason}), {self.iterations} iterations, residual position "
+                 f"{number(self.residual.position, 3)}, angle "
+                 f"{number(self.residual.angle, 3)} rad")
+        return Table(title, ("joint", "q"),
+                     [(f"q{k}", number(v, 10)) for k, v in enumerate(self.q, start=1)])
+
 
 @dataclass(frozen=True)
-class IKBatch:
+class IKBatch(Tabular):
     """The result of :func:`ikine_batch`: arrays over the N targets.
 
     Attributes
@@ -69,5 +79,15 @@ class IKBatch:
 
     def __len__(self) -> int:
         return len(self.success)
+
+    def _table(self) -> Table:
+        """One row per target (``str()``, notebooks; a long batch shows its first
+        and last rows)."""
+        rows = [(str(k), "yes" if self.success[k] else "no", str(int(self.iterations[k])),
+                 number(self.residual_position[k], 3), number(self.residual_angle[k], 3),
+                 ", ".join(number(v, 4) for v in self.q[k])) for k in range(len(self))]
+        title = (f"IK batch: {int(np.sum(self.success))} of {len(self)} targets solved")
+        return Table(title, ("target", "success", "iterations", "residual position",
+                             "residual angle [rad]", "q"), rows)
 
 

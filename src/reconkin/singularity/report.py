@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
+from ..display import Table, Tabular, number, one_line
 from ..errors import InternalError
 from ..options import SINGULARITY_METHODS
 from ..transforms import format_expr
@@ -114,7 +115,7 @@ class NonvanishingFactor:
 
 
 @dataclass(frozen=True)
-class SingularityReport:
+class SingularityReport(Tabular):
     """What :func:`~reconkin.singularity.conditions.singular_conditions` found.
 
     Attributes
@@ -169,6 +170,27 @@ class SingularityReport:
     nonvanishing: tuple[NonvanishingFactor, ...] = ()
     task: str = "pose"
     rows: int = 6
+
+    def _table(self) -> Table:
+        """The conditions as a table (``str()``, notebooks): condition, class, joints,
+        power, block, points checked; the factors that never vanish after them."""
+        rows = [(str(c), c.cls, ",".join(map(str, c.joints)) or "-", str(c.power),
+                 c.block, str(c.points)) for c in self.factors]
+        rows += [(str(f), "never zero", ",".join(map(str, f.joints)) or "-", str(f.power),
+                  f.block, f"|f| >= {number(f.lower_bound, 3)}") for f in self.nonvanishing]
+        notes = []
+        if self.singular_everywhere:
+            notes.append(f"{self.quantity} is identically zero: singular everywhere")
+        if self.determinant is not None:
+            notes.append(f"{self.quantity} = {one_line(format_expr(self.determinant), 400)}")
+        notes += [f"note: {n}" for n in self.notes]
+        if not self.complete:
+            notes.append("incomplete: see the notes")
+        title = (f"{one_line(self.machine, 80)}: singular conditions, {self.quantity} by "
+                 f"{self.method}, {self.task} task ({self.rows}x{self.n}), constant "
+                 f"{one_line(format_expr(self.constant), 60)}")
+        return Table(title, ("condition", "class", "joints", "power", "block",
+                             "points checked"), rows, notes)
 
     def to_json(self) -> dict:
         """A JSON-ready dict; every expression is a string ``sympy.sympify`` parses."""
