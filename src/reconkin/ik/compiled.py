@@ -11,8 +11,8 @@ Where the C comes from:
 
 * the kinematics (eq. 1 link transforms, the chain, the tool frame, the vector-method
   columns of eq. 14–17/19 at the tool point) are **generated** from
-  :mod:`reconkin.kinematics` itself, run over :class:`_CodeAlgebra`, an algebra whose
-  scalars are C expressions: every operation the generic equations perform becomes one
+  :mod:`reconkin.kinematics` itself, run over the algebra of C expressions of
+  :mod:`reconkin.cemit`: every operation the generic equations perform becomes one
   line of C. There is no second, hand-written copy of the equations;
 * the iteration (damping, gain ratio, active set at the limits, stall rules) and the
   task error rows follow :func:`reconkin.ik.solver._attempt_one` and
@@ -34,7 +34,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..algebra import Algebra
+from ..cemit import Lines
 from ..errors import MachineError
 from ..kinematics import chain, compose, position_of, rotation_of, vector_columns
 
@@ -49,72 +49,14 @@ MAX_JOINTS = 32
 
 # --- generated kinematics ------------------------------------------------------------
 
-class _Expr:
-    """A scalar of :class:`_CodeAlgebra`: a C expression (a name or a literal).
-    ``value`` is 0.0 or 1.0 for the exact constants (folded away), else None."""
-
-    __slots__ = ("code", "value", "out")
-
-    def __init__(self, code: str, out: "_Lines", value: float | None = None) -> None:
-        self.code, self.value, self.out = code, value, out
-
-    def _new(self, code: str) -> "_Expr":
-        return self.out.temp(code)
-
-    def __add__(self, other: "_Expr") -> "_Expr":
-        if self.value == 0.0:
-            return other
-        if other.value == 0.0:
-            return self
-        return self._new(f"{self.code} + {other.code}")
-
-    def __sub__(self, other: "_Expr") -> "_Expr":
-        if other.value == 0.0:
-            return self
-        if self.value == 0.0:
-            return -other
-        return self._new(f"{self.code} - {other.code}")
-
-    def __mul__(self, other: "_Expr") -> "_Expr":
-        if self.value == 0.0 or other.value == 0.0:
-            return self.out.zero
-        if self.value == 1.0:
-            return other
-        if other.value == 1.0:
-            return self
-        return self._new(f"{self.code} * {other.code}")
-
-    def __neg__(self) -> "_Expr":
-        if self.value == 0.0:
-            return self
-        return self._new(f"-{self.code}")
-
-
-class _Lines:
-    """The C statements emitted so far, one ``const double tK = ...;`` each."""
-
-    def __init__(self) -> None:
-        self.lines: list[str] = []
-        self.zero = _Expr("0.0", self, 0.0)
-        self.one = _Expr("1.0", self, 1.0)
-
-    def temp(self, code: str) -> _Expr:
-        name = f"t{len(self.lines)}"
-        self.lines.append(f"    const double {name} = {code};")
-        return _Expr(name, self)
-
-    def name(self, code: str) -> _Expr:
-        return _Expr(code, self)
-
-
 def _kinematics_source(n: int) -> str:
     """C of ``rk_kin``: tool pose (rotation, position) and the world-frame Jacobian
     columns of the tool point at ``q``, from :mod:`reconkin.kinematics` over C
     expressions. Inputs: ``P`` (7 per joint: θ, d, a, K_s, K_c, R, T), ``base`` and
     ``tool`` (12 each, 3×4 row-major), ``q``; outputs ``R`` (9), ``p`` (3), ``J``
     (6 per column: v, ω)."""
-    out = _Lines()
-    alg = _CodeAlgebra(out)
+    out = Lines()
+    alg = out.algebra
     pre = []
     links, weights = [], []
     for i in range(n):
@@ -140,11 +82,6 @@ def _kinematics_source(n: int) -> str:
         "static void rk_kin(const double *P, const double *base, const double *tool,",
         "                   const double *q, double *R, double *p, double *J)",
         "{", *pre, *out.lines, *body, "}"])
-
-
-def _CodeAlgebra(out: _Lines) -> Algebra:
-    """The algebra of C expressions written to ``out`` (sine and cosine are inputs)."""
-    return Algebra("c-code", out.zero, out.one)
 
 
 # --- the iteration -------------------------------------------------------------------
