@@ -141,7 +141,6 @@ def _symbolic(m: Machine | None, args: argparse.Namespace) -> int:
                                       ("--task", args.task != "pose")) if value]
     if given:
         raise MachineError(f"jacobian: --symbolic takes no {', '.join(given)}")
-    show = sp.latex if args.latex else sp.sstr
     if m is None:
         if args.frame != gkm.METHOD_FRAME[args.method]:
             J = gkm.unified_jacobian(args.method, args.frame)
@@ -149,9 +148,9 @@ def _symbolic(m: Machine | None, args: argparse.Namespace) -> int:
         else:
             form = gkm.unified_form(args.method)
             temps, reduced = form.temps, sp.Matrix(6, 6, form.entries)
-        print(f"# CNC-R GKM (unified, simplified): geometric Jacobian, {args.method} method, "
-              f"{args.frame} frame, rows (v, ω), in q1..q6, R1..R3, T1..T3 (R_i + T_i = 1), "
-              f"theta_i, d_i, a_i, Ks_i, Kc_i (Kc1 = Kc4 = Kc5 = 0 by Table 2)")
+        title = (f"CNC-R GKM (unified, simplified): geometric Jacobian, {args.method} method, "
+                 f"{args.frame} frame, rows (v, ω), in q1..q6, R1..R3, T1..T3 (R_i + T_i = 1), "
+                 f"theta_i, d_i, a_i, Ks_i, Kc_i (Kc1 = Kc4 = Kc5 = 0 by Table 2)")
         n = 6
     else:
         if m.has_frames:
@@ -161,13 +160,83 @@ def _symbolic(m: Machine | None, args: argparse.Namespace) -> int:
         J = simplify_machine_jacobian(m, m.symbolic_jacobian(method=args.method,
                                                              frame=args.frame))
         temps, reduced = (), J
-        print(f"# {printable(m.name)}: geometric Jacobian, {args.method} method, "
-              f"{args.frame} frame, "
-              f"rows (v, ω), in q1..q{m.n}, simplified")
+        title = (f"{printable(m.name)}: geometric Jacobian, {args.method} method, "
+                 f"{args.frame} frame, rows (v, ω), in q1..q{m.n}, simplified")
         n = m.n
+    if args.latex:
+        print(latex_document(title, temps, reduced), end="")
+        return 0
+    print(f"# {title}")
     for sym, expr in temps:
-        print(f"{show(sym)} = {show(expr)}")
+        print(f"{sp.sstr(sym)} = {sp.sstr(expr)}")
     for i in range(6):
         for j in range(n):
-            print(f"J[{ROWS[i]}, q{j + 1}] = {show(reduced[i, j])}")
+            print(f"J[{ROWS[i]}, q{j + 1}] = {sp.sstr(reduced[i, j])}")
     return 0
+
+
+#: Most lines of one ``aligned`` block of temporaries (one display each, so that a
+#: long list breaks across pages).
+LATEX_BLOCK = 25
+
+
+def latex_document(title: str, temps, J) -> str:
+    """A LaTeX document that compiles as written (``article`` and ``amsmath``): the
+    common subexpressions ``temps`` (pairs of symbol and expression, in order) as
+    ``aligned`` blocks, then ``J = \\begin{bmatrix}...\\end{bmatrix}``; ``title``
+    (one line) as a comment and a sentence. Copy the displays between the
+    ``% ---`` lines into a paper (it needs ``\\usepackage{amsmath}``).
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x0, q1 = sp.symbols("x0 q1")
+    >>> text = latex_document("demo", [(x0, sp.sin(q1))], sp.Matrix([[x0, 0], [1, x0]]))
+    >>> print(text[text.index("% --- from"):text.index("% --- to")])
+    % --- from here ---
+    \\[
+    \\begin{aligned}
+    x_{0} &= \\sin{\\left(q_{1} \\right)}
+    \\end{aligned}
+    \\]
+    \\[
+    J = \\begin{bmatrix}
+    x_{0} & 0 \\\\
+    1 & x_{0}
+    \\end{bmatrix}
+    \\]
+    <BLANKLINE>
+    """
+    import sympy as sp
+    comment = title                # one line (printable): a comment ends at the line's end
+    body = []
+    temps = list(temps)
+    for start in range(0, len(temps), LATEX_BLOCK):
+        lines = [f"{sp.latex(sym)} &= {sp.latex(expr)}"
+                 for sym, expr in temps[start:start + LATEX_BLOCK]]
+        body += ["\\[", "\\begin{aligned}", " \\\\\n".join(lines), "\\end{aligned}", "\\]"]
+    rows = [" & ".join(sp.latex(J[i, j]) for j in range(J.cols)) for i in range(J.rows)]
+    body += ["\\[", "J = \\begin{bmatrix}", " \\\\\n".join(rows), "\\end{bmatrix}", "\\]"]
+    return "\n".join([
+        f"% {comment}",
+        "\\documentclass{article}",
+        "\\usepackage{amsmath}",
+        "\\begin{document}",
+        "\\noindent " + _latex_text(title) + ".",
+        "% --- from here ---",
+        *body,
+        "% --- to here ---",
+        "\\end{document}",
+        ""])
+
+
+def _latex_text(text: str) -> str:
+    """``text`` as LaTeX text that compiles with any engine: ASCII, its special
+    characters escaped; ω and · in math; any other character as ``?`` (the comment
+    line above the document keeps the title as it is)."""
+    special = {"\\": r"\textbackslash{}", "{": r"\{", "}": r"\}", "$": r"\$", "&": r"\&",
+               "#": r"\#", "%": r"\%", "_": r"\_", "^": r"\^{}", "~": r"\~{}",
+               "<": r"\textless{}", ">": r"\textgreater{}", "ω": r"$\omega$",
+               "·": r"$\cdot$"}
+    return "".join(special.get(ch, ch if ch.isascii() and ch.isprintable() else "?")
+                   for ch in text)
