@@ -26,22 +26,28 @@ from .io import builtin_names, dumps, load, loads, save
 from .model import Joint, Machine
 
 __all__ = ["MachineError", "InternalError", "Joint", "Machine", "load", "loads", "save",
-           "dumps", "builtin_names"]
+           "dumps", "builtin_names", "from_urdf", "loads_urdf", "to_urdf", "from_rtb"]
 __version__ = "0.1.0"
 
 #: Submodules reachable as attributes (``reconkin.gkm``), imported on first use so
 #: that ``import reconkin`` stays light (SymPy is imported only by what needs it).
 SUBMODULES = ("algebra", "api", "catalogue", "cli", "codegen", "complexity", "engines",
-              "errors", "files", "frames", "gkm", "ik", "io", "jacobian", "kernel_cache",
+              "errors", "files", "frames", "gkm", "ik", "interop", "io", "jacobian", "kernel_cache",
               "kernels", "kinematics", "markdown_html", "model", "options", "path", "poses",
               "progress", "simplify", "singularity", "tasks", "transforms")
+
+
+#: Functions of :mod:`reconkin.interop` reachable here, imported on first use.
+INTEROP = ("from_urdf", "loads_urdf", "to_urdf", "from_rtb")
 
 
 def __getattr__(name: str):
     if name in SUBMODULES:
         return _importlib.import_module(f"{__name__}.{name}")
+    if name in INTEROP:
+        return getattr(_importlib.import_module(f"{__name__}.interop"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(SUBMODULES))
+    return sorted(set(globals()) | set(SUBMODULES) | set(INTEROP))

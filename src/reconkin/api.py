@@ -437,7 +437,26 @@ def to_convention(machine: Machine, convention: str) -> Machine:
 METHOD_NAMES = ("fkine", "fkine_all", "fkine_batch", "jacobian", "jacobian_batch",
                 "manipulability", "condition_number", "sigma_min", "singular_values",
                 "symbolic_fkine", "symbolic_jacobian", "ikine", "ikine_batch", "plot",
-                "to_convention")
+                "to_convention", "to_urdf", "to_rtb", "to_pinocchio")
+
+
+# --- interchange -----------------------------------------------------------------------
+
+def to_urdf(machine: Machine) -> str:
+    """The machine as URDF text, in SI units: :func:`reconkin.interop.urdf.to_urdf`."""
+    return _module("interop.urdf").to_urdf(machine)
+
+
+def to_rtb(machine: Machine):
+    """A Robotics Toolbox ``DHRobot`` of the machine (the ``rtb`` extra):
+    :func:`reconkin.interop.rtb.to_rtb`."""
+    return _module("interop.rtb").to_rtb(machine)
+
+
+def to_pinocchio(machine: Machine):
+    """A Pinocchio model of the machine and the frame id of its tool (the ``pinocchio``
+    extra): :func:`reconkin.interop.pinocchio.to_pinocchio`."""
+    return _module("interop.pinocchio").to_pinocchio(machine)
 
 
 def _attach() -> None:

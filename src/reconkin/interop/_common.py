@@ -1,0 +1,82 @@
+"""What the interchange modules share: the optional peers, a machine's fixed frames.
+
+A standard DH row ``A_i(q) = Rz(θ_i) · Tz(d_i) · Tx(a_i) · Rx(α_i)`` with the joint
+variable added to θ (R) or d (T) splits into the joint's motion about or along
+``z_{i−1}`` followed by a fixed transform: ``A_i(q) = M(q) · F_i`` with ``M(q) = Rz(q)``
+or ``Tz(q)`` and ``F_i = A_i(0)`` (``Rz`` and ``Tz`` commute). Every peer model is
+built from that split: the base placement, then per joint its motion and ``F_i``,
+then the tool placement.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from types import ModuleType
+
+import numpy as np
+
+from ..errors import MachineError
+from ..model import Machine
+
+__all__ = ["require", "row_matrix", "fixed_parts", "placements", "SI_SCALE", "si_scale",
+           "clean"]
+
+#: Metres per unit of the length units a URDF can be written from.
+SI_SCALE = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
+
+
+def require(module: str, extra: str, what: str) -> ModuleType:
+    """``import module``, or a one-line MachineError naming the extra to install."""
+    try:
+        return importlib.import_module(module)
+    except Exception as exc:             # ImportError, or a broken binary wheel
+        raise MachineError(f"{what} needs the {module!r} package ({type(exc).__name__}: "
+                           f"{exc}); install it with: pip install 'reconkin[{extra}]'"
+                           ) from None
+
+
+def si_scale(length_unit: str, what: str) -> float:
+    """Metres per ``length_unit`` (:data:`SI_SCALE`), else MachineError naming ``what``."""
+    scale = SI_SCALE.get(length_unit)
+    if scale is None:
+        raise MachineError(f"{what}: length unit {length_unit!r} cannot be converted to "
+                           f"metres; use one of {', '.join(SI_SCALE)} (set the machine's "
+                           f"length_unit)")
+    return scale
+
+
+def _trig(angle: float) -> tuple[float, float]:
+    c, s = math.cos(angle), math.sin(angle)
+    return (0.0 if abs(c) < 1e-15 else c), (0.0 if abs(s) < 1e-15 else s)
+
+
+def row_matrix(theta: float, d: float, a: float, ca: float, sa: float) -> np.ndarray:
+    """``Rz(θ) · Tz(d) · Tx(a) · Rx(α)`` from θ (rad), d, a, cos α, sin α; 4×4."""
+    ct, st = _trig(theta)
+    return np.array([[ct, -st * ca, st * sa, a * ct],
+                     [st, ct * ca, -ct * sa, a * st],
+                     [0.0, sa, ca, d],
+                     [0.0, 0.0, 0.0, 1.0]]) + 0.0
+
+
+def fixed_parts(machine: Machine, scale: float = 1.0) -> list[np.ndarray]:
+    """``F_i = A_i(0)`` of every row (4×4), lengths multiplied by ``scale``."""
+    return [row_matrix(r.theta, r.d * scale, r.a * scale, r.ca, r.sa) for r in machine.dh]
+
+
+def placements(machine: Machine, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """The base and tool placements as 4×4 arrays (identity when absent), lengths
+    multiplied by ``scale``."""
+    from ..api import _frames
+    out = []
+    for T in _frames(machine):
+        T = np.eye(4) if T is None else np.array(T, dtype=float)
+        T[:3, 3] *= scale
+        out.append(T)
+    return out[0], out[1]
+
+
+def clean(value: float, tol: float = 1e-13) -> float:
+    """``value`` with rounding noise below ``tol`` made 0 (and -0.0 made 0.0)."""
+    return 0.0 if abs(value) < tol else float(value)

@@ -1,0 +1,488 @@
+"""URDF: a machine as a URDF robot, and the DH table of a URDF serial chain.
+
+Export (:func:`to_urdf`) writes SI units: lengths converted from the machine's
+``length_unit`` (``mm``, ``cm``, ``m``, ``in``; any other unit is refused), angles and
+limits of R joints in radians. The layout makes every DH frame a link::
+
+    world --base (fixed)--> link0 --joint1--> joint1_child --joint1_dh (fixed)--> link1
+      ... --jointn--> jointn_child --jointn_dh (fixed)--> linkn --tool_joint (fixed)--> tool
+
+``base`` holds the base placement, ``joint<i>`` (``revolute``, ``continuous`` or
+``prismatic``, axis z, origin identity) the motion of joint i about or along
+``z_{i−1}``, ``joint<i>_dh`` the rest of row i (``Rz(θ)·Tz(d)·Tx(a)·Rx(α)`` at q = 0),
+``tool_joint`` the tool placement; so the pose of ``link<i>`` is ``base · ⁰T_i`` and
+that of ``tool`` is reconkin's tool pose, at the same q (T joints in metres). An R
+joint without limits is ``continuous``; a T joint without limits gets
+``lower="-1e9" upper="1e9"`` (URDF requires limits on a prismatic joint), which
+:func:`from_urdf` reads back as no limits. ``effort`` and ``velocity`` are written as
+0 (unknown: reconkin is kinematics only).
+
+Import (:func:`from_urdf`, :func:`loads_urdf`) follows the chain from ``base_link``
+to ``tip_link`` through ``revolute``, ``continuous``, ``prismatic`` and ``fixed``
+joints and recovers a standard DH table with base and tool frames by the classic
+construction: ``z_{i−1}`` is the axis of joint i at q = 0, ``x_i`` the common normal of
+consecutive axes (for parallel axes the one through the previous origin, d_i = 0;
+for collinear axes the previous x, a_i = d_i = 0), frame 0 on the first axis nearest
+the base link's origin, frame n on the tip's z axis; fixed joints fold into the
+neighbouring transforms. The tool pose and every Jacobian equal the URDF chain's at
+every q (to rounding); the table may differ from the one exported by equivalent
+choices (the sign of an x axis, with θ offsets of 180° and twists of opposite sign;
+d moved between rows along parallel axes; a last row that puts frame n on the
+tool's z axis).
+
+The XML is read with the standard library after refusing document type
+declarations (so no entity is ever expanded) and files over 1 MiB; nothing of the
+file is evaluated.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import MachineError
+from ..frames import placement_matrix, rotation_to_rpy
+from ..model import Joint, Machine, Placement, short_repr
+from ._common import SI_SCALE, clean, fixed_parts, placements, si_scale
+
+__all__ = ["to_urdf", "from_urdf", "loads_urdf", "urdf_scale", "UNBOUNDED"]
+
+#: The limits written for a T joint without limits (metres), read back as none.
+UNBOUNDED = 1e9
+#: Two axes whose directions differ by less than this (rad) are parallel.
+PARALLEL_TOL = 1e-10
+#: Lengths below this fraction of the chain's size are 0 (rounding).
+LENGTH_TOL = 1e-12
+
+_XML_INVALID = re.compile("[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
+_DTD = re.compile(r"<!\s*(DOCTYPE|ENTITY|ELEMENT|ATTLIST)", re.IGNORECASE)
+
+
+def urdf_scale(machine: Machine) -> float:
+    """Metres per length unit of ``machine`` (what :func:`to_urdf` multiplies by)."""
+    return si_scale(machine.length_unit, f"URDF export of {short_repr(machine.name)}")
+
+
+def _xml_text(text: str) -> str:
+    """``text`` without the characters XML 1.0 cannot hold (control characters other
+    than tab and newlines), each replaced by U+FFFD; quotes, ``<``, ``&`` and newlines
+    are escaped by the writer."""
+    return _XML_INVALID.sub("\ufffd", text)
+
+
+def _number(x: float) -> str:
+    return repr(float(x) + 0.0)
+
+
+def _origin(parent: ET.Element, T: np.ndarray) -> None:
+    """An ``<origin xyz rpy>`` of the 4×4 ``T`` (nothing for the identity)."""
+    if np.array_equal(T, np.eye(4)):
+        return
+    rpy = rotation_to_rpy(T[:3, :3])
+    ET.SubElement(parent, "origin", xyz=" ".join(_number(v) for v in T[:3, 3]),
+                  rpy=" ".join(_number(clean(v, 1e-15)) for v in rpy))
+
+
+def _joint(robot: ET.Element, name: str, kind: str, parent: str, child: str,
+           origin: np.ndarray | None = None) -> ET.Element:
+    joint = ET.SubElement(robot, "joint", name=name, type=kind)
+    ET.SubElement(joint, "parent", link=parent)
+    ET.SubElement(joint, "child", link=child)
+    if origin is not None:
+        _origin(joint, origin)
+    return joint
+
+
+def to_urdf(machine: Machine) -> str:
+    """The machine as URDF text (SI units; see the module docstring for the layout).
+
+    Raises
+    ------
+    MachineError
+        The machine's ``length_unit`` is not one of mm, cm, m, in.
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> text = to_urdf(reconkin.load("pa10-6c"))
+    >>> '<link name="tool" />' in text, '<joint name="joint6" type="continuous">' in text
+    (True, True)
+    """
+    if not isinstance(machine, Machine):
+        raise MachineError(f"to_urdf: expected a Machine, got {type(machine).__name__}")
+    scale = urdf_scale(machine)
+    base, tool = placements(machine, scale)
+    robot = ET.Element("robot", name=_xml_text(machine.name))
+    names = ["world", "link0"]
+    for i in range(1, machine.n + 1):
+        names += [f"joint{i}_child", f"link{i}"]
+    for name in names + ["tool"]:
+        ET.SubElement(robot, "link", name=name)
+    _joint(robot, "base", "fixed", "world", "link0", base)
+    for i, (joint, F) in enumerate(zip(machine.joints, fixed_parts(machine, scale)), 1):
+        lo, hi = joint.limits
+        if joint.is_rotational:
+            kind = "continuous" if joint.qlim is None else "revolute"
+        else:
+            kind = "prismatic"
+            lo, hi = ((-UNBOUNDED, UNBOUNDED) if joint.qlim is None
+                      else (lo * scale, hi * scale))
+        moving = _joint(robot, f"joint{i}", kind, f"link{i - 1}", f"joint{i}_child")
+        ET.SubElement(moving, "axis", xyz="0 0 1")
+        if kind != "continuous":
+            ET.SubElement(moving, "limit", lower=_number(lo), upper=_number(hi),
+                          effort="0", velocity="0")
+        _joint(robot, f"joint{i}_dh", "fixed", f"joint{i}_child", f"link{i}", F)
+    _joint(robot, "tool_joint", "fixed", f"link{machine.n}", "tool", tool)
+    ET.indent(robot)
+    return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode") + "\n"
+
+
+# --- reading ----------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class _UrdfJoint:
+    name: str
+    kind: str
+    parent: str
+    child: str
+    origin: np.ndarray
+    axis: np.ndarray
+    limits: "tuple[float, float] | None"
+
+
+def _floats(text: "str | None", count: int, default: tuple, what: str) -> np.ndarray:
+    if text is None:
+        return np.array(default, dtype=float)
+    parts = text.split()
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise MachineError(f"{what} must be {count} numbers, got {short_repr(text)}") from None
+    if len(values) != count or not all(math.isfinite(v) for v in values):
+        raise MachineError(f"{what} must be {count} finite numbers, got {short_repr(text)}")
+    return np.array(values)
+
+
+def _attribute(element: ET.Element, key: str, what: str) -> str:
+    value = element.get(key)
+    if value is None:
+        raise MachineError(f"{what} has no {key!r} attribute")
+    return value
+
+
+def _read_joint(element: ET.Element) -> _UrdfJoint:
+    name = _attribute(element, "name", "a <joint>")
+    what = f"joint {short_repr(name)}"
+    kind = _attribute(element, "type", what)
+    if kind not in ("revolute", "continuous", "prismatic", "fixed"):
+        raise MachineError(f"{what}: type {short_repr(kind)} cannot be a row of a DH table "
+                           f"(revolute, continuous, prismatic and fixed joints can)")
+    if element.find("mimic") is not None:
+        raise MachineError(f"{what}: a mimic joint follows another joint; a DH table has "
+                           f"one independent variable per joint")
+    links = []
+    for tag in ("parent", "child"):
+        node = element.find(tag)
+        if node is None:
+            raise MachineError(f"{what}: no <{tag}> element")
+        links.append(_attribute(node, "link", f"{what}: <{tag}>"))
+    node = element.find("origin")
+    xyz = _floats(None if node is None else node.get("xyz"), 3, (0, 0, 0),
+                  f"{what}: origin xyz")
+    rpy = _floats(None if node is None else node.get("rpy"), 3, (0, 0, 0),
+                  f"{what}: origin rpy")
+    node = element.find("axis")
+    axis = _floats(None if node is None else node.get("xyz"), 3, (1, 0, 0), f"{what}: axis")
+    norm = float(np.linalg.norm(axis))
+    if kind != "fixed" and not norm > 1e-12:
+        raise MachineError(f"{what}: axis {short_repr(node.get('xyz'))} has no direction; "
+                           f"a DH table cannot represent it")
+    limits = None
+    node = element.find("limit")
+    if kind in ("revolute", "prismatic") and node is not None:
+        lo = _floats(node.get("lower"), 1, (0,), f"{what}: limit lower")[0]
+        hi = _floats(node.get("upper"), 1, (0,), f"{what}: limit upper")[0]
+        if not lo <= hi:
+            raise MachineError(f"{what}: limit lower {lo:g} is above upper {hi:g}")
+        if not (kind == "prismatic" and lo <= -UNBOUNDED and hi >= UNBOUNDED):
+            limits = (float(lo), float(hi))
+    return _UrdfJoint(name, kind, links[0], links[1], placement_matrix(xyz, rpy),
+                      axis / norm if norm else axis, limits)
+
+
+def _chain(root: ET.Element, base_link: "str | None", tip_link: "str | None"
+           ) -> list[_UrdfJoint]:
+    """The joints from ``base_link`` to ``tip_link``, checked: a tree, no loop."""
+    links = []
+    for element in root.iter("link"):
+        links.append(_attribute(element, "name", "a <link>"))
+    known = set(links)
+    if len(known) != len(links):
+        twice = next(n for n in links if links.count(n) > 1)
+        raise MachineError(f"link {short_repr(twice)} is defined twice")
+    joints = [_read_joint(e) for e in root.iter("joint")]
+    parent_of: dict[str, _UrdfJoint] = {}
+    children: dict[str, list[_UrdfJoint]] = {}
+    for j in joints:
+        for link in (j.parent, j.child):
+            if link not in known:
+                raise MachineError(f"joint {short_repr(j.name)}: unknown link "
+                                   f"{short_repr(link)}")
+        if j.child in parent_of:
+            raise MachineError(f"link {short_repr(j.child)} has two parent joints "
+                               f"({short_repr(parent_of[j.child].name)}, "
+                               f"{short_repr(j.name)}): a loop, not a serial chain")
+        parent_of[j.child] = j
+        children.setdefault(j.parent, []).append(j)
+    for given, what in ((base_link, "base_link"), (tip_link, "tip_link")):
+        if given is not None and given not in known:
+            raise MachineError(f"{what}: unknown link {short_repr(given)} (links: "
+                               f"{short_repr(', '.join(links))})")
+    if not links:
+        raise MachineError("the robot has no links")
+
+    def up(link: str) -> list[_UrdfJoint]:
+        """The joints from the root of ``link``'s tree down to it (a loop refused)."""
+        path, seen = [], {link}
+        while link in parent_of:
+            joint = parent_of[link]
+            path.append(joint)
+            link = joint.parent
+            if link in seen:
+                raise MachineError(f"the joints through link {short_repr(link)} form a "
+                                   f"loop, not a serial chain")
+            seen.add(link)
+        return path[::-1]
+
+    if base_link is None:
+        start = tip_link if tip_link is not None else links[0]
+        path = up(start)
+        base_link = path[0].parent if path else start
+    if tip_link is None:
+        link = base_link
+        while children.get(link):
+            below = children[link]
+            if len(below) > 1:
+                raise MachineError(f"link {short_repr(link)} branches into "
+                                   f"{', '.join(short_repr(j.child) for j in below)}; "
+                                   f"give tip_link to choose the chain")
+            link = below[0].child
+        tip_link = link
+    path = up(tip_link)
+    for k, joint in enumerate(path):
+        if joint.parent == base_link:
+            return path[k:]
+    if tip_link == base_link:
+        raise MachineError(f"base_link and tip_link are the same link "
+                           f"{short_repr(base_link)}")
+    raise MachineError(f"tip_link {short_repr(tip_link)} is not below base_link "
+                       f"{short_repr(base_link)}")
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+def _sign_towards(x: np.ndarray, x_prev: np.ndarray) -> np.ndarray:
+    """``±x``, the one closer to ``x_prev`` (the smaller θ offset)."""
+    return -x if float(x @ x_prev) < 0 else x
+
+
+def _next_frame(o: np.ndarray, x: np.ndarray, z: np.ndarray, p: np.ndarray,
+                w: np.ndarray, size: float):
+    """DH frame on the axis ``(p, w)`` after the frame ``(o, x, z)``, and the row
+    ``(θ, d, a, α)`` between the two: ``(o', x', (θ, d, a, α))``."""
+    c = np.cross(z, w)
+    s = float(np.linalg.norm(c))
+    r = p - o
+    if s > PARALLEL_TOL:                                # skew or intersecting axes
+        b = float(z @ w)
+        t = (float(z @ r) - b * float(w @ r)) / (s * s)
+        u = b * t - float(w @ r)
+        foot, o_next = o + t * z, p + u * w
+        x_next = _sign_towards(c / s, x)
+        d = t
+    else:                                               # parallel or collinear
+        perp = r - float(r @ z) * z
+        dist = float(np.linalg.norm(perp))
+        if dist > LENGTH_TOL * size:
+            x_next = _sign_towards(perp / dist, x)
+            o_next = p - float(r @ w) * w
+        else:
+            x_next, o_next = x, o
+        foot, d = o, 0.0
+    a = float((o_next - foot) @ x_next)
+    theta = math.atan2(float(np.cross(x, x_next) @ z), float(x @ x_next))
+    alpha = math.atan2(float(np.cross(z, w) @ x_next), float(z @ w))
+    return o_next, x_next, (theta, d, a, alpha)
+
+
+def _frame(o: np.ndarray, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 0], T[:3, 2] = x, z
+    T[:3, 1] = np.cross(z, x)
+    T[:3, 3] = o
+    return T
+
+
+def _placement(T: np.ndarray, scale: float, size: float, angle_unit: str
+               ) -> "Placement | None":
+    xyz = [_length(v, scale, size) for v in T[:3, 3]]
+    rpy = [clean(v, 1e-15) for v in rotation_to_rpy(T[:3, :3])]
+    if angle_unit == "deg":
+        rpy = [_degrees(v) for v in rpy]
+    placement = Placement(xyz=tuple(xyz), rpy=tuple(rpy))
+    return None if placement.is_identity else placement
+
+
+def _length(value: float, scale: float, size: float) -> float:
+    """A length of the chain (metres) in the machine's unit, with the rounding noise
+    of the conversion removed: 0 below ``LENGTH_TOL · size``, else the nearest number
+    of 12 significant digits when it is within ``1e-14 · size`` (20.299999999999983 mm
+    is 20.3 mm)."""
+    value = clean(value, LENGTH_TOL * size) / scale
+    short = float(f"{value:.12g}")
+    return short if abs(short - value) * scale <= 1e-14 * size else value
+
+
+def _degrees(angle: float) -> float:
+    """``angle`` (rad) in degrees, rounding noise (< 1e-11°) around an integer removed."""
+    value = math.degrees(angle)
+    nearest = round(value)
+    return float(nearest) if abs(value - nearest) < 1e-11 else value
+
+
+def dh_from_chain(joints: list[_UrdfJoint], *, name: str, source: str, length_unit: str,
+                  angle_unit: str) -> Machine:
+    """The standard DH machine of a chain of URDF joints (the module docstring)."""
+    scale = SI_SCALE[length_unit]
+    P = np.eye(4)
+    axes, moving = [], []
+    for joint in joints:
+        P = P @ joint.origin
+        if joint.kind != "fixed":
+            axes.append((P[:3, 3].copy(), P[:3, :3] @ joint.axis))
+            moving.append(joint)
+    if not moving:
+        raise MachineError("no revolute, continuous or prismatic joint between base_link "
+                           "and tip_link")
+    tip = P
+    size = 1.0 + max(float(np.abs(j.origin[:3, 3]).sum()) for j in joints)
+    p1, z0 = axes[0]
+    o = p1 - float(p1 @ z0) * z0               # on the first axis, nearest the base origin
+    x = np.array([1.0, 0, 0]) - z0[0] * z0
+    if np.linalg.norm(x) < 1e-6:
+        x = np.array([0, 1.0, 0]) - z0[1] * z0
+    x, z = _unit(x), z0
+    base = _frame(o, x, z)
+    rows = []
+    targets = axes[1:] + [(tip[:3, 3], tip[:3, 2])]
+    for joint, (p, w) in zip(moving, targets):
+        o, x, row = _next_frame(o, x, z, p, _unit(w), size)
+        z = _unit(w)
+        rows.append((joint, row))
+    tool = np.linalg.solve(_frame(o, x, z), tip)
+    out = []
+    for joint, (theta, d, a, alpha) in rows:
+        rot = joint.kind != "prismatic"
+        angles = [clean(theta, 1e-15), clean(alpha, 1e-15)]
+        if angle_unit == "deg":
+            angles = [_degrees(v) for v in angles]
+        qlim = joint.limits
+        if qlim is not None:
+            qlim = (tuple(_degrees(v) for v in qlim) if rot and angle_unit == "deg"
+                    else qlim if rot else tuple(v / scale for v in qlim))
+        out.append(Joint("R" if rot else "T", theta=angles[0],
+                         d=_length(d, scale, size), a=_length(a, scale, size),
+                         alpha=angles[1],
+                         angle_unit=angle_unit, qlim=qlim))
+    return Machine(name=name, joints=tuple(out), source=source, length_unit=length_unit,
+                   angle_unit=angle_unit, base=_placement(base, scale, size, angle_unit),
+                   tool=_placement(tool, scale, size, angle_unit))
+
+
+def loads_urdf(text: str, base_link: "str | None" = None, tip_link: "str | None" = None,
+               *, length_unit: str = "m", angle_unit: str = "rad", name: "str | None" = None,
+               origin: str = "<string>") -> Machine:
+    """The machine of the serial chain of URDF ``text`` from ``base_link`` to
+    ``tip_link`` (defaults: the root, and the only leaf below it).
+
+    Parameters
+    ----------
+    text : str
+        The URDF document.
+    base_link, tip_link : str, optional
+        Link names; without ``tip_link`` the chain below ``base_link`` must not branch.
+    length_unit : {"m", "mm", "cm", "in"}
+        Unit of the machine's lengths (the URDF's metres converted).
+    angle_unit : {"rad", "deg"}
+        Unit of the machine's θ, α, rpy and R-joint limits.
+    name : str, optional
+        The machine's name; default the robot's name.
+    origin : str
+        Names the text in error messages.
+
+    Raises
+    ------
+    MachineError
+        One line: not XML, a document type declaration, not a ``<robot>``, a loop, a
+        branch without ``tip_link``, an unknown link, a joint type other than
+        revolute, continuous, prismatic or fixed (naming the joint).
+    """
+    if length_unit not in SI_SCALE:
+        raise MachineError(f"from_urdf: length_unit must be one of {', '.join(SI_SCALE)}, "
+                           f"got {short_repr(length_unit)}")
+    if angle_unit not in ("rad", "deg"):
+        raise MachineError(f"from_urdf: angle_unit must be 'rad' or 'deg', got "
+                           f"{short_repr(angle_unit)}")
+    if not isinstance(text, str):
+        raise MachineError(f"{origin}: URDF text must be a str, got {type(text).__name__}")
+    if _DTD.search(text):
+        raise MachineError(f"{origin}: a document type declaration (<!DOCTYPE>, "
+                           f"<!ENTITY>) is refused in a URDF file")
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise MachineError(f"{origin}: not XML: {exc}") from None
+    if root.tag != "robot":
+        raise MachineError(f"{origin}: not a URDF file: the root element is "
+                           f"<{short_repr(root.tag)}>, not <robot>")
+    try:
+        joints = _chain(root, base_link, tip_link)
+        title = name if name is not None else (root.get("name") or "URDF robot")
+        return dh_from_chain(joints, name=title if title.strip() else "URDF robot",
+                             source=f"URDF {origin}", length_unit=length_unit,
+                             angle_unit=angle_unit)
+    except MachineError as exc:
+        raise MachineError(f"{origin}: {exc}") from None
+
+
+def from_urdf(path: "str | os.PathLike", base_link: "str | None" = None,
+              tip_link: "str | None" = None, **options) -> Machine:
+    """The machine of the URDF file ``path`` (a regular UTF-8 file of at most 1 MiB):
+    :func:`loads_urdf` with the same options.
+
+    Examples
+    --------
+    >>> import os, tempfile, reconkin
+    >>> path = os.path.join(tempfile.mkdtemp(), "ur5.urdf")
+    >>> _ = open(path, "w").write(reconkin.load("ur5").to_urdf())
+    >>> m = from_urdf(path, length_unit="mm", angle_unit="deg")
+    >>> m.n, m.types, m.length_unit
+    (6, 'RRRRRR', 'mm')
+    """
+    from ..io import read_text
+    if isinstance(path, os.PathLike):
+        path = os.fspath(path)
+    if not isinstance(path, str):
+        raise MachineError(f"from_urdf: the path must be a str or a path, got "
+                           f"{type(path).__name__}")
+    return loads_urdf(read_text(Path(path), "URDF file"), base_link, tip_link,
+                      origin=path, **options)
