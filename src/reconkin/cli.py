@@ -161,7 +161,8 @@ def format_matrix(M: np.ndarray, row_labels: Sequence[str], col_labels: Sequence
 def add_machine_argument(parser: argparse.ArgumentParser) -> None:
     """The positional MACHINE argument shared by most sub-commands."""
     parser.add_argument("machine", metavar="MACHINE",
-                        help="built-in name (see 'reconkin machines') or a .toml file")
+                        help="built-in name (see 'reconkin machines'), a .toml file, or a "
+                             "structure code with --geometry")
 
 
 def _command_modules() -> list:
@@ -169,6 +170,35 @@ def _command_modules() -> list:
     names = sorted(m.name for m in pkgutil.iter_modules(commands.__path__)
                    if not m.name.startswith("_"))
     return [importlib.import_module(f"{commands.__name__}.{name}") for name in names]
+
+
+def _add_geometry_option(parser: argparse.ArgumentParser) -> None:
+    """``--geometry G.toml`` for a sub-command that takes MACHINE (and has no
+    ``--geometry`` of its own): the geometry of a structure code given as MACHINE."""
+    if (any(a.dest == "machine" for a in parser._actions)
+            and "--geometry" not in parser._option_string_actions):
+        parser.add_argument("--geometry", dest="structure_geometry", metavar="G.toml",
+                            help="with a structure code as MACHINE (e.g. "
+                                 "R-90.R0.R90.R-90.R90.R0): its CNC-R GKM geometry file, "
+                                 "or a shipped geometry's name (pa10-modules)")
+
+
+def _resolve_structure(args: argparse.Namespace) -> None:
+    """MACHINE given as a structure code becomes the machine it names
+    (:class:`reconkin.io.StructureName`): under ``--geometry G.toml``, or with symbolic
+    lengths for ``--geometry symbolic``; a code without either is refused by
+    :func:`reconkin.io.load` in one line."""
+    from . import io
+    text = getattr(args, "machine", None)
+    geometry = getattr(args, "structure_geometry", None)
+    if not io.is_structure_code(text):
+        if geometry is not None:
+            raise MachineError(f"--geometry {geometry}: goes with a structure code as "
+                               f"MACHINE (e.g. R-90.R0.R90.R-90.R90.R0), not with "
+                               f"{printable(str(text))}")
+        return
+    if geometry is not None or getattr(args, "geometry", None) == "symbolic":
+        args.machine = io.StructureName(text, io.structure_machine(text, geometry))
 
 
 def _parser() -> tuple[argparse.ArgumentParser, dict]:
@@ -180,6 +210,7 @@ def _parser() -> tuple[argparse.ArgumentParser, dict]:
     for module in _command_modules():
         s = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
         module.add_arguments(s)
+        _add_geometry_option(s)
         runners[module.NAME] = module.run
     return p, runners
 
@@ -287,6 +318,7 @@ def _dispatch(argv: Sequence[str] | None, stream) -> int:
     try:
         parser, runners = _parser()
         args = parser.parse_args(args_list)
+        _resolve_structure(args)
         return runners[args.command](args)
     except MachineError as exc:
         _say(f"reconkin: error: {exc}")

@@ -35,7 +35,8 @@ from .model import (ANGLE_UNITS, CONVENTIONS, JOINT_TYPES, MAX_ANGLE, MAX_JOINTS
                     short_repr)
 
 __all__ = ["load", "loads", "save", "dumps", "builtin_names", "builtin_path",
-           "MAX_FILE_BYTES", "read_text"]
+           "MAX_FILE_BYTES", "read_text", "StructureName", "is_structure_code",
+           "structure_machine"]
 
 #: Largest machine file that :func:`load` reads (1 MiB; a 64-joint table is 5 kB).
 MAX_FILE_BYTES = 1 << 20
@@ -97,6 +98,8 @@ def load(name_or_path: str | os.PathLike) -> Machine:
     if not isinstance(name_or_path, str):
         raise MachineError(f"a machine is a built-in name or the path of a .toml file "
                            f"(a str or a path), got {type(name_or_path).__name__}")
+    if isinstance(name_or_path, StructureName):
+        return name_or_path.machine
     text = name_or_path
     if text in builtin_names():
         path = builtin_path(text)
@@ -105,6 +108,13 @@ def load(name_or_path: str | os.PathLike) -> Machine:
         try:
             os.stat(path)
         except (FileNotFoundError, NotADirectoryError):
+            if _STRUCTURE_CODE.match(text):
+                raise MachineError(
+                    f"{text} is a structure code of the CNC-R GKM, which has no lengths: "
+                    f"give a geometry file with --geometry G.toml (or a shipped geometry, "
+                    f"e.g. pa10-modules; in Python reconkin.gkm.concrete_machine), or "
+                    f"work with symbolic lengths: 'reconkin singularities {text} "
+                    f"--geometry symbolic --keep Ks,Kc'") from None
             if path.suffix or os.sep in text or "/" in text:
                 raise MachineError(f"{text}: no such file") from None
             raise MachineError(f"unknown machine {text!r}: built-ins are "
@@ -116,6 +126,43 @@ def load(name_or_path: str | os.PathLike) -> Machine:
             raise MachineError(f"{short_repr(text)}: cannot read: a file name cannot hold "
                                f"a NUL character") from None
     return loads(read_text(path), origin=str(path))
+
+
+#: What a structure code of the CNC-R GKM looks like (``R-90.R0.R90.R-90.R90.R0``); the
+#: code itself is checked by :meth:`reconkin.gkm.Configuration.from_code`.
+_STRUCTURE_CODE = re.compile(r"^[RT]-?[0-9]+(\.[RT]-?[0-9]+)+$")
+
+
+class StructureName(str):
+    """A structure code given where a machine is expected (the command line's MACHINE),
+    with the machine it stands for: :func:`load` returns :attr:`machine`."""
+
+    machine: Machine
+
+    def __new__(cls, code: str, machine: Machine) -> "StructureName":
+        self = super().__new__(cls, code)
+        self.machine = machine
+        return self
+
+
+def is_structure_code(text: object) -> bool:
+    """True when ``text`` looks like a structure code and names neither a built-in
+    machine nor an existing file."""
+    return (isinstance(text, str) and bool(_STRUCTURE_CODE.match(text))
+            and text not in builtin_names() and not os.path.lexists(text))
+
+
+def structure_machine(code: str, geometry: "str | os.PathLike | None" = None) -> Machine:
+    """The machine of the structure ``code`` under the GKM geometry file ``geometry`` (a
+    path or a shipped geometry's name: :func:`reconkin.gkm.concrete_machine`); without
+    one, the structure with every θ, d, a 0, for symbolic work (whose geometry symbols
+    replace them)."""
+    from . import gkm
+    if geometry is not None:
+        return gkm.concrete_machine(code, geometry)
+    zeros = (0,) * gkm.N_JOINTS
+    return gkm.specialise(code, gkm.Geometry(zeros, zeros, zeros),
+                          name=f"GKM {code} (symbolic geometry)")
 
 
 def read_text(path: Path, what: str = "machine file") -> str:

@@ -1,4 +1,4 @@
-"""``reconkin machines``: list the built-in machines."""
+"""``reconkin machines``: list the built-in machines (joint types, source)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from .. import io
 from ..cli import print_json, printable
 
 NAME = "machines"
-HELP = "list the built-in machines"
+HELP = "list the built-in machines: name, joint types, title and the source of the table"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -20,11 +20,14 @@ def run(args: argparse.Namespace) -> int:
     for name in io.builtin_names():
         m = io.load(name)
         rows.append({"name": name, "title": m.name, "types": m.types, "joints": m.n,
-                     "length_unit": m.length_unit, "source": m.source})
+                     "length_unit": m.length_unit, "convention": m.convention,
+                     "source": m.source})
     if args.json:
         print_json({"machines": rows})
-    else:
-        for r in rows:
-            print(f"{r['name']:<12} {r['types']:<8} {printable(r['title'])}  "
-                  f"({printable(r['source'])})")
+        return 0
+    width = max(len(r["name"]) for r in rows)
+    types = max(len(r["types"]) for r in rows)
+    for r in rows:
+        print(f"{r['name']:<{width}}  {r['types']:<{types}}  {printable(r['title'])}  "
+              f"({printable(r['source'])})")
     return 0
