@@ -38,6 +38,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from .display import one_line
 from .errors import MachineError
 from .files import atomic_write, check_writable
 from .frames import placement_matrix
@@ -146,7 +147,7 @@ def _cylinder(ax, F: np.ndarray, radius: float, height: float, colour: str) -> N
     local = np.stack([radius * np.cos(T), radius * np.sin(T), H], axis=-1)   # (2, 24, 3)
     world = local @ F[:3, :3].T + F[:3, 3]
     ax.plot_surface(world[..., 0], world[..., 1], world[..., 2], color=colour,
-                    alpha=0.85, linewidth=0, shade=True)
+                    alpha=0.85, linewidth=0, shade=True, gid="joint R")
     for k in range(2):
         ax.plot(world[k, :, 0], world[k, :, 1], world[k, :, 2], color="0.1", lw=0.6)
 
@@ -162,7 +163,8 @@ def _box(ax, F: np.ndarray, half: float, length: float, colour: str) -> None:
     faces = [[0, 1, 2, 3], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6],
              [3, 0, 4, 7]]
     ax.add_collection3d(Poly3DCollection([world[f] for f in faces], facecolor=colour,
-                                         edgecolor="0.1", linewidths=0.6, alpha=0.85))
+                                         edgecolor="0.1", linewidths=0.6, alpha=0.85,
+                                         gid="joint T"))
     tip, z = F[:3, 3], F[:3, 2]
     start = tip + z * z1
     ax.quiver(*start, *(z * length * 0.6), color=colour, arrow_length_ratio=0.35, lw=2)
@@ -290,11 +292,9 @@ def draw(machine: Machine, q: Sequence[float] | np.ndarray, ax=None, *,
 
 
 def _one_line(text: str, limit: int = 80) -> str:
-    """``text`` as one line of at most ``limit`` characters for a title (control
-    characters escaped; matplotlib's ``$`` maths switched off by escaping it)."""
-    out = "".join(ch if ch.isprintable() else ascii(ch)[1:-1] for ch in text)
-    out = out if len(out) <= limit else out[:limit - 1] + "…"
-    return out.replace("$", r"\$")
+    """``text`` as a one-line title (:func:`reconkin.display.one_line`), its ``$``
+    escaped so that matplotlib does not read it as maths."""
+    return one_line(text, limit).replace("$", r"\$")
 
 
 def _check_points(path) -> np.ndarray:
