@@ -1,4 +1,4 @@
-"""bench/numeric.py and bench/select.py run (tiny N, ``--quick``) so that they cannot rot;
+"""bench/numeric.py and bench/selection.py run (tiny N, ``--quick``) so that they cannot rot;
 they are not timing tests.
 
 The peers (Pinocchio, the Robotics Toolbox; the ``bench`` extra) are used if they are
@@ -73,8 +73,8 @@ def test_peers_measured_or_skipped_with_reason(report):
 
 
 def test_select_bench_quick_run():
-    """bench/select.py --quick: a tiny sweep on 1 and 2 workers, projected to all."""
-    run = subprocess.run([sys.executable, str(BENCH / "select.py"), "--quick", "--json"],
+    """bench/selection.py --quick: a tiny sweep on 1 and 2 workers, projected to all."""
+    run = subprocess.run([sys.executable, str(BENCH / "selection.py"), "--quick", "--json"],
                          capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-3000:]
     report = json.loads(run.stdout)

@@ -8,8 +8,8 @@ of 1 and 2). Each sweep goes to a fresh temporary results database; the figure i
 median over ``--repeats`` sweeps. Reports seconds per structure (wall time / N,
 worker start-up included) and the time projected for all 3,072.
 
-    python bench/select.py [--structures 96] [--poses 200] [--repeats 3] [--skip-dask]
-    python bench/select.py --quick --json        # a few structures, for the smoke test
+    python bench/selection.py [--structures 96] [--poses 200] [--repeats 3] [--skip-dask]
+    python bench/selection.py --quick --json        # a few structures, for the smoke test
 """
 
 from __future__ import annotations
