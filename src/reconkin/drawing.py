@@ -175,7 +175,8 @@ def _triad(ax, F: np.ndarray, size: float, label: str) -> None:
     o = F[:3, 3]
     for k in range(3):
         ax.quiver(*o, *(F[:3, k] * size), color=_TRIAD[k], arrow_length_ratio=0.2, lw=1.8)
-    ax.text(*(o - F[:3, 2] * size * 0.25), label, fontsize=8, color="0.15")
+    ax.text(*(o - (F[:3, 0] + F[:3, 1] + F[:3, 2]) * size * 0.3), label, fontsize=8,
+            color="0.15", ha="center")
 
 
 # --- the machine ----------------------------------------------------------------------------
@@ -266,8 +267,8 @@ def draw(machine: Machine, q: Sequence[float] | np.ndarray, ax=None, *,
     ax.plot(links[:, 0], links[:, 1], links[:, 2], color=_LINK_COLOUR, lw=3,
             solid_capstyle="round", zorder=1)
     for i, (joint, F) in enumerate(zip(machine.joints, axes), start=1):
-        a0, a1 = F[:3, 3] - F[:3, 2] * 3 * r, F[:3, 3] + F[:3, 2] * 3 * r
-        ax.plot(*np.transpose([a0, a1]), color="0.35", lw=0.9, ls="--")
+        a0, a1 = F[:3, 3] - F[:3, 2] * 4 * r, F[:3, 3] + F[:3, 2] * 4 * r
+        ax.plot(*np.transpose([a0, a1]), color="0.15", lw=1.0, ls="--")
         if joint.is_rotational:
             _cylinder(ax, F, r, 2.2 * r, _R_COLOUR)
         else:

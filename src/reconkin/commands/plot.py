@@ -40,6 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"most frames of a GIF (default {MAX_FRAMES}; a longer path "
                              f"is shown at evenly spaced poses)")
     parser.add_argument("--fps", type=int, default=10, help="frames per second of a GIF")
+    parser.add_argument("--dpi", type=int, default=None,
+                        help="dots per inch (default 100 for a picture, 80 for a GIF)")
     parser.add_argument("-o", "--output", required=True, metavar="F.png",
                         help="picture to write: any format matplotlib writes (.png, .svg, "
                              ".pdf, ...), or .gif for an animation along --path")
@@ -70,13 +72,16 @@ def run(args: argparse.Namespace) -> int:
     if args.frames < 1 or args.fps < 1:
         raise MachineError(f"--frames and --fps must be at least 1, got {args.frames}, "
                            f"{args.fps}")
+    if args.dpi is not None and not 10 <= args.dpi <= 1000:
+        raise MachineError(f"--dpi must be from 10 to 1000, got {args.dpi}")
+    dpi = {} if args.dpi is None else {"dpi": args.dpi}
     check_output(args.output, animation=animate)           # before any work: fail fast
     m = io.load(args.machine)
     q = None if args.q is None else parse_q(args.q, m, args.degrees)
     if args.path is None:
         if q is None:
             raise MachineError("plot: give --q Q1,...,Qn (or --path FILE.csv)")
-        save_picture(m, q, args.output)
+        save_picture(m, q, args.output, **dpi)
         print(f"{printable(m.name)}: picture at q = [{args.q}] -> {printable(args.output)}")
         return 0
     from ..path import read_poses
@@ -88,13 +93,13 @@ def run(args: argparse.Namespace) -> int:
                           enabled=None if min(len(Q), args.frames) >= PROGRESS_FROM
                           else False) as bar:
             count = save_animation(m, Q, args.output, tool_path=points, fps=args.fps,
-                                   max_frames=args.frames, progress=bar.advance)
+                                   max_frames=args.frames, progress=bar.advance, **dpi)
         print(f"{printable(m.name)}: {count} frames along {len(poses)} poses of "
               f"{printable(args.path)} -> {printable(args.output)}")
         return 0
     if q is None:
         q = _solve(m, poses[:1], task, None)[0]
-    save_picture(m, q, args.output, tool_path=points)
+    save_picture(m, q, args.output, tool_path=points, **dpi)
     shown = ", ".join(f"{v:.6g}" for v in np.asarray(q))
     print(f"{printable(m.name)}: picture at q = [{shown}] with the path of "
           f"{printable(args.path)} -> {printable(args.output)}")

@@ -30,6 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="characteristic length of the scaling (default: the sum of "
                              "the arm's link lengths)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random poses")
+    parser.add_argument("--dpi", type=int, default=90, help="dots per inch (default 90)")
     parser.add_argument("-o", "--output", required=True, metavar="F.png",
                         help="picture to write (any format matplotlib writes)")
 
@@ -40,10 +41,12 @@ def run(args: argparse.Namespace) -> int:
         raise MachineError(f"--samples must be from 1 to {MAX_SAMPLES}, got {args.samples}")
     if args.length is not None and not (math.isfinite(args.length) and args.length > 0):
         raise MachineError(f"--length must be a positive length, got {args.length}")
+    if not 10 <= args.dpi <= 1000:
+        raise MachineError(f"--dpi must be from 10 to 1000, got {args.dpi}")
     check_output(args.output)                       # before any work: fail fast
     m = io.load(args.machine)
     count = save_workspace(m, args.output, args.samples, seed=args.seed,
-                           measure=args.measure, length=args.length)
+                           measure=args.measure, length=args.length, dpi=args.dpi)
     print(f"{printable(m.name)}: workspace, {count} tool points coloured by {args.measure} "
           f"-> {printable(args.output)}")
     return 0
