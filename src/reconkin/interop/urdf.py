@@ -23,8 +23,12 @@ joints and recovers a standard DH table with base and tool frames by the classic
 construction: ``z_{i−1}`` is the axis of joint i at q = 0, ``x_i`` the common normal of
 consecutive axes (for parallel axes the one through the previous origin, d_i = 0;
 for collinear axes the previous x, a_i = d_i = 0), frame 0 on the first axis nearest
-the base link's origin, frame n on the tip's z axis; fixed joints fold into the
-neighbouring transforms. The tool pose and every Jacobian equal the URDF chain's at
+the base link's origin, frame n on the tip's z axis (on a parallel of the last axis
+through the tip's origin when the two axes are within 3° of parallel); fixed joints
+fold into the neighbouring transforms. Consecutive joint axes that are nearly, but not
+exactly, parallel have a common normal far away: the table then holds large d values
+that cancel, and the poses lose about ``log10(1/sin γ)`` digits for an angle γ between
+the axes (axes within 1e-10 rad of parallel are taken as parallel). The tool pose and every Jacobian equal the URDF chain's at
 every q (to rounding); the table may differ from the one exported by equivalent
 choices (the sign of an x axis, with θ offsets of 180° and twists of opposite sign;
 d moved between rows along parallel axes; a last row that puts frame n on the
@@ -57,6 +61,10 @@ __all__ = ["to_urdf", "from_urdf", "loads_urdf", "urdf_scale", "UNBOUNDED"]
 UNBOUNDED = 1e9
 #: Two axes whose directions differ by less than this (rad) are parallel.
 PARALLEL_TOL = 1e-10
+#: Frame n goes on the tip's z axis when it makes at least this sine with the last joint
+#: axis (or is parallel to it), else on a parallel of the last axis through the tip
+#: origin: a common normal of nearly parallel axes lies far away and costs digits.
+TIP_SINE = 0.05
 #: Lengths below this fraction of the chain's size are 0 (rounding).
 LENGTH_TOL = 1e-12
 
@@ -303,9 +311,10 @@ def _next_frame(o: np.ndarray, x: np.ndarray, z: np.ndarray, p: np.ndarray,
     s = float(np.linalg.norm(c))
     r = p - o
     if s > PARALLEL_TOL:                                # skew or intersecting axes
-        b = float(z @ w)
-        t = (float(z @ r) - b * float(w @ r)) / (s * s)
-        u = b * t - float(w @ r)
+        # feet of the common normal, o + t z and p + u w, in the form that loses the
+        # fewest digits for nearly parallel axes (an error of ε|r|/s, not ε|r|/s²)
+        t = float(np.cross(r, w) @ c) / (s * s)
+        u = float(np.cross(r, z) @ c) / (s * s)
         foot, o_next = o + t * z, p + u * w
         x_next = _sign_towards(c / s, x)
         d = t
@@ -383,7 +392,12 @@ def dh_from_chain(joints: list[_UrdfJoint], *, name: str, source: str, length_un
     x, z = _unit(x), z0
     base = _frame(o, x, z)
     rows = []
-    targets = axes[1:] + [(tip[:3, 3], tip[:3, 2])]
+    last = axes[-1][1]
+    tip_z = tip[:3, 2]
+    sine = float(np.linalg.norm(np.cross(last, tip_z)))
+    if PARALLEL_TOL < sine < TIP_SINE:
+        tip_z = last        # frame n on a parallel of the last axis, not far away
+    targets = axes[1:] + [(tip[:3, 3], tip_z)]
     for joint, (p, w) in zip(moving, targets):
         o, x, row = _next_frame(o, x, z, p, _unit(w), size)
         z = _unit(w)
