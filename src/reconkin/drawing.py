@@ -278,7 +278,9 @@ def draw(machine: Machine, q: Sequence[float] | np.ndarray, ax=None, *,
                     fontsize=8, color="0.1")
     _triad(ax, frames[0], s, "base")
     _triad(ax, frames[-1], s, "tool")
-    points = [links, frames[-2:, :3, 3], links + r, links - r]
+    tips = [F[:3, 3] + F[:3, :3].T * s for F in (frames[0], frames[-1])]   # the triads
+    ends = [F[:3, 3] + k * 4 * r * F[:3, 2] for F in axes for k in (-1, 1)]   # axes
+    points = [links, frames[-2:, :3, 3], links + r, links - r, *tips, np.array(ends)]
     if path is not None:
         P = _check_points(path)
         ax.plot(P[:, 0], P[:, 1], P[:, 2], color="#9467bd", lw=1.5, label="path")
