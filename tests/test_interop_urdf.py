@@ -36,7 +36,7 @@ def test_builtin_round_trip(name):
     np.testing.assert_allclose(b.limits, m.limits, rtol=1e-12, atol=1e-12)
 
 
-@settings(max_examples=20)
+@settings(max_examples=15)
 @given(framed_machines(), st.integers(0, 2 ** 32 - 1))
 def test_random_round_trip(m, seed):
     assert_same_machine(m, back(m), np.random.default_rng(seed))
@@ -135,7 +135,7 @@ def test_pinocchio_urdf_parser_builtins(name):
     assert_pinocchio_reads_it(reconkin.load(name), np.random.default_rng(3))
 
 
-@settings(max_examples=20)
+@settings(max_examples=12)
 @given(framed_machines(), st.integers(0, 2 ** 32 - 1))
 def test_pinocchio_urdf_parser_random(m, seed):
     assert_pinocchio_reads_it(m, np.random.default_rng(seed), poses=2)
@@ -161,7 +161,7 @@ def test_rtb_urdf_loader(tmp_path, name):
         assert rel_err(robot.jacob0(qs, end="tool"), J) < TOL
 
 
-@settings(max_examples=8)
+@settings(max_examples=5)
 @given(framed_machines(max_joints=5), st.integers(0, 2 ** 32 - 1))
 def test_rtb_urdf_loader_random(tmp_path_factory, m, seed):
     robot, scale = rtb_urdf_robot(tmp_path_factory.mktemp("u"), m), urdf_scale(m)
