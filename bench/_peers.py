@@ -1,7 +1,9 @@
 """Peer-library half of the reconkin Jacobian benchmark.
 
-This module deliberately does **not** import reconkin.  It builds, from a
-standard Denavit-Hartenberg table, equivalent models in two peer libraries
+The peer models are built by reconkin's own interchange (``reconkin.interop``:
+``to_pinocchio``, ``to_rtb``); the reference below does not use reconkin, so the
+self-check still tests them independently.  From a standard Denavit-Hartenberg
+table it builds equivalent models in two peer libraries
 
 * Pinocchio (PyPI ``pin``, import ``pinocchio``): ``computeFrameJacobian`` of
   an end-effector operational frame in ``LOCAL_WORLD_ALIGNED``;
@@ -247,43 +249,29 @@ def finite_difference_jacobian(table: Sequence[DHRow], q, h: float = 1e-6) -> np
 # ---------------------------------------------------------------------------
 # Pinocchio
 # ---------------------------------------------------------------------------
-def _fixed_part(row: DHRow) -> np.ndarray:
-    """``F_i = Rz(theta_table) Tz(d_table) Tx(a) Rx(alpha)``.
+def _machine(table: Sequence[DHRow], name: str = "dh_chain"):
+    """``table`` as a reconkin Machine (radians, the table's length unit), for the
+    peer builders of :mod:`reconkin.interop`."""
+    from reconkin import Joint, Machine
 
-    For both joint types ``A_i(q) = J_i(q) F_i`` with ``J_i = Rz(q)`` (R) or
-    ``Tz(q)`` (T; Tz commutes with Rz), so the chain is
-    ``J_1 F_1 J_2 F_2 ... J_n F_n``: joint i sits at placement ``F_{i-1}``
-    in joint i-1's frame (identity for joint 1) and the EE frame at ``F_n``.
-    """
-    _t, th, d, a, al = row
-    return dh_transform(th, d, a, al)
+    return Machine(name, tuple(Joint(t, theta=th, d=d, a=a, alpha=al, angle_unit="rad")
+                               for t, th, d, a, al in _check_table(table)),
+                   angle_unit="rad")
 
 
 def build_pinocchio(table: Sequence[DHRow], ee_name: str = "ee"):
-    """Build a Pinocchio model of ``table``.
+    """Build a Pinocchio model of ``table`` with ``reconkin.interop.pinocchio``.
 
     Returns ``(model, data, ee_frame_id)``.  R joints are ``JointModelRZ``,
-    T joints ``JointModelPZ`` (the DH joint axis is the local z axis; the
-    default prismatic axis in other builders is often x -- do not use it).
-    No inertias are attached (kinematics only).
+    T joints ``JointModelPZ`` (the DH joint axis is the local z axis); joint i
+    sits at the fixed part of row i-1 in joint i-1's frame, the EE frame at
+    that of row n.  No inertias are attached (kinematics only).
     """
     _require("pinocchio")
-    import pinocchio as pin
+    from reconkin.interop.pinocchio import to_pinocchio
 
-    table = _check_table(table)
-    model = pin.Model()
-    model.name = "dh_chain"
-    parent = 0  # universe
-    placement = pin.SE3.Identity()
-    for i, row in enumerate(table):
-        jmodel = pin.JointModelRZ() if row[0] == "R" else pin.JointModelPZ()
-        parent = model.addJoint(parent, jmodel, placement, f"joint{i + 1}")
-        F = _fixed_part(row)
-        placement = pin.SE3(F[:3, :3].copy(), F[:3, 3].copy())
-    frame = pin.Frame(ee_name, parent, placement, pin.FrameType.OP_FRAME)
-    fid = model.addFrame(frame)
-    data = model.createData()
-    return model, data, fid
+    model, fid = to_pinocchio(_machine(table), tool_name=ee_name)
+    return model, model.createData(), fid
 
 
 def pinocchio_jacobian_fn(table: Sequence[DHRow]) -> Callable[[np.ndarray], np.ndarray]:
@@ -324,24 +312,16 @@ def pinocchio_fk_fn(table: Sequence[DHRow]) -> Callable[[np.ndarray], np.ndarray
 # Robotics Toolbox for Python
 # ---------------------------------------------------------------------------
 def build_rtb(table: Sequence[DHRow], name: str = "dh_chain"):
-    """Build ``(DHRobot, ETS)`` for ``table``.
+    """Build ``(DHRobot, ETS)`` for ``table`` with ``reconkin.interop.rtb``.
 
     Offset conventions: ``RevoluteDH(d, a, alpha, offset=theta_table)`` so
     ``theta = q + offset``; ``PrismaticDH(theta, a, alpha, offset=d_table)``
-    so ``d = q + offset`` (PrismaticDH has no ``d`` argument; its table d
-    goes into ``offset``).  The ETS is ``robot.ets()``.
+    so ``d = q + offset``.  The ETS is ``robot.ets()``.
     """
     _require("rtb")
-    import roboticstoolbox as rtb
+    from reconkin.interop.rtb import to_rtb
 
-    table = _check_table(table)
-    links = []
-    for t, th, d, a, al in table:
-        if t == "R":
-            links.append(rtb.RevoluteDH(d=d, a=a, alpha=al, offset=th))
-        else:
-            links.append(rtb.PrismaticDH(theta=th, a=a, alpha=al, offset=d))
-    robot = rtb.DHRobot(links, name=name)
+    robot = to_rtb(_machine(table, name))
     return robot, robot.ets()
 
 
