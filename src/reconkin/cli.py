@@ -198,7 +198,20 @@ def _resolve_structure(args: argparse.Namespace) -> None:
                                f"{printable(str(text))}")
         return
     if geometry is not None or getattr(args, "geometry", None) == "symbolic":
-        args.machine = io.StructureName(text, io.structure_machine(text, geometry))
+        args.machine = io.StructureName(text, _structure_machine(text, geometry))
+
+
+def _structure_machine(code: str, geometry: "str | None") -> Machine:
+    """The machine of the structure ``code`` under the GKM geometry file ``geometry`` (a
+    path or a shipped geometry's name: :func:`reconkin.gkm.concrete_machine`); without
+    one, the structure with every θ, d, a 0, for symbolic work (whose geometry symbols
+    replace them)."""
+    from . import gkm
+    if geometry is not None:
+        return gkm.concrete_machine(code, geometry)
+    zeros = (0,) * gkm.N_JOINTS
+    return gkm.specialise(code, gkm.Geometry(zeros, zeros, zeros),
+                          name=f"GKM {code} (symbolic geometry)")
 
 
 def _parser() -> tuple[argparse.ArgumentParser, dict]:

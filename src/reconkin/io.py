@@ -35,8 +35,7 @@ from .model import (ANGLE_UNITS, CONVENTIONS, JOINT_TYPES, MAX_ANGLE, MAX_JOINTS
                     short_repr)
 
 __all__ = ["load", "loads", "save", "dumps", "builtin_names", "builtin_path",
-           "MAX_FILE_BYTES", "read_text", "StructureName", "is_structure_code",
-           "structure_machine"]
+           "MAX_FILE_BYTES", "read_text", "StructureName", "is_structure_code"]
 
 #: Largest machine file that :func:`load` reads (1 MiB; a 64-joint table is 5 kB).
 MAX_FILE_BYTES = 1 << 20
@@ -150,19 +149,6 @@ def is_structure_code(text: object) -> bool:
     machine nor an existing file."""
     return (isinstance(text, str) and bool(_STRUCTURE_CODE.match(text))
             and text not in builtin_names() and not os.path.lexists(text))
-
-
-def structure_machine(code: str, geometry: "str | os.PathLike | None" = None) -> Machine:
-    """The machine of the structure ``code`` under the GKM geometry file ``geometry`` (a
-    path or a shipped geometry's name: :func:`reconkin.gkm.concrete_machine`); without
-    one, the structure with every θ, d, a 0, for symbolic work (whose geometry symbols
-    replace them)."""
-    from . import gkm
-    if geometry is not None:
-        return gkm.concrete_machine(code, geometry)
-    zeros = (0,) * gkm.N_JOINTS
-    return gkm.specialise(code, gkm.Geometry(zeros, zeros, zeros),
-                          name=f"GKM {code} (symbolic geometry)")
 
 
 def read_text(path: Path, what: str = "machine file") -> str:
