@@ -81,11 +81,11 @@ def peak_memory(fn) -> int:
 
 def build_with_flags(m: reconkin.Machine, flags: str) -> kernels.CKernel:
     """A compiled Jacobian kernel built with other compiler flags (checked like any)."""
-    from reconkin.codegen import cse_form
+    from reconkin.native import NativeLibrary
     saved = os.environ.get("RECONKIN_CFLAGS")
     os.environ["RECONKIN_CFLAGS"] = flags
     try:
-        kernel = kernels.CKernel(cse_form(m), kernels.find_compiler())
+        kernel = kernels.CKernel.of(m, "jacobian", "vector", "base", NativeLibrary(m))
     finally:
         if saved is None:
             del os.environ["RECONKIN_CFLAGS"]

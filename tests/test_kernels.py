@@ -247,7 +247,7 @@ def test_non_finite_rows_are_named(pa10, backend, bad):
 
 def test_unknown_options(pa10):
     Q = np.zeros((2, 6))
-    with pytest.raises(MachineError, match="unknown backend 'numba': expected one of numpy, c"):
+    with pytest.raises(MachineError, match="unknown backend 'numba': expected one of auto, numpy, c"):
         pa10.jacobian_batch(Q, backend="numba")
     with pytest.raises(MachineError, match="unknown backend 'fast'"):
         pa10.jacobian(Q[0], backend="fast")
@@ -289,25 +289,68 @@ def test_compiler_failure_is_reported(monkeypatch, cnc):
 
 # --- single calls and the auto policy ------------------------------------------------------
 
+def _wait_for_builds():
+    from reconkin import native
+    for thread in native.building():
+        thread.join()
+
+
 @needs_cc
-def test_auto_policy(pa10):
+def test_auto_policy(pa10, tmp_path, monkeypatch):
+    """auto answers with the reference while the machine's compiled kernels are built
+    in the background, then with them; a machine of the same table shares them; a
+    later process (simulated: the process cache cleared) loads them from disk."""
+    monkeypatch.setenv("RECONKIN_CACHE_DIR", str(tmp_path))       # nothing on disk
     kernels.clear_cache()
     q = kernels.sample_poses(pa10, 1, seed=9)[0]
-    assert kernels.single_call_backend(pa10) == "reference"
+    assert kernels.single_call_backend(pa10) == "reference"       # the build starts
     assert np.array_equal(pa10.jacobian(q), numeric_jacobian(pa10, q))    # the reference
-    assert kernels.single_call_backend(pa10) == "reference"               # nothing built
-    pa10.jacobian(q, backend="c")                                          # builds it
+    _wait_for_builds()
     twin = reconkin.load("pa10-6c")                                        # same table
     for m in (pa10, twin):
         assert kernels.single_call_backend(m) == "c"
-        assert kernels.single_call_backend(m, "newton-euler") == "reference"
+        assert kernels.single_call_backend(m, "newton-euler") == "c"     # one library
         J = m.jacobian(q)
         assert kernels.relative_error(J[None], numeric_jacobian(m, q)[None]) < RTOL
+        assert kernels.relative_error(m.fkine(q)[None], reconkin.transforms.fkine_all(
+            m, q)[-1][None]) < RTOL
     first, second = pa10.jacobian(q), pa10.jacobian(q)
     first[0, 0] = 1e9
     assert second[0, 0] != 1e9                                             # fresh arrays
+    assert kernels.batch_backend(pa10) == "c"
     kernels.clear_cache()
-    assert kernels.single_call_backend(pa10) == "reference"
+    assert kernels.single_call_backend(pa10) == "reference"       # loading from disk
+    _wait_for_builds()
+    assert kernels.single_call_backend(pa10) == "c"
+    assert list(tmp_path.glob("rk_*.so"))
+
+
+@needs_cc
+def test_compiled_fast_path_checks_its_input(cnc):
+    """The façade's compiled path (the CPython extension) refuses or hands back what
+    it cannot read; the answers and errors are those of the checked path."""
+    kernels.single_call_backend(cnc)
+    _wait_for_builds()
+    assert kernels.single_call_backend(cnc) == "c"
+    q = [0.1, 20, -3, 0.4, 0.5, 0.6]
+    ref = numeric_jacobian(cnc, np.array(q))
+    for good in (q, tuple(q), np.array(q), np.array(q, dtype=np.float32).astype(float),
+                 np.array([0, 20, -3, 0, 0, 1]), [np.float64(x) for x in q]):
+        J = cnc.jacobian(good)
+        assert J.shape == (6, 6)
+        assert kernels.relative_error(J[None], numeric_jacobian(
+            cnc, np.asarray(good, dtype=float))[None]) < RTOL
+    assert kernels.relative_error(cnc.jacobian(q)[None], ref[None]) < RTOL
+    for bad, message in (([0.0] * 5, "expected 6 joint values"),
+                         ([0, 0, 0, float("nan"), 0, 0.0], "must be finite"),
+                         ([0, 0, 0, float("inf"), 0, 0.0], "must be finite"),
+                         ([True] * 6, "must be real numbers"),
+                         (["a"] * 6, "must be real numbers"),
+                         ([10 ** 400] + [0] * 5, "must be real numbers")):
+        with pytest.raises(MachineError, match=message):
+            cnc.jacobian(bad)
+        with pytest.raises(MachineError, match=message):
+            cnc.fkine(bad)
 
 
 @pytest.mark.parametrize("backend", ["auto", "reference", "numpy", pytest.param("c", marks=needs_cc)])

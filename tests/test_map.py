@@ -45,7 +45,8 @@ def test_translational_axis_in_length_unit():
     cnc = reconkin.load("cnc-fig1b")
     s = singularity_map(cnc, (1, 5), grid=5, ranges=[(-100, 100), (-90, 90)])
     assert s.axis_unit(0) == "mm" and s.axis_unit(1) == "deg"
-    assert np.all(s.values[2, :] == 0)               # q5 = 0
+    assert np.all(np.abs(s.values[2, :]) <= 1e-15)   # q5 = 0: singular, to rounding
+    assert np.all(s.values[[0, 1, 3, 4], :] > 1e-3)
 
 
 def test_plot_and_csv(tmp_path, pa10):

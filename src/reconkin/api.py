@@ -50,6 +50,8 @@ def _module(name: str) -> ModuleType:
 # --- base and tool frames ------------------------------------------------------------
 
 _FRAMES_KEY = "_reconkin_frames"
+#: The keys of :mod:`reconkin.kernels` for the compiled single-call functions.
+_FAST_JACOBIAN, _FAST_FKINE = "_reconkin_fast_jacobian", "_reconkin_fast_fkine"
 
 
 def _frames(machine: Machine) -> "tuple[np.ndarray | None, np.ndarray | None]":
@@ -126,7 +128,14 @@ def fkine(machine: Machine, q: Sequence[float] | np.ndarray) -> np.ndarray:
     >>> reconkin.load("cnc-fig1b").fkine([0] * 6).shape
     (4, 4)
     """
-    T = _module("transforms").fkine_all(machine, machine.check_q(q))[-1]
+    fast = machine.__dict__.get(_FAST_FKINE)
+    if fast is not None:                      # the compiled kernel (no base or tool)
+        T = fast(q)
+        if T is not None:
+            return T
+    kernel = _module("kernels").auto_fkine(machine)
+    T = (kernel.single(machine, q) if kernel is not None else
+         _module("transforms").fkine_all(machine, machine.check_q(q))[-1])
     if machine.base is None and machine.tool is None:
         return T
     return _place(machine, T)
@@ -146,7 +155,7 @@ def fkine_all(machine: Machine, q: Sequence[float] | np.ndarray) -> np.ndarray:
 
 
 def fkine_batch(machine: Machine, Q: Sequence[Sequence[float]] | np.ndarray,
-                backend: Backend = "numpy") -> np.ndarray:
+                backend: Backend = "auto") -> np.ndarray:
     """Tool poses ``base · ^0T_n · tool`` at N poses, shape ``(N, 4, 4)``, for ``Q``
     of shape ``(N, n)`` (as :func:`fkine` at each row).
 
@@ -208,9 +217,15 @@ def jacobian(machine: Machine, q: Sequence[float] | np.ndarray, method: Method =
     >>> reconkin.load("pa10-6c").jacobian([0.1] * 6).shape
     (6, 6)
     """
+    if backend == "auto" and method == "vector" and frame == "base" and task == "pose":
+        fast = machine.__dict__.get(_FAST_JACOBIAN)
+        if fast is not None:                  # the compiled kernel (no base or tool)
+            J = fast(q)
+            if J is not None:
+                return J
     if task == "pose" and machine.base is None and machine.tool is None:
         return _module("kernels").jacobian(machine, q, method=method, frame=frame,
-                                           backend=backend)          # the fast path
+                                           backend=backend)
     return _task_jacobian(machine, q, method, frame, backend, task, batch=False)
 
 
@@ -243,7 +258,7 @@ def _task_jacobian(machine: Machine, q, method: str, frame: str, backend: str, t
 
 def jacobian_batch(machine: Machine, Q: Sequence[Sequence[float]] | np.ndarray,
                    method: Method = "vector", frame: Frame = "base",
-                   backend: Backend = "numpy", task: str = "pose") -> np.ndarray:
+                   backend: Backend = "auto", task: str = "pose") -> np.ndarray:
     """Geometric Jacobians of the tool point at N poses, shape ``(N, 6, n)`` (fewer
     rows for ``task``), rows ``(v, ω)``.
 

@@ -98,10 +98,11 @@ def _cpu_id() -> str:
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:16]
 
 
-def build_library(source: str, compiler: list[str]) -> Path:
-    """Path of the shared library compiled from ``source``, compiling it if it is not
-    in the cache. Written to a temporary name and renamed: never half written."""
-    flags = compiler_flags()
+def build_library(source: str, compiler: list[str], extra_flags=()) -> Path:
+    """Path of the shared library compiled from ``source`` (with ``extra_flags``, e.g.
+    include directories), compiling it if it is not in the cache. Written to a
+    temporary name and renamed: never half written."""
+    flags = [*compiler_flags(), *extra_flags]
     key = hashlib.sha256("\n".join([_compiler_id(compiler), " ".join(flags), _cpu_id(),
                                     source]).encode()).hexdigest()[:32]
     folder = cache_dir()

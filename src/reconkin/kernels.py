@@ -106,6 +106,14 @@ class Kernel:
         self.operations = form.operation_count()
         self.source = source
 
+    @classmethod
+    def _blank(cls, kind: str, method: str | None, frame: str | None, n: int) -> "Kernel":
+        """A kernel object without a symbolic form (the compiled kernels)."""
+        self = cls.__new__(cls)
+        self.kind, self.method, self.frame, self.n = kind, method, frame, n
+        self.shape = (4, 4) if kind == "fkine" else (6, n)
+        return self
+
     def evaluate(self, Q: np.ndarray, out: np.ndarray, chunk: int = DEFAULT_CHUNK) -> None:
         """Write the result for every row of checked ``Q``, shape ``(N, n)`` float64
         C-contiguous, into ``out``, shape ``(N, *shape)`` float64 C-contiguous."""
@@ -141,39 +149,45 @@ class NumpyKernel(Kernel):
 
 
 class CKernel(Kernel):
-    """The generated C source, compiled (cached on disk) and called through ctypes."""
+    """A compiled kernel of :mod:`reconkin.native`: C generated from
+    :mod:`reconkin.kinematics` (no SymPy), one library per DH table, cached on disk;
+    batches through ctypes (threads for large N), single calls through its CPython
+    extension when the headers were found."""
 
     backend = "c"
 
-    def __init__(self, form: "KernelForm", compiler: list[str]) -> None:
-        from .codegen import c_source
-        super().__init__(form, c_source(form, name="rk_kernel"))
-        self.library_path = build_library(self.source, compiler)
-        try:
-            lib = ctypes.CDLL(str(self.library_path))
-        except OSError as exc:
-            raise MachineError(f"backend 'c': cannot load the cached kernel "
-                               f"{self.library_path}: {exc}; delete it to rebuild") from None
-        self._lib = lib
-        self._batch = lib.rk_kernel_batch
-        self._batch.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p]
-        self._batch.restype = None
-        self._args = lib.rk_kernel_args
-        self._args.argtypes = [ctypes.c_double] * self.n + [ctypes.c_void_p]
-        self._args.restype = ctypes.c_int
-        self._buffer = ctypes.c_double * (self.shape[0] * self.shape[1])
+    @classmethod
+    def of(cls, machine: Machine, kind: str, method: str, frame: str,
+           library: "object | None" = None) -> "CKernel":
+        from . import native
+        lib = library if library is not None else native.library(machine)
+        name = next(k for k, v in native.KERNELS.items()
+                    if v == ((kind, None, None) if kind == "fkine" else (kind, method, frame)))
+        self = cls._blank(kind, None if kind == "fkine" else method,
+                          None if kind == "fkine" else frame, machine.n)
+        self.operations = lib.counts[name]["total"]
+        self.counts = lib.counts[name]
+        self.library_path = lib.path
+        self.source = lib.path.with_suffix(".c")
+        self._lib, self._name = lib, name
+        self._one = lib.one[name]
+        self._fast = getattr(lib.extension, name, None) if lib.extension is not None else None
+        return self
 
     def evaluate(self, Q: np.ndarray, out: np.ndarray, chunk: int = DEFAULT_CHUNK) -> None:
-        if Q.shape[0]:
-            self._batch(Q.shape[0], Q.ctypes.data, out.ctypes.data)
+        self._lib.evaluate(self._name, Q, out)
 
     def single(self, machine: Machine, q: Sequence[float] | np.ndarray) -> np.ndarray:
-        if type(q) is not np.ndarray or q.dtype != np.float64 or q.shape != (self.n,):
-            q = machine.check_q(q)
-        buffer = self._buffer()
-        if self._args(*q.tolist(), buffer):
-            machine.check_q(q)      # raises the MachineError naming the non-finite value
-        return np.ndarray(self.shape, np.float64, buffer)
+        fast = self._fast
+        if fast is not None:
+            r = fast(q)
+            if r is not None:
+                return r
+        q = machine.check_q(q)                 # names what is wrong, or converts
+        out = np.empty(self.shape)
+        if self._one(np.ascontiguousarray(q).ctypes.data, out.ctypes.data):
+            machine.check_q(q)                 # pragma: no cover - checked above
+        return out
 
 
 # --- the process cache ---------------------------------------------------------------
@@ -221,10 +235,12 @@ def get_kernel(machine: Machine, kind: str = "jacobian", method: str = "vector",
     with _lock:
         kernel = _KERNELS.get(key)
         if kernel is None:
-            from .codegen import cse_form
-            compiler = find_compiler() if backend == "c" else None   # fail before any work
-            form = cse_form(machine, kind=kind, method=method, frame=frame)
-            kernel = NumpyKernel(form) if backend == "numpy" else CKernel(form, compiler)
+            if backend == "c":
+                kernel = CKernel.of(machine, kind, method, frame)
+            else:
+                from .codegen import cse_form
+                kernel = NumpyKernel(cse_form(machine, kind=kind, method=method,
+                                              frame=frame))
             verify_kernel(kernel, machine)
             _KERNELS[key] = kernel
             if backend == "c":
@@ -237,9 +253,16 @@ def get_kernel(machine: Machine, kind: str = "jacobian", method: str = "vector",
 def clear_cache() -> None:
     """Forget every kernel of this process (the compiled libraries on disk stay)."""
     global _generation
+    from . import native
     with _lock:
+        for ref, _local in list(_BY_ID.values()):
+            machine = ref()
+            if machine is not None:           # the façade's compiled fast paths too
+                machine.__dict__.pop(FAST_JACOBIAN, None)
+                machine.__dict__.pop(FAST_FKINE, None)
         _KERNELS.clear()
         _BY_ID.clear()
+        native.clear()
         _generation += 1
 
 
@@ -255,16 +278,55 @@ def _per_machine(machine: Machine) -> dict:
 
 
 def _auto_kernel(machine: Machine, method: str, frame: str) -> Kernel | None:
-    """The compiled kernel auto would use for ``machine``, or None (reference).
+    """The compiled kernel auto uses for ``machine``, or None (the reference answers).
 
-    The answer is remembered per machine object until a compiled kernel is added
-    (or the cache cleared) anywhere in the process."""
+    The first call starts the build of the machine's compiled kernels in the
+    background (or loads them from the disk cache); until they are ready, None."""
     local = _per_machine(machine)
-    slot = local.get(("auto", method, frame))
-    if slot is None or slot[0] != _generation:
-        slot = (_generation, _KERNELS.get((_table(machine), "jacobian", method, frame, "c")))
-        local[("auto", method, frame)] = slot
-    return slot[1]
+    kernel = local.get(("auto", method, frame))
+    if kernel is not None:
+        return kernel
+    from . import native
+    lib = native.library(machine, wait=False)
+    if lib is None:
+        return None
+    kernel = get_kernel(machine, "jacobian", method, frame, "c")
+    local[("auto", method, frame)] = kernel
+    _install_fast(machine, lib)
+    return kernel
+
+
+#: Where a machine object keeps the compiled single-call functions of its default
+#: options (Jacobian: vector method, base frame; pose), for the façade's fast path.
+FAST_JACOBIAN, FAST_FKINE = "_reconkin_fast_jacobian", "_reconkin_fast_fkine"
+
+
+def _install_fast(machine: Machine, lib) -> None:
+    """Put the extension's functions of ``lib`` in the machine's ``__dict__`` once its
+    kernels have been checked against the reference (the façade calls them first; a
+    None answer sends it down the checked path)."""
+    if lib.extension is None or machine.has_frames:
+        return
+    get_kernel(machine, "jacobian", "vector", "base", "c")
+    get_kernel(machine, "fkine", "vector", "base", "c")
+    machine.__dict__[FAST_JACOBIAN] = lib.extension.jvb
+    machine.__dict__[FAST_FKINE] = lib.extension.fk
+
+
+def auto_fkine(machine: Machine) -> Kernel | None:
+    """The compiled pose kernel ``fkine`` uses, or None (the reference answers) while
+    it is built in the background, as :func:`_auto_kernel`."""
+    local = _per_machine(machine)
+    kernel = local.get(("auto", "fkine"))
+    if kernel is not None:
+        return kernel
+    from . import native
+    lib = native.library(machine, wait=False)
+    if lib is None:
+        return None
+    kernel = local[("auto", "fkine")] = get_kernel(machine, "fkine", "vector", "base", "c")
+    _install_fast(machine, lib)
+    return kernel
 
 
 def single_call_backend(machine: Machine, method: str = "vector", frame: str = "base") -> str:
@@ -367,9 +429,31 @@ def reference_batch(machine: Machine, Q: np.ndarray, kind: str = "jacobian",
     return out
 
 
+#: A batch of at least this many rows waits for the machine's compiled kernels to be
+#: built (about a second once per table, then on disk) rather than take the
+#: reference's microsecond a row.
+WAIT_ROWS = 1_000_000
+
+
+def batch_backend(machine: Machine, rows: int = 0) -> str:
+    """The backend ``backend="auto"`` uses now for a batch of ``rows``: ``"c"`` when
+    the machine's compiled kernels are loaded (or on disk), ``"reference"`` while
+    they are built in the background (``"c"``, after waiting for the build, from
+    :data:`WAIT_ROWS` rows), ``"numpy"`` without a C compiler."""
+    from . import native
+    from .ik.compiled import available
+    if not available():
+        return "numpy"
+    if native.library(machine, wait=rows >= WAIT_ROWS) is not None:
+        return "c"
+    return "reference"
+
+
 def _batch(machine: Machine, Q, kind: str, method: str, frame: str, backend: str,
            chunk: int, out: np.ndarray | None) -> np.ndarray:
-    _check_options(method, frame, backend, BACKENDS)
+    _check_options(method, frame, backend, SINGLE_BACKENDS)
+    if backend == "auto":
+        backend = batch_backend(machine, len(Q) if hasattr(Q, "__len__") else 0)
     chunk = check_chunk(chunk)
     per_row = 0 if out is not None else (6 * machine.n if kind == "jacobian" else 16)
     Q = check_batch(machine, Q, chunk, out_per_row=per_row)
@@ -385,7 +469,7 @@ def _batch(machine: Machine, Q, kind: str, method: str, frame: str, backend: str
 
 
 def jacobian_batch(machine: Machine, Q, method: str = "vector", frame: str = "base",
-                   backend: str = "numpy", chunk: int = DEFAULT_CHUNK,
+                   backend: str = "auto", chunk: int = DEFAULT_CHUNK,
                    out: np.ndarray | None = None) -> np.ndarray:
     """Geometric Jacobians at N poses, shape ``(N, 6, n)``, rows ``(v, ω)``.
 
@@ -399,8 +483,8 @@ def jacobian_batch(machine: Machine, Q, method: str = "vector", frame: str = "ba
         symbolic Jacobian.
     frame : {"base", "end-effector"}
         Coordinates (eq. 21).
-    backend : {"numpy", "c", "reference"}
-        See the module docstring.
+    backend : {"auto", "numpy", "c", "reference"}
+        See the module docstring (``"auto"``: :func:`batch_backend`).
     chunk : int, default :data:`DEFAULT_CHUNK`
         Rows per step of the input check and of the NumPy evaluation; peak memory is
         the output plus about ``chunk × steps`` doubles.
@@ -429,7 +513,7 @@ def jacobian_batch(machine: Machine, Q, method: str = "vector", frame: str = "ba
     return _batch(machine, Q, "jacobian", method, frame, backend, chunk, out)
 
 
-def fkine_batch(machine: Machine, Q, backend: str = "numpy", chunk: int = DEFAULT_CHUNK,
+def fkine_batch(machine: Machine, Q, backend: str = "auto", chunk: int = DEFAULT_CHUNK,
                 out: np.ndarray | None = None) -> np.ndarray:
     """Poses ``^0T_n`` (product of the paper's eq. 1) at N poses, shape ``(N, 4, 4)``.
 

@@ -138,7 +138,7 @@ def _task_scale(machine: Machine, task: str, length: float | None) -> np.ndarray
 
 
 def _singular_values(machine: Machine, q, length: float | None, task: str | None = None,
-                     backend: str = "numpy") -> tuple[np.ndarray, bool]:
+                     backend: str = "auto") -> tuple[np.ndarray, bool]:
     """``(s of shape (N, min(rows, n)), single)``: the singular values of the scaled
     (task) Jacobian, descending, at one pose (numeric Jacobian) or a batch (kernels)."""
     Q, single = _check_Q(machine, q)
@@ -159,7 +159,7 @@ def _singular_values(machine: Machine, q, length: float | None, task: str | None
 
 
 def singular_values(machine: Machine, q, *, length: float | None = None,
-                    task: str | None = None, backend: str = "numpy") -> np.ndarray:
+                    task: str | None = None, backend: str = "auto") -> np.ndarray:
     """Singular values of the scaled Jacobian (module docstring), descending:
     shape ``(min(6, n),)`` for one pose, ``(N, min(6, n))`` for a batch (``rows``
     instead of 6 for ``task``). ``backend``: of the batch Jacobians
@@ -171,8 +171,9 @@ def singular_values(machine: Machine, q, *, length: float | None = None,
     >>> singular_values(reconkin.load("cnc-fig1b"), [0.0] * 6).round(3)
     array([1.414, 1.049, 1.   , 1.   , 0.953, 0.   ])
     """
-    from ..options import check_backend
-    s, single = _singular_values(machine, q, length, task, check_backend(backend))
+    from ..options import SINGLE_BACKENDS, check_backend
+    s, single = _singular_values(machine, q, length, task,
+                                 check_backend(backend, SINGLE_BACKENDS))
     return s[0] if single else s
 
 

@@ -1,0 +1,370 @@
+"""Compiled kernels of one machine, generated from :mod:`reconkin.kinematics` (no SymPy).
+
+One shared library per DH table holds every kernel of the machine: the pose ``^0T_n``
+(the product of eq. 1) and the geometric Jacobian of the origin of frame n by either
+method (eq. 14–17 or 8–11) in either frame (eq. 21). Its C is written by running the
+generic equations over the algebra of C expressions of :mod:`reconkin.cemit`, with
+the table's numbers folded in (a zero twist term vanishes, a unit one disappears):
+generating it takes milliseconds and needs no SymPy; compiling it takes a fraction of
+a second, once: the library is kept on disk (:mod:`reconkin.kernel_cache`) and
+loaded by every later process.
+
+Two ways in:
+
+* **batches** call ``rk_<kernel>_batch`` through :mod:`ctypes` (which releases the
+  GIL), split across threads for large N (:data:`THREAD_ROWS`);
+* **single calls** go through a small CPython extension compiled into the same
+  library when the Python and NumPy headers are found (``METH_FASTCALL``, the
+  finiteness of q checked in C, a new NumPy array returned): a few hundred
+  nanoseconds a call. Without the headers, single calls use ctypes.
+
+Building in the background: :func:`library` with ``wait=False`` returns the library
+when it is loaded or on disk, and otherwise starts its build in a thread (the
+compiler runs in a subprocess, so the GIL stays free) and returns None: the caller
+answers with the reference meanwhile, so no call waits for a compiler.
+
+Nothing from a machine file but its numbers (written with ``repr``) reaches the C.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import importlib.machinery
+import importlib.util
+import math
+import os
+import sys
+import sysconfig
+import threading
+import warnings
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+from .cemit import Lines, operation_count
+from .errors import MachineError
+from .kinematics import chain, jacobian_columns
+from .model import Machine
+
+__all__ = ["KERNELS", "NativeLibrary", "library", "source", "THREAD_ROWS", "building"]
+
+#: The kernels of a library: name -> (kind, method, frame).
+KERNELS = {"fk": ("fkine", None, None),
+           "jvb": ("jacobian", "vector", "base"),
+           "jve": ("jacobian", "vector", "end-effector"),
+           "jnb": ("jacobian", "newton-euler", "base"),
+           "jne": ("jacobian", "newton-euler", "end-effector")}
+
+#: Batches of at least this many rows are split across threads (one per core).
+THREAD_ROWS = 20000
+
+_lock = threading.RLock()
+_LIBRARIES: dict[tuple, "NativeLibrary"] = {}
+_BUILDING: dict[tuple, threading.Thread] = {}
+_FAILED: dict[tuple, str] = {}
+
+
+def _table(machine: Machine) -> tuple:
+    return tuple(machine.dh)
+
+
+def _links(machine: Machine, out: Lines) -> list:
+    """The links (C, S, d, a, Ks, Kc) of eq. 1 as C expressions of ``q[i]``: the joint
+    variable added to θ (R) or d (T), as :func:`reconkin.transforms.numeric_links`."""
+    links = []
+    for i, (rot, th, d, a, ca, sa) in enumerate(machine.dh):
+        q = out.name(f"q[{i}]")
+        if rot:
+            angle = out.const(th) + q
+            C, S, D = out.call("cos", angle), out.call("sin", angle), out.const(d)
+        else:
+            C, S, D = out.const(math.cos(th)), out.const(math.sin(th)), out.const(d) + q
+        links.append((C, S, D, out.const(a), out.const(sa), out.const(ca)))
+    return links
+
+
+def _kernel_body(machine: Machine, kind: str, method: str | None, frame: str | None,
+                 name: str) -> tuple[str, dict]:
+    """C of ``static void rk_<name>(const double *q, double *o)``, and its operation
+    count."""
+    from .transforms import joint_weights
+    out = Lines()
+    links = _links(machine, out)
+    n = machine.n
+    if kind == "fkine":
+        T = chain(links, out.algebra)[-1]
+        outputs = [x.code for x in T] + ["0.0", "0.0", "0.0", "1.0"]
+    else:
+        columns, _ = jacobian_columns(links, joint_weights(machine), out.algebra, method,
+                                      frame)
+        outputs = [columns[j][r].code for r in range(6) for j in range(n)]
+    body = [f"static void rk_{name}(const double *q, double *o)", "{", *out.lines]
+    body += [f"    o[{k}] = {code};" for k, code in enumerate(outputs)]
+    body.append("}")
+    return "\n".join(body), operation_count(out)
+
+
+_ENTRY = r"""
+void rk_%(k)s_batch(long N, const double *Q, double *O)
+{
+    for (long i = 0; i < N; i++) rk_%(k)s(Q + %(n)d * i, O + %(size)d * i);
+}
+
+int rk_%(k)s_one(const double *q, double *o)
+{
+    for (int i = 0; i < %(n)d; i++) if (!isfinite(q[i])) return 1;
+    rk_%(k)s(q, o);
+    return 0;
+}
+"""
+
+_PYTHON = r"""
+#ifdef RK_PYTHON
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
+
+/* q from a float64 C-contiguous ndarray of length NJ, or a list or tuple of NJ
+   floats or ints (not bools); 0 when read and finite, else -1 (the caller then
+   falls back to the checked Python path, which names what is wrong) */
+static int read_q(PyObject *arg, double *q)
+{
+    if (PyArray_Check(arg)) {
+        PyArrayObject *a = (PyArrayObject *)arg;
+        if (PyArray_TYPE(a) != NPY_DOUBLE || PyArray_NDIM(a) != 1
+            || PyArray_DIM(a, 0) != NJ || !PyArray_IS_C_CONTIGUOUS(a)) return -1;
+        const double *d = (const double *)PyArray_DATA(a);
+        for (int i = 0; i < NJ; i++) q[i] = d[i];
+    } else if (PyList_CheckExact(arg) || PyTuple_CheckExact(arg)) {
+        if (PySequence_Fast_GET_SIZE(arg) != NJ) return -1;
+        PyObject **items = PySequence_Fast_ITEMS(arg);
+        for (int i = 0; i < NJ; i++) {
+            PyObject *x = items[i];
+            if (PyFloat_Check(x)) q[i] = PyFloat_AS_DOUBLE(x);
+            else if (PyLong_CheckExact(x)) {
+                q[i] = PyLong_AsDouble(x);
+                if (q[i] == -1.0 && PyErr_Occurred()) { PyErr_Clear(); return -1; }
+            } else return -1;
+        }
+    } else return -1;
+    for (int i = 0; i < NJ; i++) if (!isfinite(q[i])) return -1;
+    return 0;
+}
+
+static PyObject *call(void (*f)(const double *, double *), int rows, int cols,
+                      PyObject *const *args, Py_ssize_t nargs)
+{
+    double q[NJ];
+    if (nargs != 1 || read_q(args[0], q)) Py_RETURN_NONE;
+    npy_intp dims[2] = {rows, cols};
+    PyObject *out = PyArray_SimpleNew(2, dims, NPY_DOUBLE);
+    if (out == NULL) return NULL;
+    f(q, (double *)PyArray_DATA((PyArrayObject *)out));
+    return out;
+}
+
+%(wrappers)s
+
+static PyMethodDef rk_methods[] = {
+%(table)s
+    {NULL, NULL, 0, NULL}
+};
+
+static struct PyModuleDef rk_module = {PyModuleDef_HEAD_INIT, "%(module)s", NULL, -1,
+                                       rk_methods};
+
+PyMODINIT_FUNC PyInit_%(module)s(void)
+{
+    import_array();
+    return PyModule_Create(&rk_module);
+}
+#endif
+"""
+
+
+def source(machine: Machine) -> tuple[str, str, dict]:
+    """``(C source, module name, operation counts per kernel)`` of the machine's
+    library; the module name is a hash of the kernels, so that libraries of
+    different tables never share a name."""
+    n = machine.n
+    bodies, counts, entries = [], {}, []
+    for name, (kind, method, frame) in KERNELS.items():
+        body, count = _kernel_body(machine, kind, method, frame, name)
+        bodies.append(body)
+        counts[name] = count
+        size = 16 if kind == "fkine" else 6 * n
+        entries.append(_ENTRY % {"k": name, "n": n, "size": size})
+    kernels = "\n\n".join(["#include <math.h>", f"#define NJ {n}", *bodies, *entries])
+    module = "rk_" + hashlib.sha256(kernels.encode()).hexdigest()[:20]
+    wrappers = "\n".join(
+        f"static PyObject *py_{k}(PyObject *self, PyObject *const *args, "
+        f"Py_ssize_t nargs)\n{{ return call(rk_{k}, {4 if kind == 'fkine' else 6}, "
+        f"{4 if kind == 'fkine' else n}, args, nargs); }}"
+        for k, (kind, _, _) in KERNELS.items())
+    table = "\n".join(f'    {{"{k}", (PyCFunction)(void (*)(void))py_{k}, METH_FASTCALL, '
+                      f'NULL}},' for k in KERNELS)
+    python = _PYTHON % {"wrappers": wrappers, "table": table, "module": module}
+    header = ("/* reconkin: the compiled kernels of one DH table (generated from "
+              "reconkin.kinematics) */\n")
+    return header + kernels + "\n" + python, module, counts
+
+
+def _python_flags() -> list[str] | None:
+    """Compiler flags of the CPython extension, or None when the Python or NumPy
+    headers are missing."""
+    include = sysconfig.get_paths().get("include")
+    if not include or not os.path.isfile(os.path.join(include, "Python.h")):
+        return None
+    numpy_include = np.get_include()
+    if not os.path.isfile(os.path.join(numpy_include, "numpy", "arrayobject.h")):
+        return None
+    return ["-DRK_PYTHON", f"-I{include}", f"-I{numpy_include}"]
+
+
+class NativeLibrary:
+    """The compiled kernels of one DH table, loaded.
+
+    Attributes
+    ----------
+    path : Path
+        The shared library.
+    counts : dict
+        Operation counts of each kernel (:func:`reconkin.cemit.operation_count`).
+    extension : module or None
+        The CPython extension (single calls), when the headers were found.
+    """
+
+    def __init__(self, machine: Machine) -> None:
+        from .kernel_cache import build_library, find_compiler
+        self.n = machine.n
+        text, module, self.counts = source(machine)
+        flags = _python_flags()
+        compiler = find_compiler()
+        self.path = build_library(text, compiler, extra_flags=flags or ())
+        try:
+            self._load(module, flags)
+        except (OSError, ImportError) as exc:         # damaged or foreign: rebuild once
+            warnings.warn(f"reconkin: the cached kernel {self.path} could not be loaded "
+                          f"({exc}); rebuilt", RuntimeWarning, stacklevel=2)
+            try:
+                os.unlink(self.path)
+            except OSError:
+                pass
+            self.path = build_library(text, compiler, extra_flags=flags or ())
+            try:
+                self._load(module, flags)
+            except (OSError, ImportError) as again:
+                raise MachineError(f"backend 'c': cannot load the kernel {self.path}: "
+                                   f"{again}") from None
+
+    def _load(self, module: str, flags) -> None:
+        lib = ctypes.CDLL(str(self.path))
+        self.batch, self.one = {}, {}
+        for k in KERNELS:
+            f = getattr(lib, f"rk_{k}_batch")
+            f.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p]
+            f.restype = None
+            g = getattr(lib, f"rk_{k}_one")
+            g.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+            g.restype = ctypes.c_int
+            self.batch[k], self.one[k] = f, g
+        self.lib = lib
+        self.extension = None
+        if flags is not None:
+            loader = importlib.machinery.ExtensionFileLoader(module, str(self.path))
+            spec = importlib.util.spec_from_file_location(module, str(self.path),
+                                                          loader=loader)
+            ext = importlib.util.module_from_spec(spec)
+            loader.exec_module(ext)
+            self.extension = ext
+
+    def evaluate(self, name: str, Q: np.ndarray, out: np.ndarray) -> None:
+        """Kernel ``name`` at every row of checked ``Q`` (N, n) into ``out``; large
+        batches split across threads."""
+        N = Q.shape[0]
+        if not N:
+            return
+        f = self.batch[name]
+        threads = os.cpu_count() or 1
+        if N < THREAD_ROWS or threads < 2:
+            f(N, Q.ctypes.data, out.ctypes.data)
+            return
+        size = out.size // N * out.itemsize
+        step = -(-N // threads)
+        q0, o0 = Q.ctypes.data, out.ctypes.data
+        parts = [(s, min(step, N - s)) for s in range(0, N, step)]
+        with ThreadPoolExecutor(len(parts)) as pool:
+            list(pool.map(lambda p: f(p[1], q0 + p[0] * 8 * self.n, o0 + p[0] * size),
+                          parts))
+
+
+def _key(machine: Machine) -> tuple:
+    return (_table(machine), sys.version_info[:2])
+
+
+def library(machine: Machine, wait: bool = True) -> "NativeLibrary | None":
+    """The machine's compiled kernels, loaded once per DH table in a process.
+
+    With ``wait=False``: the library when it is loaded, else None, after starting its
+    build (or load from the disk cache) in a background thread; a later call returns
+    it once ready. A build that failed is not retried in the background (``wait=True``
+    tries again and raises).
+
+    Raises
+    ------
+    MachineError
+        (``wait=True``) No C compiler, or the build failed.
+    """
+    key = _key(machine)
+    lib = _LIBRARIES.get(key)
+    if lib is not None or (not wait and (key in _BUILDING or key in _FAILED)):
+        return lib
+    if wait:
+        thread = _BUILDING.get(key)
+        if thread is not None:
+            thread.join()
+            lib = _LIBRARIES.get(key)
+            if lib is not None:
+                return lib
+        with _lock:
+            lib = _LIBRARIES.get(key)
+            if lib is None:
+                lib = _LIBRARIES[key] = NativeLibrary(machine)
+                _FAILED.pop(key, None)
+        return lib
+    from .ik.compiled import available
+    if not available():
+        _FAILED[key] = "no C compiler"
+        return None
+
+    def build() -> None:
+        try:
+            with _lock:
+                if key not in _LIBRARIES:
+                    _LIBRARIES[key] = NativeLibrary(machine)
+        except Exception as exc:          # noqa: BLE001 - reported by a waiting call
+            _FAILED[key] = str(exc)
+        finally:
+            _BUILDING.pop(key, None)
+
+    with _lock:
+        if key in _LIBRARIES or key in _BUILDING:
+            return _LIBRARIES.get(key)
+        thread = _BUILDING[key] = threading.Thread(target=build, daemon=True,
+                                                   name="reconkin-kernel-build")
+        thread.start()
+    return None
+
+
+def building() -> list:
+    """The background builds running now (their threads)."""
+    return list(_BUILDING.values())
+
+
+def clear() -> None:
+    """Forget the loaded libraries (the files on disk stay)."""
+    with _lock:
+        _LIBRARIES.clear()
+        _FAILED.clear()
