@@ -41,8 +41,10 @@ def run_local(tasks: Sequence[dict], workers: int, grace: float = DEFAULT_GRACE
     one that dies is replaced (its structure: ``error``); the pool goes on.
     """
     pending = list(reversed(tasks))
+    job = tasks[0].get("job", "analyse") if tasks else "analyse"
     boxes = [Sandbox(grace=grace, die_with_parent=threading.current_thread()
-                     is threading.main_thread()) for _ in range(min(workers, len(tasks)))]
+                     is threading.main_thread(), job=job)
+             for _ in range(min(workers, len(tasks)))]
     finished = False
     try:
         for box in boxes:

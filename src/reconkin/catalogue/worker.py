@@ -65,12 +65,16 @@ class Job(NamedTuple):
     retry : str
         What to run to try such a structure again, for messages (``{status}`` is
         replaced), or ``""``.
+    preload : tuple of str
+        Modules a child imports before it says it is ready (the heavy ones its tasks
+        need, so that the first task's time limit is not spent importing).
     """
 
     module: str
     run: str
     failure: str
     retry: str
+    preload: tuple = ()
 
     def function(self, name: str):
         """The function ``name`` of the job's module."""
@@ -79,8 +83,10 @@ class Job(NamedTuple):
 
 #: The jobs a task may name: a fixed table, so that a task never names code to run.
 JOBS = {"analyse": Job("reconkin.catalogue.worker", "analyse_task", "failure_record",
-                       "'reconkin catalogue build --retry {status}' analyses it again"),
-        "evaluate": Job("reconkin.select.worker", "evaluate_task", "failure_record", "")}
+                       "'reconkin catalogue build --retry {status}' analyses it again",
+                       ("sympy", "reconkin.catalogue.analysis")),
+        "evaluate": Job("reconkin.select.worker", "evaluate_task", "failure_record", "",
+                        ("reconkin.select.worker", "reconkin.ik.solver"))}
 
 
 def _job(task: dict) -> Job:
@@ -203,8 +209,9 @@ def _child_main() -> int:
         _die_with_parent(int(parent))
     proto = os.fdopen(os.dup(1), "w", buffering=1)
     os.dup2(2, 1)                      # anything printed by libraries goes to stderr
-    import sympy  # noqa: F401  (import the heavy modules before saying "ready")
-    from . import analysis  # noqa: F401
+    job = JOBS.get(os.environ.get("RECONKIN_SANDBOX_JOB", "analyse"), JOBS["analyse"])
+    for module in job.preload:         # the heavy modules, before saying "ready"
+        import_module(module)
     worker = f"{socket.gethostname()}:{os.getpid()}"
     proto.write(json.dumps({"ready": worker}) + "\n")
     for line in sys.stdin:
@@ -246,7 +253,10 @@ class Sandbox:
 
     def __init__(self, grace: float = DEFAULT_GRACE,
                  start_timeout: float = DEFAULT_START_TIMEOUT,
-                 die_with_parent: bool = False) -> None:
+                 die_with_parent: bool = False, job: str = "analyse") -> None:
+        if job not in JOBS:
+            raise MachineError(f"unknown worker job {str(job)[:40]!r}")
+        self.job = job
         self.grace = grace
         self.die_with_parent = die_with_parent
         self.start_timeout = start_timeout
@@ -271,6 +281,7 @@ class Sandbox:
         self._err = tempfile.TemporaryFile()
         env = dict(os.environ)
         env.pop("RECONKIN_SANDBOX_PARENT", None)
+        env["RECONKIN_SANDBOX_JOB"] = self.job
         if self.die_with_parent:
             env["RECONKIN_SANDBOX_PARENT"] = str(os.getpid())
         self.proc = subprocess.Popen(
@@ -476,8 +487,12 @@ def dask_task(task: dict, grace: float = DEFAULT_GRACE) -> dict:
     sandbox child enforces the limit, and the wait here is bounded by limit + grace.
     """
     box = getattr(_local, "sandbox", None)
-    if box is None or box.proc is None:
-        box = _local.sandbox = Sandbox(grace=grace)
+    job = task.get("job", "analyse")
+    if box is None or box.proc is None or box.job != job:
+        if box is not None and box.proc is not None:
+            box.close()
+        _job(task)                      # an unknown job: MachineError
+        box = _local.sandbox = Sandbox(grace=grace, job=job)
         box.start()
     return box.run(task)
 
