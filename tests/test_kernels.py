@@ -303,6 +303,11 @@ def test_auto_policy(pa10, tmp_path, monkeypatch):
     monkeypatch.setenv("RECONKIN_CACHE_DIR", str(tmp_path))       # nothing on disk
     kernels.clear_cache()
     q = kernels.sample_poses(pa10, 1, seed=9)[0]
+    for _ in range(10):                            # a machine used a little: no build
+        pa10.jacobian(q)
+    from reconkin import native
+    assert not native.building() and native.loaded(pa10) is None
+    monkeypatch.setattr(kernels, "HOT_WORK", 0)                  # now hot
     assert kernels.single_call_backend(pa10) == "reference"       # the build starts
     assert np.array_equal(pa10.jacobian(q), numeric_jacobian(pa10, q))    # the reference
     _wait_for_builds()
@@ -326,9 +331,10 @@ def test_auto_policy(pa10, tmp_path, monkeypatch):
 
 
 @needs_cc
-def test_compiled_fast_path_checks_its_input(cnc):
+def test_compiled_fast_path_checks_its_input(cnc, monkeypatch):
     """The façade's compiled path (the CPython extension) refuses or hands back what
     it cannot read; the answers and errors are those of the checked path."""
+    monkeypatch.setattr(kernels, "HOT_WORK", 0)
     kernels.single_call_backend(cnc)
     _wait_for_builds()
     assert kernels.single_call_backend(cnc) == "c"

@@ -286,14 +286,36 @@ def _auto_kernel(machine: Machine, method: str, frame: str) -> Kernel | None:
     kernel = local.get(("auto", method, frame))
     if kernel is not None:
         return kernel
-    from . import native
-    lib = native.library(machine, wait=False)
+    lib = _hot_library(machine, local, SINGLE_WORK)
     if lib is None:
         return None
     kernel = get_kernel(machine, "jacobian", method, frame, "c")
     local[("auto", method, frame)] = kernel
     _install_fast(machine, lib)
     return kernel
+
+
+#: The reference work (in µs, roughly) a machine object is given before ``auto``
+#: starts building its compiled kernels: about 4,000 single calls or a batch of
+#: 50,000 rows. A machine used a few times (one of many in a loop, a test) never
+#: costs a compiler run; one used more gets the compiled path.
+HOT_WORK = 50_000
+#: The work counted for one single call, and for one row of a batch.
+SINGLE_WORK, ROW_WORK = 12, 1
+
+
+def _hot_library(machine: Machine, local: dict, work: int):
+    """The machine's compiled library when it is loaded; else None, after adding
+    ``work`` to what the machine object has done and, past :data:`HOT_WORK`,
+    starting the library's build (or load from disk) in the background."""
+    from . import native
+    lib = native.loaded(machine)
+    if lib is not None:
+        return lib
+    done = local["work"] = local.get("work", 0) + work
+    if done < HOT_WORK:
+        return None
+    return native.library(machine, wait=False)
 
 
 #: Where a machine object keeps the compiled single-call functions of its default
@@ -320,8 +342,7 @@ def auto_fkine(machine: Machine) -> Kernel | None:
     kernel = local.get(("auto", "fkine"))
     if kernel is not None:
         return kernel
-    from . import native
-    lib = native.library(machine, wait=False)
+    lib = _hot_library(machine, local, SINGLE_WORK)
     if lib is None:
         return None
     kernel = local[("auto", "fkine")] = get_kernel(machine, "fkine", "vector", "base", "c")
@@ -438,13 +459,17 @@ WAIT_ROWS = 1_000_000
 def batch_backend(machine: Machine, rows: int = 0) -> str:
     """The backend ``backend="auto"`` uses now for a batch of ``rows``: ``"c"`` when
     the machine's compiled kernels are loaded (or on disk), ``"reference"`` while
-    they are built in the background (``"c"``, after waiting for the build, from
+    they are built in the background (started once the machine object has done
+    :data:`HOT_WORK` of reference work; ``"c"``, after waiting for the build, from
     :data:`WAIT_ROWS` rows), ``"numpy"`` without a C compiler."""
     from . import native
     from .ik.compiled import available
     if not available():
         return "numpy"
-    if native.library(machine, wait=rows >= WAIT_ROWS) is not None:
+    if rows >= WAIT_ROWS:
+        native.library(machine, wait=True)
+        return "c"
+    if _hot_library(machine, _per_machine(machine), rows * ROW_WORK) is not None:
         return "c"
     return "reference"
 

@@ -47,7 +47,8 @@ from .errors import MachineError
 from .kinematics import chain, jacobian_columns
 from .model import Machine
 
-__all__ = ["KERNELS", "NativeLibrary", "library", "source", "THREAD_ROWS", "building"]
+__all__ = ["KERNELS", "NativeLibrary", "library", "loaded", "source", "THREAD_ROWS",
+           "building"]
 
 #: The kernels of a library: name -> (kind, method, frame).
 KERNELS = {"fk": ("fkine", None, None),
@@ -356,6 +357,11 @@ def library(machine: Machine, wait: bool = True) -> "NativeLibrary | None":
                                                    name="reconkin-kernel-build")
         thread.start()
     return None
+
+
+def loaded(machine: Machine) -> "NativeLibrary | None":
+    """The machine's library if this process has loaded it, else None (no build)."""
+    return _LIBRARIES.get(_key(machine))
 
 
 def building() -> list:
