@@ -35,7 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    set_inputs(args.machine)
+    set_inputs(args.machine, getattr(args, "structure_geometry", None))
     m = check_exportable(io.load(args.machine))
     if args.output:
         check_writable(args.output, option="-o")

@@ -56,6 +56,9 @@ def run(args: argparse.Namespace) -> int:
             raise MachineError("jacobian gkm: the unified CNC-R GKM is symbolic: give "
                                "--symbolic")
         return _symbolic(None, args)
+    if (args.symbolic and io.is_structure_code(args.machine)
+            and getattr(args, "structure_geometry", None) is None):
+        return _symbolic(None, args, code=args.machine)     # symbolic lengths
     m = io.load(args.machine)
     if args.symbolic:
         return _symbolic(m, args)
@@ -130,8 +133,10 @@ def _json_number(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
-def _symbolic(m: Machine | None, args: argparse.Namespace) -> int:
-    """Print the simplified symbolic Jacobian of ``m``, or of the unified GKM (``None``)."""
+def _symbolic(m: Machine | None, args: argparse.Namespace, code: str | None = None) -> int:
+    """Print the simplified symbolic Jacobian of ``m``, or of the unified GKM (``None``),
+    or of the unified GKM with the structure ``code`` substituted (R_i, T_i, K_si, K_ci;
+    θ_i, d_i, a_i stay symbols)."""
     import sympy as sp
     from .. import gkm
     from ..simplify import simplify_machine_jacobian
@@ -151,6 +156,14 @@ def _symbolic(m: Machine | None, args: argparse.Namespace) -> int:
         title = (f"CNC-R GKM (unified, simplified): geometric Jacobian, {args.method} method, "
                  f"{args.frame} frame, rows (v, ω), in q1..q6, R1..R3, T1..T3 (R_i + T_i = 1), "
                  f"theta_i, d_i, a_i, Ks_i, Kc_i (Kc1 = Kc4 = Kc5 = 0 by Table 2)")
+        if code is not None:
+            config = gkm.Configuration.from_code(code)
+            values = gkm.substitution(config)
+            temps = tuple((t, e.subs(values)) for t, e in temps)
+            reduced = reduced.subs(values)
+            title = (f"CNC-R GKM structure {config.code} (the unified model with its R_i, "
+                     f"T_i, Ks_i, Kc_i): geometric Jacobian, {args.method} method, "
+                     f"{args.frame} frame, rows (v, ω), in q1..q6, theta_i, d_i, a_i")
         n = 6
     else:
         if m.has_frames:

@@ -67,7 +67,7 @@ def _pair(text: str, what: str, kind=float):
 
 
 def run(args: argparse.Namespace) -> int:
-    set_inputs(args.machine)
+    set_inputs(args.machine, getattr(args, "structure_geometry", None))
     check_outputs(args.output, args.csv)            # before any work: fail fast
     m = io.load(args.machine)
     joints = _pair(args.joints, "--joints", int)

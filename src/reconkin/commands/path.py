@@ -88,7 +88,7 @@ _NEEDS = {"position": 1, "tool-axis": 2, "pose": 3}
 
 
 def run(args: argparse.Namespace) -> int:
-    set_inputs(args.machine, args.poses)
+    set_inputs(args.machine, args.poses, getattr(args, "structure_geometry", None))
     if args.output is not None:                           # before any work: fail fast
         check_outputs(args.output, args.csv)
     elif args.csv is not None:

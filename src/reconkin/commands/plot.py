@@ -62,7 +62,7 @@ def _solve(m, poses, task: str, q0):
 
 
 def run(args: argparse.Namespace) -> int:
-    set_inputs(args.machine, args.path)
+    set_inputs(args.machine, args.path, getattr(args, "structure_geometry", None))
     animate = args.output.lower().endswith(ANIMATION_SUFFIX)
     if animate and args.path is None:
         raise MachineError(f"-o {args.output}: an animation follows a path: give --path "

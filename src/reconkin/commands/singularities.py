@@ -23,8 +23,10 @@ HELP = "singular conditions: det J factored, each factor classified (wrist, elbo
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_machine_argument(parser)
     parser.add_argument("--json", action="store_true", help="print JSON")
-    parser.add_argument("--geometry", choices=GEOMETRIES, default="numeric",
-                        help="table values, or lengths/offsets/twists as symbols a_i, d_i, ...")
+    parser.add_argument("--geometry", default="numeric", metavar="numeric|symbolic|G.toml",
+                        help="table values, or lengths/offsets/twists as symbols a_i, "
+                             "d_i, ...; with a structure code as MACHINE also a CNC-R GKM "
+                             "geometry file (or a shipped geometry's name)")
     parser.add_argument("--keep", metavar="KINDS", action="append", default=None,
                         help="with --geometry symbolic: keep the machine's own values of "
                              "these columns, e.g. 'theta,Ks,Kc' (twists and offsets "
@@ -102,6 +104,15 @@ _HINT = ("fix part of the geometry to make it smaller: --keep theta,Ks,Kc (the "
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.geometry not in GEOMETRIES:             # a geometry file for a structure code
+        if not io.is_structure_code(args.machine):
+            raise MachineError(f"--geometry must be numeric or symbolic (or, with a "
+                               f"structure code as MACHINE, a geometry file), got "
+                               f"{args.geometry!r}")
+        from .. import gkm
+        args.machine = io.StructureName(args.machine,
+                                        gkm.concrete_machine(args.machine, args.geometry))
+        args.geometry = "numeric"
     m = io.load(args.machine)
     subs: dict = {}
     if args.keep is not None or args.subs is not None:

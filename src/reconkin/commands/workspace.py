@@ -36,7 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    set_inputs(args.machine)
+    set_inputs(args.machine, getattr(args, "structure_geometry", None))
     if not 1 <= args.samples <= MAX_SAMPLES:
         raise MachineError(f"--samples must be from 1 to {MAX_SAMPLES}, got {args.samples}")
     if args.length is not None and not (math.isfinite(args.length) and args.length > 0):
