@@ -178,6 +178,9 @@ def run_machine(name: str, args, progress, task) -> dict:
             result["rows"].append({"what": f"reconkin jacobian_batch(..., backend='{b}', out=)",
                                    "N": N, "seconds": t / N})
             progress.advance(task)
+        t = batch_time(lambda: m.jacobian_batch(Q), repeat)
+        result["rows"].append({"what": "reconkin m.jacobian_batch(Q) (default: auto)",
+                               "N": N, "seconds": t / N})
         if extra is not None:
             progress.update(task, description=f"{name}: batch c ({args.extra_cflags}) N={N}")
 

@@ -212,6 +212,12 @@ def source(machine: Machine) -> tuple[str, str, dict]:
     return header + kernels + "\n" + python, module, counts
 
 
+#: The kernels never read ``errno``: without it, gcc may drop the sine and cosine of an
+#: angle whose values are not used and pair the others into one ``sincos`` call. The
+#: arithmetic is unchanged (no fast-math: the results stay those of the reference).
+_MATH_FLAGS = ("-fno-math-errno",)
+
+
 def _python_flags() -> list[str] | None:
     """Compiler flags of the CPython extension, or None when the Python or NumPy
     headers are missing."""
@@ -243,7 +249,8 @@ class NativeLibrary:
         text, module, self.counts = source(machine)
         flags = _python_flags()
         compiler = find_compiler()
-        self.path = build_library(text, compiler, extra_flags=flags or ())
+        extra = (*_MATH_FLAGS, *(flags or ()))
+        self.path = build_library(text, compiler, extra_flags=extra)
         try:
             self._load(module, flags)
         except (OSError, ImportError) as exc:         # damaged or foreign: rebuild once
@@ -253,7 +260,7 @@ class NativeLibrary:
                 os.unlink(self.path)
             except OSError:
                 pass
-            self.path = build_library(text, compiler, extra_flags=flags or ())
+            self.path = build_library(text, compiler, extra_flags=extra)
             try:
                 self._load(module, flags)
             except (OSError, ImportError) as again:
