@@ -211,3 +211,20 @@ def test_latex_compiles(tmp_path, capsys):
     r = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "j.tex"],
                        cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stdout[-2000:]
+
+
+def test_catalogue_rows_display_as_a_table():
+    """A catalogue query is a list of dicts that prints (and renders in a notebook)
+    as a table of its main columns."""
+    import json
+
+    from reconkin.catalogue import shipped_path
+    from reconkin.catalogue.store import ROW_COLUMNS, Catalogue
+    with Catalogue.open(shipped_path()) as cat:
+        rows = cat.query(types=["TTT"], limit=2)
+    assert isinstance(rows, list) and len(rows) == 2 and rows[0]["types"].startswith("TTT")
+    text = str(rows)
+    assert all(c in text for c in ROW_COLUMNS) and rows[0]["code"] in text
+    html = rows._repr_html_()
+    assert "<table>" in html and rows[1]["code"] in html
+    assert json.loads(json.dumps(rows))[0]["code"] == rows[0]["code"]

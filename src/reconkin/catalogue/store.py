@@ -56,6 +56,12 @@ def shipped_path() -> Path:
     return Path(__file__).parent / "data" / "cnc-r-wrist-centre.sqlite"
 
 
+#: The columns a list of rows shows as a table (``print``, notebooks); every key stays
+#: in each row's dict.
+ROW_COLUMNS = ("code", "types", "family", "status", "generic_rank", "ops_vector",
+               "ops_newton_euler", "classes")
+
+
 class Catalogue(OpenDatabase):
     """An open catalogue file. Use :meth:`open`; a context manager that closes it.
 
@@ -334,5 +340,7 @@ class Catalogue(OpenDatabase):
                f" FROM structures s {clause}")
         if "ORDER BY" not in clause:
             sql += " ORDER BY s.code"
-        return [decode_row(self.path, row) for row in self._run(sql, args)]
+        from ..display import Records
+        return Records([decode_row(self.path, row) for row in self._run(sql, args)],
+                       columns=ROW_COLUMNS, title=f"{self.path.name}: structures")
 
