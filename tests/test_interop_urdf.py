@@ -37,8 +37,13 @@ def test_builtin_round_trip(name):
 
 
 @settings(max_examples=15)
-@given(framed_machines(), st.integers(0, 2 ** 32 - 1))
-def test_random_round_trip(m, seed):
+@given(framed_machines(), st.booleans(), st.integers(0, 2 ** 32 - 1))
+def test_random_round_trip(m, modified, seed):
+    """Both conventions: a modified table is exported through its standard
+    equivalent and comes back as a machine with the same poses and Jacobians."""
+    from reconkin.convention import to_convention
+    if modified:
+        m = to_convention(m, "modified")
     assert_same_machine(m, back(m), np.random.default_rng(seed))
 
 
@@ -136,8 +141,11 @@ def test_pinocchio_urdf_parser_builtins(name):
 
 
 @settings(max_examples=12)
-@given(framed_machines(), st.integers(0, 2 ** 32 - 1))
-def test_pinocchio_urdf_parser_random(m, seed):
+@given(framed_machines(), st.booleans(), st.integers(0, 2 ** 32 - 1))
+def test_pinocchio_urdf_parser_random(m, modified, seed):
+    from reconkin.convention import to_convention
+    if modified:
+        m = to_convention(m, "modified")
     assert_pinocchio_reads_it(m, np.random.default_rng(seed), poses=2)
 
 
