@@ -477,3 +477,27 @@ def test_reference_batch_over_arrays_equals_the_scalar_reference(mq):
     poses = reference_batch(m, Q, "fkine", chunk=2)
     np.testing.assert_allclose(poses, np.stack([fkine_all(m, x)[-1] for x in Q]),
                                rtol=1e-12, atol=1e-9)
+
+
+@needs_cc
+@pytest.mark.parametrize("name", ["pa10-6c", "cnc-fig1b", "iiwa14"])
+def test_compiled_manipulability(name, monkeypatch):
+    """One-pose manipulability through the compiled kernel (a determinant of the
+    scaled Jacobian, or of its Gram matrix for n != 6) equals the product of the
+    singular values of the checked path; bad input still gets its one-line error."""
+    from reconkin.singularity import measures
+    monkeypatch.setattr(kernels, "HOT_WORK", 0)
+    m = reconkin.load(name)
+    m.manipulability(np.zeros(m.n))
+    _wait_for_builds()
+    m.manipulability(np.zeros(m.n))
+    assert m.__dict__.get("_reconkin_fast_manipulability")
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        q = rng.uniform(-2, 2, m.n)
+        ref = measures.manipulability(m, q)
+        assert m.manipulability(q) == pytest.approx(ref, rel=1e-9, abs=1e-12)
+    with pytest.raises(MachineError, match="must be finite"):
+        m.manipulability([float("nan")] * m.n)
+    with pytest.raises(MachineError, match=f"expected joint values of shape \\({m.n},\\)"):
+        m.manipulability([0.0] * (m.n + 1))

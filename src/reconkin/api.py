@@ -52,6 +52,7 @@ def _module(name: str) -> ModuleType:
 _FRAMES_KEY = "_reconkin_frames"
 #: The keys of :mod:`reconkin.kernels` for the compiled single-call functions.
 _FAST_JACOBIAN, _FAST_FKINE = "_reconkin_fast_jacobian", "_reconkin_fast_fkine"
+_FAST_MANIP = "_reconkin_fast_manipulability"
 
 
 def _frames(machine: Machine) -> "tuple[np.ndarray | None, np.ndarray | None]":
@@ -316,7 +317,34 @@ def manipulability(machine: Machine, q, *, length: float | None = None,
     >>> reconkin.load("pa10-6c").manipulability([0.3, 0.5, 0.0, 0.2, 0.7, 0.1])
     0.0
     """
+    if task is None and length is None:
+        fast = machine.__dict__.get(_FAST_MANIP)
+        if fast is None:
+            fast = _fast_manipulability(machine)
+        if fast:                           # the compiled kernel, one pose
+            w = fast[0](q, fast[1])
+            if w is not None:
+                return w
     return _measure("manipulability", machine, q, length, task)
+
+
+def _fast_manipulability(machine: Machine):
+    """``(function, L)`` of the compiled manipulability once the machine's compiled
+    kernels are loaded (kept in its ``__dict__``); else None, after counting the call
+    towards their build (:mod:`reconkin.kernels`). Never for a machine with a base or
+    tool (measured at the tool point: the checked path)."""
+    if machine.has_frames:
+        machine.__dict__[_FAST_MANIP] = ()
+        return None
+    kernels = _module("kernels")
+    if kernels._auto_kernel(machine, "vector", "base") is None:
+        return None
+    lib = _module("native").loaded(machine)
+    if lib is None or lib.extension is None:
+        return None
+    L = float(_module("singularity.measures").characteristic_length(machine))
+    fast = machine.__dict__[_FAST_MANIP] = (lib.extension.manip, L)
+    return fast
 
 
 def condition_number(machine: Machine, q, *, length: float | None = None,

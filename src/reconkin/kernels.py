@@ -260,6 +260,7 @@ def clear_cache() -> None:
             if machine is not None:           # the façade's compiled fast paths too
                 machine.__dict__.pop(FAST_JACOBIAN, None)
                 machine.__dict__.pop(FAST_FKINE, None)
+                machine.__dict__.pop("_reconkin_fast_manipulability", None)
         _KERNELS.clear()
         _BY_ID.clear()
         native.clear()

@@ -168,7 +168,70 @@ static PyObject *call(void (*f)(const double *, double *), int rows, int cols,
 
 %(wrappers)s
 
+/* Yoshikawa's manipulability of the scaled Jacobian (reconkin.singularity.measures):
+   J of the vector method (rk_jvb), its linear rows / L and its T columns * L, then
+   |det| (n = 6) or sqrt(det) of the Gram matrix (J J^T for n > 6, J^T J for n < 6),
+   by Gaussian elimination with partial pivoting. manip(q, L) -> float, or None. */
+static const int RK_ROT[NJ] = {%(rot)s};
+
+static double rk_det(double *A, int m)
+{
+    double det = 1.0;
+    for (int c = 0; c < m; c++) {
+        int p = c;
+        for (int r = c + 1; r < m; r++) if (fabs(A[m * r + c]) > fabs(A[m * p + c])) p = r;
+        if (A[m * p + c] == 0.0) return 0.0;
+        if (p != c) {
+            for (int k = 0; k < m; k++) {
+                double t = A[m * c + k]; A[m * c + k] = A[m * p + k]; A[m * p + k] = t;
+            }
+            det = -det;
+        }
+        double d = A[m * c + c];
+        det *= d;
+        for (int r = c + 1; r < m; r++) {
+            double f = A[m * r + c] / d;
+            for (int k = c; k < m; k++) A[m * r + k] -= f * A[m * c + k];
+        }
+    }
+    return det;
+}
+
+static PyObject *py_manip(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    double q[NJ], J[6 * NJ];
+    if (nargs != 2 || read_q(args[0], q) || !PyFloat_CheckExact(args[1])) Py_RETURN_NONE;
+    double L = PyFloat_AS_DOUBLE(args[1]);
+    if (!(L > 0) || !isfinite(L)) Py_RETURN_NONE;
+    rk_jvb(q, J);
+    for (int r = 0; r < 6; r++)
+        for (int j = 0; j < NJ; j++) {
+            double x = J[NJ * r + j];
+            if (r < 3) x /= L;
+            if (!RK_ROT[j]) x *= L;
+            J[NJ * r + j] = x;
+        }
+    double w;
+    if (NJ == 6) {
+        w = fabs(rk_det(J, 6));
+    } else {
+        int m = NJ > 6 ? 6 : NJ;
+        double G[36 > NJ * NJ ? 36 : NJ * NJ];
+        for (int a = 0; a < m; a++)
+            for (int b = 0; b < m; b++) {
+                double g = 0.0;
+                if (NJ > 6) for (int k = 0; k < NJ; k++) g += J[NJ * a + k] * J[NJ * b + k];
+                else for (int k = 0; k < 6; k++) g += J[NJ * k + a] * J[NJ * k + b];
+                G[m * a + b] = g;
+            }
+        double d = rk_det(G, m);
+        w = d > 0 ? sqrt(d) : 0.0;
+    }
+    return PyFloat_FromDouble(w);
+}
+
 static PyMethodDef rk_methods[] = {
+    {"manip", (PyCFunction)(void (*)(void))py_manip, METH_FASTCALL, NULL},
 %(table)s
     {NULL, NULL, 0, NULL}
 };
@@ -206,7 +269,8 @@ def source(machine: Machine) -> tuple[str, str, dict]:
         for k, (kind, _, _) in KERNELS.items())
     table = "\n".join(f'    {{"{k}", (PyCFunction)(void (*)(void))py_{k}, METH_FASTCALL, '
                       f'NULL}},' for k in KERNELS)
-    python = _PYTHON % {"wrappers": wrappers, "table": table, "module": module}
+    rot = ", ".join("1" if row.rot else "0" for row in machine.dh)
+    python = _PYTHON % {"wrappers": wrappers, "table": table, "module": module, "rot": rot}
     header = ("/* reconkin: the compiled kernels of one DH table (generated from "
               "reconkin.kinematics) */\n")
     return header + kernels + "\n" + python, module, counts
