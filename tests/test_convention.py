@@ -14,6 +14,7 @@ import reconkin
 from reconkin.convention import from_modified, to_convention
 from reconkin.errors import MachineError
 from reconkin.model import Joint, Placement
+from test_jacobian import fd_jacobian
 
 
 def _rx(a):
@@ -51,20 +52,6 @@ def craig_fk(rows, q, unit, base=None, tool=None):
         d = row.d + (qi if row.type == "T" else 0.0)
         T = T @ _rx(row.alpha * k) @ _t(row.a, 0, 0) @ _rz(th) @ _t(0, 0, d)
     return T @ _place(tool, unit)
-
-
-def _numeric_jacobian(m, q, h=1e-6):
-    """Central differences of the tool pose: linear rows from the position, angular
-    from the rotation (ω× = dR Rᵀ)."""
-    J = np.zeros((6, m.n))
-    for i in range(m.n):
-        dq = np.zeros(m.n)
-        dq[i] = h
-        Tp, Tm = m.fkine(q + dq), m.fkine(q - dq)
-        J[:3, i] = (Tp[:3, 3] - Tm[:3, 3]) / (2 * h)
-        W = (Tp[:3, :3] - Tm[:3, :3]) / (2 * h) @ m.fkine(q)[:3, :3].T
-        J[3:, i] = W[2, 1], W[0, 2], W[1, 0]
-    return J
 
 
 rows_strategy = st.lists(
@@ -111,7 +98,7 @@ def test_jacobians_of_a_modified_machine():
                       tool=Placement(xyz=(0, 0, 120)))
     q = np.array([0.3, 120.0, -0.7, 0.2, 0.9, -0.4])
     J = m.jacobian(q)
-    assert np.abs(J - _numeric_jacobian(m, q)).max() <= 1e-5 * np.abs(J).max()
+    assert np.abs(J - fd_jacobian(m, q, h=1e-6)).max() <= 1e-5 * np.abs(J).max()
     assert np.abs(m.jacobian(q, method="newton-euler") - J).max() <= 1e-9 * np.abs(J).max()
     Q = np.array([q, q * 0.5])
     Jb = m.jacobian_batch(Q, backend="reference")
