@@ -372,6 +372,12 @@ class NativeLibrary:
                           parts))
 
 
+def one_line(text: str) -> str:
+    """``text`` on one line, at most 200 characters."""
+    text = " ".join(text.split())
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
 def _key(machine: Machine) -> tuple:
     return (_table(machine), sys.version_info[:2])
 
@@ -416,8 +422,11 @@ def library(machine: Machine, wait: bool = True) -> "NativeLibrary | None":
             with _lock:
                 if key not in _LIBRARIES:
                     _LIBRARIES[key] = NativeLibrary(machine)
-        except Exception as exc:          # noqa: BLE001 - reported by a waiting call
+        except Exception as exc:          # noqa: BLE001 - said once, then the reference
             _FAILED[key] = str(exc)
+            warnings.warn(f"reconkin: the compiled kernels of {one_line(machine.name)} could not be "
+                          f"built ({one_line(str(exc))}); the reference answers instead",
+                          RuntimeWarning, stacklevel=1)
         finally:
             _BUILDING.pop(key, None)
 
