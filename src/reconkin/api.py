@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from .model import Machine
+from .errors import MachineError
 from .options import Backend, Frame, Geometry, Method, check_frame
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -191,7 +192,11 @@ def jacobian(machine: Machine, q: Sequence[float] | np.ndarray, method: Method =
         Coordinates of the result: the world frame (the ``[base]`` table's frame;
         frame 0 when there is none) or the tool frame (frame n when there is no
         ``[tool]``); ``J_ee = diag(R_wtᵀ, R_wtᵀ) · J_base`` with R_wt the tool
-        frame's world rotation (paper eq. 21 when there are no placements).
+        frame's world rotation (paper eq. 21 when there are no placements). An
+        integer k (0..n): the Jacobian of frame n's origin in DH frame k (Khalil and
+        Renaud's intermediate frame, computed in frame k directly; its determinant is
+        det J; fewest operations near the middle of the chain), for a machine without
+        ``[base]``/``[tool]`` and without ``task``.
     backend : {"auto", "reference", "numpy", "c"}
         ``"auto"``: a compiled kernel if this process already has one for this
         table, method and frame, else the scalar reference; it never compiles.
@@ -237,7 +242,11 @@ def _task_jacobian(machine: Machine, q, method: str, frame: str, backend: str, t
     rows (:func:`reconkin.tasks.select_rows`)."""
     tasks = _module("tasks")
     task = tasks.check_task(task)
-    check_frame(frame)
+    if check_frame(frame, machine.n) not in ("base", "end-effector"):
+        raise MachineError(f"frame={frame}: the Jacobian in a DH frame k is that of "
+                           f"frame {machine.n}'s origin, rows (v, ω): it takes no task "
+                           f"and no [base] or [tool] frame (use 'base' or "
+                           f"'end-effector')")
     kernels = _module("kernels")
     if not machine.has_frames and (task != "tool-axis" or frame == "end-effector"):
         if batch:

@@ -392,6 +392,9 @@ def jacobian(machine: Machine, q: Sequence[float] | np.ndarray, method: str = "v
     ...      < 1e-12 * 1000)
     True
     """
+    if type(frame) is int:            # DH frame k: computed there, by the reference
+        check_backend(backend, SINGLE_BACKENDS)
+        return numeric_jacobian(machine, machine.check_q(q), method=method, frame=frame)
     try:
         if backend == "auto":
             kernel = _auto_kernel(machine, method, frame)
@@ -477,7 +480,13 @@ def batch_backend(machine: Machine, rows: int = 0) -> str:
 
 def _batch(machine: Machine, Q, kind: str, method: str, frame: str, backend: str,
            chunk: int, out: np.ndarray | None) -> np.ndarray:
-    _check_options(method, frame, backend, SINGLE_BACKENDS)
+    if type(frame) is int and kind == "jacobian":     # DH frame k: the reference
+        check_method(method)
+        check_frame(frame, machine.n)
+        check_backend(backend, SINGLE_BACKENDS)
+        backend = "reference"
+    _check_options(method, frame if type(frame) is not int else "base", backend,
+                   SINGLE_BACKENDS)
     if backend == "auto":
         backend = batch_backend(machine, len(Q) if hasattr(Q, "__len__") else 0)
     chunk = check_chunk(chunk)

@@ -40,7 +40,7 @@ from .algebra import Algebra
 
 __all__ = ["link_transform", "chain", "vector_columns", "newton_euler_columns",
            "jacobian_columns", "METHOD_FRAME", "rotate_columns", "rotation_of", "position_of",
-           "inverse", "compose", "cross", "Frame", "Column", "Link"]
+           "inverse", "compose", "chain_from", "cross", "Frame", "Column", "Link"]
 
 Frame = tuple
 """12 scalars: the top 3×4 block of a homogeneous transform, row-major."""
@@ -126,6 +126,28 @@ def chain(links: Sequence[Link], alg: Algebra, start: Frame | None = None) -> li
             T = tuple(map(reduce, T))
         frames.append(T)
     return frames
+
+
+def chain_from(links: Sequence[Link], alg: Algebra, k: int) -> list[Frame]:
+    """The frames ``^kT_i``, i = 0..n: the chain of eq. 1 seen from frame k.
+
+    Forward from frame k (``^kT_i = ^kT_{i-1} · A_i`` for i > k, :func:`chain`) and
+    backward (``^kT_{i-1} = ^kT_i · A_i⁻¹`` for i ≤ k): every frame in frame k's
+    coordinates directly, not through the base frame. With ``k = 0`` it is
+    :func:`chain`; the vector-method columns of these frames are the Jacobian in
+    frame k (Khalil and Renaud's intermediate frame).
+    """
+    o, z = alg.one, alg.zero
+    identity = (o, z, z, z, z, o, z, z, z, z, o, z)
+    out = [identity] * (len(links) + 1)
+    out[k:] = chain(links[k:], alg, identity)
+    T = identity
+    for i in range(k, 0, -1):
+        T = compose(T, inverse(link_transform(links[i - 1], alg), alg))
+        if alg.reduce is not None:
+            T = tuple(map(alg.reduce, T))
+        out[i - 1] = T
+    return out
 
 
 def cross(u: Sequence, v: Sequence) -> tuple:
@@ -307,9 +329,11 @@ def jacobian_columns(links: Sequence[Link], weights: Sequence[tuple], alg: Algeb
     method : {"vector", "newton-euler"}
         Eq. 14–17 (base frame) or eq. 8–11 (end-effector frame). Not checked here: the
         callers check their arguments.
-    frame : {"base", "end-effector"}, optional
+    frame : {"base", "end-effector"} or int, optional
         Default the method's own frame (:data:`METHOD_FRAME`); the other one is reached by
-        eq. 21 (:func:`rotate_columns`).
+        eq. 21 (:func:`rotate_columns`). An integer k (0..n) gives the columns in frame
+        k: the vector method on the frames of :func:`chain_from` (computed in frame k
+        directly), Newton–Euler rotated from frame n by ``^kR_n``.
 
     Returns
     -------
@@ -320,6 +344,12 @@ def jacobian_columns(links: Sequence[Link], weights: Sequence[tuple], alg: Algeb
         frame), else None.
     """
     frame = METHOD_FRAME[method] if frame is None else frame
+    if type(frame) is int:                       # an intermediate frame k (Khalil–Renaud)
+        frames = chain_from(links, alg, frame)
+        if method == "vector":
+            return vector_columns(frames, weights, alg), frames
+        columns = newton_euler_columns(links, weights, alg)        # in frame n
+        return rotate_columns(columns, rotation_of(frames[-1]), alg=alg), frames
     frames = chain(links, alg) if (method == "vector" or frame != METHOD_FRAME[method]) else None
     if method == "vector":
         columns = vector_columns(frames, weights, alg)

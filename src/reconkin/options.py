@@ -127,8 +127,20 @@ def check_method(method: object) -> str:
     return check_option("method", method, METHODS)
 
 
-def check_frame(frame: object) -> str:
-    """``frame`` if it is one of :data:`FRAMES`, else MachineError."""
+def check_frame(frame: object, n: int | None = None) -> "str | int":
+    """``frame`` if it is one of :data:`FRAMES` (or, when the number of joints ``n`` is
+    given, an integer k with 0 ≤ k ≤ n: the Jacobian in DH frame k), else
+    MachineError."""
+    if n is not None and isinstance(frame, int) and not isinstance(frame, bool):
+        if 0 <= frame <= n:
+            return int(frame)
+        raise MachineError(f"frame {frame} is not a frame of the chain: give 0..{n}, "
+                           f"'base' or 'end-effector'")
+    if n is not None and isinstance(frame, str):
+        return check_option("frame", frame, FRAMES)
+    if n is not None and not isinstance(frame, str):
+        raise MachineError(f"frame must be 'base', 'end-effector' or an integer 0..{n}, "
+                           f"got {short_repr(frame)}")
     return check_option("frame", frame, FRAMES)
 
 

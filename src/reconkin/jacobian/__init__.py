@@ -40,14 +40,14 @@ __all__ = [
 
 
 def numeric_jacobian(machine: Machine, q: np.ndarray, method: str = "vector",
-                     frame: str = "base") -> np.ndarray:
+                     frame: "str | int" = "base") -> np.ndarray:
     """Geometric Jacobian at checked ``q``, shape ``(6, n)``, rows ``(v, ω)``.
 
     ``method`` picks the algorithm (eq. 14–17 or 8–11), ``frame`` the coordinates
-    (eq. 21 converts).
+    (eq. 21 converts; an integer k: DH frame k, computed there directly).
     """
     check_method(method)
-    check_frame(frame)
+    frame = check_frame(frame, machine.n)
     columns, _ = jacobian_columns(numeric_links(machine, q), joint_weights(machine), FLOAT,
                                   method, frame)
     return np.array(columns).T
@@ -61,13 +61,15 @@ def symbolic_jacobian(machine: Machine, method: str = "vector", frame: str = "ba
     ----------
     machine : Machine
     method : {"vector", "newton-euler"}
-    frame : {"base", "end-effector"}
+    frame : {"base", "end-effector"} or int
+        An integer k (0..n): the Jacobian in DH frame k (Khalil and Renaud), computed
+        there directly (:func:`reconkin.kinematics.chain_from`).
     geometry : {"numeric", "symbolic"}
         See :func:`reconkin.transforms.symbolic_frames`.
     """
     import sympy as sp
     check_method(method)
-    check_frame(frame)
+    frame = check_frame(frame, machine.n)
     check_geometry(geometry)
     columns, _ = jacobian_columns(symbolic_link_values(machine, geometry),
                                   joint_weights(machine), sympy_algebra(), method, frame)
