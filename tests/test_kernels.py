@@ -501,3 +501,27 @@ def test_compiled_manipulability(name, monkeypatch):
         m.manipulability([float("nan")] * m.n)
     with pytest.raises(MachineError, match=f"expected joint values of shape \\({m.n},\\)"):
         m.manipulability([0.0] * (m.n + 1))
+
+
+@pytest.mark.parametrize("name,task", [("pa10-6c", "pose"), ("five-axis-head-head", "tool-axis")])
+def test_batch_out_and_float32(name, task):
+    """out= is written and returned (no allocation of the result), float32 halves the
+    memory and is the float64 result rounded once; bad out or dtype: one line."""
+    m = reconkin.load(name)
+    Q = kernels.sample_poses(m, 300, seed=4)
+    J = m.jacobian_batch(Q, task=task)
+    out = np.full_like(J, np.nan)
+    assert m.jacobian_batch(Q, task=task, out=out) is out and np.array_equal(out, J)
+    J32 = m.jacobian_batch(Q, task=task, dtype=np.float32)
+    assert J32.dtype == np.float32 and np.array_equal(J32, J.astype(np.float32))
+    T = m.fkine_batch(Q)
+    T32 = m.fkine_batch(Q, dtype="float32")
+    assert T32.dtype == np.float32 and np.array_equal(T32, T.astype(np.float32))
+    out32 = np.empty(T.shape, dtype=np.float32)
+    assert m.fkine_batch(Q, out=out32, dtype=np.float32) is out32
+    with pytest.raises(MachineError, match="out must be a writeable C-contiguous float64"):
+        m.jacobian_batch(Q, task=task, out=np.empty((2, 6, m.n)))
+    with pytest.raises(MachineError, match="out must be"):
+        m.fkine_batch(Q, out=out32)                          # float32 out, float64 asked
+    with pytest.raises(MachineError, match="dtype must be float64 or float32"):
+        m.jacobian_batch(Q, dtype=np.float16)

@@ -157,18 +157,56 @@ def fkine_all(machine: Machine, q: Sequence[float] | np.ndarray) -> np.ndarray:
 
 
 def fkine_batch(machine: Machine, Q: Sequence[Sequence[float]] | np.ndarray,
-                backend: Backend = "auto") -> np.ndarray:
+                backend: Backend = "auto", *, out: np.ndarray | None = None,
+                dtype=np.float64) -> np.ndarray:
     """Tool poses ``base · ^0T_n · tool`` at N poses, shape ``(N, 4, 4)``, for ``Q``
     of shape ``(N, n)`` (as :func:`fkine` at each row).
 
-    The ``"numpy"`` and ``"c"`` backends generate a kernel (with SymPy) on first use;
-    ``"reference"`` loops over the scalar implementation. See
-    :func:`reconkin.kernels.fkine_batch`; the placements are applied to its result.
+    ``backend`` as for :func:`jacobian_batch` (see :mod:`reconkin.kernels`); the
+    placements are applied to the kernel's result. ``out`` and ``dtype`` as for
+    :func:`jacobian_batch`.
     """
-    T = _module("kernels").fkine_batch(machine, Q, backend=backend)
-    if machine.base is None and machine.tool is None:
-        return T
-    return _place(machine, T)
+    def compute(Qc, into):
+        if machine.base is None and machine.tool is None:
+            return _module("kernels").fkine_batch(machine, Qc, backend=backend, out=into)
+        return _place(machine, _module("kernels").fkine_batch(machine, Qc, backend=backend))
+    return _batched(machine, Q, compute, (4, 4), out, dtype)
+
+
+#: Rows computed in float64 at a time when a batch is returned in float32.
+_F32_CHUNK = 65536
+
+
+def _batched(machine: Machine, Q, compute, tail: tuple, out, dtype) -> np.ndarray:
+    """``compute(Q, into)`` (``into``: a float64 output it may write, or None) for a
+    whole batch, into ``out`` and in ``dtype`` (float64, or float32: computed in
+    float64 a chunk of :data:`_F32_CHUNK` rows at a time, then rounded)."""
+    try:
+        dtype = np.dtype(dtype)
+    except TypeError:
+        raise MachineError(f"dtype must be float64 or float32, got {dtype!r}") from None
+    if dtype not in (np.float64, np.float32):
+        raise MachineError(f"dtype must be float64 or float32, got {dtype}")
+    if dtype == np.float64 and out is None:
+        return compute(Q, None)
+    Qa = _module("poses").check_batch(machine, Q, out_per_row=0)
+    shape = (len(Qa), *tail)
+    if out is not None:
+        if (not isinstance(out, np.ndarray) or out.dtype != dtype or out.shape != shape
+                or not out.flags.c_contiguous or not out.flags.writeable):
+            got = (f"{out.dtype} array of shape {out.shape}" if isinstance(out, np.ndarray)
+                   else type(out).__name__)
+            raise MachineError(f"out must be a writeable C-contiguous {dtype} array of "
+                               f"shape {shape}, got {got}")
+    if dtype == np.float64:
+        r = compute(Qa, out)
+        if r is not out:
+            out[...] = r
+        return out
+    out = np.empty(shape, dtype=np.float32) if out is None else out
+    for start in range(0, len(Qa), _F32_CHUNK):
+        out[start:start + _F32_CHUNK] = compute(Qa[start:start + _F32_CHUNK], None)
+    return out
 
 
 # --- Jacobians --------------------------------------------------------------------
@@ -268,21 +306,42 @@ def _task_jacobian(machine: Machine, q, method: str, frame: str, backend: str, t
 
 def jacobian_batch(machine: Machine, Q: Sequence[Sequence[float]] | np.ndarray,
                    method: Method = "vector", frame: Frame = "base",
-                   backend: Backend = "auto", task: str = "pose") -> np.ndarray:
+                   backend: Backend = "auto", task: str = "pose", *,
+                   out: np.ndarray | None = None, dtype=np.float64) -> np.ndarray:
     """Geometric Jacobians of the tool point at N poses, shape ``(N, 6, n)`` (fewer
     rows for ``task``), rows ``(v, ω)``.
 
     ``Q`` has shape ``(N, n)``; ``method``, ``frame`` and ``task`` as for
-    :func:`jacobian` (each row equals the single call); ``backend`` one of
-    ``"numpy"``, ``"c"``, ``"reference"``. The ``"numpy"`` and ``"c"`` backends
-    generate a kernel (with SymPy) on first use. See
-    :func:`reconkin.kernels.jacobian_batch`; the placements are applied to its
-    result with vectorised NumPy.
+    :func:`jacobian` (each row equals the single call). ``backend``: ``"auto"`` (the
+    compiled kernels when a C compiler is found, see :mod:`reconkin.kernels`),
+    ``"c"``, ``"numpy"`` or ``"reference"``; the placements are applied to the
+    kernel's result with vectorised NumPy.
+
+    ``out``: an array to write the result into (and return): C-contiguous, writeable,
+    of the result's shape and of ``dtype``; without placements and in float64 the
+    kernel writes it directly, so repeated sweeps allocate nothing. ``dtype``:
+    ``numpy.float64`` (default) or ``numpy.float32`` (half the memory; computed in
+    float64 and rounded once, a chunk of rows at a time).
+
+    Examples
+    --------
+    >>> import numpy as np, reconkin
+    >>> m = reconkin.load("pa10-6c")
+    >>> J = m.jacobian_batch(np.zeros((4, 6)), dtype=np.float32)
+    >>> J.dtype, J.shape
+    (dtype('float32'), (4, 6, 6))
     """
-    if task == "pose" and machine.base is None and machine.tool is None:
-        return _module("kernels").jacobian_batch(machine, Q, method=method, frame=frame,
-                                                 backend=backend)
-    return _task_jacobian(machine, Q, method, frame, backend, task, batch=True)
+    def compute(Qc, into):
+        if task == "pose" and machine.base is None and machine.tool is None:
+            return _module("kernels").jacobian_batch(machine, Qc, method=method,
+                                                     frame=frame, backend=backend,
+                                                     out=into)
+        return _task_jacobian(machine, Qc, method, frame, backend, task, batch=True)
+    if out is None and (dtype is np.float64 or dtype == "float64"):
+        return compute(Q, None)                    # the common case, no checks twice
+    tasks = _module("tasks")
+    return _batched(machine, Q, compute, (tasks.task_rows(tasks.check_task(task)),
+                                          machine.n), out, dtype)
 
 
 def _tool_pose_jacobian(machine: Machine, Q: np.ndarray, task: str, backend: str
