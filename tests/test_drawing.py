@@ -23,7 +23,7 @@ from reconkin.errors import MachineError  # noqa: E402
 from reconkin.model import Joint, Machine  # noqa: E402
 
 
-def _png_ok(path, min_bytes=5000):
+def _assert_png_ok(path, min_bytes=5000):
     """The PNG exists, is not tiny, and has many colours (not one blank colour)."""
     assert path.stat().st_size > min_bytes
     img = mpimg.imread(str(path))
@@ -69,7 +69,7 @@ def test_world_frames_end_at_the_tool_pose():
 def test_plot_png_and_svg(tmp_path, capsys):
     out = tmp_path / "pa10.png"
     assert main(["plot", "pa10-6c", "--q", "0,30,60,0,45,0", "--degrees", "-o", str(out)]) == 0
-    _png_ok(out)
+    _assert_png_ok(out)
     svg = tmp_path / "cnc.svg"
     assert main(["plot", "cnc-fig1b", "--q", "100,50,200,0.3,0.4,0", "-o", str(svg)]) == 0
     text = svg.read_text()
@@ -80,7 +80,7 @@ def test_plot_png_and_svg(tmp_path, capsys):
 def test_plot_with_a_path_and_gif(tmp_path, path_csv, capsys):
     still = tmp_path / "still.png"
     assert main(["plot", "pa10-6c", "--path", str(path_csv), "-o", str(still)]) == 0
-    _png_ok(still)
+    _assert_png_ok(still)
     gif = tmp_path / "move.gif"
     assert main(["plot", "pa10-6c", "--path", str(path_csv), "--frames", "4",
                  "-o", str(gif)]) == 0
@@ -103,11 +103,11 @@ def test_frame_indices_are_capped_and_keep_the_ends():
 def test_workspace_picture(tmp_path, capsys):
     out = tmp_path / "ws.png"
     assert main(["workspace", "pa10-6c", "--samples", "400", "-o", str(out)]) == 0
-    _png_ok(out)
+    _assert_png_ok(out)
     out2 = tmp_path / "ws2.png"
     assert main(["workspace", "five-axis-head-head", "--samples", "300", "--measure",
                  "sigma-min", "-o", str(out2)]) == 0
-    _png_ok(out2)
+    _assert_png_ok(out2)
 
 
 def test_workspace_points_respect_the_limits():
@@ -162,7 +162,7 @@ def test_hostile_machine_name_in_the_title(tmp_path):
                 (Joint("R", a=1.0), Joint("T", alpha=1.0)), length_unit="mm")
     out = tmp_path / "h.png"
     drawing.save_picture(m, [0.3, 0.2], out)           # no mathtext error, one line
-    _png_ok(out, 2000)
+    _assert_png_ok(out, 2000)
 
 
 def test_library_refusals():
