@@ -176,9 +176,15 @@ def test_distance_to_the_singular_conditions(geometry):
     e2 = evaluate(m, Ts, q0=Q[0], conditions=[sp.sin(q5), sp.Symbol("a2") * q5])
     assert list(e2.condition_distance) == ["sin(q5) = 0"]
     assert "a2" in e2.skipped[0]
-    row = {"code": PA10, "singularity": {"factors": [{"condition": "__import__('os')"}]}}
-    e3 = evaluate(m, Ts, q0=Q[0], conditions=row)
-    assert e3.condition_distance == {} and "never" in e3.skipped[0]
+    row = {"code": PA10, "singularity": {"factors": [
+        {"class": "wrist", "condition": "x = 0",
+         "expr": "__import__('os').system('touch /tmp/reconkin-pwned')"},
+        {"class": "wrist", "condition": "sin(q5) = 0", "expr": "sin(q5)"}]}}
+    e3 = evaluate(m, Ts, q0=Q[0], conditions=row)       # text read safely, or refused
+    assert "condition text" in e3.skipped[0]
+    assert not os.path.exists("/tmp/reconkin-pwned")
+    assert e3.condition_distance == {"wrist: sin(q5) = 0": pytest.approx(
+        float(np.abs(np.sin(e.q[:, 4])).min()), rel=1e-12)}
     e4 = evaluate(m, Ts, q0=Q[0], conditions=["sin(q5)"])
     assert e4.condition_distance == {} and "text is never parsed" in e4.skipped[0]
 

@@ -154,17 +154,15 @@ def _verified(machine: Machine, Q: np.ndarray, Ts: np.ndarray, task: str,
     return ok
 
 
-def _condition_exprs(conditions, n: int) -> tuple[list, list[str]]:
+def _condition_exprs(conditions, machine: Machine) -> tuple[list, list[str]]:
     """``(label, expr)`` pairs of SymPy expressions from reconkin, and skip reasons."""
     import sympy as sp
 
     from ..singularity.report import Condition, SingularityReport
     skipped: list[str] = []
-    if isinstance(conditions, dict):
-        return [], ["conditions from a stored catalogue row are text; reconkin has no "
-                    "safe parser for them (text from a file is never evaluated) and they "
-                    "hold the catalogue's geometry, not this one; compute them with "
-                    "reconkin.singularity.singular_conditions(machine, task=...)"]
+    if isinstance(conditions, dict):           # a catalogue row: text, read safely
+        from ..singularity.stored import catalogue_conditions
+        return catalogue_conditions(conditions, machine)
     if isinstance(conditions, SingularityReport):
         if not conditions.complete:
             skipped.append("the singularity report is incomplete: only the factors it "
@@ -173,6 +171,7 @@ def _condition_exprs(conditions, n: int) -> tuple[list, list[str]]:
     else:
         items = list(conditions)
     out = []
+    n = machine.n
     names = {f"q{i}" for i in range(1, n + 1)}
     for item in items:
         if isinstance(item, Condition):
@@ -192,6 +191,23 @@ def _condition_exprs(conditions, n: int) -> tuple[list, list[str]]:
             continue
         out.append((label, expr))
     return out, skipped
+
+
+def _stored_distances(items, Q: np.ndarray) -> dict[str, float]:
+    """The smallest |value| of each stored condition tree at the rows of ``Q``."""
+    from ..singularity.stored import evaluate as evaluate_tree
+    out = {}
+    for label, tree, values in items:
+        if len(Q) == 0:
+            out[label] = math.nan
+            continue
+        at = dict(values)
+        at.update({f"q{i + 1}": Q[:, i] + values.get(f"shift_q{i + 1}", 0.0)
+                   for i in range(Q.shape[1])})
+        with np.errstate(all="ignore"):
+            v = np.broadcast_to(np.asarray(evaluate_tree(tree, at), dtype=float), (len(Q),))
+        out[label] = float(np.min(np.abs(v)))
+    return out
 
 
 def _distances(pairs, Q: np.ndarray) -> dict[str, float]:
@@ -230,10 +246,13 @@ def evaluate(machine: Machine, poses, task: str = "pose", *, conditions=None,
         :class:`~reconkin.singularity.report.SingularityReport` (e.g.
         ``reconkin.singularity.singular_conditions(machine, task=task)``), or a
         sequence of its :class:`~reconkin.singularity.report.Condition` or of SymPy
-        expressions in ``q1..qn``. Each factor is evaluated (``sympy.lambdify``) at
-        the joint values of the poses reached. A catalogue row (a dict) is not
-        evaluated: its conditions are text, and reconkin never parses text from a
-        database; :attr:`Evaluation.skipped` says so.
+        expressions in ``q1..qn``, each evaluated (``sympy.lambdify``) at the joint
+        values of the poses reached; or a catalogue row of the structure (a dict,
+        e.g. ``Catalogue.get(code)``): its stored conditions are read by the safe
+        parser of :mod:`reconkin.singularity.stored` (no SymPy, nothing evaluated as
+        code) and evaluated with the machine's lengths, when the machine has the
+        values the catalogue's geometry template fixed (else :attr:`Evaluation.skipped`
+        says why).
     travel_length : float, optional
         T-joint travel is counted in units of this length in :attr:`Evaluation.travel`;
         default the machine's characteristic length
@@ -282,8 +301,11 @@ def evaluate(machine: Machine, poses, task: str = "pose", *, conditions=None,
                                    result.joint_travel / travel_length)))
     distance, skipped = {}, []
     if conditions is not None:
-        pairs, skipped = _condition_exprs(conditions, machine.n)
-        distance = _distances(pairs, result.q[reached])
+        pairs, skipped = _condition_exprs(conditions, machine)
+        if isinstance(conditions, dict):
+            distance = _stored_distances(pairs, result.q[reached])
+        else:
+            distance = _distances(pairs, result.q[reached])
     feasible = bool(N > 0 and reached.all() and not result.jumps)
     return Evaluation(machine.name, _code_of(machine), task, result, reached, frac,
                       worst, median, smin, result.joint_travel, travel,

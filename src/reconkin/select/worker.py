@@ -7,7 +7,10 @@ A task is a JSON-ready dict: ``job`` (``"evaluate"``), ``code``, ``time_limit``,
 :func:`reconkin.path.follow`). The worker makes the concrete machine
 (:func:`reconkin.gkm.concrete_machine`) and evaluates it
 (:func:`~.ranking.evaluate_code`): no SymPy, nothing generated or compiled per
-structure. The parsed geometry and poses are kept per worker, keyed by their hashes.
+structure. The distances to the structure's singular conditions come from the
+conditions stored in the catalogue that ships with reconkin, read by the safe parser
+of :mod:`reconkin.singularity.stored`. The parsed geometry and poses are kept per
+worker, keyed by their hashes.
 
 Examples
 --------
@@ -45,6 +48,17 @@ def _cached(kind: str, key: str, make):
     return _cache[(kind, key)]
 
 
+def _stored_row(code: str) -> dict | None:
+    """The structure's row of the catalogue that ships with reconkin (its stored
+    singular conditions), opened once per worker; None if it has no such row."""
+    cat = _cache.get(("catalogue", ""))
+    if cat is None:
+        from ..catalogue import shipped_path
+        from ..catalogue.store import Catalogue
+        cat = _cache[("catalogue", "")] = Catalogue.open(shipped_path())
+    return cat.get(code)
+
+
 def evaluate_task(task: dict) -> dict[str, Any]:
     """The record of one structure: ``code``, ``status`` ``"ok"``, ``summary``
     (:meth:`~.evaluation.Evaluation.summary`), ``q`` (joint values per pose, only
@@ -59,7 +73,9 @@ def evaluate_task(task: dict) -> dict[str, Any]:
     options = dict(task["options"])
     if options.get("q0") is not None:
         options["q0"] = np.array(options["q0"], dtype=float)
-    e = evaluate_code(task["code"], geometry, poses, task["task"], **options)
+    row = _stored_row(task["code"])
+    e = evaluate_code(task["code"], geometry, poses, task["task"],
+                      conditions=(lambda _m: row) if row is not None else None, **options)
     return {"code": task["code"], "status": "ok", "summary": e.summary(),
             "q": e.q.tolist() if e.feasible else None, "message": None,
             "wall_time": time.perf_counter() - start}
