@@ -21,7 +21,7 @@ Examples
 >>> tree = parse("a2*cos(q2) + 2*d4**2*sin(q3)")
 >>> float(evaluate(tree, {"a2": 1.0, "d4": 0.5, "q2": 0.0, "q3": np.pi / 2}))
 1.5
->>> parse("__import__('os')")
+>>> parse("__import__(os)")
 Traceback (most recent call last):
 ...
 reconkin.errors.MachineError: condition text: unknown name '__import__' at column 1
