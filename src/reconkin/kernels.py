@@ -1,60 +1,60 @@
-"""Fast numeric Jacobians and poses: kernels generated per machine, run one pose or N.
+"""Fast numeric Jacobians and poses: kernels per machine, run one pose or N.
 
-A kernel is the straight-line code of :func:`reconkin.codegen.cse_form` (the symbolic
-Jacobian of the paper's eq. 14–17 or 8–11, eq. 21 for the frame, or the pose ``^0T_n``
-of eq. 1, common subexpressions shared), run by one of the backends:
+Backends:
 
-``"numpy"`` (default for batches)
-    The generated Python source, vectorized over the poses with NumPy, evaluated in
-    chunks of ``chunk`` poses so that its temporaries stay small.
+``"auto"`` (the default)
+    ``"c"`` when a C compiler is found, else ``"numpy"`` for batches and the reference
+    for single calls; see the policy below.
 ``"c"``
-    The generated C source compiled with the machine's C compiler (``$CC``, else ``cc``
-    or ``gcc``; flags ``-O2`` or ``$RECONKIN_CFLAGS``, plus ``-shared -fPIC``) and loaded
-    with :mod:`ctypes`. The library is cached on disk, keyed by a hash of the source,
-    the compiler, the flags and the processor, in ``$RECONKIN_CACHE_DIR``, else
-    ``$XDG_CACHE_HOME/reconkin``, else ``~/.cache/reconkin``. No compiler: MachineError;
-    never a silent fallback.
+    The compiled kernels of :mod:`reconkin.native`: C generated from
+    :mod:`reconkin.kinematics` for the machine's DH table (no SymPy), one library per
+    table, compiled once and kept on disk (:mod:`reconkin.kernel_cache`: ``$CC``, else
+    ``cc`` or ``gcc``; ``-O2`` or ``$RECONKIN_CFLAGS``; keyed by a hash of the source,
+    the compiler, the flags and the processor). Batches through ctypes, split across
+    threads for large N; single calls through the library's CPython extension when
+    the headers were found. No compiler: MachineError; never a silent fallback.
+``"numpy"``
+    Python/NumPy source generated from the symbolic model (:func:`reconkin.codegen.cse_form`,
+    with SymPy), vectorized over the poses, in chunks of ``chunk`` poses.
 ``"reference"``
-    The core's scalar implementation (:mod:`reconkin.jacobian`,
-    :mod:`reconkin.transforms`), one pose at a time; every kernel is checked against it.
+    The core's implementation (:mod:`reconkin.kinematics` over floats, or over NumPy
+    arrays for a batch); every kernel is checked against it.
 
-Each kernel is generated once per machine table, kind, method and frame in a process
-(kept in a process-wide cache; :func:`clear_cache` empties it), and checked against the
+Each kernel is made once per machine table, kind, method and frame in a process (kept
+in a process-wide cache; :func:`clear_cache` empties it), and checked against the
 reference at a few random poses before it is used (:func:`verify_kernel`).
 
-Single calls (:func:`jacobian`, which :meth:`reconkin.Machine.jacobian` calls) take
-``backend="auto"`` by default. The policy: **auto uses a compiled ("c") kernel if one
-for that machine table, method and frame already exists in this process, and the
-scalar reference otherwise**. It never generates or compiles anything itself, so the
-first call is as fast as the reference and nothing depends on a compiler being there.
-Build the compiled kernel once, explicitly, with ``m.jacobian(q, backend="c")``,
-``m.jacobian_batch(Q, backend="c")`` or ``get_kernel(m, backend="c")``; from then on
-auto uses it. :func:`single_call_backend` tells which one auto would use.
+**The auto policy.** Once a machine object has done :data:`HOT_WORK` of reference
+work (about 4,000 single calls or 50,000 batch rows), ``auto`` starts the build of its
+compiled kernels in the background and answers with the reference until they are
+loaded; from then on every call of the process uses them (and a later process loads
+them from disk). No call waits for the compiler, except a batch of at least
+:data:`WAIT_ROWS` rows, which the reference would take longer to answer.
+:func:`single_call_backend` and :func:`batch_backend` tell which backend runs now.
 
-Every backend equals the reference to 1e-12 relative (:func:`relative_error`) for joint
-angles of ordinary size; at |q| of 10^4 rad and more the two can differ by the rounding
-of q itself, because the generated code may fold a table offset that is a multiple of
-π/2 exactly (``cos(q − π/2) = sin q``) where the reference rounds ``q + θ``.
+Every backend equals the reference to 1e-12 relative (:func:`relative_error`); the
+compiled kernels perform the reference's operations in its order, so on ordinary
+tables they agree to the last bit. The NumPy kernels may fold a table offset that is
+a multiple of π/2 exactly (``cos(q − π/2) = sin q``) where the reference rounds
+``q + θ``: at |q| of 10^4 rad and more the two differ by the rounding of q itself.
 
-Generating a kernel needs SymPy (:mod:`reconkin.codegen`); importing this module, the
-reference backend and ``"auto"`` without a compiled kernel do not. The compiler and
-the disk cache are in :mod:`reconkin.kernel_cache`, the checks of a batch and the
-random poses in :mod:`reconkin.poses`; their public names are importable from here.
+Importing this module, the reference, the compiled kernels and ``"auto"`` with a
+compiler do not import SymPy; the ``"numpy"`` kernels do. The checks of a batch and
+the random poses are in :mod:`reconkin.poses`; their public names are importable from
+here.
 """
 
 from __future__ import annotations
 
-import ctypes
 import threading
 import weakref
 from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
-from .errors import InternalError, MachineError
+from .errors import InternalError
 from .jacobian import numeric_jacobian
-from .kernel_cache import (DEFAULT_CFLAGS, build_library, cache_dir, compiler_flags,
-                           find_compiler)
+from .kernel_cache import DEFAULT_CFLAGS, cache_dir, compiler_flags, find_compiler
 from .model import Machine
 from .options import BACKENDS, SINGLE_BACKENDS, check_backend, check_frame, check_method
 from .poses import (DEFAULT_CHUNK, MEMORY_CHECK_BYTES, available_memory, check_batch,

@@ -11,7 +11,6 @@ import math
 import numpy as np
 
 from ..algebra import FLOAT
-from ..errors import MachineError
 from ..kinematics import chain, compose, position_of, rotation_of, vector_columns
 from ..model import Machine
 from ..tasks import error_rows, task_error_batch
