@@ -236,11 +236,12 @@ def jacobian(machine: Machine, q: Sequence[float] | np.ndarray, method: Method =
         det J; fewest operations near the middle of the chain), for a machine without
         ``[base]``/``[tool]`` and without ``task``.
     backend : {"auto", "reference", "numpy", "c"}
-        ``"auto"``: a compiled kernel if this process already has one for this
-        table, method and frame, else the scalar reference; it never compiles.
-        ``"c"`` compiles (once, cached on disk) and uses the generated C kernel;
-        see :mod:`reconkin.kernels` for the policy and the backends. The kernel
-        gives the Jacobian of frame n's origin; the placements are applied to it.
+        ``"auto"``: the machine's compiled kernel once it is built (in the
+        background, after some work with the reference; a later process loads it
+        from disk), the reference until then: no call waits for a compiler.
+        ``"c"`` builds it now if needed (once, cached on disk) and uses it; see
+        :mod:`reconkin.kernels` for the policy and the backends. The kernel gives
+        the Jacobian of frame n's origin; the placements are applied to it.
     task : {"pose", "position", "tool-axis"}
         The rows (:mod:`reconkin.tasks`): ``"pose"`` all 6; ``"position"`` the 3
         linear rows; ``"tool-axis"`` 5 rows, the linear ones and the motion of the
