@@ -359,7 +359,7 @@ class NativeLibrary:
         if not N:
             return
         f = self.batch[name]
-        threads = os.cpu_count() or 1
+        threads = _cores()
         if N < THREAD_ROWS or threads < 2:
             f(N, Q.ctypes.data, out.ctypes.data)
             return
@@ -370,6 +370,14 @@ class NativeLibrary:
         with ThreadPoolExecutor(len(parts)) as pool:
             list(pool.map(lambda p: f(p[1], q0 + p[0] * 8 * self.n, o0 + p[0] * size),
                           parts))
+
+
+def _cores() -> int:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:              # pragma: no cover - not Linux
+        return os.cpu_count() or 1
 
 
 def one_line(text: str) -> str:
@@ -406,11 +414,10 @@ def library(machine: Machine, wait: bool = True) -> "NativeLibrary | None":
             lib = _LIBRARIES.get(key)
             if lib is not None:
                 return lib
+        lib = NativeLibrary(machine)         # built outside the lock: others go on
         with _lock:
-            lib = _LIBRARIES.get(key)
-            if lib is None:
-                lib = _LIBRARIES[key] = NativeLibrary(machine)
-                _FAILED.pop(key, None)
+            lib = _LIBRARIES.setdefault(key, lib)
+            _FAILED.pop(key, None)
         return lib
     from .ik.compiled import available
     if not available():
@@ -419,9 +426,9 @@ def library(machine: Machine, wait: bool = True) -> "NativeLibrary | None":
 
     def build() -> None:
         try:
+            lib = NativeLibrary(machine)
             with _lock:
-                if key not in _LIBRARIES:
-                    _LIBRARIES[key] = NativeLibrary(machine)
+                _LIBRARIES.setdefault(key, lib)
         except Exception as exc:          # noqa: BLE001 - said once, then the reference
             _FAILED[key] = str(exc)
             warnings.warn(f"reconkin: the compiled kernels of {one_line(machine.name)} could not be "
