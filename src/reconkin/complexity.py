@@ -9,7 +9,8 @@ clean memory figures), and records
 - derivation time and simplification time (``time.perf_counter``);
 - peak memory: Python allocations (``tracemalloc``, a separate pass) and the growth
   of the process's peak resident set (``VmHWM`` − ``VmRSS`` before the work);
-- size of equations: ``sympy.count_ops`` raw, simplified, and after common
+- size of equations: operations (:mod:`reconkin.opcount`: additions,
+  multiplications and functions, and their sum) raw, simplified, and after common
   subexpression elimination; number of non-zero entries;
 - agreement of the two methods: ``max |J_V − diag(⁰R_n, ⁰R_n)·J_NE|`` at random points
   (paper eq. 21).
@@ -149,21 +150,25 @@ def _fresh_run(target: str, method: str, engine: str) -> dict:
 
 
 def sizes(target: str, method: str, engine: str = "sympy") -> dict:
-    """Size of the equations of one method: ops raw, simplified, after CSE; non-zeros."""
+    """Size of the equations of one method, by :func:`reconkin.opcount.count`: the
+    totals raw, simplified and after CSE (``ops_raw``, ``ops_simplified``,
+    ``ops_cse``), each form's additions, multiplications and functions
+    (``operations``), and the non-zero entries."""
+    from .opcount import count
     raw, simp, _, _ = _pipeline(target, method, engine)
     if target == "gkm":
-        from .simplify import count_ops
         raw_sp = raw if engine == "sympy" else _pipeline(target, method, "sympy")[0]
-        form = simp
-        expanded = form.matrix()
-        return {"ops_raw": count_ops(raw_sp), "ops_simplified": count_ops(list(expanded)),
-                "ops_cse": form.count_ops(), "nonzero": form.nonzero()}
-    temps, (red,) = sp.cse(simp)
-    return {"ops_raw": int(sum(sp.count_ops(e) for e in raw)),
-            "ops_simplified": int(sum(sp.count_ops(e) for e in simp)),
-            "ops_cse": int(sum(sp.count_ops(e) for _, e in temps)
-                           + sum(sp.count_ops(e) for e in red)),
-            "nonzero": int(sum(1 for e in simp if e != 0))}
+        counts = [count(raw_sp, "raw"), count(list(simp.matrix()), "simplified"),
+                  simp.operations()]
+        nonzero = simp.nonzero()
+    else:
+        temps, (red,) = sp.cse(simp)
+        counts = [count(raw, "raw"), count(simp, "simplified"),
+                  count(red, "after CSE", temps)]
+        nonzero = int(sum(1 for e in simp if e != 0))
+    return {"ops_raw": counts[0].total, "ops_simplified": counts[1].total,
+            "ops_cse": counts[2].total, "nonzero": nonzero,
+            "operations": {c.form: c.as_dict() for c in counts}}
 
 
 def agreement(target: str, n_points: int = 64, seed: int = 7) -> float:
@@ -263,6 +268,11 @@ def _fmt(s: dict, unit: str, scale: float = 1.0, digits: int = 3) -> str:
             f"({s['min'] * scale:.{digits}g}–{s['max'] * scale:.{digits}g})")
 
 
+def _split(entry: dict) -> str:
+    c = entry["operations"]["after CSE"]
+    return f"{c['additions']} + {c['multiplications']} + {c['functions']}"
+
+
 def table3_markdown(result: dict) -> str:
     """The measurement as a Markdown table shaped like the paper's Table 3."""
     lines = []
@@ -291,6 +301,8 @@ def table3_markdown(result: dict) -> str:
                   f"{ne['ops_raw']} / {ne['ops_simplified']} / {ne['ops_cse']} | "
                   f"{ve['ops_raw']} / {ve['ops_simplified']} / {ve['ops_cse']} | "
                   f"{P['newton-euler']['size']} | {P['vector']['size']} |",
+                  f"| – after CSE: additions, multiplications, functions | "
+                  f"{_split(ne)} | {_split(ve)} | – | – |",
                   f"| Non-zero entries | {ne['nonzero']} | {ve['nonzero']} | – | – |",
                   f"| Manual simplifications | none | none | "
                   f"{P['newton-euler']['manual']} | {P['vector']['manual']} |", "",

@@ -103,7 +103,8 @@ class Kernel:
     def __init__(self, form: "KernelForm", source: str) -> None:
         self.kind, self.method, self.frame = form.kind, form.method, form.frame
         self.n, self.shape = form.n, form.shape
-        self.operations = form.operation_count()
+        self.counts = form.operations()
+        self.operations = self.counts.total
         self.source = source
 
     @classmethod
@@ -165,8 +166,9 @@ class CKernel(Kernel):
                     if v == ((kind, None, None) if kind == "fkine" else (kind, method, frame)))
         self = cls._blank(kind, None if kind == "fkine" else method,
                           None if kind == "fkine" else frame, machine.n)
-        self.operations = lib.counts[name]["total"]
-        self.counts = lib.counts[name]
+        from .opcount import compiled
+        self.counts = compiled(lib.counts[name])
+        self.operations = self.counts.total
         self.library_path = lib.path
         self.source = lib.path.with_suffix(".c")
         self._lib, self._name = lib, name

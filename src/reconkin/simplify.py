@@ -133,9 +133,11 @@ def _lambdified(e: Any, values: Mapping[Any, np.ndarray]) -> np.ndarray:
     return np.asarray(f(*[np.asarray(values[s], dtype=float) for s in syms]), dtype=float)
 
 
-def count_ops(exprs: Sequence[Any]) -> int:
-    """Total ``sympy.count_ops`` of a sequence of expressions (SymEngine converted)."""
-    return sum(int(sp.count_ops(sp.sympify(e))) for e in exprs)
+def count_ops(exprs: Sequence[Any], form: str = "simplified") -> int:
+    """The operations of a sequence of expressions (SymEngine converted), as
+    :func:`reconkin.opcount.count` defines them: their total."""
+    from .opcount import count
+    return count(exprs, form).total
 
 
 @dataclass(frozen=True)
@@ -155,9 +157,15 @@ class CSEForm:
     entries: tuple
     shape: tuple[int, int]
 
+    def operations(self):
+        """Operations of the temporaries (each once) plus those of the entries
+        (:func:`reconkin.opcount.count`, form ``"after CSE"``)."""
+        from .opcount import count
+        return count(self.entries, "after CSE", self.temps)
+
     def count_ops(self) -> int:
-        """Operations of the temporaries plus those of the entries."""
-        return count_ops([e for _, e in self.temps]) + count_ops(self.entries)
+        """The total of :meth:`operations`."""
+        return self.operations().total
 
     def nonzero(self) -> int:
         """Number of entries that are not exactly zero."""

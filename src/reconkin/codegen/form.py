@@ -78,11 +78,19 @@ class KernelForm:
             names |= {s.name for s in expr.free_symbols}
         return [i for i in range(self.n) if f"q{i + 1}" in names]
 
+    def operations(self):
+        """Operations of the straight-line code (:func:`reconkin.opcount.count`, form
+        ``"after CSE"``): the temporaries, each sine-cosine pair as two functions, the
+        outputs."""
+        from ..opcount import OperationCount, count
+        c = count(self.outputs, "after CSE",
+                  [(s[1], s[2]) for s in self.steps if s[0] == "let"])
+        pairs = sum(1 for s in self.steps if s[0] != "let")
+        return c + OperationCount(0, 0, 2 * pairs, "after CSE")
+
     def operation_count(self) -> int:
-        """Arithmetic operations of the straight-line code (SymPy ``count_ops``), each
-        ``sincos`` counted as one."""
-        ops = sum(sp.count_ops(s[2]) if s[0] == "let" else 1 for s in self.steps)
-        return ops + sum(sp.count_ops(e) for e in self.outputs)
+        """The total of :meth:`operations`."""
+        return self.operations().total
 
 
 def _check_kind(kind: str, method: str, frame: str) -> None:

@@ -48,13 +48,13 @@ def run(args: argparse.Namespace) -> int:
         atomic_write_text(args.output, text, option="-o")
     summary = {"machine": m.name, "lang": args.lang, "kind": args.kind,
                "method": form.method, "frame": form.frame, "function": name,
-               "shape": list(form.shape), "operations": form.operation_count(),
+               "shape": list(form.shape), "operations": form.operations().as_dict(),
                "sha256": hashlib.sha256(text.encode()).hexdigest(),
                "path": str(args.output) if args.output else None}
     if args.json:
         print_json(summary if args.output else {**summary, "source": text})
     elif args.output:
-        print(f"wrote {args.output}: {name}, {form.operation_count()} operations",
+        print(f"wrote {args.output}: {name}, {form.operations()}",
               file=sys.stderr)
     else:
         sys.stdout.write(text)
