@@ -32,10 +32,11 @@ __version__ = "0.1.0"
 #: Submodules reachable as attributes (``reconkin.gkm``), imported on first use so
 #: that ``import reconkin`` stays light (SymPy is imported only by what needs it).
 SUBMODULES = ("algebra", "api", "catalogue", "cemit", "cli", "codegen", "complexity",
-              "convention", "display", "drawing", "engines", "errors", "files", "frames",
-              "gkm", "ik", "interop", "io", "jacobian", "kernel_cache", "kernels",
-              "kinematics", "markdown_html", "model", "native", "opcount", "options", "path", "poses",
-              "progress", "select", "simplify", "singularity", "tasks", "transforms")
+              "convention", "display", "drawing", "engines", "errors", "files",
+              "frames", "gkm", "ik", "interop", "io", "jacobian", "kernel_cache",
+              "kernels", "kinematics", "markdown_html", "model", "native", "opcount",
+              "options", "path", "poses", "progress", "select", "simplify",
+              "singularity", "tasks", "transforms")
 
 
 #: Functions of :mod:`reconkin.interop` reachable here, imported on first use.
