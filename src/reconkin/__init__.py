@@ -34,6 +34,7 @@ __version__ = "0.1.0"
 SUBMODULES = ("algebra", "api", "catalogue", "cemit", "cli", "codegen", "complexity",
               "convention", "display", "drawing", "engines", "errors", "files",
               "frames", "gkm", "ik", "interop", "io", "jacobian", "kernel_cache",
+              "kernel_types",
               "kernels", "kinematics", "markdown_html", "model", "native", "opcount",
               "options", "path", "poses", "progress", "select", "simplify",
               "singularity", "tasks", "transforms")
