@@ -109,7 +109,7 @@ def get_kernel(machine: Machine, kind: str = "jacobian", method: str = "vector",
     --------
     >>> import reconkin
     >>> get_kernel(reconkin.load("cnc-fig1b"))
-    <NumpyKernel jacobian, vector, base, n=6, 21 operations>
+    <NumpyKernel jacobian, vector, base, n=6, 16 operations>
     """
     local = _per_machine(machine)
     kernel = local.get((kind, method, frame, backend))

@@ -100,9 +100,28 @@ def _check_kind(kind: str, method: str, frame: str) -> None:
     check_frame(frame)
 
 
+#: Tables simplified before the kernel is made: at most this many joints, every twist
+#: a multiple of 90° (the tables of machine tools and industrial arms, where the
+#: trigonometric simplification is quick and halves the operations; for arbitrary
+#: twists it can take minutes and gains little).
+SIMPLIFY_JOINTS = 7
+
+
+def _simplify_first(machine: Machine) -> bool:
+    return machine.n <= SIMPLIFY_JOINTS and all(
+        row.ca in (0.0, 1.0, -1.0) and row.sa in (0.0, 1.0, -1.0) for row in machine.dh)
+
+
 def _symbolic_matrix(machine: Machine, kind: str, method: str, frame: str) -> sp.Matrix:
+    """The matrix the kernel computes: the symbolic Jacobian (simplified first by
+    :func:`reconkin.simplify.simplify_machine_jacobian`, checked equal to the raw form
+    at random points, for the tables of :func:`_simplify_first`), or the pose."""
     if kind == "jacobian":
-        return machine.symbolic_jacobian(method=method, frame=frame, geometry="numeric")
+        J = machine.symbolic_jacobian(method=method, frame=frame, geometry="numeric")
+        if _simplify_first(machine):
+            from ..simplify import simplify_machine_jacobian
+            J = simplify_machine_jacobian(machine, J)
+        return J
     return machine.symbolic_fkine(geometry="numeric")[-1]
 
 
