@@ -367,3 +367,22 @@ def rollback(con: sqlite3.Connection) -> None:
             con.execute("ROLLBACK")
         except sqlite3.Error:      # SQLite rolled back by itself (e.g. an I/O error)
             pass
+
+
+def create_schema(con: sqlite3.Connection, schema: str, meta: list[tuple[str, str]]) -> None:
+    """Create the tables of ``schema`` and its ``meta`` rows (with ``created_at`` and
+    ``reconkin_version`` added) in one transaction, unless another process created
+    the database between the file check and here; nothing is left half made."""
+    from .. import __version__
+    from .schema import statements, timestamp
+    con.execute("BEGIN IMMEDIATE")
+    try:
+        if con.execute("SELECT count(*) FROM sqlite_master").fetchone()[0] == 0:
+            for statement in statements(schema):
+                con.execute(statement)
+            con.executemany("INSERT INTO meta VALUES (?, ?)", [
+                *meta, ("created_at", timestamp()), ("reconkin_version", __version__)])
+        con.execute("COMMIT")
+    except BaseException:
+        rollback(con)
+        raise

@@ -36,10 +36,11 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from ..errors import MachineError
-from .integrity import OpenDatabase, check_file, connect, rollback, sqlite_message, verify
+from .integrity import (OpenDatabase, check_file, connect, create_schema, rollback,
+                        sqlite_message, verify)
 from .rows import decode_row, encode_record
 from .schema import APPLICATION_ID, COLUMNS, FORMAT, SCHEMA, SCHEMA_VERSION, STATUSES, \
-    statements, timestamp
+    timestamp
 from .structures import DEFAULT_TEMPLATE, FAMILIES, GeometryTemplate
 
 __all__ = ["Catalogue", "APPLICATION_ID", "SCHEMA_VERSION", "SCHEMA", "STATUSES",
@@ -140,21 +141,9 @@ class Catalogue(OpenDatabase):
 
     @staticmethod
     def _create(con: sqlite3.Connection, model: str, template: GeometryTemplate) -> None:
-        from .. import __version__
-        con.execute("BEGIN IMMEDIATE")
-        try:
-            # another process may have created it between check_file and here
-            if con.execute("SELECT count(*) FROM sqlite_master").fetchone()[0] == 0:
-                for statement in statements(SCHEMA):
-                    con.execute(statement)
-                con.executemany("INSERT INTO meta VALUES (?, ?)", [
-                    ("format", FORMAT), ("schema_version", str(SCHEMA_VERSION)),
-                    ("model", model), ("template", template.to_json()),
-                    ("created_at", timestamp()), ("reconkin_version", __version__)])
-            con.execute("COMMIT")
-        except BaseException:
-            rollback(con)
-            raise
+        create_schema(con, SCHEMA, [("format", FORMAT),
+                                    ("schema_version", str(SCHEMA_VERSION)),
+                                    ("model", model), ("template", template.to_json())])
 
     def _check_same(self, model: str, template: GeometryTemplate) -> None:
         if self.meta.get("model") != model:

@@ -49,9 +49,10 @@ from typing import Any, Iterable
 import numpy as np
 
 from ..catalogue.integrity import (DatabaseKind, OpenDatabase, check_file, connect,
-                                   rollback, sqlite_message, verify_common)
+                                   create_schema, rollback, sqlite_message,
+                                   verify_common)
 from ..catalogue.rows import short
-from ..catalogue.schema import STATUSES, statements, timestamp
+from ..catalogue.schema import STATUSES, timestamp
 from ..errors import MachineError
 
 __all__ = ["Results", "RESULTS", "SCHEMA", "COLUMNS", "IDENTITY"]
@@ -230,20 +231,9 @@ class Results(OpenDatabase):
 
 
 def _create(con: sqlite3.Connection, identity: dict[str, str]) -> None:
-    from .. import __version__
-    con.execute("BEGIN IMMEDIATE")
-    try:
-        if con.execute("SELECT count(*) FROM sqlite_master").fetchone()[0] == 0:
-            for statement in statements(SCHEMA):
-                con.execute(statement)
-            con.executemany("INSERT INTO meta VALUES (?, ?)", [
-                ("format", RESULTS.format), ("schema_version", str(RESULTS.schema_version)),
-                *sorted(identity.items()), ("created_at", timestamp()),
-                ("reconkin_version", __version__)])
-        con.execute("COMMIT")
-    except BaseException:
-        rollback(con)
-        raise
+    create_schema(con, SCHEMA, [("format", RESULTS.format),
+                                ("schema_version", str(RESULTS.schema_version)),
+                                *sorted(identity.items())])
 
 
 _WHAT = {"task": "the task", "geometry_sha256": "another geometry",
