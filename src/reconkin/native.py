@@ -43,6 +43,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from .cemit import Lines, operation_count
+from .display import one_line
 from .errors import MachineError
 from .kinematics import chain, jacobian_columns
 from .model import Machine
@@ -380,12 +381,6 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
-def one_line(text: str) -> str:
-    """``text`` on one line, at most 200 characters."""
-    text = " ".join(text.split())
-    return text if len(text) <= 200 else text[:197] + "..."
-
-
 def _key(machine: Machine) -> tuple:
     return (_table(machine), sys.version_info[:2])
 
@@ -431,8 +426,9 @@ def library(machine: Machine, wait: bool = True) -> "NativeLibrary | None":
                 _LIBRARIES.setdefault(key, lib)
         except Exception as exc:          # noqa: BLE001 - said once, then the reference
             _FAILED[key] = str(exc)
-            warnings.warn(f"reconkin: the compiled kernels of {one_line(machine.name)} could not be "
-                          f"built ({one_line(str(exc))}); the reference answers instead",
+            warnings.warn(f"reconkin: the compiled kernels of {one_line(machine.name, 80)} "
+                          f"could not be built ({one_line(str(exc), 200)}); the reference "
+                          f"answers instead",
                           RuntimeWarning, stacklevel=1)
         finally:
             _BUILDING.pop(key, None)
