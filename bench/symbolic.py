@@ -2,7 +2,9 @@
 
 Runs ``reconkin.complexity.measure`` (each repetition in a fresh Python process, cold
 caches) for the unified CNC-R GKM with SymPy and SymEngine and for the PA10-6C, and
-prints a Markdown table of medians against the targets, plus the full Table 3.
+prints a Markdown table of medians against the targets, plus the full Table 3; then
+the wall time of the command ``reconkin compare pa10-6c`` (default repeats, start-up
+included) against its target.
 Usage: ``python bench/symbolic.py [--repeat N] [--json FILE]``.
 """
 
@@ -10,6 +12,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import statistics
+import subprocess
+import sys
+import time
 
 from reconkin import complexity
 
@@ -39,6 +45,17 @@ def main() -> None:
     for t, res in results.items():
         print()
         print(complexity.table3_markdown(res))
+    walls = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "reconkin", "compare", "pa10-6c"], check=True,
+                       stdout=subprocess.DEVNULL)
+        walls.append(time.perf_counter() - t0)
+    wall = statistics.median(walls)
+    results["compare_wall_s"] = walls
+    print(f"\n`reconkin compare pa10-6c` wall, median of 3: {wall:.2f} s "
+          f"({min(walls):.2f}–{max(walls):.2f}); target ≤ 5 s: "
+          f"{'yes' if wall <= 5 else 'NO'}")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(results, fh, indent=2)

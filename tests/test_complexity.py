@@ -80,6 +80,9 @@ def test_engine_not_installed(monkeypatch, capsys):
             raise ImportError("no symengine")
         return real(name, *a, **k)
     monkeypatch.setattr(importlib, "import_module", fake)
+    real_spec = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "symengine" else real_spec(name, *a))
     assert main(["compare", "gkm", "--engine", "symengine"]) == 2
     assert "not installed" in capsys.readouterr().err
 
@@ -159,10 +162,34 @@ def test_report_through_a_link_keeps_it(tmp_path, small_result):
 def test_measure_progress_bar_only_on_a_terminal(capsys, monkeypatch):
     """progress=None (the default) draws no bar when stderr is not a terminal;
     progress=True draws one (on stderr) anyway."""
-    monkeypatch.setattr(complexity, "_fresh_run", lambda target, method, engine:
-                        complexity.run_once(target, method, engine))
     complexity.measure("cnc-fig1b", repeat=1)
     assert capsys.readouterr().err == ""
     complexity.measure("cnc-fig1b", repeat=1, progress=True)
     err = capsys.readouterr().err
-    assert "measuring" in err and "2/2" in err
+    assert "measuring" in err and "4/4" in err        # 2 timed passes, 2 traced ones
+
+
+@pytest.mark.parametrize("fork", [True, False])
+def test_server_runs_each_pass_in_a_fresh_process(monkeypatch, fork):
+    """The measurement server (and, where there is no fork, a new interpreter a pass)
+    gives the figures of a pass in a process of its own: cold caches, so two timed
+    passes cost about the same, and the sizes and points asked for."""
+    if not fork:
+        monkeypatch.delattr(complexity.os, "fork")
+    with complexity._Server() as server:
+        a = server.run("timed", "cnc-fig1b", "vector", "sympy", sizes=True, points=True)
+        b = server.run("timed", "cnc-fig1b", "vector", "sympy")
+        t = server.run("traced", "cnc-fig1b", "vector", "sympy")
+    assert {"derive_s", "simplify_s", "total_s", "rss_mb", "sizes", "points"} <= set(a)
+    assert "sizes" not in b and "points" not in b
+    assert a["sizes"] == complexity.sizes("cnc-fig1b", "vector")
+    assert a["points"]["J"].shape == (64, 6, 6) and a["points"]["R"].shape == (64, 3, 3)
+    assert 0.2 < b["total_s"] / a["total_s"] < 5          # b did not find a warm cache
+    assert set(t) == {"python_peak_mb"} and t["python_peak_mb"] > 0
+
+
+def test_server_reports_a_failing_pass_and_goes_on():
+    with complexity._Server() as server:
+        with pytest.raises(RuntimeError, match="measurement process failed: .*nowhere"):
+            server.run("timed", "nowhere", "vector", "sympy")
+        assert server.run("timed", "cnc-fig1b", "vector", "sympy")["total_s"] > 0

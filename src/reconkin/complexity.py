@@ -3,12 +3,13 @@
 For a target (the unified CNC-R GKM, ``"gkm"``, or a concrete machine) and each
 method (vector, eq. 14–17/19; Newton–Euler, eq. 8–11/18), :func:`measure` runs the
 derivation and the exact simplification (:mod:`reconkin.simplify`, whose random-point
-check is part of it) ``repeat`` times, each in a fresh Python process (cold caches,
+check is part of it) ``repeat`` times, each in a process of its own (cold caches,
 clean memory figures), and records
 
 - derivation time and simplification time (``time.perf_counter``);
-- peak memory: Python allocations (``tracemalloc``, a separate pass) and the growth
-  of the process's peak resident set (``VmHWM`` − ``VmRSS`` before the work);
+- peak memory: Python allocations (``tracemalloc``, in a separate traced pass, one
+  per method) and the growth of the process's peak resident set over the timed pass
+  (``VmHWM`` − ``VmRSS`` before the work);
 - size of equations: operations (:mod:`reconkin.opcount`: additions,
   multiplications and functions, and their sum) raw, simplified, and after common
   subexpression elimination; number of non-zero entries;
@@ -41,7 +42,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import sympy as sp
 
 from .errors import MachineError
 from .files import atomic_write_text, check_writable, write_all
@@ -51,7 +51,8 @@ from .model import Machine
 from .options import METHODS, check_engine, check_method
 
 __all__ = ["PAPER_TABLE3", "PAPER_RATIO", "measure", "run_once", "sizes", "agreement",
-           "table3_markdown", "write_report", "check_report", "REPORT_SUFFIXES", "summary"]
+           "table3_markdown", "write_report", "check_report", "REPORT_SUFFIXES", "summary",
+           "timed_pass", "traced_pass", "sizes_of", "points_of", "agreement_of"]
 
 #: The paper's Table 3 (Maple 16), as published.
 PAPER_TABLE3 = {
@@ -109,8 +110,63 @@ def _status_kb(key: str) -> float:
     raise RuntimeError(f"{key} not in /proc/self/status")
 
 
+def _reset_peak_rss() -> None:
+    """Make ``VmHWM`` the current resident set (Linux ``clear_refs``), so a process
+    forked from a larger one measures its own peak; silently a no-op elsewhere."""
+    try:
+        with open("/proc/self/clear_refs", "w") as fh:
+            fh.write("5")
+    except OSError:
+        pass
+
+
+def _preload(target: str, engine: str) -> None:
+    """Imports and loading outside the measurement."""
+    if target != "gkm":
+        _target(target)                    # load (and validate) outside the timing
+    from . import gkm  # noqa: F401
+    from .engines import get_engine
+    get_engine(engine)
+
+
+def timed_pass(target: str, method: str, engine: str) -> tuple[dict, Any, Any]:
+    """The timed pass of one repetition in this process.
+
+    Returns
+    -------
+    figures : dict
+        ``derive_s``, ``simplify_s``, ``total_s``, ``rss_mb`` (growth of the peak
+        resident set over the pass).
+    raw, simplified
+        The two forms, for :func:`sizes_of` and :func:`points_of`.
+    """
+    _preload(target, engine)
+    _reset_peak_rss()
+    rss0 = _status_kb("VmRSS")
+    raw, simp, d, s = _pipeline(target, method, engine)
+    rss = (_status_kb("VmHWM") - rss0) / 1024
+    return ({"derive_s": d, "simplify_s": s, "total_s": d + s, "rss_mb": max(rss, 0.0)},
+            raw, simp)
+
+
+def traced_pass(target: str, method: str, engine: str) -> float:
+    """Peak Python allocations (MiB, ``tracemalloc``) of the pipeline, caches cleared
+    first. Tracing slows the work several times over, so it is never the timed pass."""
+    from sympy.core.cache import clear_cache
+    from . import gkm
+    _preload(target, engine)
+    clear_cache()
+    gkm.gkm_symbols.cache_clear()
+    tracemalloc.start()
+    try:
+        _pipeline(target, method, engine)
+        return tracemalloc.get_traced_memory()[1] / 2 ** 20
+    finally:
+        tracemalloc.stop()
+
+
 def run_once(target: str, method: str, engine: str) -> dict:
-    """One repetition in this process: times, RSS growth, then a tracemalloc pass.
+    """One repetition in this process: :func:`timed_pass`, then :func:`traced_pass`.
 
     Returns
     -------
@@ -119,49 +175,163 @@ def run_once(target: str, method: str, engine: str) -> dict:
         resident set), ``python_peak_mb`` (tracemalloc peak of a second, cache-cleared
         pass).
     """
-    from sympy.core.cache import clear_cache
-    if target != "gkm":
-        _target(target)                    # load (and validate) outside the timing
-    from . import gkm  # noqa: F401  (imports outside the measurement)
-    from .engines import get_engine
-    get_engine(engine)
-    rss0 = _status_kb("VmRSS")
-    _, _, d, s = _pipeline(target, method, engine)
-    rss = (_status_kb("VmHWM") - rss0) / 1024
-    clear_cache()
-    gkm.gkm_symbols.cache_clear()
-    tracemalloc.start()
-    _pipeline(target, method, engine)
-    peak = tracemalloc.get_traced_memory()[1] / 2 ** 20
-    tracemalloc.stop()
-    return {"derive_s": d, "simplify_s": s, "total_s": d + s, "rss_mb": max(rss, 0.0),
-            "python_peak_mb": peak}
+    figures, _, _ = timed_pass(target, method, engine)
+    figures["python_peak_mb"] = traced_pass(target, method, engine)
+    return figures
 
 
-def _fresh_run(target: str, method: str, engine: str) -> dict:
-    """:func:`run_once` in a new Python process (cold caches, clean RSS)."""
-    code = ("import json, sys; from reconkin.complexity import run_once; "
-            "print(json.dumps(run_once(*sys.argv[1:4])))")
-    out = subprocess.run([sys.executable, "-c", code, target, method, engine],
-                         capture_output=True, text=True, env=os.environ.copy())
-    if out.returncode != 0:
-        raise RuntimeError(f"measurement process failed: {out.stderr.strip()[-500:]}")
-    return json.loads(out.stdout.strip().splitlines()[-1])
+def _one_pass(kind: str, target: str, method: str, engine: str, sizes: bool = False,
+              points: bool = False) -> dict:
+    """One pass of a measurement process, as JSON-ready figures; after the timing,
+    the :func:`sizes_of` and :func:`points_of` of its forms when asked."""
+    if kind == "traced":
+        return {"python_peak_mb": traced_pass(target, method, engine)}
+    out, raw, simp = timed_pass(target, method, engine)
+    if sizes:
+        out["sizes"] = sizes_of(target, method, engine, raw, simp)
+    if points:
+        out["points"] = {k: None if v is None else v.tolist()
+                         for k, v in points_of(target, method, engine, simp).items()}
+    return out
 
 
-def sizes(target: str, method: str, engine: str = "sympy") -> dict:
-    """Size of the equations of one method, by :func:`reconkin.opcount.count`: the
-    totals raw, simplified and after CSE (``ops_raw``, ``ops_simplified``,
-    ``ops_cse``), each form's additions, multiplications and functions
-    (``operations``), and the non-zero entries."""
+#: What a measurement server imports before it forks: the package and the parts of
+#: SymPy the derivation and simplification import on first use, so that neither the
+#: times nor the memory peaks of a pass include importing modules.
+_PRELOAD = ("reconkin.complexity", "reconkin.gkm", "reconkin.simplify", "reconkin.io",
+            "reconkin.jacobian", "sympy", "sympy.combinatorics", "sympy.tensor.tensor",
+            "sympy.sets.setexpr")
+
+
+def _serve() -> None:
+    """The loop of a measurement server (started by :class:`_Server`).
+
+    It imports the package, then for each request (a JSON line on stdin) forks a
+    child that runs the pass and sends its figures back; the server answers with one
+    JSON line on stdout. Every child starts from the same idle, freshly imported
+    state: cold caches, no work done. Ctrl-C ends the child quietly; the server
+    itself ends when its stdin closes.
+    """
+    import importlib
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for name in _PRELOAD:
+        importlib.import_module(name)
+    for line in sys.stdin:
+        request = json.loads(line)
+        r, w = os.pipe()
+        pid = os.fork()
+        if pid == 0:                                         # the child
+            try:
+                os.close(r)
+                signal.signal(signal.SIGINT, signal.SIG_DFL)
+                try:
+                    text = json.dumps(["ok", _one_pass(**request)])
+                except BaseException as exc:                 # noqa: BLE001 (sent back)
+                    text = json.dumps(["error", f"{type(exc).__name__}: {exc}"])
+                with os.fdopen(w, "w") as fh:
+                    fh.write(text)
+            finally:                                         # never back into the loop
+                os._exit(0)
+        os.close(w)
+        with os.fdopen(r) as fh:
+            text = fh.read()
+        _, status = os.waitpid(pid, 0)
+        if not text:
+            text = json.dumps(["error", f"the measurement process ended without a result "
+                                        f"(wait status {status})"])
+        sys.stdout.write(text + "\n")
+        sys.stdout.flush()
+
+
+class _Server:
+    """A process that imports the package once and forks a fresh child for every
+    pass (:func:`_serve`); where there is no ``fork``, every pass is a new
+    interpreter instead.
+
+    Examples
+    --------
+    >>> with _Server() as server:                                  # doctest: +SKIP
+    ...     server.run("timed", "pa10-6c", "vector", "sympy")["total_s"]
+    0.46
+    """
+
+    _CODE = "from reconkin.complexity import _serve; _serve()"
+
+    def __init__(self) -> None:
+        import tempfile
+        self._errors = tempfile.TemporaryFile(mode="w+")
+        self._env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+        self._proc = None
+        if hasattr(os, "fork"):
+            self._proc = subprocess.Popen([sys.executable, "-c", self._CODE],
+                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                          stderr=self._errors, text=True, env=self._env)
+
+    def run(self, kind: str, target: str, method: str, engine: str, *,
+            sizes: bool = False, points: bool = False) -> dict:
+        """One pass in a fresh process (:func:`_one_pass`); its figures."""
+        request = {"kind": kind, "target": target, "method": method, "engine": engine,
+                   "sizes": sizes, "points": points}
+        if self._proc is None:
+            code = ("import json, sys; from reconkin.complexity import _one_pass; "
+                    "print(json.dumps(['ok', _one_pass(**json.loads(sys.argv[1]))]))")
+            done = subprocess.run([sys.executable, "-c", code, json.dumps(request)],
+                                  capture_output=True, text=True, env=self._env)
+            line = done.stdout.strip().splitlines()[-1:] or [""]
+            line = line[0]
+            self._errors.write(done.stderr)
+        else:
+            self._proc.stdin.write(json.dumps(request) + "\n")
+            self._proc.stdin.flush()
+            line = self._proc.stdout.readline()
+        if not line:
+            self._errors.seek(0)
+            detail = self._errors.read().strip().splitlines()[-1:] or ["no message"]
+            raise RuntimeError(f"measurement process failed: {detail[0][:500]}")
+        status, out = json.loads(line)
+        if status != "ok":
+            raise RuntimeError(f"measurement process failed: {out[:500]}")
+        if "points" in out:
+            out["points"] = {k: None if v is None else np.array(v)
+                             for k, v in out["points"].items()}
+        return out
+
+    def close(self) -> None:
+        """End the server (and with it the loop); idempotent."""
+        if self._proc is not None:
+            try:
+                self._proc.stdin.close()
+            except OSError:
+                pass
+            try:
+                self._proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self._proc.kill()
+                self._proc.wait()
+            self._proc.stdout.close()
+            self._proc = None
+        self._errors.close()
+
+    def __enter__(self) -> "_Server":
+        return self
+
+    def __exit__(self, kind, *exc) -> None:
+        if kind is not None and self._proc is not None:    # interrupted: do not wait
+            self._proc.kill()
+        self.close()
+
+
+def sizes_of(target: str, method: str, engine: str, raw: Any, simp: Any) -> dict:
+    """:func:`sizes` of forms already derived and simplified."""
     from .opcount import count
-    raw, simp, _, _ = _pipeline(target, method, engine)
     if target == "gkm":
         raw_sp = raw if engine == "sympy" else _pipeline(target, method, "sympy")[0]
         counts = [count(raw_sp, "raw"), count(list(simp.matrix()), "simplified"),
                   simp.operations()]
         nonzero = simp.nonzero()
     else:
+        import sympy as sp
         temps, (red,) = sp.cse(simp)
         counts = [count(raw, "raw"), count(simp, "simplified"),
                   count(red, "after CSE", temps)]
@@ -171,30 +341,58 @@ def sizes(target: str, method: str, engine: str = "sympy") -> dict:
             "operations": {c.form: c.as_dict() for c in counts}}
 
 
-def agreement(target: str, n_points: int = 64, seed: int = 7) -> float:
-    """``max |J_V − diag(⁰R_n, ⁰R_n)·J_NE|`` over random points (eq. 21), simplified forms."""
-    from .simplify import evaluate
+def sizes(target: str, method: str, engine: str = "sympy") -> dict:
+    """Size of the equations of one method, by :func:`reconkin.opcount.count`: the
+    totals raw, simplified and after CSE (``ops_raw``, ``ops_simplified``,
+    ``ops_cse``), each form's additions, multiplications and functions
+    (``operations``), and the non-zero entries."""
+    raw, simp, _, _ = _pipeline(target, method, engine)
+    return sizes_of(target, method, engine, raw, simp)
+
+
+def _values(target: str, engine: str, n_points: int, seed: int) -> dict:
     rng = np.random.default_rng(seed)
     if target == "gkm":
         from . import gkm
-        values = gkm.sampler()(n_points, rng)
-        JV = np.array(gkm.unified_form("vector").evaluate(values)).T.reshape(-1, 6, 6)
-        JN = np.array(gkm.unified_form("newton-euler").evaluate(values)).T.reshape(-1, 6, 6)
-        R = np.array(evaluate(gkm.derive("vector")[1], values)).T.reshape(-1, 3, 3)
+        return gkm.sampler(engine)(n_points, rng)
+    from .simplify import _machine_sampler
+    return _machine_sampler(_target(target))(n_points, rng)
+
+
+def points_of(target: str, method: str, engine: str, simp: Any, n_points: int = 64,
+              seed: int = 7) -> dict:
+    """The simplified Jacobian of one method at seeded random points (``"J"``, shape
+    ``(n_points, 6, n)``) and, for the vector method, ``⁰Rₙ`` there (``"R"``): what
+    :func:`agreement_of` compares."""
+    from .simplify import evaluate
+    values = _values(target, engine, n_points, seed)
+    if target == "gkm":
+        from . import gkm
+        J = np.array(simp.evaluate(values)).T.reshape(n_points, 6, 6)
+        R = (np.array(evaluate(gkm.derive("vector", engine)[1], values)).T
+             .reshape(n_points, 3, 3) if method == "vector" else None)
     else:
-        from .simplify import _machine_sampler, simplify_machine_jacobian
         from .transforms import joint_symbols
         m = _target(target)
-        values = _machine_sampler(m)(n_points, rng)
-        JV = np.array(evaluate(list(simplify_machine_jacobian(
-            m, m.symbolic_jacobian("vector", "base"))), values)).T.reshape(-1, 6, m.n)
-        JN = np.array(evaluate(list(simplify_machine_jacobian(
-            m, m.symbolic_jacobian("newton-euler", "end-effector"))), values)
-        ).T.reshape(-1, 6, m.n)
+        J = np.array(evaluate(list(simp), values)).T.reshape(n_points, 6, m.n)
         qs = np.array([values[q] for q in joint_symbols(m.n)]).T
-        R = np.array([m.fkine_all(q)[-1][:3, :3] for q in qs])   # ⁰Rₙ of the DH chain
+        R = (np.array([m.fkine_all(q)[-1][:3, :3] for q in qs])   # ⁰Rₙ of the DH chain
+             if method == "vector" else None)
+    return {"J": J, "R": R}
+
+
+def agreement_of(vector: dict, newton_euler: dict) -> float:
+    """``max |J_V − diag(⁰Rₙ, ⁰Rₙ)·J_NE|`` (eq. 21) from two :func:`points_of`."""
+    R, JN = vector["R"], newton_euler["J"]
     conv = np.concatenate([R @ JN[:, :3], R @ JN[:, 3:]], axis=1)
-    return float(np.abs(JV - conv).max())
+    return float(np.abs(vector["J"] - conv).max())
+
+
+def agreement(target: str, n_points: int = 64, seed: int = 7) -> float:
+    """``max |J_V − diag(⁰R_n, ⁰R_n)·J_NE|`` over random points (eq. 21), simplified forms."""
+    pts = {m: points_of(target, m, "sympy", _pipeline(target, m, "sympy")[1], n_points, seed)
+           for m in METHODS}
+    return agreement_of(pts["vector"], pts["newton-euler"])
 
 
 def summary(values: list[float]) -> dict:
@@ -203,9 +401,24 @@ def summary(values: list[float]) -> dict:
             "n": len(values)}
 
 
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:                   # not Linux
+        return os.cpu_count() or 1
+
+
 def measure(target: str = "gkm", engines: tuple[str, ...] = ("sympy",), repeat: int = 3,
             progress: bool | None = None) -> dict:
     """Measure both methods on ``target`` with every engine in ``engines``.
+
+    Every pass runs in a process of its own, forked from a server that has imported
+    the package and done nothing else: each starts with cold caches and clean memory
+    figures, without paying for the imports. The timed passes run one at a time;
+    the traced passes (peak Python allocations, one per method and engine, since
+    tracing slows the work several times over and the figure does not vary) run
+    beside them when there is a second core. The first timed pass of each method
+    also counts the operations and evaluates the Jacobian for eq. 21.
 
     Parameters
     ----------
@@ -215,7 +428,7 @@ def measure(target: str = "gkm", engines: tuple[str, ...] = ("sympy",), repeat: 
         SymEngine applies to the unified GKM (concrete machines are built by the
         core in SymPy).
     repeat : int, default 3
-        Repetitions (each in a fresh process); at least 3 for median and spread.
+        Timed repetitions; at least 3 for median and spread.
     progress : bool, optional
         A progress bar on stderr (:func:`reconkin.progress.progress_bar`): always
         (True), never (False), or only when stderr is a terminal (None, the default).
@@ -231,7 +444,9 @@ def measure(target: str = "gkm", engines: tuple[str, ...] = ("sympy",), repeat: 
     MachineError
         Unknown target or engine, engine not installed, ``repeat`` < 1.
     """
-    from .engines import get_engine
+    import queue
+    import threading
+    from .engines import check_installed
     if repeat < 1:
         raise MachineError(f"--repeat must be at least 1, got {repeat}")
     name = target if target == "gkm" else _target(target).name
@@ -239,31 +454,83 @@ def measure(target: str = "gkm", engines: tuple[str, ...] = ("sympy",), repeat: 
         raise MachineError(f"engines must be a tuple of engine names, got "
                            f"{type(engines).__name__}")
     for e in engines:
-        get_engine(e)
+        check_installed(e)
         if e != "sympy" and target != "gkm":
             raise MachineError(f"engine {e!r} applies to the 'gkm' target; machines are "
                                f"derived by the core in SymPy")
     jobs = [(e, m) for e in engines for m in METHODS]
-    results: dict = {e: {} for e in engines}
     runs: dict = {job: [] for job in jobs}
-    with progress_bar(len(jobs) * repeat, f"measuring {name}", enabled=progress,
-                      unit="runs") as bar:
-        for _ in range(repeat):
-            for job in jobs:
-                runs[job].append(_fresh_run(target, job[1], job[0]))
+    extras: dict = {}
+    peaks: dict = {}
+    done: queue.Queue = queue.Queue()
+    traced_jobs: queue.SimpleQueue = queue.SimpleQueue()
+    for job in sorted(jobs, key=lambda job: job[1] != "vector"):   # the longer first
+        traced_jobs.put(job)
+
+    def take_traced(server: _Server, report) -> None:
+        while True:
+            try:
+                e, m = traced_jobs.get_nowait()
+            except queue.Empty:
+                return
+            peaks[e, m] = server.run("traced", target, m, e)["python_peak_mb"]
+            report()
+
+    def second_lane(server: _Server) -> None:
+        try:
+            take_traced(server, lambda: done.put(None))
+        except BaseException as exc:          # noqa: BLE001 (raised in the caller)
+            done.put(exc)
+
+    def drain(bar, block: bool = False) -> None:
+        while True:
+            try:
+                item = done.get(block=block)
+            except queue.Empty:
+                return
+            if isinstance(item, BaseException):
+                raise item
+            bar.advance()
+            if block:
+                return
+
+    parallel = _cores() > 1
+    with _Server() as first, (_Server() if parallel else first) as second, \
+            progress_bar(len(jobs) * (repeat + 1), f"measuring {name}", enabled=progress,
+                         unit="runs") as bar:
+        if parallel:                  # the traced passes, beside the timed ones
+            threading.Thread(target=second_lane, args=(second,), daemon=True).start()
+        for rep in range(repeat):     # the timed passes, one at a time
+            for e, m in jobs:
+                out = first.run("timed", target, m, e, sizes=rep == 0,
+                                points=rep == 0 and e == engines[0])
+                extras.setdefault((e, m), {}).update(
+                    {k: out.pop(k) for k in ("sizes", "points") if k in out})
+                runs[e, m].append(out)
                 bar.advance()
+                drain(bar)
+        take_traced(first, bar.advance)       # what the second lane has not begun
+        while len(peaks) < len(jobs):
+            drain(bar, block=True)
+        drain(bar)
+    results: dict = {e: {} for e in engines}
     for (e, m), rs in runs.items():
         entry = {k: summary([r[k] for r in rs]) for k in rs[0]}
-        entry.update(sizes(target, m, e))
+        entry["python_peak_mb"] = summary([peaks[e, m]])
+        entry.update(extras[e, m]["sizes"])
         results[e][m] = entry
     ratio = {e: results[e]["newton-euler"]["total_s"]["median"]
              / results[e]["vector"]["total_s"]["median"] for e in engines}
+    first = engines[0]
     return {"target": name, "repeat": repeat, "results": results,
-            "agreement": agreement(target), "ratio": ratio, "paper": PAPER_TABLE3,
-            "paper_ratio": PAPER_RATIO}
+            "agreement": agreement_of(extras[first, "vector"]["points"],
+                                      extras[first, "newton-euler"]["points"]),
+            "ratio": ratio, "paper": PAPER_TABLE3, "paper_ratio": PAPER_RATIO}
 
 
 def _fmt(s: dict, unit: str, scale: float = 1.0, digits: int = 3) -> str:
+    if s["n"] == 1:
+        return f"{s['median'] * scale:.{digits}g} {unit}"
     return (f"{s['median'] * scale:.{digits}g} {unit} "
             f"({s['min'] * scale:.{digits}g}–{s['max'] * scale:.{digits}g})")
 
@@ -284,7 +551,7 @@ def table3_markdown(result: dict) -> str:
                   "| | Newton–Euler (measured) | Vector (measured) | "
                   "Newton–Euler (Maple 16, published) | Vector (Maple 16, published) |",
                   "|---|---|---|---|---|",
-                  f"| Consumed memory (peak Python allocations) | "
+                  f"| Consumed memory (peak Python allocations, one traced pass) | "
                   f"{_fmt(ne['python_peak_mb'], 'MB')} | {_fmt(ve['python_peak_mb'], 'MB')} | "
                   f"{P['newton-euler']['memory_mb']} MB | {P['vector']['memory_mb']} MB |",
                   f"| Process peak RSS growth | {_fmt(ne['rss_mb'], 'MB')} | "
@@ -314,30 +581,42 @@ def table3_markdown(result: dict) -> str:
 
 
 def _chart_png(result: dict) -> bytes:
+    """Time and memory beside the paper's Maple 16 figures (log scale: they differ by
+    about a thousand times), and the operation counts (which do not vary between
+    runs, so they have no error bars)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    metrics = [("total_s", "time (ms)", 1e3), ("python_peak_mb", "peak Python memory (MB)", 1),
-               ("ops_cse", "operations after CSE", 1)]
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
-    labels = [f"{m}\n{e}" for e in result["results"] for m in METHODS]
-    for ax, (key, title, scale) in zip(axes, metrics):
-        vals, errs = [], []
+    paper = result["paper"]
+    panels = [("total_s", "time_s", "calculation time (s)"),
+              ("python_peak_mb", "memory_mb", "consumed memory (MB)"),
+              ("ops_cse", None, "operations after CSE")]
+    fig, axes = plt.subplots(1, 3, figsize=(12.5, 3.8))
+    for ax, (key, paper_key, title) in zip(axes, panels):
+        labels, vals, errs, colors = [], [], [], []
         for e, res in result["results"].items():
             for m in METHODS:
                 v = res[m][key]
-                if isinstance(v, dict):
-                    vals.append(v["median"] * scale)
-                    errs.append([(v["median"] - v["min"]) * scale,
-                                 (v["max"] - v["median"]) * scale])
-                else:
-                    vals.append(v)
-                    errs.append([0, 0])
-        colors = ["tab:orange" if "newton" in lab else "tab:blue" for lab in labels]
-        ax.bar(range(len(vals)), vals, yerr=np.array(errs).T, color=colors, capsize=3)
-        ax.set_xticks(range(len(vals)), labels, fontsize=8)
+                labels.append(f"{m}\n{e}")
+                colors.append("tab:orange" if m == "newton-euler" else "tab:blue")
+                if isinstance(v, dict) and v["n"] > 1:         # repeated: a spread
+                    errs.append((len(vals), v["median"], v["median"] - v["min"],
+                                 v["max"] - v["median"]))
+                vals.append(v["median"] if isinstance(v, dict) else v)
+        if paper_key is not None:
+            for m in METHODS:
+                labels.append(f"{m}\nMaple 16")
+                vals.append(paper[m][paper_key])
+                colors.append("navajowhite" if m == "newton-euler" else "lightsteelblue")
+            ax.set_yscale("log")
+        ax.bar(range(len(vals)), vals, color=colors)
+        if errs:
+            i, mid, lo, hi = np.array(errs).T
+            ax.errorbar(i, mid, yerr=[lo, hi], fmt="none", ecolor="black", capsize=3)
+        ax.set_xticks(range(len(vals)), labels, fontsize=7)
         ax.set_title(title, fontsize=10)
-    fig.suptitle(f"{result['target']}: Newton–Euler vs vector method (median, min–max)")
+    fig.suptitle(f"{result['target']}: Newton–Euler vs vector method, measured (median, "
+                 f"min–max of {result['repeat']}) and published")
     fig.tight_layout()
     buf = _io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
