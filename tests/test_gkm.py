@@ -137,3 +137,46 @@ def test_cli_jacobian_gkm(capsys):
     assert "J[wz, q6]" in out and "x0 =" in out
     assert main(["jacobian", "gkm"]) == 2
     assert "--symbolic" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("engine", ["sympy", "symengine"])
+@pytest.mark.parametrize("method, frame, other", [("newton-euler", "base", "vector"),
+                                                  ("vector", "end-effector", "newton-euler")])
+def test_form_in_the_other_frame_equals_the_other_method(engine, method, frame, other):
+    """A method's simplified form in the other frame (eq. 21 inside the straight-line
+    program) against the other method's own form: independent derivations, equal at
+    random points of the family; the temporaries are named once each, in order."""
+    pytest.importorskip(engine)
+    form = gkm.unified_form(method, engine, frame=frame)
+    values = gkm.sampler(engine)(32, np.random.default_rng(11))
+    a = np.array(form.evaluate(values))
+    b = np.array(gkm.unified_form(other, engine).evaluate(values))
+    np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-7 * np.abs(b).max())
+    names = [str(sym) for sym, _ in form.temps]
+    assert names == [f"x{k}" for k in range(len(names))]
+
+
+def test_identity_replacement_shares_subtrees_and_equals_xreplace():
+    """The engine's replacement (each distinct subtree once) gives exactly what
+    ``xreplace`` gives, on the raw derivations it is used for."""
+    from reconkin.engines import get_engine
+    eng = get_engine("sympy")
+    rules = gkm.gkm_identities(gkm.gkm_symbols(), eng)
+    for method in ("vector", "newton-euler"):
+        raw, rot = gkm.derive(method)
+        assert eng.replace(raw + rot, rules) == [e.xreplace(rules) for e in raw + rot]
+
+
+def test_cse_continues_the_numbering_without_collisions():
+    """``Engine.cse(start=k)``: new temporaries x{k}, x{k+1}, ... in both engines, also
+    where the input already uses x-symbols, and the program is still equal."""
+    from reconkin.engines import get_engine
+    for name in ("sympy", "symengine"):
+        pytest.importorskip(name)
+        eng = get_engine(name)
+        x0, x1, y = eng.symbol("x0"), eng.symbol("x1"), eng.symbol("y")
+        exprs = [eng.sin(x0 + y) * (x0 + y), (x0 + y) ** 2 + x1]
+        temps, out = eng.cse(exprs, start=2)
+        assert [str(s) for s, _ in temps] == ["x2"]
+        back = [e.xreplace({temps[0][0]: temps[0][1]}) for e in out]
+        assert [eng.to_sympy(e - f).expand() for e, f in zip(back, exprs)] == [0, 0]

@@ -230,19 +230,24 @@ def newton_euler_columns(links: Sequence[Link], weights: Sequence[tuple], alg: A
     zero, one, reduce = alg.zero, alg.one, alg.reduce
     columns: list[list] = []                 # per joint: [vx, vy, vz, ωx, ωy, ωz]
     for link, (rw, tw) in zip(links, weights):
-        r00, r01, r02, Px, r10, r11, r12, Py, r20, r21, r22, Pz = link_transform(link, alg)
-        columns.append([zero, zero, _weighted(tw, one, zero),
-                        zero, zero, _weighted(rw, one, zero)])
-        for c in columns:
+        # the third row of the link's rotation is (0, Ks, Kc) (eq. 1): its zero is never
+        # multiplied (a product with an exact zero costs a symbolic engine dearly)
+        r00, r01, r02, Px, r10, r11, r12, Py, _, r21, r22, Pz = link_transform(link, alg)
+        for c in columns:                    # the joints before this link, carried through
             vx, vy, vz, wx, wy, wz = c
             vx, vy, vz = vx + wy * Pz - wz * Py, vy + wz * Px - wx * Pz, vz + wx * Py - wy * Px
-            c[0] = r00 * vx + r10 * vy + r20 * vz                      # Rᵀ v
-            c[1] = r01 * vx + r11 * vy + r21 * vz
-            c[2] = r02 * vx + r12 * vy + r22 * vz
-            c[3] = r00 * wx + r10 * wy + r20 * wz                      # Rᵀ ω
-            c[4] = r01 * wx + r11 * wy + r21 * wz
-            c[5] = r02 * wx + r12 * wy + r22 * wz
-            if reduce is not None:
+            c[:] = (r00 * vx + r10 * vy, r01 * vx + r11 * vy + r21 * vz,       # Rᵀ v
+                    r02 * vx + r12 * vy + r22 * vz,
+                    r00 * wx + r10 * wy, r01 * wx + r11 * wy + r21 * wz,       # Rᵀ ω
+                    r02 * wx + r12 * wy + r22 * wz)
+        # this link's own joint: ω = (0, 0, R_i) and v = (0, 0, T_i) before the link, so
+        # v + ω × P = (−R_i P_y, R_i P_x, T_i) and Rᵀ ω = R_i (0, Ks, Kc)
+        vx, vy, vz = -_weighted(rw, Py, zero), _weighted(rw, Px, zero), _weighted(tw, one, zero)
+        columns.append([r00 * vx + r10 * vy, r01 * vx + r11 * vy + r21 * vz,
+                        r02 * vx + r12 * vy + r22 * vz,
+                        zero, _weighted(rw, r21, zero), _weighted(rw, r22, zero)])
+        if reduce is not None:
+            for c in columns:
                 c[:] = map(reduce, c)
     return [tuple(c) for c in columns]
 

@@ -204,7 +204,8 @@ class CSEForm:
 def check_equal(original: Sequence[Any], simplified: Sequence[Any] | CSEForm,
                 sampler: Sampler, *, n_points: int = 16, rtol: float = 1e-9,
                 seed: int = 20140218, rng: np.random.Generator | None = None,
-                what: str = "expression") -> float:
+                what: str = "expression",
+                then: Callable[[list], Sequence] | None = None) -> float:
     """Compare two forms of the same expressions at random points; raise if they differ.
 
     The package's one random-point equality check: simplified Jacobians
@@ -225,6 +226,10 @@ def check_equal(original: Sequence[Any], simplified: Sequence[Any] | CSEForm,
         Draw the points from this generator instead of a new one seeded by ``seed``.
     what : str
         Named in the error.
+    then : callable, optional
+        Applied to the values of ``original`` (a list of arrays) before the
+        comparison: ``original`` are then the factors of what ``simplified`` is, e.g.
+        a Jacobian and a rotation whose product (eq. 21) is formed numerically.
 
     Returns
     -------
@@ -245,7 +250,8 @@ def check_equal(original: Sequence[Any], simplified: Sequence[Any] | CSEForm,
     True
     """
     values = sampler(n_points, np.random.default_rng(seed) if rng is None else rng)
-    a = np.array(evaluate(original, values))
+    a = evaluate(original, values)
+    a = np.array(a if then is None else then(a))
     b = np.array(simplified.evaluate(values) if isinstance(simplified, CSEForm)
                  else evaluate(simplified, values))
     with np.errstate(invalid="ignore", over="ignore"):
@@ -263,7 +269,8 @@ def check_equal(original: Sequence[Any], simplified: Sequence[Any] | CSEForm,
 
 def simplify_unified(raw: Sequence[Any], rules: dict, eng, sampler: Sampler,
                      shape: tuple[int, int] = (6, 6), check: bool = True,
-                     rtol: float = 1e-9) -> CSEForm:
+                     rtol: float = 1e-9, rotation: Sequence[Any] | None = None,
+                     transpose: bool = False) -> CSEForm:
     """Simplify unified-GKM expressions exactly: identities, then CSE; checked.
 
     Parameters
@@ -281,16 +288,39 @@ def simplify_unified(raw: Sequence[Any], rules: dict, eng, sampler: Sampler,
     check : bool, default True
         Compare with ``raw`` at random points (:func:`check_equal`).
     rtol : float, default 1e-9
+    rotation : sequence of 9 expressions, optional
+        ``⁰R₆`` as derived, row-major: the result is then ``diag(R, R) · raw``, the
+        Jacobian in the other frame (eq. 21, :func:`reconkin.kinematics.rotate_columns`),
+        with ``raw`` a ``(6, n)`` Jacobian. The rotation is simplified and shares its
+        temporaries with the Jacobian's; the products are formed in the temporaries,
+        never expanded; the check compares with the product of the raw forms.
+    transpose : bool, default False
+        With ``rotation``: ``diag(Rᵀ, Rᵀ)`` (base to end-effector coordinates).
 
     Returns
     -------
     CSEForm
     """
-    reduced = eng.replace(raw, rules)
-    temps, entries = eng.cse(reduced)
+    if rotation is None:
+        reduced = eng.replace(raw, rules)
+        temps, entries = eng.cse(reduced)
+        original = list(raw)
+    else:
+        from .kinematics import rotate_columns
+        rows, n = shape
+
+        def rotated(entries: Sequence[Any], R: Sequence[Any]) -> list:
+            cols = rotate_columns([tuple(entries[r * n + c] for r in range(rows))
+                                   for c in range(n)], R, transpose)
+            return [cols[c][r] for r in range(rows) for c in range(n)]
+        original = list(raw) + list(rotation)
+        temps, entries = eng.cse(eng.replace(original, rules))
+        more, entries = eng.cse(rotated(entries[:-9], entries[-9:]), start=len(temps))
+        temps += more
     form = CSEForm(tuple(temps), tuple(entries), tuple(shape))
-    if check:
-        check_equal(raw, form, sampler, rtol=rtol, what="unified GKM Jacobian")
+    if check:                 # with a rotation: the raw product, formed numerically
+        check_equal(original, form, sampler, rtol=rtol, what="unified GKM Jacobian",
+                    then=None if rotation is None else lambda v: rotated(v[:-9], v[-9:]))
     return form
 
 

@@ -147,12 +147,8 @@ def _symbolic(m: Machine | None, args: argparse.Namespace, code: str | None = No
     if given:
         raise MachineError(f"jacobian: --symbolic takes no {', '.join(given)}")
     if m is None:
-        if args.frame != gkm.METHOD_FRAME[args.method]:
-            J = gkm.unified_jacobian(args.method, args.frame)
-            temps, (reduced,) = sp.cse(J)
-        else:
-            form = gkm.unified_form(args.method)
-            temps, reduced = form.temps, sp.Matrix(6, 6, form.entries)
+        form = gkm.unified_form(args.method, frame=args.frame)
+        temps, reduced = form.temps, sp.Matrix(6, 6, form.entries)
         title = (f"CNC-R GKM (unified, simplified): geometric Jacobian, {args.method} method, "
                  f"{args.frame} frame, rows (v, ω), in q1..q6, R1..R3, T1..T3 (R_i + T_i = 1), "
                  f"theta_i, d_i, a_i, Ks_i, Kc_i (Kc1 = Kc4 = Kc5 = 0 by Table 2)")

@@ -173,20 +173,33 @@ def sampler(engine: str = "sympy", lengths: float = 500.0):
     return sample
 
 
-@lru_cache(maxsize=8)
+@lru_cache(maxsize=16)
 def unified_form(method: str = "vector", engine: str = "sympy", check: bool = True,
-                 rtol: float = 1e-9):
+                 rtol: float = 1e-9, frame: str | None = None):
     """The unified Jacobian simplified (:func:`reconkin.simplify.simplify_unified`).
 
     Cached per arguments (the result is immutable); :func:`derive` and
     :func:`reconkin.simplify.simplify_unified` do the work uncached.
 
+    Parameters
+    ----------
+    method : {"vector", "newton-euler"}
+    engine : {"sympy", "symengine"}
+    check : bool, default True
+        Compare with the raw derivation at random points of the family.
+    rtol : float
+    frame : {"base", "end-effector"}, optional
+        Default: the method's own (:data:`METHOD_FRAME`). The other frame is reached
+        by eq. 21 inside the straight-line program: ``⁰R_6`` of the same
+        derivation is simplified with the Jacobian, and the products are formed in
+        the temporaries (nothing is expanded).
+
     Returns
     -------
     reconkin.simplify.CSEForm
-        Shape ``(6, 6)``, in the method's own frame (:data:`METHOD_FRAME`), checked
-        against the raw derivation at random points of the family unless ``check``
-        is False.
+        Shape ``(6, 6)``, rows ``(v, ω)`` of the origin of frame 6, checked against
+        the raw derivation (rotated by the raw ``⁰R_6`` in the other frame) unless
+        ``check`` is False.
 
     Examples
     --------
@@ -196,10 +209,14 @@ def unified_form(method: str = "vector", engine: str = "sympy", check: bool = Tr
     """
     from ..engines import get_engine
     from ..simplify import simplify_unified
-    raw, _ = derive(method, engine)
+    check_method(method)
+    frame = check_frame(METHOD_FRAME[method] if frame is None else frame)
+    raw, rot = derive(method, engine)
     eng = get_engine(engine)
+    other = frame != METHOD_FRAME[method]
     return simplify_unified(raw, gkm_identities(gkm_symbols(engine), eng), eng, sampler(engine),
-                            check=check, rtol=rtol)
+                            check=check, rtol=rtol, rotation=rot if other else None,
+                            transpose=frame == "end-effector")
 
 
 def unified_rotation(simplified: bool = True) -> "Any":
@@ -221,7 +238,8 @@ def unified_jacobian(method: str = "vector", frame: str | None = None,
     method : {"vector", "newton-euler"}
     frame : {"base", "end-effector"}, optional
         Default: the method's own (:data:`METHOD_FRAME`); the other one is reached by
-        eq. 21, ``J_base = diag(⁰R_6, ⁰R_6) · J_ee``.
+        eq. 21, ``J_base = diag(⁰R_6, ⁰R_6) · J_ee`` (simplified: by
+        :func:`unified_form`, inside its straight-line program).
     simplified : bool, default True
         Apply the family's identities (checked at random points); otherwise the raw
         derivation.
@@ -237,9 +255,8 @@ def unified_jacobian(method: str = "vector", frame: str | None = None,
     check_method(method)
     frame = check_frame(METHOD_FRAME[method] if frame is None else frame)
     if simplified:
-        J = unified_form(method).matrix()
-    else:
-        J = sp.Matrix(6, 6, derive(method)[0])
+        return unified_form(method, frame=frame).matrix()
+    J = sp.Matrix(6, 6, derive(method)[0])
     if frame == METHOD_FRAME[method]:
         return J
     R = unified_rotation(simplified)
