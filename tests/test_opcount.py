@@ -67,3 +67,23 @@ def test_compiled_counts():
     m = reconkin.load("pa10-6c")
     c = compiled(native.source(m)[2]["jvb"])
     assert c.form == "compiled" and c.functions == 12 and c.total > 0
+
+
+def test_point_jacobian_with_symbolic_lengths_costs_less_than_published():
+    """bench/opcount.py: the robsynth-serroblib S6RRRRRR10V2 point Jacobian (symbolic
+    lengths and offset), each block checked against the raw derivation at random
+    points and the translational block against finite differences, costs fewer
+    operations in total than the Maple-optimised code published for it."""
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "bench" / "opcount.py"
+    spec = importlib.util.spec_from_file_location("bench_opcount", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    out = bench.measure()
+    assert out["finite_difference_error"] < 1e-6
+    for block, published in bench.PUBLISHED.items():
+        b = out[block]
+        assert b["total"] == b["additions"] + b["multiplications"] + b["functions"]
+        assert b["total"] < sum(published), (block, b)
+        assert b["functions"] <= published[2]
