@@ -45,6 +45,22 @@ def main() -> None:
     for t, res in results.items():
         print()
         print(complexity.table3_markdown(res))
+    symbolic, imports = [], []
+    for _ in range(5):        # the base-frame Newton-Euler form of the unified model
+        for argv, into in (([sys.executable, "-m", "reconkin", "jacobian", "gkm", "--symbolic",
+                             "--method", "newton-euler"], symbolic),
+                           ([sys.executable, "-c", "import reconkin.cli, reconkin.gkm, "
+                             "reconkin.simplify, sympy"], imports)):
+            t0 = time.perf_counter()
+            subprocess.run(argv, check=True, stdout=subprocess.DEVNULL)
+            into.append(time.perf_counter() - t0)
+    beyond = statistics.median(symbolic) - statistics.median(imports)
+    results["symbolic_newton_euler_wall_s"] = symbolic
+    results["import_wall_s"] = imports
+    print(f"\n`reconkin jacobian gkm --symbolic --method newton-euler` (base frame) wall, "
+          f"median of 5: {statistics.median(symbolic):.2f} s; the imports alone "
+          f"{statistics.median(imports):.2f} s; beyond them {beyond:.2f} s; target ≤ 0.5 s: "
+          f"{'yes' if beyond <= 0.5 else 'NO'}")
     walls = []
     for _ in range(3):
         t0 = time.perf_counter()

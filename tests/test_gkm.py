@@ -180,3 +180,42 @@ def test_cse_continues_the_numbering_without_collisions():
         assert [str(s) for s, _ in temps] == ["x2"]
         back = [e.xreplace({temps[0][0]: temps[0][1]}) for e in out]
         assert [eng.to_sympy(e - f).expand() for e, f in zip(back, exprs)] == [0, 0]
+
+
+@pytest.mark.parametrize("method, frame", [("vector", None), ("newton-euler", None),
+                                           ("newton-euler", "base"),
+                                           ("vector", "end-effector")])
+def test_no_product_of_exclusive_switches_survives_in_the_program(method, frame):
+    """R_i·T_i = 0 (a joint is one type) and Ks_i·Kc_i = 0 (twists are multiples of
+    90°): no product in the simplified program, seen through its temporaries, holds
+    both of such a pair, so none is computed only to vanish."""
+    S = gkm.gkm_symbols()
+    partner = {}
+    for u, w in [(S.R[i], S.T[i]) for i in range(3)] + [(S.Ks[i], S.Kc[i]) for i in range(6)]:
+        partner[u], partner[w] = w, u
+    assert all(ks * kc == 0 for choices in gkm.TWIST_CHOICES for ks, kc in
+               (gkm.control_values(t) for t in choices))
+    form = gkm.unified_form(method, frame=frame)
+    monomial = {}
+
+    def factors(e):
+        if e in partner:
+            return {e}
+        if e in monomial:
+            return monomial[e]
+        if e.is_Mul:
+            return set().union(*(factors(a) for a in e.args))
+        if e.is_Pow and e.exp.is_Integer and e.exp > 0:
+            return factors(e.base)
+        return set()
+    products = 0
+    for sym, expr in list(form.temps) + [(None, e) for e in form.entries]:
+        expr = sp.sympify(expr)
+        for node in sp.preorder_traversal(expr):
+            if node.is_Mul:
+                products += 1
+                fs = factors(node)
+                assert not any(partner[u] in fs for u in fs), (sym, node)
+        if sym is not None:
+            monomial[sym] = factors(expr)
+    assert products > 50
