@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from reconkin import complexity
+from reconkin import MachineError, complexity
 from reconkin.cli import main
 
 
@@ -188,8 +188,14 @@ def test_server_runs_each_pass_in_a_fresh_process(monkeypatch, fork):
     assert set(t) == {"python_peak_mb"} and t["python_peak_mb"] > 0
 
 
-def test_server_reports_a_failing_pass_and_goes_on():
+def test_server_reports_a_failing_pass_and_goes_on(tmp_path):
+    """Bad input met in a pass (a machine file that changed since it was checked) is a
+    MachineError, one line; anything else a RuntimeError; the server goes on."""
     with complexity._Server() as server:
-        with pytest.raises(RuntimeError, match="measurement process failed: .*nowhere"):
+        with pytest.raises(MachineError, match="nowhere"):
             server.run("timed", "nowhere", "vector", "sympy")
+        server._proc.stdin.write(json.dumps({"kind": "timed", "bogus": 1}) + "\n")
+        server._proc.stdin.flush()                  # a request no pass takes: a bug
+        status, message = json.loads(server._proc.stdout.readline())
+        assert status == "error" and message.startswith("TypeError")
         assert server.run("timed", "cnc-fig1b", "vector", "sympy")["total_s"] > 0

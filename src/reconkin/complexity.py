@@ -228,7 +228,8 @@ def _serve() -> None:
                 try:
                     text = json.dumps(["ok", _one_pass(**request)])
                 except BaseException as exc:                 # noqa: BLE001 (sent back)
-                    text = json.dumps(["error", f"{type(exc).__name__}: {exc}"])
+                    text = json.dumps(["input", str(exc)] if isinstance(exc, MachineError)
+                                      else ["error", f"{type(exc).__name__}: {exc}"])
                 with os.fdopen(w, "w") as fh:
                     fh.write(text)
             finally:                                         # never back into the loop
@@ -290,6 +291,8 @@ class _Server:
             detail = self._errors.read().strip().splitlines()[-1:] or ["no message"]
             raise RuntimeError(f"measurement process failed: {detail[0][:500]}")
         status, out = json.loads(line)
+        if status == "input":          # bad input met in the pass (a file changed since)
+            raise MachineError(out)
         if status != "ok":
             raise RuntimeError(f"measurement process failed: {out[:500]}")
         if "points" in out:
