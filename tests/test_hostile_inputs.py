@@ -413,3 +413,14 @@ def test_the_bug_errors_are_internal_errors():
     from reconkin.singularity import CheckError
     for cls in (SimplificationError, CheckError):
         assert issubclass(cls, InternalError) and not issubclass(cls, MachineError)
+
+
+def test_a_huge_joint_value_is_named_in_a_short_line():
+    """A 400-digit integer among the joint values: one readable line, not the digits."""
+    import reconkin
+    m = reconkin.load("pa10-6c")
+    with pytest.raises(reconkin.MachineError) as err:
+        m.jacobian([10 ** 400, 0, 0, 0, 0, 0])
+    text = str(err.value)
+    assert "joint values must be real numbers" in text and "characters)" in text
+    assert len(text) < 200 and "\n" not in text

@@ -471,16 +471,17 @@ class Machine(Tabular):
         try:
             raw = np.asarray(q)
         except (TypeError, ValueError):  # ragged sequences
-            raise MachineError(f"joint values must be numbers, got {q!r}") from None
+            raise MachineError(f"joint values must be numbers, got {short_repr(q)}") from None
         if raw.dtype.kind not in "iuf":
             raise MachineError(f"{self.name}: joint values must be real numbers (integer or "
-                               f"float), got {q!r}")
+                               f"float), got {short_repr(q, 80)}")
         arr = raw.astype(float)
         if arr.shape != (self.n,):
             raise MachineError(
                 f"{self.name}: expected {self.n} joint values, got shape {arr.shape}")
         if not np.all(np.isfinite(arr)):
-            raise MachineError(f"{self.name}: joint values must be finite, got {arr.tolist()}")
+            raise MachineError(f"{self.name}: joint values must be finite, got "
+                               f"{short_repr(arr.tolist(), 80)}")
         return arr
 
 
