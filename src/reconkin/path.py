@@ -32,11 +32,12 @@ import numpy as np
 from .errors import MachineError
 from .frames import pose_from_xyzrpy
 from .ik import DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, check_targets, ikine
+from .tasks import check_task
 from .ik.targets import _check_task, _constants
 from .model import Machine
 
 __all__ = ["PathResult", "follow", "read_poses", "HEADERS", "MAX_CSV_BYTES",
-           "task_singular_values"]
+           "task_singular_values", "task_for_file"]
 
 #: The CSV headers and the task each one gives.
 HEADERS = {("x", "y", "z", "roll", "pitch", "yaw"): "pose",
@@ -189,6 +190,32 @@ def follow(machine: Machine, poses, task: str = "pose", q0=None, *,
     jumps = [int(k) + 1 for k in np.flatnonzero((dq > threshold).any(axis=1))]
     return PathResult(task, reached, Q, rp, ra, its, smin, cond, margin, jumps,
                       dq.sum(axis=0) if N > 1 else np.zeros(n))
+
+
+#: What each task needs of a target: a position (1), also a tool axis (2), a pose (3).
+_NEEDS = {"position": 1, "tool-axis": 2, "pose": 3}
+
+
+def task_for_file(task: str | None, given: str, path: str | os.PathLike) -> str:
+    """The task to follow the targets of a CSV file with: ``task``, or the one its
+    header gives (``given``, :func:`read_poses`); refused when the file lacks what the
+    task needs (a pose task from positions, for example).
+
+    Raises
+    ------
+    MachineError
+        One line naming the task and the file.
+
+    Examples
+    --------
+    >>> task_for_file(None, "tool-axis", "p.csv"), task_for_file("position", "pose", "p.csv")
+    ('tool-axis', 'position')
+    """
+    task = given if task is None else check_task(task)
+    if _NEEDS[task] > _NEEDS[given]:
+        raise MachineError(f"--task {task}: {path} gives {given} targets only (the header "
+                           f"x,y,z,roll,pitch,yaw gives poses, x,y,z,i,j,k tool axes)")
+    return task
 
 
 def read_poses(path: str | os.PathLike, degrees: bool = False) -> tuple[str, np.ndarray]:

@@ -18,7 +18,7 @@ from ..cli import add_machine_argument, print_json, printable
 from ..errors import MachineError
 from ..files import check_writable, set_inputs, write_all
 from ..ik import TASKS
-from ..path import follow, read_poses
+from ..path import follow, read_poses, task_for_file
 from ..progress import progress_bar
 from ..singularity.plots import check_outputs
 
@@ -83,10 +83,6 @@ def _plot(m, r, name: str) -> None:
     plt.close(fig)
 
 
-#: What each task needs of a target: a position (1), also a tool axis (2), a pose (3).
-_NEEDS = {"position": 1, "tool-axis": 2, "pose": 3}
-
-
 def run(args: argparse.Namespace) -> int:
     set_inputs(args.machine, args.poses, getattr(args, "structure_geometry", None))
     if args.output is not None:                           # before any work: fail fast
@@ -98,10 +94,7 @@ def run(args: argparse.Namespace) -> int:
     if args.degrees and given != "pose":
         raise MachineError(f"--degrees: {args.poses} has no angles (its header is that of "
                            f"the {given} task)")
-    task = args.task or given
-    if _NEEDS[task] > _NEEDS[given]:
-        raise MachineError(f"--task {task}: {args.poses} gives {given} targets only (the "
-                           f"header x,y,z,roll,pitch,yaw gives poses, x,y,z,i,j,k tool axes)")
+    task = task_for_file(args.task, given, args.poses)
     with progress_bar(len(Ts), "path", enabled=None if len(Ts) >= PROGRESS_FROM else False,
                       unit="poses") as bar:
         r = follow(m, Ts, task=task, progress=bar.advance)

@@ -54,12 +54,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _task(args, given: str) -> str:
     """The task: ``--task``, or the one of the CSV header; refused if the file lacks it."""
-    from .path import _NEEDS
-    task = args.task or given
-    if _NEEDS[task] > _NEEDS[given]:
-        raise MachineError(f"--task {task}: {args.poses} gives {given} targets only (the "
-                           f"header x,y,z,roll,pitch,yaw gives poses, x,y,z,i,j,k tool axes)")
-    return task
+    from ..path import task_for_file
+    return task_for_file(args.task, given, args.poses)
 
 
 def _check(args) -> None:
