@@ -138,6 +138,28 @@ def test_analyse_records_rank_and_op_counts():
     Jv, Jn = jacobians(parse_code(PA10))
     assert r["ops_vector"] == cse_ops(Jv)[0] > 50
     assert r["ops_newton_euler"] == cse_ops(Jn)[0] > 50
+    # the Jacobian in every DH frame k: counted like the base frame's, frame 0 is it,
+    # an intermediate frame is cheaper (Khalil and Renaud), and the cheapest is named
+    ops = r["ops_frames"]
+    assert len(ops) == 7 and ops[0] == r["ops_vector"]
+    assert r["cheapest_frame"] == ops.index(min(ops)) and min(ops) < 0.7 * ops[0]
+    # what is counted is the Jacobian in frame k: against the core's m.jacobian(q, frame=k)
+    from reconkin.algebra import sympy_algebra
+    from reconkin.catalogue.structures import structure_machine, template_links
+    from reconkin.kinematics import jacobian_columns
+    from reconkin.transforms import joint_symbols, joint_weights
+    st = parse_code(PA10)
+    values = {"d1": 0.3, "d3": 0.45, "d4": 0.05, "d6": 0.08, "a2": 0.1, "a3": 0.2}
+    m = structure_machine(st, values)
+    k = r["cheapest_frame"]
+    cols, _ = jacobian_columns(template_links(st), joint_weights(m), sympy_algebra(),
+                               "vector", frame=k)
+    q = [0.3, -0.7, 1.1, 0.2, -1.3, 0.5]
+    subs = {**{sp.Symbol(n, real=True): v for n, v in values.items()},
+            **dict(zip(joint_symbols(6), q))}
+    J = sp.Matrix(cols).T.subs(subs)
+    J = np.array(J.subs({s: 0 for s in J.free_symbols}), dtype=float)   # the others: 0
+    np.testing.assert_allclose(J, m.jacobian(q, frame=k), atol=1e-12)
     # the singularity module's conditions, as the calibration (θ offsets 0)
     sing = r["singularity"]
     assert sing["complete"] and not sing["singular_everywhere"]
@@ -178,7 +200,7 @@ def test_template_options():
 def _record(code="R0", status="ok"):
     return {"code": code, "model": "chain", "n": 1, "types": "R", "twists": [0],
             "family": None, "status": status, "generic_rank": 1, "ops_vector": 1,
-            "ops_newton_euler": 1, "singularity": {"singular_everywhere": False,
+            "ops_newton_euler": 1, "ops_frames": [1, 1], "cheapest_frame": 0, "singularity": {"singular_everywhere": False,
                                                    "complete": True, "factors": []},
             "classes": [], "message": None, "wall_time": 0.1}
 

@@ -17,7 +17,8 @@ from reconkin.catalogue import Catalogue, analyse, parse_code, shipped_path
 from reconkin.cli import main
 
 SAMPLE = 3
-COMPARED = ("family", "status", "generic_rank", "ops_vector", "ops_newton_euler", "classes")
+COMPARED = ("family", "status", "generic_rank", "ops_vector", "ops_newton_euler", "ops_frames",
+            "cheapest_frame", "classes")
 
 
 @pytest.fixture(scope="module")

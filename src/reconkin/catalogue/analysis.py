@@ -9,6 +9,9 @@ Newton–Euler propagation in the end-effector frame (eq. 8–11) — and record
   common-subexpression elimination (SymPy ``cse``, then
   :meth:`reconkin.simplify.CSEForm.count_ops`: every temporary and every entry; no
   other simplification);
+- ``ops_frames``, ``cheapest_frame``: the vector-method Jacobian counted the same way
+  in every DH frame k = 0..n (:func:`frame_ops`, Khalil and Renaud's intermediate
+  frame, computed in frame k directly), and the frame of fewest operations;
 - ``generic_rank``: the rank of the ``(6, n)`` Jacobian at random geometry and joint
   values (the generic rank with probability 1), from the core's numeric Jacobian;
 - ``singularity``: the report of :func:`reconkin.singularity.singular_conditions` for the
@@ -41,7 +44,7 @@ from typing import TYPE_CHECKING, Any, Iterator
 
 import numpy as np
 
-from ..errors import MachineError
+from ..errors import InternalError, MachineError
 if TYPE_CHECKING:  # pragma: no cover
     import sympy
 
@@ -50,14 +53,14 @@ if TYPE_CHECKING:  # pragma: no cover
 from .structures import (DEFAULT_TEMPLATE, GeometryTemplate, Structure, family_of,
                          structure_machine, template_links)
 
-__all__ = ["analyse", "jacobians", "cse_ops", "generic_rank", "random_values",
+__all__ = ["analyse", "jacobians", "cse_ops", "frame_ops", "generic_rank", "random_values",
            "model_of", "singular_conditions", "template_substitutions", "sympy_random_state",
            "RECORD_FIELDS"]
 
 #: Keys of the record :func:`analyse` returns (the catalogue's columns, see store.py).
 RECORD_FIELDS = ("code", "model", "n", "types", "twists", "family", "status",
-                 "generic_rank", "ops_vector", "ops_newton_euler", "singularity",
-                 "classes", "message", "wall_time")
+                 "generic_rank", "ops_vector", "ops_newton_euler", "ops_frames",
+                 "cheapest_frame", "singularity", "classes", "message", "wall_time")
 
 
 def model_of(structure: Structure) -> str:
@@ -109,6 +112,35 @@ def cse_ops(J: "sympy.Matrix") -> tuple[int, "CSEForm"]:
     temps, (reduced,) = sp.cse(J, order="none")    # same count as "canonical", faster
     form = CSEForm(tuple(temps), tuple(reduced), (J.rows, J.cols))
     return form.count_ops(), form
+
+
+def frame_ops(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE
+              ) -> list[int]:
+    """Operations of the vector-method Jacobian expressed in each DH frame k = 0..n.
+
+    Khalil and Renaud's intermediate frame: the frames of the chain seen from frame k
+    (:func:`reconkin.kinematics.chain_from`), then the columns of eq. 14–17, each
+    Jacobian counted as :func:`cse_ops` counts the base-frame one (frame 0 is that
+    Jacobian: its count is ``ops_vector``).
+
+    Examples
+    --------
+    >>> from reconkin.catalogue import parse_code
+    >>> ops = frame_ops(parse_code("R-90.R0.R90.R-90.R90.R0"))
+    >>> len(ops), ops.index(min(ops)) not in (0, 6)
+    (7, True)
+    """
+    import sympy as sp
+    from ..algebra import sympy_algebra
+    from ..kinematics import jacobian_columns
+    from ..transforms import joint_weights
+    links = template_links(structure, template)
+    weights = joint_weights(structure_machine(structure))
+    out = []
+    for k in range(len(links) + 1):
+        cols, _ = jacobian_columns(links, weights, sympy_algebra(), "vector", frame=k)
+        out.append(cse_ops(sp.Matrix(cols).T)[0])
+    return out
 
 
 def random_values(structure: Structure, template: GeometryTemplate, rng: np.random.Generator
@@ -314,6 +346,10 @@ def _analyse(structure: Structure, template: GeometryTemplate, rank_samples: int
     Jv, Jn = jacobians(structure, template)
     ops_v, form_v = cse_ops(Jv)
     ops_n, form_n = cse_ops(Jn)
+    ops_frames = frame_ops(structure, template)
+    if ops_frames[0] != ops_v:
+        raise InternalError(f"{structure.code}: the vector Jacobian in frame 0 counts "
+                            f"{ops_frames[0]} operations, in the base frame {ops_v}")
     _check_against_core(structure, template, (form_v, form_n), rng, check_rtol)
     rank = generic_rank(structure, template, samples=rank_samples, rtol=rank_rtol,
                         seed=int(rng.integers(2**32)))
@@ -325,7 +361,8 @@ def _analyse(structure: Structure, template: GeometryTemplate, rank_samples: int
     return {"code": structure.code, "model": model_of(structure), "n": len(structure.types),
             "types": structure.types, "twists": list(structure.twists),
             "family": family_of(structure), "status": "ok", "generic_rank": rank,
-            "ops_vector": ops_v, "ops_newton_euler": ops_n,
+            "ops_vector": ops_v, "ops_newton_euler": ops_n, "ops_frames": ops_frames,
+            "cheapest_frame": ops_frames.index(min(ops_frames)),
             "singularity": report.to_json(),
             "classes": sorted({c.cls for c in report.factors}), "message": None,
             "wall_time": time.perf_counter() - start}

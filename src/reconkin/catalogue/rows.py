@@ -48,6 +48,8 @@ def encode_record(r: dict[str, Any], time_limit: float, finished: str
     row = (r["code"], r["model"], r["n"], r["types"], json.dumps(r["twists"]),
            r.get("family"), r["status"], r.get("generic_rank"),
            r.get("ops_vector"), r.get("ops_newton_euler"),
+           None if r.get("ops_frames") is None else json.dumps(r["ops_frames"]),
+           r.get("cheapest_frame"),
            None if sing is None else json.dumps(sing, sort_keys=True),
            None if sing is None else int(bool(sing["singular_everywhere"])),
            None if sing is None else int(bool(sing["complete"])),
@@ -151,9 +153,19 @@ def decode_row(path: Path, row: tuple) -> dict[str, Any]:
         if d["status"] not in STATUSES:
             raise BadRow(f"status: expected one of {', '.join(STATUSES)}, got "
                           f"{short(d['status'])}")
-        for c in ("generic_rank", "ops_vector", "ops_newton_euler", "singular_everywhere",
-                  "singularity_complete"):
+        for c in ("generic_rank", "ops_vector", "ops_newton_euler", "cheapest_frame",
+                  "singular_everywhere", "singularity_complete"):
             _integer(d[c], c)
+        if d["ops_frames"] is not None:
+            frames = _json(d["ops_frames"], "ops_frames")
+            if not (isinstance(frames, list) and len(frames) == d["n"] + 1 and all(
+                    isinstance(k, int) and not isinstance(k, bool) for k in frames)):
+                raise BadRow(f"ops_frames: expected {d['n'] + 1} integers (frames 0..n), "
+                             f"got {short(frames)}")
+            if d["cheapest_frame"] != frames.index(min(frames)):
+                raise BadRow(f"cheapest_frame: {short(d['cheapest_frame'])} is not the "
+                             f"frame of fewest operations in ops_frames")
+            d["ops_frames"] = frames
         if d["singularity"] is not None:
             d["singularity"] = _json(d["singularity"], "singularity")
             _check_singularity(d["singularity"])

@@ -4,9 +4,10 @@ The schema is public (docs/catalogue.md) so that any SQLite client can ask quest
 
     meta(key TEXT PRIMARY KEY, value TEXT)          -- format, schema, model, template
     structures(code TEXT PRIMARY KEY, model, n, types, twists, family, status,
-               generic_rank, ops_vector, ops_newton_euler, singularity,
-               singular_everywhere, singularity_complete, message, wall_time,
-               time_limit, worker, finished_at)
+               generic_rank, ops_vector, ops_newton_euler, ops_frames,
+               cheapest_frame, singularity, singular_everywhere,
+               singularity_complete, message, wall_time, time_limit, worker,
+               finished_at)
     singular_classes(code, class)                   -- one row per class of a structure
 
 A file is recognised as a catalogue by its SQLite header (``PRAGMA application_id`` is
@@ -19,7 +20,7 @@ Examples
 >>> statements(SCHEMA)[0].split("(")[0]
 'CREATE TABLE meta '
 >>> len(COLUMNS), STATUSES
-(18, ('ok', 'timeout', 'error'))
+(20, ('ok', 'timeout', 'error'))
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ __all__ = ["APPLICATION_ID", "SCHEMA_VERSION", "STATUSES", "FORMAT", "SCHEMA", "
 #: ``PRAGMA application_id`` of a catalogue: the ASCII bytes "RKCT".
 APPLICATION_ID = int.from_bytes(b"RKCT", "big")
 #: ``PRAGMA user_version`` of this schema.
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 #: Status of a row: analysed, exceeded its time limit, or failed with a message.
 STATUSES = ("ok", "timeout", "error")
 #: The ``format`` a catalogue's ``meta`` table names.
@@ -56,6 +57,8 @@ CREATE TABLE structures (
     generic_rank     INTEGER,               -- rank of the (6, n) Jacobian at a generic point
     ops_vector       INTEGER,               -- operations, vector method (base frame), after CSE
     ops_newton_euler INTEGER,               -- operations, Newton-Euler (end-effector frame)
+    ops_frames       TEXT,                  -- JSON: operations, vector method, in DH frames 0..n
+    cheapest_frame   INTEGER,               -- the frame k of fewest of them (the lowest if tied)
     singularity      TEXT,                  -- JSON report of the singular conditions, or NULL
     singular_everywhere INTEGER,            -- 1: det J identically 0 (rank < 6 everywhere)
     singularity_complete INTEGER,           -- 1: all conditions found, 0: too large (see report)
@@ -65,7 +68,8 @@ CREATE TABLE structures (
     worker           TEXT,                  -- host:pid of the process that analysed it
     finished_at      TEXT NOT NULL,         -- UTC, ISO 8601
     CHECK (status != 'ok' OR (generic_rank IS NOT NULL AND ops_vector IS NOT NULL
-                              AND ops_newton_euler IS NOT NULL AND singularity IS NOT NULL
+                              AND ops_newton_euler IS NOT NULL AND ops_frames IS NOT NULL
+                              AND cheapest_frame IS NOT NULL AND singularity IS NOT NULL
                               AND singular_everywhere IS NOT NULL
                               AND singularity_complete IS NOT NULL))
 );
@@ -83,8 +87,9 @@ PRAGMA user_version = {SCHEMA_VERSION};
 
 #: Columns of ``structures``, in the order rows are written and read.
 COLUMNS = ("code", "model", "n", "types", "twists", "family", "status", "generic_rank",
-           "ops_vector", "ops_newton_euler", "singularity", "singular_everywhere",
-           "singularity_complete", "message", "wall_time", "time_limit", "worker",
+           "ops_vector", "ops_newton_euler", "ops_frames", "cheapest_frame", "singularity",
+           "singular_everywhere", "singularity_complete", "message", "wall_time",
+           "time_limit", "worker",
            "finished_at")
 
 

@@ -142,7 +142,7 @@ def failure_record(task: dict, status: str, message: str, wall_time: float) -> d
     return {"code": s.code, "model": model_of(s), "n": len(s.types), "types": s.types,
             "twists": list(s.twists), "family": family_of(s), "status": status,
             "generic_rank": None, "ops_vector": None, "ops_newton_euler": None,
-            "singularity": None, "classes": [], "message": message, "wall_time": wall_time}
+            "ops_frames": None, "cheapest_frame": None, "singularity": None, "classes": [], "message": message, "wall_time": wall_time}
 
 
 def analyse_task(task: dict) -> dict[str, Any]:

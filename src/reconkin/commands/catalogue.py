@@ -261,6 +261,11 @@ def _show(args: argparse.Namespace) -> int:
     print(f"  generic rank      {p(row['generic_rank'])}")
     print(f"  ops vector        {p(row['ops_vector'])}  (base frame, after CSE)")
     print(f"  ops Newton-Euler  {p(row['ops_newton_euler'])}  (end-effector frame, after CSE)")
+    if row.get("ops_frames") is not None:
+        k = row["cheapest_frame"]
+        print(f"  ops vector, frame k = 0..{len(row['ops_frames']) - 1}  "
+              f"{' '.join(str(v) for v in row['ops_frames'])}  (fewest in frame {p(k)}: "
+              f"{row['ops_frames'][k]})")
     sing = row["singularity"]
     if sing is None:
         print("  singularity       -")
