@@ -176,10 +176,11 @@ def test_server_runs_each_pass_in_a_fresh_process(monkeypatch, fork):
     passes cost about the same, and the sizes and points asked for."""
     if not fork:
         monkeypatch.delattr(complexity.os, "fork")
-    with complexity._Server() as server:
-        a = server.run("timed", "cnc-fig1b", "vector", "sympy", sizes=True, points=True)
-        b = server.run("timed", "cnc-fig1b", "vector", "sympy")
-        t = server.run("traced", "cnc-fig1b", "vector", "sympy")
+    with complexity._server() as server:
+        a = complexity._run(server, "timed", "cnc-fig1b", "vector", "sympy", sizes=True,
+                            points=True)
+        b = complexity._run(server, "timed", "cnc-fig1b", "vector", "sympy")
+        t = complexity._run(server, "traced", "cnc-fig1b", "vector", "sympy")
     assert {"derive_s", "simplify_s", "total_s", "rss_mb", "sizes", "points"} <= set(a)
     assert "sizes" not in b and "points" not in b
     assert a["sizes"] == complexity.sizes("cnc-fig1b", "vector")
@@ -190,12 +191,43 @@ def test_server_runs_each_pass_in_a_fresh_process(monkeypatch, fork):
 
 def test_server_reports_a_failing_pass_and_goes_on(tmp_path):
     """Bad input met in a pass (a machine file that changed since it was checked) is a
-    MachineError, one line; anything else a RuntimeError; the server goes on."""
-    with complexity._Server() as server:
+    MachineError, one line; a bug an InternalError; the server goes on."""
+    with complexity._server() as server:
         with pytest.raises(MachineError, match="nowhere"):
-            server.run("timed", "nowhere", "vector", "sympy")
+            complexity._run(server, "timed", "nowhere", "vector", "sympy")
         server._proc.stdin.write(json.dumps({"kind": "timed", "bogus": 1}) + "\n")
         server._proc.stdin.flush()                  # a request no pass takes: a bug
         status, message = json.loads(server._proc.stdout.readline())
         assert status == "error" and message.startswith("TypeError")
-        assert server.run("timed", "cnc-fig1b", "vector", "sympy")["total_s"] > 0
+        assert complexity._run(server, "timed", "cnc-fig1b", "vector", "sympy")["total_s"] > 0
+
+
+def test_every_pass_measures_the_file_as_it_was_read_once(tmp_path):
+    """The target's file is read once for the whole measurement: a pass after the file
+    was replaced by another machine still measures the first."""
+    from reconkin import io
+    path = tmp_path / "m.toml"
+    io.save(io.load("cnc-fig1b"), path)
+    text = complexity._snapshot(str(path))
+    io.save(io.load("pa10-6c"), path)                  # replaced while measuring
+    with complexity._server() as server:
+        out = complexity._run(server, "timed", str(path), "vector", "sympy", sizes=True,
+                              text=text)
+    assert out["sizes"] == complexity.sizes("cnc-fig1b", "vector")
+    assert complexity._snapshot("pa10-6c") is None and complexity._snapshot("gkm") is None
+
+
+def test_a_pass_that_dies_is_named_in_one_line():
+    import os
+    import signal
+    from reconkin.passes import _ended
+    assert _ended(signal.SIGKILL) == "was killed by signal 9 (SIGKILL)"
+    assert _ended(3 << 8) == "exited with status 3"
+    assert os.WIFSIGNALED(signal.SIGKILL)
+
+
+def test_compare_takes_a_structure_code_with_its_geometry(capsys):
+    assert main(["compare", "T90.T90.T0.R-90.R90.R0", "--geometry", "pa10-modules",
+                 "--repeat", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["results"]["sympy"]["vector"]["ops_raw"] > 0 and out["agreement"] < 1e-8

@@ -145,7 +145,8 @@ def test_cli_jacobian_gkm(capsys):
 def test_form_in_the_other_frame_equals_the_other_method(engine, method, frame, other):
     """A method's simplified form in the other frame (eq. 21 inside the straight-line
     program) against the other method's own form: independent derivations, equal at
-    random points of the family; the temporaries are named once each, in order."""
+    random points of the family, with the same exact zeros; the temporaries are named
+    once each, in order (those no entry needs dropped)."""
     pytest.importorskip(engine)
     form = gkm.unified_form(method, engine, frame=frame)
     values = gkm.sampler(engine)(32, np.random.default_rng(11))
@@ -153,7 +154,9 @@ def test_form_in_the_other_frame_equals_the_other_method(engine, method, frame, 
     b = np.array(gkm.unified_form(other, engine).evaluate(values))
     np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-7 * np.abs(b).max())
     names = [str(sym) for sym, _ in form.temps]
-    assert names == [f"x{k}" for k in range(len(names))]
+    assert names == sorted(set(names), key=lambda n: int(n[1:]))   # each once, in order
+    # entries zero only by a trigonometric identity (R Rᵀ z) come out exactly 0
+    assert form.nonzero() == gkm.unified_form(other, engine).nonzero()
 
 
 def test_identity_replacement_shares_subtrees_and_equals_xreplace():

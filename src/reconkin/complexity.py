@@ -31,11 +31,8 @@ from __future__ import annotations
 
 import base64
 import io as _io
-import json
 import os
 import statistics
-import subprocess
-import sys
 import time
 import tracemalloc
 from pathlib import Path
@@ -69,12 +66,33 @@ REPORT_SUFFIXES = (".md", ".html")
 _NATIVE = {"vector": "base", "newton-euler": "end-effector"}
 
 
+#: In a measurement process: the text of each target's machine file as the parent read
+#: it once for the whole measurement (:func:`_snapshot`), so that every pass measures
+#: the same machine even if the file changes meanwhile.
+_SNAPSHOTS: dict[str, str] = {}
+
+
 def _target(name: str) -> "str | Machine":
     if name == "gkm":
         return "gkm"
     from . import io
-    m = io.load(name)
-    return m
+    text = _SNAPSHOTS.get(name)
+    return io.load(name) if text is None else io.loads(text, origin=str(name))
+
+
+def _snapshot(target: Any) -> str | None:
+    """The text the measurement processes load ``target`` from (checked), or None for
+    the unified model and the built-ins: a machine file read once, a structure code
+    under its geometry written out."""
+    from . import io
+    if target == "gkm" or (type(target) is str and target in io.builtin_names()):
+        return None
+    if isinstance(target, io.StructureName):
+        text = io.dumps(target.machine)
+    else:
+        text = io.read_text(Path(target))
+    io.loads(text, origin=str(target))          # what is measured is a valid machine
+    return text
 
 
 def _pipeline(target: str, method: str, engine: str) -> tuple[Any, Any, float, float]:
@@ -181,9 +199,12 @@ def run_once(target: str, method: str, engine: str) -> dict:
 
 
 def _one_pass(kind: str, target: str, method: str, engine: str, sizes: bool = False,
-              points: bool = False) -> dict:
+              points: bool = False, text: str | None = None) -> dict:
     """One pass of a measurement process, as JSON-ready figures; after the timing,
-    the :func:`sizes_of` and :func:`points_of` of its forms when asked."""
+    the :func:`sizes_of` and :func:`points_of` of its forms when asked. ``text``: the
+    target's machine file as :func:`_snapshot` read it."""
+    if text is not None:
+        _SNAPSHOTS[target] = text
     if kind == "traced":
         return {"python_peak_mb": traced_pass(target, method, engine)}
     out, raw, simp = timed_pass(target, method, engine)
@@ -195,134 +216,21 @@ def _one_pass(kind: str, target: str, method: str, engine: str, sizes: bool = Fa
     return out
 
 
-#: What a measurement server imports before it forks: the package and the parts of
-#: SymPy the derivation and simplification import on first use, so that neither the
-#: times nor the memory peaks of a pass include importing modules.
-_PRELOAD = ("reconkin.complexity", "reconkin.gkm", "reconkin.simplify", "reconkin.io",
-            "reconkin.jacobian", "sympy", "sympy.combinatorics", "sympy.tensor.tensor",
-            "sympy.sets.setexpr")
+def _server():
+    """A :class:`reconkin.passes.PassServer` of :func:`_one_pass`."""
+    from .passes import PassServer
+    return PassServer("complexity")
 
 
-def _serve() -> None:
-    """The loop of a measurement server (started by :class:`_Server`).
-
-    It imports the package, then for each request (a JSON line on stdin) forks a
-    child that runs the pass and sends its figures back; the server answers with one
-    JSON line on stdout. Every child starts from the same idle, freshly imported
-    state: cold caches, no work done. Ctrl-C ends the child quietly; the server
-    itself ends when its stdin closes.
-    """
-    import importlib
-    import signal
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    for name in _PRELOAD:
-        importlib.import_module(name)
-    for line in sys.stdin:
-        request = json.loads(line)
-        r, w = os.pipe()
-        pid = os.fork()
-        if pid == 0:                                         # the child
-            try:
-                os.close(r)
-                signal.signal(signal.SIGINT, signal.SIG_DFL)
-                try:
-                    text = json.dumps(["ok", _one_pass(**request)])
-                except BaseException as exc:                 # noqa: BLE001 (sent back)
-                    text = json.dumps(["input", str(exc)] if isinstance(exc, MachineError)
-                                      else ["error", f"{type(exc).__name__}: {exc}"])
-                with os.fdopen(w, "w") as fh:
-                    fh.write(text)
-            finally:                                         # never back into the loop
-                os._exit(0)
-        os.close(w)
-        with os.fdopen(r) as fh:
-            text = fh.read()
-        _, status = os.waitpid(pid, 0)
-        if not text:
-            text = json.dumps(["error", f"the measurement process ended without a result "
-                                        f"(wait status {status})"])
-        sys.stdout.write(text + "\n")
-        sys.stdout.flush()
-
-
-class _Server:
-    """A process that imports the package once and forks a fresh child for every
-    pass (:func:`_serve`); where there is no ``fork``, every pass is a new
-    interpreter instead.
-
-    Examples
-    --------
-    >>> with _Server() as server:                                  # doctest: +SKIP
-    ...     server.run("timed", "pa10-6c", "vector", "sympy")["total_s"]
-    0.46
-    """
-
-    _CODE = "from reconkin.complexity import _serve; _serve()"
-
-    def __init__(self) -> None:
-        import tempfile
-        self._errors = tempfile.TemporaryFile(mode="w+")
-        self._env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-        self._proc = None
-        if hasattr(os, "fork"):
-            self._proc = subprocess.Popen([sys.executable, "-c", self._CODE],
-                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                          stderr=self._errors, text=True, env=self._env)
-
-    def run(self, kind: str, target: str, method: str, engine: str, *,
-            sizes: bool = False, points: bool = False) -> dict:
-        """One pass in a fresh process (:func:`_one_pass`); its figures."""
-        request = {"kind": kind, "target": target, "method": method, "engine": engine,
-                   "sizes": sizes, "points": points}
-        if self._proc is None:
-            code = ("import json, sys; from reconkin.complexity import _one_pass; "
-                    "print(json.dumps(['ok', _one_pass(**json.loads(sys.argv[1]))]))")
-            done = subprocess.run([sys.executable, "-c", code, json.dumps(request)],
-                                  capture_output=True, text=True, env=self._env)
-            line = done.stdout.strip().splitlines()[-1:] or [""]
-            line = line[0]
-            self._errors.write(done.stderr)
-        else:
-            self._proc.stdin.write(json.dumps(request) + "\n")
-            self._proc.stdin.flush()
-            line = self._proc.stdout.readline()
-        if not line:
-            self._errors.seek(0)
-            detail = self._errors.read().strip().splitlines()[-1:] or ["no message"]
-            raise RuntimeError(f"measurement process failed: {detail[0][:500]}")
-        status, out = json.loads(line)
-        if status == "input":          # bad input met in the pass (a file changed since)
-            raise MachineError(out)
-        if status != "ok":
-            raise RuntimeError(f"measurement process failed: {out[:500]}")
-        if "points" in out:
-            out["points"] = {k: None if v is None else np.array(v)
-                             for k, v in out["points"].items()}
-        return out
-
-    def close(self) -> None:
-        """End the server (and with it the loop); idempotent."""
-        if self._proc is not None:
-            try:
-                self._proc.stdin.close()
-            except OSError:
-                pass
-            try:
-                self._proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self._proc.kill()
-                self._proc.wait()
-            self._proc.stdout.close()
-            self._proc = None
-        self._errors.close()
-
-    def __enter__(self) -> "_Server":
-        return self
-
-    def __exit__(self, kind, *exc) -> None:
-        if kind is not None and self._proc is not None:    # interrupted: do not wait
-            self._proc.kill()
-        self.close()
+def _run(server, kind: str, target: str, method: str, engine: str, *, sizes: bool = False,
+         points: bool = False, text: str | None = None) -> dict:
+    """One pass on ``server``, its figures (the eq. 21 points as arrays)."""
+    out = server.run(kind=kind, target=str(target), method=method, engine=engine,
+                     sizes=sizes, points=points, text=text)
+    if "points" in out:
+        out["points"] = {k: None if v is None else np.array(v)
+                         for k, v in out["points"].items()}
+    return out
 
 
 def sizes_of(target: str, method: str, engine: str, raw: Any, simp: Any) -> dict:
@@ -453,6 +361,7 @@ def measure(target: str = "gkm", engines: tuple[str, ...] = ("sympy",), repeat: 
     if repeat < 1:
         raise MachineError(f"--repeat must be at least 1, got {repeat}")
     name = target if target == "gkm" else _target(target).name
+    text = _snapshot(target)
     if isinstance(engines, str) or not isinstance(engines, (tuple, list)):
         raise MachineError(f"engines must be a tuple of engine names, got "
                            f"{type(engines).__name__}")
@@ -470,16 +379,16 @@ def measure(target: str = "gkm", engines: tuple[str, ...] = ("sympy",), repeat: 
     for job in sorted(jobs, key=lambda job: job[1] != "vector"):   # the longer first
         traced_jobs.put(job)
 
-    def take_traced(server: _Server, report) -> None:
+    def take_traced(server, report) -> None:
         while True:
             try:
                 e, m = traced_jobs.get_nowait()
             except queue.Empty:
                 return
-            peaks[e, m] = server.run("traced", target, m, e)["python_peak_mb"]
+            peaks[e, m] = _run(server, "traced", target, m, e, text=text)["python_peak_mb"]
             report()
 
-    def second_lane(server: _Server) -> None:
+    def second_lane(server) -> None:
         try:
             take_traced(server, lambda: done.put(None))
         except BaseException as exc:          # noqa: BLE001 (raised in the caller)
@@ -498,15 +407,15 @@ def measure(target: str = "gkm", engines: tuple[str, ...] = ("sympy",), repeat: 
                 return
 
     parallel = _cores() > 1
-    with _Server() as first, (_Server() if parallel else first) as second, \
+    with _server() as first, (_server() if parallel else first) as second, \
             progress_bar(len(jobs) * (repeat + 1), f"measuring {name}", enabled=progress,
                          unit="runs") as bar:
         if parallel:                  # the traced passes, beside the timed ones
             threading.Thread(target=second_lane, args=(second,), daemon=True).start()
         for rep in range(repeat):     # the timed passes, one at a time
             for e, m in jobs:
-                out = first.run("timed", target, m, e, sizes=rep == 0,
-                                points=rep == 0 and e == engines[0])
+                out = _run(first, "timed", target, m, e, sizes=rep == 0,
+                           points=rep == 0 and e == engines[0], text=text)
                 extras.setdefault((e, m), {}).update(
                     {k: out.pop(k) for k in ("sizes", "points") if k in out})
                 runs[e, m].append(out)

@@ -267,6 +267,36 @@ def check_equal(original: Sequence[Any], simplified: Sequence[Any] | CSEForm,
 
 # --- the unified CNC-R GKM ---------------------------------------------------------
 
+def _drop_vanishing(temps: list, entries: list, sampler: Sampler, eng,
+                    n_points: int = 32, seed: int = 21) -> tuple[list, list]:
+    """Entries that vanish at every one of ``n_points`` random points of the family
+    made exactly 0, then the temporaries no entry needs dropped.
+
+    A product of eq. 21 can be identically zero (the angular velocity of the first
+    joint seen in another frame: ``R Rᵀ z``) without any factor being zero: only a
+    trigonometric identity shows it. An entry that is at most ``1e-12 · (1 + max|J|)``
+    at that many random points is zero as a polynomial in the sines and cosines with
+    probability 1; the caller's check against the raw form then tests the result at
+    other points.
+    """
+    values = sampler(n_points, np.random.default_rng(seed))
+    got = np.array(CSEForm(tuple(temps), tuple(entries), (1, len(entries))).evaluate(values),
+                   dtype=float).reshape(len(entries), -1)
+    scale = 1.0 + np.abs(got).max(axis=0)
+    zero = eng.number(0)
+    entries = [zero if np.all(np.abs(v) <= 1e-12 * scale) else e
+               for e, v in zip(entries, got)]
+    needed: set = set()
+    for e in entries:
+        needed |= set(getattr(e, "free_symbols", ()))
+    kept = []
+    for sym, expr in reversed(temps):       # a temporary is needed by later ones only
+        if sym in needed:
+            kept.append((sym, expr))
+            needed |= set(expr.free_symbols)
+    return kept[::-1], entries
+
+
 def simplify_unified(raw: Sequence[Any], rules: dict, eng, sampler: Sampler,
                      shape: tuple[int, int] = (6, 6), check: bool = True,
                      rtol: float = 1e-9, rotation: Sequence[Any] | None = None,
@@ -317,6 +347,7 @@ def simplify_unified(raw: Sequence[Any], rules: dict, eng, sampler: Sampler,
         temps, entries = eng.cse(eng.replace(original, rules))
         more, entries = eng.cse(rotated(entries[:-9], entries[-9:]), start=len(temps))
         temps += more
+        temps, entries = _drop_vanishing(temps, entries, sampler, eng)
     form = CSEForm(tuple(temps), tuple(entries), tuple(shape))
     if check:                 # with a rotation: the raw product, formed numerically
         check_equal(original, form, sampler, rtol=rtol, what="unified GKM Jacobian",

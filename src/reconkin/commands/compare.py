@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..cli import print_json
+from ..cli import print_json, printable
 from ..files import set_inputs
 from ..options import ENGINES
 
@@ -13,8 +13,9 @@ HELP = "measure the vector and Newton-Euler methods: time, memory, size (Table 3
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("target", metavar="TARGET",
-                        help="'gkm' (the unified CNC-R GKM) or a machine (built-in or .toml)")
+    parser.add_argument("machine", metavar="TARGET",
+                        help="'gkm' (the unified CNC-R GKM) or a machine (built-in, .toml, "
+                             "or a structure code with --geometry)")
     parser.add_argument("--engine", action="append", choices=ENGINES,
                         help="symbolic engine; repeat to compare engines (default sympy)")
     parser.add_argument("--repeat", type=int, default=3, help="repetitions (default 3)")
@@ -25,11 +26,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from .. import complexity
-    set_inputs(args.target)
+    set_inputs(args.machine, getattr(args, "structure_geometry", None))
     if args.report is not None:                     # before the (long) measurement
         complexity.check_report(args.report)
     engines = tuple(dict.fromkeys(args.engine or ["sympy"]))
-    result = complexity.measure(args.target, engines, repeat=args.repeat)
+    result = complexity.measure(args.machine, engines, repeat=args.repeat)
     if args.report:
         written = complexity.write_report(result, args.report)
         result["report"] = [str(p) for p in written]
@@ -38,5 +39,5 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(complexity.table3_markdown(result))
         if args.report:
-            print(f"\nreport: {', '.join(result['report'])}")
+            print(f"\nreport: {', '.join(printable(r) for r in result['report'])}")
     return 0
