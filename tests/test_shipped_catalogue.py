@@ -56,3 +56,19 @@ def test_query_and_show_read_it_without_db(capsys):
     assert out["db"] == str(shipped_path()) and out["count"] == 2
     assert main(["catalogue", "show", "R-90.R0.R90.R-90.R90.R0"]) == 0
     assert "R-90.R0.R90.R-90.R90.R0" in capsys.readouterr().out
+
+
+def test_query_bounds_the_cheapest_frame_count(shipped, capsys):
+    """--ops-method cheapest-frame bounds ops_frames[cheapest_frame]: exactly the rows
+    whose cheapest count is at most N, and the table shows it as count@frame."""
+    rows = shipped.query()
+    want = sorted(r["code"] for r in rows if r["ops_frames"][r["cheapest_frame"]] <= 40)
+    got = sorted(r["code"] for r in shipped.query(max_ops=40, ops_method="cheapest-frame"))
+    assert got == want and 0 < len(want) < len(rows)
+    assert all(min(r["ops_frames"]) == r["ops_frames"][r["cheapest_frame"]] for r in rows)
+    capsys.readouterr()
+    assert main(["catalogue", "query", "--max-ops", "37", "--ops-method", "cheapest-frame",
+                 "--types", "TTTRRR", "--limit", "1"]) == 0
+    out = capsys.readouterr().out
+    import re
+    assert "ops_k@k" in out and re.search(r" (3[0-7]|[12][0-9])@[1-5] ", out), out

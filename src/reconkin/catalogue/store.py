@@ -270,7 +270,10 @@ class Catalogue(OpenDatabase):
         max_ops : int, optional
             Keep structures whose Jacobian by ``ops_method`` has at most this many
             operations (any integer; beyond SQLite's 64-bit range it bounds nothing).
-        ops_method : {"vector", "newton-euler"}
+        ops_method : {"vector", "newton-euler", "cheapest-frame"}
+            The vector method's count in the base frame, Newton–Euler's in the
+            end-effector frame, or the vector method's in the structure's cheapest DH
+            frame (``ops_frames[cheapest_frame]``).
         status : iterable of str, optional
             Keep these statuses (default: all).
         limit : int, optional
@@ -301,11 +304,13 @@ class Catalogue(OpenDatabase):
         if full_rank:
             where.append("s.generic_rank = min(6, s.n)")
         if max_ops is not None:
-            column = {"vector": "ops_vector", "newton-euler": "ops_newton_euler"}.get(ops_method)
+            column = {"vector": "s.ops_vector", "newton-euler": "s.ops_newton_euler",
+                      "cheapest-frame": "json_extract(s.ops_frames, '$[' || "
+                                        "s.cheapest_frame || ']')"}.get(ops_method)
             if column is None:
-                raise MachineError(f"unknown method {ops_method!r}: expected 'vector' or "
-                                   f"'newton-euler'")
-            where.append(f"s.{column} <= ?")
+                raise MachineError(f"unknown method {ops_method!r}: expected 'vector', "
+                                   f"'newton-euler' or 'cheapest-frame'")
+            where.append(f"{column} <= ?")
             args.append(max(-_INT64_MAX - 1, min(_INT64_MAX, int(max_ops))))
         statuses = list(status or [])
         for st in statuses:

@@ -91,9 +91,11 @@ def _query_arguments(sub) -> None:
                    help="only structures of full generic rank (not singular everywhere)")
     q.add_argument("--max-ops", type=int, metavar="N",
                    help="structures whose Jacobian has at most N operations")
-    q.add_argument("--ops-method", choices=("vector", "newton-euler"), default=None,
-                   help="with --max-ops: the method whose operation count it bounds "
-                   "(default vector)")
+    q.add_argument("--ops-method", choices=("vector", "newton-euler", "cheapest-frame"),
+                   default=None,
+                   help="with --max-ops: the count it bounds: the vector method's (base "
+                   "frame, the default), Newton-Euler's, or the vector method's in the "
+                   "structure's cheapest DH frame")
     q.add_argument("--status", action="append", choices=STATUSES,
                    help="only rows with this status (repeatable)")
     q.add_argument("--limit", type=int, metavar="N", help="at most N rows")
@@ -196,16 +198,18 @@ def _open(db):
     return Catalogue.open(_db_path(db), readonly=True)
 
 
-_HEAD = ("code", "family", "status", "rank", "ops_v", "ops_ne", "classes")
+_HEAD = ("code", "family", "status", "rank", "ops_v", "ops_ne", "ops_k@k", "classes")
 
 
 def _row_cells(r: dict) -> tuple:
     classes = ",".join(r["classes"]) or "-"
     if r["singular_everywhere"]:
         classes = "singular everywhere"
+    frames, k = r.get("ops_frames"), r.get("cheapest_frame")
+    cheapest = "-" if frames is None else f"{frames[k]}@{k}"
     return tuple(_printable(x) for x in (
         r["code"], r["family"], r["status"], r["generic_rank"], r["ops_vector"],
-        r["ops_newton_euler"], classes))
+        r["ops_newton_euler"], cheapest, classes))
 
 
 def _query(args: argparse.Namespace) -> int:
