@@ -4,6 +4,7 @@ kinematics: the same steps, the same answers, no code from the machine."""
 from __future__ import annotations
 
 import dataclasses
+import zlib
 
 import numpy as np
 import pytest
@@ -51,7 +52,7 @@ def test_compiled_attempts_take_the_python_steps(m, task):
     """Every attempt: the same success and iteration count as the Python iteration
     (allowing one in 60 to part at a decision within rounding), joint values equal to
     rounding where the steps were the same."""
-    rng = np.random.default_rng(hash((m.name, task)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(f"{m.name} {task}".encode()))  # every run alike
     ctx = S._context(m)
     tol = 1e-6 * ctx.L
     same = 0
@@ -67,7 +68,9 @@ def test_compiled_attempts_take_the_python_steps(m, task):
         if (a[1], a[2]) == (b[1], b[2]):
             same += 1
             if a[1] and task != "position":      # unique solution near the start
-                assert np.abs((np.array(a[0]) - b[0]) / ctx.col_scale).max() <= 1e-7
+                # both stop once within tol of the target: the last steps may differ in
+                # rounding by up to about tol over the smallest singular value
+                assert np.abs((np.array(a[0]) - b[0]) / ctx.col_scale).max() <= 1e-6
             assert abs(a[3] - b[3]) <= 10 * tol
     assert same >= cases - 1
 
