@@ -98,3 +98,38 @@ def test_no_home(tmp_path):
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env=env, cwd=tmp_path, timeout=300)
     assert run.returncode == 0 and "(2, 6, 6)" in run.stdout, run.stderr
+
+
+@pytest.mark.parametrize("name", ["pa10-6c", "cnc-fig1b", "stanford", "iiwa14"])
+def test_batches_equal_single_calls_to_the_sine_and_cosine_rounding(name):
+    """A batch's sines and cosines come from the vectorized polynomial, a single call's
+    from the C library: every kernel, every row, equal to a few ulps of the scale —
+    for a block’s tail (N not a multiple of the block), angles beyond the polynomial's
+    range (the C library then), an output that is not 16-byte aligned (copied) and one
+    large enough to be streamed."""
+    m = reconkin.load(name)
+    lib = native.library(m)
+    length = sum(abs(row.d) + abs(row.a) for row in m.dh)
+    rng = np.random.default_rng(4)
+    for N in (1, native.BLOCK_ROWS + 3, 70000):
+        Q = rng.uniform(-3, 3, (N, m.n))
+        Q[N // 2, :] *= 1e6                               # beyond the polynomial's range
+        for k, (kind, _, _) in native.KERNELS.items():
+            size = 16 if kind == "fkine" else 6 * m.n
+            out = np.empty((N, size))
+            lib.evaluate(k, Q, out)
+            rows = range(N) if N < 100 else rng.integers(0, N, 300).tolist() + [N // 2]
+            for i in rows:
+                one = np.empty(size)
+                assert lib.one[k](Q[i].ctypes.data, one.ctypes.data) == 0
+                # the scale of the lengths the entries are sums of (a T joint adds q)
+                scale = 1.0 + max(np.abs(one).max(), length + np.abs(Q[i]).max())
+                assert np.abs(out[i] - one).max() <= 2e-15 * scale, (k, i)
+    # an output that starts 8 bytes past a 16-byte boundary: the same rows, copied
+    Q = rng.uniform(-3, 3, (200, m.n))
+    raw = np.empty(200 * 6 * m.n + 1)
+    shifted = raw[1:] if raw.ctypes.data % 16 == 0 else raw[:-1]
+    aligned = np.empty(200 * 6 * m.n)
+    lib.evaluate("jvb", Q, shifted)
+    lib.evaluate("jvb", Q, aligned)
+    assert shifted.ctypes.data % 16 == 8 and np.array_equal(shifted, aligned)

@@ -12,7 +12,11 @@ loaded by every later process.
 Two ways in:
 
 * **batches** call ``rk_<kernel>_batch`` through :mod:`ctypes` (which releases the
-  GIL), split across threads for large N (:data:`THREAD_ROWS`);
+  GIL), split across threads for large N (:data:`THREAD_ROWS`). A batch computes the
+  sines and cosines of :data:`BLOCK_ROWS` rows at once with the branch-free polynomial
+  of :func:`reconkin.codegen.sincos.c_sincos_source` (a loop the compiler vectorizes;
+  about 1 ulp from the C library), then runs the straight-line kernel on each row;
+  large outputs are written with streaming stores;
 * **single calls** go through a small CPython extension compiled into the same
   library when the Python and NumPy headers are found (``METH_FASTCALL``, the
   finiteness of q checked in C, a new NumPy array returned): a few hundred
@@ -71,13 +75,17 @@ def _table(machine: Machine) -> tuple:
     return tuple(machine.dh)
 
 
-def _links(machine: Machine, out: Lines) -> list:
+def _links(machine: Machine, out: Lines, precomputed: bool = False) -> list:
     """The links (C, S, d, a, Ks, Kc) of eq. 1 as C expressions of ``q[i]``: the joint
-    variable added to θ (R) or d (T), as :func:`reconkin.transforms.numeric_links`."""
+    variable added to θ (R) or d (T), as :func:`reconkin.transforms.numeric_links`.
+    ``precomputed``: the cosine and sine of joint i's angle are read from ``cs[i*RB]``
+    and ``sn[i*RB]`` (a batch computes them for a block of rows at once)."""
     links = []
     for i, (rot, th, d, a, ca, sa) in enumerate(machine.dh):
         q = out.name(f"q[{i}]")
-        if rot:
+        if rot and precomputed:
+            C, S, D = out.name(f"cs[{i} * RB]"), out.name(f"sn[{i} * RB]"), out.const(d)
+        elif rot:
             angle = out.const(th) + q
             C, S, D = out.call("cos", angle), out.call("sin", angle), out.const(d)
         else:
@@ -87,12 +95,13 @@ def _links(machine: Machine, out: Lines) -> list:
 
 
 def _kernel_body(machine: Machine, kind: str, method: str | None, frame: str | None,
-                 name: str) -> tuple[str, dict]:
+                 name: str, precomputed: bool = False) -> tuple[str, dict]:
     """C of ``static void rk_<name>(const double *q, double *o)``, and its operation
-    count."""
+    count; ``precomputed``: of ``rk_<name>_sc(q, cs, sn, o)``, which reads the joint
+    angles' cosines and sines (see :func:`_links`)."""
     from .transforms import joint_weights
     out = Lines()
-    links = _links(machine, out)
+    links = _links(machine, out, precomputed)
     n = machine.n
     if kind == "fkine":
         T = chain(links, out.algebra)[-1]
@@ -101,16 +110,89 @@ def _kernel_body(machine: Machine, kind: str, method: str | None, frame: str | N
         columns, _ = jacobian_columns(links, joint_weights(machine), out.algebra, method,
                                       frame)
         outputs = [columns[j][r].code for r in range(6) for j in range(n)]
-    body = [f"static void rk_{name}(const double *q, double *o)", "{", *out.lines]
+    head = (f"static inline void rk_{name}_sc(const double *q, const double *cs, "
+            f"const double *sn, double *o)" if precomputed else
+            f"static void rk_{name}(const double *q, double *o)")
+    body = [head, "{", *out.lines]
     body += [f"    o[{k}] = {code};" for k, code in enumerate(outputs)]
     body.append("}")
     return "\n".join(body), operation_count(out)
 
 
-_ENTRY = r"""
-void rk_%(k)s_batch(long N, const double *Q, double *O)
+#: Rows per block of a batch: the sines and cosines of a block's joint angles are
+#: computed together, a loop the compiler vectorizes.
+BLOCK_ROWS = 64
+
+_BATCH_SUPPORT = r"""
+#include <stdint.h>
+#include <string.h>
+#define RB %(rb)d
+%(sincos)s
+static const int RK_REVOLUTE[NJ] = {%(rot)s};
+static const double RK_TH[NJ] = {%(th)s};
+
+/* cosines and sines of the joint angles of rows Q[0..b) (b <= RB) into cs, sn (column j
+   of joint j at j*RB): the polynomial of rk_sincos_fast for all, the C library where
+   an angle is beyond its range */
+static inline void rk_block_trig(long b, const double *Q, double *cs, double *sn)
 {
-    for (long i = 0; i < N; i++) rk_%(k)s(Q + %(n)d * i, O + %(size)d * i);
+    for (int j = 0; j < NJ; j++) {
+        if (!RK_REVOLUTE[j]) continue;
+        const double th = RK_TH[j];
+        double *c = cs + j * RB, *s = sn + j * RB;
+        for (long i = 0; i < b; i++) rk_sincos_fast(th + Q[NJ * i + j], s + i, c + i);
+        for (long i = 0; i < b; i++) {
+            const double x = th + Q[NJ * i + j];
+            if (!(fabs(x) <= %(limit)r)) { s[i] = sin(x); c[i] = cos(x); }
+        }
+    }
+}
+
+/* rows of a block written out: for outputs far larger than the caches, with
+   streaming stores (they bypass the cache, so no line is read before it is written:
+   half the memory traffic); otherwise, or where O is not 16-byte aligned, copied */
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+#define RK_STREAM_BYTES (8L << 20)
+static inline void rk_block_out(double *dst, const double *buf, long count, int stream)
+{
+#if defined(__SSE2__)
+    if (stream && ((uintptr_t)dst & 15) == 0 && count %% 2 == 0) {
+        for (long k = 0; k < count; k += 2) _mm_stream_pd(dst + k, _mm_load_pd(buf + k));
+        return;
+    }
+#endif
+    (void)stream;
+    memcpy(dst, buf, 8 * (size_t)count);
+}
+
+/* the batches: one version for processors with AVX2 and one for any other, chosen
+   when the library is loaded (GCC on x86-64 Linux; one version elsewhere) */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define RK_BATCH __attribute__((target_clones("avx2", "default")))
+#else
+#define RK_BATCH
+#endif
+"""
+
+_ENTRY = r"""
+RK_BATCH void rk_%(k)s_batch(long N, const double *Q, double *O)
+{
+    double cs[NJ * RB], sn[NJ * RB];
+    double buf[%(size)d * RB] __attribute__((aligned(64)));
+    const int stream = (double)N * %(size)d * 8 >= (double)RK_STREAM_BYTES;
+    for (long i0 = 0; i0 < N; i0 += RB) {
+        const long b = N - i0 < RB ? N - i0 : RB;
+        const double *Qb = Q + (long)NJ * i0;
+        rk_block_trig(b, Qb, cs, sn);
+        for (long i = 0; i < b; i++)
+            rk_%(k)s_sc(Qb + NJ * i, cs + i, sn + i, buf + %(size)d * i);
+        rk_block_out(O + %(size)d * i0, buf, %(size)d * b, stream);
+    }
+#if defined(__SSE2__)
+    if (stream) _mm_sfence();              /* the streamed rows visible to every thread */
+#endif
 }
 
 int rk_%(k)s_one(const double *q, double *o)
@@ -254,14 +336,21 @@ def source(machine: Machine) -> tuple[str, str, dict]:
     library; the module name is a hash of the kernels, so that libraries of
     different tables never share a name."""
     n = machine.n
+    from .codegen.sincos import TRIG_FAST_LIMIT, c_sincos_source
     bodies, counts, entries = [], {}, []
     for name, (kind, method, frame) in KERNELS.items():
         body, count = _kernel_body(machine, kind, method, frame, name)
-        bodies.append(body)
+        batch_body, _ = _kernel_body(machine, kind, method, frame, name, precomputed=True)
+        bodies += [body, batch_body]
         counts[name] = count
         size = 16 if kind == "fkine" else 6 * n
         entries.append(_ENTRY % {"k": name, "n": n, "size": size})
-    kernels = "\n\n".join(["#include <math.h>", f"#define NJ {n}", *bodies, *entries])
+    support = _BATCH_SUPPORT % {
+        "rb": BLOCK_ROWS, "sincos": c_sincos_source(), "limit": TRIG_FAST_LIMIT,
+        "rot": ", ".join("1" if row.rot else "0" for row in machine.dh),
+        "th": ", ".join(repr(float(row[1])) for row in machine.dh)}
+    kernels = "\n\n".join(["#include <math.h>", f"#define NJ {n}", support, *bodies,
+                            *entries])
     module = "rk_" + hashlib.sha256(kernels.encode()).hexdigest()[:20]
     wrappers = "\n".join(
         f"static PyObject *py_{k}(PyObject *self, PyObject *const *args, "
@@ -278,9 +367,11 @@ def source(machine: Machine) -> tuple[str, str, dict]:
 
 
 #: The kernels never read ``errno``: without it, gcc may drop the sine and cosine of an
-#: angle whose values are not used and pair the others into one ``sincos`` call. The
-#: arithmetic is unchanged (no fast-math: the results stay those of the reference).
-_MATH_FLAGS = ("-fno-math-errno",)
+#: angle whose values are not used and pair the others into one ``sincos`` call.
+#: ``-O3`` vectorizes the batches' sine and cosine loops; products are never fused
+#: into one rounding (``-ffp-contract=off``), so the arithmetic is that of the
+#: reference (no fast-math).
+_MATH_FLAGS = ("-O3", "-fno-math-errno", "-ffp-contract=off")
 
 
 def _python_flags() -> list[str] | None:
