@@ -117,7 +117,7 @@ def test_batches_equal_single_calls_to_the_sine_and_cosine_rounding(name):
         for k, (kind, _, _) in native.KERNELS.items():
             size = 16 if kind == "fkine" else 6 * m.n
             out = np.empty((N, size))
-            lib.evaluate(k, Q, out)
+            lib.evaluate(k, Q, out, stream=True)       # streamed when large enough
             rows = range(N) if N < 100 else rng.integers(0, N, 300).tolist() + [N // 2]
             for i in rows:
                 one = np.empty(size)
@@ -126,10 +126,14 @@ def test_batches_equal_single_calls_to_the_sine_and_cosine_rounding(name):
                 scale = 1.0 + max(np.abs(one).max(), length + np.abs(Q[i]).max())
                 assert np.abs(out[i] - one).max() <= 2e-15 * scale, (k, i)
     # an output that starts 8 bytes past a 16-byte boundary: the same rows, copied
-    Q = rng.uniform(-3, 3, (200, m.n))
-    raw = np.empty(200 * 6 * m.n + 1)
+    rows = native.STREAM_BYTES // (8 * 6 * m.n) + 5
+    Q = rng.uniform(-3, 3, (rows, m.n))
+    raw = np.empty(rows * 6 * m.n + 1)
     shifted = raw[1:] if raw.ctypes.data % 16 == 0 else raw[:-1]
-    aligned = np.empty(200 * 6 * m.n)
-    lib.evaluate("jvb", Q, shifted)
-    lib.evaluate("jvb", Q, aligned)
+    aligned = np.empty(rows * 6 * m.n)
+    lib.evaluate("jvb", Q, shifted, stream=True)
+    lib.evaluate("jvb", Q, aligned, stream=True)
+    fresh = np.empty(rows * 6 * m.n)
+    lib.evaluate("jvb", Q, fresh)
     assert shifted.ctypes.data % 16 == 8 and np.array_equal(shifted, aligned)
+    assert np.array_equal(fresh, aligned)

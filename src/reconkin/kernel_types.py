@@ -116,8 +116,13 @@ class CKernel(Kernel):
         self._fast = getattr(lib.extension, name, None) if lib.extension is not None else None
         return self
 
-    def evaluate(self, Q: np.ndarray, out: np.ndarray, chunk: int = DEFAULT_CHUNK) -> None:
-        self._lib.evaluate(self._name, Q, out)
+    def evaluate(self, Q: np.ndarray, out: np.ndarray, chunk: int = DEFAULT_CHUNK, *,
+                 reused: bool = False) -> None:
+        """As :meth:`Kernel.evaluate`; ``reused``: ``out`` is the caller's buffer, whose
+        pages are mapped already, so a large output is streamed past the cache (for a
+        fresh one, whose pages the system zeroes as they are first written, ordinary
+        stores are faster)."""
+        self._lib.evaluate(self._name, Q, out, stream=reused)
 
     def single(self, machine: Machine, q: Sequence[float] | np.ndarray) -> np.ndarray:
         fast = self._fast

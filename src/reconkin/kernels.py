@@ -388,8 +388,13 @@ def _batch(machine: Machine, Q, kind: str, method: str, frame: str, backend: str
     if backend == "reference":
         return reference_batch(machine, Q, kind, method, frame, out=out, chunk=chunk)
     kernel = get_kernel(machine, kind, method, frame, backend)
-    out = np.empty(shape) if out is None else out
-    kernel.evaluate(Q, out, chunk)
+    if out is None:
+        out = np.empty(shape)
+        kernel.evaluate(Q, out, chunk)
+    elif isinstance(kernel, CKernel):
+        kernel.evaluate(Q, out, chunk, reused=True)
+    else:
+        kernel.evaluate(Q, out, chunk)
     return out
 
 

@@ -16,7 +16,7 @@ Two ways in:
   sines and cosines of :data:`BLOCK_ROWS` rows at once with the branch-free polynomial
   of :func:`reconkin.codegen.sincos.c_sincos_source` (a loop the compiler vectorizes;
   about 1 ulp from the C library), then runs the straight-line kernel on each row;
-  large outputs are written with streaming stores;
+  a large output the caller passed in (``out=``) is written with streaming stores;
 * **single calls** go through a small CPython extension compiled into the same
   library when the Python and NumPy headers are found (``METH_FASTCALL``, the
   finiteness of q checked in C, a new NumPy array returned): a few hundred
@@ -64,6 +64,8 @@ KERNELS = {"fk": ("fkine", None, None),
 
 #: Batches of at least this many rows are split across threads (one per core).
 THREAD_ROWS = 20000
+#: A reused output of at least this many bytes is written with streaming stores.
+STREAM_BYTES = 8 << 20
 
 _lock = threading.RLock()
 _LIBRARIES: dict[tuple, "NativeLibrary"] = {}
@@ -148,13 +150,14 @@ static inline void rk_block_trig(long b, const double *Q, double *cs, double *sn
     }
 }
 
-/* rows of a block written out: for outputs far larger than the caches, with
+/* rows of a block written out: into a reused output far larger than the caches, with
    streaming stores (they bypass the cache, so no line is read before it is written:
-   half the memory traffic); otherwise, or where O is not 16-byte aligned, copied */
+   half the memory traffic); otherwise, or where O is not 16-byte aligned, copied (a
+   fresh output's pages are zeroed by the system as they are first written, and
+   ordinary stores then find its lines in the cache) */
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
-#define RK_STREAM_BYTES (8L << 20)
 static inline void rk_block_out(double *dst, const double *buf, long count, int stream)
 {
 #if defined(__SSE2__)
@@ -177,11 +180,11 @@ static inline void rk_block_out(double *dst, const double *buf, long count, int 
 """
 
 _ENTRY = r"""
-RK_BATCH void rk_%(k)s_batch(long N, const double *Q, double *O)
+RK_BATCH void rk_%(k)s_batch(long N, const double *Q, double *O, int stream_out)
 {
     double cs[NJ * RB], sn[NJ * RB];
     double buf[%(size)d * RB] __attribute__((aligned(64)));
-    const int stream = (double)N * %(size)d * 8 >= (double)RK_STREAM_BYTES;
+    const int stream = stream_out;      /* the caller's choice (NativeLibrary.evaluate) */
     for (long i0 = 0; i0 < N; i0 += RB) {
         const long b = N - i0 < RB ? N - i0 : RB;
         const double *Qb = Q + (long)NJ * i0;
@@ -428,7 +431,7 @@ class NativeLibrary:
         self.batch, self.one = {}, {}
         for k in KERNELS:
             f = getattr(lib, f"rk_{k}_batch")
-            f.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p]
+            f.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]
             f.restype = None
             g = getattr(lib, f"rk_{k}_one")
             g.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
@@ -444,23 +447,26 @@ class NativeLibrary:
             loader.exec_module(ext)
             self.extension = ext
 
-    def evaluate(self, name: str, Q: np.ndarray, out: np.ndarray) -> None:
+    def evaluate(self, name: str, Q: np.ndarray, out: np.ndarray, stream: bool = False
+                 ) -> None:
         """Kernel ``name`` at every row of checked ``Q`` (N, n) into ``out``; large
-        batches split across threads."""
+        batches split across threads. ``stream``: write an output of
+        :data:`STREAM_BYTES` and more with streaming stores (best where ``out``'s
+        pages are mapped already: a reused buffer)."""
         N = Q.shape[0]
         if not N:
             return
-        f = self.batch[name]
+        f, s = self.batch[name], int(bool(stream) and out.nbytes >= STREAM_BYTES)
         threads = _cores()
         if N < THREAD_ROWS or threads < 2:
-            f(N, Q.ctypes.data, out.ctypes.data)
+            f(N, Q.ctypes.data, out.ctypes.data, s)
             return
         size = out.size // N * out.itemsize
         step = -(-N // threads)
         q0, o0 = Q.ctypes.data, out.ctypes.data
         parts = [(s, min(step, N - s)) for s in range(0, N, step)]
         with ThreadPoolExecutor(len(parts)) as pool:
-            list(pool.map(lambda p: f(p[1], q0 + p[0] * 8 * self.n, o0 + p[0] * size),
+            list(pool.map(lambda p: f(p[1], q0 + p[0] * 8 * self.n, o0 + p[0] * size, s),
                           parts))
 
 
