@@ -567,3 +567,21 @@ def test_fuzzed_catalogue_bytes_give_exit_0_or_one_line(tmp_path, capsys, good_d
         for extra in ("c.sqlite-journal", "c.sqlite-wal"):
             assert not (tmp_path / extra).exists()
     assert outcomes[0] and outcomes[2], outcomes
+
+
+@pytest.mark.parametrize("column, value, words", [
+    ("ops_frames", "[1, 2", "column ops_frames: not valid JSON"),
+    ("ops_frames", "[1, 2, 3]", "column ops_frames: expected 7 integers"),
+    ("ops_frames", '["a", 1, 1, 1, 1, 1, 1]', "column ops_frames: expected 7 integers"),
+    ("cheapest_frame", 6, "column cheapest_frame"),
+    ("cheapest_frame", "three", "column cheapest_frame"),
+])
+def test_damaged_frame_counts_are_refused_naming_the_column(tmp_path, capsys, good_db,
+                                                           column, value, words):
+    db = tmp_path / "c.sqlite"
+    db.write_bytes(good_db)
+    con = sqlite3.connect(db)
+    con.execute(f"UPDATE structures SET {column} = ? WHERE code = ?", (value, CNC))
+    con.commit()
+    con.close()
+    _assert_refused(capsys, tmp_path, [["show", CNC, "--db", db]], words)
