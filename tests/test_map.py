@@ -123,11 +123,11 @@ def _one_line_error(capsys, *words):
 @pytest.fixture
 def no_work(monkeypatch):
     """Fail the test if the map is computed: the paths must be refused before."""
-    import reconkin.commands.map as cmd
+    import reconkin.singularity.maps as maps      # the command imports it when it runs
 
     def refuse(*a, **k):
         raise AssertionError("the map was computed before the output paths were checked")
-    monkeypatch.setattr(cmd, "singularity_map", refuse)
+    monkeypatch.setattr(maps, "singularity_map", refuse)
 
 
 @pytest.mark.parametrize("out, csv, words", [

@@ -8,8 +8,6 @@ import sys
 
 from .. import io
 from ..cli import add_machine_argument, print_json
-from ..codegen import (c_source, check_exportable, cse_form, default_function_name,
-                       python_source)
 from ..errors import MachineError
 from ..files import atomic_write_text, check_writable, set_inputs
 from ..options import FRAMES, KINDS, LANGS, METHODS
@@ -36,6 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     set_inputs(args.machine, getattr(args, "structure_geometry", None))
+    from ..codegen import (c_source, check_exportable, cse_form, default_function_name,
+                           python_source)          # SymPy: imported when this runs
     m = check_exportable(io.load(args.machine))
     if args.output:
         check_writable(args.output, option="-o")

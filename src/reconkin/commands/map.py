@@ -11,8 +11,6 @@ from .. import io
 from ..cli import add_machine_argument, parse_q
 from ..errors import MachineError
 from ..files import set_inputs
-from ..singularity.maps import MAX_BYTES, default_fixed, singularity_map
-from ..singularity.plots import check_outputs, save_map
 from ..singularity.measures import MEASURES
 from ..tasks import TASKS
 
@@ -67,6 +65,8 @@ def _pair(text: str, what: str, kind=float):
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..singularity.maps import MAX_BYTES, default_fixed, singularity_map
+    from ..singularity.plots import check_outputs, save_map      # SymPy: when this runs
     set_inputs(args.machine, getattr(args, "structure_geometry", None))
     check_outputs(args.output, args.csv)            # before any work: fail fast
     m = io.load(args.machine)

@@ -20,7 +20,6 @@ from ..files import check_writable, set_inputs, write_all
 from ..ik import TASKS
 from ..path import follow, read_poses, task_for_file
 from ..progress import progress_bar
-from ..singularity.plots import check_outputs
 
 NAME = "path"
 HELP = "inverse kinematics along a path (CSV), with condition number, sigma_min, joints"
@@ -86,6 +85,7 @@ def _plot(m, r, name: str) -> None:
 def run(args: argparse.Namespace) -> int:
     set_inputs(args.machine, args.poses, getattr(args, "structure_geometry", None))
     if args.output is not None:                           # before any work: fail fast
+        from ..singularity.plots import check_outputs
         check_outputs(args.output, args.csv)
     elif args.csv is not None:
         check_writable(args.csv, option="--csv")

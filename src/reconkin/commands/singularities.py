@@ -4,17 +4,20 @@ from __future__ import annotations
 
 import argparse
 import math
-
-import sympy as sp
+from typing import TYPE_CHECKING
 
 from .. import io
 from ..cli import add_machine_argument, print_json
 from ..errors import MachineError
 from ..options import GEOMETRIES, SINGULARITY_METHODS, check_option
-from ..singularity import singular_conditions, table_values
-from ..singularity.polys import GEOMETRY_KINDS
 from ..tasks import TASKS
 from ..transforms import format_expr
+
+if TYPE_CHECKING:
+    import sympy as sp
+
+# SymPy and the singularity analysis are imported when the command runs, not when the
+# command line is parsed (every other command would pay for them)
 
 NAME = "singularities"
 HELP = "singular conditions: det J factored, each factor classified (wrist, elbow, ...)"
@@ -45,6 +48,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _parse_keep(texts: list[str]) -> list[str]:
+    from ..singularity.polys import GEOMETRY_KINDS
     kinds: list[str] = []
     for text in texts:
         for item in text.split(","):
@@ -59,6 +63,7 @@ def _parse_keep(texts: list[str]) -> list[str]:
 
 
 def _exact_value(name: str, value: str) -> "sp.Rational":
+    import sympy as sp
     """``value`` (a decimal or ``P/Q``) as an exact rational, its size checked before it
     is built (``1e300000000`` would otherwise take minutes), else MachineError."""
     import decimal
@@ -82,10 +87,10 @@ def _exact_value(name: str, value: str) -> "sp.Rational":
     return number
 
 
-def _parse_subs(texts: list[str] | str) -> dict[str, sp.Rational]:
+def _parse_subs(texts: list[str] | str) -> "dict[str, sp.Rational]":
     """``NAME=VALUE`` items of every ``--subs`` option, merged; a name given twice (in
     one option or two) is refused. Values are exact (``0.1 -> 1/10``) and finite."""
-    out: dict[str, sp.Rational] = {}
+    out: dict = {}
     for text in [texts] if isinstance(texts, str) else texts:
         for k, item in enumerate(text.split(","), start=1):
             name, eq, value = item.partition("=")
@@ -104,6 +109,7 @@ _HINT = ("fix part of the geometry to make it smaller: --keep theta,Ks,Kc (the "
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..singularity import singular_conditions, table_values
     if args.geometry not in GEOMETRIES:             # a geometry file for a structure code
         if not io.is_structure_code(args.machine):
             raise MachineError(f"--geometry must be numeric or symbolic (or, with a "
