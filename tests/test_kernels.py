@@ -525,3 +525,18 @@ def test_batch_out_and_float32(name, task):
         m.fkine_batch(Q, out=out32)                          # float32 out, float64 asked
     with pytest.raises(MachineError, match="dtype must be float64 or float32"):
         m.jacobian_batch(Q, dtype=np.float16)
+
+
+@pytest.mark.parametrize("backend", ["c", "reference", "auto"])
+def test_an_output_sharing_memory_with_q_is_refused(backend):
+    """out= over the joint values themselves: the rows would be read after being
+    overwritten, so the answer would depend on the order of the work: refused."""
+    m = reconkin.load("pa10-6c")
+    out = np.zeros((200, 6, 6))
+    Q = out.reshape(-1)[:1200].reshape(200, 6)
+    Q[:] = np.random.default_rng(0).uniform(-3, 3, (200, 6))
+    with pytest.raises(reconkin.MachineError, match="shares memory with the joint values"):
+        m.jacobian_batch(Q, out=out, backend=backend)
+    with pytest.raises(reconkin.MachineError, match="shares memory"):
+        m.fkine_batch(out.reshape(-1)[:1200].reshape(200, 6), out=out.reshape(-1)[:3200]
+                      .reshape(200, 4, 4), backend=backend)

@@ -192,12 +192,7 @@ def _batched(machine: Machine, Q, compute, tail: tuple, out, dtype) -> np.ndarra
     Qa = _module("poses").check_batch(machine, Q, out_per_row=0)
     shape = (len(Qa), *tail)
     if out is not None:
-        if (not isinstance(out, np.ndarray) or out.dtype != dtype or out.shape != shape
-                or not out.flags.c_contiguous or not out.flags.writeable):
-            got = (f"{out.dtype} array of shape {out.shape}" if isinstance(out, np.ndarray)
-                   else type(out).__name__)
-            raise MachineError(f"out must be a writeable C-contiguous {dtype} array of "
-                               f"shape {shape}, got {got}")
+        _module("poses").check_out(out, shape, dtype, Q=Qa)
     if dtype == np.float64:
         r = compute(Qa, out)
         if r is not out:

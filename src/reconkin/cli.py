@@ -53,7 +53,8 @@ class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose usage errors are one line and exit status 2."""
 
     def error(self, message: str) -> None:  # noqa: D401 - argparse API
-        raise MachineError(f"{self.prog}: {message}")
+        command = self.prog.partition(" ")[2]    # "reconkin catalogue query" -> the part
+        raise MachineError(f"{command}: {message}" if command else message)   # after it
 
 
 def parse_numbers(text: str, option: str) -> list[float]:

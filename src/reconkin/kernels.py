@@ -384,7 +384,7 @@ def _batch(machine: Machine, Q, kind: str, method: str, frame: str, backend: str
     Q = check_batch(machine, Q, chunk, out_per_row=per_row)
     shape = (Q.shape[0], 6, machine.n) if kind == "jacobian" else (Q.shape[0], 4, 4)
     if out is not None:
-        check_out(out, shape)
+        check_out(out, shape, Q=Q)
     if backend == "reference":
         return reference_batch(machine, Q, kind, method, frame, out=out, chunk=chunk)
     kernel = get_kernel(machine, kind, method, frame, backend)

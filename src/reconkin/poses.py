@@ -88,14 +88,30 @@ def check_batch(machine: Machine, Q, chunk: int = DEFAULT_CHUNK,
     return arr
 
 
-def check_out(out, shape: tuple) -> np.ndarray:
-    """``out`` if it is a writeable C-contiguous float64 array of ``shape``."""
-    if not isinstance(out, np.ndarray) or out.dtype != np.float64 or out.shape != shape \
+def check_out(out, shape: tuple, dtype=np.float64, Q: np.ndarray | None = None
+              ) -> np.ndarray:
+    """``out`` if it is a writeable C-contiguous array of ``dtype`` and ``shape`` that
+    shares no memory with the joint values ``Q`` (they are read while ``out`` is
+    written: an overlap would make the results depend on the order of the work).
+
+    Examples
+    --------
+    >>> Q = np.zeros((2, 6))
+    >>> check_out(Q.reshape(2, 6), (2, 6), Q=Q)
+    Traceback (most recent call last):
+    ...
+    reconkin.errors.MachineError: out shares memory with the joint values Q: give it an array of its own
+    """
+    dtype = np.dtype(dtype)
+    if not isinstance(out, np.ndarray) or out.dtype != dtype or out.shape != shape \
             or not out.flags.c_contiguous or not out.flags.writeable:
         got = (f"{out.dtype} array of shape {out.shape}" if isinstance(out, np.ndarray)
                else type(out).__name__)
-        raise MachineError(f"out must be a writeable C-contiguous float64 array of shape "
+        raise MachineError(f"out must be a writeable C-contiguous {dtype} array of shape "
                            f"{shape}, got {got}")
+    if Q is not None and np.may_share_memory(out, Q):
+        raise MachineError("out shares memory with the joint values Q: give it an array "
+                           "of its own")
     return out
 
 
