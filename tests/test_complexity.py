@@ -64,6 +64,8 @@ def test_compare_json_and_reports(tmp_path, capsys):
     (["compare", "gkm", "--report", "x.pdf"], ".md or .html"),
     (["compare", "gkm", "--report", "x.MD.pdf"], ".md or .html"),
     (["compare", "gkm", "--engine", "maple"], "invalid choice"),
+    (["compare", "gkm", "--repeat", "0"], "--repeat must be 1 to 1000, got 0"),
+    (["compare", "gkm", "--repeat", "99999999999999999999"], "--repeat must be 1 to 1000"),
 ])
 def test_compare_bad_input(argv, words, capsys):
     assert main(argv) == 2

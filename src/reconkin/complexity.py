@@ -45,7 +45,7 @@ from .files import atomic_write_text, check_writable, write_all
 from .markdown_html import paragraphs_html, tables_html
 from .progress import progress_bar
 from .model import Machine
-from .options import METHODS, check_engine, check_method
+from .options import METHODS, check_engine, check_method, short_repr
 
 __all__ = ["PAPER_TABLE3", "PAPER_RATIO", "measure", "run_once", "sizes", "agreement",
            "table3_markdown", "write_report", "check_report", "REPORT_SUFFIXES", "summary",
@@ -60,6 +60,8 @@ PAPER_TABLE3 = {
 }
 #: Newton–Euler time over vector time in the paper ("almost 2.5 times").
 PAPER_RATIO = PAPER_TABLE3["newton-euler"]["time_s"] / PAPER_TABLE3["vector"]["time_s"]
+#: Most repetitions :func:`measure` takes (each is a process of its own).
+MAX_REPEAT = 1000
 #: The report formats of :func:`write_report`: Markdown (chart beside it) or HTML.
 REPORT_SUFFIXES = (".md", ".html")
 
@@ -358,8 +360,8 @@ def measure(target: str = "gkm", engines: tuple[str, ...] = ("sympy",), repeat: 
     import queue
     import threading
     from .engines import check_installed
-    if repeat < 1:
-        raise MachineError(f"--repeat must be at least 1, got {repeat}")
+    if repeat < 1 or repeat > MAX_REPEAT:
+        raise MachineError(f"--repeat must be 1 to {MAX_REPEAT}, got {short_repr(repeat)}")
     name = target if target == "gkm" else _target(target).name
     text = _snapshot(target)
     if isinstance(engines, str) or not isinstance(engines, (tuple, list)):
