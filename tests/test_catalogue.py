@@ -494,7 +494,6 @@ def test_dask_task_failures_are_submitted_again(tmp_path, monkeypatch):
      "--connect-timeout must be a positive number"),
     (["query", "--ops-method", "newton-euler"], "--ops-method goes with --max-ops"),
     (["query", "--limit", "-1"], "--limit must be 0 or more"),
-    (["query", "--max-ops", "-5"], "--max-ops must be 0 or more"),
     (["query", "--max-ops", "1.5"], "catalogue query: argument --max-ops: invalid int"),
 ])
 def test_options_that_would_be_ignored_are_refused(tmp_path, capsys, argv, message):

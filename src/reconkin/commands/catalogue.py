@@ -218,9 +218,6 @@ def _query(args: argparse.Namespace) -> int:
         raise MachineError("catalogue query: --ops-method goes with --max-ops")
     if args.limit is not None and args.limit < 0:
         raise MachineError(f"catalogue query: --limit must be 0 or more, got {args.limit}")
-    if args.max_ops is not None and args.max_ops < 0:
-        raise MachineError(f"catalogue query: --max-ops must be 0 or more (an operation "
-                           f"count), got {args.max_ops}")
     with _open(args.db) as cat:
         classes = (args.singularity_class or []) + (args.no_singularity_class or [])
         for cls in classes:
