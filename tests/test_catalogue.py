@@ -28,7 +28,7 @@ from reconkin import MachineError, gkm
 from reconkin.catalogue import (DEFAULT_TEMPLATE, TEMPLATES, Chain, GeometryTemplate,
                                 analyse, count, family_of, jacobians, parse_code,
                                 structures)
-from reconkin.catalogue.analysis import cse_ops, generic_rank
+from reconkin.catalogue.analysis import cse_ops, frame_ops, generic_rank
 from reconkin.catalogue.store import APPLICATION_ID, Catalogue, check_file
 from reconkin.catalogue.sweep import build
 from reconkin.catalogue.worker import Sandbox
@@ -142,6 +142,9 @@ def test_analyse_records_rank_and_op_counts():
     # an intermediate frame is cheaper (Khalil and Renaud), and the cheapest is named
     ops = r["ops_frames"]
     assert len(ops) == 7 and ops[0] == r["ops_vector"]
+    # frame 0 derived by chain_from counts as the base-frame Jacobian of jacobians()
+    for code in (PA10, "T90.T90.T0.R-90.R90.R0", "R90.T-90.R0.R90.R-90.R90"):
+        assert frame_ops(parse_code(code))[0] == cse_ops(jacobians(parse_code(code))[0])[0]
     assert r["cheapest_frame"] == ops.index(min(ops)) and min(ops) < 0.7 * ops[0]
     # what is counted is the Jacobian in frame k: against the core's m.jacobian(q, frame=k)
     from reconkin.algebra import sympy_algebra

@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING, Any, Iterator
 
 import numpy as np
 
-from ..errors import InternalError, MachineError
+from ..errors import MachineError
 if TYPE_CHECKING:  # pragma: no cover
     import sympy
 
@@ -114,14 +114,26 @@ def cse_ops(J: "sympy.Matrix") -> tuple[int, "CSEForm"]:
     return form.count_ops(), form
 
 
-def frame_ops(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE
-              ) -> list[int]:
+def frame_ops(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLATE,
+              base: int | None = None) -> list[int]:
     """Operations of the vector-method Jacobian expressed in each DH frame k = 0..n.
 
     Khalil and Renaud's intermediate frame: the frames of the chain seen from frame k
     (:func:`reconkin.kinematics.chain_from`), then the columns of eq. 14–17, each
-    Jacobian counted as :func:`cse_ops` counts the base-frame one (frame 0 is that
-    Jacobian: its count is ``ops_vector``).
+    Jacobian counted as :func:`cse_ops` counts the base-frame one.
+
+    Parameters
+    ----------
+    structure : Structure
+    template : GeometryTemplate
+    base : int, optional
+        The base frame's count when the caller has it already (``ops_vector``, from
+        :func:`jacobians` and :func:`cse_ops`): frame 0 is then not derived again.
+
+    Returns
+    -------
+    list of int, length n + 1
+        The count in frame k at index k (frame 0 is the base frame's, ``ops_vector``).
 
     Examples
     --------
@@ -136,8 +148,8 @@ def frame_ops(structure: Structure, template: GeometryTemplate = DEFAULT_TEMPLAT
     from ..transforms import joint_weights
     links = template_links(structure, template)
     weights = joint_weights(structure_machine(structure))
-    out = []
-    for k in range(len(links) + 1):
+    out = [] if base is None else [base]
+    for k in range(len(out), len(links) + 1):
         cols, _ = jacobian_columns(links, weights, sympy_algebra(), "vector", frame=k)
         out.append(cse_ops(sp.Matrix(cols).T)[0])
     return out
@@ -346,10 +358,7 @@ def _analyse(structure: Structure, template: GeometryTemplate, rank_samples: int
     Jv, Jn = jacobians(structure, template)
     ops_v, form_v = cse_ops(Jv)
     ops_n, form_n = cse_ops(Jn)
-    ops_frames = frame_ops(structure, template)
-    if ops_frames[0] != ops_v:
-        raise InternalError(f"{structure.code}: the vector Jacobian in frame 0 counts "
-                            f"{ops_frames[0]} operations, in the base frame {ops_v}")
+    ops_frames = frame_ops(structure, template, base=ops_v)
     _check_against_core(structure, template, (form_v, form_n), rng, check_rtol)
     rank = generic_rank(structure, template, samples=rank_samples, rtol=rank_rtol,
                         seed=int(rng.integers(2**32)))
