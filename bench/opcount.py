@@ -97,7 +97,7 @@ def cheapest_program(exprs, q):
 
 
 def measure() -> dict:
-    from reconkin.simplify import check_equal, trig_simplify
+    from reconkin.simplify import CSEForm, check_equal, trig_simplify
     t0 = time.perf_counter()
     rows, point = raw_jacobian()
     q, lengths, r, _ = structure()
@@ -113,7 +113,6 @@ def measure() -> dict:
         simp = [trig_simplify(e, dict(enumerate(q)), [(1, 2, 1)]) for e in raw]
         check_equal(raw, simp, sample, what=f"{block} block")
         c, form, opt, temps, red = cheapest_program(simp, q)
-        from reconkin.simplify import CSEForm
         check_equal(raw, CSEForm(tuple(temps), tuple(red), (3, 6)), sample,
                     what=f"{block} program")
         out[block] = {"additions": c.additions, "multiplications": c.multiplications,
