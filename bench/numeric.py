@@ -6,15 +6,18 @@ Fig. 1), in one run:
 - reconkin, one call: ``m.jacobian(q, backend=...)`` for the scalar reference, the
   NumPy kernel and the compiled C kernel;
 - reconkin, batch: ``m.jacobian_batch(Q, backend=...)`` per Jacobian for N = 10^5 and
-  10^6 (NumPy and C; a fresh output each call, and into a reused ``out=``), and the
-  peak memory of a batch relative to its output;
+  10^6 (NumPy and C; the default output, recycled from the call before as in a loop
+  ``J = m.jacobian_batch(Q)``; a first batch of its size, whose memory the system
+  maps afresh; into a reused ``out=``), and the peak memory of a batch relative to
+  its output;
 - Pinocchio ``computeFrameJacobian`` (LOCAL_WORLD_ALIGNED), the Robotics Toolbox's
   ``ETS.jacob0`` and ``DHRobot.jacob0``, one Python call per pose (bench/_peers.py);
 
 after checking every implementation against reconkin's reference at random poses.
-Times are medians of timeit repeats (single calls) or of repeated batch calls, on one
-core (every kernel here is single-threaded). Ratios are Pinocchio's per-call time over
-each row's time per Jacobian (above 1: faster than Pinocchio).
+Times are medians of timeit repeats (single calls) or of repeated batch calls; the
+compiled batches of N >= 20000 run on every core, everything else on one. Ratios are
+Pinocchio's per-call time over each row's time per Jacobian (above 1: faster than
+Pinocchio).
 
 Usage::
 
@@ -46,7 +49,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _peers  # noqa: E402  (bench/_peers.py: no reconkin import)
 
 import reconkin  # noqa: E402
-from reconkin import MachineError, kernels  # noqa: E402
+from reconkin import MachineError, kernels, outputs  # noqa: E402
 
 MACHINES = ("pa10-6c", "cnc-fig1b")
 PINOCCHIO = "pinocchio.computeFrameJacobian"
@@ -58,11 +61,14 @@ def peer_table(m: reconkin.Machine) -> list:
     return [(j.type, j.theta_rad, float(j.d), float(j.a), j.alpha_rad) for j in m.joints]
 
 
-def batch_time(fn, repeat: int) -> float:
-    """Median seconds of ``repeat`` calls of ``fn()`` after one untimed call."""
+def batch_time(fn, repeat: int, before=None) -> float:
+    """Median seconds of ``repeat`` calls of ``fn()`` after one untimed call;
+    ``before()``, if given, runs untimed before every call."""
     fn()
     times = []
     for _ in range(repeat):
+        if before is not None:
+            before()
         start = time.perf_counter()
         fn()
         times.append(time.perf_counter() - start)
@@ -181,6 +187,10 @@ def run_machine(name: str, args, progress, task) -> dict:
         t = batch_time(lambda: m.jacobian_batch(Q), repeat)
         result["rows"].append({"what": "reconkin m.jacobian_batch(Q) (default: auto)",
                                "N": N, "seconds": t / N})
+        t = batch_time(lambda: m.jacobian_batch(Q), repeat, before=outputs.release)
+        result["rows"].append({"what": "reconkin m.jacobian_batch(Q) (default, first batch "
+                                       "of its size: fresh memory)",
+                               "N": N, "seconds": t / N})
         if extra is not None:
             progress.update(task, description=f"{name}: batch c ({args.extra_cflags}) N={N}")
 
@@ -197,6 +207,7 @@ def run_machine(name: str, args, progress, task) -> dict:
     Q = kernels.sample_poses(m, N, seed=1)
     for b in backends:
         progress.update(task, description=f"{name}: memory {b} N={N}")
+        outputs.release()                  # the output allocated afresh, and traced
         peak = peak_memory(lambda: m.jacobian_batch(Q, backend=b))
         result["memory"][b] = {"N": N, "peak_bytes": peak, "output_bytes": N * 6 * m.n * 8,
                                "ratio": peak / (N * 6 * m.n * 8)}

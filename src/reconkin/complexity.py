@@ -46,6 +46,7 @@ from .markdown_html import paragraphs_html, tables_html
 from .progress import progress_bar
 from .model import Machine
 from .options import METHODS, check_engine, check_method, short_repr
+from .parallel import cores
 
 __all__ = ["PAPER_TABLE3", "PAPER_RATIO", "measure", "run_once", "sizes", "agreement",
            "table3_markdown", "write_report", "check_report", "REPORT_SUFFIXES", "summary",
@@ -314,13 +315,6 @@ def summary(values: list[float]) -> dict:
             "n": len(values)}
 
 
-def _cores() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:                   # not Linux
-        return os.cpu_count() or 1
-
-
 def measure(target: str = "gkm", engines: tuple[str, ...] = ("sympy",), repeat: int = 3,
             progress: bool | None = None) -> dict:
     """Measure both methods on ``target`` with every engine in ``engines``.
@@ -408,7 +402,7 @@ def measure(target: str = "gkm", engines: tuple[str, ...] = ("sympy",), repeat: 
             if block:
                 return
 
-    parallel = _cores() > 1
+    parallel = cores() > 1
     with _server() as first, (_server() if parallel else first) as second, \
             progress_bar(len(jobs) * (repeat + 1), f"measuring {name}", enabled=progress,
                          unit="runs") as bar:

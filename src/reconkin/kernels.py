@@ -53,6 +53,7 @@ from typing import Sequence
 
 import numpy as np
 
+from . import outputs
 from .errors import InternalError
 from .jacobian import numeric_jacobian
 from .kernel_cache import DEFAULT_CFLAGS, cache_dir, compiler_flags, find_compiler
@@ -388,11 +389,11 @@ def _batch(machine: Machine, Q, kind: str, method: str, frame: str, backend: str
     if backend == "reference":
         return reference_batch(machine, Q, kind, method, frame, out=out, chunk=chunk)
     kernel = get_kernel(machine, kind, method, frame, backend)
+    reused = out is not None
     if out is None:
-        out = np.empty(shape)
-        kernel.evaluate(Q, out, chunk)
-    elif isinstance(kernel, CKernel):
-        kernel.evaluate(Q, out, chunk, reused=True)
+        out, reused = outputs.empty(shape)
+    if isinstance(kernel, CKernel):
+        kernel.evaluate(Q, out, chunk, reused=reused)
     else:
         kernel.evaluate(Q, out, chunk)
     return out

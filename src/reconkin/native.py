@@ -12,11 +12,12 @@ loaded by every later process.
 Two ways in:
 
 * **batches** call ``rk_<kernel>_batch`` through :mod:`ctypes` (which releases the
-  GIL), split across threads for large N (:data:`THREAD_ROWS`). A batch computes the
-  sines and cosines of :data:`BLOCK_ROWS` rows at once with the branch-free polynomial
+  GIL), split across the cores for large N (:data:`THREAD_ROWS`,
+  :mod:`reconkin.parallel`). A batch computes the sines and cosines of :data:`BLOCK_ROWS` rows at once with the branch-free polynomial
   of :func:`reconkin.codegen.sincos.c_sincos_source` (a loop the compiler vectorizes;
   about 1 ulp from the C library), then runs the straight-line kernel on each row;
-  a large output the caller passed in (``out=``) is written with streaming stores;
+  a large output whose pages are mapped already (the caller's ``out=``, or recycled
+  memory, :mod:`reconkin.outputs`) is written with streaming stores;
 * **single calls** go through a small CPython extension compiled into the same
   library when the Python and NumPy headers are found (``METH_FASTCALL``, the
   finiteness of q checked in C, a new NumPy array returned): a few hundred
@@ -42,10 +43,10 @@ import sys
 import sysconfig
 import threading
 import warnings
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from . import parallel
 from .cemit import Lines, operation_count
 from .display import one_line
 from .errors import MachineError
@@ -450,32 +451,19 @@ class NativeLibrary:
     def evaluate(self, name: str, Q: np.ndarray, out: np.ndarray, stream: bool = False
                  ) -> None:
         """Kernel ``name`` at every row of checked ``Q`` (N, n) into ``out``; large
-        batches split across threads. ``stream``: write an output of
+        batches split across the cores. ``stream``: write an output of
         :data:`STREAM_BYTES` and more with streaming stores (best where ``out``'s
-        pages are mapped already: a reused buffer)."""
+        pages are mapped already: a reused or recycled buffer)."""
         N = Q.shape[0]
         if not N:
             return
         f, s = self.batch[name], int(bool(stream) and out.nbytes >= STREAM_BYTES)
-        threads = _cores()
-        if N < THREAD_ROWS or threads < 2:
+        if N < THREAD_ROWS:
             f(N, Q.ctypes.data, out.ctypes.data, s)
             return
-        size = out.size // N * out.itemsize
-        step = -(-N // threads)
-        q0, o0 = Q.ctypes.data, out.ctypes.data
-        parts = [(s, min(step, N - s)) for s in range(0, N, step)]
-        with ThreadPoolExecutor(len(parts)) as pool:
-            list(pool.map(lambda p: f(p[1], q0 + p[0] * 8 * self.n, o0 + p[0] * size, s),
-                          parts))
-
-
-def _cores() -> int:
-    """The cores this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:              # pragma: no cover - not Linux
-        return os.cpu_count() or 1
+        q0, o0, qrow, orow = Q.ctypes.data, out.ctypes.data, 8 * self.n, out.nbytes // N
+        parallel.run(lambda start, rows: f(rows, q0 + start * qrow, o0 + start * orow, s),
+                     N)
 
 
 def _key(machine: Machine) -> tuple:

@@ -3,7 +3,7 @@
 Shared by the batch kernels (:mod:`reconkin.kernels`), the measures
 (:mod:`reconkin.singularity.measures`) and every cross-check that needs random poses
 of a machine (:func:`sample_poses`, scaled to the machine's table). Imports only
-NumPy and the data model.
+NumPy, the data model and :mod:`reconkin.outputs`.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ import os
 
 import numpy as np
 
+from . import outputs
 from .errors import MachineError
 from .model import Machine
 
@@ -45,10 +46,15 @@ def available_memory() -> int | None:
 def check_memory(nbytes: int, what: str) -> None:
     """Raise MachineError, before anything is allocated, if ``what`` needs ``nbytes``
     bytes and fewer are available (:func:`available_memory`); small needs (below
-    :data:`MEMORY_CHECK_BYTES`) are not checked."""
+    :data:`MEMORY_CHECK_BYTES`) are not checked. The memory kept from an earlier
+    batch output (:mod:`reconkin.outputs`) is freed first when it would not leave
+    enough."""
     if nbytes < MEMORY_CHECK_BYTES:
         return
     free = available_memory()
+    if free is not None and nbytes > free and outputs.spare_bytes():
+        outputs.release()
+        free = available_memory()
     if free is not None and nbytes > free:
         raise MachineError(f"{what} needs {nbytes / 2**30:.3g} GiB of memory and "
                            f"{free / 2**30:.3g} GiB are available: give fewer poses at a "
