@@ -287,6 +287,32 @@ def test_compiler_failure_is_reported(monkeypatch, cnc):
         cnc.jacobian_batch(np.zeros((1, 6)), backend="c")
 
 
+@needs_cc
+def test_reconkin_cflags_replace_the_optimisation_level(monkeypatch, tmp_path):
+    """The machine kernels' default -O3 is replaced by RECONKIN_CFLAGS, not followed
+    by it (a later -O3 would win); the rounding flags stay."""
+    import subprocess
+    from reconkin import native
+    commands = []
+    real_run = subprocess.run
+
+    def run(cmd, *args, **kwargs):
+        commands.append(cmd)
+        return real_run(cmd, *args, **kwargs)
+    monkeypatch.setattr(subprocess, "run", run)
+    monkeypatch.setenv("RECONKIN_CACHE_DIR", str(tmp_path))
+    for env, level in ((None, "-O3"), ("-O1", "-O1")):
+        if env is None:
+            monkeypatch.delenv("RECONKIN_CFLAGS", raising=False)
+        else:
+            monkeypatch.setenv("RECONKIN_CFLAGS", env)
+        commands.clear()
+        native.NativeLibrary(reconkin.load("cnc-fig1b"))
+        cmd = next(c for c in commands if "-o" in c)
+        levels = [f for f in cmd if f.startswith("-O")]
+        assert levels == [level] and "-ffp-contract=off" in cmd
+
+
 # --- single calls and the auto policy ------------------------------------------------------
 
 def _wait_for_builds():

@@ -315,7 +315,9 @@ def jacobian_batch(machine: Machine, Q: Sequence[Sequence[float]] | np.ndarray,
 
     ``out``: an array to write the result into (and return): C-contiguous, writeable,
     of the result's shape and of ``dtype``; without placements and in float64 the
-    kernel writes it directly, so repeated sweeps allocate nothing. ``dtype``:
+    kernel writes it directly, so repeated sweeps allocate nothing. Without ``out``,
+    a result of 8 MB and more reuses the memory of a freed one of the same size
+    (:mod:`reconkin.outputs`). ``dtype``:
     ``numpy.float64`` (default) or ``numpy.float32`` (half the memory; computed in
     float64 and rounded once, a chunk of rows at a time).
 

@@ -63,11 +63,11 @@ def find_compiler() -> list[str]:
                        "install gcc or set CC, or use backend 'numpy'")
 
 
-def compiler_flags() -> list[str]:
-    """Compiler flags: ``$RECONKIN_CFLAGS`` (split like a shell) or ``-O2``, then
-    ``-shared -fPIC``."""
+def compiler_flags(default: tuple[str, ...] = DEFAULT_CFLAGS) -> list[str]:
+    """Compiler flags: ``$RECONKIN_CFLAGS`` (split like a shell) or ``default``
+    (``-O2``), then ``-shared -fPIC``."""
     env = os.environ.get("RECONKIN_CFLAGS")
-    return [*(shlex.split(env) if env is not None else DEFAULT_CFLAGS), *_LINK_FLAGS]
+    return [*(shlex.split(env) if env is not None else default), *_LINK_FLAGS]
 
 
 def _compiler_id(compiler: list[str]) -> str:
@@ -98,11 +98,13 @@ def _cpu_id() -> str:
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:16]
 
 
-def build_library(source: str, compiler: list[str], extra_flags=()) -> Path:
-    """Path of the shared library compiled from ``source`` (with ``extra_flags``, e.g.
-    include directories), compiling it if it is not in the cache. Written to a
-    temporary name and renamed: never half written."""
-    flags = [*compiler_flags(), *extra_flags]
+def build_library(source: str, compiler: list[str], extra_flags=(),
+                  default_flags: tuple[str, ...] = DEFAULT_CFLAGS) -> Path:
+    """Path of the shared library compiled from ``source`` (with
+    :func:`compiler_flags` of ``default_flags``, then ``extra_flags``, e.g. include
+    directories), compiling it if it is not in the cache. Written to a temporary name
+    and renamed: never half written."""
+    flags = [*compiler_flags(default_flags), *extra_flags]
     key = hashlib.sha256("\n".join([_compiler_id(compiler), " ".join(flags), _cpu_id(),
                                     source]).encode()).hexdigest()[:32]
     folder = cache_dir()

@@ -372,10 +372,12 @@ def source(machine: Machine) -> tuple[str, str, dict]:
 
 #: The kernels never read ``errno``: without it, gcc may drop the sine and cosine of an
 #: angle whose values are not used and pair the others into one ``sincos`` call.
-#: ``-O3`` vectorizes the batches' sine and cosine loops; products are never fused
-#: into one rounding (``-ffp-contract=off``), so the arithmetic is that of the
-#: reference (no fast-math).
-_MATH_FLAGS = ("-O3", "-fno-math-errno", "-ffp-contract=off")
+#: Products are never fused into one rounding (``-ffp-contract=off``), so the
+#: arithmetic is that of the reference (no fast-math).
+_MATH_FLAGS = ("-fno-math-errno", "-ffp-contract=off")
+#: The optimisation level unless ``RECONKIN_CFLAGS`` says otherwise: ``-O3``
+#: vectorizes the batches' sine and cosine loops.
+OPT_FLAGS = ("-O3",)
 
 
 def _python_flags() -> list[str] | None:
@@ -410,7 +412,8 @@ class NativeLibrary:
         flags = _python_flags()
         compiler = find_compiler()
         extra = (*_MATH_FLAGS, *(flags or ()))
-        self.path = build_library(text, compiler, extra_flags=extra)
+        self.path = build_library(text, compiler, extra_flags=extra,
+                                  default_flags=OPT_FLAGS)
         try:
             self._load(module, flags)
         except (OSError, ImportError) as exc:         # damaged or foreign: rebuild once
@@ -420,7 +423,8 @@ class NativeLibrary:
                 os.unlink(self.path)
             except OSError:
                 pass
-            self.path = build_library(text, compiler, extra_flags=extra)
+            self.path = build_library(text, compiler, extra_flags=extra,
+                                      default_flags=OPT_FLAGS)
             try:
                 self._load(module, flags)
             except (OSError, ImportError) as again:
