@@ -168,6 +168,32 @@ def test_cse_shrinks_the_jacobian():
     assert len([s for s in codegen.cse_form(m, "fkine").steps if s[0] == "sincos"]) == 6
 
 
+def _twisted_pa10(alphas):
+    base = reconkin.load("pa10-6c")
+    joints = tuple(reconkin.Joint(j.type, theta=j.theta, d=j.d, a=j.a, alpha=al,
+                                  angle_unit="deg") for j, al in zip(base.joints, alphas))
+    return reconkin.Machine("PA10 with other twists", joints, angle_unit="deg")
+
+
+def test_a_table_with_a_30_degree_twist_is_simplified_first(monkeypatch):
+    """The size bound, not the twists, decides: a twist of 30° gives a Jacobian of a
+    few thousand operations, simplified first (fewer after CSE than without), and the
+    kernel still equals the reference."""
+    from reconkin.codegen import form as form_module
+    m = _twisted_pa10([0, -90, 30, 90, -60, 90])
+    J = m.symbolic_jacobian(geometry="numeric")
+    assert form_module._simplify_first(m, J)
+    simplified = codegen.cse_form(m)
+    monkeypatch.setattr(form_module, "SIMPLIFY_OPS", 0)
+    assert not form_module._simplify_first(m, J)
+    raw = codegen.cse_form(m)
+    assert simplified.operation_count() < raw.operation_count()
+    monkeypatch.undo()
+    Q = kernels.sample_poses(m, 8, seed=3)
+    got = m.jacobian_batch(Q, backend="numpy")          # made from the simplified form
+    assert kernels.relative_error(got, kernels.jacobian_batch(m, Q, backend="reference")) < RTOL
+
+
 def test_source_is_deterministic():
     m = reconkin.load("pa10-6c")
     assert codegen.source(m, "c") == codegen.source(m, "c")

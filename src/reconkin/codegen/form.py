@@ -100,25 +100,33 @@ def _check_kind(kind: str, method: str, frame: str) -> None:
     check_frame(frame)
 
 
-#: Tables simplified before the kernel is made: at most this many joints, every twist
-#: a multiple of 90° (the tables of machine tools and industrial arms, where the
-#: trigonometric simplification is quick and halves the operations; for arbitrary
-#: twists it can take minutes and gains little).
+#: Jacobians simplified before the kernel is made: of at most this many joints, and of
+#: at most :data:`SIMPLIFY_OPS` operations unsimplified.
 SIMPLIFY_JOINTS = 7
+#: The size bound: every table whose twists are multiples of 90° is far below it
+#: (the built-in machines: 3 to 3,103 operations; simplified in under a second, the
+#: operations after CSE halved), and so are tables with one or two other twists
+#: (3,700–4,600 operations: about a second). A table of four or more arbitrary twists
+#: reaches 50,000–110,000, whose simplification takes 40 s to 3 minutes and saves a
+#: few per cent after CSE: it is made from the unsimplified form.
+SIMPLIFY_OPS = 10_000
 
 
-def _simplify_first(machine: Machine) -> bool:
-    return machine.n <= SIMPLIFY_JOINTS and all(
-        row.ca in (0.0, 1.0, -1.0) and row.sa in (0.0, 1.0, -1.0) for row in machine.dh)
+def _simplify_first(machine: Machine, J: sp.Matrix) -> bool:
+    """Whether the kernel of ``J`` is made from its simplified form."""
+    if machine.n > SIMPLIFY_JOINTS:
+        return False
+    from ..simplify import count_ops
+    return count_ops(list(J), "raw") <= SIMPLIFY_OPS
 
 
 def _symbolic_matrix(machine: Machine, kind: str, method: str, frame: str) -> sp.Matrix:
     """The matrix the kernel computes: the symbolic Jacobian (simplified first by
     :func:`reconkin.simplify.simplify_machine_jacobian`, checked equal to the raw form
-    at random points, for the tables of :func:`_simplify_first`), or the pose."""
+    at random points, when :func:`_simplify_first` says so), or the pose."""
     if kind == "jacobian":
         J = machine.symbolic_jacobian(method=method, frame=frame, geometry="numeric")
-        if _simplify_first(machine):
+        if _simplify_first(machine, J):
             from ..simplify import simplify_machine_jacobian
             J = simplify_machine_jacobian(machine, J)
         return J
