@@ -13,11 +13,14 @@ Fig. 1), in one run:
 - Pinocchio ``computeFrameJacobian`` (LOCAL_WORLD_ALIGNED), the Robotics Toolbox's
   ``ETS.jacob0`` and ``DHRobot.jacob0``, one Python call per pose (bench/_peers.py);
 
+- one call of ``m.fkine(q)``, ``m.manipulability(q)`` and ``m.condition_number(q)``
+  beside Pinocchio's forward kinematics and its Jacobian followed by NumPy's SVD;
+
 after checking every implementation against reconkin's reference at random poses.
 Times are medians of timeit repeats (single calls) or of repeated batch calls; the
 compiled batches of N >= 20000 run on every core, everything else on one. Ratios are
 Pinocchio's per-call time over each row's time per Jacobian (above 1: faster than
-Pinocchio).
+Pinocchio); the pose and the measures against their Pinocchio counterparts.
 
 Usage::
 
@@ -49,10 +52,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _peers  # noqa: E402  (bench/_peers.py: no reconkin import)
 
 import reconkin  # noqa: E402
-from reconkin import MachineError, kernels, outputs  # noqa: E402
+from reconkin import MachineError, kernels, native, outputs  # noqa: E402
 
 MACHINES = ("pa10-6c", "cnc-fig1b")
 PINOCCHIO = "pinocchio.computeFrameJacobian"
+PINOCCHIO_FK = "pinocchio.framesForwardKinematics + oMf (the pose)"
+PINOCCHIO_SVD = "pinocchio.computeFrameJacobian + numpy.linalg.svd (a measure)"
 PEER_CHECK_TOL = 1e-9
 
 
@@ -147,7 +152,8 @@ def run_machine(name: str, args, progress, task) -> dict:
         result["skipped"]["peers"] = "--no-peers"
     live_peers = sum(fn is not None for fn, _reason in peers.values())
     progress.update(task, total=progress.tasks[task].total + 2 + len(backends)
-                    + ("c" in backends) + live_peers
+                    + 4 * ("c" in backends) + live_peers
+                    + 2 * (peers.get(PINOCCHIO, (None,))[0] is not None)
                     + len(args.sizes) * (len(backends) + (extra is not None)))
     result["errors"] = check_peers(m, peers, backends)
     progress.advance(task)
@@ -155,9 +161,9 @@ def run_machine(name: str, args, progress, task) -> dict:
     q = kernels.sample_poses(m, 1, seed=7)[0]
     timing = dict(repeat=args.repeat, number=args.number, min_time=args.min_time)
 
-    def single(label: str, fn) -> None:
+    def single(label: str, fn, against: str = PINOCCHIO) -> None:
         progress.update(task, description=f"{name}: {label}")
-        result["rows"].append({"what": label, "N": 1,
+        result["rows"].append({"what": label, "N": 1, "against": against,
                                "seconds": _peers.time_per_call(fn, q, **timing)})
         progress.advance(task)
 
@@ -170,6 +176,27 @@ def run_machine(name: str, args, progress, task) -> dict:
     for key, (fn, _reason) in peers.items():
         if fn is not None:
             single(key, fn)
+    # the pose and the one-pose measures, each against its Pinocchio counterpart
+    if "c" in backends:
+        single("reconkin m.fkine(q)", m.fkine, against=PINOCCHIO_FK)
+        single("reconkin m.manipulability(q)", m.manipulability, against=PINOCCHIO_SVD)
+        single("reconkin m.condition_number(q)", m.condition_number, against=PINOCCHIO_SVD)
+    pin_jacobian = peers.get(PINOCCHIO, (None, ""))[0]
+    if pin_jacobian is not None:
+        pin_fk = _peers.pinocchio_fk_fn(peer_table(m))
+        svd = np.linalg.svd
+
+        def pin_condition(x):
+            s = svd(pin_jacobian(x), compute_uv=False)
+            return s[0] / s[-1]
+        for x in kernels.sample_poses(m, 5, seed=99):   # the same quantities
+            if not (np.allclose(pin_fk(x), m.fkine(x), rtol=1e-9, atol=1e-9)
+                    and abs(pin_condition(x) / m.condition_number(x, length=1.0) - 1)
+                    < 1e-8):
+                raise SystemExit(f"{m.name}: Pinocchio's pose or condition number "
+                                 f"differs from reconkin's at {x}")
+        single(PINOCCHIO_FK, pin_fk, against=PINOCCHIO_FK)
+        single(PINOCCHIO_SVD, pin_condition, against=PINOCCHIO_SVD)
 
     for N in args.sizes:
         Q = kernels.sample_poses(m, N, seed=N)
@@ -212,8 +239,10 @@ def run_machine(name: str, args, progress, task) -> dict:
         result["memory"][b] = {"N": N, "peak_bytes": peak, "output_bytes": N * 6 * m.n * 8,
                                "ratio": peak / (N * 6 * m.n * 8)}
     progress.advance(task)
-    pin = next((r["seconds"] for r in result["rows"] if r["what"] == PINOCCHIO), None)
+    peer_s = {r["what"]: r["seconds"] for r in result["rows"]}
     for row in result["rows"]:
+        row.setdefault("against", PINOCCHIO)
+        pin = peer_s.get(row["against"])
         row["vs_pinocchio"] = pin / row["seconds"] if pin else None
     return result
 
@@ -222,7 +251,7 @@ def markdown(results: list[dict]) -> str:
     lines = []
     for res in results:
         lines += [f"### {res['machine']} ({res['types']})", "",
-                  "| what | N | time per Jacobian | Pinocchio / this |",
+                  "| what | N | time per Jacobian (or call) | Pinocchio / this |",
                   "| --- | ---: | ---: | ---: |"]
         for row in res["rows"]:
             t = row["seconds"]
@@ -248,7 +277,7 @@ def environment() -> dict:
     avail = _peers.available()
     return {"python": platform.python_version(), "numpy": np.__version__,
             "machine": platform.machine(), "processor": platform.processor(),
-            "cpus": os.cpu_count(), "cflags": " ".join(kernels.compiler_flags()),
+            "cpus": os.cpu_count(), "cflags": " ".join([*kernels.compiler_flags(native.OPT_FLAGS), *native.MATH_FLAGS]),
             "peers": {k: v[1] for k, v in avail.items()}}
 
 
@@ -293,7 +322,7 @@ def main(argv=None) -> int:
     else:
         env = report["environment"]
         print(f"Python {env['python']}, NumPy {env['numpy']}, {env['cpus']} CPUs "
-              f"({env['machine']}), C flags: {env['cflags']}")
+              f"({env['machine']}), C flags of the machine kernels: {env['cflags']}")
         for peer, what in env["peers"].items():
             print(f"- {peer}: {what}")
         print()

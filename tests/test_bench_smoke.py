@@ -60,8 +60,14 @@ def test_peers_measured_or_skipped_with_reason(report):
             assert pin in whats and pin in res["errors"]         # timed and checked
             (own,) = [row for row in res["rows"] if row["what"] == pin]
             assert own["vs_pinocchio"] == pytest.approx(1.0)
-            assert all(row["vs_pinocchio"] == pytest.approx(own["seconds"] / row["seconds"])
+            seconds = {row["what"]: row["seconds"] for row in res["rows"]}
+            assert all(row["vs_pinocchio"]
+                       == pytest.approx(seconds[row["against"]] / row["seconds"])
                        for row in res["rows"])
+            fkine = [r for r in res["rows"] if r["what"] == "reconkin m.fkine(q)"]
+            assert all(r["against"].startswith("pinocchio.framesForwardKinematics")
+                       for r in fkine)
+            assert all(r["against"] == pin for r in res["rows"] if r["N"] > 1)
         else:
             assert "pip install pin" in res["skipped"][pin]
             assert all(row["vs_pinocchio"] is None for row in res["rows"])

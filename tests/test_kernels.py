@@ -517,7 +517,7 @@ def test_compiled_manipulability(name, monkeypatch):
     m.manipulability(np.zeros(m.n))
     _wait_for_builds()
     m.manipulability(np.zeros(m.n))
-    assert m.__dict__.get("_reconkin_fast_manipulability")
+    assert m.__dict__.get("_reconkin_fast_measures")
     rng = np.random.default_rng(2)
     for _ in range(50):
         q = rng.uniform(-2, 2, m.n)
@@ -527,6 +527,40 @@ def test_compiled_manipulability(name, monkeypatch):
         m.manipulability([float("nan")] * m.n)
     with pytest.raises(MachineError, match=f"expected joint values of shape \\({m.n},\\)"):
         m.manipulability([0.0] * (m.n + 1))
+
+
+@needs_cc
+@pytest.mark.parametrize("name", ["pa10-6c", "cnc-fig1b", "iiwa14", "cobra600", "stanford"])
+def test_compiled_condition_number(name, monkeypatch):
+    """One-pose condition number through the compiled kernel (Jacobi rotations in C)
+    equals the SVD of the checked path at random poses, near singular ones (where
+    the ratio is large) and at singular ones (inf); bad input: the one-line error.
+    Near a singularity both agree to the rounding of J itself, about 1e-16 times the
+    ratio, relative."""
+    from reconkin.singularity import measures
+    monkeypatch.setattr(kernels, "HOT_WORK", 0)
+    m = reconkin.load(name)
+    m.condition_number(np.zeros(m.n))
+    _wait_for_builds()
+    m.condition_number(np.zeros(m.n))
+    assert m.__dict__.get("_reconkin_fast_measures")
+    rng = np.random.default_rng(5)
+    poses = list(rng.uniform(-2, 2, (60, m.n)))
+    if name == "cnc-fig1b":          # sin q5 = 0 is the wrist singularity
+        poses += [np.array([1.0, 2.0, 3.0, 0.4, eps, 0.3]) for eps in (1e-3, 1e-6, 1e-9)]
+        assert m.condition_number([1.0, 2.0, 3.0, 0.4, 0.0, 0.3]) == np.inf
+    if name == "pa10-6c":            # q5 = 0: wrist singular
+        poses += [np.array([0.3, 0.5, 0.2, 0.1, eps, 0.0]) for eps in (1e-4, 1e-7)]
+        assert m.condition_number([0.3, 0.5, 0.2, 0.1, 0.0, 0.0]) == np.inf
+    for q in poses:
+        ref = measures.condition_number(m, q)
+        got = m.condition_number(q)
+        assert type(got) is float
+        assert got == pytest.approx(ref, rel=max(1e-9, 1e-14 * ref)), q
+    with pytest.raises(MachineError, match="must be finite"):
+        m.condition_number([float("inf")] * m.n)
+    with pytest.raises(MachineError, match=f"expected joint values of shape \\({m.n},\\)"):
+        m.condition_number([0.0] * (m.n - 1))
 
 
 @pytest.mark.parametrize("name,task", [("pa10-6c", "pose"), ("five-axis-head-head", "tool-axis")])

@@ -53,7 +53,7 @@ def _module(name: str) -> ModuleType:
 _FRAMES_KEY = "_reconkin_frames"
 #: The keys of :mod:`reconkin.kernels` for the compiled single-call functions.
 _FAST_JACOBIAN, _FAST_FKINE = "_reconkin_fast_jacobian", "_reconkin_fast_fkine"
-_FAST_MANIP = "_reconkin_fast_manipulability"
+_FAST_MEASURES = "_reconkin_fast_measures"
 
 
 def _frames(machine: Machine) -> "tuple[np.ndarray | None, np.ndarray | None]":
@@ -384,23 +384,25 @@ def manipulability(machine: Machine, q, *, length: float | None = None,
     0.0
     """
     if task is None and length is None:
-        fast = machine.__dict__.get(_FAST_MANIP)
+        fast = machine.__dict__.get(_FAST_MEASURES)
         if fast is None:
-            fast = _fast_manipulability(machine)
+            fast = _fast_measures(machine)
         if fast:                           # the compiled kernel, one pose
-            w = fast[0](q, fast[1])
+            w = fast[0].manip(q, fast[1])
             if w is not None:
                 return w
     return _measure("manipulability", machine, q, length, task)
 
 
-def _fast_manipulability(machine: Machine):
-    """``(function, L)`` of the compiled manipulability once the machine's compiled
-    kernels are loaded (kept in its ``__dict__``); else None, after counting the call
+def _fast_measures(machine: Machine):
+    """``(extension, L, rtol)``: the compiled extension with the one-pose measures
+    (``manip``, ``cond``) once the machine's compiled kernels are loaded (kept in its
+    ``__dict__``), the characteristic length and the singular threshold of the
+    condition number; else None, after counting the call
     towards their build (:mod:`reconkin.kernels`). Never for a machine with a base or
     tool (measured at the tool point: the checked path)."""
     if machine.has_frames:
-        machine.__dict__[_FAST_MANIP] = ()
+        machine.__dict__[_FAST_MEASURES] = ()
         return None
     kernels = _module("kernels")
     if kernels._auto_kernel(machine, "vector", "base") is None:
@@ -408,16 +410,33 @@ def _fast_manipulability(machine: Machine):
     lib = _module("native").loaded(machine)
     if lib is None or lib.extension is None:
         return None
-    L = float(_module("singularity.measures").characteristic_length(machine))
-    fast = machine.__dict__[_FAST_MANIP] = (lib.extension.manip, L)
+    measures = _module("singularity.measures")
+    L = float(measures.characteristic_length(machine))
+    fast = machine.__dict__[_FAST_MEASURES] = (lib.extension, L, measures.SINGULAR_RTOL)
     return fast
 
 
 def condition_number(machine: Machine, q, *, length: float | None = None,
                      task: str | None = None):
     """``σ_max/σ_min`` of the scaled (task) Jacobian (``inf`` when singular:
-    σ_min ≤ 1e-15 σ_max). ``task`` as for :func:`manipulability`.
-    See :func:`reconkin.singularity.measures.condition_number`."""
+    σ_min ≤ 1e-15 σ_max). ``task`` as for :func:`manipulability`; one pose uses the
+    compiled kernel when it is built (singular values by Jacobi rotations in C).
+    See :func:`reconkin.singularity.measures.condition_number`.
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> reconkin.load("cnc-fig1b").condition_number([0, 0, 0, 0, 0, 0])
+    inf
+    """
+    if task is None and length is None:
+        fast = machine.__dict__.get(_FAST_MEASURES)
+        if fast is None:
+            fast = _fast_measures(machine)
+        if fast:                           # the compiled kernel, one pose
+            k = fast[0].cond(q, fast[1], fast[2])
+            if k is not None:
+                return k
     return _measure("condition_number", machine, q, length, task)
 
 

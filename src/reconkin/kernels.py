@@ -151,7 +151,7 @@ def clear_cache() -> None:
             if machine is not None:           # the façade's compiled fast paths too
                 machine.__dict__.pop(FAST_JACOBIAN, None)
                 machine.__dict__.pop(FAST_FKINE, None)
-                machine.__dict__.pop("_reconkin_fast_manipulability", None)
+                machine.__dict__.pop(FAST_MEASURES, None)
         _KERNELS.clear()
         _BY_ID.clear()
         native.clear()
@@ -213,6 +213,7 @@ def _hot_library(machine: Machine, local: dict, work: int):
 #: Where a machine object keeps the compiled single-call functions of its default
 #: options (Jacobian: vector method, base frame; pose), for the façade's fast path.
 FAST_JACOBIAN, FAST_FKINE = "_reconkin_fast_jacobian", "_reconkin_fast_fkine"
+FAST_MEASURES = "_reconkin_fast_measures"   # the façade's one-pose measures
 
 
 def _install_fast(machine: Machine, lib) -> None:

@@ -284,12 +284,14 @@ static double rk_det(double *A, int m)
     return det;
 }
 
-static PyObject *py_manip(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+/* The scaled Jacobian at q into J; 1 when q or L cannot be read (the checked path
+   answers then). */
+static int rk_scaled(PyObject *const *args, double *J)
 {
-    double q[NJ], J[6 * NJ];
-    if (nargs != 2 || read_q(args[0], q) || !PyFloat_CheckExact(args[1])) Py_RETURN_NONE;
+    double q[NJ];
+    if (read_q(args[0], q) || !PyFloat_CheckExact(args[1])) return 1;
     double L = PyFloat_AS_DOUBLE(args[1]);
-    if (!(L > 0) || !isfinite(L)) Py_RETURN_NONE;
+    if (!(L > 0) || !isfinite(L)) return 1;
     rk_jvb(q, J);
     for (int r = 0; r < 6; r++)
         for (int j = 0; j < NJ; j++) {
@@ -298,6 +300,13 @@ static PyObject *py_manip(PyObject *self, PyObject *const *args, Py_ssize_t narg
             if (!RK_ROT[j]) x *= L;
             J[NJ * r + j] = x;
         }
+    return 0;
+}
+
+static PyObject *py_manip(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    double J[6 * NJ];
+    if (nargs != 2 || rk_scaled(args, J)) Py_RETURN_NONE;
     double w;
     if (NJ == 6) {
         w = fabs(rk_det(J, 6));
@@ -317,8 +326,64 @@ static PyObject *py_manip(PyObject *self, PyObject *const *args, Py_ssize_t narg
     return PyFloat_FromDouble(w);
 }
 
+/* The condition number sigma_max / sigma_min of the scaled Jacobian
+   (reconkin.singularity.measures), inf when sigma_min <= rtol * sigma_max. The
+   singular values by one-sided Jacobi rotations (Hestenes) of the columns of J
+   (n <= 6) or of J^T (n > 6), swept until every pair is orthogonal to rounding;
+   they come with high relative accuracy. cond(q, L, rtol) -> float, or None. */
+static PyObject *py_cond(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    double J[6 * NJ], A[6 * NJ];
+    if (nargs != 3 || !PyFloat_CheckExact(args[2]) || rk_scaled(args, J)) Py_RETURN_NONE;
+    double rtol = PyFloat_AS_DOUBLE(args[2]);
+    if (!(rtol >= 0) || !isfinite(rtol)) Py_RETURN_NONE;
+    /* A: k columns of length m, column c at A[m * c] */
+    const int k = NJ <= 6 ? NJ : 6, m = NJ <= 6 ? 6 : NJ;
+    for (int c = 0; c < k; c++)
+        for (int i = 0; i < m; i++)
+            A[m * c + i] = NJ <= 6 ? J[NJ * i + c] : J[NJ * c + i];
+    double nrm[6];
+    for (int sweep = 0; sweep < 60; sweep++) {
+        int rotated = 0;
+        for (int c = 0; c < k; c++) {      /* squared column norms, kept up to date */
+            double s2 = 0.0;
+            for (int i = 0; i < m; i++) s2 += A[m * c + i] * A[m * c + i];
+            nrm[c] = s2;
+        }
+        for (int p = 0; p < k - 1; p++)
+            for (int r = p + 1; r < k; r++) {
+                double *x = A + m * p, *y = A + m * r, g = 0.0;
+                for (int i = 0; i < m; i++) g += x[i] * y[i];
+                if (g == 0.0 || fabs(g) <= 1e-15 * sqrt(nrm[p] * nrm[r])) continue;
+                rotated = 1;
+                double zeta = (nrm[r] - nrm[p]) / (2.0 * g), az = fabs(zeta);
+                double t = 1.0 / (az + (az < 1e150 ? sqrt(1.0 + az * az) : az));
+                if (zeta < 0) t = -t;
+                double cs = 1.0 / sqrt(1.0 + t * t), sn = cs * t;
+                for (int i = 0; i < m; i++) {
+                    double u = x[i], v = y[i];
+                    x[i] = cs * u - sn * v;
+                    y[i] = sn * u + cs * v;
+                }
+                nrm[p] -= t * g;
+                nrm[r] += t * g;
+            }
+        if (!rotated) break;
+    }
+    double smax = 0.0, smin = INFINITY;
+    for (int c = 0; c < k; c++) {
+        double s2 = 0.0;
+        for (int i = 0; i < m; i++) s2 += A[m * c + i] * A[m * c + i];
+        double sv = sqrt(s2);
+        if (sv > smax) smax = sv;
+        if (sv < smin) smin = sv;
+    }
+    return PyFloat_FromDouble(smin > rtol * smax ? smax / smin : INFINITY);
+}
+
 static PyMethodDef rk_methods[] = {
     {"manip", (PyCFunction)(void (*)(void))py_manip, METH_FASTCALL, NULL},
+    {"cond", (PyCFunction)(void (*)(void))py_cond, METH_FASTCALL, NULL},
 %(table)s
     {NULL, NULL, 0, NULL}
 };
@@ -374,7 +439,7 @@ def source(machine: Machine) -> tuple[str, str, dict]:
 #: angle whose values are not used and pair the others into one ``sincos`` call.
 #: Products are never fused into one rounding (``-ffp-contract=off``), so the
 #: arithmetic is that of the reference (no fast-math).
-_MATH_FLAGS = ("-fno-math-errno", "-ffp-contract=off")
+MATH_FLAGS = ("-fno-math-errno", "-ffp-contract=off")
 #: The optimisation level unless ``RECONKIN_CFLAGS`` says otherwise: ``-O3``
 #: vectorizes the batches' sine and cosine loops.
 OPT_FLAGS = ("-O3",)
@@ -411,7 +476,7 @@ class NativeLibrary:
         text, module, self.counts = source(machine)
         flags = _python_flags()
         compiler = find_compiler()
-        extra = (*_MATH_FLAGS, *(flags or ()))
+        extra = (*MATH_FLAGS, *(flags or ()))
         self.path = build_library(text, compiler, extra_flags=extra,
                                   default_flags=OPT_FLAGS)
         try:

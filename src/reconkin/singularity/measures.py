@@ -224,8 +224,13 @@ def sigma_min(machine: Machine, q, *, length: float | None = None,
     return _out(s[:, -1], single)
 
 
+#: ``σ_min ≤ SINGULAR_RTOL · σ_max`` counts as singular in :func:`condition_number`
+#: (about the rounding level of an SVD in double precision).
+SINGULAR_RTOL = 1e-15
+
+
 def condition_number(machine: Machine, q, *, length: float | None = None,
-                     singular_rtol: float = 1e-15, task: str | None = None):
+                     singular_rtol: float = SINGULAR_RTOL, task: str | None = None):
     """``σ_max / σ_min`` of the scaled Jacobian, ≥ 1, ``inf`` at a singular pose.
 
     Parameters
