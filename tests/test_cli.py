@@ -159,3 +159,21 @@ def test_numeric_commands_import_no_sympy():
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "False"
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="needs a POSIX shell")
+def test_closed_stdout_or_stderr_is_not_silent_success():
+    """Started with stdout closed (>&-), a command that prints fails in one line on
+    stderr with status 2 (Python would drop the output and exit 0); with stderr
+    closed, no diagnostic leaks into stdout."""
+    py = f'"{sys.executable}" -m reconkin'
+    run = subprocess.run(["sh", "-c", f"{py} fk pa10-6c --q 0,0,0,0,0,0 >&-"],
+                         capture_output=True, text=True)
+    assert run.returncode == 2
+    assert run.stderr.strip() == "reconkin: error: cannot write output: standard output is closed"
+    run = subprocess.run(["sh", "-c", f"{py} fk pa10-6c --q 0,0,0,0,0,0 --json 2>&-"],
+                         capture_output=True, text=True)
+    assert run.returncode == 0 and json.loads(run.stdout)["machine"]
+    run = subprocess.run(["sh", "-c", f"{py} fk no-such-machine --q 0 2>&-"],
+                         capture_output=True, text=True)
+    assert run.returncode == 2 and run.stdout == ""

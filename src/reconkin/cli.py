@@ -25,6 +25,7 @@ escaped, so that an error is always one line.
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import json
 import math
@@ -285,6 +286,24 @@ class _GuardedStdout:
         return getattr(self._stream, name)
 
 
+class _ClosedStdout:
+    """``sys.stdout`` of a process started without one (``>&-``; Python sets it to
+    None and would drop every line in silence): writing is an error, as for a
+    closed descriptor."""
+
+    def write(self, text: str) -> int:
+        raise OSError(errno.EBADF, "standard output is closed")
+
+    def flush(self) -> None:
+        pass
+
+    def isatty(self) -> bool:
+        return False
+
+    def fileno(self) -> int:
+        raise OSError(errno.EBADF, "standard output is closed")
+
+
 def _tolerant_encoding() -> None:
     """Characters that stdout's or stderr's encoding cannot write (a name in
     Cyrillic with ``PYTHONIOENCODING=ascii``) become backslash escapes, not errors."""
@@ -361,8 +380,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     that cannot be written, 130 when interrupted, 141 when stdout was closed early
     (see the module docstring)."""
     _tolerant_encoding()
-    stream = sys.stdout
-    if stream is not None and not isinstance(stream, _GuardedStdout):
+    original = stream = sys.stdout
+    original_err = sys.stderr
+    if original_err is None:            # closed at start: diagnostics go nowhere, and
+        sys.stderr = open(os.devnull, "w", encoding="utf-8")  # never to stdout
+    if stream is None:
+        stream = _ClosedStdout()
+    if not isinstance(stream, _GuardedStdout):
         sys.stdout = _GuardedStdout(stream)
     try:
         try:
@@ -385,7 +409,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return status
     finally:
         if isinstance(sys.stdout, _GuardedStdout):
-            sys.stdout = stream
+            sys.stdout = original
+        if original_err is None:
+            sys.stderr.close()
+            sys.stderr = None
 
 
 if __name__ == "__main__":  # pragma: no cover
