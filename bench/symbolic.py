@@ -17,7 +17,7 @@ import subprocess
 import sys
 import time
 
-from reconkin import complexity
+from reconkin import complexity, complexity_report
 
 TARGETS = {  # one core of this 2-core machine
     ("gkm", "sympy", "vector"): 0.5, ("gkm", "sympy", "newton-euler"): 1.0,
@@ -44,7 +44,7 @@ def main() -> None:
               f"{r['ops_cse']} | {r['ops_simplified']} | {'yes' if ok else 'NO'} |")
     for t, res in results.items():
         print()
-        print(complexity.table3_markdown(res))
+        print(complexity_report.table3_markdown(res))
     symbolic, imports = [], []
     for _ in range(5):        # the base-frame Newton-Euler form of the unified model
         for argv, into in (([sys.executable, "-m", "reconkin", "jacobian", "gkm", "--symbolic",

@@ -1,10 +1,11 @@
 """Complexity measurement (the paper's Table 3) and ``reconkin compare``."""
 
 import json
+import os
 
 import pytest
 
-from reconkin import MachineError, complexity
+from reconkin import MachineError, complexity, complexity_report
 from reconkin.cli import main
 
 
@@ -55,7 +56,7 @@ def test_compare_json_and_reports(tmp_path, capsys):
     assert "Maple 16, published" in text and "22.26 s" in text and "2.53×" in text
     assert (tmp_path / "cnc.png").read_bytes()[:4] == b"\x89PNG"
     html = tmp_path / "r.html"
-    complexity.write_report(out, html)
+    complexity_report.write_report(out, html)
     assert "data:image/png;base64," in html.read_text()
 
 
@@ -144,7 +145,7 @@ def test_report_write_failure_leaves_nothing(tmp_path, small_result, monkeypatch
     md = tmp_path / "r.md"
     with pytest.raises(complexity.MachineError,
                        match=r"--report .*r\.md: cannot write: No space left"):
-        complexity.write_report(small_result, md)
+        complexity_report.write_report(small_result, md)
     assert list(tmp_path.iterdir()) == []
 
 
@@ -154,7 +155,7 @@ def test_report_through_a_link_keeps_it(tmp_path, small_result):
     real.write_text("old")
     os.chmod(real, 0o604)
     (tmp_path / "r.html").symlink_to("real.html")
-    written = complexity.write_report(small_result, tmp_path / "r.html")
+    written = complexity_report.write_report(small_result, tmp_path / "r.html")
     assert [p.name for p in written] == ["r.html"]
     assert (tmp_path / "r.html").is_symlink() and "data:image/png" in real.read_text()
     assert os.stat(real).st_mode & 0o777 == 0o604
@@ -177,7 +178,7 @@ def test_server_runs_each_pass_in_a_fresh_process(monkeypatch, fork):
     gives the figures of a pass in a process of its own: cold caches, so two timed
     passes cost about the same, and the sizes and points asked for."""
     if not fork:
-        monkeypatch.delattr(complexity.os, "fork")
+        monkeypatch.delattr(os, "fork")
     with complexity._server() as server:
         a = complexity._run(server, "timed", "cnc-fig1b", "vector", "sympy", sizes=True,
                             points=True)

@@ -1,6 +1,6 @@
 """The small Markdown subset of the complexity report, written as HTML.
 
-:func:`reconkin.complexity.write_report` writes its report as Markdown or, for an
+:func:`reconkin.complexity_report.write_report` writes its report as Markdown or, for an
 ``.html`` file, converts the same text with the two functions here: the report's
 introduction (headings and paragraphs separated by blank lines) and its Table 3
 (pipe tables, ``###`` headings, paragraphs, ``**bold**`` markers dropped). Every piece

@@ -25,19 +25,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .. import complexity
+    from .. import complexity, complexity_report
     set_inputs(args.machine, getattr(args, "structure_geometry", None))
     if args.report is not None:                     # before the (long) measurement
-        complexity.check_report(args.report)
+        complexity_report.check_report(args.report)
     engines = tuple(dict.fromkeys(args.engine or ["sympy"]))
     result = complexity.measure(args.machine, engines, repeat=args.repeat)
     if args.report:
-        written = complexity.write_report(result, args.report)
+        written = complexity_report.write_report(result, args.report)
         result["report"] = [str(p) for p in written]
     if args.json:
         print_json(result)
     else:
-        print(complexity.table3_markdown(result))
+        print(complexity_report.table3_markdown(result))
         if args.report:
             print(f"\nreport: {', '.join(printable(r) for r in result['report'])}")
     return 0
