@@ -1,16 +1,13 @@
-"""Recycled batch outputs (reconkin.outputs) and the split across cores (reconkin.parallel)."""
+"""Recycled batch outputs (reconkin.outputs) and batches split across cores."""
 
-import os
 import shutil
 import signal
-import threading
-import time
 
 import numpy as np
 import pytest
 
 import reconkin
-from reconkin import kernels, outputs, parallel
+from reconkin import kernels, outputs
 
 needs_cc = pytest.mark.skipif(not (shutil.which("cc") or shutil.which("gcc")),
                               reason="no C compiler (cc or gcc) on PATH")
@@ -99,53 +96,65 @@ def test_the_memory_check_frees_the_spare_rather_than_refuse(pa10, monkeypatch):
     assert J.shape == (N + 1, 6, 6) and calls[0] == spare and 0 in calls
 
 
+def test_the_holder_cannot_be_copied_but_the_array_can(pa10):
+    import copy
+    import pickle
+    J = pa10.jacobian_batch(kernels.sample_poses(pa10, big_rows(pa10), seed=10),
+                            backend="numpy")
+    for make_copy in (pickle.dumps, copy.copy, copy.deepcopy):
+        with pytest.raises(TypeError, match="cannot be copied or pickled"):
+            make_copy(J.base)
+    assert np.array_equal(pickle.loads(pickle.dumps(J)), J)
+    assert np.array_equal(copy.deepcopy(J), J)
+
+
+def test_a_holder_interrupted_in_its_constructor_dies_quietly(monkeypatch):
+    raised = []
+    monkeypatch.setattr("sys.unraisablehook", raised.append)
+    holder = object.__new__(outputs._Holder)          # as if __init__ never ran
+    del holder
+    assert raised == []
+
+
 # --- the split across cores -----------------------------------------------------------------
 
-def test_shares_cover_the_rows_once():
-    for N in (0, 1, 5, 10, 10 ** 5 + 3):
-        for parts in (1, 2, 3, 8):
-            got = parallel.shares(N, parts)
-            assert sum(r for _s, r in got) == N and len(got) <= parts
-            assert all(s == sum(r for _t, r in got[:i]) for i, (s, _r) in enumerate(got))
+INTERRUPTS = r"""
+import signal, random, sys, numpy as np, reconkin
+from reconkin import kernels, native
+signal.signal(signal.SIGALRM, signal.default_int_handler)   # a Ctrl-C at any bytecode
+m = reconkin.load(sys.argv[1])
+N = native.THREAD_ROWS * 4
+Q = kernels.sample_poses(m, N, seed=1)
+ref = m.jacobian_batch(Q[::997], backend="reference")
+m.jacobian_batch(Q, backend="c")
+random.seed(3)
+interrupted = 0
+for trial in range(int(sys.argv[2])):
+    try:
+        signal.setitimer(signal.ITIMER_REAL, random.uniform(1e-5, 2e-3))
+        J = m.jacobian_batch(Q, backend="c")
+    except KeyboardInterrupt:
+        interrupted += 1
+    signal.setitimer(signal.ITIMER_REAL, 0)
+    J = None
+J = m.jacobian_batch(Q, backend="c")
+assert kernels.relative_error(J[::997], ref) < 1e-12
+print(interrupted)
+"""
 
 
-def test_run_calls_every_share_and_uses_threads():
-    seen, names = [], set()
-
-    def work(start, rows):
-        seen.append((start, rows))
-        names.add(threading.current_thread().name)
-    parallel.run(work, 1000, threads=3)
-    assert sorted(seen) == parallel.shares(1000, 3) and len(names) >= 2
-
-
-def test_an_interrupt_waits_for_the_other_shares():
-    finished = []
-
-    def work(start, rows):
-        if start == 0:
-            raise KeyboardInterrupt
-        time.sleep(0.3)
-        finished.append(start)
-    with pytest.raises(KeyboardInterrupt):
-        parallel.run(work, 10, threads=2)
-    assert finished == [5]                    # the worker was done before the raise
-
-
-@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
-def test_a_forked_child_gets_new_workers():
-    parallel.run(lambda s, r: None, 10, threads=2)        # the parent's pool exists
-    pid = os.fork()
-    if pid == 0:                                          # pragma: no cover - child
-        signal.alarm(20)
-        try:
-            done = []
-            parallel.run(lambda s, r: done.append(s), 10, threads=2)
-            os._exit(0 if sorted(done) == [0, 5] else 1)
-        except BaseException:
-            os._exit(3)
-    _pid, status = os.waitpid(pid, 0)
-    assert os.waitstatus_to_exitcode(status) == 0
+@needs_cc
+@pytest.mark.skipif(not hasattr(signal, "setitimer"), reason="needs setitimer")
+def test_interrupts_at_any_point_of_split_batches_are_harmless():
+    """A Ctrl-C landing anywhere in a batch split across threads (here an interval
+    timer raising KeyboardInterrupt, hundreds of times) neither crashes, hangs, nor
+    spoils a later batch: the threads live inside the C call."""
+    import subprocess
+    import sys
+    run = subprocess.run([sys.executable, "-c", INTERRUPTS, "pa10-6c", "300"],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert int(run.stdout) > 10                      # the interrupts did land
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

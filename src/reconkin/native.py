@@ -10,9 +10,9 @@ it takes a fraction of a second, once: the library is kept on disk
 
 Two ways in:
 
-* **batches** call ``rk_<kernel>_batch`` through :mod:`ctypes` (which releases the
-  GIL), split across the cores for large N (:data:`THREAD_ROWS`,
-  :mod:`reconkin.parallel`). A batch computes the sines and cosines of
+* **batches** call ``rk_<kernel>_split`` through :mod:`ctypes` (which releases the
+  GIL); from :data:`THREAD_ROWS` rows on, the C splits them across threads, one per
+  core (:func:`reconkin.parallel.cores`), and joins them before it returns. A batch computes the sines and cosines of
   :data:`BLOCK_ROWS` rows at once with the branch-free polynomial of
   :func:`reconkin.codegen.sincos.c_sincos_source` (a loop the compiler vectorizes;
   about 1 ulp from the C library), then runs the straight-line kernel on each row;
@@ -42,11 +42,11 @@ import warnings
 
 import numpy as np
 
-from . import parallel
 from .display import one_line
 from .errors import MachineError
 from .model import Machine
 from .native_source import BLOCK_ROWS, KERNELS, source
+from .parallel import cores
 
 __all__ = ["KERNELS", "BLOCK_ROWS", "NativeLibrary", "library", "loaded", "source",
            "THREAD_ROWS", "building"]
@@ -74,6 +74,8 @@ MATH_FLAGS = ("-fno-math-errno", "-ffp-contract=off")
 #: The optimisation level unless ``RECONKIN_CFLAGS`` says otherwise: ``-O3``
 #: vectorizes the batches' sine and cosine loops.
 OPT_FLAGS = ("-O3",)
+#: POSIX threads for the split batches.
+THREAD_FLAGS = () if sys.platform == "win32" else ("-pthread",)
 
 
 def _python_flags() -> list[str] | None:
@@ -107,7 +109,7 @@ class NativeLibrary:
         text, module, self.counts = source(machine)
         flags = _python_flags()
         compiler = find_compiler()
-        extra = (*MATH_FLAGS, *(flags or ()))
+        extra = (*MATH_FLAGS, *THREAD_FLAGS, *(flags or ()))
         self.path = build_library(text, compiler, extra_flags=extra,
                                   default_flags=OPT_FLAGS)
         try:
@@ -131,8 +133,9 @@ class NativeLibrary:
         lib = ctypes.CDLL(str(self.path))
         self.batch, self.one = {}, {}
         for k in KERNELS:
-            f = getattr(lib, f"rk_{k}_batch")
-            f.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]
+            f = getattr(lib, f"rk_{k}_split")
+            f.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int,
+                          ctypes.c_int]
             f.restype = None
             g = getattr(lib, f"rk_{k}_one")
             g.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
@@ -151,19 +154,14 @@ class NativeLibrary:
     def evaluate(self, name: str, Q: np.ndarray, out: np.ndarray, stream: bool = False
                  ) -> None:
         """Kernel ``name`` at every row of checked ``Q`` (N, n) into ``out``; large
-        batches split across the cores. ``stream``: write an output of
+        batches split across the cores (in C). ``stream``: write an output of
         :data:`STREAM_BYTES` and more with streaming stores (best where ``out``'s
         pages are mapped already: a reused or recycled buffer)."""
         N = Q.shape[0]
         if not N:
             return
         f, s = self.batch[name], int(bool(stream) and out.nbytes >= STREAM_BYTES)
-        if N < THREAD_ROWS:
-            f(N, Q.ctypes.data, out.ctypes.data, s)
-            return
-        q0, o0, qrow, orow = Q.ctypes.data, out.ctypes.data, 8 * self.n, out.nbytes // N
-        parallel.run(lambda start, rows: f(rows, q0 + start * qrow, o0 + start * orow, s),
-                     N)
+        f(N, Q.ctypes.data, out.ctypes.data, s, cores() if N >= THREAD_ROWS else 1)
 
 
 def _key(machine: Machine) -> tuple:

@@ -125,6 +125,46 @@ static inline void rk_block_out(double *dst, const double *buf, long count, int 
     memcpy(dst, buf, 8 * (size_t)count);
 }
 
+/* A batch split across threads: share t of rows [t*step, (t+1)*step) on a thread of
+   its own, share 0 on the calling thread, every thread joined before the call
+   returns (so nothing is still writing when Python regains control, even after a
+   Ctrl-C). A thread that cannot be started has its share run here. */
+typedef void (*rk_batch_fn)(long, const double *, double *, int);
+#define RK_MAX_THREADS 64
+#if !defined(_WIN32)
+#include <pthread.h>
+typedef struct { rk_batch_fn f; long N; const double *Q; double *O; int stream; } rk_share;
+static void *rk_share_run(void *p)
+{
+    rk_share *s = (rk_share *)p;
+    s->f(s->N, s->Q, s->O, s->stream);
+    return NULL;
+}
+#endif
+static void rk_split(rk_batch_fn f, long N, const double *Q, double *O, long size,
+                     int stream, int threads)
+{
+    if (threads > RK_MAX_THREADS) threads = RK_MAX_THREADS;
+    if (threads < 2 || N < 2 * threads) { f(N, Q, O, stream); return; }
+#if defined(_WIN32)
+    f(N, Q, O, stream);
+#else
+    const long step = (N + threads - 1) / threads;
+    pthread_t tid[RK_MAX_THREADS];
+    rk_share sh[RK_MAX_THREADS];
+    int started[RK_MAX_THREADS] = {0};
+    for (int t = 1; t < threads && t * step < N; t++) {
+        const long start = t * step, rows = N - start < step ? N - start : step;
+        sh[t].f = f; sh[t].N = rows; sh[t].Q = Q + (long)NJ * start;
+        sh[t].O = O + size * start; sh[t].stream = stream;
+        started[t] = pthread_create(&tid[t], NULL, rk_share_run, &sh[t]) == 0;
+        if (!started[t]) f(rows, sh[t].Q, sh[t].O, stream);
+    }
+    f(step, Q, O, stream);
+    for (int t = 1; t < threads; t++) if (started[t]) pthread_join(tid[t], NULL);
+#endif
+}
+
 /* the batches: one version for processors with AVX2 and one for any other, chosen
    when the library is loaded (GCC on x86-64 Linux; one version elsewhere) */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
@@ -151,6 +191,11 @@ RK_BATCH void rk_%(k)s_batch(long N, const double *Q, double *O, int stream_out)
 #if defined(__SSE2__)
     if (stream) _mm_sfence();              /* the streamed rows visible to every thread */
 #endif
+}
+
+void rk_%(k)s_split(long N, const double *Q, double *O, int stream, int threads)
+{
+    rk_split(rk_%(k)s_batch, N, Q, O, %(size)d, stream, threads);
 }
 
 int rk_%(k)s_one(const double *q, double *o)

@@ -43,17 +43,33 @@ _SPARE: dict[int, np.ndarray] = {}
 
 class _Holder:
     """The base of a recycled output: owns the raw memory and, when the last array
-    using it goes, makes it the spare."""
+    using it goes, makes it the spare. It cannot be copied or pickled (a copy would
+    share or misname the memory); the arrays made from it can."""
 
-    __slots__ = ("_raw", "__array_interface__")
+    __slots__ = ("_raw", "_shape", "_typestr")
 
     def __init__(self, raw: np.ndarray, shape: tuple, typestr: str):
-        self._raw = raw
-        self.__array_interface__ = {"shape": shape, "typestr": typestr, "version": 3,
-                                    "data": (raw.ctypes.data, False)}
+        self._raw, self._shape, self._typestr = raw, shape, typestr
+
+    @property
+    def __array_interface__(self) -> dict:
+        return {"shape": self._shape, "typestr": self._typestr, "version": 3,
+                "data": (self._raw.ctypes.data, False)}
+
+    def __reduce__(self):
+        raise TypeError("the memory holder of a reconkin batch output cannot be copied "
+                        "or pickled; copy or pickle the array itself")
+
+    def __copy__(self):
+        self.__reduce__()
+
+    def __deepcopy__(self, memo):
+        self.__reduce__()
 
     def __del__(self):
-        raw = self._raw
+        raw = getattr(self, "_raw", None)       # None: interrupted in __init__
+        if raw is None:
+            return
         try:
             _SPARE.clear()
             _SPARE[raw.nbytes] = raw
