@@ -92,28 +92,59 @@ def test_the_memory_check_frees_the_spare_rather_than_refuse(pa10, monkeypatch):
         return 1 << 30 if not outputs.spare_bytes() else 1 << 20
     monkeypatch.setattr("reconkin.poses.available_memory", available)
     monkeypatch.setattr("reconkin.poses.MEMORY_CHECK_BYTES", 1)
-    J = pa10.jacobian_batch(kernels.sample_poses(pa10, N + 1, seed=8), backend="numpy")
-    assert J.shape == (N + 1, 6, 6) and calls[0] == spare and 0 in calls
+    J = pa10.jacobian_batch(kernels.sample_poses(pa10, N, seed=8), backend="numpy")
+    assert J.shape == (N, 6, 6) and calls[0] == spare and 0 in calls
 
 
-def test_the_holder_cannot_be_copied_but_the_array_can(pa10):
+def test_copies_of_the_memory_are_independent(pa10):
+    """``J.base`` copied or pickled is a copy: the next batch does not change it."""
     import copy
     import pickle
-    J = pa10.jacobian_batch(kernels.sample_poses(pa10, big_rows(pa10), seed=10),
-                            backend="numpy")
-    for make_copy in (pickle.dumps, copy.copy, copy.deepcopy):
-        with pytest.raises(TypeError, match="cannot be copied or pickled"):
-            make_copy(J.base)
-    assert np.array_equal(pickle.loads(pickle.dumps(J)), J)
-    assert np.array_equal(copy.deepcopy(J), J)
+    N = big_rows(pa10)
+    J = pa10.jacobian_batch(kernels.sample_poses(pa10, N, seed=10), backend="numpy")
+    first = J.copy()
+    copies = [pickle.loads(pickle.dumps(J.base)), copy.copy(J.base), copy.deepcopy(J.base),
+              pickle.loads(pickle.dumps(J)), copy.deepcopy(J)]
+    del J
+    J2 = pa10.jacobian_batch(kernels.sample_poses(pa10, N, seed=11), backend="numpy")
+    assert outputs.spare_bytes() == 0 and not np.array_equal(J2, first)
+    for c in copies:
+        assert np.array_equal(np.asarray(c).view(np.float64).reshape(first.shape), first)
 
 
-def test_a_holder_interrupted_in_its_constructor_dies_quietly(monkeypatch):
-    raised = []
-    monkeypatch.setattr("sys.unraisablehook", raised.append)
-    holder = object.__new__(outputs._Holder)          # as if __init__ never ran
-    del holder
-    assert raised == []
+def test_a_large_result_is_an_ordinary_array_over_its_base(pa10):
+    """No code runs when a result is freed (a Ctrl-C there is never swallowed): the
+    memory is the result's ``base``, whose references say whether it is in use."""
+    N = big_rows(pa10)
+    J = pa10.fkine_batch(kernels.sample_poses(pa10, 3 * N, seed=12), backend="numpy")
+    assert J.base.dtype == np.uint8 and J.base.flags.owndata and J.base.nbytes == J.nbytes
+    assert not hasattr(type(J.base), "__del__")
+    assert np.resize(J, (2, 4, 4)).shape == (2, 4, 4)
+
+
+def test_an_idle_memory_of_another_size_is_freed_before_the_batch_allocates(pa10,
+                                                                             monkeypatch):
+    """The kept memory is freed before a batch of another size converts its input or
+    allocates a float32 result: the peak is that of a batch without it."""
+    from reconkin import poses
+    N = big_rows(pa10)
+    seen = []
+    real = poses.check_batch
+
+    def check_batch(*args, **kwargs):           # where the input is converted
+        seen.append(outputs.spare_bytes())
+        return real(*args, **kwargs)
+    monkeypatch.setattr(poses, "check_batch", check_batch)
+    monkeypatch.setattr(kernels, "check_batch", check_batch)
+    Q32 = kernels.sample_poses(pa10, N, seed=14).astype(np.float32)
+    for call in (lambda: pa10.fkine_batch(Q32, backend="numpy"),
+                 lambda: pa10.jacobian_batch(Q32, backend="numpy", dtype=np.float32)):
+        J = pa10.jacobian_batch(kernels.sample_poses(pa10, 3 * N, seed=13), backend="numpy")
+        del J
+        assert outputs.spare_bytes()
+        seen.clear()
+        call()
+        assert seen and seen[0] == 0
 
 
 # --- the split across cores -----------------------------------------------------------------

@@ -189,6 +189,8 @@ def _batched(machine: Machine, Q, compute, tail: tuple, out, dtype) -> np.ndarra
         raise MachineError(f"dtype must be float64 or float32, got {dtype}")
     if dtype == np.float64 and out is None:
         return compute(Q, None)
+    if out is None:                            # float32: an idle kept memory freed first
+        _module("outputs").expect(-1)
     Qa = _module("poses").check_batch(machine, Q, out_per_row=0)
     shape = (len(Qa), *tail)
     if out is not None:
@@ -198,7 +200,8 @@ def _batched(machine: Machine, Q, compute, tail: tuple, out, dtype) -> np.ndarra
         if r is not out:
             out[...] = r
         return out
-    out = np.empty(shape, dtype=np.float32) if out is None else out
+    if out is None:
+        out = np.empty(shape, dtype=np.float32)
     for start in range(0, len(Qa), _F32_CHUNK):
         out[start:start + _F32_CHUNK] = compute(Qa[start:start + _F32_CHUNK], None)
     return out

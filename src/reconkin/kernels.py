@@ -383,6 +383,8 @@ def _batch(machine: Machine, Q, kind: str, method: str, frame: str, backend: str
         backend = batch_backend(machine, len(Q) if hasattr(Q, "__len__") else 0)
     chunk = check_chunk(chunk)
     per_row = 0 if out is not None else (6 * machine.n if kind == "jacobian" else 16)
+    if per_row and hasattr(Q, "__len__"):
+        outputs.expect(8 * per_row * len(Q))     # an idle kept memory freed first
     Q = check_batch(machine, Q, chunk, out_per_row=per_row)
     shape = (Q.shape[0], 6, machine.n) if kind == "jacobian" else (Q.shape[0], 4, 4)
     if out is not None:

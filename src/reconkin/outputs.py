@@ -2,19 +2,24 @@
 
 A batch of 10^6 Jacobians of a 6-joint machine is a 288 MB array. Allocated afresh,
 its pages are mapped and zeroed by the operating system as the kernel first writes
-them, which costs about as much as computing the Jacobians. So when a batch output
-of :data:`RECYCLE_BYTES` or more is freed (the array and every view of it gone), its
-memory is kept as the *spare*, and the next batch output of exactly the same size
-is made in it: a loop such as ``for Q in sweeps: J = m.jacobian_batch(Q)`` maps its
-memory once. The kernels write a recycled output with streaming stores, as they do
-a caller's ``out=``.
+them, which costs about as much as computing the Jacobians. So the memory of the
+last batch output of :data:`RECYCLE_BYTES` or more is kept, and once that output is
+freed (the array, every view of it and its ``base`` gone) the next batch output of
+exactly the same size is made in it: a loop such as
+``for Q in sweeps: J = m.jacobian_batch(Q)`` maps its memory once. The kernels write
+a recycled output with streaming stores, as they do a caller's ``out=``.
 
-At most one spare is kept, and it is freed before any allocation of another size,
-so a batch never needs more memory than without the spare. While the program is
-idle, the spare holds the size of its last large batch output; :func:`release`
-returns it to the system. The array returned is an ordinary writeable NumPy array
-(its ``base`` is the holder that gives the memory back when the last reference to
-it goes).
+Whether the memory is free is read from its reference count: every array that
+shows it, and every object exporting it (a view, a ``memoryview``, ``J.base``),
+holds a reference to it; no code runs when an output is freed. At most one such
+memory is kept; an idle one is freed before an output of another size is allocated
+(:func:`expect`), and before the memory check refuses a batch. While the program is
+idle it holds the size of its last large batch output (:func:`spare_bytes`);
+:func:`release` returns it to the system.
+
+A large result is an ordinary writeable NumPy array whose memory is ``J.base`` (a
+``uint8`` array); like any view, it cannot be resized in place (``J.resize``), which
+:func:`numpy.resize` or a copy does instead.
 
 Examples
 --------
@@ -28,53 +33,28 @@ Examples
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
-__all__ = ["RECYCLE_BYTES", "empty", "release", "spare_bytes"]
+__all__ = ["RECYCLE_BYTES", "empty", "expect", "release", "spare_bytes"]
 
 #: Batch outputs of at least this many bytes are recycled (smaller ones are left to
 #: the C library's allocator, which reuses small blocks by itself).
 RECYCLE_BYTES = 8 << 20
 
-#: nbytes -> the spare's raw memory (at most one entry; ``dict.pop`` hands a spare to
-#: one caller only, whatever the threads).
-_SPARE: dict[int, np.ndarray] = {}
+#: nbytes -> the memory of the last large batch output (at most one entry), in use
+#: or idle.
+_KEPT: dict[int, np.ndarray] = {}
+
+#: References to an idle kept memory seen by :func:`_idle`: the dictionary's, the
+#: caller's local name, and the argument of :func:`sys.getrefcount`.
+_IDLE_REFS = 3
 
 
-class _Holder:
-    """The base of a recycled output: owns the raw memory and, when the last array
-    using it goes, makes it the spare. It cannot be copied or pickled (a copy would
-    share or misname the memory); the arrays made from it can."""
-
-    __slots__ = ("_raw", "_shape", "_typestr")
-
-    def __init__(self, raw: np.ndarray, shape: tuple, typestr: str):
-        self._raw, self._shape, self._typestr = raw, shape, typestr
-
-    @property
-    def __array_interface__(self) -> dict:
-        return {"shape": self._shape, "typestr": self._typestr, "version": 3,
-                "data": (self._raw.ctypes.data, False)}
-
-    def __reduce__(self):
-        raise TypeError("the memory holder of a reconkin batch output cannot be copied "
-                        "or pickled; copy or pickle the array itself")
-
-    def __copy__(self):
-        self.__reduce__()
-
-    def __deepcopy__(self, memo):
-        self.__reduce__()
-
-    def __del__(self):
-        raw = getattr(self, "_raw", None)       # None: interrupted in __init__
-        if raw is None:
-            return
-        try:
-            _SPARE.clear()
-            _SPARE[raw.nbytes] = raw
-        except Exception:                  # pragma: no cover - interpreter shutdown
-            pass
+def _idle(nbytes: int) -> bool:
+    raw = _KEPT.get(nbytes)
+    return raw is not None and sys.getrefcount(raw) <= _IDLE_REFS
 
 
 def empty(shape: tuple, dtype=np.float64) -> tuple[np.ndarray, bool]:
@@ -87,19 +67,32 @@ def empty(shape: tuple, dtype=np.float64) -> tuple[np.ndarray, bool]:
     nbytes = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
     if nbytes < RECYCLE_BYTES:
         return np.empty(shape, dtype), False
-    raw = _SPARE.pop(nbytes, None)
-    recycled = raw is not None
-    if not recycled:
-        _SPARE.clear()                     # a spare of another size: freed first
-        raw = np.empty(nbytes, np.uint8)
-    return np.asarray(_Holder(raw, tuple(shape), dtype.str)), recycled
+    raw = _KEPT.get(nbytes)
+    # in use unless only the dictionary, ``raw`` here and the argument refer to it;
+    # another thread checking meanwhile sees this ``raw`` too, and allocates
+    if raw is not None and sys.getrefcount(raw) <= _IDLE_REFS:
+        return raw.view(dtype).reshape(shape), True
+    raw = None
+    expect(nbytes)
+    raw = np.empty(nbytes, np.uint8)
+    _KEPT.clear()                      # one in use stays with its arrays
+    _KEPT[nbytes] = raw
+    return raw.view(dtype).reshape(shape), False
+
+
+def expect(nbytes: int) -> None:
+    """A batch output of ``nbytes`` is about to be allocated: free the kept memory
+    now if it is idle and of another size (before the batch's other allocations)."""
+    for size in list(_KEPT):
+        if size != nbytes and _idle(size):
+            _KEPT.pop(size, None)
 
 
 def release() -> None:
-    """Free the spare (the memory kept from the last large batch output)."""
-    _SPARE.clear()
+    """Stop keeping the memory of the last large batch output (freed if idle)."""
+    _KEPT.clear()
 
 
 def spare_bytes() -> int:
-    """Bytes held by the spare now (0 when there is none)."""
-    return sum(_SPARE)
+    """Bytes kept now that no array uses (0 when there are none)."""
+    return sum(size for size in list(_KEPT) if _idle(size))
