@@ -164,9 +164,9 @@ for trial in range(int(sys.argv[2])):
     try:
         signal.setitimer(signal.ITIMER_REAL, random.uniform(1e-5, 2e-3))
         J = m.jacobian_batch(Q, backend="c")
+        signal.setitimer(signal.ITIMER_REAL, 0)     # disarmed, or it has fired
     except KeyboardInterrupt:
         interrupted += 1
-    signal.setitimer(signal.ITIMER_REAL, 0)
     J = None
 J = m.jacobian_batch(Q, backend="c")
 assert kernels.relative_error(J[::997], ref) < 1e-12

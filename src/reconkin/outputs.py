@@ -47,9 +47,22 @@ RECYCLE_BYTES = 8 << 20
 #: or idle.
 _KEPT: dict[int, np.ndarray] = {}
 
-#: References to an idle kept memory seen by :func:`_idle`: the dictionary's, the
-#: caller's local name, and the argument of :func:`sys.getrefcount`.
-_IDLE_REFS = 3
+
+
+def _references_when_idle() -> int:
+    """What :func:`sys.getrefcount` reports for a kept memory that no array uses, read
+    in code of the same shape as :func:`empty` and :func:`_idle` (the dictionary's
+    reference, the local name's and the argument's, as far as this interpreter
+    counts them)."""
+    kept = {0: np.empty(1, np.uint8)}
+    raw = kept.get(0)
+    return sys.getrefcount(raw)
+
+
+_IDLE_REFS = _references_when_idle()
+#: Recycling relies on reference counts that tell every user; an interpreter
+#: without the GIL (free-threaded CPython) allocates every output afresh.
+_RECYCLE = getattr(sys, "_is_gil_enabled", lambda: True)()
 
 
 def _idle(nbytes: int) -> bool:
@@ -65,7 +78,7 @@ def empty(shape: tuple, dtype=np.float64) -> tuple[np.ndarray, bool]:
     """
     dtype = np.dtype(dtype)
     nbytes = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
-    if nbytes < RECYCLE_BYTES:
+    if nbytes < RECYCLE_BYTES or not _RECYCLE:
         return np.empty(shape, dtype), False
     raw = _KEPT.get(nbytes)
     # in use unless only the dictionary, ``raw`` here and the argument refer to it;
