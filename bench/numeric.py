@@ -12,7 +12,6 @@ Fig. 1), in one run:
   its output;
 - Pinocchio ``computeFrameJacobian`` (LOCAL_WORLD_ALIGNED), the Robotics Toolbox's
   ``ETS.jacob0`` and ``DHRobot.jacob0``, one Python call per pose (bench/_peers.py);
-
 - one call of ``m.fkine(q)``, ``m.manipulability(q)`` and ``m.condition_number(q)``
   beside Pinocchio's forward kinematics and its Jacobian followed by NumPy's SVD;
 

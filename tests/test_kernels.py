@@ -505,6 +505,18 @@ def test_reference_batch_over_arrays_equals_the_scalar_reference(mq):
                                rtol=1e-12, atol=1e-9)
 
 
+def _compiled_measures(name: str, measure: str, monkeypatch):
+    """The built-in ``name`` once ``measure`` at one pose goes through the compiled
+    extension (its kernels built at the first call)."""
+    monkeypatch.setattr(kernels, "HOT_WORK", 0)
+    m = reconkin.load(name)
+    getattr(m, measure)(np.zeros(m.n))
+    _wait_for_builds()
+    getattr(m, measure)(np.zeros(m.n))
+    assert m.__dict__.get("_reconkin_fast_measures")
+    return m
+
+
 @needs_cc
 @pytest.mark.parametrize("name", ["pa10-6c", "cnc-fig1b", "iiwa14"])
 def test_compiled_manipulability(name, monkeypatch):
@@ -512,12 +524,7 @@ def test_compiled_manipulability(name, monkeypatch):
     scaled Jacobian, or of its Gram matrix for n != 6) equals the product of the
     singular values of the checked path; bad input still gets its one-line error."""
     from reconkin.singularity import measures
-    monkeypatch.setattr(kernels, "HOT_WORK", 0)
-    m = reconkin.load(name)
-    m.manipulability(np.zeros(m.n))
-    _wait_for_builds()
-    m.manipulability(np.zeros(m.n))
-    assert m.__dict__.get("_reconkin_fast_measures")
+    m = _compiled_measures(name, "manipulability", monkeypatch)
     rng = np.random.default_rng(2)
     for _ in range(50):
         q = rng.uniform(-2, 2, m.n)
@@ -538,12 +545,7 @@ def test_compiled_condition_number(name, monkeypatch):
     Near a singularity both agree to the rounding of J itself, about 1e-16 times the
     ratio, relative."""
     from reconkin.singularity import measures
-    monkeypatch.setattr(kernels, "HOT_WORK", 0)
-    m = reconkin.load(name)
-    m.condition_number(np.zeros(m.n))
-    _wait_for_builds()
-    m.condition_number(np.zeros(m.n))
-    assert m.__dict__.get("_reconkin_fast_measures")
+    m = _compiled_measures(name, "condition_number", monkeypatch)
     rng = np.random.default_rng(5)
     poses = list(rng.uniform(-2, 2, (60, m.n)))
     if name == "cnc-fig1b":          # sin q5 = 0 is the wrist singularity

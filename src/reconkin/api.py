@@ -190,7 +190,7 @@ def _batched(machine: Machine, Q, compute, tail: tuple, out, dtype) -> np.ndarra
     if dtype == np.float64 and out is None:
         return compute(Q, None)
     if out is None:                            # float32: an idle kept memory freed first
-        _module("outputs").expect(-1)
+        _module("outputs").expect()
     Qa = _module("poses").check_batch(machine, Q, out_per_row=0)
     shape = (len(Qa), *tail)
     if out is not None:

@@ -35,9 +35,10 @@ them from disk). No call waits for the compiler, except a batch of at least
 Every backend equals the reference to 1e-12 relative (:func:`relative_error`); the
 compiled kernels perform the reference's operations in its order, so on ordinary
 tables a single call agrees to the last bit (a batch's sines and cosines come from a
-vectorized polynomial, about 1 ulp from the C library's). The NumPy kernels may fold a table offset that is
-a multiple of π/2 exactly (``cos(q − π/2) = sin q``) where the reference rounds
-``q + θ``: at |q| of 10^4 rad and more the two differ by the rounding of q itself.
+vectorized polynomial, about 1 ulp from the C library's). The NumPy kernels may fold a
+table offset that is a multiple of π/2 exactly (``cos(q − π/2) = sin q``) where the
+reference rounds ``q + θ``: at |q| of 10^4 rad and more the two differ by the
+rounding of q itself.
 
 Importing this module, the reference, the compiled kernels and ``"auto"`` with a
 compiler do not import SymPy; the ``"numpy"`` kernels do. The checks of a batch and

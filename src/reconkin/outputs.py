@@ -48,7 +48,6 @@ RECYCLE_BYTES = 8 << 20
 _KEPT: dict[int, np.ndarray] = {}
 
 
-
 def _references_when_idle() -> int:
     """What :func:`sys.getrefcount` reports for a kept memory that no array uses, read
     in code of the same shape as :func:`empty` and :func:`_idle` (the dictionary's
@@ -71,10 +70,22 @@ def _idle(nbytes: int) -> bool:
 
 
 def empty(shape: tuple, dtype=np.float64) -> tuple[np.ndarray, bool]:
-    """An uninitialised C-contiguous array of ``shape`` and ``dtype``, and whether its
-    memory is recycled (its pages mapped already: write it with streaming stores).
+    """An uninitialised batch output, in recycled memory where there is some.
 
-    Outputs below :data:`RECYCLE_BYTES` are plain :func:`numpy.empty` arrays.
+    Parameters
+    ----------
+    shape : tuple of int
+        The output's shape, e.g. ``(N, 6, n)`` for N Jacobians.
+    dtype : numpy dtype, default float64
+
+    Returns
+    -------
+    out : ndarray of ``shape`` and ``dtype``, C-contiguous
+        A plain :func:`numpy.empty` array below :data:`RECYCLE_BYTES`; else a view of
+        the kept memory (its ``base``).
+    recycled : bool
+        Whether the memory was an earlier output's (its pages are mapped already:
+        write it with streaming stores).
     """
     dtype = np.dtype(dtype)
     nbytes = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
@@ -85,7 +96,7 @@ def empty(shape: tuple, dtype=np.float64) -> tuple[np.ndarray, bool]:
     # another thread checking meanwhile sees this ``raw`` too, and allocates
     if raw is not None and sys.getrefcount(raw) <= _IDLE_REFS:
         return raw.view(dtype).reshape(shape), True
-    raw = None
+    raw = None                         # not counted as a user by expect()
     expect(nbytes)
     raw = np.empty(nbytes, np.uint8)
     _KEPT.clear()                      # one in use stays with its arrays
@@ -93,9 +104,18 @@ def empty(shape: tuple, dtype=np.float64) -> tuple[np.ndarray, bool]:
     return raw.view(dtype).reshape(shape), False
 
 
-def expect(nbytes: int) -> None:
-    """A batch output of ``nbytes`` is about to be allocated: free the kept memory
-    now if it is idle and of another size (before the batch's other allocations)."""
+def expect(nbytes: int | None = None) -> None:
+    """Free the kept memory now if no array uses it and it is not of ``nbytes``.
+
+    Called before a batch's first allocation (the conversion of its joint values), so
+    that the kept memory never adds to a batch's peak.
+
+    Parameters
+    ----------
+    nbytes : int, optional
+        The size of the output about to be made in :func:`empty`; None: an output
+        made elsewhere (a float32 result), so an idle kept memory of any size is freed.
+    """
     for size in list(_KEPT):
         if size != nbytes and _idle(size):
             _KEPT.pop(size, None)

@@ -103,12 +103,13 @@ def _check_kind(kind: str, method: str, frame: str) -> None:
 #: Jacobians simplified before the kernel is made: of at most this many joints, and of
 #: at most :data:`SIMPLIFY_OPS` operations unsimplified.
 SIMPLIFY_JOINTS = 7
-#: The size bound: every table whose twists are multiples of 90° is far below it
-#: (the built-in machines: 3 to 3,103 operations; simplified in under a second, the
-#: operations after CSE halved), and so are tables with one or two other twists
-#: (3,700–4,600 operations: about a second). A table of four or more arbitrary twists
-#: reaches 50,000–110,000, whose simplification takes 40 s to 3 minutes and saves a
-#: few per cent after CSE: it is made from the unsimplified form.
+#: The size bound: the usual tables, whose twists are multiples of 90°, are far below
+#: it (the built-in machines: 3 to 3,103 operations; simplified in under a second,
+#: the operations after CSE halved), and so are some others (the PA10-6C's lengths
+#: with 30° and −60° on joints 3 and 5: 3,667, 0.9 s). Arbitrary twists on the first
+#: joints reach 31,000 (two) to 113,000 (four), whose simplification takes 18 s to 3
+#: minutes and saves a few per cent after CSE: those are made from the unsimplified
+#: form.
 SIMPLIFY_OPS = 10_000
 
 
