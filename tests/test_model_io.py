@@ -190,7 +190,7 @@ def test_machine_needs_joints_and_one_unit():
     ([True] * 6, "must be real numbers"),
     (None, "must be real numbers"),
     ([1j] * 6, "must be real numbers"),
-    ([[1.0], [1.0, 2.0]], "must be numbers"),
+    ([[1.0], [1.0, 2.0]], "must be real numbers"),
 ])
 def test_bad_q(q, message):
     with pytest.raises(MachineError, match=message):

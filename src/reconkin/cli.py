@@ -32,16 +32,16 @@ import math
 import os
 import pkgutil
 import sys
-import unicodedata
 from typing import Sequence
 
 import numpy as np
 
+from .display import one_line
 from .errors import InternalError, MachineError
 from .model import Machine
 
 __all__ = ["main", "parse_q", "parse_values", "parse_numbers", "q_units", "print_json", "json_safe",
-           "format_matrix", "add_machine_argument", "printable", "EXIT_BAD_INPUT",
+           "format_matrix", "add_machine_argument", "EXIT_BAD_INPUT",
            "EXIT_INTERRUPTED", "EXIT_BROKEN_PIPE", "EXIT_INTERNAL"]
 
 EXIT_BAD_INPUT = 2
@@ -138,18 +138,6 @@ def print_json(obj: dict) -> None:
     print(json.dumps(json_safe(obj), indent=2, allow_nan=False))
 
 
-_ESCAPED_CATEGORIES = frozenset(("Cc", "Cf", "Cs", "Zl", "Zp"))
-
-
-def printable(text: str) -> str:
-    """``text`` with control, format and line-separator characters written as
-    escapes (``\\n``, ``\\x1b``, ``\\u202e``): one line, no terminal escapes."""
-    if text.isprintable():
-        return text
-    return "".join(ascii(ch)[1:-1] if unicodedata.category(ch) in _ESCAPED_CATEGORIES
-                   else ch for ch in text)
-
-
 def format_matrix(M: np.ndarray, row_labels: Sequence[str], col_labels: Sequence[str]) -> str:
     """A matrix as an aligned text table with row and column labels."""
     width = max(13, *(len(c) + 2 for c in col_labels))
@@ -197,7 +185,7 @@ def _resolve_structure(args: argparse.Namespace) -> None:
         if geometry is not None:
             raise MachineError(f"--geometry {geometry}: goes with a structure code as "
                                f"MACHINE (e.g. R-90.R0.R90.R-90.R90.R0), not with "
-                               f"{printable(str(text))}")
+                               f"{one_line(str(text))}")
         return
     if geometry is not None or getattr(args, "geometry", None) == "symbolic":
         args.machine = io.StructureName(text, _structure_machine(text, geometry))
@@ -318,7 +306,7 @@ def _tolerant_encoding() -> None:
 def _say(line: str) -> None:
     """One line on stderr, never an error of its own (stderr may be closed or full)."""
     try:
-        print(printable(line), file=sys.stderr, flush=True)
+        print(one_line(line), file=sys.stderr, flush=True)
     except (OSError, ValueError, AttributeError):
         pass
 

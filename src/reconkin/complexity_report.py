@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .complexity import REPORT_SUFFIXES
+from .display import figure_text, one_line
 from .files import atomic_write_text, check_writable, write_all
 from .markdown_html import paragraphs_html, tables_html
 from .options import METHODS
@@ -41,7 +42,7 @@ def table3_markdown(result: dict) -> str:
     P = result["paper"]
     for e, res in result["results"].items():
         ne, ve = res["newton-euler"], res["vector"]
-        lines += [f"### {result['target']}, engine {e} (median, min–max of "
+        lines += [f"### {one_line(result['target'])}, engine {e} (median, min–max of "
                   f"{result['repeat']} runs)", "",
                   "| | Newton–Euler (measured) | Vector (measured) | "
                   "Newton–Euler (Maple 16, published) | Vector (Maple 16, published) |",
@@ -110,7 +111,7 @@ def _chart_png(result: dict) -> bytes:
             ax.errorbar(i, mid, yerr=[lo, hi], fmt="none", ecolor="black", capsize=3)
         ax.set_xticks(range(len(vals)), labels, fontsize=7)
         ax.set_title(title, fontsize=10)
-    fig.suptitle(f"{result['target']}: Newton–Euler vs vector method, measured (median, "
+    fig.suptitle(f"{figure_text(result['target'])}: Newton–Euler vs vector method, measured (median, "
                  f"min–max of {result['repeat']}) and published")
     fig.tight_layout()
     buf = _io.BytesIO()
@@ -171,7 +172,7 @@ def write_report(result: dict, path: str | os.PathLike, *,
     paths = check_report(path, option=option)
     png = _chart_png(result)
     table = table3_markdown(result)
-    intro = (f"# Complexity of the Jacobian methods: {result['target']}\n\n"
+    intro = (f"# Complexity of the Jacobian methods: {one_line(result['target'])}\n\n"
              "Measured here (each run in a fresh Python process) beside the paper's "
              "Table 3 (Filiposka, Djuric, ElMaraghy 2014), whose Maple 16 figures are "
              "published, not measured here. The simplification is exact and automatic and "

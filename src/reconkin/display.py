@@ -30,8 +30,8 @@ import numbers
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Sequence
 
-__all__ = ["Table", "Tabular", "Records", "one_line", "number", "machine_repr",
-           "machine_table", "MAX_ROWS"]
+__all__ = ["Table", "Tabular", "Records", "one_line", "figure_text", "number",
+           "machine_repr", "machine_table", "MAX_ROWS"]
 
 #: Rows shown of a long table: the first and last halves, a line saying how many
 #: were left out between them.
@@ -54,6 +54,18 @@ def one_line(text: Any, limit: int | None = None) -> str:
     if limit is not None and len(text) > limit:
         text = text[:limit - 1] + "…"
     return text
+
+
+def figure_text(text: Any, limit: int | None = 80) -> str:
+    """``text`` for a figure's title or label: :func:`one_line`, its ``$`` escaped so
+    that matplotlib does not read it as maths.
+
+    Examples
+    --------
+    >>> print(figure_text("arm $1\\x1b[31m"))
+    arm \\$1\\x1b[31m
+    """
+    return one_line(text, limit).replace("$", r"\$")
 
 
 def number(x: Any, digits: int = 6) -> str:

@@ -38,11 +38,11 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .display import one_line
+from .display import figure_text
 from .errors import MachineError
 from .files import atomic_write, check_writable
 from .frames import placement_matrix
-from .model import Machine
+from .model import Machine, real_numbers
 
 __all__ = ["draw", "world_frames", "joint_frames", "save_picture", "save_animation",
            "save_workspace", "workspace_points", "draw_workspace", "ANIMATION_SUFFIX",
@@ -286,26 +286,17 @@ def draw(machine: Machine, q: Sequence[float] | np.ndarray, ax=None, *,
         ax.plot(P[:, 0], P[:, 1], P[:, 2], color="#9467bd", lw=1.5, label="path")
         points.append(P)
     _equal_limits(ax, np.vstack(points) if limits is None else np.asarray(limits))
-    unit = f" [{machine.length_unit}]" if machine.length_unit.strip() else ""
+    unit = f" [{figure_text(machine.length_unit, 20)}]" if machine.length_unit.strip() else ""
     ax.set_xlabel(f"x{unit}")
     ax.set_ylabel(f"y{unit}")
     ax.set_zlabel(f"z{unit}")
-    ax.set_title(_one_line(machine.name if title is None else title), fontsize=10)
+    ax.set_title(figure_text(machine.name if title is None else title), fontsize=10)
     return ax
-
-
-def _one_line(text: str, limit: int = 80) -> str:
-    """``text`` as a one-line title (:func:`reconkin.display.one_line`), its ``$``
-    escaped so that matplotlib does not read it as maths."""
-    return one_line(text, limit).replace("$", r"\$")
 
 
 def _check_points(path) -> np.ndarray:
     """``path`` as a finite float array of shape ``(N, 3)``, or MachineError."""
-    try:
-        P = np.asarray(path, dtype=float)
-    except (TypeError, ValueError):
-        raise MachineError("path must be an array of shape (N, 3) of numbers") from None
+    P = real_numbers(path, "path", "tool points").astype(float, copy=False)
     if P.ndim != 2 or P.shape[1] != 3 or not len(P) or not np.isfinite(P).all():
         raise MachineError(f"path must be a finite array of shape (N, 3), got shape "
                            f"{P.shape}")
@@ -387,7 +378,7 @@ def save_animation(machine: Machine, Q: np.ndarray, path: str | os.PathLike, *,
     for value, what in ((fps, "fps"), (max_frames, "max_frames")):
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise MachineError(f"{what} must be a positive integer, got {value!r}")
-    Q = np.asarray(Q, dtype=float)
+    Q = real_numbers(Q, f"{machine.name}: Q").astype(float, copy=False)
     if Q.ndim != 2 or Q.shape[1] != machine.n or not len(Q):
         raise MachineError(f"{machine.name}: joint values must have shape (N, {machine.n}), "
                            f"got {Q.shape}")
@@ -477,7 +468,7 @@ def draw_workspace(machine: Machine, points: np.ndarray, values: np.ndarray, fig
     colours = np.where(finite, values, lo)
     order = np.argsort(colours)                # the best values drawn last, on top
     P, c = points[order], colours[order]
-    unit = f" [{machine.length_unit}]" if machine.length_unit.strip() else ""
+    unit = f" [{figure_text(machine.length_unit, 20)}]" if machine.length_unit.strip() else ""
     ax = fig.add_subplot(2, 2, 1, projection="3d")
     ax.scatter(P[:, 0], P[:, 1], P[:, 2], c=c, cmap="viridis", norm=norm, s=2,
                depthshade=False)
@@ -501,7 +492,7 @@ def draw_workspace(machine: Machine, points: np.ndarray, values: np.ndarray, fig
                     f"{centre[other]:.4g} (±{half:.3g})", fontsize=9)
     fig.colorbar(cm.ScalarMappable(norm=norm, cmap="viridis"), ax=fig.axes,
                  shrink=0.6, label=f"{measure} (scaled Jacobian)")
-    fig.suptitle(f"{_one_line(machine.name)}: workspace, {len(points)} random poses "
+    fig.suptitle(f"{figure_text(machine.name)}: workspace, {len(points)} random poses "
                  f"within the joint limits", fontsize=10)
     return fig
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from .display import one_line
+
 __all__ = ["MachineError", "InternalError"]
 
 
@@ -10,7 +12,8 @@ class MachineError(ValueError):
 
     The message is one line that names what is wrong and where (file, line, key,
     joint, parameter), so the command-line tool can print it as it is and exit with
-    status 2.
+    status 2: whatever it quotes (a name or a path from a file, the repr of an array)
+    is made one printable line by :func:`reconkin.display.one_line`.
 
     Examples
     --------
@@ -18,7 +21,12 @@ class MachineError(ValueError):
     Traceback (most recent call last):
     ...
     reconkin.errors.MachineError: pa10.toml: joint 2: 'type' must be 'R' or 'T', got 'X'
+    >>> print(MachineError("two\\nlines.toml: no such file"))
+    two\\nlines.toml: no such file
     """
+
+    def __init__(self, *args: object) -> None:
+        super().__init__(*map(one_line, args))
 
 
 class InternalError(RuntimeError):
@@ -33,3 +41,6 @@ class InternalError(RuntimeError):
     >>> issubclass(InternalError, RuntimeError), issubclass(InternalError, ValueError)
     (True, False)
     """
+
+    def __init__(self, *args: object) -> None:
+        super().__init__(*map(one_line, args))

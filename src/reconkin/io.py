@@ -364,16 +364,18 @@ _ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n",
 
 
 def _toml_string(text: str) -> str:
-    """``text`` as a TOML basic string: quotes, backslashes and every control
-    character escaped (so are U+0085, U+2028 and U+2029, which some editors take for
-    line breaks); anything else as it is, in UTF-8."""
+    """``text`` as a TOML basic string: quotes, backslashes and every character that
+    is not printable escaped (control characters; U+0085, U+2028 and U+2029, which
+    some editors take for line breaks; format characters such as the bidirectional
+    override U+202E, which would reorder the file's text on screen); anything else
+    as it is, in UTF-8."""
     out = []
     for ch in text:
         code = ord(ch)
         if ch in _ESCAPES:
             out.append(_ESCAPES[ch])
-        elif code < 0x20 or 0x7F <= code <= 0x9F or code in (0x2028, 0x2029):
-            out.append(f"\\u{code:04X}")
+        elif not ch.isprintable():
+            out.append(f"\\u{code:04X}" if code <= 0xFFFF else f"\\U{code:08X}")
         else:
             out.append(ch)
     return '"' + "".join(out) + '"'

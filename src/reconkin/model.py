@@ -32,7 +32,7 @@ from .options import FRAMES, METHODS, short_repr
 __all__ = ["Joint", "Machine", "Placement", "ModifiedTable", "DHRow", "JOINT_TYPES",
            "ANGLE_UNITS", "CONVENTIONS", "METHODS", "FRAMES",
            "MAX_JOINTS", "MAX_LENGTH", "MAX_ANGLE", "check_text", "short_repr",
-           "reduced_radians"]
+           "real_numbers", "reduced_radians"]
 
 JOINT_TYPES = ("R", "T")
 ANGLE_UNITS = ("deg", "rad")
@@ -115,6 +115,36 @@ def check_text(value: object, what: str) -> str:
                            f"character {exc.start + 1}, which no UTF-8 file can hold"
                            ) from None
     return value
+
+
+def real_numbers(value: object, what: str, content: str = "joint values") -> np.ndarray:
+    """``value`` as an array of integers or floats (as given: not converted, not
+    copied when it is one), or MachineError, one line: ``"{what}: {content} must be
+    real numbers ..."``. Booleans, complex numbers, strings, objects (a number too
+    large for a float, a Fraction) and ragged sequences are refused, where a NumPy
+    conversion would read ``True`` as 1 or drop an imaginary part.
+
+    The one check of the joint values and the targets of every public call.
+
+    Examples
+    --------
+    >>> real_numbers([1, 2.5], "q").dtype
+    dtype('float64')
+    >>> real_numbers(np.array([0.5 + 1j]), "q")
+    Traceback (most recent call last):
+    ...
+    reconkin.errors.MachineError: q: joint values must be real numbers (integer or float), got complex128
+    """
+    try:
+        arr = value if isinstance(value, np.ndarray) else np.asarray(value)
+    except (TypeError, ValueError):             # ragged sequences
+        arr = None
+    if arr is None or arr.dtype.kind not in "iuf":
+        got = (arr.dtype.name if arr is not None and arr.dtype.kind in "bcmM"
+               else short_repr(value, 80))
+        raise MachineError(f"{what}: {content} must be real numbers (integer or float), "
+                           f"got {got}")
+    return arr
 
 
 def reduced_radians(value: float, unit: str) -> float:
@@ -457,30 +487,26 @@ class Machine(Tabular):
         """The table as rows of floats in radians, for the numeric kernels (cached)."""
         return tuple(DHRow.of(j) for j in self.joints)
 
-    def check_q(self, q: Sequence[float] | np.ndarray) -> np.ndarray:
-        """Return ``q`` as a float array of shape ``(n,)`` or raise MachineError.
+    def check_q(self, q: Sequence[float] | np.ndarray, what: str = "q") -> np.ndarray:
+        """Return ``q`` as a float array of shape ``(n,)`` or raise MachineError
+        (:func:`real_numbers`; ``what`` names the argument in the message).
 
         Parameters
         ----------
         q : array_like, shape (n,)
             Joint variables: radians for R joints, the length unit for T joints.
+        what : str, default "q"
         """
         if type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (self.n,):
             if np.isfinite(q).all():
                 return q
-        try:
-            raw = np.asarray(q)
-        except (TypeError, ValueError):  # ragged sequences
-            raise MachineError(f"joint values must be numbers, got {short_repr(q)}") from None
-        if raw.dtype.kind not in "iuf":
-            raise MachineError(f"{self.name}: joint values must be real numbers (integer or "
-                               f"float), got {short_repr(q, 80)}")
-        arr = raw.astype(float)
+        where = f"{self.name}: {what}"
+        arr = real_numbers(q, where).astype(float)
         if arr.shape != (self.n,):
-            raise MachineError(
-                f"{self.name}: expected {self.n} joint values, got shape {arr.shape}")
+            raise MachineError(f"{where}: expected {self.n} joint values, got shape "
+                               f"{arr.shape}")
         if not np.all(np.isfinite(arr)):
-            raise MachineError(f"{self.name}: joint values must be finite, got "
+            raise MachineError(f"{where}: joint values must be finite, got "
                                f"{short_repr(arr.tolist(), 80)}")
         return arr
 

@@ -37,8 +37,10 @@ reconkin.errors.MachineError: unknown frame 'tool': expected one of base, end-ef
 
 from __future__ import annotations
 
+import re
 from typing import Literal, Sequence
 
+from .display import one_line
 from .errors import MachineError
 
 __all__ = ["Method", "Frame", "Geometry", "EngineName", "Backend", "METHODS", "FRAMES",
@@ -80,15 +82,20 @@ SINGULARITY_METHODS: tuple[str, ...] = ("auto", "wrist-decoupled", "full", "gram
 
 
 def short_repr(value: object, limit: int = 40) -> str:
-    """``repr(value)``, shortened in the middle beyond ``limit`` characters (a
-    400-digit integer or a long string stays readable in a one-line message).
+    """``repr(value)`` as one line (its line breaks and their indentation as one
+    space, then :func:`~reconkin.display.one_line`), shortened in the middle beyond
+    ``limit`` characters (a 400-digit integer, a long string or an array stays
+    readable in a one-line message).
 
     Examples
     --------
     >>> short_repr("x" * 100, limit=10)
     "'xxxx...xxxx' (102 characters)"
+    >>> import numpy as np
+    >>> short_repr(np.array([[1, 2], [3, 4]], dtype=object), limit=60)
+    'array([[1, 2], [3, 4]], dtype=object)'
     """
-    text = repr(value)
+    text = one_line(re.sub(r"\s*\n\s*", " ", repr(value)))
     if len(text) <= limit:
         return text
     return f"{text[:limit // 2]}...{text[-(limit // 2):]} ({len(text)} characters)"

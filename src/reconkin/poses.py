@@ -14,7 +14,7 @@ import numpy as np
 
 from . import outputs
 from .errors import MachineError
-from .model import Machine
+from .model import Machine, real_numbers
 
 __all__ = ["DEFAULT_CHUNK", "MEMORY_CHECK_BYTES", "available_memory", "check_memory",
            "check_batch", "check_out", "check_chunk", "relative_error", "sample_poses"]
@@ -73,13 +73,7 @@ def check_batch(machine: Machine, Q, chunk: int = DEFAULT_CHUNK,
     """
     n = machine.n
     expected = f"an array of shape (N, {n}): one row of {n} joint values per pose"
-    try:
-        arr = Q if isinstance(Q, np.ndarray) else np.asarray(Q)
-    except (TypeError, ValueError):
-        raise MachineError(f"{machine.name}: Q must be {expected}") from None
-    if arr.dtype.kind not in "iuf":
-        raise MachineError(f"{machine.name}: Q must hold real numbers (an integer or float "
-                           f"dtype), got dtype {arr.dtype}")
+    arr = real_numbers(Q, f"{machine.name}: Q")
     if arr.ndim != 2 or arr.shape[1] != n:
         raise MachineError(f"{machine.name}: Q must be {expected}, got shape {arr.shape}")
     copy = not (arr.dtype == np.float64 and arr.flags.c_contiguous)

@@ -18,6 +18,7 @@ import json
 import math
 import sys
 
+from ..display import one_line
 from ..errors import MachineError
 
 __all__ = ["NAME", "HELP", "add_arguments", "run"]
@@ -143,15 +144,15 @@ def _build(args: argparse.Namespace) -> int:
                         limit=args.limit, connect_timeout=connect_timeout,
                         progress=False if args.no_progress else None)
     except BuildInterrupted as exc:
-        print(f"reconkin: {exc.message}", file=sys.stderr)
+        print(f"reconkin: {one_line(exc.message)}", file=sys.stderr)
         return 130
     if args.json:
         _print_json(dict(summary.to_json(), db=str(args.db)))
     else:
         st = ", ".join(f"{v} {k}" for k, v in sorted(summary.statuses.items())) or "nothing to do"
-        print(f"{args.db}: {summary.selected} structures selected, {summary.present} present "
-              f"already, {summary.added} added ({st}) in {summary.elapsed:.1f} s on "
-              f"{summary.executor}")
+        print(one_line(f"{args.db}: {summary.selected} structures selected, {summary.present} "
+                       f"present already, {summary.added} added ({st}) in "
+                       f"{summary.elapsed:.1f} s on {summary.executor}"))
     if summary.unfinished:
         counts = ", ".join(f"{n} stored as {st}" for st, n in sorted(summary.unfinished.items()))
         again = " ".join(f"--retry {st}" for st in sorted(summary.unfinished))
@@ -179,12 +180,10 @@ def _print_json(obj: dict) -> None:
     print(json.dumps(_finite(obj), indent=2, allow_nan=False))
 
 
-def _printable(text) -> str:
-    """A value from the file for a terminal: control characters shown as escapes."""
-    text = "-" if text is None else str(text)
-    if text.isprintable():
-        return text
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+def _printable(value) -> str:
+    """A value from the file for a terminal: ``-`` for None, else one line
+    (:func:`reconkin.display.one_line`)."""
+    return "-" if value is None else one_line(value)
 
 
 def _db_path(db):
@@ -257,7 +256,7 @@ def _show(args: argparse.Namespace) -> int:
         _print_json(dict(row, template=template.to_json()))
         return 0
     p = _printable
-    twists = ", ".join(str(t) for t in row["twists"])
+    twists = ", ".join(p(t) for t in row["twists"])
     print(f"{p(row['code'])}  ({p(row['types'])}, twists [{twists}]°, family "
           f"{p(row['family'])})")
     print(f"  status            {p(row['status'])}"
@@ -268,8 +267,8 @@ def _show(args: argparse.Namespace) -> int:
     if row.get("ops_frames") is not None:
         k = row["cheapest_frame"]
         print(f"  ops vector, frame k = 0..{len(row['ops_frames']) - 1}  "
-              f"{' '.join(str(v) for v in row['ops_frames'])}  (fewest in frame {p(k)}: "
-              f"{row['ops_frames'][k]})")
+              f"{' '.join(p(v) for v in row['ops_frames'])}  (fewest in frame {p(k)}: "
+              f"{p(row['ops_frames'][k])})")
     sing = row["singularity"]
     if sing is None:
         print("  singularity       -")
@@ -289,5 +288,5 @@ def _show(args: argparse.Namespace) -> int:
     wall = "-" if row["wall_time"] is None else f"{row['wall_time']:.3f} s"
     limit = "-" if row["time_limit"] is None else f"{row['time_limit']:g} s"
     print(f"  wall time         {wall} (limit {limit}, {p(row['worker'])})")
-    print(f"  template          {template.name} {template.to_json()}")
+    print(f"  template          {p(template.name)} {p(template.to_json())}")
     return 0

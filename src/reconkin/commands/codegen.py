@@ -8,6 +8,7 @@ import sys
 
 from .. import io
 from ..cli import add_machine_argument, print_json
+from ..display import one_line
 from ..errors import MachineError
 from ..files import atomic_write_text, check_writable, set_inputs
 from ..options import FRAMES, KINDS, LANGS, METHODS
@@ -54,8 +55,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(summary if args.output else {**summary, "source": text})
     elif args.output:
-        print(f"wrote {args.output}: {name}, {form.operations()}",
-              file=sys.stderr)
+        print(one_line(f"wrote {args.output}: {name}, {form.operations()}"), file=sys.stderr)
     else:
         sys.stdout.write(text)
     return 0

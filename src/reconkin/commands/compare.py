@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from ..cli import print_json, printable
+from ..cli import print_json
+from ..display import one_line
 from ..files import set_inputs
 from ..options import ENGINES
 
@@ -39,5 +40,5 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(complexity_report.table3_markdown(result))
         if args.report:
-            print(f"\nreport: {', '.join(printable(r) for r in result['report'])}")
+            print(f"\nreport: {', '.join(one_line(r) for r in result['report'])}")
     return 0

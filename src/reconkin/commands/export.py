@@ -7,6 +7,7 @@ import sys
 
 from .. import io
 from ..cli import add_machine_argument
+from ..display import one_line
 from ..files import atomic_write_text, check_writable, set_inputs
 
 NAME = "export"
@@ -35,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
         text = io.dumps(m)
     if args.output:
         atomic_write_text(args.output, text, option="-o")
-        print(f"wrote {args.output}: {args.format} of {m.name!r}", file=sys.stderr)
+        print(one_line(f"wrote {args.output}: {args.format} of {m.name!r}"), file=sys.stderr)
     else:
         sys.stdout.write(text)
     return 0

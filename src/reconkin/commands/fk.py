@@ -9,7 +9,8 @@ import numpy as np
 
 from .. import io
 from ..cli import (add_machine_argument, format_matrix, parse_q, parse_values, print_json,
-                   printable, q_units)
+                   q_units)
+from ..display import one_line
 
 NAME = "fk"
 HELP = "forward kinematics: the pose ^0T_n at q (base · ^0T_n · tool with [base], [tool])"
@@ -49,7 +50,7 @@ def describe(m) -> list[str]:
         placement = getattr(m, key)
         if placement is not None:
             lines.append(f"{what}: xyz = [{_values(placement.xyz)}] "
-                         f"{printable(m.length_unit)}, rpy = [{_values(placement.rpy)}] "
+                         f"{one_line(m.length_unit)}, rpy = [{_values(placement.rpy)}] "
                          f"{m.angle_unit}")
     return lines
 
@@ -70,9 +71,9 @@ def run(args: argparse.Namespace) -> int:
         pose = (f"^0T_{m.n}" if m.base is None and m.tool is None else
                 " · ".join((["base"] if m.base is not None else []) + [f"^0T_{m.n}"]
                            + (["tool"] if m.tool is not None else [])))
-        print(f"{printable(m.name)}: {pose} at q = [{_values(given)}]{unit}")
+        print(f"{one_line(m.name)}: {pose} at q = [{_values(given)}]{unit}")
         for line in describe(m):
             print(line)
         print(format_matrix(T, ["", "", "", ""], ["x", "y", "z", "p"]))
-        print(f"position: [{_values(T[:3, 3])}] {printable(m.length_unit)}")
+        print(f"position: [{_values(T[:3, 3])}] {one_line(m.length_unit)}")
     return 0

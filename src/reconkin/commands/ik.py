@@ -12,7 +12,8 @@ import argparse
 import numpy as np
 
 from .. import io
-from ..cli import add_machine_argument, parse_numbers, parse_q, print_json, printable, q_units
+from ..cli import add_machine_argument, parse_numbers, parse_q, print_json, q_units
+from ..display import one_line
 from ..errors import MachineError
 from ..frames import pose_from_xyzrpy
 from ..ik import TASKS, ikine
@@ -68,11 +69,11 @@ def run(args: argparse.Namespace) -> int:
                     "length_unit": m.length_unit})
     else:
         values = ", ".join(f"{x + 0.0:.10g}" for x in shown)
-        print(f"{printable(m.name)}: {'reached' if sol.success else 'NOT reached'} "
+        print(f"{one_line(m.name)}: {'reached' if sol.success else 'NOT reached'} "
               f"({args.task}, {sol.iterations} iterations)")
         print(f"q = [{values}]" + (" (R joints in degrees)" if args.degrees else ""))
         print(f"residual: position {sol.residual.position:.3g} "
-              f"{printable(m.length_unit)}, angle {sol.residual.angle:.3g} rad")
+              f"{one_line(m.length_unit)}, angle {sol.residual.angle:.3g} rad")
         if not sol.success:
-            print(printable(sol.reason))
+            print(one_line(sol.reason))
     return 0 if sol.success else 1

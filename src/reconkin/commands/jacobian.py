@@ -10,7 +10,8 @@ import numpy as np
 
 from .. import io
 from ..cli import (add_machine_argument, format_matrix, parse_q, parse_values, print_json,
-                   printable, q_units)
+                   q_units)
+from ..display import one_line
 from ..errors import MachineError
 from ..model import Machine
 from ..options import FRAMES, METHODS
@@ -80,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
         J = m.jacobian(q, method=args.method, frame=args.frame, task=args.task)
         cond = _task_condition(m, q, length, args.task)
     rows = TASK_ROWS[(args.task, args.frame)]
-    name = printable(m.name)
+    name = one_line(m.name)
     if args.json:      # q as given, in q_units; inf/nan as null
         print_json({"machine": m.name, "q": given.tolist(),
                     "q_units": q_units(m, args.degrees),
@@ -97,10 +98,10 @@ def run(args: argparse.Namespace) -> int:
             print(line)
         print(format_matrix(J, rows, [f"q{i}" for i in range(1, m.n + 1)]))
         print(f"condition number: {cond:.6g} (linear rows / L, L = {length:g} "
-              f"{printable(m.length_unit)})")
+              f"{one_line(m.length_unit)})")
     if cond > warn_cond:
         print(f"reconkin: warning: near a singular pose: condition number {cond:.3g} > "
-              f"{warn_cond:g} (see 'reconkin singularities {printable(args.machine)}')",
+              f"{warn_cond:g} (see 'reconkin singularities {one_line(args.machine)}')",
               file=sys.stderr)
     return 0
 
@@ -163,13 +164,13 @@ def _symbolic(m: Machine | None, args: argparse.Namespace, code: str | None = No
         n = 6
     else:
         if m.has_frames:
-            raise MachineError(f"jacobian --symbolic: {printable(m.name)} has a [base] or "
+            raise MachineError(f"jacobian --symbolic: {one_line(m.name)} has a [base] or "
                                f"[tool] frame; the symbolic Jacobian of the tool point is "
                                f"not implemented yet (it is that of frame {m.n}'s origin)")
         J = simplify_machine_jacobian(m, m.symbolic_jacobian(method=args.method,
                                                              frame=args.frame))
         temps, reduced = (), J
-        title = (f"{printable(m.name)}: geometric Jacobian, {args.method} method, "
+        title = (f"{one_line(m.name)}: geometric Jacobian, {args.method} method, "
                  f"{args.frame} frame, rows (v, ω), in q1..q{m.n}, simplified")
         n = m.n
     if args.latex:

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 
 from .. import io
-from ..cli import print_json, printable
+from ..cli import print_json
+from ..display import one_line
 
 NAME = "machines"
 HELP = "list the built-in machines: name, joint types, title and the source of the table"
@@ -28,6 +29,6 @@ def run(args: argparse.Namespace) -> int:
     width = max(len(r["name"]) for r in rows)
     types = max(len(r["types"]) for r in rows)
     for r in rows:
-        print(f"{r['name']:<{width}}  {r['types']:<{types}}  {printable(r['title'])}  "
-              f"({printable(r['source'])})")
+        print(f"{r['name']:<{width}}  {r['types']:<{types}}  {one_line(r['title'])}  "
+              f"({one_line(r['source'])})")
     return 0

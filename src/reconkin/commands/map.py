@@ -9,6 +9,7 @@ import sys
 
 from .. import io
 from ..cli import add_machine_argument, parse_q
+from ..display import one_line
 from ..errors import MachineError
 from ..files import set_inputs
 from ..singularity.measures import MEASURES
@@ -94,11 +95,11 @@ def run(args: argparse.Namespace) -> int:
     if args.no_curves:
         report = None
     elif not report.complete:
-        print(f"reconkin: note: no singular curves: {'; '.join(report.notes)}",
+        print(one_line(f"reconkin: note: no singular curves: {'; '.join(report.notes)}"),
               file=sys.stderr)
         report = None
     save_map(smap, args.output, args.csv, report)   # both written, or neither
-    print(f"{m.name}: {args.measure}"
-          + (f" ({args.task} task)" if args.task else "") + f" over q{joints[0]}, q{joints[1]} "
-          f"({args.grid}x{args.grid}) -> {args.output}" + (f", {args.csv}" if args.csv else ""))
+    print(one_line(f"{m.name}: {args.measure}" + (f" ({args.task} task)" if args.task else "")
+                   + f" over q{joints[0]}, q{joints[1]} ({args.grid}x{args.grid}) -> "
+                   f"{args.output}" + (f", {args.csv}" if args.csv else "")))
     return 0

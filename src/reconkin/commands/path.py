@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import io
-from ..cli import add_machine_argument, print_json, printable
+from ..cli import add_machine_argument, print_json
+from ..display import figure_text, one_line
 from ..errors import MachineError
 from ..files import check_writable, set_inputs, write_all
 from ..ik import TASKS
@@ -76,7 +77,7 @@ def _plot(m, r, name: str) -> None:
         for j in np.flatnonzero(~r.reached):
             ax.axvline(j + 1, color="red", alpha=0.3)
     axes[2].set_xlabel("pose (red: not reached)")
-    fig.suptitle(f"{m.name}: {r.task} path")
+    fig.suptitle(f"{figure_text(m.name)}: {r.task} path")
     fig.tight_layout()
     fig.savefig(name, format=Path(name).suffix.lstrip(".") or "png")
     plt.close(fig)
@@ -112,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
                     "reached": r.reached.tolist(), "q": r.q.tolist(),
                     "condition": r.condition.tolist(), "sigma_min": r.sigma_min.tolist()})
     else:
-        print(f"{printable(m.name)}: {task} path, {s['reached']}/{s['poses']} poses reached "
+        print(f"{one_line(m.name)}: {task} path, {s['reached']}/{s['poses']} poses reached "
               f"({100 * s['reachable_fraction']:.1f}%)")
         print(f"worst condition number {s['worst_condition']:.4g}, smallest sigma_min "
               f"{s['min_sigma_min']:.4g}")

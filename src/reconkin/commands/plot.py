@@ -9,7 +9,8 @@ import sys
 import numpy as np
 
 from .. import io
-from ..cli import add_machine_argument, parse_q, printable
+from ..cli import add_machine_argument, parse_q
+from ..display import one_line
 from ..drawing import ANIMATION_SUFFIX, MAX_FRAMES, check_output, save_animation, save_picture
 from ..errors import MachineError
 from ..files import set_inputs
@@ -82,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
         if q is None:
             raise MachineError("plot: give --q Q1,...,Qn (or --path FILE.csv)")
         save_picture(m, q, args.output, **dpi)
-        print(f"{printable(m.name)}: picture at q = [{args.q}] -> {printable(args.output)}")
+        print(one_line(f"{m.name}: picture at q = [{args.q}] -> {args.output}"))
         return 0
     from ..path import read_poses
     task, poses = read_poses(args.path, degrees=args.path_degrees)
@@ -94,13 +95,13 @@ def run(args: argparse.Namespace) -> int:
                           else False) as bar:
             count = save_animation(m, Q, args.output, tool_path=points, fps=args.fps,
                                    max_frames=args.frames, progress=bar.advance, **dpi)
-        print(f"{printable(m.name)}: {count} frames along {len(poses)} poses of "
-              f"{printable(args.path)} -> {printable(args.output)}")
+        print(one_line(f"{m.name}: {count} frames along {len(poses)} poses of {args.path} "
+                       f"-> {args.output}"))
         return 0
     if q is None:
         q = _solve(m, poses[:1], task, None)[0]
     save_picture(m, q, args.output, tool_path=points, **dpi)
     shown = ", ".join(f"{v:.6g}" for v in np.asarray(q))
-    print(f"{printable(m.name)}: picture at q = [{shown}] with the path of "
-          f"{printable(args.path)} -> {printable(args.output)}")
+    print(one_line(f"{m.name}: picture at q = [{shown}] with the path of {args.path} -> "
+                   f"{args.output}"))
     return 0

@@ -12,7 +12,8 @@ import argparse
 import os
 import sys
 
-from ..cli import print_json, printable
+from ..cli import print_json
+from ..display import figure_text, one_line
 from ..errors import MachineError
 from ..files import set_inputs
 from ..ik import TASKS
@@ -88,11 +89,11 @@ def run(args: argparse.Namespace) -> int:
         r = sweep(geometry, Ts, task, types=args.types, family=args.family,
                   workers=args.workers, dask=args.dask, db=args.db)
     except SweepInterrupted as exc:
-        print(f"reconkin: {exc.message}", file=sys.stderr)
+        print(f"reconkin: {one_line(exc.message)}", file=sys.stderr)
         return 130
     if args.output is not None:
         plot_ranking(r.ranking, args.output, option="-o",
-                     title=f"{geometry.name or 'geometry'}: {len(Ts)}-pose {task} path, "
+                     title=f"{figure_text(geometry.name or 'geometry')}: {len(Ts)}-pose {task} path, "
                            f"{r.evaluated} structures")
     if args.json:
         _print_json(r, task, args.top)
@@ -117,7 +118,7 @@ _HEAD = ("rank", "code", "types", "reach", "worst cond", "median cond", "min sig
 
 def _cells(k: int, e: dict) -> tuple:
     from ..catalogue.structures import parse_code
-    return (str(k), printable(e["code"]), parse_code(e["code"]).types,
+    return (str(k), one_line(e["code"]), parse_code(e["code"]).types,
             f"{100 * e['reach_fraction']:.0f}%", f"{e['worst_condition']:.4g}",
             f"{e['median_condition']:.4g}", f"{e['min_sigma_min']:.4g}",
             f"{e['travel']:.4g}", str(len(e["jumps"])), "*" if e["pareto"] else "")

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 from .. import io
 from ..cli import add_machine_argument, print_json
+from ..display import one_line
 from ..errors import MachineError
 from ..options import GEOMETRIES, SINGULARITY_METHODS, check_option
 from ..tasks import TASKS
@@ -143,23 +144,23 @@ def run(args: argparse.Namespace) -> int:
         data["notes"] = notes
         print_json(data)
         return 0
-    print(f"{m.name}: {report.quantity} of the {report.task} Jacobian ({report.rows}x"
-          f"{report.n}), {report.method} method, {args.geometry} geometry "
-          f"({report.seconds:.2f} s)")
+    print(one_line(f"{m.name}: {report.quantity} of the {report.task} Jacobian "
+                   f"({report.rows}x{report.n}), {report.method} method, {args.geometry} "
+                   f"geometry ({report.seconds:.2f} s)"))
     if report.singular_everywhere:
         print(f"  {report.quantity} = 0 identically: singular everywhere")
     elif report.complete:
         if report.determinant is not None:
-            print(f"  {report.quantity} = {format_expr(report.determinant)}")
+            print(f"  {report.quantity} = {one_line(format_expr(report.determinant))}")
         for c in report.factors:
             joints = ",".join(f"q{j}" for j in c.joints) or "none"
             power = f" (power {c.power})" if c.power > 1 else ""
-            print(f"  {c.cls:<13} {str(c)}{power}   joints: {joints}")
+            print(f"  {c.cls:<13} {one_line(c)}{power}   joints: {joints}")
         for f in report.nonvanishing:
             joints = ",".join(f"q{j}" for j in f.joints)
             power = f" (power {f.power})" if f.power > 1 else ""
-            print(f"  {'never zero':<13} {str(f)}{power}   joints: {joints}   "
+            print(f"  {'never zero':<13} {one_line(f)}{power}   joints: {joints}   "
                   f"(sign {f.sign:+d}, |f| >= {f.lower_bound:.3g}: not a condition)")
     for note in notes:
-        print(f"  note: {note}")
+        print(f"  note: {one_line(note)}")
     return 0

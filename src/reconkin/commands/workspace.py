@@ -8,7 +8,8 @@ import argparse
 import math
 
 from .. import io
-from ..cli import add_machine_argument, printable
+from ..cli import add_machine_argument
+from ..display import one_line
 from ..drawing import MAX_SAMPLES, WORKSPACE_MEASURES, check_output, save_workspace
 from ..errors import MachineError
 from ..files import set_inputs
@@ -47,6 +48,6 @@ def run(args: argparse.Namespace) -> int:
     m = io.load(args.machine)
     count = save_workspace(m, args.output, args.samples, seed=args.seed,
                            measure=args.measure, length=args.length, dpi=args.dpi)
-    print(f"{printable(m.name)}: workspace, {count} tool points coloured by {args.measure} "
-          f"-> {printable(args.output)}")
+    print(f"{one_line(m.name)}: workspace, {count} tool points coloured by {args.measure} "
+          f"-> {one_line(args.output)}")
     return 0

@@ -11,7 +11,7 @@ import weakref
 import numpy as np
 
 from ..errors import MachineError
-from ..model import Machine
+from ..model import Machine, real_numbers
 from ..options import short_repr
 from ..tasks import TASKS as _TASKS, check_task
 
@@ -101,11 +101,7 @@ def check_targets(T, what: str = "T") -> tuple[np.ndarray, bool]:
     A target is a homogeneous transform: finite, last row ``[0, 0, 0, 1]``, rotation
     orthonormal within :data:`ORTHONORMAL_TOL` with determinant +1.
     """
-    try:
-        arr = np.asarray(T, dtype=float)
-    except (TypeError, ValueError):
-        raise MachineError(f"{what} must be a 4x4 array of numbers, got "
-                           f"{short_repr(T)}") from None
+    arr = real_numbers(T, what, "pose entries").astype(float, copy=False)
     single = arr.ndim == 2
     Ts = arr[None] if single else arr
     if Ts.ndim != 3 or Ts.shape[1:] != (4, 4):
@@ -143,10 +139,7 @@ def _check_q0(machine: Machine, q0, N: int, lo: np.ndarray, hi: np.ndarray) -> n
     if q0 is None:
         Q0 = np.zeros((N, machine.n))
     else:
-        try:
-            arr = np.asarray(q0, dtype=float)
-        except (TypeError, ValueError):
-            raise MachineError(f"q0 must be numbers, got {short_repr(q0)}") from None
+        arr = real_numbers(q0, f"{machine.name}: q0").astype(float, copy=False)
         if arr.shape == (machine.n,):
             Q0 = np.broadcast_to(arr, (N, machine.n))
         elif arr.shape == (N, machine.n):

@@ -149,7 +149,17 @@ def to_urdf(machine: Machine) -> str:
         _joint(robot, f"joint{i}_dh", "fixed", f"joint{i}_child", f"link{i}", F)
     _joint(robot, "tool_joint", "fixed", f"link{machine.n}", "tool", tool)
     ET.indent(robot)
-    return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode") + "\n"
+    text = _char_refs(ET.tostring(robot, encoding="unicode"))
+    return '<?xml version="1.0"?>\n' + text + "\n"
+
+
+def _char_refs(xml: str) -> str:
+    """``xml`` with every character that is not printable (a bidirectional override
+    U+202E in a name, which would reorder the file's text on screen) but the line
+    breaks of its indentation written as a character reference (``&#x202E;``)."""
+    if xml.isprintable():
+        return xml
+    return "".join(ch if ch.isprintable() or ch == "\n" else f"&#x{ord(ch):X};" for ch in xml)
 
 
 # --- reading ----------------------------------------------------------------------------

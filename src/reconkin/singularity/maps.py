@@ -24,6 +24,7 @@ from typing import Sequence
 import numpy as np
 import sympy as sp
 
+from ..display import one_line
 from ..errors import MachineError
 from ..files import atomic_write
 from ..model import Machine
@@ -385,7 +386,7 @@ def _csv_writer(smap: SingularityMap):
     I, J = smap.joints
     X, Y = np.meshgrid(smap.x, smap.y)
     data = np.column_stack([X.ravel(), Y.ravel(), smap.values.ravel()])
-    header = (f"q{I} [{smap.axis_unit(0)}],q{J} [{smap.axis_unit(1)}],{smap.measure}")
+    header = one_line(f"q{I} [{smap.axis_unit(0)}],q{J} [{smap.axis_unit(1)}],{smap.measure}")
     return lambda name: np.savetxt(name, data, delimiter=",", header=header,
                                    comments="", fmt="%.10g")
 

@@ -33,7 +33,7 @@ import numpy as np
 from ..errors import MachineError
 from ..jacobian import numeric_jacobian
 from ..kernels import jacobian_batch
-from ..model import Machine
+from ..model import Machine, real_numbers
 from ..options import check_option
 
 __all__ = ["characteristic_length", "scaled_jacobian", "singular_values",
@@ -111,17 +111,14 @@ def scaled_jacobian(machine: Machine, J: np.ndarray, length: float | None = None
 
 def _check_Q(machine: Machine, q) -> tuple[np.ndarray, bool]:
     """``(Q of shape (N, n), single)`` from one pose ``(n,)`` or a batch ``(N, n)``."""
-    try:
-        arr = np.asarray(q, dtype=float)
-    except (TypeError, ValueError):
-        raise MachineError(f"joint values must be numbers, got {q!r}") from None
+    arr = real_numbers(q, f"{machine.name}: q").astype(float, copy=False)
     single = arr.ndim == 1
     Q = arr[None, :] if single else arr
     if Q.ndim != 2 or Q.shape[1] != machine.n:
-        raise MachineError(f"{machine.name}: expected joint values of shape ({machine.n},) "
-                           f"or (N, {machine.n}), got {arr.shape}")
+        raise MachineError(f"{machine.name}: q: expected joint values of shape "
+                           f"({machine.n},) or (N, {machine.n}), got {arr.shape}")
     if not np.isfinite(Q).all():
-        raise MachineError(f"{machine.name}: joint values must be finite")
+        raise MachineError(f"{machine.name}: q: joint values must be finite")
     return Q, single
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..display import figure_text
 from ..errors import MachineError
 from ..files import check_writable, write_all
 from .maps import SingularityMap, _csv_writer, map_curves
@@ -133,8 +134,8 @@ def _figure(smap: SingularityMap, report, fine: int):
         leg.get_frame().set_facecolor("0.25")
         for text in leg.get_texts():
             text.set_color("white")
-    ax.set_xlabel(f"q{I} [{smap.axis_unit(0)}]")
-    ax.set_ylabel(f"q{J} [{smap.axis_unit(1)}]")
+    ax.set_xlabel(f"q{I} [{figure_text(smap.axis_unit(0), 20)}]")
+    ax.set_ylabel(f"q{J} [{figure_text(smap.axis_unit(1), 20)}]")
     ax.set_title(_title(smap, label, bool(handles)), fontsize=10)
     fig.tight_layout()
     return fig
@@ -145,7 +146,7 @@ def _draw_field(fig, ax, smap: SingularityMap, label: str) -> None:
     its value and notes; the condition number as its base-10 logarithm."""
     data = smap.values
     extent = (smap.x[0], smap.x[-1], smap.y[0], smap.y[-1])
-    bar_label = f"{label} (L = {smap.length:g} {smap.machine.length_unit})"
+    bar_label = f"{label} (L = {smap.length:g} {figure_text(smap.machine.length_unit, 20)})"
     if smap.constant is not None:
         # a constant field: one colour and its value, not rounding noise stretched
         # over the whole colour scale
@@ -190,14 +191,14 @@ def _title(smap: SingularityMap, label: str, curves: bool) -> str:
     I, J = smap.joints
     others = ", ".join(
         f"q{k + 1}={np.degrees(v) if m.joints[k].is_rotational else v:.4g}"
-        f"{'°' if m.joints[k].is_rotational else ' ' + (m.length_unit or '')}"
+        f"{'°' if m.joints[k].is_rotational else ' ' + figure_text(m.length_unit, 20)}"
         for k, v in enumerate(smap.fixed) if k + 1 not in (I, J))
     rows = smap.rows
     source = ("det J" if m.n == rows else
               f"the Gram determinant {'det(JᵀJ)' if m.n < rows else 'det(JJᵀ)'}")
     task = (f" [{smap.task} task, J {rows}×{m.n}]" if smap.task is not None
             else f" [J {rows}×{m.n}]")
-    title = (f"{m.name}: {label} over q{I}, q{J}{task}\n{others}"
+    title = (f"{figure_text(m.name)}: {label} over q{I}, q{J}{task}\n{others}"
              + (f"; singular curves: zeros of {source}" if curves else ""))
     if smap.singular_everywhere:
         title += "\nWARNING: every point is singular"
