@@ -18,8 +18,10 @@ Exit statuses of :func:`main`:
 
 A command may return another status of its own (``catalogue build``: 1 when some
 structures failed). Text on stdout and stderr that the terminal's encoding cannot
-show is written with backslash escapes; control characters of names and messages are
-escaped, so that an error is always one line.
+show is written with backslash escapes; control, format and line-separator characters
+of names, paths, messages and warnings are escaped (:func:`reconkin.display.one_line`),
+so that an error is always one line and no terminal escape from a file or an argument
+reaches the terminal.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ import math
 import os
 import pkgutil
 import sys
+import warnings
 from typing import Sequence
 
 import numpy as np
@@ -303,6 +306,16 @@ def _tolerant_encoding() -> None:
             pass
 
 
+_format_warning = warnings.formatwarning
+
+
+def _one_line_warning(message, category, filename, lineno, line=None) -> str:
+    """:func:`warnings.formatwarning` with the message as one line
+    (:func:`~reconkin.display.one_line`): a warning may quote a path or a name, or
+    a character of one that a font lacks."""
+    return _format_warning(one_line(message), category, filename, lineno, line)
+
+
 def _say(line: str) -> None:
     """One line on stderr, never an error of its own (stderr may be closed or full)."""
     try:
@@ -368,6 +381,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     that cannot be written, 130 when interrupted, 141 when stdout was closed early
     (see the module docstring)."""
     _tolerant_encoding()
+    warnings.formatwarning = _one_line_warning
     original = stream = sys.stdout
     original_err = sys.stderr
     if original_err is None:            # closed at start: diagnostics go nowhere, and

@@ -42,7 +42,7 @@ from .display import figure_text
 from .errors import MachineError
 from .files import atomic_write, check_writable
 from .frames import placement_matrix
-from .model import Machine, real_numbers
+from .model import Machine, real_numbers, short_repr
 
 __all__ = ["draw", "world_frames", "joint_frames", "save_picture", "save_animation",
            "save_workspace", "workspace_points", "draw_workspace", "ANIMATION_SUFFIX",
@@ -436,6 +436,8 @@ def workspace_points(machine: Machine, samples: int = 5000, *, seed: int = 0,
     if measure not in WORKSPACE_MEASURES:
         raise MachineError(f"measure must be one of {', '.join(WORKSPACE_MEASURES)}, got "
                            f"{measure!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise MachineError(f"seed must be an integer of at least 0, got {short_repr(seed)}")
     rng = np.random.default_rng(seed)
     Q = sample_poses(machine, int(samples), rng=rng)
     lim = machine.limits

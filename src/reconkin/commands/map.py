@@ -4,7 +4,6 @@ symbolic singular curves drawn over it."""
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 
 from .. import io
@@ -60,9 +59,26 @@ def _pair(text: str, what: str, kind=float):
     except ValueError:
         raise MachineError(f"{what}: expected two {'integers' if kind is int else 'numbers'}"
                            f", got {text!r}") from None
-    if kind is float and not all(math.isfinite(v) for v in values):
-        raise MachineError(f"{what}: values must be finite, got {text!r}")
     return values
+
+
+def _ranges(args: argparse.Namespace, m, joints) -> "list | None":
+    """``--xrange`` and ``--yrange`` (:func:`reconkin.singularity.maps.check_range`),
+    an R axis without one over (-180, 180); None when neither is given."""
+    from ..singularity.maps import check_range
+    if not (args.xrange or args.yrange):
+        return None
+    out = []
+    for text, option, j in ((args.xrange, "--xrange", joints[0]),
+                            (args.yrange, "--yrange", joints[1])):
+        rotational = not 1 <= j <= m.n or m.joints[j - 1].is_rotational
+        if text:
+            out.append(check_range(_pair(text, option), option, rotational, args.grid))
+        elif rotational:
+            out.append((-180.0, 180.0))
+        else:
+            raise MachineError("--xrange/--yrange: give both for a translational axis")
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -74,15 +90,7 @@ def run(args: argparse.Namespace) -> int:
     joints = _pair(args.joints, "--joints", int)
     fixed = (parse_q(args.fix, m, args.degrees, option="--fix") if args.fix is not None
              else None)
-    ranges = None
-    if args.xrange or args.yrange:
-        ranges = [_pair(args.xrange, "--xrange") if args.xrange else None,
-                  _pair(args.yrange, "--yrange") if args.yrange else None]
-        for k, j in enumerate(joints):
-            if ranges[k] is None and 1 <= j <= m.n:
-                ranges[k] = ((-180.0, 180.0) if m.joints[j - 1].is_rotational else None)
-        if any(r is None for r in ranges):
-            raise MachineError("--xrange/--yrange: give both for a translational axis")
+    ranges = _ranges(args, m, joints)
     report = None
     if not args.no_curves or fixed is None:
         from ..singularity.conditions import singular_conditions

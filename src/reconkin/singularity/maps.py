@@ -27,13 +27,13 @@ import sympy as sp
 from ..display import one_line
 from ..errors import MachineError
 from ..files import atomic_write
-from ..model import Machine
-from ..options import check_option
+from ..model import MAX_ANGLE, MAX_LENGTH, Machine, real_numbers
+from ..options import check_option, short_repr
 from ..transforms import joint_symbols
-from .measures import MEASURES, characteristic_length, measure
+from .measures import MEASURES, _length, characteristic_length, measure
 
 __all__ = ["SingularityMap", "singularity_map", "default_fixed", "map_curves", "write_csv",
-           "MAX_BYTES", "SINGULAR_RTOL", "CONSTANT_RTOL", "map_bytes"]
+           "check_range", "MAX_BYTES", "SINGULAR_RTOL", "CONSTANT_RTOL", "map_bytes"]
 
 MAX_BYTES = 1 << 30
 """Default memory budget of a map (1 GiB): the grid, its joint values and the image."""
@@ -220,7 +220,8 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
     measure_name : str, default "manipulability"
         A key of :data:`reconkin.singularity.measures.MEASURES`.
     ranges : ((lo, hi), (lo, hi)), optional
-        Axis ranges in display units; default ``(-180, 180)`` degrees for an R joint,
+        Axis ranges in display units, each checked by :func:`check_range` (None: the
+        default); default ``(-180, 180)`` degrees for an R joint,
         ``±L`` for a T joint, L the characteristic length
         (:func:`~reconkin.singularity.measures.characteristic_length`: the arm's
         lengths, else the offsets of the T joints, else one metre in the machine's
@@ -255,7 +256,10 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
     _check_grid(machine, grid, max_bytes, measure_name)
     fixed = (default_fixed(machine, (I, J), task=task) if fixed is None
              else machine.check_q(fixed).copy())
-    L = characteristic_length(machine) if length is None else length
+    L = _length(machine, length)
+    if ranges is not None and (isinstance(ranges, (str, bytes))
+                               or not hasattr(ranges, "__len__") or len(ranges) != 2):
+        raise MachineError(f"ranges: expected two ranges (x, y), got {short_repr(ranges)}")
     x, y = (_axis(machine, j, None if ranges is None else ranges[k], L, grid)
             for k, j in enumerate((I, J)))
     with np.errstate(all="ignore"):       # inf/0 at singular poses are results, not noise
@@ -278,14 +282,47 @@ def _check_grid(machine: Machine, grid, max_bytes: int, measure_name: str) -> No
     check_option("measure_name", measure_name, tuple(MEASURES))
 
 
+def check_range(span, what: str, rotational: bool, grid: int = 2) -> tuple[float, float]:
+    """``(lo, hi)`` of an axis range in display units, or MachineError, one line naming
+    ``what`` (``"--xrange"``, ``"range of q2"``): two real numbers, ``lo < hi``,
+    within ±:data:`~reconkin.model.MAX_ANGLE` degrees for an R joint and
+    ±:data:`~reconkin.model.MAX_LENGTH` for a T joint (the bounds of a machine file's
+    angles and lengths), and wide enough for ``grid`` distinct values.
+
+    Examples
+    --------
+    >>> check_range((-90, 90), "--xrange", rotational=True)
+    (-90.0, 90.0)
+    >>> check_range((-1e308, 1e308), "--xrange", rotational=True)
+    Traceback (most recent call last):
+    ...
+    reconkin.errors.MachineError: --xrange: LO and HI must be within ±1e+09 deg, got -1e+308, 1e+308
+    """
+    values = real_numbers(span, what, "LO, HI").astype(float)
+    if values.shape != (2,):
+        raise MachineError(f"{what}: expected two values LO,HI, got shape {values.shape}")
+    lo, hi = values.tolist()
+    bound, unit = (MAX_ANGLE, " deg") if rotational else (MAX_LENGTH, "")
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise MachineError(f"{what}: LO and HI must be finite, got {lo:g}, {hi:g}")
+    if not (abs(lo) <= bound and abs(hi) <= bound):
+        raise MachineError(f"{what}: LO and HI must be within ±{bound:g}{unit}, got "
+                           f"{lo:g}, {hi:g}")
+    if not lo < hi:
+        raise MachineError(f"{what}: need LO < HI, got {lo:g}, {hi:g}")
+    if grid >= 2 and (hi - lo) / (grid - 1) <= 4 * np.spacing(max(abs(lo), abs(hi))):
+        raise MachineError(f"{what}: {lo!r}, {hi!r} are too close together for {grid} "
+                           f"distinct values")
+    return lo, hi
+
+
 def _axis(machine: Machine, j: int, span, L: float, grid: int) -> np.ndarray:
     """The ``grid`` values of joint ``j`` in display units: over ``span`` (checked) or
     by default ``(-180, 180)`` degrees for an R joint, ``±L`` for a T joint."""
+    rotational = machine.joints[j - 1].is_rotational
     if span is not None:
-        lo, hi = (float(v) for v in span)
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise MachineError(f"range of q{j}: need finite LO < HI, got {lo}, {hi}")
-    elif machine.joints[j - 1].is_rotational:
+        lo, hi = check_range(span, f"range of q{j}", rotational, grid)
+    elif rotational:
         lo, hi = -180.0, 180.0
     else:
         lo, hi = -L, L

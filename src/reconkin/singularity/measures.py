@@ -33,8 +33,8 @@ import numpy as np
 from ..errors import MachineError
 from ..jacobian import numeric_jacobian
 from ..kernels import jacobian_batch
-from ..model import Machine, real_numbers
-from ..options import check_option
+from ..model import MAX_LENGTH, Machine, real_numbers
+from ..options import check_option, short_repr
 
 __all__ = ["characteristic_length", "scaled_jacobian", "singular_values",
            "manipulability", "condition_number", "sigma_min", "MEASURES", "measure"]
@@ -74,13 +74,17 @@ def characteristic_length(machine: Machine) -> float:
 
 
 def _length(machine: Machine, length: float | None) -> float:
+    """``length`` as a float, or the machine's characteristic length when it is None;
+    MachineError unless it is a number within ``[1/MAX_LENGTH, MAX_LENGTH]`` (a
+    smaller or larger one makes the scaled Jacobian overflow)."""
     if length is None:
         return characteristic_length(machine)
     if (isinstance(length, bool) or not isinstance(length, (int, float, np.integer,
                                                                 np.floating))
-            or not np.isfinite(length) or length <= 0):
+            or not 1 / MAX_LENGTH <= length <= MAX_LENGTH):
         raise MachineError(f"length (the characteristic length) must be a positive "
-                           f"number, got {length!r}")
+                           f"number from {1 / MAX_LENGTH:g} to {MAX_LENGTH:g}, got "
+                           f"{short_repr(length)}")
     return float(length)
 
 
