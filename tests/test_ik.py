@@ -132,7 +132,7 @@ def _one_line(exc):
     (np.diag([1.0, 1.0, 1.0, 2.0]), "last row"),
     (np.diag([1.0, 1.0, 1.0 + 10 * ORTHONORMAL_TOL, 1.0]), "orthonormal"),
     (np.diag([1.0, 1.0, -1.0, 1.0]), "orthonormal"),
-    ("pose", "4x4"),
+    ("pose", "pose entries must be real numbers"),
 ])
 def test_bad_targets(T, message):
     m = reconkin.load("pa10-6c")

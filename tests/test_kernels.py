@@ -227,7 +227,7 @@ def test_out_argument(pa10):
     (np.zeros((3, 6), dtype=complex), "real numbers.*complex128"),
     (np.zeros((3, 6), dtype=bool), "real numbers.*bool"),
     (np.array([["a"] * 6]), "real numbers"),
-    ([[0, 0, 0], [0, 0]], "Q must be an array of shape"),
+    ([[0, 0, 0], [0, 0]], r"Q: joint values must be real numbers.*\[\[0, 0, 0\], \[0, 0\]\]"),
 ])
 def test_bad_shape_or_dtype(pa10, Q, message):
     with pytest.raises(MachineError, match=message):
