@@ -81,6 +81,9 @@ def _cases(f: Path) -> dict[str, tuple[list, int, str | None]]:
         "jacobian": (["jacobian", m, "--q", Q], 0, None),
         "jacobian --json": (["jacobian", m, "--q", Q, "--json"], 0, "machine"),
         "jacobian near singular": (["jacobian", m, "--q", "0,0,0,0,0,0"], 0, None),
+        "jacobian --symbolic": (["jacobian", str(f / "arm.toml"), "--symbolic"], 0, None),
+        "jacobian --latex": (["jacobian", str(f / "arm.toml"), "--symbolic", "--latex"], 0,
+                             None),
         "ik": (["ik", m, "--pose", "500,0,600,0,180,0", "--degrees"], 0, None),
         "ik --json": (["ik", m, "--pose", "500,0,600,0,180,0", "--degrees", "--json"], 0,
                       "machine"),
@@ -258,7 +261,15 @@ def _entries():
                       "q: joint values"),
         "animation": (lambda m, b, q, T: save_animation(m, b, "never.gif"), "Q",
                       "Q: joint values"),
+        "pinocchio configuration": (lambda m, b, q, T: _configuration(m, b), "q",
+                                    "q: joint values"),
     }
+
+
+def _configuration(m, q):
+    pin = pytest.importorskip("pinocchio")
+    from reconkin.interop.pinocchio import configuration
+    return configuration(pin.buildModelFromXML(m.to_urdf()), q)
 
 
 @pytest.mark.parametrize("bad", list(BAD_VALUES))

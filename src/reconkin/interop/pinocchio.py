@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import MachineError
-from ..model import Machine
+from ..model import Machine, real_numbers
 from ._common import fixed_parts, placements, require
 
 __all__ = ["to_pinocchio", "configuration"]
@@ -77,7 +77,7 @@ def configuration(model, q) -> np.ndarray:
     >>> configuration(model, np.zeros(6)).shape    # doctest: +SKIP
     (12,)
     """
-    q = np.asarray(q, dtype=float).reshape(-1)
+    q = real_numbers(q, "q").astype(float).reshape(-1)
     joints = list(model.joints)[1:]
     if len(joints) != q.size:
         raise MachineError(f"the model has {len(joints)} joints, got {q.size} values")
