@@ -111,8 +111,8 @@ def _chart_png(result: dict) -> bytes:
             ax.errorbar(i, mid, yerr=[lo, hi], fmt="none", ecolor="black", capsize=3)
         ax.set_xticks(range(len(vals)), labels, fontsize=7)
         ax.set_title(title, fontsize=10)
-    fig.suptitle(f"{figure_text(result['target'])}: Newton–Euler vs vector method, measured (median, "
-                 f"min–max of {result['repeat']}) and published")
+    fig.suptitle(f"{figure_text(result['target'])}: Newton–Euler vs vector method, measured "
+                 f"(median, min–max of {result['repeat']}) and published")
     fig.tight_layout()
     buf = _io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)

@@ -93,8 +93,8 @@ def run(args: argparse.Namespace) -> int:
         return 130
     if args.output is not None:
         plot_ranking(r.ranking, args.output, option="-o",
-                     title=f"{figure_text(geometry.name or 'geometry')}: {len(Ts)}-pose {task} path, "
-                           f"{r.evaluated} structures")
+                     title=f"{figure_text(geometry.name or 'geometry')}: {len(Ts)}-pose "
+                           f"{task} path, {r.evaluated} structures")
     if args.json:
         _print_json(r, task, args.top)
     else:
