@@ -37,6 +37,8 @@ RAW = ("\x1b", "\x07", "\r", "\u202e")
 #: Pairs that enclose hostile text: both ends must be on one line of the output.
 ENDS = (("EVIL", "NAME"), ("DIRA", "DIRB"), ("OUTA", "OUTB"))
 PA10_CODE = "R-90.R0.R90.R-90.R90.R0"
+FIRST_CODE = "R90.R0.R0.R90.R90.R0"  # the one structure of 'catalogue build --limit 1'
+
 Q = "0,0.5,1,0.2,0.7,0.1"
 
 
@@ -120,8 +122,10 @@ def _cases(f: Path) -> dict[str, tuple[list, int, str | None]]:
                              "RRR", "--limit", "1", "--workers", "1", "--no-progress"], 0,
                             None),
         "catalogue query": (["catalogue", "query", "--db", out(f, "c.sqlite")], 0, None),
-        "catalogue show": (["catalogue", "show", "--db", out(f, "c.sqlite"), PA10_CODE], 2,
-                           None),
+        "catalogue show": (["catalogue", "show", "--db", out(f, "c.sqlite"), FIRST_CODE],
+                           0, None),
+        "catalogue show missing": (["catalogue", "show", "--db", out(f, "c.sqlite"),
+                                    PA10_CODE], 2, None),
     }
 
 
@@ -152,7 +156,7 @@ def _built(folder: Path, capsys) -> None:
 @pytest.mark.parametrize("case", list(_cases(Path("x"))))
 def test_no_escape_reaches_the_terminal(folder, capsys, case):
     argv, status, key = _cases(folder)[case]
-    if case in ("catalogue query", "catalogue show"):
+    if case.startswith("catalogue ") and case != "catalogue build":
         _built(folder, capsys)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
