@@ -38,7 +38,6 @@ RAW = ("\x1b", "\x07", "\r", "\u202e")
 ENDS = (("EVIL", "NAME"), ("DIRA", "DIRB"), ("OUTA", "OUTB"))
 PA10_CODE = "R-90.R0.R90.R-90.R90.R0"
 FIRST_CODE = "R90.R0.R0.R90.R90.R0"  # the one structure of 'catalogue build --limit 1'
-
 Q = "0,0.5,1,0.2,0.7,0.1"
 
 
