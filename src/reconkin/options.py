@@ -40,7 +40,6 @@ from __future__ import annotations
 import re
 from typing import Literal, Sequence
 
-from .display import one_line
 from .errors import MachineError
 
 __all__ = ["Method", "Frame", "Geometry", "EngineName", "Backend", "METHODS", "FRAMES",
@@ -82,10 +81,11 @@ SINGULARITY_METHODS: tuple[str, ...] = ("auto", "wrist-decoupled", "full", "gram
 
 
 def short_repr(value: object, limit: int = 40) -> str:
-    """``repr(value)`` as one line (its line breaks and their indentation as one
-    space, then :func:`~reconkin.display.one_line`), shortened in the middle beyond
-    ``limit`` characters (a 400-digit integer, a long string or an array stays
-    readable in a one-line message).
+    """``repr(value)`` on one line (its line breaks and their indentation as one
+    space: the repr of an array), shortened in the middle beyond ``limit`` characters
+    (a 400-digit integer, a long string or an array stays readable in a one-line
+    message; :class:`~reconkin.errors.MachineError` escapes what else is not
+    printable).
 
     Examples
     --------
@@ -95,7 +95,7 @@ def short_repr(value: object, limit: int = 40) -> str:
     >>> short_repr(np.array([[1, 2], [3, 4]], dtype=object), limit=60)
     'array([[1, 2], [3, 4]], dtype=object)'
     """
-    text = one_line(re.sub(r"\s*\n\s*", " ", repr(value)))
+    text = re.sub(r"\s*\n\s*", " ", repr(value))
     if len(text) <= limit:
         return text
     return f"{text[:limit // 2]}...{text[-(limit // 2):]} ({len(text)} characters)"
