@@ -191,6 +191,11 @@ def joint(name, parent, child, kind="revolute", extra='<axis xyz="0 0 1"/>'):
             f'<child link="{child}"/>{extra}</joint>')
 
 
+def pair(joint: str) -> str:
+    """A robot of the two links a and b joined by ``joint``."""
+    return chain(joint, links=("a", "b"))
+
+
 LAUGHS = ('<?xml version="1.0"?><!DOCTYPE lolz [<!ENTITY lol "lol">'
           '<!ENTITY lol2 "&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;">]>'
           '<robot name="&lol2;"><link name="a"/></robot>')
@@ -203,13 +208,13 @@ BAD = {
              "two parent joints"),
     "cycle": (chain(joint("j1", "a", "b"), joint("j2", "b", "a")), "loop"),
     "branch": (chain(joint("j1", "a", "b"), joint("j2", "a", "c")), "link 'a' branches"),
-    "floating": (chain(joint("j1", "a", "b", "floating")), "joint 'j1': type 'floating'"),
-    "planar": (chain(joint("j1", "a", "b", "planar")), "joint 'j1': type 'planar'"),
+    "floating": (pair(joint("j1", "a", "b", "floating")), "joint 'j1': type 'floating'"),
+    "planar": (pair(joint("j1", "a", "b", "planar")), "joint 'j1': type 'planar'"),
     "unknown link": (chain(joint("j1", "a", "zz")), "unknown link 'zz'"),
-    "no axis": (chain(joint("j1", "a", "b", extra='<axis xyz="0 0 0"/>')), "joint 'j1'"),
-    "bad number": (chain(joint("j1", "a", "b", extra='<axis xyz="0 0 one"/>')), "axis"),
-    "mimic": (chain(joint("j1", "a", "b", extra='<mimic joint="j0"/>')), "mimic"),
-    "no motion": (chain(joint("j1", "a", "b", "fixed")), "no revolute"),
+    "no axis": (pair(joint("j1", "a", "b", extra='<axis xyz="0 0 0"/>')), "joint 'j1'"),
+    "bad number": (pair(joint("j1", "a", "b", extra='<axis xyz="0 0 one"/>')), "axis"),
+    "mimic": (pair(joint("j1", "a", "b", extra='<mimic joint="j0"/>')), "mimic"),
+    "no motion": (pair(joint("j1", "a", "b", "fixed")), "no revolute"),
 }
 
 

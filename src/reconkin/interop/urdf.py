@@ -45,7 +45,7 @@ import math
 import os
 import re
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -54,13 +54,22 @@ from ..errors import MachineError
 from ..frames import placement_matrix, rotation_to_rpy
 from ..model import Joint, Machine, Placement, short_repr
 from ._common import SI_SCALE, clean, fixed_parts, placements, si_scale
+from ._residual import UrdfResidual, residual
 
-__all__ = ["to_urdf", "from_urdf", "loads_urdf", "urdf_scale", "UNBOUNDED"]
+__all__ = ["to_urdf", "from_urdf", "loads_urdf", "urdf_scale", "UNBOUNDED", "UrdfResidual",
+           "ANGLE_TOL", "RESIDUAL_TOL"]
 
 #: The limits written for a T joint without limits (metres), read back as none.
 UNBOUNDED = 1e9
-#: Two axes whose directions differ by less than this (rad) are parallel.
-PARALLEL_TOL = 1e-10
+#: Angles and axis directions within this (rad) of exact are made exact by default
+#: (0, ±π/2 or π; parallel or perpendicular): it covers π written to 9 digits
+#: (``3.141592653`` is 5.9e-10 from π) and more.
+ANGLE_TOL = 1e-6
+#: The least ``angle_tol`` used (rad): differences of rounding only.
+ROUNDING_ANGLE = 1e-12
+#: The default largest pose difference allowed between the file and the recovered
+#: machine (positions relative to the chain's reach, orientations in radians).
+RESIDUAL_TOL = 1e-5
 #: Frame n goes on the tip's z axis when it makes at least this sine with the last joint
 #: axis (or is parallel to it), else on a parallel of the last axis through the tip
 #: origin: a common normal of nearly parallel axes lies far away and costs digits.
@@ -155,14 +164,28 @@ def to_urdf(machine: Machine) -> str:
 # --- reading ----------------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class _UrdfJoint:
+class UrdfJoint:
+    """A joint of a URDF file as written: ``origin`` (4×4) from its ``xyz`` and ``rpy``,
+    ``axis`` a unit vector (0 for none), ``limits`` None for none (or
+    ±:data:`UNBOUNDED` on a prismatic joint), ``mimic`` whether it follows another."""
+
     name: str
     kind: str
     parent: str
     child: str
-    origin: np.ndarray
+    xyz: tuple
+    rpy: tuple
     axis: np.ndarray
     limits: "tuple[float, float] | None"
+    mimic: bool = False
+
+    @property
+    def origin(self) -> np.ndarray:
+        return placement_matrix(self.xyz, self.rpy)
+
+    @property
+    def moving(self) -> bool:
+        return self.kind != "fixed"
 
 
 def _floats(text: "str | None", count: int, default: tuple, what: str) -> np.ndarray:
@@ -185,16 +208,10 @@ def _attribute(element: ET.Element, key: str, what: str) -> str:
     return value
 
 
-def _read_joint(element: ET.Element) -> _UrdfJoint:
+def _read_joint(element: ET.Element) -> UrdfJoint:
     name = _attribute(element, "name", "a <joint>")
     what = f"joint {short_repr(name)}"
     kind = _attribute(element, "type", what)
-    if kind not in ("revolute", "continuous", "prismatic", "fixed"):
-        raise MachineError(f"{what}: type {short_repr(kind)} cannot be a row of a DH table "
-                           f"(revolute, continuous, prismatic and fixed joints can)")
-    if element.find("mimic") is not None:
-        raise MachineError(f"{what}: a mimic joint follows another joint; a DH table has "
-                           f"one independent variable per joint")
     links = []
     for tag in ("parent", "child"):
         node = element.find(tag)
@@ -209,9 +226,6 @@ def _read_joint(element: ET.Element) -> _UrdfJoint:
     node = element.find("axis")
     axis = _floats(None if node is None else node.get("xyz"), 3, (1, 0, 0), f"{what}: axis")
     norm = float(np.linalg.norm(axis))
-    if kind != "fixed" and not norm > 1e-12:
-        raise MachineError(f"{what}: axis {short_repr(node.get('xyz'))} has no direction; "
-                           f"a DH table cannot represent it")
     limits = None
     node = element.find("limit")
     if kind in ("revolute", "prismatic") and node is not None:
@@ -221,26 +235,49 @@ def _read_joint(element: ET.Element) -> _UrdfJoint:
             raise MachineError(f"{what}: limit lower {lo:g} is above upper {hi:g}")
         if not (kind == "prismatic" and lo <= -UNBOUNDED and hi >= UNBOUNDED):
             limits = (float(lo), float(hi))
-    return _UrdfJoint(name, kind, links[0], links[1], placement_matrix(xyz, rpy),
-                      axis / norm if norm else axis, limits)
+    return UrdfJoint(name, kind, links[0], links[1], tuple(xyz), tuple(rpy),
+                     axis / norm if norm > 1e-12 else np.zeros(3), limits,
+                     element.find("mimic") is not None)
 
 
-def _chain(root: ET.Element, base_link: "str | None", tip_link: "str | None"
-           ) -> list[_UrdfJoint]:
-    """The joints from ``base_link`` to ``tip_link``, checked: a tree, no loop."""
-    links = []
-    for element in root.iter("link"):
-        links.append(_attribute(element, "name", "a <link>"))
-    known = set(links)
-    if len(known) != len(links):
-        twice = next(n for n in links if links.count(n) > 1)
-        raise MachineError(f"link {short_repr(twice)} is defined twice")
-    joints = [_read_joint(e) for e in root.iter("joint")]
-    parent_of: dict[str, _UrdfJoint] = {}
-    children: dict[str, list[_UrdfJoint]] = {}
-    for j in joints:
+def _check_row(joint: UrdfJoint) -> None:
+    """MachineError unless the chain's ``joint`` can be (part of) a row of a DH table."""
+    what = f"joint {short_repr(joint.name)}"
+    if joint.kind not in ("revolute", "continuous", "prismatic", "fixed"):
+        raise MachineError(f"{what}: type {short_repr(joint.kind)} cannot be a row of a DH "
+                           f"table (revolute, continuous, prismatic and fixed joints can)")
+    if joint.mimic:
+        raise MachineError(f"{what}: a mimic joint follows another joint; a DH table has "
+                           f"one independent variable per joint")
+    if joint.moving and not joint.axis.any():
+        raise MachineError(f"{what}: its axis has no direction; a DH table cannot "
+                           f"represent it")
+
+
+def _names(names: "list[str]", most: int = 6) -> str:
+    """``'a', 'b', 'c'`` for a message, the first ``most`` names and how many more."""
+    shown = ", ".join(short_repr(n) for n in names[:most])
+    return shown if len(names) <= most else f"{shown} and {len(names) - most} more"
+
+
+def _tree(root: ET.Element) -> "tuple[list[str], dict[str, UrdfJoint], dict]":
+    """The robot's links, the joint above each link and the joints below each, checked:
+    known links, one parent joint per link, no loop. Only the ``<link>`` and ``<joint>``
+    elements of ``<robot>`` itself count (the ``<joint>`` of a ``<transmission>`` names
+    an actuated joint, it is not one)."""
+    links = [_attribute(e, "name", "a <link>") for e in root.findall("link")]
+    if not links:
+        raise MachineError("the robot has no links")
+    seen: set[str] = set()
+    for link in links:
+        if link in seen:
+            raise MachineError(f"link {short_repr(link)} is defined twice")
+        seen.add(link)
+    parent_of: dict[str, UrdfJoint] = {}
+    children: dict[str, list[UrdfJoint]] = {}
+    for j in (_read_joint(e) for e in root.findall("joint")):
         for link in (j.parent, j.child):
-            if link not in known:
+            if link not in seen:
                 raise MachineError(f"joint {short_repr(j.name)}: unknown link "
                                    f"{short_repr(link)}")
         if j.child in parent_of:
@@ -249,49 +286,66 @@ def _chain(root: ET.Element, base_link: "str | None", tip_link: "str | None"
                                f"{short_repr(j.name)}): a loop, not a serial chain")
         parent_of[j.child] = j
         children.setdefault(j.parent, []).append(j)
+    _refuse_loop(links, parent_of)
+    return links, parent_of, children
+
+
+def _refuse_loop(links: "list[str]", parent_of: "dict[str, UrdfJoint]") -> None:
+    """MachineError naming the links and joints of a loop of parent joints, if any
+    (each link is walked up once: linear time)."""
+    rooted: set[str] = set()
+    for link in links:
+        path: list[str] = []
+        while link not in rooted and link in parent_of:
+            if link in path:
+                loop = path[path.index(link):]
+                raise MachineError(
+                    f"links {_names(loop)} form a loop (joints "
+                    f"{_names([parent_of[n].name for n in loop])}): a URDF robot is a tree")
+            path.append(link)
+            link = parent_of[link].parent
+        rooted.update(path)
+
+
+def _chain(root: ET.Element, base_link: "str | None", tip_link: "str | None"
+           ) -> list[UrdfJoint]:
+    """The joints from ``base_link`` to ``tip_link`` (defaults: the only root, the only
+    leaf below ``base_link``)."""
+    links, parent_of, children = _tree(root)
+    known = set(links)
     for given, what in ((base_link, "base_link"), (tip_link, "tip_link")):
         if given is not None and given not in known:
             raise MachineError(f"{what}: unknown link {short_repr(given)} (links: "
-                               f"{short_repr(', '.join(links))})")
-    if not links:
-        raise MachineError("the robot has no links")
-
-    def up(link: str) -> list[_UrdfJoint]:
-        """The joints from the root of ``link``'s tree down to it (a loop refused)."""
-        path, seen = [], {link}
-        while link in parent_of:
-            joint = parent_of[link]
-            path.append(joint)
-            link = joint.parent
-            if link in seen:
-                raise MachineError(f"the joints through link {short_repr(link)} form a "
-                                   f"loop, not a serial chain")
-            seen.add(link)
-        return path[::-1]
-
+                               f"{_names(links)})")
     if base_link is None:
-        start = tip_link if tip_link is not None else links[0]
-        path = up(start)
-        base_link = path[0].parent if path else start
+        roots = [n for n in links if n not in parent_of]
+        if len(roots) > 1:
+            raise MachineError(f"the robot has {len(roots)} root links ({_names(roots)}); "
+                               f"give base_link to choose the chain")
+        base_link = roots[0]
     if tip_link is None:
         link = base_link
         while children.get(link):
             below = children[link]
             if len(below) > 1:
                 raise MachineError(f"link {short_repr(link)} branches into "
-                                   f"{', '.join(short_repr(j.child) for j in below)}; "
+                                   f"{_names([j.child for j in below])}; "
                                    f"give tip_link to choose the chain")
             link = below[0].child
         tip_link = link
-    path = up(tip_link)
-    for k, joint in enumerate(path):
-        if joint.parent == base_link:
-            return path[k:]
     if tip_link == base_link:
         raise MachineError(f"base_link and tip_link are the same link "
                            f"{short_repr(base_link)}")
-    raise MachineError(f"tip_link {short_repr(tip_link)} is not below base_link "
-                       f"{short_repr(base_link)}")
+    path, link = [], tip_link
+    while link != base_link and link in parent_of:
+        path.append(parent_of[link])
+        link = parent_of[link].parent
+    if link != base_link:
+        raise MachineError(f"tip_link {short_repr(tip_link)} is not below base_link "
+                           f"{short_repr(base_link)}")
+    for joint in path[::-1]:
+        _check_row(joint)
+    return path[::-1]
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -303,14 +357,42 @@ def _sign_towards(x: np.ndarray, x_prev: np.ndarray) -> np.ndarray:
     return -x if float(x @ x_prev) < 0 else x
 
 
+def _snap_angle(angle: float, tol: float) -> float:
+    """``angle`` (rad), or the multiple of π/2 within ``tol`` of it."""
+    k = round(angle / (math.pi / 2))
+    exact = math.pi / 2 * k + 0.0
+    return exact if abs(angle - exact) <= tol else angle
+
+
+def snapped(joint: UrdfJoint, tol: float) -> UrdfJoint:
+    """``joint`` with every origin rpy angle within ``tol`` of a multiple of π/2 made
+    that multiple and every component of its unit axis within ``tol`` of 0 made 0."""
+    axis = np.where(np.abs(joint.axis) <= tol, 0.0, joint.axis)
+    return replace(joint, rpy=tuple(_snap_angle(v, tol) for v in joint.rpy),
+                   axis=_unit(axis) if axis.any() else axis)
+
+
+def _snap_axis(z: np.ndarray, w: np.ndarray, tol: float) -> "tuple[np.ndarray, bool]":
+    """The unit direction ``w`` made exactly parallel (±z) or perpendicular to the unit
+    ``z`` when it is within ``tol`` (rad) of it, and whether it is parallel."""
+    cos = float(z @ w)
+    if float(np.linalg.norm(np.cross(z, w))) <= tol:
+        return (z if cos > 0 else -z), True
+    if abs(cos) <= tol:
+        return _unit(w - cos * z), False
+    return w, False
+
+
 def _next_frame(o: np.ndarray, x: np.ndarray, z: np.ndarray, p: np.ndarray,
-                w: np.ndarray, size: float):
-    """DH frame on the axis ``(p, w)`` after the frame ``(o, x, z)``, and the row
-    ``(θ, d, a, α)`` between the two: ``(o', x', (θ, d, a, α))``."""
-    c = np.cross(z, w)
-    s = float(np.linalg.norm(c))
+                w: np.ndarray, size: float, tol: float):
+    """DH frame on the axis ``(p, w)`` after the frame ``(o, x, z)``, ``w`` snapped by
+    :func:`_snap_axis`, and the row ``(θ, d, a, α)`` between the two:
+    ``(o', x', w', (θ, d, a, α))``."""
+    w, parallel = _snap_axis(z, w, tol)
     r = p - o
-    if s > PARALLEL_TOL:                                # skew or intersecting axes
+    if not parallel:                                    # skew or intersecting axes
+        c = np.cross(z, w)
+        s = float(np.linalg.norm(c))
         # feet of the common normal, o + t z and p + u w, in the form that loses the
         # fewest digits for nearly parallel axes (an error of ε|r|/s, not ε|r|/s²)
         t = float(np.cross(r, w) @ c) / (s * s)
@@ -330,7 +412,7 @@ def _next_frame(o: np.ndarray, x: np.ndarray, z: np.ndarray, p: np.ndarray,
     a = float((o_next - foot) @ x_next)
     theta = math.atan2(float(np.cross(x, x_next) @ z), float(x @ x_next))
     alpha = math.atan2(float(np.cross(z, w) @ x_next), float(z @ w))
-    return o_next, x_next, (theta, d, a, alpha)
+    return o_next, x_next, w, (theta, d, a, alpha)
 
 
 def _frame(o: np.ndarray, x: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -368,15 +450,19 @@ def _degrees(angle: float) -> float:
     return float(nearest) if abs(value - nearest) < 1e-11 else value
 
 
-def dh_from_chain(joints: list[_UrdfJoint], *, name: str, source: str, length_unit: str,
-                  angle_unit: str) -> Machine:
-    """The standard DH machine of a chain of URDF joints (the module docstring)."""
+def dh_from_chain(joints: list[UrdfJoint], *, name: str, source: str, length_unit: str,
+                  angle_unit: str, angle_tol: float = 0.0) -> Machine:
+    """The standard DH machine of a chain of URDF joints (the module docstring), the
+    joints snapped by :func:`snapped` and consecutive axes by :func:`_snap_axis` within
+    ``angle_tol`` (rad, at least :data:`ROUNDING_ANGLE`)."""
+    tol = max(angle_tol, ROUNDING_ANGLE)
+    joints = [snapped(j, tol) for j in joints]
     scale = SI_SCALE[length_unit]
     P = np.eye(4)
     axes, moving = [], []
     for joint in joints:
         P = P @ joint.origin
-        if joint.kind != "fixed":
+        if joint.moving:
             axes.append((P[:3, 3].copy(), P[:3, :3] @ joint.axis))
             moving.append(joint)
     if not moving:
@@ -389,18 +475,17 @@ def dh_from_chain(joints: list[_UrdfJoint], *, name: str, source: str, length_un
     x = np.array([1.0, 0, 0]) - z0[0] * z0
     if np.linalg.norm(x) < 1e-6:
         x = np.array([0, 1.0, 0]) - z0[1] * z0
-    x, z = _unit(x), z0
+    x, z = _unit(x), _unit(z0)
     base = _frame(o, x, z)
     rows = []
     last = axes[-1][1]
     tip_z = tip[:3, 2]
     sine = float(np.linalg.norm(np.cross(last, tip_z)))
-    if PARALLEL_TOL < sine < TIP_SINE:
+    if tol < sine < TIP_SINE:
         tip_z = last        # frame n on a parallel of the last axis, not far away
     targets = axes[1:] + [(tip[:3, 3], tip_z)]
     for joint, (p, w) in zip(moving, targets):
-        o, x, row = _next_frame(o, x, z, p, _unit(w), size)
-        z = _unit(w)
+        o, x, z, row = _next_frame(o, x, z, p, _unit(w), size, tol)
         rows.append((joint, row))
     tool = np.linalg.solve(_frame(o, x, z), tip)
     out = []
@@ -422,33 +507,64 @@ def dh_from_chain(joints: list[_UrdfJoint], *, name: str, source: str, length_un
                    tool=_placement(tool, scale, size, angle_unit))
 
 
+def _tolerance(value: object, key: str, most: float) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+        raise MachineError(f"from_urdf: {key} must be a number, got {type(value).__name__}")
+    if not 0 <= float(value) <= most or (key == "residual_tol" and not value > 0):
+        raise MachineError(f"from_urdf: {key} must be in "
+                           f"{'(0' if key == 'residual_tol' else '[0'}, {most:g}], got "
+                           f"{short_repr(value)}")
+    return float(value)
+
+
 def loads_urdf(text: str, base_link: "str | None" = None, tip_link: "str | None" = None,
                *, length_unit: str = "m", angle_unit: str = "rad", name: "str | None" = None,
-               origin: str = "<string>") -> Machine:
+               angle_tol: float = ANGLE_TOL, residual_tol: float = RESIDUAL_TOL,
+               report: bool = False, origin: str = "<string>"
+               ) -> "Machine | tuple[Machine, UrdfResidual]":
     """The machine of the serial chain of URDF ``text`` from ``base_link`` to
-    ``tip_link`` (defaults: the root, and the only leaf below it).
+    ``tip_link`` (defaults: the only root, and the only leaf below ``base_link``).
 
     Parameters
     ----------
     text : str
         The URDF document.
     base_link, tip_link : str, optional
-        Link names; without ``tip_link`` the chain below ``base_link`` must not branch.
+        Link names. Without ``base_link`` the robot must have one root link; without
+        ``tip_link`` the chain below ``base_link`` must not branch. Links outside the
+        chain are not read further (other branches, other trees).
     length_unit : {"m", "mm", "cm", "in"}
         Unit of the machine's lengths (the URDF's metres converted).
     angle_unit : {"rad", "deg"}
         Unit of the machine's θ, α, rpy and R-joint limits.
     name : str, optional
         The machine's name; default the robot's name.
+    angle_tol : float
+        Radians (default :data:`ANGLE_TOL`, 1e-6; at most 0.01): origin angles within
+        it of a multiple of π/2 are that multiple, axis components within it of 0 are
+        0, and consecutive joint axes within it of parallel or perpendicular are so.
+    residual_tol : float
+        The largest pose difference allowed between the file's links and the
+        machine's over sampled joint vectors (default :data:`RESIDUAL_TOL`, 1e-5):
+        positions relative to the chain's reach, orientations in radians
+        (:mod:`reconkin.interop._residual`).
+    report : bool
+        Also return the :class:`~reconkin.interop._residual.UrdfResidual`.
     origin : str
         Names the text in error messages.
+
+    Returns
+    -------
+    Machine or (Machine, UrdfResidual)
+        The machine, its ``source`` naming the file and the residual.
 
     Raises
     ------
     MachineError
-        One line: not XML, a document type declaration, not a ``<robot>``, a loop, a
-        branch without ``tip_link``, an unknown link, a joint type other than
-        revolute, continuous, prismatic or fixed (naming the joint).
+        One line: not XML, a document type declaration, not a ``<robot>``, a loop,
+        several root links without ``base_link``, a branch without ``tip_link``, an
+        unknown link, a joint type other than revolute, continuous, prismatic or
+        fixed (naming the joint), a residual above ``residual_tol`` (naming the link).
     """
     if length_unit not in SI_SCALE:
         raise MachineError(f"from_urdf: length_unit must be one of {', '.join(SI_SCALE)}, "
@@ -456,6 +572,8 @@ def loads_urdf(text: str, base_link: "str | None" = None, tip_link: "str | None"
     if angle_unit not in ("rad", "deg"):
         raise MachineError(f"from_urdf: angle_unit must be 'rad' or 'deg', got "
                            f"{short_repr(angle_unit)}")
+    angle_tol = _tolerance(angle_tol, "angle_tol", 0.01)
+    residual_tol = _tolerance(residual_tol, "residual_tol", math.inf)
     if not isinstance(text, str):
         raise MachineError(f"{origin}: URDF text must be a str, got {type(text).__name__}")
     if _DTD.search(text):
@@ -471,15 +589,19 @@ def loads_urdf(text: str, base_link: "str | None" = None, tip_link: "str | None"
     try:
         joints = _chain(root, base_link, tip_link)
         title = name if name is not None else (root.get("name") or "URDF robot")
-        return dh_from_chain(joints, name=title if title.strip() else "URDF robot",
-                             source=f"URDF {origin}", length_unit=length_unit,
-                             angle_unit=angle_unit)
+        machine = dh_from_chain(joints, name=title if title.strip() else "URDF robot",
+                                source=f"URDF {origin}", length_unit=length_unit,
+                                angle_unit=angle_unit, angle_tol=angle_tol)
+        found = residual(machine, joints, residual_tol)
     except MachineError as exc:
         raise MachineError(f"{origin}: {exc}") from None
+    machine = replace(machine, source=f"URDF {origin} ({found})")
+    return (machine, found) if report else machine
 
 
 def from_urdf(path: "str | os.PathLike", base_link: "str | None" = None,
-              tip_link: "str | None" = None, **options) -> Machine:
+              tip_link: "str | None" = None, **options
+              ) -> "Machine | tuple[Machine, UrdfResidual]":
     """The machine of the URDF file ``path`` (a regular UTF-8 file of at most 1 MiB):
     :func:`loads_urdf` with the same options.
 
@@ -491,6 +613,9 @@ def from_urdf(path: "str | os.PathLike", base_link: "str | None" = None,
     >>> m = from_urdf(path, length_unit="mm", angle_unit="deg")
     >>> m.n, m.types, m.length_unit
     (6, 'RRRRRR', 'mm')
+    >>> m, found = from_urdf(path, report=True)
+    >>> found.position < 1e-12 and found.angle < 1e-12, found.samples
+    (True, 49)
     """
     from ..io import read_text
     if isinstance(path, os.PathLike):
