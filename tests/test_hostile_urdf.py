@@ -22,7 +22,8 @@ TIMEOUT = 60
 
 
 def joint(name, parent, child, xyz="0 0 0", rpy="0 0 0", axis="0 0 1", kind="revolute"):
-    limit = '<limit lower="-3" upper="3" effort="0" velocity="0"/>' if kind != "fixed" else ""
+    limit = ('<limit lower="-3" upper="3" effort="0" velocity="0"/>' if kind != "fixed"
+             else "")
     return (f'<joint name="{name}" type="{kind}"><parent link="{parent}"/>'
             f'<child link="{child}"/><origin xyz="{xyz}" rpy="{rpy}"/>'
             f'<axis xyz="{axis}"/>{limit}</joint>')
@@ -160,7 +161,8 @@ def test_al5d_comes_back_as_the_robot():
 
 
 def test_angle_tol_default_covers_pi_to_nine_digits():
-    assert abs(3.141592653 - math.pi) < ANGLE_TOL and abs(1.570796325 - math.pi / 2) < ANGLE_TOL
+    assert abs(3.141592653 - math.pi) < ANGLE_TOL
+    assert abs(1.570796325 - math.pi / 2) < ANGLE_TOL
 
 
 def rtbdata_files() -> list[Path]:
@@ -225,13 +227,15 @@ def test_several_roots_are_named():
 
 
 LOOPS = {
-    "two": (robot(joint("j1", "base", "l1"), joint("j2", "l1", "l2"), joint("j3", "l2", "l1"),
-                  links=("base", "l1", "l2")), "two parent joints"),
+    "two": (robot(joint("j1", "base", "l1"), joint("j2", "l1", "l2"),
+                  joint("j3", "l2", "l1"), links=("base", "l1", "l2")), "two parent joints"),
     "no root": (robot(joint("j1", "l1", "l2"), joint("j2", "l2", "l1"), links=("l1", "l2")),
                 "links 'l1', 'l2' form a loop (joints 'j2', 'j1')"),
-    "self": (robot(joint("j1", "base", "base"), links=("base",)), "links 'base' form a loop"),
-    "beside": (robot(joint("j1", "base", "l1"), joint("j2", "l2", "l3"), joint("j3", "l3", "l2"),
-                     links=("base", "l1", "l2", "l3")), "form a loop"),
+    "self": (robot(joint("j1", "base", "base"), links=("base",)),
+             "links 'base' form a loop"),
+    "beside": (robot(joint("j1", "base", "l1"), joint("j2", "l2", "l3"),
+                     joint("j3", "l3", "l2"), links=("base", "l1", "l2", "l3")),
+               "form a loop"),
 }
 
 
@@ -263,6 +267,7 @@ def test_base_link_inside_a_loop_never_hangs():
     ({"angle_tol": math.nan}, "angle_tol must be in"),
     ({"angle_tol": "1e-6"}, "angle_tol must be a number, got str"),
     ({"angle_tol": True}, "angle_tol must be a number, got bool"),
+    ({"angle_tol": 1e-6j}, "angle_tol must be a number, got complex"),
     ({"residual_tol": 0}, "residual_tol must be in (0, inf]"),
     ({"residual_tol": -1}, "residual_tol must be in (0, inf]"),
 ])

@@ -19,20 +19,28 @@ joint without limits is ``continuous``; a T joint without limits gets
 
 Import (:func:`from_urdf`, :func:`loads_urdf`) follows the chain from ``base_link``
 to ``tip_link`` through ``revolute``, ``continuous``, ``prismatic`` and ``fixed``
-joints and recovers a standard DH table with base and tool frames by the classic
-construction: ``z_{i−1}`` is the axis of joint i at q = 0, ``x_i`` the common normal of
-consecutive axes (for parallel axes the one through the previous origin, d_i = 0;
-for collinear axes the previous x, a_i = d_i = 0), frame 0 on the first axis nearest
-the base link's origin, frame n on the tip's z axis (on a parallel of the last axis
-through the tip's origin when the two axes are within 3° of parallel); fixed joints
-fold into the neighbouring transforms. Consecutive joint axes that are nearly, but not
-exactly, parallel have a common normal far away: the table then holds large d values
-that cancel, and the poses lose about ``log10(1/sin γ)`` digits for an angle γ between
-the axes (axes within 1e-10 rad of parallel are taken as parallel). The tool pose and every Jacobian equal the URDF chain's at
-every q (to rounding); the table may differ from the one exported by equivalent
-choices (the sign of an x axis, with θ offsets of 180° and twists of opposite sign;
-d moved between rows along parallel axes; a last row that puts frame n on the
-tool's z axis).
+joints (only the ``<link>`` and ``<joint>`` elements of ``<robot>`` itself: a
+``<transmission>``'s ``<joint>`` is not a joint) and recovers a standard DH table with
+base and tool frames by the classic construction: ``z_{i−1}`` is the axis of joint i at
+q = 0, ``x_i`` the common normal of consecutive axes (for parallel axes the one
+through the previous origin, d_i = 0; for collinear axes the previous x, a_i = d_i =
+0), frame 0 on the first axis nearest the base link's origin, frame n on the tip's z
+axis (on a parallel of the last axis through the tip's origin when the two axes are
+within 3° of parallel); fixed joints fold into the neighbouring transforms.
+
+Values within ``angle_tol`` (default :data:`ANGLE_TOL`, 1e-6 rad) of exact are made
+exact first: origin angles near a multiple of π/2 (π written ``3.141592653``), axis
+components near 0, and consecutive axes near parallel or perpendicular; so nearly
+parallel axes give the parallel-axis rows, not a common normal far away (whose large
+d values cancel, losing about ``log10(1/sin γ)`` digits for an angle γ between the
+axes). The machine is then compared with the file's own forward kinematics at 49
+joint vectors (:mod:`reconkin.interop._residual`); the residual, the largest pose
+difference, is in the machine's ``source`` (and returned with ``report=True``), and
+a residual above ``residual_tol`` (default :data:`RESIDUAL_TOL`: 1e-5 of the chain's
+reach, 1e-5 rad) is refused. The table may differ from the one exported by
+equivalent choices (the sign of an x axis, with θ offsets of 180° and twists of
+opposite sign; d moved between rows along parallel axes; a last row that puts frame
+n on the tool's z axis).
 
 The XML is read with the standard library after refusing document type
 declarations (so no entity is ever expanded) and files over 1 MiB; nothing of the
@@ -42,6 +50,7 @@ file is evaluated.
 from __future__ import annotations
 
 import math
+import numbers
 import os
 import re
 import xml.etree.ElementTree as ET
@@ -507,13 +516,13 @@ def dh_from_chain(joints: list[UrdfJoint], *, name: str, source: str, length_uni
                    tool=_placement(tool, scale, size, angle_unit))
 
 
-def _tolerance(value: object, key: str, most: float) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+def _tolerance(value: object, key: str, most: float, zero: bool = True) -> float:
+    """``value`` as a float in [0, most] ((0, most] without ``zero``), else MachineError."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise MachineError(f"from_urdf: {key} must be a number, got {type(value).__name__}")
-    if not 0 <= float(value) <= most or (key == "residual_tol" and not value > 0):
-        raise MachineError(f"from_urdf: {key} must be in "
-                           f"{'(0' if key == 'residual_tol' else '[0'}, {most:g}], got "
-                           f"{short_repr(value)}")
+    if not 0 <= value <= most or (value == 0 and not zero):
+        raise MachineError(f"from_urdf: {key} must be in {'[' if zero else '('}0, {most:g}], "
+                           f"got {short_repr(value)}")
     return float(value)
 
 
@@ -573,7 +582,7 @@ def loads_urdf(text: str, base_link: "str | None" = None, tip_link: "str | None"
         raise MachineError(f"from_urdf: angle_unit must be 'rad' or 'deg', got "
                            f"{short_repr(angle_unit)}")
     angle_tol = _tolerance(angle_tol, "angle_tol", 0.01)
-    residual_tol = _tolerance(residual_tol, "residual_tol", math.inf)
+    residual_tol = _tolerance(residual_tol, "residual_tol", math.inf, zero=False)
     if not isinstance(text, str):
         raise MachineError(f"{origin}: URDF text must be a str, got {type(text).__name__}")
     if _DTD.search(text):
