@@ -73,16 +73,27 @@ def _motion(joint, q: float) -> np.ndarray:
     return T
 
 
-def _file_frames(joints, q: np.ndarray) -> list[np.ndarray]:
+def _segments(joints) -> list:
+    """The chain as ``[(F_1, joint_1), ..., (F_n, joint_n), (F_tip, None)]``: each
+    moving joint with the product of the origins since the previous one (its own
+    included), and the fixed transform from the last to the tip link."""
+    out, F = [], np.eye(4)
+    for joint in joints:
+        F = F @ joint.origin
+        if joint.moving:
+            out.append((F, joint))
+            F = np.eye(4)
+    return out + [(F, None)]
+
+
+def _file_frames(segments, q: np.ndarray) -> list[np.ndarray]:
     """The file's poses, at ``q`` (SI), of the child link of every moving joint and of
     the tip link (the last entry)."""
-    T, out, values = np.eye(4), [], iter(q)
-    for joint in joints:
-        T = T @ joint.origin
-        if joint.moving:
-            T = T @ _motion(joint, next(values))
-            out.append(T)
-    return out + [T]
+    T, out = np.eye(4), []
+    for (F, joint), value in zip(segments[:-1], q):
+        T = T @ F @ _motion(joint, value)
+        out.append(T)
+    return out + [T @ segments[-1][0]]
 
 
 def _machine_frames(machine: Machine, q: np.ndarray) -> list[np.ndarray]:
@@ -134,8 +145,9 @@ def residual(machine: Machine, joints, tol: float) -> UrdfResidual:
     fixed = None
     position = np.zeros(len(names))
     angle = np.zeros(len(names))
+    segments = _segments(joints)
     for q in qs:
-        file, ours = _file_frames(joints, q), _machine_frames(machine, q)
+        file, ours = _file_frames(segments, q), _machine_frames(machine, q)
         file, ours = file[:-2] + file[-1:], ours[:-2] + ours[-1:]   # frame n: the tool
         if fixed is None:      # q = 0: each link's transform from its DH frame
             fixed = [np.linalg.solve(M, F) for M, F in zip(ours[:-1], file[:-1])]

@@ -54,7 +54,7 @@ import numbers
 import os
 import re
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -186,11 +186,11 @@ class UrdfJoint:
     rpy: tuple
     axis: np.ndarray
     limits: "tuple[float, float] | None"
-    mimic: bool = False
+    mimic: bool
+    origin: np.ndarray = field(init=False, repr=False, compare=False)
 
-    @property
-    def origin(self) -> np.ndarray:
-        return placement_matrix(self.xyz, self.rpy)
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "origin", placement_matrix(self.xyz, self.rpy))
 
     @property
     def moving(self) -> bool:
@@ -305,13 +305,15 @@ def _refuse_loop(links: "list[str]", parent_of: "dict[str, UrdfJoint]") -> None:
     rooted: set[str] = set()
     for link in links:
         path: list[str] = []
+        on_path: set[str] = set()
         while link not in rooted and link in parent_of:
-            if link in path:
+            if link in on_path:
                 loop = path[path.index(link):]
                 raise MachineError(
                     f"links {_names(loop)} form a loop (joints "
                     f"{_names([parent_of[n].name for n in loop])}): a URDF robot is a tree")
             path.append(link)
+            on_path.add(link)
             link = parent_of[link].parent
         rooted.update(path)
 
@@ -373,12 +375,15 @@ def _snap_angle(angle: float, tol: float) -> float:
     return exact if abs(angle - exact) <= tol else angle
 
 
-def snapped(joint: UrdfJoint, tol: float) -> UrdfJoint:
+def _snapped(joint: UrdfJoint, tol: float) -> UrdfJoint:
     """``joint`` with every origin rpy angle within ``tol`` of a multiple of π/2 made
     that multiple and every component of its unit axis within ``tol`` of 0 made 0."""
-    axis = np.where(np.abs(joint.axis) <= tol, 0.0, joint.axis)
-    return replace(joint, rpy=tuple(_snap_angle(v, tol) for v in joint.rpy),
-                   axis=_unit(axis) if axis.any() else axis)
+    small = (np.abs(joint.axis) <= tol) & (joint.axis != 0)
+    rpy = tuple(_snap_angle(v, tol) for v in joint.rpy)
+    if rpy == joint.rpy and not small.any():
+        return joint
+    return replace(joint, rpy=rpy, axis=_unit(np.where(small, 0.0, joint.axis))
+                   if small.any() else joint.axis)
 
 
 def _snap_axis(z: np.ndarray, w: np.ndarray, tol: float) -> "tuple[np.ndarray, bool]":
@@ -460,12 +465,12 @@ def _degrees(angle: float) -> float:
 
 
 def dh_from_chain(joints: list[UrdfJoint], *, name: str, source: str, length_unit: str,
-                  angle_unit: str, angle_tol: float = 0.0) -> Machine:
+                  angle_unit: str, angle_tol: float) -> Machine:
     """The standard DH machine of a chain of URDF joints (the module docstring), the
-    joints snapped by :func:`snapped` and consecutive axes by :func:`_snap_axis` within
+    joints snapped by :func:`_snapped` and consecutive axes by :func:`_snap_axis` within
     ``angle_tol`` (rad, at least :data:`ROUNDING_ANGLE`)."""
     tol = max(angle_tol, ROUNDING_ANGLE)
-    joints = [snapped(j, tol) for j in joints]
+    joints = [_snapped(j, tol) for j in joints]
     scale = SI_SCALE[length_unit]
     P = np.eye(4)
     axes, moving = [], []
