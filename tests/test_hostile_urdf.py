@@ -44,13 +44,19 @@ def three_axes(rpy2="0 0 0", rpy3="0 0 0", axis2="0 0 1", axis3="0 0 1") -> str:
 
 
 def pinocchio_tip(text: str, tip: str, q: np.ndarray) -> np.ndarray:
-    """Pinocchio's pose of link ``tip`` at ``q`` (revolute joints of the chain, in
-    order), Pinocchio reading the file itself."""
+    """Pinocchio's pose of link ``tip`` at ``q`` (the joints from its root to ``tip``,
+    in order; the others at 0), Pinocchio reading the file itself."""
     pin = pytest.importorskip("pinocchio")
     model = pin.buildModelFromXML(text)
     data = model.createData()
-    pin.framesForwardKinematics(model, data, np.asarray(q, dtype=float))
-    return data.oMf[model.getFrameId(tip)].homogeneous
+    fid = model.getFrameId(tip)
+    x = pin.neutral(model)
+    for k, value in zip(list(model.supports[model.frames[fid].parentJoint])[1:], q):
+        i = model.idx_qs[k]
+        x[i:i + model.nqs[k]] = ([math.cos(value), math.sin(value)] if model.nqs[k] == 2
+                                 else [value])
+    pin.framesForwardKinematics(model, data, x)
+    return data.oMf[fid].homogeneous
 
 
 def assert_poses_of_the_file(text: str, tip: str, tol: float, poses: int = 8, **options):
@@ -183,6 +189,24 @@ def test_robotics_toolbox_urdf_files(path):
     text = path.read_text()
     tip = next(t for t in TIPS if f'<link name="{t}"' in text)
     assert_poses_of_the_file(text, tip, 1e-8, poses=4)
+
+
+XACROS = {"trossen_descriptions/urdf/px100.urdf.xacro": "/ee_arm_link",
+          "qut_frankie_description/robots/panda_arm_hand.urdf.xacro": "panda_hand"}
+
+
+@pytest.mark.parametrize("path", sorted(XACROS))
+def test_robotics_toolbox_xacro_files(path):
+    """Two xacro models of the Toolbox's data, expanded: the PincherX 100 comes with
+    ``<transmission>`` blocks and mimic fingers (it was refused: "joint 'waist' has no
+    'type' attribute"), the Panda with its hand's mimic finger."""
+    rtbdata = pytest.importorskip("rtbdata")
+    xacrodoc = pytest.importorskip("xacrodoc")
+    root = Path(rtbdata.__file__).parent / "xacro"
+    xacrodoc.packages.update_package_cache({d.name: str(d) for d in root.iterdir()
+                                            if d.is_dir()})
+    text = xacrodoc.XacroDoc.from_file(root / path).to_urdf_string()
+    assert_poses_of_the_file(text, XACROS[path], 1e-12, poses=4)
 
 
 # --- structure: transmissions, roots, loops, joints off the chain ----------------------
