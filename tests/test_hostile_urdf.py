@@ -252,7 +252,8 @@ def test_several_roots_are_named():
 
 LOOPS = {
     "two": (robot(joint("j1", "base", "l1"), joint("j2", "l1", "l2"),
-                  joint("j3", "l2", "l1"), links=("base", "l1", "l2")), "two parent joints"),
+                  joint("j3", "l2", "l1"), links=("base", "l1", "l2")),
+            "two parent joints"),
     "no root": (robot(joint("j1", "l1", "l2"), joint("j2", "l2", "l1"), links=("l1", "l2")),
                 "links 'l1', 'l2' form a loop (joints 'j2', 'j1')"),
     "self": (robot(joint("j1", "base", "base"), links=("base",)),

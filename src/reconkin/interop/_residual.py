@@ -23,12 +23,14 @@ from ..model import Machine, short_repr
 from ..transforms import fkine_all
 from ._common import SI_SCALE, placements
 
-__all__ = ["UrdfResidual", "residual", "SAMPLES", "MIN_REACH"]
+__all__ = ["UrdfResidual", "residual", "SAMPLES", "MIN_REACH", "SEED"]
 
 #: Random joint vectors compared (q = 0 is compared too).
 SAMPLES = 48
 #: The least reach (m) that positions are measured against.
 MIN_REACH = 1e-3
+#: The seed of the random joint vectors (the residual of a file is always the same).
+SEED = 0
 
 
 @dataclass(frozen=True)
@@ -108,11 +110,10 @@ def _machine_frames(machine: Machine, q: np.ndarray) -> list[np.ndarray]:
     return frames + [frames[-1] @ tool]
 
 
-def _samples(moving, length: float, seed: int = 0) -> np.ndarray:
-    """q = 0 and :data:`SAMPLES` random joint vectors (SI) within the limits (an R
-    joint whose limits span more than a turn, or none, within [−π, π]; a T joint
-    without limits within ±``length``)."""
-    rng = np.random.default_rng(seed)
+def _samples(moving, length: float) -> np.ndarray:
+    """q = 0 and :data:`SAMPLES` random joint vectors (SI, seed :data:`SEED`) within the
+    limits (an R joint whose limits span more than a turn, or none, within [−π, π]; a
+    T joint without limits within ±``length``)."""
     spans = [(-length, length) if j.kind == "prismatic" else (-math.pi, math.pi)
              for j in moving]
     for k, j in enumerate(moving):
@@ -120,7 +121,29 @@ def _samples(moving, length: float, seed: int = 0) -> np.ndarray:
                                      or j.limits[1] - j.limits[0] <= 2 * math.pi):
             spans[k] = j.limits
     lo, hi = np.array(spans).T
-    return np.vstack([np.zeros(len(moving)), rng.uniform(lo, hi, (SAMPLES, len(moving)))])
+    random = np.random.default_rng(SEED).uniform(lo, hi, (SAMPLES, len(moving)))
+    return np.vstack([np.zeros(len(moving)), random])
+
+
+def _differences(machine: Machine, joints, qs: np.ndarray
+                 ) -> "tuple[np.ndarray, np.ndarray]":
+    """The largest position (m) and orientation (rad) differences over ``qs`` (the
+    first row 0) of the links moved by the joints before the last, each placed on its
+    DH frame by its transform at q = 0, and of the tip link (the last entries)."""
+    segments = _segments(joints)
+    fixed = None
+    position = angle = 0.0
+    for q in qs:
+        file, ours = _file_frames(segments, q), _machine_frames(machine, q)
+        file, ours = file[:-2] + file[-1:], ours[:-2] + ours[-1:]   # frame n: the tool
+        if fixed is None:
+            fixed = [np.linalg.solve(M, F) for M, F in zip(ours[:-1], file[:-1])]
+        ours = [M @ C for M, C in zip(ours[:-1], fixed)] + ours[-1:]
+        position = np.maximum(position, [np.linalg.norm(M[:3, 3] - F[:3, 3])
+                                         for M, F in zip(ours, file)])
+        angle = np.maximum(angle, [np.linalg.norm(rotation_log(M[:3, :3].T @ F[:3, :3]))
+                                   for M, F in zip(ours, file)])
+    return position, angle
 
 
 def residual(machine: Machine, joints, tol: float) -> UrdfResidual:
@@ -142,20 +165,7 @@ def residual(machine: Machine, joints, tol: float) -> UrdfResidual:
     reach = length + sum(float(np.abs(qs[:, k]).max())
                          for k, j in enumerate(moving) if j.kind == "prismatic")
     names = [j.child for j in moving[:-1]] + [joints[-1].child]
-    fixed = None
-    position = np.zeros(len(names))
-    angle = np.zeros(len(names))
-    segments = _segments(joints)
-    for q in qs:
-        file, ours = _file_frames(segments, q), _machine_frames(machine, q)
-        file, ours = file[:-2] + file[-1:], ours[:-2] + ours[-1:]   # frame n: the tool
-        if fixed is None:      # q = 0: each link's transform from its DH frame
-            fixed = [np.linalg.solve(M, F) for M, F in zip(ours[:-1], file[:-1])]
-        ours = [M @ C for M, C in zip(ours[:-1], fixed)] + ours[-1:]
-        for k, (M, F) in enumerate(zip(ours, file)):
-            position[k] = max(position[k], float(np.linalg.norm(M[:3, 3] - F[:3, 3])))
-            angle[k] = max(angle[k], float(np.linalg.norm(
-                rotation_log(M[:3, :3].T @ F[:3, :3]))))
+    position, angle = _differences(machine, joints, qs)
     relative = np.maximum(position / reach, angle)
     over = np.flatnonzero(relative > tol)
     if over.size:

@@ -526,8 +526,9 @@ def _tolerance(value: object, key: str, most: float, zero: bool = True) -> float
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise MachineError(f"from_urdf: {key} must be a number, got {type(value).__name__}")
     if not 0 <= value <= most or (value == 0 and not zero):
-        raise MachineError(f"from_urdf: {key} must be in {'[' if zero else '('}0, {most:g}], "
-                           f"got {short_repr(value)}")
+        low = "[0" if zero else "(0"
+        raise MachineError(f"from_urdf: {key} must be in {low}, {most:g}], got "
+                           f"{short_repr(value)}")
     return float(value)
 
 
