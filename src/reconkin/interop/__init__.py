@@ -2,7 +2,9 @@
 
 * :func:`to_urdf` / :func:`from_urdf` (:mod:`reconkin.interop.urdf`, the standard
   library only): a machine as a URDF robot in SI units, and back; the DH table of a
-  URDF serial chain is recovered with base and tool frames.
+  URDF serial chain is recovered with base and tool frames, nearly exact angles made
+  exact (``angle_tol``), and its residual against the file's own forward kinematics
+  reported (refused above ``residual_tol``).
 * :func:`to_rtb` / :func:`from_rtb` (:mod:`reconkin.interop.rtb`, the ``rtb`` extra):
   a ``DHRobot`` of the Robotics Toolbox (standard or modified DH classes), and back.
 * :func:`to_pinocchio` (:mod:`reconkin.interop.pinocchio`, the ``pinocchio`` extra):
