@@ -564,7 +564,7 @@ def loads_urdf(text: str, base_link: "str | None" = None, tip_link: "str | None"
         positions relative to the chain's reach, orientations in radians
         (:mod:`reconkin.interop._residual`).
     report : bool
-        Also return the :class:`~reconkin.interop._residual.UrdfResidual`.
+        Also return the :class:`UrdfResidual` (position, angle, link, reach, samples).
     origin : str
         Names the text in error messages.
 
