@@ -6,28 +6,110 @@ a shared library kept on disk, keyed by a hash of the source, the compiler, the 
 and the processor, in ``$RECONKIN_CACHE_DIR``, else ``$XDG_CACHE_HOME/reconkin``, else
 ``~/.cache/reconkin``. No compiler: MachineError, never a silent fallback. Nothing here
 imports SymPy; :mod:`reconkin.kernels` uses it and re-exports its public names.
+
+**Only what reconkin built is loaded.** Beside each library ``rk_<key>.so`` lies
+``rk_<key>.so.sha256``, its SHA-256 digest (in the format of ``sha256sum``), written
+when it was built. Before a library is loaded, :func:`opened_library` checks that
+
+* the cache folder is a folder owned by the user and not writable by group or others
+  (else it is refused in one warning line, and ``~/.cache/reconkin`` is used if it is
+  safe, else a private temporary folder of this process);
+* the library and its digest file are regular files (not links) owned by the user and
+  not writable by group or others;
+* the library's content, read from an open file, has the recorded digest; the library
+  is then loaded by its path, checked just before and after the load to be that same
+  file (in a folder that only the user can write, no one else can swap it between).
+
+A library that fails a check (planted, damaged, truncated, from an older reconkin
+without a digest) is rebuilt, with one warning line. A build is compiled in a private
+folder inside the cache, flushed to disk (``fsync``) and renamed into place, the digest
+last: an entry is never half written.
+
+**Environment failures are one line.** Every failure to build or load is a
+:class:`~reconkin.errors.MachineError` of one line: a compiler that fails, or that
+runs longer than :func:`compiler_timeout` (it is then killed with its whole process
+group, as it is on Ctrl-C and at interpreter exit: the compiler runs in a session of
+its own). A cache that cannot be written (read-only, full, a file) is not an error: the
+library is built in a private temporary folder of this process instead, with one
+warning line; only when that fails too is it a MachineError.
 """
 
 from __future__ import annotations
 
+import atexit
+import contextlib
+import ctypes
+import errno
 import hashlib
 import os
 import platform
 import shlex
 import shutil
+import signal
+import stat
 import subprocess
 import tempfile
+import threading
+import warnings
 from functools import lru_cache
 from pathlib import Path
+from typing import Iterator, NamedTuple
 
+from .display import one_line
 from .errors import MachineError
 
-__all__ = ["DEFAULT_CFLAGS", "cache_dir", "find_compiler", "compiler_flags",
-           "build_library"]
+__all__ = ["DEFAULT_CFLAGS", "CC_TIMEOUT", "CC_TIMEOUT_PER_MB", "VERSION_TIMEOUT",
+           "cache_dir", "find_compiler", "compiler_flags", "compiler_timeout",
+           "opened_library", "Opened"]
 
 DEFAULT_CFLAGS = ("-O2",)
+#: Seconds a build may take, plus :data:`CC_TIMEOUT_PER_MB` per megabyte of C source
+#: (unless ``$RECONKIN_CC_TIMEOUT`` says how many seconds). The built-in machines'
+#: kernels (about 0.1 MB of C) compile in 3–5 s on a loaded 2-core machine, the inverse
+#: kinematics solver in under 1 s (2 s for 32 joints); a 64-joint machine's 7.8 MB of
+#: C takes about 220 s.
+CC_TIMEOUT = 30.0
+#: Seconds more per megabyte of C source.
+CC_TIMEOUT_PER_MB = 60.0
+#: Seconds that ``$CC --version`` may take.
+VERSION_TIMEOUT = 10.0
 _LINK_FLAGS = ("-shared", "-fPIC")
 _COMPILER_IDS: dict[tuple, str] = {}
+_RUNNING: set = set()                    # the compilers running now (Popen)
+_SAID: set = set()                       # warnings given in this process
+_lock = threading.Lock()
+_PRIVATE: list[Path] = []                # this process's temporary cache, once made
+_OTHERS = stat.S_IWGRP | stat.S_IWOTH
+
+
+class _Unwritable(Exception):
+    """The cache folder cannot be written (read-only, full, not a folder)."""
+
+
+class _Distrusted(Exception):
+    """A cached file that is not loaded (the message says why)."""
+
+
+class Opened(NamedTuple):
+    """A verified library: ``path``, its file in the cache, to be loaded inside
+    :func:`opened_library` (which checks before and after that it is still the file
+    that was verified)."""
+
+    path: Path
+
+    def cdll(self) -> ctypes.CDLL:
+        """The library loaded with :mod:`ctypes`.
+
+        Raises
+        ------
+        MachineError
+            It cannot be loaded.
+        """
+        try:
+            return ctypes.CDLL(str(self.path))
+        except OSError as exc:
+            raise MachineError(f"backend 'c': cannot load the kernel {self.path}: "
+                               f"{one_line(exc, 200)}") from None
 
 
 def cache_dir() -> Path:
@@ -37,7 +119,11 @@ def cache_dir() -> Path:
     if env:
         return Path(env)
     base = os.environ.get("XDG_CACHE_HOME")
-    return (Path(base) if base else Path.home() / ".cache") / "reconkin"
+    return (Path(base) if base else _home_cache().parent) / "reconkin"
+
+
+def _home_cache() -> Path:
+    return Path.home() / ".cache" / "reconkin"
 
 
 def find_compiler() -> list[str]:
@@ -70,17 +156,89 @@ def compiler_flags(default: tuple[str, ...] = DEFAULT_CFLAGS) -> list[str]:
     return [*(shlex.split(env) if env is not None else default), *_LINK_FLAGS]
 
 
+def compiler_timeout(source_bytes: int = 0) -> float:
+    """Seconds a build of ``source_bytes`` of C may take: ``$RECONKIN_CC_TIMEOUT``, else
+    :data:`CC_TIMEOUT` plus :data:`CC_TIMEOUT_PER_MB` per megabyte.
+
+    Raises
+    ------
+    MachineError
+        ``$RECONKIN_CC_TIMEOUT`` is not a positive number.
+    """
+    env = os.environ.get("RECONKIN_CC_TIMEOUT")
+    if env is None or not env.strip():
+        return CC_TIMEOUT + CC_TIMEOUT_PER_MB * source_bytes / 1e6
+    try:
+        seconds = float(env)
+    except ValueError:
+        seconds = float("nan")
+    if not 0 < seconds < float("inf"):
+        raise MachineError(f"RECONKIN_CC_TIMEOUT must be a positive number of seconds, "
+                           f"got {one_line(env, 40)!r}")
+    return seconds
+
+
+# --- running the compiler --------------------------------------------------------------
+
+def _run(command: list[str], timeout: float, cwd: Path | None = None
+         ) -> subprocess.CompletedProcess:
+    """Run ``command`` in a session of its own, killed with its whole process group
+    after ``timeout`` seconds, on any exception (Ctrl-C) and at interpreter exit.
+
+    Raises
+    ------
+    MachineError
+        It cannot be started, or it ran out of time.
+    """
+    try:
+        proc = subprocess.Popen(command, cwd=cwd, stdin=subprocess.DEVNULL,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True, errors="replace", start_new_session=True)
+    except (OSError, ValueError) as exc:
+        raise MachineError(f"backend 'c': cannot run {one_line(command[0], 100)}: "
+                           f"{one_line(exc, 200)}") from None
+    _RUNNING.add(proc)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        _kill(proc)
+        raise MachineError(f"backend 'c': {one_line(command[0], 100)} did not finish "
+                           f"within {timeout:g} s and was stopped (RECONKIN_CC_TIMEOUT "
+                           f"sets the limit)") from None
+    except BaseException:
+        _kill(proc)
+        raise
+    finally:
+        _RUNNING.discard(proc)
+    return subprocess.CompletedProcess(command, proc.returncode, out, err)
+
+
+def _kill(proc: subprocess.Popen) -> None:
+    """Kill ``proc``'s process group (it leads its own session) and reap it."""
+    with contextlib.suppress(OSError):
+        os.killpg(proc.pid, signal.SIGKILL)
+    with contextlib.suppress(OSError, subprocess.TimeoutExpired):
+        proc.wait(timeout=5)
+    for stream in (proc.stdout, proc.stderr):
+        with contextlib.suppress(OSError):
+            stream.close()
+
+
+@atexit.register
+def _kill_running() -> None:
+    """At interpreter exit, no compiler is left running (a background build's)."""
+    for proc in list(_RUNNING):
+        _kill(proc)
+
+
 def _compiler_id(compiler: list[str]) -> str:
     """The compiler's path and first line of ``--version`` (part of the cache key)."""
     key = tuple(compiler)
     if key not in _COMPILER_IDS:
-        try:
-            run = subprocess.run([*compiler, "--version"], capture_output=True, text=True,
-                                 timeout=60)
-            version = (run.stdout or run.stderr).splitlines()[0] if run.returncode == 0 else ""
-        except (OSError, subprocess.SubprocessError, IndexError) as exc:
-            raise MachineError(f"backend 'c': cannot run {compiler[0]}: {exc}") from None
-        _COMPILER_IDS[key] = f"{shutil.which(compiler[0])} {' '.join(compiler[1:])}: {version}"
+        run = _run([*compiler, "--version"], VERSION_TIMEOUT)
+        lines = (run.stdout or run.stderr).splitlines() if run.returncode == 0 else []
+        _COMPILER_IDS[key] = (f"{shutil.which(compiler[0])} {' '.join(compiler[1:])}: "
+                              f"{lines[0] if lines else ''}")
     return _COMPILER_IDS[key]
 
 
@@ -98,39 +256,305 @@ def _cpu_id() -> str:
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:16]
 
 
-def build_library(source: str, compiler: list[str], extra_flags=(),
-                  default_flags: tuple[str, ...] = DEFAULT_CFLAGS) -> Path:
-    """Path of the shared library compiled from ``source`` (with
-    :func:`compiler_flags` of ``default_flags``, then ``extra_flags``, e.g. include
-    directories), compiling it if it is not in the cache. Written to a temporary name
-    and renamed: never half written."""
+# --- the cache folder ------------------------------------------------------------------
+
+def _say(text: str) -> None:
+    """One warning line, once per process."""
+    with _lock:
+        if text in _SAID:
+            return
+        _SAID.add(text)
+    warnings.warn(f"reconkin: {text}", RuntimeWarning, stacklevel=2)
+
+
+def _owner_problem(st: os.stat_result) -> str | None:
+    """Why a file or folder of these attributes is not trusted, or None."""
+    if st.st_uid != os.geteuid():
+        return f"is owned by another user (uid {st.st_uid})"
+    if st.st_mode & _OTHERS:
+        return f"is writable by others (mode {stat.S_IMODE(st.st_mode):o})"
+    return None
+
+
+def _folder_problem(folder: Path) -> str | None:
+    """Why ``folder`` cannot be trusted as a cache (after creating it if missing, mode
+    0700), or None. A folder that cannot be created is not trusted either."""
+    try:
+        folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+        st = os.stat(folder)
+    except OSError as exc:
+        return f"cannot be made ({one_line(exc.strerror or exc, 100)})"
+    if not stat.S_ISDIR(st.st_mode):
+        return "is not a folder"
+    return _owner_problem(st)
+
+
+def _private() -> Path:
+    """This process's private temporary cache (mode 0700), removed at exit.
+
+    Raises
+    ------
+    MachineError
+        It cannot be made.
+    """
+    with _lock:
+        if not _PRIVATE:
+            try:
+                _PRIVATE.append(Path(tempfile.mkdtemp(prefix="reconkin-kernels-")))
+            except OSError as exc:
+                raise MachineError(f"backend 'c': cannot make a temporary folder for "
+                                   f"the compiled kernels: "
+                                   f"{one_line(exc.strerror or exc, 100)}") from None
+            atexit.register(shutil.rmtree, _PRIVATE[0], ignore_errors=True)
+        return _PRIVATE[0]
+
+
+def _folders() -> Iterator[Path]:
+    """The cache folders to use, in turn: the configured one if it can be trusted,
+    else ``~/.cache/reconkin`` if it can; then this process's private folder (when
+    building in the first failed)."""
+    folder = cache_dir()
+    problem = _folder_problem(folder)
+    if problem is None:
+        yield folder
+    else:
+        home = _home_cache() if "HOME" in os.environ else None
+        use = (home if home is not None and home != folder and _folder_problem(home) is None
+               else None)
+        _say(f"the kernel cache {one_line(folder, 200)} {problem}: refused; using "
+             f"{one_line(use or _private(), 200)} instead")
+        if use is not None:
+            yield use
+    yield _private()
+
+
+# --- verifying and building ------------------------------------------------------------
+
+def _digest_line(digest: str, name: str) -> str:
+    return f"{digest}  {name}\n"
+
+
+def _sha256(fd: int) -> str:
+    """SHA-256 of the whole file open as ``fd`` (read from its start)."""
+    h = hashlib.sha256()
+    os.lseek(fd, 0, os.SEEK_SET)
+    while chunk := os.read(fd, 1 << 20):
+        h.update(chunk)
+    return h.hexdigest()
+
+
+def _open_trusted(path: Path) -> int:
+    """``path`` opened for reading if it is a regular file (not a link) owned by the
+    user and not writable by others.
+
+    Raises
+    ------
+    FileNotFoundError
+        There is no such file.
+    _Distrusted
+        It is not trusted (the message says why).
+    """
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0)
+                     | getattr(os, "O_NONBLOCK", 0))
+    except FileNotFoundError:
+        raise
+    except OSError as exc:
+        raise _Distrusted("is a symbolic link" if exc.errno == errno.ELOOP
+                          else f"cannot be read ({one_line(exc.strerror or exc, 100)})"
+                          ) from None
+    st = os.fstat(fd)
+    problem = ("is not a regular file" if not stat.S_ISREG(st.st_mode)
+               else _owner_problem(st))
+    if problem:
+        os.close(fd)
+        raise _Distrusted(problem)
+    return fd
+
+
+def _verified(target: Path) -> int | None:
+    """The cached library ``target`` opened, if reconkin built it (trusted file, the
+    digest recorded beside it); None if it is missing, or (after one warning line) if
+    it is not trusted or damaged."""
+    try:
+        fd = _open_trusted(target)
+    except FileNotFoundError:
+        return None
+    except (_Distrusted, OSError) as exc:
+        _say(f"the cached kernel {one_line(target, 200)} {exc}: not loaded; rebuilding it")
+        return None
+    try:
+        recorded = _recorded(target)
+        problem = ("has no recorded digest" if recorded is None else
+                   None if recorded == _digest_line(_sha256(fd), target.name) else
+                   "is damaged (its content is not what was built)")
+    except (_Distrusted, OSError) as exc:
+        problem = f"has a digest file that {exc}"
+    if problem:
+        os.close(fd)
+        _say(f"the cached kernel {one_line(target, 200)} {problem}: not loaded; "
+             f"rebuilding it")
+        return None
+    return fd
+
+
+def _recorded(target: Path) -> str | None:
+    """The digest line recorded beside ``target``, None if there is none."""
+    try:
+        fd = _open_trusted(_digest_path(target))
+    except FileNotFoundError:
+        return None
+    try:
+        return os.read(fd, 4096).decode("ascii", errors="replace")
+    finally:
+        os.close(fd)
+
+
+def _digest_path(target: Path) -> Path:
+    return target.with_name(target.name + ".sha256")
+
+
+def _write(path: Path, data: bytes) -> None:
+    """Write a new file ``path`` (mode 0644 less the umask), flushed to disk."""
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0),
+                 0o644)
+    try:
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view):]
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _build(folder: Path, name: str, source: str, compiler: list[str],
+           flags: list[str]) -> int:
+    """Compile ``source`` into ``folder/name`` (its source and digest beside it) and
+    return the new library opened.
+
+    Raises
+    ------
+    MachineError
+        The compiler failed or ran out of time.
+    _Unwritable
+        ``folder`` cannot be written.
+    """
+    try:
+        build = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
+    except OSError as exc:
+        raise _Unwritable(exc.strerror or str(exc)) from None
+    stem = name[:-len(".so")]
+    try:
+        c_file, so_file = build / f"{stem}.c", build / name
+        _write(c_file, source.encode("utf-8"))
+        run = _run([*compiler, *flags, "-o", so_file.name, c_file.name, "-lm"],
+                   compiler_timeout(len(source)), cwd=build)    # names in the library
+        if run.returncode != 0:                                # do not depend on `build`
+            first = (run.stderr.strip().splitlines() or ["no message"])[0]
+            raise MachineError(f"backend 'c': {one_line(' '.join(compiler), 100)} failed "
+                               f"with status {run.returncode}: {one_line(first, 200)}")
+        fd = _settle(build, name)
+        try:
+            os.replace(c_file, folder / c_file.name)       # the source, for inspection
+            os.replace(so_file, folder / name)
+            os.replace(build / f"{name}.sha256", _digest_path(folder / name))
+        except OSError:
+            os.close(fd)
+            raise
+        return fd
+    except OSError as exc:
+        raise _Unwritable(exc.strerror or str(exc)) from None
+    finally:
+        shutil.rmtree(build, ignore_errors=True)
+
+
+def _settle(build: Path, name: str) -> int:
+    """The library just compiled in ``build``, made writable by the user alone,
+    flushed to disk, its digest recorded beside it; returned open.
+
+    Raises
+    ------
+    MachineError
+        The compiler wrote no library (or not a file).
+    """
+    so_file = build / name
+    try:
+        os.chmod(so_file, stat.S_IMODE(os.lstat(so_file).st_mode) & ~_OTHERS)
+        fd = _open_trusted(so_file)
+    except (FileNotFoundError, _Distrusted) as exc:
+        raise MachineError(f"backend 'c': the compiler wrote no library {name}"
+                           + ("" if isinstance(exc, FileNotFoundError) else f" ({exc})")
+                           ) from None
+    try:
+        os.fsync(fd)
+        _write(build / f"{name}.sha256", _digest_line(_sha256(fd), name).encode("ascii"))
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
+def _library_fd(name: str, source: str, compiler: list[str], flags: list[str]
+                ) -> tuple[Path, int]:
+    """The verified library ``name`` (from the cache, or built): its path and an open
+    file of it."""
+    unwritable = []
+    for folder in _folders():
+        target = folder / name
+        fd = _verified(target)
+        if fd is not None:
+            return target, fd
+        try:
+            return target, _build(folder, name, source, compiler, flags)
+        except _Unwritable as exc:
+            unwritable.append(f"{one_line(folder, 200)} ({one_line(exc, 100)})")
+            if folder != _private():
+                _say(f"cannot write the kernel cache {unwritable[-1]}; building in "
+                     f"{one_line(_private(), 200)} instead")
+    raise MachineError(f"backend 'c': cannot write the kernel cache "
+                       f"{' nor '.join(unwritable)}; set RECONKIN_CACHE_DIR")
+
+
+def _check_same(path: Path, fd: int) -> None:
+    """``path`` is still the file open as ``fd`` (the one whose digest was checked).
+
+    Raises
+    ------
+    MachineError
+        It was replaced.
+    """
+    try:
+        now = os.stat(path)
+    except OSError:
+        now = None
+    st = os.fstat(fd)
+    if now is None or (st.st_dev, st.st_ino) != (now.st_dev, now.st_ino):
+        raise MachineError(f"backend 'c': the kernel {one_line(path, 200)} was replaced "
+                           f"while it was loaded")
+
+
+@contextlib.contextmanager
+def opened_library(source: str, compiler: list[str], extra_flags=(),
+                   default_flags: tuple[str, ...] = DEFAULT_CFLAGS) -> Iterator[Opened]:
+    """The shared library compiled from ``source`` (with :func:`compiler_flags` of
+    ``default_flags``, then ``extra_flags``, e.g. include directories), from the cache
+    if reconkin built it there, else compiled now; open while the ``with`` block runs,
+    to be loaded by its :attr:`~Opened.path` (or :meth:`Opened.cdll`) inside the
+    block.
+
+    Raises
+    ------
+    MachineError
+        No compiler, the compiler failed or ran out of time, or no folder could be
+        written (one line each).
+    """
     flags = [*compiler_flags(default_flags), *extra_flags]
     key = hashlib.sha256("\n".join([_compiler_id(compiler), " ".join(flags), _cpu_id(),
                                     source]).encode()).hexdigest()[:32]
-    folder = cache_dir()
-    target = folder / f"rk_{key}.so"
-    if target.exists():
-        return target
+    path, fd = _library_fd(f"rk_{key}.so", source, compiler, flags)
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        build = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
-    except OSError as exc:
-        raise MachineError(f"backend 'c': cannot write the kernel cache {folder}: "
-                           f"{exc.strerror or exc}; set RECONKIN_CACHE_DIR") from None
-    try:
-        c_file, so_file = build / f"rk_{key}.c", build / f"rk_{key}.so"
-        c_file.write_text(source, encoding="utf-8")
-        try:
-            run = subprocess.run([*compiler, *flags, "-o", str(so_file), str(c_file), "-lm"],
-                                 capture_output=True, text=True, timeout=300)
-        except (OSError, subprocess.SubprocessError) as exc:
-            raise MachineError(f"backend 'c': cannot run {compiler[0]}: {exc}") from None
-        if run.returncode != 0:
-            first = (run.stderr.strip().splitlines() or ["no message"])[0]
-            raise MachineError(f"backend 'c': {' '.join(compiler)} failed with status "
-                               f"{run.returncode}: {first}")
-        os.replace(c_file, folder / c_file.name)     # the source, for inspection
-        os.replace(so_file, target)
+        _check_same(path, fd)
+        yield Opened(path)
+        _check_same(path, fd)
     finally:
-        shutil.rmtree(build, ignore_errors=True)
-    return target
+        os.close(fd)

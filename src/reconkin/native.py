@@ -104,33 +104,18 @@ class NativeLibrary:
     """
 
     def __init__(self, machine: Machine) -> None:
-        from .kernel_cache import build_library, find_compiler
+        from .kernel_cache import find_compiler, opened_library
         self.n = machine.n
         text, module, self.counts = source(machine)
         flags = _python_flags()
-        compiler = find_compiler()
         extra = (*MATH_FLAGS, *THREAD_FLAGS, *(flags or ()))
-        self.path = build_library(text, compiler, extra_flags=extra,
-                                  default_flags=OPT_FLAGS)
-        try:
-            self._load(module, flags)
-        except (OSError, ImportError) as exc:         # damaged or foreign: rebuild once
-            warnings.warn(f"reconkin: the cached kernel {self.path} could not be loaded "
-                          f"({exc}); rebuilt", RuntimeWarning, stacklevel=2)
-            try:
-                os.unlink(self.path)
-            except OSError:
-                pass
-            self.path = build_library(text, compiler, extra_flags=extra,
-                                      default_flags=OPT_FLAGS)
-            try:
-                self._load(module, flags)
-            except (OSError, ImportError) as again:
-                raise MachineError(f"backend 'c': cannot load the kernel {self.path}: "
-                                   f"{again}") from None
+        with opened_library(text, find_compiler(), extra_flags=extra,
+                            default_flags=OPT_FLAGS) as opened:
+            self.path = opened.path
+            self._load(opened, module, flags)
 
-    def _load(self, module: str, flags) -> None:
-        lib = ctypes.CDLL(str(self.path))
+    def _load(self, opened, module: str, flags) -> None:
+        lib = opened.cdll()
         self.batch, self.one = {}, {}
         for k in KERNELS:
             f = getattr(lib, f"rk_{k}_split")
@@ -144,11 +129,15 @@ class NativeLibrary:
         self.lib = lib
         self.extension = None
         if flags is not None:
-            loader = importlib.machinery.ExtensionFileLoader(module, str(self.path))
-            spec = importlib.util.spec_from_file_location(module, str(self.path),
+            loader = importlib.machinery.ExtensionFileLoader(module, str(opened.path))
+            spec = importlib.util.spec_from_file_location(module, str(opened.path),
                                                           loader=loader)
-            ext = importlib.util.module_from_spec(spec)
-            loader.exec_module(ext)
+            try:
+                ext = importlib.util.module_from_spec(spec)
+                loader.exec_module(ext)
+            except ImportError as exc:
+                raise MachineError(f"backend 'c': cannot load the kernel {self.path}: "
+                                   f"{one_line(exc, 200)}") from None
             self.extension = ext
 
     def evaluate(self, name: str, Q: np.ndarray, out: np.ndarray, stream: bool = False

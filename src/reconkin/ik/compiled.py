@@ -443,11 +443,12 @@ def library(n: int) -> ctypes.CDLL:
     MachineError
         No C compiler, or the build failed.
     """
-    from ..kernel_cache import build_library, find_compiler
+    from ..kernel_cache import find_compiler, opened_library
     if not 1 <= n <= MAX_JOINTS:
         raise MachineError(f"the compiled solver takes 1 to {MAX_JOINTS} joints, got {n}")
-    lib = ctypes.CDLL(str(build_library(source(n), find_compiler(),
-                                        extra_flags=("-fno-math-errno",))))
+    with opened_library(source(n), find_compiler(),
+                        extra_flags=("-fno-math-errno",)) as opened:
+        lib = opened.cdll()
     p, i, d, lng = ctypes.c_void_p, ctypes.c_int, ctypes.c_double, ctypes.c_long
     lib.rk_attempts.argtypes = [p, lng, p, p, p, i, i, d, d]
     lib.rk_attempts.restype = None
