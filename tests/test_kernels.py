@@ -291,15 +291,14 @@ def test_compiler_failure_is_reported(monkeypatch, cnc):
 def test_reconkin_cflags_replace_the_optimisation_level(monkeypatch, tmp_path):
     """The machine kernels' default -O3 is replaced by RECONKIN_CFLAGS, not followed
     by it (a later -O3 would win); the rounding flags stay."""
-    import subprocess
     from reconkin import native
     commands = []
-    real_run = subprocess.run
+    real_run = kernel_cache._run
 
     def run(cmd, *args, **kwargs):
         commands.append(cmd)
         return real_run(cmd, *args, **kwargs)
-    monkeypatch.setattr(subprocess, "run", run)
+    monkeypatch.setattr(kernel_cache, "_run", run)
     monkeypatch.setenv("RECONKIN_CACHE_DIR", str(tmp_path))
     for env, level in ((None, "-O3"), ("-O1", "-O1")):
         if env is None:
@@ -431,7 +430,7 @@ def test_compiled_kernel_is_cached_on_disk(monkeypatch, cnc):
     cnc.jacobian_batch(np.zeros((1, 6)), method="newton-euler", backend="c")
     folder = kernels.cache_dir()
     libraries = sorted(folder.glob("rk_*.so"))
-    assert libraries and sorted(folder.glob("rk_*.c"))
+    assert libraries and sorted(folder.glob("rk_*.c")) and sorted(folder.glob("rk_*.sha256"))
     assert not list(folder.glob(".build-*"))                 # no leftovers
     kernels.clear_cache()
 
@@ -441,7 +440,7 @@ def test_compiled_kernel_is_cached_on_disk(monkeypatch, cnc):
         return subprocess.CompletedProcess(command, 0, stdout="cc (test) 1.0\n", stderr="")
 
     monkeypatch.setattr(kernel_cache, "_COMPILER_IDS", dict(kernel_cache._COMPILER_IDS))
-    monkeypatch.setattr(subprocess, "run", no_compiling)
+    monkeypatch.setattr(kernel_cache, "_run", no_compiling)
     J = cnc.jacobian_batch(np.zeros((1, 6)), method="newton-euler", backend="c")
     assert kernels.relative_error(J, kernels.reference_batch(
         cnc, np.zeros((1, 6)), "jacobian", "newton-euler")) < RTOL

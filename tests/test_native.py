@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import reconkin
-from reconkin import kernels, native
+from reconkin import kernel_cache, kernels, native
 from reconkin.errors import MachineError
 from reconkin.ik.compiled import available
 from reconkin.jacobian import numeric_jacobian
@@ -62,22 +62,35 @@ def test_a_damaged_library_is_rebuilt_with_one_warning(fresh):
                          timeout=300, env=dict(os.environ))
     assert run.returncode == 0, run.stderr
     assert float(run.stdout) <= 1e-9
-    said = [line for line in run.stderr.splitlines() if "could not be loaded" in line]
-    assert len(said) == 1 and "rebuilt" in said[0]
+    said = [line for line in run.stderr.splitlines() if "RuntimeWarning" in line]
+    assert len(said) == 1 and "is damaged" in said[0] and "rebuilding" in said[0]
     assert path.read_bytes()[:4] == b"\x7fELF"
 
 
 def test_an_unwritable_cache(fresh, monkeypatch):
-    """backend='c' says so in one line; auto warns once and the reference answers."""
+    """A cache path below a file: one warning line, the kernels built in a private
+    folder, the right numbers."""
     blocker = fresh / "file"
     blocker.write_text("")
     monkeypatch.setenv("RECONKIN_CACHE_DIR", str(blocker / "cache"))
+    monkeypatch.setattr(kernel_cache, "_SAID", set())
     m = reconkin.load("pa10-6c")
-    Q = np.zeros((3, 6))
-    with pytest.raises(MachineError, match="cannot write the kernel cache") as err:
-        m.jacobian_batch(Q, backend="c")
-    assert "\n" not in str(err.value)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        J = m.jacobian_batch(np.full((3, 6), 0.3), backend="c")
+    assert _close(J[0], numeric_jacobian(m, np.full(6, 0.3)))
+    said = [str(w.message) for w in caught]
+    assert len(said) == 1 and "cannot be made" in said[0] and "using" in said[0]
+
+
+def test_a_failed_build_lets_the_reference_answer(fresh, tmp_path, monkeypatch):
+    """auto warns once and the reference answers."""
+    cc = tmp_path / "failing-cc"
+    cc.write_text("#!/bin/sh\n[ \"$1\" = --version ] && echo fake && exit 0\nexit 1\n")
+    cc.chmod(0o755)
+    monkeypatch.setenv("CC", str(cc))
     monkeypatch.setattr(kernels, "HOT_WORK", 0)
+    m = reconkin.load("pa10-6c")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         kernels.single_call_backend(m)
@@ -87,7 +100,7 @@ def test_an_unwritable_cache(fresh, monkeypatch):
         J = m.jacobian(np.full(6, 0.3))
     assert _close(J, numeric_jacobian(m, np.full(6, 0.3)))
     said = [w for w in caught if "could not be built" in str(w.message)]
-    assert len(said) == 1 and "cannot write the kernel cache" in str(said[0].message)
+    assert len(said) == 1 and "failed with status 1" in str(said[0].message)
 
 
 def test_no_home(tmp_path):

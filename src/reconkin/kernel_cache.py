@@ -12,8 +12,8 @@ imports SymPy; :mod:`reconkin.kernels` uses it and re-exports its public names.
 when it was built. Before a library is loaded, :func:`opened_library` checks that
 
 * the cache folder is a folder owned by the user and not writable by group or others
-  (else it is refused in one warning line, and ``~/.cache/reconkin`` is used if it is
-  safe, else a private temporary folder of this process);
+  (else it is refused in one warning line, and a private temporary folder of this
+  process is used instead, removed at exit);
 * the library and its digest file are regular files (not links) owned by the user and
   not writable by group or others;
 * the library's content, read from an open file, has the recorded digest; the library
@@ -119,11 +119,7 @@ def cache_dir() -> Path:
     if env:
         return Path(env)
     base = os.environ.get("XDG_CACHE_HOME")
-    return (Path(base) if base else _home_cache().parent) / "reconkin"
-
-
-def _home_cache() -> Path:
-    return Path.home() / ".cache" / "reconkin"
+    return (Path(base) if base else Path.home() / ".cache") / "reconkin"
 
 
 def find_compiler() -> list[str]:
@@ -280,7 +276,8 @@ def _folder_problem(folder: Path) -> str | None:
     """Why ``folder`` cannot be trusted as a cache (after creating it if missing, mode
     0700), or None. A folder that cannot be created is not trusted either."""
     try:
-        folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+        if not os.path.lexists(folder):
+            folder.mkdir(mode=0o700, parents=True, exist_ok=True)
         st = os.stat(folder)
     except OSError as exc:
         return f"cannot be made ({one_line(exc.strerror or exc, 100)})"
@@ -310,21 +307,15 @@ def _private() -> Path:
 
 
 def _folders() -> Iterator[Path]:
-    """The cache folders to use, in turn: the configured one if it can be trusted,
-    else ``~/.cache/reconkin`` if it can; then this process's private folder (when
-    building in the first failed)."""
+    """The cache folders to use, in turn: the configured one if it can be trusted (else
+    one warning line), then this process's private folder."""
     folder = cache_dir()
     problem = _folder_problem(folder)
     if problem is None:
         yield folder
     else:
-        home = _home_cache() if "HOME" in os.environ else None
-        use = (home if home is not None and home != folder and _folder_problem(home) is None
-               else None)
         _say(f"the kernel cache {one_line(folder, 200)} {problem}: refused; using "
-             f"{one_line(use or _private(), 200)} instead")
-        if use is not None:
-            yield use
+             f"{one_line(_private(), 200)} instead")
     yield _private()
 
 

@@ -1,0 +1,374 @@
+"""The compiled-kernel cache under attack and under a hostile environment: a library
+reconkin did not build is never loaded (planted, damaged, truncated, empty, without its
+digest, in a folder others can write), and every failure of the environment (a
+compiler that fails or hangs, a cache that is a file, read-only, full) is one
+MachineError line or a documented fallback with one warning line — never a traceback,
+never a compiler left running."""
+
+from __future__ import annotations
+
+import ctypes
+import errno
+import json
+import os
+import signal
+import stat
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+
+import numpy as np
+import pytest
+
+import reconkin
+from reconkin import kernel_cache, kernels
+from reconkin.errors import MachineError
+from reconkin.ik import compiled
+
+pytestmark = pytest.mark.skipif(not compiled.available(), reason="no C compiler")
+
+SOURCE = "int rk_answer(void) { return 42; }\n"
+MARKER_SOURCE = r"""
+#include <stdio.h>
+__attribute__((constructor)) static void planted(void)
+{ FILE *f = fopen("%s", "w"); if (f) { fputs("ran", f); fclose(f); } }
+int rk_answer(void) { return 666; }
+"""
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    """An empty cache folder of this test; warnings said afresh."""
+    folder = tmp_path / "cache"
+    monkeypatch.setenv("RECONKIN_CACHE_DIR", str(folder))
+    monkeypatch.setattr(kernel_cache, "_SAID", set())
+    kernels.clear_cache()
+    compiled.library.cache_clear()
+    yield folder
+    kernels.clear_cache()
+    compiled.library.cache_clear()
+
+
+def _answer(source: str = SOURCE) -> tuple[int, list[str]]:
+    """rk_answer() of the library built from ``source``, and the warnings said."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with kernel_cache.opened_library(source, kernel_cache.find_compiler()) as opened:
+            value = opened.cdll().rk_answer()
+    return value, [str(w.message) for w in caught]
+
+
+def _built(cache) -> "os.PathLike":
+    with kernel_cache.opened_library(SOURCE, kernel_cache.find_compiler()) as opened:
+        return opened.path
+
+
+def _compile(tmp_path, marker) -> bytes:
+    """A library whose constructor writes ``marker``."""
+    c = tmp_path / "planted.c"
+    c.write_text(MARKER_SOURCE % marker)
+    so = tmp_path / "planted.so"
+    subprocess.run([*kernel_cache.find_compiler(), "-shared", "-fPIC", "-o", str(so),
+                    str(c)], check=True)
+    return so.read_bytes()
+
+
+def _one_error(match: str) -> "pytest.RaisesContext":
+    return pytest.raises(MachineError, match=match)
+
+
+# --- a library reconkin did not build ---------------------------------------------------
+
+def test_a_planted_library_is_never_loaded(cache, tmp_path):
+    """The .so of the right name replaced: its constructor never runs; rebuilt with one
+    warning line; the right answer."""
+    path = _built(cache)
+    marker = tmp_path / "marker"
+    path.write_bytes(_compile(tmp_path, marker))
+    value, said = _answer()
+    assert value == 42 and not marker.exists()
+    assert len(said) == 1 and "is damaged" in said[0] and "rebuilding" in said[0]
+    assert len(_answer()[1]) == 0                            # rebuilt: trusted again
+
+
+def test_a_planted_library_with_its_digest_in_a_folder_others_can_write(cache, tmp_path):
+    """A shared folder (mode 777) where a stranger planted a library and a matching
+    digest: the folder is refused in one line, a private one used."""
+    path = _built(cache)
+    marker = tmp_path / "marker"
+    planted = _compile(tmp_path, marker)
+    path.write_bytes(planted)
+    digest = kernel_cache._digest_line(__import__("hashlib").sha256(planted).hexdigest(),
+                                       path.name)
+    kernel_cache._digest_path(path).write_text(digest)
+    os.chmod(cache, 0o777)
+    value, said = _answer()
+    assert value == 42 and not marker.exists()
+    assert len(said) == 1 and "writable by others (mode 777): refused" in said[0]
+    assert path.read_bytes() == planted                      # nothing written there
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="needs to give a file to another user")
+def test_files_of_another_user_are_not_loaded(cache, tmp_path):
+    path = _built(cache)
+    os.chown(path, 65534, 65534)
+    value, said = _answer()
+    assert value == 42
+    assert len(said) == 1 and "is owned by another user (uid 65534)" in said[0]
+    os.chown(cache, 65534, 65534)
+    value, said = _answer()
+    assert value == 42 and "refused" in said[0]
+
+
+def test_a_symbolic_link_is_not_followed(cache, tmp_path):
+    path = _built(cache)
+    elsewhere = tmp_path / "elsewhere.so"
+    elsewhere.write_bytes(path.read_bytes())
+    path.unlink()
+    path.symlink_to(elsewhere)
+    value, said = _answer()
+    assert value == 42 and len(said) == 1 and "is a symbolic link" in said[0]
+    assert not path.is_symlink()
+
+
+@pytest.mark.parametrize("damage, says", [
+    ("truncate", "is damaged"), ("empty", "is damaged"),
+    ("no digest", "has no recorded digest"), ("wrong digest", "is damaged"),
+    ("digest writable by others", "has a digest file that is writable by others"),
+])
+def test_a_damaged_entry_is_rebuilt_with_one_warning(cache, damage, says):
+    path = _built(cache)
+    digest = kernel_cache._digest_path(path)
+    if damage == "truncate":
+        path.write_bytes(path.read_bytes()[:len(path.read_bytes()) // 2])
+    elif damage == "empty":
+        path.write_bytes(b"")
+    elif damage == "no digest":
+        digest.unlink()
+    elif damage == "wrong digest":
+        digest.write_text("0" * 64 + "  " + path.name + "\n")
+    else:
+        os.chmod(digest, 0o666)
+    value, said = _answer()
+    assert value == 42
+    assert len(said) == 1 and says in said[0] and "rebuilding" in said[0], said
+    assert path.read_bytes()[:4] == b"\x7fELF"
+    assert stat.S_IMODE(path.stat().st_mode) & 0o022 == 0
+
+
+def _cnc_jacobian_code() -> str:
+    return ("import numpy as np, reconkin\n"
+            "m = reconkin.load('cnc-fig1b')\n"
+            "q = np.array([[10.0, 20.0, 30.0, 0.4, 0.5, 0.6]])\n"
+            "J = m.jacobian_batch(q, backend='c')\n"
+            "print(float(abs(J - m.jacobian_batch(q, backend='reference')).max()))\n")
+
+
+def test_a_truncated_kernel_library_is_rebuilt_not_a_sigbus(cache):
+    """A later process finds the machine's library truncated (it crashed with SIGBUS):
+    one warning line, rebuilt, the right numbers."""
+    m = reconkin.load("cnc-fig1b")
+    path = reconkin.native.library(m).path
+    data = path.read_bytes()
+    path.with_name("cut").write_bytes(data[:len(data) // 3])
+    os.replace(path.with_name("cut"), path)   # a new file (the loaded one stays intact)
+    run = subprocess.run([sys.executable, "-c", _cnc_jacobian_code()], capture_output=True,
+                         text=True, timeout=300, env=dict(os.environ))
+    assert run.returncode == 0, run.stderr
+    assert float(run.stdout) <= 1e-9
+    said = [line for line in run.stderr.splitlines() if "RuntimeWarning" in line]
+    assert len(said) == 1 and "is damaged" in said[0], run.stderr
+
+
+def test_reconkin_ik_never_runs_a_planted_solver(cache, tmp_path):
+    """The compiled IK solver's library replaced by one whose constructor writes a
+    marker: `reconkin ik` never runs it and answers right."""
+    compiled.library(6)
+    solver = [p for p in cache.glob("rk_*.so")]
+    assert len(solver) == 1
+    marker = tmp_path / "marker"
+    solver[0].write_bytes(_compile(tmp_path, marker))
+    m = reconkin.load("pa10-6c")
+    q = np.array([0.2, 0.3, 0.4, 0.5, 0.6, 0.7])
+    T = m.fkine(q)
+    x, y, z = T[:3, 3]
+    from scipy.spatial.transform import Rotation
+    roll, pitch, yaw = Rotation.from_matrix(T[:3, :3]).as_euler("xyz")
+    pose = ",".join(repr(float(v)) for v in (x, y, z, roll, pitch, yaw))
+    run = subprocess.run([sys.executable, "-m", "reconkin", "ik", "pa10-6c",
+                          f"--pose={pose}", "--json"], capture_output=True, text=True,
+                         timeout=300, env=dict(os.environ))
+    assert run.returncode == 0, run.stderr
+    assert not marker.exists()
+    said = [line for line in run.stderr.splitlines() if "RuntimeWarning" in line]
+    assert len(said) == 1 and "is damaged" in said[0], run.stderr
+    found = json.loads(run.stdout)
+    q_found = np.asarray(found["q"], dtype=float)
+    assert np.allclose(m.fkine(q_found), T, atol=1e-6)
+
+
+# --- the environment --------------------------------------------------------------------
+
+def _script(tmp_path, body: str) -> str:
+    """A fake compiler: prints a version, else runs ``body`` (sh)."""
+    path = tmp_path / "fakecc"
+    path.write_text("#!/bin/sh\nif [ \"$1\" = --version ]; then echo fake 1.0; exit 0; "
+                    f"fi\n{body}\n")
+    path.chmod(0o755)
+    return str(path)
+
+
+def test_a_compiler_that_fails_is_one_line(cache, tmp_path, monkeypatch):
+    monkeypatch.setenv("CC", _script(tmp_path, "echo 'fatal: no\nmore' >&2; exit 3"))
+    with _one_error(r"failed with status 3: fatal: no$") as err:
+        _answer()
+    assert "\n" not in str(err.value)
+    assert not list(cache.glob(".build-*")) and not list(cache.glob("rk_*"))
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+    except FileNotFoundError:
+        return False
+
+
+def _hanging(tmp_path, monkeypatch) -> "os.PathLike":
+    """CC set to a compiler that starts a child and sleeps; the file of their pids."""
+    pids = tmp_path / "pids"
+    monkeypatch.setenv("CC", _script(tmp_path, f"sleep 300 & echo $$ $! > {pids}.tmp; "
+                                               f"mv {pids}.tmp {pids}; wait"))
+    return pids
+
+
+def _wait_for(path, seconds=30):
+    end = time.monotonic() + seconds
+    while not path.exists() and time.monotonic() < end:
+        time.sleep(0.05)
+    return [int(p) for p in path.read_text().split()]
+
+
+def test_a_compiler_that_hangs_is_stopped_with_its_children(cache, tmp_path, monkeypatch):
+    pids = _hanging(tmp_path, monkeypatch)
+    monkeypatch.setenv("RECONKIN_CC_TIMEOUT", "1")
+    with _one_error(r"did not finish within 1 s and was stopped") as err:
+        _answer()
+    assert "\n" not in str(err.value)
+    assert not any(_alive(p) for p in _wait_for(pids))
+    assert not list(cache.glob(".build-*"))
+
+
+def test_a_version_that_hangs_is_stopped(cache, tmp_path, monkeypatch):
+    path = tmp_path / "slowcc"
+    path.write_text("#!/bin/sh\nsleep 300\n")
+    path.chmod(0o755)
+    monkeypatch.setenv("CC", str(path))
+    monkeypatch.setattr(kernel_cache, "VERSION_TIMEOUT", 0.5)
+    with _one_error(r"did not finish within 0.5 s"):
+        _answer()
+
+
+@pytest.mark.parametrize("how", ["ctrl-c", "exit"])
+def test_no_compiler_is_left_running(cache, tmp_path, monkeypatch, how):
+    """Ctrl-C during a build, or the interpreter ending during a background build:
+    the compiler and its child are killed."""
+    pids = _hanging(tmp_path, monkeypatch)
+    code = ("import sys, threading, time\n"
+            "from reconkin import kernel_cache\n"
+            f"build = lambda: kernel_cache.opened_library({SOURCE!r}, "
+            "kernel_cache.find_compiler()).__enter__()\n"
+            "if sys.argv[1] == 'exit':\n"
+            "    threading.Thread(target=build, daemon=True).start()\n"
+            f"    while not __import__('os').path.exists({str(pids)!r}): time.sleep(0.05)\n"
+            "else:\n"
+            "    build()\n")
+    proc = subprocess.Popen([sys.executable, "-c", code, how], env=dict(os.environ),
+                            stderr=subprocess.PIPE, text=True)
+    started = _wait_for(pids)
+    if how == "ctrl-c":
+        proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert "KeyboardInterrupt" in err if how == "ctrl-c" else proc.returncode == 0, err
+    time.sleep(0.2)
+    assert not any(_alive(p) for p in started)
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "soon", "inf"])
+def test_a_bad_timeout_is_one_line(cache, monkeypatch, value):
+    monkeypatch.setenv("RECONKIN_CC_TIMEOUT", value)
+    with _one_error("RECONKIN_CC_TIMEOUT must be a positive number of seconds"):
+        _answer()
+
+
+def test_a_cache_path_that_is_a_file(cache, tmp_path, monkeypatch):
+    blocker = tmp_path / "file"
+    blocker.write_text("mine")
+    monkeypatch.setenv("RECONKIN_CACHE_DIR", str(blocker))
+    value, said = _answer()
+    assert value == 42 and blocker.read_text() == "mine"
+    assert len(said) == 1 and "is not a folder: refused; using" in said[0]
+    monkeypatch.setenv("RECONKIN_CACHE_DIR", str(blocker / "cache"))
+    value, said = _answer()
+    assert value == 42 and len(said) == 1 and "cannot be made" in said[0]
+
+
+def test_a_read_only_cache(cache, monkeypatch):
+    """Nothing can be written in the cache: built in a private folder, one line."""
+    cache.mkdir()
+    cache.chmod(0o555)
+    real = tempfile.mkdtemp
+
+    def read_only(*args, dir=None, **kwargs):      # as root, permissions do not stop
+        if dir is not None and os.path.samefile(dir, cache):
+            raise PermissionError(errno.EROFS, os.strerror(errno.EROFS))
+        return real(*args, dir=dir, **kwargs)
+
+    monkeypatch.setattr(tempfile, "mkdtemp", read_only)
+    value, said = _answer()
+    assert value == 42 and not list(cache.iterdir())
+    assert len(said) == 1 and "cannot write the kernel cache" in said[0]
+    assert "building in" in said[0]
+    cache.chmod(0o755)
+
+
+def _full(monkeypatch, where=None):
+    """fsync reports a full disk (for the files under ``where``, else everywhere)."""
+    real = os.fsync
+
+    def fsync(fd):
+        if where is None or os.readlink(f"/proc/self/fd/{fd}").startswith(str(where)):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(fd)
+
+    monkeypatch.setattr(os, "fsync", fsync)
+
+
+def test_a_full_cache_builds_in_a_private_folder(cache, monkeypatch):
+    cache.mkdir()
+    _full(monkeypatch, cache)
+    value, said = _answer()
+    assert value == 42 and not list(cache.iterdir())
+    assert len(said) == 1 and "No space left on device" in said[0]
+
+
+def test_a_full_disk_everywhere_is_one_line(cache, monkeypatch):
+    cache.mkdir()
+    _full(monkeypatch)
+    with _one_error(r"cannot write the kernel cache .* nor .*No space left") as err:
+        _answer(SOURCE + "/* not in the private folder yet */\n")
+    assert "\n" not in str(err.value) and not list(cache.iterdir())
+
+
+def test_the_machine_kernels_through_a_failing_compiler_are_one_line(cache, tmp_path,
+                                                                     monkeypatch):
+    """backend='c' says so in one line; auto warns once and the reference answers."""
+    monkeypatch.setenv("CC", _script(tmp_path, "exit 1"))
+    m = reconkin.load("pa10-6c")
+    with _one_error("failed with status 1") as err:
+        m.jacobian_batch(np.zeros((3, 6)), backend="c")
+    assert "\n" not in str(err.value)
+    with _one_error("failed with status 1"):
+        compiled.library(6)
