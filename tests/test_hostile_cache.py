@@ -158,28 +158,21 @@ def test_a_damaged_entry_is_rebuilt_with_one_warning(cache, damage, says):
     assert stat.S_IMODE(path.stat().st_mode) & 0o022 == 0
 
 
-def _cnc_jacobian_code() -> str:
-    return ("import numpy as np, reconkin\n"
-            "m = reconkin.load('cnc-fig1b')\n"
-            "q = np.array([[10.0, 20.0, 30.0, 0.4, 0.5, 0.6]])\n"
-            "J = m.jacobian_batch(q, backend='c')\n"
-            "print(float(abs(J - m.jacobian_batch(q, backend='reference')).max()))\n")
-
-
-def test_a_truncated_kernel_library_is_rebuilt_not_a_sigbus(cache):
-    """A later process finds the machine's library truncated (it crashed with SIGBUS):
-    one warning line, rebuilt, the right numbers."""
-    m = reconkin.load("cnc-fig1b")
-    path = reconkin.native.library(m).path
+def test_a_truncated_library_is_rebuilt_not_a_sigbus(cache):
+    """A later process finds a library truncated (it crashed with SIGBUS): one warning
+    line, rebuilt, loaded."""
+    compiled.library(2)
+    path, = cache.glob("rk_*.so")
     data = path.read_bytes()
     path.with_name("cut").write_bytes(data[:len(data) // 3])
     os.replace(path.with_name("cut"), path)   # a new file (the loaded one stays intact)
-    run = subprocess.run([sys.executable, "-c", _cnc_jacobian_code()], capture_output=True,
-                         text=True, timeout=300, env=dict(os.environ))
-    assert run.returncode == 0, run.stderr
-    assert float(run.stdout) <= 1e-9
+    code = "from reconkin.ik import compiled; print(compiled.library(2).rk_attempts.__name__)"
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300, env=dict(os.environ))
+    assert run.returncode == 0 and "rk_attempts" in run.stdout, run.stderr
     said = [line for line in run.stderr.splitlines() if "RuntimeWarning" in line]
     assert len(said) == 1 and "is damaged" in said[0], run.stderr
+    assert path.read_bytes() == data
 
 
 def test_reconkin_ik_never_runs_a_planted_solver(cache, tmp_path):

@@ -379,8 +379,10 @@ def _verified(target: Path) -> int | None:
         problem = ("has no recorded digest" if recorded is None else
                    None if recorded == _digest_line(_sha256(fd), target.name) else
                    "is damaged (its content is not what was built)")
-    except (_Distrusted, OSError) as exc:
+    except _Distrusted as exc:
         problem = f"has a digest file that {exc}"
+    except OSError as exc:
+        problem = f"cannot be read ({one_line(exc.strerror or exc, 100)})"
     if problem:
         os.close(fd)
         _say(f"the cached kernel {one_line(target, 200)} {problem}: not loaded; "
