@@ -7,8 +7,8 @@ never a compiler left running."""
 
 from __future__ import annotations
 
-import ctypes
 import errno
+import hashlib
 import json
 import os
 import signal
@@ -25,6 +25,7 @@ import pytest
 import reconkin
 from reconkin import kernel_cache, kernels
 from reconkin.errors import MachineError
+from reconkin.frames import rotation_to_rpy
 from reconkin.ik import compiled
 
 pytestmark = pytest.mark.skipif(not compiled.available(), reason="no C compiler")
@@ -75,7 +76,7 @@ def _compile(tmp_path, marker) -> bytes:
     return so.read_bytes()
 
 
-def _one_error(match: str) -> "pytest.RaisesContext":
+def _one_error(match: str):
     return pytest.raises(MachineError, match=match)
 
 
@@ -100,7 +101,7 @@ def test_a_planted_library_with_its_digest_in_a_folder_others_can_write(cache, t
     marker = tmp_path / "marker"
     planted = _compile(tmp_path, marker)
     path.write_bytes(planted)
-    digest = kernel_cache._digest_line(__import__("hashlib").sha256(planted).hexdigest(),
+    digest = kernel_cache._digest_line(hashlib.sha256(planted).hexdigest(),
                                        path.name)
     kernel_cache._digest_path(path).write_text(digest)
     os.chmod(cache, 0o777)
@@ -186,10 +187,7 @@ def test_reconkin_ik_never_runs_a_planted_solver(cache, tmp_path):
     m = reconkin.load("pa10-6c")
     q = np.array([0.2, 0.3, 0.4, 0.5, 0.6, 0.7])
     T = m.fkine(q)
-    x, y, z = T[:3, 3]
-    from scipy.spatial.transform import Rotation
-    roll, pitch, yaw = Rotation.from_matrix(T[:3, :3]).as_euler("xyz")
-    pose = ",".join(repr(float(v)) for v in (x, y, z, roll, pitch, yaw))
+    pose = ",".join(repr(float(v)) for v in (*T[:3, 3], *rotation_to_rpy(T[:3, :3])))
     run = subprocess.run([sys.executable, "-m", "reconkin", "ik", "pa10-6c",
                           f"--pose={pose}", "--json"], capture_output=True, text=True,
                          timeout=300, env=dict(os.environ))
