@@ -94,9 +94,11 @@ def test_a_planted_library_is_never_loaded(cache, tmp_path):
     assert len(_answer()[1]) == 0                            # rebuilt: trusted again
 
 
-def test_a_planted_library_with_its_digest_in_a_folder_others_can_write(cache, tmp_path):
-    """A shared folder (mode 777) where a stranger planted a library and a matching
-    digest: the folder is refused in one line, a private one used."""
+@pytest.mark.parametrize("mode", [0o775, 0o777])
+def test_a_planted_library_with_its_digest_in_a_folder_others_can_write(cache, tmp_path,
+                                                                        mode):
+    """A shared folder (group- or world-writable) where a stranger planted a library
+    and a matching digest: the folder is refused in one line, a private one used."""
     path = _built(cache)
     marker = tmp_path / "marker"
     planted = _compile(tmp_path, marker)
@@ -104,10 +106,10 @@ def test_a_planted_library_with_its_digest_in_a_folder_others_can_write(cache, t
     digest = kernel_cache._digest_line(hashlib.sha256(planted).hexdigest(),
                                        path.name)
     kernel_cache._digest_path(path).write_text(digest)
-    os.chmod(cache, 0o777)
+    os.chmod(cache, mode)
     value, said = _answer()
     assert value == 42 and not marker.exists()
-    assert len(said) == 1 and "writable by others (mode 777): refused" in said[0]
+    assert len(said) == 1 and f"writable by others (mode {mode:o}): refused" in said[0]
     assert path.read_bytes() == planted                      # nothing written there
 
 
@@ -307,8 +309,10 @@ def test_a_cache_path_that_is_a_file(cache, tmp_path, monkeypatch):
 
 
 def test_a_read_only_cache(cache, monkeypatch):
-    """Nothing can be written in the cache: built in a private folder, one line."""
-    cache.mkdir()
+    """Nothing can be written in the cache: what is there is loaded; the rest is
+    built in a private folder, with one line."""
+    other = SOURCE + "/* built before the cache became read-only */\n"
+    assert _answer(other) == (42, [])
     cache.chmod(0o555)
     real = tempfile.mkdtemp
 
@@ -318,8 +322,10 @@ def test_a_read_only_cache(cache, monkeypatch):
         return real(*args, dir=dir, **kwargs)
 
     monkeypatch.setattr(tempfile, "mkdtemp", read_only)
+    before = sorted(cache.iterdir())
+    assert _answer(other) == (42, [])
     value, said = _answer()
-    assert value == 42 and not list(cache.iterdir())
+    assert value == 42 and sorted(cache.iterdir()) == before
     assert len(said) == 1 and "cannot write the kernel cache" in said[0]
     assert "building in" in said[0]
     cache.chmod(0o755)

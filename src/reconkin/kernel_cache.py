@@ -80,6 +80,8 @@ _SAID: set = set()                       # warnings given in this process
 _lock = threading.Lock()
 _PRIVATE: list[Path] = []                # this process's temporary cache, once made
 _OTHERS = stat.S_IWGRP | stat.S_IWOTH
+_OPEN_FLAGS = (os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
+               | getattr(os, "O_NONBLOCK", 0))          # a FIFO does not block
 
 
 class _Unwritable(Exception):
@@ -212,7 +214,10 @@ def _run(command: list[str], timeout: float, cwd: Path | None = None
 def _kill(proc: subprocess.Popen) -> None:
     """Kill ``proc``'s process group (it leads its own session) and reap it."""
     with contextlib.suppress(OSError):
-        os.killpg(proc.pid, signal.SIGKILL)
+        if hasattr(os, "killpg"):
+            os.killpg(proc.pid, signal.SIGKILL)
+        else:                                              # no process groups (Windows)
+            proc.kill()
     with contextlib.suppress(OSError, subprocess.TimeoutExpired):
         proc.wait(timeout=5)
     for stream in (proc.stdout, proc.stderr):
@@ -265,7 +270,7 @@ def _say(text: str) -> None:
 
 def _owner_problem(st: os.stat_result) -> str | None:
     """Why a file or folder of these attributes is not trusted, or None."""
-    if st.st_uid != os.geteuid():
+    if hasattr(os, "geteuid") and st.st_uid != os.geteuid():
         return f"is owned by another user (uid {st.st_uid})"
     if st.st_mode & _OTHERS:
         return f"is writable by others (mode {stat.S_IMODE(st.st_mode):o})"
@@ -346,8 +351,7 @@ def _open_trusted(path: Path) -> int:
         It is not trusted (the message says why).
     """
     try:
-        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0)
-                     | getattr(os, "O_NONBLOCK", 0))
+        fd = os.open(path, _OPEN_FLAGS)
     except FileNotFoundError:
         raise
     except OSError as exc:
