@@ -241,13 +241,14 @@ def _wait_for(path, seconds=30):
     end = time.monotonic() + seconds
     while not path.exists() and time.monotonic() < end:
         time.sleep(0.05)
+    assert path.exists(), "the fake compiler did not start its child"
     return [int(p) for p in path.read_text().split()]
 
 
 def test_a_compiler_that_hangs_is_stopped_with_its_children(cache, tmp_path, monkeypatch):
     pids = _hanging(tmp_path, monkeypatch)
-    monkeypatch.setenv("RECONKIN_CC_TIMEOUT", "1")
-    with _one_error(r"did not finish within 1 s and was stopped") as err:
+    monkeypatch.setenv("RECONKIN_CC_TIMEOUT", "3")     # time to start, even when busy
+    with _one_error(r"did not finish within 3 s and was stopped") as err:
         _answer()
     assert "\n" not in str(err.value)
     assert not any(_alive(p) for p in _wait_for(pids))
