@@ -208,6 +208,43 @@ def test_a_journal_that_is_not_a_file_is_refused(tmp_path, capsys, good_db):
     _assert_refused(capsys, tmp_path, _three(db), "-journal", "not a regular file")
 
 
+def _csv(path: Path) -> Path:
+    """A two-position path for ``select``."""
+    path.write_text("x,y,z\n500,0,500\n510,0,500\n")
+    return path
+
+
+@pytest.mark.parametrize("name, plant", [
+    ("-journal", os.mkfifo),
+    ("-journal", lambda p: Path(p).write_text("my notes, not a journal\n")),
+    ("-wal", lambda p: Path(p).write_bytes(b"\x37\x7f\x06\x82" + bytes(60))),
+    ("-wal", os.mkfifo),
+])
+def test_a_journal_or_log_beside_a_missing_db_is_refused_not_deleted(tmp_path, capsys,
+                                                                     name, plant):
+    db = tmp_path / "new.sqlite"
+    plant(f"{db}{name}")
+    poses = _csv(tmp_path / "p.csv")
+    for argv in (["catalogue", "build", "--db", db, *BUILD],
+                 ["select", "--poses", poses, "--geometry", "pa10-modules", "--db", db,
+                  "--types", "TTT", "--workers", "1"]):
+        before = _snapshot(tmp_path)
+        status = main([str(a) for a in argv])
+        out, err = capsys.readouterr()
+        assert status == 2 and out == "", (argv, err)
+        _one_line(err, "reconkin: error:", f"new.sqlite{name}: beside the",
+                  f"refusing to use {db}")
+        assert _snapshot(tmp_path) == before and not db.exists(), argv
+
+
+def test_a_log_beside_a_catalogue_is_refused_not_applied(tmp_path, capsys, good_db):
+    db = tmp_path / "c.sqlite"
+    db.write_bytes(good_db)
+    Path(f"{db}-wal").write_bytes(b"\x37\x7f\x06\x82" + bytes(60))
+    _assert_refused(capsys, tmp_path, [["build", "--db", db, *BUILD]], "c.sqlite-wal",
+                    "write-ahead log")
+
+
 _INTERRUPTED_WRITE = """
 import os, sqlite3, sys
 con = sqlite3.connect(sys.argv[1], isolation_level=None)

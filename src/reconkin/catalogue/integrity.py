@@ -3,8 +3,9 @@
 :func:`check_file` looks at a path before SQLite opens it: a FIFO, device or socket
 is refused without blocking, a file that is not SQLite or is another application's
 database is refused (and left untouched), a write-ahead-log file is refused, and so is
-a file beside it named like its journal that is not a SQLite journal (SQLite would
-delete it silently). :func:`verify` checks an open connection (``PRAGMA quick_check``,
+a file beside it — beside a missing file too — named like its journal that is not a
+SQLite journal, or named like its write-ahead log (SQLite would delete either
+silently, or apply the log). :func:`verify` checks an open connection (``PRAGMA quick_check``,
 the tables, the ``meta`` table, no triggers), and :func:`sqlite_message` turns an
 SQLite error into one line naming the file.
 
@@ -106,8 +107,8 @@ class OpenDatabase:
 def check_file(path: str | os.PathLike, create: bool, kind: DatabaseKind = CATALOGUE) -> bool:
     """Check that ``path`` is a ``kind`` file (a catalogue), or (with ``create``) may become one.
 
-    Looks at the file's header only (and at a ``-journal`` file beside it); nothing is
-    written. A path that is not a regular file (a FIFO, a device, a socket) is refused
+    Looks at the file's header only (and at ``-journal`` and ``-wal`` files beside it,
+    also when it is missing); nothing is written. A path that is not a regular file (a FIFO, a device, a socket) is refused
     before it is opened.
 
     Returns
@@ -121,8 +122,8 @@ def check_file(path: str | os.PathLike, create: bool, kind: DatabaseKind = CATAL
     MachineError
         The file cannot be read, is not a regular file, is not SQLite, is another
         application's database, uses write-ahead logging, or has a file beside it named
-        like its journal that is not a SQLite journal; or it is missing and ``create``
-        is False.
+        like its journal that is not a SQLite journal, or one named like its
+        write-ahead log; or it is missing and ``create`` is False.
     """
     p = Path(path)
     try:
@@ -136,6 +137,7 @@ def check_file(path: str | os.PathLike, create: bool, kind: DatabaseKind = CATAL
                                f"'{kind.make.format(path=p)}')") from None
         if not p.parent.is_dir():
             raise MachineError(f"{p}: directory {p.parent} does not exist") from None
+        _check_journal(p, kind)
         return False
     except NotADirectoryError:
         raise MachineError(f"{p}: {p.parent} is not a folder") from None
@@ -194,12 +196,22 @@ def _read_head(p: Path, size: int, what: str) -> bytes:
 
 
 def _check_journal(p: Path, kind: DatabaseKind = CATALOGUE) -> None:
-    """Refuse a ``-journal`` file beside ``p`` that SQLite would otherwise delete.
+    """Refuse a ``-journal`` file beside ``p`` that SQLite would otherwise delete, and
+    any ``-wal`` file.
 
     A journal SQLite wrote starts with its magic number (a transaction in progress, or
     one interrupted: SQLite rolls it back) or, once finished, with zeros; anything else
-    is not a SQLite journal and would be discarded silently by the next writer.
+    is not a SQLite journal and would be discarded silently by the next writer. A
+    ``-wal`` file (reconkin never writes one) would make SQLite open ``p`` in
+    write-ahead-log mode, apply the log's pages to it and delete it, or, for a missing
+    or empty ``p``, delete it. (A ``-shm`` file is used only with a ``-wal`` file.)
     """
+    wal = Path(f"{p}-wal")
+    if os.path.lexists(wal):
+        raise MachineError(f"{wal}: beside the {kind.noun} and named like its write-ahead "
+                           f"log, which SQLite would apply to it or delete; refusing to use "
+                           f"{p} (move {wal.name} away if it is not needed; nothing was "
+                           f"changed)")
     j = Path(f"{p}-journal")
     try:
         st = os.lstat(j)
