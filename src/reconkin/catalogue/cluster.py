@@ -123,7 +123,8 @@ def run_dask(tasks: Sequence[dict], client: "distributed.Client",
         3). The task function never raises for a structure (an analysis that fails is
         an ``error`` record), so such a failure is the cluster's: a lost worker past
         the scheduler's allowed failures, a communication error. After that many, the
-        structure is stored as ``error`` with the exception.
+        structure's record is an ``error`` with the exception and ``cause``
+        ``"environment"``: not stored (see :mod:`.sweep`).
 
     Notes
     -----
@@ -157,6 +158,7 @@ def run_dask(tasks: Sequence[dict], client: "distributed.Client",
                     continue
                 rec = job_failure(task, "error", f"dask: {type(exc).__name__}: {exc} "
                                      f"(after {attempt + 1} attempts)", 0.0)
+                rec["cause"] = "environment"        # the cluster's: never stored
             fut.release()
             yield rec
     finally:

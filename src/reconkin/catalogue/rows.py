@@ -33,7 +33,8 @@ _CODE = re.compile(r"^[RT][+-]?\d{1,4}(\.[RT][+-]?\d{1,4}){0,11}$")
 
 def encode_record(r: dict[str, Any], time_limit: float, finished: str
                   ) -> tuple[tuple, list[tuple[str, str]]]:
-    """The ``structures`` row of an analysis record and its ``singular_classes`` rows.
+    """The ``structures`` row of an analysis record and its ``singular_classes`` rows
+    (``time_limit``: the record's own, if it has one, as a second try has).
 
     Raises
     ------
@@ -53,7 +54,7 @@ def encode_record(r: dict[str, Any], time_limit: float, finished: str
            None if sing is None else json.dumps(sing, sort_keys=True),
            None if sing is None else int(bool(sing["singular_everywhere"])),
            None if sing is None else int(bool(sing["complete"])),
-           r.get("message"), float(r["wall_time"]), float(time_limit),
+           r.get("message"), float(r["wall_time"]), float(r.get("time_limit", time_limit)),
            r.get("worker"), finished)
     return row, [(r["code"], c) for c in r.get("classes") or ()]
 

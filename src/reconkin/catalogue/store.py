@@ -171,7 +171,8 @@ class Catalogue(OpenDatabase):
             As returned by :func:`reconkin.catalogue.analyse` (plus ``worker``), or a
             ``timeout``/``error`` record with ``message``.
         time_limit : float
-            The per-structure limit the records ran under (seconds), stored per row.
+            The per-structure limit the records ran under (seconds), stored per row
+            (a record with its own ``time_limit``, a second try, keeps that).
         replace : bool
             Replace a row already present (a retried structure); otherwise a present
             code is left as it is (idempotent).

@@ -6,7 +6,14 @@ writes their rows in transactions as they arrive. Interrupt it at any point (Ctr
 ``kill -9``, a crash) and run it again: it analyses only what is missing, and every
 structure ends up present exactly once. A file that cannot be used or written is
 refused before anything is analysed; Ctrl-C raises :class:`BuildInterrupted`, which
-says how many rows the file holds. The local pool is :mod:`.pool`, the Dask path
+says how many rows the file holds.
+
+A structure whose worker process died, or that failed because of the environment
+(:func:`~reconkin.catalogue.worker.environment_failure`), or that timed out, is tried
+once more at the end of the run, in fresh worker processes (a timeout with
+:data:`TIMEOUT_RETRY_FACTOR` times its limit). A failure of the environment is never
+stored, even then: the summary's ``not_stored`` names those structures, and the next
+run tries them again. The local pool is :mod:`.pool`, the Dask path
 :mod:`.cluster`; this module chooses one, resumes, and commits the records with progress.
 
 Examples
@@ -24,6 +31,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from contextlib import closing
 import os
 import random
 import sys
@@ -31,6 +39,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, ContextManager, Iterable, Iterator, Sequence
 
+from ..display import one_line
 from ..errors import MachineError
 from ..files import check_writable
 from ..progress import progress_bar
@@ -41,10 +50,10 @@ from .store import STATUSES, Catalogue, check_file
 from .structures import DEFAULT_TEMPLATE, GeometryTemplate, Structure, structures
 from .worker import DEFAULT_GRACE
 
-__all__ = ["build", "run_sweep", "BuildSummary", "BuildInterrupted", "run_local", "run_dask", "dask_client",
-           "default_workers", "check_db_writable", "DEFAULT_TIME_LIMIT",
+__all__ = ["build", "run_sweep", "BuildSummary", "BuildInterrupted", "run_local", "run_dask",
+           "dask_client", "default_workers", "check_db_writable", "DEFAULT_TIME_LIMIT",
            "DEFAULT_CONNECT_TIMEOUT", "MAX_TIME_LIMIT", "MAX_CONNECT_TIMEOUT", "MAX_WORKERS",
-           "PROGRESS_LINE_SECONDS"]
+           "PROGRESS_LINE_SECONDS", "TIMEOUT_RETRY_FACTOR"]
 
 #: Seconds one structure may take before it is stored as ``timeout``.
 DEFAULT_TIME_LIMIT = 60.0
@@ -58,6 +67,10 @@ MAX_CONNECT_TIMEOUT = 86400.0
 MAX_WORKERS = 256
 #: Seconds between progress lines when stderr is not a terminal.
 PROGRESS_LINE_SECONDS = 30.0
+#: A structure that timed out is tried again at the end of the run with this many times
+#: its time limit (at most :data:`MAX_TIME_LIMIT`): under load (other processes, the
+#: other workers) a structure of a few seconds can pass a limit of a minute.
+TIMEOUT_RETRY_FACTOR = 2.0
 _ORDER_SEED = 20140101          # the order in which a build analyses its structures
 
 
@@ -82,6 +95,12 @@ class BuildSummary:
     unfinished : dict
         Selected structures stored as ``timeout`` or ``error`` after the build, by
         status (empty when every selected structure is ``ok``).
+    not_stored : dict
+        Structures that this run could not work on because of the environment (see
+        :func:`~reconkin.catalogue.worker.environment_failure`), twice: code -> the
+        message. Nothing is stored for them; the next run tries them again.
+    retried : int
+        Structures this run tried twice (see :func:`attempts`).
     """
 
     selected: int
@@ -91,12 +110,48 @@ class BuildSummary:
     elapsed: float = 0.0
     executor: str = ""
     unfinished: dict = field(default_factory=dict)
+    not_stored: dict = field(default_factory=dict)
+    retried: int = 0
 
     def to_json(self) -> dict:
         """The summary as a JSON-ready dict."""
         return {"selected": self.selected, "present": self.present, "added": self.added,
                 "statuses": self.statuses, "elapsed": self.elapsed, "executor": self.executor,
-                "unfinished": self.unfinished}
+                "unfinished": self.unfinished, "not_stored": self.not_stored,
+                "retried": self.retried}
+
+    def unfinished_message(self, verb: str, command: str, see: str = "",
+                           kept: bool = True) -> str:
+        """One line saying how many selected structures are not done (``verb`` + "d")
+        and what does them, or ``""`` if none: those stored as ``timeout`` or ``error``
+        (``--retry`` does them again; ``see`` follows their counts) and those not
+        stored (any run does them). ``kept=False``: the file is not kept (no
+        ``--retry`` then: every run does them all).
+
+        Examples
+        --------
+        >>> s = BuildSummary(selected=4, present=0, unfinished={"timeout": 1},
+        ...                  not_stored={"TTT": "OSError: rk_1.so: file too short"})
+        >>> print(s.unfinished_message("evaluate", "'reconkin select'"))
+        2 of the 4 selected structures are not evaluated: 1 stored as timeout, 1 not stored (the failure is this machine's, not the structure's: OSError: rk_1.so: file too short); run 'reconkin select' again with --retry timeout once the failure is mended to evaluate them again
+        >>> BuildSummary(selected=4, present=4).unfinished_message("analyse", "the build")
+        ''
+        """
+        stored = sorted(self.unfinished.items())
+        n = sum(self.unfinished.values()) + len(self.not_stored)
+        if not n:
+            return ""
+        ended = "stored as" if kept else "ended as"
+        parts = [", ".join(f"{k} {ended} {st}" for st, k in stored) + see] if stored else []
+        if self.not_stored:
+            why = one_line(next(iter(self.not_stored.values())), 200)
+            parts.append(f"{len(self.not_stored)} not stored (the failure is this "
+                         f"machine's, not the structure's: {why})")
+        retry = "".join(f" --retry {st}" for st, _ in stored) if kept else ""
+        how = (f" with{retry}" if retry else "") + \
+            (" once the failure is mended" if self.not_stored else "")
+        return (f"{n} of the {self.selected} selected structures are not {verb}d: "
+                f"{', '.join(parts)}; run {command} again{how} to {verb} them again")
 
 
 def _task(s: Structure, template: GeometryTemplate, time_limit: float) -> dict:
@@ -281,10 +336,10 @@ def run_sweep(db: str | os.PathLike, open_store: Callable[[], ContextManager[Any
     Connects to Dask (if ``dask``), opens the file (``open_store()``, a context manager
     whose value has ``len``), asks ``plan(store)`` for the tasks still to do and the
     codes whose rows they replace, runs the tasks on the local pool (``workers``) or
-    Dask, and commits the records in batches as they arrive
-    (``insert(store, records, replace)`` returns the rows added), with progress
+    Dask (:func:`attempts`: some twice), and commits the records in batches as they
+    arrive (``insert(store, records, replace)`` returns the rows added), with progress
     labelled ``label``; then ``finish(store)``. ``summary`` counts what is done
-    (``added``, ``statuses``, ``executor``).
+    (``added``, ``statuses``, ``executor``, ``not_stored``).
 
     Raises
     ------
@@ -302,11 +357,11 @@ def run_sweep(db: str | os.PathLike, open_store: Callable[[], ContextManager[Any
             tasks, again = plan(store)
             if client is not None:
                 summary.executor = f"dask:{dask}"
-                records = run_dask(tasks, client, grace) if tasks else iter(())
+                records = attempts(tasks, lambda ts: run_dask(ts, client, grace))
             else:
                 n = workers or default_workers()
                 summary.executor = f"local:{n}"
-                records = run_local(tasks, n, grace) if tasks else iter(())
+                records = attempts(tasks, lambda ts: run_local(ts, n, grace))
             try:
                 _write(store, records, len(tasks), again, insert, summary, progress,
                        batch_seconds, progress_every, label)
@@ -326,6 +381,53 @@ def run_sweep(db: str | os.PathLike, open_store: Callable[[], ContextManager[Any
             cluster.close()
 
 
+def attempts(tasks: Sequence[dict], execute: Callable[[Sequence[dict]], Iterator[dict]]
+             ) -> Iterator[dict]:
+    """The last record of each task, run by ``execute(tasks)`` (an iterator of records).
+
+    A task whose record is a ``timeout``, or has a ``cause`` (its worker process died,
+    or the environment failed), is run once more after all the others, in a second
+    ``execute`` (fresh worker processes), a timeout with :data:`TIMEOUT_RETRY_FACTOR`
+    times its limit. The record of that second try is the last: it has ``tries`` (2)
+    and ``time_limit``, and if it failed again its message says it was tried twice.
+    """
+    if not tasks:
+        return
+    by_code = {t["code"]: t for t in tasks}
+    first: dict[str, dict] = {}                 # code -> the record of its first try
+    again: dict[str, dict] = {}                 # code -> the task of its second try
+    with closing(execute(tasks)) as records:
+        for rec in records:
+            task = _second_try(by_code[rec["code"]], rec)
+            if task is None:
+                yield rec
+            else:
+                first[rec["code"]], again[rec["code"]] = rec, task
+    if not again:
+        return
+    with closing(execute(list(again.values()))) as records:
+        for rec in records:
+            yield _last(rec, first[rec["code"]], again[rec["code"]])
+
+
+def _second_try(task: dict, rec: dict) -> dict | None:
+    """The task to run again after its record ``rec``, or None if ``rec`` is its last."""
+    if rec["status"] == "timeout":
+        limit = min(float(task["time_limit"]) * TIMEOUT_RETRY_FACTOR, MAX_TIME_LIMIT)
+        return dict(task, time_limit=limit)
+    return task if rec.get("cause") is not None else None
+
+
+def _last(rec: dict, first: dict, task: dict) -> dict:
+    """The record of a second try of ``task`` (whose first record was ``first``)."""
+    rec["tries"], rec["time_limit"] = 2, task["time_limit"]
+    if rec["status"] != "ok" and rec.get("cause") != "environment":
+        how = (f"with {TIMEOUT_RETRY_FACTOR:g} times the time limit"
+               if first["status"] == "timeout" else "in a fresh worker process")
+        rec["message"] = f"tried twice, the second time {how}: {rec.get('message')}"
+    return rec
+
+
 def _rows_in(store) -> int | None:
     """Rows in the file, or None if they cannot be counted now."""
     try:
@@ -340,9 +442,10 @@ def _write(store, records: Iterator[dict], total: int, again: set[str],
            progress_every: float = PROGRESS_LINE_SECONDS, label: str = "catalogue") -> None:
     """Commit records in batches as they arrive; flush what is there on interruption.
 
-    A failed commit (a :class:`MachineError`: disk full, file locked) stops the build:
-    the workers are stopped and the rows not yet committed are lost, those committed
-    before stay.
+    A record whose ``cause`` is ``"environment"`` is not a result: it is never written,
+    only named in ``summary.not_stored``. A failed commit (a :class:`MachineError`: disk
+    full, file locked) stops the build: the workers are stopped and the rows not yet
+    committed are lost, those committed before stay.
     """
     batch: list[dict] = []
     last = time.monotonic()
@@ -361,9 +464,13 @@ def _write(store, records: Iterator[dict], total: int, again: set[str],
         with progress_bar(total, label, enabled=progress, unit="structures",
                           lines_every=progress_every) as bar:
             for rec in records:
+                bar.advance()
+                summary.retried += rec.get("tries", 1) > 1
+                if rec.get("cause") == "environment":
+                    summary.not_stored[rec["code"]] = rec.get("message")
+                    continue
                 batch.append(rec)
                 summary.statuses[rec["status"]] = summary.statuses.get(rec["status"], 0) + 1
-                bar.advance()
                 if time.monotonic() - last >= batch_seconds:
                     flush()
     except MachineError:

@@ -15,6 +15,12 @@ So a structure never hangs a sweep, and a dying child never takes the pool down.
 same sandboxes run inside Dask workers (:func:`dask_task`), where signals cannot reach
 worker threads.
 
+A failure record says, in ``cause``, when the failure was not a verdict about the
+structure: ``"worker"`` (the child died, or answered out of step) or ``"environment"``
+(an exception that :func:`environment_failure` attributes to the machine the worker
+runs on). :mod:`.sweep` tries such a structure again and never stores an
+``"environment"`` record.
+
 A task names its job (``task["job"]``, default ``"analyse"``): one of the fixed table
 :data:`JOBS` — the catalogue's analysis, or the evaluation of a structure on a path of
 :mod:`reconkin.select` — never code to run.
@@ -27,6 +33,7 @@ import os
 import selectors
 import signal
 import socket
+import sqlite3
 import subprocess
 import sys
 import tempfile
@@ -35,10 +42,11 @@ import time
 from importlib import import_module
 from typing import Any, NamedTuple
 
-from ..errors import MachineError
+from ..errors import InternalError, MachineError
 
 __all__ = ["Sandbox", "failure_record", "job_failure", "describe_exit", "run_task", "dask_task",
-           "Job", "JOBS", "DEFAULT_GRACE", "DEFAULT_START_TIMEOUT"]
+           "environment_failure", "Job", "JOBS", "ENVIRONMENT_ERRORS", "DEFAULT_GRACE",
+           "DEFAULT_START_TIMEOUT"]
 
 #: Seconds past the time limit before the parent kills a child that does not answer.
 DEFAULT_GRACE = 5.0
@@ -81,11 +89,55 @@ class Job(NamedTuple):
         return getattr(import_module(self.module), name)
 
 
+#: Exceptions that are the environment's, not a verdict about the structure being worked
+#: on: the operating system (a file, the disk, a permission, a library that ``ctypes``
+#: cannot load), memory, a module or compiled extension that cannot be imported, an
+#: SQLite file (the shipped catalogue), a subprocess (the compiler), and a failed
+#: cross-check of a result (a damaged library or a bug in reconkin).
+ENVIRONMENT_ERRORS = (OSError, MemoryError, ImportError, sqlite3.Error,
+                      subprocess.SubprocessError, InternalError)
+
+
+def environment_failure(exc: BaseException) -> bool:
+    """Whether ``exc`` is the environment's failure rather than a verdict on a structure.
+
+    True if ``exc``, or an exception it was raised while handling (its ``__cause__``
+    or ``__context__``, as a :class:`~reconkin.errors.MachineError` that reports a
+    library that cannot be loaded), is one of :data:`ENVIRONMENT_ERRORS`. Any other
+    exception (a ``MachineError`` or other ``ValueError``, an ``ArithmeticError``, a
+    ``RecursionError``, ...) comes from working on the structure's own data: it is
+    the structure's result, stored as ``error``.
+
+    Examples
+    --------
+    >>> environment_failure(OSError("rk_1.so: file too short"))
+    True
+    >>> environment_failure(MachineError("the structure has no joint 7"))
+    False
+    >>> try:
+    ...     try:
+    ...         raise OSError("rk_1.so: file too short")
+    ...     except OSError:
+    ...         raise MachineError("cannot load the kernel") from None
+    ... except MachineError as exc:
+    ...     environment_failure(exc)
+    True
+    """
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, ENVIRONMENT_ERRORS):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
 #: The jobs a task may name: a fixed table, so that a task never names code to run.
 JOBS = {"analyse": Job("reconkin.catalogue.worker", "analyse_task", "failure_record",
                        "'reconkin catalogue build --retry {status}' analyses it again",
                        ("sympy", "reconkin.catalogue.analysis")),
-        "evaluate": Job("reconkin.select.worker", "evaluate_task", "failure_record", "",
+        "evaluate": Job("reconkin.select.worker", "evaluate_task", "failure_record",
+                        "'reconkin select ... --retry {status}' evaluates it again",
                         ("reconkin.select.worker", "reconkin.ik.solver"))}
 
 
@@ -177,8 +229,10 @@ def run_task(task: dict) -> dict[str, Any]:
         return job_failure(task, "timeout", f"exceeded the time limit of {limit:g} s",
                            time.perf_counter() - start)
     except Exception as exc:  # recorded as the row's status and message, never dropped
-        return job.function(job.failure)(task, "error", f"{type(exc).__name__}: {exc}",
-                                         time.perf_counter() - start)
+        record = job.function(job.failure)(task, "error", f"{type(exc).__name__}: {exc}",
+                                           time.perf_counter() - start)
+        if environment_failure(exc):
+            record["cause"] = "environment"
     finally:
         signal.signal(signal.SIGALRM, previous)
     return record
@@ -443,12 +497,14 @@ class Sandbox:
                 return rec
             self.kill()                  # out of step: do not trust it with another task
             return self._failure(task, "error", f"the worker process {self.worker} "
-                                 f"answered {line[:60]!r}, not the record of this structure")
+                                 f"answered {line[:60]!r}, not the record of this structure",
+                                 cause="worker")
         if self.proc is None:
             task, self.task = self.task, None
             detail = f" (last line on its stderr: {self._detail})" if self._detail else ""
             return self._failure(task, "error", f"the worker process {self.worker} "
-                                 f"{describe_exit(self._status)} while analysing it{detail}")
+                                 f"{describe_exit(self._status)} while analysing it{detail}",
+                                 cause="worker")
         return None
 
     def expire(self) -> dict:
@@ -459,10 +515,13 @@ class Sandbox:
         return self._failure(task, "timeout", f"exceeded the time limit of {limit:g} s "
                              f"(worker killed {self.grace:g} s after it)")
 
-    def _failure(self, task: dict, status: str, why: str) -> dict:
-        """The ``status`` record of ``task``: why, and which ``--retry`` analyses it again."""
+    def _failure(self, task: dict, status: str, why: str, cause: str | None = None) -> dict:
+        """The ``status`` record of ``task``: why, which ``--retry`` analyses it again,
+        and its ``cause`` (if given)."""
         rec = job_failure(task, status, why, time.monotonic() - self.started)
         rec["worker"] = self.worker
+        if cause is not None:
+            rec["cause"] = cause
         return rec
 
     def run(self, task: dict) -> dict:

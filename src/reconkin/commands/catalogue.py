@@ -5,7 +5,8 @@ SQLite file, resumably; ``query`` lists the structures that match filters; ``sho
 prints one structure's row. The file's schema is public (docs/catalogue.md).
 
 Exit status: 0; 1 when ``build`` leaves selected structures stored as ``timeout`` or
-``error`` (its last line says so, and which ``--retry`` analyses them again); 2 for bad
+``error``, or not stored because the machine failed (its last line says so, and which
+``--retry`` analyses them again); 2 for bad
 input — a refused file (foreign, damaged, special, read-only for ``build``) or option —
 in one line; 130 after Ctrl-C, in one line saying what the catalogue holds.
 ``--json`` output is strict JSON: ``null`` for numbers that are not finite.
@@ -151,14 +152,12 @@ def _build(args: argparse.Namespace) -> int:
         st = ", ".join(f"{v} {k}" for k, v in sorted(summary.statuses.items())) or "nothing to do"
         print(f"{args.db}: {summary.selected} structures selected, {summary.present} present "
               f"already, {summary.added} added ({st}) in {summary.elapsed:.1f} s on "
-              f"{summary.executor}")
-    if summary.unfinished:
-        counts = ", ".join(f"{n} stored as {st}" for st, n in sorted(summary.unfinished.items()))
-        again = " ".join(f"--retry {st}" for st in sorted(summary.unfinished))
-        print(f"reconkin: {sum(summary.unfinished.values())} of the {summary.selected} "
-              f"selected structures are not analysed: {counts} (see 'reconkin catalogue "
-              f"query --status ...'); run the build again with {again} to analyse them "
-              f"again", file=sys.stderr)
+              f"{summary.executor}" + (f"; {summary.retried} tried twice" if summary.retried
+                                       else ""))
+    unfinished = summary.unfinished_message(
+        "analyse", "the build", see=" (see 'reconkin catalogue query --status ...')")
+    if unfinished:
+        print(f"reconkin: {unfinished}", file=sys.stderr)
         return 1
     return 0
 

@@ -1,8 +1,10 @@
 """``reconkin select``: rank the structures of the CNC-R GKM on a path (CSV) under a
 geometry file, on worker processes or Dask, resumably (``--db``).
 
-Exit status: 0 (also when the filters match nothing, or nothing is feasible); 2 for
-bad input (geometry, CSV, database, options) in one line; 130 after Ctrl-C, in one
+Exit status: 0 (also when the filters match nothing, or nothing is feasible); 1 when
+selected structures are stored as ``timeout`` or ``error``, or could not be evaluated
+because the machine failed (the last line says so, and what evaluates them again); 2
+for bad input (geometry, CSV, database, options) in one line; 130 after Ctrl-C, in one
 line saying how many structures the database holds.
 """
 
@@ -24,6 +26,7 @@ HELP = "rank the structures of the CNC-R GKM on a path (CSV) under a geometry fi
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ..catalogue.store import STATUSES
     from ..catalogue.structures import FAMILIES
     parser.add_argument("--poses", required=True, metavar="PATH.csv",
                         help="the path: header x,y,z,roll,pitch,yaw (pose), x,y,z "
@@ -46,6 +49,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--db", default=None, metavar="results.sqlite",
                         help="results database: made if missing, completed if a sweep was "
                              "interrupted (default: a temporary one)")
+    parser.add_argument("--retry", action="append", default=[],
+                        choices=[s for s in STATUSES if s != "ok"],
+                        help="with --db: evaluate again the structures stored with this "
+                             "status (repeatable)")
     parser.add_argument("--json", action="store_true",
                         help="print every structure evaluated, with its figures, as JSON")
     parser.add_argument("-o", "--output", default=None, metavar="F.png",
@@ -61,6 +68,9 @@ def _task(args, given: str) -> str:
 def _check(args) -> None:
     if args.top < 1:
         raise MachineError(f"--top must be 1 or more, got {args.top}")
+    if args.retry and args.db is None:
+        raise MachineError("--retry goes with --db (without it, nothing is kept "
+                           "between runs)")
     if args.output is not None:
         from ..singularity.plots import check_outputs
         check_outputs(args.output)
@@ -86,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     try:
         r = sweep(geometry, Ts, task, types=args.types, family=args.family,
-                  workers=args.workers, dask=args.dask, db=args.db)
+                  workers=args.workers, dask=args.dask, db=args.db, retry=args.retry)
     except SweepInterrupted as exc:
         print(f"reconkin: {exc.message}", file=sys.stderr)
         return 130
@@ -98,6 +108,11 @@ def run(args: argparse.Namespace) -> int:
         _print_json(r, task, args.top)
     else:
         _print_table(r, args.top)
+    unfinished = r.summary.unfinished_message("evaluate", "the same command",
+                                              kept=args.db is not None)
+    if unfinished:
+        print(f"reconkin: {unfinished}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -106,6 +121,8 @@ def _print_json(r, task: str, top: int) -> None:
     print_json({"task": task, "db": r.db, "selected": r.selected, "evaluated": r.evaluated,
                 "feasible": r.feasible, "executor": r.summary.executor,
                 "present": r.summary.present, "added": r.summary.added,
+                "retried": r.summary.retried, "unfinished": r.summary.unfinished,
+                "not_stored": r.summary.not_stored,
                 "structures": r.ranking, "failed": r.failed,
                 "ranking": [{"rank": k, "code": e["code"], "q": r.q[e["code"]]}
                             for k, e in enumerate(best, start=1)]})
@@ -131,6 +148,7 @@ def _print_table(r, top: int) -> None:
         for c in cells:
             print("  ".join(x.ljust(w) for x, w in zip(c, widths)).rstrip())
     failed = f", {len(r.failed)} timed out or failed" if r.failed else ""
+    failed += f", {r.summary.retried} tried twice" if r.summary.retried else ""
     shown = f"; the first {len(best)} shown (* on the Pareto front)" if best else \
         "; no structure is feasible for this path"
     print(f"{r.selected} structures selected, {r.evaluated} evaluated, {r.feasible} "

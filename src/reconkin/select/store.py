@@ -17,7 +17,8 @@ joint values along the path of a feasible structure (float64, little-endian, sha
 (N, 6)), NULL otherwise. The file is checked like a catalogue
 (:mod:`reconkin.catalogue.integrity`: header, ``PRAGMA quick_check``, tables, no
 triggers), each write is one transaction, and inserting a code present already is a
-no-op, so a killed sweep leaves whole rows and a rerun adds only what is missing.
+no-op (unless its row is to be replaced: a retried ``timeout`` or ``error``), so a
+killed sweep leaves whole rows and a rerun adds only what is missing.
 
 Examples
 --------
@@ -161,13 +162,19 @@ class Results(OpenDatabase):
         (n,) = self._run("SELECT count(*) FROM evaluations")[0]
         return n
 
-    def codes(self) -> set[str]:
-        """Codes present."""
-        return {c for (c,) in self._run("SELECT code FROM evaluations")}
+    def codes(self, statuses: Iterable[str] | None = None) -> set[str]:
+        """Codes present, optionally only those with one of ``statuses``."""
+        if statuses is None:
+            return {c for (c,) in self._run("SELECT code FROM evaluations")}
+        wanted = list(statuses)
+        return {c for (c,) in self._run(
+            f"SELECT code FROM evaluations WHERE status IN ({', '.join('?' * len(wanted))})",
+            wanted)}
 
-    def insert(self, records: Iterable[dict[str, Any]]) -> int:
+    def insert(self, records: Iterable[dict[str, Any]], replace: bool = False) -> int:
         """Write worker records in one transaction; return how many rows were added
-        (a code present already is left as it is).
+        (a code present already is left as it is, unless ``replace``: a retried
+        structure).
 
         Raises
         ------
@@ -180,6 +187,9 @@ class Results(OpenDatabase):
         try:
             con.execute("BEGIN IMMEDIATE")
             try:
+                if replace:
+                    con.executemany("DELETE FROM evaluations WHERE code = ?",
+                                    [(row[0],) for row in rows])
                 before = con.total_changes
                 con.executemany(f"INSERT OR IGNORE INTO evaluations ({', '.join(COLUMNS)}) "
                                 f"VALUES ({', '.join('?' * len(COLUMNS))})", rows)

@@ -6,8 +6,11 @@ does, structure by structure) on the catalogue's machinery
 structure under a time limit, or a Dask cluster; the records are committed to a
 results database (:mod:`.store`) as they arrive. Interrupt it at any point (Ctrl-C,
 ``kill -9``) and run it again with the same database: it evaluates only what is
-missing, and every structure is stored once. Without a database, the results go to
-a temporary file that is deleted at the end.
+missing (and, with ``retry``, the structures stored as ``timeout`` or ``error``), and
+every structure is stored once. A structure whose worker died or timed out is tried
+once more at the end of the run; one that failed because of the environment is never
+stored (see :mod:`reconkin.catalogue.sweep`). Without a database, the results go to a
+temporary file that is deleted at the end.
 
 Examples
 --------
@@ -137,6 +140,7 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
           types: "str | Sequence[str] | None" = None, family: str | None = None,
           workers: int | None = None, dask: str | None = None,
           db: str | os.PathLike | None = None, time_limit: float = DEFAULT_TIME_LIMIT,
+          retry: Iterable[str] = (),
           connect_timeout: float = DEFAULT_CONNECT_TIMEOUT, progress: bool | None = None,
           grace: float = DEFAULT_GRACE, batch_seconds: float = 1.0,
           progress_every: float = PROGRESS_LINE_SECONDS,
@@ -168,7 +172,12 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
         file evaluates only the structures it lacks. A file made for another task,
         geometry, path or options is refused. Default: a temporary file, deleted.
     time_limit : float
-        Seconds per structure; one that takes longer is stored as ``timeout``.
+        Seconds per structure; one that takes longer, and again with
+        :data:`~reconkin.catalogue.sweep.TIMEOUT_RETRY_FACTOR` times as long at the end
+        of the run, is stored as ``timeout``.
+    retry : iterable of {"timeout", "error"}
+        Evaluate again the structures ``db`` holds with these statuses (their rows
+        are replaced).
     connect_timeout : float
         Seconds to wait for a Dask scheduler.
     progress : bool, optional
@@ -188,7 +197,9 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
     Returns
     -------
     SweepResult
-        Every selected structure the database holds, ranked.
+        Every selected structure the database holds, ranked; ``summary.unfinished``
+        counts those stored as ``timeout`` or ``error``, ``summary.not_stored`` names
+        those this run could not evaluate because of the environment.
 
     Raises
     ------
@@ -201,7 +212,8 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
     from ..ik import check_targets
     start = time.perf_counter()
     task = check_task(task)
-    _check_options(time_limit, workers, None, (), connect_timeout)
+    retry = tuple(retry)
+    _check_options(time_limit, workers, None, retry, connect_timeout)
     geometry = as_geometry(geometry)
     Ts, _ = check_targets(poses, "poses")
     options = _options(follow_options)
@@ -216,37 +228,40 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
                progress_every=progress_every)
     if db is None:
         with tempfile.TemporaryDirectory(prefix="reconkin-select-") as tmp:
-            result = _run(os.path.join(tmp, "results.sqlite"), base, todo, ident,
+            result = _run(os.path.join(tmp, "results.sqlite"), base, todo, ident, retry,
                           before_commit, run)
         result.db = None
     else:
         check_file(db, create=True, kind=RESULTS)     # refuse a foreign file first
         check_db_writable(db)
-        result = _run(db, base, todo, ident, before_commit, run)
+        result = _run(db, base, todo, ident, retry, before_commit, run)
     result.summary.elapsed = time.perf_counter() - start
     return result
 
 
-def _run(db, base: dict, todo: list[str], ident: dict, before_commit, run: dict
-         ) -> SweepResult:
+def _run(db, base: dict, todo: list[str], ident: dict, retry: tuple, before_commit,
+         run: dict) -> SweepResult:
     """Plan, run and collect one sweep into the results file ``db``."""
     summary = BuildSummary(selected=len(todo), present=0)
     out = SweepResult(selected=len(todo), summary=summary, db=os.fspath(db))
 
     def plan(res: Results) -> tuple[list[dict], set[str]]:
         present = res.codes()
-        missing = [c for c in todo if c not in present]
+        again = res.codes(retry) if retry else set()
+        missing = [c for c in todo if c not in present or c in again]
         random.Random(_ORDER_SEED).shuffle(missing)     # a representative ETA early
         summary.present = len(todo) - len(missing)
-        return [dict(base, code=c) for c in missing], set()
+        return [dict(base, code=c) for c in missing], again & set(missing)
 
     def insert(res: Results, records: list[dict], replace: bool) -> int:
         if before_commit is not None:
             before_commit(len(records))
-        return res.insert(records)
+        return res.insert(records, replace=replace)
 
     def finish(res: Results) -> None:
         _collect(res.rows(todo), out)
+        for f in out.failed:
+            summary.unfinished[f["status"]] = summary.unfinished.get(f["status"], 0) + 1
 
     run_sweep(db, lambda: Results.open(db, ident), plan, insert, summary, label="select",
               finish=finish, **run)
