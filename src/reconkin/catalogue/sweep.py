@@ -31,11 +31,11 @@ from __future__ import annotations
 
 import itertools
 import math
-from contextlib import closing
 import os
 import random
 import sys
 import time
+from contextlib import closing
 from dataclasses import dataclass, field
 from typing import Any, Callable, ContextManager, Iterable, Iterator, Sequence
 
@@ -50,8 +50,8 @@ from .store import STATUSES, Catalogue, check_file
 from .structures import DEFAULT_TEMPLATE, GeometryTemplate, Structure, structures
 from .worker import DEFAULT_GRACE
 
-__all__ = ["build", "run_sweep", "BuildSummary", "BuildInterrupted", "run_local", "run_dask",
-           "dask_client", "default_workers", "check_db_writable", "DEFAULT_TIME_LIMIT",
+__all__ = ["build", "run_sweep", "attempts", "BuildSummary", "BuildInterrupted", "run_local",
+           "run_dask", "dask_client", "default_workers", "check_db_writable", "DEFAULT_TIME_LIMIT",
            "DEFAULT_CONNECT_TIMEOUT", "MAX_TIME_LIMIT", "MAX_CONNECT_TIMEOUT", "MAX_WORKERS",
            "PROGRESS_LINE_SECONDS", "TIMEOUT_RETRY_FACTOR"]
 
