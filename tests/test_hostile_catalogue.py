@@ -315,6 +315,7 @@ def test_killed_or_failing_worker_leaves_its_real_error(tmp_path):
         rec = record()
         assert rec["status"] == "error"
         assert "was killed by signal 9 (SIGKILL)" in rec["message"]
+        assert "RuntimeWarning" not in rec["message"]     # no noise as its last line
         assert "'reconkin catalogue build --retry error'" in rec["message"]
         box.start()                                   # a task the child dies of
         box.task, box.started = task, time.monotonic()

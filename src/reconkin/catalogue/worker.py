@@ -1,6 +1,6 @@
 """Worker processes that analyse structures under a per-structure time limit.
 
-A :class:`Sandbox` is one child process (``python -m reconkin.catalogue.worker``) that
+A :class:`Sandbox` is one child process (a Python that runs :func:`_child_main`) that
 reads tasks as JSON lines on its stdin and answers each with one JSON line: the record of
 :func:`~reconkin.catalogue.analysis.analyse`, or a ``timeout`` / ``error`` record. The time
 limit is enforced twice:
@@ -52,6 +52,11 @@ __all__ = ["Sandbox", "failure_record", "job_failure", "describe_exit", "run_tas
 DEFAULT_GRACE = 5.0
 #: Seconds a new child may take to import reconkin and say it is ready.
 DEFAULT_START_TIMEOUT = 120.0
+#: What a child runs. Not ``-m reconkin.catalogue.worker``: the package imports this
+#: module first, so it would run as a second copy of it, with a RuntimeWarning that
+#: became the last line on the child's stderr (what a record of its death quotes).
+_CHILD = ("import sys; from reconkin.catalogue.worker import _child_main; "
+          "sys.exit(_child_main())")
 
 
 class _SoftTimeout(BaseException):
@@ -339,7 +344,7 @@ class Sandbox:
         if self.die_with_parent:
             env["RECONKIN_SANDBOX_PARENT"] = str(os.getpid())
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "reconkin.catalogue.worker"], stdin=subprocess.PIPE,
+            [sys.executable, "-c", _CHILD], stdin=subprocess.PIPE,
             stdout=subprocess.PIPE, stderr=self._err, bufsize=0, env=env)
         os.set_blocking(self.proc.stdout.fileno(), False)
         self._buf = b""
@@ -555,6 +560,3 @@ def dask_task(task: dict, grace: float = DEFAULT_GRACE) -> dict:
         box.start()
     return box.run(task)
 
-
-if __name__ == "__main__":
-    sys.exit(_child_main())
