@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import threading
 from functools import lru_cache
 
 import numpy as np
@@ -461,9 +462,20 @@ def library(n: int) -> ctypes.CDLL:
 _IDENTITY = (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)
 
 
+class _Scratch(threading.local):
+    """The buffers of one attempt, one set per thread (ctypes releases the GIL during
+    the call, so threads that shared them would overwrite each other's), with their
+    addresses."""
+
+    def __init__(self, n: int) -> None:
+        self.q, self.T, self.out = np.empty(n), np.empty(16), np.empty(5)
+        self.addr = (self.q.ctypes.data, self.T.ctypes.data, self.out.ctypes.data)
+
+
 class Solver:
     """The compiled solver bound to one machine: its machine block (DH values, types,
-    base, tool, limits, scales) packed once.
+    base, tool, limits, scales) packed once. Every method may be called from several
+    threads at once: the block is only read, and each call writes its own buffers.
 
     Parameters
     ----------
@@ -483,23 +495,22 @@ class Solver:
         block = [float(n), ctx.L, *P, *(ctx.base or _IDENTITY), *(ctx.tool or _IDENTITY),
                  *ctx.lo.tolist(), *ctx.hi.tolist(), *ctx.cs]
         self.block = np.array(block, dtype=float)
+        self.block.flags.writeable = False
         self._block = self.block.ctypes.data
-        self._q = np.empty(n)
-        self._T = np.empty(16)
-        self._out = np.empty(5)
-        self._addr = (self._q.ctypes.data, self._T.ctypes.data, self._out.ctypes.data)
+        self._scratch = _Scratch(n)
 
     def attempt(self, q: list, Tt: np.ndarray, task: str, tol_p: float, tol_a: float,
                 max_iterations: int) -> tuple:
         """One attempt from ``q`` at the target ``Tt`` (4×4): ``(q, success,
         iterations, position, angle, E)``, as :func:`reconkin.ik.solver._attempt_one`."""
-        self._q[:] = q
-        self._T[:] = Tt.ravel()
-        qa, Ta, oa = self._addr
+        s = self._scratch
+        s.q[:] = q
+        s.T[:] = Tt.ravel()
+        qa, Ta, oa = s.addr
         self.lib.rk_attempts(self._block, 1, Ta, qa, oa, TASK_CODES[task],
                              max_iterations, tol_p, tol_a)
-        ok, it, pos, ang, E = self._out.tolist()
-        return self._q.tolist(), ok == 1.0, int(it), pos, ang, E
+        ok, it, pos, ang, E = s.out.tolist()
+        return s.q.tolist(), ok == 1.0, int(it), pos, ang, E
 
     def attempts(self, Tt: np.ndarray, Q: np.ndarray, task: str, tol_p: float,
                  tol_a: float, max_iterations: int) -> tuple:
@@ -521,10 +532,10 @@ class Solver:
         succeeds: ``(q, success, iterations, position, angle, E, attempts)`` of the
         successful attempt, else of the one of least E (the first of equals)."""
         S = np.ascontiguousarray(starts, dtype=float)
-        self._T[:] = Tt.ravel()
+        T = np.ascontiguousarray(Tt, dtype=float)
         q = np.empty(self.n)
         out = np.empty(6)
-        self.lib.rk_restarts(self._block, self._addr[1], len(S), S.ctypes.data,
+        self.lib.rk_restarts(self._block, T.ctypes.data, len(S), S.ctypes.data,
                              q.ctypes.data, out.ctypes.data, TASK_CODES[task],
                              max_iterations, tol_p, tol_a)
         ok, it, pos, ang, E, used = out.tolist()

@@ -18,6 +18,7 @@ first restarts. The table is seeded, so results are reproducible.
 
 from __future__ import annotations
 
+import threading
 from typing import Callable
 
 import numpy as np
@@ -33,6 +34,7 @@ DEFAULT_SEEDS = 4096
 TABLE_SEED = 20140101
 
 _KEY = "_reconkin_ik_seeds"
+_LOCK = threading.Lock()
 _CHUNK = 256       # targets per (chunk, K) distance matrix in a batch (in cache)
 _BLAS_ONE_THREAD = 262144
 #: A batch's first attempt looks for the nearest seed among this many of the
@@ -148,10 +150,11 @@ def table(machine: Machine, K: int, ctx, backend: str = "reference") -> _Table:
     """The seed table of size ``K`` of ``machine``, kept in its ``__dict__`` (as the
     solver's context); its poses from the compiled solver's kinematics
     (``backend="c"``) or the reference batch (the same to rounding)."""
-    tables = machine.__dict__.get(_KEY)
-    if tables is None:
-        tables = machine.__dict__[_KEY] = {}
-    t = tables.get(K)
+    t = machine.__dict__.get(_KEY, {}).get(K)
     if t is None:
-        t = tables[K] = _Table(machine, K, ctx, backend)
+        with _LOCK:                        # one thread draws it, the others wait
+            tables = machine.__dict__.setdefault(_KEY, {})
+            t = tables.get(K)
+            if t is None:
+                t = tables[K] = _Table(machine, K, ctx, backend)
     return t

@@ -1,0 +1,132 @@
+"""Every public call gives the serial result from any number of threads on one machine.
+
+Eight threads call the same entry point of the same (fresh) Machine object at once,
+released together by a barrier so that they overlap, and every result is compared
+bit for bit with the results of the same calls made one after another on another
+object of the same machine.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+
+import reconkin
+from reconkin.ik import compiled
+from reconkin.path import follow
+
+THREADS = 8
+NAME = "pa10-6c"
+
+
+def _in_threads(call, work: list) -> list:
+    """``[[call(x) for x in part] for part in work]``, one thread per part, started
+    together; an exception in a thread is raised here."""
+    barrier = threading.Barrier(len(work))
+    results: list = [None] * len(work)
+    errors: list = []
+
+    def run(k):
+        try:
+            barrier.wait()
+            results[k] = [call(x) for x in work[k]]
+        except BaseException as exc:                       # pragma: no cover
+            errors.append(exc)
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(len(work))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    if errors:
+        raise errors[0]
+    return results
+
+
+def _flat(value) -> list:
+    """The arrays and numbers of a result, in order (for an exact comparison)."""
+    if isinstance(value, (tuple, list)):
+        return [x for v in value for x in _flat(v)]
+    if hasattr(value, "__dataclass_fields__"):
+        return _flat([getattr(value, f) for f in value.__dataclass_fields__])
+    return [np.asarray(value)]
+
+
+def _check(make_call, work: list) -> None:
+    """The threaded results of ``make_call(machine)`` over ``work`` against the
+    serial ones, each call on its own fresh machine object."""
+    serial_call = make_call(reconkin.load(NAME))
+    serial = [[serial_call(x) for x in part] for part in work]
+    threaded = _in_threads(make_call(reconkin.load(NAME)), work)
+    for k, (got, want) in enumerate(zip(threaded, serial)):
+        for i, (g, w) in enumerate(zip(got, want)):
+            for a, b in zip(_flat(g), _flat(w), strict=True):
+                assert a.shape == b.shape and a.dtype == b.dtype, (k, i)
+                assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), (k, i, a, b)
+
+
+def _joint_values(count: int, seed: int) -> np.ndarray:
+    m = reconkin.load(NAME)
+    lim = np.where(np.isfinite(m.limits), m.limits, np.pi * np.sign(m.limits))
+    return np.random.default_rng(seed).uniform(lim[:, 0], lim[:, 1], (count, m.n))
+
+
+def _targets(count: int, seed: int) -> np.ndarray:
+    """Reachable targets, and every fourth one out of reach (restarts)."""
+    Ts = reconkin.load(NAME).fkine_batch(_joint_values(count, seed))
+    Ts[::4, :3, 3] *= 3.0
+    return Ts
+
+
+def _parts(items, per: int) -> list:
+    return [items[k * per:(k + 1) * per] for k in range(THREADS)]
+
+
+BACKENDS = ["c", "reference"] if compiled.available() else ["reference"]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_ikine_from_threads_equals_serial(backend):
+    per = 40 if backend == "c" else 4
+    _check(lambda m: (lambda T: m.ikine(T, backend=backend)),
+           _parts(_targets(THREADS * per, 1), per))
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_ikine_batch_from_threads_equals_serial(backend):
+    per, rows = (3, 40) if backend == "c" else (1, 8)
+    Ts = _targets(THREADS * per * rows, 2).reshape(THREADS * per, rows, 4, 4)
+    _check(lambda m: (lambda T: m.ikine_batch(T, backend=backend)), _parts(Ts, per))
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_follow_from_threads_equals_serial(backend):
+    poses = 200 if backend == "c" else 5
+    Q = np.linspace(_joint_values(1, 3)[0], _joint_values(1, 4)[0], poses * THREADS)
+    paths = reconkin.load(NAME).fkine_batch(Q).reshape(THREADS, 1, poses, 4, 4)
+    _check(lambda m: (lambda P: follow(m, P, backend=backend)), [list(p) for p in paths])
+
+
+@pytest.mark.parametrize("name", ["fkine", "jacobian", "manipulability",
+                                  "condition_number", "sigma_min", "singular_values"])
+def test_one_pose_calls_from_threads_equal_serial(name):
+    per = 50
+    _check(lambda m: getattr(m, name), _parts(_joint_values(THREADS * per, 5), per))
+
+
+@pytest.mark.parametrize("name", ["fkine_batch", "jacobian_batch", "manipulability",
+                                  "condition_number"])
+def test_batches_from_threads_equal_serial(name):
+    per, rows = 4, 50
+    Q = _joint_values(THREADS * per * rows, 6).reshape(THREADS * per, rows, -1)
+    _check(lambda m: getattr(m, name), _parts(Q, per))
+
+
+def test_large_batches_from_threads_never_share_an_output():
+    """Batches of more than 8 MB recycle their memory: eight at once, each result
+    its own."""
+    rows = 30000                                  # 30000 * 6 * 6 * 8 bytes = 8.6 MB
+    Q = _joint_values(THREADS * rows, 7).reshape(THREADS, 1, rows, -1)
+    _check(lambda m: (lambda x: m.jacobian_batch(x)), [list(q) for q in Q])
