@@ -33,6 +33,7 @@ import os
 import pkgutil
 import sys
 import unicodedata
+import warnings
 from typing import Sequence
 
 import numpy as np
@@ -323,6 +324,12 @@ def _say(line: str) -> None:
         pass
 
 
+def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as one line on stderr (reconkin's own say what they are about)."""
+    text = str(message)
+    _say(text if text.startswith("reconkin:") else f"reconkin: {category.__name__}: {text}")
+
+
 def _silence(stream) -> None:
     """Point the file descriptor under ``stream`` at /dev/null, so that what is still
     buffered is dropped at exit instead of failing again (the recipe of the Python
@@ -390,7 +397,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stdout = _GuardedStdout(stream)
     try:
         try:
-            status = _dispatch(argv, stream)
+            with warnings.catch_warnings():
+                warnings.showwarning = _warning_line
+                status = _dispatch(argv, stream)
         except SystemExit as exc:           # --help, or a command's own exit
             status = exc
         try:

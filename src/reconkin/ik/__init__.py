@@ -146,8 +146,11 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
         (:mod:`reconkin.ik.compiled`: one library per number of joints, for every
         machine, compiled on first use and cached on disk; MachineError without a C
         compiler). ``"reference"``: the same iteration in Python. ``"auto"``
-        (default): ``"c"`` when a C compiler is found, else ``"reference"``. Both take
-        the same steps (to rounding), so the choice changes the speed, not the answer.
+        (default): ``"c"`` when a C compiler is found, else ``"reference"``; also
+        ``"reference"``, with one warning line per process, when the compiled solver
+        cannot be built or loaded (the compiler fails, the cache cannot be written,
+        more than 32 joints). Both take the same steps (to rounding), so the choice
+        changes the speed, not the answer.
 
     Returns
     -------
@@ -168,8 +171,8 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
                                f"ikine_batch for several targets")
         Tt = Ts[0]
     _options(machine, tol_position, tol_angle, max_iterations, restarts, seeds)
-    backend = _batch_backend(check_option("backend", backend, IK_BACKENDS), "reference")
     ctx = _context(machine)
+    backend = _batch_backend(ctx, check_option("backend", backend, IK_BACKENDS), "reference")
     if q0 is None:
         Q0 = None
     elif (type(q0) is np.ndarray and q0.shape == (ctx.n,) and q0.dtype == np.float64
@@ -223,7 +226,8 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
         (:mod:`reconkin.kernels`; ``"numpy"`` generates a kernel per machine, with
         SymPy); the last few unsolved rows of an attempt are finished with the scalar
         iteration. ``"auto"`` (default): ``"c"`` when a C compiler is found, else
-        ``"numpy"``. All take the same steps up to rounding, so the choice changes the
+        ``"numpy"``; ``"reference"`` when the compiled solver cannot be built or
+        loaded (one warning line, as for :func:`ikine`). All take the same steps up to rounding, so the choice changes the
         speed, not the answers.
 
     Returns
@@ -242,7 +246,8 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
     if N == 0:
         return IKBatch(np.zeros((0, machine.n)), np.zeros(0, bool), np.zeros(0, int),
                        np.zeros(0), np.zeros(0))
-    backend = _batch_backend(check_option("backend", backend, ("auto",) + BACKENDS))
+    backend = _batch_backend(_context(machine),
+                             check_option("backend", backend, ("auto",) + BACKENDS))
     with np.errstate(over="ignore", invalid="ignore"):
         q, ok, it, pres, ares, _ = _solve(machine, Tt, Q0, task, tol_position, tol_angle,
                                           max_iterations, restarts, seed, backend, seeds)

@@ -7,10 +7,14 @@ and restarts, over a per-machine context of constants.
 from __future__ import annotations
 
 import math
+import threading
+import warnings
 
 import numpy as np
 
 from ..algebra import FLOAT
+from ..display import one_line
+from ..errors import MachineError
 from ..kinematics import chain, compose, position_of, rotation_of, vector_columns
 from ..model import Machine
 from ..tasks import error_rows, task_error_batch
@@ -55,10 +59,13 @@ class _Context:
     @property
     def compiled(self):
         """The compiled solver of this machine (:mod:`reconkin.ik.compiled`), loaded
-        on first use (MachineError without a C compiler)."""
+        on first use, by one thread (MachineError without a C compiler, or when it
+        cannot be built or loaded)."""
         if self._compiled is None:
-            from .compiled import Solver
-            self._compiled = Solver(self)
+            with _LOCK:
+                if self._compiled is None:
+                    from .compiled import Solver
+                    self._compiled = Solver(self)
         return self._compiled
 
     def fkine_batch(self, Q: np.ndarray, backend: str) -> np.ndarray:
@@ -71,13 +78,20 @@ class _Context:
 
 _CONTEXT_KEY = "_reconkin_ik"
 
+#: Held while a context, a compiled solver or a seed table is made (once, by one
+#: thread; the others wait for it and use it).
+_LOCK = threading.RLock()
+
 
 def _context(machine: Machine) -> _Context:
     """The :class:`_Context` of ``machine``, kept in its ``__dict__`` (as the
     placements of :mod:`reconkin.api` are), so it lives as long as the machine."""
     ctx = machine.__dict__.get(_CONTEXT_KEY)
     if ctx is None:
-        ctx = machine.__dict__[_CONTEXT_KEY] = _Context(machine)
+        with _LOCK:
+            ctx = machine.__dict__.get(_CONTEXT_KEY)
+            if ctx is None:
+                ctx = machine.__dict__[_CONTEXT_KEY] = _Context(machine)
     return ctx
 
 
@@ -345,13 +359,36 @@ def _restart_starts(ctx: _Context, tab, Tt: np.ndarray, task: str, scores, given
     return Q, order
 
 
-def _batch_backend(backend: str, otherwise: str = "numpy") -> str:
-    """``"auto"``: ``"c"`` (the compiled solver) when a C compiler is found, else
-    ``otherwise``."""
+def _batch_backend(ctx: _Context, backend: str, otherwise: str = "numpy") -> str:
+    """``"auto"``: ``"c"`` (the compiled solver) when a C compiler is found and the
+    solver for the machine's number of joints can be built and loaded; ``otherwise``
+    without a compiler; ``"reference"`` (nothing to generate or compile) when the
+    solver cannot be had (the compiler fails, the cache cannot be written, too many
+    joints), said in one warning line once per number of joints and process, and
+    not tried again in the process."""
     if backend != "auto":
         return backend
     from .compiled import available
-    return "c" if available() else otherwise
+    if not available():
+        return otherwise
+    if ctx.n in _NO_SOLVER:
+        return "reference"
+    try:
+        ctx.compiled
+    except MachineError as exc:
+        with _LOCK:
+            if ctx.n not in _NO_SOLVER:
+                _NO_SOLVER.add(ctx.n)
+                warnings.warn(f"reconkin: no compiled solver for {ctx.n} joints "
+                              f"({one_line(str(exc), 200)}); the Python iteration solves "
+                              f"instead", RuntimeWarning, stacklevel=3)
+        return "reference"
+    return "c"
+
+
+#: Numbers of joints whose compiled solver could not be built or loaded in this
+#: process (:func:`_batch_backend`).
+_NO_SOLVER: set = set()
 
 
 #: Below this many unsolved rows, a batch attempt finishes them one by one (the
