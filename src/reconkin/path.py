@@ -36,7 +36,7 @@ from .tasks import check_task
 from .ik.targets import _check_task, _constants
 from .model import Machine
 
-__all__ = ["PathResult", "follow", "read_poses", "HEADERS", "MAX_CSV_BYTES",
+__all__ = ["PathResult", "Targets", "follow", "read_poses", "HEADERS", "MAX_CSV_BYTES",
            "task_singular_values", "task_for_file"]
 
 #: The CSV headers and the task each one gives.
@@ -115,7 +115,58 @@ def task_singular_values(machine: Machine, Q: np.ndarray, task: str) -> np.ndarr
     return singular_values(machine, Q, task=task, backend="reference")
 
 
-def follow(machine: Machine, poses, task: str = "pose", q0=None, *,
+#: What each task needs of a target: a position (1), also a tool axis (2), a pose (3).
+_NEEDS = {"position": 1, "tool-axis": 2, "pose": 3}
+
+
+class Targets(np.ndarray):
+    """Targets ``(N, 4, 4)`` that know their task: what :func:`read_poses` returns,
+    so that :func:`follow` takes the task from them (a tool-axis target's rotation
+    about the axis is made up, a position target's rotation is the identity).
+    Slices keep the task; a plain array made from them (``np.asarray``) does not.
+
+    Attributes
+    ----------
+    task : str
+        ``"pose"``, ``"position"`` or ``"tool-axis"``.
+    """
+
+    task: str
+
+    def __new__(cls, poses: np.ndarray, task: str) -> "Targets":
+        out = np.asarray(poses).view(cls)
+        out.task = task
+        return out
+
+    def __array_finalize__(self, obj) -> None:
+        self.task = getattr(obj, "task", None)
+
+    def __reduce__(self):
+        """Pickled with the task (to worker processes)."""
+        cls, args, state = super().__reduce__()
+        return cls, args, (state, self.task)
+
+    def __setstate__(self, state) -> None:
+        super().__setstate__(state[0])
+        self.task = state[1]
+
+
+def _task_of(task: str | None, poses) -> str:
+    """The task to follow ``poses`` with: ``task``, else the targets' own
+    (:class:`Targets`), else ``"pose"``; refused when the targets lack what the task
+    needs (a pose task on tool axes, for example)."""
+    given = getattr(poses, "task", None)
+    if given not in _NEEDS:
+        return "pose" if task is None else _check_task(task)
+    task = given if task is None else _check_task(task)
+    if _NEEDS[task] > _NEEDS[given]:
+        raise MachineError(f"task {task!r}: the poses are {given} targets (they do "
+                           f"not give the full rotation); follow them with task {given!r}"
+                           + (" or 'position'" if given == "tool-axis" else ""))
+    return task
+
+
+def follow(machine: Machine, poses, task: str | None = None, q0=None, *,
            jump_angle: float = math.radians(30), jump_length: float | None = None,
            tol_position: float | None = None, tol_angle: float = 1e-6,
            max_iterations: int = DEFAULT_MAX_ITERATIONS, restarts: int = DEFAULT_RESTARTS,
@@ -127,8 +178,12 @@ def follow(machine: Machine, poses, task: str = "pose", q0=None, *,
     ----------
     machine : Machine
     poses : array_like, shape (N, 4, 4)
-        The targets in order (see :func:`reconkin.ik.check_targets`).
-    task : {"pose", "position", "tool-axis"}
+        The targets in order (see :func:`reconkin.ik.check_targets`); the
+        :class:`Targets` of :func:`read_poses` carry their task.
+    task : {"pose", "position", "tool-axis"}, optional
+        Default: the task of the targets (:class:`Targets`), else ``"pose"``.
+        MachineError when the targets lack what the task needs (a pose task on
+        tool-axis or position targets).
     q0 : array_like, shape (n,), optional
         Start of the first pose (default: the nearest pose of the solver's seed table,
         :func:`reconkin.ik.ikine`).
@@ -152,7 +207,7 @@ def follow(machine: Machine, poses, task: str = "pose", q0=None, *,
     -------
     PathResult
     """
-    task = _check_task(task)
+    task = _task_of(task, poses)
     Ts, single = check_targets(poses, "poses")
     if single:
         raise MachineError("poses must have shape (N, 4, 4)")
@@ -192,10 +247,6 @@ def follow(machine: Machine, poses, task: str = "pose", q0=None, *,
                       dq.sum(axis=0) if N > 1 else np.zeros(n))
 
 
-#: What each task needs of a target: a position (1), also a tool axis (2), a pose (3).
-_NEEDS = {"position": 1, "tool-axis": 2, "pose": 3}
-
-
 def task_for_file(task: str | None, given: str, path: str | os.PathLike) -> str:
     """The task to follow the targets of a CSV file with: ``task``, or the one its
     header gives (``given``, :func:`read_poses`); refused when the file lacks what the
@@ -219,7 +270,8 @@ def task_for_file(task: str | None, given: str, path: str | os.PathLike) -> str:
 
 
 def read_poses(path: str | os.PathLike, degrees: bool = False) -> tuple[str, np.ndarray]:
-    """Read a path from a CSV file: ``(task, poses (N, 4, 4))``.
+    """Read a path from a CSV file: ``(task, poses (N, 4, 4))``, the poses as
+    :class:`Targets` of that task.
 
     The first line is the header, one of :data:`HEADERS` (case and spaces ignored):
 
@@ -300,7 +352,7 @@ def read_poses(path: str | os.PathLike, degrees: bool = False) -> tuple[str, np.
         Ts = pose_from_xyzrpy(V[:, 0], V[:, 1], V[:, 2])
         if task == "tool-axis":
             Ts[:, :3, :3] = _frames_with_z(V[:, 3:])
-    return task, Ts
+    return task, Targets(Ts, task)
 
 
 def _frames_with_z(axes: np.ndarray) -> np.ndarray:

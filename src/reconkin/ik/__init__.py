@@ -75,6 +75,7 @@ from ..options import BACKENDS, check_option
 
 #: Backends of :func:`ikine`: the compiled solver or the Python iteration.
 IK_BACKENDS = ("auto", "c", "reference")
+from .reasons import explain
 from .results import IKBatch, IKSolution, Residual
 from .seeds import DEFAULT_SEEDS
 from .solver import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _batch_backend, _context,
@@ -185,19 +186,25 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
                                                      tol_position, tol_angle,
                                                      max_iterations, restarts, seed,
                                                      seeds, backend)
+    raw = q
     if wrap and ctx.free_list:
         q = q.copy()
         for k in ctx.free_list:
             q[k] = math.pi - (math.pi - float(q[k])) % (2 * math.pi)
-    qs = q
     success = bool(ok)
     if success:
         reason = "converged"
     else:
+        def solve(other, start):
+            with np.errstate(over="ignore", invalid="ignore"):
+                r = _solve_one(other, Tt, start.tolist(), task, tol_position, tol_angle,
+                               max_iterations, restarts, seed, seeds, backend)
+            return r[0], r[1]
         reason = (f"not reached after {attempts} attempt(s): best position "
                   f"residual {pres:.3g} {machine.length_unit}".rstrip()
-                  + f", angle {ares:.3g} rad (unreachable, or no attempt converged)")
-    return IKSolution(qs, success, int(it), Residual(float(pres), float(ares)),
+                  + f", angle {ares:.3g} rad: "
+                  + explain(machine, Tt, raw, task, solve))
+    return IKSolution(q, success, int(it), Residual(float(pres), float(ares)),
                       reason)
 
 
