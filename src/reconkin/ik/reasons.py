@@ -46,6 +46,16 @@ def reach(machine: Machine) -> float:
     >>> reach(reconkin.load("pa10-6c"))
     1317.0
     """
+    value = machine.__dict__.get(_REACH_KEY)
+    if value is None:
+        value = machine.__dict__[_REACH_KEY] = _reach(machine)
+    return value
+
+
+_REACH_KEY = "_reconkin_ik_reach"
+
+
+def _reach(machine: Machine) -> float:
     total = 0.0
     for joint, (lo, hi) in zip(machine.joints, machine.limits):
         if joint.is_rotational:
