@@ -37,7 +37,10 @@ class IKSolution(Tabular):
         ``(position, angle)``: position error in the length unit, angle error in rad
         (0 for the position task).
     reason : str
-        ``"converged"``, or why not.
+        ``"converged"``, or why not: the attempts made, the best residuals, and
+        which failure it is (beyond the machine's reach, blocked by the joint limit
+        of a joint, not converged near a singularity, or not converged; see
+        :mod:`reconkin.ik.reasons`).
     """
 
     q: np.ndarray
