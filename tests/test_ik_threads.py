@@ -54,9 +54,12 @@ def _flat(value) -> list:
     return [np.asarray(value)]
 
 
-def _check(make_call, work: list) -> None:
+def _check(make_call, work: list, rtol: float = 0.0) -> None:
     """The threaded results of ``make_call(machine)`` over ``work`` against the
-    serial ones, each call on its own fresh machine object."""
+    serial ones, each call on its own fresh machine object: equal, or within
+    ``rtol`` of the largest entry (the kernels of ``backend="auto"`` are compiled in
+    the background, so a later call may be served by C where an earlier one was by
+    NumPy: the same to rounding)."""
     serial_call = make_call(reconkin.load(NAME))
     serial = [[serial_call(x) for x in part] for part in work]
     threaded = _in_threads(make_call(reconkin.load(NAME)), work)
@@ -64,7 +67,12 @@ def _check(make_call, work: list) -> None:
         for i, (g, w) in enumerate(zip(got, want)):
             for a, b in zip(_flat(g), _flat(w), strict=True):
                 assert a.shape == b.shape and a.dtype == b.dtype, (k, i)
-                assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), (k, i, a, b)
+                if rtol and a.dtype.kind == "f":
+                    scale = np.abs(b[np.isfinite(b)]).max(initial=1.0)
+                    assert np.allclose(a, b, rtol=0, atol=rtol * scale, equal_nan=True), \
+                        (k, i, a, b)
+                else:
+                    assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), (k, i, a, b)
 
 
 def _joint_values(count: int, seed: int) -> np.ndarray:
@@ -113,7 +121,8 @@ def test_follow_from_threads_equals_serial(backend):
                                   "condition_number", "sigma_min", "singular_values"])
 def test_one_pose_calls_from_threads_equal_serial(name):
     per = 50
-    _check(lambda m: getattr(m, name), _parts(_joint_values(THREADS * per, 5), per))
+    _check(lambda m: getattr(m, name), _parts(_joint_values(THREADS * per, 5), per),
+           rtol=1e-12)
 
 
 @pytest.mark.parametrize("name", ["fkine_batch", "jacobian_batch", "manipulability",
@@ -121,12 +130,13 @@ def test_one_pose_calls_from_threads_equal_serial(name):
 def test_batches_from_threads_equal_serial(name):
     per, rows = 4, 50
     Q = _joint_values(THREADS * per * rows, 6).reshape(THREADS * per, rows, -1)
-    _check(lambda m: getattr(m, name), _parts(Q, per))
+    _check(lambda m: getattr(m, name), _parts(Q, per), rtol=1e-12)
 
 
 def test_large_batches_from_threads_never_share_an_output():
-    """Batches of more than 8 MB recycle their memory: eight at once, each result
-    its own."""
-    rows = 30000                                  # 30000 * 6 * 6 * 8 bytes = 8.6 MB
-    Q = _joint_values(THREADS * rows, 7).reshape(THREADS, 1, rows, -1)
-    _check(lambda m: (lambda x: m.jacobian_batch(x)), [list(q) for q in Q])
+    """Batches of 8 MB and more recycle the memory of a freed result: eight threads
+    making and dropping them at once, each result its own until it is dropped (a
+    copy is taken while it is alive)."""
+    per, rows = 3, 30000                          # 30000 * 6 * 6 * 8 bytes = 8.6 MB
+    Q = _joint_values(THREADS * per * rows, 7).reshape(THREADS * per, rows, -1)
+    _check(lambda m: (lambda x: m.jacobian_batch(x).copy()), _parts(Q, per), rtol=1e-12)
