@@ -78,7 +78,7 @@ class _Context:
 
 _CONTEXT_KEY = "_reconkin_ik"
 
-#: Held while a context, a compiled solver or a seed table is made (once, by one
+#: Held while a context or a compiled solver is made (once, by one
 #: thread; the others wait for it and use it).
 _LOCK = threading.RLock()
 
