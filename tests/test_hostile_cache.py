@@ -195,8 +195,9 @@ def test_reconkin_ik_never_runs_a_planted_solver(cache, tmp_path):
                          timeout=300, env=dict(os.environ))
     assert run.returncode == 0, run.stderr
     assert not marker.exists()
-    said = [line for line in run.stderr.splitlines() if "RuntimeWarning" in line]
-    assert len(said) == 1 and "is damaged" in said[0], run.stderr
+    said = run.stderr.splitlines()            # the command prints a warning as one line
+    assert len(said) == 1 and said[0].startswith("reconkin: ") and "is damaged" in said[0], \
+        run.stderr
     found = json.loads(run.stdout)
     q_found = np.asarray(found["q"], dtype=float)
     assert np.allclose(m.fkine(q_found), T, atol=1e-6)

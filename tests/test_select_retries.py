@@ -128,6 +128,7 @@ def _wrapped_load_error():
     (ImportError("cannot import name 'solver'"), True),
     (sqlite3.DatabaseError("file is not a database"), True),
     (reconkin.errors.InternalError("the kernel disagrees with the reference"), True),
+    (reconkin.errors.BuildError("backend 'c': cc failed with status 1: no space"), True),
     (MachineError("the geometry has no module for joint 7"), False),
     (ZeroDivisionError("division by zero"), False),
 ])

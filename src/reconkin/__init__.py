@@ -21,12 +21,12 @@ never import SymPy; symbolic results and generated batch kernels do.
 import importlib as _importlib
 
 from . import api as _api  # noqa: F401  (attaches the methods of Machine)
-from .errors import InternalError, MachineError
+from .errors import BuildError, InternalError, MachineError
 from .io import builtin_names, dumps, load, loads, save
 from .model import Joint, Machine
 
-__all__ = ["MachineError", "InternalError", "Joint", "Machine", "load", "loads", "save",
-           "dumps", "builtin_names", "from_urdf", "loads_urdf", "to_urdf", "from_rtb"]
+__all__ = ["MachineError", "BuildError", "InternalError", "Joint", "Machine", "load",
+           "loads", "save", "dumps", "builtin_names", "from_urdf", "loads_urdf", "to_urdf", "from_rtb"]
 __version__ = "0.1.0"
 
 #: Submodules reachable as attributes (``reconkin.gkm``), imported on first use so

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["MachineError", "InternalError"]
+__all__ = ["MachineError", "BuildError", "InternalError"]
 
 
 class MachineError(ValueError):
@@ -18,6 +18,25 @@ class MachineError(ValueError):
     Traceback (most recent call last):
     ...
     reconkin.errors.MachineError: pa10.toml: joint 2: 'type' must be 'R' or 'T', got 'X'
+    """
+
+
+class BuildError(MachineError):
+    """Compiled code could not be built or loaded: the environment's failure, not the
+    machine's.
+
+    Raised by the compiled backends when no C compiler is found, the compiler fails or
+    runs out of time, or the kernel cache can be neither written nor loaded. It is a
+    :class:`MachineError` (one line; the command-line tool exits with status 2), so
+    code that catches MachineError keeps working; code that must tell a verdict on its
+    input from a failure of the machine it runs on (the sweeps that store results)
+    catches it apart. With the default backends a BuildError is not raised: the
+    reference answers instead, after one warning line.
+
+    Examples
+    --------
+    >>> issubclass(BuildError, MachineError)
+    True
     """
 
 

@@ -4,8 +4,9 @@ A kernel's generated C source is compiled with the machine's C compiler (``$CC``
 ``cc`` or ``gcc``; flags ``-O2`` or ``$RECONKIN_CFLAGS``, plus ``-shared -fPIC``) into
 a shared library kept on disk, keyed by a hash of the source, the compiler, the flags
 and the processor, in ``$RECONKIN_CACHE_DIR``, else ``$XDG_CACHE_HOME/reconkin``, else
-``~/.cache/reconkin``. No compiler: MachineError, never a silent fallback. Nothing here
-imports SymPy; :mod:`reconkin.kernels` uses it and re-exports its public names.
+``~/.cache/reconkin``. No compiler: :class:`~reconkin.errors.BuildError` (a
+MachineError), never a silent fallback. Nothing here imports SymPy;
+:mod:`reconkin.kernels` uses it and re-exports its public names.
 
 **Only what reconkin built is loaded.** Beside each library ``rk_<key>.so`` lies
 ``rk_<key>.so.sha256``, its SHA-256 digest (in the format of ``sha256sum``), written
@@ -26,12 +27,12 @@ folder inside the cache, flushed to disk (``fsync``) and renamed into place, the
 last: an entry is never half written.
 
 **Environment failures are one line.** Every failure to build or load is a
-:class:`~reconkin.errors.MachineError` of one line: a compiler that fails, or that
-runs longer than :func:`compiler_timeout` (it is then killed with its whole process
+:class:`~reconkin.errors.BuildError` (a MachineError) of one line: a compiler that
+fails, or that runs longer than :func:`compiler_timeout` (it is then killed with its whole process
 group, as it is on Ctrl-C and at interpreter exit: the compiler runs in a session of
 its own). A cache that cannot be written (read-only, full, a file) is not an error: the
 library is built in a private temporary folder of this process instead, with one
-warning line; only when that fails too is it a MachineError.
+warning line; only when that fails too is it a BuildError.
 """
 
 from __future__ import annotations
@@ -56,7 +57,7 @@ from pathlib import Path
 from typing import Iterator, NamedTuple
 
 from .display import one_line
-from .errors import MachineError
+from .errors import BuildError
 
 __all__ = ["DEFAULT_CFLAGS", "CC_TIMEOUT", "CC_TIMEOUT_PER_MB", "VERSION_TIMEOUT",
            "cache_dir", "find_compiler", "compiler_flags", "compiler_timeout",
@@ -104,13 +105,13 @@ class Opened(NamedTuple):
 
         Raises
         ------
-        MachineError
+        BuildError
             It cannot be loaded.
         """
         try:
             return ctypes.CDLL(str(self.path))
         except OSError as exc:
-            raise MachineError(f"backend 'c': cannot load the kernel {self.path}: "
+            raise BuildError(f"backend 'c': cannot load the kernel {self.path}: "
                                f"{one_line(exc, 200)}") from None
 
 
@@ -129,21 +130,21 @@ def find_compiler() -> list[str]:
 
     Raises
     ------
-    MachineError
+    BuildError
         No such compiler; the message names what was looked for.
     """
     env = os.environ.get("CC", "").strip()
     if env:
         command = shlex.split(env)
         if shutil.which(command[0]) is None:
-            raise MachineError(f"backend 'c' needs a C compiler: CC={env!r} is not found "
+            raise BuildError(f"backend 'c' needs a C compiler: CC={env!r} is not found "
                                f"on PATH")
         return command
     for name in ("cc", "gcc"):
         path = shutil.which(name)
         if path:
             return [path]
-    raise MachineError("backend 'c' needs a C compiler: gcc (or cc) is not found on PATH; "
+    raise BuildError("backend 'c' needs a C compiler: gcc (or cc) is not found on PATH; "
                        "install gcc or set CC, or use backend 'numpy'")
 
 
@@ -160,7 +161,7 @@ def compiler_timeout(source_bytes: int = 0) -> float:
 
     Raises
     ------
-    MachineError
+    BuildError
         ``$RECONKIN_CC_TIMEOUT`` is not a positive number.
     """
     env = os.environ.get("RECONKIN_CC_TIMEOUT")
@@ -171,7 +172,7 @@ def compiler_timeout(source_bytes: int = 0) -> float:
     except ValueError:
         seconds = float("nan")
     if not 0 < seconds < float("inf"):
-        raise MachineError(f"RECONKIN_CC_TIMEOUT must be a positive number of seconds, "
+        raise BuildError(f"RECONKIN_CC_TIMEOUT must be a positive number of seconds, "
                            f"got {one_line(env, 40)!r}")
     return seconds
 
@@ -185,7 +186,7 @@ def _run(command: list[str], timeout: float, cwd: Path | None = None
 
     Raises
     ------
-    MachineError
+    BuildError
         It cannot be started, or it ran out of time.
     """
     try:
@@ -193,14 +194,14 @@ def _run(command: list[str], timeout: float, cwd: Path | None = None
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                 text=True, errors="replace", start_new_session=True)
     except (OSError, ValueError) as exc:
-        raise MachineError(f"backend 'c': cannot run {one_line(command[0], 100)}: "
+        raise BuildError(f"backend 'c': cannot run {one_line(command[0], 100)}: "
                            f"{one_line(exc, 200)}") from None
     _RUNNING.add(proc)
     try:
         out, err = proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
         _kill(proc)
-        raise MachineError(f"backend 'c': {one_line(command[0], 100)} did not finish "
+        raise BuildError(f"backend 'c': {one_line(command[0], 100)} did not finish "
                            f"within {timeout:g} s and was stopped (RECONKIN_CC_TIMEOUT "
                            f"sets the limit)") from None
     except BaseException:
@@ -296,7 +297,7 @@ def _private() -> Path:
 
     Raises
     ------
-    MachineError
+    BuildError
         It cannot be made.
     """
     with _lock:
@@ -304,7 +305,7 @@ def _private() -> Path:
             try:
                 _PRIVATE.append(Path(tempfile.mkdtemp(prefix="reconkin-kernels-")))
             except OSError as exc:
-                raise MachineError(f"backend 'c': cannot make a temporary folder for "
+                raise BuildError(f"backend 'c': cannot make a temporary folder for "
                                    f"the compiled kernels: "
                                    f"{one_line(exc.strerror or exc, 100)}") from None
             atexit.register(shutil.rmtree, _PRIVATE[0], ignore_errors=True)
@@ -431,7 +432,7 @@ def _build(folder: Path, name: str, source: str, compiler: list[str],
 
     Raises
     ------
-    MachineError
+    BuildError
         The compiler failed or ran out of time.
     _Unwritable
         ``folder`` cannot be written.
@@ -448,7 +449,7 @@ def _build(folder: Path, name: str, source: str, compiler: list[str],
                    compiler_timeout(len(source)), cwd=build)    # names in the library
         if run.returncode != 0:                                # do not depend on `build`
             first = (run.stderr.strip().splitlines() or ["no message"])[0]
-            raise MachineError(f"backend 'c': {one_line(' '.join(compiler), 100)} failed "
+            raise BuildError(f"backend 'c': {one_line(' '.join(compiler), 100)} failed "
                                f"with status {run.returncode}: {one_line(first, 200)}")
         fd = _settle(build, name)
         try:
@@ -471,7 +472,7 @@ def _settle(build: Path, name: str) -> int:
 
     Raises
     ------
-    MachineError
+    BuildError
         The compiler wrote no library (or not a file).
     """
     so_file = build / name
@@ -479,7 +480,7 @@ def _settle(build: Path, name: str) -> int:
         os.chmod(so_file, stat.S_IMODE(os.lstat(so_file).st_mode) & ~_OTHERS)
         fd = _open_trusted(so_file)
     except (FileNotFoundError, _Distrusted) as exc:
-        raise MachineError(f"backend 'c': the compiler wrote no library {name}"
+        raise BuildError(f"backend 'c': the compiler wrote no library {name}"
                            + ("" if isinstance(exc, FileNotFoundError) else f" ({exc})")
                            ) from None
     try:
@@ -508,7 +509,7 @@ def _library_fd(name: str, source: str, compiler: list[str], flags: list[str]
             if folder != _private():
                 _say(f"cannot write the kernel cache {unwritable[-1]}; building in "
                      f"{one_line(_private(), 200)} instead")
-    raise MachineError(f"backend 'c': cannot write the kernel cache "
+    raise BuildError(f"backend 'c': cannot write the kernel cache "
                        f"{' nor '.join(unwritable)}; set RECONKIN_CACHE_DIR")
 
 
@@ -517,7 +518,7 @@ def _check_same(path: Path, fd: int) -> None:
 
     Raises
     ------
-    MachineError
+    BuildError
         It was replaced.
     """
     try:
@@ -526,7 +527,7 @@ def _check_same(path: Path, fd: int) -> None:
         now = None
     st = os.fstat(fd)
     if now is None or (st.st_dev, st.st_ino) != (now.st_dev, now.st_ino):
-        raise MachineError(f"backend 'c': the kernel {one_line(path, 200)} was replaced "
+        raise BuildError(f"backend 'c': the kernel {one_line(path, 200)} was replaced "
                            f"while it was loaded")
 
 
@@ -541,7 +542,7 @@ def opened_library(source: str, compiler: list[str], extra_flags=(),
 
     Raises
     ------
-    MachineError
+    BuildError
         No compiler, the compiler failed or ran out of time, or no folder could be
         written (one line each).
     """

@@ -43,7 +43,7 @@ import warnings
 import numpy as np
 
 from .display import one_line
-from .errors import MachineError
+from .errors import BuildError
 from .model import Machine
 from .native_source import BLOCK_ROWS, KERNELS, source
 from .parallel import cores
@@ -136,7 +136,7 @@ class NativeLibrary:
                 ext = importlib.util.module_from_spec(spec)
                 loader.exec_module(ext)
             except ImportError as exc:
-                raise MachineError(f"backend 'c': cannot load the kernel {self.path}: "
+                raise BuildError(f"backend 'c': cannot load the kernel {self.path}: "
                                    f"{one_line(exc, 200)}") from None
             self.extension = ext
 
@@ -167,7 +167,7 @@ def library(machine: Machine, wait: bool = True) -> "NativeLibrary | None":
 
     Raises
     ------
-    MachineError
+    BuildError
         (``wait=True``) No C compiler, or the build failed.
     """
     key = _key(machine)

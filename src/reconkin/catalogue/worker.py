@@ -42,7 +42,7 @@ import time
 from importlib import import_module
 from typing import Any, NamedTuple
 
-from ..errors import InternalError, MachineError
+from ..errors import BuildError, InternalError, MachineError
 
 __all__ = ["Sandbox", "failure_record", "job_failure", "describe_exit", "run_task", "dask_task",
            "environment_failure", "Job", "JOBS", "ENVIRONMENT_ERRORS", "DEFAULT_GRACE",
@@ -97,10 +97,11 @@ class Job(NamedTuple):
 #: Exceptions that are the environment's, not a verdict about the structure being worked
 #: on: the operating system (a file, the disk, a permission, a library that ``ctypes``
 #: cannot load), memory, a module or compiled extension that cannot be imported, an
-#: SQLite file (the shipped catalogue), a subprocess (the compiler), and a failed
-#: cross-check of a result (a damaged library or a bug in reconkin).
+#: SQLite file (the shipped catalogue), a subprocess (the compiler), a failed
+#: cross-check of a result (a damaged library or a bug in reconkin), and compiled code
+#: that cannot be built or loaded (:class:`~reconkin.errors.BuildError`).
 ENVIRONMENT_ERRORS = (OSError, MemoryError, ImportError, sqlite3.Error,
-                      subprocess.SubprocessError, InternalError)
+                      subprocess.SubprocessError, InternalError, BuildError)
 
 
 def environment_failure(exc: BaseException) -> bool:
