@@ -89,9 +89,9 @@ def test_the_memory_check_frees_the_spare_rather_than_refuse(pa10, monkeypatch):
 
     def available():                          # the spare is all that is left
         calls.append(outputs.spare_bytes())
-        return 1 << 30 if not outputs.spare_bytes() else 1 << 20
-    monkeypatch.setattr("reconkin.poses.available_memory", available)
-    monkeypatch.setattr("reconkin.poses.MEMORY_CHECK_BYTES", 1)
+        return (1 << 30 if not outputs.spare_bytes() else 1 << 20), "MemAvailable"
+    monkeypatch.setattr("reconkin.memory.available", available)
+    monkeypatch.setattr("reconkin.memory.MEMORY_CHECK_BYTES", 1)
     J = pa10.jacobian_batch(kernels.sample_poses(pa10, N, seed=8), backend="numpy")
     assert J.shape == (N, 6, 6) and calls[0] == spare and 0 in calls
 

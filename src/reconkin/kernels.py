@@ -60,8 +60,8 @@ from .jacobian import numeric_jacobian
 from .kernel_cache import DEFAULT_CFLAGS, cache_dir, compiler_flags, find_compiler
 from .model import Machine
 from .options import BACKENDS, SINGLE_BACKENDS, check_backend, check_frame, check_method
-from .poses import (DEFAULT_CHUNK, MEMORY_CHECK_BYTES, available_memory, check_batch,
-                    check_chunk, check_memory, check_out, relative_error, sample_poses)
+from .poses import (DEFAULT_CHUNK, check_batch, check_chunk, check_out, relative_error,
+                    sample_poses)
 from .algebra import ARRAY
 from .kinematics import chain, jacobian_columns
 from .transforms import joint_weights, numeric_links
@@ -73,7 +73,6 @@ __all__ = [
     "NumpyKernel", "CKernel", "get_kernel", "jacobian", "jacobian_batch", "fkine_batch",
     "check_batch", "reference_batch", "relative_error", "sample_poses", "verify_kernel",
     "single_call_backend", "cache_dir", "find_compiler", "compiler_flags", "clear_cache",
-    "available_memory", "check_memory", "MEMORY_CHECK_BYTES",
 ]
 
 _lock = threading.RLock()

@@ -24,6 +24,9 @@ from __future__ import annotations
 import csv
 import math
 import os
+import re
+from array import array
+from itertools import islice
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -36,7 +39,7 @@ from .tasks import check_task
 from .ik.targets import _check_task, _constants
 from .model import Machine
 
-__all__ = ["PathResult", "follow", "read_poses", "HEADERS", "MAX_CSV_BYTES",
+__all__ = ["PathResult", "follow", "read_poses", "HEADERS", "MAX_CSV_BYTES", "MAX_POSES",
            "task_singular_values", "task_for_file"]
 
 #: The CSV headers and the task each one gives.
@@ -46,6 +49,16 @@ HEADERS = {("x", "y", "z", "roll", "pitch", "yaw"): "pose",
 
 #: Largest CSV file :func:`read_poses` reads.
 MAX_CSV_BYTES = 64 << 20
+
+#: Most poses :func:`read_poses` reads from one file (``reconkin path`` and ``select``):
+#: a tool path sampled every millimetre over a kilometre, or at 1 kHz for a quarter of
+#: an hour. Following it takes minutes and about a gigabyte; a longer path is better
+#: split (or resampled) than waited for.
+MAX_POSES = 1_000_000
+
+#: A non-blank CSV line: from a character that is no space, comma or quote to the end
+#: of the line (the line ends of :meth:`str.splitlines`).
+_CONTENT_LINE = re.compile(r'[^\s,"][^\n\r\x0b\x0c\x1c-\x1e\x85\u2028\u2029]*')
 
 
 @dataclass
@@ -234,9 +247,10 @@ def read_poses(path: str | os.PathLike, degrees: bool = False) -> tuple[str, np.
     Raises
     ------
     MachineError
-        The file cannot be read, is too large (:data:`MAX_CSV_BYTES`), has another
-        header, or a value that is missing, not a number or not finite: one line
-        naming the file, the line and the column.
+        The file cannot be read, is too large (:data:`MAX_CSV_BYTES`), has more than
+        :data:`MAX_POSES` poses (counted before any is parsed), has another header,
+        or a value that is missing, not a number or not finite: one line naming the
+        file, the line and the column.
     """
     name = os.fspath(path)
     try:
@@ -251,10 +265,11 @@ def read_poses(path: str | os.PathLike, degrees: bool = False) -> tuple[str, np.
         raise MachineError(f"{name}: cannot read: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
         raise MachineError(f"{name}: not UTF-8 text (byte {exc.start + 1})") from None
-    rows = csv.reader(text.splitlines())
+    if sum(1 for _ in islice(_CONTENT_LINE.finditer(text), MAX_POSES + 2)) > MAX_POSES + 1:
+        _too_many(name)
     header = None
-    values: list[list[float]] = []
-    for line_no, row in enumerate(rows, start=1):
+    values = array("d")                                   # 8 bytes a value
+    for line_no, row in enumerate(csv.reader(text.splitlines()), start=1):
         if not row or all(not cell.strip() for cell in row):
             continue
         if header is None:
@@ -285,13 +300,15 @@ def read_poses(path: str | os.PathLike, degrees: bool = False) -> tuple[str, np.
             if not norm > 1e-12 * max(1.0, float(np.abs(axis).max())) or norm == 0:
                 raise MachineError(f"{name}: line {line_no}, columns 4-6 (i,j,k): the tool "
                                    f"axis is zero")
-        values.append(numbers)
+        if len(values) >= MAX_POSES * len(header):
+            _too_many(name)
+        values.extend(numbers)
     if header is None:
         raise MachineError(f"{name}: empty: expected a header line such as x,y,z")
     if not values:
         raise MachineError(f"{name}: no poses after the header")
     task = HEADERS[header]
-    V = np.array(values)
+    V = np.frombuffer(values, dtype=float).reshape(-1, len(header))
     if task == "pose":
         angles = np.radians(V[:, 3:]) if degrees else V[:, 3:]
         Ts = pose_from_xyzrpy(V[:, 0], V[:, 1], V[:, 2], angles[:, 0], angles[:, 1],
@@ -301,6 +318,11 @@ def read_poses(path: str | os.PathLike, degrees: bool = False) -> tuple[str, np.
         if task == "tool-axis":
             Ts[:, :3, :3] = _frames_with_z(V[:, 3:])
     return task, Ts
+
+
+def _too_many(name: str):
+    raise MachineError(f"{name}: more than {MAX_POSES:,} poses (MAX_POSES, the most a path "
+                       f"may have): split the path or sample it more coarsely")
 
 
 def _frames_with_z(axes: np.ndarray) -> np.ndarray:

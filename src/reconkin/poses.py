@@ -1,64 +1,24 @@
-"""Batches of poses: the input check, the memory check, a random sampler, an error.
+"""Batches of poses: the input check (with its memory check), a random sampler, an error.
 
 Shared by the batch kernels (:mod:`reconkin.kernels`), the measures
 (:mod:`reconkin.singularity.measures`) and every cross-check that needs random poses
 of a machine (:func:`sample_poses`, scaled to the machine's table). Imports only
-NumPy, the data model and :mod:`reconkin.outputs`.
+NumPy, the data model and :mod:`reconkin.memory`.
 """
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
-from . import outputs
+from . import memory
 from .errors import MachineError
 from .model import Machine
 
-__all__ = ["DEFAULT_CHUNK", "MEMORY_CHECK_BYTES", "available_memory", "check_memory",
-           "check_batch", "check_out", "check_chunk", "relative_error", "sample_poses"]
+__all__ = ["DEFAULT_CHUNK", "check_batch", "check_out", "check_chunk", "relative_error",
+           "sample_poses"]
 
 #: Poses per chunk: the NumPy backend's temporaries are ``steps × chunk`` doubles.
 DEFAULT_CHUNK = 4096
-
-
-#: Allocations below this many bytes are made without asking how much memory is free.
-MEMORY_CHECK_BYTES = 1 << 26
-
-
-def available_memory() -> int | None:
-    """Bytes of memory available to a new allocation now: ``MemAvailable`` of
-    ``/proc/meminfo`` (Linux), else the free physical pages; None when unknown."""
-    try:
-        with open("/proc/meminfo", "rb") as f:
-            for line in f:
-                if line.startswith(b"MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (AttributeError, ValueError, OSError):
-        return None
-
-
-def check_memory(nbytes: int, what: str) -> None:
-    """Raise MachineError, before anything is allocated, if ``what`` needs ``nbytes``
-    bytes and fewer are available (:func:`available_memory`); small needs (below
-    :data:`MEMORY_CHECK_BYTES`) are not checked. The memory kept from an earlier
-    batch output (:mod:`reconkin.outputs`) is freed first when it would not leave
-    enough."""
-    if nbytes < MEMORY_CHECK_BYTES:
-        return
-    free = available_memory()
-    if free is not None and nbytes > free and outputs.spare_bytes():
-        outputs.release()
-        free = available_memory()
-    if free is not None and nbytes > free:
-        raise MachineError(f"{what} needs {nbytes / 2**30:.3g} GiB of memory and "
-                           f"{free / 2**30:.3g} GiB are available: give fewer poses at a "
-                           f"time")
 
 
 def check_batch(machine: Machine, Q, chunk: int = DEFAULT_CHUNK,
@@ -69,7 +29,8 @@ def check_batch(machine: Machine, Q, chunk: int = DEFAULT_CHUNK,
     any other shape, and a non-finite value (the message names its row) are refused.
     Finiteness is checked ``chunk`` rows at a time. The memory of the copy of ``Q``
     (if one is needed) and of ``out_per_row`` output doubles per pose is checked
-    against the memory available before anything is allocated (:func:`check_memory`).
+    against the memory available before anything is allocated
+    (:func:`reconkin.memory.require`).
     """
     n = machine.n
     expected = f"an array of shape (N, {n}): one row of {n} joint values per pose"
@@ -83,8 +44,9 @@ def check_batch(machine: Machine, Q, chunk: int = DEFAULT_CHUNK,
     if arr.ndim != 2 or arr.shape[1] != n:
         raise MachineError(f"{machine.name}: Q must be {expected}, got shape {arr.shape}")
     copy = not (arr.dtype == np.float64 and arr.flags.c_contiguous)
-    check_memory(arr.shape[0] * (n * copy + out_per_row) * 8,
-                 f"{machine.name}: a batch of {arr.shape[0]} poses")
+    memory.require(arr.shape[0] * (n * copy + out_per_row) * 8,
+                   f"{machine.name}: a batch of {arr.shape[0]} poses",
+                   "give fewer poses at a time")
     arr = np.ascontiguousarray(arr, dtype=np.float64)
     for start in range(0, arr.shape[0], chunk):
         if not np.isfinite(arr[start:start + chunk]).all():
