@@ -23,7 +23,7 @@ Examples
 >>> memory.require(1 << 62, "a batch of 10^18 poses")    # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-reconkin.errors.MachineError: a batch of 10^18 poses needs about 4.29e+09 GiB of memory; ... GiB is available (...)
+reconkin.errors.MachineError: a batch of 10^18 poses needs about 4.29e+09 GiB of memory; ...
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ try:
 except ImportError:                                   # not on this platform
     resource = None
 
-__all__ = ["MEMORY_CHECK_BYTES", "available", "require", "gib"]
+__all__ = ["MEMORY_CHECK_BYTES", "available", "require", "rows", "gib"]
 
 #: Needs below this many bytes are not checked (reading the limits costs a few µs).
 MEMORY_CHECK_BYTES = 1 << 26
@@ -189,3 +189,18 @@ def require(nbytes: int, what: str, advice: str = "") -> None:
     if free is not None and nbytes > free:
         raise MachineError(f"{what} needs about {gib(nbytes)} of memory; {gib(free)} "
                            f"is available ({limit})" + (f": {advice}" if advice else ""))
+
+
+def rows(array, ndim: int) -> int:
+    """The length N of ``array`` when it is an array (anything with a ``shape``) of
+    ``ndim`` dimensions, read from its shape (a broadcast view of no memory of its own
+    is not converted), else 0: a list holds more memory than the array it becomes.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rows(np.broadcast_to(np.eye(4), (10**12, 4, 4)), 3), rows([np.eye(4)], 3)
+    (1000000000000, 0)
+    """
+    shape = getattr(array, "shape", ())
+    return int(shape[0]) if len(shape) == ndim else 0

@@ -32,6 +32,7 @@ from typing import Callable
 
 import numpy as np
 
+from . import memory
 from .errors import MachineError
 from .frames import pose_from_xyzrpy
 from .ik import DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, check_targets, ikine
@@ -55,6 +56,10 @@ MAX_CSV_BYTES = 64 << 20
 #: an hour. Following it takes minutes and about a gigabyte; a longer path is better
 #: split (or resampled) than waited for.
 MAX_POSES = 1_000_000
+
+#: Peak bytes of :func:`follow` per pose and joint (at least 6 joints counted):
+#: measured for the PA10-6C, about 650 B a pose at 4·10^4 poses, with a margin.
+FOLLOW_BYTES = 170
 
 #: A non-blank CSV line: from a character that is no space, comma or quote to the end
 #: of the line (the line ends of :meth:`str.splitlines`).
@@ -166,6 +171,9 @@ def follow(machine: Machine, poses, task: str = "pose", q0=None, *,
     PathResult
     """
     task = _check_task(task)
+    count = memory.rows(poses, 3)
+    memory.require(count * max(machine.n, 6) * FOLLOW_BYTES, f"follow of {count:,} poses",
+                   "give a shorter path")
     Ts, single = check_targets(poses, "poses")
     if single:
         raise MachineError("poses must have shape (N, 4, 4)")

@@ -65,11 +65,12 @@ def _pair(text: str, what: str, kind=float):
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..singularity.maps import MAX_BYTES, default_fixed, singularity_map
+    from ..singularity.maps import MAX_BYTES, check_grid, default_fixed, singularity_map
     from ..singularity.plots import check_outputs, save_map      # SymPy: when this runs
     set_inputs(args.machine, getattr(args, "structure_geometry", None))
     check_outputs(args.output, args.csv)            # before any work: fail fast
     m = io.load(args.machine)
+    check_grid(m, args.grid, MAX_BYTES, csv=args.csv is not None)
     joints = _pair(args.joints, "--joints", int)
     fixed = (parse_q(args.fix, m, args.degrees, option="--fix") if args.fix is not None
              else None)

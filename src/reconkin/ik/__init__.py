@@ -69,6 +69,7 @@ import math
 
 import numpy as np
 
+from .. import memory
 from ..errors import MachineError
 from ..model import Machine
 from ..options import BACKENDS, check_option
@@ -95,6 +96,22 @@ def _options(machine, tol_position, tol_angle, max_iterations, restarts, seeds):
     _positive(max_iterations, "max_iterations", integer=True)
     _positive(restarts, "restarts", integer=True, zero=True)
     _positive(seeds, "seeds", integer=True, zero=True)
+
+
+#: Peak bytes of :func:`ikine_batch` per target and joint (at least 6 joints counted),
+#: by backend: measured for the PA10-6C at 3·10^4 to 2·10^5 targets (the compiled
+#: solver about 440 B a target, the NumPy and reference iterations 2.5-2.9 kB), with a
+#: margin of 1.2-1.5.
+BATCH_BYTES = {"c": 110, "numpy": 600, "reference": 600}
+
+
+def _require_batch(machine: Machine, Ts, backend: str) -> None:
+    """Refuse (:func:`reconkin.memory.require`) a batch of targets ``Ts`` (an array of
+    shape (N, 4, 4), perhaps a broadcast view of no memory) whose solve cannot fit, before
+    the targets are checked (which allocates)."""
+    N = memory.rows(Ts, 3)
+    memory.require(N * max(machine.n, 6) * BATCH_BYTES[backend],
+                   f"ikine_batch of {N:,} targets", "give fewer at a time")
 
 
 def _wrap(machine: Machine, q: np.ndarray) -> np.ndarray:
@@ -231,6 +248,8 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
     IKBatch
     """
     task = _check_task(task)
+    backend = _batch_backend(check_option("backend", backend, ("auto",) + BACKENDS))
+    _require_batch(machine, Ts, backend)
     Tt, single = check_targets(Ts, "Ts")
     if single:
         raise MachineError(f"Ts must have shape (N, 4, 4), got {np.shape(Ts)}; use ikine "
@@ -242,7 +261,6 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
     if N == 0:
         return IKBatch(np.zeros((0, machine.n)), np.zeros(0, bool), np.zeros(0, int),
                        np.zeros(0), np.zeros(0))
-    backend = _batch_backend(check_option("backend", backend, ("auto",) + BACKENDS))
     with np.errstate(over="ignore", invalid="ignore"):
         q, ok, it, pres, ares, _ = _solve(machine, Tt, Q0, task, tol_position, tol_angle,
                                           max_iterations, restarts, seed, backend, seeds)

@@ -22,6 +22,7 @@ from typing import Callable
 
 import numpy as np
 
+from .. import memory
 from ..model import Machine
 from .targets import _random_q
 
@@ -31,6 +32,10 @@ __all__ = ["DEFAULT_SEEDS", "TABLE_SEED"]
 DEFAULT_SEEDS = 4096
 #: Seed of the random generator that draws the table (fixed: the same table always).
 TABLE_SEED = 20140101
+
+#: Peak bytes of building the table per seed and joint (at least 6 joints counted):
+#: measured for the PA10-6C, about 750 B a seed at 10^5 and 10^6 seeds, with a margin.
+TABLE_BYTES = 170
 
 _KEY = "_reconkin_ik_seeds"
 _CHUNK = 256       # targets per (chunk, K) distance matrix in a batch (in cache)
@@ -153,5 +158,7 @@ def table(machine: Machine, K: int, ctx, backend: str = "reference") -> _Table:
         tables = machine.__dict__[_KEY] = {}
     t = tables.get(K)
     if t is None:
+        memory.require(K * max(machine.n, 6) * TABLE_BYTES, f"the seed table of seeds={K:,}",
+                       "give fewer seeds")
         t = tables[K] = _Table(machine, K, ctx, backend)
     return t

@@ -40,6 +40,8 @@ from ..catalogue.sweep import (DEFAULT_CONNECT_TIMEOUT, DEFAULT_TIME_LIMIT,
                                PROGRESS_LINE_SECONDS, BuildInterrupted, BuildSummary,
                                _check_options, check_db_writable, run_sweep)
 from ..catalogue.worker import DEFAULT_GRACE
+from .. import memory
+from ..catalogue.pool import default_workers
 from ..errors import MachineError
 from ..tasks import check_task
 from .ranking import as_geometry, pareto_front, selected_codes, sort_key
@@ -133,6 +135,25 @@ def _options(follow_options: dict) -> dict:
     return out
 
 
+#: Peak bytes per pose of a sweep: in this process (the poses as the jobs carry them)
+#: and in each local worker (measured for a 6-joint structure: about 1.5 kB each, at
+#: 500 to 8000 poses), with a margin.
+POSE_BYTES = 2048
+#: Bytes per pose and structure of the joint values of the result (``q``, 48 B: every
+#: structure counted as feasible), with the records that carry them.
+RESULT_BYTES = 64
+
+
+def _require(N: int, structures: int, workers: int | None) -> None:
+    """Refuse (:func:`reconkin.memory.require`) a sweep of ``structures`` on ``N`` poses
+    that cannot fit: the poses here and in each local worker (``workers``, None: one
+    per core; 0 on Dask), and the joint values of every structure along the path."""
+    local = default_workers() if workers is None else workers
+    memory.require(N * (POSE_BYTES * (1 + local) + RESULT_BYTES * structures),
+                   f"select of {structures:,} structures on {N:,} poses",
+                   "select fewer structures (--types, --family) or give a shorter path")
+
+
 def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = None, *,
           types: "str | Sequence[str] | None" = None, family: str | None = None,
           workers: int | None = None, dask: str | None = None,
@@ -203,9 +224,10 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
     task = check_task(task)
     _check_options(time_limit, workers, None, (), connect_timeout)
     geometry = as_geometry(geometry)
+    todo = selected_codes(codes, types, family)
+    _require(memory.rows(poses, 3), len(todo), 0 if dask else workers)
     Ts, _ = check_targets(poses, "poses")
     options = _options(follow_options)
-    todo = selected_codes(codes, types, family)
     ident = identity_of(geometry, Ts, task, options)
     base = {"job": "evaluate", "time_limit": float(time_limit),
             "geometry": dumps_geometry(geometry), "task": task, "poses": Ts.tolist(),

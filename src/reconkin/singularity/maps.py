@@ -24,6 +24,7 @@ from typing import Sequence
 import numpy as np
 import sympy as sp
 
+from .. import memory
 from ..errors import MachineError
 from ..files import atomic_write
 from ..model import Machine
@@ -32,10 +33,17 @@ from ..transforms import joint_symbols
 from .measures import MEASURES, characteristic_length, measure
 
 __all__ = ["SingularityMap", "singularity_map", "default_fixed", "map_curves", "write_csv",
-           "MAX_BYTES", "SINGULAR_RTOL", "CONSTANT_RTOL", "map_bytes"]
+           "MAX_BYTES", "SINGULAR_RTOL", "CONSTANT_RTOL", "map_bytes", "check_grid"]
 
 MAX_BYTES = 1 << 30
 """Default memory budget of a map (1 GiB): the grid, its joint values and the image."""
+
+POINT_BYTES = 88
+"""Peak bytes of a map per grid point: its values, joint values and plotted image
+(``reconkin map`` measured at 70 B a point over grids of 1000 to 2000, with a margin)."""
+
+CSV_POINT_BYTES = 32
+"""Peak bytes per grid point added by writing the map's CSV (measured 23 B)."""
 
 SINGULAR_RTOL = 1e-12
 """A grid point counts as singular when σ_min ≤ SINGULAR_RTOL · σ_max (scaled Jacobian)."""
@@ -125,9 +133,11 @@ def _poses(m, joints, fixed, xv, yv) -> np.ndarray:
     return Q
 
 
-def map_bytes(machine: Machine, grid: int) -> int:
-    """Memory a ``grid × grid`` map needs: values, axes and one plotted image, in bytes."""
-    return int(grid) ** 2 * 8 * 4
+def map_bytes(machine: Machine, grid: int, csv: bool = False) -> int:
+    """Peak memory of a ``grid × grid`` map, in bytes: its values, joint values and one
+    plotted image (:data:`POINT_BYTES` a point), and with ``csv`` the writing of its
+    numbers (:data:`CSV_POINT_BYTES` more)."""
+    return int(grid) ** 2 * (POINT_BYTES + CSV_POINT_BYTES * bool(csv))
 
 
 def _check_joints(machine: Machine, joints: Sequence[int]) -> tuple[int, int]:
@@ -251,7 +261,8 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
     if task is not None:
         from ..tasks import check_task
         task = check_task(task)
-    _check_grid(machine, grid, max_bytes, measure_name)
+    check_grid(machine, grid, max_bytes)
+    check_option("measure_name", measure_name, tuple(MEASURES))
     fixed = (default_fixed(machine, (I, J), task=task) if fixed is None
              else machine.check_q(fixed).copy())
     L = characteristic_length(machine) if length is None else length
@@ -265,16 +276,18 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
                           everywhere, constant, notes, task)
 
 
-def _check_grid(machine: Machine, grid, max_bytes: int, measure_name: str) -> None:
-    """Refuse a grid that is no integer ≥ 2 or needs more than ``max_bytes``, and an
-    unknown measure."""
+def check_grid(machine: Machine, grid, max_bytes: int = MAX_BYTES, csv: bool = False
+               ) -> None:
+    """Refuse (MachineError, one line) a grid that is no integer ≥ 2, or whose map
+    (:func:`map_bytes`, with its CSV when ``csv``) needs more than ``max_bytes`` or more
+    than the memory available (:func:`reconkin.memory.require`)."""
     if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 2:
         raise MachineError(f"--grid must be an integer of at least 2, got {grid!r}")
-    need = map_bytes(machine, grid)
+    need = map_bytes(machine, grid, csv)
     if need > max_bytes:
-        raise MachineError(f"--grid {grid}: the map needs about {need / 2**30:.1f} GiB, more "
-                           f"than the {max_bytes / 2**30:.1f} GiB allowed")
-    check_option("measure_name", measure_name, tuple(MEASURES))
+        raise MachineError(f"--grid {grid}: the map needs about {memory.gib(need)}, more "
+                           f"than the {memory.gib(max_bytes)} allowed")
+    memory.require(need, f"--grid {grid}: the map")
 
 
 def _axis(machine: Machine, j: int, span, L: float, grid: int) -> np.ndarray:
