@@ -44,6 +44,7 @@ __all__ = ["MEMORY_CHECK_BYTES", "available", "require", "rows", "gib"]
 MEMORY_CHECK_BYTES = 1 << 26
 
 _CGROUP_ROOT = "/sys/fs/cgroup"
+_PROC_CGROUP = "/proc/self/cgroup"
 
 
 def gib(nbytes: float) -> str:
@@ -107,7 +108,7 @@ def _cgroup() -> tuple[int, str] | None:
     """The least room under ``memory.max`` of the process's cgroup v2 and the cgroups
     above it, where readable."""
     try:
-        with open("/proc/self/cgroup", encoding="utf-8") as f:
+        with open(_PROC_CGROUP, encoding="utf-8") as f:
             lines = f.read().splitlines()
     except OSError:
         return None

@@ -62,7 +62,8 @@ MAX_POSES = 1_000_000
 FOLLOW_BYTES = 170
 
 #: A non-blank CSV line: from a character that is no space, comma or quote to the end
-#: of the line (the line ends of :meth:`str.splitlines`).
+#: of the line (the line ends of :meth:`str.splitlines`). Every pose's line has one (a
+#: number has a digit), so counting these before parsing counts every pose.
 _CONTENT_LINE = re.compile(r'[^\s,"][^\n\r\x0b\x0c\x1c-\x1e\x85\u2028\u2029]*')
 
 
@@ -274,7 +275,8 @@ def read_poses(path: str | os.PathLike, degrees: bool = False) -> tuple[str, np.
     except UnicodeDecodeError as exc:
         raise MachineError(f"{name}: not UTF-8 text (byte {exc.start + 1})") from None
     if sum(1 for _ in islice(_CONTENT_LINE.finditer(text), MAX_POSES + 2)) > MAX_POSES + 1:
-        _too_many(name)
+        raise MachineError(f"{name}: more than {MAX_POSES:,} poses (MAX_POSES, the most a "
+                           f"path may have): split the path or sample it more coarsely")
     header = None
     values = array("d")                                   # 8 bytes a value
     for line_no, row in enumerate(csv.reader(text.splitlines()), start=1):
@@ -308,8 +310,6 @@ def read_poses(path: str | os.PathLike, degrees: bool = False) -> tuple[str, np.
             if not norm > 1e-12 * max(1.0, float(np.abs(axis).max())) or norm == 0:
                 raise MachineError(f"{name}: line {line_no}, columns 4-6 (i,j,k): the tool "
                                    f"axis is zero")
-        if len(values) >= MAX_POSES * len(header):
-            _too_many(name)
         values.extend(numbers)
     if header is None:
         raise MachineError(f"{name}: empty: expected a header line such as x,y,z")
@@ -326,11 +326,6 @@ def read_poses(path: str | os.PathLike, degrees: bool = False) -> tuple[str, np.
         if task == "tool-axis":
             Ts[:, :3, :3] = _frames_with_z(V[:, 3:])
     return task, Ts
-
-
-def _too_many(name: str):
-    raise MachineError(f"{name}: more than {MAX_POSES:,} poses (MAX_POSES, the most a path "
-                       f"may have): split the path or sample it more coarsely")
 
 
 def _frames_with_z(axes: np.ndarray) -> np.ndarray:

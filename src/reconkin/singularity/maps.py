@@ -45,6 +45,10 @@ POINT_BYTES = 88
 CSV_POINT_BYTES = 32
 """Peak bytes per grid point added by writing the map's CSV (measured 23 B)."""
 
+WORK_BYTES = 48 << 20
+"""Peak bytes of a map beyond those per point: the measure's work on one chunk of
+poses and the drawing (measured 17-30 MB)."""
+
 SINGULAR_RTOL = 1e-12
 """A grid point counts as singular when σ_min ≤ SINGULAR_RTOL · σ_max (scaled Jacobian)."""
 
@@ -136,8 +140,8 @@ def _poses(m, joints, fixed, xv, yv) -> np.ndarray:
 def map_bytes(machine: Machine, grid: int, csv: bool = False) -> int:
     """Peak memory of a ``grid × grid`` map, in bytes: its values, joint values and one
     plotted image (:data:`POINT_BYTES` a point), and with ``csv`` the writing of its
-    numbers (:data:`CSV_POINT_BYTES` more)."""
-    return int(grid) ** 2 * (POINT_BYTES + CSV_POINT_BYTES * bool(csv))
+    numbers (:data:`CSV_POINT_BYTES` more), and :data:`WORK_BYTES`."""
+    return int(grid) ** 2 * (POINT_BYTES + CSV_POINT_BYTES * bool(csv)) + WORK_BYTES
 
 
 def _check_joints(machine: Machine, joints: Sequence[int]) -> tuple[int, int]:
