@@ -18,7 +18,8 @@ import pytest
 
 import reconkin
 from reconkin import MachineError, memory
-from reconkin.path import MAX_POSES, follow, read_poses
+from reconkin.path import MAX_POSES, read_poses
+from reconkin.drawing import workspace_points
 from reconkin.singularity.maps import map_bytes
 
 #: Children run this reconkin (from any folder), single-threaded (so that their
@@ -115,7 +116,8 @@ LIBRARY_CALLS = textwrap.dedent("""
 @pytest.mark.parametrize("kind", ["RLIMIT_AS", "RLIMIT_DATA"])
 def test_the_process_limits_bound_library_calls(kind):
     extra = 1 << 30
-    code = LIBRARY_CALLS.format(kind=kind, extra=extra, field=0 if kind == "RLIMIT_AS" else 5)
+    field = 0 if kind == "RLIMIT_AS" else 5                 # of /proc/self/statm
+    code = LIBRARY_CALLS.format(kind=kind, extra=extra, field=field)
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        timeout=120, env=ENV)
     assert p.returncode == 0 and "MemoryError" not in p.stderr, p.stderr
@@ -194,3 +196,11 @@ def test_the_cgroup_limit_is_read_up_the_hierarchy(tmp_path, monkeypatch):
     monkeypatch.setattr(memory, "_CGROUP_ROOT", str(root))
     monkeypatch.setattr(memory, "_PROC_CGROUP", str(cgroup))
     assert memory._cgroup() == (2 << 30, "the cgroup's memory.max")
+
+
+def test_a_workspace_is_checked_against_the_memory_available(monkeypatch):
+    monkeypatch.setattr(memory, "available", lambda: (100 << 20, "MemAvailable"))
+    with pytest.raises(MachineError, match=r"^a workspace of 200,000 samples needs about "
+                                           r"0.19 GiB of memory; 0.0977 GiB is available "
+                                           r"\(MemAvailable\)$"):
+        workspace_points(reconkin.load("pa10-6c"), 200_000)

@@ -38,6 +38,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from . import memory
 from .display import one_line
 from .errors import MachineError
 from .files import atomic_write, check_writable
@@ -54,6 +55,10 @@ MAX_FRAMES = 120
 ANIMATION_SUFFIX = ".gif"
 #: Most tool points of a workspace picture.
 MAX_SAMPLES = 200_000
+#: Peak bytes of a workspace per sample and joint (at least 6 joints counted): measured
+#: for the PA10-6C, about 740 B a sample at 2·10^5 samples with the picture, with a
+#: margin.
+SAMPLE_BYTES = 170
 #: Measures a workspace can be coloured by, from the singular values s (descending)
 #: of the scaled Jacobian (:mod:`reconkin.singularity.measures`).
 WORKSPACE_MEASURES = {
@@ -445,6 +450,8 @@ def workspace_points(machine: Machine, samples: int = 5000, *, seed: int = 0,
     if measure not in WORKSPACE_MEASURES:
         raise MachineError(f"measure must be one of {', '.join(WORKSPACE_MEASURES)}, got "
                            f"{measure!r}")
+    memory.require(int(samples) * max(machine.n, 6) * SAMPLE_BYTES,
+                   f"a workspace of {int(samples):,} samples")
     rng = np.random.default_rng(seed)
     Q = sample_poses(machine, int(samples), rng=rng)
     lim = machine.limits

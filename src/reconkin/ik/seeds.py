@@ -158,7 +158,7 @@ def table(machine: Machine, K: int, ctx, backend: str = "reference") -> _Table:
         tables = machine.__dict__[_KEY] = {}
     t = tables.get(K)
     if t is None:
-        memory.require(K * max(machine.n, 6) * TABLE_BYTES, f"the seed table of seeds={K:,}",
-                       "give fewer seeds")
+        memory.require(K * max(machine.n, 6) * TABLE_BYTES,
+                       f"the seed table of seeds={K:,}", "give fewer seeds")
         t = tables[K] = _Table(machine, K, ctx, backend)
     return t

@@ -36,11 +36,11 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
+from .. import memory
 from ..catalogue.sweep import (DEFAULT_CONNECT_TIMEOUT, DEFAULT_TIME_LIMIT,
                                PROGRESS_LINE_SECONDS, BuildInterrupted, BuildSummary,
                                _check_options, check_db_writable, run_sweep)
 from ..catalogue.worker import DEFAULT_GRACE
-from .. import memory
 from ..catalogue.pool import default_workers
 from ..errors import MachineError
 from ..tasks import check_task
