@@ -23,6 +23,7 @@ from typing import Callable
 
 import numpy as np
 
+from .. import memory
 from ..model import Machine
 from .targets import _random_q
 
@@ -32,6 +33,10 @@ __all__ = ["DEFAULT_SEEDS", "TABLE_SEED"]
 DEFAULT_SEEDS = 4096
 #: Seed of the random generator that draws the table (fixed: the same table always).
 TABLE_SEED = 20140101
+
+#: Peak bytes of building the table per seed and joint (at least 6 joints counted):
+#: measured for the PA10-6C, about 750 B a seed at 10^5 and 10^6 seeds, with a margin.
+TABLE_BYTES = 170
 
 _KEY = "_reconkin_ik_seeds"
 _LOCK = threading.Lock()
@@ -152,6 +157,8 @@ def table(machine: Machine, K: int, ctx, backend: str = "reference") -> _Table:
     (``backend="c"``) or the reference batch (the same to rounding)."""
     t = machine.__dict__.get(_KEY, {}).get(K)
     if t is None:
+        memory.require(K * max(machine.n, 6) * TABLE_BYTES,
+                       f"the seed table of seeds={K:,}", "give fewer seeds")
         with _LOCK:                        # one thread draws it, the others wait
             tables = machine.__dict__.setdefault(_KEY, {})
             t = tables.get(K)
