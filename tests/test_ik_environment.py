@@ -96,3 +96,26 @@ def test_auto_warns_once_and_c_still_refuses(monkeypatch):
         batch = ikine_batch(m, np.stack([T, T]), seeds=256)
     assert np.array_equal(again.q, first.q)
     assert batch.success.all()
+
+
+_SELECT = """
+import numpy as np, reconkin
+from reconkin.catalogue import structures
+from reconkin.select import sweep
+codes = [s.code for s in list(structures(types="RRR", family="robot"))[:2]]
+line = reconkin.load("pa10-6c").fkine_batch(np.zeros((2, 6)))
+r = sweep("pa10-modules", line, "pose", codes, workers=1, progress=False)
+print(r.summary.statuses.get("ok", 0), len(r.failed))
+"""
+
+
+def test_select_says_in_its_own_process_that_python_solves(tmp_path):
+    """The fallback warning of a sweep reaches its user once (in the workers it would
+    be lost in their stderr), and every structure is still evaluated."""
+    run = subprocess.run([sys.executable, "-c", _SELECT], capture_output=True, text=True,
+                         timeout=300, stdin=subprocess.DEVNULL,
+                         env=dict(os.environ, **_failing_compiler(tmp_path)))
+    assert run.returncode == 0, run.stderr
+    said = [line for line in run.stderr.splitlines() if "no compiled solver" in line]
+    assert len(said) == 1 and "failed with status 1" in said[0], run.stderr
+    assert run.stdout.split() == ["2", "0"]

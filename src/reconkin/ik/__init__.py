@@ -85,10 +85,38 @@ from .targets import (ORTHONORMAL_TOL, TASKS, _check_one, _check_q0, _check_task
                       _positive, check_targets, limits_of)
 
 __all__ = ["TASKS", "IKSolution", "IKBatch", "Residual", "ikine", "ikine_batch",
-           "check_targets",
+           "solver_backend", "check_targets",
            "ORTHONORMAL_TOL", "DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS", "DEFAULT_SEEDS",
            "limits_of"]
 
+
+def solver_backend(machine: Machine, backend: str = "auto") -> str:
+    """The backend that :func:`ikine_batch` (and so :func:`reconkin.path.follow`) will
+    use for ``machine``, the compiled solver built or loaded now if it is to be used.
+
+    Parameters
+    ----------
+    machine : Machine
+    backend : {"auto", "c", "numpy", "reference"}
+        As for :func:`ikine_batch`. With ``"auto"``, a compiled solver that cannot be
+        built or loaded gives ``"reference"`` after one warning line, said once per
+        number of joints and process: a caller that hands the work to other processes
+        (a sweep over structures) calls this first, so that the warning reaches its
+        user and the workers load the solver from the disk cache.
+
+    Returns
+    -------
+    str
+        ``"c"``, ``"numpy"`` or ``"reference"``.
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> solver_backend(reconkin.load("pa10-6c"), "reference")
+    'reference'
+    """
+    return _batch_backend(_context(machine),
+                          check_option("backend", backend, ("auto",) + BACKENDS))
 
 def _options(machine, tol_position, tol_angle, max_iterations, restarts, seeds):
     if tol_position is not None:
@@ -259,8 +287,7 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
     IKBatch
     """
     task = _check_task(task)
-    backend = _batch_backend(_context(machine),
-                             check_option("backend", backend, ("auto",) + BACKENDS))
+    backend = solver_backend(machine, backend)
     _require_batch(machine, Ts, backend)
     Tt, single = check_targets(Ts, "Ts")
     if single:

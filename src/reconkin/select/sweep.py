@@ -229,8 +229,8 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
     SweepInterrupted
         Ctrl-C: what was evaluated until then is stored (rerun with ``db`` to resume).
     """
-    from ..gkm import dumps_geometry
-    from ..ik import check_targets
+    from ..gkm import concrete_machine, dumps_geometry
+    from ..ik import check_targets, solver_backend
     start = time.perf_counter()
     task = check_task(task)
     retry = tuple(retry)
@@ -240,6 +240,8 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
     _require(memory.rows(poses, 3), len(todo), 0 if dask else workers)
     Ts, _ = check_targets(poses, "poses")
     options = _options(follow_options)
+    if todo:                    # the compiled solver's fallback said here, not in a worker
+        solver_backend(concrete_machine(todo[0], geometry), options.get("backend", "auto"))
     ident = identity_of(geometry, Ts, task, options)
     base = {"job": "evaluate", "time_limit": float(time_limit),
             "geometry": dumps_geometry(geometry), "task": task, "poses": Ts.tolist(),
