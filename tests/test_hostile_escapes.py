@@ -164,7 +164,8 @@ def test_no_escape_reaches_the_terminal(folder, capsys, case):
     assert got == status, stderr
     _assert_clean(stdout)
     _assert_clean(stderr)
-    assert [str(w.message) for w in caught] == []       # no glyph missing from a title
+    assert [str(w.message) for w in caught] == []
+    assert "missing from font" not in stderr             # no glyph missing from a title
     if status == 2:
         assert stderr.count("\n") == 1 and stderr.startswith("reconkin: error: ")
     if key is not None:
@@ -205,12 +206,18 @@ def test_map_on_a_terminal_is_escaped(folder):
     assert proc.stdout.count(b"\n") == 1 and proc.stderr == b""
 
 
-def test_a_warning_is_one_line():
+def test_a_warning_is_one_line(monkeypatch, capsys):
     """A warning that quotes a name (as a failed compiler's does) is one line."""
-    from reconkin.cli import _one_line_warning
-    text = _one_line_warning(UserWarning(f"cannot build {NAME}"), UserWarning, "f.py", 1, "")
-    _assert_clean(text)
-    assert text.count("\n") <= 2 and "EVIL\\x1b[31m" in text
+    from reconkin.commands import machines
+
+    def warn(args):
+        warnings.warn(f"reconkin: cannot build {NAME}")
+        return 0
+    monkeypatch.setattr(machines, "run", warn)
+    assert main(["machines"]) == 0
+    err = capsys.readouterr().err
+    _assert_clean(err)
+    assert err == "reconkin: cannot build EVIL\\x1b[31m\\x1b]0;title\\x07\\r\\n\\u202eNAME\n"
 
 
 # --- joint values and targets --------------------------------------------------------

@@ -306,22 +306,18 @@ def _tolerant_encoding() -> None:
             pass
 
 
-_format_warning = warnings.formatwarning
-
-
-def _one_line_warning(message, category, filename, lineno, line=None) -> str:
-    """:func:`warnings.formatwarning` with the message as one line
-    (:func:`~reconkin.display.one_line`): a warning may quote a path or a name, or
-    a character of one that a font lacks."""
-    return _format_warning(one_line(message), category, filename, lineno, line)
-
-
 def _say(line: str) -> None:
     """One line on stderr, never an error of its own (stderr may be closed or full)."""
     try:
         print(one_line(line), file=sys.stderr, flush=True)
     except (OSError, ValueError, AttributeError):
         pass
+
+
+def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as one line on stderr (reconkin's own say what they are about)."""
+    text = str(message)
+    _say(text if text.startswith("reconkin:") else f"reconkin: {category.__name__}: {text}")
 
 
 def _silence(stream) -> None:
@@ -381,7 +377,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     that cannot be written, 130 when interrupted, 141 when stdout was closed early
     (see the module docstring)."""
     _tolerant_encoding()
-    warnings.formatwarning = _one_line_warning
     original = stream = sys.stdout
     original_err = sys.stderr
     if original_err is None:            # closed at start: diagnostics go nowhere, and
@@ -392,7 +387,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stdout = _GuardedStdout(stream)
     try:
         try:
-            status = _dispatch(argv, stream)
+            with warnings.catch_warnings():
+                warnings.showwarning = _warning_line
+                status = _dispatch(argv, stream)
         except SystemExit as exc:           # --help, or a command's own exit
             status = exc
         try:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from .display import one_line
 
-__all__ = ["MachineError", "InternalError"]
+__all__ = ["MachineError", "BuildError", "InternalError"]
 
 
 class MachineError(ValueError):
@@ -27,6 +27,25 @@ class MachineError(ValueError):
 
     def __init__(self, *args: object) -> None:
         super().__init__(*map(one_line, args))
+
+
+class BuildError(MachineError):
+    """Compiled code could not be built or loaded: the environment's failure, not the
+    machine's.
+
+    Raised by the compiled backends when no C compiler is found, the compiler fails or
+    runs out of time, or the kernel cache can be neither written nor loaded. It is a
+    :class:`MachineError` (one line; the command-line tool exits with status 2), so
+    code that catches MachineError keeps working; code that must tell a verdict on its
+    input from a failure of the machine it runs on (the sweeps that store results)
+    catches it apart. With the default backends a BuildError is not raised: the
+    reference answers instead, after one warning line.
+
+    Examples
+    --------
+    >>> issubclass(BuildError, MachineError)
+    True
+    """
 
 
 class InternalError(RuntimeError):

@@ -24,11 +24,15 @@ from __future__ import annotations
 import csv
 import math
 import os
+import re
+from array import array
+from itertools import islice
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
+from . import memory
 from .errors import MachineError
 from .frames import pose_from_xyzrpy
 from .ik import DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, check_targets, ikine
@@ -36,8 +40,8 @@ from .tasks import check_task
 from .ik.targets import _check_task, _constants
 from .model import Machine
 
-__all__ = ["PathResult", "follow", "read_poses", "HEADERS", "MAX_CSV_BYTES",
-           "task_singular_values", "task_for_file"]
+__all__ = ["PathResult", "Targets", "follow", "read_poses", "HEADERS", "MAX_CSV_BYTES",
+           "MAX_POSES", "task_singular_values", "task_for_file"]
 
 #: The CSV headers and the task each one gives.
 HEADERS = {("x", "y", "z", "roll", "pitch", "yaw"): "pose",
@@ -46,6 +50,21 @@ HEADERS = {("x", "y", "z", "roll", "pitch", "yaw"): "pose",
 
 #: Largest CSV file :func:`read_poses` reads.
 MAX_CSV_BYTES = 64 << 20
+
+#: Most poses :func:`read_poses` reads from one file (``reconkin path`` and ``select``):
+#: a tool path sampled every millimetre over a kilometre, or at 1 kHz for a quarter of
+#: an hour. Following it takes minutes and about a gigabyte; a longer path is better
+#: split (or resampled) than waited for.
+MAX_POSES = 1_000_000
+
+#: Peak bytes of :func:`follow` per pose and joint (at least 6 joints counted):
+#: measured for the PA10-6C, about 650 B a pose at 4·10^4 poses, with a margin.
+FOLLOW_BYTES = 170
+
+#: A non-blank CSV line: from a character that is no space, comma or quote to the end
+#: of the line (the line ends of :meth:`str.splitlines`). Every pose's line has one (a
+#: number has a digit), so counting these before parsing counts every pose.
+_CONTENT_LINE = re.compile(r'[^\s,"][^\n\r\x0b\x0c\x1c-\x1e\x85\u2028\u2029]*')
 
 
 @dataclass
@@ -115,7 +134,58 @@ def task_singular_values(machine: Machine, Q: np.ndarray, task: str) -> np.ndarr
     return singular_values(machine, Q, task=task, backend="reference")
 
 
-def follow(machine: Machine, poses, task: str = "pose", q0=None, *,
+#: What each task needs of a target: a position (1), also a tool axis (2), a pose (3).
+_NEEDS = {"position": 1, "tool-axis": 2, "pose": 3}
+
+
+class Targets(np.ndarray):
+    """Targets ``(N, 4, 4)`` that know their task: what :func:`read_poses` returns,
+    so that :func:`follow` takes the task from them (a tool-axis target's rotation
+    about the axis is made up, a position target's rotation is the identity).
+    Slices keep the task; a plain array made from them (``np.asarray``) does not.
+
+    Attributes
+    ----------
+    task : str
+        ``"pose"``, ``"position"`` or ``"tool-axis"``.
+    """
+
+    task: str
+
+    def __new__(cls, poses: np.ndarray, task: str) -> "Targets":
+        out = np.asarray(poses).view(cls)
+        out.task = task
+        return out
+
+    def __array_finalize__(self, obj) -> None:
+        self.task = getattr(obj, "task", None)
+
+    def __reduce__(self):
+        """Pickled with the task (to worker processes)."""
+        cls, args, state = super().__reduce__()
+        return cls, args, (state, self.task)
+
+    def __setstate__(self, state) -> None:
+        super().__setstate__(state[0])
+        self.task = state[1]
+
+
+def _task_of(task: str | None, poses) -> str:
+    """The task to follow ``poses`` with: ``task``, else the targets' own
+    (:class:`Targets`), else ``"pose"``; refused when the targets lack what the task
+    needs (a pose task on tool axes, for example)."""
+    given = getattr(poses, "task", None)
+    if given not in _NEEDS:
+        return "pose" if task is None else _check_task(task)
+    task = given if task is None else _check_task(task)
+    if _NEEDS[task] > _NEEDS[given]:
+        raise MachineError(f"task {task!r}: the poses are {given} targets (they do "
+                           f"not give the full rotation); follow them with task {given!r}"
+                           + (" or 'position'" if given == "tool-axis" else ""))
+    return task
+
+
+def follow(machine: Machine, poses, task: str | None = None, q0=None, *,
            jump_angle: float = math.radians(30), jump_length: float | None = None,
            tol_position: float | None = None, tol_angle: float = 1e-6,
            max_iterations: int = DEFAULT_MAX_ITERATIONS, restarts: int = DEFAULT_RESTARTS,
@@ -127,8 +197,12 @@ def follow(machine: Machine, poses, task: str = "pose", q0=None, *,
     ----------
     machine : Machine
     poses : array_like, shape (N, 4, 4)
-        The targets in order (see :func:`reconkin.ik.check_targets`).
-    task : {"pose", "position", "tool-axis"}
+        The targets in order (see :func:`reconkin.ik.check_targets`); the
+        :class:`Targets` of :func:`read_poses` carry their task.
+    task : {"pose", "position", "tool-axis"}, optional
+        Default: the task of the targets (:class:`Targets`), else ``"pose"``.
+        MachineError when the targets lack what the task needs (a pose task on
+        tool-axis or position targets).
     q0 : array_like, shape (n,), optional
         Start of the first pose (default: the nearest pose of the solver's seed table,
         :func:`reconkin.ik.ikine`).
@@ -152,7 +226,10 @@ def follow(machine: Machine, poses, task: str = "pose", q0=None, *,
     -------
     PathResult
     """
-    task = _check_task(task)
+    task = _task_of(task, poses)
+    count = memory.rows(poses, 3)
+    memory.require(count * max(machine.n, 6) * FOLLOW_BYTES, f"follow of {count:,} poses",
+                   "give a shorter path")
     Ts, single = check_targets(poses, "poses")
     if single:
         raise MachineError("poses must have shape (N, 4, 4)")
@@ -192,10 +269,6 @@ def follow(machine: Machine, poses, task: str = "pose", q0=None, *,
                       dq.sum(axis=0) if N > 1 else np.zeros(n))
 
 
-#: What each task needs of a target: a position (1), also a tool axis (2), a pose (3).
-_NEEDS = {"position": 1, "tool-axis": 2, "pose": 3}
-
-
 def task_for_file(task: str | None, given: str, path: str | os.PathLike) -> str:
     """The task to follow the targets of a CSV file with: ``task``, or the one its
     header gives (``given``, :func:`read_poses`); refused when the file lacks what the
@@ -219,7 +292,8 @@ def task_for_file(task: str | None, given: str, path: str | os.PathLike) -> str:
 
 
 def read_poses(path: str | os.PathLike, degrees: bool = False) -> tuple[str, np.ndarray]:
-    """Read a path from a CSV file: ``(task, poses (N, 4, 4))``.
+    """Read a path from a CSV file: ``(task, poses (N, 4, 4))``, the poses as
+    :class:`Targets` of that task.
 
     The first line is the header, one of :data:`HEADERS` (case and spaces ignored):
 
@@ -234,9 +308,10 @@ def read_poses(path: str | os.PathLike, degrees: bool = False) -> tuple[str, np.
     Raises
     ------
     MachineError
-        The file cannot be read, is too large (:data:`MAX_CSV_BYTES`), has another
-        header, or a value that is missing, not a number or not finite: one line
-        naming the file, the line and the column.
+        The file cannot be read, is too large (:data:`MAX_CSV_BYTES`), has more than
+        :data:`MAX_POSES` poses (counted before any is parsed), has another header,
+        or a value that is missing, not a number or not finite: one line naming the
+        file, the line and the column.
     """
     name = os.fspath(path)
     try:
@@ -251,10 +326,12 @@ def read_poses(path: str | os.PathLike, degrees: bool = False) -> tuple[str, np.
         raise MachineError(f"{name}: cannot read: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
         raise MachineError(f"{name}: not UTF-8 text (byte {exc.start + 1})") from None
-    rows = csv.reader(text.splitlines())
+    if sum(1 for _ in islice(_CONTENT_LINE.finditer(text), MAX_POSES + 2)) > MAX_POSES + 1:
+        raise MachineError(f"{name}: more than {MAX_POSES:,} poses (MAX_POSES, the most a "
+                           f"path may have): split the path or sample it more coarsely")
     header = None
-    values: list[list[float]] = []
-    for line_no, row in enumerate(rows, start=1):
+    values = array("d")                                   # 8 bytes a value
+    for line_no, row in enumerate(csv.reader(text.splitlines()), start=1):
         if not row or all(not cell.strip() for cell in row):
             continue
         if header is None:
@@ -285,13 +362,13 @@ def read_poses(path: str | os.PathLike, degrees: bool = False) -> tuple[str, np.
             if not norm > 1e-12 * max(1.0, float(np.abs(axis).max())) or norm == 0:
                 raise MachineError(f"{name}: line {line_no}, columns 4-6 (i,j,k): the tool "
                                    f"axis is zero")
-        values.append(numbers)
+        values.extend(numbers)
     if header is None:
         raise MachineError(f"{name}: empty: expected a header line such as x,y,z")
     if not values:
         raise MachineError(f"{name}: no poses after the header")
     task = HEADERS[header]
-    V = np.array(values)
+    V = np.frombuffer(values, dtype=float).reshape(-1, len(header))
     if task == "pose":
         angles = np.radians(V[:, 3:]) if degrees else V[:, 3:]
         Ts = pose_from_xyzrpy(V[:, 0], V[:, 1], V[:, 2], angles[:, 0], angles[:, 1],
@@ -300,7 +377,7 @@ def read_poses(path: str | os.PathLike, degrees: bool = False) -> tuple[str, np.
         Ts = pose_from_xyzrpy(V[:, 0], V[:, 1], V[:, 2])
         if task == "tool-axis":
             Ts[:, :3, :3] = _frames_with_z(V[:, 3:])
-    return task, Ts
+    return task, Targets(Ts, task)
 
 
 def _frames_with_z(axes: np.ndarray) -> np.ndarray:

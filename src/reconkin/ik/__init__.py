@@ -69,12 +69,14 @@ import math
 
 import numpy as np
 
+from .. import memory
 from ..errors import MachineError
 from ..model import Machine
 from ..options import BACKENDS, check_option
 
 #: Backends of :func:`ikine`: the compiled solver or the Python iteration.
 IK_BACKENDS = ("auto", "c", "reference")
+from .reasons import explain
 from .results import IKBatch, IKSolution, Residual
 from .seeds import DEFAULT_SEEDS
 from .solver import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _batch_backend, _context,
@@ -83,10 +85,38 @@ from .targets import (ORTHONORMAL_TOL, TASKS, _check_one, _check_q0, _check_task
                       _positive, check_targets, limits_of)
 
 __all__ = ["TASKS", "IKSolution", "IKBatch", "Residual", "ikine", "ikine_batch",
-           "check_targets",
+           "solver_backend", "check_targets",
            "ORTHONORMAL_TOL", "DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS", "DEFAULT_SEEDS",
            "limits_of"]
 
+
+def solver_backend(machine: Machine, backend: str = "auto") -> str:
+    """The backend that :func:`ikine_batch` (and so :func:`reconkin.path.follow`) will
+    use for ``machine``, the compiled solver built or loaded now if it is to be used.
+
+    Parameters
+    ----------
+    machine : Machine
+    backend : {"auto", "c", "numpy", "reference"}
+        As for :func:`ikine_batch`. With ``"auto"``, a compiled solver that cannot be
+        built or loaded gives ``"reference"`` after one warning line, said once per
+        number of joints and process: a caller that hands the work to other processes
+        (a sweep over structures) calls this first, so that the warning reaches its
+        user and the workers load the solver from the disk cache.
+
+    Returns
+    -------
+    str
+        ``"c"``, ``"numpy"`` or ``"reference"``.
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> solver_backend(reconkin.load("pa10-6c"), "reference")
+    'reference'
+    """
+    return _batch_backend(_context(machine),
+                          check_option("backend", backend, ("auto",) + BACKENDS))
 
 def _options(machine, tol_position, tol_angle, max_iterations, restarts, seeds):
     if tol_position is not None:
@@ -95,6 +125,22 @@ def _options(machine, tol_position, tol_angle, max_iterations, restarts, seeds):
     _positive(max_iterations, "max_iterations", integer=True)
     _positive(restarts, "restarts", integer=True, zero=True)
     _positive(seeds, "seeds", integer=True, zero=True)
+
+
+#: Peak bytes of :func:`ikine_batch` per target and joint (at least 6 joints counted),
+#: by backend: measured for the PA10-6C at 3·10^4 to 2·10^5 targets (the compiled
+#: solver about 440 B a target, the NumPy and reference iterations 2.5-2.9 kB), with a
+#: margin of 1.2-1.5.
+BATCH_BYTES = {"c": 110, "numpy": 600, "reference": 600}
+
+
+def _require_batch(machine: Machine, Ts, backend: str) -> None:
+    """Refuse (:func:`reconkin.memory.require`) a batch of targets ``Ts`` (an array of
+    shape (N, 4, 4), perhaps a broadcast view of no memory) whose solve cannot fit, before
+    the targets are checked (which allocates)."""
+    N = memory.rows(Ts, 3)
+    memory.require(N * max(machine.n, 6) * BATCH_BYTES[backend],
+                   f"ikine_batch of {N:,} targets", "give fewer at a time")
 
 
 def _wrap(machine: Machine, q: np.ndarray) -> np.ndarray:
@@ -146,8 +192,11 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
         (:mod:`reconkin.ik.compiled`: one library per number of joints, for every
         machine, compiled on first use and cached on disk; MachineError without a C
         compiler). ``"reference"``: the same iteration in Python. ``"auto"``
-        (default): ``"c"`` when a C compiler is found, else ``"reference"``. Both take
-        the same steps (to rounding), so the choice changes the speed, not the answer.
+        (default): ``"c"`` when a C compiler is found, else ``"reference"``; also
+        ``"reference"``, with one warning line per process, when the compiled solver
+        cannot be built or loaded (the compiler fails, the cache cannot be written,
+        more than 32 joints). Both take the same steps (to rounding), so the choice
+        changes the speed, not the answer.
 
     Returns
     -------
@@ -168,8 +217,8 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
                                f"ikine_batch for several targets")
         Tt = Ts[0]
     _options(machine, tol_position, tol_angle, max_iterations, restarts, seeds)
-    backend = _batch_backend(check_option("backend", backend, IK_BACKENDS), "reference")
     ctx = _context(machine)
+    backend = _batch_backend(ctx, check_option("backend", backend, IK_BACKENDS), "reference")
     if q0 is None:
         Q0 = None
     elif (type(q0) is np.ndarray and q0.shape == (ctx.n,) and q0.dtype == np.float64
@@ -182,19 +231,25 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
                                                      tol_position, tol_angle,
                                                      max_iterations, restarts, seed,
                                                      seeds, backend)
+    raw = q
     if wrap and ctx.free_list:
         q = q.copy()
         for k in ctx.free_list:
             q[k] = math.pi - (math.pi - float(q[k])) % (2 * math.pi)
-    qs = q
     success = bool(ok)
     if success:
         reason = "converged"
     else:
+        def solve(other, start):
+            with np.errstate(over="ignore", invalid="ignore"):
+                r = _solve_one(other, Tt, start.tolist(), task, tol_position, tol_angle,
+                               max_iterations, restarts, seed, seeds, backend)
+            return r[0], r[1]
         reason = (f"not reached after {attempts} attempt(s): best position "
                   f"residual {pres:.3g} {machine.length_unit}".rstrip()
-                  + f", angle {ares:.3g} rad (unreachable, or no attempt converged)")
-    return IKSolution(qs, success, int(it), Residual(float(pres), float(ares)),
+                  + f", angle {ares:.3g} rad: "
+                  + explain(machine, Tt, raw, task, solve))
+    return IKSolution(q, success, int(it), Residual(float(pres), float(ares)),
                       reason)
 
 
@@ -223,14 +278,17 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
         (:mod:`reconkin.kernels`; ``"numpy"`` generates a kernel per machine, with
         SymPy); the last few unsolved rows of an attempt are finished with the scalar
         iteration. ``"auto"`` (default): ``"c"`` when a C compiler is found, else
-        ``"numpy"``. All take the same steps up to rounding, so the choice changes the
-        speed, not the answers.
+        ``"numpy"``; ``"reference"`` when the compiled solver cannot be built or
+        loaded (one warning line, as for :func:`ikine`). All take the same steps up
+        to rounding, so the choice changes the speed, not the answers.
 
     Returns
     -------
     IKBatch
     """
     task = _check_task(task)
+    backend = solver_backend(machine, backend)
+    _require_batch(machine, Ts, backend)
     Tt, single = check_targets(Ts, "Ts")
     if single:
         raise MachineError(f"Ts must have shape (N, 4, 4), got {np.shape(Ts)}; use ikine "
@@ -242,7 +300,6 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
     if N == 0:
         return IKBatch(np.zeros((0, machine.n)), np.zeros(0, bool), np.zeros(0, int),
                        np.zeros(0), np.zeros(0))
-    backend = _batch_backend(check_option("backend", backend, ("auto",) + BACKENDS))
     with np.errstate(over="ignore", invalid="ignore"):
         q, ok, it, pres, ares, _ = _solve(machine, Tt, Q0, task, tol_position, tol_angle,
                                           max_iterations, restarts, seed, backend, seeds)

@@ -18,10 +18,12 @@ first restarts. The table is seeded, so results are reproducible.
 
 from __future__ import annotations
 
+import threading
 from typing import Callable
 
 import numpy as np
 
+from .. import memory
 from ..model import Machine
 from .targets import _random_q
 
@@ -32,7 +34,12 @@ DEFAULT_SEEDS = 4096
 #: Seed of the random generator that draws the table (fixed: the same table always).
 TABLE_SEED = 20140101
 
+#: Peak bytes of building the table per seed and joint (at least 6 joints counted):
+#: measured for the PA10-6C, about 750 B a seed at 10^5 and 10^6 seeds, with a margin.
+TABLE_BYTES = 170
+
 _KEY = "_reconkin_ik_seeds"
+_LOCK = threading.Lock()
 _CHUNK = 256       # targets per (chunk, K) distance matrix in a batch (in cache)
 _BLAS_ONE_THREAD = 262144
 #: A batch's first attempt looks for the nearest seed among this many of the
@@ -148,10 +155,13 @@ def table(machine: Machine, K: int, ctx, backend: str = "reference") -> _Table:
     """The seed table of size ``K`` of ``machine``, kept in its ``__dict__`` (as the
     solver's context); its poses from the compiled solver's kinematics
     (``backend="c"``) or the reference batch (the same to rounding)."""
-    tables = machine.__dict__.get(_KEY)
-    if tables is None:
-        tables = machine.__dict__[_KEY] = {}
-    t = tables.get(K)
+    t = machine.__dict__.get(_KEY, {}).get(K)
     if t is None:
-        t = tables[K] = _Table(machine, K, ctx, backend)
+        memory.require(K * max(machine.n, 6) * TABLE_BYTES,
+                       f"the seed table of seeds={K:,}", "give fewer seeds")
+        with _LOCK:                        # one thread draws it, the others wait
+            tables = machine.__dict__.setdefault(_KEY, {})
+            t = tables.get(K)
+            if t is None:
+                t = tables[K] = _Table(machine, K, ctx, backend)
     return t

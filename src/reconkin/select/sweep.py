@@ -6,8 +6,11 @@ does, structure by structure) on the catalogue's machinery
 structure under a time limit, or a Dask cluster; the records are committed to a
 results database (:mod:`.store`) as they arrive. Interrupt it at any point (Ctrl-C,
 ``kill -9``) and run it again with the same database: it evaluates only what is
-missing, and every structure is stored once. Without a database, the results go to
-a temporary file that is deleted at the end.
+missing (and, with ``retry``, the structures stored as ``timeout`` or ``error``), and
+every structure is stored once. A structure whose worker died or timed out is tried
+once more at the end of the run; one that failed because of the environment is never
+stored (see :mod:`reconkin.catalogue.sweep`). Without a database, the results go to a
+temporary file that is deleted at the end.
 
 Examples
 --------
@@ -36,10 +39,12 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
+from .. import memory
 from ..catalogue.sweep import (DEFAULT_CONNECT_TIMEOUT, DEFAULT_TIME_LIMIT,
                                PROGRESS_LINE_SECONDS, BuildInterrupted, BuildSummary,
                                _check_options, check_db_writable, run_sweep)
 from ..catalogue.worker import DEFAULT_GRACE
+from ..catalogue.pool import default_workers
 from ..errors import MachineError
 from ..tasks import check_task
 from .ranking import as_geometry, pareto_front, selected_codes, sort_key
@@ -133,10 +138,30 @@ def _options(follow_options: dict) -> dict:
     return out
 
 
+#: Peak bytes per pose of a sweep: in this process (the poses as the jobs carry them)
+#: and in each local worker (measured for a 6-joint structure: about 1.5 kB each, at
+#: 500 to 8000 poses), with a margin.
+POSE_BYTES = 2048
+#: Bytes per pose and structure of the joint values of the result (``q``, 48 B: every
+#: structure counted as feasible), with the records that carry them.
+RESULT_BYTES = 64
+
+
+def _require(N: int, structures: int, workers: int | None) -> None:
+    """Refuse (:func:`reconkin.memory.require`) a sweep of ``structures`` on ``N`` poses
+    that cannot fit: the poses here and in each local worker (``workers``, None: one
+    per core; 0 on Dask), and the joint values of every structure along the path."""
+    local = default_workers() if workers is None else workers
+    memory.require(N * (POSE_BYTES * (1 + local) + RESULT_BYTES * structures),
+                   f"select of {structures:,} structures on {N:,} poses",
+                   "select fewer structures (--types, --family) or give a shorter path")
+
+
 def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = None, *,
           types: "str | Sequence[str] | None" = None, family: str | None = None,
           workers: int | None = None, dask: str | None = None,
           db: str | os.PathLike | None = None, time_limit: float = DEFAULT_TIME_LIMIT,
+          retry: Iterable[str] = (),
           connect_timeout: float = DEFAULT_CONNECT_TIMEOUT, progress: bool | None = None,
           grace: float = DEFAULT_GRACE, batch_seconds: float = 1.0,
           progress_every: float = PROGRESS_LINE_SECONDS,
@@ -168,7 +193,12 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
         file evaluates only the structures it lacks. A file made for another task,
         geometry, path or options is refused. Default: a temporary file, deleted.
     time_limit : float
-        Seconds per structure; one that takes longer is stored as ``timeout``.
+        Seconds per structure; one that takes longer, and again with
+        :data:`~reconkin.catalogue.sweep.TIMEOUT_RETRY_FACTOR` times as long at the end
+        of the run, is stored as ``timeout``.
+    retry : iterable of {"timeout", "error"}
+        Evaluate again the structures ``db`` holds with these statuses (their rows
+        are replaced).
     connect_timeout : float
         Seconds to wait for a Dask scheduler.
     progress : bool, optional
@@ -188,7 +218,9 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
     Returns
     -------
     SweepResult
-        Every selected structure the database holds, ranked.
+        Every selected structure the database holds, ranked; ``summary.unfinished``
+        counts those stored as ``timeout`` or ``error``, ``summary.not_stored`` names
+        those this run could not evaluate because of the environment.
 
     Raises
     ------
@@ -197,15 +229,19 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
     SweepInterrupted
         Ctrl-C: what was evaluated until then is stored (rerun with ``db`` to resume).
     """
-    from ..gkm import dumps_geometry
-    from ..ik import check_targets
+    from ..gkm import concrete_machine, dumps_geometry
+    from ..ik import check_targets, solver_backend
     start = time.perf_counter()
     task = check_task(task)
-    _check_options(time_limit, workers, None, (), connect_timeout)
+    retry = tuple(retry)
+    _check_options(time_limit, workers, None, retry, connect_timeout)
     geometry = as_geometry(geometry)
+    todo = selected_codes(codes, types, family)
+    _require(memory.rows(poses, 3), len(todo), 0 if dask else workers)
     Ts, _ = check_targets(poses, "poses")
     options = _options(follow_options)
-    todo = selected_codes(codes, types, family)
+    if todo:                    # the compiled solver's fallback said here, not in a worker
+        solver_backend(concrete_machine(todo[0], geometry), options.get("backend", "auto"))
     ident = identity_of(geometry, Ts, task, options)
     base = {"job": "evaluate", "time_limit": float(time_limit),
             "geometry": dumps_geometry(geometry), "task": task, "poses": Ts.tolist(),
@@ -216,37 +252,40 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
                progress_every=progress_every)
     if db is None:
         with tempfile.TemporaryDirectory(prefix="reconkin-select-") as tmp:
-            result = _run(os.path.join(tmp, "results.sqlite"), base, todo, ident,
+            result = _run(os.path.join(tmp, "results.sqlite"), base, todo, ident, retry,
                           before_commit, run)
         result.db = None
     else:
         check_file(db, create=True, kind=RESULTS)     # refuse a foreign file first
         check_db_writable(db)
-        result = _run(db, base, todo, ident, before_commit, run)
+        result = _run(db, base, todo, ident, retry, before_commit, run)
     result.summary.elapsed = time.perf_counter() - start
     return result
 
 
-def _run(db, base: dict, todo: list[str], ident: dict, before_commit, run: dict
-         ) -> SweepResult:
+def _run(db, base: dict, todo: list[str], ident: dict, retry: tuple, before_commit,
+         run: dict) -> SweepResult:
     """Plan, run and collect one sweep into the results file ``db``."""
     summary = BuildSummary(selected=len(todo), present=0)
     out = SweepResult(selected=len(todo), summary=summary, db=os.fspath(db))
 
     def plan(res: Results) -> tuple[list[dict], set[str]]:
         present = res.codes()
-        missing = [c for c in todo if c not in present]
+        again = res.codes(retry) if retry else set()
+        missing = [c for c in todo if c not in present or c in again]
         random.Random(_ORDER_SEED).shuffle(missing)     # a representative ETA early
         summary.present = len(todo) - len(missing)
-        return [dict(base, code=c) for c in missing], set()
+        return [dict(base, code=c) for c in missing], again & set(missing)
 
     def insert(res: Results, records: list[dict], replace: bool) -> int:
         if before_commit is not None:
             before_commit(len(records))
-        return res.insert(records)
+        return res.insert(records, replace=replace)
 
     def finish(res: Results) -> None:
         _collect(res.rows(todo), out)
+        for f in out.failed:
+            summary.unfinished[f["status"]] = summary.unfinished.get(f["status"], 0) + 1
 
     run_sweep(db, lambda: Results.open(db, ident), plan, insert, summary, label="select",
               finish=finish, **run)
