@@ -185,7 +185,9 @@ def test_reconkin_ik_never_runs_a_planted_solver(cache, tmp_path):
     solver = [p for p in cache.glob("rk_*.so")]
     assert len(solver) == 1
     marker = tmp_path / "marker"
-    solver[0].write_bytes(_compile(tmp_path, marker))
+    planted = solver[0].with_name("planted")
+    planted.write_bytes(_compile(tmp_path, marker))
+    os.replace(planted, solver[0])      # a new file: the one this process loaded stays intact
     m = reconkin.load("pa10-6c")
     q = np.array([0.2, 0.3, 0.4, 0.5, 0.6, 0.7])
     T = m.fkine(q)
