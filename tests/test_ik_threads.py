@@ -140,3 +140,21 @@ def test_large_batches_from_threads_never_share_an_output():
     per, rows = 3, 30000                          # 30000 * 6 * 6 * 8 bytes = 8.6 MB
     Q = _joint_values(THREADS * per * rows, 7).reshape(THREADS * per, rows, -1)
     _check(lambda m: (lambda x: m.jacobian_batch(x).copy()), _parts(Q, per), rtol=1e-12)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_machine_pickles_and_copies_after_calls(backend):
+    """A machine that has solved (its compiled solver loaded, its placements kept)
+    still pickles and deep-copies, and the copy gives the original's answers."""
+    import copy
+    import pickle
+
+    m = reconkin.load(NAME)
+    targets = _targets(3, seed=5)
+    want = [m.ikine(T, backend=backend) for T in targets]
+    m.manipulability(np.zeros(m.n))
+    for other in (pickle.loads(pickle.dumps(m)), copy.deepcopy(m)):
+        assert other == m
+        got = [other.ikine(T, backend=backend) for T in targets]
+        for g, w in zip(got, want):
+            assert np.array_equal(g.q, w.q) and g.success == w.success

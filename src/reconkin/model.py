@@ -405,6 +405,15 @@ class Machine(Tabular):
                     f"joint {i}: angle unit {joint.angle_unit!r} differs from the machine's "
                     f"{self.angle_unit!r}")
 
+    # --- pickling ---------------------------------------------------------------
+    def __getstate__(self) -> dict:
+        """The fields only, for :mod:`pickle` and :mod:`copy`: what the object keeps
+        of its calls (names beginning ``_reconkin_``: placements, the inverse
+        kinematics context and its loaded compiled solver, the compiled fast paths)
+        is made again by the copy on first use."""
+        return {key: value for key, value in self.__dict__.items()
+                if not key.startswith("_reconkin_")}
+
     # --- display ----------------------------------------------------------------
     def __repr__(self) -> str:
         """One line: name, joints, types, units, base and tool
