@@ -300,3 +300,19 @@ def test_bad_tolerances(options, words):
     with pytest.raises(MachineError) as info:
         loads_urdf(three_axes(), **options)
     assert_one_line(info, words)
+
+
+
+@pytest.mark.parametrize("xyz", ["1e300 0 0", "0 1e10 0"])
+@pytest.mark.parametrize("at", ["j2", "t"])
+def test_origins_beyond_reach_are_refused_naming_the_joint(xyz, at):
+    """An origin of 1e300 m (whose square overflows) or of 1e10 m is one line naming
+    the joint, never a traceback from the linear algebra nor a line about a DH 'a'."""
+    far = {name: xyz if name == at else near for name, near in
+           (("j2", "0.3 0 0"), ("t", "0.1 0 0"))}
+    text = robot(joint("j1", "base", "l1", "0 0 0.1"), joint("j2", "l1", "l2", far["j2"]),
+                 joint("t", "l2", "tool", far["t"], kind="fixed"),
+                 links=("base", "l1", "l2", "tool"))
+    with pytest.raises(MachineError) as info:
+        loads_urdf(text, length_unit="mm")
+    assert_one_line(info, f"joint '{at}': origin xyz (m) must be within ±1e+09")

@@ -61,7 +61,7 @@ import numpy as np
 
 from ..errors import MachineError
 from ..frames import placement_matrix, rotation_to_rpy
-from ..model import Joint, Machine, Placement, short_repr
+from ..model import MAX_LENGTH, Joint, Machine, Placement, short_repr
 from ._common import SI_SCALE, clean, fixed_parts, placements, si_scale
 from ._residual import UrdfResidual, residual
 
@@ -85,6 +85,9 @@ RESIDUAL_TOL = 1e-5
 TIP_SINE = 0.05
 #: Lengths below this fraction of the chain's size are 0 (rounding).
 LENGTH_TOL = 1e-12
+#: Largest coordinate of a joint's origin (metres): a machine's largest length
+#: (:data:`reconkin.model.MAX_LENGTH`) in its smallest unit, millimetres.
+MAX_ORIGIN = MAX_LENGTH * min(SI_SCALE.values())
 
 _XML_INVALID = re.compile("[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
 _DTD = re.compile(r"<!\s*(DOCTYPE|ENTITY|ELEMENT|ATTLIST)", re.IGNORECASE)
@@ -197,7 +200,8 @@ class UrdfJoint:
         return self.kind != "fixed"
 
 
-def _floats(text: "str | None", count: int, default: tuple, what: str) -> np.ndarray:
+def _floats(text: "str | None", count: int, default: tuple, what: str,
+            bound: float = math.inf) -> np.ndarray:
     if text is None:
         return np.array(default, dtype=float)
     parts = text.split()
@@ -207,6 +211,8 @@ def _floats(text: "str | None", count: int, default: tuple, what: str) -> np.nda
         raise MachineError(f"{what} must be {count} numbers, got {short_repr(text)}") from None
     if len(values) != count or not all(math.isfinite(v) for v in values):
         raise MachineError(f"{what} must be {count} finite numbers, got {short_repr(text)}")
+    if not all(abs(v) <= bound for v in values):
+        raise MachineError(f"{what} must be within ±{bound:g}, got {short_repr(text)}")
     return np.array(values)
 
 
@@ -229,7 +235,7 @@ def _read_joint(element: ET.Element) -> UrdfJoint:
         links.append(_attribute(node, "link", f"{what}: <{tag}>"))
     node = element.find("origin")
     xyz = _floats(None if node is None else node.get("xyz"), 3, (0, 0, 0),
-                  f"{what}: origin xyz")
+                  f"{what}: origin xyz (m)", MAX_ORIGIN)
     rpy = _floats(None if node is None else node.get("rpy"), 3, (0, 0, 0),
                   f"{what}: origin rpy")
     node = element.find("axis")
