@@ -204,3 +204,17 @@ def test_a_workspace_is_checked_against_the_memory_available(monkeypatch):
                                            r"0.19 GiB of memory; 0.0977 GiB is available "
                                            r"\(MemAvailable\)$"):
         workspace_points(reconkin.load("pa10-6c"), 200_000)
+
+
+@pytest.mark.parametrize("measure", ["manipulability", "sigma_min", "condition_number"])
+def test_a_batch_measure_is_checked_against_the_memory_available(monkeypatch, measure):
+    """A batch of 10^9 poses (a broadcast view of no memory) is refused in one line
+    before its finiteness check allocates 6 GB, never a raw MemoryError."""
+    from reconkin.singularity import measures
+    monkeypatch.setattr(memory, "available", lambda: (1 << 30, "MemAvailable"))
+    Q = np.broadcast_to(np.zeros(6), (10**9, 6))
+    with pytest.raises(MachineError, match=r"^Mitsubishi PA10-6C: a measure of "
+                                           r"1,000,000,000 poses needs about 950 GiB of "
+                                           r"memory; 1 GiB is available \(MemAvailable\): "
+                                           r"give fewer poses at a time$"):
+        getattr(measures, measure)(reconkin.load("pa10-6c"), Q)

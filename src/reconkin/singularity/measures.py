@@ -30,6 +30,7 @@ import weakref
 
 import numpy as np
 
+from .. import memory
 from ..errors import MachineError
 from ..jacobian import numeric_jacobian
 from ..kernels import jacobian_batch
@@ -137,10 +138,19 @@ def _task_scale(machine: Machine, task: str, length: float | None) -> np.ndarray
     return np.vstack([base[:3], base[3:5]])
 
 
+#: Peak bytes of a measure of a batch per pose and joint (at least 6 joints counted):
+#: measured for the PA10-6C and the iiwa14, about 110 B at 10^6 poses, with a margin.
+MEASURE_BYTES = 170
+
+
 def _singular_values(machine: Machine, q, length: float | None, task: str | None = None,
                      backend: str = "auto") -> tuple[np.ndarray, bool]:
     """``(s of shape (N, min(rows, n)), single)``: the singular values of the scaled
-    (task) Jacobian, descending, at one pose (numeric Jacobian) or a batch (kernels)."""
+    (task) Jacobian, descending, at one pose (numeric Jacobian) or a batch (kernels).
+    A batch that cannot fit in memory is refused before anything is allocated."""
+    count = memory.rows(q, 2)
+    memory.require(count * max(machine.n, 6) * MEASURE_BYTES,
+                   f"{machine.name}: a measure of {count:,} poses", "give fewer poses at a time")
     Q, single = _check_Q(machine, q)
     if task is not None or machine.has_frames:          # the tool point's task Jacobian
         from ..tasks import check_task
