@@ -266,6 +266,18 @@ def test_a_version_that_hangs_is_stopped(cache, tmp_path, monkeypatch):
         _answer()
 
 
+def test_the_time_limit_bounds_the_version_check_too(cache, tmp_path, monkeypatch):
+    """A hanging ``$CC --version`` is stopped after RECONKIN_CC_TIMEOUT when that is
+    shorter than VERSION_TIMEOUT: the limit the message names is the one applied."""
+    path = tmp_path / "slowcc"
+    path.write_text("#!/bin/sh\nsleep 300\n")
+    path.chmod(0o755)
+    monkeypatch.setenv("CC", str(path))
+    monkeypatch.setenv("RECONKIN_CC_TIMEOUT", "0.5")
+    with _one_error(r"did not finish within 0.5 s and was stopped \(RECONKIN_CC_TIMEOUT"):
+        _answer()
+
+
 @pytest.mark.parametrize("how", ["ctrl-c", "exit"])
 def test_no_compiler_is_left_running(cache, tmp_path, monkeypatch, how):
     """Ctrl-C during a build, or the interpreter ending during a background build:

@@ -72,7 +72,7 @@ DEFAULT_CFLAGS = ("-O2",)
 CC_TIMEOUT = 30.0
 #: Seconds more per megabyte of C source.
 CC_TIMEOUT_PER_MB = 60.0
-#: Seconds that ``$CC --version`` may take.
+#: Seconds that ``$CC --version`` may take (less if ``$RECONKIN_CC_TIMEOUT`` says less).
 VERSION_TIMEOUT = 10.0
 _LINK_FLAGS = ("-shared", "-fPIC")
 _COMPILER_IDS: dict[tuple, str] = {}
@@ -237,7 +237,7 @@ def _compiler_id(compiler: list[str]) -> str:
     """The compiler's path and first line of ``--version`` (part of the cache key)."""
     key = tuple(compiler)
     if key not in _COMPILER_IDS:
-        run = _run([*compiler, "--version"], VERSION_TIMEOUT)
+        run = _run([*compiler, "--version"], min(VERSION_TIMEOUT, compiler_timeout()))
         lines = (run.stdout or run.stderr).splitlines() if run.returncode == 0 else []
         _COMPILER_IDS[key] = (f"{shutil.which(compiler[0])} {' '.join(compiler[1:])}: "
                               f"{lines[0] if lines else ''}")
