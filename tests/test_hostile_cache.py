@@ -383,3 +383,24 @@ def test_the_machine_kernels_through_a_failing_compiler_are_one_line(cache, tmp_
     assert "\n" not in str(err.value)
     with _one_error("failed with status 1"):
         compiled.library(6)
+
+
+def test_a_batch_that_waits_for_a_failing_build_gets_the_reference(cache, tmp_path,
+                                                                   monkeypatch):
+    """A batch large enough to wait for the compiler (WAIT_ROWS) is answered by the
+    reference after one warning line when the build fails, never a BuildError; the
+    next such batch does not run the compiler again."""
+    calls = tmp_path / "calls"
+    monkeypatch.setenv("CC", _script(tmp_path, f"echo run >> {calls}; exit 1"))
+    monkeypatch.setattr(kernels, "WAIT_ROWS", 10)
+    m = reconkin.load("pa10-6c")
+    Q = np.random.default_rng(1).uniform(-1, 1, (12, 6))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        J = m.jacobian_batch(Q)
+        T = m.fkine_batch(Q)
+    said = [str(w.message) for w in caught]
+    assert len(said) == 1 and "could not be built" in said[0] and "\n" not in said[0]
+    assert calls.read_text() == "run\n"
+    assert np.array_equal(J, m.jacobian_batch(Q, backend="reference"))
+    assert np.array_equal(T, m.fkine_batch(Q, backend="reference"))

@@ -357,14 +357,15 @@ def batch_backend(machine: Machine, rows: int = 0) -> str:
     the machine's compiled kernels are loaded (or on disk), ``"reference"`` while
     they are built in the background (started once the machine object has done
     :data:`HOT_WORK` of reference work; ``"c"``, after waiting for the build, from
-    :data:`WAIT_ROWS` rows), ``"numpy"`` without a C compiler."""
+    :data:`WAIT_ROWS` rows), ``"numpy"`` without a C compiler. A build that fails
+    (the compiler fails or runs out of time) gives ``"reference"`` after one warning
+    line."""
     from . import native
     from .ik.compiled import available
     if not available():
         return "numpy"
     if rows >= WAIT_ROWS:
-        native.library(machine, wait=True)
-        return "c"
+        return "c" if native.waited(machine) is not None else "reference"
     if _hot_library(machine, _per_machine(machine), rows * ROW_WORK) is not None:
         return "c"
     return "reference"

@@ -197,11 +197,7 @@ def library(machine: Machine, wait: bool = True) -> "NativeLibrary | None":
             with _lock:
                 _LIBRARIES.setdefault(key, lib)
         except Exception as exc:          # noqa: BLE001 - said once, then the reference
-            _FAILED[key] = str(exc)
-            warnings.warn(f"reconkin: the compiled kernels of {one_line(machine.name, 80)} "
-                          f"could not be built ({one_line(str(exc), 200)}); the reference "
-                          f"answers instead",
-                          RuntimeWarning, stacklevel=1)
+            _failed(machine, key, exc)
         finally:
             _BUILDING.pop(key, None)
 
@@ -212,6 +208,28 @@ def library(machine: Machine, wait: bool = True) -> "NativeLibrary | None":
                                                    name="reconkin-kernel-build")
         thread.start()
     return None
+
+
+def _failed(machine: Machine, key, exc: Exception) -> None:
+    """Remember that the build of ``key`` failed, and say so in one warning line."""
+    _FAILED[key] = str(exc)
+    warnings.warn(f"reconkin: the compiled kernels of {one_line(machine.name, 80)} "
+                  f"could not be built ({one_line(str(exc), 200)}); the reference "
+                  f"answers instead", RuntimeWarning, stacklevel=1)
+
+
+def waited(machine: Machine) -> "NativeLibrary | None":
+    """The machine's compiled kernels, waiting for their build (or load) now; None when
+    they cannot be built (after one warning line; not tried again in this process,
+    as for a background build that failed)."""
+    key = _key(machine)
+    if key in _FAILED:
+        return _LIBRARIES.get(key)
+    try:
+        return library(machine, wait=True)
+    except BuildError as exc:
+        _failed(machine, key, exc)
+        return None
 
 
 def loaded(machine: Machine) -> "NativeLibrary | None":
