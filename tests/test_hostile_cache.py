@@ -404,3 +404,20 @@ def test_a_batch_that_waits_for_a_failing_build_gets_the_reference(cache, tmp_pa
     assert calls.read_text() == "run\n"
     assert np.array_equal(J, m.jacobian_batch(Q, backend="reference"))
     assert np.array_equal(T, m.fkine_batch(Q, backend="reference"))
+
+
+def test_a_compiler_that_builds_another_library_is_one_line(cache, tmp_path, monkeypatch):
+    """A compiler that exits 0 but writes a library without reconkin's functions (a
+    broken wrapper or cache of objects): one line naming the missing function, never
+    an AttributeError traceback."""
+    real = kernel_cache.find_compiler()[0]
+    monkeypatch.setenv("CC", _script(tmp_path, 'while [ $# -gt 0 ]; do '
+                                               '[ "$1" = -o ] && out=$2; shift; done\n'
+                                               'echo "int nothing;" > stub.c && '
+                                               f'exec {real} -shared -fPIC -o "$out" stub.c'))
+    with _one_error(r"the kernel .* has no function rk_attempts \(the compiler did not "
+                    r"build it from its source\)$") as err:
+        compiled.library(6)
+    assert "\n" not in str(err.value)
+    with _one_error(r"has no function rk_\w+_split"):
+        reconkin.load("pa10-6c").jacobian_batch(np.zeros((3, 6)), backend="c")

@@ -100,19 +100,26 @@ class Opened(NamedTuple):
 
     path: Path
 
-    def cdll(self) -> ctypes.CDLL:
-        """The library loaded with :mod:`ctypes`.
+    def cdll(self, *names: str) -> ctypes.CDLL:
+        """The library loaded with :mod:`ctypes`, with the functions ``names``.
 
         Raises
         ------
         BuildError
-            It cannot be loaded.
+            It cannot be loaded, or lacks one of ``names`` (the compiler wrote another
+            library than the source's).
         """
         try:
-            return ctypes.CDLL(str(self.path))
+            lib = ctypes.CDLL(str(self.path))
         except OSError as exc:
             raise BuildError(f"backend 'c': cannot load the kernel {self.path}: "
                                f"{one_line(exc, 200)}") from None
+        missing = [name for name in names if not hasattr(lib, name)]
+        if missing:
+            raise BuildError(f"backend 'c': the kernel {one_line(self.path, 200)} has no "
+                             f"function {missing[0]} (the compiler did not build it from "
+                             f"its source)")
+        return lib
 
 
 def cache_dir() -> Path:

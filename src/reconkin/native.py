@@ -115,7 +115,7 @@ class NativeLibrary:
             self._load(opened, module, flags)
 
     def _load(self, opened, module: str, flags) -> None:
-        lib = opened.cdll()
+        lib = opened.cdll(*(f"rk_{k}_{kind}" for k in KERNELS for kind in ("split", "one")))
         self.batch, self.one = {}, {}
         for k in KERNELS:
             f = getattr(lib, f"rk_{k}_split")

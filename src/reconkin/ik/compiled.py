@@ -449,7 +449,7 @@ def library(n: int) -> ctypes.CDLL:
         raise MachineError(f"the compiled solver takes 1 to {MAX_JOINTS} joints, got {n}")
     with opened_library(source(n), find_compiler(),
                         extra_flags=("-fno-math-errno",)) as opened:
-        lib = opened.cdll()
+        lib = opened.cdll("rk_attempts", "rk_restarts", "rk_pose_jacobian")
     p, i, d, lng = ctypes.c_void_p, ctypes.c_int, ctypes.c_double, ctypes.c_long
     lib.rk_attempts.argtypes = [p, lng, p, p, p, i, i, d, d]
     lib.rk_attempts.restype = None
