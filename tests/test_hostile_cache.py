@@ -268,6 +268,18 @@ def test_a_version_that_hangs_is_stopped(cache, tmp_path, monkeypatch):
         _answer()
 
 
+def test_the_time_limit_bounds_the_version_check_too(cache, tmp_path, monkeypatch):
+    """A hanging ``$CC --version`` is stopped after RECONKIN_CC_TIMEOUT when that is
+    shorter than VERSION_TIMEOUT: the limit the message names is the one applied."""
+    path = tmp_path / "slowcc"
+    path.write_text("#!/bin/sh\nsleep 300\n")
+    path.chmod(0o755)
+    monkeypatch.setenv("CC", str(path))
+    monkeypatch.setenv("RECONKIN_CC_TIMEOUT", "0.5")
+    with _one_error(r"did not finish within 0.5 s and was stopped \(RECONKIN_CC_TIMEOUT"):
+        _answer()
+
+
 @pytest.mark.parametrize("how", ["ctrl-c", "exit"])
 def test_no_compiler_is_left_running(cache, tmp_path, monkeypatch, how):
     """Ctrl-C during a build, or the interpreter ending during a background build:
@@ -373,3 +385,41 @@ def test_the_machine_kernels_through_a_failing_compiler_are_one_line(cache, tmp_
     assert "\n" not in str(err.value)
     with _one_error("failed with status 1"):
         compiled.library(6)
+
+
+def test_a_batch_that_waits_for_a_failing_build_gets_the_reference(cache, tmp_path,
+                                                                   monkeypatch):
+    """A batch large enough to wait for the compiler (WAIT_ROWS) is answered by the
+    reference after one warning line when the build fails, never a BuildError; the
+    next such batch does not run the compiler again."""
+    calls = tmp_path / "calls"
+    monkeypatch.setenv("CC", _script(tmp_path, f"echo run >> {calls}; exit 1"))
+    monkeypatch.setattr(kernels, "WAIT_ROWS", 10)
+    m = reconkin.load("pa10-6c")
+    Q = np.random.default_rng(1).uniform(-1, 1, (12, 6))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        J = m.jacobian_batch(Q)
+        T = m.fkine_batch(Q)
+    said = [str(w.message) for w in caught]
+    assert len(said) == 1 and "could not be built" in said[0] and "\n" not in said[0]
+    assert calls.read_text() == "run\n"
+    assert np.array_equal(J, m.jacobian_batch(Q, backend="reference"))
+    assert np.array_equal(T, m.fkine_batch(Q, backend="reference"))
+
+
+def test_a_compiler_that_builds_another_library_is_one_line(cache, tmp_path, monkeypatch):
+    """A compiler that exits 0 but writes a library without reconkin's functions (a
+    broken wrapper or cache of objects): one line naming the missing function, never
+    an AttributeError traceback."""
+    real = kernel_cache.find_compiler()[0]
+    monkeypatch.setenv("CC", _script(tmp_path, 'while [ $# -gt 0 ]; do '
+                                               '[ "$1" = -o ] && out=$2; shift; done\n'
+                                               'echo "int nothing;" > stub.c && '
+                                               f'exec {real} -shared -fPIC -o "$out" stub.c'))
+    with _one_error(r"the kernel .* has no function rk_attempts \(the compiler did not "
+                    r"build it from its source\)$") as err:
+        compiled.library(6)
+    assert "\n" not in str(err.value)
+    with _one_error(r"has no function rk_\w+_split"):
+        reconkin.load("pa10-6c").jacobian_batch(np.zeros((3, 6)), backend="c")

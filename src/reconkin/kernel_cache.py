@@ -72,7 +72,7 @@ DEFAULT_CFLAGS = ("-O2",)
 CC_TIMEOUT = 30.0
 #: Seconds more per megabyte of C source.
 CC_TIMEOUT_PER_MB = 60.0
-#: Seconds that ``$CC --version`` may take.
+#: Seconds that ``$CC --version`` may take (less if ``$RECONKIN_CC_TIMEOUT`` says less).
 VERSION_TIMEOUT = 10.0
 _LINK_FLAGS = ("-shared", "-fPIC")
 _COMPILER_IDS: dict[tuple, str] = {}
@@ -100,19 +100,26 @@ class Opened(NamedTuple):
 
     path: Path
 
-    def cdll(self) -> ctypes.CDLL:
-        """The library loaded with :mod:`ctypes`.
+    def cdll(self, *names: str) -> ctypes.CDLL:
+        """The library loaded with :mod:`ctypes`, with the functions ``names``.
 
         Raises
         ------
         BuildError
-            It cannot be loaded.
+            It cannot be loaded, or lacks one of ``names`` (the compiler wrote another
+            library than the source's).
         """
         try:
-            return ctypes.CDLL(str(self.path))
+            lib = ctypes.CDLL(str(self.path))
         except OSError as exc:
             raise BuildError(f"backend 'c': cannot load the kernel {self.path}: "
                                f"{one_line(exc, 200)}") from None
+        missing = [name for name in names if not hasattr(lib, name)]
+        if missing:
+            raise BuildError(f"backend 'c': the kernel {one_line(self.path, 200)} has no "
+                             f"function {missing[0]} (the compiler did not build it from "
+                             f"its source)")
+        return lib
 
 
 def cache_dir() -> Path:
@@ -237,7 +244,7 @@ def _compiler_id(compiler: list[str]) -> str:
     """The compiler's path and first line of ``--version`` (part of the cache key)."""
     key = tuple(compiler)
     if key not in _COMPILER_IDS:
-        run = _run([*compiler, "--version"], VERSION_TIMEOUT)
+        run = _run([*compiler, "--version"], min(VERSION_TIMEOUT, compiler_timeout()))
         lines = (run.stdout or run.stderr).splitlines() if run.returncode == 0 else []
         _COMPILER_IDS[key] = (f"{shutil.which(compiler[0])} {' '.join(compiler[1:])}: "
                               f"{lines[0] if lines else ''}")
