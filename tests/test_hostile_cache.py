@@ -113,6 +113,43 @@ def test_a_planted_library_with_its_digest_in_a_folder_others_can_write(cache, t
     assert path.read_bytes() == planted                      # nothing written there
 
 
+
+@pytest.mark.parametrize("mode, refused", [(0o777, True), (0o775, True), (0o1777, False),
+                                           (0o755, False)])
+def test_a_cache_inside_a_folder_others_can_change_is_refused(tmp_path, monkeypatch, mode,
+                                                               refused):
+    """A cache of the user's own (0700, valid digests) inside a folder that others can
+    write, not sticky: they could rename it away and put a folder of theirs in its
+    place between the check and the load, so it is refused in one line; a sticky
+    folder (as /tmp) lets only an entry's owner rename it."""
+    parent = tmp_path / "shared"
+    parent.mkdir()
+    folder = parent / "cache"
+    monkeypatch.setenv("RECONKIN_CACHE_DIR", str(folder))
+    monkeypatch.setattr(kernel_cache, "_SAID", set())
+    assert _answer() == (42, [])
+    os.chmod(parent, mode)
+    value, said = _answer()
+    assert value == 42
+    if refused:
+        assert len(said) == 1 and f"which others can write (mode {mode:o}): refused" in said[0]
+    else:
+        assert said == []
+
+
+def test_a_link_to_the_cache_is_checked_where_it_leads(tmp_path, monkeypatch):
+    """The folders checked are those of the resolved path (the one loaded through)."""
+    shared = tmp_path / "shared"
+    (shared / "cache").mkdir(parents=True)
+    os.chmod(shared, 0o777)
+    link = tmp_path / "mine"
+    link.symlink_to(shared / "cache")
+    monkeypatch.setenv("RECONKIN_CACHE_DIR", str(link))
+    monkeypatch.setattr(kernel_cache, "_SAID", set())
+    value, said = _answer()
+    assert value == 42 and len(said) == 1 and str(shared) in said[0] and "refused" in said[0]
+
+
 @pytest.mark.skipif(os.geteuid() != 0, reason="needs to give a file to another user")
 def test_files_of_another_user_are_not_loaded(cache, tmp_path):
     path = _built(cache)

@@ -12,14 +12,16 @@ MachineError), never a silent fallback. Nothing here imports SymPy;
 ``rk_<key>.so.sha256``, its SHA-256 digest (in the format of ``sha256sum``), written
 when it was built. Before a library is loaded, :func:`opened_library` checks that
 
-* the cache folder is a folder owned by the user and not writable by group or others
-  (else it is refused in one warning line, and a private temporary folder of this
-  process is used instead, removed at exit);
+* the cache folder is a folder owned by the user and not writable by group or others,
+  and every folder above it (links resolved) is the user's or root's and not writable
+  by group or others unless sticky, as ``/tmp`` is (else it is refused in one warning
+  line, and a private temporary folder of this process is used instead, removed at
+  exit);
 * the library and its digest file are regular files (not links) owned by the user and
   not writable by group or others;
 * the library's content, read from an open file, has the recorded digest; the library
   is then loaded by its path, checked just before and after the load to be that same
-  file (in a folder that only the user can write, no one else can swap it between).
+  file (in folders that only the user can change, no one else can swap it between).
 
 A library that fails a check (planted, damaged, truncated, from an older reconkin
 without a digest) is rebuilt, with one warning line. A build is compiled in a private
@@ -285,18 +287,41 @@ def _owner_problem(st: os.stat_result) -> str | None:
     return None
 
 
-def _folder_problem(folder: Path) -> str | None:
-    """Why ``folder`` cannot be trusted as a cache (after creating it if missing, mode
-    0700), or None. A folder that cannot be created is not trusted either."""
+def _folder_problem(folder: Path) -> tuple[Path, str | None]:
+    """``folder`` with its links resolved (after creating it if missing, mode 0700),
+    and why it cannot be trusted as a cache, or None. A folder that cannot be created
+    is not trusted either, nor one inside a folder that others could change
+    (:func:`_ancestor_problem`)."""
     try:
         if not os.path.lexists(folder):
             folder.mkdir(mode=0o700, parents=True, exist_ok=True)
-        st = os.stat(folder)
+        real = Path(os.path.realpath(folder))
+        st = os.stat(real)
     except OSError as exc:
-        return f"cannot be made ({one_line(exc.strerror or exc, 100)})"
+        return folder, f"cannot be made ({one_line(exc.strerror or exc, 100)})"
     if not stat.S_ISDIR(st.st_mode):
-        return "is not a folder"
-    return _owner_problem(st)
+        return real, "is not a folder"
+    return real, _owner_problem(st) or _ancestor_problem(real)
+
+
+def _ancestor_problem(folder: Path) -> str | None:
+    """Why a folder above ``folder`` (links resolved) would let another user swap the
+    cache for a folder of theirs, or None: each must be owned by the user or by root,
+    and not writable by group or others unless it is sticky (as ``/tmp``, where only
+    an entry's owner may rename it)."""
+    for parent in folder.parents:
+        try:
+            st = os.stat(parent)
+        except OSError as exc:
+            return (f"lies in {one_line(parent, 200)}, which cannot be read "
+                    f"({one_line(exc.strerror or exc, 100)})")
+        if hasattr(os, "geteuid") and st.st_uid not in (0, os.geteuid()):
+            return (f"lies in {one_line(parent, 200)}, owned by another user "
+                    f"(uid {st.st_uid})")
+        if st.st_mode & _OTHERS and not st.st_mode & stat.S_ISVTX:
+            return (f"lies in {one_line(parent, 200)}, which others can write (mode "
+                    f"{stat.S_IMODE(st.st_mode):o})")
+    return None
 
 
 def _private() -> Path:
@@ -310,22 +335,26 @@ def _private() -> Path:
     with _lock:
         if not _PRIVATE:
             try:
-                _PRIVATE.append(Path(tempfile.mkdtemp(prefix="reconkin-kernels-")))
+                private = Path(os.path.realpath(tempfile.mkdtemp(prefix="reconkin-kernels-")))
             except OSError as exc:
                 raise BuildError(f"backend 'c': cannot make a temporary folder for "
-                                   f"the compiled kernels: "
-                                   f"{one_line(exc.strerror or exc, 100)}") from None
-            atexit.register(shutil.rmtree, _PRIVATE[0], ignore_errors=True)
+                                 f"the compiled kernels: "
+                                 f"{one_line(exc.strerror or exc, 100)}") from None
+            atexit.register(shutil.rmtree, private, ignore_errors=True)
+            problem = _ancestor_problem(private)
+            if problem:
+                raise BuildError(f"backend 'c': the temporary folder {one_line(private, 200)} "
+                                 f"{problem}: no compiled kernels (set TMPDIR)")
+            _PRIVATE.append(private)
         return _PRIVATE[0]
 
 
 def _folders() -> Iterator[Path]:
     """The cache folders to use, in turn: the configured one if it can be trusted (else
     one warning line), then this process's private folder."""
-    folder = cache_dir()
-    problem = _folder_problem(folder)
+    folder, problem = _folder_problem(cache_dir())
     if problem is None:
-        yield folder
+        yield folder                    # links resolved: loaded through trusted folders
     else:
         _say(f"the kernel cache {one_line(folder, 200)} {problem}: refused; using "
              f"{one_line(_private(), 200)} instead")
