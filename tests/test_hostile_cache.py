@@ -342,6 +342,27 @@ def test_no_compiler_is_left_running(cache, tmp_path, monkeypatch, how):
     assert not any(_alive(p) for p in started)
 
 
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
+def test_the_command_stopped_by_a_signal_stops_its_compiler(cache, tmp_path, monkeypatch,
+                                                            sig):
+    """SIGTERM or SIGHUP (the terminal closed: the compiler, in a session of its own,
+    does not get it) during `reconkin ik`'s build: handled as Ctrl-C, one line, exit
+    130, the compiler and its child killed, no build folder left."""
+    pids = _hanging(tmp_path, monkeypatch)
+    T = reconkin.load("pa10-6c").fkine(np.full(6, 0.3))
+    pose = ",".join(repr(float(v)) for v in (*T[:3, 3], *rotation_to_rpy(T[:3, :3])))
+    proc = subprocess.Popen([sys.executable, "-m", "reconkin", "ik", "pa10-6c",
+                             f"--pose={pose}"], env=dict(os.environ),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    started = _wait_for(pids)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and err == "reconkin: interrupted\n", err
+    time.sleep(0.2)
+    assert not any(_alive(p) for p in started)
+    assert not list(cache.glob(".build-*"))
+
 @pytest.mark.parametrize("value", ["0", "-1", "soon", "inf"])
 def test_a_bad_timeout_is_one_line(cache, monkeypatch, value):
     monkeypatch.setenv("RECONKIN_CC_TIMEOUT", value)

@@ -12,7 +12,8 @@ Exit statuses of :func:`main`:
   written (``reconkin: error: cannot write output: No space left on device``);
 * 3: an internal cross-check failed (a bug in reconkin, not in the input): one line
   saying so;
-* 130: interrupted (Ctrl-C), one line on stderr;
+* 130: interrupted (Ctrl-C, or SIGTERM or SIGHUP, which are handled as Ctrl-C: what
+  was done is saved, a running compiler is stopped), one line on stderr;
 * 141: the reader of the output went away (``reconkin machines | head -1``): the rest
   of the output is dropped quietly, the status a program killed by SIGPIPE has.
 
@@ -33,7 +34,9 @@ import json
 import math
 import os
 import pkgutil
+import signal
 import sys
+import threading
 import warnings
 from typing import Sequence
 
@@ -372,6 +375,27 @@ def _dispatch(argv: Sequence[str] | None, stream) -> int:
         return EXIT_BAD_INPUT
 
 
+def _interrupt(signum, frame) -> None:
+    """SIGTERM and SIGHUP as Ctrl-C: the work stops where it is, saves what it did and
+    stops the programs it started (a compiler runs in a session of its own, so the
+    terminal's hang-up does not reach it)."""
+    raise KeyboardInterrupt
+
+
+def _stop_signals() -> dict:
+    """Handle SIGTERM and SIGHUP as Ctrl-C where they would end the process at once
+    (not where they are ignored, as under ``nohup``); the handlers replaced, to put
+    back."""
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    saved = {}
+    for name in ("SIGTERM", "SIGHUP"):
+        sig = getattr(signal, name, None)
+        if sig is not None and signal.getsignal(sig) is signal.SIG_DFL:
+            saved[sig] = signal.signal(sig, _interrupt)
+    return saved
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status: 0, 2 for bad input or output
     that cannot be written, 130 when interrupted, 141 when stdout was closed early
@@ -385,6 +409,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         stream = _ClosedStdout()
     if not isinstance(stream, _GuardedStdout):
         sys.stdout = _GuardedStdout(stream)
+    handlers = _stop_signals()
     try:
         try:
             with warnings.catch_warnings():
@@ -407,6 +432,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise status
         return status
     finally:
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
         if isinstance(sys.stdout, _GuardedStdout):
             sys.stdout = original
         if original_err is None:
