@@ -9,6 +9,7 @@ import os
 import subprocess
 import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -112,10 +113,15 @@ print(r.summary.statuses.get("ok", 0), len(r.failed))
 def test_select_says_in_its_own_process_that_python_solves(tmp_path):
     """The fallback warning of a sweep reaches its user once (in the workers it would
     be lost in their stderr), and every structure is still evaluated."""
+    env = _failing_compiler(tmp_path)
+    calls = tmp_path / "calls"
+    Path(env["CC"]).write_text(f"#!/bin/sh\necho \"$*\" >> {calls}\n"
+                               "echo 'cc: internal error' >&2\nexit 1\n")
     run = subprocess.run([sys.executable, "-c", _SELECT], capture_output=True, text=True,
-                         timeout=300, stdin=subprocess.DEVNULL,
-                         env=dict(os.environ, **_failing_compiler(tmp_path)))
+                         timeout=300, stdin=subprocess.DEVNULL, env=dict(os.environ, **env))
     assert run.returncode == 0, run.stderr
     said = [line for line in run.stderr.splitlines() if "no compiled solver" in line]
     assert len(said) == 1 and "failed with status 1" in said[0], run.stderr
     assert run.stdout.split() == ["2", "0"]
+    builds = [line for line in calls.read_text().splitlines() if "--version" not in line]
+    assert len(builds) == 1, builds            # tried once, here, not again in the worker

@@ -229,8 +229,8 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
     SweepInterrupted
         Ctrl-C: what was evaluated until then is stored (rerun with ``db`` to resume).
     """
-    from ..gkm import concrete_machine, dumps_geometry
-    from ..ik import check_targets, solver_backend
+    from ..gkm import dumps_geometry
+    from ..ik import check_targets
     start = time.perf_counter()
     task = check_task(task)
     retry = tuple(retry)
@@ -240,13 +240,12 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
     _require(memory.rows(poses, 3), len(todo), 0 if dask else workers)
     Ts, _ = check_targets(poses, "poses")
     options = _options(follow_options)
-    if todo:                    # the compiled solver's fallback said here, not in a worker
-        solver_backend(concrete_machine(todo[0], geometry), options.get("backend", "auto"))
     ident = identity_of(geometry, Ts, task, options)
     base = {"job": "evaluate", "time_limit": float(time_limit),
             "geometry": dumps_geometry(geometry), "task": task, "poses": Ts.tolist(),
             "geometry_sha256": ident["geometry_sha256"],
-            "poses_sha256": ident["poses_sha256"], "options": options}
+            "poses_sha256": ident["poses_sha256"],
+            "options": _worker_options(options, todo, geometry)}
     run = dict(workers=workers, dask=dask, grace=grace, connect_timeout=connect_timeout,
                progress=progress, batch_seconds=batch_seconds,
                progress_every=progress_every)
@@ -261,6 +260,21 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
         result = _run(db, base, todo, ident, retry, before_commit, run)
     result.summary.elapsed = time.perf_counter() - start
     return result
+
+
+def _worker_options(options: dict, todo: list[str], geometry) -> dict:
+    """The follow options the workers get: ``options``, with ``backend="reference"``
+    when the default backend's compiled solver cannot be had (said once, here, where
+    the user sees it; the workers then do not each try to build it again). Every
+    structure has six joints, so one machine tells; the answers are the same up to
+    rounding, and the results' identity is that of ``options``."""
+    if not todo or options.get("backend", "auto") != "auto":
+        return options
+    from ..gkm import concrete_machine
+    from ..ik import solver_backend
+    if solver_backend(concrete_machine(todo[0], geometry)) != "reference":
+        return options
+    return dict(options, backend="reference")
 
 
 def _run(db, base: dict, todo: list[str], ident: dict, retry: tuple, before_commit,
