@@ -215,6 +215,8 @@ BAD = {
     "bad number": (pair(joint("j1", "a", "b", extra='<axis xyz="0 0 one"/>')), "axis"),
     "mimic": (pair(joint("j1", "a", "b", extra='<mimic joint="j0"/>')), "mimic"),
     "no motion": (pair(joint("j1", "a", "b", "fixed")), "no revolute"),
+    "joint twice": (chain(joint("j1", "a", "b"), joint("j1", "b", "c")),
+                    "joint 'j1' is defined twice"),
 }
 
 

@@ -289,7 +289,7 @@ def _tree(root: ET.Element) -> "tuple[list[str], dict[str, UrdfJoint], dict]":
     """The robot's links, the joint above each link and the joints below each, checked:
     known links, one parent joint per link, no loop. Only the ``<link>`` and ``<joint>``
     elements of ``<robot>`` itself count (the ``<joint>`` of a ``<transmission>`` names
-    an actuated joint, it is not one)."""
+    an actuated joint, it is not one); a link or joint name defined twice is refused."""
     links = [_attribute(e, "name", "a <link>") for e in root.findall("link")]
     if not links:
         raise MachineError("the robot has no links")
@@ -300,7 +300,11 @@ def _tree(root: ET.Element) -> "tuple[list[str], dict[str, UrdfJoint], dict]":
         seen.add(link)
     parent_of: dict[str, UrdfJoint] = {}
     children: dict[str, list[UrdfJoint]] = {}
+    names: set[str] = set()
     for j in (_read_joint(e) for e in root.findall("joint")):
+        if j.name in names:
+            raise MachineError(f"joint {short_repr(j.name)} is defined twice")
+        names.add(j.name)
         for link in (j.parent, j.child):
             if link not in seen:
                 raise MachineError(f"joint {short_repr(j.name)}: unknown link "
