@@ -481,3 +481,19 @@ def test_a_compiler_that_builds_another_library_is_one_line(cache, tmp_path, mon
     assert "\n" not in str(err.value)
     with _one_error(r"has no function rk_\w+_split"):
         reconkin.load("pa10-6c").jacobian_batch(np.zeros((3, 6)), backend="c")
+
+
+def test_build_folders_left_by_killed_processes_are_removed(cache):
+    """A build folder untouched for a day (its process was killed with ``kill -9``) is
+    removed by the next build; a recent one (a build going on) and a link stay."""
+    _built(cache)
+    old, recent = cache / ".build-old", cache / ".build-recent"
+    for folder in (old, recent):
+        folder.mkdir()
+        (folder / "rk_x.c").write_text("int x;")
+    os.utime(old, (time.time() - 2 * kernel_cache.STALE_BUILD_SECONDS,) * 2)
+    link = cache / ".build-link"
+    link.symlink_to(recent)
+    os.utime(link, (0, 0), follow_symlinks=False)
+    assert _answer(SOURCE + "/* another */\n")[0] == 42
+    assert not old.exists() and recent.exists() and link.is_symlink()

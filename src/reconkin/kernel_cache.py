@@ -53,6 +53,7 @@ import stat
 import subprocess
 import tempfile
 import threading
+import time
 import warnings
 from functools import lru_cache
 from pathlib import Path
@@ -461,6 +462,24 @@ def _write(path: Path, data: bytes) -> None:
         os.close(fd)
 
 
+#: Seconds after which a build folder is taken as left by a process that was killed
+#: (``kill -9``: no clean-up ran); far longer than any build's time limit.
+STALE_BUILD_SECONDS = 86400.0
+
+
+def _remove_stale_builds(folder: Path) -> None:
+    """Remove the build folders in ``folder`` untouched for :data:`STALE_BUILD_SECONDS`
+    (left by killed processes); a folder that cannot be removed stays."""
+    now = time.time()
+    for build in folder.glob(".build-*"):
+        try:
+            st = build.lstat()
+        except OSError:
+            continue
+        if stat.S_ISDIR(st.st_mode) and now - st.st_mtime > STALE_BUILD_SECONDS:
+            shutil.rmtree(build, ignore_errors=True)
+
+
 def _build(folder: Path, name: str, source: str, compiler: list[str],
            flags: list[str]) -> int:
     """Compile ``source`` into ``folder/name`` (its source and digest beside it) and
@@ -473,6 +492,7 @@ def _build(folder: Path, name: str, source: str, compiler: list[str],
     _Unwritable
         ``folder`` cannot be written.
     """
+    _remove_stale_builds(folder)
     try:
         build = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
     except OSError as exc:
