@@ -29,6 +29,7 @@ import pytest
 
 import reconkin
 from reconkin.catalogue import structures
+from reconkin.catalogue import worker
 from reconkin.catalogue import sweep as catalogue_sweep
 from reconkin.catalogue.worker import job_failure, run_task
 from reconkin.cli import main
@@ -356,3 +357,73 @@ def _safe_count(db):
         return len(_rows(db))
     except sqlite3.Error:
         return 0
+
+
+# --- a worker that dies while it starts ----------------------------------------------------
+
+_DIES_AT_START = """
+import os, sys
+for k in range(int(os.environ["RK_TEST_DEATHS"])):   # the first N children to start die
+    try:
+        os.close(os.open(os.path.join(os.environ["RK_TEST_DIR"], f"start-{k}"),
+                         os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+    except FileExistsError:
+        continue
+    os.kill(os.getpid(), 9)                  # as kill -9 of a worker while it starts
+""" + worker._CHILD
+
+
+def _deaths_at_start(monkeypatch, tmp_path, n):
+    """The first ``n`` worker processes to start are killed (SIGKILL) before they are
+    ready; the start-* files count them."""
+    folder = tmp_path / "starts"
+    folder.mkdir()
+    monkeypatch.setattr(worker, "_CHILD", _DIES_AT_START)
+    monkeypatch.setenv("RK_TEST_DIR", str(folder))
+    monkeypatch.setenv("RK_TEST_DEATHS", str(n))
+    return folder
+
+
+@pytest.mark.parametrize("deaths", [1, 3])
+def test_a_worker_killed_while_it_starts_is_started_again(monkeypatch, capsys, tmp_path,
+                                                           four, deaths):
+    folder = _deaths_at_start(monkeypatch, tmp_path, deaths)
+    status, out, err = _select(capsys, tmp_path, "--workers", "2")
+    assert status == 0, err
+    assert len(list(folder.iterdir())) == deaths            # they did die
+    assert _rows(tmp_path / "r.sqlite") == {c: "ok" for c in CODES}
+    assert (out["added"], out["not_stored"], out["failed"]) == (4, {}, [])
+
+
+def test_workers_that_never_start_stop_the_run_with_exit_1_and_nothing_stored(
+        monkeypatch, capsys, tmp_path, four):
+    folder = _deaths_at_start(monkeypatch, tmp_path, 10 ** 6)     # every start
+    status, out, err = _select(capsys, tmp_path, "--workers", "2")
+    assert status == 1, err
+    assert "error:" not in err                    # not bad input (exit 2): one line
+    _last_line(err, "reconkin: 4 of the 4 selected structures are not evaluated: 4 not "
+               "stored (the failure is this machine's, not the structure's: no worker "
+               "process started (2 tries each): catalogue worker did not start (was killed "
+               "by signal 9 (SIGKILL))); run the same command again once the failure is "
+               "mended to evaluate them again")
+    # two pools (the second one: "once more" at the end), each two workers tried twice
+    assert len(list(folder.iterdir())) == 8
+    assert out["added"] == 0 and sorted(out["not_stored"]) == sorted(CODES)
+    assert _rows(tmp_path / "r.sqlite") == {}                 # nothing stored as error
+    monkeypatch.setenv("RK_TEST_DEATHS", "0")                # mended: a rerun does all
+    status, out, err = _select(capsys, tmp_path, "--workers", "2")
+    assert status == 0, err
+    assert (out["present"], out["added"], out["not_stored"]) == (0, 4, {})
+    assert _rows(tmp_path / "r.sqlite") == {c: "ok" for c in CODES}
+
+
+def test_a_catalogue_build_whose_workers_never_start_exits_1(monkeypatch, capsys, tmp_path):
+    _deaths_at_start(monkeypatch, tmp_path, 10 ** 6)
+    db = tmp_path / "c.sqlite"
+    assert main(["catalogue", "build", "--db", str(db), "--types", "TTT", "--family", "cnc",
+                 "--limit", "2", "--workers", "1", "--no-progress"]) == 1
+    out, err = capsys.readouterr()
+    _last_line(err, "reconkin: 2 of the 2 selected structures are not analysed: 2 not "
+               "stored", "catalogue worker did not start (was killed by signal 9",
+               "run the build again once the failure is mended")
+    assert _catalogue_rows(db) == {}

@@ -2,7 +2,9 @@
 
 :func:`run_local` keeps ``workers`` :class:`~reconkin.catalogue.worker.Sandbox` children
 busy, kills and replaces one that passes its deadline (its structure: ``timeout``) or
-dies (``error``), and yields each record as it arrives; :mod:`.sweep` writes them.
+dies (``error``), starts again one that dies while it starts (up to
+:data:`START_TRIES` times in a row), and yields each record as it arrives;
+:mod:`.sweep` writes them.
 
 Examples
 --------
@@ -18,11 +20,16 @@ import os
 import selectors
 import threading
 import time
+from functools import partial
 from typing import Iterator, Sequence
 
-from .worker import DEFAULT_GRACE, Sandbox
+from .worker import DEFAULT_GRACE, Sandbox, StartFailure, not_run
 
-__all__ = ["run_local", "default_workers"]
+__all__ = ["run_local", "default_workers", "START_TRIES"]
+
+#: Times in a row a worker process may fail to start (die, or not say it is ready)
+#: before the pool stops starting it: the first failure is met by starting it once more.
+START_TRIES = 2
 
 
 def default_workers() -> int:
@@ -33,28 +40,41 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
-def run_local(tasks: Sequence[dict], workers: int, grace: float = DEFAULT_GRACE
-              ) -> Iterator[dict]:
+def run_local(tasks: Sequence[dict], workers: int, grace: float = DEFAULT_GRACE,
+              start_tries: int = START_TRIES) -> Iterator[dict]:
     """Analyse tasks on ``workers`` child processes; yield each record as it finishes.
 
     A child that passes its deadline is killed and replaced (its structure: ``timeout``);
-    one that dies is replaced (its structure: ``error``); the pool goes on.
+    one that dies is replaced (its structure: ``error``); the pool goes on. A child
+    that fails to start ``start_tries`` times in a row is not started again; if no
+    child is left, each task not run gets a record whose ``cause`` is
+    ``"environment"`` (not a result: the environment cannot start workers), saying why.
     """
     pending = list(reversed(tasks))
     job = tasks[0].get("job", "analyse") if tasks else "analyse"
-    boxes = [Sandbox(grace=grace, die_with_parent=threading.current_thread()
+    every = [Sandbox(grace=grace, die_with_parent=threading.current_thread()
                      is threading.main_thread(), job=job)
              for _ in range(min(workers, len(tasks)))]
+    failures = {box: (0, "") for box in every}     # start failures in a row, the last one
+    boxes = every
     finished = False
     try:
-        for box in boxes:
+        for box in every:
             box.launch()
-        for box in boxes:
-            box.wait_ready()
+        for box in every:
+            _started(box, box.wait_ready, failures)
         while pending or any(b.task is not None for b in boxes):
             for box in boxes:
-                if box.task is None and pending:
-                    box.submit(pending.pop())     # (re)starts a replaced child first
+                while box.task is None and pending and failures[box][0] < start_tries:
+                    task = pending.pop()          # submit (re)starts a replaced child first
+                    if not _started(box, partial(box.submit, task), failures):
+                        pending.append(task)
+            boxes = [b for b in boxes if failures[b][0] < start_tries]
+            if not boxes:
+                why = (f"no worker process started ({start_tries} tries each): "
+                       f"{failures[every[-1]][1]}")
+                yield from (not_run(task, why) for task in reversed(pending))
+                break
             busy = [b for b in boxes if b.task is not None]
             wait = max(0.0, min(b.deadline for b in busy) - time.monotonic())
             buffered = [b for b in busy if b.has_line()]     # read with an earlier line
@@ -75,8 +95,20 @@ def run_local(tasks: Sequence[dict], workers: int, grace: float = DEFAULT_GRACE
                     yield rec if rec is not None else box.expire()
         finished = True
     finally:
-        for box in boxes:
+        for box in every:
             if finished:
                 box.close()       # idle children: they exit at the end of their input
             else:
                 box.kill()        # interrupted: do not wait for running analyses
+
+
+def _started(box: Sandbox, start, failures: dict) -> bool:
+    """Run ``start()``, which starts ``box``'s child (if it is not running); count in
+    ``failures[box]`` the start failures in a row and keep the last message."""
+    try:
+        start()
+    except StartFailure as exc:
+        failures[box] = (failures[box][0] + 1, str(exc))
+        return False
+    failures[box] = (0, "")
+    return True

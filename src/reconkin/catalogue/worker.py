@@ -44,9 +44,9 @@ from typing import Any, NamedTuple
 
 from ..errors import BuildError, InternalError, MachineError
 
-__all__ = ["Sandbox", "failure_record", "job_failure", "describe_exit", "run_task", "dask_task",
-           "environment_failure", "Job", "JOBS", "ENVIRONMENT_ERRORS", "DEFAULT_GRACE",
-           "DEFAULT_START_TIMEOUT"]
+__all__ = ["Sandbox", "StartFailure", "failure_record", "job_failure", "not_run", "describe_exit",
+           "run_task", "dask_task", "environment_failure", "Job", "JOBS", "ENVIRONMENT_ERRORS",
+           "DEFAULT_GRACE", "DEFAULT_START_TIMEOUT"]
 
 #: Seconds past the time limit before the parent kills a child that does not answer.
 DEFAULT_GRACE = 5.0
@@ -57,6 +57,11 @@ DEFAULT_START_TIMEOUT = 120.0
 #: became the last line on the child's stderr (what a record of its death quotes).
 _CHILD = ("import sys; from reconkin.catalogue.worker import _child_main; "
           "sys.exit(_child_main())")
+
+
+class StartFailure(MachineError):
+    """A worker process that did not start: it died, did not say it was ready in time,
+    answered something else, or died before it read its first task."""
 
 
 class _SoftTimeout(BaseException):
@@ -166,6 +171,15 @@ def job_failure(task: dict, status: str, message: str, wall_time: float) -> dict
     job = _job(task)
     return job.function(job.failure)(task, status, f"{message}{_hint(task, status)}",
                                      wall_time)
+
+
+def not_run(task: dict, message: str) -> dict[str, Any]:
+    """The record of a task that no worker could run because of the environment (its
+    ``cause`` is ``"environment"``: never stored, see :mod:`.sweep`)."""
+    job = _job(task)
+    rec = job.function(job.failure)(task, "error", message, 0.0)
+    rec["cause"] = "environment"
+    return rec
 
 
 def _structure(task: dict):
@@ -351,7 +365,14 @@ class Sandbox:
         self._buf = b""
 
     def wait_ready(self) -> None:
-        """Wait for a launched child's "ready" line (at most ``start_timeout`` s)."""
+        """Wait for a launched child's "ready" line (at most ``start_timeout`` s).
+
+        Raises
+        ------
+        StartFailure
+            The child died first, answered something else, or did not answer in time
+            (it is killed).
+        """
         deadline = time.monotonic() + self.start_timeout
         line = None
         while line is None and self.proc is not None and time.monotonic() < deadline:
@@ -365,12 +386,12 @@ class Sandbox:
                 detail = (f"no answer within {self.start_timeout:g} s"
                           + (f": {self._stderr_tail()}" if self._stderr_tail() else ""))
             self.kill()
-            raise MachineError(f"catalogue worker did not start ({detail})")
+            raise StartFailure(f"catalogue worker did not start ({detail})")
         try:
             self.worker = json.loads(line)["ready"]
         except (ValueError, KeyError, TypeError):
             self.kill()
-            raise MachineError(f"catalogue worker did not start: it answered "
+            raise StartFailure(f"catalogue worker did not start: it answered "
                                f"{line[:80]!r}") from None
 
     def kill(self) -> None:
@@ -467,6 +488,12 @@ class Sandbox:
 
         A child that is gone (killed, or died while idle) is replaced first; its
         start-up does not count against the task's deadline.
+
+        Raises
+        ------
+        StartFailure
+            The new child did not start, or died before it read the task (the child
+            is gone and the task not taken: submit it again).
         """
         data = (json.dumps(task) + "\n").encode()
         for attempt in (1, 2):
@@ -479,7 +506,8 @@ class Sandbox:
                 break
             except (BrokenPipeError, ConnectionResetError):
                 if attempt == 2:
-                    raise MachineError(f"catalogue worker {self.worker} stopped reading "
+                    self.kill()
+                    raise StartFailure(f"catalogue worker {self.worker} stopped reading "
                                        f"its tasks") from None
                 self.kill()           # it died since it last answered: start another
         self.task = task
