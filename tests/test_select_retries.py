@@ -8,9 +8,10 @@ real result, and one killed twice is stored as ``error``, the run exits 1 and
 structures with twice the limit (stored with it); an exception of the environment
 (an OSError such as a library that cannot be loaded, MemoryError, ...) is never
 stored, the run says so in one line and exits 1, and the next run evaluates the
-structure. Most tests run the sweep on an in-process executor that wraps the real
-one, so that a failure happens exactly where the test wants it; one kills a real
-worker process with SIGKILL.
+structure; a worker killed while it starts is started again, and workers that never
+start stop the run the same way (exit 1, nothing stored). Most tests run the sweep on
+an in-process executor that wraps the real one, so that a failure happens exactly
+where the test wants it; some kill real worker processes with SIGKILL.
 """
 
 from __future__ import annotations
@@ -28,8 +29,7 @@ import numpy as np
 import pytest
 
 import reconkin
-from reconkin.catalogue import structures
-from reconkin.catalogue import worker
+from reconkin.catalogue import structures, worker
 from reconkin.catalogue import sweep as catalogue_sweep
 from reconkin.catalogue.worker import job_failure, run_task
 from reconkin.cli import main
@@ -422,7 +422,7 @@ def test_a_catalogue_build_whose_workers_never_start_exits_1(monkeypatch, capsys
     db = tmp_path / "c.sqlite"
     assert main(["catalogue", "build", "--db", str(db), "--types", "TTT", "--family", "cnc",
                  "--limit", "2", "--workers", "1", "--no-progress"]) == 1
-    out, err = capsys.readouterr()
+    err = capsys.readouterr().err
     _last_line(err, "reconkin: 2 of the 2 selected structures are not analysed: 2 not "
                "stored", "catalogue worker did not start (was killed by signal 9",
                "run the build again once the failure is mended")

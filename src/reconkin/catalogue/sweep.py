@@ -9,7 +9,8 @@ refused before anything is analysed; Ctrl-C raises :class:`BuildInterrupted`, wh
 says how many rows the file holds.
 
 A structure whose worker process died, or that failed because of the environment
-(:func:`~reconkin.catalogue.worker.environment_failure`), or that timed out, is tried
+(:func:`~reconkin.catalogue.worker.environment_failure`, or no worker process of
+:mod:`.pool` would start), or that timed out, is tried
 once more at the end of the run, in fresh worker processes (a timeout with
 :data:`TIMEOUT_RETRY_FACTOR` times its limit). A failure of the environment is never
 stored, even then: the summary's ``not_stored`` names those structures, and the next

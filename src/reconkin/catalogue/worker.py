@@ -44,9 +44,9 @@ from typing import Any, NamedTuple
 
 from ..errors import BuildError, InternalError, MachineError
 
-__all__ = ["Sandbox", "StartFailure", "failure_record", "job_failure", "not_run", "describe_exit",
-           "run_task", "dask_task", "environment_failure", "Job", "JOBS", "ENVIRONMENT_ERRORS",
-           "DEFAULT_GRACE", "DEFAULT_START_TIMEOUT"]
+__all__ = ["Sandbox", "StartFailure", "failure_record", "job_failure", "not_run",
+           "describe_exit", "run_task", "dask_task", "environment_failure", "Job", "JOBS",
+           "ENVIRONMENT_ERRORS", "DEFAULT_GRACE", "DEFAULT_START_TIMEOUT"]
 
 #: Seconds past the time limit before the parent kills a child that does not answer.
 DEFAULT_GRACE = 5.0
