@@ -292,7 +292,7 @@ import json, sys
 import numpy as np
 from reconkin.frames import pose_from_xyzrpy
 from reconkin.select import sweep
-y = np.linspace(-1400, 1400, 60)
+y = np.linspace(-1400, 1400, 2000)           # each structure busy for a while
 line = pose_from_xyzrpy(0 * y - 400, y, 0 * y + 300)
 r = sweep("pa10-modules", line, "position", json.loads(sys.argv[2]), workers=2,
           db=sys.argv[1], progress=False)
