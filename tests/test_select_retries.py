@@ -422,8 +422,9 @@ def test_a_catalogue_build_whose_workers_never_start_exits_1(monkeypatch, capsys
     db = tmp_path / "c.sqlite"
     assert main(["catalogue", "build", "--db", str(db), "--types", "TTT", "--family", "cnc",
                  "--limit", "2", "--workers", "1", "--no-progress"]) == 1
-    err = capsys.readouterr().err
+    out, err = capsys.readouterr()
     _last_line(err, "reconkin: 2 of the 2 selected structures are not analysed: 2 not "
                "stored", "catalogue worker did not start (was killed by signal 9",
                "run the build again once the failure is mended")
     assert _catalogue_rows(db) == {}
+    assert "0 added in" in out and "nothing to do" not in out, out

@@ -150,9 +150,11 @@ def _build(args: argparse.Namespace) -> int:
     if args.json:
         _print_json(dict(summary.to_json(), db=str(args.db)))
     else:
-        st = ", ".join(f"{v} {k}" for k, v in sorted(summary.statuses.items())) or "nothing to do"
+        st = ", ".join(f"{v} {k}" for k, v in sorted(summary.statuses.items()))
+        added = f"{summary.added} added" + (f" ({st})" if st else "" if summary.not_stored
+                                             else " (nothing to do)")
         print(one_line(f"{args.db}: {summary.selected} structures selected, {summary.present} "
-                       f"present already, {summary.added} added ({st}) in "
+                       f"present already, {added} in "
                        f"{summary.elapsed:.1f} s on {summary.executor}"
                        + (f"; {summary.retried} tried twice" if summary.retried else "")))
     unfinished = summary.unfinished_message(
