@@ -295,11 +295,16 @@ def test_a_compiler_that_hangs_is_stopped_with_its_children(cache, tmp_path, mon
     assert not list(cache.glob(".build-*"))
 
 
-def test_a_version_that_hangs_is_stopped(cache, tmp_path, monkeypatch):
+def _sleeping(tmp_path, monkeypatch) -> None:
+    """CC set to a compiler that sleeps, even when asked its version."""
     path = tmp_path / "slowcc"
     path.write_text("#!/bin/sh\nsleep 300\n")
     path.chmod(0o755)
     monkeypatch.setenv("CC", str(path))
+
+
+def test_a_version_that_hangs_is_stopped(cache, tmp_path, monkeypatch):
+    _sleeping(tmp_path, monkeypatch)
     monkeypatch.setattr(kernel_cache, "VERSION_TIMEOUT", 0.5)
     with _one_error(r"did not finish within 0.5 s"):
         _answer()
@@ -308,10 +313,7 @@ def test_a_version_that_hangs_is_stopped(cache, tmp_path, monkeypatch):
 def test_the_time_limit_bounds_the_version_check_too(cache, tmp_path, monkeypatch):
     """A hanging ``$CC --version`` is stopped after RECONKIN_CC_TIMEOUT when that is
     shorter than VERSION_TIMEOUT: the limit the message names is the one applied."""
-    path = tmp_path / "slowcc"
-    path.write_text("#!/bin/sh\nsleep 300\n")
-    path.chmod(0o755)
-    monkeypatch.setenv("CC", str(path))
+    _sleeping(tmp_path, monkeypatch)
     monkeypatch.setenv("RECONKIN_CC_TIMEOUT", "0.5")
     with _one_error(r"did not finish within 0.5 s and was stopped \(RECONKIN_CC_TIMEOUT"):
         _answer()
