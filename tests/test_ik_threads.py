@@ -54,25 +54,30 @@ def _flat(value) -> list:
     return [np.asarray(value)]
 
 
-def _check(make_call, work: list, rtol: float = 0.0) -> None:
+def _differences(make_call, work: list, rtol: float = 0.0) -> list:
     """The threaded results of ``make_call(machine)`` over ``work`` against the
     serial ones, each call on its own fresh machine object: equal, or within
     ``rtol`` of the largest entry (the kernels of ``backend="auto"`` are compiled in
     the background, so a later call may be served by C where an earlier one was by
-    NumPy: the same to rounding)."""
+    NumPy: the same to rounding). Returns the (thread, call) of every result that
+    differs, with both values."""
     serial_call = make_call(reconkin.load(NAME))
     serial = [[serial_call(x) for x in part] for part in work]
     threaded = _in_threads(make_call(reconkin.load(NAME)), work)
-    for k, (got, want) in enumerate(zip(threaded, serial)):
-        for i, (g, w) in enumerate(zip(got, want)):
-            for a, b in zip(_flat(g), _flat(w), strict=True):
-                assert a.shape == b.shape and a.dtype == b.dtype, (k, i)
-                if rtol and a.dtype.kind == "f":
-                    scale = np.abs(b[np.isfinite(b)]).max(initial=1.0)
-                    assert np.allclose(a, b, rtol=0, atol=rtol * scale, equal_nan=True), \
-                        (k, i, a, b)
-                else:
-                    assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), (k, i, a, b)
+    assert len(threaded) == len(serial) == THREADS
+    return [(k, i, a, b) for k, (got, want) in enumerate(zip(threaded, serial))
+            for i, (g, w) in enumerate(zip(got, want, strict=True))
+            for a, b in zip(_flat(g), _flat(w), strict=True) if not _same(a, b, rtol)]
+
+
+def _same(a: np.ndarray, b: np.ndarray, rtol: float) -> bool:
+    """Equal (NaN equal to NaN), or within ``rtol`` of the largest finite entry."""
+    if a.shape != b.shape or a.dtype != b.dtype:
+        return False
+    if rtol and a.dtype.kind == "f":
+        scale = np.abs(b[np.isfinite(b)]).max(initial=1.0)
+        return bool(np.allclose(a, b, rtol=0, atol=rtol * scale, equal_nan=True))
+    return bool(np.array_equal(a, b, equal_nan=a.dtype.kind == "f"))
 
 
 def _joint_values(count: int, seed: int) -> np.ndarray:
@@ -98,15 +103,16 @@ BACKENDS = ["c", "reference"] if compiled.available() else ["reference"]
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_ikine_from_threads_equals_serial(backend):
     per = 40 if backend == "c" else 4
-    _check(lambda m: (lambda T: m.ikine(T, backend=backend)),
-           _parts(_targets(THREADS * per, 1), per))
+    assert _differences(lambda m: (lambda T: m.ikine(T, backend=backend)),
+                        _parts(_targets(THREADS * per, 1), per)) == []
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_ikine_batch_from_threads_equals_serial(backend):
     per, rows = (3, 40) if backend == "c" else (1, 8)
     Ts = _targets(THREADS * per * rows, 2).reshape(THREADS * per, rows, 4, 4)
-    _check(lambda m: (lambda T: m.ikine_batch(T, backend=backend)), _parts(Ts, per))
+    assert _differences(lambda m: (lambda T: m.ikine_batch(T, backend=backend)),
+                        _parts(Ts, per)) == []
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -114,15 +120,16 @@ def test_follow_from_threads_equals_serial(backend):
     poses = 200 if backend == "c" else 5
     Q = np.linspace(_joint_values(1, 3)[0], _joint_values(1, 4)[0], poses * THREADS)
     paths = reconkin.load(NAME).fkine_batch(Q).reshape(THREADS, 1, poses, 4, 4)
-    _check(lambda m: (lambda P: follow(m, P, backend=backend)), [list(p) for p in paths])
+    assert _differences(lambda m: (lambda P: follow(m, P, backend=backend)),
+                        [list(p) for p in paths]) == []
 
 
 @pytest.mark.parametrize("name", ["fkine", "jacobian", "manipulability",
                                   "condition_number", "sigma_min", "singular_values"])
 def test_one_pose_calls_from_threads_equal_serial(name):
     per = 50
-    _check(lambda m: getattr(m, name), _parts(_joint_values(THREADS * per, 5), per),
-           rtol=1e-12)
+    assert _differences(lambda m: getattr(m, name),
+                        _parts(_joint_values(THREADS * per, 5), per), rtol=1e-12) == []
 
 
 @pytest.mark.parametrize("name", ["fkine_batch", "jacobian_batch", "manipulability",
@@ -130,7 +137,7 @@ def test_one_pose_calls_from_threads_equal_serial(name):
 def test_batches_from_threads_equal_serial(name):
     per, rows = 4, 50
     Q = _joint_values(THREADS * per * rows, 6).reshape(THREADS * per, rows, -1)
-    _check(lambda m: getattr(m, name), _parts(Q, per), rtol=1e-12)
+    assert _differences(lambda m: getattr(m, name), _parts(Q, per), rtol=1e-12) == []
 
 
 def test_large_batches_from_threads_never_share_an_output():
@@ -139,7 +146,8 @@ def test_large_batches_from_threads_never_share_an_output():
     copy is taken while it is alive)."""
     per, rows = 3, 30000                          # 30000 * 6 * 6 * 8 bytes = 8.6 MB
     Q = _joint_values(THREADS * per * rows, 7).reshape(THREADS * per, rows, -1)
-    _check(lambda m: (lambda x: m.jacobian_batch(x).copy()), _parts(Q, per), rtol=1e-12)
+    assert _differences(lambda m: (lambda x: m.jacobian_batch(x).copy()), _parts(Q, per),
+                        rtol=1e-12) == []
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
