@@ -199,16 +199,57 @@ def test_large_radian_angles_kernels_agree(value):
     assert np.allclose(m.jacobian_batch(Q), ref, rtol=0, atol=1e-9)
 
 
+def _dh_pose(q, d, a, alpha):
+    """The tool pose of a standard DH chain of R joints (eq. 1), every row alike:
+    ``Rz(q_i) Tz(d) Tx(a) Rx(alpha)``, multiplied out here."""
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    T = np.eye(4)
+    for th in q:
+        c, s = math.cos(th), math.sin(th)
+        T = T @ np.array([[c, -s * ca, s * sa, a * c], [s, c * ca, -c * sa, a * s],
+                          [0, sa, ca, d], [0, 0, 0, 1]])
+    return T
+
+
+def _dh_jacobian(q, d, a, alpha, h=1e-6):
+    """The base-frame Jacobian ``[v; ω]`` of :func:`_dh_pose` by central differences
+    (ω from the skew matrix ``dR/dq · Rᵀ``)."""
+    R = _dh_pose(q, d, a, alpha)[:3, :3]
+    J = np.empty((6, len(q)))
+    for k in range(len(q)):
+        dq = np.zeros(len(q))
+        dq[k] = h
+        D = (_dh_pose(q + dq, d, a, alpha) - _dh_pose(q - dq, d, a, alpha)) / (2 * h)
+        W = D[:3, :3] @ R.T
+        J[:, k] = np.concatenate([D[:3, 3], [W[2, 1], W[0, 2], W[1, 0]]])
+    return J
+
+
 def test_the_most_joints_work_numerically(tmp_path, capsys):
+    """MAX_JOINTS joints: fk and jacobian answer, against the chain multiplied out here
+    and its finite differences, on the numeric path (no SymPy, whose expressions of a
+    64-joint chain would take minutes: a bound on the work, not on the clock)."""
     path = tmp_path / "long.toml"
     path.write_text(table(MAX_JOINTS))
-    q = ",".join(["0.1"] * MAX_JOINTS)
-    start = time.perf_counter()
-    for command in ("fk", "jacobian"):
-        status, out, err = run(capsys, command, path, "--q", q, "--json")
-        assert status == 0, err
-        json.loads(out)
-    assert time.perf_counter() - start < 10
+    q = np.full(MAX_JOINTS, 0.1)
+    args = ["--q", ",".join(["0.1"] * MAX_JOINTS), "--json"]
+    status, out, err = run(capsys, "fk", path, *args)
+    assert status == 0, err
+    assert np.allclose(json.loads(out)["pose"], _dh_pose(q, 1, 2, math.pi / 2),
+                       rtol=0, atol=1e-9)
+    status, out, err = run(capsys, "jacobian", path, *args)
+    assert status == 0, err
+    assert np.allclose(json.loads(out)["jacobian"], _dh_jacobian(q, 1, 2, math.pi / 2),
+                       rtol=0, atol=1e-6)
+    code = ("import sys, io, contextlib; from reconkin.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    assert main(['fk', {str(path)!r}, *{args!r}]) == 0\n"
+            f"    assert main(['jacobian', {str(path)!r}, *{args!r}]) == 0\n"
+            "print('sympy' in sys.modules)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=TIMEOUT, stdin=subprocess.DEVNULL)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "False"
 
 
 def _no_constants(text: str):
