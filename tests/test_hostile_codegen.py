@@ -13,6 +13,7 @@ from __future__ import annotations
 import ast
 import dataclasses
 import io
+import json
 import shutil
 import subprocess
 import sys
@@ -133,14 +134,16 @@ def test_c_source_code_does_not_depend_on_machine_text(text):
     assert hostile.isascii()
 
 
-def test_unpaired_surrogates_are_refused_or_inert():
-    text = "lone \ud800 surrogate \udfff"
-    try:
-        m = _hostile(text)
-    except MachineError:
-        return
-    assert "\ud800" not in python_source(cse_form(m), name="kern")
-    assert c_source(cse_form(m), name="kern").isascii()
+@pytest.mark.parametrize("field", ["name", "source", "length_unit"])
+def test_unpaired_surrogates_are_refused_naming_the_field(field):
+    """A lone surrogate (no UTF-8 file can hold one) is refused when the machine is
+    made, in one line naming the field and the character; nothing to generate from."""
+    base = reconkin.load("cnc-fig1b")
+    with pytest.raises(MachineError) as info:
+        dataclasses.replace(base, **{field: "lone \ud800 surrogate \udfff"})
+    message = str(info.value)
+    assert "\n" not in message
+    assert f"'{field}'" in message and "lone surrogate '\\ud800'" in message
 
 
 @pytest.mark.parametrize("backend", ["numpy", "c"])
@@ -151,15 +154,18 @@ def test_kernels_and_measures_run_no_injected_code(tmp_path, monkeypatch, backen
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     plain = _plain()
     Q = np.random.default_rng(3).uniform(-1, 1, (4, 6))
-    expected = plain.jacobian_batch(Q)
+    expected = np.array([plain.jacobian(q) for q in Q])       # the reference, per pose
+    poses = np.array([plain.fkine(q) for q in Q])
     for text in _payloads(str(tmp_path / MARKER)):
         kernels.clear_cache()
         m = _hostile(text)
         np.testing.assert_allclose(m.jacobian_batch(Q, backend=backend), expected,
                                    rtol=1e-12, atol=1e-12)
-        m.fkine_batch(Q, backend=backend)
-        m.manipulability(Q[0])
-        m.condition_number(Q[0])
+        np.testing.assert_allclose(m.fkine_batch(Q, backend=backend), poses,
+                                   rtol=1e-12, atol=1e-9)
+        assert m.manipulability(Q[0]) == pytest.approx(plain.manipulability(Q[0]), rel=1e-9)
+        assert m.condition_number(Q[0]) == pytest.approx(plain.condition_number(Q[0]),
+                                                         rel=1e-9)
         assert not (tmp_path / MARKER).exists(), text
 
 
@@ -169,15 +175,30 @@ def _write_machine(path, text: str) -> None:
     assert reconkin.load(path) == m
 
 
+def _call_c_kernel(lib, q: list, cwd) -> np.ndarray:
+    """Load the compiled kernel in a process of its own (where a constructor injected
+    into it would run) and return its Jacobian at ``q``."""
+    code = ("import ctypes, json\n"
+            f"lib = ctypes.CDLL({str(lib)!r})\n"
+            f"q, out = (ctypes.c_double * 6)(*{q!r}), (ctypes.c_double * 36)()\n"
+            "assert lib.kern(q, out) == 0\n"
+            "print(json.dumps(list(out)))")
+    run = subprocess.run([sys.executable, "-c", code], check=True, cwd=cwd,
+                         capture_output=True, text=True)
+    return np.array(json.loads(run.stdout)).reshape(6, 6)
+
+
 @pytest.mark.parametrize("lang", ["python", "c"])
 def test_codegen_command_output_runs_no_injected_code(tmp_path, monkeypatch, capsys, lang):
+    cc = shutil.which("gcc") or shutil.which("cc")
+    if lang == "c" and cc is None:
+        pytest.skip("no C compiler to build the generated C")
     monkeypatch.chdir(tmp_path)
+    Q = [0.1, -0.2, 0.3, -0.4, 0.5, -0.6]
+    expected = _plain().jacobian(Q)
     for k, text in enumerate(_payloads(str(tmp_path / MARKER))):
         machine = tmp_path / f"m{k}.toml"
-        try:
-            _write_machine(machine, text)
-        except MachineError:
-            continue                  # a text that a machine file cannot hold (NUL, ...)
+        _write_machine(machine, text)          # every payload fits a machine file
         out = tmp_path / f"k{k}.{'py' if lang == 'python' else 'c'}"
         assert main(["codegen", str(machine), "--lang", lang, "--name", "kern",
                      "-o", str(out)]) == 0
@@ -185,17 +206,13 @@ def test_codegen_command_output_runs_no_injected_code(tmp_path, monkeypatch, cap
         if lang == "python":
             namespace: dict = {}
             exec(compile(src, str(out), "exec"), namespace)
-            J = namespace["kern"](np.zeros(6))
-            assert J.shape == (6, 6)
+            J = namespace["kern"](np.array(Q))
         else:
-            cc = shutil.which("gcc") or shutil.which("cc")
-            if cc is None:
-                continue
             lib = tmp_path / f"k{k}.so"
             subprocess.run([cc, "-O0", "-shared", "-fPIC", str(out), "-o", str(lib), "-lm"],
                            check=True, capture_output=True)
-            subprocess.run([sys.executable, "-c", f"import ctypes; ctypes.CDLL({str(lib)!r})"],
-                           check=True, cwd=tmp_path)
+            J = _call_c_kernel(lib, Q, tmp_path)
+        np.testing.assert_allclose(J, expected, rtol=1e-12, atol=1e-9)
         assert not (tmp_path / MARKER).exists(), text
     capsys.readouterr()
 
