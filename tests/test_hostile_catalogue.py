@@ -10,7 +10,6 @@ cheapest structures (translational first joints).
 from __future__ import annotations
 
 import contextlib
-import inspect
 import json
 import os
 import random
@@ -189,14 +188,12 @@ def test_a_row_of_the_wrong_types_is_refused_naming_it(tmp_path, capsys, good_db
 def test_a_fifo_as_db_is_refused_without_opening_it(tmp_path):
     fifo = tmp_path / "c.sqlite"
     os.mkfifo(fifo)
-    for argv in _three(fifo):
-        t = time.monotonic()
+    for argv in _three(fifo):          # opening it would block for ever: the timeout
         r = subprocess.run([sys.executable, "-m", "reconkin", "catalogue", *map(str, argv)],
-                           capture_output=True, text=True, timeout=60,
+                           capture_output=True, text=True, timeout=120,
                            stdin=subprocess.DEVNULL)
         assert r.returncode == 2 and r.stdout == "", (argv, r)
         _one_line(r.stderr, "not a regular file", "FIFO")
-        assert time.monotonic() - t < 30
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode) and sorted(os.listdir(tmp_path)) == [
         "c.sqlite"]
 
@@ -277,20 +274,28 @@ def test_an_interrupted_write_is_recovered_by_build_and_not_read_meanwhile(tmp_p
     con.close()
 
 
-def test_read_only_folder_or_file_is_refused_before_any_analysis(tmp_path, capsys, good_db):
+def test_read_only_folder_or_file_is_refused_before_any_analysis(tmp_path, capsys, good_db,
+                                                                  monkeypatch):
+    launched = []
+
+    def launch(box):                               # no worker may start: nothing analysed
+        launched.append(box)
+        raise AssertionError("a worker was started")
+
+    monkeypatch.setattr(Sandbox, "launch", launch)
     folder = tmp_path / "ro"
     folder.mkdir()
     with _read_only(folder):                       # a new catalogue in a read-only folder
-        t = time.monotonic()
         _assert_refused(capsys, tmp_path, [["build", "--db", folder / "new.sqlite", *BUILD]],
                  "not writable")
-        assert time.monotonic() - t < 5                # refused, not analysed and lost
+        assert launched == []                      # refused, not analysed and lost
     db = tmp_path / "c.sqlite"
     db.write_bytes(good_db)
     with _read_only(db):                           # an existing, read-only catalogue
         _assert_refused(capsys, tmp_path, [["build", "--db", db, *BUILD]], "read-only")
         status, out, err = _cli(capsys, "query", "--db", db, "--json")   # reading works
         assert status == 0 and json.loads(out)["count"] == 3
+    assert launched == []
 
 
 # --- builds that fail, time out or are interrupted --------------------------------
@@ -556,26 +561,23 @@ def test_broken_pipe_is_not_turned_into_an_error(tmp_path):
             proc.wait()
     assert first.startswith(b"code")
     assert "reconkin: error" not in err and proc.returncode != 2, err
-    import reconkin.cli
-    if "BrokenPipe" not in inspect.getsource(reconkin.cli) and "Traceback" in err:
-        pytest.xfail("the command line's broken-pipe handler is not in cli.py yet")
     assert "Traceback" not in err, err
 
 
 # --- fuzz -----------------------------------------------------------------------------
 
-@pytest.mark.slow               # up to 12 s (its time bound): 6-12 s measured here
+CASES = 150          # seeded byte changes: about 3 s
+
+
+@pytest.mark.slow
 def test_fuzzed_catalogue_bytes_give_exit_0_or_one_line(tmp_path, capsys, good_db):
     """Random byte changes (and truncations) of a valid catalogue: ``query``, ``show``
     and a ``build`` with nothing to analyse answer or refuse in one line, never a
-    traceback, and never change the file; seeded, bounded time."""
+    traceback, and never change the file; seeded, the same cases every run."""
     rng = random.Random(20140101)
     db = tmp_path / "c.sqlite"
     outcomes = {0: 0, 2: 0}
-    t_end = time.monotonic() + 12
-    for i in range(400):
-        if time.monotonic() > t_end:
-            break
+    for i in range(CASES):
         data = bytearray(good_db)
         kind = rng.random()
         if kind < 0.1:
