@@ -9,7 +9,8 @@ import pytest
 import reconkin
 from reconkin.errors import MachineError
 from reconkin.frames import pose_from_xyzrpy
-from reconkin.ik import ORTHONORMAL_TOL, ikine, ikine_batch
+from reconkin.ik import DEFAULT_SEEDS, ORTHONORMAL_TOL, ikine, ikine_batch
+from reconkin.ik.seeds import TABLE_SEED
 from reconkin.poses import sample_poses
 from reconkin.singularity.measures import characteristic_length
 
@@ -114,11 +115,20 @@ def test_singular_target_stable():
     assert sol.residual.position < 1e-3 * characteristic_length(m)
 
 
-def test_seeded_restarts_reproducible():
+def test_seed_of_the_random_restarts():
+    """``seed`` draws the random restarts: the same seed, the same result; another
+    seed, other restarts (here a far target, the best of four attempts, is another
+    pose of least error); no effect without random restarts (none, or restarts
+    taken from the seed table)."""
     m = reconkin.load("pa10-6c")
     T = pose_from_xyzrpy(5000.0, 0, 0)
-    a, b = ikine(m, T, restarts=3, seed=7), ikine(m, T, restarts=3, seed=7)
+    a, b = ikine(m, T, restarts=3, seeds=0, seed=7), ikine(m, T, restarts=3, seeds=0, seed=7)
     assert np.array_equal(a.q, b.q) and a.iterations == b.iterations
+    other = ikine(m, T, restarts=3, seeds=0, seed=8)
+    assert np.abs(other.q - a.q).max() > 0.1
+    for options in (dict(restarts=0, seeds=0), dict(restarts=3)):
+        x, y = ikine(m, T, seed=7, **options), ikine(m, T, seed=8, **options)
+        assert np.array_equal(x.q, y.q) and x.iterations == y.iterations, options
 
 
 def _one_line(exc):
@@ -245,12 +255,31 @@ def test_task_error_batch_matches_single():
             assert np.allclose(E[k], task_error(T[k], Tt[k], task), atol=1e-12)
 
 
+def _seed_table(m, K):
+    """The documented seed table, drawn here: K joint vectors uniform within the limits
+    (every joint of the PUMA 560 has limits) from ``default_rng(TABLE_SEED)``."""
+    lim = m.limits
+    assert np.isfinite(lim).all()
+    return np.random.default_rng(TABLE_SEED).uniform(lim[:, 0], lim[:, 1], (K, m.n))
+
+
+def _nearest(F, T, L):
+    """The index of the seed (tool poses F) nearest to T by the documented distance of
+    ``"pose"``, ``|p − p*|²/L² + 3 − tr(R*ᵀR)``, and its gap to the next nearest."""
+    d2 = (np.linalg.norm(F[:, :3, 3] - T[:3, 3], axis=1) / L) ** 2 \
+        + 3 - np.einsum("kij,ij->k", F[:, :3, :3], T[:3, :3])
+    first, second = np.argsort(d2)[:2]
+    return int(first), d2[second] - d2[first]
+
+
 def test_seed_table_default_start():
-    """Without q0 the first attempt starts from the nearest seed of a fixed table:
-    reproducible, the table kept per machine and size, seeds=0 the old zero start;
-    every success checked here with fkine (puma560: joint limits, many targets whose
+    """Without q0 the first attempt starts from the nearest seed of a fixed table,
+    checked against the table drawn here: a target at a seed's pose is reached in
+    0 iterations, at its joint values; any target gives the result of starting at
+    the nearest seed by the documented distance; ``seeds=K`` the table of K seeds
+    (the first K of a larger one); reproducible, also for a fresh machine object;
+    every success checked with fkine (puma560: joint limits, many targets whose
     one feasible configuration the solver must find)."""
-    from reconkin.ik import DEFAULT_SEEDS, seeds as seeds_module
     m = reconkin.load("puma560")
     L = characteristic_length(m)
     Q = _random_q(m, 60, seed=31)
@@ -262,24 +291,32 @@ def test_seed_table_default_start():
     for s, T in zip(a, Ts):
         if s.success:
             _check(m, s.q, T, "pose", L)
-    tables = m.__dict__["_reconkin_ik_seeds"]
-    assert set(tables) == {DEFAULT_SEEDS}
-    t = tables[DEFAULT_SEEDS]
-    lim = m.limits
-    assert t.Q.shape == (DEFAULT_SEEDS, 6)
-    assert np.all(t.Q >= lim[:, 0]) and np.all(t.Q <= lim[:, 1])
-    assert np.allclose(m.fkine_batch(t.Q[:5]), m.fkine_batch(t.Q[:5]))
-    # the same table for a fresh machine object: a fixed seed
-    m2 = reconkin.load("puma560")
-    ikine(m2, Ts[0])
-    assert np.array_equal(m2.__dict__["_reconkin_ik_seeds"][DEFAULT_SEEDS].Q, t.Q)
-    # the nearest seed by the documented distance
-    k = int(t.scores(Ts[0], "pose").argmax())
-    F = m.fkine_batch(t.Q)
-    d2 = (np.linalg.norm(F[:, :3, 3] - Ts[0][:3, 3], axis=1) / L) ** 2 \
-        + 3 - np.einsum("kij,ij->k", F[:, :3, :3], Ts[0][:3, :3])
-    assert d2[k] <= d2.min() + 1e-5
+    fresh = reconkin.load("puma560")                 # the same table: a fixed seed
+    for k in range(5):
+        c = ikine(fresh, Ts[k])
+        assert np.array_equal(c.q, a[k].q) and c.iterations == a[k].iterations
+    table = _seed_table(m, DEFAULT_SEEDS)
+    for k, sizes in ((5, (DEFAULT_SEEDS, 256)), (3000, (DEFAULT_SEEDS,))):
+        for K in sizes:                             # seed k is in the table of K seeds
+            s = ikine(m, m.fkine(table[k]), restarts=0, seeds=K, wrap=False)
+            assert s.success and s.iterations == 0 and np.array_equal(s.q, table[k]), K
+    s = ikine(m, m.fkine(table[3000]), restarts=0, seeds=256)   # not among the first 256
+    assert s.iterations > 0
+    batch = ikine_batch(m, np.array([m.fkine(table[5]), m.fkine(table[3000])]), restarts=0)
+    assert list(batch.iterations > 0) == [False, True]   # the first 1024 seeds in a batch
+    checked = 0
+    F = np.array([m.fkine(q) for q in table])
+    for T in Ts[:20]:
+        k, gap = _nearest(F, T, L)
+        if gap < 1e-4:                              # a near tie: float32 ranking may differ
+            continue
+        start, ref = ikine(m, T, restarts=0), ikine(m, T, q0=table[k], restarts=0)
+        assert np.allclose(start.q, ref.q, rtol=0, atol=1e-9)
+        assert start.iterations == ref.iterations
+        checked += 1
+    assert checked >= 15
     # seeds=0: the zero start (clipped) of before
+    lim = m.limits
     z = ikine(m, Ts[0], seeds=0, restarts=0)
     ref = ikine(m, Ts[0], q0=np.clip(np.zeros(6), lim[:, 0], lim[:, 1]), seeds=0, restarts=0)
     assert np.array_equal(z.q, ref.q)
@@ -289,8 +326,9 @@ def test_seed_table_default_start():
         if ok:
             _check(m, q, T, "pose", L)
     small = ikine_batch(m, Ts[:10], seeds=256, task="position")
-    assert small.success.all() and 256 in tables
-    assert seeds_module.TABLE_SEED == 20140101
+    assert small.success.all()
+    for q, T in zip(small.q, Ts[:10]):
+        _check(m, q, T, "position", L)
     with pytest.raises(MachineError, match="seeds"):
         ikine(m, Ts[0], seeds=-1)
     with pytest.raises(MachineError, match="seeds"):
