@@ -12,6 +12,7 @@ another task or geometry is refused and left as it was; bad input is one line.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import hashlib
 import json
 import os
@@ -240,7 +241,7 @@ def test_db_of_another_task_or_geometry_is_refused(pa10_run, capsys, tmp_path, g
     assert status == 2 and out == ""
     _assert_one_line(err, str(db), "task 'pose', not 'position'")
     other = tmp_path / "g.toml"
-    g = gkm.GKMGeometry(**{**geometry.__dict__, "name": "longer"})
+    g = dataclasses.replace(geometry, name="longer")
     gkm.save_geometry(g, other)
     text = other.read_text().replace("a = 450", "a = 460", 1)
     assert text != other.read_text()
