@@ -1,4 +1,4 @@
-"""Fuzz: mutated machine files through the commands, for a bounded time.
+"""Fuzz: mutated machine files through the commands, a fixed number of seeded mutants.
 
 Each mutant of a built-in machine file (bytes flipped, lines dropped or repeated,
 values replaced by hostile tokens) is run through ``fk``, ``jacobian`` and ``codegen``.
@@ -11,14 +11,14 @@ from __future__ import annotations
 import os
 import random
 import re
-import time
 
 import pytest
 
 import reconkin
 from reconkin.cli import main
 
-BUDGET_S = float(os.environ.get("RECONKIN_FUZZ_SECONDS", "12"))
+#: Mutants per built-in (seeded: the same ones every run); more for a longer search.
+CASES = int(os.environ.get("RECONKIN_FUZZ_CASES", "200"))
 
 TOKENS = ["1e308", "-1e308", "1e20", "nan", "inf", "-inf", "0", "-0.0", "'R'", "'T'",
           "'X'", '"\\u0000"', '"""\nimport os\n"""', "[1, 2]", "{a = 1}", "true",
@@ -64,9 +64,8 @@ def _argv(kind: int, path: str, n: int) -> list[str]:
 def test_mutated_machine_files(tmp_path, capsys, builtin):
     original = reconkin.io.builtin_path(builtin).read_text()
     rng = random.Random(f"fuzz-{builtin}")
-    deadline = time.monotonic() + BUDGET_S / 2
-    runs = 0
-    while time.monotonic() < deadline:
+    statuses = []
+    for _ in range(CASES):
         text = _mutate(original, rng)
         for _ in range(rng.randrange(3)):
             text = _mutate(text, rng)
@@ -85,5 +84,5 @@ def test_mutated_machine_files(tmp_path, capsys, builtin):
             lines = out.err.strip().splitlines()
             assert len(lines) == 1 and "Traceback" not in out.err, (text, out.err)
         assert sorted(p.name for p in tmp_path.iterdir()) == ["m.toml"]
-        runs += 1
-    assert runs >= 10
+        statuses.append(status)
+    assert 0 in statuses and 2 in statuses, statuses       # answers and refusals both
