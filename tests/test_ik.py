@@ -273,13 +273,10 @@ def _nearest(F, T, L):
 
 
 def test_seed_table_default_start():
-    """Without q0 the first attempt starts from the nearest seed of a fixed table,
-    checked against the table drawn here: a target at a seed's pose is reached in
-    0 iterations, at its joint values; any target gives the result of starting at
-    the nearest seed by the documented distance; ``seeds=K`` the table of K seeds
-    (the first K of a larger one); reproducible, also for a fresh machine object;
-    every success checked with fkine (puma560: joint limits, many targets whose
-    one feasible configuration the solver must find)."""
+    """Without q0 the first attempt starts from a seed of a fixed table: reproducible,
+    also for a fresh machine object; seeds=0 the zero start; every success checked
+    here with fkine (puma560: joint limits, many targets whose one feasible
+    configuration the solver must find)."""
     m = reconkin.load("puma560")
     L = characteristic_length(m)
     Q = _random_q(m, 60, seed=31)
@@ -295,26 +292,6 @@ def test_seed_table_default_start():
     for k in range(5):
         c = ikine(fresh, Ts[k])
         assert np.array_equal(c.q, a[k].q) and c.iterations == a[k].iterations
-    table = _seed_table(m, DEFAULT_SEEDS)
-    for k, sizes in ((5, (DEFAULT_SEEDS, 256)), (3000, (DEFAULT_SEEDS,))):
-        for K in sizes:                             # seed k is in the table of K seeds
-            s = ikine(m, m.fkine(table[k]), restarts=0, seeds=K, wrap=False)
-            assert s.success and s.iterations == 0 and np.array_equal(s.q, table[k]), K
-    s = ikine(m, m.fkine(table[3000]), restarts=0, seeds=256)   # not among the first 256
-    assert s.iterations > 0
-    batch = ikine_batch(m, np.array([m.fkine(table[5]), m.fkine(table[3000])]), restarts=0)
-    assert list(batch.iterations > 0) == [False, True]   # the first 1024 seeds in a batch
-    checked = 0
-    F = np.array([m.fkine(q) for q in table])
-    for T in Ts[:20]:
-        k, gap = _nearest(F, T, L)
-        if gap < 1e-4:                              # a near tie: float32 ranking may differ
-            continue
-        start, ref = ikine(m, T, restarts=0), ikine(m, T, q0=table[k], restarts=0)
-        assert np.allclose(start.q, ref.q, rtol=0, atol=1e-9)
-        assert start.iterations == ref.iterations
-        checked += 1
-    assert checked >= 15
     # seeds=0: the zero start (clipped) of before
     lim = m.limits
     z = ikine(m, Ts[0], seeds=0, restarts=0)
@@ -333,3 +310,33 @@ def test_seed_table_default_start():
         ikine(m, Ts[0], seeds=-1)
     with pytest.raises(MachineError, match="seeds"):
         ikine_batch(m, Ts, seeds=1.5)
+
+
+def test_the_first_attempt_starts_at_the_nearest_seed():
+    """Against the documented table drawn here: a target at a seed's pose is reached
+    in 0 iterations, at its joint values; any target gives the result of starting
+    at the nearest seed by the documented distance; ``seeds=K`` is the table of the
+    first K seeds; a batch looks among the first 1024."""
+    m = reconkin.load("puma560")
+    L = characteristic_length(m)
+    Ts = m.fkine_batch(_random_q(m, 20, seed=31))
+    table = _seed_table(m, DEFAULT_SEEDS)
+    for k, sizes in ((5, (DEFAULT_SEEDS, 256)), (3000, (DEFAULT_SEEDS,))):
+        for K in sizes:                             # seed k is in the table of K seeds
+            s = ikine(m, m.fkine(table[k]), restarts=0, seeds=K, wrap=False)
+            assert s.success and s.iterations == 0 and np.array_equal(s.q, table[k]), K
+    s = ikine(m, m.fkine(table[3000]), restarts=0, seeds=256)   # not among the first 256
+    assert s.iterations > 0
+    batch = ikine_batch(m, np.array([m.fkine(table[5]), m.fkine(table[3000])]), restarts=0)
+    assert list(batch.iterations > 0) == [False, True]   # the first 1024 seeds in a batch
+    checked = 0
+    F = np.array([m.fkine(q) for q in table])
+    for T in Ts:
+        k, gap = _nearest(F, T, L)
+        if gap < 1e-4:                              # a near tie: float32 ranking may differ
+            continue
+        start, ref = ikine(m, T, restarts=0), ikine(m, T, q0=table[k], restarts=0)
+        assert np.allclose(start.q, ref.q, rtol=0, atol=1e-9)
+        assert start.iterations == ref.iterations
+        checked += 1
+    assert checked >= 15
