@@ -355,6 +355,20 @@ def test_map_ranges_are_one_line(tmp_path, capsys, argv, message):
     assert list(tmp_path.iterdir()) == []
 
 
+
+def test_a_bad_length_is_refused_before_the_singular_curves(tmp_path, capsys, monkeypatch):
+    """The curves' symbolic work (seconds) is not begun for a --length refused anyway."""
+    from reconkin.singularity import conditions
+
+    def begun(*args, **kwargs):
+        raise AssertionError("the symbolic work began")
+    monkeypatch.setattr(conditions, "singular_conditions", begun)
+    status = main(["map", "pa10-6c", "--joints", "2,3", "--grid", "5", "--length=1e308",
+                   "-o", str(tmp_path / "m.png")])
+    err = capsys.readouterr().err
+    assert status == 2 and "from 1e-12 to 1e+12, got 1e+308" in err, err
+    assert list(tmp_path.iterdir()) == []
+
 def test_a_translational_axis_is_bounded_by_the_length_limit(tmp_path, capsys):
     assert main(["map", "cnc-fig1b", "--joints", "1,2", "--grid", "3", "--no-curves",
                  "--xrange=-2e12,0", "--yrange=0,1", "-o", str(tmp_path / "m.png")]) == 2

@@ -83,11 +83,13 @@ def _ranges(args: argparse.Namespace, m, joints) -> "list | None":
 
 def run(args: argparse.Namespace) -> int:
     from ..singularity.maps import MAX_BYTES, check_grid, default_fixed, singularity_map
+    from ..singularity.measures import check_length
     from ..singularity.plots import check_outputs, save_map      # SymPy: when this runs
     set_inputs(args.machine, getattr(args, "structure_geometry", None))
     check_outputs(args.output, args.csv)            # before any work: fail fast
     m = io.load(args.machine)
     check_grid(m, args.grid, MAX_BYTES, csv=args.csv is not None)
+    check_length(m, args.length)                    # before the symbolic work
     joints = _pair(args.joints, "--joints", int)
     fixed = (parse_q(args.fix, m, args.degrees, option="--fix") if args.fix is not None
              else None)

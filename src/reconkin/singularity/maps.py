@@ -31,7 +31,7 @@ from ..files import atomic_write
 from ..model import MAX_ANGLE, MAX_LENGTH, Machine, real_numbers
 from ..options import check_option, short_repr
 from ..transforms import joint_symbols
-from .measures import MEASURES, _length, characteristic_length, measure
+from .measures import MEASURES, characteristic_length, check_length, measure
 
 __all__ = ["SingularityMap", "singularity_map", "default_fixed", "map_curves", "write_csv",
            "check_range", "check_grid", "MAX_BYTES", "SINGULAR_RTOL", "CONSTANT_RTOL",
@@ -272,7 +272,7 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
     check_option("measure_name", measure_name, tuple(MEASURES))
     fixed = (default_fixed(machine, (I, J), task=task) if fixed is None
              else machine.check_q(fixed).copy())
-    L = _length(machine, length)
+    L = check_length(machine, length)
     if ranges is not None and (isinstance(ranges, (str, bytes))
                                or not hasattr(ranges, "__len__") or len(ranges) != 2):
         raise MachineError(f"ranges: expected two ranges (x, y), got {short_repr(ranges)}")

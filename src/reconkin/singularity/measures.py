@@ -37,7 +37,7 @@ from ..kernels import jacobian_batch
 from ..model import MAX_LENGTH, Machine, real_numbers
 from ..options import check_option, short_repr
 
-__all__ = ["characteristic_length", "scaled_jacobian", "singular_values",
+__all__ = ["characteristic_length", "check_length", "scaled_jacobian", "singular_values",
            "manipulability", "condition_number", "sigma_min", "MEASURES", "measure"]
 
 
@@ -74,10 +74,21 @@ def characteristic_length(machine: Machine) -> float:
     return float(_METRE.get((machine.length_unit or "").strip().lower(), 1.0))
 
 
-def _length(machine: Machine, length: float | None) -> float:
-    """``length`` as a float, or the machine's characteristic length when it is None;
-    MachineError unless it is a number within ``[1/MAX_LENGTH, MAX_LENGTH]`` (a
-    smaller or larger one makes the scaled Jacobian overflow)."""
+def check_length(machine: Machine, length: float | None) -> float:
+    """``length`` as a float, or the machine's characteristic length when it is None.
+
+    Raises
+    ------
+    MachineError
+        ``length`` is not a number within ``[1/MAX_LENGTH, MAX_LENGTH]`` (a smaller or
+        larger one makes the scaled Jacobian overflow).
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> check_length(reconkin.load("pa10-6c"), None), check_length(None, 500)
+    (1317.0, 500.0)
+    """
     if length is None:
         return characteristic_length(machine)
     if (isinstance(length, bool) or not isinstance(length, (int, float, np.integer,
@@ -99,7 +110,7 @@ def _scale(machine: Machine, length: float | None) -> np.ndarray:
     if (entry is not None and entry[0]() is machine and type(entry[1]) is type(length)
             and entry[1] == length):
         return entry[2]
-    L = _length(machine, length)
+    L = check_length(machine, length)
     rows = np.array([[1.0 / L]] * 3 + [[1.0]] * 3)
     scale = rows * np.array([1.0 if row.rot else L for row in machine.dh])
     scale.flags.writeable = False
