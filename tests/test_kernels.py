@@ -10,9 +10,12 @@ policy, chunking, memory and the on-disk cache of compiled kernels.
 from __future__ import annotations
 
 import ctypes
+import json
 import math
+import os
 import shutil
 import subprocess
+import sys
 import tracemalloc
 
 import numpy as np
@@ -601,3 +604,50 @@ def test_an_output_sharing_memory_with_q_is_refused(backend):
     with pytest.raises(reconkin.MachineError, match="shares memory"):
         m.fkine_batch(out.reshape(-1)[:1200].reshape(200, 6), out=out.reshape(-1)[:3200]
                       .reshape(200, 4, 4), backend=backend)
+
+
+def test_without_a_compiler_auto_batches_are_the_array_reference_without_sympy(tmp_path):
+    """No C compiler: fkine_batch, jacobian_batch and ikine_batch with their default
+    backend answer right (against single calls of the reference and finite
+    differences of fkine) and never import SymPy (the generated NumPy kernels would)."""
+    code = """if True:
+        import json, sys
+        import numpy as np, reconkin
+        from reconkin.jacobian import numeric_jacobian
+        out = {}
+        for name in ("pa10-6c", "five-axis-head-head"):
+            m = reconkin.load(name)
+            lim = np.clip(m.limits, -3, 3)          # within the limits: reachable
+            Q = np.random.default_rng(5).uniform(lim[:, 0], lim[:, 1], (40, m.n))
+            T, J = m.fkine_batch(Q), m.jacobian_batch(Q)
+            h = 1e-6
+            fd = np.stack([np.stack([(m.fkine(q + h * e)[:3, 3] - m.fkine(q - h * e)[:3, 3])
+                                     / (2 * h) for e in np.eye(m.n)], axis=1) for q in Q])
+            r = m.ikine_batch(T, task="pose" if m.n == 6 else "tool-axis")
+            F = m.fkine_batch(r.q)
+            out[name] = {
+                "fkine": float(max(abs(T[i] - m.fkine(q)).max() for i, q in enumerate(Q))),
+                "jacobian_fd": float(abs(J[:, :3] - fd).max() / (1 + abs(fd).max())),
+                "solved": bool(r.success.all()),
+                "ik_position": float(abs(F[:, :3, 3] - T[:, :3, 3]).max()
+                                     / abs(T[:, :3, 3]).max()),
+                "ik_axis": float(abs(F[:, :3, 2] - T[:, :3, 2]).max())}
+            if not m.has_frames:
+                out[name]["jacobian_ref"] = float(max(
+                    abs(J[i] - numeric_jacobian(m, q)).max() for i, q in enumerate(Q)))
+        out["sympy"] = "sympy" in sys.modules
+        print(json.dumps(out))
+    """
+    env = dict(os.environ, CC=str(tmp_path / "no-such-cc"),
+               RECONKIN_CACHE_DIR=str(tmp_path / "cache"))
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env=env, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert run.stderr == ""                       # no warning: nothing fell back
+    got = json.loads(run.stdout)
+    assert got.pop("sympy") is False
+    for name, r in got.items():
+        assert r["fkine"] <= 1e-9 and r["jacobian_fd"] <= 1e-6, (name, r)
+        assert r.get("jacobian_ref", 0.0) <= 1e-9, (name, r)
+        assert r["solved"] and r["ik_position"] <= 1e-5 and r["ik_axis"] <= 1e-5, (name, r)
+    assert not (tmp_path / "cache").exists() or not any((tmp_path / "cache").iterdir())

@@ -3,8 +3,8 @@
 Backends:
 
 ``"auto"`` (the default)
-    ``"c"`` when a C compiler is found, else ``"numpy"`` for batches and the reference
-    for single calls; see the policy below.
+    ``"c"`` when a C compiler is found (or the machine's kernels are on disk), else
+    the reference (no SymPy); see the policy below.
 ``"c"``
     The compiled kernels of :mod:`reconkin.native`: C generated from
     :mod:`reconkin.kinematics` for the machine's DH table (no SymPy), one library per
@@ -357,13 +357,14 @@ def batch_backend(machine: Machine, rows: int = 0) -> str:
     the machine's compiled kernels are loaded (or on disk), ``"reference"`` while
     they are built in the background (started once the machine object has done
     :data:`HOT_WORK` of reference work; ``"c"``, after waiting for the build, from
-    :data:`WAIT_ROWS` rows), ``"numpy"`` without a C compiler. A build that fails
+    :data:`WAIT_ROWS` rows), ``"reference"`` without a C compiler (the generated
+    ``"numpy"`` kernels only when asked for: they need SymPy). A build that fails
     (the compiler fails or runs out of time) gives ``"reference"`` after one warning
     line."""
     from . import native
     from .ik.compiled import available
     if not available():
-        return "numpy"
+        return "reference"
     if rows >= WAIT_ROWS:
         return "c" if native.waited(machine) is not None else "reference"
     if _hot_library(machine, _per_machine(machine), rows * ROW_WORK) is not None:

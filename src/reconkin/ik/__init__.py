@@ -218,7 +218,7 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
         Tt = Ts[0]
     _options(machine, tol_position, tol_angle, max_iterations, restarts, seeds)
     ctx = _context(machine)
-    backend = _batch_backend(ctx, check_option("backend", backend, IK_BACKENDS), "reference")
+    backend = _batch_backend(ctx, check_option("backend", backend, IK_BACKENDS))
     if q0 is None:
         Q0 = None
     elif (type(q0) is np.ndarray and q0.shape == (ctx.n,) and q0.dtype == np.float64
@@ -278,8 +278,8 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
         (:mod:`reconkin.kernels`; ``"numpy"`` generates a kernel per machine, with
         SymPy); the last few unsolved rows of an attempt are finished with the scalar
         iteration. ``"auto"`` (default): ``"c"`` when a C compiler is found, else
-        ``"numpy"``; ``"reference"`` when the compiled solver cannot be built or
-        loaded (one warning line, as for :func:`ikine`). All take the same steps up
+        ``"reference"`` (no SymPy); ``"reference"`` too when the compiled solver
+        cannot be built or loaded (one warning line, as for :func:`ikine`). All take the same steps up
         to rounding, so the choice changes the speed, not the answers.
 
     Returns

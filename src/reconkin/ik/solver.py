@@ -359,10 +359,10 @@ def _restart_starts(ctx: _Context, tab, Tt: np.ndarray, task: str, scores, given
     return Q, order
 
 
-def _batch_backend(ctx: _Context, backend: str, otherwise: str = "numpy") -> str:
+def _batch_backend(ctx: _Context, backend: str) -> str:
     """``"auto"``: ``"c"`` (the compiled solver) when a C compiler is found and the
-    solver for the machine's number of joints can be built and loaded; ``otherwise``
-    without a compiler; ``"reference"`` (nothing to generate or compile) when the
+    solver for the machine's number of joints can be built and loaded; ``"reference"``
+    (nothing to generate or compile, no SymPy) without a compiler, and when the
     solver cannot be had (the compiler fails, the cache cannot be written, too many
     joints), said in one warning line once per number of joints and process, and
     not tried again in the process."""
@@ -370,7 +370,7 @@ def _batch_backend(ctx: _Context, backend: str, otherwise: str = "numpy") -> str
         return backend
     from .compiled import available
     if not available():
-        return otherwise
+        return "reference"
     if ctx.n in _NO_SOLVER:
         return "reference"
     try:
