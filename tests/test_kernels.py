@@ -327,7 +327,8 @@ def _wait_for_builds():
 def test_auto_policy(pa10, tmp_path, monkeypatch):
     """auto answers with the reference while the machine's compiled kernels are built
     in the background, then with them; a machine of the same table shares them; a
-    later process (simulated: the process cache cleared) loads them from disk."""
+    later process (simulated: the process cache cleared) loads them from disk at its
+    first call, however little the machine has been used."""
     monkeypatch.setenv("RECONKIN_CACHE_DIR", str(tmp_path))       # nothing on disk
     kernels.clear_cache()
     q = kernels.sample_poses(pa10, 1, seed=9)[0]
@@ -352,9 +353,9 @@ def test_auto_policy(pa10, tmp_path, monkeypatch):
     assert second[0, 0] != 1e9                                             # fresh arrays
     assert kernels.batch_backend(pa10) == "c"
     kernels.clear_cache()
-    assert kernels.single_call_backend(pa10) == "reference"       # loading from disk
-    _wait_for_builds()
-    assert kernels.single_call_backend(pa10) == "c"
+    monkeypatch.setattr(kernels, "HOT_WORK", 10 ** 9)           # cold again
+    assert kernels.single_call_backend(pa10) == "c"               # loaded from disk now
+    assert not native.building()
     assert list(tmp_path.glob("rk_*.so"))
 
 

@@ -150,3 +150,56 @@ def test_batches_equal_single_calls_to_the_sine_and_cosine_rounding(name):
     lib.evaluate("jvb", Q, fresh)
     assert shifted.ctypes.data % 16 == 8 and np.array_equal(shifted, aligned)
     assert np.array_equal(fresh, aligned)
+
+
+def test_a_library_on_disk_serves_the_first_call_of_a_new_process(fresh):
+    """A later process loads the library at its first call (no build, no waiting, no
+    SymPy): the first ``m.jacobian(q)`` and ``m.fkine(q)`` come from the compiled
+    kernels and equal the reference; a machine without a library on disk is answered
+    by the reference and nothing is built for it."""
+    native.library(reconkin.load("pa10-6c"))                 # built by an earlier process
+    code = ("import sys, numpy as np, reconkin\n"
+            "from reconkin import native\n"
+            "from reconkin.jacobian import numeric_jacobian\n"
+            "m, other = reconkin.load('pa10-6c'), reconkin.load('cnc-fig1b')\n"
+            "q = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6])\n"
+            "J = m.jacobian(q)\n"
+            "print(native.loaded(m) is not None, not native.building())\n"
+            "print(float(abs(J - numeric_jacobian(m, q)).max()))\n"
+            "print(float(abs(m.fkine(q) - reconkin.transforms.fkine_all(m, q)[-1]).max()))\n"
+            "other.jacobian(q)\n"
+            "print(native.loaded(other) is None, not native.building())\n"
+            "print('sympy' in sys.modules)\n")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300, env=dict(os.environ))
+    assert run.returncode == 0, run.stderr
+    lines = run.stdout.split("\n")
+    assert lines[0] == "True True"
+    assert float(lines[1]) <= 1e-9 and float(lines[2]) <= 1e-9
+    assert lines[3] == "True True" and lines[4] == "False"
+    assert run.stderr == ""
+
+
+@pytest.mark.parametrize("spoil", ["garbled", "writable by others", "another library",
+                                   "a link"])
+def test_a_spoiled_index_is_not_followed(fresh, spoil):
+    """The record that finds a library without its source is trusted as a library is:
+    a garbled one, one that others can write, one naming a file that is not a library
+    reconkin recorded, or a link, is not followed (nothing loaded, no traceback); the
+    library is then found by its source as before."""
+    m = reconkin.load("pa10-6c")
+    path = native.library(m).path
+    (index,) = path.parent.glob("rk_*.index")
+    if spoil == "garbled":
+        index.write_text("{not json")
+    elif spoil == "writable by others":
+        index.chmod(0o666)
+    elif spoil == "another library":
+        index.write_text('{"library": "rk_%s.so", "info": {}}' % ("0" * 32))
+    else:
+        target = index.with_name("elsewhere")
+        os.replace(index, target)
+        index.symlink_to(target)
+    kernels.clear_cache()
+    assert native.from_disk(m) is None and native.loaded(m) is None
+    assert _close(m.jacobian(np.full(6, 0.3), backend="c"), numeric_jacobian(m, np.full(6, 0.3)))

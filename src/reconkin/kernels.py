@@ -197,11 +197,12 @@ SINGLE_WORK, ROW_WORK = 12, 1
 
 
 def _hot_library(machine: Machine, local: dict, work: int):
-    """The machine's compiled library when it is loaded; else None, after adding
+    """The machine's compiled library when it is loaded or on disk (loaded at once:
+    :func:`reconkin.native.from_disk`); else None, after adding
     ``work`` to what the machine object has done and, past :data:`HOT_WORK`,
     starting the library's build (or load from disk) in the background."""
     from . import native
-    lib = native.loaded(machine)
+    lib = native.from_disk(machine)
     if lib is not None:
         return lib
     done = local["work"] = local.get("work", 0) + work
@@ -244,14 +245,14 @@ def auto_fkine(machine: Machine) -> Kernel | None:
 
 
 def single_call_backend(machine: Machine, method: str = "vector", frame: str = "base") -> str:
-    """The backend ``backend="auto"`` uses now for one Jacobian: ``"c"`` or ``"reference"``.
+    """The backend ``backend="auto"`` uses now for one Jacobian: ``"c"`` (the machine's
+    library is loaded, or was on disk and is loaded now) or ``"reference"``.
 
     Examples
     --------
     >>> import reconkin
-    >>> clear_cache()
-    >>> single_call_backend(reconkin.load("pa10-6c"))
-    'reference'
+    >>> single_call_backend(reconkin.load("pa10-6c")) in ("c", "reference")
+    True
     """
     return "reference" if _auto_kernel(machine, method, frame) is None else "c"
 

@@ -23,6 +23,13 @@ Two ways in:
   finiteness of q checked in C, a new NumPy array returned): a few hundred
   nanoseconds a call. Without the headers, single calls use ctypes.
 
+Loading from disk at once: :func:`from_disk` finds a library built by an earlier
+process without making its source, by a key cheap to compute (:func:`quick_key`: the
+DH table, a digest of the code that writes the C, the compiler's file, the flags, the
+processor) recorded beside the library when it was built or loaded, and loads it after
+the checks of :func:`reconkin.kernel_cache.indexed_library` (its SHA-256 digest, its
+owner): a few milliseconds.
+
 Building in the background: :func:`library` with ``wait=False`` returns the library
 when it is loaded or on disk, and otherwise starts its build in a thread (the
 compiler runs in a subprocess, so the GIL stays free) and returns None: the caller
@@ -32,13 +39,17 @@ answers with the reference meanwhile, so no call waits for a compiler.
 from __future__ import annotations
 
 import ctypes
+import hashlib
 import importlib.machinery
 import importlib.util
 import os
 import sys
 import sysconfig
+import re
 import threading
 import warnings
+from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
@@ -49,7 +60,7 @@ from .native_source import BLOCK_ROWS, KERNELS, source
 from .parallel import cores
 
 __all__ = ["KERNELS", "BLOCK_ROWS", "NativeLibrary", "library", "loaded", "source",
-           "THREAD_ROWS", "building"]
+           "THREAD_ROWS", "building", "from_disk", "quick_key"]
 
 #: Batches of at least this many rows are split across threads (one per core).
 THREAD_ROWS = 20000
@@ -60,6 +71,7 @@ _lock = threading.RLock()
 _LIBRARIES: dict[tuple, "NativeLibrary"] = {}
 _BUILDING: dict[tuple, threading.Thread] = {}
 _FAILED: dict[tuple, str] = {}
+_LOOKED: set = set()                 # tables looked for on disk (from_disk)
 
 
 def _table(machine: Machine) -> tuple:
@@ -107,12 +119,37 @@ class NativeLibrary:
         from .kernel_cache import find_compiler, opened_library
         self.n = machine.n
         text, module, self.counts = source(machine)
-        flags = _python_flags()
-        extra = (*MATH_FLAGS, *THREAD_FLAGS, *(flags or ()))
-        with opened_library(text, find_compiler(), extra_flags=extra,
-                            default_flags=OPT_FLAGS) as opened:
+        compiler, flags = find_compiler(), _python_flags()
+        extra = _extra_flags(flags)
+        index = (quick_key(machine, compiler, flags), {"module": module,
+                                                       "counts": self.counts})
+        with opened_library(text, compiler, extra_flags=extra, default_flags=OPT_FLAGS,
+                            index=index) as opened:
             self.path = opened.path
             self._load(opened, module, flags)
+
+    @classmethod
+    def indexed(cls, machine: Machine) -> "NativeLibrary | None":
+        """The library of ``machine`` that an earlier :class:`NativeLibrary` built or
+        loaded, found by its :func:`quick_key` and loaded (no source made); None when
+        there is none.
+
+        Raises
+        ------
+        BuildError
+            No C compiler, or the library is found but cannot be loaded.
+        """
+        from .kernel_cache import find_compiler, indexed_library
+        flags = _python_flags()
+        with indexed_library(quick_key(machine, find_compiler(), flags)) as found:
+            info = None if found is None else _index_info(found[1])
+            if info is None:
+                return None
+            self = cls.__new__(cls)
+            self.n, self.counts = machine.n, info[1]
+            self.path = found[0].path
+            self._load(found[0], info[0], flags)
+        return self
 
     def _load(self, opened, module: str, flags) -> None:
         lib = opened.cdll(*(f"rk_{k}_{kind}" for k in KERNELS for kind in ("split", "one")))
@@ -155,6 +192,75 @@ class NativeLibrary:
 
 def _key(machine: Machine) -> tuple:
     return (_table(machine), sys.version_info[:2])
+
+
+def _extra_flags(python_flags: "list[str] | None") -> tuple[str, ...]:
+    """The flags of a library beyond the optimisation level."""
+    return (*MATH_FLAGS, *THREAD_FLAGS, *(python_flags or ()))
+
+
+#: The modules whose code writes a library's C (their files' digest is part of its
+#: :func:`quick_key`): read as files, not imported.
+_WRITERS = ("native.py", "native_source.py", "cemit.py", "kinematics.py", "algebra.py",
+            "transforms.py", "codegen/sincos.py")
+
+
+@lru_cache(maxsize=1)
+def _writers_digest() -> str:
+    """SHA-256 of the code that writes a library's C, and of the Python and NumPy
+    versions its extension is built for."""
+    h = hashlib.sha256(f"{sys.version}\n{np.__version__}\n".encode())
+    here = Path(__file__).resolve().parent
+    for name in _WRITERS:
+        h.update((here / name).read_bytes())
+    return h.hexdigest()
+
+
+def quick_key(machine: Machine, compiler: list[str],
+              python_flags: "list[str] | None") -> str:
+    """The machine's library's key of :func:`reconkin.kernel_cache.quick_key`: its DH
+    table and :func:`_writers_digest`, the compiler and the flags (no source made)."""
+    from .kernel_cache import quick_key as key
+    return key([repr(_table(machine)), _writers_digest()], compiler,
+               extra_flags=_extra_flags(python_flags), default_flags=OPT_FLAGS)
+
+
+_MODULE = re.compile(r"rk_[0-9a-f]{20}")
+
+
+def _index_info(info: dict) -> "tuple[str, dict] | None":
+    """``(module name, operation counts)`` from the info recorded with a library,
+    None unless it is of the form :class:`NativeLibrary` records."""
+    module, counts = info.get("module"), info.get("counts")
+    if not (isinstance(module, str) and _MODULE.fullmatch(module)
+            and isinstance(counts, dict) and set(counts) == set(KERNELS)
+            and all(isinstance(c, dict) and all(isinstance(k, str) and type(v) is int
+                                                for k, v in c.items())
+                    for c in counts.values())):
+        return None
+    return module, counts
+
+
+def from_disk(machine: Machine) -> "NativeLibrary | None":
+    """The machine's library when it is loaded, or when an earlier process built it
+    and it is on disk: loaded now, at once (no source made, no compiler run: a few
+    milliseconds; looked for once per table in a process). None otherwise: nothing is
+    built (see :func:`library` for that)."""
+    key = _key(machine)
+    lib = _LIBRARIES.get(key)
+    if lib is not None or key in _LOOKED:
+        return lib
+    with _lock:
+        if key in _LOOKED or key in _BUILDING:
+            return _LIBRARIES.get(key)
+        _LOOKED.add(key)
+        try:
+            lib = NativeLibrary.indexed(machine)
+        except BuildError:              # no compiler, or not loadable: built as if missing
+            return None
+        if lib is not None:
+            _LIBRARIES[key] = lib
+        return lib
 
 
 def library(machine: Machine, wait: bool = True) -> "NativeLibrary | None":
@@ -247,3 +353,4 @@ def clear() -> None:
     with _lock:
         _LIBRARIES.clear()
         _FAILED.clear()
+        _LOOKED.clear()
