@@ -236,7 +236,8 @@ def jacobian(machine: Machine, q: Sequence[float] | np.ndarray, method: Method =
     backend : {"auto", "reference", "numpy", "c"}
         ``"auto"``: the machine's compiled kernel once it is built (in the
         background, after some work with the reference; a later process loads it
-        from disk), the reference until then: no call waits for a compiler.
+        from disk at its first call), the reference until then: no call waits for a
+        compiler.
         ``"c"`` builds it now if needed (once, cached on disk) and uses it; see
         :mod:`reconkin.kernels` for the policy and the backends. The kernel gives
         the Jacobian of frame n's origin; the placements are applied to it.

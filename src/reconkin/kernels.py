@@ -24,11 +24,12 @@ Each kernel is made once per machine table, kind, method and frame in a process 
 in a process-wide cache; :func:`clear_cache` empties it), and checked against the
 reference at a few random poses before it is used (:func:`verify_kernel`).
 
-**The auto policy.** Once a machine object has done :data:`HOT_WORK` of reference
-work (about 4,000 single calls or 50,000 batch rows), ``auto`` starts the build of its
-compiled kernels in the background and answers with the reference until they are
-loaded; from then on every call of the process uses them (and a later process loads
-them from disk). No call waits for the compiler, except a batch of at least
+**The auto policy.** The first call loads the machine's compiled kernels when they
+are on disk (:func:`reconkin.native.from_disk`: at once, a few milliseconds). When they
+are not, once a machine object has done :data:`HOT_WORK` of reference work (about
+4,000 single calls or 50,000 batch rows), ``auto`` starts their build in the background
+and answers with the reference until they are loaded; from then on every call of the
+process uses them (and a later process loads them from disk at its first call). No call waits for the compiler, except a batch of at least
 :data:`WAIT_ROWS` rows, which the reference would take longer to answer.
 :func:`single_call_backend` and :func:`batch_backend` tell which backend runs now.
 
