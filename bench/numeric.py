@@ -15,6 +15,13 @@ Fig. 1), in one run:
 - one call of ``m.fkine(q)``, ``m.manipulability(q)`` and ``m.condition_number(q)``
   beside Pinocchio's forward kinematics and its Jacobian followed by NumPy's SVD;
 
+- a fresh process (one per measurement, the compiled library already on disk): the
+  first 10,000 ``m.jacobian(q)`` calls in all, the first one alone included (with the
+  imports it makes), beside 10,000 Pinocchio calls in a fresh process of their own;
+  and without a C compiler (``CC`` naming none), the first ``m.jacobian_batch`` of
+  1,000 poses, the first ``m.ikine_batch`` of 100 targets, and whether SymPy was
+  imported;
+
 after checking every implementation against reconkin's reference at random poses.
 Times are medians of timeit repeats (single calls) or of repeated batch calls; the
 compiled batches of N >= 20000 run on every core, everything else on one. Ratios are
@@ -40,6 +47,7 @@ import json
 import os
 import platform
 import statistics
+import subprocess
 import sys
 import time
 import tracemalloc
@@ -123,6 +131,80 @@ def check_peers(m: reconkin.Machine, peers: dict, backends: list[str], poses: in
     if bad:
         raise SystemExit(f"{m.name}: implementations disagree with the reference: {bad}")
     return errors
+
+
+#: The fresh-process measurements (run with ``python -c``): each prints a JSON object.
+FRESH_SCRIPTS = {
+    "reconkin": """if True:
+        import json, sys, time
+        import numpy as np, reconkin
+        m = reconkin.load(sys.argv[1])
+        Q = np.random.default_rng(3).uniform(-3, 3, (10000, m.n))
+        start = time.perf_counter()
+        m.jacobian(Q[0])
+        first = time.perf_counter() - start
+        for q in Q[1:]:
+            m.jacobian(q)
+        total = time.perf_counter() - start
+        print(json.dumps({"first_s": first, "calls_s": total,
+                          "compiled": reconkin.native.loaded(m) is not None}))
+    """,
+    "pinocchio": """if True:
+        import json, sys, time
+        import numpy as np, reconkin
+        sys.path.insert(0, sys.argv[2])
+        import _peers
+        m = reconkin.load(sys.argv[1])
+        fn = _peers.pinocchio_jacobian_fn([(j.type, j.theta_rad, float(j.d), float(j.a),
+                                            j.alpha_rad) for j in m.joints])
+        Q = np.random.default_rng(3).uniform(-3, 3, (10000, m.n))
+        start = time.perf_counter()
+        for q in Q:
+            fn(q)
+        print(json.dumps({"calls_s": time.perf_counter() - start}))
+    """,
+    "no-compiler": """if True:
+        import json, sys, time
+        import numpy as np, reconkin
+        m = reconkin.load(sys.argv[1])
+        Q = np.random.default_rng(3).uniform(-3, 3, (1000, m.n))
+        start = time.perf_counter()
+        m.jacobian_batch(Q)
+        batch = time.perf_counter() - start
+        sympy = "sympy" in sys.modules
+        Ts = m.fkine_batch(Q[:100])
+        start = time.perf_counter()
+        m.ikine_batch(Ts)
+        print(json.dumps({"jacobian_batch_s": batch, "sympy_after_batch": sympy,
+                          "ikine_batch_s": time.perf_counter() - start,
+                          "sympy": "sympy" in sys.modules}))
+    """,
+}
+
+
+def fresh_process(name: str, runs: int, peers: bool) -> dict:
+    """Medians over ``runs`` fresh processes of each :data:`FRESH_SCRIPTS` (Pinocchio's
+    only with ``peers``); the compiled library is on disk already (built by the caller)."""
+    out = {}
+    for what, script in FRESH_SCRIPTS.items():
+        if what == "pinocchio" and not peers:
+            continue
+        env = dict(os.environ)
+        if what == "no-compiler":
+            env["CC"] = os.path.join(os.sep, "nonexistent", "cc")
+        rows = []
+        for _ in range(runs):
+            run = subprocess.run([sys.executable, "-c", script, name,
+                                  str(Path(__file__).resolve().parent)],
+                                 capture_output=True, text=True, env=env, timeout=600)
+            if run.returncode != 0:
+                raise SystemExit(f"{name}: the fresh-process run '{what}' failed: "
+                                 f"{run.stderr.strip().splitlines()[-1:]}")
+            rows.append(json.loads(run.stdout))
+        out[what] = {k: (statistics.median(r[k] for r in rows)
+                         if isinstance(rows[0][k], float) else rows[0][k])
+                     for k in rows[0]}
+    return out
 
 
 def run_machine(name: str, args, progress, task) -> dict:
@@ -238,6 +320,10 @@ def run_machine(name: str, args, progress, task) -> dict:
         result["memory"][b] = {"N": N, "peak_bytes": peak, "output_bytes": N * 6 * m.n * 8,
                                "ratio": peak / (N * 6 * m.n * 8)}
     progress.advance(task)
+    progress.update(task, description=f"{name}: fresh processes")
+    result["fresh"] = fresh_process(name, args.fresh_runs,
+                                    peers.get(PINOCCHIO, (None,))[0] is not None
+                                    and "c" in backends)
     peer_s = {r["what"]: r["seconds"] for r in result["rows"]}
     for row in result["rows"]:
         row.setdefault("against", PINOCCHIO)
@@ -266,10 +352,30 @@ def markdown(results: list[dict]) -> str:
         worst = max(res["errors"].values())
         lines.append(f"- agreement with reconkin's reference at 5 random poses: worst "
                      f"{worst:.1e} (relative)")
+        lines += fresh_lines(res["fresh"])
         for what, why in res["skipped"].items():
             lines.append(f"- skipped {what}: {why}")
         lines.append("")
     return "\n".join(lines)
+
+
+def fresh_lines(fresh: dict) -> list[str]:
+    """The Markdown lines of :func:`fresh_process`'s medians."""
+    lines = []
+    rk, pin = fresh.get("reconkin"), fresh.get("pinocchio")
+    if rk is not None:
+        ratio = f" (Pinocchio's 10,000: {pin['calls_s'] * 1e3:.1f} ms, "\
+                f"{pin['calls_s'] / rk['calls_s']:.2f} × this)" if pin else ""
+        lines.append(f"- fresh process, library on disk: first 10,000 m.jacobian(q) "
+                     f"{rk['calls_s'] * 1e3:.1f} ms in all, the first "
+                     f"{rk['first_s'] * 1e3:.1f} ms (compiled from it: "
+                     f"{rk['compiled']}){ratio}")
+    nc = fresh["no-compiler"]
+    lines.append(f"- fresh process, no C compiler: first m.jacobian_batch of 1,000 poses "
+                 f"{nc['jacobian_batch_s'] * 1e3:.1f} ms, first m.ikine_batch of 100 "
+                 f"targets {nc['ikine_batch_s'] * 1e3:.1f} ms, SymPy imported: "
+                 f"{nc['sympy']}")
+    return lines
 
 
 def environment() -> dict:
@@ -292,11 +398,15 @@ def parse_args(argv=None):
     p.add_argument("--extra-cflags", metavar="FLAGS",
                    help="also time a C kernel built with these flags, e.g. '-O3 -march=native'")
     p.add_argument("--json", action="store_true", help="print JSON instead of Markdown")
+    p.add_argument("--fresh-runs", type=int, default=None,
+                   help="fresh processes per first-call measurement (default 5; --quick: 1)")
     args = p.parse_args(argv)
     if args.sizes is None:
         args.sizes = [500, 2000] if args.quick else [10 ** 5, 10 ** 6]
     if args.repeat is None:
         args.repeat = 3 if args.quick else 7
+    if args.fresh_runs is None:
+        args.fresh_runs = 1 if args.quick else 5
     args.number = 20 if args.quick else 0        # 0: timeit picks it (>= 0.2 s a repeat)
     args.min_time = 0.2
     return args

@@ -49,6 +49,8 @@ def test_quick_run_covers_both_machines(report):
         assert res["memory"]["numpy"]["ratio"] > 1.0
         compiled = "reconkin m.jacobian_batch(Q, backend='c')" in whats
         assert compiled != ("reconkin c" in res["skipped"])      # measured or explained
+        assert res["fresh"]["no-compiler"]["sympy"] is False     # the array reference
+        assert res["fresh"]["reconkin"]["compiled"] is compiled  # on disk: from call 1
 
 
 def test_peers_measured_or_skipped_with_reason(report):
