@@ -50,19 +50,20 @@ import platform
 import re
 import shlex
 import shutil
-import signal
 import stat
-import subprocess
 import tempfile
 import threading
 import time
 import warnings
 from functools import lru_cache
 from pathlib import Path
-from typing import Iterator, NamedTuple, Sequence
+from typing import TYPE_CHECKING, Iterator, NamedTuple, Sequence
 
 from .display import one_line
 from .errors import BuildError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import subprocess
 
 __all__ = ["DEFAULT_CFLAGS", "CC_TIMEOUT", "CC_TIMEOUT_PER_MB", "VERSION_TIMEOUT",
            "cache_dir", "find_compiler", "compiler_flags", "compiler_timeout",
@@ -201,6 +202,7 @@ def _run(command: list[str], timeout: float, cwd: Path | None = None
     BuildError
         It cannot be started, or it ran out of time.
     """
+    import subprocess                # only to build: a library on disk loads without it
     try:
         proc = subprocess.Popen(command, cwd=cwd, stdin=subprocess.DEVNULL,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -226,6 +228,8 @@ def _run(command: list[str], timeout: float, cwd: Path | None = None
 
 def _kill(proc: subprocess.Popen) -> None:
     """Kill ``proc``'s process group (it leads its own session) and reap it."""
+    import signal
+    import subprocess
     with contextlib.suppress(OSError):
         if hasattr(os, "killpg"):
             os.killpg(proc.pid, signal.SIGKILL)
