@@ -99,7 +99,8 @@ def test_single_pose_measures_equal_the_batch_measures(name):
                 assert single == pytest.approx(expected, rel=1e-8, abs=1e-12)
 
 
-def test_single_pose_measures_do_not_build_a_kernel():
+def test_single_pose_measures_do_not_build_a_kernel(tmp_path, monkeypatch):
+    monkeypatch.setenv("RECONKIN_CACHE_DIR", str(tmp_path))   # none on disk to load
     m = reconkin.load("pa10-6c")
     kernels.clear_cache()
     m.manipulability([0.1] * 6)
