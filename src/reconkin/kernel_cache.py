@@ -44,10 +44,8 @@ import contextlib
 import ctypes
 import errno
 import hashlib
-import json
 import os
 import platform
-import re
 import shlex
 import shutil
 import stat
@@ -57,7 +55,7 @@ import time
 import warnings
 from functools import lru_cache
 from pathlib import Path
-from typing import TYPE_CHECKING, Iterator, NamedTuple, Sequence
+from typing import TYPE_CHECKING, Iterator, NamedTuple
 
 from .display import one_line
 from .errors import BuildError
@@ -67,7 +65,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["DEFAULT_CFLAGS", "CC_TIMEOUT", "CC_TIMEOUT_PER_MB", "VERSION_TIMEOUT",
            "cache_dir", "find_compiler", "compiler_flags", "compiler_timeout",
-           "opened_library", "indexed_library", "quick_key", "Opened"]
+           "opened_library", "Opened"]
 
 DEFAULT_CFLAGS = ("-O2",)
 #: Seconds a build may take, plus :data:`CC_TIMEOUT_PER_MB` per megabyte of C source
@@ -600,17 +598,12 @@ def _check_same(path: Path, fd: int) -> None:
 
 @contextlib.contextmanager
 def opened_library(source: str, compiler: list[str], extra_flags=(),
-                   default_flags: tuple[str, ...] = DEFAULT_CFLAGS,
-                   index: "tuple[str, dict] | None" = None) -> Iterator[Opened]:
+                   default_flags: tuple[str, ...] = DEFAULT_CFLAGS) -> Iterator[Opened]:
     """The shared library compiled from ``source`` (with :func:`compiler_flags` of
     ``default_flags``, then ``extra_flags``, e.g. include directories), from the cache
     if reconkin built it there, else compiled now; open while the ``with`` block runs,
     to be loaded by its :attr:`~Opened.path` (or :meth:`Opened.cdll`) inside the
     block.
-
-    ``index``: ``(quick, info)``, a :func:`quick_key` and data of plain JSON types,
-    recorded with the library's name in the cache folder, so that a later process
-    finds the library with :func:`indexed_library` without making its source.
 
     Raises
     ------
@@ -625,104 +618,6 @@ def opened_library(source: str, compiler: list[str], extra_flags=(),
     try:
         _check_same(path, fd)
         yield Opened(path)
-        _check_same(path, fd)
-        if index is not None and (not _PRIVATE or path.parent != _PRIVATE[0]):
-            _write_index(path, *index)
-    finally:
-        os.close(fd)
-
-
-# --- finding a library without its source ----------------------------------------------
-
-_INDEX_NAME = re.compile(r"rk_[0-9a-f]{32}\.so")
-
-
-def quick_key(parts: Sequence[str], compiler: list[str], extra_flags=(),
-              default_flags: tuple[str, ...] = DEFAULT_CFLAGS) -> str:
-    """A key of a library that is cheap to compute (no source, no compiler run):
-    ``parts`` (what the caller's source is made from: its table, the digest of the
-    code that writes it), the compiler's resolved path, size and modification time,
-    the flags as for :func:`opened_library`, and the processor's model and features.
-    Anything that changes the library's source or compiler changes it.
-
-    Raises
-    ------
-    BuildError
-        The compiler is not found.
-    """
-    found = shutil.which(compiler[0])
-    if found is None:
-        raise BuildError(f"backend 'c' needs a C compiler: {one_line(compiler[0], 100)} "
-                         f"is not found on PATH")
-    real = os.path.realpath(found)
-    st = os.stat(real)
-    flags = [*compiler_flags(default_flags), *extra_flags]
-    text = "\n".join([real, *compiler[1:], f"{st.st_size} {st.st_mtime_ns}", *flags,
-                      platform.machine(), *_cpu_info(), *parts])
-    return hashlib.sha256(text.encode()).hexdigest()[:32]
-
-
-def _index_path(folder: Path, quick: str) -> Path:
-    return folder / f"rk_{quick}.index"
-
-
-def _write_index(path: Path, quick: str, info: dict) -> None:
-    """Record ``path``'s name and ``info`` under ``quick`` beside it (atomically; an
-    index that cannot be written only means that the next process makes the source)."""
-    data = json.dumps({"library": path.name, "info": info}).encode("ascii")
-    with contextlib.suppress(OSError):
-        fd, tmp = tempfile.mkstemp(prefix=".index-", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                f.write(data)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, _index_path(path.parent, quick))
-        except OSError:
-            os.unlink(tmp)
-            raise
-
-
-def _read_index(folder: Path, quick: str) -> "tuple[str, dict] | None":
-    """The library name and info recorded under ``quick`` in ``folder``, None when
-    there is none or it is not trusted (as a library is: a regular file of the user's
-    that others cannot write) or not of the recorded form."""
-    try:
-        fd = _open_trusted(_index_path(folder, quick))
-    except (FileNotFoundError, _Distrusted, OSError):
-        return None
-    try:
-        record = json.loads(os.read(fd, 1 << 16).decode("ascii"))
-    except (OSError, ValueError):
-        return None
-    finally:
-        os.close(fd)
-    name = record.get("library") if isinstance(record, dict) else None
-    info = record.get("info") if isinstance(record, dict) else None
-    if not (isinstance(name, str) and _INDEX_NAME.fullmatch(name)
-            and isinstance(info, dict)):
-        return None
-    return name, info
-
-
-@contextlib.contextmanager
-def indexed_library(quick: str) -> Iterator["tuple[Opened, dict] | None"]:
-    """The library recorded under the :func:`quick_key` ``quick`` by an earlier
-    :func:`opened_library`, and the info recorded with it: verified as
-    :func:`opened_library` verifies a cached library (a trusted file in a trusted cache
-    folder, the SHA-256 digest recorded when it was built), open while the ``with``
-    block runs; None when there is none (nothing is built, and no warning is given
-    but for a recorded library that fails its checks)."""
-    folder, problem = _folder_problem(cache_dir())
-    found = None if problem else _read_index(folder, quick)
-    fd = None if found is None else _verified(folder / found[0])
-    if fd is None:
-        yield None
-        return
-    path = folder / found[0]
-    try:
-        _check_same(path, fd)
-        yield Opened(path), found[1]
         _check_same(path, fd)
     finally:
         os.close(fd)

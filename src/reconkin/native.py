@@ -27,7 +27,7 @@ Loading from disk at once: :func:`from_disk` finds a library built by an earlier
 process without making its source, by a key cheap to compute (:func:`quick_key`: the
 DH table, a digest of the code that writes the C, the compiler's file, the flags, the
 processor) recorded beside the library when it was built or loaded, and loads it after
-the checks of :func:`reconkin.kernel_cache.indexed_library` (its SHA-256 digest, its
+the checks of :func:`reconkin.kernel_index.indexed_library` (its SHA-256 digest, its
 owner): a few milliseconds.
 
 Building in the background: :func:`library` with ``wait=False`` returns the library
@@ -43,9 +43,9 @@ import hashlib
 import importlib.machinery
 import importlib.util
 import os
+import re
 import sys
 import sysconfig
-import re
 import threading
 import warnings
 from functools import lru_cache
@@ -117,16 +117,16 @@ class NativeLibrary:
 
     def __init__(self, machine: Machine) -> None:
         from .kernel_cache import find_compiler, opened_library
+        from .kernel_index import record
         self.n = machine.n
         text, module, self.counts = source(machine)
         compiler, flags = find_compiler(), _python_flags()
-        extra = _extra_flags(flags)
-        index = (quick_key(machine, compiler, flags), {"module": module,
-                                                       "counts": self.counts})
-        with opened_library(text, compiler, extra_flags=extra, default_flags=OPT_FLAGS,
-                            index=index) as opened:
+        with opened_library(text, compiler, extra_flags=_extra_flags(flags),
+                            default_flags=OPT_FLAGS) as opened:
             self.path = opened.path
             self._load(opened, module, flags)
+        record(self.path, quick_key(machine, compiler, flags),
+               {"module": module, "counts": self.counts})
 
     @classmethod
     def indexed(cls, machine: Machine) -> "NativeLibrary | None":
@@ -139,7 +139,8 @@ class NativeLibrary:
         BuildError
             No C compiler, or the library is found but cannot be loaded.
         """
-        from .kernel_cache import find_compiler, indexed_library
+        from .kernel_cache import find_compiler
+        from .kernel_index import indexed_library
         flags = _python_flags()
         with indexed_library(quick_key(machine, find_compiler(), flags)) as found:
             info = None if found is None else _index_info(found[1])
@@ -218,9 +219,9 @@ def _writers_digest() -> str:
 
 def quick_key(machine: Machine, compiler: list[str],
               python_flags: "list[str] | None") -> str:
-    """The machine's library's key of :func:`reconkin.kernel_cache.quick_key`: its DH
+    """The machine's library's key of :func:`reconkin.kernel_index.quick_key`: its DH
     table and :func:`_writers_digest`, the compiler and the flags (no source made)."""
-    from .kernel_cache import quick_key as key
+    from .kernel_index import quick_key as key
     return key([repr(_table(machine)), _writers_digest()], compiler,
                extra_flags=_extra_flags(python_flags), default_flags=OPT_FLAGS)
 
