@@ -48,19 +48,20 @@ import os
 import platform
 import shlex
 import shutil
-import signal
 import stat
-import subprocess
 import tempfile
 import threading
 import time
 import warnings
 from functools import lru_cache
 from pathlib import Path
-from typing import Iterator, NamedTuple
+from typing import TYPE_CHECKING, Iterator, NamedTuple
 
 from .display import one_line
 from .errors import BuildError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import subprocess
 
 __all__ = ["DEFAULT_CFLAGS", "CC_TIMEOUT", "CC_TIMEOUT_PER_MB", "VERSION_TIMEOUT",
            "cache_dir", "find_compiler", "compiler_flags", "compiler_timeout",
@@ -199,6 +200,7 @@ def _run(command: list[str], timeout: float, cwd: Path | None = None
     BuildError
         It cannot be started, or it ran out of time.
     """
+    import subprocess                # only to build: a library on disk loads without it
     try:
         proc = subprocess.Popen(command, cwd=cwd, stdin=subprocess.DEVNULL,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -224,6 +226,8 @@ def _run(command: list[str], timeout: float, cwd: Path | None = None
 
 def _kill(proc: subprocess.Popen) -> None:
     """Kill ``proc``'s process group (it leads its own session) and reap it."""
+    import signal
+    import subprocess
     with contextlib.suppress(OSError):
         if hasattr(os, "killpg"):
             os.killpg(proc.pid, signal.SIGKILL)
@@ -258,14 +262,19 @@ def _compiler_id(compiler: list[str]) -> str:
 def _cpu_id() -> str:
     """The processor (architecture, model and feature flags), part of the cache key so
     that a library built with ``-march=native`` is never loaded on another CPU."""
-    parts = [platform.machine(), platform.processor()]
+    return hashlib.sha256("\n".join([platform.machine(), platform.processor(),
+                                     *_cpu_info()]).encode()).hexdigest()[:16]
+
+
+@lru_cache(maxsize=1)
+def _cpu_info() -> tuple[str, ...]:
+    """The model and feature lines of ``/proc/cpuinfo`` (empty where there is none)."""
     try:
         info = Path("/proc/cpuinfo").read_text(errors="replace").splitlines()
-        parts += [next((line for line in info if line.startswith(key)), "")
-                  for key in ("model name", "flags", "Features", "CPU part")]
     except OSError:
-        pass
-    return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:16]
+        return ()
+    return tuple(next((line for line in info if line.startswith(key)), "")
+                 for key in ("model name", "flags", "Features", "CPU part"))
 
 
 # --- the cache folder ------------------------------------------------------------------

@@ -3,8 +3,8 @@
 Backends:
 
 ``"auto"`` (the default)
-    ``"c"`` when a C compiler is found, else ``"numpy"`` for batches and the reference
-    for single calls; see the policy below.
+    ``"c"`` when a C compiler is found (or the machine's kernels are on disk), else
+    the reference (no SymPy); see the policy below.
 ``"c"``
     The compiled kernels of :mod:`reconkin.native`: C generated from
     :mod:`reconkin.kinematics` for the machine's DH table (no SymPy), one library per
@@ -24,11 +24,12 @@ Each kernel is made once per machine table, kind, method and frame in a process 
 in a process-wide cache; :func:`clear_cache` empties it), and checked against the
 reference at a few random poses before it is used (:func:`verify_kernel`).
 
-**The auto policy.** Once a machine object has done :data:`HOT_WORK` of reference
-work (about 4,000 single calls or 50,000 batch rows), ``auto`` starts the build of its
-compiled kernels in the background and answers with the reference until they are
-loaded; from then on every call of the process uses them (and a later process loads
-them from disk). No call waits for the compiler, except a batch of at least
+**The auto policy.** The first call loads the machine's compiled kernels when they
+are on disk (:func:`reconkin.native.from_disk`: at once, a few milliseconds). When they
+are not, once a machine object has done :data:`HOT_WORK` of reference work (about
+4,000 single calls or 50,000 batch rows), ``auto`` starts their build in the background
+and answers with the reference until they are loaded; from then on every call of the
+process uses them (and a later process loads them from disk at its first call). No call waits for the compiler, except a batch of at least
 :data:`WAIT_ROWS` rows, which the reference would take longer to answer.
 :func:`single_call_backend` and :func:`batch_backend` tell which backend runs now.
 
@@ -197,11 +198,12 @@ SINGLE_WORK, ROW_WORK = 12, 1
 
 
 def _hot_library(machine: Machine, local: dict, work: int):
-    """The machine's compiled library when it is loaded; else None, after adding
+    """The machine's compiled library when it is loaded or on disk (loaded at once:
+    :func:`reconkin.native.from_disk`); else None, after adding
     ``work`` to what the machine object has done and, past :data:`HOT_WORK`,
     starting the library's build (or load from disk) in the background."""
     from . import native
-    lib = native.loaded(machine)
+    lib = native.from_disk(machine)
     if lib is not None:
         return lib
     done = local["work"] = local.get("work", 0) + work
@@ -244,14 +246,14 @@ def auto_fkine(machine: Machine) -> Kernel | None:
 
 
 def single_call_backend(machine: Machine, method: str = "vector", frame: str = "base") -> str:
-    """The backend ``backend="auto"`` uses now for one Jacobian: ``"c"`` or ``"reference"``.
+    """The backend ``backend="auto"`` uses now for one Jacobian: ``"c"`` (the machine's
+    library is loaded, or was on disk and is loaded now) or ``"reference"``.
 
     Examples
     --------
     >>> import reconkin
-    >>> clear_cache()
-    >>> single_call_backend(reconkin.load("pa10-6c"))
-    'reference'
+    >>> single_call_backend(reconkin.load("pa10-6c")) in ("c", "reference")
+    True
     """
     return "reference" if _auto_kernel(machine, method, frame) is None else "c"
 
@@ -357,13 +359,14 @@ def batch_backend(machine: Machine, rows: int = 0) -> str:
     the machine's compiled kernels are loaded (or on disk), ``"reference"`` while
     they are built in the background (started once the machine object has done
     :data:`HOT_WORK` of reference work; ``"c"``, after waiting for the build, from
-    :data:`WAIT_ROWS` rows), ``"numpy"`` without a C compiler. A build that fails
+    :data:`WAIT_ROWS` rows), ``"reference"`` without a C compiler (the generated
+    ``"numpy"`` kernels only when asked for: they need SymPy). A build that fails
     (the compiler fails or runs out of time) gives ``"reference"`` after one warning
     line."""
     from . import native
     from .ik.compiled import available
     if not available():
-        return "numpy"
+        return "reference"
     if rows >= WAIT_ROWS:
         return "c" if native.waited(machine) is not None else "reference"
     if _hot_library(machine, _per_machine(machine), rows * ROW_WORK) is not None:
