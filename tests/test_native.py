@@ -32,6 +32,14 @@ def _close(a, b):
     return kernels.relative_error(np.asarray(a)[None], np.asarray(b)[None]) < 1e-12
 
 
+def _python(code: str) -> subprocess.CompletedProcess:
+    """``code`` run by a new interpreter in this environment, which must succeed."""
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300, env=dict(os.environ))
+    assert run.returncode == 0, run.stderr
+    return run
+
+
 def test_without_python_headers_single_calls_use_ctypes(fresh, monkeypatch):
     monkeypatch.setattr(native, "_python_flags", lambda: None)
     m = reconkin.load("pa10-6c")
@@ -58,9 +66,7 @@ def test_a_damaged_library_is_rebuilt_with_one_warning(fresh):
             "q = np.array([10.0, 20.0, 30.0, 0.4, 0.5, 0.6])\n"
             "J = m.jacobian(q, backend='c')\n"
             "print(float(abs(J - m.jacobian(q, backend='reference')).max()))\n")
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=300, env=dict(os.environ))
-    assert run.returncode == 0, run.stderr
+    run = _python(code)
     assert float(run.stdout) <= 1e-9
     said = [line for line in run.stderr.splitlines() if "RuntimeWarning" in line]
     assert len(said) == 1 and "is damaged" in said[0] and "rebuilding" in said[0]
@@ -170,9 +176,7 @@ def test_a_library_on_disk_serves_the_first_call_of_a_new_process(fresh):
             "other.jacobian(q)\n"
             "print(native.loaded(other) is None, not native.building())\n"
             "print('sympy' in sys.modules)\n")
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=300, env=dict(os.environ))
-    assert run.returncode == 0, run.stderr
+    run = _python(code)
     lines = run.stdout.split("\n")
     assert lines[0] == "True True"
     assert float(lines[1]) <= 1e-9 and float(lines[2]) <= 1e-9
