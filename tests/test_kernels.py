@@ -639,8 +639,8 @@ def test_without_a_compiler_auto_batches_are_the_array_reference_without_sympy(t
         out["sympy"] = "sympy" in sys.modules
         print(json.dumps(out))
     """
-    env = dict(os.environ, CC=str(tmp_path / "no-such-cc"),
-               RECONKIN_CACHE_DIR=str(tmp_path / "cache"))
+    env = {k: v for k, v in os.environ.items() if k != "CC"}
+    env.update(PATH=str(tmp_path), RECONKIN_CACHE_DIR=str(tmp_path / "cache"))  # no cc
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env=env, timeout=300)
     assert run.returncode == 0, run.stderr
@@ -652,3 +652,21 @@ def test_without_a_compiler_auto_batches_are_the_array_reference_without_sympy(t
         assert r.get("jacobian_ref", 0.0) <= 1e-9, (name, r)
         assert r["solved"] and r["ik_position"] <= 1e-5 and r["ik_axis"] <= 1e-5, (name, r)
     assert not (tmp_path / "cache").exists() or not any((tmp_path / "cache").iterdir())
+
+
+def test_a_cc_that_is_not_found_is_said_in_one_line(tmp_path):
+    """CC set to a program that does not exist: the user asked for a compiler, so the
+    answer without compiled code comes with one warning line naming it."""
+    code = ("import numpy as np, reconkin\n"
+            "m = reconkin.load('pa10-6c')\n"
+            "Q = np.full((3, 6), 0.2)\n"
+            "print(float(abs(m.jacobian_batch(Q) - m.jacobian_batch(Q, backend='reference'))"
+            ".max()))\n")
+    env = dict(os.environ, CC=str(tmp_path / "no-such-cc"),
+               RECONKIN_CACHE_DIR=str(tmp_path / "cache"))
+    run = subprocess.run([sys.executable, "-W", "always", "-c", code], capture_output=True,
+                         text=True, env=env, timeout=300)
+    assert run.returncode == 0 and float(run.stdout) == 0.0, run.stderr
+    said = [line for line in run.stderr.splitlines() if "RuntimeWarning" in line]
+    assert len(said) == 1 and "no-such-cc" in said[0] and "is not found" in said[0], \
+        run.stderr

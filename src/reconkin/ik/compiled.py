@@ -31,11 +31,13 @@ from __future__ import annotations
 import ctypes
 import os
 import threading
+import warnings
 from functools import lru_cache
 
 import numpy as np
 
 from ..cemit import Lines
+from ..display import one_line
 from ..errors import MachineError
 from ..kinematics import chain, compose, position_of, rotation_of, vector_columns
 
@@ -420,7 +422,9 @@ def source(n: int) -> str:
 
 def available() -> bool:
     """Whether a C compiler is found (the compiled solver can then be built); looked
-    up once per value of ``$CC`` and ``$PATH``."""
+    up once per value of ``$CC`` and ``$PATH``. A ``$CC`` that is set but not found
+    is said in one warning line (the default backends then answer without compiled
+    code, as with no compiler at all)."""
     return _available(os.environ.get("CC", ""), os.environ.get("PATH", ""))
 
 
@@ -429,7 +433,10 @@ def _available(cc: str, path: str) -> bool:
     from ..kernel_cache import find_compiler
     try:
         find_compiler()
-    except MachineError:
+    except MachineError as exc:
+        if cc.strip():
+            warnings.warn(f"reconkin: {one_line(exc, 300)}; no compiled code, the "
+                          f"reference answers", RuntimeWarning, stacklevel=4)
         return False
     return True
 
