@@ -158,11 +158,10 @@ def test_a_map_over_its_budget_is_refused_by_its_measured_peak(tmp_path):
 def test_the_map_estimate_covers_its_peak(tmp_path):
     """The growth of the peak RSS from a 4x4 map to a 500x500 map (with its CSV) is
     within :func:`map_bytes`."""
-    m = reconkin.load("pa10-6c")
     common = ["map", "pa10-6c", "--joints", "2,3", "--fix", "0,0,0,0,0.5,0",
               "--no-curves", "-o", "m.png", "--csv", "m.csv", "--grid"]
     peaks = [_run(common + [str(g)], tmp_path)[2] * 1024 for g in (4, 500)]
-    assert 0 < peaks[1] - peaks[0] <= map_bytes(m, 500, csv=True)
+    assert 0 < peaks[1] - peaks[0] <= map_bytes(500, csv=True)
 
 
 def test_select_bounds_poses_times_structures():

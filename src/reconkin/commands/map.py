@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
     set_inputs(args.machine, getattr(args, "structure_geometry", None))
     check_outputs(args.output, args.csv)            # before any work: fail fast
     m = io.load(args.machine)
-    check_grid(m, args.grid, MAX_BYTES, csv=args.csv is not None)
+    check_grid(args.grid, MAX_BYTES, csv=args.csv is not None)
     check_length(m, args.length)                    # before the symbolic work
     joints = _pair(args.joints, "--joints", int)
     fixed = (parse_q(args.fix, m, args.degrees, option="--fix") if args.fix is not None

@@ -139,10 +139,17 @@ def _poses(m, joints, fixed, xv, yv) -> np.ndarray:
     return Q
 
 
-def map_bytes(machine: Machine, grid: int, csv: bool = False) -> int:
+def map_bytes(grid: int, csv: bool = False) -> int:
     """Peak memory of a ``grid × grid`` map, in bytes: its values, joint values and one
     plotted image (:data:`POINT_BYTES` a point), and with ``csv`` the writing of its
-    numbers (:data:`CSV_POINT_BYTES` more), and :data:`WORK_BYTES`."""
+    numbers (:data:`CSV_POINT_BYTES` more), and :data:`WORK_BYTES` (measured; the same
+    for every machine, whose symbolic work is done before the grid is filled).
+
+    Examples
+    --------
+    >>> map_bytes(1000) == 1000 ** 2 * POINT_BYTES + WORK_BYTES
+    True
+    """
     return int(grid) ** 2 * (POINT_BYTES + CSV_POINT_BYTES * bool(csv)) + WORK_BYTES
 
 
@@ -268,7 +275,7 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
     if task is not None:
         from ..tasks import check_task
         task = check_task(task)
-    check_grid(machine, grid, max_bytes)
+    check_grid(grid, max_bytes)
     check_option("measure_name", measure_name, tuple(MEASURES))
     fixed = (default_fixed(machine, (I, J), task=task) if fixed is None
              else machine.check_q(fixed).copy())
@@ -286,14 +293,13 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
                           everywhere, constant, notes, task)
 
 
-def check_grid(machine: Machine, grid, max_bytes: int = MAX_BYTES, csv: bool = False
-               ) -> None:
+def check_grid(grid, max_bytes: int = MAX_BYTES, csv: bool = False) -> None:
     """Refuse (MachineError, one line) a grid that is no integer ≥ 2, or whose map
     (:func:`map_bytes`, with its CSV when ``csv``) needs more than ``max_bytes`` or more
     than the memory available (:func:`reconkin.memory.require`)."""
     if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 2:
         raise MachineError(f"--grid must be an integer of at least 2, got {grid!r}")
-    need = map_bytes(machine, grid, csv)
+    need = map_bytes(grid, csv)
     if need > max_bytes:
         raise MachineError(f"--grid {grid}: the map needs about {memory.gib(need)}, more "
                            f"than the {memory.gib(max_bytes)} allowed")
