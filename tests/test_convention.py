@@ -11,7 +11,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import reconkin
-from reconkin.convention import from_modified, to_convention
+from reconkin import Machine
+from reconkin.convention import to_convention
+
+from_modified = Machine.from_modified
 from reconkin.errors import MachineError
 from reconkin.model import Joint, Placement
 from test_jacobian import fd_jacobian

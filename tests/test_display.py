@@ -15,7 +15,8 @@ import pytest
 import reconkin
 from reconkin.cli import main
 from reconkin.display import Records, Table, machine_repr
-from reconkin.model import Joint, Machine, Placement
+from reconkin import Joint, Machine
+from reconkin.model import Placement
 
 HOSTILE = "<script>alert(\"x\")</script> & 'q'\n\x1b[31m\u202e"
 

@@ -20,7 +20,7 @@ import reconkin  # noqa: E402
 from reconkin import drawing  # noqa: E402
 from reconkin.cli import main  # noqa: E402
 from reconkin.errors import MachineError  # noqa: E402
-from reconkin.model import Joint, Machine  # noqa: E402
+from reconkin import Joint, Machine  # noqa: E402
 
 
 def _assert_png_ok(path, min_bytes=5000):

@@ -138,7 +138,7 @@ def test_backend_c_without_compiler_is_refused(monkeypatch):
     T = m.fkine([100.0, 200.0, 300.0, 0.1, 0.2, 0.3])
     assert ikine(m, T).success            # auto: the Python iteration
     monkeypatch.setattr(compiled, "library", _no_library)
-    fresh = reconkin.load("cnc-fig1b")
+    fresh = dataclasses.replace(m, name="not solved before")   # a state of its own
     with pytest.raises(MachineError, match="compiler"):
         ikine(fresh, T, backend="c")
 

@@ -516,7 +516,7 @@ def _compiled_measures(name: str, measure: str, monkeypatch):
     getattr(m, measure)(np.zeros(m.n))
     _wait_for_builds()
     getattr(m, measure)(np.zeros(m.n))
-    assert m.__dict__.get("_reconkin_fast_measures")
+    assert reconkin.compiled(m).fast_measures
     return m
 
 

@@ -105,7 +105,7 @@ def test_single_pose_measures_do_not_build_a_kernel(tmp_path, monkeypatch):
     kernels.clear_cache()
     m.manipulability([0.1] * 6)
     m.condition_number([0.1] * 6)
-    assert not kernels._KERNELS
+    assert kernels.cached_kernels() == 0
 
 
 def test_measure_length_is_checked_every_call():

@@ -12,32 +12,34 @@ Examples
 >>> J.shape
 (6, 6)
 
-:class:`Machine` holds a machine's data (:mod:`reconkin.model`); its methods
-(``fkine``, ``jacobian``, ``manipulability``, ...) are the functions of
-:mod:`reconkin.api`. One pose's numbers (load, ``fkine``, ``jacobian``, the measures)
+:class:`Machine` is a machine's data (a frozen value) with the algorithms as its
+methods (``fkine``, ``jacobian``, ``manipulability``, ...); what they make from it
+and keep is its compiled state, :func:`compiled`. One pose's numbers (load, ``fkine``, ``jacobian``, the measures)
 never import SymPy; symbolic results and generated batch kernels do.
 """
 
 import importlib as _importlib
 
-from . import api as _api  # noqa: F401  (attaches the methods of Machine)
+from .compiled_state import compiled
 from .errors import BuildError, InternalError, MachineError
 from .io import builtin_names, dumps, load, loads, save
-from .model import Joint, Machine
+from .machine import Machine
+from .model import Joint
 
-__all__ = ["MachineError", "BuildError", "InternalError", "Joint", "Machine", "load",
+__all__ = ["MachineError", "BuildError", "InternalError", "Joint", "Machine", "compiled", "load",
            "loads", "save", "dumps", "builtin_names", "from_urdf", "loads_urdf", "to_urdf", "from_rtb"]
 __version__ = "0.1.0"
 
 #: Submodules reachable as attributes (``reconkin.gkm``), imported on first use so
 #: that ``import reconkin`` stays light (SymPy is imported only by what needs it).
-SUBMODULES = ("algebra", "api", "catalogue", "cemit", "cli", "codegen", "complexity",
+SUBMODULES = ("algebra", "api", "catalogue", "cemit", "cli", "codegen", "compiled_state",
+              "complexity",
               "convention", "display", "drawing", "engines", "errors", "files",
               "frames", "gkm", "ik", "interop", "io", "jacobian", "kernel_cache",
               "kernel_types",
-              "kernels", "kinematics", "markdown_html", "model", "native", "opcount",
+              "kernels", "kinematics", "machine", "markdown_html", "model", "native", "opcount",
               "options", "path", "poses", "progress", "select", "simplify",
-              "singularity", "tasks", "transforms")
+              "singularity", "tasks", "toolpoint", "transforms")
 
 
 #: Functions of :mod:`reconkin.interop` reachable here, imported on first use.

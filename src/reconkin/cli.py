@@ -44,7 +44,7 @@ import numpy as np
 
 from .display import one_line
 from .errors import InternalError, MachineError
-from .model import Machine
+from .machine import Machine
 
 __all__ = ["main", "parse_q", "parse_values", "parse_numbers", "q_units", "print_json", "json_safe",
            "format_matrix", "add_machine_argument", "EXIT_BAD_INPUT",

@@ -38,7 +38,7 @@ import numpy as np
 
 from .errors import MachineError
 from .progress import progress_bar
-from .model import Machine
+from .model import MachineModel as Machine
 from .options import METHODS, check_engine, check_method, short_repr
 from .parallel import cores
 

@@ -17,7 +17,8 @@ row's a_n, α_n move into the tool frame. Joint variables, types and limits stay
 with their joints, so the tool pose and every Jacobian are the same functions of q.
 
 A machine described in the modified convention keeps its table as written
-(:class:`~reconkin.model.ModifiedTable`, to describe and save itself) and holds
+(:class:`~reconkin.model.ModifiedTable`, to describe and save itself; made by
+:meth:`reconkin.Machine.from_modified`) and holds
 the standard equivalent as its ``joints``, ``base`` and ``tool``: every algorithm of
 reconkin then works for both conventions. The intermediate frames it reports
 (``fkine_all``, pictures) are those of the standard equivalent.
@@ -42,9 +43,9 @@ from typing import Sequence
 
 from .errors import MachineError
 from .frames import placement_matrix, rotation_to_rpy
-from .model import CONVENTIONS, Joint, Machine, ModifiedTable, Placement
+from .model import CONVENTIONS, Joint, MachineModel as Machine, ModifiedTable, Placement
 
-__all__ = ["CONVENTIONS", "from_modified", "to_convention", "check_convention"]
+__all__ = ["CONVENTIONS", "standard_equivalent", "to_convention", "check_convention"]
 
 
 def check_convention(convention: object) -> str:
@@ -80,22 +81,22 @@ def _compose(first: "Placement | None", second: "Placement | None",
     return Placement(xyz=tuple(float(x) for x in T[:3, 3]), rpy=tuple(float(x) for x in rpy))
 
 
-def from_modified(name: str, rows: Sequence[Joint], *, source: str = "",
-                  length_unit: str = "", angle_unit: str = "rad",
-                  base: "Placement | None" = None, tool: "Placement | None" = None
-                  ) -> Machine:
-    """The machine of a modified DH table (rows as written: see
-    :class:`~reconkin.model.ModifiedTable`), with its exact standard equivalent as
-    its ``joints`` and ``base`` (the tool is unchanged).
+def standard_equivalent(rows: Sequence[Joint], base: "Placement | None" = None,
+                        angle_unit: str = "rad"
+                        ) -> "tuple[tuple[Joint, ...], Placement | None]":
+    """``(joints, base)``: the exact standard equivalent of a modified DH table (rows
+    as written: see :class:`~reconkin.model.ModifiedTable`) placed at ``base``; the
+    tool is unchanged. Row i of the standard table takes a_i, α_i of modified row
+    i + 1 (0 for the last), and the base takes the first row's a_0, α_0.
 
     Raises
     ------
     MachineError
-        As :class:`~reconkin.model.Machine` for bad values.
+        No rows.
     """
     rows = tuple(rows)
     if not rows:
-        raise MachineError(f"machine {name!r} has no joints")
+        raise MachineError("a modified table needs at least one row")
     joints = []
     for i, row in enumerate(rows):
         nxt = rows[i + 1] if i + 1 < len(rows) else None
@@ -104,10 +105,8 @@ def from_modified(name: str, rows: Sequence[Joint], *, source: str = "",
                             alpha=nxt.alpha if nxt is not None else 0,
                             angle_unit=row.angle_unit, qlim=row.qlim))
     first = rows[0]
-    std_base = _compose(base, _link(first.a, first.alpha, angle_unit), angle_unit)
-    return Machine(name=name, joints=tuple(joints), source=source, length_unit=length_unit,
-                   angle_unit=angle_unit, base=std_base, tool=tool,
-                   modified=ModifiedTable(rows, base))
+    return tuple(joints), _compose(base, _link(first.a, first.alpha, angle_unit),
+                                   angle_unit)
 
 
 def to_convention(machine: Machine, convention: str) -> Machine:
@@ -142,6 +141,7 @@ def to_convention(machine: Machine, convention: str) -> Machine:
     last = std[-1]
     tool = _compose(_link(last.a, last.alpha, machine.angle_unit), machine.tool,
                     machine.angle_unit)
-    return from_modified(machine.name, rows, source=machine.source,
+    joints, base = standard_equivalent(rows, machine.base, machine.angle_unit)
+    return type(machine)(machine.name, joints, source=machine.source,
                          length_unit=machine.length_unit, angle_unit=machine.angle_unit,
-                         base=machine.base, tool=tool)
+                         base=base, tool=tool, modified=ModifiedTable(rows, machine.base))

@@ -224,7 +224,7 @@ def machine_repr(machine) -> str:
 
     Examples
     --------
-    >>> from reconkin.model import Joint, Machine
+    >>> from reconkin import Joint, Machine
     >>> machine_repr(Machine("arm", (Joint("R"), Joint("T")), length_unit="mm"))
     "<Machine 'arm': 2 joints RT, mm/rad>"
     """
@@ -258,7 +258,7 @@ def machine_table(machine) -> Table:
 
     Examples
     --------
-    >>> from reconkin.model import Joint, Machine
+    >>> from reconkin import Joint, Machine
     >>> m = Machine("arm", (Joint("R", d=317, alpha=-90, angle_unit="deg",
     ...                           qlim=(-170, 170)),), length_unit="mm", angle_unit="deg")
     >>> print(machine_table(m).text())

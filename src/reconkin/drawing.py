@@ -43,7 +43,7 @@ from .display import figure_text
 from .errors import MachineError
 from .files import atomic_write, check_writable
 from .frames import placement_matrix
-from .model import Machine, real_numbers, short_repr
+from .model import MachineModel as Machine, real_numbers, short_repr
 
 __all__ = ["draw", "world_frames", "joint_frames", "save_picture", "save_animation",
            "save_workspace", "workspace_points", "draw_workspace", "ANIMATION_SUFFIX",

@@ -93,6 +93,21 @@ def placement_matrix(xyz: Sequence[float], rpy_rad: Sequence[float]) -> np.ndarr
     return pose_from_xyzrpy(*(float(v) for v in xyz), *(float(a) for a in rpy_rad))
 
 
+def placement_arrays(machine) -> "tuple[np.ndarray | None, np.ndarray | None]":
+    """``(base, tool)`` of a machine as read-only 4×4 arrays, None for an absent or
+    identity placement (:func:`placement_matrix` of each, in the machine's angle
+    unit)."""
+    out = []
+    for placement in (machine.base, machine.tool):
+        if placement is None or placement.is_identity:
+            out.append(None)
+        else:
+            T = placement_matrix(placement.xyz, placement.rpy_rad(machine.angle_unit))
+            T.flags.writeable = False
+            out.append(T)
+    return out[0], out[1]
+
+
 def skew(r: np.ndarray) -> np.ndarray:
     """``[r]×`` with ``[r]× · u = r × u``; ``r`` of shape ``(..., 3)`` gives ``(..., 3, 3)``."""
     r = np.asarray(r, dtype=float)

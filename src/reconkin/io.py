@@ -29,10 +29,9 @@ import numpy as np
 
 from .errors import MachineError
 from .files import file_kind
-from .convention import from_modified
-from .model import (ANGLE_UNITS, CONVENTIONS, JOINT_TYPES, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH, Joint,
-                    Machine, Placement, _finite_number, _number_list, check_qlim,
-                    short_repr)
+from .machine import Machine
+from .model import (ANGLE_UNITS, CONVENTIONS, JOINT_TYPES, MAX_ANGLE, MAX_JOINTS,
+    MAX_LENGTH, Joint, Placement, _finite_number, _number_list, check_qlim, short_repr)
 
 __all__ = ["load", "loads", "save", "dumps", "builtin_names", "builtin_path",
            "MAX_FILE_BYTES", "read_text", "StructureName", "is_structure_code"]
@@ -301,9 +300,9 @@ def loads(text: str, origin: str = "<string>") -> Machine:
         raise fail(f"'convention' must be 'standard' or 'modified', got "
                    f"{short_repr(convention)}", key="convention")
     if convention == "modified":
-        return from_modified(data["name"], joints, source=data.get("source", ""),
-                             length_unit=data["length_unit"],
-                             angle_unit=data["angle_unit"], base=base, tool=tool)
+        return Machine.from_modified(data["name"], joints, source=data.get("source", ""),
+                                     length_unit=data["length_unit"],
+                                     angle_unit=data["angle_unit"], base=base, tool=tool)
     return Machine(name=data["name"], joints=tuple(joints), source=data.get("source", ""),
                    length_unit=data["length_unit"], angle_unit=data["angle_unit"],
                    base=base, tool=tool)

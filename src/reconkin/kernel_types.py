@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
-from .model import Machine
+from .model import MachineModel as Machine
 from .poses import DEFAULT_CHUNK
 
 if TYPE_CHECKING:  # pragma: no cover

@@ -50,7 +50,6 @@ here.
 from __future__ import annotations
 
 import threading
-import weakref
 from typing import Sequence
 
 import numpy as np
@@ -59,7 +58,8 @@ from . import outputs
 from .errors import InternalError
 from .jacobian import numeric_jacobian
 from .kernel_cache import DEFAULT_CFLAGS, cache_dir, compiler_flags, find_compiler
-from .model import Machine
+from .compiled_state import compiled, forget
+from .model import MachineModel as Machine
 from .options import BACKENDS, SINGLE_BACKENDS, check_backend, check_frame, check_method
 from .poses import (DEFAULT_CHUNK, check_batch, check_chunk, check_out, relative_error,
                     sample_poses)
@@ -74,12 +74,12 @@ __all__ = [
     "NumpyKernel", "CKernel", "get_kernel", "jacobian", "jacobian_batch", "fkine_batch",
     "check_batch", "reference_batch", "relative_error", "sample_poses", "verify_kernel",
     "single_call_backend", "cache_dir", "find_compiler", "compiler_flags", "clear_cache",
+    "cached_kernels",
 ]
 
 _lock = threading.RLock()
 _KERNELS: dict[tuple, "Kernel"] = {}         # (joints, kind, method, frame, backend)
 _generation = 0                             # bumped when a compiled kernel is added
-_BY_ID: dict[int, tuple] = {}               # id(machine) -> (weakref, {key: kernel or slot})
 
 
 # --- the process cache ---------------------------------------------------------------
@@ -142,35 +142,41 @@ def get_kernel(machine: Machine, kind: str = "jacobian", method: str = "vector",
     return kernel
 
 
+def cached_kernels() -> int:
+    """How many kernels (generated or compiled) this process holds: each is made on
+    first use and kept; :func:`clear_cache` forgets them.
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> m = reconkin.load("cnc-fig1b")
+    >>> before = cached_kernels()
+    >>> _ = get_kernel(m, "fkine", backend="numpy")
+    >>> cached_kernels() >= before
+    True
+    """
+    return len(_KERNELS)
+
+
 def clear_cache() -> None:
     """Forget every kernel of this process (the compiled libraries on disk stay)."""
     global _generation
     from . import native
     with _lock:
-        for ref, _local in list(_BY_ID.values()):
-            machine = ref()
-            if machine is not None:           # the façade's compiled fast paths too
-                machine.__dict__.pop(FAST_JACOBIAN, None)
-                machine.__dict__.pop(FAST_FKINE, None)
-                machine.__dict__.pop(FAST_MEASURES, None)
+        forget()                              # every machine's compiled state too
         _KERNELS.clear()
-        _BY_ID.clear()
         native.clear()
         _generation += 1
 
 
 def _per_machine(machine: Machine) -> dict:
-    """This machine object's own view of the cache, found by ``id`` (fast: no hashing
-    of the table) and dropped when the object is."""
-    entry = _BY_ID.get(id(machine))
-    if entry is None or entry[0]() is not machine:
-        key = id(machine)
-        entry = (weakref.ref(machine, lambda _ref, key=key: _BY_ID.pop(key, None)), {})
-        _BY_ID[key] = entry
-    return entry[1]
+    """The machine's own view of the cache, in its compiled state
+    (:func:`reconkin.compiled`; found by identity, fast: no hashing of the table):
+    the kernels of each option it used, and the reference work it has done."""
+    return compiled(machine).part("kernels", dict)
 
 
-def _auto_kernel(machine: Machine, method: str, frame: str) -> Kernel | None:
+def auto_kernel(machine: Machine, method: str, frame: str) -> Kernel | None:
     """The compiled kernel auto uses for ``machine``, or None (the reference answers).
 
     The first call starts the build of the machine's compiled kernels in the
@@ -212,27 +218,21 @@ def _hot_library(machine: Machine, local: dict, work: int):
     return native.library(machine, wait=False)
 
 
-#: Where a machine object keeps the compiled single-call functions of its default
-#: options (Jacobian: vector method, base frame; pose), for the façade's fast path.
-FAST_JACOBIAN, FAST_FKINE = "_reconkin_fast_jacobian", "_reconkin_fast_fkine"
-FAST_MEASURES = "_reconkin_fast_measures"   # the façade's one-pose measures
-
-
 def _install_fast(machine: Machine, lib) -> None:
-    """Put the extension's functions of ``lib`` in the machine's ``__dict__`` once its
-    kernels have been checked against the reference (the façade calls them first; a
-    None answer sends it down the checked path)."""
+    """Give the machine's compiled state the extension's single-call functions of
+    ``lib`` (Jacobian: vector method, base frame; pose) once its kernels have been
+    checked against the reference (the methods call them first; a None answer sends
+    them down the checked path)."""
     if lib.extension is None or machine.has_frames:
         return
     get_kernel(machine, "jacobian", "vector", "base", "c")
     get_kernel(machine, "fkine", "vector", "base", "c")
-    machine.__dict__[FAST_JACOBIAN] = lib.extension.jvb
-    machine.__dict__[FAST_FKINE] = lib.extension.fk
+    compiled(machine).install_fast(lib.extension.jvb, lib.extension.fk)
 
 
 def auto_fkine(machine: Machine) -> Kernel | None:
     """The compiled pose kernel ``fkine`` uses, or None (the reference answers) while
-    it is built in the background, as :func:`_auto_kernel`."""
+    it is built in the background, as :func:`auto_kernel`."""
     local = _per_machine(machine)
     kernel = local.get(("auto", "fkine"))
     if kernel is not None:
@@ -255,7 +255,7 @@ def single_call_backend(machine: Machine, method: str = "vector", frame: str = "
     >>> single_call_backend(reconkin.load("pa10-6c")) in ("c", "reference")
     True
     """
-    return "reference" if _auto_kernel(machine, method, frame) is None else "c"
+    return "reference" if auto_kernel(machine, method, frame) is None else "c"
 
 
 # --- evaluation ------------------------------------------------------------------------
@@ -291,7 +291,7 @@ def jacobian(machine: Machine, q: Sequence[float] | np.ndarray, method: str = "v
         return numeric_jacobian(machine, machine.check_q(q), method=method, frame=frame)
     try:
         if backend == "auto":
-            kernel = _auto_kernel(machine, method, frame)
+            kernel = auto_kernel(machine, method, frame)
         elif backend == "reference":
             kernel = None
         else:

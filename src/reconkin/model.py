@@ -2,9 +2,10 @@
 
 This module holds the data and its validation only and imports nothing of the
 package but :mod:`reconkin.errors`, :mod:`reconkin.options` and
-:mod:`reconkin.display` (its tables, standard library only); the algorithms are
-functions of a machine in the modules above it, gathered as methods by
-:mod:`reconkin.api`.
+:mod:`reconkin.display` (its tables, standard library only). :class:`MachineModel`
+is a machine's data; the algorithms are functions of it in the modules above, and
+:class:`reconkin.Machine` (:mod:`reconkin.machine`) is the same data with those
+algorithms as its methods.
 
 Every joint follows the paper's link transform (Filiposka, Djuric, ElMaraghy 2014,
 equation 1, named in its text but not printed there), standard DH:
@@ -18,9 +19,8 @@ rotational joint (type ``"R"``), ``d_i = q_i + d_table`` for a translational joi
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
-from functools import cached_property
 from typing import NamedTuple, Sequence
 
 import numpy as np
@@ -29,7 +29,7 @@ from .display import Tabular, machine_repr, machine_table
 from .errors import MachineError
 from .options import FRAMES, METHODS, short_repr
 
-__all__ = ["Joint", "Machine", "Placement", "ModifiedTable", "DHRow", "JOINT_TYPES",
+__all__ = ["Joint", "MachineModel", "Placement", "ModifiedTable", "DHRow", "JOINT_TYPES",
            "ANGLE_UNITS", "CONVENTIONS", "METHODS", "FRAMES",
            "MAX_JOINTS", "MAX_LENGTH", "MAX_ANGLE", "check_text", "short_repr",
            "real_numbers", "reduced_radians"]
@@ -204,7 +204,7 @@ class Joint:
         Range of the joint variable ``q`` (not of θ or d): ``angle_unit`` for an R
         joint, the machine's length unit for a T joint; ``lo <= hi``, finite. None
         (the default): no limits. Stored as written, so that a file saves back
-        exactly; :attr:`Machine.limits` gives them in the library's units.
+        exactly; :attr:`MachineModel.limits` gives them in the library's units.
 
     Examples
     --------
@@ -333,8 +333,9 @@ class ModifiedTable:
 
 
 @dataclass(frozen=True)
-class Machine(Tabular):
-    """A serial machine: a named chain of :class:`Joint` rows of a standard DH table.
+class MachineModel(Tabular):
+    """A serial machine's data: a named chain of :class:`Joint` rows of a standard DH
+    table, with its base and tool placements.
 
     Parameters
     ----------
@@ -362,12 +363,18 @@ class Machine(Tabular):
         (made by :func:`reconkin.convention.from_modified`; the kinematics use
         them), and :attr:`convention` is ``"modified"``.
 
+    Attributes
+    ----------
+    dh : tuple of DHRow
+        The table as rows of floats in radians, for the numeric kernels (made from
+        ``joints`` with the machine; not a parameter, not compared).
+
     Notes
     -----
-    This class is the data only. The kinematics (``fkine``, ``jacobian``,
-    ``jacobian_batch``, ``manipulability``, ``symbolic_jacobian``, ...) are functions
-    of a machine, in :mod:`reconkin.api`, and are available as methods of every
-    Machine once :mod:`reconkin` is imported.
+    This class is the data only: a frozen value, equal to another of the same
+    fields, hashable, picklable. :class:`reconkin.Machine` adds the algorithms as
+    methods (``fkine``, ``jacobian``, ...); what they make from a machine and keep is
+    in its compiled state (:func:`reconkin.compiled`), never in the machine.
 
     Conventions shared by every method: the Jacobian is the geometric Jacobian of
     the tool point (the origin of the last frame when there is no tool), rows
@@ -391,6 +398,7 @@ class Machine(Tabular):
     base: "Placement | None" = None
     tool: "Placement | None" = None
     modified: "ModifiedTable | None" = None
+    dh: "tuple[DHRow, ...]" = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.modified is not None:
@@ -434,15 +442,7 @@ class Machine(Tabular):
                 raise MachineError(
                     f"joint {i}: angle unit {joint.angle_unit!r} differs from the machine's "
                     f"{self.angle_unit!r}")
-
-    # --- pickling ---------------------------------------------------------------
-    def __getstate__(self) -> dict:
-        """The fields only, for :mod:`pickle` and :mod:`copy`: what the object keeps
-        of its calls (names beginning ``_reconkin_``: placements, the inverse
-        kinematics context and its loaded compiled solver, the compiled fast paths)
-        is made again by the copy on first use."""
-        return {key: value for key, value in self.__dict__.items()
-                if not key.startswith("_reconkin_")}
+        object.__setattr__(self, "dh", tuple(DHRow.of(j) for j in self.joints))
 
     # --- display ----------------------------------------------------------------
     def __repr__(self) -> str:
@@ -478,7 +478,7 @@ class Machine(Tabular):
 
         Examples
         --------
-        >>> Machine("m", (Joint("R", qlim=(-90, 90), angle_unit="deg"),),
+        >>> MachineModel("m", (Joint("R", qlim=(-90, 90), angle_unit="deg"),),
         ...         angle_unit="deg").limits.round(4)
         array([[-1.5708,  1.5708]])
         """
@@ -490,11 +490,6 @@ class Machine(Tabular):
         :mod:`reconkin.frames` applies)."""
         return ((self.base is not None and not self.base.is_identity)
                 or (self.tool is not None and not self.tool.is_identity))
-
-    @cached_property
-    def dh(self) -> "tuple[DHRow, ...]":
-        """The table as rows of floats in radians, for the numeric kernels (cached)."""
-        return tuple(DHRow.of(j) for j in self.joints)
 
     def check_q(self, q: Sequence[float] | np.ndarray, what: str = "q") -> np.ndarray:
         """Return ``q`` as a float array of shape ``(n,)`` or raise MachineError

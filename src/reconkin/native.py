@@ -55,7 +55,7 @@ import numpy as np
 
 from .display import one_line
 from .errors import BuildError
-from .model import Machine
+from .model import MachineModel as Machine
 from .native_source import BLOCK_ROWS, KERNELS, source
 from .parallel import cores
 

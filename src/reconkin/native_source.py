@@ -20,7 +20,7 @@ import math
 
 from .cemit import Lines, operation_count
 from .kinematics import chain, jacobian_columns
-from .model import Machine
+from .model import MachineModel as Machine
 
 __all__ = ["KERNELS", "BLOCK_ROWS", "source"]
 

@@ -38,7 +38,7 @@ from .frames import pose_from_xyzrpy
 from .ik import DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, check_targets, ikine
 from .tasks import check_task
 from .ik.targets import _check_task, _constants
-from .model import Machine
+from .model import MachineModel as Machine
 
 __all__ = ["PathResult", "Targets", "follow", "read_poses", "HEADERS", "MAX_CSV_BYTES",
            "MAX_POSES", "task_singular_values", "task_for_file"]

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import memory
+from . import memory, outputs
 from .errors import MachineError
-from .model import Machine, real_numbers
+from .model import MachineModel as Machine, real_numbers
 
 __all__ = ["DEFAULT_CHUNK", "check_batch", "check_out", "check_chunk", "relative_error",
-           "sample_poses"]
+           "sample_poses", "batched", "F32_CHUNK"]
 
 #: Poses per chunk: the NumPy backend's temporaries are ``steps × chunk`` doubles.
 DEFAULT_CHUNK = 4096
@@ -74,6 +74,48 @@ def check_out(out, shape: tuple, dtype=np.float64, Q: np.ndarray | None = None
     if Q is not None and np.may_share_memory(out, Q):
         raise MachineError("out shares memory with the joint values Q: give it an array "
                            "of its own")
+    return out
+
+
+#: Rows computed in float64 at a time when a batch is returned in float32.
+F32_CHUNK = 65536
+
+
+def batched(machine: Machine, Q, compute, tail: tuple, out, dtype) -> np.ndarray:
+    """``compute(Q, into)`` (``into``: a float64 output it may write, or None) for a
+    whole batch, into ``out`` and in ``dtype`` (float64, or float32: computed in
+    float64 a chunk of :data:`F32_CHUNK` rows at a time, then rounded); ``tail`` is
+    the shape of one row's result.
+
+    Raises
+    ------
+    MachineError
+        ``dtype`` is neither float64 nor float32; ``out`` is not an array of the
+        result's shape and ``dtype`` (:func:`check_out`).
+    """
+    try:
+        dtype = np.dtype(dtype)
+    except TypeError:
+        raise MachineError(f"dtype must be float64 or float32, got {dtype!r}") from None
+    if dtype not in (np.float64, np.float32):
+        raise MachineError(f"dtype must be float64 or float32, got {dtype}")
+    if dtype == np.float64 and out is None:
+        return compute(Q, None)
+    if out is None:                            # float32: an idle kept memory freed first
+        outputs.expect()
+    Qa = check_batch(machine, Q, out_per_row=0)
+    shape = (len(Qa), *tail)
+    if out is not None:
+        check_out(out, shape, dtype, Q=Qa)
+    if dtype == np.float64:
+        r = compute(Qa, out)
+        if r is not out:
+            out[...] = r
+        return out
+    if out is None:
+        out = np.empty(shape, dtype=np.float32)
+    for start in range(0, len(Qa), F32_CHUNK):
+        out[start:start + F32_CHUNK] = compute(Qa[start:start + F32_CHUNK], None)
     return out
 
 

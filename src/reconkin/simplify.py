@@ -40,7 +40,7 @@ import numpy as np
 import sympy as sp
 
 from .errors import InternalError
-from .model import Machine
+from .model import MachineModel as Machine
 from .poses import sample_poses
 from .transforms import joint_symbols
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from .algebra import FLOAT, Algebra, sympy_algebra
 from .kinematics import Frame, Link, chain, link_transform
-from .model import Joint, Machine
+from .model import Joint, MachineModel as Machine
 from .options import GEOMETRIES as _GEOMETRIES, check_geometry
 
 if TYPE_CHECKING:

@@ -220,7 +220,7 @@ def _check_against_core(structure: Structure, template: GeometryTemplate, forms,
 
     ``forms`` are the vector-method (base frame) and Newton–Euler (end-effector frame)
     :class:`~reconkin.simplify.CSEForm`; the reference is
-    :meth:`reconkin.model.Machine.jacobian` of the concrete machine at each point.
+    :meth:`reconkin.Machine.jacobian` of the concrete machine at each point.
     """
     import sympy as sp
     from ..transforms import joint_symbols

@@ -41,7 +41,8 @@ from typing import TYPE_CHECKING, Iterable, Iterator, Sequence, Union
 
 from .. import gkm
 from ..errors import MachineError
-from ..model import Joint, Machine
+from ..machine import Machine
+from ..model import Joint
 
 if TYPE_CHECKING:  # pragma: no cover
     import sympy
@@ -426,7 +427,7 @@ def template_links(structure: Structure, template: GeometryTemplate = DEFAULT_TE
 
 def structure_machine(structure: Structure, values: dict[str, float] | None = None,
                       name: str | None = None) -> Machine:
-    """A concrete :class:`~reconkin.model.Machine` of a structure (radians).
+    """A concrete :class:`~reconkin.Machine` of a structure (radians).
 
     Parameters
     ----------

@@ -33,7 +33,7 @@ Modules: :mod:`~reconkin.codegen.form` (the straight-line form),
 from __future__ import annotations
 
 from ..errors import MachineError
-from ..model import Machine
+from ..model import MachineModel as Machine
 from ..options import LANGS, check_lang
 from .c import c_source
 from .form import KINDS, KernelForm, cse_form

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..errors import MachineError
-from ..model import Machine
+from ..model import MachineModel as Machine
 from ..options import FRAMES, KINDS, METHODS, check_frame, check_kind, check_method
 
 __all__ = ["KINDS", "KernelForm", "cse_form"]

@@ -13,7 +13,7 @@ from ..cli import (add_machine_argument, format_matrix, parse_q, parse_values, p
                    q_units)
 from ..display import one_line
 from ..errors import MachineError
-from ..model import Machine
+from ..machine import Machine
 from ..options import FRAMES, METHODS
 from ..tasks import TASKS
 from .fk import describe, placements

@@ -19,7 +19,7 @@ joint  α_i (degrees)          (K_s, K_c)
 ``2³ · 2 · 4 · 4 · 2 · 2 · 3 = 3072`` structures, each a :class:`Configuration`.
 The geometry of a structure (θ_DHi, d_DHi, a_i of every row) is a
 :class:`Geometry`; :func:`specialise` joins the two into a concrete
-:class:`~reconkin.model.Machine`, and :func:`configuration_of` /
+:class:`~reconkin.Machine`, and :func:`configuration_of` /
 :func:`geometry_of` take a machine apart again.
 
 Examples

@@ -2,7 +2,7 @@
 
 A :class:`Configuration` is one of the 3,072 structures (joint types and twists), a
 :class:`Geometry` the fixed DH values of its rows; :func:`specialise` joins them into a
-:class:`~reconkin.model.Machine`, :func:`configuration_of` and :func:`geometry_of` take
+:class:`~reconkin.Machine`, :func:`configuration_of` and :func:`geometry_of` take
 one apart (Filiposka, Djuric, ElMaraghy 2014, Tables 1, 2, eq. 3–5).
 """
 
@@ -14,7 +14,8 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 from ..errors import MachineError
-from ..model import ANGLE_UNITS, Joint, Machine
+from ..machine import Machine
+from ..model import ANGLE_UNITS, Joint
 
 __all__ = [
     "Configuration", "Geometry", "TWIST_CHOICES", "TYPE_CHOICES", "N_JOINTS",

@@ -6,7 +6,7 @@ ElMaraghy 2014, Tables 1 and 2); a *geometry file* fixes the rest of Table 1: pe
 joint i the values ``theta`` (θ_DHi), ``d`` (d_DHi) and ``a`` (a_i), exactly as
 :class:`~reconkin.gkm.Geometry` holds them, plus optional joint limits for either
 type of joint and optional ``[base]`` and ``[tool]`` frames. Together they give every
-one of the 3,072 structure codes a concrete :class:`~reconkin.model.Machine`
+one of the 3,072 structure codes a concrete :class:`~reconkin.Machine`
 (:func:`concrete_machine`), which is what choosing a structure for a task needs.
 
 The file format::
@@ -49,8 +49,9 @@ from pathlib import Path
 from ..errors import MachineError
 from ..io import (_toml_list, _toml_value, parse_document, parse_placement, placement_lines,
                   read_text, shipped_file, shipped_names)
-from ..model import (MAX_ANGLE, MAX_LENGTH, Machine, Placement, _finite_number,
-                     check_qlim, check_text, short_repr)
+from ..machine import Machine
+from ..model import (MAX_ANGLE, MAX_LENGTH, Placement, _finite_number, check_qlim,
+    check_text, short_repr)
 from .configurations import N_JOINTS, TYPE_CHOICES, Configuration, Geometry, specialise
 
 __all__ = ["GKMGeometry", "load_geometry", "loads_geometry", "save_geometry",
@@ -102,7 +103,7 @@ class GKMGeometry:
         Limits of joint i when it is translational, in ``geometry.length_unit``;
         joints 4–6 must have None (they are rotational in every structure, Table 1).
     base, tool : Placement, optional
-        As for a :class:`~reconkin.model.Machine`.
+        As for a :class:`~reconkin.Machine`.
     name, source : str
         Labels; ``name`` becomes part of the name of each concrete machine.
 

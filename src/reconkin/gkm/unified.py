@@ -15,7 +15,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..kinematics import METHOD_FRAME
-from ..model import Machine
+from ..model import MachineModel as Machine
 from ..options import check_frame, check_method
 from .configurations import (N_JOINTS, TWIST_CHOICES, Configuration, Geometry,
                              control_values, specialise)

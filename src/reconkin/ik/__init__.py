@@ -71,7 +71,7 @@ import numpy as np
 
 from .. import memory
 from ..errors import MachineError
-from ..model import Machine
+from ..model import MachineModel as Machine
 from ..options import BACKENDS, check_option
 
 #: Backends of :func:`ikine`: the compiled solver or the Python iteration.

@@ -22,7 +22,8 @@ import math
 
 import numpy as np
 
-from ..model import Machine
+from ..compiled_state import compiled
+from ..model import MachineModel as Machine
 
 __all__ = ["NEAR_SINGULAR", "reach", "explain"]
 
@@ -46,13 +47,7 @@ def reach(machine: Machine) -> float:
     >>> reach(reconkin.load("pa10-6c"))
     1317.0
     """
-    value = machine.__dict__.get(_REACH_KEY)
-    if value is None:
-        value = machine.__dict__[_REACH_KEY] = _reach(machine)
-    return value
-
-
-_REACH_KEY = "_reconkin_ik_reach"
+    return compiled(machine).part("reach", lambda: _reach(machine))
 
 
 def _reach(machine: Machine) -> float:
@@ -63,8 +58,7 @@ def _reach(machine: Machine) -> float:
         else:
             d = max(abs(joint.d + lo), abs(joint.d + hi))
         total += math.hypot(joint.a, d)
-    from .. import api
-    tool = api._frames(machine)[1]
+    tool = compiled(machine).frames[1]
     if tool is not None:
         total += float(np.linalg.norm(tool[:3, 3]))
     return total
@@ -72,25 +66,19 @@ def _reach(machine: Machine) -> float:
 
 def _distance(machine: Machine, Tt: np.ndarray) -> float:
     """Distance of the target position from the base origin (world frame)."""
-    from .. import api
-    base = api._frames(machine)[0]
+    base = compiled(machine).frames[0]
     origin = np.zeros(3) if base is None else base[:3, 3]
     return float(np.linalg.norm(Tt[:3, 3] - origin))
 
 
-_FREE_KEY = "_reconkin_ik_free"
-
-
 def _without_limits(machine: Machine) -> Machine:
     """``machine`` with every joint's limits removed (and the table as written
-    dropped: the kinematics use the standard table), made once per machine object
-    and kept in its ``__dict__`` (with its solver context and seed table)."""
-    free = machine.__dict__.get(_FREE_KEY)
-    if free is None:
+    dropped: the kinematics use the standard table), made once and kept in the
+    machine's compiled state (so are its own solver context and seed table)."""
+    def build():
         joints = tuple(dataclasses.replace(j, qlim=None) for j in machine.joints)
-        free = dataclasses.replace(machine, joints=joints, modified=None)
-        machine.__dict__[_FREE_KEY] = free
-    return free
+        return dataclasses.replace(machine, joints=joints, modified=None)
+    return compiled(machine).part("free", build)
 
 
 def explain(machine: Machine, Tt: np.ndarray, q: np.ndarray, task: str, solve,

@@ -24,7 +24,8 @@ from typing import Callable
 import numpy as np
 
 from .. import memory
-from ..model import Machine
+from ..compiled_state import compiled
+from ..model import MachineModel as Machine
 from .targets import _random_q
 
 __all__ = ["DEFAULT_SEEDS", "TABLE_SEED"]
@@ -38,7 +39,6 @@ TABLE_SEED = 20140101
 #: measured for the PA10-6C, about 750 B a seed at 10^5 and 10^6 seeds, with a margin.
 TABLE_BYTES = 170
 
-_KEY = "_reconkin_ik_seeds"
 _LOCK = threading.Lock()
 _CHUNK = 256       # targets per (chunk, K) distance matrix in a batch (in cache)
 _BLAS_ONE_THREAD = 262144
@@ -152,15 +152,16 @@ class _Table:
 
 
 def table(machine: Machine, K: int, ctx, backend: str = "reference") -> _Table:
-    """The seed table of size ``K`` of ``machine``, kept in its ``__dict__`` (as the
-    solver's context); its poses from the compiled solver's kinematics
-    (``backend="c"``) or the reference batch (the same to rounding)."""
-    t = machine.__dict__.get(_KEY, {}).get(K)
+    """The seed table of size ``K`` of ``machine``, kept in its compiled state
+    (:func:`reconkin.compiled`, with the solver's context); its poses from the
+    compiled solver's kinematics (``backend="c"``) or the reference batch (the same
+    to rounding)."""
+    tables = compiled(machine).part("seeds", dict)
+    t = tables.get(K)
     if t is None:
         memory.require(K * max(machine.n, 6) * TABLE_BYTES,
                        f"the seed table of seeds={K:,}", "give fewer seeds")
         with _LOCK:                        # one thread draws it, the others wait
-            tables = machine.__dict__.setdefault(_KEY, {})
             t = tables.get(K)
             if t is None:
                 t = tables[K] = _Table(machine, K, ctx, backend)

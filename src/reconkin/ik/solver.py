@@ -16,7 +16,8 @@ from ..algebra import FLOAT
 from ..display import one_line
 from ..errors import MachineError
 from ..kinematics import chain, compose, position_of, rotation_of, vector_columns
-from ..model import Machine
+from ..compiled_state import compiled
+from ..model import MachineModel as Machine
 from ..tasks import error_rows, task_error_batch
 from ..transforms import numeric_links
 from . import seeds as _seeds
@@ -41,7 +42,6 @@ class _Context:
     """What the solver needs of one machine, computed once per machine object."""
 
     def __init__(self, machine: Machine) -> None:
-        from .. import api
         from ..transforms import joint_weights
         L, lo, hi, rot, col_scale, free = _constants(machine)
         self.machine, self.n, self.L = machine, machine.n, L
@@ -49,7 +49,7 @@ class _Context:
         self.lo_list, self.hi_list = lo.tolist(), hi.tolist()
         self.cs = col_scale.tolist()
         self.weights = joint_weights(machine)
-        base, tool = api._frames(machine)
+        base, tool = compiled(machine).frames
         self.base = None if base is None else tuple(base[:3].ravel().tolist())
         self.tool = None if tool is None else tuple(tool[:3].ravel().tolist())
         self.eye = np.eye(self.n)
@@ -76,23 +76,15 @@ class _Context:
         return self.machine.fkine_batch(Q, backend="reference")
 
 
-_CONTEXT_KEY = "_reconkin_ik"
-
 #: Held while a context or a compiled solver is made (once, by one
 #: thread; the others wait for it and use it).
 _LOCK = threading.RLock()
 
 
 def _context(machine: Machine) -> _Context:
-    """The :class:`_Context` of ``machine``, kept in its ``__dict__`` (as the
-    placements of :mod:`reconkin.api` are), so it lives as long as the machine."""
-    ctx = machine.__dict__.get(_CONTEXT_KEY)
-    if ctx is None:
-        with _LOCK:
-            ctx = machine.__dict__.get(_CONTEXT_KEY)
-            if ctx is None:
-                ctx = machine.__dict__[_CONTEXT_KEY] = _Context(machine)
-    return ctx
+    """The :class:`_Context` of ``machine``, kept in its compiled state
+    (:func:`reconkin.compiled`), made once by one thread."""
+    return compiled(machine).part("ik", lambda: _Context(machine))
 
 
 def _evaluate(ctx: _Context, q: list) -> tuple:
@@ -403,13 +395,13 @@ def _attempt_batch(ctx: _Context, Tt: np.ndarray, targets: list, Q: np.ndarray, 
     With ``backend="c"``, the compiled solver runs the scalar iteration on each row."""
     if backend == "c":
         return ctx.compiled.attempts(Tt, Q, task, tol_p, tol_a, max_iterations)
-    from .. import api
+    from ..toolpoint import tool_pose_jacobian
     N, n = Q.shape
     L, lo, hi, cs = ctx.L, ctx.lo, ctx.hi, ctx.col_scale
     machine = ctx.machine
 
     def evaluate(Qa, Tta):
-        T, J = api._tool_pose_jacobian(machine, Qa, task, backend)
+        T, J = tool_pose_jacobian(machine, Qa, task, backend)
         e = task_error_batch(T, Tta, task)
         dp2 = (e[:, :3] ** 2).sum(axis=1)
         a2 = (e[:, 3:] ** 2).sum(axis=1)

@@ -6,12 +6,12 @@ Every check gives one :class:`~reconkin.errors.MachineError` line naming what is
 from __future__ import annotations
 
 import math
-import weakref
 
 import numpy as np
 
 from ..errors import MachineError
-from ..model import Machine, real_numbers
+from ..compiled_state import compiled
+from ..model import MachineModel as Machine, real_numbers
 from ..options import short_repr
 from ..tasks import TASKS as _TASKS, check_task
 
@@ -42,16 +42,14 @@ def _length(machine: Machine) -> float:
     return _constants(machine)[0]
 
 
-_CONSTANTS: dict[int, tuple] = {}
-
-
 def _constants(machine: Machine) -> tuple:
-    """``(L, lo, hi, rot, col_scale, free)`` of ``machine``, kept per machine object:
-    its characteristic length, limits, which joints are R, the column scale of the
-    task Jacobian (L for T joints), and the R joints without limits."""
-    entry = _CONSTANTS.get(id(machine))
-    if entry is not None and entry[0]() is machine:
-        return entry[1]
+    """``(L, lo, hi, rot, col_scale, free)`` of ``machine``, kept in its compiled
+    state: its characteristic length, limits, which joints are R, the column scale
+    of the task Jacobian (L for T joints), and the R joints without limits."""
+    return compiled(machine).part("constants", lambda: _make_constants(machine))
+
+
+def _make_constants(machine: Machine) -> tuple:
     from ..singularity.measures import characteristic_length
     L = characteristic_length(machine)
     lim = limits_of(machine)
@@ -61,8 +59,6 @@ def _constants(machine: Machine) -> tuple:
     value = (L, lo, hi, rot, np.where(rot, 1.0, L), free)
     for arr in value[1:]:
         arr.flags.writeable = False
-    key = id(machine)
-    _CONSTANTS[key] = (weakref.ref(machine, lambda _ref: _CONSTANTS.pop(key, None)), value)
     return value
 
 

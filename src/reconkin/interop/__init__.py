@@ -11,7 +11,7 @@
   a Pinocchio model and the frame id of the tool.
 
 ``to_urdf``, ``to_rtb`` and ``to_pinocchio`` are also methods of
-:class:`~reconkin.model.Machine`. A peer library that is not installed gives a
+:class:`~reconkin.Machine`. A peer library that is not installed gives a
 one-line :class:`~reconkin.errors.MachineError` naming the extra to install.
 
 Examples

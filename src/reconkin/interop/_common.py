@@ -17,7 +17,8 @@ from types import ModuleType
 import numpy as np
 
 from ..errors import MachineError
-from ..model import Machine
+from ..compiled_state import compiled
+from ..model import MachineModel as Machine
 
 __all__ = ["require", "row_matrix", "fixed_parts", "placements", "SI_SCALE", "si_scale",
            "clean"]
@@ -68,9 +69,8 @@ def fixed_parts(machine: Machine, scale: float = 1.0) -> list[np.ndarray]:
 def placements(machine: Machine, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """The base and tool placements as 4×4 arrays (identity when absent), lengths
     multiplied by ``scale``."""
-    from ..api import _frames
     out = []
-    for T in _frames(machine):
+    for T in compiled(machine).frames:
         T = np.eye(4) if T is None else np.array(T, dtype=float)
         T[:3, 3] *= scale
         out.append(T)

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import MachineError
 from ..frames import rotation_log, skew
-from ..model import Machine, short_repr
+from ..model import MachineModel as Machine, short_repr
 from ..transforms import fkine_all
 from ._common import SI_SCALE, placements
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import MachineError
-from ..model import Machine, real_numbers
+from ..model import MachineModel as Machine, real_numbers
 from ._common import fixed_parts, placements, require
 
 __all__ = ["to_pinocchio", "configuration"]

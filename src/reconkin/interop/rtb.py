@@ -1,7 +1,7 @@
 """The Robotics Toolbox for Python (``roboticstoolbox-python``, the ``rtb`` extra).
 
 :func:`to_rtb` builds a ``DHRobot``: a standard machine of ``RevoluteDH`` and
-``PrismaticDH`` links, a modified one (:attr:`~reconkin.model.Machine.convention`
+``PrismaticDH`` links, a modified one (:attr:`~reconkin.Machine.convention`
 ``"modified"``) of ``RevoluteMDH`` and ``PrismaticMDH`` links from its table as
 written. The table value of the joint variable is the link's ``offset`` (θ for an R
 joint, d for a T joint), limits become ``qlim`` (radians, the machine's length unit),
@@ -20,7 +20,8 @@ import numpy as np
 
 from ..errors import MachineError
 from ..frames import rotation_to_rpy
-from ..model import Joint, Machine, Placement
+from ..machine import Machine
+from ..model import Joint, Placement
 from ._common import clean, placements, require
 
 __all__ = ["to_rtb", "from_rtb"]
@@ -55,7 +56,7 @@ def to_rtb(machine: Machine):
     if machine.convention == "modified":
         rows, revolute, prismatic = machine.modified.joints, rtb.RevoluteMDH, rtb.PrismaticMDH
         base = np.eye(4) if machine.modified.base is None else placements(
-            Machine(machine.name, machine.joints, angle_unit=machine.angle_unit,
+            type(machine)(machine.name, machine.joints, angle_unit=machine.angle_unit,
                     base=machine.modified.base))[0]
     else:
         rows, revolute, prismatic = machine.joints, rtb.RevoluteDH, rtb.PrismaticDH
@@ -136,8 +137,7 @@ def from_rtb(robot, *, length_unit: str = "m", angle_unit: str = "rad",
     source = f"Robotics Toolbox model {robot.name}" + (
         f" ({robot.manufacturer})" if getattr(robot, "manufacturer", "") else "")
     if robot.mdh:
-        from ..convention import from_modified
-        return from_modified(title, joints, source=source, length_unit=length_unit,
-                             angle_unit=angle_unit, base=base, tool=tool)
+        return Machine.from_modified(title, joints, source=source, length_unit=length_unit,
+                                     angle_unit=angle_unit, base=base, tool=tool)
     return Machine(title, tuple(joints), source=source, length_unit=length_unit,
                    angle_unit=angle_unit, base=base, tool=tool)

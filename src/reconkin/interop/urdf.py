@@ -61,7 +61,8 @@ import numpy as np
 
 from ..errors import MachineError
 from ..frames import placement_matrix, rotation_to_rpy
-from ..model import MAX_LENGTH, Joint, Machine, Placement, short_repr
+from ..machine import Machine
+from ..model import MAX_LENGTH, Joint, Placement, short_repr
 from ._common import SI_SCALE, clean, fixed_parts, placements, si_scale
 from ._residual import UrdfResidual, residual
 

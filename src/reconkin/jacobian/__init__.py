@@ -22,7 +22,7 @@ import numpy as np
 
 from ..algebra import FLOAT, sympy_algebra
 from ..kinematics import jacobian_columns
-from ..model import Machine
+from ..model import MachineModel as Machine
 from ..options import check_frame, check_geometry, check_method
 from ..transforms import joint_weights, numeric_links, symbolic_link_values
 from .frames import base_to_ee, ee_to_base

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..algebra import FLOAT, sympy_algebra
 from ..kinematics import Link, newton_euler_columns
-from ..model import Machine
+from ..model import MachineModel as Machine
 from ..transforms import joint_weights, numeric_links, symbolic_link_values
 
 if TYPE_CHECKING:

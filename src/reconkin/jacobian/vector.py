@@ -19,7 +19,7 @@ import numpy as np
 
 from ..algebra import FLOAT, sympy_algebra
 from ..kinematics import Frame, vector_columns
-from ..model import Machine
+from ..model import MachineModel as Machine
 from ..transforms import chain_frames, joint_weights, symbolic_chain
 
 if TYPE_CHECKING:

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import MachineError
-from ..model import Machine
+from ..machine import Machine
 from ..path import PathResult, follow
 from ..tasks import check_task
 

@@ -26,7 +26,7 @@ from typing import Callable, Iterable, Sequence
 import numpy as np
 
 from ..errors import MachineError
-from ..model import Machine
+from ..machine import Machine
 from ..tasks import check_task
 from .evaluation import Evaluation, evaluate
 

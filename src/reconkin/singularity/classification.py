@@ -39,7 +39,7 @@ import numpy as np
 
 from ..algebra import FLOAT
 from ..kinematics import vector_columns
-from ..model import Machine
+from ..model import MachineModel as Machine
 from ..transforms import joint_weights
 from .checks import _rank_ratio, _task_jacobian
 from .determinants import has_spherical_wrist

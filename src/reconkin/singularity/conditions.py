@@ -83,7 +83,7 @@ import numpy as np
 import sympy as sp
 
 from ..errors import MachineError
-from ..model import Machine
+from ..model import MachineModel as Machine
 from ..options import check_geometry, check_singularity_method
 from ..tasks import check_task, task_rows
 from ..transforms import joint_symbols

@@ -28,7 +28,7 @@ from .. import memory
 from ..display import one_line
 from ..errors import MachineError
 from ..files import atomic_write
-from ..model import MAX_ANGLE, MAX_LENGTH, Machine, real_numbers
+from ..model import MAX_ANGLE, MAX_LENGTH, MachineModel as Machine, real_numbers
 from ..options import check_option, short_repr
 from ..transforms import joint_symbols
 from .measures import MEASURES, characteristic_length, check_length, measure

@@ -26,19 +26,19 @@ tool point: the last DH frame's origin when the machine has no ``[base]`` or ``[
 
 from __future__ import annotations
 
-import weakref
-
 import numpy as np
 
 from .. import memory
 from ..errors import MachineError
 from ..jacobian import numeric_jacobian
 from ..kernels import jacobian_batch
-from ..model import MAX_LENGTH, Machine, real_numbers
+from ..compiled_state import compiled
+from ..model import MAX_LENGTH, MachineModel as Machine, real_numbers
 from ..options import check_option, short_repr
 
 __all__ = ["characteristic_length", "check_length", "scaled_jacobian", "singular_values",
-           "manipulability", "condition_number", "sigma_min", "MEASURES", "measure"]
+           "manipulability", "condition_number", "sigma_min", "MEASURES", "measure",
+           "fast_measures"]
 
 
 _METRE = {"m": 1.0, "dm": 10.0, "cm": 100.0, "mm": 1000.0, "um": 1e6, "µm": 1e6,
@@ -100,23 +100,51 @@ def check_length(machine: Machine, length: float | None) -> float:
     return float(length)
 
 
-_SCALES: dict[int, tuple] = {}     # id(machine) -> (weakref, length, scale (6, n))
+#: Most characteristic lengths whose scales a machine's compiled state keeps.
+_SCALES_KEPT = 16
 
 
 def _scale(machine: Machine, length: float | None) -> np.ndarray:
     """The entrywise scale of the Jacobian, shape ``(6, n)``: ``1/L`` on the linear
-    rows, times ``L`` on the columns of T joints; kept per machine object."""
-    entry = _SCALES.get(id(machine))
-    if (entry is not None and entry[0]() is machine and type(entry[1]) is type(length)
-            and entry[1] == length):
-        return entry[2]
+    rows, times ``L`` on the columns of T joints; kept in the machine's compiled
+    state (:func:`reconkin.compiled`) for each ``length`` asked for."""
+    kept = compiled(machine).part("scales", dict)
+    key = (type(length), length)
+    scale = kept.get(key)
+    if scale is not None:
+        return scale
     L = check_length(machine, length)
     rows = np.array([[1.0 / L]] * 3 + [[1.0]] * 3)
     scale = rows * np.array([1.0 if row.rot else L for row in machine.dh])
     scale.flags.writeable = False
-    key = id(machine)
-    _SCALES[key] = (weakref.ref(machine, lambda _ref: _SCALES.pop(key, None)), length, scale)
+    if len(kept) < _SCALES_KEPT:
+        kept[key] = scale
     return scale
+
+
+def fast_measures(machine: Machine) -> "tuple | None":
+    """``(extension, L, rtol)``: the compiled extension with the one-pose measures
+    (``manip``, ``cond``) once the machine's compiled kernels are loaded (kept in its
+    compiled state), the characteristic length and the singular threshold of the
+    condition number; ``()`` for a machine with a base or tool (measured at the tool
+    point: the checked path); else None, after counting the call towards the
+    kernels' build (:mod:`reconkin.kernels`)."""
+    state = compiled(machine)
+    fast = state.fast_measures
+    if fast is not None:
+        return fast
+    if machine.has_frames:
+        state.install_measures(())
+        return ()
+    from .. import kernels, native
+    if kernels.auto_kernel(machine, "vector", "base") is None:
+        return None
+    lib = native.loaded(machine)
+    if lib is None or lib.extension is None:
+        return None
+    state.install_measures((lib.extension, float(characteristic_length(machine)),
+                            SINGULAR_RTOL))
+    return state.fast_measures
 
 
 def scaled_jacobian(machine: Machine, J: np.ndarray, length: float | None = None

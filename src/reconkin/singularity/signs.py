@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from ..model import Machine
+from ..model import MachineModel as Machine
 from ..transforms import joint_symbols
 from .report import Condition, NonvanishingFactor
 

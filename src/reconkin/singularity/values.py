@@ -25,7 +25,7 @@ import sympy as sp
 from ..errors import MachineError
 from ..options import check_option, short_repr
 from ..poses import sample_poses
-from ..model import Joint, Machine
+from ..model import Joint, MachineModel as Machine
 from ..transforms import exact_row, geometry_symbols, joint_symbols
 from .polys import GEOMETRY_KINDS, PolyChain
 
@@ -105,8 +105,8 @@ def _instances(machine: Machine, pc: PolyChain, count: int, rng) -> list[_Instan
                   if machine.angle_unit == "rad" or not machine.has_frames
                   else {"base": _in_radians(machine.base, machine.angle_unit),
                         "tool": _in_radians(machine.tool, machine.angle_unit)})
-        inst = Machine(machine.name, tuple(joints), machine.source, machine.length_unit,
-                       "rad", **frames)
+        inst = type(machine)(machine.name, tuple(joints), machine.source,
+                             machine.length_unit, "rad", **frames)
         out.append(_Instance(inst, values, _scale(inst)))
     return out
 
