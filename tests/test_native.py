@@ -207,3 +207,35 @@ def test_a_spoiled_index_is_not_followed(fresh, spoil):
     kernels.clear_cache()
     assert native.from_disk(m) is None and native.loaded(m) is None
     assert _close(m.jacobian(np.full(6, 0.3), backend="c"), numeric_jacobian(m, np.full(6, 0.3)))
+
+
+_CHECKED = ("import numpy as np, reconkin; m = reconkin.load('pa10-6c'); "
+            "m.jacobian_batch(np.zeros((2, 6)), backend='c'); "
+            "k = reconkin.kernels.get_kernel(m, backend='c'); "
+            "print(k.checked_before, sorted(reconkin.native.library(m).checked))")
+
+
+def test_a_library_is_checked_against_the_reference_once(fresh):
+    """The first process checks the kernel it uses and records it with the library's
+    digest; a later one that loads the same file (its digest verified) does not
+    check it again; a record whose digest is not the file's counts for nothing."""
+    first = _python(_CHECKED).stdout.split()
+    again = _python(_CHECKED).stdout.split()
+    assert first[0] == "False" and "'jvb']" in first[-1]
+    assert again[0] == "True"
+    for index in (fresh / "cache").glob("rk_*.index"):
+        text = index.read_text()
+        digest = text.split('"digest": "')[1][:64]
+        index.write_text(text.replace(digest, "0" * 64))
+    assert _python(_CHECKED).stdout.split()[0] == "False"
+
+
+def test_a_forged_check_record_is_not_followed(fresh):
+    """An index whose list of checked kernels names what is not a kernel is ignored
+    as a whole (the library is made from its source, and checked)."""
+    _python(_CHECKED)
+    for index in (fresh / "cache").glob("rk_*.index"):
+        index.write_text(index.read_text().replace('"checked": ["jvb"]',
+                                                   '"checked": ["jvb", "evil"]'))
+    out = _python(_CHECKED).stdout.split()
+    assert out[0] == "False"

@@ -31,7 +31,7 @@ from .kernel_cache import (DEFAULT_CFLAGS, Opened, _check_same, _cpu_info, _Dist
                            _folder_problem, _open_trusted, _verified, cache_dir,
                            compiler_flags)
 
-__all__ = ["quick_key", "record", "indexed_library"]
+__all__ = ["quick_key", "record", "indexed_library", "recorded_info"]
 
 _INDEX_NAME = re.compile(r"rk_[0-9a-f]{32}\.so")
 
@@ -108,6 +108,14 @@ def _read_index(folder: Path, quick: str) -> "tuple[str, dict] | None":
             and isinstance(info, dict)):
         return None
     return name, info
+
+
+def recorded_info(path: Path, quick: str) -> "dict | None":
+    """The info recorded under ``quick`` for the library ``path`` (just given by
+    :func:`~reconkin.kernel_cache.opened_library`, so verified), None when the record
+    is missing, not trusted, or names another library."""
+    found = _read_index(path.parent, quick)
+    return found[1] if found is not None and found[0] == path.name else None
 
 
 @contextlib.contextmanager

@@ -112,9 +112,15 @@ class CKernel(Kernel):
         self.library_path = lib.path
         self.source = lib.path.with_suffix(".c")
         self._lib, self._name = lib, name
+        self.checked_before = name in lib.checked
         self._one = lib.one[name]
         self._fast = getattr(lib.extension, name, None) if lib.extension is not None else None
         return self
+
+    def record_checked(self) -> None:
+        """Note in its library that this kernel agreed with the reference
+        (:meth:`reconkin.native.NativeLibrary.record_checked`)."""
+        self._lib.record_checked(self._name)
 
     def evaluate(self, Q: np.ndarray, out: np.ndarray, chunk: int = DEFAULT_CHUNK, *,
                  reused: bool = False) -> None:

@@ -129,11 +129,14 @@ def get_kernel(machine: Machine, kind: str = "jacobian", method: str = "vector",
         if kernel is None:
             if backend == "c":
                 kernel = CKernel.of(machine, kind, method, frame)
+                if not kernel.checked_before:      # this library file, checked once
+                    verify_kernel(kernel, machine)
+                    kernel.record_checked()
             else:
                 from .codegen import cse_form
                 kernel = NumpyKernel(cse_form(machine, kind=kind, method=method,
                                               frame=frame))
-            verify_kernel(kernel, machine)
+                verify_kernel(kernel, machine)
             _KERNELS[key] = kernel
             if backend == "c":
                 global _generation

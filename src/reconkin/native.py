@@ -113,11 +113,16 @@ class NativeLibrary:
         Operation counts of each kernel (:func:`reconkin.cemit.operation_count`).
     extension : module or None
         The CPython extension (single calls), when the headers were found.
+    checked : frozenset of str
+        The kernels (names of :data:`~reconkin.native_source.KERNELS`) already
+        checked against the reference, by this process or, for this very file (its
+        SHA-256 digest verified at the load), by an earlier one
+        (:meth:`record_checked`).
     """
 
     def __init__(self, machine: Machine) -> None:
         from .kernel_cache import find_compiler, opened_library
-        from .kernel_index import record
+        from .kernel_index import record, recorded_info
         self.n = machine.n
         text, module, self.counts = source(machine)
         compiler, flags = find_compiler(), _python_flags()
@@ -125,8 +130,13 @@ class NativeLibrary:
                             default_flags=OPT_FLAGS) as opened:
             self.path = opened.path
             self._load(opened, module, flags)
-        record(self.path, quick_key(machine, compiler, flags),
-               {"module": module, "counts": self.counts})
+        self._quick = quick_key(machine, compiler, flags)
+        before = recorded_info(self.path, self._quick)
+        before = None if before is None else _index_info(before, self.path)
+        self.checked = before[2] if before is not None and before[0] == module else frozenset()
+        self._info = {"module": module, "counts": self.counts,
+                      "checked": sorted(self.checked), "digest": _digest(self.path)}
+        record(self.path, self._quick, self._info)
 
     @classmethod
     def indexed(cls, machine: Machine) -> "NativeLibrary | None":
@@ -143,14 +153,30 @@ class NativeLibrary:
         from .kernel_index import indexed_library
         flags = _python_flags()
         with indexed_library(quick_key(machine, find_compiler(), flags)) as found:
-            info = None if found is None else _index_info(found[1])
+            info = None if found is None else _index_info(found[1], found[0].path)
             if info is None:
                 return None
             self = cls.__new__(cls)
             self.n, self.counts = machine.n, info[1]
             self.path = found[0].path
             self._load(found[0], info[0], flags)
+            self.checked = info[2]
+            self._quick = quick_key(machine, find_compiler(), flags)
+            self._info = {"module": info[0], "counts": info[1],
+                          "checked": sorted(info[2]), "digest": _digest(self.path)}
         return self
+
+    def record_checked(self, name: str) -> None:
+        """Note that kernel ``name`` agreed with the reference, in :attr:`checked` and
+        in the library's index record, so that a later process that loads this file
+        (the same SHA-256 digest) does not check it again."""
+        from .kernel_index import record
+        with _lock:
+            if name in self.checked:
+                return
+            self.checked = self.checked | {name}
+            self._info = {**self._info, "checked": sorted(self.checked)}
+            record(self.path, self._quick, self._info)
 
     def _load(self, opened, module: str, flags) -> None:
         lib = opened.cdll(*(f"rk_{k}_{kind}" for k in KERNELS for kind in ("split", "one")))
@@ -229,17 +255,34 @@ def quick_key(machine: Machine, compiler: list[str],
 _MODULE = re.compile(r"rk_[0-9a-f]{20}")
 
 
-def _index_info(info: dict) -> "tuple[str, dict] | None":
-    """``(module name, operation counts)`` from the info recorded with a library,
-    None unless it is of the form :class:`NativeLibrary` records."""
+def _digest(path: Path) -> str:
+    """The SHA-256 digest recorded beside the library ``path`` (verified against the
+    file when it was opened), "" when it cannot be read."""
+    try:
+        return (path.parent / f"{path.name}.sha256").read_text("ascii").split()[0]
+    except (OSError, ValueError, IndexError):
+        return ""
+
+
+def _index_info(info: dict, path: Path) -> "tuple[str, dict, frozenset] | None":
+    """``(module name, operation counts, kernels checked)`` from the info recorded
+    with the library ``path``, None unless it is of the form :class:`NativeLibrary`
+    records. The kernels checked count only for the file they were checked in (the
+    digest recorded with them is that of ``path``)."""
     module, counts = info.get("module"), info.get("counts")
+    checked = info.get("checked", [])
+    if not (isinstance(checked, list) and all(name in KERNELS for name in checked)):
+        return None
+    digest = _digest(path)
+    if not digest or info.get("digest") != digest:
+        checked = []
     if not (isinstance(module, str) and _MODULE.fullmatch(module)
             and isinstance(counts, dict) and set(counts) == set(KERNELS)
             and all(isinstance(c, dict) and all(isinstance(k, str) and type(v) is int
                                                 for k, v in c.items())
                     for c in counts.values())):
         return None
-    return module, counts
+    return module, counts, frozenset(checked)
 
 
 def from_disk(machine: Machine) -> "NativeLibrary | None":
