@@ -80,6 +80,11 @@ class Expr:
             return -self
         return self.out.temp(f"{self.code} * {other.code}", "*")
 
+    def __rmul__(self, other: float) -> "Expr":
+        """``number · self``: a known number (a joint type's weight) times an
+        expression."""
+        return self.out.const(other) * self
+
     def __neg__(self) -> "Expr":
         if self.value is not None:
             return self.out.const(-self.value)

@@ -30,7 +30,8 @@ import numpy as np
 from .errors import MachineError
 from .files import file_kind
 from .convention import from_modified
-from .model import (ANGLE_UNITS, CONVENTIONS, JOINT_TYPES, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH, Joint,
+from .joint_types import joint_type
+from .model import (ANGLE_UNITS, CONVENTIONS, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH, Joint,
                     Machine, Placement, _finite_number, _number_list, check_qlim,
                     short_repr)
 
@@ -340,8 +341,10 @@ def _joint(row: dict, i: int, angle_unit: str, fail, length_unit: str = "") -> J
     for key in _JOINT_KEYS:
         if key not in row:
             raise fail(f"missing key {key!r}", i)
-    if not isinstance(row["type"], str) or row["type"] not in JOINT_TYPES:
-        raise fail(f"'type' must be 'R' or 'T', got {short_repr(row['type'])}", i, "type")
+    try:
+        joint_type(row["type"], "'type'")
+    except MachineError as exc:
+        raise fail(str(exc), i, "type") from None
     for key in _JOINT_KEYS[1:]:
         bound, unit = ((MAX_ANGLE, f" {angle_unit}") if key in ("theta", "alpha")
                        else (MAX_LENGTH, f" {length_unit}" if length_unit.strip() else ""))

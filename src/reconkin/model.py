@@ -12,7 +12,8 @@ equation 1, named in its text but not printed there), standard DH:
 The joint variable ``q_i`` adds to the table value: ``θ_i = q_i + θ_table`` for a
 rotational joint (type ``"R"``), ``d_i = q_i + d_table`` for a translational joint
 (type ``"T"``); this is the paper's ``R_i θ_i + T_i θ_DHi`` and ``R_i d_DHi + T_i d_i``
-(Table 1, equation 3) with the table values as offsets.
+(Table 1, equation 3) with the table values as offsets. A joint's letter names a
+:class:`~reconkin.joint_types.JointType` (:attr:`Joint.kind`), which says so.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import numpy as np
 
 from .display import Tabular, machine_repr, machine_table
 from .errors import MachineError
+from .joint_types import JointType, joint_type
 from .options import FRAMES, METHODS, short_repr
 
 __all__ = ["Joint", "Machine", "Placement", "ModifiedTable", "DHRow", "JOINT_TYPES",
@@ -34,6 +36,8 @@ __all__ = ["Joint", "Machine", "Placement", "ModifiedTable", "DHRow", "JOINT_TYP
            "MAX_JOINTS", "MAX_LENGTH", "MAX_ANGLE", "check_text", "short_repr",
            "real_numbers", "reduced_radians"]
 
+#: The letters of the built-in joint types (:func:`reconkin.joint_types.letters` also
+#: lists the registered ones).
 JOINT_TYPES = ("R", "T")
 ANGLE_UNITS = ("deg", "rad")
 #: The DH conventions a table may be written in: standard (``A_i = Rz(θ_i) Tz(d_i)
@@ -89,13 +93,14 @@ def _number_list(value: object, what: str, length: int, bound: float,
     return items
 
 
-def check_qlim(value: object, joint_type: str, angle_unit: str, length_unit: str = ""
+def check_qlim(value: object, letter: str, angle_unit: str, length_unit: str = ""
                ) -> tuple:
-    """A joint's ``qlim = [lo, hi]`` as a tuple (``lo <= hi``, finite; the angle unit
-    for an R joint, the length unit for a T joint), or MachineError."""
-    unit = f" {angle_unit}" if joint_type == "R" else (f" {length_unit}"
-                                                       if length_unit.strip() else "")
-    bound = MAX_ANGLE if joint_type == "R" else MAX_LENGTH
+    """A joint's ``qlim = [lo, hi]`` as a tuple (``lo <= hi``, finite; in the angle
+    unit or the length unit, as the joint type ``letter`` says), or MachineError."""
+    rotational = joint_type(letter).is_rotational
+    unit = f" {angle_unit}" if rotational else (f" {length_unit}"
+                                                if length_unit.strip() else "")
+    bound = MAX_ANGLE if rotational else MAX_LENGTH
     lo, hi = _number_list(value, "'qlim'", 2, bound, unit)
     if not lo <= hi:
         raise MachineError(f"'qlim' must be [lo, hi] with lo <= hi, got "
@@ -182,10 +187,12 @@ class Joint:
 
     Parameters
     ----------
-    type : {"R", "T"}
+    type : {"R", "T"} or a registered letter
         ``"R"`` rotational (the joint variable adds to θ), ``"T"`` translational
         (the joint variable adds to d). The paper's ``R_i = 1, T_i = 0`` and
-        ``R_i = 0, T_i = 1`` (equation 3).
+        ``R_i = 0, T_i = 1`` (equation 3). The letter names a
+        :class:`~reconkin.joint_types.JointType` (:attr:`kind`); see
+        :func:`reconkin.joint_types.register` for others.
     theta : float
         θ of the table, in ``angle_unit``: the offset added to q for an R joint, the
         fixed angle of a T joint.
@@ -222,8 +229,7 @@ class Joint:
     qlim: "tuple[float, float] | None" = None
 
     def __post_init__(self) -> None:
-        if not isinstance(self.type, str) or self.type not in JOINT_TYPES:
-            raise MachineError(f"joint 'type' must be 'R' or 'T', got {short_repr(self.type)}")
+        joint_type(self.type)
         if not isinstance(self.angle_unit, str) or self.angle_unit not in ANGLE_UNITS:
             raise MachineError(f"'angle_unit' must be 'deg' or 'rad', got "
                                f"{short_repr(self.angle_unit)}")
@@ -249,9 +255,14 @@ class Joint:
         return (lo, hi)
 
     @property
+    def kind(self) -> JointType:
+        """The joint type the letter :attr:`type` names."""
+        return joint_type(self.type)
+
+    @property
     def is_rotational(self) -> bool:
-        """True for an R joint (the paper's R_i = 1)."""
-        return self.type == "R"
+        """True when the joint variable is an angle (an R joint: the paper's R_i = 1)."""
+        return self.kind.is_rotational
 
     @property
     def theta_rad(self) -> float:

@@ -75,7 +75,8 @@ _LOOKED: set = set()                 # tables looked for on disk (from_disk)
 
 
 def _table(machine: Machine) -> tuple:
-    return tuple(machine.dh)
+    """What a library depends on: each row and its joint type's weights (eq. 3)."""
+    return tuple((row, j.kind.weights) for row, j in zip(machine.dh, machine.joints))
 
 
 #: The kernels never read ``errno``: without it, gcc may drop the sine and cosine of an
@@ -203,7 +204,7 @@ def _extra_flags(python_flags: "list[str] | None") -> tuple[str, ...]:
 #: The modules whose code writes a library's C (their files' digest is part of its
 #: :func:`quick_key`): read as files, not imported.
 _WRITERS = ("native.py", "native_source.py", "cemit.py", "kinematics.py", "algebra.py",
-            "transforms.py", "codegen/sincos.py")
+            "transforms.py", "joint_types.py", "codegen/sincos.py")
 
 
 @lru_cache(maxsize=1)

@@ -19,6 +19,7 @@ import hashlib
 import math
 
 from .cemit import Lines, operation_count
+from .joint_types import link_parameters
 from .kinematics import chain, jacobian_columns
 from .model import Machine
 
@@ -34,19 +35,18 @@ KERNELS = {"fk": ("fkine", None, None),
 
 def _links(machine: Machine, out: Lines, precomputed: bool = False) -> list:
     """The links (C, S, d, a, Ks, Kc) of eq. 1 as C expressions of ``q[i]``: the joint
-    variable added to θ (R) or d (T), as :func:`reconkin.transforms.numeric_links`.
-    ``precomputed``: the cosine and sine of joint i's angle are read from ``cs[i*RB]``
-    and ``sn[i*RB]`` (a batch computes them for a block of rows at once)."""
+    variable added as the joint's type says, as :func:`reconkin.transforms.numeric_links`.
+    ``precomputed``: the cosine and sine of a rotational joint's angle are read from
+    ``cs[i*RB]`` and ``sn[i*RB]`` (a batch computes them for a block of rows at once)."""
     links = []
-    for i, (rot, th, d, a, ca, sa) in enumerate(machine.dh):
+    for i, (joint, (rot, th, d, a, ca, sa)) in enumerate(zip(machine.joints, machine.dh)):
         q = out.name(f"q[{i}]")
-        if rot and precomputed:
-            C, S, D = out.name(f"cs[{i} * RB]"), out.name(f"sn[{i} * RB]"), out.const(d)
-        elif rot:
-            angle = out.const(th) + q
-            C, S, D = out.call("cos", angle), out.call("sin", angle), out.const(d)
+        if rot and precomputed:     # θ not needed (a zero angle records no operation)
+            _, D = link_parameters(joint.kind, out.zero, out.const(d), q)
+            C, S = out.name(f"cs[{i} * RB]"), out.name(f"sn[{i} * RB]")
         else:
-            C, S, D = out.const(math.cos(th)), out.const(math.sin(th)), out.const(d) + q
+            angle, D = link_parameters(joint.kind, out.const(th), out.const(d), q)
+            C, S = out.call("cos", angle), out.call("sin", angle)
         links.append((C, S, D, out.const(a), out.const(sa), out.const(ca)))
     return links
 

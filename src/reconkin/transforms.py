@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .algebra import FLOAT, Algebra, sympy_algebra
+from .joint_types import link_parameters
 from .kinematics import Frame, Link, chain, link_transform
 from .model import Joint, Machine
 from .options import GEOMETRIES as _GEOMETRIES, check_geometry
@@ -42,29 +43,25 @@ GEOMETRIES = _GEOMETRIES
 def numeric_links(machine: Machine, q, alg: Algebra = FLOAT) -> list[Link]:
     """The links ``(C, S, d, a, Ks, Kc)`` of the table at ``q`` (the inputs of eq. 1).
 
-    The joint variable adds to θ (R joint) or d (T joint). With :data:`FLOAT`, ``q`` is
-    a checked ``(n,)`` sequence of floats; with :data:`~reconkin.algebra.ARRAY`, ``q``
+    The joint variable enters θ and d as the joint's type says
+    (:func:`~reconkin.joint_types.link_parameters`). With :data:`FLOAT`, ``q`` is a
+    checked ``(n,)`` sequence of floats; with :data:`~reconkin.algebra.ARRAY`, ``q``
     may be an ``(n, N)`` array (one row per joint), giving links of arrays ``(N,)``.
     """
     cos, sin = alg.cos, alg.sin
     if alg is FLOAT and isinstance(q, np.ndarray):
         q = q.tolist()                         # Python floats: faster scalar arithmetic
     out = []
-    for (rot, th, d, a, ca, sa), qi in zip(machine.dh, q):
-        if rot:
-            th = th + qi
-        else:
-            d = d + qi
+    for joint, (_, th, d, a, ca, sa), qi in zip(machine.joints, machine.dh, q):
+        th, d = link_parameters(joint.kind, th, d, qi)
         out.append((cos(th), sin(th), d, a, sa, ca))
     return out
 
 
-_ROTATIONAL, _TRANSLATIONAL = (1, 0), (0, 1)
-
-
-def joint_weights(machine: Machine) -> list[tuple[int, int]]:
-    """``(R_i, T_i)`` of every joint (the paper's eq. 3): (1, 0) for R, (0, 1) for T."""
-    return [_ROTATIONAL if row.rot else _TRANSLATIONAL for row in machine.dh]
+def joint_weights(machine: Machine) -> list[tuple]:
+    """``(R_i, T_i)`` of every joint (the paper's eq. 3): (1, 0) for R, (0, 1) for T,
+    the :attr:`~reconkin.joint_types.JointType.weights` of its type in general."""
+    return [joint.kind.weights for joint in machine.joints]
 
 
 def link_frames(machine: Machine, q) -> list[Frame]:
@@ -274,12 +271,8 @@ def exact_row(joint: Joint) -> dict[str, "sp.Expr"]:
 def _link_parameters(joint: Joint, i: int, q: "sp.Symbol", geometry: str):
     """(θ, d, a, Ks, Kc) of row i with its joint variable ``q`` added."""
     row = geometry_symbols(i) if check_geometry(geometry) == "symbolic" else exact_row(joint)
-    theta, d, a, Ks, Kc = (row[k] for k in ("theta", "d", "a", "Ks", "Kc"))
-    if joint.is_rotational:
-        theta = theta + q
-    else:
-        d = d + q
-    return theta, d, a, Ks, Kc
+    theta, d = link_parameters(joint.kind, row["theta"], row["d"], q)
+    return theta, d, row["a"], row["Ks"], row["Kc"]
 
 
 def symbolic_link_values(machine: Machine, geometry: str = "numeric") -> list[Link]:
