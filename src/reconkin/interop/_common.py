@@ -16,10 +16,12 @@ from types import ModuleType
 
 import numpy as np
 
+from ..algebra import FLOAT
 from ..errors import MachineError
+from ..kinematics import link_transform
 from ..model import Machine
 
-__all__ = ["require", "row_matrix", "fixed_parts", "placements", "SI_SCALE", "si_scale",
+__all__ = ["require", "fixed_parts", "placements", "SI_SCALE", "si_scale",
            "clean"]
 
 #: Metres per unit of the length units a URDF can be written from.
@@ -51,18 +53,16 @@ def _trig(angle: float) -> tuple[float, float]:
     return (0.0 if abs(c) < 1e-15 else c), (0.0 if abs(s) < 1e-15 else s)
 
 
-def row_matrix(theta: float, d: float, a: float, ca: float, sa: float) -> np.ndarray:
-    """``Rz(θ) · Tz(d) · Tx(a) · Rx(α)`` from θ (rad), d, a, cos α, sin α; 4×4."""
-    ct, st = _trig(theta)
-    return np.array([[ct, -st * ca, st * sa, a * ct],
-                     [st, ct * ca, -ct * sa, a * st],
-                     [0.0, sa, ca, d],
-                     [0.0, 0.0, 0.0, 1.0]]) + 0.0
-
-
 def fixed_parts(machine: Machine, scale: float = 1.0) -> list[np.ndarray]:
-    """``F_i = A_i(0)`` of every row (4×4), lengths multiplied by ``scale``."""
-    return [row_matrix(r.theta, r.d * scale, r.a * scale, r.ca, r.sa) for r in machine.dh]
+    """``F_i = A_i(0)`` of every row (4×4; eq. 1, :func:`reconkin.kinematics.link_transform`),
+    lengths multiplied by ``scale``."""
+    out = []
+    for r in machine.dh:
+        F = np.eye(4)
+        F[:3, :] = np.reshape(link_transform((*_trig(r.theta), r.d * scale, r.a * scale,
+                                              r.sa, r.ca), FLOAT), (3, 4))
+        out.append(F + 0.0)
+    return out
 
 
 def placements(machine: Machine, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
