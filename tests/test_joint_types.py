@@ -98,7 +98,11 @@ def test_register_refuses_a_taken_letter_and_bad_weights():
         reconkin.Joint("H")
 
 
-def test_a_type_without_a_urdf_joint_is_refused_in_one_line(helical, tmp_path):
-    m = _machine()
-    with pytest.raises(reconkin.MachineError, match="joint 2: type 'H' .*no URDF joint"):
-        reconkin.to_urdf(m)
+@pytest.mark.parametrize("convert, peer", [("to_urdf", "URDF"), ("to_pinocchio", "Pinocchio"),
+                                           ("to_rtb", "Robotics Toolbox")])
+def test_a_type_without_a_peer_joint_is_refused_in_one_line(helical, convert, peer):
+    if convert != "to_urdf":
+        pytest.importorskip("pinocchio" if convert == "to_pinocchio" else "roboticstoolbox")
+    with pytest.raises(reconkin.MachineError,
+                       match=f"joint 2: type 'H' \\(helical\\) has no {peer} joint$"):
+        getattr(reconkin.interop, convert)(_machine())

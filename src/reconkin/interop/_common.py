@@ -19,9 +19,9 @@ import numpy as np
 from ..algebra import FLOAT
 from ..errors import MachineError
 from ..kinematics import link_transform
-from ..model import Machine
+from ..model import Joint, Machine
 
-__all__ = ["require", "fixed_parts", "placements", "SI_SCALE", "si_scale",
+__all__ = ["require", "peer_joint", "fixed_parts", "placements", "SI_SCALE", "si_scale",
            "clean"]
 
 #: Metres per unit of the length units a URDF can be written from.
@@ -36,6 +36,20 @@ def require(module: str, extra: str, what: str) -> ModuleType:
         raise MachineError(f"{what} needs the {module!r} package ({type(exc).__name__}: "
                            f"{exc}); install it with: pip install 'reconkin[{extra}]'"
                            ) from None
+
+
+#: The peers a joint type names its joint in (:class:`reconkin.joint_types.JointType`).
+PEERS = {"urdf": "URDF", "pinocchio": "Pinocchio", "toolbox": "Robotics Toolbox"}
+
+
+def peer_joint(joint: Joint, i: int, peer: str, what: str) -> str:
+    """The name of joint ``i``'s type in ``peer`` (a key of :data:`PEERS`: ``"revolute"``
+    for an R joint in a URDF), or a one-line MachineError naming ``what``."""
+    name = getattr(joint.kind, peer)
+    if name is None:
+        raise MachineError(f"{what}: joint {i}: type {joint.type!r} ({joint.kind.name}) "
+                           f"has no {PEERS[peer]} joint")
+    return name
 
 
 def si_scale(length_unit: str, what: str) -> float:

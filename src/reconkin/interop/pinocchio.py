@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import MachineError
 from ..model import Machine, real_numbers
-from ._common import fixed_parts, placements, require
+from ._common import fixed_parts, peer_joint, placements, require
 
 __all__ = ["to_pinocchio", "configuration"]
 
@@ -51,7 +51,8 @@ def to_pinocchio(machine: Machine, tool_name: str = "tool"):
     model.name = machine.name
     parent, placement = 0, base
     for i, (joint, F) in enumerate(zip(machine.joints, fixed_parts(machine)), start=1):
-        jmodel = pin.JointModelRZ() if joint.is_rotational else pin.JointModelPZ()
+        jmodel = getattr(pin, "JointModel" + peer_joint(joint, i, "pinocchio",
+                                                        "to_pinocchio"))()
         kwargs = {}
         if joint.qlim is not None:
             lo, hi = joint.limits

@@ -21,7 +21,7 @@ import numpy as np
 from ..errors import MachineError
 from ..frames import rotation_to_rpy
 from ..model import Joint, Machine, Placement
-from ._common import clean, placements, require
+from ._common import clean, peer_joint, placements, require
 
 __all__ = ["to_rtb", "from_rtb"]
 
@@ -52,22 +52,22 @@ def to_rtb(machine: Machine):
     if not isinstance(machine, Machine):
         raise MachineError(f"to_rtb: expected a Machine, got {type(machine).__name__}")
     base, tool = placements(machine)
-    if machine.convention == "modified":
-        rows, revolute, prismatic = machine.modified.joints, rtb.RevoluteMDH, rtb.PrismaticMDH
+    modified = machine.convention == "modified"
+    if modified:
+        rows = machine.modified.joints
         base = np.eye(4) if machine.modified.base is None else placements(
             Machine(machine.name, machine.joints, angle_unit=machine.angle_unit,
                     base=machine.modified.base))[0]
     else:
-        rows, revolute, prismatic = machine.joints, rtb.RevoluteDH, rtb.PrismaticDH
+        rows = machine.joints
     links = []
-    for joint in rows:
-        theta, alpha = joint.theta_rad, joint.alpha_rad
-        if joint.is_rotational:
-            links.append(revolute(d=float(joint.d), a=float(joint.a), alpha=alpha,
-                                  offset=theta, qlim=_qlim(joint)))
-        else:
-            links.append(prismatic(theta=theta, a=float(joint.a), alpha=alpha,
-                                   offset=float(joint.d), qlim=_qlim(joint)))
+    for i, joint in enumerate(rows, start=1):
+        name = peer_joint(joint, i, "toolbox", "to_rtb")       # e.g. RevoluteDH
+        link = getattr(rtb, name[:-2] + "MDH" if modified else name)
+        theta, alpha, d = joint.theta_rad, joint.alpha_rad, float(joint.d)
+        fixed = {"d": d, "offset": theta} if joint.is_rotational else {"theta": theta,
+                                                                       "offset": d}
+        links.append(link(a=float(joint.a), alpha=alpha, qlim=_qlim(joint), **fixed))
     return rtb.DHRobot(links, name=machine.name, base=SE3(base, check=False),
                        tool=SE3(tool, check=False))
 

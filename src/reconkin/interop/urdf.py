@@ -62,7 +62,7 @@ import numpy as np
 from ..errors import MachineError
 from ..frames import placement_matrix, rotation_to_rpy
 from ..model import MAX_LENGTH, Joint, Machine, Placement, short_repr
-from ._common import SI_SCALE, clean, fixed_parts, placements, si_scale
+from ._common import SI_SCALE, clean, fixed_parts, peer_joint, placements, si_scale
 from ._residual import UrdfResidual, residual
 
 __all__ = ["to_urdf", "from_urdf", "loads_urdf", "urdf_scale", "UNBOUNDED", "UrdfResidual",
@@ -156,10 +156,10 @@ def to_urdf(machine: Machine) -> str:
     _joint(robot, "base", "fixed", "world", "link0", base)
     for i, (joint, F) in enumerate(zip(machine.joints, fixed_parts(machine, scale)), 1):
         lo, hi = joint.limits
-        if joint.is_rotational:
-            kind = "continuous" if joint.qlim is None else "revolute"
-        else:
-            kind = "prismatic"
+        kind = peer_joint(joint, i, "urdf", f"URDF export of {short_repr(machine.name)}")
+        if joint.is_rotational and joint.qlim is None:
+            kind = "continuous"
+        elif not joint.is_rotational:
             lo, hi = ((-UNBOUNDED, UNBOUNDED) if joint.qlim is None
                       else (lo * scale, hi * scale))
         moving = _joint(robot, f"joint{i}", kind, f"link{i - 1}", f"joint{i}_child")
