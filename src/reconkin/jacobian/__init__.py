@@ -25,17 +25,15 @@ from ..kinematics import jacobian_columns
 from ..model import Machine
 from ..options import check_frame, check_geometry, check_method
 from ..transforms import joint_weights, numeric_links, symbolic_link_values
-from .frames import base_to_ee, ee_to_base
-from .newton_euler import newton_euler_jacobian, symbolic_newton_euler_jacobian
-from .vector import symbolic_vector_jacobian, vector_jacobian
+from .newton_euler import symbolic_newton_euler_jacobian
+from .vector import symbolic_vector_jacobian
 
 if TYPE_CHECKING:
     import sympy as sp
 
 __all__ = [
     "numeric_jacobian", "symbolic_jacobian", "check_method", "check_frame",
-    "vector_jacobian", "newton_euler_jacobian", "symbolic_vector_jacobian",
-    "symbolic_newton_euler_jacobian", "ee_to_base", "base_to_ee",
+    "symbolic_vector_jacobian", "symbolic_newton_euler_jacobian",
 ]
 
 

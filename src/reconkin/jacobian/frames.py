@@ -4,37 +4,20 @@
 and to the angular rows (the paper's ``J_V = ⁰R_6 J_NE`` means this 6×6 block
 matrix). Rows are ``(v, ω)``; the reference point (the origin of the last frame) does
 not change, only the coordinates. The rotation itself is
-:func:`reconkin.kinematics.rotate_columns`; these wrap it for arrays and matrices.
+:func:`reconkin.kinematics.rotate_columns`; these wrap it for SymPy matrices (a numeric Jacobian
+changes frame through :func:`reconkin.jacobian.numeric_jacobian`'s ``frame``).
 """
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from ..kinematics import rotate_columns
 
 if TYPE_CHECKING:
     import sympy as sp
 
-__all__ = ["ee_to_base", "base_to_ee", "symbolic_ee_to_base", "symbolic_base_to_ee"]
-
-
-def _array(J: np.ndarray, R: np.ndarray, transpose: bool) -> np.ndarray:
-    J, R = np.asarray(J, dtype=float), np.asarray(R, dtype=float)
-    return np.array(rotate_columns(list(J.T), tuple(R.ravel()), transpose=transpose)
-                    ).reshape(J.shape[1], 6).T
-
-
-def ee_to_base(J: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """``diag(R, R) · J`` for ``J`` of shape ``(6, n)`` and ``R = ⁰R_n`` of shape ``(3, 3)``."""
-    return _array(J, R, transpose=False)
-
-
-def base_to_ee(J: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """``diag(Rᵀ, Rᵀ) · J``: base-frame ``(6, n)`` Jacobian to end-effector coordinates."""
-    return _array(J, R, transpose=True)
+__all__ = ["symbolic_ee_to_base", "symbolic_base_to_ee"]
 
 
 def _matrix(J: "sp.Matrix", R: "sp.Matrix", transpose: bool) -> "sp.Matrix":

@@ -12,43 +12,23 @@ Both are linear in q̇, so the Jacobian's columns propagate directly: column j o
 ``(v_i, ω_i)`` is the velocity produced by a unit rate of joint j alone. After the
 last link they are the Jacobian in the end-effector frame, rows ``(v, ω)``. The
 propagation itself is :func:`reconkin.kinematics.newton_euler_columns`, written once
-for every algebra; these are its numeric and SymPy entry points.
+for every algebra; this is its SymPy entry point (the numeric one is
+:func:`reconkin.jacobian.numeric_jacobian`).
 """
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-import numpy as np
-
-from ..algebra import FLOAT, sympy_algebra
+from ..algebra import sympy_algebra
 from ..kinematics import Link, newton_euler_columns
 from ..model import Machine
-from ..transforms import joint_weights, numeric_links, symbolic_link_values
+from ..transforms import joint_weights, symbolic_link_values
 
 if TYPE_CHECKING:
     import sympy as sp
 
-__all__ = ["newton_euler_jacobian", "symbolic_newton_euler_jacobian"]
-
-
-def newton_euler_jacobian(machine: Machine, q) -> np.ndarray:
-    """End-effector-frame geometric Jacobian by velocity propagation, shape ``(6, n)``.
-
-    Parameters
-    ----------
-    machine : Machine
-    q : ndarray, shape (n,)
-        Checked joint variables.
-
-    Returns
-    -------
-    ndarray, shape (6, n)
-        Rows ``(v, ω)`` of the last frame's origin, in the last frame's
-        coordinates (paper eq. 10–11).
-    """
-    columns = newton_euler_columns(numeric_links(machine, q), joint_weights(machine), FLOAT)
-    return np.array(columns).T
+__all__ = ["symbolic_newton_euler_jacobian"]
 
 
 def symbolic_newton_euler_jacobian(machine: Machine, geometry: str = "numeric",
