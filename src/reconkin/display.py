@@ -278,12 +278,12 @@ def machine_table(machine) -> Table:
         order = [0, 1, 5, 4, 2, 3, 6]
     rows = []
     for k, j in enumerate(machine.joints if written is None else written.joints, start=1):
-        rot = j.type == "R"
+        moves_theta, moves_d = (w != 0 for w in j.kind.weights)   # eq. 3
         limits = "-" if j.qlim is None else (
             f"[{number(j.qlim[0])}, {number(j.qlim[1])}]"
-            + (f" {au}" if rot else (f" {lu}" if lu.strip() else "")))
-        cells = (str(k), j.type, _variable(j.theta, k) if rot else number(j.theta),
-                 number(j.d) if rot else _variable(j.d, k), number(j.a), number(j.alpha),
+            + (f" {au}" if j.is_rotational else (f" {lu}" if lu.strip() else "")))
+        cells = (str(k), j.type, _variable(j.theta, k) if moves_theta else number(j.theta),
+                 _variable(j.d, k) if moves_d else number(j.d), number(j.a), number(j.alpha),
                  limits)
         rows.append(tuple(cells[c] for c in order))
     base = machine.base if written is None else written.base

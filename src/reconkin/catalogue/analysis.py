@@ -45,6 +45,7 @@ from typing import TYPE_CHECKING, Any, Iterator
 import numpy as np
 
 from ..errors import MachineError
+from ..joint_types import joint_type
 if TYPE_CHECKING:  # pragma: no cover
     import sympy
 
@@ -174,7 +175,7 @@ def random_values(structure: Structure, template: GeometryTemplate, rng: np.rand
             if isinstance(sym, sp.Symbol):
                 values[sym.name] = (float(rng.uniform(-math.pi, math.pi)) if key == "theta"
                                     else float(rng.choice((-1, 1)) * rng.uniform(0.5, 2)))
-    q = np.array([rng.uniform(-math.pi, math.pi) if k == "R"
+    q = np.array([rng.uniform(*joint_type(k).sampling_range(1.0)) if joint_type(k).is_rotational
                   else rng.choice((-1, 1)) * rng.uniform(0.5, 2) for k in structure.types])
     return values, q
 

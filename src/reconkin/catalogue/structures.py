@@ -41,6 +41,7 @@ from typing import TYPE_CHECKING, Iterable, Iterator, Sequence, Union
 
 from .. import gkm
 from ..errors import MachineError
+from ..joint_types import joint_type, link_parameters
 from ..model import Joint, Machine
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -381,10 +382,10 @@ def template_symbols(structure: Structure, template: GeometryTemplate = DEFAULT_
     from ..transforms import geometry_symbols
     _zero_applies(template, len(structure.types))
     rows = []
-    for i, kind in enumerate(structure.types, start=1):
-        g = geometry_symbols(i)
-        row = {"theta": g["theta"] if (kind == "T" or template.theta_offsets) else sp.S.Zero,
-               "d": g["d"] if (kind == "R" or template.d_offsets) else sp.S.Zero,
+    for i, letter in enumerate(structure.types, start=1):
+        g, (moves_theta, moves_d) = geometry_symbols(i), joint_type(letter).weights
+        row = {"theta": g["theta"] if (not moves_theta or template.theta_offsets) else sp.S.Zero,
+               "d": g["d"] if (not moves_d or template.d_offsets) else sp.S.Zero,
                "a": g["a"]}
         for key in row:
             if f"{key}{i}" in template.zero:
@@ -415,11 +416,10 @@ def template_links(structure: Structure, template: GeometryTemplate = DEFAULT_TE
     from ..transforms import joint_symbols
     qs = joint_symbols(len(structure.types))
     links = []
-    for q, kind, twist, row in zip(qs, structure.types, structure.twists,
-                                   template_symbols(structure, template)):
+    for q, letter, twist, row in zip(qs, structure.types, structure.twists,
+                                     template_symbols(structure, template)):
         Ks, Kc = gkm.control_values(twist)
-        theta = row["theta"] + q if kind == "R" else row["theta"]
-        d = row["d"] + q if kind == "T" else row["d"]
+        theta, d = link_parameters(joint_type(letter), row["theta"], row["d"], q)
         links.append((sp.cos(theta), sp.sin(theta), d, row["a"], Ks, Kc))
     return links
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 from ..errors import MachineError
+from ..joint_types import joint_type
 from ..model import ANGLE_UNITS, Joint, Machine
 
 __all__ = [
@@ -133,13 +134,14 @@ class Configuration:
 
     @property
     def R(self) -> tuple[int, ...]:
-        """The paper's R_i (1 rotational, 0 translational), i = 1..6 (eq. 3)."""
-        return tuple(int(k == "R") for k in self.types)
+        """The paper's R_i (1 rotational, 0 translational), i = 1..6 (eq. 3): the
+        weights of the joint types."""
+        return tuple(joint_type(k).weights[0] for k in self.types)
 
     @property
     def T(self) -> tuple[int, ...]:
         """The paper's T_i = 1 − R_i, i = 1..6 (eq. 3)."""
-        return tuple(int(k == "T") for k in self.types)
+        return tuple(joint_type(k).weights[1] for k in self.types)
 
     @property
     def Ks(self) -> tuple[int, ...]:

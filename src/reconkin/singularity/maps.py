@@ -342,14 +342,15 @@ def check_range(span, what: str, rotational: bool, grid: int = 2) -> tuple[float
 
 def _axis(machine: Machine, j: int, span, L: float, grid: int) -> np.ndarray:
     """The ``grid`` values of joint ``j`` in display units: over ``span`` (checked) or
-    by default ``(-180, 180)`` degrees for an R joint, ``±L`` for a T joint."""
-    rotational = machine.joints[j - 1].is_rotational
+    by default the joint type's sampling range: ``(-180, 180)`` degrees for an R
+    joint, ``±L`` for a T joint."""
+    kind = machine.joints[j - 1].kind
     if span is not None:
-        lo, hi = check_range(span, f"range of q{j}", rotational, grid)
-    elif rotational:
-        lo, hi = -180.0, 180.0
+        lo, hi = check_range(span, f"range of q{j}", kind.is_rotational, grid)
     else:
-        lo, hi = -L, L
+        lo, hi = kind.sampling_range(L)
+        if kind.is_rotational:
+            lo, hi = math.degrees(lo), math.degrees(hi)
     return np.linspace(lo, hi, grid)
 
 

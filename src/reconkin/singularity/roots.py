@@ -32,8 +32,7 @@ def _points_on(expr, ev, inst, rng, joints, count, zero_tol):
         q0 = _random_q(inst, rng, 1)[0]
         for j in rng.permutation(joints):
             j = int(j) - 1
-            rot = inst.machine.joints[j].is_rotational
-            lo, hi = (-np.pi, np.pi) if rot else (-2 * inst.length, 2 * inst.length)
+            lo, hi = inst.machine.joints[j].kind.sampling_range(2 * inst.length)
             t = np.linspace(lo, hi, 181)
             Q = np.tile(q0, (t.size, 1))
             Q[:, j] = t
