@@ -106,3 +106,10 @@ def test_a_type_without_a_peer_joint_is_refused_in_one_line(helical, convert, pe
     with pytest.raises(reconkin.MachineError,
                        match=f"joint 2: type 'H' \\(helical\\) has no {peer} joint$"):
         getattr(reconkin.interop, convert)(_machine())
+
+
+def test_the_polynomial_model_of_the_singularity_analysis_refuses_a_helical_joint(helical):
+    from reconkin.singularity.polys import PolyChain
+    with pytest.raises(reconkin.MachineError,
+                       match=r"^joint 2: type 'H' \(helical\) has no polynomial model"):
+        PolyChain(_machine())

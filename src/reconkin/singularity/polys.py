@@ -128,6 +128,10 @@ class PolyChain:
 
     def __post_init__(self) -> None:
         check_geometry(self.geometry)
+        for i, joint in enumerate(self.machine.joints, start=1):
+            if joint.kind.weights not in ((1, 0), (0, 1)):
+                raise MachineError(f"joint {i}: type {joint.type!r} ({joint.kind.name}) "
+                                   f"has no polynomial model (R and T joints have)")
         if self.substitutions and self.geometry != "symbolic":
             raise MachineError("substitutions apply to geometry='symbolic' only")
         self.subs = parse_substitutions(self.machine, self.substitutions)
@@ -306,8 +310,7 @@ class PolyChain:
         :func:`reconkin.kinematics.vector_columns`)."""
         selected = [tuple(R[0]) + (p[0],) + tuple(R[1]) + (p[1],) + tuple(R[2]) + (p[2],)
                     for R, p in (frames[i - 1] for i in joints)]
-        weights = [(1, 0) if self.machine.joints[i - 1].is_rotational else (0, 1)
-                   for i in joints]
+        weights = [self.machine.joints[i - 1].kind.weights for i in joints]
         cols = vector_columns(selected, weights, self.algebra, point=tuple(point))
         return [(list(c[:3]), list(c[3:])) for c in cols]
 
