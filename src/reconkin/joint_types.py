@@ -103,13 +103,6 @@ class JointType:
         return (-math.pi, math.pi) if self.is_rotational else (-length, length)
 
 
-def _plus(value: Any, weight: Any, q: Any) -> Any:
-    """``value + weight·q``: an integer weight 0 adds nothing and 1 adds q itself."""
-    if type(weight) is int and weight in (0, 1):
-        return value + q if weight else value
-    return value + weight * q
-
-
 def link_parameters(kind: JointType, theta: Any, d: Any, q: Any) -> tuple[Any, Any]:
     """``(θ, d)`` of a row with its joint variable added (eq. 3), in any algebra.
 
@@ -125,8 +118,12 @@ def link_parameters(kind: JointType, theta: Any, d: Any, q: Any) -> tuple[Any, A
     q : scalar
         The joint variable.
     """
-    R, T = kind.weights
-    return _plus(theta, R, q), _plus(d, T, q)
+    R, T = kind.weights                      # R is 0 or 1; a weight 1 adds q itself
+    if R:
+        theta = theta + q
+    if T:
+        d = d + q if T == 1 else d + T * q
+    return theta, d
 
 
 REVOLUTE = JointType("R", "rotational", (1, 0), urdf="revolute", pinocchio="RZ",
