@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import shutil
 
 import numpy as np
 import pytest
@@ -57,7 +58,11 @@ def _reference_jacobian(m: reconkin.Machine, q, h: float = 1e-6) -> np.ndarray:
     return J
 
 
-@pytest.mark.parametrize("backend", ["reference", "numpy", "c"])
+NO_CC = pytest.mark.skipif(not (shutil.which("cc") or shutil.which("gcc")),
+                           reason="no C compiler")
+
+
+@pytest.mark.parametrize("backend", ["reference", "numpy", pytest.param("c", marks=NO_CC)])
 @pytest.mark.parametrize("method", ["vector", "newton-euler"])
 def test_a_helical_joint_defined_here_has_the_right_fkine_and_jacobian(helical, method,
                                                                        backend):
@@ -79,9 +84,9 @@ def test_the_helical_pitch_is_the_linear_part_along_the_axis(helical):
     assert J[3:, 3] == pytest.approx(z3)
 
 
-def test_a_registered_letter_reads_from_a_machine_file_and_an_unknown_one_does_not(helical,
-                                                                                    tmp_path):
-    text = '''name = "h"\nlength_unit = "m"\nangle_unit = "rad"\n[[joints]]\ntype = "H"\ntheta = 0\nd = 0\na = 1\nalpha = 0\n'''
+def test_a_registered_letter_reads_from_a_machine_file_and_an_unknown_one_does_not(helical):
+    text = ('name = "h"\nlength_unit = "m"\nangle_unit = "rad"\n'
+            '[[joints]]\ntype = "H"\ntheta = 0\nd = 0\na = 1\nalpha = 0\n')
     assert reconkin.loads(text).joints[0].kind is helical
     with pytest.raises(reconkin.MachineError, match="'type' must be 'R', 'T' or 'H', got 'X'"):
         reconkin.loads(text.replace('"H"', '"X"'))

@@ -1,8 +1,9 @@
 """Joints and machines: a serial chain described by a standard Denavit–Hartenberg table.
 
 This module holds the data and its validation only and imports nothing of the
-package but :mod:`reconkin.errors`, :mod:`reconkin.options` and
-:mod:`reconkin.display` (its tables, standard library only); the algorithms are
+package but :mod:`reconkin.errors`, :mod:`reconkin.options`,
+:mod:`reconkin.joint_types` (data too) and :mod:`reconkin.display` (its tables,
+standard library only); the algorithms are
 functions of a machine in the modules above it, gathered as methods by
 :mod:`reconkin.api`.
 

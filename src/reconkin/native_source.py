@@ -16,7 +16,6 @@ Nothing from a machine file but its numbers (written with ``repr``) reaches the 
 from __future__ import annotations
 
 import hashlib
-import math
 
 from .cemit import Lines, operation_count
 from .joint_types import link_parameters
