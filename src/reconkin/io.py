@@ -29,9 +29,10 @@ import numpy as np
 
 from .errors import MachineError
 from .files import file_kind
+from .joint_types import joint_type
 from .machine import Machine
-from .model import (ANGLE_UNITS, CONVENTIONS, JOINT_TYPES, MAX_ANGLE, MAX_JOINTS,
-    MAX_LENGTH, Joint, Placement, _finite_number, _number_list, check_qlim, short_repr)
+from .model import (ANGLE_UNITS, CONVENTIONS, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH, Joint,
+                    Placement, _finite_number, _number_list, check_qlim, short_repr)
 
 __all__ = ["load", "loads", "save", "dumps", "builtin_names", "builtin_path",
            "MAX_FILE_BYTES", "read_text", "StructureName", "is_structure_code"]
@@ -339,8 +340,10 @@ def _joint(row: dict, i: int, angle_unit: str, fail, length_unit: str = "") -> J
     for key in _JOINT_KEYS:
         if key not in row:
             raise fail(f"missing key {key!r}", i)
-    if not isinstance(row["type"], str) or row["type"] not in JOINT_TYPES:
-        raise fail(f"'type' must be 'R' or 'T', got {short_repr(row['type'])}", i, "type")
+    try:
+        joint_type(row["type"], "'type'")
+    except MachineError as exc:
+        raise fail(str(exc), i, "type") from None
     for key in _JOINT_KEYS[1:]:
         bound, unit = ((MAX_ANGLE, f" {angle_unit}") if key in ("theta", "alpha")
                        else (MAX_LENGTH, f" {length_unit}" if length_unit.strip() else ""))

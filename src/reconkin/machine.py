@@ -439,7 +439,7 @@ class Machine(MachineModel):
 
     def to_urdf(self) -> str:
         """The machine as URDF text, in SI units: :func:`reconkin.interop.to_urdf`."""
-        from .interop.urdf import to_urdf
+        from .interop.urdf_write import to_urdf
         return to_urdf(self)
 
     def to_rtb(self):
