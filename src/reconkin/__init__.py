@@ -24,10 +24,10 @@ from . import api as _api  # noqa: F401  (attaches the methods of Machine)
 from .errors import BuildError, InternalError, MachineError
 from .io import builtin_names, dumps, load, loads, save
 from .model import Joint, Machine
+from .version import __version__
 
 __all__ = ["MachineError", "BuildError", "InternalError", "Joint", "Machine", "load",
            "loads", "save", "dumps", "builtin_names", "from_urdf", "loads_urdf", "to_urdf", "from_rtb"]
-__version__ = "0.1.0"
 
 #: Submodules reachable as attributes (``reconkin.gkm``), imported on first use so
 #: that ``import reconkin`` stays light (SymPy is imported only by what needs it).

@@ -385,7 +385,7 @@ def create_schema(con: sqlite3.Connection, schema: str, meta: list[tuple[str, st
     """Create the tables of ``schema`` and its ``meta`` rows (with ``created_at`` and
     ``reconkin_version`` added) in one transaction, unless another process created
     the database between the file check and here; nothing is left half made."""
-    from .. import __version__
+    from ..version import __version__
     from .schema import statements, timestamp
     con.execute("BEGIN IMMEDIATE")
     try:

@@ -35,7 +35,7 @@ class _NumbersAsDoubles:
 
 def _describe(form: KernelForm, comment: str) -> list[str]:
     """Header lines: what the function computes, conventions, the table, the generator."""
-    from .. import __version__
+    from ..version import __version__
     what = (f"geometric Jacobian, {form.method} method, {form.frame} frame, rows (v, omega) "
             f"of the last frame's origin, shape {form.shape}"
             if form.kind == "jacobian" else f"pose ^0T_{form.n} of the last frame, shape (4, 4)")
