@@ -7,7 +7,7 @@ import hashlib
 import sys
 
 from .. import io
-from ..cli import add_machine_argument, print_json
+from ..cli_support import add_machine_argument, print_json
 from ..display import one_line
 from ..errors import MachineError
 from ..files import atomic_write_text, check_writable, set_inputs

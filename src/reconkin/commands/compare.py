@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..cli import print_json
+from ..cli_support import print_json
 from ..display import one_line
 from ..files import set_inputs
 from ..options import ENGINES

@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from .. import io
-from ..cli import add_machine_argument
+from ..cli_support import add_machine_argument
 from ..display import one_line
 from ..files import atomic_write_text, check_writable, set_inputs
 

@@ -12,7 +12,7 @@ import argparse
 import numpy as np
 
 from .. import io
-from ..cli import add_machine_argument, parse_numbers, parse_q, print_json, q_units
+from ..cli_support import add_machine_argument, parse_numbers, parse_q, print_json, q_units
 from ..display import one_line
 from ..errors import MachineError
 from ..frames import pose_from_xyzrpy

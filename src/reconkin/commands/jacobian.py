@@ -9,8 +9,8 @@ import sys
 import numpy as np
 
 from .. import io
-from ..cli import (add_machine_argument, format_matrix, parse_q, parse_values, print_json,
-                   q_units)
+from ..cli_support import (add_machine_argument, format_matrix, parse_q, parse_values,
+                           print_json, q_units)
 from ..display import one_line
 from ..errors import MachineError
 from ..model import Machine

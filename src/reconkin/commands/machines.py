@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from .. import io
-from ..cli import print_json
+from ..cli_support import print_json
 from ..display import one_line
 
 NAME = "machines"

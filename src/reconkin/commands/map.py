@@ -7,7 +7,7 @@ import argparse
 import sys
 
 from .. import io
-from ..cli import add_machine_argument, parse_q
+from ..cli_support import add_machine_argument, parse_q
 from ..display import one_line
 from ..errors import MachineError
 from ..files import set_inputs

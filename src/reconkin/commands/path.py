@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import io
-from ..cli import add_machine_argument, print_json
+from ..cli_support import add_machine_argument, print_json
 from ..display import figure_text, one_line
 from ..errors import MachineError
 from ..files import check_writable, set_inputs, write_all

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 
 from .. import io
-from ..cli import add_machine_argument, parse_q
+from ..cli_support import add_machine_argument, parse_q
 from ..display import one_line
 from ..drawing import ANIMATION_SUFFIX, MAX_FRAMES, check_output, save_animation, save_picture
 from ..errors import MachineError

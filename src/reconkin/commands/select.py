@@ -14,7 +14,7 @@ import argparse
 import os
 import sys
 
-from ..cli import print_json
+from ..cli_support import print_json
 from ..display import figure_text, one_line
 from ..errors import MachineError
 from ..files import set_inputs

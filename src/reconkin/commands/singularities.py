@@ -7,7 +7,7 @@ import math
 from typing import TYPE_CHECKING
 
 from .. import io
-from ..cli import add_machine_argument, print_json
+from ..cli_support import add_machine_argument, print_json
 from ..display import one_line
 from ..errors import MachineError
 from ..options import GEOMETRIES, SINGULARITY_METHODS, check_option

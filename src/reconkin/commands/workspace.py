@@ -8,7 +8,7 @@ import argparse
 import math
 
 from .. import io
-from ..cli import add_machine_argument
+from ..cli_support import add_machine_argument
 from ..display import one_line
 from ..drawing import MAX_SAMPLES, WORKSPACE_MEASURES, check_output, save_workspace
 from ..errors import MachineError
