@@ -52,8 +52,8 @@ from .structures import DEFAULT_TEMPLATE, GeometryTemplate, Structure, structure
 from .worker import DEFAULT_GRACE
 
 __all__ = ["build", "run_sweep", "attempts", "BuildSummary", "BuildInterrupted", "run_local",
-           "run_dask", "dask_client", "default_workers", "check_db_writable", "DEFAULT_TIME_LIMIT",
-           "DEFAULT_CONNECT_TIMEOUT", "MAX_TIME_LIMIT", "MAX_CONNECT_TIMEOUT", "MAX_WORKERS",
+           "run_dask", "dask_client", "default_workers", "check_db_writable", "check_options",
+           "DEFAULT_TIME_LIMIT", "DEFAULT_CONNECT_TIMEOUT", "MAX_TIME_LIMIT", "MAX_CONNECT_TIMEOUT", "MAX_WORKERS",
            "PROGRESS_LINE_SECONDS", "TIMEOUT_RETRY_FACTOR"]
 
 #: Seconds one structure may take before it is stored as ``timeout``.
@@ -195,8 +195,11 @@ class BuildInterrupted(KeyboardInterrupt):
         return f"{held}; run the same command again to resume"
 
 
-def _check_options(time_limit: float, workers: int | None, limit: int | None,
-                   retry: tuple, connect_timeout: float) -> None:
+def check_options(time_limit: float, workers: int | None, limit: int | None,
+                  retry: tuple, connect_timeout: float) -> None:
+    """Check the options of a sweep (``--retry``, ``--time-limit``, ``--workers``,
+    ``--limit``, ``--connect-timeout``): a one-line MachineError naming the first one
+    out of range."""
     for st in retry:
         if st not in STATUSES or st == "ok":
             raise MachineError(f"--retry {st!r}: expected 'timeout' or 'error'")
@@ -298,7 +301,7 @@ def build(db: str | os.PathLike, *, types: str | Sequence[str] | None = None,
     """
     start = time.perf_counter()
     retry = tuple(retry)
-    _check_options(time_limit, workers, limit, retry, connect_timeout)
+    check_options(time_limit, workers, limit, retry, connect_timeout)
     selected = list(itertools.islice(structures(types=types, family=family),
                                      None if limit is None else min(limit, sys.maxsize)))
     check_file(db, create=True)           # refuse a foreign file before anything else

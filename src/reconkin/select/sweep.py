@@ -42,7 +42,7 @@ import numpy as np
 from .. import memory
 from ..catalogue.sweep import (DEFAULT_CONNECT_TIMEOUT, DEFAULT_TIME_LIMIT,
                                PROGRESS_LINE_SECONDS, BuildInterrupted, BuildSummary,
-                               _check_options, check_db_writable, run_sweep)
+                               check_db_writable, check_options, run_sweep)
 from ..catalogue.worker import DEFAULT_GRACE
 from ..catalogue.pool import default_workers
 from ..errors import MachineError
@@ -234,7 +234,7 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
     start = time.perf_counter()
     task = check_task(task)
     retry = tuple(retry)
-    _check_options(time_limit, workers, None, retry, connect_timeout)
+    check_options(time_limit, workers, None, retry, connect_timeout)
     geometry = as_geometry(geometry)
     todo = selected_codes(codes, types, family)
     _require(memory.rows(poses, 3), len(todo), 0 if dask else workers)

@@ -1,5 +1,5 @@
 """What a worker process of a sweep does with one structure (the ``"evaluate"`` job of
-:data:`reconkin.catalogue.worker.JOBS`).
+:data:`reconkin.catalogue.jobs.JOBS`).
 
 A task is a JSON-ready dict: ``job`` (``"evaluate"``), ``code``, ``time_limit``,
 ``geometry`` (the TOML text of the geometry) and ``geometry_sha256``, ``task``,
@@ -53,8 +53,7 @@ def _stored_row(code: str) -> dict | None:
     singular conditions), opened once per worker; None if it has no such row."""
     cat = _cache.get(("catalogue", ""))
     if cat is None:
-        from ..catalogue import shipped_path
-        from ..catalogue.store import Catalogue
+        from ..catalogue.store import Catalogue, shipped_path
         cat = _cache[("catalogue", "")] = Catalogue.open(shipped_path())
     return cat.get(code)
 
