@@ -5,7 +5,7 @@ import os
 
 import pytest
 
-from reconkin import MachineError, complexity, complexity_report
+from reconkin import MachineError, complexity, complexity_pass, complexity_report
 from reconkin.cli import main
 
 
@@ -35,7 +35,7 @@ def test_run_once_reports_the_timed_pass_and_the_traced_peak(monkeypatch):
         block = bytearray(16 * 2 ** 20)
         del block
         return None, None, 99.0, 99.0
-    monkeypatch.setattr(complexity, "_pipeline", fake)
+    monkeypatch.setattr(complexity_pass, "pipeline", fake)
     r = complexity.run_once("gkm", "vector", "sympy")
     assert calls == [("gkm", "vector", "sympy")] * 2
     assert set(r) == {"derive_s", "simplify_s", "total_s", "rss_mb", "python_peak_mb"}

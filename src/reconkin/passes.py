@@ -36,8 +36,8 @@ __all__ = ["PassServer", "JOBS", "serve"]
 #: first use, so that neither the times nor the memory peaks of a pass include
 #: importing modules.
 JOBS: dict[str, tuple[str, str, tuple[str, ...]]] = {
-    "complexity": ("reconkin.complexity", "_one_pass",
-                   ("reconkin.complexity", "reconkin.gkm", "reconkin.simplify",
+    "complexity": ("reconkin.complexity_pass", "one_pass",
+                   ("reconkin.complexity_pass", "reconkin.gkm", "reconkin.simplify",
                     "reconkin.io", "reconkin.jacobian", "sympy", "sympy.combinatorics",
                     "sympy.tensor.tensor", "sympy.sets.setexpr")),
 }
