@@ -69,7 +69,7 @@ def test_check_equal_draws_from_a_given_generator():
 
 def test_machine_points_are_the_pose_sampler_s():
     m = reconkin.load("cnc-fig1b")
-    values = simplify._machine_sampler(m)(5, np.random.default_rng(3))
+    values = simplify.machine_sampler(m)(5, np.random.default_rng(3))
     Q = reconkin.poses.sample_poses(m, 5, rng=np.random.default_rng(3))
     np.testing.assert_array_equal(np.array([values[q] for q in
                                             reconkin.transforms.joint_symbols(6)]).T, Q)

@@ -319,5 +319,5 @@ def specialised_jacobian(config: Configuration | str, geometry: Geometry,
 
 
 def _q_sampler(machine: Machine):
-    from ..simplify import _machine_sampler
-    return _machine_sampler(machine)
+    from ..pointwise import machine_sampler
+    return machine_sampler(machine)
