@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 import reconkin
-from reconkin import kernel_cache, kernels
+from reconkin import compiler, kernel_cache, kernels
 from reconkin.errors import MachineError
 from reconkin.frames import rotation_to_rpy
 from reconkin.ik import compiled
@@ -301,7 +301,7 @@ def _sleeping(tmp_path, monkeypatch) -> None:
 
 def test_a_version_that_hangs_is_stopped(cache, tmp_path, monkeypatch):
     _sleeping(tmp_path, monkeypatch)
-    monkeypatch.setattr(kernel_cache, "VERSION_TIMEOUT", 0.5)
+    monkeypatch.setattr(compiler, "VERSION_TIMEOUT", 0.5)
     with pytest.raises(MachineError, match=r"did not finish within 0.5 s"):
         _answer()
 

@@ -23,7 +23,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import reconkin
-from reconkin import InternalError, MachineError, codegen, kernel_cache, kernels
+from reconkin import InternalError, MachineError, codegen, compiler, kernels
 from reconkin.jacobian import numeric_jacobian
 from strategies import machine_and_q, machines
 
@@ -296,12 +296,12 @@ def test_reconkin_cflags_replace_the_optimisation_level(monkeypatch, tmp_path):
     by it (a later -O3 would win); the rounding flags stay."""
     from reconkin import native
     commands = []
-    real_run = kernel_cache._run
+    real_run = compiler.run
 
     def run(cmd, *args, **kwargs):
         commands.append(cmd)
         return real_run(cmd, *args, **kwargs)
-    monkeypatch.setattr(kernel_cache, "_run", run)
+    monkeypatch.setattr(compiler, "run", run)
     monkeypatch.setenv("RECONKIN_CACHE_DIR", str(tmp_path))
     for env, level in ((None, "-O3"), ("-O1", "-O1")):
         if env is None:
@@ -443,8 +443,8 @@ def test_compiled_kernel_is_cached_on_disk(monkeypatch, cnc):
             raise AssertionError(f"compiled again: {command}")
         return subprocess.CompletedProcess(command, 0, stdout="cc (test) 1.0\n", stderr="")
 
-    monkeypatch.setattr(kernel_cache, "_COMPILER_IDS", dict(kernel_cache._COMPILER_IDS))
-    monkeypatch.setattr(kernel_cache, "_run", no_compiling)
+    monkeypatch.setattr(compiler, "_COMPILER_IDS", dict(compiler._COMPILER_IDS))
+    monkeypatch.setattr(compiler, "run", no_compiling)
     J = cnc.jacobian_batch(np.zeros((1, 6)), method="newton-euler", backend="c")
     assert kernels.relative_error(J, kernels.reference_batch(
         cnc, np.zeros((1, 6)), "jacobian", "newton-euler")) < RTOL

@@ -27,9 +27,9 @@ from typing import Iterator, Sequence
 
 from .display import one_line
 from .errors import BuildError
-from .kernel_cache import (DEFAULT_CFLAGS, Opened, _check_same, _cpu_info, _Distrusted,
-                           _folder_problem, _open_trusted, _verified, cache_dir,
-                           compiler_flags)
+from .compiler import cpu_info
+from .kernel_cache import (DEFAULT_CFLAGS, Opened, _check_same, _Distrusted, _folder_problem,
+                           _open_trusted, _verified, cache_dir, compiler_flags)
 
 __all__ = ["quick_key", "record", "indexed_library"]
 
@@ -58,7 +58,7 @@ def quick_key(parts: Sequence[str], compiler: list[str], extra_flags=(),
     st = os.stat(real)
     flags = [*compiler_flags(default_flags), *extra_flags]
     text = "\n".join([real, *compiler[1:], f"{st.st_size} {st.st_mtime_ns}", *flags,
-                      platform.machine(), *_cpu_info(), *parts])
+                      platform.machine(), *cpu_info(), *parts])
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
