@@ -13,11 +13,11 @@ machine's length unit.
 :func:`save_picture`, :func:`save_animation` and :func:`save_workspace` write a
 picture (PNG, SVG, PDF, ...), a GIF of the machine following joint values, and the
 workspace (tool points reachable within the joint limits, coloured by a measure of
-the scaled Jacobian) atomically: the file appears complete, or not at all
-(:mod:`reconkin.files`).
+the scaled Jacobian; :mod:`reconkin.workspace`, whose names are importable here too)
+atomically: the file appears complete, or not at all (:mod:`reconkin.files`).
 
 matplotlib is imported on first use; without a display (and outside a notebook) the
-non-interactive Agg backend is chosen.
+non-interactive Agg backend is chosen (:mod:`reconkin.figures`).
 
 Examples
 --------
@@ -33,17 +33,19 @@ True
 from __future__ import annotations
 
 import os
-import sys
 from typing import Callable, Sequence
 
 import numpy as np
 
-from . import memory
 from .display import figure_text
 from .errors import MachineError
-from .files import atomic_write, check_writable
+from .figures import (ANIMATION_SUFFIX, agg_figure, check_output, equal_limits, extent,
+                      pyplot, save_figure)
+from .files import atomic_write
 from .frames import placement_matrix
-from .model import Machine, real_numbers, short_repr
+from .model import Machine, real_numbers
+from .workspace import (MAX_SAMPLES, WORKSPACE_MEASURES, draw_workspace, save_workspace,
+                        workspace_points)
 
 __all__ = ["draw", "world_frames", "joint_frames", "save_picture", "save_animation",
            "save_workspace", "workspace_points", "draw_workspace", "ANIMATION_SUFFIX",
@@ -51,23 +53,6 @@ __all__ = ["draw", "world_frames", "joint_frames", "save_picture", "save_animati
 
 #: Most frames of an animation: a longer path is drawn at evenly spaced poses.
 MAX_FRAMES = 120
-#: The file-name ending of an animation.
-ANIMATION_SUFFIX = ".gif"
-#: Most tool points of a workspace picture.
-MAX_SAMPLES = 200_000
-#: Peak bytes of a workspace per sample and joint (at least 6 joints counted): measured
-#: for the PA10-6C, about 740 B a sample at 2·10^5 samples with the picture, with a
-#: margin.
-SAMPLE_BYTES = 170
-#: Measures a workspace can be coloured by, from the singular values s (descending)
-#: of the scaled Jacobian (:mod:`reconkin.singularity.measures`).
-WORKSPACE_MEASURES = {
-    "manipulability": lambda s: np.prod(s, axis=1),
-    "sigma-min": lambda s: s[:, -1],
-    "inverse-condition": lambda s: np.where(s[:, 0] > 0, s[:, -1] / np.where(
-        s[:, 0] > 0, s[:, 0], 1.0), 0.0),
-}
-
 _R_COLOUR = "#3b6fb6"       # rotational joints
 _T_COLOUR = "#e08a1e"       # translational joints
 _LINK_COLOUR = "0.25"
@@ -124,23 +109,6 @@ def _link_points(machine: Machine, frames: np.ndarray) -> np.ndarray:
     return np.array(points)
 
 
-def _size(points: np.ndarray) -> float:
-    """The extent of ``points`` (largest side of their bounding box), at least 1e-9."""
-    span = np.ptp(points, axis=0).max() if len(points) else 0.0
-    return float(span) if span > 1e-9 else 1.0
-
-
-def _equal_limits(ax, points: np.ndarray, margin: float = 0.08) -> None:
-    """Equal scales on the three axes: the same range, centred on the points' box."""
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    centre = (lo + hi) / 2
-    half = max(float((hi - lo).max()) / 2 * (1 + margin), 1e-9)
-    ax.set_xlim(centre[0] - half, centre[0] + half)
-    ax.set_ylim(centre[1] - half, centre[1] + half)
-    ax.set_zlim(centre[2] - half, centre[2] + half)
-    ax.set_box_aspect((1, 1, 1))
-
-
 # --- glyphs ------------------------------------------------------------------------------
 
 def _cylinder(ax, F: np.ndarray, radius: float, height: float, colour: str) -> None:
@@ -186,30 +154,8 @@ def _triad(ax, F: np.ndarray, size: float, label: str) -> None:
 
 # --- the machine ----------------------------------------------------------------------------
 
-def _pyplot():
-    """matplotlib.pyplot, with the Agg backend chosen first when there is no display
-    and no notebook (a backend the user chose is kept)."""
-    if "matplotlib.pyplot" not in sys.modules and "ipykernel" not in sys.modules:
-        headless = sys.platform.startswith("linux") and not (
-            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-        if headless and not os.environ.get("MPLBACKEND"):
-            import matplotlib
-            matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def _figure(figsize=(7, 6.5), dpi: int = 100):
-    """A matplotlib Figure with an Agg canvas, outside pyplot (nothing to close)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    fig = Figure(figsize=figsize, dpi=dpi)
-    FigureCanvasAgg(fig)
-    return fig
-
-
 def _new_axes():
-    plt = _pyplot()
+    plt = pyplot()
     fig = plt.figure(figsize=(7, 6.5))
     return fig.add_subplot(projection="3d")
 
@@ -264,9 +210,9 @@ def draw(machine: Machine, q: Sequence[float] | np.ndarray, ax=None, *,
     frames = world_frames(machine, q)
     axes = joint_frames(machine, frames)
     links = _link_points(machine, frames)
-    extent = _size(np.vstack([links, frames[-2:, :3, 3]]))
-    r = extent * 0.04 if joint_size is None else float(joint_size)
-    s = extent * 0.12 if frame_size is None else float(frame_size)
+    size = extent(np.vstack([links, frames[-2:, :3, 3]]))
+    r = size * 0.04 if joint_size is None else float(joint_size)
+    s = size * 0.12 if frame_size is None else float(frame_size)
     if ax is None:
         ax = _new_axes()
     ax.plot(links[:, 0], links[:, 1], links[:, 2], color=_LINK_COLOUR, lw=3,
@@ -290,7 +236,7 @@ def draw(machine: Machine, q: Sequence[float] | np.ndarray, ax=None, *,
         P = _check_points(path)
         ax.plot(P[:, 0], P[:, 1], P[:, 2], color="#9467bd", lw=1.5, label="path")
         points.append(P)
-    _equal_limits(ax, np.vstack(points) if limits is None else np.asarray(limits))
+    equal_limits(ax, np.vstack(points) if limits is None else np.asarray(limits))
     unit = f" [{figure_text(machine.length_unit, 20)}]" if machine.length_unit.strip() else ""
     ax.set_xlabel(f"x{unit}")
     ax.set_ylabel(f"y{unit}")
@@ -310,25 +256,6 @@ def _check_points(path) -> np.ndarray:
 
 # --- files -----------------------------------------------------------------------------------
 
-def image_suffixes() -> tuple[str, ...]:
-    """The file-name endings matplotlib writes (``.png``, ``.svg``, ``.pdf``, ...)."""
-    from .singularity.plots import image_suffixes as suffixes
-    return suffixes()
-
-
-def check_output(path: str | os.PathLike, animation: bool = False,
-                 option: str = "-o") -> None:
-    """Refuse, before any work, an output that cannot be written or whose ending is
-    not an image format (``.gif`` for an animation): MachineError naming ``option``."""
-    check_writable(path, (ANIMATION_SUFFIX,) if animation else image_suffixes(),
-                   option=option)
-
-
-def _save_figure(fig, path: str | os.PathLike, option: str = "-o") -> None:
-    fmt = os.path.splitext(os.fspath(path))[1].lstrip(".").lower()
-    atomic_write(path, lambda name: fig.savefig(name, format=fmt), option=option)
-
-
 def save_picture(machine: Machine, q, path: str | os.PathLike, *,
                  tool_path: np.ndarray | None = None, option: str = "-o",
                  dpi: int = 100, **options) -> None:
@@ -342,9 +269,9 @@ def save_picture(machine: Machine, q, path: str | os.PathLike, *,
         (checked before drawing); bad ``q``.
     """
     check_output(path, option=option)
-    fig = _figure(dpi=dpi)
+    fig = agg_figure(dpi=dpi)
     draw(machine, q, fig.add_subplot(projection="3d"), path=tool_path, **options)
-    _save_figure(fig, path, option)
+    save_figure(fig, path, option)
 
 
 def frame_indices(count: int, max_frames: int = MAX_FRAMES) -> np.ndarray:
@@ -391,8 +318,8 @@ def save_animation(machine: Machine, Q: np.ndarray, path: str | os.PathLike, *,
     every = [world_frames(machine, q) for q in picked]
     limits = np.vstack([_link_points(machine, F) for F in every]
                        + ([] if tool_path is None else [_check_points(tool_path)]))
-    size = _size(limits)
-    fig = _figure(dpi=dpi)
+    size = extent(limits)
+    fig = agg_figure(dpi=dpi)
     ax = fig.add_subplot(projection="3d")
 
     def write(name: str) -> None:
@@ -407,118 +334,3 @@ def save_animation(machine: Machine, Q: np.ndarray, path: str | os.PathLike, *,
                     progress()
     atomic_write(path, write, option=option)
     return len(picked)
-
-
-# --- workspace -----------------------------------------------------------------------------
-
-def workspace_points(machine: Machine, samples: int = 5000, *, seed: int = 0,
-                     measure: str = "manipulability", length: float | None = None
-                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Random tool points of ``machine`` within its joint limits and a measure at each:
-    ``(Q (N, n), points (N, 3), values (N,))``.
-
-    Joints with limits are drawn uniformly within them; the others as
-    :func:`reconkin.poses.sample_poses` draws them (R in [−π, π], T within ± the
-    table's largest length). The points are the tool positions (``base · ⁰Tₙ ·
-    tool``, world frame, reference backend: no code generated); ``values`` the
-    measure of :data:`WORKSPACE_MEASURES` from the singular values of the scaled
-    Jacobian (:func:`reconkin.singularity.measures.singular_values`, characteristic
-    length ``length``).
-
-    Examples
-    --------
-    >>> import reconkin
-    >>> Q, P, w = workspace_points(reconkin.load("pa10-6c"), 50)
-    >>> Q.shape, P.shape, w.shape, bool((w >= 0).all())
-    ((50, 6), (50, 3), (50,), True)
-    """
-    from .poses import sample_poses
-    from .singularity.measures import singular_values
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or not (
-            1 <= samples <= MAX_SAMPLES):
-        raise MachineError(f"samples must be an integer from 1 to {MAX_SAMPLES}, got "
-                           f"{samples!r}")
-    if measure not in WORKSPACE_MEASURES:
-        raise MachineError(f"measure must be one of {', '.join(WORKSPACE_MEASURES)}, got "
-                           f"{measure!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise MachineError(f"seed must be an integer of at least 0, got {short_repr(seed)}")
-    memory.require(int(samples) * max(machine.n, 6) * SAMPLE_BYTES,
-                   f"a workspace of {int(samples):,} samples")
-    rng = np.random.default_rng(seed)
-    Q = sample_poses(machine, int(samples), rng=rng)
-    lim = machine.limits
-    limited = np.isfinite(lim).all(axis=1)
-    if limited.any():
-        Q[:, limited] = rng.uniform(lim[limited, 0], lim[limited, 1],
-                                    (int(samples), int(limited.sum())))
-    with np.errstate(all="ignore"):
-        P = machine.fkine_batch(Q, backend="reference")[:, :3, 3]
-        s = singular_values(machine, Q, length=length, backend="reference")
-        values = WORKSPACE_MEASURES[measure](s)
-    return Q, P, values
-
-
-def draw_workspace(machine: Machine, points: np.ndarray, values: np.ndarray, fig=None, *,
-                   measure: str = "manipulability", section: float = 0.05):
-    """Draw the workspace: a 3D scatter of ``points`` (N, 3) coloured by ``values``
-    (N,), and three sections through the points' centre (the planes xy, xz, yz): the
-    points within ± ``section`` × the extent of each plane coloured, all points
-    projected in light grey behind them (the envelope). Returns the figure.
-    """
-    import matplotlib.cm as cm
-    from matplotlib.colors import Normalize
-    if fig is None:
-        fig = _pyplot().figure(figsize=(10, 9))
-    finite = np.isfinite(values)
-    lo, hi = ((float(values[finite].min()), float(values[finite].max())) if finite.any()
-              else (0.0, 1.0))
-    norm = Normalize(lo, hi if hi > lo else lo + 1.0)
-    colours = np.where(finite, values, lo)
-    order = np.argsort(colours)                # the best values drawn last, on top
-    P, c = points[order], colours[order]
-    unit = f" [{figure_text(machine.length_unit, 20)}]" if machine.length_unit.strip() else ""
-    ax = fig.add_subplot(2, 2, 1, projection="3d")
-    ax.scatter(P[:, 0], P[:, 1], P[:, 2], c=c, cmap="viridis", norm=norm, s=2,
-               depthshade=False)
-    _equal_limits(ax, points)
-    for k, name in enumerate("xyz"):
-        getattr(ax, f"set_{name}label")(f"{name}{unit}")
-    ax.set_title("tool points", fontsize=9)
-    centre = (points.min(axis=0) + points.max(axis=0)) / 2
-    half = _size(points) * section
-    for k, (i, j) in enumerate(((0, 1), (0, 2), (1, 2)), start=2):
-        other = 3 - i - j
-        near = np.abs(P[:, other] - centre[other]) <= half
-        a = fig.add_subplot(2, 2, k)
-        a.scatter(points[:, i], points[:, j], s=1, color="0.85", rasterized=True)
-        a.scatter(P[near, i], P[near, j], c=c[near], cmap="viridis", norm=norm, s=3,
-                  rasterized=True)
-        a.set_aspect("equal", adjustable="datalim")
-        a.set_xlabel(f"{'xyz'[i]}{unit}")
-        a.set_ylabel(f"{'xyz'[j]}{unit}")
-        a.set_title(f"section {'xyz'[i]}{'xyz'[j]} at {'xyz'[other]} = "
-                    f"{centre[other]:.4g} (±{half:.3g})", fontsize=9)
-    fig.colorbar(cm.ScalarMappable(norm=norm, cmap="viridis"), ax=fig.axes,
-                 shrink=0.6, label=f"{measure} (scaled Jacobian)")
-    fig.suptitle(f"{figure_text(machine.name)}: workspace, {len(points)} random poses "
-                 f"within the joint limits", fontsize=10)
-    return fig
-
-
-def save_workspace(machine: Machine, path: str | os.PathLike, samples: int = 5000, *,
-                   seed: int = 0, measure: str = "manipulability",
-                   length: float | None = None, option: str = "-o", dpi: int = 90
-                   ) -> int:
-    """Write the workspace picture (:func:`workspace_points`, :func:`draw_workspace`)
-    to ``path`` atomically; returns the number of points drawn (the finite ones)."""
-    check_output(path, option=option)
-    _, P, values = workspace_points(machine, samples, seed=seed, measure=measure,
-                                    length=length)
-    keep = np.isfinite(P).all(axis=1)
-    if not keep.any():
-        raise MachineError(f"{machine.name}: no finite tool point in {samples} samples")
-    fig = _figure(figsize=(10, 9), dpi=dpi)
-    draw_workspace(machine, P[keep], values[keep], fig, measure=measure)
-    _save_figure(fig, path, option)
-    return int(keep.sum())
