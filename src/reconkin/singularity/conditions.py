@@ -70,7 +70,7 @@ lengths symbolic (:func:`~reconkin.singularity.values.table_values`). Conditions
 read in those symbols; the checks use random values for the symbols left. A symbolic
 twist (``Ks_i``, ``Kc_i`` not substituted) is reduced with ``Ks_i² + Kc_i² = 1`` in
 the ring (``Ks_i`` at most linear) and kept out of the half-angle factorisation
-(:class:`~reconkin.singularity.polys.HalfAngleFactorizer`): the PA10 with only
+(:class:`~reconkin.singularity.half_angles.HalfAngleFactorizer`): the PA10 with only
 ``a4 = a5 = d5 = 0`` fixed took about 40 s, now about 4 s.
 """
 
@@ -91,7 +91,8 @@ from .checks import _check_product
 from .classification import _classify, _everywhere_notes
 from .determinants import _full, _maximal_minors, _wrist_decoupled, has_spherical_wrist
 from .factoring import _factor, _gram_expression, _product
-from .polys import HalfAngleFactorizer, PolyChain, TooLarge, parse_substitutions
+from .half_angles import HalfAngleFactorizer
+from .polys import PolyChain, TooLarge, parse_substitutions
 from .report import Condition, NonvanishingFactor, SingularityReport
 from .signs import _nonvanishing
 from .values import _Evaluator, _instances

@@ -1,7 +1,7 @@
 """Factoring a determinant into primitive factors in trigonometric form.
 
 Each polynomial determinant (:mod:`~reconkin.singularity.determinants`) is factored
-over the rationals (:class:`~reconkin.singularity.polys.HalfAngleFactorizer`); each
+over the rationals (:class:`~reconkin.singularity.half_angles.HalfAngleFactorizer`); each
 factor is put back in trigonometric form and, when it has at most
 :data:`TRIGSIMP_TERMS` terms, passed through ``sympy.trigsimp``, which recognises sums
 of angles (``s2·c3 + c2·s3 → sin(q2 + q3)``); larger factors are shown in their normal
