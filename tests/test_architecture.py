@@ -386,25 +386,26 @@ def _read_module(module: Module, helpers: dict, out: Reading) -> None:
         if target and target != module.name:
             out.edges.append(Edge(module.name, target, line, how))
 
+    def private(dotted: str, line: int) -> None:
+        """``dotted`` (a module, or a name in one) is used here: a finding if a part of
+        it is private and it lives in another package."""
+        owner = _ours(dotted)
+        if (owner and package_of(owner) != module.package
+                and any(is_private(p) for p in dotted.split("."))):
+            base, _, name = dotted.rpartition(".")
+            out.private.append((module.name, line, base, name))
+
     for node in module.nodes:
         if isinstance(node, ast.Import):
             for a in node.names:
                 edge(a.name, node.lineno, "import")
+                private(a.name, node.lineno)
         elif isinstance(node, ast.ImportFrom):
             base = _relative(module, node.level, node.module) if node.level else node.module
             for a in node.names:
                 sub = f"{base}.{a.name}"
-                if sub in modules():
-                    edge(sub, node.lineno, "import")
-                    owner = package_of(sub)
-                    if is_private(a.name) and owner != module.package:
-                        out.private.append((module.name, node.lineno, base, a.name))
-                else:
-                    edge(base, node.lineno, "import")
-                    if _ours(base) and (is_private(a.name) or any(
-                            is_private(p) for p in base.split("."))) \
-                            and package_of(_ours(base)) != module.package:
-                        out.private.append((module.name, node.lineno, base, a.name))
+                edge(sub if sub in modules() else base, node.lineno, "import")
+                private(sub, node.lineno)
         elif isinstance(node, ast.Call):
             if _is_discovery(node) and node.args:
                 arg = node.args[0]
@@ -431,9 +432,7 @@ def _read_module(module: Module, helpers: dict, out: Reading) -> None:
                 unread.append(node.lineno)
         elif (isinstance(node, ast.Attribute) and is_private(node.attr)
               and isinstance(node.value, ast.Name) and node.value.id in scope.names):
-            owner = _ours(scope.names[node.value.id])
-            if owner and package_of(owner) != module.package:
-                out.private.append((module.name, node.lineno, owner, node.attr))
+            private(f"{scope.names[node.value.id]}.{node.attr}", node.lineno)
         elif (isinstance(node, ast.Constant) and isinstance(node.value, str)
               and id(node) not in docs):
             for name in (node.value, f"{PACKAGE}.{node.value}"):
@@ -808,6 +807,10 @@ def test_the_reader_sees_private_names_of_another_package():
     assert {(o, n) for _, _, o, n in _read_source(code).private} == {
         ("reconkin.api", "_frames"), ("reconkin.api", "_tool_pose_jacobian")}
     assert _read_source("from .sibling import _x", "reconkin.sibling2").private == []
+    assert [(o, n) for _, _, o, n in _read_source(
+        "import reconkin.interop._common\nfrom ..interop._common import row_matrix"
+    ).private] == [("reconkin.interop", "_common"), ("reconkin.interop._common",
+                                                     "row_matrix")]
 
 
 def test_the_reader_wants_a_table_for_a_name_it_cannot_read():
