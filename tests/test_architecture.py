@@ -81,8 +81,8 @@ KNOWN_FINDINGS: dict[str, str] = {
     "layer: reconkin.ik.reasons -> reconkin.api": "as the cycle through api",
     "layer: reconkin.kernels -> reconkin.ik.compiled": "the kernel layer asks the IK's "
         "compiled module whether a compiler exists",
-    "layer: reconkin.native -> reconkin.ik.compiled": "native loads the IK's compiled "
-        "library: the compiled IK is built below the IK",
+    "layer: reconkin.native -> reconkin.ik.compiled": "as kernels: native asks "
+        "ik.compiled.available() too",
     "layer: reconkin.tasks -> reconkin.frames": "a task's error rows use the rotation "
         "helpers of frames (tasks as objects, with their rows generated, will not)",
     "layer: reconkin.gkm -> reconkin.gkm.geometry_file": "the gkm package re-exports its "
