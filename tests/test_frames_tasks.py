@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 
 import numpy as np
 import pytest
@@ -18,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import reconkin
-from reconkin import Joint, Machine, MachineError, api, frames, tasks
+from reconkin import Joint, Machine, MachineError, frames, tasks
 from reconkin.model import Placement
 from strategies import machine_and_q
 
