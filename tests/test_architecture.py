@@ -54,20 +54,6 @@ MAX_LINES = 500
 #: higher layer; ``"size: A"`` a module over MAX_LINES lines; ``"home: what: A"`` an
 #: equation written outside kinematics.
 KNOWN_FINDINGS: dict[str, str] = {
-    # api -> ik -> ik.solver -> api and api -> ik -> ik.reasons -> api
-    "cycle: reconkin.ik.solver -> reconkin.api": "the solver reaches the machine's frames "
-        "and batch kernels through api (Machine's methods are attached there)",
-    "cycle: reconkin.ik.reasons -> reconkin.api": "the reasons read the base and tool "
-        "frames through api._frames",
-    # api -> interop.* -> interop._common -> api
-    "cycle: reconkin.interop._common -> reconkin.api": "the peers' fixed frames come from "
-        "api._frames",
-    "private: reconkin.ik.solver -> reconkin.api._frames": "the base and tool placements "
-        "have no public home outside api yet",
-    "private: reconkin.ik.solver -> reconkin.api._tool_pose_jacobian": "the batch pose "
-        "and Jacobian of a task are api's private helper",
-    "private: reconkin.ik.reasons -> reconkin.api._frames": "as ik.solver",
-    "private: reconkin.interop._common -> reconkin.api._frames": "as ik.solver",
     "private: reconkin.path -> reconkin.ik.targets._check_task": "path checks a task "
         "through the IK's private checker (tasks as objects will own it)",
     "private: reconkin.path -> reconkin.ik.targets._constants": "path reads the IK's "
@@ -77,8 +63,6 @@ KNOWN_FINDINGS: dict[str, str] = {
     "private: reconkin.gkm.geometry_file -> reconkin.io._toml_value": "as _toml_list",
     "private: reconkin.gkm.geometry_file -> reconkin.model._finite_number": "the geometry "
         "file parser checks numbers with the model's private checker",
-    "layer: reconkin.ik.solver -> reconkin.api": "as the cycle through api",
-    "layer: reconkin.ik.reasons -> reconkin.api": "as the cycle through api",
     "layer: reconkin.kernels -> reconkin.ik.compiled": "the kernel layer asks the IK's "
         "compiled module whether a compiler exists",
     "layer: reconkin.native -> reconkin.ik.compiled": "as kernels: native asks "
@@ -87,14 +71,10 @@ KNOWN_FINDINGS: dict[str, str] = {
         "helpers of frames (tasks as objects, with their rows generated, will not)",
     "layer: reconkin.gkm -> reconkin.gkm.geometry_file": "the gkm package re-exports its "
         "geometry file parser (I/O) beside the unified model",
-    "size: reconkin.api": "602 lines: Machine's methods; goes with Machine as a class",
     "size: reconkin.model": "544 lines: Machine and Joint; joint types as objects",
     "size: reconkin.kernels": "507 lines: kernels and compiled state",
     "size: reconkin.ik.solver": "552 lines: one LM iteration will replace three",
     "size: reconkin.ik.compiled": "564 lines: the C of the LM iteration, to be generated",
-    "size: reconkin.interop.urdf": "662 lines: the URDF reader and writer",
-    "home: link transform, eq. 1: reconkin.interop._common": "row_matrix writes eq. 1 "
-        "again for the peers' fixed transforms",
     "home: cross product of the vector method, eq. 14-17: reconkin.tasks": "a task's "
         "error writes z x t again instead of kinematics.cross",
 }
@@ -110,24 +90,27 @@ OUTSIDE_NAMES: dict[str, str] = {
 #: longest name that matches decides). A module imports only from its own layer or
 #: below.
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    ("data", ("model", "options", "errors", "tasks", "version",
+    ("data", ("model", "joint_types", "options", "errors", "tasks", "version",
               # helpers that know no machine: messages, output checks, memory, files
               "display", "outputs", "memory", "parallel", "progress", "files",
               "markdown_html", "opcount")),
     ("equations", ("kinematics", "algebra", "frames", "cemit")),
-    ("kernels: the equations of a machine, compiled", (
+    ("kernels: the equations of a machine, compiled, and its compiled state", (
         "transforms", "jacobian", "poses", "simplify", "pointwise", "convention", "engines",
         "codegen", "kernels", "compiler", "kernel_cache", "kernel_index", "kernel_types",
-        "native", "native_source")),
-    ("algorithms", (
-        "ik", "singularity", "gkm", "path", "catalogue.analysis", "catalogue.structures",
-        "select.evaluation", "select.ranking")),
-    ("I/O", ("io", "interop", "drawing", "figures", "workspace", "gkm.geometry_file",
-             "singularity.plots",
+        "native", "native_source", "compiled_state")),
+    ("algorithms", ("ik", "singularity", "path", "toolpoint")),
+    ("pictures and exports: read a machine, make no machine", (
+        "drawing", "figures", "workspace", "singularity.plots", "interop._common",
+        "interop.urdf_write", "interop.rtb", "interop.pinocchio")),
+    ("the machine: the data with the algorithms as methods", ("machine", "api")),
+    ("studies: machines made from structures", (
+        "gkm", "catalogue.analysis", "catalogue.structures", "select.evaluation",
+        "select.ranking")),
+    ("I/O", ("io", "interop", "gkm.geometry_file",
              "catalogue", "select",           # stores, and sweeps run in child processes
              "complexity", "complexity_pass", "complexity_report", "passes",
-             # the public face: the methods of Machine and the package's names
-             "api", "")),
+             "")),                            # the package's names
     ("command line", ("cli", "cli_support", "commands", "__main__")),
 ]
 
@@ -291,10 +274,17 @@ def _params(fn: ast.FunctionDef | ast.AsyncFunctionDef) -> list[str]:
 
 @lru_cache(maxsize=None)
 def _helpers() -> dict[tuple[str, str], Helper]:
-    """``(module, function) -> Helper`` for every ``_module``-style helper: a function
-    whose ``import_module`` name is a parameter after a prefix of the package."""
+    """``(module, function) -> Helper`` for every ``_module``-style helper of the
+    package (:func:`_helpers_of`)."""
+    return _helpers_of(modules())
+
+
+def _helpers_of(among: "dict[str, Module]") -> dict[tuple[str, str], Helper]:
+    """``(module, function) -> Helper`` for every ``_module``-style helper of the
+    modules ``among``: a function whose ``import_module`` name is a parameter after a
+    prefix of the package."""
     out = {}
-    for name, module in modules().items():
+    for name, module in among.items():
         for call in module.nodes:
             fn = module.function_of.get(id(call))
             if not (fn and isinstance(call, ast.Call) and _is_import_call(call)
@@ -363,7 +353,8 @@ def _call_target(scope: _Scope, module: Module, call: ast.Call,
     value, complete = scope.text(arg)
     if not complete:
         return "", False, f"{f.id}()"
-    inner = _Scope(modules()[helper.module], {helper.param: value})
+    owner = module if helper.module == module.name else modules()[helper.module]
+    inner = _Scope(owner, {helper.param: value})
     text, complete = inner.text(helper.expr)
     return text, complete, f"{f.id}()"
 
@@ -796,10 +787,18 @@ def test_a_new_cycle_is_found():
 
 
 def test_the_reader_resolves_a_module_helper():
-    helpers = {(n, f): h for (n, f), h in _helpers().items() if f == "_module"}
-    assert ("reconkin.api", "_module") in helpers
-    assert {"reconkin.singularity.measures", "reconkin.ik"} <= {
-        e.target for e in reading().edges if e.source == "reconkin.api" and "_module" in e.how}
+    code = ("import importlib\n"
+            "def _module(name):\n"
+            "    return importlib.import_module(f'{__package__}.{name}')\n"
+            "def f():\n"
+            "    return _module('singularity.measures').manipulability\n")
+    module = Module("reconkin.fake", Path("fake.py"), False, code, ast.parse(code))
+    helpers = _helpers_of({"reconkin.fake": module})
+    assert ("reconkin.fake", "_module") in helpers
+    out = Reading(tables=set())
+    _read_module(module, helpers, out)
+    assert "reconkin.singularity.measures" in {e.target for e in out.edges
+                                               if "_module" in e.how}
 
 
 def test_the_reader_sees_private_names_of_another_package():

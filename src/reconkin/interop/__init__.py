@@ -5,7 +5,7 @@
   URDF serial chain is recovered with base and tool frames, nearly exact angles made
   exact (``angle_tol``), and its residual against the file's own forward kinematics
   reported (refused above ``residual_tol``).
-* :func:`to_rtb` / :func:`from_rtb` (:mod:`reconkin.interop.rtb`, the ``rtb`` extra):
+* :func:`to_rtb` / :func:`from_rtb` (:mod:`reconkin.interop.rtb`, :mod:`~reconkin.interop.rtb_read`, the ``rtb`` extra):
   a ``DHRobot`` of the Robotics Toolbox (standard or modified DH classes), and back.
 * :func:`to_pinocchio` (:mod:`reconkin.interop.pinocchio`, the ``pinocchio`` extra):
   a Pinocchio model and the frame id of the tool.
@@ -39,8 +39,8 @@ def to_rtb(machine, *args, **kwargs):
 
 
 def from_rtb(robot, *args, **kwargs):
-    """See :func:`reconkin.interop.rtb.from_rtb`."""
-    from .rtb import from_rtb as convert
+    """See :func:`reconkin.interop.rtb_read.from_rtb`."""
+    from .rtb_read import from_rtb as convert
     return convert(robot, *args, **kwargs)
 
 
