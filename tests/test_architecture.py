@@ -58,21 +58,10 @@ KNOWN_FINDINGS: dict[str, str] = {
         "through the IK's private checker (tasks as objects will own it)",
     "private: reconkin.path -> reconkin.ik.targets._constants": "path reads the IK's "
         "private constants",
-    "private: reconkin.gkm.geometry_file -> reconkin.io._toml_list": "the geometry file "
-        "writer uses the machine file's private TOML writers",
-    "private: reconkin.gkm.geometry_file -> reconkin.io._toml_value": "as _toml_list",
-    "private: reconkin.gkm.geometry_file -> reconkin.model._finite_number": "the geometry "
-        "file parser checks numbers with the model's private checker",
-    "layer: reconkin.kernels -> reconkin.ik.compiled": "the kernel layer asks the IK's "
-        "compiled module whether a compiler exists",
-    "layer: reconkin.native -> reconkin.ik.compiled": "as kernels: native asks "
-        "ik.compiled.available() too",
     "layer: reconkin.tasks -> reconkin.frames": "a task's error rows use the rotation "
         "helpers of frames (tasks as objects, with their rows generated, will not)",
     "layer: reconkin.gkm -> reconkin.gkm.geometry_file": "the gkm package re-exports its "
         "geometry file parser (I/O) beside the unified model",
-    "size: reconkin.model": "544 lines: Machine and Joint; joint types as objects",
-    "size: reconkin.kernels": "507 lines: kernels and compiled state",
     "size: reconkin.ik.solver": "552 lines: one LM iteration will replace three",
     "size: reconkin.ik.compiled": "564 lines: the C of the LM iteration, to be generated",
     "home: cross product of the vector method, eq. 14-17: reconkin.tasks": "a task's "
@@ -90,7 +79,8 @@ OUTSIDE_NAMES: dict[str, str] = {
 #: longest name that matches decides). A module imports only from its own layer or
 #: below.
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    ("data", ("model", "joint_types", "options", "errors", "tasks", "version",
+    ("data", ("model", "joint_types", "values", "toml_text", "options", "errors", "tasks",
+              "version",
               # helpers that know no machine: messages, output checks, memory, files
               "display", "outputs", "memory", "parallel", "progress", "files",
               "markdown_html", "opcount")),
@@ -98,7 +88,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("kernels: the equations of a machine, compiled, and its compiled state", (
         "transforms", "jacobian", "poses", "simplify", "pointwise", "convention", "engines",
         "codegen", "kernels", "compiler", "kernel_cache", "kernel_index", "kernel_types",
-        "native", "native_source", "compiled_state")),
+        "native", "native_source", "reference", "compiled_state")),
     ("algorithms", ("ik", "singularity", "path", "toolpoint")),
     ("pictures and exports: read a machine, make no machine", (
         "drawing", "figures", "workspace", "singularity.plots", "interop._common",

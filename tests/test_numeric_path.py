@@ -65,15 +65,16 @@ def test_no_module_level_sympy_import(module):
 
 
 def test_model_imports_nothing_above_it():
-    """model.py is the data: it imports only errors, options, joint_types (data
-    too) and display (its text and HTML tables, standard library only) of the
+    """model.py is the data: it imports only errors, options, joint_types and values
+    (data too) and display (its text and HTML tables, standard library only) of the
     package."""
     def local(name):
         tree = ast.parse((SRC / name).read_text(encoding="utf-8"))
         return {node.module for node in ast.walk(tree)
                 if isinstance(node, ast.ImportFrom) and node.level}
-    assert local("model.py") <= {"errors", "options", "joint_types", "display"}
+    assert local("model.py") <= {"errors", "options", "joint_types", "values", "display"}
     assert local("joint_types.py") <= {"errors", "options"}
+    assert local("values.py") <= {"errors", "options", "joint_types"}
     assert local("display.py") == set()
 
 

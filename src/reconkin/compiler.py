@@ -19,6 +19,7 @@ import os
 import platform
 import shlex
 import shutil
+import warnings
 from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -30,7 +31,8 @@ if TYPE_CHECKING:  # pragma: no cover
     import subprocess
 
 __all__ = ["DEFAULT_CFLAGS", "CC_TIMEOUT", "CC_TIMEOUT_PER_MB", "VERSION_TIMEOUT",
-           "find_compiler", "compiler_flags", "compiler_timeout", "run", "compiler_id",
+           "find_compiler", "available", "compiler_flags", "compiler_timeout", "run",
+           "compiler_id",
            "cpu_id", "cpu_info"]
 
 DEFAULT_CFLAGS = ("-O2",)
@@ -70,6 +72,27 @@ def find_compiler() -> list[str]:
             return [path]
     raise BuildError("backend 'c' needs a C compiler: gcc (or cc) is not found on PATH; "
                        "install gcc or set CC, or use backend 'numpy'")
+
+
+def available() -> bool:
+    """Whether a C compiler is found (:func:`find_compiler`; the compiled kernels and
+    the compiled inverse kinematics solver can then be built); looked up once per
+    value of ``$CC`` and ``$PATH``. A ``$CC`` that is set but not found is said in
+    one warning line (the default backends then answer without compiled code, as
+    with no compiler at all)."""
+    return _available(os.environ.get("CC", ""), os.environ.get("PATH", ""))
+
+
+@lru_cache(maxsize=8)
+def _available(cc: str, path: str) -> bool:
+    try:
+        find_compiler()
+    except BuildError as exc:
+        if cc.strip():
+            warnings.warn(f"reconkin: {one_line(exc, 300)}; no compiled code, the "
+                          f"reference answers", RuntimeWarning, stacklevel=4)
+        return False
+    return True
 
 
 def compiler_flags(default: tuple[str, ...] = DEFAULT_CFLAGS) -> list[str]:

@@ -25,14 +25,14 @@ from importlib import resources
 from pathlib import Path
 from typing import Callable, Sequence
 
-import numpy as np
 
 from .errors import MachineError
 from .files import file_kind
 from .joint_types import joint_type
 from .machine import Machine
+from .toml_text import toml_list, toml_value
 from .model import (ANGLE_UNITS, CONVENTIONS, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH, Joint,
-                    Placement, _finite_number, _number_list, check_qlim, short_repr)
+                    Placement, finite_number, number_list, check_qlim, short_repr)
 
 __all__ = ["load", "loads", "save", "dumps", "builtin_names", "builtin_path",
            "MAX_FILE_BYTES", "read_text", "StructureName", "is_structure_code"]
@@ -324,7 +324,7 @@ def parse_placement(table: object, which: str, fail, length_unit: str,
                                                                 angle_unit)):
         if key in table:
             try:
-                values[key] = _number_list(table[key], repr(key), 3, bound,
+                values[key] = number_list(table[key], repr(key), 3, bound,
                                            f" {unit}" if unit.strip() else "")
             except MachineError as exc:
                 raise fail(str(exc), key=key, table=which) from None
@@ -348,7 +348,7 @@ def _joint(row: dict, i: int, angle_unit: str, fail, length_unit: str = "") -> J
         bound, unit = ((MAX_ANGLE, f" {angle_unit}") if key in ("theta", "alpha")
                        else (MAX_LENGTH, f" {length_unit}" if length_unit.strip() else ""))
         try:
-            _finite_number(row[key], repr(key), bound, unit)
+            finite_number(row[key], repr(key), bound, unit)
         except MachineError as exc:
             raise fail(str(exc), i, key) from None
     qlim = None
@@ -361,50 +361,13 @@ def _joint(row: dict, i: int, angle_unit: str, fail, length_unit: str = "") -> J
                  qlim=qlim)
 
 
-_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n",
-            "\f": "\\f", "\r": "\\r"}
-
-
-def _toml_string(text: str) -> str:
-    """``text`` as a TOML basic string: quotes, backslashes and every character that
-    is not printable escaped (control characters; U+0085, U+2028 and U+2029, which
-    some editors take for line breaks; format characters such as the bidirectional
-    override U+202E, which would reorder the file's text on screen); anything else
-    as it is, in UTF-8."""
-    out = []
-    for ch in text:
-        code = ord(ch)
-        if ch in _ESCAPES:
-            out.append(_ESCAPES[ch])
-        elif not ch.isprintable():
-            out.append(f"\\u{code:04X}" if code <= 0xFFFF else f"\\U{code:08X}")
-        else:
-            out.append(ch)
-    return '"' + "".join(out) + '"'
-
-
-def _toml_value(value) -> str:
-    if isinstance(value, str):
-        return _toml_string(value)
-    if isinstance(value, (bool, np.bool_)):  # pragma: no cover - refused by Joint
-        raise MachineError(f"cannot write {value!r}")
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    return repr(float(value))
-
-
-def _toml_list(values) -> str:
-    """A TOML array of numbers, each as :func:`_toml_value` writes it."""
-    return "[" + ", ".join(_toml_value(v) for v in values) + "]"
-
-
 def placement_lines(base: Placement | None, tool: Placement | None) -> list[str]:
     """The ``[base]`` and ``[tool]`` tables (those that are not None) as TOML lines."""
     lines: list[str] = []
     for key, placement in (("base", base), ("tool", tool)):
         if placement is not None:
             lines += ["", f"[{key}]"]
-            lines += [f"{k} = {_toml_list(getattr(placement, k))}" for k in _PLACEMENT_KEYS]
+            lines += [f"{k} = {toml_list(getattr(placement, k))}" for k in _PLACEMENT_KEYS]
     return lines
 
 
@@ -419,7 +382,7 @@ def dumps(machine: Machine) -> str:
     """
     if not isinstance(machine, Machine):
         raise MachineError(f"dumps: expected a Machine, got {type(machine).__name__}")
-    lines = [f"{key} = {_toml_value(getattr(machine, key))}"
+    lines = [f"{key} = {toml_value(getattr(machine, key))}"
              for key in ("name", "source", "length_unit", "angle_unit")]
     rows, base = machine.joints, machine.base
     if machine.modified is not None:               # the table as written
@@ -428,9 +391,9 @@ def dumps(machine: Machine) -> str:
     lines += placement_lines(base, machine.tool)
     for joint in rows:
         lines += ["", "[[joints]]"]
-        lines += [f"{key} = {_toml_value(getattr(joint, key))}" for key in _JOINT_KEYS]
+        lines += [f"{key} = {toml_value(getattr(joint, key))}" for key in _JOINT_KEYS]
         if joint.qlim is not None:
-            lines.append(f"qlim = {_toml_list(joint.qlim)}")
+            lines.append(f"qlim = {toml_list(joint.qlim)}")
     return "\n".join(lines) + "\n"
 
 

@@ -55,7 +55,6 @@ from typing import Sequence
 import numpy as np
 
 from . import outputs
-from .errors import InternalError
 from .jacobian import numeric_jacobian
 from .kernel_cache import DEFAULT_CFLAGS, cache_dir, compiler_flags, find_compiler
 from .compiled_state import compiled, forget
@@ -63,11 +62,9 @@ from .model import MachineModel as Machine
 from .options import BACKENDS, SINGLE_BACKENDS, check_backend, check_frame, check_method
 from .poses import (DEFAULT_CHUNK, check_batch, check_chunk, check_out, relative_error,
                     sample_poses)
-from .algebra import ARRAY
-from .kinematics import chain, jacobian_columns
-from .transforms import joint_weights, numeric_links
 
 from .kernel_types import CKernel, Kernel, NumpyKernel
+from .reference import reference_batch, verify_kernel
 
 __all__ = [
     "BACKENDS", "SINGLE_BACKENDS", "DEFAULT_CHUNK", "DEFAULT_CFLAGS", "Kernel",
@@ -322,35 +319,6 @@ def _single_kernel(machine: Machine, method: str, frame: str, backend: str) -> K
     return get_kernel(machine, "jacobian", method, frame, backend)
 
 
-def reference_batch(machine: Machine, Q: np.ndarray, kind: str = "jacobian",
-                    method: str = "vector", frame: str = "base",
-                    out: np.ndarray | None = None, chunk: int = DEFAULT_CHUNK) -> np.ndarray:
-    """The reference implementation at every row of checked ``Q``: shape ``(N, 6, n)``
-    for a Jacobian, ``(N, 4, 4)`` for a pose (into ``out`` if given).
-
-    The paper's equations as :mod:`reconkin.kinematics` writes them, evaluated over
-    NumPy arrays of ``chunk`` poses at a time (:data:`reconkin.algebra.ARRAY`): the
-    same code as the single-pose reference, no generated code, no SymPy.
-    """
-    N = Q.shape[0]
-    shape = (N, 6, machine.n) if kind == "jacobian" else (N, 4, 4)
-    out = np.empty(shape) if out is None else out
-    weights = joint_weights(machine)
-    for start in range(0, N, chunk):
-        block = out[start:start + chunk]
-        links = numeric_links(machine, Q[start:start + chunk].T, ARRAY)   # arrays (chunk,)
-        if kind == "jacobian":
-            columns, _ = jacobian_columns(links, weights, ARRAY, method, frame)
-            for j, column in enumerate(columns):
-                for r, x in enumerate(column):
-                    block[:, r, j] = x
-        else:
-            for k, x in enumerate(chain(links, ARRAY)[-1]):
-                block[:, k // 4, k % 4] = x
-            block[:, 3, :] = (0.0, 0.0, 0.0, 1.0)
-    return out
-
-
 #: A batch of at least this many rows waits for the machine's compiled kernels to be
 #: built (about a second once per table, then on disk) rather than take the
 #: reference's microsecond a row.
@@ -367,7 +335,7 @@ def batch_backend(machine: Machine, rows: int = 0) -> str:
     (the compiler fails or runs out of time) gives ``"reference"`` after one warning
     line."""
     from . import native
-    from .ik.compiled import available
+    from .compiler import available
     if not available():
         return "reference"
     if rows >= WAIT_ROWS:
@@ -468,43 +436,3 @@ def fkine_batch(machine: Machine, Q, backend: str = "auto", chunk: int = DEFAULT
     array([   0.,    0., 1317.])
     """
     return _batch(machine, Q, "fkine", "vector", "base", backend, chunk, out)
-
-
-# --- checks ------------------------------------------------------------------------------
-
-def verify_kernel(kernel: Kernel, machine: Machine, poses: int = 5, rtol: float = 1e-12,
-                  seed: int = 0) -> float:
-    """Check ``kernel`` against the reference at ``poses`` random poses and q = 0.
-
-    Parameters
-    ----------
-    kernel : Kernel
-    machine : Machine
-        The machine the kernel was generated for.
-    poses : int, default 5
-    rtol : float, default 1e-12
-        Largest accepted :func:`relative_error`.
-    seed : int, default 0
-
-    Returns
-    -------
-    float
-        The relative error found.
-
-    Raises
-    ------
-    InternalError
-        The kernel disagrees with the reference (a bug in the code generator, not
-        bad input: never a MachineError).
-    """
-    Q = np.vstack([np.zeros((1, machine.n)), sample_poses(machine, poses, seed)])
-    got = np.empty((Q.shape[0], *kernel.shape))
-    kernel.evaluate(Q, got)
-    err = relative_error(got, reference_batch(machine, Q, kernel.kind,
-                                              kernel.method or "vector",
-                                              kernel.frame or "base"))
-    if not err <= rtol:
-        raise InternalError(f"reconkin.codegen: the {kernel.backend} kernel {kernel!r} for "
-                           f"{machine.name} differs from the reference by {err:.1e} "
-                           f"(relative, limit {rtol:.0e})")
-    return err

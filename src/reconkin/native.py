@@ -337,7 +337,7 @@ def library(machine: Machine, wait: bool = True) -> "NativeLibrary | None":
             lib = _LIBRARIES.setdefault(key, lib)
             _FAILED.pop(key, None)
         return lib
-    from .ik.compiled import available
+    from .compiler import available
     if not available():
         _FAILED[key] = "no C compiler"
         return None

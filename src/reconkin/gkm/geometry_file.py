@@ -47,10 +47,11 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import MachineError
-from ..io import (_toml_list, _toml_value, parse_document, parse_placement, placement_lines,
-                  read_text, shipped_file, shipped_names)
+from ..io import (parse_document, parse_placement, placement_lines, read_text, shipped_file,
+                  shipped_names)
+from ..toml_text import toml_list, toml_value
 from ..machine import Machine
-from ..model import (MAX_ANGLE, MAX_LENGTH, Placement, _finite_number, check_qlim,
+from ..model import (MAX_ANGLE, MAX_LENGTH, Placement, finite_number, check_qlim,
     check_text, short_repr)
 from .configurations import N_JOINTS, TYPE_CHOICES, Configuration, Geometry, specialise
 
@@ -136,10 +137,10 @@ class GKMGeometry:
         check_text(g.length_unit, "'length_unit'")
         unit = f" {g.length_unit}" if g.length_unit.strip() else ""
         for i in range(N_JOINTS):
-            _finite_number(g.theta[i], f"joint {i + 1}: 'theta'", MAX_ANGLE,
+            finite_number(g.theta[i], f"joint {i + 1}: 'theta'", MAX_ANGLE,
                            f" {g.angle_unit}")
-            _finite_number(g.d[i], f"joint {i + 1}: 'd'", MAX_LENGTH, unit)
-            _finite_number(g.a[i], f"joint {i + 1}: 'a'", MAX_LENGTH, unit)
+            finite_number(g.d[i], f"joint {i + 1}: 'd'", MAX_LENGTH, unit)
+            finite_number(g.a[i], f"joint {i + 1}: 'a'", MAX_LENGTH, unit)
         for key, kind in (("qlim_R", "R"), ("qlim_T", "T")):
             object.__setattr__(self, key, _limits(getattr(self, key), kind, g.angle_unit,
                                                   g.length_unit, f"'{key}'"))
@@ -275,7 +276,7 @@ def loads_geometry(text: str, origin: str = "<string>") -> GKMGeometry:
             bound, unit = ((MAX_ANGLE, f" {angle_unit}") if key == "theta"
                            else (MAX_LENGTH, lunit))
             try:
-                _finite_number(row[key], repr(key), bound, unit)
+                finite_number(row[key], repr(key), bound, unit)
             except MachineError as exc:
                 raise fail(str(exc), i, key) from None
             cols[key].append(row[key])
@@ -318,17 +319,17 @@ def dumps_geometry(geometry: GKMGeometry) -> str:
     lines = []
     for key, value in (("name", geometry.name), ("source", geometry.source)):
         if value:
-            lines.append(f"{key} = {_toml_value(value)}")
-    lines += [f"length_unit = {_toml_value(g.length_unit)}",
-              f"angle_unit = {_toml_value(g.angle_unit)}"]
+            lines.append(f"{key} = {toml_value(value)}")
+    lines += [f"length_unit = {toml_value(g.length_unit)}",
+              f"angle_unit = {toml_value(g.angle_unit)}"]
     lines += placement_lines(geometry.base, geometry.tool)
     for i in range(N_JOINTS):
         lines += ["", "[[joints]]"]
-        lines += [f"{key} = {_toml_value(getattr(g, key)[i])}" for key in _JOINT_KEYS]
+        lines += [f"{key} = {toml_value(getattr(g, key)[i])}" for key in _JOINT_KEYS]
         for key in _JOINT_OPTIONAL:
             lim = getattr(geometry, key)[i]
             if lim is not None:
-                lines.append(f"{key} = {_toml_list(lim)}")
+                lines.append(f"{key} = {toml_list(lim)}")
     return "\n".join(lines) + "\n"
 
 
