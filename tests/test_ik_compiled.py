@@ -14,6 +14,7 @@ from reconkin import gkm
 from reconkin.errors import MachineError
 from reconkin.ik import compiled, ikine, ikine_batch
 from reconkin.ik import solver as S
+from reconkin.tasks import task_of
 
 pytestmark = pytest.mark.skipif(not compiled.available(), reason="no C compiler")
 
@@ -61,8 +62,7 @@ def test_compiled_attempts_take_the_python_steps(m, task):
         qt = np.clip(rng.uniform(-2, 2, m.n), ctx.lo, ctx.hi)
         T = m.fkine(qt)
         q0 = np.clip(qt + rng.normal(0, 0.7, m.n), ctx.lo, ctx.hi).tolist()
-        Rt, pt = S._target(T)
-        a = S._attempt_one(ctx, q0, Rt, pt, task, tol, 1e-6, 100)
+        a = S._attempt(ctx, T, q0, task_of(task), tol, 1e-6, 100)
         b = ctx.compiled.attempt(q0, T, task, tol, 1e-6, 100)
         assert b[1] == a[1] or abs(b[5] - a[5]) <= 1e-9 * max(a[5], 1e-30) + 1e-20
         if (a[1], a[2]) == (b[1], b[2]):
@@ -84,8 +84,7 @@ def test_half_turn_and_antiparallel_branches():
     T0 = m.fkine(q0)
     flip = np.diag([-1.0, 1.0, -1.0, 1.0])                  # a half turn about y
     for task, T in (("pose", T0 @ flip), ("tool-axis", T0 @ flip)):
-        Rt, pt = S._target(T)
-        a = S._attempt_one(ctx, list(q0), Rt, pt, task, 1e-6 * ctx.L, 1e-6, 1)
+        a = S._attempt(ctx, T, list(q0), task_of(task), 1e-6 * ctx.L, 1e-6, 1)
         b = ctx.compiled.attempt(list(q0), T, task, 1e-6 * ctx.L, 1e-6, 1)
         assert a[2] == b[2] == 1
         assert np.abs(np.array(a[0]) - b[0]).max() <= 1e-9

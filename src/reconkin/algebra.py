@@ -3,7 +3,13 @@
 An :class:`Algebra` names what the generic equations need beyond ``+``, ``-`` and
 ``*``: a zero, a one, sine and cosine (to make the links of a table) and an optional
 ``reduce`` hook applied to every entry the equations produce (the identities of the
-unified model, or ``s² + c² = 1`` in a polynomial ring). Instances:
+unified model, or ``s² + c² = 1`` in a polynomial ring). The task errors of
+:mod:`reconkin.tasks` (a rotation's logarithm) need more of a numeric algebra:
+``/``, comparisons, ``|`` of two comparisons, ``abs``, and the ``sqrt``, ``atan2``
+and ``where`` of the algebra. ``where(cond, then, otherwise)`` takes two functions
+of no argument that return tuples of scalars, and gives ``then()`` where ``cond``
+holds, else ``otherwise()`` (for floats only the branch taken is computed; for
+arrays row by row; in C an ``if``). Instances:
 
 * :data:`FLOAT`: Python floats, the scalar reference;
 * :data:`ARRAY`: NumPy arrays of shape ``(N,)``, a batch of N poses at once;
@@ -42,6 +48,8 @@ class Algebra:
         Of one scalar; None where links are made elsewhere (a polynomial ring).
     reduce : callable or None
         Applied to every entry of every frame and column; None for none.
+    sqrt, atan2, where : callable or None
+        For the task errors (module docstring); None in the exact algebras.
     """
 
     name: str
@@ -50,10 +58,32 @@ class Algebra:
     sin: Callable | None = None
     cos: Callable | None = None
     reduce: Callable | None = None
+    sqrt: Callable | None = None
+    atan2: Callable | None = None
+    where: Callable | None = None
 
 
-FLOAT = Algebra("float", 0.0, 1.0, math.sin, math.cos)
-ARRAY = Algebra("numpy", 0.0, 1.0, np.sin, np.cos)
+def _float_where(cond: bool, then: Callable[[], tuple], otherwise: Callable[[], tuple]
+                 ) -> tuple:
+    return then() if cond else otherwise()
+
+
+def _array_where(cond, then: Callable[[], tuple], otherwise: Callable[[], tuple]) -> tuple:
+    """Row by row; a branch no row takes is not computed."""
+    cond = np.asarray(cond)
+    if cond.all():
+        return then()
+    if not cond.any():
+        return otherwise()
+    with np.errstate(all="ignore"):          # each branch is only valid where taken
+        a, b = then(), otherwise()
+    return tuple(np.where(cond, x, y) for x, y in zip(a, b))
+
+
+FLOAT = Algebra("float", 0.0, 1.0, math.sin, math.cos, sqrt=math.sqrt, atan2=math.atan2,
+                where=_float_where)
+ARRAY = Algebra("numpy", 0.0, 1.0, np.sin, np.cos, sqrt=np.sqrt, atan2=np.arctan2,
+                where=_array_where)
 
 
 @lru_cache(maxsize=None)

@@ -12,7 +12,7 @@ Conventions
   ``v`` to ``v + ω × r``: ``J_tool = [[I, −[r]×], [0, I]] · J_0``; expressing it in the
   world (base-table) frame multiplies both blocks by ``R_base``.
 
-This module imports NumPy only (no SymPy, nothing of the package but the errors), so
+This module imports NumPy only (no SymPy, nothing of the package but the algebras), so
 the numeric path stays light. Every function accepts stacks: a Jacobian of shape
 ``(..., 6, n)`` with rotations ``(..., 3, 3)`` and vectors ``(..., 3)``.
 
@@ -31,9 +31,12 @@ from typing import Sequence
 
 import numpy as np
 
+from .algebra import FLOAT, Algebra
+
 __all__ = ["rpy_to_rotation", "rotation_to_rpy", "pose_from_xyzrpy", "placement_matrix",
            "skew",
-           "move_jacobian", "rotate_jacobian", "rotation_log", "rotation_vector_between"]
+           "move_jacobian", "rotate_jacobian", "rotation_log", "rotation_vector_between",
+           "rotation_log_of", "rotation_between_of"]
 
 
 def rpy_to_rotation(roll, pitch, yaw) -> np.ndarray:
@@ -131,35 +134,87 @@ def rotate_jacobian(J: np.ndarray, R: np.ndarray, transpose: bool = False) -> np
 
 def rotation_log(R: np.ndarray) -> np.ndarray:
     """The rotation vector ``θ·u`` (θ in [0, π]) of the rotation matrix ``R``:
-    ``R = exp([θu]×)``. Robust near θ = 0 and θ = π."""
+    ``R = exp([θu]×)``. Robust near θ = 0 and θ = π (:func:`rotation_log_of`)."""
     R = np.asarray(R, dtype=float)
-    v = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    s = float(np.linalg.norm(v))
-    c = max(-1.0, min(1.0, 0.5 * (float(np.trace(R)) - 1.0)))
-    angle = math.atan2(s, c)
-    if s > 1e-6 or c > 0:
-        return v * (angle / s) if s > 0 else np.zeros(3)
-    # near π: the axis from the symmetric part, R + I = 2 u uᵀ (for θ = π)
-    B = (0.5 * (R + R.T) - c * np.eye(3)) / (1.0 - c)
-    k = int(np.argmax(np.diag(B)))
-    u = B[:, k] / math.sqrt(max(B[k, k], 1e-300))
-    if u @ v < 0:
-        u = -u
-    return u * angle
+    return np.array(rotation_log_of(FLOAT, R.ravel().tolist()))
 
 
 def rotation_vector_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The shortest rotation vector turning the unit vector ``a`` into ``b``:
     ``θ · (a × b)/|a × b|``, θ the angle between them (0 when they coincide; about an
-    axis perpendicular to ``a`` when they are opposite)."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    w = np.cross(a, b)
-    s, c = float(np.linalg.norm(w)), float(a @ b)
-    angle = math.atan2(s, c)
-    if s > 1e-12:
-        return w * (angle / s)
-    if c > 0:
-        return np.zeros(3)
-    perp = np.cross(a, np.eye(3)[int(np.argmin(np.abs(a)))])
-    return perp / np.linalg.norm(perp) * angle
+    axis perpendicular to ``a`` when they are opposite; :func:`rotation_between_of`)."""
+    a = np.asarray(a, dtype=float).tolist()
+    b = np.asarray(b, dtype=float).tolist()
+    return np.array(rotation_between_of(FLOAT, a, b))
+
+
+# --- the one definition of each, for any numeric algebra ------------------------------
+#
+# Run over floats (above), NumPy arrays (a batch of task errors, reconkin.tasks) and C
+# expressions (the compiled solver of reconkin.ik), as the kinematics are.
+
+def rotation_log_of(alg: Algebra, M: Sequence) -> tuple:
+    """:func:`rotation_log` of the rotation ``M`` (9 scalars, row-major) in the
+    numeric algebra ``alg`` (:mod:`reconkin.algebra`): 3 scalars."""
+    v = (0.5 * (M[7] - M[5]), 0.5 * (M[2] - M[6]), 0.5 * (M[3] - M[1]))
+    s = alg.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    c = 0.5 * (M[0] + M[4] + M[8] - 1.0)
+    c, = alg.where(c > 1.0, lambda: (1.0,),
+                   lambda: alg.where(c < -1.0, lambda: (-1.0,), lambda: (c,)))
+    angle = alg.atan2(s, c)
+
+    def small() -> tuple:
+        f, = alg.where(s > 0.0, lambda: (angle / s,), lambda: (0.0,))
+        return v[0] * f, v[1] * f, v[2] * f
+
+    def half_turn() -> tuple:        # the axis from the symmetric part, R + I = 2 u uᵀ at π
+        d = 1.0 - c
+        B = [[(0.5 * (M[3 * i + j] + M[3 * j + i]) - (c if i == j else 0.0)) / d
+              for j in range(3)] for i in range(3)]
+        one = B[1][1] > B[0][0]                    # the largest diagonal entry, the
+        top, = alg.where(one, lambda: (B[1][1],), lambda: (B[0][0],))  # first of equals
+        two = B[2][2] > top
+        col = alg.where(two, lambda: (B[0][2], B[1][2], B[2][2]),
+                        lambda: alg.where(one, lambda: (B[0][1], B[1][1], B[2][1]),
+                                          lambda: (B[0][0], B[1][0], B[2][0])))
+        top, = alg.where(two, lambda: (B[2][2],), lambda: (top,))
+        top, = alg.where(top > 1e-300, lambda: (top,), lambda: (1e-300,))
+        r = alg.sqrt(top)
+        u = (col[0] / r, col[1] / r, col[2] / r)
+        u = alg.where(u[0] * v[0] + u[1] * v[1] + u[2] * v[2] < 0.0,
+                      lambda: (-u[0], -u[1], -u[2]), lambda: u)
+        return u[0] * angle, u[1] * angle, u[2] * angle
+
+    return alg.where((s > 1e-6) | (c > 0.0), small, half_turn)
+
+
+def rotation_between_of(alg: Algebra, a: Sequence, b: Sequence) -> tuple:
+    """:func:`rotation_vector_between` of the unit vectors ``a`` and ``b`` (3 scalars
+    each) in the numeric algebra ``alg``: 3 scalars."""
+    u = _cross(a, b)
+    s = alg.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+    c = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+    def general() -> tuple:
+        f = alg.atan2(s, c) / s
+        return u[0] * f, u[1] * f, u[2] * f
+
+    def opposite() -> tuple:             # about an axis perpendicular to a
+        angle = alg.atan2(s, c)
+        m = (abs(a[0]), abs(a[1]), abs(a[2]))
+        one = m[1] < m[0]                # the smallest component, the first of equals
+        least, = alg.where(one, lambda: (m[1],), lambda: (m[0],))
+        e = alg.where(m[2] < least, lambda: (0.0, 0.0, 1.0),
+                      lambda: alg.where(one, lambda: (0.0, 1.0, 0.0),
+                                        lambda: (1.0, 0.0, 0.0)))
+        p = _cross(a, e)
+        r = alg.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2])
+        return p[0] / r * angle, p[1] / r * angle, p[2] / r * angle
+
+    return alg.where(s > 1e-12, general,
+                     lambda: alg.where(c > 0.0, lambda: (0.0, 0.0, 0.0), opposite))
+
+
+def _cross(a: Sequence, b: Sequence) -> tuple:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0])

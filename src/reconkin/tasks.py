@@ -23,42 +23,173 @@ Rows and frames of ``tool-axis`` (the Jacobian is the geometric one, rows ``(v, 
 :func:`task_error` gives the matching error of a pose (for inverse kinematics by
 ``dq = pinv(J_task) · e``).
 
+Each task is a :class:`Task`: its rows, its error, its seed features for the inverse
+kinematics, written once over the algebras of :mod:`reconkin.algebra`, so that the same
+definition serves floats, NumPy batches, the polynomial rings of the singularity
+analysis and the C of the compiled solver. The tasks are found by name in
+:data:`REGISTRY`; every function that takes ``task=`` takes the name.
+
 Examples
 --------
 >>> check_task("tool-axis")
 'tool-axis'
 >>> task_rows("position")
 3
+>>> task_of("pose").lengths, task_of("pose").size
+(3, 6)
 """
 
 from __future__ import annotations
 
-import math
+from dataclasses import dataclass
+from typing import Callable, Sequence
 
 import numpy as np
 
-from .frames import rotation_log, rotation_vector_between
+from .algebra import ARRAY, FLOAT
 from .errors import MachineError
+from .frames import rotation_between_of, rotation_log_of
 from .options import check_frame, check_option
 
-__all__ = ["TASKS", "check_task", "task_rows", "select_rows", "task_error",
-           "task_error_batch", "error_rows"]
+__all__ = ["Task", "REGISTRY", "TASKS", "register", "task_of", "check_task", "task_rows",
+           "select_rows", "task_error", "task_error_batch"]
 
-#: The task spaces of :meth:`reconkin.Machine.jacobian` (``task=``).
-TASKS: tuple[str, ...] = ("pose", "position", "tool-axis")
 
-_ROWS = {"pose": 6, "position": 3, "tool-axis": 5}
+@dataclass(frozen=True, eq=False)
+class Task:
+    """A task space: what of the tool pose the task controls.
+
+    The rows of the Jacobian and of the error come first the lengths (scaled by the
+    machine's characteristic length in the inverse kinematics), then the angles.
+    ``R``: the tool's world rotation, 9 scalars row-major; ``p``: its position, 3
+    scalars; ``v``, ``w``: the linear and angular rows of the geometric Jacobian
+    (3 each: scalars, or arrays of the columns); ``Rt``, ``pt``: the target's.
+
+    Attributes
+    ----------
+    name : str
+        As given to ``task=``.
+    size, lengths : int
+        Rows of the task, of which the first ``lengths`` are lengths.
+    jacobian : callable
+        ``(R, v, w) -> rows``: the task's rows of the world-frame Jacobian (``+``,
+        ``-`` and ``*`` only, so any algebra, a polynomial ring too).
+    tool_jacobian : callable
+        ``(v, w) -> rows``: the same rows from the tool-frame Jacobian
+        (``frame="end-effector"``).
+    error : callable
+        ``(alg, R, p, Rt, pt) -> rows``: the error from the pose to the target in
+        the rows of ``jacobian`` (``J_task · dq ≈ error``), in the numeric algebra
+        ``alg`` (floats, NumPy arrays, C expressions).
+    to_tool : callable
+        ``(R, rows) -> rows``: the error rows in the tool frame's rows.
+    seed_position : tuple of int
+        The position coordinates the seed table compares.
+    seed_orientation : callable
+        ``R -> features`` and ``seed_weight``: the orientation term of the seed
+        distance is ``const − seed_weight · f(R) · f(R*)`` (:mod:`reconkin.ik.seeds`).
+    uses_rotation : bool
+        Whether ``jacobian`` needs the tool's rotation ``R``.
+
+    Tasks compare and hash by identity: each is one registered object.
+    """
+
+    name: str
+    size: int
+    lengths: int
+    jacobian: Callable
+    tool_jacobian: Callable
+    error: Callable
+    to_tool: Callable
+    seed_position: tuple = (0, 1, 2)
+    seed_orientation: Callable = lambda R: ()
+    seed_weight: float = 1.0
+    uses_rotation: bool = False
+
+    def __repr__(self) -> str:
+        return f"Task({self.name!r})"
+
+
+#: The tasks by name (:func:`register` adds one).
+REGISTRY: dict[str, Task] = {}
+
+
+def register(task: Task) -> Task:
+    """Add ``task`` to :data:`REGISTRY` (MachineError if its name is taken); returns it."""
+    if task.name in REGISTRY:
+        raise MachineError(f"a task named {task.name!r} exists already")
+    REGISTRY[task.name] = task
+    return task
+
+
+def task_of(task: object) -> Task:
+    """The :class:`Task` named ``task``, else MachineError naming ``task`` (one line):
+    where a task's name becomes its object."""
+    return REGISTRY[check_option("task", task, tuple(REGISTRY))]
 
 
 def check_task(task: object) -> str:
-    """``task`` if it is one of :data:`TASKS`, else MachineError naming ``task``."""
-    return check_option("task", task, TASKS)
+    """``task`` if it names a task of :data:`REGISTRY`, else MachineError naming ``task``."""
+    return task_of(task).name
 
 
 def task_rows(task: str) -> int:
     """Number of rows of the task Jacobian of ``task``."""
-    return _ROWS[check_task(task)]
+    return task_of(task).size
 
+
+# --- the three built-in tasks --------------------------------------------------------
+
+def _dp(p: Sequence, pt: Sequence) -> tuple:
+    return pt[0] - p[0], pt[1] - p[1], pt[2] - p[2]
+
+
+def _rt(R: Sequence, x: Sequence) -> tuple:
+    """``Rᵀ x``."""
+    return (R[0] * x[0] + R[3] * x[1] + R[6] * x[2], R[1] * x[0] + R[4] * x[1] + R[7] * x[2],
+            R[2] * x[0] + R[5] * x[1] + R[8] * x[2])
+
+
+def _pose_error(alg, R, p, Rt, pt) -> tuple:
+    """``(p* − p, log(R* Rᵀ))``."""
+    M = [Rt[3 * i] * R[3 * j] + Rt[3 * i + 1] * R[3 * j + 1] + Rt[3 * i + 2] * R[3 * j + 2]
+         for i in range(3) for j in range(3)]
+    return _dp(p, pt) + rotation_log_of(alg, M)
+
+
+def _axis_error(alg, R, p, Rt, pt) -> tuple:
+    """``p* − p``, then the shortest rotation ``w`` turning z into z*, as
+    ``(w·y_t, −w·x_t)``."""
+    w = rotation_between_of(alg, (R[2], R[5], R[8]), (Rt[2], Rt[5], Rt[8]))
+    return _dp(p, pt) + (w[0] * R[1] + w[1] * R[4] + w[2] * R[7],
+                         -(w[0] * R[0] + w[1] * R[3] + w[2] * R[6]))
+
+
+def _axis_rows(R, v, w) -> tuple:
+    """``v``, then ``(ω · y_t, −ω · x_t)``."""
+    return (v[0], v[1], v[2], w[0] * R[1] + w[1] * R[4] + w[2] * R[7],
+            -(w[0] * R[0] + w[1] * R[3] + w[2] * R[6]))
+
+
+POSE = register(Task(
+    "pose", 6, 3, jacobian=lambda R, v, w: (*v, *w), tool_jacobian=lambda v, w: (*v, *w),
+    error=_pose_error, to_tool=lambda R, e: _rt(R, e[:3]) + _rt(R, e[3:]),
+    seed_orientation=lambda R: tuple(R), seed_weight=1.0))
+
+POSITION = register(Task(
+    "position", 3, 3, jacobian=lambda R, v, w: tuple(v), tool_jacobian=lambda v, w: tuple(v),
+    error=lambda alg, R, p, Rt, pt: _dp(p, pt), to_tool=lambda R, e: _rt(R, e)))
+
+TOOL_AXIS = register(Task(
+    "tool-axis", 5, 3, jacobian=_axis_rows, tool_jacobian=lambda v, w: (*v, w[0], w[1]),
+    error=_axis_error, to_tool=lambda R, e: _rt(R, e[:3]) + (-e[4], e[3]),
+    seed_orientation=lambda R: (R[2], R[5], R[8]), seed_weight=2.0, uses_rotation=True))
+
+#: The names of the built-in tasks (``task=`` of :meth:`reconkin.Machine.jacobian`).
+TASKS: tuple[str, ...] = tuple(REGISTRY)
+
+
+# --- the task's rows and errors of arrays --------------------------------------------
 
 def select_rows(J: np.ndarray, task: str, frame: str, R_tool: np.ndarray | None = None
                 ) -> np.ndarray:
@@ -78,68 +209,21 @@ def select_rows(J: np.ndarray, task: str, frame: str, R_tool: np.ndarray | None 
     -------
     ndarray, shape (..., rows, n)
     """
-    task = check_task(task)
+    t = task_of(task)
     frame = check_frame(frame)
-    if task == "pose":
-        return J
-    if task == "position":
-        return J[..., :3, :].copy()
+    cols = [J[..., k, :] for k in range(6)]
     if frame == "end-effector":
-        return J[..., :5, :].copy()
-    if R_tool is None:
-        raise MachineError("select_rows: the tool-axis rows in the base frame need R_tool, "
-                           "the world rotation of the tool frame")
-    out = np.empty(J.shape[:-2] + (5, J.shape[-1]))
-    out[..., :3, :] = J[..., :3, :]
-    x, y = R_tool[..., :, 0], R_tool[..., :, 1]          # world vectors (..., 3)
-    w = J[..., 3:, :]                                    # (..., 3, n)
-    out[..., 3, :] = np.einsum("...i,...in->...n", y, w)     # x_t · (ω × z_t) = ω · y_t
-    out[..., 4, :] = -np.einsum("...i,...in->...n", x, w)    # y_t · (ω × z_t) = −ω · x_t
-    return out
-
-
-def error_rows(R: tuple, p: tuple, Rt: tuple, pt: tuple, task: str) -> tuple:
-    """:func:`task_error` in the world frame, with plain floats: the core that the
-    array versions and the inverse kinematics (:mod:`reconkin.ik`, per iteration)
-    share.
-
-    ``R``, ``Rt``: rotations of the pose and the target, 9 floats row-major; ``p``,
-    ``pt``: positions, 3 floats. Returns a tuple of 3 (position), 6 (pose) or 5
-    (tool-axis) floats, the rows of :func:`task_error` with ``frame="base"``.
-    ``task`` is not checked here.
-    """
-    dp = (pt[0] - p[0], pt[1] - p[1], pt[2] - p[2])
-    if task == "position":
-        return dp
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
-    if task == "pose":
-        t00, t01, t02, t10, t11, t12, t20, t21, t22 = Rt
-        m01 = t00 * r10 + t01 * r11 + t02 * r12       # M = R* Rᵀ: M_ij = R*_i · R_j
-        m02 = t00 * r20 + t01 * r21 + t02 * r22
-        m10 = t10 * r00 + t11 * r01 + t12 * r02
-        m12 = t10 * r20 + t11 * r21 + t12 * r22
-        m20 = t20 * r00 + t21 * r01 + t22 * r02
-        m21 = t20 * r10 + t21 * r11 + t22 * r12
-        trace = (t00 * r00 + t01 * r01 + t02 * r02 + t10 * r10 + t11 * r11 + t12 * r12
-                 + t20 * r20 + t21 * r21 + t22 * r22)
-        vx, vy, vz = 0.5 * (m21 - m12), 0.5 * (m02 - m20), 0.5 * (m10 - m01)
-        s = math.sqrt(vx * vx + vy * vy + vz * vz)
-        c = 0.5 * (trace - 1.0)
-        if s > 1e-6 or c > 0:
-            f = math.atan2(s, c) / s if s > 0 else 0.0
-            return dp + (vx * f, vy * f, vz * f)
-        M = np.array(Rt, dtype=float).reshape(3, 3) @ np.array(R, dtype=float).reshape(3, 3).T
-        return dp + tuple(rotation_log(M).tolist())          # near a half turn
-    zx, zy, zz = r02, r12, r22                                # tool axis z, target z*
-    tx, ty, tz = Rt[2], Rt[5], Rt[8]
-    ux, uy, uz = zy * tz - zz * ty, zz * tx - zx * tz, zx * ty - zy * tx
-    s = math.sqrt(ux * ux + uy * uy + uz * uz)
-    if s > 1e-12:
-        f = math.atan2(s, zx * tx + zy * ty + zz * tz) / s
-        wx, wy, wz = ux * f, uy * f, uz * f
+        rows = t.tool_jacobian(cols[:3], cols[3:])
     else:
-        wx, wy, wz = rotation_vector_between((zx, zy, zz), (tx, ty, tz)).tolist()
-    return dp + (wx * r01 + wy * r11 + wz * r21, -(wx * r00 + wy * r10 + wz * r20))
+        if t.uses_rotation and R_tool is None:
+            raise MachineError(f"select_rows: the {t.name} rows in the base frame need "
+                               f"R_tool, the world rotation of the tool frame")
+        R = None if R_tool is None else [R_tool[..., i, j][..., None] for i in range(3)
+                                         for j in range(3)]
+        rows = t.jacobian(R, cols[:3], cols[3:])
+    if all(r is c for r, c in zip(rows, cols)):          # the first rows of J as they are
+        return J if len(rows) == 6 else J[..., :len(rows), :].copy()
+    return np.stack(rows, axis=-2)
 
 
 def task_error(T: np.ndarray, T_target: np.ndarray, task: str = "pose",
@@ -164,30 +248,22 @@ def task_error(T: np.ndarray, T_target: np.ndarray, task: str = "pose",
     >>> task_error(T, Tt, "position")
     array([1., 2., 3.])
     """
-    task = check_task(task)
+    t = task_of(task)
     frame = check_frame(frame)
     T = np.asarray(T, dtype=float)
     T_target = np.asarray(T_target, dtype=float)
-    R = T[:3, :3]
-    rows = np.array(error_rows(tuple(R.ravel().tolist()), tuple(T[:3, 3].tolist()),
-                               tuple(T_target[:3, :3].ravel().tolist()),
-                               tuple(T_target[:3, 3].tolist()), task))
-    if frame != "end-effector":
-        return rows
-    out = rows.copy()
-    out[:3] = R.T @ rows[:3]
-    if task == "pose":
-        out[3:] = R.T @ rows[3:]
-    elif task == "tool-axis":              # (w·x_t, w·y_t) from (w·y_t, −w·x_t)
-        out[3], out[4] = -rows[4], rows[3]
-    return out
+    R = T[:3, :3].ravel().tolist()
+    rows = t.error(FLOAT, R, T[:3, 3].tolist(), T_target[:3, :3].ravel().tolist(),
+                   T_target[:3, 3].tolist())
+    if frame == "end-effector":
+        rows = t.to_tool(R, rows)
+    return np.array(rows, dtype=float)
 
 
 def task_error_batch(T: np.ndarray, T_target: np.ndarray, task: str = "pose"
                      ) -> np.ndarray:
     """:func:`task_error` (``frame="base"``) of N poses at once: ``T`` and
-    ``T_target`` of shape ``(N, 4, 4)``, result ``(N, rows)``, vectorised (the rows
-    near a half turn, where the axis comes from the symmetric part, one by one).
+    ``T_target`` of shape ``(N, 4, 4)``, result ``(N, rows)``, vectorised.
 
     Examples
     --------
@@ -197,38 +273,11 @@ def task_error_batch(T: np.ndarray, T_target: np.ndarray, task: str = "pose"
     array([[0., 0., 0.],
            [1., 2., 3.]])
     """
-    task = check_task(task)
+    t = task_of(task)
     T = np.asarray(T, dtype=float)
     T_target = np.asarray(T_target, dtype=float)
-    dp = T_target[:, :3, 3] - T[:, :3, 3]
-    if task == "position":
-        return dp
-    R, Rt = T[:, :3, :3], T_target[:, :3, :3]
-    if task == "pose":
-        M = Rt @ np.swapaxes(R, 1, 2)
-        v = 0.5 * np.stack([M[:, 2, 1] - M[:, 1, 2], M[:, 0, 2] - M[:, 2, 0],
-                            M[:, 1, 0] - M[:, 0, 1]], axis=1)
-        c = 0.5 * (M[:, 0, 0] + M[:, 1, 1] + M[:, 2, 2] - 1.0)
-        limit = 1e-6
-    else:
-        z, zt = R[:, :, 2], Rt[:, :, 2]
-        v = np.cross(z, zt)
-        c = (z * zt).sum(axis=1)
-        limit = 1e-12
-    s = np.sqrt((v * v).sum(axis=1))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        w = v * np.where(s > 0, np.arctan2(s, c) / s, 0.0)[:, None]
-    if task == "pose":
-        out = np.concatenate([dp, w], axis=1)
-        odd = np.flatnonzero((s <= limit) & (c <= 0))
-    else:
-        out = np.empty((len(T), 5))
-        out[:, :3] = dp
-        out[:, 3] = (w * R[:, :, 1]).sum(axis=1)
-        out[:, 4] = -(w * R[:, :, 0]).sum(axis=1)
-        odd = np.flatnonzero(s <= limit)
-    for k in odd:                              # the scalar core's special branches
-        out[k] = error_rows(tuple(R[k].ravel().tolist()), tuple(T[k, :3, 3].tolist()),
-                            tuple(Rt[k].ravel().tolist()), tuple(T_target[k, :3, 3].tolist()),
-                            task)
-    return out
+
+    def entries(X, col):
+        return [X[:, i, j] for i in range(3) for j in col]
+    return np.stack(t.error(ARRAY, entries(T, range(3)), entries(T, (3,)),
+                            entries(T_target, range(3)), entries(T_target, (3,))), axis=1)

@@ -10,7 +10,8 @@ nearest to it, in the solver's own measure of error::
 
 with the orientation term ``3 − tr(R*ᵀ R)`` for ``"pose"`` (``≈ θ²`` for a small
 angle θ), ``2 (1 − z·z*)`` for ``"tool-axis"`` (``≈ θ²`` of the tool axes) and 0 for
-``"position"``. Expanded, ``d²`` is a constant per seed minus one dot product with
+``"position"`` (each task's ``seed_position``, ``seed_orientation`` and ``seed_weight``,
+:class:`reconkin.tasks.Task`: the term is ``const − weight · f(R) · f(R*)``). Expanded, ``d²`` is a constant per seed minus one dot product with
 the target's features, so K seeds cost one matrix–vector product per target (one
 matrix product per chunk of targets in a batch). The next-nearest seeds are the
 first restarts. The table is seeded, so results are reproducible.
@@ -19,12 +20,12 @@ first restarts. The table is seeded, so results are reproducible.
 from __future__ import annotations
 
 import threading
-from typing import Callable
 
 import numpy as np
 
 from .. import memory
 from ..model import Machine
+from ..tasks import Task
 from .targets import _random_q
 
 __all__ = ["DEFAULT_SEEDS", "TABLE_SEED"]
@@ -59,38 +60,31 @@ class _Table:
         self.q_lists = Q.tolist()
         self.Qs = Q / ctx.col_scale       # scaled joint units (T joints / L)
         self._aug: dict = {}
-        self._starts: dict = {}          # (seed index, task) -> the solver's start
-        P = T[:, :3, 3] / ctx.L
+        self.T = T
         self.L = ctx.L
-        c = (P * P).sum(axis=1)
-        # score = c_k − F_k · w(target); d² = score + |p*/L|² + const
-        self.features = {
-            "pose": (np.ascontiguousarray(np.hstack([P, T[:, :3, :3].reshape(K, 9)])), c),
-            "position": (np.ascontiguousarray(P), c),
-            "tool-axis": (np.ascontiguousarray(np.hstack([P, T[:, :3, 2]])), c),
-        }
+        self._features: dict = {}
 
-    def start(self, ctx, k: int, task: str, evaluate: Callable) -> tuple:
-        """The solver's evaluation at seed ``k`` (tool rotation, position, Jacobian
-        columns) and the scaled task Jacobian ``Jt`` (transposed) and ``JᵀJ`` of
-        ``task`` there, computed on first use by ``evaluate(ctx, q, task)`` (the
-        solver's) and kept."""
-        key = (k, task)
-        value = self._starts.get(key)
+    def features(self, task: Task) -> tuple[np.ndarray, np.ndarray]:
+        """``(F, c)`` of the K seeds for ``task``: score = c_k − F_k · w(target),
+        d² = score + |p*/L|² + const; computed on first use."""
+        value = self._features.get(task)
         if value is None:
-            value = self._starts[key] = evaluate(ctx, self.q_lists[k], task)
+            T, K = self.T, self.K
+            P = T[:, :3, 3][:, list(task.seed_position)] / self.L
+            R = [T[:, i, j] for i in range(3) for j in range(3)]
+            F = np.hstack([P] + [x[:, None] for x in task.seed_orientation(R)])
+            value = self._features[task] = (np.ascontiguousarray(F.reshape(K, -1)),
+                                            (P * P).sum(axis=1))
         return value
 
-    def weights(self, Tt: np.ndarray, task: str) -> np.ndarray:
+    def weights(self, Tt: np.ndarray, task: Task) -> np.ndarray:
         """The target features ``w`` (shape (..., f)) of ``score = c − F · w``."""
-        pt = Tt[..., :3, 3] * (2.0 / self.L)
-        if task == "pose":
-            return np.concatenate([pt, Tt[..., :3, :3].reshape(Tt.shape[:-2] + (9,))], -1)
-        if task == "position":
-            return pt
-        return np.concatenate([pt, 2.0 * Tt[..., :3, 2]], -1)
+        pt = Tt[..., :3, 3][..., list(task.seed_position)] * (2.0 / self.L)
+        R = [Tt[..., i, j] for i in range(3) for j in range(3)]
+        f = [task.seed_weight * x for x in task.seed_orientation(R)]
+        return np.concatenate([pt] + [x[..., None] for x in f], -1)
 
-    def scores(self, Tt: np.ndarray, task: str) -> np.ndarray:
+    def scores(self, Tt: np.ndarray, task: Task) -> np.ndarray:
         """``−d²`` up to a constant per target, shape (K,), for one target (4, 4)
         (float32):
         the nearest seed is the argmax. One product of the augmented features
@@ -98,31 +92,31 @@ class _Table:
         small-array calls)."""
         (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = Tt.tolist()
         k = 2.0 / self.L
-        if task == "pose":
-            w = [px * k, py * k, pz * k, r00, r01, r02, r10, r11, r12, r20, r21, r22, 1.0]
-        elif task == "position":
-            w = [px * k, py * k, pz * k, 1.0]
-        else:
-            w = [px * k, py * k, pz * k, 2.0 * r02, 2.0 * r12, 2.0 * r22, 1.0]
+        p = (px, py, pz)
+        w = [p[i] * k for i in task.seed_position]
+        weight = task.seed_weight
+        w += [weight * x for x in task.seed_orientation((r00, r01, r02, r10, r11, r12,
+                                                         r20, r21, r22))]
+        w.append(1.0)
         return np.array(w, dtype=np.float32) @ self._rows(task)
 
-    def _rows(self, task: str) -> np.ndarray:
+    def _rows(self, task: Task) -> np.ndarray:
         """``[F, −c]ᵀ`` of all K seeds, shape (f + 1, K), in float32 (a ranking
         needs no more; the product is then twice as fast)."""
         key = (task, None)
         Fr = self._aug.get(key)
         if Fr is None:
-            F, c = self.features[task]
+            F, c = self.features(task)
             Fr = self._aug[key] = np.ascontiguousarray(np.hstack([F, -c[:, None]]).T,
                                                        dtype=np.float32)
         return Fr
 
-    def nearest_batch(self, Tt: np.ndarray, task: str, count: int,
+    def nearest_batch(self, Tt: np.ndarray, task: Task, count: int,
                       limit: int | None = None) -> np.ndarray:
         """Indices (N, count) of the ``count`` nearest seeds of each target, nearest
         first, among the first ``limit`` seeds of the table (all by default; the
         table is drawn i.i.d., so a prefix is a smaller table of its own)."""
-        F, c = self.features[task]
+        F, c = self.features(task)
         K = len(c) if limit is None else min(limit, len(c))
         count = min(count, K)
         Fa = self._augmented(task, K)         # [F, −c]: −score = Fa · [w, 1]
@@ -142,11 +136,11 @@ class _Table:
             out[s:s + chunk] = np.take_along_axis(idx, order, 1)
         return out
 
-    def _augmented(self, task: str, K: int) -> np.ndarray:
+    def _augmented(self, task: Task, K: int) -> np.ndarray:
         key = (task, K)
         Fa = self._aug.get(key)
         if Fa is None:
-            F, c = self.features[task]
+            F, c = self.features(task)
             Fa = self._aug[key] = np.ascontiguousarray(np.hstack([F[:K], -c[:K, None]]).T)
         return Fa
 

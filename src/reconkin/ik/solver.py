@@ -1,41 +1,29 @@
-"""The Levenberg–Marquardt iteration (Sugihara 2011), one target or a batch.
+"""The inverse kinematics of one target or a batch: first attempts and restarts.
 
-See :mod:`reconkin.ik` for the method; this module holds the iteration, its damping
-and restarts, over a per-machine context of constants.
+See :mod:`reconkin.ik` for the method; the iteration of each attempt is
+:mod:`reconkin.ik.iteration` (in Python) or the compiled solver
+(:mod:`reconkin.ik.compiled`); this module holds the starts of the attempts (the seed
+table, the restarts) over a per-machine context of constants.
 """
 
 from __future__ import annotations
 
-import math
 import threading
 import warnings
 
 import numpy as np
 
-from ..algebra import FLOAT
 from ..display import one_line
 from ..errors import MachineError
-from ..kinematics import chain, compose, position_of, rotation_of, vector_columns
 from ..model import Machine
-from ..tasks import error_rows, task_error_batch
-from ..transforms import numeric_links
+from ..tasks import Task, task_of
 from . import seeds as _seeds
-from .constants import (_ACTIVE_SET, _BIAS, _MU0, _MU_MAX, _MU_MIN, _STALL_STEPS, _WINDOW,
-                        DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS)
+from .constants import DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS
+from .iteration import attempts, evaluator
 from .targets import _constants, _random_q
 
 __all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS"]
 
-
-# --- the solver ----------------------------------------------------------------------
-#
-# One iteration evaluates the chain once: kinematics.chain from the base placement
-# gives every frame in world coordinates, so ⁰Tₙ (then the tool pose) and the
-# vector-method columns at the tool point (kinematics.vector_columns with
-# point = the tool point) come from the same products; there is no separate fkine
-# and Jacobian, and no screw transform. The damped normal equations
-# (ĴᵀĴ + λI) h = Ĵᵀê are solved with NumPy (one small system per iteration for one
-# target, stacked systems for a batch).
 
 class _Context:
     """What the solver needs of one machine, computed once per machine object."""
@@ -95,150 +83,8 @@ def _context(machine: Machine) -> _Context:
     return ctx
 
 
-def _evaluate(ctx: _Context, q: list) -> tuple:
-    """``(R, p, columns)`` at ``q``: the tool's world rotation (9 floats row-major)
-    and position, and the geometric Jacobian's columns ``(v, ω)`` of the tool point
-    in the world frame, from one chain (see above)."""
-    frames = chain(numeric_links(ctx.machine, q), FLOAT, ctx.base)
-    T = frames[-1] if ctx.tool is None else compose(frames[-1], ctx.tool)
-    p = position_of(T)
-    return rotation_of(T), p, vector_columns(frames, ctx.weights, FLOAT, p)
-
-
-def _scaled_error(ctx: _Context, R, p, Rt, pt, task: str) -> tuple:
-    """``(ê, E, position residual, angle residual)``: the rows of
-    :func:`reconkin.tasks.error_rows` with the position divided by L."""
-    e = error_rows(R, p, Rt, pt, task)
-    L = ctx.L
-    dx, dy, dz = e[0], e[1], e[2]
-    pos2 = dx * dx + dy * dy + dz * dz
-    ang2 = 0.0
-    for x in e[3:]:
-        ang2 += x * x
-    return ((dx / L, dy / L, dz / L) + e[3:], 0.5 * (pos2 / (L * L) + ang2),
-            math.sqrt(pos2), math.sqrt(ang2))
-
-
-def _scaled_columns(ctx: _Context, R, columns, task: str) -> np.ndarray:
-    """The scaled task Jacobian, transposed: ``(n, rows)`` (linear rows / L, T
-    columns × L; the tool-axis rows of :func:`reconkin.tasks.select_rows`)."""
-    L = ctx.L
-    out = []
-    if task == "tool-axis":
-        x0, y0, x1, y1, x2, y2 = R[0], R[1], R[3], R[4], R[6], R[7]
-    for (vx, vy, vz, wx, wy, wz), s in zip(columns, ctx.cs):
-        k = s / L
-        if task == "pose":
-            out.append((vx * k, vy * k, vz * k, wx * s, wy * s, wz * s))
-        elif task == "position":
-            out.append((vx * k, vy * k, vz * k))
-        else:
-            out.append((vx * k, vy * k, vz * k, (wx * y0 + wy * y1 + wz * y2) * s,
-                        -(wx * x0 + wy * x1 + wz * x2) * s))
-    return np.array(out)
-
-
-try:     # NumPy's gufunc behind np.linalg.solve, without its Python checks (3 µs of 5)
-    from numpy.linalg._umath_linalg import solve1 as _solve1
-except ImportError:          # pragma: no cover - another NumPy layout
-    _solve1 = None
-
-
-def _solve_spd(A: np.ndarray, g: np.ndarray) -> np.ndarray:
-    """``A⁻¹ g`` for the damped normal equations (A symmetric positive definite, as
-    λ > 0): the LAPACK solve of np.linalg.solve, called directly when NumPy has it."""
-    if _solve1 is not None:
-        return _solve1(A, g)
-    return np.linalg.solve(A, g)      # pragma: no cover
-
-
-def _gain_update(mu: float, nu: float, rho: float) -> tuple[float, float]:
-    """Nielsen's update of the damping factor after an accepted step of gain
-    ratio ``rho``."""
-    return max(mu * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), _MU_MIN), 2.0
-
-
-def _attempt_one(ctx: _Context, q: list, Rt: tuple, pt: tuple, task: str, tol_p: float,
-                 tol_a: float, max_iterations: int, start: tuple | None = None) -> tuple:
-    """One attempt from ``q`` (a list, within the limits): ``(q, success, iterations,
-    position, angle, E)`` of the last accepted point (the attempt's best).
-    ``start``: ``_evaluate(ctx, q)`` and the scaled task Jacobian (transposed) and
-    its ``JᵀJ`` at ``q``, when they are known (a seed of the table)."""
-    lo, hi, cs = ctx.lo_list, ctx.hi_list, ctx.cs
-    if start is None:
-        R, p, cols = _evaluate(ctx, q)
-        Jt = None
-    else:
-        R, p, cols, Jt, A = start
-    e, E, pos, ang = _scaled_error(ctx, R, p, Rt, pt, task)
-    if pos <= tol_p and ang <= tol_a:
-        return q, True, 0, pos, ang, E
-    if Jt is None:
-        Jt = _scaled_columns(ctx, R, cols, task)
-        A = Jt @ Jt.T
-    g = Jt @ e
-    eye = ctx.eye
-    mu, nu, flat, E_ref = _MU0, 2.0, 0, E
-    touching = _ACTIVE_SET and any(x <= a or x >= b for x, a, b in zip(q, lo, hi))
-    for it in range(1, max_iterations + 1):
-        if it % _WINDOW == 0:                # slow progress: a local minimum
-            if E > 0.5 * E_ref:
-                return q, False, it - 1, pos, ang, E
-            E_ref = E
-        lam = mu * (E + _BIAS)
-        h = _solve_spd(A + lam * eye, g).tolist()
-        gl = g
-        held = None
-        if touching:                     # some joint of q at a limit
-            held = [j for j, (qi, hj, a, b) in enumerate(zip(q, h, lo, hi))
-                    if (qi <= a and hj < 0) or (qi >= b and hj > 0)]
-            if held:                     # joints at a limit pushed outwards: held there
-                Jh = Jt.copy()
-                Jh[held] = 0.0
-                gl = Jh @ e
-                h = _solve_spd(Jh @ Jh.T + lam * eye, gl).tolist()
-        raw = [qi + hj * sj for qi, hj, sj in zip(q, h, cs)]
-        q_new = [min(max(x, a), b) for x, a, b in zip(raw, lo, hi)]
-        R, p, cols = _evaluate(ctx, q_new)
-        e_new, E_new, p_new, a_new = _scaled_error(ctx, R, p, Rt, pt, task)
-        if E_new < E:
-            pred = 0.0
-            for hj, gj in zip(h, gl.tolist()):
-                pred += hj * (lam * hj + gj)
-            rho = (E - E_new) / (0.5 * pred) if pred > 0 else 1.0
-            mu, nu = _gain_update(mu, nu, rho)
-            flat = 0 if E_new < E * (1 - 1e-4) else flat + 1
-            q, e, E, pos, ang = q_new, e_new, E_new, p_new, a_new
-            # a joint clipped to a limit, or held at one
-            touching = _ACTIVE_SET and (raw != q_new or bool(held))
-            if pos <= tol_p and ang <= tol_a:
-                return q, True, it, pos, ang, E
-            Jt = _scaled_columns(ctx, R, cols, task)
-            A, g = Jt @ Jt.T, Jt @ e
-        else:
-            flat += 1
-            mu, nu = mu * nu, nu * 2.0
-            if mu >= _MU_MAX:
-                return q, False, it, pos, ang, E
-        if flat >= _STALL_STEPS:
-            return q, False, it, pos, ang, E
-    return q, False, max_iterations, pos, ang, E
-
-
-def _seed_start(ctx: _Context, q: list, task: str) -> tuple:
-    """The evaluation at a seed that an attempt starts from: tool rotation, position,
-    Jacobian columns, the scaled task Jacobian ``Jt`` (transposed) and ``JᵀJ``."""
-    R, p, cols = _evaluate(ctx, q)
-    Jt = _scaled_columns(ctx, R, cols, task)
-    return R, p, cols, Jt, Jt @ Jt.T
-
-
 def _tolerance(ctx: _Context, tol_position) -> float:
     return 1e-6 * ctx.L if tol_position is None else float(tol_position)
-
-
-def _target(Tt: np.ndarray) -> tuple[tuple, tuple]:
-    return tuple(Tt[:3, :3].ravel().tolist()), tuple(Tt[:3, 3].tolist())
 
 
 def _seed_order(tab, scores: np.ndarray, first: bool) -> list:
@@ -285,31 +131,31 @@ def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: st
     table of size ``seeds``), then up to ``restarts`` from the next-nearest seeds and
     random joint values; returns q, success, iterations, position and angle
     residuals and the number of attempts. ``backend``: ``"c"`` runs each attempt in
-    the compiled solver, ``"reference"`` in Python (:func:`_attempt_one`)."""
+    the compiled solver, ``"reference"`` the Python iteration with N = 1."""
     ctx = _context(machine)
+    t = task_of(task)
     tol_p = _tolerance(ctx, tol_position)
-    Rt, pt = _target(Tt)
     compiled = ctx.compiled if backend == "c" else None
     tab = _seeds.table(machine, seeds, ctx, backend) if seeds else None
-    scores = start = None
+    scores = None
     if q0 is not None:
         q = q0 if type(q0) is list else q0.tolist()
     elif tab is not None:
-        scores = tab.scores(Tt, task)
-        k = int(scores.argmax())
-        q = tab.q_lists[k]
-        if compiled is None:
-            start = tab.start(ctx, k, task, _seed_start)
+        scores = tab.scores(Tt, t)
+        q = tab.q_lists[int(scores.argmax())]
     else:
         q = np.clip(np.zeros(ctx.n), ctx.lo, ctx.hi).tolist()
-    q, ok, it, pos, ang, E = _run(ctx, compiled, q, start, Tt, Rt, pt, task, tol_p,
-                                  tol_angle, max_iterations)
+    if compiled is not None:
+        q, ok, it, pos, ang, E = compiled.attempt(q, Tt, t.name, tol_p, tol_angle,
+                                                  max_iterations)
+    else:
+        q, ok, it, pos, ang, E = _attempt(ctx, Tt, q, t, tol_p, tol_angle, max_iterations)
     if ok or not restarts:
         return np.array(q), ok, it, pos, ang, 1
-    Qr, order = _restart_starts(ctx, tab, Tt, task, scores, q0 is not None, restarts, seed)
+    Qr = _restart_starts(ctx, tab, Tt, t, scores, q0 is not None, restarts, seed)
     iterations = it
     if compiled is not None:                 # all restarts in one call
-        rq, rok, rit, rpos, rang, rE, used = compiled.restarts(Qr, Tt, task, tol_p,
+        rq, rok, rit, rpos, rang, rE, used = compiled.restarts(Qr, Tt, t.name, tol_p,
                                                               tol_angle, max_iterations)
         iterations += rit
         if rok:
@@ -318,10 +164,8 @@ def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: st
             q, pos, ang = rq, rpos, rang
         return np.array(q), False, iterations, pos, ang, restarts + 1
     best = (q, E, pos, ang)
-    for i, qs in enumerate(Qr.tolist()):
-        start = tab.start(ctx, order[i], task, _seed_start) if i < len(order) else None
-        q, ok, it, pos, ang, E = _attempt_one(ctx, qs, Rt, pt, task, tol_p, tol_angle,
-                                              max_iterations, start)
+    for i, qs in enumerate(Qr):
+        q, ok, it, pos, ang, E = _attempt(ctx, Tt, qs, t, tol_p, tol_angle, max_iterations)
         iterations += it
         if ok:
             return np.array(q), True, iterations, pos, ang, i + 2
@@ -331,20 +175,37 @@ def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: st
     return np.array(q), False, iterations, pos, ang, restarts + 1
 
 
-def _run(ctx: _Context, compiled, q: list, start, Tt: np.ndarray, Rt: tuple, pt: tuple,
-         task: str, tol_p: float, tol_a: float, max_iterations: int) -> tuple:
-    """One attempt, in the compiled solver when it is given, else in Python."""
-    if compiled is not None:
-        return compiled.attempt(q, Tt, task, tol_p, tol_a, max_iterations)
-    return _attempt_one(ctx, q, Rt, pt, task, tol_p, tol_a, max_iterations, start)
+def _attempt(ctx: _Context, Tt: np.ndarray, q, task: Task, tol_p: float, tol_a: float,
+             max_iterations: int) -> tuple:
+    """One attempt of the Python iteration at one target, from ``q``: ``(q, success,
+    iterations, position, angle, E)``."""
+    r = _attempts(ctx, Tt[None], np.array([q], dtype=float), task, tol_p, tol_a,
+                  max_iterations, "reference")
+    return r[0][0], bool(r[1][0]), int(r[2][0]), float(r[3][0]), float(r[4][0]), \
+        float(r[5][0])
 
 
-def _restart_starts(ctx: _Context, tab, Tt: np.ndarray, task: str, scores, given: bool,
-                    restarts: int, seed) -> tuple[np.ndarray, list]:
+def _attempts(ctx: _Context, Tt: np.ndarray, Q: np.ndarray, task: Task, tol_p: float,
+              tol_a: float, max_iterations: int, backend: str) -> tuple:
+    """One attempt per row of ``Q`` at the targets ``Tt`` (:func:`.iteration.attempts`):
+    in the compiled solver for ``backend="c"``, else in Python with the poses and
+    Jacobians of that backend's batch kernels."""
+    if backend == "c":
+        return ctx.compiled.attempts(Tt, Q, task.name, tol_p, tol_a, max_iterations)
+    from .. import api
+
+    def batch(Qa: np.ndarray) -> tuple:
+        return api._tool_pose_jacobian(ctx.machine, Qa, task.name, backend)
+    return attempts(ctx, Q, task, tol_p, tol_a, max_iterations,
+                    evaluator(ctx, task, Tt, batch))
+
+
+def _restart_starts(ctx: _Context, tab, Tt: np.ndarray, task: Task, scores, given: bool,
+                    restarts: int, seed) -> np.ndarray:
     """The starts of the restarts of one target, in order, shape ``(restarts, n)``:
     the next-nearest seeds of the table (:func:`_seed_order`; ``given``: the first
     attempt started from the caller's q0, so the nearest seed comes first), then
-    random joint values (``seed``); and the seed indices of the first rows."""
+    random joint values (``seed``)."""
     order: list = []
     if tab is not None:
         if scores is None:
@@ -356,7 +217,7 @@ def _restart_starts(ctx: _Context, tab, Tt: np.ndarray, task: str, scores, given
         rng = np.random.default_rng(seed)
         Q[len(order):] = _random_q(rng, restarts - len(order), ctx.lo, ctx.hi, ctx.rot,
                                    ctx.L)
-    return Q, order
+    return Q
 
 
 def _batch_backend(ctx: _Context, backend: str) -> str:
@@ -391,112 +252,6 @@ def _batch_backend(ctx: _Context, backend: str) -> str:
 _NO_SOLVER: set = set()
 
 
-#: Below this many unsolved rows, a batch attempt finishes them one by one (the
-#: scalar iteration costs less than NumPy's per-call overhead on tiny arrays).
-_SCALAR_TAIL = 8
-
-
-def _attempt_batch(ctx: _Context, Tt: np.ndarray, targets: list, Q: np.ndarray, task: str,
-                   tol_p: float, tol_a: float, max_iterations: int, backend: str) -> tuple:
-    """One attempt for every row of ``Q`` (within the limits), vectorised: returns
-    q, success, iterations, position, angle and E arrays (the last accepted point).
-    With ``backend="c"``, the compiled solver runs the scalar iteration on each row."""
-    if backend == "c":
-        return ctx.compiled.attempts(Tt, Q, task, tol_p, tol_a, max_iterations)
-    from .. import api
-    N, n = Q.shape
-    L, lo, hi, cs = ctx.L, ctx.lo, ctx.hi, ctx.col_scale
-    machine = ctx.machine
-
-    def evaluate(Qa, Tta):
-        T, J = api._tool_pose_jacobian(machine, Qa, task, backend)
-        e = task_error_batch(T, Tta, task)
-        dp2 = (e[:, :3] ** 2).sum(axis=1)
-        a2 = (e[:, 3:] ** 2).sum(axis=1)
-        e[:, :3] /= L
-        J[:, :3, :] /= L
-        J *= cs
-        return e, J, 0.5 * (dp2 / (L * L) + a2), np.sqrt(dp2), np.sqrt(a2)
-
-    q = Q.copy()
-    e, J, E, pos, ang = evaluate(q, Tt)
-    its = np.zeros(N, dtype=int)
-    success = (pos <= tol_p) & (ang <= tol_a)
-    active = np.flatnonzero(~success)
-    mu, nu = np.full(N, _MU0), np.full(N, 2.0)
-    flat = np.zeros(N, dtype=int)
-    E_ref = E.copy()
-    for it in range(1, max_iterations + 1):
-        if it % _WINDOW == 0:
-            slow = E[active] > 0.5 * E_ref[active]
-            active = active[~slow]
-            E_ref[active] = E[active]
-        if active.size <= _SCALAR_TAIL:
-            break
-        Ja, ea = J[active], e[active]
-        JT = np.swapaxes(Ja, 1, 2)
-        lam = mu[active] * (E[active] + _BIAS)
-        g = np.einsum("krn,kr->kn", Ja, ea)
-        A = JT @ Ja
-        A.reshape(len(A), -1)[:, ::n + 1] += lam[:, None]          # + λI, in place
-        h = _solve_spd(A, g)
-        qa = q[active]
-        if _ACTIVE_SET:                # joints at a limit pushed outwards: held there
-            held = ((qa <= lo) & (h < 0)) | ((qa >= hi) & (h > 0))
-            rows = np.flatnonzero(held.any(axis=1))
-            if rows.size:
-                Jh = Ja[rows] * ~held[rows][:, None, :]
-                gh = np.einsum("krn,kr->kn", Jh, ea[rows])
-                Ah = np.swapaxes(Jh, 1, 2) @ Jh
-                Ah.reshape(len(Ah), -1)[:, ::n + 1] += lam[rows, None]
-                g[rows], h[rows] = gh, _solve_spd(Ah, gh)
-        q_new = np.clip(qa + h * cs, lo, hi)
-        e_new, J_new, E_new, p_new, a_new = evaluate(q_new, Tt[active])
-        its[active] = it
-        better = E_new < E[active]
-        pred = 0.5 * (h * (lam[:, None] * h + g)).sum(axis=1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            rho = np.where(pred > 0, (E[active] - E_new) / pred, 1.0)
-        factor = np.maximum(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
-        mu_a, nu_a = mu[active], nu[active]
-        mu[active] = np.where(better, np.maximum(mu_a * factor, _MU_MIN), mu_a * nu_a)
-        nu[active] = np.where(better, 2.0, nu_a * 2.0)
-        flat[active] = np.where(better & (E_new < E[active] * (1 - 1e-4)), 0,
-                                flat[active] + 1)
-        acc = active[better]
-        if acc.size:
-            q[acc], e[acc], J[acc] = q_new[better], e_new[better], J_new[better]
-            E[acc], pos[acc], ang[acc] = E_new[better], p_new[better], a_new[better]
-            success[acc] = (pos[acc] <= tol_p) & (ang[acc] <= tol_a)
-        keep = ~success[active] & (flat[active] < _STALL_STEPS) & (mu[active] < _MU_MAX)
-        active = active[keep]
-        if not active.size:
-            break
-    else:
-        active = active[:0]
-    for k in active:                  # the few left: scalar iterations, same rule
-        left = max_iterations - int(its[k])
-        Rt, pt = targets[k]
-        qk, ok, it, pk, ak, Ek = _attempt_one(ctx, q[k].tolist(), Rt, pt, task, tol_p,
-                                              tol_a, max(left, 1))
-        q[k], success[k], its[k], pos[k], ang[k], E[k] = qk, ok, its[k] + it, pk, ak, Ek
-    return q, success, its, pos, ang, E
-
-
-class _Targets:
-    """``_target`` of each row of ``Tt``, converted on first use (the scalar tail
-    needs few)."""
-
-    def __init__(self, Tt: np.ndarray, rows: np.ndarray | None = None) -> None:
-        self.Tt, self.rows = Tt, rows
-
-    def __getitem__(self, k):
-        return _target(self.Tt[k if self.rows is None else self.rows[k]])
-
-    def subset(self, rows: np.ndarray) -> "_Targets":
-        return _Targets(self.Tt, rows if self.rows is None else self.rows[rows])
-
-
 def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray | None, task: str,
            tol_position: float | None, tol_angle: float, max_iterations: int,
            restarts: int, seed, backend: str, seeds: int = 0) -> tuple:
@@ -506,9 +261,9 @@ def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray | None, task: str,
     joint values. Returns q, success, iterations, position and angle residuals, and
     the attempts of each row."""
     ctx = _context(machine)
+    task = task_of(task)
     tol_p = _tolerance(ctx, tol_position)
     rng = np.random.default_rng(seed)
-    targets = _Targets(Tt)
     tab = _seeds.table(machine, seeds, ctx, backend) if seeds else None
     start = None                 # the seed of each row's first attempt
     if Q0 is None:
@@ -517,9 +272,8 @@ def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray | None, task: str,
             Q0 = tab.Q[start]
         else:
             Q0 = np.broadcast_to(np.clip(np.zeros(ctx.n), ctx.lo, ctx.hi), (len(Tt), ctx.n))
-    q, success, its, pos, ang, E = _attempt_batch(ctx, Tt, targets, np.array(Q0, dtype=float),
-                                                  task, tol_p, tol_angle, max_iterations,
-                                                  backend)
+    q, success, its, pos, ang, E = _attempts(ctx, Tt, np.array(Q0, dtype=float), task,
+                                             tol_p, tol_angle, max_iterations, backend)
     attempts = np.ones(len(Tt), dtype=int)
     near = None
     for attempt in range(restarts):
@@ -540,8 +294,7 @@ def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray | None, task: str,
             Qr = tab.Q[near[rows, attempt]]
         else:
             Qr = _random_q(rng, rows.size, ctx.lo, ctx.hi, ctx.rot, ctx.L)
-        r = _attempt_batch(ctx, Tt[rows], targets.subset(rows), Qr, task, tol_p,
-                           tol_angle, max_iterations, backend)
+        r = _attempts(ctx, Tt[rows], Qr, task, tol_p, tol_angle, max_iterations, backend)
         its[rows] += r[2]
         attempts[rows] += 1
         take = r[1] | (r[5] < E[rows])          # solved, or the best so far
