@@ -71,9 +71,10 @@ def _float_where(cond: bool, then: Callable[[], tuple], otherwise: Callable[[], 
 def _array_where(cond, then: Callable[[], tuple], otherwise: Callable[[], tuple]) -> tuple:
     """Row by row; a branch no row takes is not computed."""
     cond = np.asarray(cond)
-    if cond.all():
+    taken = np.count_nonzero(cond)
+    if taken == cond.size:
         return then()
-    if not cond.any():
+    if not taken:
         return otherwise()
     with np.errstate(all="ignore"):          # each branch is only valid where taken
         a, b = then(), otherwise()

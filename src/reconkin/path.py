@@ -36,7 +36,7 @@ from . import memory
 from .errors import MachineError
 from .frames import pose_from_xyzrpy
 from .ik import DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, check_targets, ikine
-from .tasks import check_task
+from .tasks import REGISTRY, check_task, task_of
 from .ik.targets import _check_task, _constants
 from .model import Machine
 
@@ -134,10 +134,6 @@ def task_singular_values(machine: Machine, Q: np.ndarray, task: str) -> np.ndarr
     return singular_values(machine, Q, task=task, backend="reference")
 
 
-#: What each task needs of a target: a position (1), also a tool axis (2), a pose (3).
-_NEEDS = {"position": 1, "tool-axis": 2, "pose": 3}
-
-
 class Targets(np.ndarray):
     """Targets ``(N, 4, 4)`` that know their task: what :func:`read_poses` returns,
     so that :func:`follow` takes the task from them (a tool-axis target's rotation
@@ -175,10 +171,10 @@ def _task_of(task: str | None, poses) -> str:
     (:class:`Targets`), else ``"pose"``; refused when the targets lack what the task
     needs (a pose task on tool axes, for example)."""
     given = getattr(poses, "task", None)
-    if given not in _NEEDS:
+    if given not in REGISTRY:
         return "pose" if task is None else _check_task(task)
     task = given if task is None else _check_task(task)
-    if _NEEDS[task] > _NEEDS[given]:
+    if task_of(task).needs > task_of(given).needs:
         raise MachineError(f"task {task!r}: the poses are {given} targets (they do "
                            f"not give the full rotation); follow them with task {given!r}"
                            + (" or 'position'" if given == "tool-axis" else ""))
@@ -285,7 +281,7 @@ def task_for_file(task: str | None, given: str, path: str | os.PathLike) -> str:
     ('tool-axis', 'position')
     """
     task = given if task is None else check_task(task)
-    if _NEEDS[task] > _NEEDS[given]:
+    if task_of(task).needs > task_of(given).needs:
         raise MachineError(f"--task {task}: {path} gives {given} targets only (the header "
                            f"x,y,z,roll,pitch,yaw gives poses, x,y,z,i,j,k tool axes)")
     return task

@@ -90,6 +90,9 @@ class Task:
         distance is ``const − seed_weight · f(R) · f(R*)`` (:mod:`reconkin.ik.seeds`).
     uses_rotation : bool
         Whether ``jacobian`` needs the tool's rotation ``R``.
+    needs : int
+        What of a target the task uses: its position (1), also its tool axis (2),
+        its whole rotation (3); a path of targets that give less is refused.
 
     Tasks compare and hash by identity: each is one registered object.
     """
@@ -105,6 +108,7 @@ class Task:
     seed_orientation: Callable = lambda R: ()
     seed_weight: float = 1.0
     uses_rotation: bool = False
+    needs: int = 3
 
     def __repr__(self) -> str:
         return f"Task({self.name!r})"
@@ -178,12 +182,13 @@ POSE = register(Task(
 
 POSITION = register(Task(
     "position", 3, 3, jacobian=lambda R, v, w: tuple(v), tool_jacobian=lambda v, w: tuple(v),
-    error=lambda alg, R, p, Rt, pt: _dp(p, pt), to_tool=lambda R, e: _rt(R, e)))
+    error=lambda alg, R, p, Rt, pt: _dp(p, pt), to_tool=lambda R, e: _rt(R, e), needs=1))
 
 TOOL_AXIS = register(Task(
     "tool-axis", 5, 3, jacobian=_axis_rows, tool_jacobian=lambda v, w: (*v, w[0], w[1]),
     error=_axis_error, to_tool=lambda R, e: _rt(R, e[:3]) + (-e[4], e[3]),
-    seed_orientation=lambda R: (R[2], R[5], R[8]), seed_weight=2.0, uses_rotation=True))
+    seed_orientation=lambda R: (R[2], R[5], R[8]), seed_weight=2.0, uses_rotation=True,
+    needs=2))
 
 #: The names of the built-in tasks (``task=`` of :meth:`reconkin.Machine.jacobian`).
 TASKS: tuple[str, ...] = tuple(REGISTRY)

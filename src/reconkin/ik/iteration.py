@@ -83,8 +83,9 @@ def attempts(ctx, Q: np.ndarray, task: Task, tol_p: float, tol_a: float,
         Ja, ea, qa, Ea = J[a], e[a], q[a], E[a]
         lam = mu[a] * (Ea + _BIAS)
         g, h = _damped(Ja, ea, lam)
-        if _ACTIVE_SET:                # joints at a limit pushed outwards: held there
-            held = ((qa <= lo) & (h < 0)) | ((qa >= hi) & (h > 0))
+        low, high = qa <= lo, qa >= hi
+        if _ACTIVE_SET and (low | high).any():   # joints at a limit pushed outwards:
+            held = (low & (h < 0)) | (high & (h > 0))                   # held there
             rows = np.flatnonzero(held.any(axis=1))
             if rows.size:
                 g[rows], h[rows] = _damped(Ja[rows] * ~held[rows][:, None, :], ea[rows],

@@ -35,7 +35,7 @@ import numpy as np
 from ..errors import MachineError
 from ..model import Machine
 from ..path import PathResult, follow
-from ..tasks import check_task
+from ..tasks import check_task, task_error_batch, task_of
 
 __all__ = ["Evaluation", "evaluate", "VERIFY_RTOL", "VERIFY_ANGLE"]
 
@@ -141,17 +141,14 @@ def _code_of(machine: Machine) -> str | None:
 
 def _verified(machine: Machine, Q: np.ndarray, Ts: np.ndarray, task: str,
               L: float) -> np.ndarray:
-    """Per pose: the forward kinematics of ``Q`` reproduces ``Ts`` for ``task``."""
+    """Per pose: the forward kinematics of ``Q`` reproduces ``Ts`` for ``task``: the
+    task's error (:func:`reconkin.tasks.task_error_batch`), its lengths within
+    :data:`VERIFY_RTOL` · L and its angles within :data:`VERIFY_ANGLE`."""
     F = machine.fkine_batch(Q, backend="reference")
-    ok = np.linalg.norm(F[:, :3, 3] - Ts[:, :3, 3], axis=1) <= VERIFY_RTOL * L
-    if task == "tool-axis":
-        cos = np.clip(np.einsum("ij,ij->i", F[:, :3, 2], Ts[:, :3, 2]), -1.0, 1.0)
-        ok &= np.arccos(cos) <= VERIFY_ANGLE
-    elif task == "pose":
-        diff = np.linalg.norm(F[:, :3, :3] - Ts[:, :3, :3], axis=(1, 2))
-        angle = 2 * np.arcsin(np.clip(diff / (2 * math.sqrt(2)), 0.0, 1.0))
-        ok &= angle <= VERIFY_ANGLE
-    return ok
+    e = task_error_batch(F, Ts, task)
+    k = task_of(task).lengths
+    return ((np.linalg.norm(e[:, :k], axis=1) <= VERIFY_RTOL * L)
+            & (np.linalg.norm(e[:, k:], axis=1) <= VERIFY_ANGLE))
 
 
 def _condition_exprs(conditions, machine: Machine) -> tuple[list, list[str]]:

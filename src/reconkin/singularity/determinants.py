@@ -17,7 +17,7 @@ both keep det J.
 - ``"gram"`` (n ≠ rows): the maximal minors of the task Jacobian J, whose squares sum
   (Cauchy–Binet) to ``det(JᵀJ)`` (n < rows) or ``det(JJᵀ)`` (n > rows).
 
-Task rows (:mod:`reconkin.tasks`), at the tool point ``p = p_n + R_n·t`` (the tool
+Task rows (each task's ``jacobian`` of :mod:`reconkin.tasks`, run over the ring), at the tool point ``p = p_n + R_n·t`` (the tool
 offset t of the ``[tool]`` placement, :meth:`PolyChain.tool_frame`):
 
 - ``"pose"``: ``(v, ω)``, 6 rows;
@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import itertools
 
+from ..tasks import task_of
 from .polys import PolyChain
 
 __all__ = ["has_spherical_wrist"]
@@ -73,22 +74,19 @@ def _wrist_decoupled(pc: PolyChain):
 
 def _rows(pc: PolyChain, task: str = "pose"):
     """The task Jacobian (module docstring) as lists of n ring elements, one per row,
-    frame-1 axes, at the tool point (the columns of eq. 14–15)."""
+    frame-1 axes, at the tool point (the columns of eq. 14–15): the task's own rows
+    (:class:`reconkin.tasks.Task`) over the ring."""
     F = pc.frames_in_1()
     R, p = pc.tool_frame(F)
     cols = pc.jacobian_columns(F, p, range(1, pc.machine.n + 1))
-    v = [[c[0][r] for c in cols] for r in range(3)]
-    w = [[c[1][r] for c in cols] for r in range(3)]
-    if task == "position":
-        return v
-    if task == "pose":
-        return v + w
-    x, y = [R[r][0] for r in range(3)], [R[r][1] for r in range(3)]
-
-    def dot(u, j):
-        return pc.reduce(sum((u[r] * w[r][j] for r in range(3)), pc.ring.zero))
-    n = len(cols)
-    return v + [[dot(y, j) for j in range(n)], [-dot(x, j) for j in range(n)]]
+    Rf = [R[i][j] for i in range(3) for j in range(3)]
+    t = task_of(task)
+    out = []
+    for c in cols:
+        given = [*c[0], *c[1]]          # entries of the columns, reduced already
+        out.append([x if any(x is y for y in given) else pc.reduce(x)
+                    for x in t.jacobian(Rf, c[0], c[1])])
+    return [list(row) for row in zip(*out)]
 
 
 def _full(pc: PolyChain, task: str = "pose"):
