@@ -12,7 +12,8 @@ Conventions
   ``v`` to ``v + ω × r``: ``J_tool = [[I, −[r]×], [0, I]] · J_0``; expressing it in the
   world (base-table) frame multiplies both blocks by ``R_base``.
 
-This module imports NumPy only (no SymPy, nothing of the package but the algebras), so
+This module imports NumPy only (no SymPy, nothing of the package but the algebras and
+the generic kinematics), so
 the numeric path stays light. Every function accepts stacks: a Jacobian of shape
 ``(..., 6, n)`` with rotations ``(..., 3, 3)`` and vectors ``(..., 3)``.
 
@@ -32,6 +33,7 @@ from typing import Sequence
 import numpy as np
 
 from .algebra import FLOAT, Algebra
+from .kinematics import cross
 
 __all__ = ["rpy_to_rotation", "rotation_to_rpy", "pose_from_xyzrpy", "placement_matrix",
            "skew",
@@ -191,7 +193,7 @@ def rotation_log_of(alg: Algebra, M: Sequence) -> tuple:
 def rotation_between_of(alg: Algebra, a: Sequence, b: Sequence) -> tuple:
     """:func:`rotation_vector_between` of the unit vectors ``a`` and ``b`` (3 scalars
     each) in the numeric algebra ``alg``: 3 scalars."""
-    u = _cross(a, b)
+    u = cross(a, b)
     s = alg.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
     c = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
@@ -207,14 +209,9 @@ def rotation_between_of(alg: Algebra, a: Sequence, b: Sequence) -> tuple:
         e = alg.where(m[2] < least, lambda: (0.0, 0.0, 1.0),
                       lambda: alg.where(one, lambda: (0.0, 1.0, 0.0),
                                         lambda: (1.0, 0.0, 0.0)))
-        p = _cross(a, e)
+        p = cross(a, e)
         r = alg.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2])
         return p[0] / r * angle, p[1] / r * angle, p[2] / r * angle
 
     return alg.where(s > 1e-12, general,
                      lambda: alg.where(c > 0.0, lambda: (0.0, 0.0, 0.0), opposite))
-
-
-def _cross(a: Sequence, b: Sequence) -> tuple:
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0])
