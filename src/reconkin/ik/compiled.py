@@ -1,4 +1,4 @@
-"""The compiled solver: the Levenberg–Marquardt attempt of :mod:`reconkin.ik.solver`, in C.
+"""The compiled solver: the Levenberg–Marquardt attempts of :mod:`reconkin.ik.iteration`, in C.
 
 One shared library per number of joints n serves every machine with n joints: the DH
 values, the joint types (the paper's ``R_i``, ``T_i`` of eq. 3), the base and tool

@@ -1,5 +1,5 @@
 """The constants of the Levenberg–Marquardt iteration, shared by the Python iteration
-(:mod:`reconkin.ik.solver`) and the compiled one (:mod:`reconkin.ik.compiled`)."""
+(:mod:`reconkin.ik.iteration`) and the compiled one (:mod:`reconkin.ik.compiled`)."""
 
 #: Iterations of one attempt (the first one and every restart).
 DEFAULT_MAX_ITERATIONS = 100
