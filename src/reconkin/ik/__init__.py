@@ -37,7 +37,9 @@ reproducible; ``seeds=0`` starts from zeros (clipped), as before the table.
 ``ikine_batch`` looks for each first seed among the first 1024 of the table (the
 cost of the N × K distances), its restarts among all of it.
 
-Tasks (:data:`TASKS`):
+Tasks (:data:`TASKS`; each a :class:`reconkin.tasks.Task` that supplies its error
+rows, Jacobian rows and seed features, so a task registered in
+:data:`reconkin.tasks.REGISTRY` is solved too):
 
 * ``"pose"``: position and orientation; error ``[p* − p; θ·u]`` with ``θ·u`` the
   rotation vector of ``R* Rᵀ`` (world frame);
