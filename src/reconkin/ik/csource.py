@@ -112,14 +112,7 @@ static int scaled_error(const machine_t *M, int task, const double *R, const dou
 static void scaled_columns(const machine_t *M, int task, const double *R, const double *J,
                            double *Jt)
 {
-    int len = LENGTHS[task], rows = ROWS[task];
-    double L = M->L;
-    for (int j = 0; j < NJ; j++) {
-        double s = M->cs[j], k = s / L, *o = Jt + 6 * j;
-        jacobian_rows(task, R, J + 6 * j, o);
-        for (int r = 0; r < len; r++) o[r] *= k;
-        for (int r = len; r < rows; r++) o[r] *= s;
-    }
+    columns(task, R, J, M->cs, M->L, Jt);
 }
 
 /* A = Jt Jt^T (+ lam on the diagonal), g = Jt e; rows of Jt in held[] count as zero */
@@ -329,14 +322,14 @@ def _damping_source() -> str:
 # --- generated task rows and errors ---------------------------------------------------
 
 def _tasks_source(tasks: Sequence[Task]) -> str:
-    """C of ``error_rows`` and ``jacobian_rows`` (by task code) and the tables
-    ``ROWS`` and ``LENGTHS``: each task's error and Jacobian rows, generated from its
+    """C of ``error_rows`` and ``columns`` (by task code) and the tables ``ROWS`` and
+    ``LENGTHS``: each task's error and scaled Jacobian rows, generated from its
     :class:`~reconkin.tasks.Task` over C expressions."""
     parts = []
     for k, task in enumerate(tasks):
         parts += _task_functions(k, task)
     cases_e = [f"    case {k}: error_{k}(R, p, T, e); break;" for k in range(len(tasks))]
-    cases_j = [f"    case {k}: jacobian_{k}(R, c, o); break;" for k in range(len(tasks))]
+    cases_j = [f"    case {k}: columns_{k}(R, J, cs, L, Jt); break;" for k in range(len(tasks))]
     return "\n".join([
         *parts,
         f"static const int ROWS[] = {{{', '.join(str(t.size) for t in tasks)}}};",
@@ -346,13 +339,15 @@ def _tasks_source(tasks: Sequence[Task]) -> str:
         "static int error_rows(int task, const double *R, const double *p, const double *T,",
         "                      double *e)",
         "{", "    switch (task) {", *cases_e, "    }", "    return ROWS[task];", "}", "",
-        "/* the task rows of one world-frame Jacobian column c (v, w) at the tool rotation R */",
-        "static void jacobian_rows(int task, const double *R, const double *c, double *o)",
+        "/* the scaled task rows of the world-frame Jacobian columns J (NJ x 6: v, w) at",
+        "   the tool rotation R, transposed (Jt: NJ x 6, the first ROWS[task] used) */",
+        "static void columns(int task, const double *R, const double *J, const double *cs,",
+        "                    double L, double *Jt)",
         "{", "    switch (task) {", *cases_j, "    }", "}", ""])
 
 
 def _task_functions(k: int, task: Task) -> list[str]:
-    """C of ``error_k`` and ``jacobian_k`` of one task."""
+    """C of ``error_k`` and ``columns_k`` of one task (code k)."""
     out = Lines("e")
     R = tuple(out.name(f"R[{i}]") for i in range(9))
     p = tuple(out.name(f"p[{i}]") for i in range(3))
@@ -366,9 +361,16 @@ def _task_functions(k: int, task: Task) -> list[str]:
     out = Lines("j")
     R = tuple(out.name(f"R[{i}]") for i in range(9))
     c = tuple(out.name(f"c[{i}]") for i in range(6))
-    rows = task.jacobian(R, c[:3], c[3:])
-    jac = [f"/* task {task.name!r}: its rows of a Jacobian column */",
-           f"static void jacobian_{k}(const double *R, const double *c, double *o)", "{",
-           "    (void)R;", *out.lines,
-           *(f"    o[{r}] = {out.lift(x).code};" for r, x in enumerate(rows)), "}", ""]
+    length, angle = out.name("k"), out.name("s")        # the scales of the rows
+    rows = [x * (length if r < task.lengths else angle)
+            for r, x in enumerate(task.jacobian(R, c[:3], c[3:]))]
+    jac = [f"/* task {task.name!r}: its rows of the Jacobian columns, scaled */",
+           f"static void columns_{k}(const double *R, const double *J, const double *cs, "
+           f"double L, double *Jt)", "{", "    (void)R;",
+           "    for (int j = 0; j < NJ; j++) {",
+           "        const double *c = J + 6 * j, s = cs[j], k = s / L;",
+           "        double *o = Jt + 6 * j;",
+           *("    " + x for x in out.lines),
+           *(f"        o[{r}] = {out.lift(x).code};" for r, x in enumerate(rows)),
+           "    }", "}", ""]
     return error + jac
