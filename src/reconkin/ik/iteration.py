@@ -96,13 +96,12 @@ def attempts(ctx, Q: np.ndarray, task: Task, tol_p: float, tol_a: float,
         pred = (h * (lam[:, None] * h + g)).sum(axis=1)
         mu[a], nu[a], flat[a] = damping(ARRAY, Ea, E_new, pred, mu[a], nu[a], flat[a])
         better = E_new < Ea
-        acc = active[better]
-        if acc.size:
-            q[acc], e[acc], J[acc] = q_new[better], e_new[better], J_new[better]
-            E[acc], pos[acc], ang[acc] = E_new[better], p_new[better], a_new[better]
+        if better.any():                       # the accepted steps (all: no copies)
+            acc, take = (a, slice(None)) if better.all() else (active[better], better)
+            q[acc], e[acc], J[acc] = q_new[take], e_new[take], J_new[take]
+            E[acc], pos[acc], ang[acc] = E_new[take], p_new[take], a_new[take]
             success[acc] = (pos[acc] <= tol_p) & (ang[acc] <= tol_a)
-        active = active[~success[active] & (flat[active] < _STALL_STEPS)
-                        & (mu[active] < _MU_MAX)]
+        active = active[~success[a] & (flat[a] < _STALL_STEPS) & (mu[a] < _MU_MAX)]
     return q, success, its, pos, ang, E
 
 
