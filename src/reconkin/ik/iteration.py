@@ -94,7 +94,12 @@ def attempts(ctx, Q: np.ndarray, task: Task, tol_p: float, tol_a: float,
         e_new, J_new, E_new, p_new, a_new = evaluate(q_new, active)
         its[a] = it
         pred = (h * (lam[:, None] * h + g)).sum(axis=1)
-        mu[a], nu[a], flat[a] = damping(ARRAY, Ea, E_new, pred, mu[a], nu[a], flat[a])
+        if N == 1:                  # one row: the same rule over floats, without NumPy's
+            mu[0], nu[0], flat[0] = damping(FLOAT, float(Ea[0]), float(E_new[0]),  # costs
+                                            float(pred[0]), float(mu[0]), float(nu[0]),
+                                            float(flat[0]))
+        else:
+            mu[a], nu[a], flat[a] = damping(ARRAY, Ea, E_new, pred, mu[a], nu[a], flat[a])
         better = E_new < Ea
         if better.any():                       # the accepted steps (all: no copies)
             acc, take = (a, slice(None)) if better.all() else (active[better], better)
