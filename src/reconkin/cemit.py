@@ -13,6 +13,10 @@ the C would do, so the folded code computes what the unfolded one would, bit for
 bit, except that a zero may lose its sign. Numbers are written with ``repr(float)``
 (exact); nothing but numbers and the names this module makes reaches the source.
 
+The task errors of :mod:`reconkin.tasks` (run over this algebra for the compiled
+inverse kinematics) need more: ``/``, comparisons, ``abs``, ``sqrt``, ``atan2``, and
+the algebra's ``where``, which writes a C ``if`` (:meth:`Lines.where`).
+
 Examples
 --------
 >>> from reconkin.kinematics import chain
@@ -141,7 +145,8 @@ class Lines:
     Attributes
     ----------
     lines : list of str
-        One ``const double tK = ...;`` per operation, in order.
+        One ``const double tK = ...;`` per operation, in order, and the ``if`` blocks
+        of :meth:`where`.
     counts : dict
         Operations recorded: ``"+"`` (additions and subtractions), ``"*"``
         (multiplications), ``"-"`` (negations), ``"f"`` (function calls, added by

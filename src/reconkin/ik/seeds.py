@@ -10,11 +10,12 @@ nearest to it, in the solver's own measure of error::
 
 with the orientation term ``3 − tr(R*ᵀ R)`` for ``"pose"`` (``≈ θ²`` for a small
 angle θ), ``2 (1 − z·z*)`` for ``"tool-axis"`` (``≈ θ²`` of the tool axes) and 0 for
-``"position"`` (each task's ``seed_position``, ``seed_orientation`` and ``seed_weight``,
-:class:`reconkin.tasks.Task`: the term is ``const − weight · f(R) · f(R*)``). Expanded, ``d²`` is a constant per seed minus one dot product with
-the target's features, so K seeds cost one matrix–vector product per target (one
-matrix product per chunk of targets in a batch). The next-nearest seeds are the
-first restarts. The table is seeded, so results are reproducible.
+``"position"`` (each task's ``seed_position``, ``seed_orientation`` f and
+``seed_weight``, :class:`reconkin.tasks.Task`: the term is
+``const − weight · f(R) · f(R*)``). Expanded, ``d²`` is a constant per seed minus one
+dot product with the target's features, so K seeds cost one matrix–vector product per
+target (one matrix product per chunk of targets in a batch). The next-nearest seeds
+are the first restarts. The table is seeded, so results are reproducible.
 """
 
 from __future__ import annotations
