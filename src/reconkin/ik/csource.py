@@ -97,14 +97,10 @@ static void unpack(const double *m, machine_t *M)
 static int scaled_error(const machine_t *M, int task, const double *R, const double *p,
                         const double *T, double *e, double *E, double *pos, double *ang)
 {
-    int rows = error_rows(task, R, p, T, e), len = LENGTHS[task];
-    double L = M->L, pos2 = 0.0, ang2 = 0.0;
-    for (int r = 0; r < len; r++) pos2 += e[r] * e[r];
-    for (int r = len; r < rows; r++) ang2 += e[r] * e[r];
-    for (int r = 0; r < len; r++) e[r] /= L;
-    *E = 0.5 * (pos2 / (L * L) + ang2);
-    *pos = sqrt(pos2); *ang = sqrt(ang2);
-    return rows;
+    double r[3];
+    errors(task, R, p, T, M->L, e, r);
+    *E = r[0]; *pos = r[1]; *ang = r[2];
+    return ROWS[task];
 }
 
 /* the scaled task Jacobian, transposed (NJ x rows): the task's rows of each column,
@@ -322,23 +318,23 @@ def _damping_source() -> str:
 # --- generated task rows and errors ---------------------------------------------------
 
 def _tasks_source(tasks: Sequence[Task]) -> str:
-    """C of ``error_rows`` and ``columns`` (by task code) and the tables ``ROWS`` and
-    ``LENGTHS``: each task's error and scaled Jacobian rows, generated from its
+    """C of ``errors`` and ``columns`` (by task code) and the table ``ROWS``: each
+    task's scaled error and Jacobian rows, generated from its
     :class:`~reconkin.tasks.Task` over C expressions."""
     parts = []
     for k, task in enumerate(tasks):
         parts += _task_functions(k, task)
-    cases_e = [f"    case {k}: error_{k}(R, p, T, e); break;" for k in range(len(tasks))]
+    cases_e = [f"    case {k}: error_{k}(R, p, T, L, e, r); break;" for k in range(len(tasks))]
     cases_j = [f"    case {k}: columns_{k}(R, J, cs, L, Jt); break;" for k in range(len(tasks))]
     return "\n".join([
         *parts,
         f"static const int ROWS[] = {{{', '.join(str(t.size) for t in tasks)}}};",
-        f"static const int LENGTHS[] = {{{', '.join(str(t.lengths) for t in tasks)}}};",
         "",
-        "/* the task error rows (ROWS[task]) from the pose R, p to the target T (4x4) */",
-        "static int error_rows(int task, const double *R, const double *p, const double *T,",
-        "                      double *e)",
-        "{", "    switch (task) {", *cases_e, "    }", "    return ROWS[task];", "}", "",
+        "/* the task error rows (ROWS[task]) from the pose R, p to the target T (4x4), the",
+        "   lengths divided by L; r: E and the position and angle residuals */",
+        "static void errors(int task, const double *R, const double *p, const double *T,",
+        "                   double L, double *e, double *r)",
+        "{", "    switch (task) {", *cases_e, "    }", "}", "",
         "/* the scaled task rows of the world-frame Jacobian columns J (NJ x 6: v, w) at",
         "   the tool rotation R, transposed (Jt: NJ x 6, the first ROWS[task] used) */",
         "static void columns(int task, const double *R, const double *J, const double *cs,",
@@ -347,17 +343,25 @@ def _tasks_source(tasks: Sequence[Task]) -> str:
 
 
 def _task_functions(k: int, task: Task) -> list[str]:
-    """C of ``error_k`` and ``columns_k`` of one task (code k)."""
+    """C of ``error_k`` and ``columns_k`` of one task (code k): its error rows and
+    Jacobian rows over C expressions, with the scaling of
+    :func:`reconkin.ik.iteration.evaluator` (lengths / L; E, the residuals)."""
     out = Lines("e")
     R = tuple(out.name(f"R[{i}]") for i in range(9))
     p = tuple(out.name(f"p[{i}]") for i in range(3))
     Rt = tuple(out.name(f"T[{4 * i + j}]") for i in range(3) for j in range(3))
     pt = tuple(out.name(f"T[{4 * i + 3}]") for i in range(3))
     e = task.error(out.algebra, R, p, Rt, pt)
-    error = [f"/* task {task.name!r}: its error rows */",
+    L = out.name("L")
+    pos2 = sum((x * x for x in e[:task.lengths]), out.zero)
+    ang2 = sum((x * x for x in e[task.lengths:]), out.zero)
+    scaled = [x / L for x in e[:task.lengths]] + list(e[task.lengths:])
+    r = (0.5 * (pos2 / (L * L) + ang2), out.algebra.sqrt(pos2), out.algebra.sqrt(ang2))
+    error = [f"/* task {task.name!r}: its error rows, the lengths / L; r: E, residuals */",
              f"static void error_{k}(const double *R, const double *p, const double *T, "
-             f"double *e)", "{", *out.lines,
-             *(f"    e[{r}] = {out.lift(x).code};" for r, x in enumerate(e)), "}", ""]
+             f"double L, double *e, double *r)", "{", *out.lines,
+             *(f"    e[{i}] = {out.lift(x).code};" for i, x in enumerate(scaled)),
+             *(f"    r[{i}] = {out.lift(x).code};" for i, x in enumerate(r)), "}", ""]
     out = Lines("j")
     R = tuple(out.name(f"R[{i}]") for i in range(9))
     c = tuple(out.name(f"c[{i}]") for i in range(6))
