@@ -179,6 +179,7 @@ class Lines:
         """``function(arguments)`` (a function of C's math.h that :mod:`math` has
         too: ``sin``, ``cos``, ``sqrt``, ``atan2``, ``fabs``), folded when every
         argument is a known number."""
+        arguments = tuple(self.lift(a) for a in arguments)
         if all(a.value is not None for a in arguments):
             return self.const(getattr(math, function)(*(a.value for a in arguments)))
         name = self._name()

@@ -29,7 +29,7 @@ from typing import Sequence
 from ..cemit import Lines
 from ..kinematics import chain, compose, position_of, rotation_of, vector_columns
 from ..tasks import REGISTRY, Task
-from .iteration import damping
+from .iteration import damping, scaled_error
 
 __all__ = ["source"]
 
@@ -352,11 +352,7 @@ def _task_functions(k: int, task: Task) -> list[str]:
     Rt = tuple(out.name(f"T[{4 * i + j}]") for i in range(3) for j in range(3))
     pt = tuple(out.name(f"T[{4 * i + 3}]") for i in range(3))
     e = task.error(out.algebra, R, p, Rt, pt)
-    L = out.name("L")
-    pos2 = sum((x * x for x in e[:task.lengths]), out.zero)
-    ang2 = sum((x * x for x in e[task.lengths:]), out.zero)
-    scaled = [x / L for x in e[:task.lengths]] + list(e[task.lengths:])
-    r = (0.5 * (pos2 / (L * L) + ang2), out.algebra.sqrt(pos2), out.algebra.sqrt(ang2))
+    scaled, *r = scaled_error(out.algebra, e, task.lengths, out.name("L"))
     error = [f"/* task {task.name!r}: its error rows, the lengths / L; r: E, residuals */",
              f"static void error_{k}(const double *R, const double *p, const double *T, "
              f"double L, double *e, double *r)", "{", *out.lines,

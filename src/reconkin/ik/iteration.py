@@ -26,7 +26,7 @@ from ..tasks import Task, task_error_batch
 from ..transforms import numeric_links
 from .constants import (_ACTIVE_SET, _BIAS, _MU0, _MU_MAX, _MU_MIN, _STALL_STEPS, _WINDOW)
 
-__all__ = ["attempts", "evaluator", "damping"]
+__all__ = ["attempts", "evaluator", "damping", "scaled_error"]
 
 try:     # NumPy's gufunc behind np.linalg.solve, without its Python checks (3 µs of 5)
     from numpy.linalg._umath_linalg import solve1 as _solve1
@@ -141,6 +141,7 @@ def evaluator(ctx, task: Task, Tt: np.ndarray, batch: Callable) -> Callable:
     the tool point at ``Q`` (the batch kernels); up to :data:`_FEW` rows, the chain
     of :mod:`reconkin.kinematics` over floats, row by row, instead."""
     L, cs, lengths = ctx.L, ctx.col_scale, task.lengths
+    k = cs / L                     # the scale of the Jacobian's rows of lengths
     targets: dict = {}
 
     def target(k: int) -> tuple:
@@ -156,13 +157,23 @@ def evaluator(ctx, task: Task, Tt: np.ndarray, batch: Callable) -> Callable:
         else:
             T, J = batch(Q)
             e = task_error_batch(T, Tt[rows], task.name)
-        dp2 = (e[:, :lengths] ** 2).sum(axis=1)
-        a2 = (e[:, lengths:] ** 2).sum(axis=1)
-        e[:, :lengths] /= L
-        J[:, :lengths, :] /= L
-        J *= cs
-        return e, J, 0.5 * (dp2 / (L * L) + a2), np.sqrt(dp2), np.sqrt(a2)
+        rows, E, pos, ang = scaled_error(ARRAY, e.T, lengths, L)
+        J[:, :lengths, :] *= k
+        J[:, lengths:, :] *= cs
+        zero = np.zeros(len(Q))                    # a task without lengths or angles
+        return np.stack(rows, axis=1), J, E + zero, pos + zero, ang + zero
     return evaluate
+
+
+def scaled_error(alg, e, lengths: int, L) -> tuple:
+    """``(ê, E, position, angle)`` of the task error rows ``e`` in the numeric algebra
+    ``alg``: the rows with the first ``lengths`` divided by L, ``E = ½ |ê|²``, and
+    the position and angle residuals (the norms of the lengths and of the angles).
+    The compiled solver's C of it is generated from this (:mod:`.csource`)."""
+    pos2 = sum((x * x for x in e[:lengths]), 0.0)
+    ang2 = sum((x * x for x in e[lengths:]), 0.0)
+    rows = [x / L for x in e[:lengths]] + list(e[lengths:])
+    return rows, 0.5 * (pos2 / (L * L) + ang2), alg.sqrt(pos2), alg.sqrt(ang2)
 
 
 def _rows_one_by_one(ctx, task: Task, Q: np.ndarray, targets: list) -> tuple:
