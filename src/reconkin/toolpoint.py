@@ -68,12 +68,13 @@ def task_jacobian(machine: MachineModel, q, method: str, frame: str, backend: st
     Jacobian of frame n's origin, then the placements (:func:`tool_point`), then the
     rows (:func:`reconkin.tasks.select_rows`)."""
     task = tasks.check_task(task)
+    rotation = tasks.task_of(task).uses_rotation
     if check_frame(frame, machine.n) not in ("base", "end-effector"):
         raise MachineError(f"frame={frame}: the Jacobian in a DH frame k is that of "
                            f"frame {machine.n}'s origin, rows (v, ω): it takes no task "
                            f"and no [base] or [tool] frame (use 'base' or "
                            f"'end-effector')")
-    if not machine.has_frames and (task != "tool-axis" or frame == "end-effector"):
+    if not machine.has_frames and (not rotation or frame == "end-effector"):
         if batch:
             J = kernels.jacobian_batch(machine, q, method=method, frame=frame,
                                        backend=backend)
