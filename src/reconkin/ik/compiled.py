@@ -20,15 +20,12 @@ registered tasks alone.
 from __future__ import annotations
 
 import ctypes
-import os
 import threading
-import warnings
 from functools import lru_cache
 
 import numpy as np
 
 from ..compiler import available
-from ..display import one_line
 from ..errors import MachineError
 from ..tasks import REGISTRY, TASKS
 from ..transforms import joint_weights
