@@ -10,11 +10,11 @@ block (3×6) 62 additions, 112 multiplications, 12 functions; rotational block (
 
 Here the same Jacobian is derived by :mod:`reconkin.kinematics` (the vector method, eq.
 14–17, at the point), each entry simplified exactly by
-:func:`reconkin.simplify.trig_simplify` (``sin² + cos² = 1`` and the angle ``q2 + q3`` of
+:func:`reconkin.symbolic.simplify.trig_simplify` (``sin² + cos² = 1`` and the angle ``q2 + q3`` of
 the parallel axes), and written as a straight-line program: the cheapest of a few
 candidate forms (nested as simplified, or collected by the sines and cosines of the
 outer joints; SymPy's common subexpression elimination with and without its basic
-optimisations), counted by :func:`reconkin.opcount.count` (after CSE). Every form is
+optimisations), counted by :func:`reconkin.symbolic.opcount.count` (after CSE). Every form is
 checked equal to the raw derivation at random points, and the Jacobian against finite
 differences of the point's position.
 
@@ -82,7 +82,7 @@ def raw_jacobian():
 
 def cheapest_program(exprs, q):
     """The straight-line program of least total cost among the candidate forms."""
-    from reconkin.opcount import count
+    from reconkin.symbolic.opcount import count
     outer = [sp.cos(q[0]), sp.sin(q[0]), sp.cos(q[4]), sp.sin(q[4])]
     forms = {"nested": exprs,
              "collected": [sp.collect(sp.expand(e), outer) for e in exprs]}
@@ -97,7 +97,7 @@ def cheapest_program(exprs, q):
 
 
 def measure() -> dict:
-    from reconkin.simplify import CSEForm, check_equal, trig_simplify
+    from reconkin.symbolic.simplify import CSEForm, check_equal, trig_simplify
     t0 = time.perf_counter()
     rows, point = raw_jacobian()
     q, lengths, r, _ = structure()
@@ -139,7 +139,7 @@ def measure() -> dict:
 def machines() -> dict:
     """The shipped machines' counts (numeric lengths): the vector Jacobian after CSE."""
     import reconkin
-    from reconkin import complexity
+    from reconkin.symbolic import complexity
     res = {}
     for name in ("pa10-6c", "cnc-fig1b"):
         s = complexity.sizes(name, "vector")

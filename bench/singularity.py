@@ -14,7 +14,8 @@ import time
 import numpy as np
 
 import reconkin
-from reconkin.singularity import plot_map, singular_conditions, singularity_map, table_values
+from reconkin.singularity import (plot_map, singular_conditions, singularity_map,
+                                  table_values)
 
 
 def median_time(fn, repeat):

@@ -1,6 +1,6 @@
 """Benchmark: the symbolic Jacobians against their performance targets.
 
-Runs ``reconkin.complexity.measure`` (each repetition in a fresh Python process, cold
+Runs ``reconkin.symbolic.complexity.measure`` (each repetition in a fresh Python process, cold
 caches) for the unified CNC-R GKM with SymPy and SymEngine and for the PA10-6C, and
 prints a Markdown table of medians against the targets, plus the full Table 3; then
 the wall time of the command ``reconkin compare pa10-6c`` (default repeats, start-up
@@ -17,7 +17,7 @@ import subprocess
 import sys
 import time
 
-from reconkin import complexity, complexity_report
+from reconkin.symbolic import complexity, complexity_report
 
 TARGETS = {  # one core of this 2-core machine
     ("gkm", "sympy", "vector"): 0.5, ("gkm", "sympy", "newton-euler"): 1.0,
@@ -50,7 +50,7 @@ def main() -> None:
         for argv, into in (([sys.executable, "-m", "reconkin", "jacobian", "gkm", "--symbolic",
                              "--method", "newton-euler"], symbolic),
                            ([sys.executable, "-c", "import reconkin.cli, reconkin.gkm, "
-                             "reconkin.simplify, sympy"], imports)):
+                             "reconkin.symbolic.simplify, sympy"], imports)):
             t0 = time.perf_counter()
             subprocess.run(argv, check=True, stdout=subprocess.DEVNULL)
             into.append(time.perf_counter() - t0)

@@ -58,20 +58,14 @@ KNOWN_FINDINGS: dict[str, str] = {
         "through the IK's private checker (tasks as objects will own it)",
     "private: reconkin.path -> reconkin.ik.targets._constants": "path reads the IK's "
         "private constants",
-    "layer: reconkin.tasks -> reconkin.frames": "a task's error rows use the rotation "
-        "helpers of frames (tasks as objects, with their rows generated, will not)",
     "layer: reconkin.gkm -> reconkin.gkm.geometry_file": "the gkm package re-exports its "
         "geometry file parser (I/O) beside the unified model",
-    "size: reconkin.ik.solver": "552 lines: one LM iteration will replace three",
-    "size: reconkin.ik.compiled": "564 lines: the C of the LM iteration, to be generated",
-    "home: cross product of the vector method, eq. 14-17: reconkin.tasks": "a task's "
-        "error writes z x t again instead of kinematics.cross",
 }
 
 #: Modules whose ``import_module(name)`` of a name the test cannot read imports only
 #: packages from outside reconkin.
 OUTSIDE_NAMES: dict[str, str] = {
-    "reconkin.engines": "imports the symbolic engine named by the user (sympy, symengine)",
+    "reconkin.symbolic.engines": "imports the symbolic engine named by the user (sympy, symengine)",
     "reconkin.interop._common": "require() imports an optional peer (pinocchio, ...)",
 }
 
@@ -79,29 +73,28 @@ OUTSIDE_NAMES: dict[str, str] = {
 #: longest name that matches decides). A module imports only from its own layer or
 #: below.
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    ("data", ("model", "joint_types", "values", "toml_text", "options", "errors", "tasks",
-              "version",
-              # helpers that know no machine: messages, output checks, memory, files
-              "display", "outputs", "memory", "parallel", "progress", "files",
-              "markdown_html", "opcount")),
-    ("equations", ("kinematics", "algebra", "frames", "cemit")),
+    ("data", ("model", "joint_types", "values", "options", "errors", "version",
+              "support",               # helpers that know no machine
+              "symbolic.opcount", "symbolic.markdown_html")),
+    ("equations", ("kinematics", "algebra", "frames", "tasks", "native.cemit")),
     ("kernels: the equations of a machine, compiled, and its compiled state", (
-        "transforms", "jacobian", "poses", "simplify", "pointwise", "convention", "engines",
-        "codegen", "kernels", "compiler", "kernel_cache", "kernel_index", "kernel_types",
-        "native", "native_source", "reference", "compiled_state")),
+        "transforms", "jacobian", "poses", "symbolic.simplify", "symbolic.pointwise",
+        "convention", "symbolic.engines", "codegen", "kernels", "native", "kernel_types",
+        "reference", "compiled_state")),
     ("algorithms", ("ik", "singularity", "path", "toolpoint")),
     ("pictures and exports: read a machine, make no machine", (
-        "drawing", "figures", "workspace", "singularity.plots", "interop._common",
-        "interop.urdf_write", "interop.rtb", "interop.pinocchio")),
+        "pictures", "singularity.plots", "interop._common", "interop.urdf_write",
+        "interop.rtb", "interop.pinocchio")),
     ("the machine: the data with the algorithms as methods", ("machine", "api")),
     ("studies: machines made from structures", (
         "gkm", "catalogue.analysis", "catalogue.structures", "select.evaluation",
         "select.ranking")),
     ("I/O", ("io", "interop", "gkm.geometry_file",
              "catalogue", "select",           # stores, and sweeps run in child processes
-             "complexity", "complexity_pass", "complexity_report", "passes",
+             "symbolic", "symbolic.complexity", "symbolic.complexity_pass",
+             "symbolic.complexity_report", "symbolic.passes",
              "")),                            # the package's names
-    ("command line", ("cli", "cli_support", "commands", "__main__")),
+    ("command line", ("cli", "__main__")),
 ]
 
 
@@ -752,12 +745,12 @@ def _read_source(code: str, name: str = "reconkin.fake.mod") -> Reading:
      "importlib.import_module(f'{__package__}.worker')", "reconkin.catalogue.worker"),
     ("reconkin.fake", "from importlib import import_module\n"
      "import_module('reconkin.kernels')", "reconkin.kernels"),
-    ("reconkin.fake", "import importlib\nfrom . import commands\n"
-     "importlib.import_module(f'{commands.__name__}.fk')", "reconkin.commands.fk"),
+    ("reconkin.cli.fake", "import importlib\nfrom . import commands\n"
+     "importlib.import_module(f'{commands.__name__}.fk')", "reconkin.cli.commands.fk"),
     ("reconkin.fake", "JOBS = {'x': ('select.worker', 'run')}", "reconkin.select.worker"),
     ("reconkin.fake", "CHILD = 'from reconkin.ik.solver import ikine'", "reconkin.ik.solver"),
-    ("reconkin.a.b.mod", "import pkgutil\nfrom ... import commands\n"
-     "names = pkgutil.iter_modules(commands.__path__)", "reconkin.commands.fk"),
+    ("reconkin.cli.b.mod", "import pkgutil\nfrom .. import commands\n"
+     "names = pkgutil.iter_modules(commands.__path__)", "reconkin.cli.commands.fk"),
 ])
 def test_the_reader_sees_the_import(name, code, target):
     assert target in {e.target for e in _read_source(code, name).edges}

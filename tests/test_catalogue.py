@@ -24,10 +24,11 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from reconkin import MachineError, gkm
+from reconkin import MachineError
+from reconkin import gkm
 from reconkin.catalogue import (DEFAULT_TEMPLATE, TEMPLATES, Chain, GeometryTemplate,
-                                analyse, count, family_of, jacobians, parse_code,
-                                structures)
+                                analyse, count, family_of, jacobians, parse_code)
+from reconkin.catalogue import structures
 from reconkin.catalogue.analysis import cse_ops, frame_ops, generic_rank
 from reconkin.catalogue.store import APPLICATION_ID, Catalogue, check_file
 from reconkin.catalogue.sweep import build
@@ -453,7 +454,7 @@ def test_cli_questions_by_singularity_class(tmp_path, capsys):
 
 
 def test_progress_bar_shows_rate_and_eta(capsys):
-    from reconkin.progress import progress_bar
+    from reconkin.support.progress import progress_bar
     with progress_bar(4, "work", enabled=True, unit="items") as bar:
         for _ in range(4):
             bar.advance()

@@ -5,7 +5,8 @@ import os
 
 import pytest
 
-from reconkin import MachineError, complexity, complexity_pass, complexity_report
+from reconkin import MachineError
+from reconkin.symbolic import complexity, complexity_pass, complexity_report
 from reconkin.cli import main
 
 
@@ -223,7 +224,7 @@ def test_every_pass_measures_the_file_as_it_was_read_once(tmp_path):
 def test_a_pass_that_dies_is_named_in_one_line():
     import os
     import signal
-    from reconkin.passes import _ended
+    from reconkin.symbolic.passes import _ended
     assert _ended(signal.SIGKILL) == "was killed by signal 9 (SIGKILL)"
     assert _ended(3 << 8) == "exited with status 3"
     assert os.WIFSIGNALED(signal.SIGKILL)

@@ -14,7 +14,7 @@ import pytest
 
 import reconkin
 from reconkin.cli import main
-from reconkin.display import Records, Table, machine_repr
+from reconkin.support.display import Records, Table, machine_repr
 from reconkin import Joint, Machine
 from reconkin.model import Placement
 

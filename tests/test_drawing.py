@@ -17,7 +17,7 @@ import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
 
 import reconkin  # noqa: E402
-from reconkin import drawing  # noqa: E402
+from reconkin.pictures import drawing  # noqa: E402
 from reconkin.cli import main  # noqa: E402
 from reconkin.errors import MachineError  # noqa: E402
 from reconkin import Joint, Machine  # noqa: E402

@@ -1,4 +1,4 @@
-"""reconkin.files: atomic writes that keep links, refuse non-regular files, follow the
+"""reconkin.support.files: atomic writes that keep links, refuse non-regular files, follow the
 umask and leave nothing behind on error; and the writers that use it."""
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ import pytest
 import reconkin
 from reconkin import MachineError
 from reconkin.cli import main
-from reconkin.files import (atomic_write, atomic_write_bytes, atomic_write_text,
-                            check_writable, write_all)
+from reconkin.support.files import (atomic_write, atomic_write_bytes,
+                                    atomic_write_text, check_writable, write_all)
 
 
 @pytest.fixture

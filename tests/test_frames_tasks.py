@@ -17,7 +17,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import reconkin
-from reconkin import Joint, Machine, MachineError, frames, tasks
+from reconkin import Joint, Machine, MachineError
+from reconkin import frames, tasks
 from reconkin.model import Placement
 from strategies import machine_and_q
 

@@ -11,9 +11,10 @@ import sympy as sp
 from hypothesis import given, strategies as st
 
 import reconkin
-from reconkin import MachineError, gkm
+from reconkin import MachineError
+from reconkin import gkm
 from reconkin.cli import main
-from reconkin.simplify import evaluate
+from reconkin.symbolic.simplify import evaluate
 
 PA10 = reconkin.load("pa10-6c")
 CNC = reconkin.load("cnc-fig1b")
@@ -162,7 +163,7 @@ def test_form_in_the_other_frame_equals_the_other_method(engine, method, frame, 
 def test_identity_replacement_shares_subtrees_and_equals_xreplace():
     """The engine's replacement (each distinct subtree once) gives exactly what
     ``xreplace`` gives, on the raw derivations it is used for."""
-    from reconkin.engines import get_engine
+    from reconkin.symbolic.engines import get_engine
     eng = get_engine("sympy")
     rules = gkm.gkm_identities(gkm.gkm_symbols(), eng)
     for method in ("vector", "newton-euler"):
@@ -173,7 +174,7 @@ def test_identity_replacement_shares_subtrees_and_equals_xreplace():
 def test_cse_continues_the_numbering_without_collisions():
     """``Engine.cse(start=k)``: new temporaries x{k}, x{k+1}, ... in both engines, also
     where the input already uses x-symbols, and the program is still equal."""
-    from reconkin.engines import get_engine
+    from reconkin.symbolic.engines import get_engine
     for name in ("sympy", "symengine"):
         pytest.importorskip(name)
         eng = get_engine(name)

@@ -23,7 +23,8 @@ import numpy as np
 import pytest
 
 import reconkin
-from reconkin import compiler, kernel_cache, kernels
+from reconkin.native import compiler, kernel_cache
+from reconkin import kernels
 from reconkin.errors import MachineError
 from reconkin.frames import rotation_to_rpy
 from reconkin.ik import compiled
@@ -321,7 +322,7 @@ def test_no_compiler_is_left_running(cache, tmp_path, monkeypatch, how):
     the compiler and its child are killed."""
     pids = _hanging(tmp_path, monkeypatch)
     code = ("import sys, threading, time\n"
-            "from reconkin import kernel_cache\n"
+            "from reconkin.native import kernel_cache\n"
             f"build = lambda: kernel_cache.opened_library({SOURCE!r}, "
             "kernel_cache.find_compiler()).__enter__()\n"
             "if sys.argv[1] == 'exit':\n"

@@ -24,11 +24,12 @@ from pathlib import Path
 import pytest
 
 from reconkin import MachineError
-from reconkin.catalogue import analyse, parse_code, structures
+from reconkin.catalogue import analyse, parse_code
+from reconkin.catalogue import structures
 from reconkin.catalogue.store import APPLICATION_ID, SCHEMA_VERSION, Catalogue
 from reconkin.catalogue.worker import Sandbox, failure_record
 from reconkin.cli import main
-from reconkin.progress import RateEstimate, progress_bar
+from reconkin.support.progress import RateEstimate, progress_bar
 
 CNC = "T90.T90.T0.R-90.R90.R0"
 FLAT = "T90.T0.T0.R90.R90.R0"          # singular everywhere, analysed in ~0.1 s

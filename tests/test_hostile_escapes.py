@@ -27,7 +27,8 @@ import numpy as np
 import pytest
 
 import reconkin
-from reconkin import MachineError, commands
+from reconkin import MachineError
+from reconkin.cli import commands
 from reconkin.cli import main
 from reconkin.io import builtin_path
 
@@ -208,7 +209,7 @@ def test_map_on_a_terminal_is_escaped(folder):
 
 def test_a_warning_is_one_line(monkeypatch, capsys):
     """A warning that quotes a name (as a failed compiler's does) is one line."""
-    from reconkin.commands import machines
+    from reconkin.cli.commands import machines
 
     def warn(args):
         warnings.warn(f"reconkin: cannot build {NAME}")
@@ -241,7 +242,7 @@ def _pa10():
 
 def _entries():
     """``id: (call(m, bad, q, T), builds the bad value from, argument named)``."""
-    from reconkin.drawing import save_animation
+    from reconkin.pictures.drawing import save_animation
     from reconkin.path import follow
     from reconkin.singularity.maps import singularity_map
     return {

@@ -437,8 +437,9 @@ def test_no_inf_in_condition_number_text(capsys):
 
 def test_an_internal_error_is_one_line_and_status_3(monkeypatch, capsys):
     """A failed cross-check is a bug, not bad input: status 3, one line that says so."""
-    from reconkin import InternalError, cli
-    from reconkin.commands import fk
+    from reconkin import InternalError
+    from reconkin import cli
+    from reconkin.cli.commands import fk
 
     def broken(args):
         raise InternalError("kernel of x differs from the reference by 1e-3")
@@ -450,7 +451,7 @@ def test_an_internal_error_is_one_line_and_status_3(monkeypatch, capsys):
 
 def test_the_bug_errors_are_internal_errors():
     from reconkin import InternalError, MachineError
-    from reconkin.simplify import SimplificationError
+    from reconkin.symbolic.simplify import SimplificationError
     from reconkin.singularity import CheckError
     for cls in (SimplificationError, CheckError):
         assert issubclass(cls, InternalError) and not issubclass(cls, MachineError)

@@ -17,9 +17,10 @@ import numpy as np
 import pytest
 
 import reconkin
-from reconkin import MachineError, memory
+from reconkin import MachineError
+from reconkin.support import memory
 from reconkin.path import MAX_POSES, read_poses
-from reconkin.drawing import workspace_points
+from reconkin.pictures.drawing import workspace_points
 from reconkin.singularity.maps import map_bytes
 
 #: Children run this reconkin (from any folder), single-threaded (so that their

@@ -13,7 +13,7 @@ import pytest
 
 import reconkin
 from reconkin import MachineError
-from reconkin.files import atomic_write_text, package_folder, set_inputs
+from reconkin.support.files import atomic_write_text, package_folder, set_inputs
 
 PACKAGE = package_folder()
 

@@ -12,7 +12,8 @@ import pytest
 import reconkin
 from reconkin import gkm
 from reconkin.errors import MachineError
-from reconkin.ik import compiled, ikine, ikine_batch
+from reconkin.ik import compiled
+from reconkin.ik import ikine, ikine_batch
 from reconkin.ik import solver as S
 from reconkin.tasks import task_of
 

@@ -8,8 +8,8 @@ import pytest
 import reconkin
 from reconkin import MachineError
 from reconkin.cli import main
-from reconkin.singularity import (singular_conditions, map_curves, plot_map, singularity_map,
-                                  write_csv)
+from reconkin.singularity import (singular_conditions, map_curves, plot_map,
+                                  singularity_map, write_csv)
 
 
 @pytest.fixture(scope="module")

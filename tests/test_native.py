@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 import reconkin
-from reconkin import kernel_cache, kernels, native
+from reconkin.native import kernel_cache
+from reconkin import kernels, native
 from reconkin.errors import MachineError
 from reconkin.ik.compiled import available
 from reconkin.jacobian import numeric_jacobian

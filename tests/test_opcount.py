@@ -11,7 +11,7 @@ import sympy as sp
 
 import reconkin
 from reconkin import kernels
-from reconkin.opcount import OperationCount, count
+from reconkin.symbolic.opcount import OperationCount, count
 
 x, y, z = sp.symbols("x y z")
 
@@ -40,8 +40,8 @@ def test_the_same_figures_everywhere():
     """compare's sizes, the kernels, codegen's header and --json, and the catalogue's
     counter are one definition."""
     from reconkin.catalogue.analysis import cse_ops
-    from reconkin.complexity import sizes
-    from reconkin.simplify import simplify_machine_jacobian
+    from reconkin.symbolic.complexity import sizes
+    from reconkin.symbolic.simplify import simplify_machine_jacobian
     m = reconkin.load("cnc-fig1b")
     s = sizes("cnc-fig1b", "vector")
     assert s["ops_cse"] == s["operations"]["after CSE"]["total"]
@@ -63,7 +63,7 @@ def test_the_same_figures_everywhere():
 
 def test_compiled_counts():
     from reconkin import native
-    from reconkin.opcount import compiled
+    from reconkin.symbolic.opcount import compiled
     m = reconkin.load("pa10-6c")
     c = compiled(native.source(m)[2]["jvb"])
     assert c.form == "compiled" and c.functions == 12 and c.total > 0

@@ -69,7 +69,7 @@ def test_one_home_for_each_name_list_and_check():
     assert model.METHODS is options.METHODS and model.FRAMES is options.FRAMES
     assert codegen.KINDS is options.KINDS is form.KINDS
     assert codegen.LANGS is options.LANGS
-    from reconkin.engines import ENGINES
+    from reconkin.symbolic.engines import ENGINES
     assert ENGINES is options.ENGINES
 
 
@@ -110,7 +110,7 @@ def test_singularity_names_are_checked(cnc):
 
 
 def test_complexity_names_are_checked():
-    from reconkin import complexity
+    from reconkin.symbolic import complexity
     with pytest.raises(MachineError, match="^unknown engine 'maple'"):
         complexity.measure("gkm", ("maple",))
     with pytest.raises(MachineError, match="^engines must be a tuple"):

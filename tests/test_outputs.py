@@ -1,4 +1,4 @@
-"""Recycled batch outputs (reconkin.outputs) and batches split across cores."""
+"""Recycled batch outputs (reconkin.support.outputs) and batches split across cores."""
 
 import shutil
 import signal
@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import reconkin
-from reconkin import kernels, outputs
+from reconkin import kernels
+from reconkin.support import outputs
 
 needs_cc = pytest.mark.skipif(not (shutil.which("cc") or shutil.which("gcc")),
                               reason="no C compiler (cc or gcc) on PATH")
@@ -90,8 +91,8 @@ def test_the_memory_check_frees_the_spare_rather_than_refuse(pa10, monkeypatch):
     def available():                          # the spare is all that is left
         calls.append(outputs.spare_bytes())
         return (1 << 30 if not outputs.spare_bytes() else 1 << 20), "MemAvailable"
-    monkeypatch.setattr("reconkin.memory.available", available)
-    monkeypatch.setattr("reconkin.memory.MEMORY_CHECK_BYTES", 1)
+    monkeypatch.setattr("reconkin.support.memory.available", available)
+    monkeypatch.setattr("reconkin.support.memory.MEMORY_CHECK_BYTES", 1)
     J = pa10.jacobian_batch(kernels.sample_poses(pa10, N, seed=8), backend="numpy")
     assert J.shape == (N, 6, 6) and calls[0] == spare and 0 in calls
 

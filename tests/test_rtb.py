@@ -24,7 +24,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import reconkin
-from reconkin import Joint, Machine, gkm
+from reconkin import Joint, Machine
+from reconkin import gkm
 
 rtb = pytest.importorskip("roboticstoolbox")
 

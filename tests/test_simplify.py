@@ -6,10 +6,11 @@ import sympy as sp
 from hypothesis import given, strategies as st
 
 import reconkin
-import reconkin.engines
+import reconkin.symbolic.engines
 import reconkin.poses
-from reconkin import gkm, simplify
-from reconkin.simplify import SimplificationError, check_equal, trig_simplify
+from reconkin import gkm
+from reconkin.symbolic import simplify
+from reconkin.symbolic.simplify import SimplificationError, check_equal, trig_simplify
 from tests.strategies import machine_and_q, right_angles
 
 q1, q2, q3 = sp.symbols("q1:4", real=True)
@@ -76,7 +77,7 @@ def test_machine_points_are_the_pose_sampler_s():
 
 
 def test_a_wrong_identity_is_caught_in_the_library(monkeypatch):
-    eng, S = reconkin.engines.get_engine("sympy"), gkm.gkm_symbols()
+    eng, S = reconkin.symbolic.engines.get_engine("sympy"), gkm.gkm_symbols()
     rules = gkm.gkm_identities(S, eng)
     rules[S.Kc[1]] = eng.number(0)              # false: Kc2 may be ±1
     raw, _ = gkm.derive("vector")

@@ -20,7 +20,8 @@ import reconkin.poses
 from reconkin import Joint, Machine, MachineError
 from reconkin.cli import main
 from reconkin.singularity import (CheckError, singular_conditions, manipulability,
-                                  condition_number, scaled_jacobian, sigma_min, table_values)
+                                  condition_number, scaled_jacobian, sigma_min,
+                                  table_values)
 from reconkin.singularity import checks, polys, report, signs, values
 from reconkin.transforms import joint_symbols
 

@@ -17,8 +17,8 @@ from reconkin.catalogue import shipped_path
 from reconkin.catalogue.store import Catalogue
 from reconkin.errors import MachineError
 from reconkin.select import evaluate
-from reconkin.singularity.stored import (MAX_DEPTH, catalogue_conditions, evaluate as tree_value,
-                                         parse)
+from reconkin.singularity.stored import (MAX_DEPTH, catalogue_conditions,
+                                         evaluate as tree_value, parse)
 
 q1, q2, a2, d4 = sp.symbols("q1 q2 a2 d4", real=True)
 atoms = st.sampled_from([q1, q2, a2, d4, sp.Integer(2), sp.Rational(3, 7), sp.pi])

@@ -27,19 +27,18 @@ from .machine import Machine
 from .model import Joint
 from .version import __version__
 
-__all__ = ["__version__", "MachineError", "BuildError", "InternalError", "Joint", "Machine", "compiled", "load",
-           "loads", "save", "dumps", "builtin_names", "from_urdf", "loads_urdf", "to_urdf", "from_rtb"]
+__all__ = ["__version__", "MachineError", "BuildError", "InternalError", "Joint", "Machine",
+           "compiled", "load", "loads", "save", "dumps", "builtin_names", "from_urdf",
+           "loads_urdf", "to_urdf", "from_rtb"]
 
 #: Submodules reachable as attributes (``reconkin.gkm``), imported on first use so
 #: that ``import reconkin`` stays light (SymPy is imported only by what needs it).
-SUBMODULES = ("algebra", "api", "catalogue", "cemit", "cli", "codegen", "compiled_state",
-              "complexity",
-              "convention", "display", "drawing", "engines", "errors", "files",
-              "frames", "gkm", "ik", "interop", "io", "jacobian", "kernel_cache",
-              "kernel_types",
-              "kernels", "kinematics", "machine", "markdown_html", "model", "native", "opcount",
-              "options", "path", "poses", "progress", "select", "simplify",
-              "singularity", "tasks", "toolpoint", "transforms")
+SUBMODULES = ("algebra", "api", "catalogue", "cli", "codegen", "compiled_state",
+              "convention", "errors", "frames", "gkm", "ik", "interop", "io",
+              "jacobian", "joint_types", "kernel_types", "kernels", "kinematics",
+              "machine", "model", "native", "options", "path", "pictures", "poses",
+              "reference", "select", "singularity", "support", "symbolic", "tasks",
+              "toolpoint", "transforms", "values", "version")
 
 
 #: Functions of :mod:`reconkin.interop` reachable here, imported on first use.

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .display import one_line
+from .support.display import one_line
 
 __all__ = ["MachineError", "BuildError", "InternalError"]
 
@@ -13,7 +13,7 @@ class MachineError(ValueError):
     The message is one line that names what is wrong and where (file, line, key,
     joint, parameter), so the command-line tool can print it as it is and exit with
     status 2: whatever it quotes (a name or a path from a file, the repr of an array)
-    is made one printable line by :func:`reconkin.display.one_line`.
+    is made one printable line by :func:`reconkin.support.display.one_line`.
 
     Examples
     --------

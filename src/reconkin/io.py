@@ -27,10 +27,10 @@ from typing import Callable, Sequence
 
 
 from .errors import MachineError
-from .files import file_kind
+from .support.files import file_kind
 from .joint_types import joint_type
 from .machine import Machine
-from .toml_text import toml_list, toml_value
+from .support.toml_text import toml_list, toml_value
 from .model import (ANGLE_UNITS, CONVENTIONS, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH, Joint,
                     Placement, finite_number, number_list, check_qlim, short_repr)
 
@@ -400,7 +400,7 @@ def dumps(machine: Machine) -> str:
 def save(machine: Machine, path: str | os.PathLike) -> None:
     """Write ``machine`` to ``path`` as TOML, atomically (a temporary file, then a
     rename), so that a failure never leaves a half-written file; a symbolic link is
-    kept and its target replaced (see :mod:`reconkin.files`).
+    kept and its target replaced (see :mod:`reconkin.support.files`).
 
     The file holds exactly what :func:`load` reads back: strings are written with
     TOML escapes (control characters, quotes, backslashes), numbers with ``repr``.
@@ -413,5 +413,5 @@ def save(machine: Machine, path: str | os.PathLike) -> None:
         raise MachineError(f"save: the path must be a str or a path, got "
                            f"{type(path).__name__}")
     text = dumps(machine)
-    from .files import atomic_write_text
+    from .support.files import atomic_write_text
     atomic_write_text(path, text)

@@ -108,7 +108,7 @@ def link_parameters(kind: JointType, theta: Any, d: Any, q: Any) -> tuple[Any, A
 
     The one place the joint variable enters a DH row. Only ``+`` and ``*`` are used,
     so ``theta``, ``d`` and ``q`` may be floats, NumPy arrays, SymPy or SymEngine
-    expressions, or C expressions (:mod:`reconkin.cemit`).
+    expressions, or C expressions (:mod:`reconkin.native.cemit`).
 
     Parameters
     ----------

@@ -106,7 +106,7 @@ class CKernel(Kernel):
                     if v == ((kind, None, None) if kind == "fkine" else (kind, method, frame)))
         self = cls._blank(kind, None if kind == "fkine" else method,
                           None if kind == "fkine" else frame, machine.n)
-        from .opcount import compiled
+        from .symbolic.opcount import compiled
         self.counts = compiled(lib.counts[name])
         self.operations = self.counts.total
         self.library_path = lib.path

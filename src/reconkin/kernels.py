@@ -8,7 +8,7 @@ Backends:
 ``"c"``
     The compiled kernels of :mod:`reconkin.native`: C generated from
     :mod:`reconkin.kinematics` for the machine's DH table (no SymPy), one library per
-    table, compiled once and kept on disk (:mod:`reconkin.kernel_cache`: ``$CC``, else
+    table, compiled once and kept on disk (:mod:`reconkin.native.kernel_cache`: ``$CC``, else
     ``cc`` or ``gcc``; ``-O2`` or ``$RECONKIN_CFLAGS``; keyed by a hash of the source,
     the compiler, the flags and the processor). Batches through ctypes, split across
     threads for large N; single calls through the library's CPython extension when
@@ -54,9 +54,10 @@ from typing import Sequence
 
 import numpy as np
 
-from . import outputs
+from .support import outputs
 from .jacobian import numeric_jacobian
-from .kernel_cache import DEFAULT_CFLAGS, cache_dir, compiler_flags, find_compiler
+from .native.kernel_cache import (DEFAULT_CFLAGS, cache_dir, compiler_flags,
+                                  find_compiler)
 from .compiled_state import compiled, forget
 from .model import MachineModel as Machine
 from .options import BACKENDS, SINGLE_BACKENDS, check_backend, check_frame, check_method
@@ -335,7 +336,7 @@ def batch_backend(machine: Machine, rows: int = 0) -> str:
     (the compiler fails or runs out of time) gives ``"reference"`` after one warning
     line."""
     from . import native
-    from .compiler import available
+    from .native.compiler import available
     if not available():
         return "reference"
     if rows >= WAIT_ROWS:

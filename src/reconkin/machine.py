@@ -250,7 +250,7 @@ class Machine(MachineModel):
         writeable, of the result's shape and of ``dtype``; without placements and in
         float64 the kernel writes it directly, so repeated sweeps allocate nothing.
         Without ``out``, a result of 8 MB and more reuses the memory of a freed one
-        of the same size (:mod:`reconkin.outputs`). ``dtype``: ``numpy.float64``
+        of the same size (:mod:`reconkin.support.outputs`). ``dtype``: ``numpy.float64``
         (default) or ``numpy.float32`` (half the memory; computed in float64 and
         rounded once, a chunk of rows at a time).
 
@@ -408,7 +408,7 @@ class Machine(MachineModel):
     # --- pictures -------------------------------------------------------------------
 
     def plot(self, q, ax=None, **options):
-        """Draw the machine in 3D at ``q`` (matplotlib): :func:`reconkin.drawing.draw`
+        """Draw the machine in 3D at ``q`` (matplotlib): :func:`reconkin.pictures.drawing.draw`
         (links, R joints as cylinders and T joints as boxes along their axes, the
         base and tool frames, equal axis scales). Returns the 3D axes.
 
@@ -419,7 +419,7 @@ class Machine(MachineModel):
         >>> ax.name
         '3d'
         """
-        from .drawing import draw
+        from .pictures.drawing import draw
         return draw(self, q, ax=ax, **options)
 
     # --- conventions and interchange ------------------------------------------------

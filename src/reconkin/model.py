@@ -2,7 +2,7 @@
 
 This module holds the data and its validation only and imports nothing of the
 package but :mod:`reconkin.errors`, :mod:`reconkin.options`,
-:mod:`reconkin.joint_types` (data too) and :mod:`reconkin.display` (its tables,
+:mod:`reconkin.joint_types` (data too) and :mod:`reconkin.support.display` (its tables,
 standard library only). :class:`MachineModel` is a machine's data; the algorithms
 are functions of it in the modules above, and :class:`reconkin.Machine`
 (:mod:`reconkin.machine`) is the same data with those algorithms as its methods.
@@ -25,7 +25,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from .display import Tabular, machine_repr, machine_table
+from .support.display import Tabular, machine_repr, machine_table
 from .errors import MachineError
 from .joint_types import JointType, joint_type
 from .options import FRAMES, METHODS, short_repr
@@ -326,8 +326,8 @@ class MachineModel(Tabular):
     # --- display ----------------------------------------------------------------
     def __repr__(self) -> str:
         """One line: name, joints, types, units, base and tool
-        (:func:`reconkin.display.machine_repr`); ``str()``, notebooks and IPython
-        show the DH table (:func:`reconkin.display.machine_table`)."""
+        (:func:`reconkin.support.display.machine_repr`); ``str()``, notebooks and IPython
+        show the DH table (:func:`reconkin.support.display.machine_table`)."""
         return machine_repr(self)
 
     def _table(self):

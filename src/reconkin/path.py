@@ -32,7 +32,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import memory
+from .support import memory
 from .errors import MachineError
 from .frames import pose_from_xyzrpy
 from .ik import DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, check_targets, ikine

@@ -3,14 +3,14 @@
 Shared by the batch kernels (:mod:`reconkin.kernels`), the measures
 (:mod:`reconkin.singularity.measures`) and every cross-check that needs random poses
 of a machine (:func:`sample_poses`, scaled to the machine's table). Imports only
-NumPy, the data model and :mod:`reconkin.memory`.
+NumPy, the data model and :mod:`reconkin.support.memory`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from . import memory, outputs
+from .support import memory, outputs
 from .errors import MachineError
 from .model import MachineModel as Machine, real_numbers
 
@@ -30,7 +30,7 @@ def check_batch(machine: Machine, Q, chunk: int = DEFAULT_CHUNK,
     Finiteness is checked ``chunk`` rows at a time. The memory of the copy of ``Q``
     (if one is needed) and of ``out_per_row`` output doubles per pose is checked
     against the memory available before anything is allocated
-    (:func:`reconkin.memory.require`).
+    (:func:`reconkin.support.memory.require`).
     """
     n = machine.n
     expected = f"an array of shape (N, {n}): one row of {n} joint values per pose"
@@ -159,7 +159,7 @@ def sample_poses(machine: Machine, count: int, seed: int = 0, *,
 
     The one random-pose sampler of the package: the batch kernels' checks
     (:mod:`reconkin.kernels`), the random-point checks of simplified Jacobians
-    (:mod:`reconkin.simplify`) and of the singular conditions
+    (:mod:`reconkin.symbolic.simplify`) and of the singular conditions
     (:mod:`reconkin.singularity`) all draw their poses here.
 
     Parameters

@@ -15,9 +15,9 @@ Examples
 
 from .analysis import analyse, generic_rank, jacobians, singular_conditions
 from .store import Catalogue, shipped_path
-from .structures import (DEFAULT_TEMPLATE, FAMILIES, TEMPLATES, Chain, GeometryTemplate,
-                         count, family_of, match_types, parse_code, structure_machine,
-                         structures, template_links)
+from .structures import (DEFAULT_TEMPLATE, FAMILIES, TEMPLATES, Chain,
+                         GeometryTemplate, count, family_of, match_types, parse_code,
+                         structure_machine, structures, template_links)
 from .sweep import BuildInterrupted, BuildSummary, build
 
 __all__ = ["structures", "parse_code", "count", "family_of", "match_types", "Chain",

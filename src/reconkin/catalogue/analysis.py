@@ -7,7 +7,7 @@ Newton–Euler propagation in the end-effector frame (eq. 8–11) — and record
 
 - ``ops_vector``, ``ops_newton_euler``: operation counts of each Jacobian after
   common-subexpression elimination (SymPy ``cse``, then
-  :meth:`reconkin.simplify.CSEForm.count_ops`: every temporary and every entry; no
+  :meth:`reconkin.symbolic.simplify.CSEForm.count_ops`: every temporary and every entry; no
   other simplification);
 - ``ops_frames``, ``cheapest_frame``: the vector-method Jacobian counted the same way
   in every DH frame k = 0..n (:func:`frame_ops`, Khalil and Renaud's intermediate
@@ -49,7 +49,7 @@ from ..joint_types import joint_type
 if TYPE_CHECKING:  # pragma: no cover
     import sympy
 
-    from ..simplify import CSEForm
+    from ..symbolic.simplify import CSEForm
     from ..singularity import SingularityReport
 from .structures import (DEFAULT_TEMPLATE, GeometryTemplate, Structure, family_of,
                          structure_machine, template_links)
@@ -97,8 +97,8 @@ def cse_ops(J: "sympy.Matrix") -> tuple[int, "CSEForm"]:
 
     Returns
     -------
-    (int, reconkin.simplify.CSEForm)
-        The count (:meth:`CSEForm.count_ops <reconkin.simplify.CSEForm.count_ops>`: every
+    (int, reconkin.symbolic.simplify.CSEForm)
+        The count (:meth:`CSEForm.count_ops <reconkin.symbolic.simplify.CSEForm.count_ops>`: every
         temporary and every entry) and the counted form itself, so it can be checked.
 
     Examples
@@ -109,7 +109,7 @@ def cse_ops(J: "sympy.Matrix") -> tuple[int, "CSEForm"]:
     3
     """
     import sympy as sp
-    from ..simplify import CSEForm
+    from ..symbolic.simplify import CSEForm
     temps, (reduced,) = sp.cse(J, order="none")    # same count as "canonical", faster
     form = CSEForm(tuple(temps), tuple(reduced), (J.rows, J.cols))
     return form.count_ops(), form
@@ -220,7 +220,7 @@ def _check_against_core(structure: Structure, template: GeometryTemplate, forms,
     """Raise unless each counted CSE form equals the core's numeric Jacobian at random points.
 
     ``forms`` are the vector-method (base frame) and Newton–Euler (end-effector frame)
-    :class:`~reconkin.simplify.CSEForm`; the reference is
+    :class:`~reconkin.symbolic.simplify.CSEForm`; the reference is
     :meth:`reconkin.Machine.jacobian` of the concrete machine at each point.
     """
     import sympy as sp

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import MachineError
-from ..files import file_kind
+from ..support.files import file_kind
 from .rows import short
 from .schema import APPLICATION_ID, FORMAT, SCHEMA_VERSION, TABLES
 from .structures import GeometryTemplate

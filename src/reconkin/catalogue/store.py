@@ -39,8 +39,8 @@ from ..errors import MachineError
 from .integrity import (OpenDatabase, check_file, connect, create_schema, rollback,
                         sqlite_message, verify)
 from .rows import decode_row, encode_record
-from .schema import APPLICATION_ID, COLUMNS, FORMAT, SCHEMA, SCHEMA_VERSION, STATUSES, \
-    timestamp
+from .schema import (APPLICATION_ID, COLUMNS, FORMAT, SCHEMA, SCHEMA_VERSION, STATUSES,
+                     timestamp)
 from .structures import DEFAULT_TEMPLATE, FAMILIES, GeometryTemplate
 
 __all__ = ["Catalogue", "APPLICATION_ID", "SCHEMA_VERSION", "SCHEMA", "STATUSES",
@@ -335,7 +335,7 @@ class Catalogue(OpenDatabase):
                f" FROM structures s {clause}")
         if "ORDER BY" not in clause:
             sql += " ORDER BY s.code"
-        from ..display import Records
+        from ..support.display import Records
         return Records([decode_row(self.path, row) for row in self._run(sql, args)],
                        columns=ROW_COLUMNS, title=f"{self.path.name}: structures")
 

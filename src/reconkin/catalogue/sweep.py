@@ -40,10 +40,10 @@ from contextlib import closing
 from dataclasses import dataclass, field
 from typing import Any, Callable, ContextManager, Iterable, Iterator, Sequence
 
-from ..display import one_line
+from ..support.display import one_line
 from ..errors import MachineError
-from ..files import check_writable
-from ..progress import progress_bar
+from ..support.files import check_writable
+from ..support.progress import progress_bar
 from .analysis import model_of
 from .cluster import dask_client, run_dask
 from .pool import default_workers, run_local

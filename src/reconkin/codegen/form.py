@@ -79,10 +79,10 @@ class KernelForm:
         return [i for i in range(self.n) if f"q{i + 1}" in names]
 
     def operations(self):
-        """Operations of the straight-line code (:func:`reconkin.opcount.count`, form
+        """Operations of the straight-line code (:func:`reconkin.symbolic.opcount.count`, form
         ``"after CSE"``): the temporaries, each sine-cosine pair as two functions, the
         outputs."""
-        from ..opcount import OperationCount, count
+        from ..symbolic.opcount import OperationCount, count
         c = count(self.outputs, "after CSE",
                   [(s[1], s[2]) for s in self.steps if s[0] == "let"])
         pairs = sum(1 for s in self.steps if s[0] != "let")
@@ -117,18 +117,18 @@ def _simplify_first(machine: Machine, J: sp.Matrix) -> bool:
     """Whether the kernel of ``J`` is made from its simplified form."""
     if machine.n > SIMPLIFY_JOINTS:
         return False
-    from ..simplify import count_ops
+    from ..symbolic.simplify import count_ops
     return count_ops(list(J), "raw") <= SIMPLIFY_OPS
 
 
 def _symbolic_matrix(machine: Machine, kind: str, method: str, frame: str) -> sp.Matrix:
     """The matrix the kernel computes: the symbolic Jacobian (simplified first by
-    :func:`reconkin.simplify.simplify_machine_jacobian`, checked equal to the raw form
+    :func:`reconkin.symbolic.simplify.simplify_machine_jacobian`, checked equal to the raw form
     at random points, when :func:`_simplify_first` says so), or the pose."""
     if kind == "jacobian":
         J = machine.symbolic_jacobian(method=method, frame=frame, geometry="numeric")
         if _simplify_first(machine, J):
-            from ..simplify import simplify_machine_jacobian
+            from ..symbolic.simplify import simplify_machine_jacobian
             J = simplify_machine_jacobian(machine, J)
         return J
     return machine.symbolic_fkine(geometry="numeric")[-1]

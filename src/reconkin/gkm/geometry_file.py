@@ -47,12 +47,12 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import MachineError
-from ..io import (parse_document, parse_placement, placement_lines, read_text, shipped_file,
-                  shipped_names)
-from ..toml_text import toml_list, toml_value
+from ..io import (parse_document, parse_placement, placement_lines, read_text,
+                  shipped_file, shipped_names)
+from ..support.toml_text import toml_list, toml_value
 from ..machine import Machine
 from ..model import (MAX_ANGLE, MAX_LENGTH, Placement, finite_number, check_qlim,
-    check_text, short_repr)
+                     check_text, short_repr)
 from .configurations import N_JOINTS, TYPE_CHOICES, Configuration, Geometry, specialise
 
 __all__ = ["GKMGeometry", "load_geometry", "loads_geometry", "save_geometry",
@@ -342,5 +342,5 @@ def save_geometry(geometry: GKMGeometry, path: "str | os.PathLike") -> None:
         raise MachineError(f"save_geometry: the path must be a str or a path, got "
                            f"{type(path).__name__}")
     text = dumps_geometry(geometry)
-    from ..files import atomic_write_text
+    from ..support.files import atomic_write_text
     atomic_write_text(path, text)

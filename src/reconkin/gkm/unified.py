@@ -48,7 +48,7 @@ class GKMSymbols(NamedTuple):
 @lru_cache(maxsize=None)
 def gkm_symbols(engine: str = "sympy") -> GKMSymbols:
     """The unified model's symbols in ``engine`` (``"sympy"`` or ``"symengine"``)."""
-    from ..engines import get_engine
+    from ..symbolic.engines import get_engine
     eng = get_engine(engine)
 
     def many(prefix: str, n: int = N_JOINTS) -> tuple:
@@ -91,7 +91,7 @@ def gkm_identities(S, eng) -> dict:
     ----------
     S : reconkin.gkm.GKMSymbols
         The family's symbols in engine ``eng``.
-    eng : reconkin.engines.Engine
+    eng : reconkin.symbolic.engines.Engine
 
     Returns
     -------
@@ -133,7 +133,7 @@ def derive(method: str = "vector", engine: str = "sympy") -> tuple[list, list]:
         Row-major ``^0R_6`` (for eq. 21).
     """
     from ..algebra import symbolic_algebra
-    from ..engines import get_engine
+    from ..symbolic.engines import get_engine
     from ..kinematics import chain, jacobian_columns, rotation_of
     check_method(method)
     eng = get_engine(engine)
@@ -150,7 +150,7 @@ def sampler(engine: str = "sympy", lengths: float = 500.0):
     """Random points of the family: allowed configurations, geometry, joint values.
 
     Returns a callable ``(n, rng) -> {symbol: ndarray (n,)}`` for
-    :func:`reconkin.simplify.check_equal`; each point draws its own configuration
+    :func:`reconkin.symbolic.simplify.check_equal`; each point draws its own configuration
     (R_i ∈ {0, 1}, T_i = 1 − R_i, (K_s, K_c) from Table 2), angles in [−π, π] and
     lengths in [−``lengths``, ``lengths``].
     """
@@ -176,10 +176,10 @@ def sampler(engine: str = "sympy", lengths: float = 500.0):
 @lru_cache(maxsize=16)
 def unified_form(method: str = "vector", engine: str = "sympy", check: bool = True,
                  rtol: float = 1e-9, frame: str | None = None):
-    """The unified Jacobian simplified (:func:`reconkin.simplify.simplify_unified`).
+    """The unified Jacobian simplified (:func:`reconkin.symbolic.simplify.simplify_unified`).
 
     Cached per arguments (the result is immutable); :func:`derive` and
-    :func:`reconkin.simplify.simplify_unified` do the work uncached.
+    :func:`reconkin.symbolic.simplify.simplify_unified` do the work uncached.
 
     Parameters
     ----------
@@ -196,7 +196,7 @@ def unified_form(method: str = "vector", engine: str = "sympy", check: bool = Tr
 
     Returns
     -------
-    reconkin.simplify.CSEForm
+    reconkin.symbolic.simplify.CSEForm
         Shape ``(6, 6)``, rows ``(v, ω)`` of the origin of frame 6, checked against
         the raw derivation (rotated by the raw ``⁰R_6`` in the other frame) unless
         ``check`` is False.
@@ -207,8 +207,8 @@ def unified_form(method: str = "vector", engine: str = "sympy", check: bool = Tr
     >>> f.shape, f.nonzero()
     ((6, 6), 33)
     """
-    from ..engines import get_engine
-    from ..simplify import simplify_unified
+    from ..symbolic.engines import get_engine
+    from ..symbolic.simplify import simplify_unified
     check_method(method)
     frame = check_frame(METHOD_FRAME[method] if frame is None else frame)
     raw, rot = derive(method, engine)
@@ -222,7 +222,7 @@ def unified_form(method: str = "vector", engine: str = "sympy", check: bool = Tr
 def unified_rotation(simplified: bool = True) -> "Any":
     """``^0R_6`` of the family as a SymPy 3×3 Matrix (for eq. 21)."""
     import sympy as sp
-    from ..engines import get_engine
+    from ..symbolic.engines import get_engine
     _, rot = derive("vector")
     if simplified:
         rot = get_engine("sympy").replace(rot, gkm_identities(gkm_symbols(), get_engine("sympy")))
@@ -294,7 +294,7 @@ def specialised_jacobian(config: Configuration | str, geometry: Geometry,
 
     Equal to ``specialise(config, geometry).symbolic_jacobian(method, frame)`` in the
     method's own frame; with ``simplify`` the entries go through
-    :func:`reconkin.simplify.simplify_machine_jacobian`.
+    :func:`reconkin.symbolic.simplify.simplify_machine_jacobian`.
 
     Examples
     --------
@@ -305,7 +305,7 @@ def specialised_jacobian(config: Configuration | str, geometry: Geometry,
     >>> J[:3, 5].T
     Matrix([[0, 0, 0]])
     """
-    from ..simplify import check_equal, simplify_machine_jacobian
+    from ..symbolic.simplify import check_equal, simplify_machine_jacobian
     if isinstance(config, str):
         config = Configuration.from_code(config)
     form = unified_form(method).subs(substitution(config, geometry))
@@ -319,5 +319,5 @@ def specialised_jacobian(config: Configuration | str, geometry: Geometry,
 
 
 def _q_sampler(machine: Machine):
-    from ..pointwise import machine_sampler
+    from ..symbolic.pointwise import machine_sampler
     return machine_sampler(machine)

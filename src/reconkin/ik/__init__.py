@@ -71,7 +71,7 @@ import math
 
 import numpy as np
 
-from .. import memory
+from ..support import memory
 from ..errors import MachineError
 from ..model import MachineModel as Machine
 from ..options import BACKENDS, check_option
@@ -81,10 +81,10 @@ IK_BACKENDS = ("auto", "c", "reference")
 from .reasons import explain
 from .results import IKBatch, IKSolution, Residual
 from .seeds import DEFAULT_SEEDS
-from .solver import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _batch_backend, _context,
-                     _solve, _solve_one)
-from .targets import (ORTHONORMAL_TOL, TASKS, _check_one, _check_q0, _check_task, _constants,
-                      _positive, check_targets, limits_of)
+from .solver import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _batch_backend,
+                     _context, _solve, _solve_one)
+from .targets import (ORTHONORMAL_TOL, TASKS, _check_one, _check_q0, _check_task,
+                      _constants, _positive, check_targets, limits_of)
 
 __all__ = ["TASKS", "IKSolution", "IKBatch", "Residual", "ikine", "ikine_batch",
            "solver_backend", "check_targets",
@@ -137,7 +137,7 @@ BATCH_BYTES = {"c": 110, "numpy": 600, "reference": 600}
 
 
 def _require_batch(machine: Machine, Ts, backend: str) -> None:
-    """Refuse (:func:`reconkin.memory.require`) a batch of targets ``Ts`` (an array of
+    """Refuse (:func:`reconkin.support.memory.require`) a batch of targets ``Ts`` (an array of
     shape (N, 4, 4), perhaps a broadcast view of no memory) whose solve cannot fit, before
     the targets are checked (which allocates)."""
     N = memory.rows(Ts, 3)

@@ -3,7 +3,7 @@
 * the kinematics (eq. 1 link transforms, the chain, the tool frame, the vector-method
   columns of eq. 14–17/19 at the tool point) are generated from
   :mod:`reconkin.kinematics` itself, run over the algebra of C expressions of
-  :mod:`reconkin.cemit`: every operation the generic equations perform becomes one
+  :mod:`reconkin.native.cemit`: every operation the generic equations perform becomes one
   line of C. There is no second, hand-written copy of the equations;
 * the task error rows and Jacobian rows likewise, from each task's
   :class:`reconkin.tasks.Task` (its ``error`` and ``jacobian``, with the rotation
@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from ..cemit import Lines
+from ..native.cemit import Lines
 from ..kinematics import chain, compose, position_of, rotation_of, vector_columns
 from ..tasks import REGISTRY, Task
 from .iteration import damping, scaled_error

@@ -24,7 +24,7 @@ from ..algebra import ARRAY, FLOAT
 from ..kinematics import chain, compose, position_of, rotation_of, vector_columns
 from ..tasks import Task, task_error_batch
 from ..transforms import numeric_links
-from .constants import (_ACTIVE_SET, _BIAS, _MU0, _MU_MAX, _MU_MIN, _STALL_STEPS, _WINDOW)
+from .constants import _ACTIVE_SET, _BIAS, _MU0, _MU_MAX, _MU_MIN, _STALL_STEPS, _WINDOW
 
 __all__ = ["attempts", "evaluator", "damping", "scaled_error"]
 

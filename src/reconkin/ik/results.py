@@ -7,7 +7,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..display import Table, Tabular, number
+from ..support.display import Table, Tabular, number
 
 __all__ = ["Residual", "IKSolution", "IKBatch"]
 

@@ -24,7 +24,7 @@ import threading
 
 import numpy as np
 
-from .. import memory
+from ..support import memory
 from ..compiled_state import compiled
 from ..model import MachineModel as Machine
 from ..tasks import Task

@@ -13,7 +13,7 @@ import warnings
 
 import numpy as np
 
-from ..display import one_line
+from ..support.display import one_line
 from ..errors import MachineError
 from ..compiled_state import compiled
 from ..model import MachineModel as Machine

@@ -24,7 +24,7 @@ import os
 from pathlib import Path
 from typing import Sequence
 
-from ..files import atomic_write
+from ..support.files import atomic_write
 
 __all__ = ["plot_ranking"]
 
@@ -78,6 +78,6 @@ def plot_ranking(rows: Sequence[dict], path: str | os.PathLike, *, title: str = 
     Raises
     ------
     MachineError
-        ``path`` cannot be written (see :func:`reconkin.files.atomic_write`).
+        ``path`` cannot be written (see :func:`reconkin.support.files.atomic_write`).
     """
     atomic_write(path, lambda name: _draw(rows, name, title), option=option)

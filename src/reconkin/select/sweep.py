@@ -39,7 +39,7 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
-from .. import memory
+from ..support import memory
 from ..catalogue.sweep import (DEFAULT_CONNECT_TIMEOUT, DEFAULT_TIME_LIMIT,
                                PROGRESS_LINE_SECONDS, BuildInterrupted, BuildSummary,
                                check_db_writable, check_options, run_sweep)
@@ -148,7 +148,7 @@ RESULT_BYTES = 64
 
 
 def _require(N: int, structures: int, workers: int | None) -> None:
-    """Refuse (:func:`reconkin.memory.require`) a sweep of ``structures`` on ``N`` poses
+    """Refuse (:func:`reconkin.support.memory.require`) a sweep of ``structures`` on ``N`` poses
     that cannot fit: the poses here and in each local worker (``workers``, None: one
     per core; 0 on Dask), and the joint values of every structure along the path."""
     local = default_workers() if workers is None else workers

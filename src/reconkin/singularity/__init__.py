@@ -20,8 +20,9 @@ from __future__ import annotations
 
 import importlib as _importlib
 
-from .measures import (MEASURES, characteristic_length, condition_number, manipulability,
-                       measure, scaled_jacobian, sigma_min, singular_values)
+from .measures import (MEASURES, characteristic_length, condition_number,
+                       manipulability, measure, scaled_jacobian, sigma_min,
+                       singular_values)
 
 #: The names of the symbolic part, each imported from its module on first use, so that
 #: the numeric measures (imported above) never import SymPy.

@@ -6,7 +6,7 @@ the tool point, rows of :mod:`reconkin.tasks`), evaluated at random poses of num
 instances (:mod:`~reconkin.singularity.values`):
 
 - ``_check_equal``: a simplified factor equals its unsimplified polynomial (the
-  package's one random-point equality check, :func:`reconkin.simplify.check_equal`);
+  package's one random-point equality check, :func:`reconkin.symbolic.simplify.check_equal`);
 - ``_check_product``: ``constant · Π factors`` equals the numeric det J, or
   ``det(JᵀJ)`` / ``det(JJᵀ)`` when J (k rows) is not square (``_quantity``), within
   ``rtol`` times a Hadamard-type bound (``_quantity_scale``);
@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..simplify import SimplificationError, check_equal
+from ..symbolic.simplify import SimplificationError, check_equal
 from .report import CheckError
 from .values import _random_q, _sampler
 
@@ -63,7 +63,7 @@ def _rank_ratio(J: np.ndarray) -> float:
 
 def _check_equal(raw, simple, insts, rng, rtol, points: int = 3):
     """A simplified factor equals its unsimplified form at ``points`` random poses of
-    every instance (:func:`reconkin.simplify.check_equal`, within ``1000·rtol``)."""
+    every instance (:func:`reconkin.symbolic.simplify.check_equal`, within ``1000·rtol``)."""
     for inst in insts:
         try:
             check_equal([raw], [simple], _sampler(inst), n_points=points, rtol=1e3 * rtol,

@@ -24,10 +24,10 @@ from typing import Sequence
 import numpy as np
 import sympy as sp
 
-from .. import memory
-from ..display import one_line
+from ..support import memory
+from ..support.display import one_line
 from ..errors import MachineError
-from ..files import atomic_write
+from ..support.files import atomic_write
 from ..model import MAX_ANGLE, MAX_LENGTH, MachineModel as Machine, real_numbers
 from ..options import check_option, short_repr
 from ..transforms import joint_symbols
@@ -296,7 +296,7 @@ def singularity_map(machine: Machine, joints: Sequence[int], *, grid: int = 200,
 def check_grid(grid, max_bytes: int = MAX_BYTES, csv: bool = False) -> None:
     """Refuse (MachineError, one line) a grid that is no integer ≥ 2, or whose map
     (:func:`map_bytes`, with its CSV when ``csv``) needs more than ``max_bytes`` or more
-    than the memory available (:func:`reconkin.memory.require`)."""
+    than the memory available (:func:`reconkin.support.memory.require`)."""
     if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 2:
         raise MachineError(f"--grid must be an integer of at least 2, got {grid!r}")
     need = map_bytes(grid, csv)
@@ -455,5 +455,5 @@ def _csv_writer(smap: SingularityMap):
 
 def write_csv(smap: SingularityMap, path: str | os.PathLike) -> None:
     """Write ``x, y, value`` rows (display units), one per grid point, atomically
-    (:func:`reconkin.files.atomic_write`: a link is kept, a non-regular file refused)."""
+    (:func:`reconkin.support.files.atomic_write`: a link is kept, a non-regular file refused)."""
     atomic_write(path, _csv_writer(smap))

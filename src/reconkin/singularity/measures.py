@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import memory
+from ..support import memory
 from ..errors import MachineError
 from ..jacobian import numeric_jacobian
 from ..kernels import jacobian_batch

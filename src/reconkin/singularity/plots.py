@@ -6,7 +6,7 @@ map (matplotlib, Agg backend) with the zero curves of every condition from
 the paper's Jacobian, eq. 14–17, or of its Gram determinant for n ≠ 6);
 :func:`save_map` writes the image and the numbers, checked first
 (:func:`check_outputs`) and renamed only once both are complete
-(:mod:`reconkin.files`).
+(:mod:`reconkin.support.files`).
 """
 
 from __future__ import annotations
@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..display import figure_text
+from ..support.display import figure_text
 from ..errors import MachineError
-from ..files import check_writable, write_all
+from ..support.files import check_writable, write_all
 from .maps import SingularityMap, _csv_writer, map_curves
 
 __all__ = ["plot_map", "save_map", "check_outputs", "image_suffixes"]
@@ -45,7 +45,7 @@ def check_outputs(image: str | os.PathLike, csv: str | os.PathLike | None = None
 
     The image's suffix must be one matplotlib writes (:func:`image_suffixes`); both
     paths must name regular files (or nothing yet) in writable folders, and not the
-    same file (:func:`reconkin.files.check_writable`).
+    same file (:func:`reconkin.support.files.check_writable`).
 
     Raises
     ------

@@ -28,7 +28,8 @@ from sympy.polys.rings import PolyElement, PolyRing
 from ..algebra import Algebra
 from ..errors import MachineError
 from ..options import check_geometry
-from ..kinematics import chain, cross, inverse, link_transform, position_of, vector_columns
+from ..kinematics import (chain, cross, inverse, link_transform, position_of,
+                          vector_columns)
 from ..model import MachineModel as Machine
 from ..transforms import (exact_angle, exact_length, exact_row, geometry_symbols,
                           joint_symbols)

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from ..display import Table, Tabular, number, one_line
+from ..support.display import Table, Tabular, number, one_line
 from ..errors import InternalError
 from ..options import SINGULARITY_METHODS
 from ..transforms import format_expr

@@ -8,7 +8,7 @@
 - ``_random_q``: random poses of an instance (angles in ``[-π, π]``, translations
   within ± twice its characteristic length), drawn by the package's one pose sampler,
   :func:`reconkin.poses.sample_poses`; ``_sampler``: the same poses with the
-  instance's geometry values, for :func:`reconkin.simplify.check_equal`;
+  instance's geometry values, for :func:`reconkin.symbolic.simplify.check_equal`;
 - ``_Evaluator``: numeric evaluation of an expression in q1..qn and the geometry
   symbols, at many poses at once.
 """
@@ -133,7 +133,7 @@ def _random_q(inst: _Instance, rng, k: int) -> np.ndarray:
 
 def _sampler(inst: _Instance):
     """A sampler ``(n, rng) -> {symbol: ndarray (n,)}`` of
-    :func:`reconkin.simplify.check_equal`: ``q1..qn`` at :func:`_random_q` poses, the
+    :func:`reconkin.symbolic.simplify.check_equal`: ``q1..qn`` at :func:`_random_q` poses, the
     geometry symbols at the instance's values."""
     qs = joint_symbols(inst.machine.n)
 

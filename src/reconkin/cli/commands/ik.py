@@ -1,0 +1,79 @@
+"""``reconkin ik``: inverse kinematics, joint values that reach a pose.
+
+Exit status 0 when the target is reached (within the tolerances and the joint
+limits), 1 when it is not (the best joint values found are printed), 2 for bad
+input.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from ... import io
+from ..support import add_machine_argument, parse_numbers, parse_q, print_json, q_units
+from ...support.display import one_line
+from ...errors import MachineError
+from ...frames import pose_from_xyzrpy
+from ...ik import TASKS, ikine
+
+NAME = "ik"
+HELP = "inverse kinematics: joint values that reach a pose (exit 1 when not reached)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_machine_argument(parser)
+    parser.add_argument("--pose", required=True, metavar="X,Y,Z,ROLL,PITCH,YAW",
+                        help="target: position (length unit) and roll, pitch, yaw "
+                             "(rad, or degrees with --degrees; Rz(yaw)Ry(pitch)Rx(roll)); "
+                             "X,Y,Z alone for --task position")
+    parser.add_argument("--task", default="pose", choices=TASKS,
+                        help="pose (default), position, or tool-axis (position and the "
+                             "tool's z axis; the rotation about it is free)")
+    parser.add_argument("--q0", default=None, metavar="Q1,...,Qn",
+                        help="start values (rad or degrees for R, length unit for T)")
+    parser.add_argument("--degrees", action="store_true",
+                        help="angles of --pose and R values of --q0 and of the output in "
+                             "degrees")
+    parser.add_argument("--json", action="store_true", help="print JSON")
+
+
+def parse_pose(text: str, task: str, degrees: bool) -> np.ndarray:
+    """The 4×4 target of ``--pose X,Y,Z[,ROLL,PITCH,YAW]``."""
+    values = parse_numbers(text, "--pose")
+    if len(values) == 3 and task == "position":
+        values += [0.0, 0.0, 0.0]
+    if len(values) != 6:
+        alternative = " (or X,Y,Z with --task position)" if task != "position" else ""
+        raise MachineError(f"--pose: expected 6 values X,Y,Z,ROLL,PITCH,YAW{alternative}, "
+                           f"got {len(values)}")
+    angles = np.radians(values[3:]) if degrees else np.array(values[3:])
+    return pose_from_xyzrpy(*values[:3], *angles)
+
+
+def run(args: argparse.Namespace) -> int:
+    m = io.load(args.machine)
+    T = parse_pose(args.pose, args.task, args.degrees)
+    q0 = parse_q(args.q0, m, args.degrees, option="--q0") if args.q0 is not None else None
+    sol = ikine(m, T, q0=q0, task=args.task)
+    rot = np.array([j.is_rotational for j in m.joints])
+    shown = np.where(rot & args.degrees, np.degrees(sol.q), sol.q)
+    units = q_units(m, args.degrees)
+    if args.json:
+        print_json({"machine": m.name, "task": args.task, "q": shown.tolist(),
+                    "q_units": units, "success": sol.success,
+                    "residual": {"position": sol.residual.position,
+                                 "angle": sol.residual.angle},
+                    "iterations": sol.iterations, "reason": sol.reason,
+                    "length_unit": m.length_unit})
+    else:
+        values = ", ".join(f"{x + 0.0:.10g}" for x in shown)
+        print(f"{one_line(m.name)}: {'reached' if sol.success else 'NOT reached'} "
+              f"({args.task}, {sol.iterations} iterations)")
+        print(f"q = [{values}]" + (" (R joints in degrees)" if args.degrees else ""))
+        print(f"residual: position {sol.residual.position:.3g} "
+              f"{one_line(m.length_unit)}, angle {sol.residual.angle:.3g} rad")
+        if not sol.success:
+            print(one_line(sol.reason))
+    return 0 if sol.success else 1

@@ -1,0 +1,122 @@
+"""``reconkin path``: inverse kinematics along a path read from CSV, with the
+condition number, σ_min and joint values along it.
+
+Exit status 0 when every pose is reached, 1 when some is not, 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io as _io
+from pathlib import Path
+
+import numpy as np
+
+from ... import io
+from ..support import add_machine_argument, print_json
+from ...support.display import figure_text, one_line
+from ...errors import MachineError
+from ...support.files import check_writable, set_inputs, write_all
+from ...ik import TASKS
+from ...path import follow, read_poses, task_for_file
+from ...support.progress import progress_bar
+
+NAME = "path"
+HELP = "inverse kinematics along a path (CSV), with condition number, sigma_min, joints"
+
+#: Paths at least this long show a progress bar (on a terminal).
+PROGRESS_FROM = 200
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_machine_argument(parser)
+    parser.add_argument("--poses", required=True, metavar="FILE.csv",
+                        help="header x,y,z,roll,pitch,yaw (pose), x,y,z (position) or "
+                             "x,y,z,i,j,k (tool-axis)")
+    parser.add_argument("--task", default=None, choices=TASKS,
+                        help="default: the task of the CSV header")
+    parser.add_argument("--degrees", action="store_true",
+                        help="roll, pitch, yaw of the CSV in degrees")
+    parser.add_argument("-o", "--output", default=None, metavar="PLOT.png",
+                        help="plot (any format matplotlib writes)")
+    parser.add_argument("--csv", default=None, metavar="FILE", help="per-pose results")
+    parser.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _csv_text(m, r) -> str:
+    buf = _io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["pose", "reached", *[f"q{i}" for i in range(1, m.n + 1)],
+                "residual_position", "residual_angle", "sigma_min", "condition",
+                "min_margin"])
+    for k in range(len(r.reached)):
+        w.writerow([k + 1, int(r.reached[k]), *[repr(float(v)) for v in r.q[k]],
+                    repr(float(r.residual_position[k])), repr(float(r.residual_angle[k])),
+                    repr(float(r.sigma_min[k])), repr(float(r.condition[k])),
+                    repr(float(r.margin[k].min()))])
+    return buf.getvalue()
+
+
+def _plot(m, r, name: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    k = np.arange(1, len(r.reached) + 1)
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    cond = np.where(np.isfinite(r.condition), r.condition, np.nan)
+    axes[0].semilogy(k, cond)
+    axes[0].set_ylabel("condition number")
+    axes[1].plot(k, r.sigma_min)
+    axes[1].set_ylabel("σ_min")
+    for i in range(m.n):
+        axes[2].plot(k, r.q[:, i], label=f"q{i + 1}")
+    axes[2].set_ylabel("joint values")
+    axes[2].legend(fontsize="small", ncol=min(m.n, 6))
+    for ax in axes:
+        for j in np.flatnonzero(~r.reached):
+            ax.axvline(j + 1, color="red", alpha=0.3)
+    axes[2].set_xlabel("pose (red: not reached)")
+    fig.suptitle(f"{figure_text(m.name)}: {r.task} path")
+    fig.tight_layout()
+    fig.savefig(name, format=Path(name).suffix.lstrip(".") or "png")
+    plt.close(fig)
+
+
+def run(args: argparse.Namespace) -> int:
+    set_inputs(args.machine, args.poses, getattr(args, "structure_geometry", None))
+    if args.output is not None:                           # before any work: fail fast
+        from ...singularity.plots import check_outputs
+        check_outputs(args.output, args.csv)
+    elif args.csv is not None:
+        check_writable(args.csv, option="--csv")
+    m = io.load(args.machine)
+    given, Ts = read_poses(args.poses, degrees=args.degrees)
+    if args.degrees and given != "pose":
+        raise MachineError(f"--degrees: {args.poses} has no angles (its header is that of "
+                           f"the {given} task)")
+    task = task_for_file(args.task, given, args.poses)
+    with progress_bar(len(Ts), "path", enabled=None if len(Ts) >= PROGRESS_FROM else False,
+                      unit="poses") as bar:
+        r = follow(m, Ts, task=task, progress=bar.advance)
+    items = []
+    if args.output:
+        items.append((args.output, lambda name: _plot(m, r, name)))
+    if args.csv:
+        text = _csv_text(m, r)
+        items.append((args.csv, lambda name: Path(name).write_text(text, encoding="utf-8")))
+    if items:
+        write_all(items, option=[o for o, p in (("-o", args.output), ("--csv", args.csv)) if p])
+    s = r.summary()
+    if args.json:
+        print_json({"machine": m.name, "task": task, "summary": s,
+                    "reached": r.reached.tolist(), "q": r.q.tolist(),
+                    "condition": r.condition.tolist(), "sigma_min": r.sigma_min.tolist()})
+    else:
+        print(f"{one_line(m.name)}: {task} path, {s['reached']}/{s['poses']} poses reached "
+              f"({100 * s['reachable_fraction']:.1f}%)")
+        print(f"worst condition number {s['worst_condition']:.4g}, smallest sigma_min "
+              f"{s['min_sigma_min']:.4g}")
+        print(f"jumps at poses: {', '.join(str(j + 1) for j in s['jumps']) or 'none'}")
+        print("joint travel: " + ", ".join(f"{v:.6g}" for v in s["joint_travel"]))
+    return 0 if r.reached.all() else 1

@@ -1,0 +1,120 @@
+"""What the sub-commands of :mod:`reconkin.cli.commands` share: parsing joint values and
+numbers from the command line, the MACHINE argument, and printing JSON and matrices.
+
+Examples
+--------
+>>> parse_numbers("1, -2.5,3e2", "--pose")
+[1.0, -2.5, 300.0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import MachineError
+from ..model import MachineModel as Machine
+
+__all__ = ["parse_q", "parse_values", "parse_numbers", "q_units", "print_json", "json_safe",
+           "format_matrix", "add_machine_argument"]
+
+
+def parse_numbers(text: str, option: str) -> list[float]:
+    """The finite numbers of ``"A,B,..."``, else MachineError naming ``option``, the
+    value's position and its text.
+
+    Examples
+    --------
+    >>> parse_numbers("1, -2.5,3e2", "--pose")
+    [1.0, -2.5, 300.0]
+    """
+    values = []
+    for k, part in enumerate((p.strip() for p in text.split(",")), start=1):
+        try:
+            value = float(part)
+        except ValueError:
+            raise MachineError(f"{option}: value {k} {part[:40]!r} is not a "
+                               f"number") from None
+        if not math.isfinite(value):
+            raise MachineError(f"{option}: value {k} {part[:40]!r} is not finite")
+        values.append(value)
+    return values
+
+
+def parse_values(text: str, machine: Machine, option: str = "--q") -> np.ndarray:
+    """The numbers of ``"Q1,...,Qn"`` as written, shape ``(n,)``: one per joint of
+    ``machine``, each finite, else MachineError naming ``option`` and the value."""
+    values = parse_numbers(text, option)
+    if len(values) != machine.n:
+        raise MachineError(f"{option}: {machine.name} has {machine.n} joints, got "
+                           f"{len(values)} values")
+    return np.array(values)
+
+
+def parse_q(text: str, machine: Machine, degrees: bool = False, option: str = "--q"
+            ) -> np.ndarray:
+    """Joint values from ``"Q1,...,Qn"``: radians (or degrees with ``degrees``) for R
+    joints, the machine's length unit for T joints; shape ``(n,)``, in radians for R
+    joints. ``option`` names the command-line option in error messages. Degrees are
+    reduced modulo 360 exactly before the conversion (``1e20`` degrees is 280°).
+
+    Examples
+    --------
+    >>> import reconkin
+    >>> parse_q("0,90,0,0,0,0", reconkin.load("pa10-6c"), degrees=True).round(4)
+    array([0.    , 1.5708, 0.    , 0.    , 0.    , 0.    ])
+    """
+    q = parse_values(text, machine, option)
+    if degrees:
+        rot = np.array([j.is_rotational for j in machine.joints])
+        q[rot] = np.radians(np.fmod(q[rot], 360.0))
+    return q
+
+
+def q_units(machine: Machine, degrees: bool = False) -> list[str]:
+    """Unit of each joint variable: ``"rad"`` (``"deg"`` with ``degrees``) for R, the
+    length unit for T."""
+    return [("deg" if degrees else "rad") if j.is_rotational
+            else (machine.length_unit or "length") for j in machine.joints]
+
+
+def json_safe(obj):
+    """``obj`` with every non-finite float (inf, nan) replaced by ``None``, NumPy
+    scalars and arrays as Python numbers and lists: valid JSON (no ``Infinity``)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {key: json_safe(value) for key, value in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(value) for value in obj]
+    if isinstance(obj, np.ndarray):
+        return json_safe(obj.tolist())
+    if isinstance(obj, np.generic):
+        return json_safe(obj.item())
+    return obj
+
+
+def print_json(obj: dict) -> None:
+    """Print ``obj`` as indented JSON on stdout; inf and nan become ``null``."""
+    print(json.dumps(json_safe(obj), indent=2, allow_nan=False))
+
+
+def format_matrix(M: np.ndarray, row_labels: Sequence[str], col_labels: Sequence[str]) -> str:
+    """A matrix as an aligned text table with row and column labels."""
+    width = max(13, *(len(c) + 2 for c in col_labels))
+    head = " " * 6 + "".join(f"{c:>{width}}" for c in col_labels)
+    lines = [head]
+    for label, row in zip(row_labels, M):
+        lines.append(f"{label:<6}" + "".join(f" {v + 0.0:>{width - 1}.6g}" for v in row))
+    return "\n".join(lines)
+
+
+def add_machine_argument(parser: argparse.ArgumentParser) -> None:
+    """The positional MACHINE argument shared by most sub-commands."""
+    parser.add_argument("machine", metavar="MACHINE",
+                        help="built-in name (see 'reconkin machines'), a .toml file, or a "
+                             "structure code with --geometry")
