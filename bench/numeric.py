@@ -59,8 +59,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _peers  # noqa: E402  (bench/_peers.py: no reconkin import)
 
 import reconkin  # noqa: E402
-from reconkin import MachineError
-from reconkin import kernels, native
+from reconkin import MachineError, kernels, native
 from reconkin.support import outputs  # noqa: E402
 
 MACHINES = ("pa10-6c", "cnc-fig1b")

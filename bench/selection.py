@@ -31,8 +31,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from reconkin import gkm  # noqa: E402
-from reconkin.catalogue import count
-from reconkin.catalogue import structures  # noqa: E402
+from reconkin.catalogue import count, structures  # noqa: E402
 from reconkin.select import sweep  # noqa: E402
 
 PA10 = "R-90.R0.R90.R-90.R90.R0"

@@ -24,8 +24,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from reconkin import MachineError
-from reconkin import gkm
+from reconkin import MachineError, gkm
 from reconkin.catalogue import (DEFAULT_TEMPLATE, TEMPLATES, Chain, GeometryTemplate,
                                 analyse, count, family_of, jacobians, parse_code)
 from reconkin.catalogue import structures
@@ -466,8 +465,7 @@ def test_progress_bar_shows_rate_and_eta(capsys):
 @pytest.mark.slow
 def test_dask_task_failures_are_submitted_again(tmp_path, monkeypatch):
     distributed = pytest.importorskip("distributed")
-    from reconkin.catalogue import cluster as dask_path
-    from reconkin.catalogue import sweep
+    from reconkin.catalogue import cluster as dask_path, sweep
     real = dask_path.dask_task
 
     def flaky(task, grace):            # (tasks are pickled: count calls in files)

@@ -20,8 +20,7 @@ import pytest
 import sympy as sp
 
 import reconkin
-from reconkin import MachineError
-from reconkin import codegen, kernels
+from reconkin import MachineError, codegen, kernels
 from reconkin.cli import main
 
 HAVE_CC = shutil.which("cc") or shutil.which("gcc")

@@ -13,11 +13,11 @@ from hypothesis import strategies as st
 import reconkin
 from reconkin import Machine
 from reconkin.convention import to_convention
-
-from_modified = Machine.from_modified
 from reconkin.errors import MachineError
 from reconkin.model import Joint, Placement
 from test_jacobian import fd_jacobian
+
+from_modified = Machine.from_modified
 
 
 def _rx(a):

@@ -13,12 +13,10 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
 
 import reconkin
-from reconkin import Joint, Machine, MachineError
-from reconkin import frames, tasks
+from reconkin import Joint, Machine, MachineError, frames, tasks
 from reconkin.model import Placement
 from strategies import machine_and_q
 

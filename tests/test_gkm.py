@@ -11,8 +11,7 @@ import sympy as sp
 from hypothesis import given, strategies as st
 
 import reconkin
-from reconkin import MachineError
-from reconkin import gkm
+from reconkin import MachineError, gkm
 from reconkin.cli import main
 from reconkin.symbolic.simplify import evaluate
 

@@ -24,8 +24,7 @@ from pathlib import Path
 import pytest
 
 from reconkin import MachineError
-from reconkin.catalogue import analyse, parse_code
-from reconkin.catalogue import structures
+from reconkin.catalogue import analyse, parse_code, structures
 from reconkin.catalogue.store import APPLICATION_ID, SCHEMA_VERSION, Catalogue
 from reconkin.catalogue.worker import Sandbox, failure_record
 from reconkin.cli import main

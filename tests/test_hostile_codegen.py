@@ -24,8 +24,7 @@ import pytest
 from hypothesis import given, strategies as st
 
 import reconkin
-from reconkin import MachineError
-from reconkin import kernels
+from reconkin import MachineError, kernels
 from reconkin.codegen import (_COMMENT_SAFE, c_source, comment_text, cse_form,
                               python_source)
 from reconkin.cli import main

@@ -28,8 +28,7 @@ import pytest
 
 import reconkin
 from reconkin import MachineError
-from reconkin.cli import commands
-from reconkin.cli import main
+from reconkin.cli import commands, main
 from reconkin.io import builtin_path
 
 HOSTILE = "\x1b[31m\x1b]0;title\x07\r\n\u202e"

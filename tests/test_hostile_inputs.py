@@ -437,8 +437,7 @@ def test_no_inf_in_condition_number_text(capsys):
 
 def test_an_internal_error_is_one_line_and_status_3(monkeypatch, capsys):
     """A failed cross-check is a bug, not bad input: status 3, one line that says so."""
-    from reconkin import InternalError
-    from reconkin import cli
+    from reconkin import InternalError, cli
     from reconkin.cli.commands import fk
 
     def broken(args):

@@ -23,8 +23,7 @@ import sympy as sp
 
 import reconkin
 from reconkin.cli import main
-from reconkin.singularity import factoring
-from reconkin.singularity import singular_conditions, singularity_map, table_values
+from reconkin.singularity import factoring, singular_conditions, singularity_map, table_values
 from reconkin.transforms import decimal_text, exact_length, format_expr, joint_symbols
 
 plots_mod = importlib.import_module("reconkin.singularity.plots")

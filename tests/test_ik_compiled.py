@@ -12,9 +12,7 @@ import pytest
 import reconkin
 from reconkin import gkm
 from reconkin.errors import MachineError
-from reconkin.ik import compiled
-from reconkin.ik import ikine, ikine_batch
-from reconkin.ik import solver as S
+from reconkin.ik import compiled, ikine, ikine_batch, solver as S
 from reconkin.tasks import task_of
 
 pytestmark = pytest.mark.skipif(not compiled.available(), reason="no C compiler")

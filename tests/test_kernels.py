@@ -23,8 +23,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import reconkin
-from reconkin import InternalError, MachineError
-from reconkin import codegen, kernels
+from reconkin import InternalError, MachineError, codegen, kernels
 from reconkin.native import compiler
 from reconkin.jacobian import numeric_jacobian
 from strategies import machine_and_q, machines

@@ -16,8 +16,7 @@ import numpy as np
 import pytest
 
 import reconkin
-from reconkin import Machine
-from reconkin import api, compiled_state
+from reconkin import Machine, api, compiled_state
 from reconkin.machine import METHOD_NAMES
 from reconkin.model import MachineModel
 

@@ -24,8 +24,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import reconkin
-from reconkin import Joint, Machine
-from reconkin import gkm
+from reconkin import Joint, Machine, gkm
 
 rtb = pytest.importorskip("roboticstoolbox")
 

@@ -31,8 +31,7 @@ from reconkin.catalogue import structures
 from reconkin.cli import main
 from reconkin.errors import MachineError
 from reconkin.frames import pose_from_xyzrpy, rotation_to_rpy
-from reconkin.select import SweepInterrupted
-from reconkin.select import sweep
+from reconkin.select import SweepInterrupted, sweep
 
 PA10 = "R-90.R0.R90.R-90.R90.R0"
 GANTRY = "T90.T90.T0.R-90.R90.R0"

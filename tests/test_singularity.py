@@ -12,8 +12,7 @@ import json
 import numpy as np
 import pytest
 import sympy as sp
-from hypothesis import assume, given, note
-from hypothesis import strategies as st
+from hypothesis import assume, given, note, strategies as st
 
 import reconkin
 import reconkin.poses

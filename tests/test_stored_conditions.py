@@ -9,8 +9,7 @@ import random
 import numpy as np
 import pytest
 import sympy as sp
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
 
 from reconkin import gkm
 from reconkin.catalogue import shipped_path

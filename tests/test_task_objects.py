@@ -12,8 +12,7 @@ import reconkin
 from reconkin import gkm, tasks
 from reconkin.errors import MachineError
 from reconkin.frames import rotation_between_of
-from reconkin.ik import compiled
-from reconkin.ik import ikine, ikine_batch
+from reconkin.ik import compiled, ikine, ikine_batch
 
 
 def _axis_error(alg, R, p, Rt, pt):

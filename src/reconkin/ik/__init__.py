@@ -71,13 +71,10 @@ import math
 
 import numpy as np
 
-from ..support import memory
 from ..errors import MachineError
 from ..model import MachineModel as Machine
 from ..options import BACKENDS, check_option
-
-#: Backends of :func:`ikine`: the compiled solver or the Python iteration.
-IK_BACKENDS = ("auto", "c", "reference")
+from ..support import memory
 from .reasons import explain
 from .results import IKBatch, IKSolution, Residual
 from .seeds import DEFAULT_SEEDS
@@ -85,6 +82,9 @@ from .solver import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _batch_backend,
                      _context, _solve, _solve_one)
 from .targets import (ORTHONORMAL_TOL, TASKS, _check_one, _check_q0, _check_task,
                       _constants, _positive, check_targets, limits_of)
+
+#: Backends of :func:`ikine`: the compiled solver or the Python iteration.
+IK_BACKENDS = ("auto", "c", "reference")
 
 __all__ = ["TASKS", "IKSolution", "IKBatch", "Residual", "ikine", "ikine_batch",
            "solver_backend", "check_targets",

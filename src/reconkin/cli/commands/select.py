@@ -82,8 +82,7 @@ def _check(args) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ...path import read_poses
-    from ...select import SweepInterrupted, plot_ranking
-    from ...select import sweep
+    from ...select import SweepInterrupted, plot_ranking, sweep
     from ...select.ranking import as_geometry, selected_codes
     set_inputs(args.poses, args.geometry)
     _check(args)
