@@ -177,3 +177,18 @@ def test_closed_stdout_or_stderr_is_not_silent_success():
     run = subprocess.run(["sh", "-c", f"{py} fk no-such-machine --q 0 2>&-"],
                          capture_output=True, text=True)
     assert run.returncode == 2 and run.stdout == ""
+
+
+def test_an_environment_failure_is_one_line_and_status_4(capsys, monkeypatch):
+    """A failure of the environment (here a compiler that fails) is not bad input:
+    one line on stderr, exit status 4, no traceback."""
+    from reconkin.cli import EXIT_ENVIRONMENT
+    from reconkin.errors import BuildError
+
+    def broken(self, q):
+        raise BuildError("backend 'c': /usr/bin/cc failed with status 1:\ncc: no space")
+    monkeypatch.setattr(reconkin.Machine, "fkine", broken)
+    status, out, err = run(capsys, "fk", "pa10-6c", "--q", "0,0,0,0,0,0")
+    assert status == EXIT_ENVIRONMENT == 4
+    assert out == "" and err.count("\n") == 1
+    assert err.startswith("reconkin: error: backend 'c': /usr/bin/cc failed with status 1")

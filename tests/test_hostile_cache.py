@@ -25,7 +25,7 @@ import pytest
 import reconkin
 from reconkin.native import compiler, kernel_cache
 from reconkin import kernels
-from reconkin.errors import MachineError
+from reconkin.errors import BuildError
 from reconkin.frames import rotation_to_rpy
 from reconkin.ik import compiled
 
@@ -252,7 +252,7 @@ def _script(tmp_path, body: str) -> str:
 
 def test_a_compiler_that_fails_is_one_line(cache, tmp_path, monkeypatch):
     monkeypatch.setenv("CC", _script(tmp_path, "echo 'fatal: no\nmore' >&2; exit 3"))
-    with pytest.raises(MachineError, match=r"failed with status 3: fatal: no$") as err:
+    with pytest.raises(BuildError, match=r"failed with status 3: fatal: no$") as err:
         _answer()
     assert "\n" not in str(err.value)
     assert not list(cache.glob(".build-*")) and not list(cache.glob("rk_*"))
@@ -285,7 +285,7 @@ def _wait_for(path, seconds=30):
 def test_a_compiler_that_hangs_is_stopped_with_its_children(cache, tmp_path, monkeypatch):
     pids = _hanging(tmp_path, monkeypatch)
     monkeypatch.setenv("RECONKIN_CC_TIMEOUT", "3")     # time to start, even when busy
-    with pytest.raises(MachineError, match=r"did not finish within 3 s and was stopped") as err:
+    with pytest.raises(BuildError, match=r"did not finish within 3 s and was stopped") as err:
         _answer()
     assert "\n" not in str(err.value)
     assert not any(_alive(p) for p in _wait_for(pids))
@@ -303,7 +303,7 @@ def _sleeping(tmp_path, monkeypatch) -> None:
 def test_a_version_that_hangs_is_stopped(cache, tmp_path, monkeypatch):
     _sleeping(tmp_path, monkeypatch)
     monkeypatch.setattr(compiler, "VERSION_TIMEOUT", 0.5)
-    with pytest.raises(MachineError, match=r"did not finish within 0.5 s"):
+    with pytest.raises(BuildError, match=r"did not finish within 0.5 s"):
         _answer()
 
 
@@ -312,7 +312,7 @@ def test_the_time_limit_bounds_the_version_check_too(cache, tmp_path, monkeypatc
     shorter than VERSION_TIMEOUT: the limit the message names is the one applied."""
     _sleeping(tmp_path, monkeypatch)
     monkeypatch.setenv("RECONKIN_CC_TIMEOUT", "0.5")
-    with pytest.raises(MachineError, match=r"did not finish within 0.5 s and was stopped \(RECONKIN_CC_TIMEOUT"):
+    with pytest.raises(BuildError, match=r"did not finish within 0.5 s and was stopped \(RECONKIN_CC_TIMEOUT"):
         _answer()
 
 
@@ -366,7 +366,7 @@ def test_the_command_stopped_by_a_signal_stops_its_compiler(cache, tmp_path, mon
 @pytest.mark.parametrize("value", ["0", "-1", "soon", "inf"])
 def test_a_bad_timeout_is_one_line(cache, monkeypatch, value):
     monkeypatch.setenv("RECONKIN_CC_TIMEOUT", value)
-    with pytest.raises(MachineError, match="RECONKIN_CC_TIMEOUT must be a positive number of seconds"):
+    with pytest.raises(BuildError, match="RECONKIN_CC_TIMEOUT must be a positive number of seconds"):
         _answer()
 
 
@@ -428,7 +428,7 @@ def test_a_full_cache_builds_in_a_private_folder(cache, monkeypatch):
 def test_a_full_disk_everywhere_is_one_line(cache, monkeypatch):
     cache.mkdir()
     _full(monkeypatch)
-    with pytest.raises(MachineError, match=r"cannot write the kernel cache .* nor .*No space left") as err:
+    with pytest.raises(BuildError, match=r"cannot write the kernel cache .* nor .*No space left") as err:
         _answer(SOURCE + "/* not in the private folder yet */\n")
     assert "\n" not in str(err.value) and not list(cache.iterdir())
 
@@ -438,10 +438,10 @@ def test_the_machine_kernels_through_a_failing_compiler_are_one_line(cache, tmp_
     """backend='c' says so in one line; auto warns once and the reference answers."""
     monkeypatch.setenv("CC", _script(tmp_path, "exit 1"))
     m = reconkin.load("pa10-6c")
-    with pytest.raises(MachineError, match="failed with status 1") as err:
+    with pytest.raises(BuildError, match="failed with status 1") as err:
         m.jacobian_batch(np.zeros((3, 6)), backend="c")
     assert "\n" not in str(err.value)
-    with pytest.raises(MachineError, match="failed with status 1"):
+    with pytest.raises(BuildError, match="failed with status 1"):
         compiled.library(6)
 
 
@@ -475,11 +475,11 @@ def test_a_compiler_that_builds_another_library_is_one_line(cache, tmp_path, mon
                                                '[ "$1" = -o ] && out=$2; shift; done\n'
                                                'echo "int nothing;" > stub.c && '
                                                f'exec {real} -shared -fPIC -o "$out" stub.c'))
-    with pytest.raises(MachineError, match=r"the kernel .* has no function rk_attempts \(the compiler did not "
+    with pytest.raises(BuildError, match=r"the kernel .* has no function rk_attempts \(the compiler did not "
                     r"build it from its source\)$") as err:
         compiled.library(6)
     assert "\n" not in str(err.value)
-    with pytest.raises(MachineError, match=r"has no function rk_\w+_split"):
+    with pytest.raises(BuildError, match=r"has no function rk_\w+_split"):
         reconkin.load("pa10-6c").jacobian_batch(np.zeros((3, 6)), backend="c")
 
 

@@ -23,7 +23,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import reconkin
-from reconkin import InternalError, MachineError, codegen, kernels
+from reconkin import BuildError, InternalError, MachineError, codegen, kernels
 from reconkin.native import compiler
 from reconkin.jacobian import numeric_jacobian
 from strategies import machine_and_q, machines
@@ -270,14 +270,16 @@ def test_unknown_options(pa10):
 
 
 def test_missing_compiler_is_an_error_not_a_fallback(monkeypatch, pa10):
+    """A missing compiler is the environment's failure (BuildError), not bad input."""
     kernels.clear_cache()
     monkeypatch.setenv("CC", "/nonexistent/gcc-13")
-    with pytest.raises(MachineError, match="needs a C compiler: CC='/nonexistent/gcc-13'"):
+    with pytest.raises(BuildError, match="needs a C compiler: CC='/nonexistent/gcc-13'"):
         pa10.jacobian_batch(np.zeros((2, 6)), backend="c")
     monkeypatch.delenv("CC")
     monkeypatch.setenv("PATH", "")
-    with pytest.raises(MachineError, match="gcc .* not found on PATH"):
+    with pytest.raises(BuildError, match="gcc .* not found on PATH") as got:
         pa10.jacobian(np.zeros(6), backend="c")
+    assert not isinstance(got.value, MachineError)
     assert kernels.single_call_backend(pa10) == "reference"
     # the NumPy backend needs no compiler
     assert pa10.jacobian_batch(np.zeros((2, 6))).shape == (2, 6, 6)
@@ -287,7 +289,7 @@ def test_missing_compiler_is_an_error_not_a_fallback(monkeypatch, pa10):
 def test_compiler_failure_is_reported(monkeypatch, cnc):
     kernels.clear_cache()
     monkeypatch.setenv("RECONKIN_CFLAGS", "-fno-such-option-reconkin")
-    with pytest.raises(MachineError, match="failed with status"):
+    with pytest.raises(BuildError, match="failed with status"):
         cnc.jacobian_batch(np.zeros((1, 6)), backend="c")
 
 

@@ -1,4 +1,5 @@
-"""The exceptions of reconkin: bad input, and a failed internal cross-check."""
+"""The exceptions of reconkin: bad input, a failure of the environment (no compiler,
+a failed build), and a failed internal cross-check."""
 
 from __future__ import annotations
 
@@ -29,23 +30,26 @@ class MachineError(ValueError):
         super().__init__(*map(one_line, args))
 
 
-class BuildError(MachineError):
+class BuildError(RuntimeError):
     """Compiled code could not be built or loaded: the environment's failure, not the
-    machine's.
+    input's.
 
     Raised by the compiled backends when no C compiler is found, the compiler fails or
-    runs out of time, or the kernel cache can be neither written nor loaded. It is a
-    :class:`MachineError` (one line; the command-line tool exits with status 2), so
-    code that catches MachineError keeps working; code that must tell a verdict on its
-    input from a failure of the machine it runs on (the sweeps that store results)
-    catches it apart. With the default backends a BuildError is not raised: the
-    reference answers instead, after one warning line.
+    runs out of time, or the kernel cache can be neither written nor loaded. It is
+    not a :class:`MachineError`: code that catches bad input does not take a missing
+    compiler for a verdict on its machine (the sweeps that store results record it as
+    a failure of the environment). The message is one line; the command-line tool
+    prints it and exits with status 4. With the default backends a BuildError is not
+    raised: the reference answers instead, after one warning line.
 
     Examples
     --------
-    >>> issubclass(BuildError, MachineError)
-    True
+    >>> issubclass(BuildError, MachineError), issubclass(BuildError, RuntimeError)
+    (False, True)
     """
+
+    def __init__(self, *args: object) -> None:
+        super().__init__(*map(one_line, args))
 
 
 class InternalError(RuntimeError):

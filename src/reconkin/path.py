@@ -37,7 +37,7 @@ from .errors import MachineError
 from .frames import pose_from_xyzrpy
 from .ik import DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, check_targets, ikine
 from .tasks import REGISTRY, check_task, task_of
-from .ik.targets import _check_task, _constants
+from .ik.targets import solver_constants
 from .model import MachineModel as Machine
 
 __all__ = ["PathResult", "Targets", "follow", "read_poses", "HEADERS", "MAX_CSV_BYTES",
@@ -172,8 +172,8 @@ def _task_of(task: str | None, poses) -> str:
     needs (a pose task on tool axes, for example)."""
     given = getattr(poses, "task", None)
     if given not in REGISTRY:
-        return "pose" if task is None else _check_task(task)
-    task = given if task is None else _check_task(task)
+        return "pose" if task is None else check_task(task)
+    task = given if task is None else check_task(task)
     if task_of(task).needs > task_of(given).needs:
         raise MachineError(f"task {task!r}: the poses are {given} targets (they do "
                            f"not give the full rotation); follow them with task {given!r}"
@@ -229,7 +229,7 @@ def follow(machine: Machine, poses, task: str | None = None, q0=None, *,
     Ts, single = check_targets(poses, "poses")
     if single:
         raise MachineError("poses must have shape (N, 4, 4)")
-    L, lo, hi, rot, *_ = _constants(machine)
+    L, lo, hi, rot, *_ = solver_constants(machine)
     if jump_length is None:
         jump_length = 0.1 * L
     for value, what in ((jump_angle, "jump_angle"), (jump_length, "jump_length")):

@@ -43,17 +43,19 @@ from typing import Sequence
 from .support import (add_machine_argument, format_matrix, json_safe, parse_numbers,
                       parse_q, parse_values, print_json, q_units)
 from ..support.display import one_line
-from ..errors import InternalError, MachineError
+from ..errors import BuildError, InternalError, MachineError
 from ..machine import Machine
 
 __all__ = ["main", "parse_q", "parse_values", "parse_numbers", "q_units", "print_json", "json_safe",
            "format_matrix", "add_machine_argument", "EXIT_BAD_INPUT",
-           "EXIT_INTERRUPTED", "EXIT_BROKEN_PIPE", "EXIT_INTERNAL"]
+           "EXIT_INTERRUPTED", "EXIT_BROKEN_PIPE", "EXIT_INTERNAL", "EXIT_ENVIRONMENT"]
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 EXIT_BROKEN_PIPE = 141
 EXIT_INTERNAL = 3
+#: The environment failed: no C compiler for ``--backend c``, a failed build.
+EXIT_ENVIRONMENT = 4
 
 
 class _Parser(argparse.ArgumentParser):
@@ -259,6 +261,9 @@ def _dispatch(argv: Sequence[str] | None, stream) -> int:
     except MachineError as exc:
         _say(f"reconkin: error: {exc}")
         return EXIT_BAD_INPUT
+    except BuildError as exc:
+        _say(f"reconkin: error: {exc}")
+        return EXIT_ENVIRONMENT
     except InternalError as exc:
         _say(f"reconkin: internal error (a bug in reconkin, not in the input; please "
              f"report it with the command): {exc}")

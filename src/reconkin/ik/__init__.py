@@ -75,13 +75,14 @@ from ..errors import MachineError
 from ..model import MachineModel as Machine
 from ..options import BACKENDS, check_option
 from ..support import memory
+from ..tasks import check_task
 from .reasons import explain
 from .results import IKBatch, IKSolution, Residual
 from .seeds import DEFAULT_SEEDS
 from .solver import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _batch_backend,
                      _context, _solve, _solve_one)
-from .targets import (ORTHONORMAL_TOL, TASKS, _check_one, _check_q0, _check_task,
-                      _constants, _positive, check_targets, limits_of)
+from .targets import (ORTHONORMAL_TOL, TASKS, _check_one, _check_q0, _positive,
+                      check_targets, limits_of, solver_constants)
 
 #: Backends of :func:`ikine`: the compiled solver or the Python iteration.
 IK_BACKENDS = ("auto", "c", "reference")
@@ -147,7 +148,7 @@ def _require_batch(machine: Machine, Ts, backend: str) -> None:
 
 def _wrap(machine: Machine, q: np.ndarray) -> np.ndarray:
     """R joints without limits into (−π, π] (the same pose)."""
-    free = _constants(machine)[5]
+    free = solver_constants(machine)[5]
     if free.any():
         q = q.copy()
         q[..., free] = np.pi - np.mod(np.pi - q[..., free], 2 * np.pi)
@@ -210,7 +211,7 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
         T not a finite 4×4 homogeneous transform, q0 of the wrong length or not
         finite, an unknown task, a bad tolerance or count.
     """
-    task = _check_task(task)
+    task = check_task(task)
     Tt = _check_one(T)
     if Tt is None:
         Ts, single = check_targets(T)
@@ -288,7 +289,7 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
     -------
     IKBatch
     """
-    task = _check_task(task)
+    task = check_task(task)
     backend = solver_backend(machine, backend)
     _require_batch(machine, Ts, backend)
     Tt, single = check_targets(Ts, "Ts")
@@ -297,7 +298,7 @@ def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",
                            f"for one target")
     _options(machine, tol_position, tol_angle, max_iterations, restarts, seeds)
     N = len(Tt)
-    _, lo, hi, *_ = _constants(machine)
+    _, lo, hi, *_ = solver_constants(machine)
     Q0 = None if q0 is None else np.array(_check_q0(machine, q0, N, lo, hi), dtype=float)
     if N == 0:
         return IKBatch(np.zeros((0, machine.n)), np.zeros(0, bool), np.zeros(0, int),

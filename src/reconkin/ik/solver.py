@@ -14,14 +14,14 @@ import warnings
 import numpy as np
 
 from ..support.display import one_line
-from ..errors import MachineError
+from ..errors import BuildError, MachineError
 from ..compiled_state import compiled
 from ..model import MachineModel as Machine
 from ..tasks import Task, task_of
 from . import seeds as _seeds
 from .constants import DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS
 from .iteration import attempts, evaluator
-from .targets import _constants, _random_q
+from .targets import _random_q, solver_constants
 
 __all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS"]
 
@@ -31,7 +31,7 @@ class _Context:
 
     def __init__(self, machine: Machine) -> None:
         from ..transforms import joint_weights
-        L, lo, hi, rot, col_scale, free = _constants(machine)
+        L, lo, hi, rot, col_scale, free = solver_constants(machine)
         self.machine, self.n, self.L = machine, machine.n, L
         self.lo, self.hi, self.rot, self.col_scale = lo, hi, rot, col_scale
         self.lo_list, self.hi_list = lo.tolist(), hi.tolist()
@@ -228,7 +228,7 @@ def _batch_backend(ctx: _Context, backend: str) -> str:
         return "reference"
     try:
         ctx.compiled
-    except MachineError as exc:
+    except (BuildError, MachineError) as exc:   # no build, or too many joints
         with _LOCK:
             if ctx.n not in _NO_SOLVER:
                 _NO_SOLVER.add(ctx.n)

@@ -27,11 +27,6 @@ ORTHONORMAL_TOL = 1e-6
 
 # --- inputs -----------------------------------------------------------------------
 
-def _check_task(task: object) -> str:
-    """``task`` if it is one of :data:`TASKS`, else MachineError (one line)."""
-    return check_task(task)
-
-
 def limits_of(machine: Machine) -> np.ndarray:
     """The joint limits of ``machine``, shape ``(n, 2)``: :attr:`Machine.limits`
     (rad for R joints, the length unit for T joints, ±inf where there is none)."""
@@ -39,10 +34,10 @@ def limits_of(machine: Machine) -> np.ndarray:
 
 
 def _length(machine: Machine) -> float:
-    return _constants(machine)[0]
+    return solver_constants(machine)[0]
 
 
-def _constants(machine: Machine) -> tuple:
+def solver_constants(machine: Machine) -> tuple:
     """``(L, lo, hi, rot, col_scale, free)`` of ``machine``, kept in its compiled
     state: its characteristic length, limits, which joints are R, the column scale
     of the task Jacobian (L for T joints), and the R joints without limits."""
