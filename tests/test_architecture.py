@@ -54,10 +54,6 @@ MAX_LINES = 500
 #: higher layer; ``"size: A"`` a module over MAX_LINES lines; ``"home: what: A"`` an
 #: equation written outside kinematics.
 KNOWN_FINDINGS: dict[str, str] = {
-    "private: reconkin.path -> reconkin.ik.targets._check_task": "path checks a task "
-        "through the IK's private checker (tasks as objects will own it)",
-    "private: reconkin.path -> reconkin.ik.targets._constants": "path reads the IK's "
-        "private constants",
     "layer: reconkin.gkm -> reconkin.gkm.geometry_file": "the gkm package re-exports its "
         "geometry file parser (I/O) beside the unified model",
 }

@@ -47,8 +47,8 @@ def test_import_reconkin_does_not_import_sympy():
 
 
 @pytest.mark.parametrize("module", ["model.py", "io.py", "errors.py", "options.py",
-                                    "poses.py", "kernels.py", "kernel_cache.py",
-                                    "engines.py", "api.py", "__init__.py",
+                                    "poses.py", "kernels.py", "native/kernel_cache.py",
+                                    "symbolic/engines.py", "api.py", "__init__.py",
                                     "singularity/measures.py"])
 def test_no_module_level_sympy_import(module):
     """These modules import SymPy (or code generation) only inside functions."""
@@ -72,10 +72,11 @@ def test_model_imports_nothing_above_it():
         tree = ast.parse((SRC / name).read_text(encoding="utf-8"))
         return {node.module for node in ast.walk(tree)
                 if isinstance(node, ast.ImportFrom) and node.level}
-    assert local("model.py") <= {"errors", "options", "joint_types", "values", "display"}
+    assert local("model.py") <= {"errors", "options", "joint_types", "values",
+                                 "support.display"}
     assert local("joint_types.py") <= {"errors", "options"}
     assert local("values.py") <= {"errors", "options", "joint_types"}
-    assert local("display.py") == set()
+    assert local("support/display.py") == set()
 
 
 def test_machine_methods_are_the_api_functions():
