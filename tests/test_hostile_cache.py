@@ -45,7 +45,7 @@ def cache(tmp_path, monkeypatch):
     """An empty cache folder of this test; warnings said afresh."""
     folder = tmp_path / "cache"
     monkeypatch.setenv("RECONKIN_CACHE_DIR", str(folder))
-    monkeypatch.setattr(kernel_cache, "_SAID", set())
+    kernel_cache.forget_warnings()
     kernels.clear_cache()
     compiled.library.cache_clear()
     yield folder
@@ -123,7 +123,7 @@ def test_a_cache_inside_a_folder_others_can_change_is_refused(tmp_path, monkeypa
     parent.mkdir()
     folder = parent / "cache"
     monkeypatch.setenv("RECONKIN_CACHE_DIR", str(folder))
-    monkeypatch.setattr(kernel_cache, "_SAID", set())
+    kernel_cache.forget_warnings()
     assert _answer() == (42, [])
     os.chmod(parent, mode)
     value, said = _answer()
@@ -142,7 +142,7 @@ def test_a_link_to_the_cache_is_checked_where_it_leads(tmp_path, monkeypatch):
     link = tmp_path / "mine"
     link.symlink_to(shared / "cache")
     monkeypatch.setenv("RECONKIN_CACHE_DIR", str(link))
-    monkeypatch.setattr(kernel_cache, "_SAID", set())
+    kernel_cache.forget_warnings()
     value, said = _answer()
     assert value == 42 and len(said) == 1 and str(shared) in said[0] and "refused" in said[0]
 

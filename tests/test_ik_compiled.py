@@ -36,7 +36,7 @@ def _machines():
 
 @pytest.mark.parametrize("m", _machines(), ids=BUILTINS + ["placed"])
 def test_generated_kinematics_equal_the_reference(m):
-    ctx = S._context(m)
+    ctx = S.context(m)
     Q = np.clip(np.random.default_rng(3).uniform(-2, 2, (50, m.n)), ctx.lo, ctx.hi)
     T, J = ctx.compiled.pose_jacobian(Q)
     T_ref = m.fkine_batch(Q, backend="reference")
@@ -53,7 +53,7 @@ def test_compiled_attempts_take_the_python_steps(m, task):
     (allowing one in 60 to part at a decision within rounding), joint values equal to
     rounding where the steps were the same."""
     rng = np.random.default_rng(zlib.crc32(f"{m.name} {task}".encode()))  # every run alike
-    ctx = S._context(m)
+    ctx = S.context(m)
     tol = 1e-6 * ctx.L
     same = 0
     cases = 60
@@ -78,7 +78,7 @@ def test_half_turn_and_antiparallel_branches():
     """The error rows' special branches (a half turn for the pose, opposite tool axes)
     give the Python iteration's first step."""
     m = reconkin.load("pa10-6c")
-    ctx = S._context(m)
+    ctx = S.context(m)
     q0 = [0.3, 0.5, 1.0, 0.2, 0.7, 0.1]
     T0 = m.fkine(q0)
     flip = np.diag([-1.0, 1.0, -1.0, 1.0])                  # a half turn about y
@@ -95,7 +95,7 @@ def test_ikine_backends_agree_and_verify(task):
     m = reconkin.load("five-axis-head-head")
     rng = np.random.default_rng(7)
     lim = m.limits
-    L = S._context(m).L
+    L = S.context(m).L
     for _ in range(20):
         q = rng.uniform(np.maximum(lim[:, 0], -2), np.minimum(lim[:, 1], 2))
         T = m.fkine(q)
@@ -124,7 +124,7 @@ def test_source_depends_on_the_number_of_joints_only():
     and a hostile name changes nothing."""
     m = reconkin.load("pa10-6c")
     evil = dataclasses.replace(m, name='x"; system("touch /tmp/pwned"); /*')
-    assert S._context(evil).compiled.lib is S._context(m).compiled.lib
+    assert S.context(evil).compiled.lib is S.context(m).compiled.lib
     src = compiled.source(6)
     assert src == compiled.source(6) and src != compiled.source(5)
     assert "pwned" not in src and src.isascii()

@@ -17,7 +17,7 @@ import pytest
 import reconkin
 from reconkin import MachineError
 from reconkin.ik import ikine, ikine_batch
-from reconkin.ik import solver as S
+from reconkin import kernels
 from reconkin.ik.compiled import MAX_JOINTS
 
 HEAD = 'name = "long"\nlength_unit = "mm"\nangle_unit = "deg"\n'
@@ -83,7 +83,7 @@ def test_path_of_a_machine_beyond_the_compiled_solver(tmp_path):
 
 
 def test_auto_warns_once_and_c_still_refuses(monkeypatch):
-    monkeypatch.setattr(S, "_NO_SOLVER", set())
+    kernels.clear_cache()             # what the process could not build is forgotten too
     m = reconkin.loads(HEAD + JOINT * LONG)
     T = m.fkine(np.full(LONG, 0.1))
     with pytest.raises(MachineError, match=f"takes 1 to {MAX_JOINTS} joints"):

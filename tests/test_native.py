@@ -80,7 +80,7 @@ def test_an_unwritable_cache(fresh, monkeypatch):
     blocker = fresh / "file"
     blocker.write_text("")
     monkeypatch.setenv("RECONKIN_CACHE_DIR", str(blocker / "cache"))
-    monkeypatch.setattr(kernel_cache, "_SAID", set())
+    kernel_cache.forget_warnings()
     m = reconkin.load("pa10-6c")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -39,7 +39,7 @@ from .errors import MachineError
 from .frames import placement_arrays
 from .model import MachineModel
 
-__all__ = ["Compiled", "compiled", "CACHE_SIZE", "PARTS", "forget"]
+__all__ = ["Compiled", "compiled", "CACHE_SIZE", "PARTS", "forget", "on_forget"]
 
 #: How many machines' compiled states the cache keeps (the least recently used is
 #: dropped first).
@@ -204,12 +204,25 @@ def _drop(state: Compiled) -> None:
     state._ids.clear()
 
 
+#: What else a module of the process keeps of compiled states (:func:`on_forget`).
+_HOOKS: list = []
+
+
+def on_forget(hook: Callable[[], None]) -> None:
+    """Have :func:`forget` call ``hook()`` too: for what a module keeps per process
+    beside the compiled states (what it said once, what it could not build)."""
+    _HOOKS.append(hook)
+
+
 def forget() -> None:
-    """Drop every compiled state of this process (each is made again when used)."""
+    """Drop every compiled state of this process (each is made again when used), and
+    what the modules keep beside them (:func:`on_forget`)."""
     with _lock:
         _BY_CONTENT.clear()
         _BY_ID.clear()
         _STATE.clear()
+    for hook in _HOOKS:
+        hook()
 
 
 def _after_fork() -> None:

@@ -160,13 +160,16 @@ def cached_kernels() -> int:
 
 
 def clear_cache() -> None:
-    """Forget every kernel of this process (the compiled libraries on disk stay)."""
+    """Forget every kernel and every machine's compiled state of this process, and
+    which warnings about them were given (the compiled libraries on disk stay)."""
     global _generation
     from . import native
+    from .native.kernel_cache import forget_warnings
     with _lock:
         forget()                              # every machine's compiled state too
         _KERNELS.clear()
         native.clear()
+        forget_warnings()
         _generation += 1
 
 

@@ -80,7 +80,7 @@ from .reasons import explain
 from .results import IKBatch, IKSolution, Residual
 from .seeds import DEFAULT_SEEDS
 from .solver import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _batch_backend,
-                     _context, _solve, _solve_one)
+                     context, _solve, _solve_one)
 from .targets import (ORTHONORMAL_TOL, TASKS, _check_one, _check_q0, _positive,
                       check_targets, limits_of, solver_constants)
 
@@ -118,7 +118,7 @@ def solver_backend(machine: Machine, backend: str = "auto") -> str:
     >>> solver_backend(reconkin.load("pa10-6c"), "reference")
     'reference'
     """
-    return _batch_backend(_context(machine),
+    return _batch_backend(context(machine),
                           check_option("backend", backend, ("auto",) + BACKENDS))
 
 def _options(machine, tol_position, tol_angle, max_iterations, restarts, seeds):
@@ -220,7 +220,7 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
                                f"ikine_batch for several targets")
         Tt = Ts[0]
     _options(machine, tol_position, tol_angle, max_iterations, restarts, seeds)
-    ctx = _context(machine)
+    ctx = context(machine)
     backend = _batch_backend(ctx, check_option("backend", backend, IK_BACKENDS))
     if q0 is None:
         Q0 = None

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..support.display import one_line
 from ..errors import BuildError, MachineError
-from ..compiled_state import compiled
+from ..compiled_state import compiled, on_forget
 from ..model import MachineModel as Machine
 from ..tasks import Task, task_of
 from . import seeds as _seeds
@@ -69,7 +69,7 @@ class _Context:
 _LOCK = threading.RLock()
 
 
-def _context(machine: Machine) -> _Context:
+def context(machine: Machine) -> _Context:
     """The :class:`_Context` of ``machine``, kept in its compiled state
     (:func:`reconkin.compiled`), made once by one thread."""
     return compiled(machine).part("ik", lambda: _Context(machine))
@@ -124,7 +124,7 @@ def _solve_one(machine: Machine, Tt: np.ndarray, q0: np.ndarray | None, task: st
     random joint values; returns q, success, iterations, position and angle
     residuals and the number of attempts. ``backend``: ``"c"`` runs each attempt in
     the compiled solver, ``"reference"`` the Python iteration with N = 1."""
-    ctx = _context(machine)
+    ctx = context(machine)
     t = task_of(task)
     tol_p = _tolerance(ctx, tol_position)
     compiled = ctx.compiled if backend == "c" else None
@@ -240,8 +240,10 @@ def _batch_backend(ctx: _Context, backend: str) -> str:
 
 
 #: Numbers of joints whose compiled solver could not be built or loaded in this
-#: process (:func:`_batch_backend`).
+#: process (:func:`_batch_backend`); forgotten with the compiled states
+#: (:func:`reconkin.kernels.clear_cache`).
 _NO_SOLVER: set = set()
+on_forget(_NO_SOLVER.clear)
 
 
 def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray | None, task: str,
@@ -252,7 +254,7 @@ def _solve(machine: Machine, Tt: np.ndarray, Q0: np.ndarray | None, task: str,
     batches of the rows not yet solved, from the next-nearest seeds, then random
     joint values. Returns q, success, iterations, position and angle residuals, and
     the attempts of each row."""
-    ctx = _context(machine)
+    ctx = context(machine)
     task = task_of(task)
     tol_p = _tolerance(ctx, tol_position)
     rng = np.random.default_rng(seed)

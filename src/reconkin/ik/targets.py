@@ -13,7 +13,7 @@ from ..errors import MachineError
 from ..compiled_state import compiled
 from ..model import MachineModel as Machine, real_numbers
 from ..options import short_repr
-from ..tasks import TASKS as _TASKS, check_task
+from ..tasks import TASKS as _TASKS
 
 __all__ = ["TASKS", "ORTHONORMAL_TOL", "check_targets", "limits_of"]
 

@@ -63,7 +63,7 @@ from ..errors import BuildError
 
 __all__ = ["DEFAULT_CFLAGS", "CC_TIMEOUT", "CC_TIMEOUT_PER_MB", "VERSION_TIMEOUT",
            "cache_dir", "find_compiler", "compiler_flags", "compiler_timeout",
-           "opened_library", "Opened"]
+           "opened_library", "Opened", "forget_warnings"]
 
 _SAID: set = set()                       # warnings given in this process
 _lock = threading.Lock()
@@ -121,6 +121,13 @@ def cache_dir() -> Path:
 
 
 # --- the cache folder ------------------------------------------------------------------
+
+def forget_warnings() -> None:
+    """Forget which warnings were given (each is given once per process): the next
+    problem with the cache or the compiler is said again."""
+    with _lock:
+        _SAID.clear()
+
 
 def _say(text: str) -> None:
     """One warning line, once per process."""
