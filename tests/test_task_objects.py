@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 
 import reconkin
-from reconkin import gkm, tasks
+from reconkin import tasks
 from reconkin.errors import MachineError
 from reconkin.frames import rotation_between_of
 from reconkin.ik import compiled, ikine, ikine_batch
+from test_ik_compiled import _placed
 
 
 def _axis_error(alg, R, p, Rt, pt):
@@ -35,15 +36,6 @@ AXIS = tasks.Task(
 def axis(monkeypatch):
     monkeypatch.setitem(tasks.REGISTRY, AXIS.name, AXIS)
     return AXIS.name
-
-
-def _placed():
-    """A machine with a base and a tool frame, T joints and limits."""
-    m = gkm.concrete_machine("T90.R90.T0.R-90.R90.R90", "pa10-modules")
-    text = reconkin.dumps(m).replace("[[joints]]", "[base]\nxyz = [10, -20, 30]\n"
-                                     "rpy = [5, -10, 20]\n\n[tool]\nxyz = [3, 4, 120]\n"
-                                     "rpy = [0, 30, 0]\n\n[[joints]]", 1)
-    return reconkin.loads(text)
 
 
 def _q(m, rng):

@@ -40,6 +40,7 @@ import threading
 import time
 from importlib import import_module
 
+from ..support.display import describe_exit
 from ..errors import MachineError
 from .jobs import (ENVIRONMENT_ERRORS, JOBS, Job, environment_failure, failure_record,
                    job_failure, job_of, not_run, run_task)
@@ -62,25 +63,6 @@ _CHILD = ("import sys; from reconkin.catalogue.worker import _child_main; "
 class StartFailure(MachineError):
     """A worker process that did not start: it died, did not say it was ready in time,
     answered something else, or died before it read its first task."""
-
-
-def describe_exit(status: int | None) -> str:
-    """How a child ended, from its ``returncode``: ``"was killed by signal 9 (SIGKILL)"``.
-
-    Examples
-    --------
-    >>> describe_exit(-9), describe_exit(1)
-    ('was killed by signal 9 (SIGKILL)', 'exited with status 1')
-    """
-    if status is None:
-        return "stopped"
-    if status < 0:
-        try:
-            name = f" ({signal.Signals(-status).name})"
-        except ValueError:
-            name = ""
-        return f"was killed by signal {-status}{name}"
-    return f"exited with status {status}"
 
 
 def _die_with_parent(parent: int) -> None:

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Sequence
 
 __all__ = ["Table", "Tabular", "Records", "one_line", "figure_text", "number",
-           "machine_repr", "machine_table", "MAX_ROWS"]
+           "machine_repr", "machine_table", "MAX_ROWS", "describe_exit"]
 
 #: Rows shown of a long table: the first and last halves, a line saying how many
 #: were left out between them.
@@ -298,3 +298,23 @@ def machine_table(machine) -> Table:
     title = (f"{one_line(machine.name, 80)}: {joints} {machine.types}, "
              f"{'standard' if written is None else 'modified'} DH")
     return Table(title, [header[c] for c in order], rows, notes, max_rows=10 ** 6)
+
+
+def describe_exit(status: int | None) -> str:
+    """How a child ended, from its ``returncode``: ``"was killed by signal 9 (SIGKILL)"``.
+
+    Examples
+    --------
+    >>> describe_exit(-9), describe_exit(1)
+    ('was killed by signal 9 (SIGKILL)', 'exited with status 1')
+    """
+    if status is None:
+        return "stopped"
+    if status < 0:
+        try:
+            import signal
+            name = f" ({signal.Signals(-status).name})"
+        except ValueError:
+            name = ""
+        return f"was killed by signal {-status}{name}"
+    return f"exited with status {status}"

@@ -27,6 +27,7 @@ import sys
 import tempfile
 from typing import Any
 
+from ..support.display import describe_exit
 from ..errors import InternalError, MachineError
 
 __all__ = ["PassServer", "JOBS", "serve"]
@@ -62,15 +63,7 @@ def _answer(job: str, request: dict) -> list:
 
 def _ended(status: int) -> str:
     """Why a pass's process ended without an answer, from its wait status."""
-    if os.WIFSIGNALED(status):
-        import signal
-        number = os.WTERMSIG(status)
-        try:
-            name = f" ({signal.Signals(number).name})"
-        except ValueError:
-            name = ""
-        return f"was killed by signal {number}{name}"
-    return f"exited with status {os.WEXITSTATUS(status)}"
+    return describe_exit(os.waitstatus_to_exitcode(status))
 
 
 def serve(job: str) -> None:
