@@ -26,8 +26,8 @@ reference at a few random poses before it is used (:func:`verify_kernel`).
 
 **The auto policy.** The first call loads the machine's compiled kernels when they
 are on disk (:func:`reconkin.native.from_disk`: at once, a few milliseconds). When they
-are not, once a machine object has done :data:`HOT_WORK` of reference work (about
-4,000 single calls or 50,000 batch rows), ``auto`` starts their build in the background
+are not, once a machine (with every machine equal to it) has done :data:`HOT_WORK`
+of reference work (about 4,000 single calls or 50,000 batch rows), ``auto`` starts their build in the background
 and answers with the reference until they are loaded; from then on every call of the
 process uses them (and a later process loads them from disk at its first call). No call waits for the compiler, except a batch of at least
 :data:`WAIT_ROWS` rows, which the reference would take longer to answer.
@@ -198,7 +198,7 @@ def auto_kernel(machine: Machine, method: str, frame: str) -> Kernel | None:
     return kernel
 
 
-#: The reference work (in µs, roughly) a machine object is given before ``auto``
+#: The reference work (in µs, roughly) a machine is given before ``auto``
 #: starts building its compiled kernels: about 4,000 single calls or a batch of
 #: 50,000 rows. A machine used a few times (one of many in a loop, a test) never
 #: costs a compiler run; one used more gets the compiled path.
@@ -210,7 +210,7 @@ SINGLE_WORK, ROW_WORK = 12, 1
 def _hot_library(machine: Machine, local: dict, work: int):
     """The machine's compiled library when it is loaded or on disk (loaded at once:
     :func:`reconkin.native.from_disk`); else None, after adding
-    ``work`` to what the machine object has done and, past :data:`HOT_WORK`,
+    ``work`` to what the machine has done and, past :data:`HOT_WORK`,
     starting the library's build (or load from disk) in the background."""
     from . import native
     lib = native.from_disk(machine)
@@ -332,7 +332,7 @@ WAIT_ROWS = 1_000_000
 def batch_backend(machine: Machine, rows: int = 0) -> str:
     """The backend ``backend="auto"`` uses now for a batch of ``rows``: ``"c"`` when
     the machine's compiled kernels are loaded (or on disk), ``"reference"`` while
-    they are built in the background (started once the machine object has done
+    they are built in the background (started once the machine has done
     :data:`HOT_WORK` of reference work; ``"c"``, after waiting for the build, from
     :data:`WAIT_ROWS` rows), ``"reference"`` without a C compiler (the generated
     ``"numpy"`` kernels only when asked for: they need SymPy). A build that fails

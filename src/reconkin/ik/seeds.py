@@ -1,7 +1,7 @@
 """The seed table: start values of the inverse kinematics nearest to a target.
 
-Per machine object (and table size K), K joint vectors are drawn once with a fixed
-seed (:data:`TABLE_SEED`) uniformly within the limits (R joints without limits in ±π,
+Per machine (kept in its compiled state) and table size K, K joint vectors are drawn
+once with a fixed seed (:data:`TABLE_SEED`) uniformly within the limits (R joints without limits in ±π,
 T joints without limits in ±L, as the random restarts), and their tool poses are
 computed once (no code generated per machine). A target starts from the seed whose pose is
 nearest to it, in the solver's own measure of error::

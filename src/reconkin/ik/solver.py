@@ -27,7 +27,8 @@ __all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS"]
 
 
 class _Context:
-    """What the solver needs of one machine, computed once per machine object."""
+    """What the solver needs of one machine, computed once and kept in its compiled
+    state (:func:`context`)."""
 
     def __init__(self, machine: Machine) -> None:
         from ..transforms import joint_weights
