@@ -106,9 +106,8 @@ class CKernel(Kernel):
                     if v == ((kind, None, None) if kind == "fkine" else (kind, method, frame)))
         self = cls._blank(kind, None if kind == "fkine" else method,
                           None if kind == "fkine" else frame, machine.n)
-        from .symbolic.opcount import compiled
-        self.counts = compiled(lib.counts[name])
-        self.operations = self.counts.total
+        self._counts = lib.counts[name]
+        self.operations = int(self._counts["total"])
         self.library_path = lib.path
         self.source = lib.path.with_suffix(".c")
         self._lib, self._name = lib, name
@@ -116,6 +115,13 @@ class CKernel(Kernel):
         self._one = lib.one[name]
         self._fast = getattr(lib.extension, name, None) if lib.extension is not None else None
         return self
+
+    @property
+    def counts(self):
+        """The operation counts of the kernel's C
+        (:func:`reconkin.symbolic.opcount.compiled`)."""
+        from .symbolic.opcount import compiled
+        return compiled(self._counts)
 
     def record_checked(self) -> None:
         """Note in its library that this kernel agreed with the reference

@@ -153,7 +153,8 @@ class NativeLibrary:
         from .kernel_cache import find_compiler
         from .kernel_index import indexed_library
         flags = _python_flags()
-        with indexed_library(quick_key(machine, find_compiler(), flags)) as found:
+        quick = quick_key(machine, find_compiler(), flags)
+        with indexed_library(quick) as found:
             info = None if found is None else _index_info(found[1], found[0].path)
             if info is None:
                 return None
@@ -162,7 +163,7 @@ class NativeLibrary:
             self.path = found[0].path
             self._load(found[0], info[0], flags)
             self.checked = info[2]
-            self._quick = quick_key(machine, find_compiler(), flags)
+            self._quick = quick
             self._info = {"module": info[0], "counts": info[1],
                           "checked": sorted(info[2]), "digest": _digest(self.path)}
         return self
