@@ -130,7 +130,10 @@ class Machine(MachineModel):
         >>> reconkin.load("cnc-fig1b").fkine([0] * 6).shape
         (4, 4)
         """
-        fast = (_STATE.get(id(self)) or compiled(self)).fast_fkine
+        try:                                  # the identity fast path of compiled()
+            fast = _STATE[id(self)].fast_fkine
+        except KeyError:
+            fast = compiled(self).fast_fkine
         if fast is not None:                  # the compiled kernel (no base or tool)
             T = fast(q)
             if T is not None:
@@ -223,7 +226,10 @@ class Machine(MachineModel):
         (6, 6)
         """
         if backend == "auto" and method == "vector" and frame == "base" and task == "pose":
-            fast = (_STATE.get(id(self)) or compiled(self)).fast_jacobian
+            try:                              # the identity fast path of compiled()
+                fast = _STATE[id(self)].fast_jacobian
+            except KeyError:
+                fast = compiled(self).fast_jacobian
             if fast is not None:              # the compiled kernel (no base or tool)
                 J = fast(q)
                 if J is not None:
@@ -292,7 +298,7 @@ class Machine(MachineModel):
         0.0
         """
         if task is None and length is None:
-            fast = measures.fast_measures(self)
+            fast = self._fast_measures()
             if fast:                           # the compiled kernel, one pose
                 w = fast[0].manip(q, fast[1])
                 if w is not None:
@@ -313,12 +319,21 @@ class Machine(MachineModel):
         inf
         """
         if task is None and length is None:
-            fast = measures.fast_measures(self)
+            fast = self._fast_measures()
             if fast:                           # the compiled kernel, one pose
                 k = fast[0].cond(q, fast[1], fast[2])
                 if k is not None:
                     return k
         return measures.condition_number(self, q, length=length, task=task)
+
+    def _fast_measures(self) -> "tuple | None":
+        """:func:`reconkin.singularity.measures.fast_measures`, found by identity
+        first (the fast path of :func:`reconkin.compiled`)."""
+        try:
+            fast = _STATE[id(self)].fast_measures
+        except KeyError:
+            fast = None
+        return fast if fast is not None else measures.fast_measures(self)
 
     def sigma_min(self, q, *, length: float | None = None, task: str | None = None):
         """Smallest singular value of the scaled (task) Jacobian; ``task`` as for
