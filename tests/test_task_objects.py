@@ -5,6 +5,8 @@ kinematics; an unknown task name is still one clear error."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -106,3 +108,18 @@ def test_an_unknown_task_is_one_line(axis):
                               "position, tool-axis, axis")
     with pytest.raises(MachineError, match="exists already"):
         tasks.register(AXIS)
+
+
+@pytest.mark.skipif(not compiled.available(), reason="no C compiler")
+def test_a_task_registered_after_the_solver_was_made_is_solved_right(monkeypatch):
+    """The compiled solver of a machine made before a task was registered is built
+    again for it, and the task's code goes to the library that knows it (never a
+    false success from another task's error)."""
+    m = dataclasses.replace(_placed(), name="solver made first")
+    rng = np.random.default_rng(8)
+    T = m.fkine(_q(m, rng))
+    assert ikine(m, T, backend="c").success                  # the solver, standard tasks
+    monkeypatch.setitem(tasks.REGISTRY, AXIS.name, AXIS)
+    sol = ikine(m, T, task=AXIS.name, backend="c")
+    assert sol.success
+    assert np.abs(m.fkine(sol.q)[:3, 2] - T[:3, 2]).max() <= 1e-5

@@ -113,21 +113,29 @@ class Solver:
         """The library for the tasks of :data:`reconkin.tasks.REGISTRY` now, and the
         codes of their names."""
         tasks = tuple(REGISTRY.values())
-        if tasks == tuple(REGISTRY[t] for t in TASKS):
-            self.lib = library(self.n)
-        else:
-            self.lib = library(self.n, tasks)
-        self.codes = {t.name: k for k, t in enumerate(tasks)}
+        lib = library(self.n) if tasks == tuple(REGISTRY[t] for t in TASKS) else \
+            library(self.n, tasks)
+        # one assignment: a library and the codes of its tasks are always read together
+        self._current = (lib, {t.name: k for k, t in enumerate(tasks)})
 
-    def _code(self, task: str) -> int:
-        """The code of ``task``, the library built again for a task registered since."""
-        code = self.codes.get(task)
+    @property
+    def lib(self) -> ctypes.CDLL:
+        """The library in use (its kinematics serve every task)."""
+        return self._current[0]
+
+    def _code(self, task: str) -> tuple:
+        """``(library, code)`` for ``task``: the library built again, with every task
+        of :data:`reconkin.tasks.REGISTRY`, for a task registered since it was made.
+        The code is only ever passed to the library it was read with."""
+        lib, codes = self._current
+        code = codes.get(task)
         if code is None:
             with _LOAD_LOCK:
-                if task not in self.codes:
+                if task not in self._current[1]:
                     self._load()
-            code = self.codes[task]
-        return code
+                lib, codes = self._current
+            code = codes[task]
+        return lib, code
 
     def attempt(self, q: list, Tt: np.ndarray, task: str, tol_p: float, tol_a: float,
                 max_iterations: int) -> tuple:
@@ -137,8 +145,8 @@ class Solver:
         s.q[:] = q
         s.T[:] = Tt.ravel()
         qa, Ta, oa = s.addr
-        self.lib.rk_attempts(self._block, 1, Ta, qa, oa, self._code(task),
-                             max_iterations, tol_p, tol_a)
+        lib, code = self._code(task)
+        lib.rk_attempts(self._block, 1, Ta, qa, oa, code, max_iterations, tol_p, tol_a)
         ok, it, pos, ang, E = s.out.tolist()
         return s.q.tolist(), ok == 1.0, int(it), pos, ang, E
 
@@ -150,9 +158,9 @@ class Solver:
         q = np.array(Q, dtype=float, order="C", copy=True)
         N = len(q)
         out = np.empty((N, 5))
-        self.lib.rk_attempts(self._block, N, Tt.ctypes.data, q.ctypes.data,
-                             out.ctypes.data, self._code(task), max_iterations, tol_p,
-                             tol_a)
+        lib, code = self._code(task)
+        lib.rk_attempts(self._block, N, Tt.ctypes.data, q.ctypes.data, out.ctypes.data,
+                        code, max_iterations, tol_p, tol_a)
         return (q, out[:, 0] == 1.0, out[:, 1].astype(int), out[:, 2].copy(),
                 out[:, 3].copy(), out[:, 4].copy())
 
@@ -165,9 +173,9 @@ class Solver:
         T = np.ascontiguousarray(Tt, dtype=float)
         q = np.empty(self.n)
         out = np.empty(6)
-        self.lib.rk_restarts(self._block, T.ctypes.data, len(S), S.ctypes.data,
-                             q.ctypes.data, out.ctypes.data, self._code(task),
-                             max_iterations, tol_p, tol_a)
+        lib, code = self._code(task)
+        lib.rk_restarts(self._block, T.ctypes.data, len(S), S.ctypes.data, q.ctypes.data,
+                        out.ctypes.data, code, max_iterations, tol_p, tol_a)
         ok, it, pos, ang, E, used = out.tolist()
         return q, ok == 1.0, int(it), pos, ang, E, int(used)
 
