@@ -50,9 +50,10 @@ CACHE_SIZE = 256
 #: :mod:`reconkin.kernels`), ``scales`` (the
 #: measures' Jacobian scales), ``ik`` (the solver context), ``seeds`` (the seed
 #: tables), ``constants`` (the solver's limits and scales), ``reach``, ``free``
-#: (the machine without limits).
+#: (the machine without limits), ``labels`` (how :func:`reconkin.ik.all.labels`
+#: names its branches).
 PARTS = ("kernels", "scales", "ik", "seeds", "constants", "reach",
-         "free")
+         "free", "labels")
 
 _UNSET = object()
 

@@ -37,14 +37,15 @@ from .toolpoint import place, task_jacobian
 if TYPE_CHECKING:  # pragma: no cover
     import sympy
 
-    from .ik import IKBatch, IKSolution
+    from .ik import IKBatch, IKSolution, IKSolutions, IKSolutionsBatch
 
 __all__ = ["Machine", "METHOD_NAMES"]
 
 #: The public methods of :class:`Machine` beyond its data.
 METHOD_NAMES = ("fkine", "fkine_all", "fkine_batch", "jacobian", "jacobian_batch",
                 "manipulability", "condition_number", "sigma_min", "singular_values",
-                "symbolic_fkine", "symbolic_jacobian", "ikine", "ikine_batch", "plot",
+                "symbolic_fkine", "symbolic_jacobian", "ikine", "ikine_batch", "ikine_all",
+                "ikine_all_batch", "plot",
                 "to_convention", "to_urdf", "to_rtb", "to_pinocchio")
 
 
@@ -419,6 +420,33 @@ class Machine(MachineModel):
         """
         from .ik import ikine_batch
         return ikine_batch(self, Ts, q0=q0, task=task, **options)
+
+    def ikine_all(self, T, task: str = "pose", *, within_limits: bool = True,
+                  **options) -> "IKSolutions":
+        """Every solution found of ``T`` (4×4): :func:`reconkin.ik.ikine_all`.
+
+        Examples
+        --------
+        >>> import reconkin; m = reconkin.load("pa10-6c")
+        >>> sols = m.ikine_all(m.fkine([0.3, 0.5, 1.0, 0.2, 0.7, 0.1]))
+        >>> len(sols.q), sols.method, sorted(sols.branch)[:3]
+        (8, 'numeric', ['LDF', 'LDN', 'LUF'])
+        """
+        from .ik import ikine_all
+        return ikine_all(self, T, task, within_limits=within_limits, **options)
+
+    def ikine_all_batch(self, Ts, task: str = "pose", *, within_limits: bool = True,
+                        **options) -> "IKSolutionsBatch":
+        """:meth:`ikine_all` of N targets: :func:`reconkin.ik.ikine_all_batch`.
+
+        Examples
+        --------
+        >>> import reconkin; m = reconkin.load("cnc-fig1b")
+        >>> m.ikine_all_batch(m.fkine_batch([[1, 2, 3, 0.1, 0.2, 0.3]] * 2)).count.tolist()
+        [2, 2]
+        """
+        from .ik import ikine_all_batch
+        return ikine_all_batch(self, Ts, task, within_limits=within_limits, **options)
 
     # --- pictures -------------------------------------------------------------------
 

@@ -77,7 +77,8 @@ from ..options import BACKENDS, check_option
 from ..support import memory
 from ..tasks import check_task
 from .reasons import explain
-from .results import IKBatch, IKSolution, Residual
+from .all import DEFAULT_STARTS, ikine_all, ikine_all_batch
+from .results import IKBatch, IKSolution, IKSolutions, IKSolutionsBatch, Residual
 from .seeds import DEFAULT_SEEDS
 from .solver import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _batch_backend,
                      context, _solve, _solve_one)
@@ -88,6 +89,8 @@ from .targets import (ORTHONORMAL_TOL, TASKS, _check_one, _check_q0, _positive,
 IK_BACKENDS = ("auto", "c", "reference")
 
 __all__ = ["TASKS", "IKSolution", "IKBatch", "Residual", "ikine", "ikine_batch",
+           "IKSolutions", "IKSolutionsBatch", "ikine_all", "ikine_all_batch",
+           "DEFAULT_STARTS",
            "solver_backend", "check_targets",
            "ORTHONORMAL_TOL", "DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS", "DEFAULT_SEEDS",
            "limits_of"]

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..support.display import Table, Tabular, number
 
-__all__ = ["Residual", "IKSolution", "IKBatch"]
+__all__ = ["Residual", "IKSolution", "IKBatch", "IKSolutions", "IKSolutionsBatch"]
 
 # --- results ---------------------------------------------------------------------
 
@@ -94,3 +94,72 @@ class IKBatch(Tabular):
                              "residual angle [rad]", "q"), rows)
 
 
+
+
+@dataclass(frozen=True)
+class IKSolutions(Tabular):
+    """The result of :func:`reconkin.ik.ikine_all`: every solution found of one target.
+
+    Attributes
+    ----------
+    q : ndarray, shape (k, n)
+        The solutions (rad for R joints, length unit for T joints), sorted.
+    branch : tuple of str, length k
+        A short distinct label per solution (:func:`reconkin.ik.all.labels`).
+    method : str
+        ``"numeric"``: the solver from many starts (it may miss a solution).
+    singular : str or None
+        None, or one line when the target lies on a singular set (infinitely many
+        solutions): the joints that are free together and a sample solution.
+    """
+
+    q: np.ndarray
+    branch: tuple
+    method: str
+    singular: str | None
+
+    def __len__(self) -> int:
+        return len(self.branch)
+
+    def _table(self) -> Table:
+        """One row per solution (``str()``, notebooks)."""
+        title = f"IK solutions: {len(self)} ({self.method})"
+        if self.singular:
+            title += f"; {self.singular}"
+        return Table(title, ("branch", "q"),
+                     [(b, ", ".join(number(v, 6) for v in q))
+                      for b, q in zip(self.branch, self.q)])
+
+
+@dataclass(frozen=True)
+class IKSolutionsBatch(Tabular):
+    """The result of :func:`reconkin.ik.ikine_all_batch`: every solution found of each
+    of N targets.
+
+    Attributes
+    ----------
+    q : ndarray, shape (N, K, n)
+        Target i's solutions in ``q[i, :count[i]]``, NaN after them (K: the most
+        solutions of a target).
+    count : ndarray of int, shape (N,)
+    branch : ndarray of str, shape (N, K)
+        Labels as in :class:`IKSolutions`, ``""`` after the last solution.
+    method : str
+    singular : tuple of (str or None), length N
+    """
+
+    q: np.ndarray
+    count: np.ndarray
+    branch: np.ndarray
+    method: str
+    singular: tuple
+
+    def __len__(self) -> int:
+        return len(self.count)
+
+    def _table(self) -> Table:
+        """One row per target (``str()``, notebooks)."""
+        rows = [(str(i), str(int(c)), " ".join(self.branch[i, :c]),
+                 self.singular[i] or "") for i, c in enumerate(self.count)]
+        return Table(f"IK solutions of {len(self)} targets ({self.method})",
+                     ("target", "solutions", "branches", "singular"), rows)

@@ -1,0 +1,337 @@
+"""Every solution of a target: the numeric solver from many starts, verified and
+deduplicated, with the wraps of the R joints that turn more than once and a label
+per configuration.
+
+Method (``method="numeric"``): for each target, one attempt of the solver of
+:func:`reconkin.ik.ikine` from each of ``starts`` start values, all the targets' attempts
+in one batch call (the compiled solver when there is one): the ``starts // 2``
+seeds of the table nearest to the target (:mod:`reconkin.ik.seeds`) and as many
+spread ones (a fixed sample of the table, the same for every target). The converged
+attempts are polished (a second attempt from each with 1000 times tighter
+tolerances, kept when it converges), verified against the forward kinematics of the
+reference kernels (a solution whose residual exceeds the tolerances is dropped) and
+deduplicated: two solutions are the same when every joint differs by at most
+``tol_distinct`` (rad for R joints, compared modulo 2π; T joints in units of the
+characteristic length L). An R joint whose range spans more than one turn then
+contributes each value ``q + 2πk`` within its range as its own solution; an R joint
+without limits is returned in (−π, π]. The method may miss a solution that none of
+the starts converges to (see docs/ik.md for the measured rates).
+
+Labels (:func:`labels`), one short string per solution, formed by the first rule
+that applies:
+
+* a 6R arm with a spherical wrist (a₄ = a₅ = d₅ = 0): shoulder ``R``/``L`` (the
+  wrist centre on the side of frame 1's x axis, or the other side), elbow ``U``/``D``
+  (joint 3's axis above or below the line from joint 2's axis to the wrist centre,
+  "above" along joint 1's axis), wrist ``N``/``F`` (sin q5 ≥ 0 or < 0): ``"RUN"``;
+* a machine with two R joints in the tool-axis task (a 5-axis machine): ``A+``,
+  ``A-`` or ``A0`` by the sign of the tilt axis, the R joint at whose value 0 the
+  tool axis lies on the other rotary axis (the pole), whatever its letter;
+* otherwise one ``+``/``-`` per R joint, the sign of sin q (``"+-+"``).
+
+A label that names more than one solution of a target (the wraps, or two solutions
+the rule does not tell apart) gets a counter from the second on: ``"RUN"``,
+``"RUN.2"``.
+
+When the task Jacobian (scaled, as :func:`reconkin.singularity.measures.singular_values`)
+loses rank at the solutions (σ_min ≤ ``tol_singular``), the target lies on a
+singular set with infinitely many solutions: ``singular`` says which joints move
+along it (the right singular vector of σ_min) and gives one solution as a sample.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..compiled_state import compiled
+from ..errors import MachineError
+from ..model import MachineModel as Machine
+from ..tasks import check_task, task_error_batch, task_of
+from ..toolpoint import tool_pose_jacobian
+from . import seeds as _seeds
+from .constants import DEFAULT_MAX_ITERATIONS
+from .reasons import _without_limits
+from .results import IKSolutions, IKSolutionsBatch
+from .solver import _attempts, _batch_backend, _tolerance, context
+from .targets import _positive, check_targets
+
+__all__ = ["ikine_all", "ikine_all_batch", "labels", "DEFAULT_STARTS"]
+
+#: Start values per target (half the nearest seeds, half spread ones).
+DEFAULT_STARTS = 64
+#: Seeds of the table the starts are drawn from.
+_TABLE = _seeds.DEFAULT_SEEDS
+_TWO_PI = 2 * math.pi
+
+
+def ikine_all(machine: Machine, T, task: str = "pose", *, within_limits: bool = True,
+              starts: int = DEFAULT_STARTS, tol_position: float | None = None,
+              tol_angle: float = 1e-6, tol_distinct: float = 1e-3,
+              tol_singular: float = 1e-4, max_iterations: int = DEFAULT_MAX_ITERATIONS,
+              backend: str = "auto") -> IKSolutions:
+    """Every solution found of the target ``T`` (4×4): see the module docstring.
+
+    Parameters
+    ----------
+    machine : Machine
+    T : array_like, shape (4, 4)
+        The target in the world frame.
+    task : {"pose", "position", "tool-axis"}
+    within_limits : bool, default True
+        Only solutions within the joint limits; False: the limits dropped.
+    starts : int, default DEFAULT_STARTS (64)
+        Attempts per target.
+    tol_position, tol_angle, max_iterations
+        As for :func:`reconkin.ik.ikine` (``tol_position`` default 1e-6 × L).
+    tol_distinct : float, default 1e-3
+        Largest joint difference (rad; T joints in units of L) of the same solution.
+    tol_singular : float, default 1e-4
+        σ_min of the scaled task Jacobian at or below which the target is singular.
+    backend : {"auto", "c", "numpy", "reference"}
+        Where the attempts run, as for :func:`reconkin.ik.ikine_batch`.
+
+    Returns
+    -------
+    IKSolutions
+
+    Raises
+    ------
+    MachineError
+        T not one finite 4×4 homogeneous transform, an unknown task, a bad option.
+    """
+    Tt, single = check_targets(T)
+    if not single:
+        raise MachineError(f"T must have shape (4, 4), got {np.shape(T)}; use "
+                           f"ikine_all_batch for several targets")
+    return _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle,
+                      tol_distinct, tol_singular, max_iterations, backend)[0]
+
+
+def ikine_all_batch(machine: Machine, Ts, task: str = "pose", *,
+                    within_limits: bool = True, starts: int = DEFAULT_STARTS,
+                    tol_position: float | None = None, tol_angle: float = 1e-6,
+                    tol_distinct: float = 1e-3, tol_singular: float = 1e-4,
+                    max_iterations: int = DEFAULT_MAX_ITERATIONS,
+                    backend: str = "auto") -> IKSolutionsBatch:
+    """:func:`ikine_all` for N targets ``Ts`` (N, 4, 4): all their attempts in one
+    batch call. Options as for :func:`ikine_all`.
+
+    Returns
+    -------
+    IKSolutionsBatch
+        ``q`` (N, K, n) NaN-padded (K the most solutions of a target), ``count``
+        (N,), ``branch`` (N, K) with ``""`` padding, ``singular`` (N,).
+    """
+    Tt, single = check_targets(Ts, "Ts")
+    if single:
+        raise MachineError(f"Ts must have shape (N, 4, 4), got {np.shape(Ts)}; use "
+                           f"ikine_all for one target")
+    sols = _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle,
+                      tol_distinct, tol_singular, max_iterations, backend)
+    K = max([len(s.branch) for s in sols], default=0)
+    q = np.full((len(sols), K, machine.n), np.nan)
+    branch = np.full((len(sols), K), "", dtype=object)
+    for i, s in enumerate(sols):
+        q[i, :len(s.branch)] = s.q
+        branch[i, :len(s.branch)] = s.branch
+    return IKSolutionsBatch(q, np.array([len(s.branch) for s in sols], dtype=int),
+                            branch.astype(str),
+                            "numeric", tuple(s.singular for s in sols))
+
+
+def _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle,
+               tol_distinct, tol_singular, max_iterations, backend) -> list:
+    """The :class:`IKSolutions` of each target of ``Tt`` (N, 4, 4)."""
+    task = check_task(task)
+    _positive(starts, "starts", integer=True)
+    _positive(tol_angle, "tol_angle")
+    _positive(tol_distinct, "tol_distinct")
+    _positive(tol_singular, "tol_singular", zero=True)
+    _positive(max_iterations, "max_iterations", integer=True)
+    if tol_position is not None:
+        _positive(tol_position, "tol_position")
+    solver = machine if within_limits else _without_limits(machine)
+    ctx = context(solver)
+    from ..options import BACKENDS, check_option
+    backend = _batch_backend(ctx, check_option("backend", backend, ("auto",) + BACKENDS))
+    t = task_of(task)
+    tol_p = _tolerance(ctx, tol_position)
+    N = len(Tt)
+    if N == 0:
+        return []
+    Q0 = _starts(solver, ctx, Tt, t, starts, backend)            # (N, S, n)
+    S = Q0.shape[1]
+    Trep = np.repeat(Tt, S, axis=0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        q, ok = _attempts(ctx, Trep, Q0.reshape(N * S, -1), t, tol_p, tol_angle,
+                          max_iterations, backend)[:2]
+        rows = np.flatnonzero(ok)
+        if rows.size:
+            fine = _attempts(ctx, Trep[rows], q[rows], t, tol_p * 1e-3, tol_angle * 1e-3,
+                             max_iterations, backend)
+            q[rows[fine[1]]] = fine[0][fine[1]]
+    F, J = tool_pose_jacobian(solver, q[rows], task, "reference")
+    err = task_error_batch(F, Trep[rows], task)
+    good = _within(err, tol_p, tol_angle) & _inside(ctx, q[rows])
+    rows, J = rows[good], J[good]
+    scale = np.ones(J.shape[1:])
+    scale[:3] /= ctx.L
+    sigma, null = _smallest(J * scale * ctx.col_scale)
+    out = []
+    target = rows // S
+    for i in range(N):
+        mine = np.flatnonzero(target == i)
+        keep = _distinct(ctx, q[rows[mine]], tol_distinct)
+        Qi = _wraps(ctx, q[rows[mine[keep]]])
+        Qi = Qi[np.lexsort(Qi.T[::-1])] if len(Qi) else Qi
+        out.append(IKSolutions(Qi, labels(machine, Qi, task), "numeric",
+                               _singular(sigma[mine[keep]], null[mine[keep]],
+                                         q[rows[mine[keep]]], tol_singular)))
+    return out
+
+
+def _starts(machine, ctx, Tt, t, starts: int, backend: str) -> np.ndarray:
+    """Start values (N, S, n): the ``starts - starts // 2`` nearest seeds of each
+    target and ``starts // 2`` spread ones (every so many of the table)."""
+    tab = _seeds.table(machine, _TABLE, ctx, backend)
+    near = starts - starts // 2
+    idx = tab.nearest_batch(Tt, t, near)
+    spread = np.arange(starts // 2) * (tab.K // max(starts // 2, 1))
+    Q = np.concatenate([tab.Q[idx], np.broadcast_to(tab.Q[spread],
+                                                    (len(Tt), len(spread), ctx.n))], 1)
+    return Q
+
+
+def _within(err: np.ndarray, tol_p: float, tol_a: float) -> np.ndarray:
+    pos = np.linalg.norm(err[:, :3], axis=1) <= tol_p
+    if err.shape[1] == 3:
+        return pos
+    return pos & (np.linalg.norm(err[:, 3:], axis=1) <= tol_a)
+
+
+def _inside(ctx, Q: np.ndarray) -> np.ndarray:
+    return ((Q >= ctx.lo) & (Q <= ctx.hi)).all(axis=1)
+
+
+def _smallest(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """σ_min and its right singular vector (the joint motion it belongs to) of each
+    scaled task Jacobian (K, rows, n)."""
+    if not len(J):
+        return np.zeros(0), np.zeros((0, J.shape[2]))
+    _, s, Vt = np.linalg.svd(J)
+    return s[:, -1], Vt[:, -1]
+
+
+def _difference(ctx, A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Scaled joint differences of the rows of ``A`` from ``b``, R joints modulo 2π."""
+    d = A - b
+    d[:, ctx.rot] = np.abs(np.remainder(d[:, ctx.rot] + math.pi, _TWO_PI) - math.pi)
+    return np.abs(d) / ctx.col_scale
+
+
+def _distinct(ctx, Q: np.ndarray, tol: float) -> list:
+    """Indices of the rows of ``Q`` that differ from every earlier kept one."""
+    keep: list = []
+    for k in range(len(Q)):
+        if not keep or (_difference(ctx, Q[keep], Q[k]).max(axis=1) > tol).all():
+            keep.append(k)
+    return keep
+
+
+def _wraps(ctx, Q: np.ndarray) -> np.ndarray:
+    """Each solution with each value ``q + 2πk`` within the range of the R joints
+    whose range spans more than a turn; R joints without limits into (−π, π]."""
+    Q = Q.copy()
+    for j in ctx.free_list:
+        Q[:, j] = math.pi - np.remainder(math.pi - Q[:, j], _TWO_PI)
+    span = ctx.hi - ctx.lo
+    for j in np.flatnonzero(ctx.rot & np.isfinite(span) & (span > _TWO_PI)):
+        lo, hi = ctx.lo[j], ctx.hi[j]
+        base = lo + np.remainder(Q[:, j] - lo, _TWO_PI)     # the lowest value in range
+        copies = []
+        for k in range(int(span[j] // _TWO_PI) + 1):
+            v = base + k * _TWO_PI
+            ok = v <= hi
+            C = Q[ok].copy()
+            C[:, j] = v[ok]
+            copies.append(C)
+        Q = np.concatenate(copies)
+    return Q
+
+
+def _singular(sigma: np.ndarray, null: np.ndarray, Q: np.ndarray, tol: float):
+    """One line when the solutions are singular (σ_min ≤ tol at one of them), else
+    None."""
+    low = np.flatnonzero(sigma <= tol)
+    if not low.size:
+        return None
+    k = low[0]
+    v = null[k] / np.abs(null[k]).max()
+    free = [f"q{j + 1}" for j in np.flatnonzero(np.abs(v) > 0.1)]
+    motion = " ".join(f"{v[j]:+.3g} q{j + 1}" for j in np.flatnonzero(np.abs(v) > 0.1))
+    sample = ", ".join(f"{x:.6g}" for x in Q[k])
+    return (f"singular target (sigma_min {sigma[k]:.2g} of the scaled task Jacobian): "
+            f"{', '.join(free)} free together (direction {motion}); infinitely many "
+            f"solutions, e.g. q = [{sample}]")
+
+
+# --- labels ----------------------------------------------------------------------
+
+def labels(machine: Machine, Q: np.ndarray, task: str = "pose") -> tuple:
+    """The branch label of each solution (row of ``Q``), distinct (module docstring).
+
+    Examples
+    --------
+    >>> import numpy as np, reconkin
+    >>> m = reconkin.load("pa10-6c")
+    >>> labels(m, np.array([[0.3, 0.5, 1.0, 0.2, 0.7, 0.1], [0.3, 0.5, 1.0, 0.2, -0.7, 0.1]]))
+    ('RUN', 'RUF')
+    """
+    kind, tilt = compiled(machine).part("labels", lambda: _label_kind(machine))
+    if kind == "arm":
+        raw = [_arm_label(machine, q) for q in Q]
+    elif kind == "five-axis" and check_task(task) == "tool-axis":
+        raw = ["A0" if q[tilt] == 0 else ("A+" if q[tilt] > 0 else "A-") for q in Q]
+    else:
+        rot = [j for j, row in enumerate(machine.dh) if row.rot]
+        raw = ["".join("+" if math.sin(q[j]) >= 0 else "-" for j in rot) for q in Q]
+    seen: dict = {}
+    out = []
+    for name in raw:
+        seen[name] = seen.get(name, 0) + 1
+        out.append(name if seen[name] == 1 else f"{name}.{seen[name]}")
+    return tuple(out)
+
+
+def _label_kind(machine: Machine) -> tuple:
+    """``("arm", None)``, ``("five-axis", tilt joint)`` or ``("generic", None)``."""
+    j = machine.joints
+    rot = [k for k, row in enumerate(machine.dh) if row.rot]
+    if (machine.n == 6 and len(rot) == 6 and j[3].a == 0 and j[4].a == 0
+            and j[4].d == 0):
+        return "arm", None
+    if len(rot) == 2:
+        lo, hi = machine.limits[:, 0], machine.limits[:, 1]
+        q = np.clip(np.zeros(machine.n), lo, hi)
+        for tilt, other in (rot, rot[::-1]):
+            a, b = q.copy(), q.copy()
+            a[tilt] = b[tilt] = 0.0
+            b[other] = a[other] + 1.0
+            za, zb = machine.fkine(a)[:3, 2], machine.fkine(b)[:3, 2]
+            if np.abs(za - zb).max() < 1e-9:
+                return "five-axis", tilt
+    return "generic", None
+
+
+def _arm_label(machine: Machine, q: np.ndarray) -> str:
+    F = machine.fkine_all(q)
+    o0, z0, x1 = F[0, :3, 3], F[0, :3, 2], F[1, :3, 0]
+    s, e, w = F[1, :3, 3], F[2, :3, 3], F[4, :3, 3]
+    shoulder = "R" if np.dot(w - o0, x1) >= 0 else "L"
+    u = w - s
+    v = (e - s) - np.dot(e - s, u) / max(np.dot(u, u), 1e-300) * u
+    elbow = "U" if np.dot(v, z0) >= 0 else "D"
+    wrist = "N" if math.sin(q[4]) >= 0 else "F"
+    return shoulder + elbow + wrist
