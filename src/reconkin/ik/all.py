@@ -64,6 +64,11 @@ DEFAULT_STARTS = 64
 #: Seeds of the table the starts are drawn from.
 _TABLE = _seeds.DEFAULT_SEEDS
 _TWO_PI = 2 * math.pi
+#: A joint is free on a singular set when its entry of the null direction is above
+#: this fraction of the largest.
+_FREE = 0.1
+#: |sin q| (or |q| of a tilt axis) at or below which a label's sign is ``0``.
+_ZERO = 1e-6
 
 
 def ikine_all(machine: Machine, T, task: str = "pose", *, within_limits: bool = True,
@@ -179,16 +184,17 @@ def _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle
     scale = np.ones(J.shape[1:])
     scale[:3] /= ctx.L
     sigma, null = _smallest(J * scale * ctx.col_scale)
+    free = (sigma <= tol_singular)[:, None] & (np.abs(null) > _FREE * np.abs(null).max(
+        axis=1, initial=0.0)[:, None])
     out = []
     target = rows // S
     for i in range(N):
         mine = np.flatnonzero(target == i)
-        keep = _distinct(ctx, q[rows[mine]], tol_distinct)
-        Qi = _wraps(ctx, q[rows[mine[keep]]])
+        mine = mine[_distinct(ctx, q[rows[mine]], free[mine], tol_distinct)]
+        Qi = _wraps(ctx, q[rows[mine]], free[mine])
         Qi = Qi[np.lexsort(Qi.T[::-1])] if len(Qi) else Qi
         out.append(IKSolutions(Qi, labels(machine, Qi, task), "numeric",
-                               _singular(sigma[mine[keep]], null[mine[keep]],
-                                         q[rows[mine[keep]]], tol_singular)))
+                               _singular(sigma[mine], free[mine], q[rows[mine]])))
     return out
 
 
@@ -231,18 +237,26 @@ def _difference(ctx, A: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.abs(d) / ctx.col_scale
 
 
-def _distinct(ctx, Q: np.ndarray, tol: float) -> list:
-    """Indices of the rows of ``Q`` that differ from every earlier kept one."""
+def _distinct(ctx, Q: np.ndarray, free: np.ndarray, tol: float) -> list:
+    """Indices of the rows of ``Q`` that differ from every earlier kept one; two rows
+    with the same free joints (``free``, on a singular set) are the same when their
+    other joints agree (points of one set of solutions)."""
     keep: list = []
     for k in range(len(Q)):
-        if not keep or (_difference(ctx, Q[keep], Q[k]).max(axis=1) > tol).all():
-            keep.append(k)
+        if keep:
+            d = _difference(ctx, Q[keep], Q[k])
+            d[:, free[k]] = 0.0
+            same = (free[keep] == free[k]).all(axis=1) & (d.max(axis=1) <= tol)
+            if same.any():
+                continue
+        keep.append(k)
     return keep
 
 
-def _wraps(ctx, Q: np.ndarray) -> np.ndarray:
+def _wraps(ctx, Q: np.ndarray, free: np.ndarray) -> np.ndarray:
     """Each solution with each value ``q + 2πk`` within the range of the R joints
-    whose range spans more than a turn; R joints without limits into (−π, π]."""
+    whose range spans more than a turn (once for a joint ``free`` on a singular set:
+    its other values are on the same set); R joints without limits into (−π, π]."""
     Q = Q.copy()
     for j in ctx.free_list:
         Q[:, j] = math.pi - np.remainder(math.pi - Q[:, j], _TWO_PI)
@@ -250,31 +264,31 @@ def _wraps(ctx, Q: np.ndarray) -> np.ndarray:
     for j in np.flatnonzero(ctx.rot & np.isfinite(span) & (span > _TWO_PI)):
         lo, hi = ctx.lo[j], ctx.hi[j]
         base = lo + np.remainder(Q[:, j] - lo, _TWO_PI)     # the lowest value in range
-        copies = []
+        base = np.where(free[:, j], Q[:, j], base)
+        copies, flags = [], []
         for k in range(int(span[j] // _TWO_PI) + 1):
             v = base + k * _TWO_PI
-            ok = v <= hi
+            ok = (v <= hi) & ((k == 0) | ~free[:, j])
             C = Q[ok].copy()
             C[:, j] = v[ok]
             copies.append(C)
-        Q = np.concatenate(copies)
+            flags.append(free[ok])
+        Q, free = np.concatenate(copies), np.concatenate(flags)
     return Q
 
 
-def _singular(sigma: np.ndarray, null: np.ndarray, Q: np.ndarray, tol: float):
-    """One line when the solutions are singular (σ_min ≤ tol at one of them), else
+def _singular(sigma: np.ndarray, free: np.ndarray, Q: np.ndarray):
+    """One line when solutions lie on a singular set (``free``: its joints), else
     None."""
-    low = np.flatnonzero(sigma <= tol)
+    low = np.flatnonzero(free.any(axis=1))
     if not low.size:
         return None
     k = low[0]
-    v = null[k] / np.abs(null[k]).max()
-    free = [f"q{j + 1}" for j in np.flatnonzero(np.abs(v) > 0.1)]
-    motion = " ".join(f"{v[j]:+.3g} q{j + 1}" for j in np.flatnonzero(np.abs(v) > 0.1))
+    names = [f"q{j + 1}" for j in np.flatnonzero(free[k])]
+    which = names[0] + " is" if len(names) == 1 else ", ".join(names) + " are"
     sample = ", ".join(f"{x:.6g}" for x in Q[k])
     return (f"singular target (sigma_min {sigma[k]:.2g} of the scaled task Jacobian): "
-            f"{', '.join(free)} free together (direction {motion}); infinitely many "
-            f"solutions, e.g. q = [{sample}]")
+            f"{which} free (infinitely many solutions), e.g. q = [{sample}]")
 
 
 # --- labels ----------------------------------------------------------------------
@@ -293,10 +307,10 @@ def labels(machine: Machine, Q: np.ndarray, task: str = "pose") -> tuple:
     if kind == "arm":
         raw = [_arm_label(machine, q) for q in Q]
     elif kind == "five-axis" and check_task(task) == "tool-axis":
-        raw = ["A0" if q[tilt] == 0 else ("A+" if q[tilt] > 0 else "A-") for q in Q]
+        raw = ["A" + _sign(q[tilt]) for q in Q]
     else:
         rot = [j for j, row in enumerate(machine.dh) if row.rot]
-        raw = ["".join("+" if math.sin(q[j]) >= 0 else "-" for j in rot) for q in Q]
+        raw = ["".join(_sign(math.sin(q[j])) for j in rot) for q in Q]
     seen: dict = {}
     out = []
     for name in raw:
@@ -333,5 +347,9 @@ def _arm_label(machine: Machine, q: np.ndarray) -> str:
     u = w - s
     v = (e - s) - np.dot(e - s, u) / max(np.dot(u, u), 1e-300) * u
     elbow = "U" if np.dot(v, z0) >= 0 else "D"
-    wrist = "N" if math.sin(q[4]) >= 0 else "F"
+    wrist = {"+": "N", "-": "F", "0": "0"}[_sign(math.sin(q[4]))]
     return shoulder + elbow + wrist
+
+
+def _sign(x: float) -> str:
+    return "0" if abs(x) <= _ZERO else ("+" if x > 0 else "-")
