@@ -88,7 +88,7 @@ def test_no_duplicates_and_distinct_labels(solved):
 
 def test_the_generating_configuration_is_found(solved):
     m, task, Q, Ts, r = solved
-    found = [np.nanmin(_separation(m, r.q[i, :r.count[i]], Q[i:i + 1])) < 1e-5
+    found = [_separation(m, r.q[i, :r.count[i]], Q[i:i + 1]).min(initial=np.inf) < 1e-5
              for i in range(len(Q))]
     rate = float(np.mean(found))
     assert rate >= 0.95, f"{m.name}: generating configuration found for {rate:.0%}"

@@ -3,19 +3,23 @@ deduplicated, with the wraps of the R joints that turn more than once and a labe
 per configuration.
 
 Method (``method="numeric"``): for each target, one attempt of the solver of
-:func:`reconkin.ik.ikine` from each of ``starts`` start values, all the targets' attempts
-in one batch call (the compiled solver when there is one): the ``starts // 2``
-seeds of the table nearest to the target (:mod:`reconkin.ik.seeds`) and as many
-spread ones (a fixed sample of the table, the same for every target). The converged
-attempts are polished (a second attempt from each with 1000 times tighter
+:func:`reconkin.ik.ikine` from each of ``starts`` start values, all the targets'
+attempts in one batch call (the compiled solver when there is one): the ``starts -
+starts // 2`` seeds of the table nearest to the target (:mod:`reconkin.ik.seeds`)
+and ``starts // 2`` spread ones (a fixed sample of the table, the same for every
+target). The attempts run on the machine with its limits removed (the clipping at
+a limit would stop an attempt on its way to a solution near that limit); the
+converged ones are polished (a second attempt from each with 1000 times tighter
 tolerances, kept when it converges), verified against the forward kinematics of the
 reference kernels (a solution whose residual exceeds the tolerances is dropped) and
 deduplicated: two solutions are the same when every joint differs by at most
 ``tol_distinct`` (rad for R joints, compared modulo 2π; T joints in units of the
-characteristic length L). An R joint whose range spans more than one turn then
-contributes each value ``q + 2πk`` within its range as its own solution; an R joint
-without limits is returned in (−π, π]. The method may miss a solution that none of
-the starts converges to (see docs/ik.md for the measured rates).
+characteristic length L). Each is then placed within the limits
+(``within_limits=True``): an R joint at each value ``q + 2πk`` within its range (a
+range that spans more than one turn gives several solutions: the wraps), a
+solution with a joint that cannot be within its range dropped; an R joint without
+limits is returned in (−π, π]. The method may miss a solution that none of the
+starts converges to (see docs/ik.md for the measured rates).
 
 Labels (:func:`labels`), one short string per solution, formed by the first rule
 that applies:
@@ -157,8 +161,8 @@ def _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle
     _positive(max_iterations, "max_iterations", integer=True)
     if tol_position is not None:
         _positive(tol_position, "tol_position")
-    solver = machine if within_limits else _without_limits(machine)
-    ctx = context(solver)
+    solver = _without_limits(machine)
+    ctx, limited = context(solver), context(machine)
     from ..options import BACKENDS, check_option
     backend = _batch_backend(ctx, check_option("backend", backend, ("auto",) + BACKENDS))
     t = task_of(task)
@@ -166,7 +170,8 @@ def _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle
     N = len(Tt)
     if N == 0:
         return []
-    Q0 = _starts(solver, ctx, Tt, t, starts, backend)            # (N, S, n)
+    Q0 = (_starts(machine, limited, Tt, t, starts, backend) if within_limits   # (N, S, n)
+          else _starts(solver, ctx, Tt, t, starts, backend))
     S = Q0.shape[1]
     Trep = np.repeat(Tt, S, axis=0)
     with np.errstate(over="ignore", invalid="ignore"):
@@ -178,8 +183,7 @@ def _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle
                              max_iterations, backend)
             q[rows[fine[1]]] = fine[0][fine[1]]
     F, J = tool_pose_jacobian(solver, q[rows], task, "reference")
-    err = task_error_batch(F, Trep[rows], task)
-    good = _within(err, tol_p, tol_angle) & _inside(ctx, q[rows])
+    good = _within(task_error_batch(F, Trep[rows], task), tol_p, tol_angle)
     rows, J = rows[good], J[good]
     scale = np.ones(J.shape[1:])
     scale[:3] /= ctx.L
@@ -191,10 +195,12 @@ def _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle
     for i in range(N):
         mine = np.flatnonzero(target == i)
         mine = mine[_distinct(ctx, q[rows[mine]], free[mine], tol_distinct)]
-        Qi = _wraps(ctx, q[rows[mine]], free[mine])
-        Qi = Qi[np.lexsort(Qi.T[::-1])] if len(Qi) else Qi
+        Qi, Fi, si = _in_range(limited if within_limits else ctx, q[rows[mine]],
+                               free[mine], sigma[mine])
+        order = np.lexsort(Qi.T[::-1]) if len(Qi) else np.arange(0)
+        Qi, Fi, si = Qi[order], Fi[order], si[order]
         out.append(IKSolutions(Qi, labels(machine, Qi, task), "numeric",
-                               _singular(sigma[mine], free[mine], q[rows[mine]])))
+                               _singular(si, Fi, Qi)))
     return out
 
 
@@ -215,10 +221,6 @@ def _within(err: np.ndarray, tol_p: float, tol_a: float) -> np.ndarray:
     if err.shape[1] == 3:
         return pos
     return pos & (np.linalg.norm(err[:, 3:], axis=1) <= tol_a)
-
-
-def _inside(ctx, Q: np.ndarray) -> np.ndarray:
-    return ((Q >= ctx.lo) & (Q <= ctx.hi)).all(axis=1)
 
 
 def _smallest(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -253,40 +255,44 @@ def _distinct(ctx, Q: np.ndarray, free: np.ndarray, tol: float) -> list:
     return keep
 
 
-def _wraps(ctx, Q: np.ndarray, free: np.ndarray) -> np.ndarray:
-    """Each solution with each value ``q + 2πk`` within the range of the R joints
-    whose range spans more than a turn (once for a joint ``free`` on a singular set:
-    its other values are on the same set); R joints without limits into (−π, π]."""
-    Q = Q.copy()
-    for j in ctx.free_list:
-        Q[:, j] = math.pi - np.remainder(math.pi - Q[:, j], _TWO_PI)
-    span = ctx.hi - ctx.lo
-    for j in np.flatnonzero(ctx.rot & np.isfinite(span) & (span > _TWO_PI)):
-        lo, hi = ctx.lo[j], ctx.hi[j]
-        base = lo + np.remainder(Q[:, j] - lo, _TWO_PI)     # the lowest value in range
-        base = np.where(free[:, j], Q[:, j], base)
-        copies, flags = [], []
-        for k in range(int(span[j] // _TWO_PI) + 1):
+def _in_range(ctx, Q: np.ndarray, free: np.ndarray, sigma: np.ndarray) -> tuple:
+    """The solutions ``Q`` (of the machine without limits) within the limits of
+    ``ctx``, with their ``free`` and ``sigma`` rows: each R joint at each value
+    ``q + 2πk`` within its range (one when the range spans at most a turn, or the
+    joint is ``free`` on a singular set, whose other values are on the same set;
+    without limits in (−π, π]); rows with a joint that cannot be within its range
+    dropped."""
+    lo, hi = ctx.lo, ctx.hi
+    for j in np.flatnonzero(ctx.rot):
+        if np.isfinite(lo[j]):
+            base = lo[j] + np.remainder(Q[:, j] - lo[j], _TWO_PI)  # lowest value ≥ lo
+        elif np.isfinite(hi[j]):
+            base = hi[j] - np.remainder(hi[j] - Q[:, j], _TWO_PI)
+        else:
+            base = math.pi - np.remainder(math.pi - Q[:, j], _TWO_PI)
+        turns = int((hi[j] - lo[j]) // _TWO_PI) if np.isfinite(hi[j] - lo[j]) else 0
+        parts = []
+        for k in range(max(turns, 0) + 1):
             v = base + k * _TWO_PI
-            ok = (v <= hi) & ((k == 0) | ~free[:, j])
+            ok = (v <= hi[j]) & ((k == 0) | ~free[:, j])
             C = Q[ok].copy()
             C[:, j] = v[ok]
-            copies.append(C)
-            flags.append(free[ok])
-        Q, free = np.concatenate(copies), np.concatenate(flags)
-    return Q
+            parts.append((C, free[ok], sigma[ok]))
+        Q, free, sigma = (np.concatenate(x) for x in zip(*parts))
+    inside = ((Q >= lo) & (Q <= hi)).all(axis=1)
+    return Q[inside], free[inside], sigma[inside]
 
 
 def _singular(sigma: np.ndarray, free: np.ndarray, Q: np.ndarray):
-    """One line when solutions lie on a singular set (``free``: its joints), else
-    None."""
+    """One line when solutions (rows of ``Q``) lie on a singular set (``free``: its
+    joints), else None."""
     low = np.flatnonzero(free.any(axis=1))
     if not low.size:
         return None
     k = low[0]
     names = [f"q{j + 1}" for j in np.flatnonzero(free[k])]
     which = names[0] + " is" if len(names) == 1 else ", ".join(names) + " are"
-    sample = ", ".join(f"{x:.6g}" for x in Q[k])
+    sample = ", ".join(f"{x:.10g}" for x in Q[k])
     return (f"singular target (sigma_min {sigma[k]:.2g} of the scaled task Jacobian): "
             f"{which} free (infinitely many solutions), e.g. q = [{sample}]")
 
