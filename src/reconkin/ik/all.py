@@ -49,11 +49,14 @@ import math
 
 import numpy as np
 
+from ..algebra import ARRAY
 from ..compiled_state import compiled
 from ..errors import MachineError
 from ..model import MachineModel as Machine
 from ..tasks import check_task, task_error_batch, task_of
+from ..kinematics import chain
 from ..toolpoint import tool_pose_jacobian
+from ..transforms import numeric_links
 from . import seeds as _seeds
 from .constants import DEFAULT_MAX_ITERATIONS
 from .reasons import _without_limits
@@ -178,30 +181,39 @@ def _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle
         q, ok = _attempts(ctx, Trep, Q0.reshape(N * S, -1), t, tol_p, tol_angle,
                           max_iterations, backend)[:2]
         rows = np.flatnonzero(ok)
+        rows = rows[_coarse(ctx, q[rows], rows // S, tol_distinct)]     # one per cell
         if rows.size:
             fine = _attempts(ctx, Trep[rows], q[rows], t, tol_p * 1e-3, tol_angle * 1e-3,
                              max_iterations, backend)
             q[rows[fine[1]]] = fine[0][fine[1]]
     F, J = tool_pose_jacobian(solver, q[rows], task, "reference")
     good = _within(task_error_batch(F, Trep[rows], task), tol_p, tol_angle)
-    rows, J = rows[good], J[good]
-    scale = np.ones(J.shape[1:])
-    scale[:3] /= ctx.L
-    sigma, null = _smallest(J * scale * ctx.col_scale)
-    free = (sigma <= tol_singular)[:, None] & (np.abs(null) > _FREE * np.abs(null).max(
-        axis=1, initial=0.0)[:, None])
-    out = []
-    target = rows // S
-    for i in range(N):
-        mine = np.flatnonzero(target == i)
-        mine = mine[_distinct(ctx, q[rows[mine]], free[mine], tol_distinct)]
-        Qi, Fi, si = _in_range(limited if within_limits else ctx, q[rows[mine]],
-                               free[mine], sigma[mine])
+    rows = rows[good]
+    sigma, free = _free_joints(ctx, J[good], tol_singular)
+    bounds = np.searchsorted(rows // S, np.arange(N + 1))      # rows of each target
+    box = limited if within_limits else ctx
+    found = []
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        mine = a + _distinct(ctx, q[rows[a:b]], free[a:b], tol_distinct)
+        Qi, Fi, si = _in_range(box, q[rows[mine]], free[mine], sigma[mine])
         order = np.lexsort(Qi.T[::-1]) if len(Qi) else np.arange(0)
-        Qi, Fi, si = Qi[order], Fi[order], si[order]
-        out.append(IKSolutions(Qi, labels(machine, Qi, task), "numeric",
-                               _singular(si, Fi, Qi)))
-    return out
+        found.append((Qi[order], Fi[order], si[order]))
+    group = np.repeat(np.arange(N), [len(f[0]) for f in found])
+    names = labels(machine, np.concatenate([f[0] for f in found]), task, group)
+    ends = np.cumsum([0] + [len(f[0]) for f in found])
+    return [IKSolutions(Qi, names[ends[i]:ends[i + 1]], "numeric", _singular(si, Fi, Qi))
+            for i, (Qi, Fi, si) in enumerate(found)]
+
+
+def _coarse(ctx, Q: np.ndarray, target: np.ndarray, tol: float) -> np.ndarray:
+    """Indices of the first row of each target in each cell of a grid of side 10 ×
+    ``tol`` (scaled joint units; R joints modulo 2π), in order: a cheap first
+    deduplication (two rows of one solution in neighbouring cells are left to
+    :func:`_distinct`)."""
+    X = Q / ctx.col_scale
+    X[:, ctx.rot] = np.remainder(X[:, ctx.rot], _TWO_PI)
+    keys = np.column_stack([target, np.floor(X / (10 * tol))]).astype(np.int64)
+    return np.sort(np.unique(keys, axis=0, return_index=True)[1])
 
 
 def _starts(machine, ctx, Tt, t, starts: int, backend: str) -> np.ndarray:
@@ -223,36 +235,34 @@ def _within(err: np.ndarray, tol_p: float, tol_a: float) -> np.ndarray:
     return pos & (np.linalg.norm(err[:, 3:], axis=1) <= tol_a)
 
 
-def _smallest(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """σ_min and its right singular vector (the joint motion it belongs to) of each
-    scaled task Jacobian (K, rows, n)."""
+def _free_joints(ctx, J: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """σ_min of each task Jacobian (K, rows, n), scaled as the measures'
+    (:func:`reconkin.singularity.measures.singular_values`), and the joints free on
+    a singular set (K, n): none where σ_min > ``tol``, else those of the right
+    singular vector of σ_min above :data:`_FREE` of its largest entry."""
     if not len(J):
-        return np.zeros(0), np.zeros((0, J.shape[2]))
-    _, s, Vt = np.linalg.svd(J)
-    return s[:, -1], Vt[:, -1]
+        return np.zeros(0), np.zeros((0, ctx.n), dtype=bool)
+    scale = np.ones(J.shape[1:])
+    scale[:3] /= ctx.L
+    _, s, Vt = np.linalg.svd(J * scale * ctx.col_scale)
+    null = np.abs(Vt[:, -1])
+    free = (s[:, -1] <= tol)[:, None] & (null > _FREE * null.max(axis=1)[:, None])
+    return s[:, -1], free
 
 
-def _difference(ctx, A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Scaled joint differences of the rows of ``A`` from ``b``, R joints modulo 2π."""
-    d = A - b
-    d[:, ctx.rot] = np.abs(np.remainder(d[:, ctx.rot] + math.pi, _TWO_PI) - math.pi)
-    return np.abs(d) / ctx.col_scale
-
-
-def _distinct(ctx, Q: np.ndarray, free: np.ndarray, tol: float) -> list:
-    """Indices of the rows of ``Q`` that differ from every earlier kept one; two rows
-    with the same free joints (``free``, on a singular set) are the same when their
-    other joints agree (points of one set of solutions)."""
-    keep: list = []
-    for k in range(len(Q)):
-        if keep:
-            d = _difference(ctx, Q[keep], Q[k])
-            d[:, free[k]] = 0.0
-            same = (free[keep] == free[k]).all(axis=1) & (d.max(axis=1) <= tol)
-            if same.any():
-                continue
-        keep.append(k)
-    return keep
+def _distinct(ctx, Q: np.ndarray, free: np.ndarray, tol: float) -> np.ndarray:
+    """Indices of the rows of ``Q`` that are not the same as an earlier row: every
+    joint within ``tol`` (scaled, R joints modulo 2π); two rows with the same free
+    joints (``free``, on a singular set) are the same when their other joints agree
+    (points of one set of solutions)."""
+    if not len(Q):
+        return np.zeros(0, dtype=np.intp)
+    d = Q[:, None] - Q[None]                              # (k, k, n)
+    d[..., ctx.rot] = np.remainder(d[..., ctx.rot] + math.pi, _TWO_PI) - math.pi
+    d = np.abs(d) / ctx.col_scale
+    d[np.broadcast_to(free[None], d.shape)] = 0.0         # row k's free joints
+    same = (d.max(axis=2, initial=0.0) <= tol) & (free[:, None] == free[None]).all(axis=2)
+    return np.flatnonzero(same.argmax(axis=0) == np.arange(len(Q)))
 
 
 def _in_range(ctx, Q: np.ndarray, free: np.ndarray, sigma: np.ndarray) -> tuple:
@@ -299,8 +309,10 @@ def _singular(sigma: np.ndarray, free: np.ndarray, Q: np.ndarray):
 
 # --- labels ----------------------------------------------------------------------
 
-def labels(machine: Machine, Q: np.ndarray, task: str = "pose") -> tuple:
-    """The branch label of each solution (row of ``Q``), distinct (module docstring).
+def labels(machine: Machine, Q: np.ndarray, task: str = "pose",
+           group: np.ndarray | None = None) -> tuple:
+    """The branch label of each solution (row of ``Q``), distinct within each group
+    (``group``: the target of each row; default all one target; module docstring).
 
     Examples
     --------
@@ -311,17 +323,17 @@ def labels(machine: Machine, Q: np.ndarray, task: str = "pose") -> tuple:
     """
     kind, tilt = compiled(machine).part("labels", lambda: _label_kind(machine))
     if kind == "arm":
-        raw = [_arm_label(machine, q) for q in Q]
+        raw = _arm_labels(machine, Q)
     elif kind == "five-axis" and check_task(task) == "tool-axis":
-        raw = ["A" + _sign(q[tilt]) for q in Q]
+        raw = ["A" + _sign(q[tilt]) for q in Q.tolist()]
     else:
         rot = [j for j, row in enumerate(machine.dh) if row.rot]
-        raw = ["".join(_sign(math.sin(q[j])) for j in rot) for q in Q]
+        raw = ["".join(_sign(math.sin(q[j])) for j in rot) for q in Q.tolist()]
     seen: dict = {}
     out = []
-    for name in raw:
-        seen[name] = seen.get(name, 0) + 1
-        out.append(name if seen[name] == 1 else f"{name}.{seen[name]}")
+    for name, g in zip(raw, [0] * len(raw) if group is None else group.tolist()):
+        count = seen[g, name] = seen.get((g, name), 0) + 1
+        out.append(name if count == 1 else f"{name}.{count}")
     return tuple(out)
 
 
@@ -345,16 +357,27 @@ def _label_kind(machine: Machine) -> tuple:
     return "generic", None
 
 
-def _arm_label(machine: Machine, q: np.ndarray) -> str:
-    F = machine.fkine_all(q)
-    o0, z0, x1 = F[0, :3, 3], F[0, :3, 2], F[1, :3, 0]
-    s, e, w = F[1, :3, 3], F[2, :3, 3], F[4, :3, 3]
-    shoulder = "R" if np.dot(w - o0, x1) >= 0 else "L"
-    u = w - s
-    v = (e - s) - np.dot(e - s, u) / max(np.dot(u, u), 1e-300) * u
-    elbow = "U" if np.dot(v, z0) >= 0 else "D"
-    wrist = {"+": "N", "-": "F", "0": "0"}[_sign(math.sin(q[4]))]
-    return shoulder + elbow + wrist
+def _arm_labels(machine: Machine, Q: np.ndarray) -> list:
+    """Shoulder, elbow and wrist letters of each row of ``Q`` (a 6R arm with a
+    spherical wrist), from the DH frames of all rows at once."""
+    if not len(Q):
+        return []
+    frames = chain(numeric_links(machine, Q.T, ARRAY), ARRAY)
+
+    def origin(k):
+        f = frames[k]
+        return np.array(np.broadcast_arrays(f[3], f[7], f[11], Q[:, 0]))[:3]
+    f1 = frames[1]
+    x1 = np.array(np.broadcast_arrays(f1[0], f1[4], f1[8], Q[:, 0]))[:3]
+    s, e, w = origin(1), origin(2), origin(4)
+    shoulder = (w * x1).sum(axis=0) >= 0                  # frame 0's origin at 0
+    u, r = w - s, e - s
+    along = (r * u).sum(axis=0) / np.maximum((u * u).sum(axis=0), 1e-300)
+    elbow = r[2] - along * u[2] >= 0                      # along joint 1's axis z0
+    wrist = np.sin(Q[:, 4])
+    return [("R" if a else "L") + ("U" if b else "D")
+            + {"+": "N", "-": "F", "0": "0"}[_sign(c)]
+            for a, b, c in zip(shoulder.tolist(), elbow.tolist(), wrist.tolist())]
 
 
 def _sign(x: float) -> str:
