@@ -1,10 +1,13 @@
 """Benchmark of reconkin.ik and reconkin.path: success rates, false successes, timings.
 
 Usage: ``python bench/ik.py [--targets 1000] [--batch 10000] [--path 1000]
-[--machines pa10-6c,...] [--backend auto] [--seeds K]``; prints a Markdown table (the one in
-docs/ik.md), then, when the Robotics Toolbox is installed, its ``ik_LM`` (C++) on the
-PA10 on the same targets. Timings are medians (single calls) or totals divided by the
-count (batch, path).
+[--machines pa10-6c,...] [--backend auto] [--seeds K] [--all-solutions]``; prints a
+Markdown table (the one in docs/ik.md), then, when the Robotics Toolbox is installed, its
+``ik_LM`` (C++) on the PA10 on the same targets. Timings are medians (single calls) or
+totals divided by the count (batch, path). ``--all-solutions`` measures
+``ikine_all`` and ``ikine_all_batch`` instead (every solution of a target: how often the
+generating configuration is among them, how many, the time a pose), against one
+``ik_LM`` solve of the PA10 in the same run.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ import numpy as np
 
 import reconkin
 from reconkin.frames import pose_from_xyzrpy
-from reconkin.ik import ikine, ikine_batch
+from reconkin.ik import ikine, ikine_all, ikine_all_batch, ikine_batch
 from reconkin.path import follow
 from reconkin.poses import sample_poses
 from reconkin.singularity.measures import characteristic_length
@@ -45,33 +48,98 @@ TASKS = {"pa10-6c": ("pose", "position"), "puma560": ("pose", "position"),
          "five-axis-table-table": ("tool-axis",)}
 
 
-def rtb_comparison(targets: int) -> None:
-    """The Robotics Toolbox's ik_LM (C++) on the PA10, same kind of targets."""
+def rtb_pa10(m):
+    """The PA10 as a Robotics Toolbox robot in metres (None without the toolbox)."""
     try:
         import roboticstoolbox as rtb
     except ImportError:
+        return None
+    return rtb.DHRobot([rtb.RevoluteDH(d=j.d / 1000, a=j.a / 1000, alpha=j.alpha_rad,
+                                       offset=j.theta_rad,
+                                       qlim=np.where(np.isfinite(lim), lim, [-np.pi, np.pi]))
+                        for j, lim in zip(m.joints, m.limits)])
+
+
+def rtb_solve(robot, m, T) -> tuple:
+    """One ik_LM solve of ``T`` (mm) from q0 = 0: (seconds, success checked in 10 µm)."""
+    Tm = T.copy()
+    Tm[:3, 3] /= 1000
+    t = time.perf_counter()
+    sol = robot.ik_LM(Tm, q0=np.zeros(6))
+    dt = time.perf_counter() - t
+    return dt, bool(sol.success) and np.allclose(m.fkine(sol.q)[:3, 3], T[:3, 3], atol=1e-2)
+
+
+def rtb_comparison(targets: int) -> None:
+    """The Robotics Toolbox's ik_LM (C++) on the PA10, same kind of targets."""
+    m = reconkin.load("pa10-6c")
+    robot = rtb_pa10(m)
+    if robot is None:
         print("\n(roboticstoolbox not installed: no comparison)")
         return
-    m = reconkin.load("pa10-6c")
-    robot = rtb.DHRobot([rtb.RevoluteDH(d=j.d / 1000, a=j.a / 1000, alpha=j.alpha_rad,
-                                        offset=j.theta_rad,
-                                        qlim=np.where(np.isfinite(lim), lim, [-np.pi, np.pi]))
-                         for j, lim in zip(m.joints, m.limits)])
     Ts = m.fkine_batch(random_q(m, targets, 1))
     times, ok, ours_t, ours_ok = [], 0, [], 0
     for T in Ts:
-        Tm = T.copy()
-        Tm[:3, 3] /= 1000
-        t = time.perf_counter()
-        sol = robot.ik_LM(Tm, q0=np.zeros(6))
-        times.append(time.perf_counter() - t)
-        ok += bool(sol.success) and np.allclose(m.fkine(sol.q)[:3, 3], T[:3, 3], atol=1e-2)
+        dt, good = rtb_solve(robot, m, T)
+        times.append(dt)
+        ok += good
         t = time.perf_counter()
         ours_ok += ikine(m, T).success
         ours_t.append(time.perf_counter() - t)
     print(f"\nPA10 pose, {targets} targets from q0 = 0: roboticstoolbox ik_LM (C++) "
           f"{ok}/{targets} success (checked within 10 µm), median {np.median(times) * 1e6:.0f} µs; reconkin "
           f"ikine {ours_ok}/{targets}, median {np.median(ours_t) * 1e6:.0f} µs")
+
+
+def found_rate(m, Q, r) -> float:
+    """The fraction of targets whose generating configuration (row of Q) is among the
+    solutions (R joints modulo 2π unless their range spans more than a turn)."""
+    span = m.limits[:, 1] - m.limits[:, 0]
+    rot = np.array([j.is_rotational for j in m.joints])
+    mod = rot & ~(np.isfinite(span) & (span > 2 * np.pi))
+    L = characteristic_length(m)
+    hits = 0
+    for i, q in enumerate(Q):
+        d = np.abs(r.q[i, :r.count[i]] - q)
+        d[:, mod] = np.abs(np.remainder(d[:, mod] + np.pi, 2 * np.pi) - np.pi)
+        d[:, ~rot] /= L
+        hits += bool(len(d)) and d.max(axis=1).min() < 1e-5
+    return hits / len(Q)
+
+
+def all_solutions(machines: list, targets: int, batch: int, backend: str) -> None:
+    """ikine_all (median a call) and ikine_all_batch (per pose) against one ik_LM."""
+    print("| machine | task | generating configuration found | mean solutions | "
+          "median µs / ikine_all | µs / pose, ikine_all_batch N |")
+    print("|---|---|---|---|---|---|")
+    for name in machines:
+        m = reconkin.load(name)
+        task = TASKS.get(name, ("pose",))[0]
+        lim = np.where(np.isfinite(m.limits), m.limits, np.sign(m.limits) * np.pi)
+        rng = np.random.default_rng(7)
+        Q = rng.uniform(lim[:, 0], lim[:, 1], (3 * batch, m.n))
+        Q = Q[m.singular_values(Q, task=task)[:, -1] > 0.05][:batch]   # not singular
+        Ts = m.fkine_batch(Q)
+        ikine_all_batch(m, Ts[:2], task=task, backend=backend)      # built here
+        times = []
+        for T in Ts[:targets]:
+            t = time.perf_counter()
+            ikine_all(m, T, task=task, backend=backend)
+            times.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        r = ikine_all_batch(m, Ts, task=task, backend=backend)
+        per_pose = (time.perf_counter() - t) / len(Ts)
+        print(f"| {name} | {task} | {found_rate(m, Q, r):.2%} of {len(Ts)} | "
+              f"{r.count.mean():.2f} | {np.median(times) * 1e6:.0f} | "
+              f"{per_pose * 1e6:.0f} (N={len(Ts)}) |", flush=True)
+    m = reconkin.load("pa10-6c")
+    robot = rtb_pa10(m)
+    if robot is None:
+        print("\n(roboticstoolbox not installed: no ik_LM in this run)")
+        return
+    times = [rtb_solve(robot, m, T)[0] for T in m.fkine_batch(random_q(m, targets, 1))]
+    print(f"\nOne roboticstoolbox ik_LM (C++) solve of the PA10 from q0 = 0 in the same "
+          f"run: median {np.median(times) * 1e6:.0f} µs")
 
 
 def main() -> None:
@@ -83,7 +151,12 @@ def main() -> None:
     p.add_argument("--backend", default="auto")
     p.add_argument("--seeds", type=int, default=None,
                    help="size of the seed table (default reconkin.ik.DEFAULT_SEEDS; 0: none)")
+    p.add_argument("--all-solutions", action="store_true",
+                   help="measure ikine_all and ikine_all_batch instead")
     a = p.parse_args()
+    if a.all_solutions:
+        all_solutions(a.machines.split(","), a.targets, a.batch, a.backend)
+        return
     opt = {} if a.seeds is None else {"seeds": a.seeds}
     print("| machine | task | success (single) | median µs / ikine | false successes "
           "(unreachable) | µs / pose, ikine_batch N | batch success | path of "
