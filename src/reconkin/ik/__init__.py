@@ -77,7 +77,7 @@ from ..options import BACKENDS, check_option
 from ..support import memory
 from ..tasks import check_task
 from .reasons import explain
-from .all import DEFAULT_STARTS, ikine_all, ikine_all_batch
+from .branches import DEFAULT_STARTS, ikine_all, ikine_all_batch
 from .results import IKBatch, IKSolution, IKSolutions, IKSolutionsBatch, Residual
 from .seeds import DEFAULT_SEEDS
 from .solver import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _batch_backend,
