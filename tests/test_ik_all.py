@@ -235,3 +235,27 @@ def test_an_unreachable_target_has_no_solution():
     assert sols.q.shape == (0, 6) and sols.branch == () and sols.singular is None
     r = m.ikine_all_batch(np.stack([T, m.fkine([0.3, 0.5, -1.0, 0.2, 0.7, 0.1])]))
     assert r.count[0] == 0 and r.count[1] >= 1 and r.q.shape[2] == 6
+
+
+def test_the_python_iteration_finds_the_same_solutions():
+    m = reconkin.load("puma560")
+    T = m.fkine([0.3, 0.5, -1.0, 0.2, 0.7, 0.1])
+    a = m.ikine_all(T, within_limits=False, backend="reference")
+    b = m.ikine_all(T, within_limits=False)
+    assert a.branch == b.branch and len(a.branch) == 8
+    np.testing.assert_allclose(a.q, b.q, atol=1e-9)
+
+
+def test_no_targets():
+    m = reconkin.load("puma560")
+    r = m.ikine_all_batch(np.zeros((0, 4, 4)))
+    assert r.q.shape == (0, 0, 6) and r.count.shape == (0,) and r.singular == ()
+
+
+def test_the_results_print_as_tables():
+    m = reconkin.load("pa10-6c")
+    T = m.fkine([0.3, 0.5, 1.0, 0.2, 0.7, 0.1])
+    text = str(m.ikine_all(T))
+    assert text.startswith("IK solutions: 8 (numeric)") and "RUN" in text
+    text = str(m.ikine_all_batch(np.stack([T, T])))
+    assert text.startswith("IK solutions of 2 targets (numeric)") and text.count("RUN") == 2
