@@ -67,7 +67,7 @@ from .targets import _positive, check_targets
 __all__ = ["ikine_all", "ikine_all_batch", "labels", "DEFAULT_STARTS"]
 
 #: Start values per target (half the nearest seeds, half spread ones).
-DEFAULT_STARTS = 64
+DEFAULT_STARTS = 96
 #: Seeds of the table the starts are drawn from.
 _TABLE = _seeds.DEFAULT_SEEDS
 _TWO_PI = 2 * math.pi
@@ -93,7 +93,7 @@ def ikine_all(machine: Machine, T, task: str = "pose", *, within_limits: bool = 
     task : {"pose", "position", "tool-axis"}
     within_limits : bool, default True
         Only solutions within the joint limits; False: the limits dropped.
-    starts : int, default DEFAULT_STARTS (64)
+    starts : int, default DEFAULT_STARTS (96)
         Attempts per target.
     tol_position, tol_angle, max_iterations
         As for :func:`reconkin.ik.ikine` (``tol_position`` default 1e-6 × L).
