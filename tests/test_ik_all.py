@@ -212,6 +212,17 @@ def test_the_pole_of_a_five_axis_machine():
     m = reconkin.load("five-axis-head-head")
     sols = m.ikine_all(m.fkine([100, -50, -200, 0.5, 0.0]), task="tool-axis")
     assert sols.branch == ("A0",) and "q4 is free" in sols.singular
+    m = reconkin.load("five-axis-table-table")           # C turns, X and Y follow
+    sols = m.ikine_all(m.fkine([0.5, 0.0, 100, -50, -200]), task="tool-axis")
+    assert sols.branch == ("A0",) and "q1, q3, q4 are free" in sols.singular
+
+
+def test_a_redundant_task_says_its_solutions_are_samples():
+    m = reconkin.load("cnc-fig1b")
+    T = m.fkine([100, 200, 300, 0.4, 0.7, 0.3])
+    sols = m.ikine_all(T, task="position")
+    assert sols.singular.startswith("redundant: 6 joints for 3 task rows")
+    assert np.allclose(m.fkine_batch(sols.q)[:, :3, 3], T[:3, 3], atol=1e-3)
 
 
 @pytest.mark.parametrize("call, message", [

@@ -37,6 +37,10 @@ A label that names more than one solution of a target (the wraps, or two solutio
 the rule does not tell apart) gets a counter from the second on: ``"RUN"``,
 ``"RUN.2"``.
 
+A machine with more joints than the task has rows (the position task of a 6-axis
+machine) has infinitely many solutions everywhere: the solutions found are samples,
+and ``singular`` says so.
+
 When the task Jacobian (scaled, as :func:`reconkin.singularity.measures.singular_values`)
 loses rank at the solutions (σ_min ≤ ``tol_singular``), the target lies on a
 singular set with infinitely many solutions: ``singular`` says which joints move
@@ -53,7 +57,7 @@ from ..algebra import ARRAY
 from ..compiled_state import compiled
 from ..errors import MachineError
 from ..model import MachineModel as Machine
-from ..tasks import check_task, task_error_batch, task_of
+from ..tasks import check_task, task_error_batch, task_of, task_rows
 from ..kinematics import chain
 from ..toolpoint import tool_pose_jacobian
 from ..transforms import numeric_links
@@ -73,7 +77,7 @@ _TABLE = _seeds.DEFAULT_SEEDS
 _TWO_PI = 2 * math.pi
 #: A joint is free on a singular set when its entry of the null direction is above
 #: this fraction of the largest.
-_FREE = 0.1
+_FREE = 1e-3
 #: |sin q| (or |q| of a tilt axis) at or below which a label's sign is ``0``.
 _ZERO = 1e-6
 
@@ -201,7 +205,12 @@ def _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle
     group = np.repeat(np.arange(N), [len(f[0]) for f in found])
     names = labels(machine, np.concatenate([f[0] for f in found]), task, group)
     ends = np.cumsum([0] + [len(f[0]) for f in found])
-    return [IKSolutions(Qi, names[ends[i]:ends[i + 1]], "numeric", _singular(si, Fi, Qi))
+    dof = task_rows(task)
+    redundant = (f"redundant: {ctx.n} joints for {dof} task rows, infinitely many "
+                 f"solutions (sets of dimension {ctx.n - dof}); these are samples"
+                 if ctx.n > dof else None)
+    return [IKSolutions(Qi, names[ends[i]:ends[i + 1]], "numeric",
+                        redundant or _singular(si, Fi, Qi))
             for i, (Qi, Fi, si) in enumerate(found)]
 
 
@@ -252,16 +261,17 @@ def _free_joints(ctx, J: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray
 
 def _distinct(ctx, Q: np.ndarray, free: np.ndarray, tol: float) -> np.ndarray:
     """Indices of the rows of ``Q`` that are not the same as an earlier row: every
-    joint within ``tol`` (scaled, R joints modulo 2π); two rows with the same free
-    joints (``free``, on a singular set) are the same when their other joints agree
-    (points of one set of solutions)."""
+    joint within ``tol`` (scaled, R joints modulo 2π); two rows on singular sets
+    (``free``: the joints that move along them) are the same when the joints free in
+    neither agree (points of one set of solutions)."""
     if not len(Q):
         return np.zeros(0, dtype=np.intp)
     d = Q[:, None] - Q[None]                              # (k, k, n)
     d[..., ctx.rot] = np.remainder(d[..., ctx.rot] + math.pi, _TWO_PI) - math.pi
     d = np.abs(d) / ctx.col_scale
-    d[np.broadcast_to(free[None], d.shape)] = 0.0         # row k's free joints
-    same = (d.max(axis=2, initial=0.0) <= tol) & (free[:, None] == free[None]).all(axis=2)
+    d[free[:, None] | free[None]] = 0.0                   # free in either row
+    singular = free.any(axis=1)
+    same = (d.max(axis=2, initial=0.0) <= tol) & (singular[:, None] == singular[None])
     return np.flatnonzero(same.argmax(axis=0) == np.arange(len(Q)))
 
 
