@@ -270,3 +270,15 @@ def test_the_results_print_as_tables():
     assert text.startswith("IK solutions: 8 (numeric)") and "RUN" in text
     text = str(m.ikine_all_batch(np.stack([T, T])))
     assert text.startswith("IK solutions of 2 targets (numeric)") and text.count("RUN") == 2
+
+
+def test_chunks_of_targets_give_the_same_answers(monkeypatch):
+    from reconkin.ik import branches
+    m = reconkin.load("puma560")
+    _, Ts = _targets(m, "pose", 12, seed=5)
+    whole = m.ikine_all_batch(Ts)
+    monkeypatch.setattr(branches, "_CHUNK", 5)
+    parts = m.ikine_all_batch(Ts)
+    np.testing.assert_array_equal(whole.count, parts.count)
+    np.testing.assert_array_equal(whole.branch, parts.branch)
+    np.testing.assert_allclose(whole.q, parts.q, atol=1e-9)

@@ -57,6 +57,7 @@ from ..algebra import ARRAY
 from ..compiled_state import compiled
 from ..errors import MachineError
 from ..model import MachineModel as Machine
+from ..options import BACKENDS, check_option
 from ..tasks import check_task, task_error_batch, task_of, task_rows
 from ..kinematics import chain
 from ..toolpoint import tool_pose_jacobian
@@ -75,6 +76,9 @@ DEFAULT_STARTS = 96
 #: Seeds of the table the starts are drawn from.
 _TABLE = _seeds.DEFAULT_SEEDS
 _TWO_PI = 2 * math.pi
+#: Targets solved in one batch call (the attempts of a chunk, starts × chunk rows,
+#: are in memory at once).
+_CHUNK = 512
 #: A joint is free on a singular set when its entry of the null direction is above
 #: this fraction of the largest.
 _FREE = 1e-3
@@ -169,14 +173,21 @@ def _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle
     if tol_position is not None:
         _positive(tol_position, "tol_position")
     solver = _without_limits(machine)
-    ctx, limited = context(solver), context(machine)
-    from ..options import BACKENDS, check_option
+    ctx = context(solver)
     backend = _batch_backend(ctx, check_option("backend", backend, ("auto",) + BACKENDS))
-    t = task_of(task)
-    tol_p = _tolerance(ctx, tol_position)
+    opts = (task_of(task), within_limits, starts, _tolerance(ctx, tol_position), tol_angle,
+            tol_distinct, tol_singular, max_iterations, backend)
+    out: list = []
+    for s in range(0, len(Tt), _CHUNK):
+        out += _solve_chunk(machine, solver, Tt[s:s + _CHUNK], *opts)
+    return out
+
+
+def _solve_chunk(machine, solver, Tt, t, within_limits, starts, tol_p, tol_angle,
+                 tol_distinct, tol_singular, max_iterations, backend) -> list:
+    """:func:`_solve_all` of a chunk of targets: all their attempts in one call."""
+    ctx, limited = context(solver), context(machine)
     N = len(Tt)
-    if N == 0:
-        return []
     Q0 = (_starts(machine, limited, Tt, t, starts, backend) if within_limits   # (N, S, n)
           else _starts(solver, ctx, Tt, t, starts, backend))
     S = Q0.shape[1]
@@ -190,8 +201,8 @@ def _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle
             fine = _attempts(ctx, Trep[rows], q[rows], t, tol_p * 1e-3, tol_angle * 1e-3,
                              max_iterations, backend)
             q[rows[fine[1]]] = fine[0][fine[1]]
-    F, J = tool_pose_jacobian(solver, q[rows], task, "reference")
-    good = _within(task_error_batch(F, Trep[rows], task), tol_p, tol_angle)
+    F, J = tool_pose_jacobian(solver, q[rows], t.name, "reference")
+    good = _within(task_error_batch(F, Trep[rows], t.name), tol_p, tol_angle)
     rows = rows[good]
     sigma, free = _free_joints(ctx, J[good], tol_singular)
     bounds = np.searchsorted(rows // S, np.arange(N + 1))      # rows of each target
@@ -202,13 +213,18 @@ def _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle
         Qi, Fi, si = _in_range(box, q[rows[mine]], free[mine], sigma[mine])
         order = np.lexsort(Qi.T[::-1]) if len(Qi) else np.arange(0)
         found.append((Qi[order], Fi[order], si[order]))
-    group = np.repeat(np.arange(N), [len(f[0]) for f in found])
+    return _results(machine, t.name, found)
+
+
+def _results(machine, task: str, found: list) -> list:
+    """The :class:`IKSolutions` of each target from its (q, free, sigma) rows."""
+    group = np.repeat(np.arange(len(found)), [len(f[0]) for f in found])
     names = labels(machine, np.concatenate([f[0] for f in found]), task, group)
     ends = np.cumsum([0] + [len(f[0]) for f in found])
-    dof = task_rows(task)
-    redundant = (f"redundant: {ctx.n} joints for {dof} task rows, infinitely many "
-                 f"solutions (sets of dimension {ctx.n - dof}); these are samples"
-                 if ctx.n > dof else None)
+    n, dof = machine.n, task_rows(task)
+    redundant = (f"redundant: {n} joints for {dof} task rows, infinitely many "
+                 f"solutions (sets of dimension {n - dof}); these are samples"
+                 if n > dof else None)
     return [IKSolutions(Qi, names[ends[i]:ends[i + 1]], "numeric",
                         redundant or _singular(si, Fi, Qi))
             for i, (Qi, Fi, si) in enumerate(found)]
