@@ -121,6 +121,18 @@ def test_puma_has_eight_solutions_without_limits():
     assert configs == {("LDF", "LDN", "LUF", "LUN", "RDF", "RDN", "RUF", "RUN")}
 
 
+def test_the_puma_labels_are_the_robotics_toolbox_configurations():
+    rtb = pytest.importorskip("roboticstoolbox")
+    puma = rtb.models.DH.Puma560()
+    m = reconkin.load("puma560")
+    sols = m.ikine_all(m.fkine([0.3, 0.5, -1.0, 0.2, 0.7, 0.1]), within_limits=False)
+    for branch, q in zip(sols.branch, sols.q):
+        T = puma.fkine(q)
+        theirs = puma.ikine_a(T, branch.lower()).q
+        assert np.allclose(puma.fkine(theirs).A, T.A, atol=1e-9)
+        assert _separation(m, theirs[None], q[None])[0, 0] < 1e-6, branch
+
+
 def test_labels_of_the_classical_configurations():
     m = reconkin.load("pa10-6c")
     q = np.array([0.3, 0.5, 1.0, 0.2, 0.7, 0.1])

@@ -27,7 +27,9 @@ that applies:
 * a 6R arm with a spherical wrist (a₄ = a₅ = d₅ = 0): shoulder ``R``/``L`` (the
   wrist centre on the side of frame 1's x axis, or the other side), elbow ``U``/``D``
   (joint 3's axis above or below the line from joint 2's axis to the wrist centre,
-  "above" along joint 1's axis), wrist ``N``/``F`` (sin q5 ≥ 0 or < 0): ``"RUN"``;
+  "above" along joint 1's axis), wrist ``N``/``F`` (sin q5 < 0 or > 0, ``0`` on
+  the wrist singularity): ``"RUN"``; for the PUMA 560 these are the configurations
+  ``l``/``r``, ``u``/``d``, ``n``/``f`` of the Robotics Toolbox's ``ikine_a``;
 * a machine with two R joints in the tool-axis task (a 5-axis machine): ``A+``,
   ``A-`` or ``A0`` by the sign of the tilt axis, the R joint at whose value 0 the
   tool axis lies on the other rotary axis (the pole), whatever its letter;
@@ -345,7 +347,7 @@ def labels(machine: Machine, Q: np.ndarray, task: str = "pose",
     >>> import numpy as np, reconkin
     >>> m = reconkin.load("pa10-6c")
     >>> labels(m, np.array([[0.3, 0.5, 1.0, 0.2, 0.7, 0.1], [0.3, 0.5, 1.0, 0.2, -0.7, 0.1]]))
-    ('RUN', 'RUF')
+    ('RUF', 'RUN')
     """
     kind, tilt = compiled(machine).part("labels", lambda: _label_kind(machine))
     if kind == "arm":
@@ -402,7 +404,7 @@ def _arm_labels(machine: Machine, Q: np.ndarray) -> list:
     elbow = r[2] - along * u[2] >= 0                      # along joint 1's axis z0
     wrist = np.sin(Q[:, 4])
     return [("R" if a else "L") + ("U" if b else "D")
-            + {"+": "N", "-": "F", "0": "0"}[_sign(c)]
+            + {"+": "F", "-": "N", "0": "0"}[_sign(c)]
             for a, b, c in zip(shoulder.tolist(), elbow.tolist(), wrist.tolist())]
 
 
