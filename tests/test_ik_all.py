@@ -294,3 +294,35 @@ def test_chunks_of_targets_give_the_same_answers(monkeypatch):
     np.testing.assert_array_equal(whole.count, parts.count)
     np.testing.assert_array_equal(whole.branch, parts.branch)
     np.testing.assert_allclose(whole.q, parts.q, atol=1e-9)
+
+
+XYZ = """
+name = "three slides"
+length_unit = "mm"
+angle_unit = "deg"
+[[joints]]
+type = "T"
+theta = 0
+d = 0
+a = 0
+alpha = 90
+[[joints]]
+type = "T"
+theta = 90
+d = 0
+a = 0
+alpha = 90
+[[joints]]
+type = "T"
+theta = 0
+d = 0
+a = 0
+alpha = 0
+"""
+
+
+def test_a_machine_of_slides_has_one_labelled_solution():
+    m = reconkin.loads(XYZ)
+    sols = m.ikine_all(m.fkine([1.0, 2.0, 3.0]), task="position")
+    assert sols.branch == ("T",) and sols.singular is None
+    np.testing.assert_allclose(sols.q, [[1.0, 2.0, 3.0]], atol=1e-6)

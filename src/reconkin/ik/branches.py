@@ -33,7 +33,8 @@ that applies:
 * a machine with two R joints in the tool-axis task (a 5-axis machine): ``A+``,
   ``A-`` or ``A0`` by the sign of the tilt axis, the R joint at whose value 0 the
   tool axis lies on the other rotary axis (the pole), whatever its letter;
-* otherwise one ``+``/``-`` per R joint, the sign of sin q (``"+-+"``).
+* otherwise one ``+``/``-`` per R joint, the sign of sin q (``"+-+"``; ``"T"`` for a
+  machine of T joints only).
 
 A label that names more than one solution of a target (the wraps, or two solutions
 the rule does not tell apart) gets a counter from the second on: ``"RUN"``,
@@ -356,7 +357,7 @@ def labels(machine: Machine, Q: np.ndarray, task: str = "pose",
         raw = ["A" + _sign(q[tilt]) for q in Q.tolist()]
     else:
         rot = [j for j, row in enumerate(machine.dh) if row.rot]
-        raw = ["".join(_sign(math.sin(q[j])) for j in rot) for q in Q.tolist()]
+        raw = ["".join(_sign(math.sin(q[j])) for j in rot) or "T" for q in Q.tolist()]
     seen: dict = {}
     out = []
     for name, g in zip(raw, [0] * len(raw) if group is None else group.tolist()):
