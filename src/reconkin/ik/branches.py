@@ -3,8 +3,8 @@ deduplicated, with the wraps of the R joints that turn more than once and a labe
 per configuration.
 
 Method (``method="numeric"``): for each target, one attempt of the solver of
-:func:`reconkin.ik.ikine` from each of ``starts`` start values, all the targets'
-attempts in one batch call (the compiled solver when there is one): the ``starts -
+:func:`reconkin.ik.ikine` from each of ``starts`` start values, the attempts of up
+to 512 targets in one batch call (the compiled solver when there is one): the ``starts -
 starts // 2`` seeds of the table nearest to the target (:mod:`reconkin.ik.seeds`)
 and ``starts // 2`` spread ones (a fixed sample of the table, the same for every
 target). The attempts run on the machine with its limits removed (the clipping at
@@ -138,8 +138,8 @@ def ikine_all_batch(machine: Machine, Ts, task: str = "pose", *,
                     tol_distinct: float = 1e-3, tol_singular: float = 1e-4,
                     max_iterations: int = DEFAULT_MAX_ITERATIONS,
                     backend: str = "auto") -> IKSolutionsBatch:
-    """:func:`ikine_all` for N targets ``Ts`` (N, 4, 4): all their attempts in one
-    batch call. Options as for :func:`ikine_all`.
+    """:func:`ikine_all` for N targets ``Ts`` (N, 4, 4): their attempts in batch
+    calls of up to 512 targets. Options as for :func:`ikine_all`.
 
     Returns
     -------
