@@ -1,0 +1,413 @@
+"""Every solution of a target: the numeric solver from many starts, verified and
+deduplicated, with the wraps of the R joints that turn more than once and a label
+per configuration.
+
+Method (``method="numeric"``): for each target, one attempt of the solver of
+:func:`reconkin.ik.ikine` from each of ``starts`` start values, the attempts of up
+to 512 targets in one batch call (the compiled solver when there is one): the ``starts -
+starts // 2`` seeds of the table nearest to the target (:mod:`reconkin.ik.seeds`)
+and ``starts // 2`` spread ones (a fixed sample of the table, the same for every
+target). The attempts run on the machine with its limits removed (the clipping at
+a limit would stop an attempt on its way to a solution near that limit); the
+converged ones are polished (a second attempt from each with 1000 times tighter
+tolerances, kept when it converges), verified against the forward kinematics of the
+reference kernels (a solution whose residual exceeds the tolerances is dropped) and
+deduplicated: two solutions are the same when every joint differs by at most
+``tol_distinct`` (rad for R joints, compared modulo 2π; T joints in units of the
+characteristic length L). Each is then placed within the limits
+(``within_limits=True``): an R joint at each value ``q + 2πk`` within its range (a
+range that spans more than one turn gives several solutions: the wraps), a
+solution with a joint that cannot be within its range dropped; an R joint without
+limits is returned in (−π, π]. The method may miss a solution that none of the
+starts converges to (see docs/ik.md for the measured rates).
+
+Labels (:func:`labels`), one short string per solution, formed by the first rule
+that applies:
+
+* a 6R arm with a spherical wrist (a₄ = a₅ = d₅ = 0): shoulder ``R``/``L`` (the
+  wrist centre on the side of frame 1's x axis, or the other side), elbow ``U``/``D``
+  (joint 3's axis above or below the line from joint 2's axis to the wrist centre,
+  "above" along joint 1's axis), wrist ``N``/``F`` (sin q5 < 0 or > 0, ``0`` on
+  the wrist singularity): ``"RUN"``; for the PUMA 560 these are the configurations
+  ``l``/``r``, ``u``/``d``, ``n``/``f`` of the Robotics Toolbox's ``ikine_a``;
+* a machine with two R joints in the tool-axis task (a 5-axis machine): ``A+``,
+  ``A-`` or ``A0`` by the sign of the tilt axis, the R joint at whose value 0 the
+  tool axis lies on the other rotary axis (the pole), whatever its letter;
+* otherwise one ``+``/``-`` per R joint, the sign of sin q (``"+-+"``; ``"T"`` for a
+  machine of T joints only).
+
+A label that names more than one solution of a target (the wraps, or two solutions
+the rule does not tell apart) gets a counter from the second on: ``"RUN"``,
+``"RUN.2"``.
+
+A machine with more joints than the task has rows (the position task of a 6-axis
+machine) has infinitely many solutions everywhere: the solutions found are samples,
+and ``singular`` says so.
+
+When the task Jacobian (scaled, as :func:`reconkin.singularity.measures.singular_values`)
+loses rank at the solutions (σ_min ≤ ``tol_singular``), the target lies on a
+singular set with infinitely many solutions: ``singular`` says which joints move
+along it (the right singular vector of σ_min) and gives one solution as a sample.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..algebra import ARRAY
+from ..compiled_state import compiled
+from ..errors import MachineError
+from ..model import MachineModel as Machine
+from ..options import BACKENDS, check_option
+from ..tasks import check_task, task_error_batch, task_of, task_rows
+from ..kinematics import chain
+from ..toolpoint import tool_pose_jacobian
+from ..transforms import numeric_links
+from . import seeds as _seeds
+from .constants import DEFAULT_MAX_ITERATIONS
+from .reasons import _without_limits
+from .results import IKSolutions, IKSolutionsBatch
+from .solver import _attempts, _batch_backend, _tolerance, context
+from .targets import _positive, check_targets
+
+__all__ = ["ikine_all", "ikine_all_batch", "labels", "DEFAULT_STARTS"]
+
+#: Start values per target (half the nearest seeds, half spread ones).
+DEFAULT_STARTS = 96
+#: Seeds of the table the starts are drawn from.
+_TABLE = _seeds.DEFAULT_SEEDS
+_TWO_PI = 2 * math.pi
+#: Targets solved in one batch call (the attempts of a chunk, starts × chunk rows,
+#: are in memory at once).
+_CHUNK = 512
+#: A joint is free on a singular set when its entry of the null direction is above
+#: this fraction of the largest.
+_FREE = 1e-3
+#: |sin q| (or |q| of a tilt axis) at or below which a label's sign is ``0``.
+_ZERO = 1e-6
+
+
+def ikine_all(machine: Machine, T, task: str = "pose", *, within_limits: bool = True,
+              starts: int = DEFAULT_STARTS, tol_position: float | None = None,
+              tol_angle: float = 1e-6, tol_distinct: float = 1e-3,
+              tol_singular: float = 1e-4, max_iterations: int = DEFAULT_MAX_ITERATIONS,
+              backend: str = "auto") -> IKSolutions:
+    """Every solution found of the target ``T`` (4×4): see the module docstring.
+
+    Parameters
+    ----------
+    machine : Machine
+    T : array_like, shape (4, 4)
+        The target in the world frame.
+    task : {"pose", "position", "tool-axis"}
+    within_limits : bool, default True
+        Only solutions within the joint limits; False: the limits dropped.
+    starts : int, default DEFAULT_STARTS (96)
+        Attempts per target.
+    tol_position, tol_angle, max_iterations
+        As for :func:`reconkin.ik.ikine` (``tol_position`` default 1e-6 × L).
+    tol_distinct : float, default 1e-3
+        Largest joint difference (rad; T joints in units of L) of the same solution.
+    tol_singular : float, default 1e-4
+        σ_min of the scaled task Jacobian at or below which the target is singular.
+    backend : {"auto", "c", "numpy", "reference"}
+        Where the attempts run, as for :func:`reconkin.ik.ikine_batch`.
+
+    Returns
+    -------
+    IKSolutions
+
+    Raises
+    ------
+    MachineError
+        T not one finite 4×4 homogeneous transform, an unknown task, a bad option.
+    """
+    Tt, single = check_targets(T)
+    if not single:
+        raise MachineError(f"T must have shape (4, 4), got {np.shape(T)}; use "
+                           f"ikine_all_batch for several targets")
+    return _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle,
+                      tol_distinct, tol_singular, max_iterations, backend)[0]
+
+
+def ikine_all_batch(machine: Machine, Ts, task: str = "pose", *,
+                    within_limits: bool = True, starts: int = DEFAULT_STARTS,
+                    tol_position: float | None = None, tol_angle: float = 1e-6,
+                    tol_distinct: float = 1e-3, tol_singular: float = 1e-4,
+                    max_iterations: int = DEFAULT_MAX_ITERATIONS,
+                    backend: str = "auto") -> IKSolutionsBatch:
+    """:func:`ikine_all` for N targets ``Ts`` (N, 4, 4): their attempts in batch
+    calls of up to 512 targets. Options as for :func:`ikine_all`.
+
+    Returns
+    -------
+    IKSolutionsBatch
+        ``q`` (N, K, n) NaN-padded (K the most solutions of a target), ``count``
+        (N,), ``branch`` (N, K) with ``""`` padding, ``singular`` (N,).
+    """
+    Tt, single = check_targets(Ts, "Ts")
+    if single:
+        raise MachineError(f"Ts must have shape (N, 4, 4), got {np.shape(Ts)}; use "
+                           f"ikine_all for one target")
+    sols = _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle,
+                      tol_distinct, tol_singular, max_iterations, backend)
+    K = max([len(s.branch) for s in sols], default=0)
+    q = np.full((len(sols), K, machine.n), np.nan)
+    branch = np.full((len(sols), K), "", dtype=object)
+    for i, s in enumerate(sols):
+        q[i, :len(s.branch)] = s.q
+        branch[i, :len(s.branch)] = s.branch
+    return IKSolutionsBatch(q, np.array([len(s.branch) for s in sols], dtype=int),
+                            branch.astype(str),
+                            "numeric", tuple(s.singular for s in sols))
+
+
+def _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle,
+               tol_distinct, tol_singular, max_iterations, backend) -> list:
+    """The :class:`IKSolutions` of each target of ``Tt`` (N, 4, 4)."""
+    task = check_task(task)
+    _positive(starts, "starts", integer=True)
+    _positive(tol_angle, "tol_angle")
+    _positive(tol_distinct, "tol_distinct")
+    _positive(tol_singular, "tol_singular", zero=True)
+    _positive(max_iterations, "max_iterations", integer=True)
+    if tol_position is not None:
+        _positive(tol_position, "tol_position")
+    solver = _without_limits(machine)
+    ctx = context(solver)
+    backend = _batch_backend(ctx, check_option("backend", backend, ("auto",) + BACKENDS))
+    opts = (task_of(task), within_limits, starts, _tolerance(ctx, tol_position), tol_angle,
+            tol_distinct, tol_singular, max_iterations, backend)
+    out: list = []
+    for s in range(0, len(Tt), _CHUNK):
+        out += _solve_chunk(machine, solver, Tt[s:s + _CHUNK], *opts)
+    return out
+
+
+def _solve_chunk(machine, solver, Tt, t, within_limits, starts, tol_p, tol_angle,
+                 tol_distinct, tol_singular, max_iterations, backend) -> list:
+    """:func:`_solve_all` of a chunk of targets: all their attempts in one call."""
+    ctx, limited = context(solver), context(machine)
+    N = len(Tt)
+    Q0 = (_starts(machine, limited, Tt, t, starts, backend) if within_limits   # (N, S, n)
+          else _starts(solver, ctx, Tt, t, starts, backend))
+    S = Q0.shape[1]
+    Trep = np.repeat(Tt, S, axis=0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        q, ok = _attempts(ctx, Trep, Q0.reshape(N * S, -1), t, tol_p, tol_angle,
+                          max_iterations, backend)[:2]
+        rows = np.flatnonzero(ok)
+        rows = rows[_coarse(ctx, q[rows], rows // S, tol_distinct)]     # one per cell
+        if rows.size:
+            fine = _attempts(ctx, Trep[rows], q[rows], t, tol_p * 1e-3, tol_angle * 1e-3,
+                             max_iterations, backend)
+            q[rows[fine[1]]] = fine[0][fine[1]]
+    F, J = tool_pose_jacobian(solver, q[rows], t.name, "reference")
+    good = _within(task_error_batch(F, Trep[rows], t.name), tol_p, tol_angle)
+    rows = rows[good]
+    sigma, free = _free_joints(ctx, J[good], tol_singular)
+    bounds = np.searchsorted(rows // S, np.arange(N + 1))      # rows of each target
+    box = limited if within_limits else ctx
+    found = []
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        mine = a + _distinct(ctx, q[rows[a:b]], free[a:b], tol_distinct)
+        Qi, Fi, si = _in_range(box, q[rows[mine]], free[mine], sigma[mine])
+        order = np.lexsort(Qi.T[::-1]) if len(Qi) else np.arange(0)
+        found.append((Qi[order], Fi[order], si[order]))
+    return _results(machine, t.name, found)
+
+
+def _results(machine, task: str, found: list) -> list:
+    """The :class:`IKSolutions` of each target from its (q, free, sigma) rows."""
+    group = np.repeat(np.arange(len(found)), [len(f[0]) for f in found])
+    names = labels(machine, np.concatenate([f[0] for f in found]), task, group)
+    ends = np.cumsum([0] + [len(f[0]) for f in found])
+    n, dof = machine.n, task_rows(task)
+    redundant = (f"redundant: {n} joints for {dof} task rows, infinitely many "
+                 f"solutions (sets of dimension {n - dof}); these are samples"
+                 if n > dof else None)
+    return [IKSolutions(Qi, names[ends[i]:ends[i + 1]], "numeric",
+                        redundant or _singular(si, Fi, Qi))
+            for i, (Qi, Fi, si) in enumerate(found)]
+
+
+def _coarse(ctx, Q: np.ndarray, target: np.ndarray, tol: float) -> np.ndarray:
+    """Indices of the first row of each target in each cell of a grid of side 10 ×
+    ``tol`` (scaled joint units; R joints modulo 2π), in order: a cheap first
+    deduplication (two rows of one solution in neighbouring cells are left to
+    :func:`_distinct`)."""
+    X = Q / ctx.col_scale
+    X[:, ctx.rot] = np.remainder(X[:, ctx.rot], _TWO_PI)
+    keys = np.column_stack([target, np.floor(X / (10 * tol))]).astype(np.int64)
+    return np.sort(np.unique(keys, axis=0, return_index=True)[1])
+
+
+def _starts(machine, ctx, Tt, t, starts: int, backend: str) -> np.ndarray:
+    """Start values (N, S, n): the ``starts - starts // 2`` nearest seeds of each
+    target and ``starts // 2`` spread ones (every so many of the table)."""
+    tab = _seeds.table(machine, _TABLE, ctx, backend)
+    near = starts - starts // 2
+    idx = tab.nearest_batch(Tt, t, near)
+    spread = np.arange(starts // 2) * (tab.K // max(starts // 2, 1))
+    Q = np.concatenate([tab.Q[idx], np.broadcast_to(tab.Q[spread],
+                                                    (len(Tt), len(spread), ctx.n))], 1)
+    return Q
+
+
+def _within(err: np.ndarray, tol_p: float, tol_a: float) -> np.ndarray:
+    pos = np.linalg.norm(err[:, :3], axis=1) <= tol_p
+    if err.shape[1] == 3:
+        return pos
+    return pos & (np.linalg.norm(err[:, 3:], axis=1) <= tol_a)
+
+
+def _free_joints(ctx, J: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """σ_min of each task Jacobian (K, rows, n), scaled as the measures'
+    (:func:`reconkin.singularity.measures.singular_values`), and the joints free on
+    a singular set (K, n): none where σ_min > ``tol``, else those of the right
+    singular vector of σ_min above :data:`_FREE` of its largest entry."""
+    if not len(J):
+        return np.zeros(0), np.zeros((0, ctx.n), dtype=bool)
+    scale = np.ones(J.shape[1:])
+    scale[:3] /= ctx.L
+    _, s, Vt = np.linalg.svd(J * scale * ctx.col_scale)
+    null = np.abs(Vt[:, -1])
+    free = (s[:, -1] <= tol)[:, None] & (null > _FREE * null.max(axis=1)[:, None])
+    return s[:, -1], free
+
+
+def _distinct(ctx, Q: np.ndarray, free: np.ndarray, tol: float) -> np.ndarray:
+    """Indices of the rows of ``Q`` that are not the same as an earlier row: every
+    joint within ``tol`` (scaled, R joints modulo 2π); two rows on singular sets
+    (``free``: the joints that move along them) are the same when the joints free in
+    neither agree (points of one set of solutions)."""
+    if not len(Q):
+        return np.zeros(0, dtype=np.intp)
+    d = Q[:, None] - Q[None]                              # (k, k, n)
+    d[..., ctx.rot] = np.remainder(d[..., ctx.rot] + math.pi, _TWO_PI) - math.pi
+    d = np.abs(d) / ctx.col_scale
+    d[free[:, None] | free[None]] = 0.0                   # free in either row
+    singular = free.any(axis=1)
+    same = (d.max(axis=2, initial=0.0) <= tol) & (singular[:, None] == singular[None])
+    return np.flatnonzero(same.argmax(axis=0) == np.arange(len(Q)))
+
+
+def _in_range(ctx, Q: np.ndarray, free: np.ndarray, sigma: np.ndarray) -> tuple:
+    """The solutions ``Q`` (of the machine without limits) within the limits of
+    ``ctx``, with their ``free`` and ``sigma`` rows: each R joint at each value
+    ``q + 2πk`` within its range (one when the range spans at most a turn, or the
+    joint is ``free`` on a singular set, whose other values are on the same set;
+    without limits in (−π, π]); rows with a joint that cannot be within its range
+    dropped."""
+    lo, hi = ctx.lo, ctx.hi
+    for j in np.flatnonzero(ctx.rot):
+        if np.isfinite(lo[j]):
+            base = lo[j] + np.remainder(Q[:, j] - lo[j], _TWO_PI)  # lowest value ≥ lo
+        elif np.isfinite(hi[j]):
+            base = hi[j] - np.remainder(hi[j] - Q[:, j], _TWO_PI)
+        else:
+            base = math.pi - np.remainder(math.pi - Q[:, j], _TWO_PI)
+        turns = int((hi[j] - lo[j]) // _TWO_PI) if np.isfinite(hi[j] - lo[j]) else 0
+        parts = []
+        for k in range(max(turns, 0) + 1):
+            v = base + k * _TWO_PI
+            ok = (v <= hi[j]) & ((k == 0) | ~free[:, j])
+            C = Q[ok].copy()
+            C[:, j] = v[ok]
+            parts.append((C, free[ok], sigma[ok]))
+        Q, free, sigma = (np.concatenate(x) for x in zip(*parts))
+    inside = ((Q >= lo) & (Q <= hi)).all(axis=1)
+    return Q[inside], free[inside], sigma[inside]
+
+
+def _singular(sigma: np.ndarray, free: np.ndarray, Q: np.ndarray):
+    """One line when solutions (rows of ``Q``) lie on a singular set (``free``: its
+    joints), else None."""
+    low = np.flatnonzero(free.any(axis=1))
+    if not low.size:
+        return None
+    k = low[0]
+    names = [f"q{j + 1}" for j in np.flatnonzero(free[k])]
+    which = names[0] + " is" if len(names) == 1 else ", ".join(names) + " are"
+    sample = ", ".join(f"{x:.10g}" for x in Q[k])
+    return (f"singular target (sigma_min {sigma[k]:.2g} of the scaled task Jacobian): "
+            f"{which} free (infinitely many solutions), e.g. q = [{sample}]")
+
+
+# --- labels ----------------------------------------------------------------------
+
+def labels(machine: Machine, Q: np.ndarray, task: str = "pose",
+           group: np.ndarray | None = None) -> tuple:
+    """The branch label of each solution (row of ``Q``), distinct within each group
+    (``group``: the target of each row; default all one target; module docstring).
+
+    Examples
+    --------
+    >>> import numpy as np, reconkin
+    >>> m = reconkin.load("pa10-6c")
+    >>> labels(m, np.array([[0.3, 0.5, 1.0, 0.2, 0.7, 0.1], [0.3, 0.5, 1.0, 0.2, -0.7, 0.1]]))
+    ('RUF', 'RUN')
+    """
+    kind, tilt = compiled(machine).part("labels", lambda: _label_kind(machine))
+    if kind == "arm":
+        raw = _arm_labels(machine, Q)
+    elif kind == "five-axis" and check_task(task) == "tool-axis":
+        raw = ["A" + _sign(q[tilt]) for q in Q.tolist()]
+    else:
+        rot = [j for j, row in enumerate(machine.dh) if row.rot]
+        raw = ["".join(_sign(math.sin(q[j])) for j in rot) or "T" for q in Q.tolist()]
+    seen: dict = {}
+    out = []
+    for name, g in zip(raw, [0] * len(raw) if group is None else group.tolist()):
+        count = seen[g, name] = seen.get((g, name), 0) + 1
+        out.append(name if count == 1 else f"{name}.{count}")
+    return tuple(out)
+
+
+def _label_kind(machine: Machine) -> tuple:
+    """``("arm", None)``, ``("five-axis", tilt joint)`` or ``("generic", None)``."""
+    j = machine.joints
+    rot = [k for k, row in enumerate(machine.dh) if row.rot]
+    if (machine.n == 6 and len(rot) == 6 and j[3].a == 0 and j[4].a == 0
+            and j[4].d == 0):
+        return "arm", None
+    if len(rot) == 2:
+        lo, hi = machine.limits[:, 0], machine.limits[:, 1]
+        q = np.clip(np.zeros(machine.n), lo, hi)
+        for tilt, other in (rot, rot[::-1]):
+            a, b = q.copy(), q.copy()
+            a[tilt] = b[tilt] = 0.0
+            b[other] = a[other] + 1.0
+            za, zb = machine.fkine(a)[:3, 2], machine.fkine(b)[:3, 2]
+            if np.abs(za - zb).max() < 1e-9:
+                return "five-axis", tilt
+    return "generic", None
+
+
+def _arm_labels(machine: Machine, Q: np.ndarray) -> list:
+    """Shoulder, elbow and wrist letters of each row of ``Q`` (a 6R arm with a
+    spherical wrist), from the DH frames of all rows at once."""
+    if not len(Q):
+        return []
+    frames = chain(numeric_links(machine, Q.T, ARRAY), ARRAY)
+
+    def origin(k):
+        f = frames[k]
+        return np.array(np.broadcast_arrays(f[3], f[7], f[11], Q[:, 0]))[:3]
+    f1 = frames[1]
+    x1 = np.array(np.broadcast_arrays(f1[0], f1[4], f1[8], Q[:, 0]))[:3]
+    s, e, w = origin(1), origin(2), origin(4)
+    shoulder = (w * x1).sum(axis=0) >= 0                  # frame 0's origin at 0
+    u, r = w - s, e - s
+    along = (r * u).sum(axis=0) / np.maximum((u * u).sum(axis=0), 1e-300)
+    elbow = r[2] - along * u[2] >= 0                      # along joint 1's axis z0
+    wrist = np.sin(Q[:, 4])
+    return [("R" if a else "L") + ("U" if b else "D")
+            + {"+": "F", "-": "N", "0": "0"}[_sign(c)]
+            for a, b, c in zip(shoulder.tolist(), elbow.tolist(), wrist.tolist())]
+
+
+def _sign(x: float) -> str:
+    return "0" if abs(x) <= _ZERO else ("+" if x > 0 else "-")
