@@ -35,12 +35,15 @@ import numpy as np
 from .support import memory
 from .errors import MachineError
 from .frames import pose_from_xyzrpy
-from .ik import DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, check_targets, ikine
-from .tasks import REGISTRY, check_task, task_of
+from .ik import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, check_targets, ikine,
+                 ikine_batch)
+from .path_events import events
+from .options import check_option
+from .tasks import REGISTRY, check_task, task_error_batch, task_of
 from .ik.targets import solver_constants
 from .model import MachineModel as Machine
 
-__all__ = ["PathResult", "Targets", "follow", "read_poses", "HEADERS", "MAX_CSV_BYTES",
+__all__ = ["PathResult", "PLANS", "Targets", "follow", "read_poses", "HEADERS", "MAX_CSV_BYTES",
            "MAX_POSES", "task_singular_values", "task_for_file"]
 
 #: The CSV headers and the task each one gives.
@@ -90,6 +93,15 @@ class PathResult:
         Indices k ≥ 1 where some joint moved more than the threshold from pose k − 1.
     joint_travel : ndarray, shape (n,)
         Sum of ``|Δq|`` per joint along the path.
+    plan : str
+        ``"global"`` or ``"greedy"`` (:func:`follow`).
+    events : list of PathEvent
+        What happens along the path, in pose order (0-based pose indices;
+        :mod:`reconkin.path_events`): branch changes, rewinds, limits, singular
+        crossings, fast swings.
+    starts : ndarray, shape (k, n)
+        The solutions of the first pose the plan chose among (``branch`` of
+        :func:`follow` numbers them from 0); the greedy plan's one start.
     """
 
     task: str
@@ -103,6 +115,9 @@ class PathResult:
     margin: np.ndarray
     jumps: list = field(default_factory=list)
     joint_travel: np.ndarray = None
+    plan: str = "greedy"
+    events: list = field(default_factory=list)
+    starts: np.ndarray = None
 
     @property
     def reachable_fraction(self) -> float:
@@ -122,7 +137,9 @@ class PathResult:
                 "worst_condition": self.worst_condition,
                 "min_sigma_min": (float(self.sigma_min[self.reached].min())
                                   if self.reached.any() else math.nan),
-                "jumps": list(self.jumps), "joint_travel": self.joint_travel.tolist()}
+                "jumps": list(self.jumps), "joint_travel": self.joint_travel.tolist(),
+                "plan": self.plan, "pose_base": 0,
+                "events": [e.as_dict() for e in self.events]}
 
 
 def task_singular_values(machine: Machine, Q: np.ndarray, task: str) -> np.ndarray:
@@ -181,13 +198,18 @@ def _task_of(task: str | None, poses) -> str:
     return task
 
 
-def follow(machine: Machine, poses, task: str | None = None, q0=None, *,
+#: The plans of :func:`follow`.
+PLANS = ("global", "greedy")
+
+
+def follow(machine: Machine, poses, task: str | None = None, q0=None, branch=None,
+           plan: str = "global", *,
            jump_angle: float = math.radians(30), jump_length: float | None = None,
            tol_position: float | None = None, tol_angle: float = 1e-6,
            max_iterations: int = DEFAULT_MAX_ITERATIONS, restarts: int = DEFAULT_RESTARTS,
            seed=0, singular_rtol: float = 1e-15,
            progress: Callable[[], None] | None = None, backend: str = "auto") -> PathResult:
-    """Inverse kinematics along a path, each pose warm-started from the previous one.
+    """Inverse kinematics along a path, planned over the whole path or pose by pose.
 
     Parameters
     ----------
@@ -200,8 +222,20 @@ def follow(machine: Machine, poses, task: str | None = None, q0=None, *,
         MachineError when the targets lack what the task needs (a pose task on
         tool-axis or position targets).
     q0 : array_like, shape (n,), optional
-        Start of the first pose (default: the nearest pose of the solver's seed table,
+        Where to start. ``"global"``: at the solution of the first pose nearest to
+        ``q0`` (scaled joint units); ``"greedy"``: the start of the first pose's
+        solver (default: the nearest pose of the solver's seed table,
         :func:`reconkin.ik.ikine`).
+    branch : int, optional
+        ``"global"`` only: start at this solution of the first pose (0-based, in the
+        order of :attr:`PathResult.starts`); not with ``q0``.
+    plan : {"global", "greedy"}, default "global"
+        ``"global"``: every branch of the first pose's solutions is tracked along the
+        path and the sequence is chosen over the whole path (:mod:`reconkin.path_plan`):
+        no jump where a continuous sequence exists, else the fewest, each an event;
+        the least weighted joint motion, away from limits and singularities.
+        ``"greedy"``: each pose solved from the previous solution (a branch once
+        taken is kept until it fails).
     jump_angle : float, default 30° in rad
         A change of an R joint larger than this between consecutive poses is a jump.
     jump_length : float, optional
@@ -223,6 +257,7 @@ def follow(machine: Machine, poses, task: str | None = None, q0=None, *,
     PathResult
     """
     task = _task_of(task, poses)
+    plan = check_option("plan", plan, PLANS)
     count = memory.rows(poses, 3)
     memory.require(count * max(machine.n, 6) * FOLLOW_BYTES, f"follow of {count:,} poses",
                    "give a shorter path")
@@ -236,21 +271,18 @@ def follow(machine: Machine, poses, task: str | None = None, q0=None, *,
         if (isinstance(value, bool) or not isinstance(value, (int, float))
                 or not value > 0 or not math.isfinite(value)):
             raise MachineError(f"{what} must be a positive number, got {value!r}")
+    threshold = np.where(rot, jump_angle, jump_length)
+    options = dict(tol_position=tol_position, tol_angle=tol_angle,
+                   max_iterations=max_iterations, restarts=restarts, seed=seed,
+                   backend=backend)
+    if plan == "greedy":
+        if branch is not None:
+            raise MachineError("branch goes with the global plan, not with plan='greedy'")
+        Q, reached, rp, ra, its, starts = _greedy(machine, Ts, task, q0, progress, options)
+    else:
+        Q, reached, rp, ra, its, starts = _global(machine, Ts, task, q0, branch, threshold,
+                                                  progress, options)
     N, n = len(Ts), machine.n
-    Q = np.zeros((N, n))
-    reached = np.zeros(N, dtype=bool)
-    rp, ra, its = np.zeros(N), np.zeros(N), np.zeros(N, dtype=int)
-    q = q0
-    for k in range(N):
-        sol = ikine(machine, Ts[k], q0=q, task=task, tol_position=tol_position,
-                    tol_angle=tol_angle, max_iterations=max_iterations, restarts=restarts,
-                    seed=None if seed is None else (seed, k), wrap=False,
-                    backend=backend)
-        Q[k], reached[k], its[k] = sol.q, sol.success, sol.iterations
-        rp[k], ra[k] = sol.residual
-        q = sol.q
-        if progress is not None:
-            progress()
     with np.errstate(over="ignore", invalid="ignore"):
         s = task_singular_values(machine, Q, task)
     smin = s[:, -1] if N else np.zeros(0)
@@ -259,10 +291,84 @@ def follow(machine: Machine, poses, task: str | None = None, q0=None, *,
             else np.zeros(0)
     margin = np.minimum(Q - lo, hi - Q)
     dq = np.abs(np.diff(Q, axis=0))
-    threshold = np.where(rot, jump_angle, jump_length)
     jumps = [int(k) + 1 for k in np.flatnonzero((dq > threshold).any(axis=1))]
     return PathResult(task, reached, Q, rp, ra, its, smin, cond, margin, jumps,
-                      dq.sum(axis=0) if N > 1 else np.zeros(n))
+                      dq.sum(axis=0) if N > 1 else np.zeros(n), plan,
+                      events(Q, margin, smin, threshold, rot), starts)
+
+
+def _greedy(machine: Machine, Ts: np.ndarray, task: str, q0, progress, options: dict):
+    """Each pose solved from the previous solution."""
+    N, n = len(Ts), machine.n
+    Q = np.zeros((N, n))
+    reached = np.zeros(N, dtype=bool)
+    rp, ra, its = np.zeros(N), np.zeros(N), np.zeros(N, dtype=int)
+    q = q0
+    seed = options.pop("seed")
+    for k in range(N):
+        sol = ikine(machine, Ts[k], q0=q, task=task, seed=None if seed is None else (seed, k),
+                    wrap=False, **options)
+        Q[k], reached[k], its[k] = sol.q, sol.success, sol.iterations
+        rp[k], ra[k] = sol.residual
+        q = sol.q
+        if progress is not None:
+            progress()
+    return Q, reached, rp, ra, its, Q[:1].copy()
+
+
+def _global(machine: Machine, Ts: np.ndarray, task: str, q0, branch, threshold,
+            progress, options: dict):
+    """Every branch tracked, the sequence chosen over the whole path."""
+    from .path_plan import nodes, plan
+    L, lo, hi, _, scale, _ = solver_constants(machine)
+    if q0 is not None:
+        if branch is not None:
+            raise MachineError("give q0 or branch, not both")
+        q0 = _start(machine, q0, lo, hi)
+    if branch is not None and (isinstance(branch, bool) or not isinstance(branch, int)):
+        raise MachineError(f"branch must be an integer, got {branch!r}")
+    N, n = len(Ts), machine.n
+    if not N:
+        z = np.zeros(0)
+        return np.zeros((0, n)), np.zeros(0, dtype=bool), z, z, np.zeros(0, dtype=int), \
+            np.zeros((0, n))
+    Qs = nodes(machine, Ts, task, q0=q0, options=options, progress=progress)
+    start = branch
+    if q0 is not None and len(Qs[0]):
+        start = int(np.argmin((np.abs(Qs[0] - q0) / scale).sum(axis=1)))
+    Q, found = plan(machine, Ts, Qs, task, threshold, start=start)
+    tol_p = 1e-6 * L if options["tol_position"] is None else options["tol_position"]
+    Q = _polished(machine, Ts, Q, task, threshold, dict(options, tol_position=tol_p))
+    e = task_error_batch(machine.fkine_batch(Q, backend="reference"), Ts, task)
+    k = task_of(task).lengths
+    rp, ra = np.linalg.norm(e[:, :k], axis=1), np.linalg.norm(e[:, k:], axis=1)
+    reached = found & (rp <= tol_p) & (ra <= options["tol_angle"])
+    return Q, reached, rp, ra, np.zeros(N, dtype=int), Qs[0]
+
+
+def _start(machine: Machine, q0, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``q0`` as n finite numbers, clipped to the limits (MachineError otherwise)."""
+    try:
+        q = np.asarray(q0, dtype=float)
+    except (TypeError, ValueError):
+        raise MachineError(f"q0 must be {machine.n} numbers, got {q0!r}"[:200]) from None
+    if q.shape != (machine.n,) or not np.isfinite(q).all():
+        raise MachineError(f"q0 must be {machine.n} finite numbers, got shape "
+                           f"{q.shape}" + ("" if q.shape != (machine.n,) else
+                                           " with a value that is not finite"))
+    return np.clip(q, lo, hi)
+
+
+def _polished(machine: Machine, Ts: np.ndarray, Q: np.ndarray, task: str,
+              threshold: np.ndarray, options: dict, factor: float = 1e-3) -> np.ndarray:
+    """``Q`` solved again from itself to ``factor`` × the tolerances (the tracked
+    branches stop as soon as they are within them); a row that does not get there,
+    or moves more than ``factor`` × the jump thresholds, is kept as it was."""
+    tight = dict(options, restarts=0, tol_position=factor * options["tol_position"],
+                 tol_angle=factor * options["tol_angle"])
+    r = ikine_batch(machine, Ts, q0=Q, task=task, wrap=False, **tight)
+    keep = r.success & (np.abs(r.q - Q) <= factor * threshold).all(axis=1)
+    return np.where(keep[:, None], r.q, Q)
 
 
 def task_for_file(task: str | None, given: str, path: str | os.PathLike) -> str:

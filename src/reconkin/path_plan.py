@@ -1,0 +1,214 @@
+"""The global plan of :func:`reconkin.path.follow`: every branch tracked, the best
+sequence chosen over the whole path.
+
+The *nodes* of a pose are its distinct solutions (:func:`nodes`): those of the first
+pose are found from many starts of the seed table (its nearest seeds and a spread of
+the table), converged, within the limits and de-duplicated (R joints compared modulo
+2π; an R joint whose range is wider than a turn gives each ``q + 2πk`` within it as a
+start of its own); each is then tracked along the path by the warm-started local
+solver, all branches at once (one :func:`reconkin.ik.ikine_batch` a pose), and a
+branch that fails is re-seeded from the table. :func:`plan` chooses one node a pose
+by dynamic programming between consecutive poses: a step within the jump thresholds
+costs the weighted joint motion (T joints in units of the machine's characteristic
+length), plus a small cost near a joint limit and near a singularity; a step above
+the thresholds (a reconfiguration) costs :data:`RECONFIGURATION_COST`, so the fewest
+are made. Ties go to the lower node index (the nodes are in a fixed order).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import MachineError
+from .ik import ikine, ikine_batch
+from .ik.seeds import DEFAULT_SEEDS, table
+from .ik.solver import context
+from .ik.targets import solver_constants
+from .model import MachineModel as Machine
+from .tasks import task_of
+
+__all__ = ["nodes", "plan", "RECONFIGURATION_COST", "FIRST_STARTS"]
+
+#: Cost of one step above the jump thresholds (joint motion costs about 1 a radian).
+RECONFIGURATION_COST = 1e6
+#: Starts of the first pose: this many nearest seeds, and as many spread over the table.
+FIRST_STARTS = 64
+#: Two solutions are the same when every joint differs by less than this (rad, or
+#: length unit × L), R joints modulo 2π.
+SAME_TOL = 1e-5
+
+
+def _distinct(Q: np.ndarray, rot: np.ndarray, scale: np.ndarray, wrap: bool) -> np.ndarray:
+    """The rows of ``Q`` without repeats (the first kept), R joints compared modulo
+    2π when ``wrap``."""
+    keep: list[np.ndarray] = []
+    for q in Q:
+        for p in keep:
+            d = np.abs(q - p)
+            if wrap:
+                d = np.where(rot, np.abs(np.mod(d + np.pi, 2 * np.pi) - np.pi), d)
+            if (d / scale < SAME_TOL).all():
+                break
+        else:
+            keep.append(q)
+    return np.array(keep).reshape(-1, Q.shape[1])
+
+
+def _wraps(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray, rot: np.ndarray,
+           centre: np.ndarray) -> np.ndarray:
+    """Each row of ``Q`` with every ``q + 2πk`` of its R joints within finite limits
+    more than a turn apart; R joints without limits within π of ``centre``."""
+    free = rot & ~(np.isfinite(lo) & np.isfinite(hi))
+    Q = np.where(free, centre + np.mod(Q - centre + np.pi, 2 * np.pi) - np.pi, Q)
+    out = [q for q in Q]
+    for i in np.flatnonzero(rot & ~free & (hi - lo > 2 * np.pi)):
+        more = []
+        for q in out:
+            for k in range(int(np.ceil((lo[i] - q[i]) / (2 * np.pi))),
+                           int(np.floor((hi[i] - q[i]) / (2 * np.pi))) + 1):
+                if k:
+                    more.append(q.copy())
+                    more[-1][i] += 2 * np.pi * k
+        out += more
+    return np.array(out).reshape(-1, Q.shape[1])
+
+
+def _first(machine: Machine, T0: np.ndarray, task: str, q0, options: dict) -> np.ndarray:
+    """The distinct solutions of the first pose (see the module docstring); with
+    ``q0``, the solution from ``q0`` first."""
+    ctx = context(machine)
+    tab = table(machine, DEFAULT_SEEDS, ctx)
+    near = tab.nearest_batch(T0[None], task_of(task), FIRST_STARTS)[0]
+    spread = np.linspace(0, tab.K - 1, FIRST_STARTS).astype(int)
+    starts = tab.Q[np.unique(np.concatenate([near, spread]))]
+    if q0 is not None:
+        starts = np.vstack([np.asarray(q0, dtype=float)[None], starts])
+    r = ikine_batch(machine, np.broadcast_to(T0, (len(starts), 4, 4)), q0=starts,
+                    task=task, restarts=0, wrap=False, **options)
+    found = r.q[r.success]
+    if not len(found):
+        s = ikine(machine, T0, q0=q0, task=task, wrap=False, **options)
+        found = s.q[None] if s.success else found
+    L, lo, hi, rot, scale, _ = solver_constants(machine)
+    centre = np.zeros(machine.n) if q0 is None else np.asarray(q0, dtype=float)
+    return _wraps(_distinct(found, rot, scale, True), lo, hi, rot, centre)
+
+
+def nodes(machine: Machine, poses: np.ndarray, task: str, *, q0=None, options=None,
+          progress=None) -> list[np.ndarray]:
+    """The candidate configurations of each pose by branch tracking: a list of N
+    arrays (k_i, n), k_i ≥ 0 (0: no branch reaches pose i).
+
+    Parameters
+    ----------
+    machine : Machine
+    poses : ndarray, shape (N, 4, 4)
+    task : str
+    q0 : array_like, optional
+        One more start of the first pose.
+    options : dict, optional
+        Passed to :func:`reconkin.ik.ikine_batch` (tolerances, iterations, seed,
+        backend); ``restarts`` is used for a branch that fails.
+    progress : callable, optional
+        Called once per pose.
+    """
+    options = dict(options or {})
+    restarts = options.pop("restarts", None)
+    again = {} if restarts is None else {"restarts": restarts}
+    _, lo, hi, rot, scale, _ = solver_constants(machine)
+    out = [_first(machine, poses[0], task, q0, options)]
+    if progress is not None:
+        progress()
+    Q = out[0]
+    for k in range(1, len(poses)):
+        if len(Q):
+            r = ikine_batch(machine, np.broadcast_to(poses[k], (len(Q), 4, 4)), q0=Q,
+                            task=task, restarts=0, wrap=False, **options)
+            new, ok = r.q.copy(), r.success.copy()
+            for i in np.flatnonzero(~ok):            # re-seeded from the table
+                s = ikine(machine, poses[k], q0=Q[i], task=task, wrap=False,
+                          **options, **again)
+                new[i], ok[i] = s.q, s.success
+            Q = _distinct(new[ok], rot, scale, False)
+        if not len(Q):
+            s = ikine(machine, poses[k], task=task, wrap=False, **options, **again)
+            Q = s.q[None] if s.success else Q
+        out.append(Q)
+        if progress is not None:
+            progress()
+    return out
+
+
+def _node_costs(machine: Machine, Qs: list[np.ndarray], task: str, limit_band: float,
+                limit_weight: float, singular_band: float,
+                singular_weight: float) -> list[np.ndarray]:
+    """Per node: the small cost of being within ``limit_band`` of a limit (scaled
+    joint units) and within ``singular_band`` of σ_min = 0 (scaled Jacobian)."""
+    from .singularity.measures import singular_values
+    _, lo, hi, _, scale, _ = solver_constants(machine)
+    flat = np.vstack(Qs)
+    margin = np.minimum(flat - lo, hi - flat) / scale
+    cost = limit_weight * np.clip(1 - margin / limit_band, 0, None).sum(axis=1)
+    if singular_weight and len(flat):
+        with np.errstate(over="ignore", invalid="ignore"):
+            s = singular_values(machine, flat, task=task, backend="reference")
+        smin = np.nan_to_num(s[:, -1])
+        cost = cost + singular_weight * np.clip(1 - smin / singular_band, 0, None)
+    return np.split(cost, np.cumsum([len(Q) for Q in Qs])[:-1])
+
+
+def plan(machine: Machine, Ts: np.ndarray, Qs: list[np.ndarray], task: str,
+         threshold: np.ndarray, *, start: int | None = None, limit_band: float = 0.05,
+         limit_weight: float = 1e-3, singular_band: float = 0.05,
+         singular_weight: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+    """The sequence of nodes with the least cost (see the module docstring):
+    ``(q (N, n), found (N,))``, ``found`` False where the pose had no node.
+
+    Parameters
+    ----------
+    machine : Machine
+    Ts : ndarray, shape (N, 4, 4)
+    Qs : list of ndarray (k_i, n)
+        The nodes (:func:`nodes`); a pose without any gets the previous pose's
+        values, not reached.
+    task : str
+    threshold : ndarray, shape (n,)
+        The largest step of each joint that is no jump.
+    start : int, optional
+        The node of the first pose to start at (default: the one the plan prefers).
+    limit_band, limit_weight : float, default 0.05, 1e-3
+        A node whose joint is within ``limit_band`` (rad, T joints in units of the
+        characteristic length) of a limit costs up to ``limit_weight`` more.
+    singular_band, singular_weight : float, default 0.05, 1e-3
+        The same for σ_min of the scaled task Jacobian below ``singular_band``.
+    """
+    scale = solver_constants(machine)[4]
+    n = machine.n
+    Qs = list(Qs)
+    empty = np.array([len(Q) == 0 for Q in Qs], dtype=bool)
+    for k, Q in enumerate(Qs):
+        if not len(Q):
+            Qs[k] = Qs[k - 1][:1] if k else np.zeros((1, n))
+    node_cost = _node_costs(machine, Qs, task, limit_band, limit_weight, singular_band,
+                            singular_weight)
+    total = node_cost[0].copy()
+    if start is not None:
+        if not 0 <= start < len(total):
+            raise MachineError(f"branch {start}: the first pose has {len(total)} "
+                               f"solution(s), numbered 0 to {len(total) - 1}")
+        total[np.arange(len(total)) != start] = np.inf
+    back = []
+    w = 1 / scale
+    for k in range(1, len(Qs)):
+        d = np.abs(Qs[k][None, :, :] - Qs[k - 1][:, None, :])       # (prev, next, n)
+        C = (d * w).sum(axis=2) + RECONFIGURATION_COST * (d > threshold).any(axis=2)
+        S = total[:, None] + C
+        best = np.argmin(S, axis=0)
+        back.append(best)
+        total = S[best, np.arange(S.shape[1])] + node_cost[k]
+    idx = [int(np.argmin(total))]
+    for best in reversed(back):
+        idx.append(int(best[idx[-1]]))
+    idx.reverse()
+    q = np.array([Qs[k][i] for k, i in enumerate(idx)]).reshape(-1, n)
+    return q, ~empty
