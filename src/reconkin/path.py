@@ -332,7 +332,7 @@ def _global(machine: Machine, Ts: np.ndarray, task: str, q0, branch, threshold,
         z = np.zeros(0)
         return np.zeros((0, n)), np.zeros(0, dtype=bool), z, z, np.zeros(0, dtype=int), \
             np.zeros((0, n))
-    Qs = nodes(machine, Ts, task, q0=q0, options=options, progress=progress)
+    Qs = nodes(machine, Ts, task, threshold, q0=q0, options=options, progress=progress)
     start = branch
     if q0 is not None and len(Qs[0]):
         start = int(np.argmin((np.abs(Qs[0] - q0) / scale).sum(axis=1)))

@@ -6,8 +6,9 @@ pose are found from many starts of the seed table (its nearest seeds and a sprea
 the table), converged, within the limits and de-duplicated (R joints compared modulo
 2π; an R joint whose range is wider than a turn gives each ``q + 2πk`` within it as a
 start of its own); each is then tracked along the path by the warm-started local
-solver, all branches at once (one :func:`reconkin.ik.ikine_batch` a pose), and a
-branch that fails is re-seeded from the table. :func:`plan` chooses one node a pose
+solver, all branches at once (one :func:`reconkin.ik.ikine_batch` a pose); a
+branch that fails is re-seeded from the table, and a new branch found so is tracked
+back along the path too. :func:`plan` chooses one node a pose
 by dynamic programming between consecutive poses: a step within the jump thresholds
 costs the weighted joint motion (T joints in units of the machine's characteristic
 length), plus a small cost near a joint limit and near a singularity; a step above
@@ -94,16 +95,53 @@ def _first(machine: Machine, T0: np.ndarray, task: str, q0, options: dict) -> np
     return _wraps(_distinct(found, rot, scale, True), lo, hi, rot, centre)
 
 
-def nodes(machine: Machine, poses: np.ndarray, task: str, *, q0=None, options=None,
-          progress=None) -> list[np.ndarray]:
+def _warm(machine: Machine, T: np.ndarray, Q: np.ndarray, task: str,
+          options: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Each row of ``Q`` solved for ``T`` from itself, no restart: ``(q, success)``."""
+    r = ikine_batch(machine, np.broadcast_to(T, (len(Q), 4, 4)), q0=Q, task=task,
+                    restarts=0, wrap=False, **options)
+    return r.q, r.success
+
+
+def _new(Q: np.ndarray, known: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """Which rows of ``Q`` are none of the rows of ``known``."""
+    if not len(known):
+        return np.ones(len(Q), dtype=bool)
+    d = np.abs(Q[:, None, :] - known[None, :, :]) / scale
+    return ~(d < SAME_TOL).all(axis=2).any(axis=1)
+
+
+def _backwards(machine: Machine, poses: np.ndarray, out: list, k: int, Q: np.ndarray,
+               task: str, threshold: np.ndarray, options: dict) -> None:
+    """Track the branches ``Q`` that appear at pose ``k`` back along the path, adding
+    them to the nodes ``out`` of the earlier poses while they are continuous and new."""
+    scale = solver_constants(machine)[4]
+    for j in range(k - 1, -1, -1):
+        q, ok = _warm(machine, poses[j], Q, task, options)
+        ok &= (np.abs(q - Q) <= threshold).all(axis=1)
+        ok &= _new(q, out[j], scale)
+        if not ok.any():
+            return
+        Q = _distinct(q[ok], np.zeros(len(scale), dtype=bool), scale, False)
+        out[j] = np.vstack([out[j], Q])
+
+
+def nodes(machine: Machine, poses: np.ndarray, task: str, threshold: np.ndarray, *,
+          q0=None, options=None, progress=None) -> list[np.ndarray]:
     """The candidate configurations of each pose by branch tracking: a list of N
     arrays (k_i, n), k_i ≥ 0 (0: no branch reaches pose i).
+
+    A branch that fails is re-seeded; when that gives a branch not continuous with
+    the one it came from, the new branch is also tracked back along the path (so the
+    plan may take it earlier, where the change costs least).
 
     Parameters
     ----------
     machine : Machine
     poses : ndarray, shape (N, 4, 4)
     task : str
+    threshold : ndarray, shape (n,)
+        The largest step of each joint that is no jump.
     q0 : array_like, optional
         One more start of the first pose.
     options : dict, optional
@@ -115,25 +153,28 @@ def nodes(machine: Machine, poses: np.ndarray, task: str, *, q0=None, options=No
     options = dict(options or {})
     restarts = options.pop("restarts", None)
     again = {} if restarts is None else {"restarts": restarts}
-    _, lo, hi, rot, scale, _ = solver_constants(machine)
+    scale = solver_constants(machine)[4]
+    plain = np.zeros(machine.n, dtype=bool)
     out = [_first(machine, poses[0], task, q0, options)]
     if progress is not None:
         progress()
-    Q = out[0]
     for k in range(1, len(poses)):
-        if len(Q):
-            r = ikine_batch(machine, np.broadcast_to(poses[k], (len(Q), 4, 4)), q0=Q,
-                            task=task, restarts=0, wrap=False, **options)
-            new, ok = r.q.copy(), r.success.copy()
-            for i in np.flatnonzero(~ok):            # re-seeded from the table
-                s = ikine(machine, poses[k], q0=Q[i], task=task, wrap=False,
-                          **options, **again)
-                new[i], ok[i] = s.q, s.success
-            Q = _distinct(new[ok], rot, scale, False)
-        if not len(Q):
+        Q = out[k - 1]
+        new, ok = _warm(machine, poses[k], Q, task, options) if len(Q) else (Q, Q[:, 0] > 0)
+        new, ok = new.copy(), ok.copy()
+        fresh = []
+        for i in np.flatnonzero(~ok):                # re-seeded from the table
+            s = ikine(machine, poses[k], q0=Q[i], task=task, wrap=False, **options, **again)
+            new[i], ok[i] = s.q, s.success
+            if s.success and (np.abs(s.q - Q[i]) > threshold).any():
+                fresh.append(s.q)
+        if not ok.any():
             s = ikine(machine, poses[k], task=task, wrap=False, **options, **again)
-            Q = s.q[None] if s.success else Q
-        out.append(Q)
+            new, ok = s.q[None], np.array([s.success])
+            fresh = [s.q] if s.success else []
+        out.append(_distinct(new[ok], plain, scale, False))
+        if fresh:
+            _backwards(machine, poses, out, k, np.array(fresh), task, threshold, options)
         if progress is not None:
             progress()
     return out

@@ -20,7 +20,7 @@ from ..errors import MachineError
 from ..model import MachineModel as Machine
 
 __all__ = ["parse_q", "parse_values", "parse_numbers", "q_units", "print_json", "json_safe",
-           "format_matrix", "add_machine_argument"]
+           "format_matrix", "add_machine_argument", "add_plan_arguments", "plan_options"]
 
 
 def parse_numbers(text: str, option: str) -> list[float]:
@@ -118,3 +118,38 @@ def add_machine_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("machine", metavar="MACHINE",
                         help="built-in name (see 'reconkin machines'), a .toml file, or a "
                              "structure code with --geometry")
+
+
+def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--plan``, ``--q0`` and ``--branch`` (of ``path`` and ``select``)."""
+    from ..path import PLANS
+    parser.add_argument("--plan", default="global", choices=PLANS,
+                        help="global (default): the best sequence over the whole path, "
+                             "every branch of the first pose's solutions considered; "
+                             "greedy: pose after pose from the previous solution")
+    parser.add_argument("--q0", default=None, metavar="Q1,...,Qn",
+                        help="start at the solution of the first pose nearest these "
+                             "joint values (rad for R, length unit for T)")
+    parser.add_argument("--branch", type=int, default=None, metavar="K",
+                        help="global plan: start at the first pose's K-th solution "
+                             "(from 0; the JSON output lists them as 'starts')")
+
+
+def plan_options(args: argparse.Namespace, n: int) -> dict:
+    """The follow options of ``--plan``, ``--q0`` and ``--branch``, checked
+    (MachineError in one line)."""
+    out = {"plan": args.plan}
+    if args.q0 is not None:
+        if args.branch is not None:
+            raise MachineError("--q0 and --branch: give one start, not both")
+        q0 = parse_numbers(args.q0, "--q0")
+        if len(q0) != n:
+            raise MachineError(f"--q0: expected {n} values, got {len(q0)}")
+        out["q0"] = np.array(q0, dtype=float)
+    if args.branch is not None:
+        if args.plan != "global":
+            raise MachineError("--branch goes with --plan global")
+        if args.branch < 0:
+            raise MachineError(f"--branch must be 0 or more, got {args.branch}")
+        out["branch"] = args.branch
+    return out

@@ -255,9 +255,10 @@ def evaluate(machine: Machine, poses, task: str = "pose", *, conditions=None,
         default the machine's characteristic length
         (:func:`reconkin.singularity.measures.characteristic_length`).
     **follow_options
-        Passed to :func:`reconkin.path.follow` (``q0``, ``jump_angle``,
-        ``jump_length``, ``tol_position``, ``tol_angle``, ``max_iterations``,
-        ``restarts``, ``seed``).
+        Passed to :func:`reconkin.path.follow` (``plan``, ``q0``, ``branch``,
+        ``jump_angle``, ``jump_length``, ``tol_position``, ``tol_angle``,
+        ``max_iterations``, ``restarts``, ``seed``); the global plan by default, so a
+        structure is feasible when some continuous sequence reaches every pose.
 
     Returns
     -------

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ... import io
-from ..support import add_machine_argument, print_json
+from ..support import add_machine_argument, add_plan_arguments, plan_options, print_json
 from ...support.display import figure_text, one_line
 from ...errors import MachineError
 from ...support.files import check_writable, set_inputs, write_all
@@ -41,7 +41,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", default=None, metavar="PLOT.png",
                         help="plot (any format matplotlib writes)")
     parser.add_argument("--csv", default=None, metavar="FILE", help="per-pose results")
+    add_plan_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print JSON")
+
+
+def event_lines(events) -> list[str]:
+    """The events as text lines, pose 1 the first."""
+    return [f"  pose {e.pose + 1}: {e.kind}: {one_line(e.detail)}" for e in events]
 
 
 def _csv_text(m, r) -> str:
@@ -96,9 +102,10 @@ def run(args: argparse.Namespace) -> int:
         raise MachineError(f"--degrees: {args.poses} has no angles (its header is that of "
                            f"the {given} task)")
     task = task_for_file(args.task, given, args.poses)
+    options = plan_options(args, m.n)
     with progress_bar(len(Ts), "path", enabled=None if len(Ts) >= PROGRESS_FROM else False,
                       unit="poses") as bar:
-        r = follow(m, Ts, task=task, progress=bar.advance)
+        r = follow(m, Ts, task=task, progress=bar.advance, **options)
     items = []
     if args.output:
         items.append((args.output, lambda name: _plot(m, r, name)))
@@ -109,9 +116,13 @@ def run(args: argparse.Namespace) -> int:
         write_all(items, option=[o for o, p in (("-o", args.output), ("--csv", args.csv)) if p])
     s = r.summary()
     if args.json:
-        print_json({"machine": m.name, "task": task, "summary": s,
+        counted = dict(s, jumps=[j + 1 for j in s["jumps"]], pose_base=1,
+                       events=[e.as_dict(base=1) for e in r.events])
+        print_json({"machine": m.name, "task": task, "summary": counted,
                     "reached": r.reached.tolist(), "q": r.q.tolist(),
-                    "condition": r.condition.tolist(), "sigma_min": r.sigma_min.tolist()})
+                    "condition": r.condition.tolist(), "sigma_min": r.sigma_min.tolist(),
+                    "plan": r.plan, "starts": r.starts.tolist(), "pose_base": 1,
+                    "events": counted["events"]})
     else:
         print(f"{one_line(m.name)}: {task} path, {s['reached']}/{s['poses']} poses reached "
               f"({100 * s['reachable_fraction']:.1f}%)")
@@ -119,4 +130,8 @@ def run(args: argparse.Namespace) -> int:
               f"{s['min_sigma_min']:.4g}")
         print(f"jumps at poses: {', '.join(str(j + 1) for j in s['jumps']) or 'none'}")
         print("joint travel: " + ", ".join(f"{v:.6g}" for v in s["joint_travel"]))
+        print(f"{r.plan} plan, {len(r.events)} event(s) (pose 1 = first)"
+              + (":" if r.events else ""))
+        for line in event_lines(r.events):
+            print(line)
     return 0 if r.reached.all() else 1

@@ -14,7 +14,7 @@ import argparse
 import os
 import sys
 
-from ..support import print_json
+from ..support import add_plan_arguments, plan_options, print_json
 from ...support.display import figure_text, one_line
 from ...errors import MachineError
 from ...support.files import set_inputs
@@ -54,6 +54,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         choices=[s for s in STATUSES if s != "ok"],
                         help="with --db: evaluate again the structures stored with this "
                              "status (repeatable)")
+    add_plan_arguments(parser)
     parser.add_argument("--json", action="store_true",
                         help="print every structure evaluated, with its figures, as JSON")
     parser.add_argument("-o", "--output", default=None, metavar="F.png",
@@ -89,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
     geometry = as_geometry(args.geometry)
     given, Ts = read_poses(args.poses)
     task = _task(args, given)
+    options = plan_options(args, 6)
     if not selected_codes(None, args.types, args.family):
         print("no structure matches the filters", file=sys.stderr)
         if args.json:
@@ -97,7 +99,8 @@ def run(args: argparse.Namespace) -> int:
         return 0
     try:
         r = sweep(geometry, Ts, task, types=args.types, family=args.family,
-                  workers=args.workers, dask=args.dask, db=args.db, retry=args.retry)
+                  workers=args.workers, dask=args.dask, db=args.db, retry=args.retry,
+                  **options)
     except SweepInterrupted as exc:
         print(f"reconkin: {one_line(exc.message)}", file=sys.stderr)
         return 130
