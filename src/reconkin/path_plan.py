@@ -40,19 +40,13 @@ SAME_TOL = 1e-5
 
 
 def _distinct(Q: np.ndarray, rot: np.ndarray, scale: np.ndarray, wrap: bool) -> np.ndarray:
-    """The rows of ``Q`` without repeats (the first kept), R joints compared modulo
-    2π when ``wrap``."""
-    keep: list[np.ndarray] = []
-    for q in Q:
-        for p in keep:
-            d = np.abs(q - p)
-            if wrap:
-                d = np.where(rot, np.abs(np.mod(d + np.pi, 2 * np.pi) - np.pi), d)
-            if (d / scale < SAME_TOL).all():
-                break
-        else:
-            keep.append(q)
-    return np.array(keep).reshape(-1, Q.shape[1])
+    """The rows of ``Q`` without repeats (the first of each kept), R joints compared
+    modulo 2π when ``wrap``."""
+    d = np.abs(Q[:, None, :] - Q[None, :, :])
+    if wrap:
+        d = np.where(rot, np.abs(np.mod(d + np.pi, 2 * np.pi) - np.pi), d)
+    same = (d / scale < SAME_TOL).all(axis=2)
+    return Q[~np.tril(same, -1).any(axis=1)]
 
 
 def _wraps(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray, rot: np.ndarray,
