@@ -13,7 +13,8 @@ by dynamic programming between consecutive poses: a step within the jump thresho
 costs the weighted joint motion (T joints in units of the machine's characteristic
 length), plus a small cost near a joint limit and near a singularity; a step above
 the thresholds (a reconfiguration) costs :data:`RECONFIGURATION_COST`, so the fewest
-are made. Ties go to the lower node index (the nodes are in a fixed order).
+are made. Of sequences that cost the same, the one that starts nearest to q = 0 is
+taken, then the lower node index (the nodes are in a fixed order).
 """
 
 from __future__ import annotations
@@ -34,6 +35,9 @@ __all__ = ["nodes", "plan", "RECONFIGURATION_COST", "FIRST_STARTS"]
 RECONFIGURATION_COST = 1e6
 #: Starts of the first pose: this many nearest seeds, and as many spread over the table.
 FIRST_STARTS = 64
+#: Cost per scaled joint unit of the first pose's |q|: of sequences that cost the
+#: same, the one starting nearest to q = 0 (e.g. C = 20° rather than -340°).
+TIE_WEIGHT = 1e-4
 #: Two solutions are the same when every joint differs by less than this (rad, or
 #: length unit × L), R joints modulo 2π.
 SAME_TOL = 1e-5
@@ -226,7 +230,7 @@ def plan(machine: Machine, Ts: np.ndarray, Qs: list[np.ndarray], task: str,
             Qs[k] = Qs[k - 1][:1] if k else np.zeros((1, n))
     node_cost = _node_costs(machine, Qs, task, limit_band, limit_weight, singular_band,
                             singular_weight)
-    total = node_cost[0].copy()
+    total = node_cost[0] + TIE_WEIGHT * (np.abs(Qs[0]) / scale).sum(axis=1)
     if start is not None:
         if not 0 <= start < len(total):
             raise MachineError(f"branch {start}: the first pose has {len(total)} "

@@ -82,7 +82,10 @@ def _plot(m, r, name: str) -> None:
     for ax in axes:
         for j in np.flatnonzero(~r.reached):
             ax.axvline(j + 1, color="red", alpha=0.3)
-    axes[2].set_xlabel("pose (red: not reached)")
+        for e in r.events:
+            if e.kind in ("branch-change", "rewind"):
+                ax.axvline(e.pose + 1, color="orange", linestyle="--", alpha=0.6)
+    axes[2].set_xlabel("pose (red: not reached; dashed: branch change or rewind)")
     fig.suptitle(f"{figure_text(m.name)}: {r.task} path")
     fig.tight_layout()
     fig.savefig(name, format=Path(name).suffix.lstrip(".") or "png")
