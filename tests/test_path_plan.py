@@ -173,3 +173,25 @@ def test_events_of_joint_values():
     found = [(e.pose, e.kind, e.joints) for e in events(q, margin, smin, threshold, rot)]
     assert found == [(2, "rewind", (1,)), (3, "fast-swing", (2,)), (3, "limit", (3,)),
                      (3, "singular-crossing", ()), (4, "branch-change", (2,))]
+
+
+def test_five_axis_spiral_rewinds_only_as_the_range_forces():
+    """9.75 turns of C within ±360°: each stretch covers at most 720°, so
+    ceil(3510 / 720) - 1 = 4 rewinds are forced; the greedy follower makes 9."""
+    m = reconkin.load("five-axis-table-table")
+    assert m.joints[0].qlim == (-360, 360)
+    N = 800
+    Q = np.zeros((N, 5))
+    Q[:, 0], Q[:, 1] = np.radians(np.linspace(0, 9.75 * 360, N)), np.radians(30)
+    Q[:, 2], Q[:, 3], Q[:, 4] = 40, 10, -30
+    Ts = m.fkine_batch(Q)
+    greedy = follow(m, Ts, task="tool-axis", plan="greedy")
+    planned = follow(m, Ts, task="tool-axis")
+    assert greedy.reached.all() and planned.reached.all()
+    assert len(greedy.jumps) == 9
+    rewinds = [e for e in planned.events if e.kind == "rewind"]
+    assert len(planned.jumps) == 4 and [e.pose for e in rewinds] == planned.jumps
+    assert all(e.joints == (1,) for e in rewinds)
+    steps = np.diff(planned.q[:, 0])[np.array(planned.jumps) - 1]
+    turns = np.round(steps / (2 * np.pi))
+    assert (turns != 0).all() and (np.abs(steps - 2 * np.pi * turns) < np.radians(30)).all()
