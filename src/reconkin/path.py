@@ -79,10 +79,13 @@ class PathResult:
     task : str
     reached : ndarray of bool, shape (N,)
     q : ndarray, shape (N, n)
-        The solution at each pose (the best found where not reached).
+        The solution at each pose; where not reached, the best found (greedy plan)
+        or the previous pose's values (global plan).
     residual_position, residual_angle : ndarray, shape (N,)
         Length unit, rad.
     iterations : ndarray of int, shape (N,)
+        Iterations of the solver per pose (greedy plan; 0 for the global plan, whose
+        candidates are solved for every branch at once).
     sigma_min, condition : ndarray, shape (N,)
         Smallest singular value and condition number (``inf`` when singular) of the
         scaled task Jacobian (:mod:`reconkin.singularity.measures`) at ``q``.

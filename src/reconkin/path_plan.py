@@ -96,6 +96,8 @@ def _first(machine: Machine, T0: np.ndarray, task: str, q0, options: dict) -> np
 def _warm(machine: Machine, T: np.ndarray, Q: np.ndarray, task: str,
           options: dict) -> tuple[np.ndarray, np.ndarray]:
     """Each row of ``Q`` solved for ``T`` from itself, no restart: ``(q, success)``."""
+    if not len(Q):
+        return Q.copy(), np.zeros(0, dtype=bool)
     r = ikine_batch(machine, np.broadcast_to(T, (len(Q), 4, 4)), q0=Q, task=task,
                     restarts=0, wrap=False, **options)
     return r.q, r.success
@@ -158,8 +160,7 @@ def nodes(machine: Machine, poses: np.ndarray, task: str, threshold: np.ndarray,
         progress()
     for k in range(1, len(poses)):
         Q = out[k - 1]
-        new, ok = _warm(machine, poses[k], Q, task, options) if len(Q) else (Q, Q[:, 0] > 0)
-        new, ok = new.copy(), ok.copy()
+        new, ok = _warm(machine, poses[k], Q, task, options)
         fresh = []
         for i in np.flatnonzero(~ok):                # re-seeded from the table
             s = ikine(machine, poses[k], q0=Q[i], task=task, wrap=False, **options, **again)
