@@ -67,7 +67,7 @@ def test_start_at_q0_or_at_a_branch(pa10):
     _, m, Q, Ts = pa10
     every = follow(m, Ts[:20])
     for i in range(len(every.starts)):
-        r = follow(m, Ts[:20], branch=i)
+        r = follow(m, Ts[:20], branch=np.int64(i))
         assert np.abs(r.q[0] - every.starts[i]).max() < 1e-4
     flipped = every.starts[np.argmax(np.abs(every.starts - Q[0]).max(axis=1))]
     r = follow(m, Ts[:20], q0=flipped + 0.01)
@@ -173,6 +173,8 @@ def test_events_of_joint_values():
     found = [(e.pose, e.kind, e.joints) for e in events(q, margin, smin, threshold, rot)]
     assert found == [(2, "rewind", (1,)), (3, "fast-swing", (2,)), (3, "limit", (3,)),
                      (3, "singular-crossing", ()), (4, "branch-change", (2,))]
+    far = events(q, margin, np.ones(6), threshold, rot)   # away from singularities:
+    assert "fast-swing" not in [e.kind for e in far]       # a fast move, no swing
 
 
 def test_five_axis_spiral_rewinds_only_as_the_range_forces():

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import csv
 import math
+import numbers
 import os
 import re
 from array import array
@@ -328,8 +329,10 @@ def _global(machine: Machine, Ts: np.ndarray, task: str, q0, branch, threshold,
         if branch is not None:
             raise MachineError("give q0 or branch, not both")
         q0 = _start(machine, q0, lo, hi)
-    if branch is not None and (isinstance(branch, bool) or not isinstance(branch, int)):
-        raise MachineError(f"branch must be an integer, got {branch!r}")
+    if branch is not None:
+        if isinstance(branch, bool) or not isinstance(branch, numbers.Integral):
+            raise MachineError(f"branch must be an integer, got {branch!r}")
+        branch = int(branch)
     N, n = len(Ts), machine.n
     if not N:
         z = np.zeros(0)

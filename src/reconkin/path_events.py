@@ -11,7 +11,8 @@ the command line's output, where pose 1 is the first):
 * ``singular-crossing``: σ_min of the scaled task Jacobian has a local minimum below
   ``singular_tol`` (the path passes through or next to a singular set);
 * ``fast-swing``: no jump, but an R joint moves more than ``swing`` × ``jump_angle``
-  in one step (a continuous but fast rotary motion, as near a singularity).
+  in one step where σ_min is below ``swing_sigma`` (a continuous but fast rotary
+  motion near a singularity: not a branch change).
 """
 
 from __future__ import annotations
@@ -58,7 +59,7 @@ def _names(idx) -> tuple:
 
 
 def _step_events(k: int, step: np.ndarray, threshold: np.ndarray, rot: np.ndarray,
-                 swing: float, smin: float) -> list[PathEvent]:
+                 swing: float, smin: float, swing_sigma: float) -> list[PathEvent]:
     """The ``branch-change``, ``rewind`` or ``fast-swing`` of the step into pose k."""
     big = np.abs(step) > threshold
     if big.any():
@@ -73,7 +74,7 @@ def _step_events(k: int, step: np.ndarray, threshold: np.ndarray, rot: np.ndarra
         return [PathEvent(k, "branch-change", _names(np.flatnonzero(big)),
                           "reconfiguration: " + ", ".join(parts))]
     fast = rot & (np.abs(step) > swing * threshold)
-    if fast.any():
+    if fast.any() and smin <= swing_sigma:
         parts = [f"q{i + 1} {np.degrees(step[i]):+.3g} deg" for i in np.flatnonzero(fast)]
         return [PathEvent(k, "fast-swing", _names(np.flatnonzero(fast)),
                           "fast rotary motion: " + ", ".join(parts)
@@ -83,7 +84,7 @@ def _step_events(k: int, step: np.ndarray, threshold: np.ndarray, rot: np.ndarra
 
 def events(q: np.ndarray, margin: np.ndarray, sigma_min: np.ndarray, threshold: np.ndarray,
            rot: np.ndarray, *, limit_tol: float = 1e-3, singular_tol: float = 1e-3,
-           swing: float = 0.5) -> list[PathEvent]:
+           swing: float = 0.5, swing_sigma: float = 0.05) -> list[PathEvent]:
     """The events along joint values ``q`` (N, n), in pose order.
 
     Parameters
@@ -100,6 +101,8 @@ def events(q: np.ndarray, margin: np.ndarray, sigma_min: np.ndarray, threshold: 
         σ_min at most this is next to a singular set.
     swing : float, default 0.5
         Share of the jump threshold above which a continuous R step is fast.
+    swing_sigma : float, default 0.05
+        ... when σ_min of the step's end pose is at most this (near a singularity).
     """
     out: list[PathEvent] = []
     N = len(q)
@@ -107,7 +110,8 @@ def events(q: np.ndarray, margin: np.ndarray, sigma_min: np.ndarray, threshold: 
     s = np.nan_to_num(sigma_min, nan=np.inf)
     for k in range(N):
         if k:
-            out += _step_events(k, q[k] - q[k - 1], threshold, rot, swing, float(s[k]))
+            out += _step_events(k, q[k] - q[k - 1], threshold, rot, swing, float(s[k]),
+                                swing_sigma)
         new = at_limit[k] & ~(at_limit[k - 1] if k else False)
         if new.any():
             out.append(PathEvent(k, "limit", _names(np.flatnonzero(new)),
