@@ -89,6 +89,16 @@ def test_selection_calls_the_pa10_feasible_on_its_own_path(pa10):
     assert not evaluate_code(PA10, g, Ts, "pose", plan="greedy").feasible
 
 
+def test_unreached_poses_keep_the_best_attempt(pa10):
+    g, _, _, Ts = pa10
+    other = gkm.concrete_machine("R90.R0.R0.R90.R90.R0", g)   # cannot follow the path
+    r = follow(other, Ts[:10])
+    assert not r.reached.any() and len(r.starts) == 0
+    at_zero = np.linalg.norm(other.fkine_batch(np.zeros((10, 6)))[:, :3, 3]
+                             - Ts[:10, :3, 3], axis=1)
+    assert (r.residual_position < at_zero / 2).all()     # the solver's best, not a filler
+
+
 def _cli(capsys, *argv):
     status = main([str(a) for a in argv])
     out, err = capsys.readouterr()

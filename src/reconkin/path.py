@@ -80,8 +80,7 @@ class PathResult:
     task : str
     reached : ndarray of bool, shape (N,)
     q : ndarray, shape (N, n)
-        The solution at each pose; where not reached, the best found (greedy plan)
-        or the previous pose's values (global plan).
+        The solution at each pose (the best found where not reached).
     residual_position, residual_angle : ndarray, shape (N,)
         Length unit, rad.
     iterations : ndarray of int, shape (N,)
@@ -338,11 +337,13 @@ def _global(machine: Machine, Ts: np.ndarray, task: str, q0, branch, threshold,
         z = np.zeros(0)
         return np.zeros((0, n)), np.zeros(0, dtype=bool), z, z, np.zeros(0, dtype=int), \
             np.zeros((0, n))
-    Qs = nodes(machine, Ts, task, threshold, q0=q0, options=options, progress=progress)
+    misses: dict = {}
+    Qs = nodes(machine, Ts, task, threshold, q0=q0, options=options, progress=progress,
+               misses=misses)
     start = branch
     if q0 is not None and len(Qs[0]):
         start = int(np.argmin((np.abs(Qs[0] - q0) / scale).sum(axis=1)))
-    Q, found = plan(machine, Ts, Qs, task, threshold, start=start)
+    Q, found = plan(machine, Ts, Qs, task, threshold, start=start, misses=misses)
     tol_p = 1e-6 * L if options["tol_position"] is None else options["tol_position"]
     Q = _polished(machine, Ts, Q, task, threshold, dict(options, tol_position=tol_p))
     e = task_error_batch(machine.fkine_batch(Q, backend="reference"), Ts, task)

@@ -72,9 +72,10 @@ def _wraps(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray, rot: np.ndarray,
     return np.array(out).reshape(-1, Q.shape[1])
 
 
-def _first(machine: Machine, T0: np.ndarray, task: str, q0, options: dict) -> np.ndarray:
+def _first(machine: Machine, T0: np.ndarray, task: str, q0, options: dict,
+           misses: dict) -> np.ndarray:
     """The distinct solutions of the first pose (see the module docstring); with
-    ``q0``, the solution from ``q0`` first."""
+    ``q0``, the solution from ``q0`` first; none: the best attempt in ``misses[0]``."""
     ctx = context(machine)
     tab = table(machine, DEFAULT_SEEDS, ctx)
     near = tab.nearest_batch(T0[None], task_of(task), FIRST_STARTS)[0]
@@ -88,6 +89,8 @@ def _first(machine: Machine, T0: np.ndarray, task: str, q0, options: dict) -> np
     if not len(found):
         s = ikine(machine, T0, q0=q0, task=task, wrap=False, **options)
         found = s.q[None] if s.success else found
+        if not s.success:
+            misses[0] = s.q
     L, lo, hi, rot, scale, _ = solver_constants(machine)
     centre = np.zeros(machine.n) if q0 is None else np.asarray(q0, dtype=float)
     return _wraps(_distinct(found, rot, scale, True), lo, hi, rot, centre)
@@ -127,7 +130,8 @@ def _backwards(machine: Machine, poses: np.ndarray, out: list, k: int, Q: np.nda
 
 
 def nodes(machine: Machine, poses: np.ndarray, task: str, threshold: np.ndarray, *,
-          q0=None, options=None, progress=None) -> list[np.ndarray]:
+          q0=None, options=None, progress=None, misses: dict | None = None
+          ) -> list[np.ndarray]:
     """The candidate configurations of each pose by branch tracking: a list of N
     arrays (k_i, n), k_i ≥ 0 (0: no branch reaches pose i).
 
@@ -149,13 +153,17 @@ def nodes(machine: Machine, poses: np.ndarray, task: str, threshold: np.ndarray,
         backend); ``restarts`` is used for a branch that fails.
     progress : callable, optional
         Called once per pose.
+    misses : dict, optional
+        Receives, for each pose that no branch reaches, the solver's best attempt
+        (pose index → q).
     """
     options = dict(options or {})
+    misses = {} if misses is None else misses
     restarts = options.pop("restarts", None)
     again = {} if restarts is None else {"restarts": restarts}
     scale = solver_constants(machine)[4]
     plain = np.zeros(machine.n, dtype=bool)
-    out = [_first(machine, poses[0], task, q0, options)]
+    out = [_first(machine, poses[0], task, q0, options, misses)]
     if progress is not None:
         progress()
     for k in range(1, len(poses)):
@@ -171,6 +179,8 @@ def nodes(machine: Machine, poses: np.ndarray, task: str, threshold: np.ndarray,
             s = ikine(machine, poses[k], task=task, wrap=False, **options, **again)
             new, ok = s.q[None], np.array([s.success])
             fresh = [s.q] if s.success else []
+            if not s.success:
+                misses[k] = s.q
         out.append(_distinct(new[ok], plain, scale, False))
         if fresh:
             _backwards(machine, poses, out, k, np.array(fresh), task, threshold, options)
@@ -198,7 +208,8 @@ def _node_costs(machine: Machine, Qs: list[np.ndarray], task: str, limit_band: f
 
 
 def plan(machine: Machine, Ts: np.ndarray, Qs: list[np.ndarray], task: str,
-         threshold: np.ndarray, *, start: int | None = None, limit_band: float = 0.05,
+         threshold: np.ndarray, *, start: int | None = None, misses: dict | None = None,
+         limit_band: float = 0.05,
          limit_weight: float = 1e-3, singular_band: float = 0.05,
          singular_weight: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
     """The sequence of nodes with the least cost (see the module docstring):
@@ -209,13 +220,15 @@ def plan(machine: Machine, Ts: np.ndarray, Qs: list[np.ndarray], task: str,
     machine : Machine
     Ts : ndarray, shape (N, 4, 4)
     Qs : list of ndarray (k_i, n)
-        The nodes (:func:`nodes`); a pose without any gets the previous pose's
-        values, not reached.
+        The nodes (:func:`nodes`); a pose without any gets its entry of ``misses``
+        (the solver's best attempt), else the previous pose's values.
     task : str
     threshold : ndarray, shape (n,)
         The largest step of each joint that is no jump.
     start : int, optional
         The node of the first pose to start at (default: the one the plan prefers).
+    misses : dict, optional
+        The best attempts at the poses without nodes, as :func:`nodes` gives them.
     limit_band, limit_weight : float, default 0.05, 1e-3
         A node whose joint is within ``limit_band`` (rad, T joints in units of the
         characteristic length) of a limit costs up to ``limit_weight`` more.
@@ -228,7 +241,9 @@ def plan(machine: Machine, Ts: np.ndarray, Qs: list[np.ndarray], task: str,
     empty = np.array([len(Q) == 0 for Q in Qs], dtype=bool)
     for k, Q in enumerate(Qs):
         if not len(Q):
-            Qs[k] = Qs[k - 1][:1] if k else np.zeros((1, n))
+            best = (misses or {}).get(k)
+            Qs[k] = (np.asarray(best, dtype=float)[None] if best is not None
+                     else Qs[k - 1][:1] if k else np.zeros((1, n)))
     node_cost = _node_costs(machine, Qs, task, limit_band, limit_weight, singular_band,
                             singular_weight)
     total = node_cost[0] + TIE_WEIGHT * (np.abs(Qs[0]) / scale).sum(axis=1)

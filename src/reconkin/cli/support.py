@@ -120,8 +120,9 @@ def add_machine_argument(parser: argparse.ArgumentParser) -> None:
                              "structure code with --geometry")
 
 
-def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--plan``, ``--q0`` and ``--branch`` (of ``path`` and ``select``)."""
+def add_plan_arguments(parser: argparse.ArgumentParser, branch: bool = True) -> None:
+    """``--plan``, ``--q0`` and (with ``branch``) ``--branch``: the start and plan of
+    :func:`reconkin.path.follow`, for ``path`` and ``select``."""
     from ..path import PLANS
     parser.add_argument("--plan", default="global", choices=PLANS,
                         help="global (default): the best sequence over the whole path, "
@@ -130,6 +131,9 @@ def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--q0", default=None, metavar="Q1,...,Qn",
                         help="start at the solution of the first pose nearest these "
                              "joint values (rad for R, length unit for T)")
+    if not branch:
+        parser.set_defaults(branch=None)
+        return
     parser.add_argument("--branch", type=int, default=None, metavar="K",
                         help="global plan: start at the first pose's K-th solution "
                              "(from 0; the JSON output lists them as 'starts')")
