@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import csv
 import math
-import numbers
 import os
 import re
 from array import array
@@ -36,11 +35,10 @@ import numpy as np
 from .support import memory
 from .errors import MachineError
 from .frames import pose_from_xyzrpy
-from .ik import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, check_targets, ikine,
-                 ikine_batch)
+from .ik import DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, check_targets, ikine
 from .path_events import events
 from .options import check_option
-from .tasks import REGISTRY, check_task, task_error_batch, task_of
+from .tasks import REGISTRY, check_task, task_of
 from .ik.targets import solver_constants
 from .model import MachineModel as Machine
 
@@ -64,6 +62,9 @@ MAX_POSES = 1_000_000
 #: Peak bytes of :func:`follow` per pose and joint (at least 6 joints counted):
 #: measured for the PA10-6C, about 650 B a pose at 4·10^4 poses, with a margin.
 FOLLOW_BYTES = 170
+#: The same for the global plan: measured for the PA10-6C (8 branches), about 2.1 kB
+#: a pose at 2·10^4 and 4·10^4 poses; counted for up to 16 branches.
+PLAN_BYTES = 700
 
 #: A non-blank CSV line: from a character that is no space, comma or quote to the end
 #: of the line (the line ends of :meth:`str.splitlines`). Every pose's line has one (a
@@ -262,8 +263,10 @@ def follow(machine: Machine, poses, task: str | None = None, q0=None, branch=Non
     task = _task_of(task, poses)
     plan = check_option("plan", plan, PLANS)
     count = memory.rows(poses, 3)
-    memory.require(count * max(machine.n, 6) * FOLLOW_BYTES, f"follow of {count:,} poses",
-                   "give a shorter path")
+    per = FOLLOW_BYTES if plan == "greedy" else PLAN_BYTES
+    memory.require(count * max(machine.n, 6) * per, f"follow of {count:,} poses",
+                   "give a shorter path" + ("" if plan == "greedy" else
+                                            " or use the greedy plan"))
     Ts, single = check_targets(poses, "poses")
     if single:
         raise MachineError("poses must have shape (N, 4, 4)")
@@ -283,8 +286,9 @@ def follow(machine: Machine, poses, task: str | None = None, q0=None, branch=Non
             raise MachineError("branch goes with the global plan, not with plan='greedy'")
         Q, reached, rp, ra, its, starts = _greedy(machine, Ts, task, q0, progress, options)
     else:
-        Q, reached, rp, ra, its, starts = _global(machine, Ts, task, q0, branch, threshold,
-                                                  progress, options)
+        from .path_plan import follow_global
+        Q, reached, rp, ra, its, starts = follow_global(machine, Ts, task, q0, branch,
+                                                        threshold, progress, options)
     N, n = len(Ts), machine.n
     with np.errstate(over="ignore", invalid="ignore"):
         s = task_singular_values(machine, Q, task)
@@ -317,65 +321,6 @@ def _greedy(machine: Machine, Ts: np.ndarray, task: str, q0, progress, options: 
         if progress is not None:
             progress()
     return Q, reached, rp, ra, its, Q[:1].copy()
-
-
-def _global(machine: Machine, Ts: np.ndarray, task: str, q0, branch, threshold,
-            progress, options: dict):
-    """Every branch tracked, the sequence chosen over the whole path."""
-    from .path_plan import nodes, plan
-    L, lo, hi, _, scale, _ = solver_constants(machine)
-    if q0 is not None:
-        if branch is not None:
-            raise MachineError("give q0 or branch, not both")
-        q0 = _start(machine, q0, lo, hi)
-    if branch is not None:
-        if isinstance(branch, bool) or not isinstance(branch, numbers.Integral):
-            raise MachineError(f"branch must be an integer, got {branch!r}")
-        branch = int(branch)
-    N, n = len(Ts), machine.n
-    if not N:
-        z = np.zeros(0)
-        return np.zeros((0, n)), np.zeros(0, dtype=bool), z, z, np.zeros(0, dtype=int), \
-            np.zeros((0, n))
-    misses: dict = {}
-    Qs = nodes(machine, Ts, task, threshold, q0=q0, options=options, progress=progress,
-               misses=misses)
-    start = branch
-    if q0 is not None and len(Qs[0]):
-        start = int(np.argmin((np.abs(Qs[0] - q0) / scale).sum(axis=1)))
-    Q, found = plan(machine, Ts, Qs, task, threshold, start=start, misses=misses)
-    tol_p = 1e-6 * L if options["tol_position"] is None else options["tol_position"]
-    Q = _polished(machine, Ts, Q, task, threshold, dict(options, tol_position=tol_p))
-    e = task_error_batch(machine.fkine_batch(Q, backend="reference"), Ts, task)
-    k = task_of(task).lengths
-    rp, ra = np.linalg.norm(e[:, :k], axis=1), np.linalg.norm(e[:, k:], axis=1)
-    reached = found & (rp <= tol_p) & (ra <= options["tol_angle"])
-    return Q, reached, rp, ra, np.zeros(N, dtype=int), Qs[0]
-
-
-def _start(machine: Machine, q0, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """``q0`` as n finite numbers, clipped to the limits (MachineError otherwise)."""
-    try:
-        q = np.asarray(q0, dtype=float)
-    except (TypeError, ValueError):
-        raise MachineError(f"q0 must be {machine.n} numbers, got {q0!r}"[:200]) from None
-    if q.shape != (machine.n,) or not np.isfinite(q).all():
-        raise MachineError(f"q0 must be {machine.n} finite numbers, got shape "
-                           f"{q.shape}" + ("" if q.shape != (machine.n,) else
-                                           " with a value that is not finite"))
-    return np.clip(q, lo, hi)
-
-
-def _polished(machine: Machine, Ts: np.ndarray, Q: np.ndarray, task: str,
-              threshold: np.ndarray, options: dict, factor: float = 1e-3) -> np.ndarray:
-    """``Q`` solved again from itself to ``factor`` × the tolerances (the tracked
-    branches stop as soon as they are within them); a row that does not get there,
-    or moves more than ``factor`` × the jump thresholds, is kept as it was."""
-    tight = dict(options, restarts=0, tol_position=factor * options["tol_position"],
-                 tol_angle=factor * options["tol_angle"])
-    r = ikine_batch(machine, Ts, q0=Q, task=task, wrap=False, **tight)
-    keep = r.success & (np.abs(r.q - Q) <= factor * threshold).all(axis=1)
-    return np.where(keep[:, None], r.q, Q)
 
 
 def task_for_file(task: str | None, given: str, path: str | os.PathLike) -> str:

@@ -19,6 +19,8 @@ taken, then the lower node index (the nodes are in a fixed order).
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 
 from .errors import MachineError
@@ -27,14 +29,16 @@ from .ik.seeds import DEFAULT_SEEDS, table
 from .ik.solver import context
 from .ik.targets import solver_constants
 from .model import MachineModel as Machine
-from .tasks import task_of
+from .tasks import task_error_batch, task_of
 
-__all__ = ["nodes", "plan", "RECONFIGURATION_COST", "FIRST_STARTS"]
+__all__ = ["follow_global", "nodes", "plan", "RECONFIGURATION_COST", "FIRST_STARTS"]
 
 #: Cost of one step above the jump thresholds (joint motion costs about 1 a radian).
 RECONFIGURATION_COST = 1e6
 #: Starts of the first pose: this many nearest seeds, and as many spread over the table.
 FIRST_STARTS = 64
+#: Candidates whose singular values are computed at once.
+_CHUNK = 4096
 #: Cost per scaled joint unit of the first pose's |q|: of sequences that cost the
 #: same, the one starting nearest to q = 0 (e.g. C = 20° rather than -340°).
 TIE_WEIGHT = 1e-4
@@ -200,9 +204,12 @@ def _node_costs(machine: Machine, Qs: list[np.ndarray], task: str, limit_band: f
     margin = np.minimum(flat - lo, hi - flat) / scale
     cost = limit_weight * np.clip(1 - margin / limit_band, 0, None).sum(axis=1)
     if singular_weight and len(flat):
-        with np.errstate(over="ignore", invalid="ignore"):
-            s = singular_values(machine, flat, task=task, backend="reference")
-        smin = np.nan_to_num(s[:, -1])
+        smin = np.empty(len(flat))
+        for i in range(0, len(flat), _CHUNK):       # in chunks: the Jacobians are large
+            with np.errstate(over="ignore", invalid="ignore"):
+                s = singular_values(machine, flat[i:i + _CHUNK], task=task,
+                                    backend="reference")
+            smin[i:i + _CHUNK] = np.nan_to_num(s[:, -1])
         cost = cost + singular_weight * np.clip(1 - smin / singular_band, 0, None)
     return np.split(cost, np.cumsum([len(Q) for Q in Qs])[:-1])
 
@@ -267,3 +274,62 @@ def plan(machine: Machine, Ts: np.ndarray, Qs: list[np.ndarray], task: str,
     idx.reverse()
     q = np.array([Qs[k][i] for k, i in enumerate(idx)]).reshape(-1, n)
     return q, ~empty
+
+
+def follow_global(machine: Machine, Ts: np.ndarray, task: str, q0, branch, threshold,
+            progress, options: dict):
+    """:func:`reconkin.path.follow` with ``plan="global"`` (its arguments checked):
+    ``(q, reached, residual_position, residual_angle, iterations, starts)``."""
+    L, lo, hi, _, scale, _ = solver_constants(machine)
+    if q0 is not None:
+        if branch is not None:
+            raise MachineError("give q0 or branch, not both")
+        q0 = _start(machine, q0, lo, hi)
+    if branch is not None:
+        if isinstance(branch, bool) or not isinstance(branch, numbers.Integral):
+            raise MachineError(f"branch must be an integer, got {branch!r}")
+        branch = int(branch)
+    N, n = len(Ts), machine.n
+    if not N:
+        z = np.zeros(0)
+        return np.zeros((0, n)), np.zeros(0, dtype=bool), z, z, np.zeros(0, dtype=int), \
+            np.zeros((0, n))
+    misses: dict = {}
+    Qs = nodes(machine, Ts, task, threshold, q0=q0, options=options, progress=progress,
+               misses=misses)
+    start = branch
+    if q0 is not None and len(Qs[0]):
+        start = int(np.argmin((np.abs(Qs[0] - q0) / scale).sum(axis=1)))
+    Q, found = plan(machine, Ts, Qs, task, threshold, start=start, misses=misses)
+    tol_p = 1e-6 * L if options["tol_position"] is None else options["tol_position"]
+    Q = _polished(machine, Ts, Q, task, threshold, dict(options, tol_position=tol_p))
+    e = task_error_batch(machine.fkine_batch(Q, backend="reference"), Ts, task)
+    k = task_of(task).lengths
+    rp, ra = np.linalg.norm(e[:, :k], axis=1), np.linalg.norm(e[:, k:], axis=1)
+    reached = found & (rp <= tol_p) & (ra <= options["tol_angle"])
+    return Q, reached, rp, ra, np.zeros(N, dtype=int), Qs[0]
+
+
+def _start(machine: Machine, q0, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``q0`` as n finite numbers, clipped to the limits (MachineError otherwise)."""
+    try:
+        q = np.asarray(q0, dtype=float)
+    except (TypeError, ValueError):
+        raise MachineError(f"q0 must be {machine.n} numbers, got {q0!r}"[:200]) from None
+    if q.shape != (machine.n,) or not np.isfinite(q).all():
+        raise MachineError(f"q0 must be {machine.n} finite numbers, got shape "
+                           f"{q.shape}" + ("" if q.shape != (machine.n,) else
+                                           " with a value that is not finite"))
+    return np.clip(q, lo, hi)
+
+
+def _polished(machine: Machine, Ts: np.ndarray, Q: np.ndarray, task: str,
+              threshold: np.ndarray, options: dict, factor: float = 1e-3) -> np.ndarray:
+    """``Q`` solved again from itself to ``factor`` × the tolerances (the tracked
+    branches stop as soon as they are within them); a row that does not get there,
+    or moves more than ``factor`` × the jump thresholds, is kept as it was."""
+    tight = dict(options, restarts=0, tol_position=factor * options["tol_position"],
+                 tol_angle=factor * options["tol_angle"])
+    r = ikine_batch(machine, Ts, q0=Q, task=task, wrap=False, **tight)
+    keep = r.success & (np.abs(r.q - Q) <= factor * threshold).all(axis=1)
+    return np.where(keep[:, None], r.q, Q)
