@@ -47,7 +47,7 @@ def pa10_csv(tmp_path_factory, pa10):
 
 
 def test_greedy_jumps_on_the_pa10_path(pa10):
-    _, m, Q, Ts = pa10
+    _, m, _, Ts = pa10
     r = follow(m, Ts, plan="greedy")
     assert r.plan == "greedy" and r.jumps                 # the case the plan is for
     assert [e.kind for e in r.events if e.pose in r.jumps] == ["branch-change"]
@@ -83,7 +83,7 @@ def test_start_at_q0_or_at_a_branch(pa10):
 
 
 def test_selection_calls_the_pa10_feasible_on_its_own_path(pa10):
-    g, _, Q, Ts = pa10
+    g, _, _, Ts = pa10
     e = evaluate_code(PA10, g, Ts, "pose")
     assert e.feasible and e.jumps == [] and e.reach_fraction == 1.0
     assert not evaluate_code(PA10, g, Ts, "pose", plan="greedy").feasible
@@ -117,8 +117,8 @@ def test_cli_path_plans_and_events(pa10_csv, capsys):
     jump = doc["summary"]["jumps"]
     assert len(jump) == 1 and doc["plan"] == "greedy"
     assert [(e["pose"], e["kind"]) for e in doc["events"]] == [(jump[0], "branch-change")]
-    status, out, err = _cli(capsys, *base, "--plan", "greedy")
-    assert f"pose {jump[0]}: branch-change" in out and "(pose 1 = first)" in out
+    status, out, _ = _cli(capsys, *base, "--plan", "greedy")
+    assert status == 0 and f"pose {jump[0]}: branch-change" in out and "(pose 1 = first)" in out
     assert f"jumps at poses: {jump[0]}" in out
 
 
@@ -132,8 +132,8 @@ def test_cli_path_plans_and_events(pa10_csv, capsys):
 ])
 def test_cli_bad_starts(pa10_csv, capsys, tmp_path, extra, words):
     out_csv = tmp_path / "out.csv"
-    status, out, err = _cli(capsys, "path", PA10, "--geometry", "pa10-modules", "--poses",
-                            pa10_csv, "--csv", out_csv, *extra)
+    status, _, err = _cli(capsys, "path", PA10, "--geometry", "pa10-modules", "--poses",
+                          pa10_csv, "--csv", out_csv, *extra)
     assert status == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1 and all(w in lines[0] for w in words), err
@@ -141,8 +141,8 @@ def test_cli_bad_starts(pa10_csv, capsys, tmp_path, extra, words):
 
 
 def test_select_cli_takes_the_plan_options(pa10_csv, capsys):
-    status, out, err = _cli(capsys, "select", "--poses", pa10_csv, "--geometry",
-                            "pa10-modules", "--q0", "1,2", "--types", "RRR")
+    status, _, err = _cli(capsys, "select", "--poses", pa10_csv, "--geometry",
+                          "pa10-modules", "--q0", "1,2", "--types", "RRR")
     assert status == 2 and "--q0: expected 6 values, got 2" in err
     assert len(err.strip().splitlines()) == 1
 

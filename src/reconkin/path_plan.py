@@ -95,7 +95,7 @@ def _first(machine: Machine, T0: np.ndarray, task: str, q0, options: dict,
         found = s.q[None] if s.success else found
         if not s.success:
             misses[0] = s.q
-    L, lo, hi, rot, scale, _ = solver_constants(machine)
+    _, lo, hi, rot, scale, _ = solver_constants(machine)
     centre = np.zeros(machine.n) if q0 is None else np.asarray(q0, dtype=float)
     return _wraps(_distinct(found, rot, scale, True), lo, hi, rot, centre)
 
