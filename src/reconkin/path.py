@@ -1,11 +1,14 @@
-"""Following a path: inverse kinematics pose after pose, each warm-started from the last.
+"""Following a path: inverse kinematics along it, planned over the whole path.
 
-:func:`follow` solves :func:`reconkin.ik.ikine` along a sequence of targets, starting
-each from the previous solution so that the machine moves continuously, and reports
+:func:`follow` solves the inverse kinematics along a sequence of targets so that the
+machine moves continuously: by default every branch of the first pose's solutions is
+tracked and the sequence chosen over the whole path (:mod:`reconkin.path_plan`), or,
+with ``plan="greedy"``, each pose is started from the previous solution. It reports
 per pose whether it was reached, the joint values, the smallest singular value and
 the condition number of the (scaled) task Jacobian there, the margin to the joint
 limits, and the *jumps*: consecutive poses between which a joint moves more than a
-threshold (the solver had to leave the branch it was on, e.g. after a restart).
+threshold (a change of branch), and the events along the path
+(:mod:`reconkin.path_events`).
 :func:`read_poses` reads a path from CSV.
 
 Examples

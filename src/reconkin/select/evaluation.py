@@ -1,8 +1,8 @@
 """One structure on a path: :func:`evaluate` follows it and measures the result.
 
 :func:`evaluate` follows the path with one concrete machine
-(:func:`reconkin.path.follow`: inverse kinematics pose after pose, warm-started) and
-measures the result (:class:`Evaluation`): the share of poses reached within the joint
+(:func:`reconkin.path.follow`: by default its global plan, every branch of the
+solutions tracked and the sequence chosen over the whole path) and measures the result (:class:`Evaluation`): the share of poses reached within the joint
 limits, the worst and median condition number and the smallest σ_min of the task
 Jacobian along the path, the joint travel, the jumps between branches of the solution
 and, when the structure's singular conditions are given, how close the solution comes
