@@ -31,7 +31,8 @@ from .ik.targets import solver_constants
 from .model import MachineModel as Machine
 from .tasks import task_error_batch, task_of
 
-__all__ = ["follow_global", "nodes", "plan", "RECONFIGURATION_COST", "FIRST_STARTS"]
+__all__ = ["follow_global", "nodes", "plan", "RECONFIGURATION_COST", "FIRST_STARTS",
+           "MAX_BRANCHES"]
 
 #: Cost of one step above the jump thresholds (joint motion costs about 1 a radian).
 RECONFIGURATION_COST = 1e6
@@ -42,6 +43,11 @@ _CHUNK = 4096
 #: Cost per scaled joint unit of the first pose's |q|: of sequences that cost the
 #: same, the one starting nearest to q = 0 (e.g. C = 20° rather than -340°).
 TIE_WEIGHT = 1e-4
+#: Most distinct solutions of the first pose kept (before their wraps): a 6R arm has at
+#: most 16; a task with fewer dimensions than joints has infinitely many, of which
+#: the first found (from the starts nearest to the target and spread over the table,
+#: in turn) are kept.
+MAX_BRANCHES = 16
 #: Two solutions are the same when every joint differs by less than this (rad, or
 #: length unit × L), R joints modulo 2π.
 SAME_TOL = 1e-5
@@ -84,7 +90,8 @@ def _first(machine: Machine, T0: np.ndarray, task: str, q0, options: dict,
     tab = table(machine, DEFAULT_SEEDS, ctx)
     near = tab.nearest_batch(T0[None], task_of(task), FIRST_STARTS)[0]
     spread = np.linspace(0, tab.K - 1, FIRST_STARTS).astype(int)
-    starts = tab.Q[np.unique(np.concatenate([near, spread]))]
+    order = np.stack([near, spread], axis=1).ravel()          # nearest and spread, in turn
+    starts = tab.Q[order[np.sort(np.unique(order, return_index=True)[1])]]
     if q0 is not None:
         starts = np.vstack([np.asarray(q0, dtype=float)[None], starts])
     r = ikine_batch(machine, np.broadcast_to(T0, (len(starts), 4, 4)), q0=starts,
@@ -97,7 +104,7 @@ def _first(machine: Machine, T0: np.ndarray, task: str, q0, options: dict,
             misses[0] = s.q
     _, lo, hi, rot, scale, _ = solver_constants(machine)
     centre = np.zeros(machine.n) if q0 is None else np.asarray(q0, dtype=float)
-    return _wraps(_distinct(found, rot, scale, True), lo, hi, rot, centre)
+    return _wraps(_distinct(found, rot, scale, True)[:MAX_BRANCHES], lo, hi, rot, centre)
 
 
 def _warm(machine: Machine, T: np.ndarray, Q: np.ndarray, task: str,
