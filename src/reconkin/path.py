@@ -1,11 +1,14 @@
-"""Following a path: inverse kinematics pose after pose, each warm-started from the last.
+"""Following a path: inverse kinematics along it, planned over the whole path.
 
-:func:`follow` solves :func:`reconkin.ik.ikine` along a sequence of targets, starting
-each from the previous solution so that the machine moves continuously, and reports
+:func:`follow` solves the inverse kinematics along a sequence of targets so that the
+machine moves continuously: by default every branch of the first pose's solutions is
+tracked and the sequence chosen over the whole path (:mod:`reconkin.path_plan`), or,
+with ``plan="greedy"``, each pose is started from the previous solution. It reports
 per pose whether it was reached, the joint values, the smallest singular value and
 the condition number of the (scaled) task Jacobian there, the margin to the joint
 limits, and the *jumps*: consecutive poses between which a joint moves more than a
-threshold (the solver had to leave the branch it was on, e.g. after a restart).
+threshold (a change of branch), and the events along the path
+(:mod:`reconkin.path_events`).
 :func:`read_poses` reads a path from CSV.
 
 Examples
@@ -36,11 +39,13 @@ from .support import memory
 from .errors import MachineError
 from .frames import pose_from_xyzrpy
 from .ik import DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, check_targets, ikine
+from .path_events import events
+from .options import check_option
 from .tasks import REGISTRY, check_task, task_of
 from .ik.targets import solver_constants
 from .model import MachineModel as Machine
 
-__all__ = ["PathResult", "Targets", "follow", "read_poses", "HEADERS", "MAX_CSV_BYTES",
+__all__ = ["PathResult", "PLANS", "Targets", "follow", "read_poses", "HEADERS", "MAX_CSV_BYTES",
            "MAX_POSES", "task_singular_values", "task_for_file"]
 
 #: The CSV headers and the task each one gives.
@@ -60,6 +65,9 @@ MAX_POSES = 1_000_000
 #: Peak bytes of :func:`follow` per pose and joint (at least 6 joints counted):
 #: measured for the PA10-6C, about 650 B a pose at 4·10^4 poses, with a margin.
 FOLLOW_BYTES = 170
+#: The same for the global plan: measured for the PA10-6C (8 branches), about 2.1 kB
+#: a pose at 2·10^4 and 4·10^4 poses; counted for up to 16 branches.
+PLAN_BYTES = 700
 
 #: A non-blank CSV line: from a character that is no space, comma or quote to the end
 #: of the line (the line ends of :meth:`str.splitlines`). Every pose's line has one (a
@@ -80,6 +88,8 @@ class PathResult:
     residual_position, residual_angle : ndarray, shape (N,)
         Length unit, rad.
     iterations : ndarray of int, shape (N,)
+        Iterations of the solver per pose (greedy plan; 0 for the global plan, whose
+        candidates are solved for every branch at once).
     sigma_min, condition : ndarray, shape (N,)
         Smallest singular value and condition number (``inf`` when singular) of the
         scaled task Jacobian (:mod:`reconkin.singularity.measures`) at ``q``.
@@ -90,6 +100,15 @@ class PathResult:
         Indices k ≥ 1 where some joint moved more than the threshold from pose k − 1.
     joint_travel : ndarray, shape (n,)
         Sum of ``|Δq|`` per joint along the path.
+    plan : str
+        ``"global"`` or ``"greedy"`` (:func:`follow`).
+    events : list of PathEvent
+        What happens along the path, in pose order (0-based pose indices;
+        :mod:`reconkin.path_events`): branch changes, rewinds, limits, singular
+        crossings, fast swings.
+    starts : ndarray, shape (k, n)
+        The solutions of the first pose the plan chose among (``branch`` of
+        :func:`follow` numbers them from 0); the greedy plan's one start.
     """
 
     task: str
@@ -103,6 +122,9 @@ class PathResult:
     margin: np.ndarray
     jumps: list = field(default_factory=list)
     joint_travel: np.ndarray = None
+    plan: str = "greedy"
+    events: list = field(default_factory=list)
+    starts: np.ndarray = None
 
     @property
     def reachable_fraction(self) -> float:
@@ -122,7 +144,9 @@ class PathResult:
                 "worst_condition": self.worst_condition,
                 "min_sigma_min": (float(self.sigma_min[self.reached].min())
                                   if self.reached.any() else math.nan),
-                "jumps": list(self.jumps), "joint_travel": self.joint_travel.tolist()}
+                "jumps": list(self.jumps), "joint_travel": self.joint_travel.tolist(),
+                "plan": self.plan, "pose_base": 0,
+                "events": [e.as_dict() for e in self.events]}
 
 
 def task_singular_values(machine: Machine, Q: np.ndarray, task: str) -> np.ndarray:
@@ -181,13 +205,18 @@ def _task_of(task: str | None, poses) -> str:
     return task
 
 
-def follow(machine: Machine, poses, task: str | None = None, q0=None, *,
+#: The plans of :func:`follow`.
+PLANS = ("global", "greedy")
+
+
+def follow(machine: Machine, poses, task: str | None = None, q0=None, branch=None,
+           plan: str = "global", *,
            jump_angle: float = math.radians(30), jump_length: float | None = None,
            tol_position: float | None = None, tol_angle: float = 1e-6,
            max_iterations: int = DEFAULT_MAX_ITERATIONS, restarts: int = DEFAULT_RESTARTS,
            seed=0, singular_rtol: float = 1e-15,
            progress: Callable[[], None] | None = None, backend: str = "auto") -> PathResult:
-    """Inverse kinematics along a path, each pose warm-started from the previous one.
+    """Inverse kinematics along a path, planned over the whole path or pose by pose.
 
     Parameters
     ----------
@@ -200,8 +229,20 @@ def follow(machine: Machine, poses, task: str | None = None, q0=None, *,
         MachineError when the targets lack what the task needs (a pose task on
         tool-axis or position targets).
     q0 : array_like, shape (n,), optional
-        Start of the first pose (default: the nearest pose of the solver's seed table,
+        Where to start. ``"global"``: at the solution of the first pose nearest to
+        ``q0`` (scaled joint units); ``"greedy"``: the start of the first pose's
+        solver (default: the nearest pose of the solver's seed table,
         :func:`reconkin.ik.ikine`).
+    branch : int, optional
+        ``"global"`` only: start at this solution of the first pose (0-based, in the
+        order of :attr:`PathResult.starts`); not with ``q0``.
+    plan : {"global", "greedy"}, default "global"
+        ``"global"``: every branch of the first pose's solutions is tracked along the
+        path and the sequence is chosen over the whole path (:mod:`reconkin.path_plan`):
+        no jump where a continuous sequence exists, else the fewest, each an event;
+        the least weighted joint motion, away from limits and singularities.
+        ``"greedy"``: each pose solved from the previous solution (a branch once
+        taken is kept until it fails).
     jump_angle : float, default 30° in rad
         A change of an R joint larger than this between consecutive poses is a jump.
     jump_length : float, optional
@@ -223,9 +264,12 @@ def follow(machine: Machine, poses, task: str | None = None, q0=None, *,
     PathResult
     """
     task = _task_of(task, poses)
+    plan = check_option("plan", plan, PLANS)
     count = memory.rows(poses, 3)
-    memory.require(count * max(machine.n, 6) * FOLLOW_BYTES, f"follow of {count:,} poses",
-                   "give a shorter path")
+    per = FOLLOW_BYTES if plan == "greedy" else PLAN_BYTES
+    memory.require(count * max(machine.n, 6) * per, f"follow of {count:,} poses",
+                   "give a shorter path" + ("" if plan == "greedy" else
+                                            " or use the greedy plan"))
     Ts, single = check_targets(poses, "poses")
     if single:
         raise MachineError("poses must have shape (N, 4, 4)")
@@ -236,21 +280,19 @@ def follow(machine: Machine, poses, task: str | None = None, q0=None, *,
         if (isinstance(value, bool) or not isinstance(value, (int, float))
                 or not value > 0 or not math.isfinite(value)):
             raise MachineError(f"{what} must be a positive number, got {value!r}")
+    threshold = np.where(rot, jump_angle, jump_length)
+    options = dict(tol_position=tol_position, tol_angle=tol_angle,
+                   max_iterations=max_iterations, restarts=restarts, seed=seed,
+                   backend=backend)
+    if plan == "greedy":
+        if branch is not None:
+            raise MachineError("branch goes with the global plan, not with plan='greedy'")
+        Q, reached, rp, ra, its, starts = _greedy(machine, Ts, task, q0, progress, options)
+    else:
+        from .path_plan import follow_global
+        Q, reached, rp, ra, its, starts = follow_global(machine, Ts, task, q0, branch,
+                                                        threshold, progress, options)
     N, n = len(Ts), machine.n
-    Q = np.zeros((N, n))
-    reached = np.zeros(N, dtype=bool)
-    rp, ra, its = np.zeros(N), np.zeros(N), np.zeros(N, dtype=int)
-    q = q0
-    for k in range(N):
-        sol = ikine(machine, Ts[k], q0=q, task=task, tol_position=tol_position,
-                    tol_angle=tol_angle, max_iterations=max_iterations, restarts=restarts,
-                    seed=None if seed is None else (seed, k), wrap=False,
-                    backend=backend)
-        Q[k], reached[k], its[k] = sol.q, sol.success, sol.iterations
-        rp[k], ra[k] = sol.residual
-        q = sol.q
-        if progress is not None:
-            progress()
     with np.errstate(over="ignore", invalid="ignore"):
         s = task_singular_values(machine, Q, task)
     smin = s[:, -1] if N else np.zeros(0)
@@ -259,10 +301,29 @@ def follow(machine: Machine, poses, task: str | None = None, q0=None, *,
             else np.zeros(0)
     margin = np.minimum(Q - lo, hi - Q)
     dq = np.abs(np.diff(Q, axis=0))
-    threshold = np.where(rot, jump_angle, jump_length)
     jumps = [int(k) + 1 for k in np.flatnonzero((dq > threshold).any(axis=1))]
     return PathResult(task, reached, Q, rp, ra, its, smin, cond, margin, jumps,
-                      dq.sum(axis=0) if N > 1 else np.zeros(n))
+                      dq.sum(axis=0) if N > 1 else np.zeros(n), plan,
+                      events(Q, margin, smin, threshold, rot), starts)
+
+
+def _greedy(machine: Machine, Ts: np.ndarray, task: str, q0, progress, options: dict):
+    """Each pose solved from the previous solution."""
+    N, n = len(Ts), machine.n
+    Q = np.zeros((N, n))
+    reached = np.zeros(N, dtype=bool)
+    rp, ra, its = np.zeros(N), np.zeros(N), np.zeros(N, dtype=int)
+    q = q0
+    seed = options.pop("seed")
+    for k in range(N):
+        sol = ikine(machine, Ts[k], q0=q, task=task, seed=None if seed is None else (seed, k),
+                    wrap=False, **options)
+        Q[k], reached[k], its[k] = sol.q, sol.success, sol.iterations
+        rp[k], ra[k] = sol.residual
+        q = sol.q
+        if progress is not None:
+            progress()
+    return Q, reached, rp, ra, its, Q[:1].copy()
 
 
 def task_for_file(task: str | None, given: str, path: str | os.PathLike) -> str:

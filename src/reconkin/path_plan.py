@@ -1,0 +1,342 @@
+"""The global plan of :func:`reconkin.path.follow`: every branch tracked, the best
+sequence chosen over the whole path.
+
+The *nodes* of a pose are its distinct solutions (:func:`nodes`): those of the first
+pose are found from many starts of the seed table (its nearest seeds and a spread of
+the table), converged, within the limits and de-duplicated (R joints compared modulo
+2π; an R joint whose range is wider than a turn gives each ``q + 2πk`` within it as a
+start of its own); each is then tracked along the path by the warm-started local
+solver, all branches at once (one :func:`reconkin.ik.ikine_batch` a pose); a
+branch that fails is re-seeded from the table, and a new branch found so is tracked
+back along the path too. :func:`plan` chooses one node a pose
+by dynamic programming between consecutive poses: a step within the jump thresholds
+costs the weighted joint motion (T joints in units of the machine's characteristic
+length), plus a small cost near a joint limit and near a singularity; a step above
+the thresholds (a reconfiguration) costs :data:`RECONFIGURATION_COST`, so the fewest
+are made. Of sequences that cost the same, the one that starts nearest to q = 0 is
+taken, then the lower node index (the nodes are in a fixed order).
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+from .errors import MachineError
+from .ik import ikine, ikine_batch
+from .ik.seeds import DEFAULT_SEEDS, table
+from .ik.solver import context
+from .ik.targets import solver_constants
+from .model import MachineModel as Machine
+from .tasks import task_error_batch, task_of
+
+__all__ = ["follow_global", "nodes", "plan", "RECONFIGURATION_COST", "FIRST_STARTS",
+           "MAX_BRANCHES"]
+
+#: Cost of one step above the jump thresholds (joint motion costs about 1 a radian).
+RECONFIGURATION_COST = 1e6
+#: Starts of the first pose: this many nearest seeds, and as many spread over the table.
+FIRST_STARTS = 64
+#: Candidates whose singular values are computed at once.
+_CHUNK = 4096
+#: Cost per scaled joint unit of the first pose's |q|: of sequences that cost the
+#: same, the one starting nearest to q = 0 (e.g. C = 20° rather than -340°).
+TIE_WEIGHT = 1e-4
+#: Most distinct solutions of the first pose kept (before their wraps): a 6R arm has at
+#: most 16; a task with fewer dimensions than joints has infinitely many, of which
+#: the first found (from the starts nearest to the target and spread over the table,
+#: in turn) are kept.
+MAX_BRANCHES = 16
+#: Two solutions are the same when every joint differs by less than this (rad, or
+#: length unit × L), R joints modulo 2π.
+SAME_TOL = 1e-5
+
+
+def _distinct(Q: np.ndarray, rot: np.ndarray, scale: np.ndarray, wrap: bool) -> np.ndarray:
+    """The rows of ``Q`` without repeats (the first of each kept), R joints compared
+    modulo 2π when ``wrap``."""
+    d = np.abs(Q[:, None, :] - Q[None, :, :])
+    if wrap:
+        d = np.where(rot, np.abs(np.mod(d + np.pi, 2 * np.pi) - np.pi), d)
+    same = (d / scale < SAME_TOL).all(axis=2)
+    return Q[~np.tril(same, -1).any(axis=1)]
+
+
+def _wraps(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray, rot: np.ndarray,
+           centre: np.ndarray) -> np.ndarray:
+    """Each row of ``Q`` with every ``q + 2πk`` of its R joints within finite limits
+    more than a turn apart; R joints without limits within π of ``centre``."""
+    free = rot & ~(np.isfinite(lo) & np.isfinite(hi))
+    Q = np.where(free, centre + np.mod(Q - centre + np.pi, 2 * np.pi) - np.pi, Q)
+    out = [q for q in Q]
+    for i in np.flatnonzero(rot & ~free & (hi - lo > 2 * np.pi)):
+        more = []
+        for q in out:
+            for k in range(int(np.ceil((lo[i] - q[i]) / (2 * np.pi))),
+                           int(np.floor((hi[i] - q[i]) / (2 * np.pi))) + 1):
+                if k:
+                    more.append(q.copy())
+                    more[-1][i] += 2 * np.pi * k
+        out += more
+    return np.array(out).reshape(-1, Q.shape[1])
+
+
+def _first(machine: Machine, T0: np.ndarray, task: str, q0, options: dict,
+           misses: dict) -> np.ndarray:
+    """The distinct solutions of the first pose (see the module docstring); with
+    ``q0``, the solution from ``q0`` first; none: the best attempt in ``misses[0]``."""
+    ctx = context(machine)
+    tab = table(machine, DEFAULT_SEEDS, ctx)
+    near = tab.nearest_batch(T0[None], task_of(task), FIRST_STARTS)[0]
+    spread = np.linspace(0, tab.K - 1, FIRST_STARTS).astype(int)
+    order = np.stack([near, spread], axis=1).ravel()          # nearest and spread, in turn
+    starts = tab.Q[order[np.sort(np.unique(order, return_index=True)[1])]]
+    if q0 is not None:
+        starts = np.vstack([np.asarray(q0, dtype=float)[None], starts])
+    r = ikine_batch(machine, np.broadcast_to(T0, (len(starts), 4, 4)), q0=starts,
+                    task=task, restarts=0, wrap=False, **options)
+    found = r.q[r.success]
+    if not len(found):
+        s = ikine(machine, T0, q0=q0, task=task, wrap=False, **options)
+        found = s.q[None] if s.success else found
+        if not s.success:
+            misses[0] = s.q
+    _, lo, hi, rot, scale, _ = solver_constants(machine)
+    centre = np.zeros(machine.n) if q0 is None else np.asarray(q0, dtype=float)
+    return _wraps(_distinct(found, rot, scale, True)[:MAX_BRANCHES], lo, hi, rot, centre)
+
+
+def _warm(machine: Machine, T: np.ndarray, Q: np.ndarray, task: str,
+          options: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Each row of ``Q`` solved for ``T`` from itself, no restart: ``(q, success)``."""
+    if not len(Q):
+        return Q.copy(), np.zeros(0, dtype=bool)
+    r = ikine_batch(machine, np.broadcast_to(T, (len(Q), 4, 4)), q0=Q, task=task,
+                    restarts=0, wrap=False, **options)
+    return r.q, r.success
+
+
+def _new(Q: np.ndarray, known: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """Which rows of ``Q`` are none of the rows of ``known``."""
+    if not len(known):
+        return np.ones(len(Q), dtype=bool)
+    d = np.abs(Q[:, None, :] - known[None, :, :]) / scale
+    return ~(d < SAME_TOL).all(axis=2).any(axis=1)
+
+
+def _backwards(machine: Machine, poses: np.ndarray, out: list, k: int, Q: np.ndarray,
+               task: str, threshold: np.ndarray, options: dict) -> None:
+    """Track the branches ``Q`` that appear at pose ``k`` back along the path, adding
+    them to the nodes ``out`` of the earlier poses while they are continuous and new."""
+    scale = solver_constants(machine)[4]
+    for j in range(k - 1, -1, -1):
+        q, ok = _warm(machine, poses[j], Q, task, options)
+        ok &= (np.abs(q - Q) <= threshold).all(axis=1)
+        ok &= _new(q, out[j], scale)
+        if not ok.any():
+            return
+        Q = _distinct(q[ok], np.zeros(len(scale), dtype=bool), scale, False)
+        out[j] = np.vstack([out[j], Q])
+
+
+def nodes(machine: Machine, poses: np.ndarray, task: str, threshold: np.ndarray, *,
+          q0=None, options=None, progress=None, misses: dict | None = None
+          ) -> list[np.ndarray]:
+    """The candidate configurations of each pose by branch tracking: a list of N
+    arrays (k_i, n), k_i ≥ 0 (0: no branch reaches pose i).
+
+    A branch that fails is re-seeded; when that gives a branch not continuous with
+    the one it came from, the new branch is also tracked back along the path (so the
+    plan may take it earlier, where the change costs least).
+
+    Parameters
+    ----------
+    machine : Machine
+    poses : ndarray, shape (N, 4, 4)
+    task : str
+    threshold : ndarray, shape (n,)
+        The largest step of each joint that is no jump.
+    q0 : array_like, optional
+        One more start of the first pose.
+    options : dict, optional
+        Passed to :func:`reconkin.ik.ikine_batch` (tolerances, iterations, seed,
+        backend); ``restarts`` is used for a branch that fails.
+    progress : callable, optional
+        Called once per pose.
+    misses : dict, optional
+        Receives, for each pose that no branch reaches, the solver's best attempt
+        (pose index → q).
+    """
+    options = dict(options or {})
+    misses = {} if misses is None else misses
+    restarts = options.pop("restarts", None)
+    again = {} if restarts is None else {"restarts": restarts}
+    scale = solver_constants(machine)[4]
+    plain = np.zeros(machine.n, dtype=bool)
+    out = [_first(machine, poses[0], task, q0, options, misses)]
+    if progress is not None:
+        progress()
+    for k in range(1, len(poses)):
+        Q = out[k - 1]
+        new, ok = _warm(machine, poses[k], Q, task, options)
+        fresh = []
+        for i in np.flatnonzero(~ok):                # re-seeded from the table
+            s = ikine(machine, poses[k], q0=Q[i], task=task, wrap=False, **options, **again)
+            new[i], ok[i] = s.q, s.success
+            if s.success and (np.abs(s.q - Q[i]) > threshold).any():
+                fresh.append(s.q)
+        if not ok.any():
+            s = ikine(machine, poses[k], task=task, wrap=False, **options, **again)
+            new, ok = s.q[None], np.array([s.success])
+            fresh = [s.q] if s.success else []
+            if not s.success:
+                misses[k] = s.q
+        out.append(_distinct(new[ok], plain, scale, False))
+        if fresh:
+            _backwards(machine, poses, out, k, np.array(fresh), task, threshold, options)
+        if progress is not None:
+            progress()
+    return out
+
+
+def _node_costs(machine: Machine, Qs: list[np.ndarray], task: str, limit_band: float,
+                limit_weight: float, singular_band: float,
+                singular_weight: float) -> list[np.ndarray]:
+    """Per node: the small cost of being within ``limit_band`` of a limit (scaled
+    joint units) and within ``singular_band`` of σ_min = 0 (scaled Jacobian)."""
+    from .singularity.measures import singular_values
+    _, lo, hi, _, scale, _ = solver_constants(machine)
+    flat = np.vstack(Qs)
+    margin = np.minimum(flat - lo, hi - flat) / scale
+    cost = limit_weight * np.clip(1 - margin / limit_band, 0, None).sum(axis=1)
+    if singular_weight and len(flat):
+        smin = np.empty(len(flat))
+        for i in range(0, len(flat), _CHUNK):       # in chunks: the Jacobians are large
+            with np.errstate(over="ignore", invalid="ignore"):
+                s = singular_values(machine, flat[i:i + _CHUNK], task=task,
+                                    backend="reference")
+            smin[i:i + _CHUNK] = np.nan_to_num(s[:, -1])
+        cost = cost + singular_weight * np.clip(1 - smin / singular_band, 0, None)
+    return np.split(cost, np.cumsum([len(Q) for Q in Qs])[:-1])
+
+
+def plan(machine: Machine, Ts: np.ndarray, Qs: list[np.ndarray], task: str,
+         threshold: np.ndarray, *, start: int | None = None, misses: dict | None = None,
+         limit_band: float = 0.05,
+         limit_weight: float = 1e-3, singular_band: float = 0.05,
+         singular_weight: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+    """The sequence of nodes with the least cost (see the module docstring):
+    ``(q (N, n), found (N,))``, ``found`` False where the pose had no node.
+
+    Parameters
+    ----------
+    machine : Machine
+    Ts : ndarray, shape (N, 4, 4)
+    Qs : list of ndarray (k_i, n)
+        The nodes (:func:`nodes`); a pose without any gets its entry of ``misses``
+        (the solver's best attempt), else the previous pose's values.
+    task : str
+    threshold : ndarray, shape (n,)
+        The largest step of each joint that is no jump.
+    start : int, optional
+        The node of the first pose to start at (default: the one the plan prefers).
+    misses : dict, optional
+        The best attempts at the poses without nodes, as :func:`nodes` gives them.
+    limit_band, limit_weight : float, default 0.05, 1e-3
+        A node whose joint is within ``limit_band`` (rad, T joints in units of the
+        characteristic length) of a limit costs up to ``limit_weight`` more.
+    singular_band, singular_weight : float, default 0.05, 1e-3
+        The same for σ_min of the scaled task Jacobian below ``singular_band``.
+    """
+    scale = solver_constants(machine)[4]
+    n = machine.n
+    Qs = list(Qs)
+    empty = np.array([len(Q) == 0 for Q in Qs], dtype=bool)
+    for k, Q in enumerate(Qs):
+        if not len(Q):
+            best = (misses or {}).get(k)
+            Qs[k] = (np.asarray(best, dtype=float)[None] if best is not None
+                     else Qs[k - 1][:1] if k else np.zeros((1, n)))
+    node_cost = _node_costs(machine, Qs, task, limit_band, limit_weight, singular_band,
+                            singular_weight)
+    total = node_cost[0] + TIE_WEIGHT * (np.abs(Qs[0]) / scale).sum(axis=1)
+    if start is not None:
+        if not 0 <= start < len(total):
+            raise MachineError(f"branch {start}: the first pose has {len(total)} "
+                               f"solution(s), numbered 0 to {len(total) - 1}")
+        total[np.arange(len(total)) != start] = np.inf
+    back = []
+    w = 1 / scale
+    for k in range(1, len(Qs)):
+        d = np.abs(Qs[k][None, :, :] - Qs[k - 1][:, None, :])       # (prev, next, n)
+        C = (d * w).sum(axis=2) + RECONFIGURATION_COST * (d > threshold).any(axis=2)
+        S = total[:, None] + C
+        best = np.argmin(S, axis=0)
+        back.append(best)
+        total = S[best, np.arange(S.shape[1])] + node_cost[k]
+    idx = [int(np.argmin(total))]
+    for best in reversed(back):
+        idx.append(int(best[idx[-1]]))
+    idx.reverse()
+    q = np.array([Qs[k][i] for k, i in enumerate(idx)]).reshape(-1, n)
+    return q, ~empty
+
+
+def follow_global(machine: Machine, Ts: np.ndarray, task: str, q0, branch, threshold,
+            progress, options: dict):
+    """:func:`reconkin.path.follow` with ``plan="global"`` (its arguments checked):
+    ``(q, reached, residual_position, residual_angle, iterations, starts)``."""
+    L, lo, hi, _, scale, _ = solver_constants(machine)
+    if q0 is not None:
+        if branch is not None:
+            raise MachineError("give q0 or branch, not both")
+        q0 = _start(machine, q0, lo, hi)
+    if branch is not None:
+        if isinstance(branch, bool) or not isinstance(branch, numbers.Integral):
+            raise MachineError(f"branch must be an integer, got {branch!r}")
+        branch = int(branch)
+    N, n = len(Ts), machine.n
+    if not N:
+        z = np.zeros(0)
+        return np.zeros((0, n)), np.zeros(0, dtype=bool), z, z, np.zeros(0, dtype=int), \
+            np.zeros((0, n))
+    misses: dict = {}
+    Qs = nodes(machine, Ts, task, threshold, q0=q0, options=options, progress=progress,
+               misses=misses)
+    start = branch
+    if q0 is not None and len(Qs[0]):
+        start = int(np.argmin((np.abs(Qs[0] - q0) / scale).sum(axis=1)))
+    Q, found = plan(machine, Ts, Qs, task, threshold, start=start, misses=misses)
+    tol_p = 1e-6 * L if options["tol_position"] is None else options["tol_position"]
+    Q = _polished(machine, Ts, Q, task, threshold, dict(options, tol_position=tol_p))
+    e = task_error_batch(machine.fkine_batch(Q, backend="reference"), Ts, task)
+    k = task_of(task).lengths
+    rp, ra = np.linalg.norm(e[:, :k], axis=1), np.linalg.norm(e[:, k:], axis=1)
+    reached = found & (rp <= tol_p) & (ra <= options["tol_angle"])
+    return Q, reached, rp, ra, np.zeros(N, dtype=int), Qs[0]
+
+
+def _start(machine: Machine, q0, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``q0`` as n finite numbers, clipped to the limits (MachineError otherwise)."""
+    try:
+        q = np.asarray(q0, dtype=float)
+    except (TypeError, ValueError):
+        raise MachineError(f"q0 must be {machine.n} numbers, got {q0!r}"[:200]) from None
+    if q.shape != (machine.n,) or not np.isfinite(q).all():
+        raise MachineError(f"q0 must be {machine.n} finite numbers, got shape "
+                           f"{q.shape}" + ("" if q.shape != (machine.n,) else
+                                           " with a value that is not finite"))
+    return np.clip(q, lo, hi)
+
+
+def _polished(machine: Machine, Ts: np.ndarray, Q: np.ndarray, task: str,
+              threshold: np.ndarray, options: dict, factor: float = 1e-3) -> np.ndarray:
+    """``Q`` solved again from itself to ``factor`` × the tolerances (the tracked
+    branches stop as soon as they are within them); a row that does not get there,
+    or moves more than ``factor`` × the jump thresholds, is kept as it was."""
+    tight = dict(options, restarts=0, tol_position=factor * options["tol_position"],
+                 tol_angle=factor * options["tol_angle"])
+    r = ikine_batch(machine, Ts, q0=Q, task=task, wrap=False, **tight)
+    keep = r.success & (np.abs(r.q - Q) <= factor * threshold).all(axis=1)
+    return np.where(keep[:, None], r.q, Q)
