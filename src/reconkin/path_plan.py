@@ -28,7 +28,7 @@ from .ik import ikine, ikine_batch
 from .ik.seeds import DEFAULT_SEEDS, table
 from .ik.solver import context
 from .ik.targets import solver_constants
-from .model import MachineModel as Machine
+from .model import MachineModel as Machine, real_numbers
 from .tasks import task_error_batch, task_of
 
 __all__ = ["follow_global", "nodes", "plan", "RECONFIGURATION_COST", "FIRST_STARTS",
@@ -318,15 +318,14 @@ def follow_global(machine: Machine, Ts: np.ndarray, task: str, q0, branch, thres
 
 
 def _start(machine: Machine, q0, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """``q0`` as n finite numbers, clipped to the limits (MachineError otherwise)."""
-    try:
-        q = np.asarray(q0, dtype=float)
-    except (TypeError, ValueError):
-        raise MachineError(f"q0 must be {machine.n} numbers, got {q0!r}"[:200]) from None
+    """``q0`` as n finite real numbers, clipped to the limits: the check of every
+    joint vector (:func:`reconkin.model.real_numbers`: booleans, complex numbers,
+    strings and objects refused); MachineError otherwise."""
+    q = real_numbers(q0, f"{machine.name}: q0").astype(float, copy=False)
     if q.shape != (machine.n,) or not np.isfinite(q).all():
-        raise MachineError(f"q0 must be {machine.n} finite numbers, got shape "
-                           f"{q.shape}" + ("" if q.shape != (machine.n,) else
-                                           " with a value that is not finite"))
+        raise MachineError(f"{machine.name}: q0 must be {machine.n} finite numbers, got "
+                           f"shape {q.shape}" + ("" if q.shape != (machine.n,) else
+                                                 " with a value that is not finite"))
     return np.clip(q, lo, hi)
 
 
