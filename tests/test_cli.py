@@ -192,3 +192,26 @@ def test_an_environment_failure_is_one_line_and_status_4(capsys, monkeypatch):
     assert status == EXIT_ENVIRONMENT == 4
     assert out == "" and err.count("\n") == 1
     assert err.startswith("reconkin: error: backend 'c': /usr/bin/cc failed with status 1")
+
+
+def test_ik_all_lists_every_solution(capsys):
+    """``reconkin ik --all``: every solution found, labelled; each reaches the target
+    (forward kinematics), the configuration the target came from among them."""
+    from reconkin.frames import rotation_to_rpy
+    m = reconkin.load("puma560")
+    q = np.array([0.3, -0.5, 0.4, 0.2, 0.6, 0.1])
+    T = m.fkine(q)
+    pose = ",".join(repr(float(v)) for v in [*T[:3, 3], *rotation_to_rpy(T[:3, :3])])
+    status, out, _ = run(capsys, "ik", "puma560", f"--pose={pose}", "--all", "--json")
+    assert status == 0
+    got = json.loads(out)
+    Q = np.array([s["q"] for s in got["solutions"]])
+    labels = [s["branch"] for s in got["solutions"]]
+    assert len(Q) >= 2 and len(set(labels)) == len(labels)
+    assert np.abs(m.fkine_batch(Q) - T).max() < 1e-6
+    assert np.abs(Q - q).max(axis=1).min() < 1e-6
+    status, out, _ = run(capsys, "ik", "pa10-6c", "--pose", "1e6,0,0,0,0,0", "--all")
+    assert status == 1 and out.startswith("Mitsubishi PA10-6C: 0 solutions")
+    status, out, err = run(capsys, "ik", "pa10-6c", "--pose", "0,0,900,0,0,0", "--all",
+                           "--q0", "0,0,0,0,0,0")
+    assert status == 2 and out == "" and err.count("\n") == 1 and "--all" in err

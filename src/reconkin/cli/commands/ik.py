@@ -2,7 +2,8 @@
 
 Exit status 0 when the target is reached (within the tolerances and the joint
 limits), 1 when it is not (the best joint values found are printed), 2 for bad
-input.
+input. With ``--all``, every solution found (:func:`reconkin.ik.ikine_all`, its
+configuration label first); exit status 1 when there is none.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from ..support import add_machine_argument, parse_numbers, parse_q, print_json, 
 from ...support.display import one_line
 from ...errors import MachineError
 from ...frames import pose_from_xyzrpy
-from ...ik import TASKS, ikine
+from ...ik import TASKS, ikine, ikine_all
 
 NAME = "ik"
 HELP = "inverse kinematics: joint values that reach a pose (exit 1 when not reached)"
@@ -36,6 +37,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--degrees", action="store_true",
                         help="angles of --pose and R values of --q0 and of the output in "
                              "degrees")
+    parser.add_argument("--all", action="store_true",
+                        help="every solution found, each with its configuration label "
+                             "(numeric: it may miss one)")
     parser.add_argument("--json", action="store_true", help="print JSON")
 
 
@@ -55,6 +59,10 @@ def parse_pose(text: str, task: str, degrees: bool) -> np.ndarray:
 def run(args: argparse.Namespace) -> int:
     m = io.load(args.machine)
     T = parse_pose(args.pose, args.task, args.degrees)
+    if args.all:
+        if args.q0 is not None:
+            raise MachineError("--all lists every solution: it takes no --q0")
+        return _run_all(m, T, args)
     q0 = parse_q(args.q0, m, args.degrees, option="--q0") if args.q0 is not None else None
     sol = ikine(m, T, q0=q0, task=args.task)
     rot = np.array([j.is_rotational for j in m.joints])
@@ -77,3 +85,25 @@ def run(args: argparse.Namespace) -> int:
         if not sol.success:
             print(one_line(sol.reason))
     return 0 if sol.success else 1
+
+
+def _run_all(m, T: np.ndarray, args: argparse.Namespace) -> int:
+    """``--all``: every solution of the target, a line (or a JSON object) each."""
+    sols = ikine_all(m, T, task=args.task)
+    rot = np.array([j.is_rotational for j in m.joints])
+    shown = np.where(rot & args.degrees, np.degrees(sols.q), sols.q) if len(sols) else sols.q
+    if args.json:
+        print_json({"machine": m.name, "task": args.task, "method": sols.method,
+                    "singular": sols.singular, "q_units": q_units(m, args.degrees),
+                    "length_unit": m.length_unit,
+                    "solutions": [{"branch": b, "q": q.tolist()}
+                                  for b, q in zip(sols.branch, shown)]})
+    else:
+        print(f"{one_line(m.name)}: {len(sols)} solution{'s' * (len(sols) != 1)} "
+              f"({args.task}, {sols.method})" + (" (R joints in degrees)" if args.degrees
+                                                 else ""))
+        if sols.singular:
+            print(one_line(sols.singular))
+        for b, q in zip(sols.branch, shown):
+            print(f"{b}: [{', '.join(f'{x + 0.0:.10g}' for x in q)}]")
+    return 0 if len(sols) else 1
