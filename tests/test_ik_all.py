@@ -54,18 +54,22 @@ def _separation(m, A, B):
     return d.max(axis=-1)
 
 
-@pytest.fixture(scope="module", params=CASES, ids=[c[0] for c in CASES])
+METHODS = [(name, task, method) for name, task in CASES
+           for method in ("closed-form", "numeric")]
+
+
+@pytest.fixture(scope="module", params=METHODS, ids=[f"{c[0]}-{c[2]}" for c in METHODS])
 def solved(request):
-    name, task = request.param
+    name, task, method = request.param
     m = reconkin.load(name)
     Q, Ts = _targets(m, task)
-    return m, task, Q, Ts, m.ikine_all_batch(Ts, task=task)
+    return m, task, Q, Ts, m.ikine_all_batch(Ts, task=task, method=method)
 
 
 def test_every_solution_reaches_the_target(solved):
     m, task, Q, Ts, r = solved
     L = characteristic_length(m)
-    assert r.method == "numeric" and r.q.shape[:2] == r.branch.shape
+    assert r.method in ("numeric", "closed-form") and r.q.shape[:2] == r.branch.shape
     for i in range(len(Q)):
         S = r.q[i, :r.count[i]]
         assert r.count[i] >= 1 and np.isnan(r.q[i, r.count[i]:]).all()
@@ -91,7 +95,8 @@ def test_the_generating_configuration_is_found(solved):
     found = [_separation(m, r.q[i, :r.count[i]], Q[i:i + 1]).min(initial=np.inf) < 1e-5
              for i in range(len(Q))]
     rate = float(np.mean(found))
-    assert rate >= 0.95, f"{m.name}: generating configuration found for {rate:.0%}"
+    least = 1.0 if r.method == "closed-form" else 0.95
+    assert rate >= least, f"{m.name}: generating configuration found for {rate:.0%}"
 
 
 def test_the_robotics_toolbox_agrees(solved):
@@ -106,7 +111,7 @@ def test_the_robotics_toolbox_agrees(solved):
 
 def test_one_target_is_the_batch_of_one(solved):
     m, task, Q, Ts, r = solved
-    one = m.ikine_all(Ts[0], task=task)
+    one = m.ikine_all(Ts[0], task=task, method=r.method)
     np.testing.assert_array_equal(one.q, r.q[0, :r.count[0]])
     assert one.branch == tuple(r.branch[0, :r.count[0]]) and one.singular is None
 
@@ -278,9 +283,9 @@ def test_no_targets():
 def test_the_results_print_as_tables():
     m = reconkin.load("pa10-6c")
     T = m.fkine([0.3, 0.5, 1.0, 0.2, 0.7, 0.1])
-    text = str(m.ikine_all(T))
+    text = str(m.ikine_all(T, method="numeric"))
     assert text.startswith("IK solutions: 8 (numeric)") and "RUN" in text
-    text = str(m.ikine_all_batch(np.stack([T, T])))
+    text = str(m.ikine_all_batch(np.stack([T, T]), method="numeric"))
     assert text.startswith("IK solutions of 2 targets (numeric)") and text.count("RUN") == 2
 
 

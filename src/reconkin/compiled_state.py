@@ -51,9 +51,10 @@ CACHE_SIZE = 256
 #: measures' Jacobian scales), ``ik`` (the solver context), ``seeds`` (the seed
 #: tables), ``constants`` (the solver's limits and scales), ``reach``, ``free``
 #: (the machine without limits), ``labels`` (how :func:`reconkin.ik.branches.labels`
-#: names its branches).
+#: names its branches), ``closed`` (the closed-form IK of each task,
+#: :mod:`reconkin.ik.closed_form`).
 PARTS = ("kernels", "scales", "ik", "seeds", "constants", "reach",
-         "free", "labels")
+         "free", "labels", "closed")
 
 _UNSET = object()
 

@@ -430,7 +430,7 @@ class Machine(MachineModel):
         >>> import reconkin; m = reconkin.load("pa10-6c")
         >>> sols = m.ikine_all(m.fkine([0.3, 0.5, 1.0, 0.2, 0.7, 0.1]))
         >>> len(sols.q), sols.method, sorted(sols.branch)[:3]
-        (8, 'numeric', ['LDF', 'LDN', 'LUF'])
+        (8, 'closed-form', ['LDF', 'LDN', 'LUF'])
         """
         from .ik import ikine_all
         return ikine_all(self, T, task, within_limits=within_limits, **options)

@@ -52,6 +52,7 @@ along it (the right singular vector of σ_min) and gives one solution as a sampl
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -65,7 +66,7 @@ from ..tasks import check_task, task_error_batch, task_of, task_rows
 from ..kinematics import chain
 from ..toolpoint import tool_pose_jacobian
 from ..transforms import numeric_links
-from . import seeds as _seeds
+from . import closed_form, seeds as _seeds
 from .constants import DEFAULT_MAX_ITERATIONS
 from .reasons import _without_limits
 from .results import IKSolutions, IKSolutionsBatch
@@ -85,6 +86,9 @@ _CHUNK = 512
 #: A joint is free on a singular set when its entry of the null direction is above
 #: this fraction of the largest.
 _FREE = 1e-3
+#: A solution this far outside a limit (rad; T joints in units of L) is at the
+#: limit (the rounding of a solution computed exactly at it).
+LIMIT_SLACK = 1e-9
 #: |sin q| (or |q| of a tilt axis) at or below which a label's sign is ``0``.
 _ZERO = 1e-6
 
@@ -93,7 +97,7 @@ def ikine_all(machine: Machine, T, task: str = "pose", *, within_limits: bool = 
               starts: int = DEFAULT_STARTS, tol_position: float | None = None,
               tol_angle: float = 1e-6, tol_distinct: float = 1e-3,
               tol_singular: float = 1e-4, max_iterations: int = DEFAULT_MAX_ITERATIONS,
-              backend: str = "auto") -> IKSolutions:
+              backend: str = "auto", method: str = "auto") -> IKSolutions:
     """Every solution found of the target ``T`` (4×4): see the module docstring.
 
     Parameters
@@ -113,7 +117,13 @@ def ikine_all(machine: Machine, T, task: str = "pose", *, within_limits: bool = 
     tol_singular : float, default 1e-4
         σ_min of the scaled task Jacobian at or below which the target is singular.
     backend : {"auto", "c", "numpy", "reference"}
-        Where the attempts run, as for :func:`reconkin.ik.ikine_batch`.
+        Where the attempts of the numeric method run, as for
+        :func:`reconkin.ik.ikine_batch`.
+    method : {"auto", "closed-form", "numeric"}
+        ``auto``: the closed form when the machine has one for the task
+        (:mod:`reconkin.ik.closed_form`), else the numeric method; ``closed-form``
+        refuses a machine without one. ``starts``, ``max_iterations`` and
+        ``backend`` are the numeric method's: the closed form does not use them.
 
     Returns
     -------
@@ -129,7 +139,7 @@ def ikine_all(machine: Machine, T, task: str = "pose", *, within_limits: bool = 
         raise MachineError(f"T must have shape (4, 4), got {np.shape(T)}; use "
                            f"ikine_all_batch for several targets")
     return _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle,
-                      tol_distinct, tol_singular, max_iterations, backend)[0]
+                      tol_distinct, tol_singular, max_iterations, backend, method)[0]
 
 
 def ikine_all_batch(machine: Machine, Ts, task: str = "pose", *,
@@ -137,7 +147,7 @@ def ikine_all_batch(machine: Machine, Ts, task: str = "pose", *,
                     tol_position: float | None = None, tol_angle: float = 1e-6,
                     tol_distinct: float = 1e-3, tol_singular: float = 1e-4,
                     max_iterations: int = DEFAULT_MAX_ITERATIONS,
-                    backend: str = "auto") -> IKSolutionsBatch:
+                    backend: str = "auto", method: str = "auto") -> IKSolutionsBatch:
     """:func:`ikine_all` for N targets ``Ts`` (N, 4, 4): their attempts in batch
     calls of up to 512 targets. Options as for :func:`ikine_all`.
 
@@ -152,22 +162,33 @@ def ikine_all_batch(machine: Machine, Ts, task: str = "pose", *,
         raise MachineError(f"Ts must have shape (N, 4, 4), got {np.shape(Ts)}; use "
                            f"ikine_all for one target")
     sols = _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle,
-                      tol_distinct, tol_singular, max_iterations, backend)
+                      tol_distinct, tol_singular, max_iterations, backend, method)
     K = max([len(s.branch) for s in sols], default=0)
     q = np.full((len(sols), K, machine.n), np.nan)
     branch = np.full((len(sols), K), "", dtype=object)
     for i, s in enumerate(sols):
         q[i, :len(s.branch)] = s.q
         branch[i, :len(s.branch)] = s.branch
+    method = _method(machine, check_task(task), method)[0]
     return IKSolutionsBatch(q, np.array([len(s.branch) for s in sols], dtype=int),
-                            branch.astype(str),
-                            "numeric", tuple(s.singular for s in sols))
+                            branch.astype(str), method, tuple(s.singular for s in sols))
+
+
+def _method(machine, task: str, method: str) -> tuple:
+    """``(method, closed form or None)`` that :func:`ikine_all` uses."""
+    method = check_option("method", method, ("auto", "closed-form", "numeric"))
+    cf = None if method == "numeric" else closed_form.closed_form(machine, task)
+    if method == "closed-form" and cf is None:
+        raise MachineError(f"machine {machine.name!r} has no closed form for the "
+                           f"{task} task: {closed_form.why_not(machine, task)}")
+    return ("numeric" if cf is None else "closed-form"), cf
 
 
 def _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle,
-               tol_distinct, tol_singular, max_iterations, backend) -> list:
+               tol_distinct, tol_singular, max_iterations, backend, method) -> list:
     """The :class:`IKSolutions` of each target of ``Tt`` (N, 4, 4)."""
     task = check_task(task)
+    cf = _method(machine, task, method)[1]
     _positive(starts, "starts", integer=True)
     _positive(tol_angle, "tol_angle")
     _positive(tol_distinct, "tol_distinct")
@@ -182,7 +203,16 @@ def _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle
             tol_distinct, tol_singular, max_iterations, backend)
     out: list = []
     for s in range(0, len(Tt), _CHUNK):
-        out += _solve_chunk(machine, solver, Tt[s:s + _CHUNK], *opts)
+        if cf is None:
+            out += _solve_chunk(machine, solver, Tt[s:s + _CHUNK], *opts)
+        else:
+            out += _solve_closed(machine, solver, cf, Tt[s:s + _CHUNK], *opts[:2],
+                                 *opts[3:7])
+    reason = closed_form.why_not(machine, task)
+    if reason and reason.startswith("singular everywhere"):
+        out = [dataclasses.replace(r, singular=f"{reason} (infinitely many solutions "
+                                   f"where there are any); these are samples")
+               for r in out]
     return out
 
 
@@ -204,8 +234,31 @@ def _solve_chunk(machine, solver, Tt, t, within_limits, starts, tol_p, tol_angle
             fine = _attempts(ctx, Trep[rows], q[rows], t, tol_p * 1e-3, tol_angle * 1e-3,
                              max_iterations, backend)
             q[rows[fine[1]]] = fine[0][fine[1]]
+    return _verified(machine, solver, q, rows, S, Trep[rows], t, within_limits, tol_p,
+                     tol_angle, tol_distinct, tol_singular, "numeric")
+
+
+def _solve_closed(machine, solver, cf, Tt, t, within_limits, tol_p, tol_angle,
+                  tol_distinct, tol_singular) -> list:
+    """:func:`_solve_all` of targets by the closed form ``cf``
+    (:mod:`reconkin.ik.closed_form`)."""
+    Q, ok = closed_form.solve(machine, cf, Tt)                  # (N, S, n)
+    N, S = ok.shape
+    rows = np.flatnonzero(ok.ravel())
+    return _verified(machine, solver, Q.reshape(N * S, -1), rows, S, Tt[rows // S], t,
+                     within_limits, tol_p, tol_angle, tol_distinct, tol_singular,
+                     "closed-form")
+
+
+def _verified(machine, solver, q, rows, S, Trows, t, within_limits, tol_p, tol_angle,
+              tol_distinct, tol_singular, method: str) -> list:
+    """The :class:`IKSolutions` of each target from the candidate rows ``rows`` of
+    ``q`` (S candidates a target, ``Trows`` their targets): verified by the forward
+    kinematics of the reference kernels, deduplicated, within the limits, sorted."""
+    ctx, limited = context(solver), context(machine)
+    N = len(q) // S
     F, J = tool_pose_jacobian(solver, q[rows], t.name, "reference")
-    good = _within(task_error_batch(F, Trep[rows], t.name), tol_p, tol_angle)
+    good = _within(task_error_batch(F, Trows, t.name), tol_p, tol_angle)
     rows = rows[good]
     sigma, free = _free_joints(ctx, J[good], tol_singular)
     bounds = np.searchsorted(rows // S, np.arange(N + 1))      # rows of each target
@@ -216,10 +269,10 @@ def _solve_chunk(machine, solver, Tt, t, within_limits, starts, tol_p, tol_angle
         Qi, Fi, si = _in_range(box, q[rows[mine]], free[mine], sigma[mine])
         order = np.lexsort(Qi.T[::-1]) if len(Qi) else np.arange(0)
         found.append((Qi[order], Fi[order], si[order]))
-    return _results(machine, t.name, found)
+    return _results(machine, t.name, found, method)
 
 
-def _results(machine, task: str, found: list) -> list:
+def _results(machine, task: str, found: list, method: str) -> list:
     """The :class:`IKSolutions` of each target from its (q, free, sigma) rows."""
     group = np.repeat(np.arange(len(found)), [len(f[0]) for f in found])
     names = labels(machine, np.concatenate([f[0] for f in found]), task, group)
@@ -228,7 +281,7 @@ def _results(machine, task: str, found: list) -> list:
     redundant = (f"redundant: {n} joints for {dof} task rows, infinitely many "
                  f"solutions (sets of dimension {n - dof}); these are samples"
                  if n > dof else None)
-    return [IKSolutions(Qi, names[ends[i]:ends[i + 1]], "numeric",
+    return [IKSolutions(Qi, names[ends[i]:ends[i + 1]], method,
                         redundant or _singular(si, Fi, Qi))
             for i, (Qi, Fi, si) in enumerate(found)]
 
@@ -318,8 +371,9 @@ def _in_range(ctx, Q: np.ndarray, free: np.ndarray, sigma: np.ndarray) -> tuple:
             C[:, j] = v[ok]
             parts.append((C, free[ok], sigma[ok]))
         Q, free, sigma = (np.concatenate(x) for x in zip(*parts))
-    inside = ((Q >= lo) & (Q <= hi)).all(axis=1)
-    return Q[inside], free[inside], sigma[inside]
+    slack = LIMIT_SLACK * ctx.col_scale
+    inside = ((Q >= lo - slack) & (Q <= hi + slack)).all(axis=1)
+    return np.clip(Q[inside], lo, hi), free[inside], sigma[inside]
 
 
 def _singular(sigma: np.ndarray, free: np.ndarray, Q: np.ndarray):

@@ -1,0 +1,422 @@
+"""Closed-form inverse kinematics: every solution of a target, from the geometry.
+
+Three shapes of machine are solved in closed form (:func:`closed_form` says which,
+and :func:`why_not` why not), all for N targets at once:
+
+* **arm** (task ``pose``): six joints, joints 1–3 each R or T with any table values,
+  joints 4–6 R with a spherical wrist (a₄ = a₅ = d₅ = 0, sin α₄ ≠ 0, sin α₅ ≠ 0):
+  every structure of the CNC-R GKM, the PUMA 560 and the PA10-6C. The wrist centre
+  ``p = o₆ − R₆ (a₆, d₆ sin α₆, d₆ cos α₆)`` (base and tool removed) depends on
+  joints 1–3 only; joints 4–6 then turn frame 3 onto the target's rotation;
+* **position** (task ``position``): three joints placing the tool point, each R or T;
+* **five-axis** (task ``tool-axis``): two R and three T joints in any order (the
+  five-axis machines): the R joints alone set the tool axis (Paden–Kahan
+  subproblem 2, :func:`~reconkin.ik.subproblems.two_rotations`: two solutions, the
+  branches A+ and A−, or the pole where the first rotary axis is free), the T joints
+  then place the tool point (a 3×3 linear system).
+
+The positioning by joints 1–3 (:class:`Positioner`). With ``A_i = Rz(θ_i) Tz(d_i)
+Tx(a_i) Rx(α_i)`` (eq. 1) the point is ``p = A₁ A₂ A₃ c``. Write ``w(q₃)`` for the
+point in frame 1 before joint 2 (``Tx(a₂)Rx(α₂) Rz(θ₃) (c₃ + d₃ z)``, affine in
+cos θ₃, sin θ₃ or in d₃), ``g = Rz(θ₂)(w + d₂ z)`` and ``v = Tx(a₁)Rx(α₁) g``. Joint 1
+leaves two quantities unchanged: ``p_z`` and ``|p|²`` (R: ``p = Rz(θ₁)(v + d₁ z)``)
+or ``p_x, p_y`` in its frame (T). Joint 2, R: ``g_x² + g_y² = w_x² + w_y²``; T: ``g_x,
+g_y`` known and ``g_z`` linear in d₂. Those give two equations that are linear in
+(g_x, g_y) or in g_z; eliminating them leaves one equation ``f(q₃) = 0``, a
+trigonometric polynomial of degree ≤ 2 (joint 3 R) or a polynomial of degree ≤ 4
+(joint 3 T) — Pieper's quartic when both are R. Its real roots give joint 3
+(:func:`~reconkin.ik.subproblems.trig_roots`, :func:`~.poly_roots`: each polished by
+Newton's method), each root one or two values of joint 2 (a square root when the
+elimination is degenerate, e.g. a₁ = 0: the shoulder's two sides), then joint 1 by
+``atan2`` (R) or directly (T). Up to 4 positions × 2 wrists for an arm.
+
+A structure whose joints 1 and 2 cannot place a point in 3-D (joints 1 and 2
+translating along parallel lines, or R joints 1 and 2 on one line: a₁ = 0 and
+sin α₁ = 0) is singular everywhere, and :func:`why_not` says so.
+
+Examples
+--------
+>>> import numpy as np, reconkin
+>>> m = reconkin.load("puma560")
+>>> cf = closed_form(m, "pose")
+>>> cf.kind
+'arm'
+>>> Q, ok = solve(m, cf, m.fkine([0.1, -0.5, 0.3, 0.2, 0.6, -0.4])[None])
+>>> int(ok.sum())
+8
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..compiled_state import compiled
+from ..model import DHRow, MachineModel as Machine
+from ..tasks import check_task
+from .subproblems import poly_roots, rx_matrix, rz, trig_roots, two_rotations
+
+__all__ = ["ClosedForm", "Positioner", "closed_form", "why_not", "solve"]
+
+#: A table length is 0 when |x| ≤ this × L; a twist's sine or cosine when ≤ this.
+ZERO = 1e-12
+#: The square root of x is real when x ≥ −this × the scale of the terms.
+SQRT_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Positioner:
+    """Joints 1–3 placing the point ``c`` of frame 3 (module docstring).
+
+    ``rows`` are the three DH rows, ``c3`` is ``Tx(a₃)Rx(α₃) c`` (the point before
+    joint 3's screw), ``case`` the types of joints 1–2 (``"RR"``, ``"RT"``, ``"TR"``,
+    ``"TT"``) and ``sub`` which elimination applies (``"full"``, or the degenerate
+    one: ``"a0"`` a₁ = 0, ``"s0"`` sin α₁ = 0, ``"c0"`` cos α₁ = 0).
+    """
+
+    rows: tuple
+    c3: tuple
+    case: str
+    sub: str
+    L: float
+
+    # --- the point w(q3) -----------------------------------------------------
+    def _w(self, q3: np.ndarray):
+        r2, r3 = self.rows[1], self.rows[2]
+        th = r3.theta + q3 if r3.rot else r3.theta
+        d = r3.d if r3.rot else r3.d + q3
+        c, s = np.cos(th), np.sin(th)
+        cx, cy, cz = self.c3
+        hx, hy, hz = np.broadcast_arrays(c * cx - s * cy, s * cx + c * cy, cz + d + 0 * q3)
+        return r2.a + hx, r2.ca * hy - r2.sa * hz, r2.sa * hy + r2.ca * hz
+
+    def _pose(self, p: np.ndarray) -> dict:
+        r1 = self.rows[0]
+        if self.case[0] == "R":
+            pz = p[:, 2:3]
+            K = (p * p).sum(1, keepdims=True) - 2 * r1.d * pz + r1.d ** 2 - r1.a ** 2
+            return {"p": p, "pz": pz, "K": K}
+        c, s = math.cos(r1.theta), math.sin(r1.theta)
+        x, y = c * p[:, 0:1] + s * p[:, 1:2], -s * p[:, 0:1] + c * p[:, 1:2]
+        return {"px": x, "py": y, "pz": p[:, 2:3]}
+
+    def _g_xy(self, wx, wy):
+        r2 = self.rows[1]
+        c, s = math.cos(r2.theta), math.sin(r2.theta)
+        return c * wx - s * wy, s * wx + c * wy
+
+    # --- f(q3) and what follows from a root -----------------------------------
+    def _terms(self, q3, P):
+        """The quantities of the two equations at ``q3`` (module docstring)."""
+        r1, r2 = self.rows[0], self.rows[1]
+        wx, wy, wz = self._w(q3)
+        t = {"wx": wx, "wy": wy, "wz": wz}
+        if self.case[1] == "R":
+            t["gz"] = gz = wz + r2.d
+            t["rho"] = rho = wx * wx + wy * wy
+        else:
+            t["gx"], t["gy"] = gx, gy = self._g_xy(wx, wy)
+        if self.case == "RR":
+            t["beta"] = P["pz"] - r1.d - r1.ca * gz
+            t["gamma"] = P["K"] - rho - gz * gz
+        elif self.case == "RT":
+            t["beta"] = P["pz"] - r1.d - r1.sa * gy
+            t["gamma"] = P["K"] - 2 * r1.a * gx - gx * gx - gy * gy
+        elif self.case == "TR":
+            t["gamma"] = P["px"] - r1.a + 0 * wx
+            t["beta"] = P["py"] + r1.sa * gz
+        return t
+
+    def residual(self, q3: np.ndarray, P: dict) -> np.ndarray:
+        """``f(q3)`` for the targets of ``P`` (N, 1) at ``q3`` (N, M)."""
+        r1 = self.rows[0]
+        t = self._terms(q3, P)
+        case, sub = self.case, self.sub
+        if case == "TT":
+            return r1.a + t["gx"] - P["px"]
+        if sub != "full":
+            return t["gamma"] if sub == "a0" else t["beta"]
+        if case == "RR":
+            return ((t["gamma"] / (2 * r1.a)) ** 2 + (t["beta"] / r1.sa) ** 2 - t["rho"])
+        if case == "RT":
+            return (t["beta"] / r1.ca) ** 2 - t["gamma"]
+        return t["gamma"] ** 2 + (t["beta"] / r1.ca) ** 2 - t["rho"]
+
+    def _g(self, q3, P):
+        """``(gx, gy, gz)`` and joint 2 of each root: arrays (N, R, 2), two branches."""
+        r1, r2 = self.rows[0], self.rows[1]
+        t = self._terms(q3, P)
+        case, sub = self.case, self.sub
+        two = np.array([1.0, -1.0])
+
+        def root(x2, scale):
+            ok = x2 >= -SQRT_TOL * scale
+            return np.sqrt(np.maximum(x2, 0.0))[..., None] * two, np.stack([ok, ok], -1)
+
+        def pair(x):
+            return np.broadcast_to(x[..., None], x.shape + (2,))
+
+        ok = np.ones(q3.shape + (2,), dtype=bool)
+        ok[..., 1] = False                                  # one branch unless a root
+        if case[1] == "R":
+            rho, gz = t["rho"], t["gz"]
+            if case == "RR" and sub == "a0":
+                gy = pair(t["beta"] / r1.sa)
+                gx, ok = root(rho - gy[..., 0] ** 2, rho + self.L ** 2)
+            elif case == "RR" and sub == "s0":
+                gx = pair(t["gamma"] / (2 * r1.a))
+                gy, ok = root(rho - gx[..., 0] ** 2, rho + self.L ** 2)
+            elif case == "TR" and sub == "c0":
+                gx = pair(t["gamma"])
+                gy, ok = root(rho - t["gamma"] ** 2, rho + self.L ** 2)
+            else:                                           # full: one branch
+                gx = pair(t["gamma"] / (2 * r1.a) if case == "RR" else t["gamma"])
+                gy = pair(t["beta"] / (r1.sa if case == "RR" else r1.ca))
+            gz = pair(gz)
+            th2 = (np.arctan2(gy, gx) - pair(np.arctan2(t["wy"], t["wx"])))
+            q2 = th2 - r2.theta
+        else:
+            gx, gy = pair(t["gx"]), pair(t["gy"])
+            if case == "RT" and sub == "c0":
+                gz, ok = root(t["gamma"], np.abs(P["K"]) + self.L ** 2)
+            elif case == "RT":
+                gz = pair(t["beta"] / r1.ca)
+            else:                                           # TT
+                gz = pair((r1.ca * t["gy"] - P["py"]) / r1.sa)
+            q2 = gz - pair(t["wz"]) - r2.d
+        return gx, gy, gz, q2, ok
+
+    def solve(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joints 1–3 of each target point ``p`` (N, 3): ``(Q, ok)``, Q (N, S, 3)."""
+        N = len(p)
+        P = self._pose(p)
+        def f(x):
+            return self.residual(x, P)
+        if self.rows[2].rot:
+            q3, ok3 = trig_roots(f, N, 2)
+        else:
+            q3, ok3 = poly_roots(f, N, 4, self.L)
+        r1 = self.rows[0]
+        gx, gy, gz, q2, ok = self._g(q3, P)
+        vx, vy, vz = r1.a + gx, r1.ca * gy - r1.sa * gz, r1.sa * gy + r1.ca * gz
+        if self.case[0] == "R":
+            px, py = p[:, 0][:, None, None], p[:, 1][:, None, None]
+            q1 = np.arctan2(py, px) - np.arctan2(vy, vx) - r1.theta
+        else:
+            q1 = P["pz"][..., None] - vz - r1.d
+        q1 = np.broadcast_to(q1, q2.shape)
+        q3 = np.broadcast_to(q3[..., None], q2.shape)
+        Q = np.stack([q1, q2, q3], axis=-1).reshape(N, -1, 3)
+        return Q, (ok & ok3[..., None]).reshape(N, -1)
+
+
+@dataclass(frozen=True)
+class ClosedForm:
+    """How a machine is solved in closed form (module docstring): ``kind`` is
+    ``"arm"``, ``"position"`` or ``"five-axis"``; ``positioner`` places the wrist
+    centre or the tool point; ``rot`` the R joints of a five-axis machine."""
+
+    kind: str
+    task: str
+    positioner: "Positioner | None" = None
+    rot: tuple = ()
+
+
+def _exact(machine: Machine) -> bool:
+    """Every joint R or T (a weight of 1 on θ or on d)."""
+    return all(j.kind.weights in ((1, 0), (0, 1)) for j in machine.joints)
+
+
+def _positioner(rows, point, L) -> "Positioner | str":
+    r1, r3 = rows[0], rows[2]
+    c3 = (r3.a + point[0], r3.ca * point[1] - r3.sa * point[2],
+          r3.sa * point[1] + r3.ca * point[2])
+    case = ("R" if r1.rot else "T") + ("R" if rows[1].rot else "T")
+    zero_a = abs(r1.a) <= ZERO * L
+    zero_s, zero_c = abs(r1.sa) <= ZERO, abs(r1.ca) <= ZERO
+    if case == "RR":
+        if zero_a and zero_s:
+            return "joints 1 and 2 are R joints on one line (a1 = 0, sin alpha1 = 0)"
+        sub = "a0" if zero_a else ("s0" if zero_s else "full")
+    elif case == "TT":
+        if zero_s:
+            return "joints 1 and 2 translate along parallel lines (sin alpha1 = 0)"
+        sub = "full"
+    else:
+        sub = "c0" if zero_c else "full"
+    return Positioner(tuple(rows[:3]), tuple(float(x) for x in c3), case, sub, L)
+
+
+def _analyse(machine: Machine, task: str) -> "ClosedForm | str":
+    """The :class:`ClosedForm` of ``machine`` for ``task``, or why there is none."""
+    from .targets import solver_constants
+    L = solver_constants(machine)[0]
+    if not _exact(machine):
+        return "a joint is neither a plain R nor a plain T joint"
+    rows, n = machine.dh, machine.n
+    if task == "pose":
+        if n != 6 or not all(r.rot for r in rows[3:]):
+            return "not six joints with R joints 4-6"
+        r4, r5 = rows[3], rows[4]
+        if abs(r4.a) > ZERO * L or abs(r5.a) > ZERO * L or abs(r5.d) > ZERO * L:
+            return "the wrist is not spherical (a4 = a5 = d5 = 0)"
+        if abs(r4.sa) <= ZERO or abs(r5.sa) <= ZERO:
+            return "singular everywhere: two wrist axes are parallel (sin alpha4 or sin alpha5 = 0)"
+        pos = _positioner(rows, (0.0, 0.0, r4.d), L)
+        kind = "arm"
+    elif task == "position":
+        if n != 3:
+            return "not three joints"
+        tool = compiled(machine).frames[1]
+        pos = _positioner(rows, (0.0, 0.0, 0.0) if tool is None else tuple(tool[:3, 3]), L)
+        kind = "position"
+    else:
+        rot = tuple(j for j, r in enumerate(rows) if r.rot)
+        if n != 5 or len(rot) != 2:
+            return "not five joints of which two are R"
+        return _five_axis_check(machine, rot)
+    if isinstance(pos, str):
+        return "singular everywhere: " + pos
+    if _rank_deficient(machine, list(range(6 if kind == "arm" else 3)), list(range(n))):
+        return (f"singular everywhere: the {task} Jacobian loses rank at every "
+                f"configuration")
+    return ClosedForm(kind, task, pos)
+
+
+def _rank_deficient(machine: Machine, rows, cols) -> bool:
+    """The Jacobian's ``rows`` × ``cols`` (rows (v, ω) scaled by L) lose rank at 8
+    random configurations: the structure is singular everywhere."""
+    from ..kernels import jacobian_batch
+    from .targets import solver_constants
+    L = solver_constants(machine)[0]
+    rng = np.random.default_rng(0)
+    Q = rng.uniform(-math.pi, math.pi, (8, machine.n)) * np.where(
+        [r.rot for r in machine.dh], 1.0, L / math.pi)
+    J = jacobian_batch(machine, Q, backend="reference")
+    J = J * np.array([1 / L] * 3 + [1.0] * 3)[:, None] * np.where(
+        [r.rot for r in machine.dh], 1.0, L)
+    s = np.linalg.svd(J[:, rows][:, :, cols], compute_uv=False)
+    return bool((s[:, -1] <= 1e-9 * np.maximum(s[:, 0], 1e-300)).all())
+
+
+def _five_axis_check(machine: Machine, rot: tuple) -> "ClosedForm | str":
+    """A five-axis machine whose three T joints are independent somewhere."""
+    lin = [j for j in range(machine.n) if j not in rot]
+    if _rank_deficient(machine, [0, 1, 2], lin):
+        return "singular everywhere: the three T joints do not span space"
+    return ClosedForm("five-axis", "tool-axis", None, rot)
+
+
+def closed_form(machine: Machine, task: str = "pose") -> "ClosedForm | None":
+    """The closed form of ``machine`` for ``task``, None when there is none
+    (:func:`why_not`); made once and kept in the machine's compiled state."""
+    found = _cached(machine, task)
+    return found if isinstance(found, ClosedForm) else None
+
+
+def why_not(machine: Machine, task: str = "pose") -> "str | None":
+    """Why ``machine`` has no closed form for ``task`` (one phrase), None if it has."""
+    found = _cached(machine, task)
+    return None if isinstance(found, ClosedForm) else found
+
+
+def _cached(machine: Machine, task: str):
+    task = check_task(task)
+    table = compiled(machine).part("closed", dict)
+    if task not in table:
+        table[task] = _analyse(machine, task)
+    return table[task]
+
+
+# --- solving -----------------------------------------------------------------------
+
+def _to_dh(machine: Machine, Tt: np.ndarray) -> np.ndarray:
+    """``base⁻¹ · T · tool⁻¹`` of each target (N, 4, 4)."""
+    base, tool = compiled(machine).frames
+    T = Tt
+    if base is not None:
+        T = np.linalg.inv(base) @ T
+    if tool is not None:
+        T = T @ np.linalg.inv(tool)
+    return T
+
+
+def _frame_rotations(rows, Q: np.ndarray, upto: int) -> np.ndarray:
+    """``R₀,upto`` (…, 3, 3) of the joint values ``Q`` (…, ≥ upto)."""
+    R = np.broadcast_to(np.eye(3), Q.shape[:-1] + (3, 3))
+    for k in range(upto):
+        r = rows[k]
+        th = r.theta + Q[..., k] if r.rot else np.full(Q.shape[:-1], r.theta)
+        R = R @ rz(th) @ rx_matrix(r.ca, r.sa)
+    return R
+
+
+def _wrist(rows, R03: np.ndarray, R06: np.ndarray):
+    """Joints 4–6 (…, 2, 3) turning ``R03`` (…, 3, 3) onto ``R06``, and ok (…, 2)."""
+    r4, r5, r6 = rows[3], rows[4], rows[5]
+    M = np.swapaxes(R03, -1, -2) @ R06 @ rx_matrix(r6.ca, -r6.sa)   # Rz4 Rx4 Rz5 Rx5 Rz6
+    u = np.array([0.0, -r5.sa, r5.ca])
+    t4, t5, ok, _ = two_rotations(rx_matrix(r4.ca, r4.sa), M[..., 2], u)
+    A = rz(t4) @ rx_matrix(r4.ca, r4.sa) @ rz(t5) @ rx_matrix(r5.ca, r5.sa)
+    Nm = np.swapaxes(A, -1, -2) @ M[..., None, :, :]
+    t6 = np.arctan2(Nm[..., 1, 0], Nm[..., 0, 0])
+    return np.stack([t4 - r4.theta, t5 - r5.theta, t6 - r6.theta], -1), ok
+
+
+def solve(machine: Machine, cf: ClosedForm, Tt: np.ndarray
+          ) -> tuple[np.ndarray, np.ndarray]:
+    """Every candidate solution of the targets ``Tt`` (N, 4, 4) in the world frame:
+    ``(Q, ok)`` of shapes (N, K, n) and (N, K). Candidates are not yet verified nor
+    placed within the limits (:func:`reconkin.ik.branches.ikine_all_batch` does)."""
+    T = _to_dh(machine, np.asarray(Tt, dtype=float))
+    rows, N = machine.dh, len(T)
+    if cf.kind == "position":
+        base = compiled(machine).frames[0]
+        p = Tt[:, :3, 3] if base is None else (np.linalg.inv(base) @ Tt)[:, :3, 3]
+        return cf.positioner.solve(p)
+    if cf.kind == "five-axis":
+        return _five_axis(machine, cf, Tt)
+    r6 = rows[5]
+    R06 = T[:, :3, :3]
+    pw = T[:, :3, 3] - R06 @ np.array([r6.a, r6.sa * r6.d, r6.ca * r6.d])
+    Q3, ok3 = cf.positioner.solve(pw)                        # (N, S, 3)
+    R03 = _frame_rotations(rows, Q3, 3)
+    Qw, okw = _wrist(rows, R03, R06[:, None])                 # (N, S, 2, 3)
+    S = Q3.shape[1]
+    Q = np.concatenate([np.broadcast_to(Q3[:, :, None], (N, S, 2, 3)), Qw], -1)
+    return Q.reshape(N, 2 * S, 6), (ok3[..., None] & okw).reshape(N, 2 * S)
+
+
+def _five_axis(machine: Machine, cf: ClosedForm, Tt: np.ndarray):
+    """The five-axis solve: the R joints from the tool axis, then the T joints."""
+    from ..toolpoint import tool_pose_jacobian
+    rows, n = machine.dh, machine.n
+    a, b = cf.rot
+    base, tool = compiled(machine).frames
+    P0 = np.eye(3) if base is None else base[:3, :3]
+    for k in range(a):
+        P0 = P0 @ rz(rows[k].theta) @ rx_matrix(rows[k].ca, rows[k].sa)
+    P1 = rx_matrix(rows[a].ca, rows[a].sa)
+    for k in range(a + 1, b):
+        P1 = P1 @ rz(rows[k].theta) @ rx_matrix(rows[k].ca, rows[k].sa)
+    P2 = rx_matrix(rows[b].ca, rows[b].sa)
+    for k in range(b + 1, n):
+        P2 = P2 @ rz(rows[k].theta) @ rx_matrix(rows[k].ca, rows[k].sa)
+    if tool is not None:
+        P2 = P2 @ tool[:3, :3]
+    v = Tt[:, :3, 2] @ P0                                      # P0ᵀ z*
+    ta, tb, ok, _ = two_rotations(P1, v, P2[:, 2])              # (N, 2)
+    N = len(Tt)
+    Q = np.zeros((N, 2, n))
+    Q[..., a], Q[..., b] = ta - rows[a].theta, tb - rows[b].theta
+    lin = [j for j in range(n) if j not in cf.rot]
+    F, J = tool_pose_jacobian(machine, Q.reshape(-1, n), "pose", "numpy")
+    A = J[:, :3, lin]
+    rhs = (np.repeat(Tt[:, :3, 3], 2, axis=0) - F[:, :3, 3])[..., None]
+    det = np.abs(np.linalg.det(A))
+    good = det > 1e-12 * np.abs(A).max(axis=(1, 2)) ** 3
+    d = np.linalg.solve(np.where(good[:, None, None], A, np.eye(3)), rhs)[..., 0]
+    Q.reshape(-1, n)[:, lin] = d
+    return Q, ok & good.reshape(N, 2)

@@ -1,0 +1,207 @@
+"""The subproblems of the closed-form inverse kinematics, vectorised over targets.
+
+Each function solves one small problem for N targets at once (NumPy arrays whose
+leading axes are the targets and their candidates) and says which solutions are
+real:
+
+* :func:`cos_sin` — ``A cos θ + B sin θ = C``: 0, 1 (tangent) or 2 solutions, θ free
+  when A = B = 0 (the one equation behind Paden–Kahan subproblems 2 and 3);
+* :func:`two_rotations` — Paden–Kahan subproblem 2 in DH form: θa, θb with
+  ``P1ᵀ Rz(−θa) v = Rz(θb) u`` (two rotations about axes that meet, bringing ``u``
+  onto ``v``);
+* :func:`trig_roots` — every real root of a trigonometric polynomial of degree ≤ D
+  in one angle, given as a function: its coefficients from 2D + 2 samples by the
+  discrete Fourier transform (exact for that degree), the roots those of a
+  polynomial of degree 2D in z = e^{iθ} (the eigenvalues of its companion matrix)
+  on the unit circle, each then polished by Newton's method;
+* :func:`poly_roots` — the same for a polynomial of degree ≤ D in one length (a
+  translational joint), from D + 1 Chebyshev samples.
+
+Examples
+--------
+>>> import numpy as np
+>>> th, ok, free = cos_sin(np.array([1.0]), np.array([0.0]), np.array([0.5]))
+>>> np.degrees(th[0]).round(6).tolist(), ok[0].tolist(), bool(free[0])
+([60.0, -60.0], [True, True], False)
+>>> q, ok = trig_roots(lambda t: np.cos(t) - 0.5, 1, degree=1)
+>>> sorted(np.degrees(q[0][ok[0]]).round(9).tolist())
+[-60.0, 60.0]
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+__all__ = ["cos_sin", "two_rotations", "trig_roots", "poly_roots", "rz", "rx_matrix"]
+
+#: A root z of the polynomial in e^{iθ} counts as real when | |z| − 1 | is at most this.
+ROOT_TOL = 1e-6
+#: A coefficient is dropped (the degree lowered) when it is at most this fraction of
+#: the largest, for every target of the batch.
+COEF_TOL = 1e-12
+#: Newton steps on each real root.
+NEWTON_STEPS = 2
+
+
+def rz(theta: np.ndarray) -> np.ndarray:
+    """Rotations about z, shape ``theta.shape + (3, 3)``."""
+    c, s = np.cos(theta), np.sin(theta)
+    R = np.zeros(np.shape(theta) + (3, 3))
+    R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1] = c, -s, s, c
+    R[..., 2, 2] = 1.0
+    return R
+
+
+def rx_matrix(ca: float, sa: float) -> np.ndarray:
+    """The rotation about x of cosine ``ca`` and sine ``sa`` (3×3)."""
+    return np.array([[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]])
+
+
+def cos_sin(A: np.ndarray, B: np.ndarray, C: np.ndarray, *, scale: float = 1.0,
+            tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Solutions θ of ``A cos θ + B sin θ = C`` (arrays of one shape S).
+
+    ``scale`` is the size A, B and C are made of (1 for products of unit vectors):
+    r = hypot(A, B) ≤ ``tol`` × ``scale`` is degenerate, θ then free when
+    |C| ≤ ``tol`` × ``scale`` (else no solution).
+
+    Returns
+    -------
+    theta : ndarray, shape S + (2,)
+        ``φ + acos(C/r)`` and ``φ − acos(C/r)`` (φ = atan2(B, A)); 0 where θ is free.
+    ok : ndarray of bool, shape S + (2,)
+        The solution is real: |C| ≤ r (1 + ``tol``), or θ free (the first only).
+    free : ndarray of bool, shape S
+    """
+    r = np.hypot(A, B)
+    degenerate = r <= tol * scale
+    free = degenerate & (np.abs(C) <= tol * scale)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        x = C / np.where(degenerate, 1.0, r)
+    real = (np.abs(x) <= 1 + tol) & ~degenerate
+    half = np.arccos(np.clip(x, -1.0, 1.0))
+    phi = np.arctan2(B, A)
+    theta = np.stack([phi + half, phi - half], axis=-1)
+    theta = np.where(degenerate[..., None], 0.0, theta)
+    ok = np.stack([real | free, real], axis=-1)
+    return theta, ok, free
+
+
+def two_rotations(P1: np.ndarray, v: np.ndarray, u: np.ndarray, *, tol: float = 1e-9
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """θa, θb with ``P1ᵀ Rz(−θa) v = Rz(θb) u`` (Paden–Kahan subproblem 2).
+
+    ``P1`` (3, 3) is the fixed rotation between the two axes, ``v`` (..., 3) and
+    ``u`` (3,) or (..., 3) unit vectors. The z row gives ``A cos θa + B sin θa = C``
+    (:func:`cos_sin`); θb then turns ``u`` onto the rest.
+
+    Returns
+    -------
+    theta_a, theta_b : ndarray, shape (..., 2)
+    ok : ndarray of bool, shape (..., 2)
+    free : ndarray of bool, shape (...)
+        θa is free (``v`` on the first axis and ``u`` on ``P1 z``: the pole); θa = 0
+        is then the sample returned.
+    """
+    e = P1[:, 2]
+    u = np.broadcast_to(u, v.shape)
+    A = e[0] * v[..., 0] + e[1] * v[..., 1]
+    B = e[0] * v[..., 1] - e[1] * v[..., 0]
+    C = u[..., 2] - e[2] * v[..., 2]
+    ta, ok, free = cos_sin(A, B, C, tol=tol)
+    R = rz(-ta)                                              # (..., 2, 3, 3)
+    x = np.einsum("...kij,...j->...ki", R, v)                # Rz(−θa) v
+    m = x @ P1                                               # rows: P1ᵀ x
+    tb = (np.arctan2(m[..., 1], m[..., 0])
+          - np.arctan2(u[..., 1], u[..., 0])[..., None])
+    return ta, tb, ok, free
+
+
+def _real_roots(coef: np.ndarray) -> np.ndarray:
+    """Complex roots (N, D) of the polynomials of ``coef`` (N, D + 1), highest first,
+    the leading coefficient nonzero: the eigenvalues of their companion matrices."""
+    N, D = coef.shape[0], coef.shape[1] - 1
+    if D == 0:
+        return np.zeros((N, 0), dtype=complex)
+    comp = np.zeros((N, D, D), dtype=coef.dtype)
+    comp[:, 0, :] = -coef[:, 1:] / coef[:, :1]
+    comp[:, np.arange(1, D), np.arange(D - 1)] = 1.0
+    return np.linalg.eigvals(comp)
+
+
+def _trim(c: np.ndarray, top: Callable[[np.ndarray], np.ndarray]) -> int:
+    """How many leading degrees are negligible for every target (``top(c)`` the
+    absolute leading coefficient of each target at the current degree)."""
+    big = np.abs(c).max(axis=1)
+    return bool(np.all(top(c) <= COEF_TOL * np.maximum(big, 1e-300)))
+
+
+def trig_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int = 2
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """The real roots of ``f``, a trigonometric polynomial of degree ≤ ``degree`` in θ.
+
+    ``f`` maps an (N, M) array of angles to the (N, M) values of the N targets'
+    polynomials. Returns ``(theta, ok)``, shape (N, 2·degree): the roots (radians, in
+    (−π, π]) and which are real. A polynomial that vanishes identically (every θ a
+    root) or is a nonzero constant has no root returned.
+    """
+    M = 2 * degree + 2
+    grid = 2 * np.pi * np.arange(M) / M
+    F = np.fft.fft(f(np.broadcast_to(grid, (N, M))), axis=1) / M   # c_k, k = 0, 1, ..., −1
+    D = degree
+    while D > 0 and _trim(F, lambda c, D=D: np.abs(c[:, D])):
+        D -= 1
+    out = np.zeros((N, 2 * degree))
+    ok = np.zeros((N, 2 * degree), dtype=bool)
+    if D == 0:
+        return out, ok
+    k = np.arange(D, -D - 1, -1)                      # degree D down to −D
+    coef = F[:, k % M]                                 # z^D f(z) highest first
+    z = _real_roots(coef)
+    keep = np.abs(np.abs(z) - 1.0) <= ROOT_TOL
+    theta = np.angle(z)
+    for _ in range(NEWTON_STEPS):                      # Newton on Re Σ c_k e^{ikθ}
+        e = np.exp(1j * theta[..., None] * k)
+        val = (coef[:, None, :] * e).sum(-1).real
+        der = (coef[:, None, :] * e * 1j * k).sum(-1).real
+        step = np.where(np.abs(der) > 0, val / np.where(der == 0, 1.0, der), 0.0)
+        theta = theta - np.clip(step, -0.1, 0.1)
+    out[:, :2 * D] = np.remainder(theta + np.pi, 2 * np.pi) - np.pi
+    ok[:, :2 * D] = keep
+    return out, ok
+
+
+def poly_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int, scale: float
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """The real roots of ``f``, a polynomial of degree ≤ ``degree`` in a length x.
+
+    ``f`` maps an (N, M) array of lengths to values, as for :func:`trig_roots`;
+    ``scale`` is a typical length (the fit is in x / scale). Returns ``(x, ok)`` of
+    shape (N, degree).
+    """
+    M = degree + 1
+    y = np.cos(np.pi * (np.arange(M) + 0.5) / M)
+    V = np.vander(y, M)                                 # highest power first
+    coef = np.linalg.solve(V, f(np.broadcast_to(y * scale, (N, M))).T).T
+    D = degree
+    while D > 0 and _trim(coef[:, degree - D:], lambda c: np.abs(c[:, 0])):
+        D -= 1
+    out = np.zeros((N, degree))
+    ok = np.zeros((N, degree), dtype=bool)
+    if D == 0:
+        return out, ok
+    c = coef[:, degree - D:]
+    z = _real_roots(c)
+    keep = np.abs(z.imag) <= ROOT_TOL * np.maximum(1.0, np.abs(z))
+    r = z.real
+    p = np.arange(D, -1, -1)
+    for _ in range(NEWTON_STEPS):
+        P = r[..., None] ** p
+        val = (c[:, None, :] * P).sum(-1)
+        der = (c[:, None, :-1] * p[:-1] * r[..., None] ** (p[:-1] - 1)).sum(-1)
+        r = r - np.where(der != 0, val / np.where(der == 0, 1.0, der), 0.0)
+    out[:, :D] = r * scale
+    ok[:, :D] = keep
+    return out, ok
