@@ -242,7 +242,7 @@ def _solve_closed(machine, solver, cf, Tt, t, within_limits, tol_p, tol_angle,
                   tol_distinct, tol_singular) -> list:
     """:func:`_solve_all` of targets by the closed form ``cf``
     (:mod:`reconkin.ik.closed_form`)."""
-    Q, ok = closed_form.solve(machine, cf, Tt)                  # (N, S, n)
+    Q, ok, _ = closed_form.solve(machine, cf, Tt)               # (N, S, n)
     N, S = ok.shape
     rows = np.flatnonzero(ok.ravel())
     return _verified(machine, solver, Q.reshape(N * S, -1), rows, S, Tt[rows // S], t,

@@ -41,7 +41,7 @@ Examples
 >>> cf = closed_form(m, "pose")
 >>> cf.kind
 'arm'
->>> Q, ok = solve(m, cf, m.fkine([0.1, -0.5, 0.3, 0.2, 0.6, -0.4])[None])
+>>> Q, ok, free = solve(m, cf, m.fkine([0.1, -0.5, 0.3, 0.2, 0.6, -0.4])[None])
 >>> int(ok.sum())
 8
 """
@@ -353,43 +353,52 @@ def _frame_rotations(rows, Q: np.ndarray, upto: int) -> np.ndarray:
     return R
 
 
-def _wrist(rows, R03: np.ndarray, R06: np.ndarray):
-    """Joints 4–6 (…, 2, 3) turning ``R03`` (…, 3, 3) onto ``R06``, and ok (…, 2)."""
+def _wrist(rows, R03: np.ndarray, R06: np.ndarray, sample):
+    """Joints 4–6 (…, 2, 3) turning ``R03`` (…, 3, 3) onto ``R06``, ok (…, 2), and
+    where joint 4 is free (…) (its value then ``sample``, default 0)."""
     r4, r5, r6 = rows[3], rows[4], rows[5]
     M = np.swapaxes(R03, -1, -2) @ R06 @ rx_matrix(r6.ca, -r6.sa)   # Rz4 Rx4 Rz5 Rx5 Rz6
     u = np.array([0.0, -r5.sa, r5.ca])
-    t4, t5, ok, _ = two_rotations(rx_matrix(r4.ca, r4.sa), M[..., 2], u)
+    t4, t5, ok, free = two_rotations(rx_matrix(r4.ca, r4.sa), M[..., 2], u,
+                                     sample=None if sample is None else sample + r4.theta)
     A = rz(t4) @ rx_matrix(r4.ca, r4.sa) @ rz(t5) @ rx_matrix(r5.ca, r5.sa)
     Nm = np.swapaxes(A, -1, -2) @ M[..., None, :, :]
     t6 = np.arctan2(Nm[..., 1, 0], Nm[..., 0, 0])
-    return np.stack([t4 - r4.theta, t5 - r5.theta, t6 - r6.theta], -1), ok
+    return np.stack([t4 - r4.theta, t5 - r5.theta, t6 - r6.theta], -1), ok, free
 
 
-def solve(machine: Machine, cf: ClosedForm, Tt: np.ndarray
-          ) -> tuple[np.ndarray, np.ndarray]:
-    """Every candidate solution of the targets ``Tt`` (N, 4, 4) in the world frame:
-    ``(Q, ok)`` of shapes (N, K, n) and (N, K). Candidates are not yet verified nor
-    placed within the limits (:func:`reconkin.ik.branches.ikine_all_batch` does)."""
+def solve(machine: Machine, cf: ClosedForm, Tt: np.ndarray,
+          hint: "np.ndarray | None" = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every candidate solution of the targets ``Tt`` (N, 4, 4) in the world frame.
+
+    Returns ``(Q, ok, free)`` of shapes (N, K, n), (N, K) and (N,): ``free`` marks
+    the targets where a joint is free (joint 4 of an arm's wrist, the first rotary
+    axis of a five-axis machine at its pole), whose candidates are samples with that
+    joint at its value in ``hint`` (N, n), default 0. Candidates are not yet verified
+    nor placed within the limits (:func:`reconkin.ik.branches.ikine_all_batch` does).
+    """
     T = _to_dh(machine, np.asarray(Tt, dtype=float))
     rows, N = machine.dh, len(T)
     if cf.kind == "position":
         base = compiled(machine).frames[0]
         p = Tt[:, :3, 3] if base is None else (np.linalg.inv(base) @ Tt)[:, :3, 3]
-        return cf.positioner.solve(p)
+        return (*cf.positioner.solve(p), np.zeros(N, dtype=bool))
     if cf.kind == "five-axis":
-        return _five_axis(machine, cf, Tt)
+        return _five_axis(machine, cf, Tt, hint)
     r6 = rows[5]
     R06 = T[:, :3, :3]
     pw = T[:, :3, 3] - R06 @ np.array([r6.a, r6.sa * r6.d, r6.ca * r6.d])
     Q3, ok3 = cf.positioner.solve(pw)                        # (N, S, 3)
     R03 = _frame_rotations(rows, Q3, 3)
-    Qw, okw = _wrist(rows, R03, R06[:, None])                 # (N, S, 2, 3)
+    Qw, okw, free = _wrist(rows, R03, R06[:, None],
+                           None if hint is None else hint[:, None, 3])   # (N, S, 2, 3)
     S = Q3.shape[1]
     Q = np.concatenate([np.broadcast_to(Q3[:, :, None], (N, S, 2, 3)), Qw], -1)
-    return Q.reshape(N, 2 * S, 6), (ok3[..., None] & okw).reshape(N, 2 * S)
+    return (Q.reshape(N, 2 * S, 6), (ok3[..., None] & okw).reshape(N, 2 * S),
+            (free & ok3).any(axis=1))
 
 
-def _five_axis(machine: Machine, cf: ClosedForm, Tt: np.ndarray):
+def _five_axis(machine: Machine, cf: ClosedForm, Tt: np.ndarray, hint):
     """The five-axis solve: the R joints from the tool axis, then the T joints."""
     from ..toolpoint import tool_pose_jacobian
     rows, n = machine.dh, machine.n
@@ -407,7 +416,8 @@ def _five_axis(machine: Machine, cf: ClosedForm, Tt: np.ndarray):
     if tool is not None:
         P2 = P2 @ tool[:3, :3]
     v = Tt[:, :3, 2] @ P0                                      # P0ᵀ z*
-    ta, tb, ok, _ = two_rotations(P1, v, P2[:, 2])              # (N, 2)
+    ta, tb, ok, free = two_rotations(P1, v, P2[:, 2], sample=None if hint is None
+                                     else hint[:, a] + rows[a].theta)   # (N, 2)
     N = len(Tt)
     Q = np.zeros((N, 2, n))
     Q[..., a], Q[..., b] = ta - rows[a].theta, tb - rows[b].theta
@@ -419,4 +429,4 @@ def _five_axis(machine: Machine, cf: ClosedForm, Tt: np.ndarray):
     good = det > 1e-12 * np.abs(A).max(axis=(1, 2)) ** 3
     d = np.linalg.solve(np.where(good[:, None, None], A, np.eye(3)), rhs)[..., 0]
     Q.reshape(-1, n)[:, lin] = d
-    return Q, ok & good.reshape(N, 2)
+    return Q, ok & good.reshape(N, 2), free

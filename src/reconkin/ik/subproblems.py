@@ -89,7 +89,8 @@ def cos_sin(A: np.ndarray, B: np.ndarray, C: np.ndarray, *, scale: float = 1.0,
     return theta, ok, free
 
 
-def two_rotations(P1: np.ndarray, v: np.ndarray, u: np.ndarray, *, tol: float = 1e-9
+def two_rotations(P1: np.ndarray, v: np.ndarray, u: np.ndarray, *, tol: float = 1e-9,
+                  sample: "np.ndarray | None" = None
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """θa, θb with ``P1ᵀ Rz(−θa) v = Rz(θb) u`` (Paden–Kahan subproblem 2).
 
@@ -102,8 +103,8 @@ def two_rotations(P1: np.ndarray, v: np.ndarray, u: np.ndarray, *, tol: float = 
     theta_a, theta_b : ndarray, shape (..., 2)
     ok : ndarray of bool, shape (..., 2)
     free : ndarray of bool, shape (...)
-        θa is free (``v`` on the first axis and ``u`` on ``P1 z``: the pole); θa = 0
-        is then the sample returned.
+        θa is free (``v`` on the first axis and ``u`` on ``P1 z``: the pole); the
+        sample returned is then θa = ``sample`` (shape (...), default 0).
     """
     e = P1[:, 2]
     u = np.broadcast_to(u, v.shape)
@@ -111,6 +112,8 @@ def two_rotations(P1: np.ndarray, v: np.ndarray, u: np.ndarray, *, tol: float = 
     B = e[0] * v[..., 1] - e[1] * v[..., 0]
     C = u[..., 2] - e[2] * v[..., 2]
     ta, ok, free = cos_sin(A, B, C, tol=tol)
+    if sample is not None:
+        ta = np.where(free[..., None], np.asarray(sample)[..., None], ta)
     R = rz(-ta)                                              # (..., 2, 3, 3)
     x = np.einsum("...kij,...j->...ki", R, v)                # Rz(−θa) v
     m = x @ P1                                               # rows: P1ᵀ x
