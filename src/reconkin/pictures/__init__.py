@@ -1,7 +1,8 @@
-"""Pictures: a machine drawn and animated, its workspace, and what the figures share."""
+"""Pictures: a machine drawn and animated, its workspace, the plot of a path, and what
+the figures share."""
 
 #: The submodules, each imported on first use as an attribute.
-SUBMODULES = ("drawing", "figures", "workspace")
+SUBMODULES = ("drawing", "figures", "path_plot", "workspace")
 
 
 def __getattr__(name: str):

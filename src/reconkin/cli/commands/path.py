@@ -11,11 +11,9 @@ import csv
 import io as _io
 from pathlib import Path
 
-import numpy as np
-
 from ... import io
 from ..support import add_machine_argument, add_plan_arguments, plan_options, print_json
-from ...support.display import figure_text, one_line
+from ...support.display import one_line
 from ...errors import MachineError
 from ...support.files import check_writable, set_inputs, write_all
 from ...ik import TASKS
@@ -64,34 +62,6 @@ def _csv_text(m, r) -> str:
     return buf.getvalue()
 
 
-def _plot(m, r, name: str) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    k = np.arange(1, len(r.reached) + 1)
-    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
-    cond = np.where(np.isfinite(r.condition), r.condition, np.nan)
-    axes[0].semilogy(k, cond)
-    axes[0].set_ylabel("condition number")
-    axes[1].plot(k, r.sigma_min)
-    axes[1].set_ylabel("σ_min")
-    for i in range(m.n):
-        axes[2].plot(k, r.q[:, i], label=f"q{i + 1}")
-    axes[2].set_ylabel("joint values")
-    axes[2].legend(fontsize="small", ncol=min(m.n, 6))
-    for ax in axes:
-        for j in np.flatnonzero(~r.reached):
-            ax.axvline(j + 1, color="red", alpha=0.3)
-        for e in r.events:
-            if e.kind in ("branch-change", "rewind"):
-                ax.axvline(e.pose + 1, color="orange", linestyle="--", alpha=0.6)
-    axes[2].set_xlabel("pose (red: not reached; dashed: branch change or rewind)")
-    fig.suptitle(f"{figure_text(m.name)}: {r.task} path")
-    fig.tight_layout()
-    fig.savefig(name, format=Path(name).suffix.lstrip(".") or "png")
-    plt.close(fig)
-
-
 def run(args: argparse.Namespace) -> int:
     set_inputs(args.machine, args.poses, getattr(args, "structure_geometry", None))
     if args.output is not None:                           # before any work: fail fast
@@ -111,7 +81,8 @@ def run(args: argparse.Namespace) -> int:
         r = follow(m, Ts, task=task, progress=bar.advance, **options)
     items = []
     if args.output:
-        items.append((args.output, lambda name: _plot(m, r, name)))
+        from ...pictures.path_plot import write_path_figure
+        items.append((args.output, lambda name: write_path_figure(m, r, name)))
     if args.csv:
         text = _csv_text(m, r)
         items.append((args.csv, lambda name: Path(name).write_text(text, encoding="utf-8")))
