@@ -122,6 +122,13 @@ def test_a_line_at_each_event_and_each_pose_not_reached(figure):
     assert len({style for style in EVENT_STYLES.values()}) == len(KINDS)
 
 
+def test_a_result_of_another_machine_is_refused():
+    m = reconkin.load("pa10-6c")
+    with pytest.raises(MachineError, match=r"shape \(10, 3\), expected \(N, 6\)") as exc:
+        path_figure(m, _result(), agg_figure())
+    assert "\n" not in str(exc.value)
+
+
 def test_pose_base():
     fig = path_figure(_machine(), _result(), agg_figure(), pose_base=0)
     assert _lines(fig.axes[2], "event:rewind") == [3.0]

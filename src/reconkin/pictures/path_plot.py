@@ -11,8 +11,8 @@ Examples
 >>> from reconkin.path import follow
 >>> from reconkin.pictures.figures import agg_figure
 >>> m = reconkin.load("five-axis-head-head")
->>> r = follow(m, m.fkine_batch(np.linspace([0, 0, -100, 0.1, 0.2], [50, 20, -80, 0.3, 0.4], 5)),
-...            task="tool-axis")
+>>> Q = np.linspace([0, 0, -100, 0.1, 0.2], [50, 20, -80, 0.3, 0.4], 5)
+>>> r = follow(m, m.fkine_batch(Q), task="tool-axis")
 >>> fig = path_figure(m, r, agg_figure())
 >>> [ax.get_ylabel() for ax in fig.axes]
 ['condition number', 'σ_min', 'R joints [deg]', 'T joints [mm]']
@@ -26,7 +26,8 @@ import numpy as np
 
 from ..model import MachineModel as Machine
 from ..path_events import KINDS
-from ..support.display import figure_text
+from ..errors import MachineError
+from ..support.display import figure_text, one_line
 from ..support.files import atomic_write
 from .figures import agg_figure, check_output, pyplot
 
@@ -103,20 +104,31 @@ def _from(ax, bottom: float, values: np.ndarray, room: float) -> None:
         ax.set_ylim(bottom, float(finite.max()) * room)
 
 
+def _groups(machine: Machine) -> list[tuple[np.ndarray, object, str]]:
+    """The joint panels: (the joints, their scale to the drawn unit, the axis label),
+    R joints in degrees, then T joints in the length unit, each where there is one."""
+    rot = np.array([j.is_rotational for j in machine.joints], dtype=bool)
+    unit = (figure_text(machine.length_unit, 20) if machine.length_unit.strip()
+            else "length")
+    groups = [(np.flatnonzero(rot), np.degrees, "R joints [deg]"),
+              (np.flatnonzero(~rot), lambda v: v, f"T joints [{unit}]")]
+    return [g for g in groups if len(g[0])]
+
+
 def _size(machine: Machine) -> tuple[float, float]:
-    rot = sum(j.is_rotational for j in machine.joints)
-    return (9.0, 2.2 * (2 + (rot > 0) + (rot < machine.n)) + 1.0)
+    return (9.0, 2.2 * (2 + len(_groups(machine))) + 1.0)
 
 
 def path_figure(machine: Machine, result, fig=None, *, pose_base: int = 1):
     """Draw the path ``result`` of ``machine`` (:func:`reconkin.path.follow`).
 
     Panels, on one pose axis: the condition number (log scale, from 1) and σ_min (from
-    0) of the scaled task Jacobian; the R joints in degrees; the T joints in the machine's length unit
-    (``length`` when it has none); each joint named in its panel's legend and its
-    finite limits dashed in its colour. On every panel, the events of the path as
-    vertical lines, one style per kind (:data:`EVENT_STYLES`, legend on the first
-    panel), and the poses not reached as red lines.
+    0) of the scaled task Jacobian; the R joints in degrees; the T joints in the
+    machine's length unit (``length`` when it has none); each joint named in its
+    panel's legend (:func:`joint_name`) and its finite limits dashed in its colour. On
+    every panel, the events of the path as vertical lines, one style per kind
+    (:data:`EVENT_STYLES`, keyed on the first panel), and the poses not reached as red
+    lines.
 
     Parameters
     ----------
@@ -131,12 +143,19 @@ def path_figure(machine: Machine, result, fig=None, *, pose_base: int = 1):
     Returns
     -------
     matplotlib Figure
+
+    Raises
+    ------
+    MachineError
+        When ``result`` has joint values of another number of joints.
     """
+    if result.q.ndim != 2 or result.q.shape[1] != machine.n:
+        raise MachineError(f"{one_line(machine.name, 60)}: the path has joint values of "
+                           f"shape {result.q.shape}, expected (N, {machine.n})")
     if fig is None:
         fig = pyplot().figure(figsize=_size(machine))
-    rot = np.array([j.is_rotational for j in machine.joints], dtype=bool)
-    panels = 2 + int(rot.any()) + int((~rot).any())
-    axes = fig.subplots(panels, 1, sharex=True, squeeze=False)[:, 0]
+    groups = _groups(machine)
+    axes = fig.subplots(2 + len(groups), 1, sharex=True, squeeze=False)[:, 0]
     x = np.arange(len(result.reached)) + pose_base
     axes[0].semilogy(x, np.where(np.isfinite(result.condition), result.condition, np.nan))
     _from(axes[0], 1.0, result.condition, 2.0)    # a condition number is at least 1
@@ -144,15 +163,9 @@ def path_figure(machine: Machine, result, fig=None, *, pose_base: int = 1):
     axes[1].plot(x, result.sigma_min)
     _from(axes[1], 0.0, result.sigma_min, 1.08)
     axes[1].set_ylabel("σ_min")
-    k = 2
-    if rot.any():
-        _joints(axes[k], machine, result, x, np.flatnonzero(rot), np.degrees)
-        axes[k].set_ylabel("R joints [deg]")
-        k += 1
-    if (~rot).any():
-        _joints(axes[k], machine, result, x, np.flatnonzero(~rot), lambda v: v)
-        unit = figure_text(machine.length_unit, 20) if machine.length_unit.strip() else "length"
-        axes[k].set_ylabel(f"T joints [{unit}]")
+    for ax, (which, scale, label) in zip(axes[2:], groups):
+        _joints(ax, machine, result, x, which, scale)
+        ax.set_ylabel(label)
     for ax in axes:
         _marks(ax, result, pose_base)
     if axes[0].collections:
