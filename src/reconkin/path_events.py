@@ -108,17 +108,23 @@ def events(q: np.ndarray, margin: np.ndarray, sigma_min: np.ndarray, threshold: 
     N = len(q)
     at_limit = margin <= limit_tol
     s = np.nan_to_num(sigma_min, nan=np.inf)
-    for k in range(N):
-        if k:
-            out += _step_events(k, q[k] - q[k - 1], threshold, rot, swing, float(s[k]),
+    step = np.diff(q, axis=0)
+    moved = ((np.abs(step) > threshold).any(axis=1)
+             | ((rot & (np.abs(step) > swing * threshold)).any(axis=1)
+                & (s[1:] <= swing_sigma)))
+    new = at_limit & ~np.vstack([np.zeros((1, q.shape[1]), dtype=bool), at_limit[:-1]])
+    low = s <= singular_tol
+    low &= np.concatenate([[True], s[1:] <= s[:-1]]) & np.concatenate([s[:-1] < s[1:], [True]])
+    for k in np.flatnonzero(np.concatenate([[False], moved]) | new.any(axis=1) | low).tolist():
+        if k and moved[k - 1]:
+            out += _step_events(k, step[k - 1], threshold, rot, swing, float(s[k]),
                                 swing_sigma)
-        new = at_limit[k] & ~(at_limit[k - 1] if k else False)
-        if new.any():
-            out.append(PathEvent(k, "limit", _names(np.flatnonzero(new)),
+        if new[k].any():
+            out.append(PathEvent(k, "limit", _names(np.flatnonzero(new[k])),
                                  "at its limit: " + ", ".join(
-                                     f"q{i + 1} = {q[k, i]:.6g}" for i in np.flatnonzero(new))))
-        if s[k] <= singular_tol and (k == 0 or s[k] <= s[k - 1]) and \
-                (k == N - 1 or s[k] < s[k + 1]):
+                                     f"q{i + 1} = {q[k, i]:.6g}"
+                                     for i in np.flatnonzero(new[k]))))
+        if low[k]:
             out.append(PathEvent(k, "singular-crossing", (),
                                  f"next to a singular set (sigma_min {s[k]:.3g})"))
     return out

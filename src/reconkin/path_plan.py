@@ -24,7 +24,7 @@ import numbers
 import numpy as np
 
 from .errors import MachineError
-from .ik import ikine, ikine_batch
+from .ik import closed_form, ikine, ikine_batch
 from .ik.seeds import DEFAULT_SEEDS, table
 from .ik.solver import context
 from .ik.targets import solver_constants
@@ -48,6 +48,9 @@ TIE_WEIGHT = 1e-4
 #: the first found (from the starts nearest to the target and spread over the table,
 #: in turn) are kept.
 MAX_BRANCHES = 16
+#: Most nodes a pose keeps from the closed form, wraps included (those nearest to the
+#: start first).
+MAX_NODES = 64
 #: Two solutions are the same when every joint differs by less than this (rad, or
 #: length unit × L), R joints modulo 2π.
 SAME_TOL = 1e-5
@@ -200,24 +203,124 @@ def nodes(machine: Machine, poses: np.ndarray, task: str, threshold: np.ndarray,
     return out
 
 
+def _place(Q: np.ndarray, ok: np.ndarray, lo, hi, rot, centre, slack
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """The candidates ``Q`` (N, K, n) within the limits, with the wraps of the R
+    joints whose range spans more than a turn (each value ``q + 2πk`` in the range);
+    R joints without limits within π of ``centre``: ``(Q, ok)`` (N, K', n)."""
+    two_pi = 2 * np.pi
+    for j in np.flatnonzero(rot):
+        if not (np.isfinite(lo[j]) and np.isfinite(hi[j])):
+            Q[..., j] = centre[j] + np.mod(Q[..., j] - centre[j] + np.pi, two_pi) - np.pi
+            continue
+        base = lo[j] + np.mod(Q[..., j] - lo[j] + slack[j], two_pi) - slack[j]
+        turns = int((hi[j] - lo[j] + slack[j]) // two_pi)
+        if not turns:
+            Q[..., j] = base
+            continue
+        parts, oks = [], []
+        for k in range(turns + 1):
+            C = Q.copy()
+            C[..., j] = base + k * two_pi
+            parts.append(C)
+            oks.append(ok & (C[..., j] <= hi[j] + slack[j]))
+        Q, ok = np.concatenate(parts, axis=1), np.concatenate(oks, axis=1)
+    ok = ok & ((Q >= lo - slack) & (Q <= hi + slack)).all(axis=2)
+    return np.clip(Q, lo, hi), ok
+
+
+def _closed_nodes(machine: Machine, cf, poses: np.ndarray, task: str, q0, options: dict,
+                  misses: dict) -> list[np.ndarray]:
+    """The nodes of every pose from the closed form (:mod:`reconkin.ik.closed_form`):
+    every solution, verified by the forward kinematics, within the limits with its
+    wraps, without repeats, at most :data:`MAX_NODES` a pose (those nearest to the
+    start first). Where a joint is free (the wrist's joint 4 on its singularity, a
+    five-axis machine's first rotary axis at the pole) the samples take that joint
+    from each node of the nearest poses before and after where it is not free, so
+    the plan may hold it or turn it there."""
+    L, lo, hi, rot, scale, _ = solver_constants(machine)
+    Q, ok, free = closed_form.solve(machine, cf, poses)
+    N, K, n = Q.shape
+    if free.any() and not free.all():
+        Q, ok = _free_samples(machine, cf, poses, Q, ok, free)
+        K = Q.shape[1]
+    tol_p = options["tol_position"] or 1e-6 * L
+    rows = np.flatnonzero(ok.ravel())
+    F = machine.fkine_batch(Q.reshape(-1, n)[rows], backend="auto")
+    e = task_error_batch(F, poses[rows // K], task)
+    k = task_of(task).lengths
+    ok.ravel()[rows] = ((np.linalg.norm(e[:, :k], axis=1) <= tol_p)
+                        & (np.linalg.norm(e[:, k:], axis=1) <= options["tol_angle"]))
+    centre = np.zeros(n) if q0 is None else q0
+    Q, ok = _compact(Q, ok)
+    Q, ok = _place(Q, ok, lo, hi, rot, centre, 1e-9 * scale)
+    Q, ok = _compact(Q, ok)
+    d = np.abs(Q[:, :, None] - Q[:, None]) / scale                 # repeats
+    same = (d < SAME_TOL).all(axis=3) & ok[:, :, None] & ok[:, None]
+    ok &= ~np.tril(same, -1).any(axis=2)
+    dist = np.where(ok, (np.abs(Q - centre) / scale).sum(axis=2), np.inf)
+    order = np.argsort(dist, axis=1, kind="stable")[:, :MAX_NODES]
+    Q = np.take_along_axis(Q, order[..., None], axis=1)
+    ok = np.take_along_axis(ok, order, axis=1)
+    out = [Q[i][ok[i]] for i in range(N)]
+    for i in np.flatnonzero(~ok.any(axis=1)):          # the solver's best attempt
+        misses[i] = ikine(machine, poses[i], task=task, wrap=False, **options).q
+    return out
+
+
+def _compact(Q: np.ndarray, ok: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The candidates that are ``ok`` first in each row, the others dropped from the
+    end: (N, K', n) with K' the most a row has."""
+    order = np.argsort(~ok, axis=1, kind="stable")
+    K = max(int(ok.sum(axis=1).max(initial=0)), 1)
+    order = order[:, :K]
+    return (np.take_along_axis(Q, order[..., None], axis=1),
+            np.take_along_axis(ok, order, axis=1))
+
+
+def _free_samples(machine: Machine, cf, poses, Q, ok, free):
+    """The candidates with those of the free poses replaced by samples whose free
+    joint comes from the nodes of the nearest poses on each side where it is not."""
+    N, K, n = Q.shape
+    fixed = np.flatnonzero(~free)
+    idx = np.flatnonzero(free)
+    at = np.searchsorted(fixed, idx)
+    sides = [fixed[np.maximum(at - 1, 0)], fixed[np.minimum(at, len(fixed) - 1)]]
+    hints = np.concatenate([Q[s] for s in sides], axis=1)        # (F, 2K, n)
+    hint_ok = np.concatenate([ok[s] for s in sides], axis=1)
+    F = len(idx)
+    Tt = np.repeat(poses[idx], 2 * K, axis=0)
+    Qf, okf, _ = closed_form.solve(machine, cf, Tt, hint=hints.reshape(-1, n))
+    Qf = Qf.reshape(F, 2 * K * K, n)
+    okf = (okf & hint_ok.reshape(-1)[:, None]).reshape(F, 2 * K * K)
+    Qn = np.full((N, 2 * K * K, n), np.nan)
+    okn = np.zeros((N, 2 * K * K), dtype=bool)
+    Qn[:, :K], okn[:, :K] = Q, ok
+    Qn[idx], okn[idx] = Qf, okf
+    return np.nan_to_num(Qn), okn
+
+
 def _node_costs(machine: Machine, Qs: list[np.ndarray], task: str, limit_band: float,
                 limit_weight: float, singular_band: float,
                 singular_weight: float) -> list[np.ndarray]:
     """Per node: the small cost of being within ``limit_band`` of a limit (scaled
-    joint units) and within ``singular_band`` of σ_min = 0 (scaled Jacobian)."""
-    from .singularity.measures import singular_values
+    joint units) and within ``singular_band`` of a singularity: of the geometric
+    mean of the singular values of the scaled task Jacobian, ``det(Ĵ Ĵᵀ)^(1/2r)``
+    (r rows; 0 exactly where σ_min is; one determinant a node, not a decomposition)."""
+    from .singularity.measures import scaled_task_jacobians
     _, lo, hi, _, scale, _ = solver_constants(machine)
     flat = np.vstack(Qs)
     margin = np.minimum(flat - lo, hi - flat) / scale
     cost = limit_weight * np.clip(1 - margin / limit_band, 0, None).sum(axis=1)
     if singular_weight and len(flat):
-        smin = np.empty(len(flat))
+        mean = np.empty(len(flat))
         for i in range(0, len(flat), _CHUNK):       # in chunks: the Jacobians are large
             with np.errstate(over="ignore", invalid="ignore"):
-                s = singular_values(machine, flat[i:i + _CHUNK], task=task,
-                                    backend="reference")
-            smin[i:i + _CHUNK] = np.nan_to_num(s[:, -1])
-        cost = cost + singular_weight * np.clip(1 - smin / singular_band, 0, None)
+                J = scaled_task_jacobians(machine, flat[i:i + _CHUNK], task,
+                                          backend="reference")
+                det = np.abs(np.linalg.det(J @ np.swapaxes(J, 1, 2)))
+            mean[i:i + _CHUNK] = np.nan_to_num(det ** (0.5 / J.shape[1]))
+        cost = cost + singular_weight * np.clip(1 - mean / singular_band, 0, None)
     return np.split(cost, np.cumsum([len(Q) for Q in Qs])[:-1])
 
 
@@ -247,7 +350,8 @@ def plan(machine: Machine, Ts: np.ndarray, Qs: list[np.ndarray], task: str,
         A node whose joint is within ``limit_band`` (rad, T joints in units of the
         characteristic length) of a limit costs up to ``limit_weight`` more.
     singular_band, singular_weight : float, default 0.05, 1e-3
-        The same for σ_min of the scaled task Jacobian below ``singular_band``.
+        The same for the geometric mean of the singular values of the scaled task
+        Jacobian below ``singular_band`` (:func:`_node_costs`).
     """
     scale = solver_constants(machine)[4]
     n = machine.n
@@ -267,10 +371,7 @@ def plan(machine: Machine, Ts: np.ndarray, Qs: list[np.ndarray], task: str,
                                f"solution(s), numbered 0 to {len(total) - 1}")
         total[np.arange(len(total)) != start] = np.inf
     back = []
-    w = 1 / scale
-    for k in range(1, len(Qs)):
-        d = np.abs(Qs[k][None, :, :] - Qs[k - 1][:, None, :])       # (prev, next, n)
-        C = (d * w).sum(axis=2) + RECONFIGURATION_COST * (d > threshold).any(axis=2)
+    for k, C in _transitions(Qs, 1 / scale, threshold):
         S = total[:, None] + C
         best = np.argmin(S, axis=0)
         back.append(best)
@@ -281,6 +382,30 @@ def plan(machine: Machine, Ts: np.ndarray, Qs: list[np.ndarray], task: str,
     idx.reverse()
     q = np.array([Qs[k][i] for k, i in enumerate(idx)]).reshape(-1, n)
     return q, ~empty
+
+
+#: Entries of the transition costs computed at once (poses × nodes × nodes × joints).
+_BLOCK = 1 << 21
+
+
+def _transitions(Qs: list, w: np.ndarray, threshold: np.ndarray):
+    """``(k, C)`` for k = 1 … N − 1: the cost (k_{k−1}, k_k) of each step from a node
+    of pose k − 1 to one of pose k (the weighted joint motion, plus
+    :data:`RECONFIGURATION_COST` above the thresholds), computed for blocks of
+    poses at once."""
+    sizes = np.array([len(Q) for Q in Qs])
+    K, n = int(sizes.max()), Qs[0].shape[1]
+    step = max(1, _BLOCK // max(K * K * n, 1))
+    for a in range(1, len(Qs), step):
+        b = min(a + step, len(Qs))
+        P = np.full((b - a + 1, K, n), np.nan)
+        for i, Q in enumerate(Qs[a - 1:b]):
+            P[i, :len(Q)] = Q
+        d = np.abs(P[1:, None, :, :] - P[:-1, :, None, :])          # (m, prev, next, n)
+        with np.errstate(invalid="ignore"):
+            C = (d * w).sum(axis=3) + RECONFIGURATION_COST * (d > threshold).any(axis=3)
+        for i, k in enumerate(range(a, b)):
+            yield k, C[i, :sizes[k - 1], :sizes[k]]
 
 
 def follow_global(machine: Machine, Ts: np.ndarray, task: str, q0, branch, threshold,
@@ -302,14 +427,22 @@ def follow_global(machine: Machine, Ts: np.ndarray, task: str, q0, branch, thres
         return np.zeros((0, n)), np.zeros(0, dtype=bool), z, z, np.zeros(0, dtype=int), \
             np.zeros((0, n))
     misses: dict = {}
-    Qs = nodes(machine, Ts, task, threshold, q0=q0, options=options, progress=progress,
-               misses=misses)
+    cf = closed_form.closed_form(machine, task)
+    if cf is None:
+        Qs = nodes(machine, Ts, task, threshold, q0=q0, options=options,
+                   progress=progress, misses=misses)
+    else:
+        Qs = _closed_nodes(machine, cf, Ts, task, q0, options, misses)
+        if progress is not None:
+            for _ in range(N):
+                progress()
     start = branch
     if q0 is not None and len(Qs[0]):
         start = int(np.argmin((np.abs(Qs[0] - q0) / scale).sum(axis=1)))
     Q, found = plan(machine, Ts, Qs, task, threshold, start=start, misses=misses)
     tol_p = 1e-6 * L if options["tol_position"] is None else options["tol_position"]
-    Q = _polished(machine, Ts, Q, task, threshold, dict(options, tol_position=tol_p))
+    if cf is None:                                   # the closed form is exact already
+        Q = _polished(machine, Ts, Q, task, threshold, dict(options, tol_position=tol_p))
     e = task_error_batch(machine.fkine_batch(Q, backend="reference"), Ts, task)
     k = task_of(task).lengths
     rp, ra = np.linalg.norm(e[:, :k], axis=1), np.linalg.norm(e[:, k:], axis=1)

@@ -178,6 +178,14 @@ def _task_scale(machine: Machine, task: str, length: float | None) -> np.ndarray
     return np.vstack([base[:3], base[3:5]])
 
 
+def scaled_task_jacobians(machine: Machine, Q: np.ndarray, task: str,
+                          length: float | None = None, backend: str = "auto") -> np.ndarray:
+    """The scaled task Jacobians Ĵ of the tool point at the rows of ``Q`` (N, n):
+    shape (N, rows, n), what every measure of this module is of (module docstring)."""
+    return machine.jacobian_batch(Q, task=task, backend=backend) * _task_scale(
+        machine, task, length)
+
+
 #: Peak bytes of a measure of a batch per pose and joint (at least 6 joints counted):
 #: measured for the PA10-6C and the iiwa14, about 110 B at 10^6 poses, with a margin.
 MEASURE_BYTES = 170
@@ -197,10 +205,10 @@ def _singular_values(machine: Machine, q, length: float | None, task: str | None
         task = check_task("pose" if task is None else task)
         scale = _task_scale(machine, task, length)
         if single:
-            J = machine.jacobian(Q[0], task=task, backend="reference")[None]
+            J = machine.jacobian(Q[0], task=task, backend="reference")[None] * scale
         else:
-            J = machine.jacobian_batch(Q, task=task, backend=backend)
-        return np.linalg.svd(J * scale, compute_uv=False), single
+            J = scaled_task_jacobians(machine, Q, task, length, backend)
+        return np.linalg.svd(J, compute_uv=False), single
     if single:      # eq. 14-17 at one pose: no generated code, no SymPy
         J = numeric_jacobian(machine, Q[0], method="vector", frame="base")[None]
     else:
