@@ -344,26 +344,43 @@ def _to_dh(machine: Machine, Tt: np.ndarray) -> np.ndarray:
 
 
 def _frame_rotations(rows, Q: np.ndarray, upto: int) -> np.ndarray:
-    """``R₀,upto`` (…, 3, 3) of the joint values ``Q`` (…, ≥ upto)."""
-    R = np.broadcast_to(np.eye(3), Q.shape[:-1] + (3, 3))
+    """``R₀,upto`` (…, 3, 3) of the joint values ``Q`` (…, ≥ upto): the product of
+    ``Rz(θ_k) Rx(α_k)`` applied column by column."""
+    x = np.zeros(Q.shape[:-1] + (3,))
+    y, z = x.copy(), x.copy()
+    x[..., 0] = y[..., 1] = z[..., 2] = 1.0                  # the columns of R
     for k in range(upto):
         r = rows[k]
-        th = r.theta + Q[..., k] if r.rot else np.full(Q.shape[:-1], r.theta)
-        R = R @ rz(th) @ rx_matrix(r.ca, r.sa)
-    return R
+        th = r.theta + Q[..., k, None] if r.rot else r.theta
+        c, s = np.cos(th), np.sin(th)
+        x, y = c * x + s * y, c * y - s * x                   # R Rz(θ)
+        y, z = r.ca * y + r.sa * z, r.ca * z - r.sa * y       # R Rx(α)
+    return np.stack([x, y, z], axis=-1)
 
 
 def _wrist(rows, R03: np.ndarray, R06: np.ndarray, sample):
-    """Joints 4–6 (…, 2, 3) turning ``R03`` (…, 3, 3) onto ``R06``, ok (…, 2), and
-    where joint 4 is free (…) (its value then ``sample``, default 0)."""
+    """Joints 4–6 (…, 2, 3) turning ``R03`` (…, 3, 3) onto ``R06`` (…, 3, 3), ok
+    (…, 2), and where joint 4 is free (…) (its value then ``sample``, default 0).
+
+    With ``M = R03ᵀ R06 Rx(−α₆) = Rz(θ₄)Rx(α₄)Rz(θ₅)Rx(α₅)Rz(θ₆)``: θ₄, θ₅ bring
+    ``Rx(α₅) z`` onto ``M z`` (:func:`~.subproblems.two_rotations`); θ₆ turns the
+    first two columns of ``A = Rz(θ₄)Rx(α₄)Rz(θ₅)Rx(α₅)`` onto ``M x``."""
     r4, r5, r6 = rows[3], rows[4], rows[5]
-    M = np.swapaxes(R03, -1, -2) @ R06 @ rx_matrix(r6.ca, -r6.sa)   # Rz4 Rx4 Rz5 Rx5 Rz6
+    m0 = np.einsum("...ji,...j->...i", R03, R06[..., 0])      # M x = R03ᵀ R06 x
+    m2 = np.einsum("...ji,...j->...i", R03,
+                   R06[..., 1] * r6.sa + R06[..., 2] * r6.ca)   # M z
     u = np.array([0.0, -r5.sa, r5.ca])
-    t4, t5, ok, free = two_rotations(rx_matrix(r4.ca, r4.sa), M[..., 2], u,
+    t4, t5, ok, free = two_rotations(rx_matrix(r4.ca, r4.sa), m2, u,
                                      sample=None if sample is None else sample + r4.theta)
-    A = rz(t4) @ rx_matrix(r4.ca, r4.sa) @ rz(t5) @ rx_matrix(r5.ca, r5.sa)
-    Nm = np.swapaxes(A, -1, -2) @ M[..., None, :, :]
-    t6 = np.arctan2(Nm[..., 1, 0], Nm[..., 0, 0])
+    c4, s4, c5, s5 = np.cos(t4), np.sin(t4), np.cos(t5), np.sin(t5)
+    ca4, sa4, ca5, sa5 = r4.ca, r4.sa, r5.ca, r5.sa
+    mx, my, mz = (m0[..., None, i] for i in range(3))
+
+    def dot_rz4(x, y, z):                 # (Rz(θ₄) (x, y, z)) · M x
+        return (c4 * x - s4 * y) * mx + (s4 * x + c4 * y) * my + z * mz
+    a0 = dot_rz4(c5, ca4 * s5, sa4 * s5)                                  # A x · M x
+    a1 = dot_rz4(-s5 * ca5, ca4 * c5 * ca5 - sa4 * sa5, sa4 * c5 * ca5 + ca4 * sa5)
+    t6 = np.arctan2(a1, a0)
     return np.stack([t4 - r4.theta, t5 - r5.theta, t6 - r6.theta], -1), ok, free
 
 

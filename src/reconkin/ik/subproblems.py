@@ -114,9 +114,10 @@ def two_rotations(P1: np.ndarray, v: np.ndarray, u: np.ndarray, *, tol: float = 
     ta, ok, free = cos_sin(A, B, C, tol=tol)
     if sample is not None:
         ta = np.where(free[..., None], np.asarray(sample)[..., None], ta)
-    R = rz(-ta)                                              # (..., 2, 3, 3)
-    x = np.einsum("...kij,...j->...ki", R, v)                # Rz(−θa) v
-    m = x @ P1                                               # rows: P1ᵀ x
+    c, s = np.cos(ta), np.sin(ta)
+    vx, vy, vz = v[..., 0, None], v[..., 1, None], v[..., 2, None]
+    x = np.stack([c * vx + s * vy, c * vy - s * vx, np.broadcast_to(vz, c.shape)], -1)
+    m = (x.reshape(-1, 3) @ P1).reshape(x.shape)              # rows: P1ᵀ Rz(−θa) v
     tb = (np.arctan2(m[..., 1], m[..., 0])
           - np.arctan2(u[..., 1], u[..., 0])[..., None])
     return ta, tb, ok, free
