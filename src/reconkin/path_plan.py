@@ -48,6 +48,9 @@ TIE_WEIGHT = 1e-4
 #: the first found (from the starts nearest to the target and spread over the table,
 #: in turn) are kept.
 MAX_BRANCHES = 16
+#: The defaults of :func:`plan`: the band near a limit (scaled joint units) and near a
+#: singularity, and the most each costs a node.
+LIMIT_BAND, LIMIT_WEIGHT, SINGULAR_BAND, SINGULAR_WEIGHT = 0.05, 1e-3, 0.05, 1e-3
 #: Most nodes a pose keeps from the closed form, wraps included (those nearest to the
 #: start first).
 MAX_NODES = 64
@@ -230,8 +233,9 @@ def _place(Q: np.ndarray, ok: np.ndarray, lo, hi, rot, centre, slack
 
 
 def _closed_nodes(machine: Machine, cf, poses: np.ndarray, task: str, q0, options: dict,
-                  misses: dict) -> list[np.ndarray]:
-    """The nodes of every pose from the closed form (:mod:`reconkin.ik.closed_form`):
+                  misses: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The nodes (N, K, n) of every pose, NaN-padded, and which are nodes (N, K),
+    from the closed form (:mod:`reconkin.ik.closed_form`):
     every solution, verified by the forward kinematics, within the limits with its
     wraps, without repeats, at most :data:`MAX_NODES` a pose (those nearest to the
     start first). Where a joint is free (the wrist's joint 4 on its singularity, a
@@ -262,10 +266,9 @@ def _closed_nodes(machine: Machine, cf, poses: np.ndarray, task: str, q0, option
     order = np.argsort(dist, axis=1, kind="stable")[:, :MAX_NODES]
     Q = np.take_along_axis(Q, order[..., None], axis=1)
     ok = np.take_along_axis(ok, order, axis=1)
-    out = [Q[i][ok[i]] for i in range(N)]
     for i in np.flatnonzero(~ok.any(axis=1)):          # the solver's best attempt
         misses[i] = ikine(machine, poses[i], task=task, wrap=False, **options).q
-    return out
+    return np.where(ok[..., None], Q, np.nan), ok
 
 
 def _compact(Q: np.ndarray, ok: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -300,16 +303,18 @@ def _free_samples(machine: Machine, cf, poses, Q, ok, free):
     return np.nan_to_num(Qn), okn
 
 
-def _node_costs(machine: Machine, Qs: list[np.ndarray], task: str, limit_band: float,
-                limit_weight: float, singular_band: float,
-                singular_weight: float) -> list[np.ndarray]:
-    """Per node: the small cost of being within ``limit_band`` of a limit (scaled
-    joint units) and within ``singular_band`` of a singularity: of the geometric
-    mean of the singular values of the scaled task Jacobian, ``det(Ĵ Ĵᵀ)^(1/2r)``
-    (r rows; 0 exactly where σ_min is; one determinant a node, not a decomposition)."""
+def _node_costs(machine: Machine, P: np.ndarray, valid: np.ndarray, task: str,
+                limit_band: float, limit_weight: float, singular_band: float,
+                singular_weight: float) -> np.ndarray:
+    """Per node of ``P`` (N, K, n) (``valid`` (N, K); the others cost ∞): the small
+    cost of being within ``limit_band`` of a limit (scaled joint units) and within
+    ``singular_band`` of a singularity: of the geometric mean of the singular values
+    of the scaled task Jacobian, ``|det Ĵ|^(1/r)`` (``det(Ĵ Ĵᵀ)^(1/2r)`` when Ĵ is not
+    square; r rows; 0 exactly where σ_min is; one determinant a node, not a
+    decomposition)."""
     from .singularity.measures import scaled_task_jacobians
     _, lo, hi, _, scale, _ = solver_constants(machine)
-    flat = np.vstack(Qs)
+    flat = P[valid]
     margin = np.minimum(flat - lo, hi - flat) / scale
     cost = limit_weight * np.clip(1 - margin / limit_band, 0, None).sum(axis=1)
     if singular_weight and len(flat):
@@ -318,17 +323,34 @@ def _node_costs(machine: Machine, Qs: list[np.ndarray], task: str, limit_band: f
             with np.errstate(over="ignore", invalid="ignore"):
                 J = scaled_task_jacobians(machine, flat[i:i + _CHUNK], task,
                                           backend="reference")
-                det = np.abs(np.linalg.det(J @ np.swapaxes(J, 1, 2)))
-            mean[i:i + _CHUNK] = np.nan_to_num(det ** (0.5 / J.shape[1]))
+                if J.shape[1] == J.shape[2]:
+                    power, det = 1 / J.shape[1], np.abs(np.linalg.det(J))
+                else:
+                    power, det = 0.5 / J.shape[1], np.abs(np.linalg.det(
+                        J @ np.swapaxes(J, 1, 2)))
+            mean[i:i + _CHUNK] = np.nan_to_num(det ** power)
         cost = cost + singular_weight * np.clip(1 - mean / singular_band, 0, None)
-    return np.split(cost, np.cumsum([len(Q) for Q in Qs])[:-1])
+    out = np.full(valid.shape, np.inf)
+    out[valid] = cost
+    return out
+
+
+def _padded(Qs: list, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The node lists ``Qs`` as one array (N, K, n), NaN-padded, and which are nodes."""
+    sizes = np.array([len(Q) for Q in Qs], dtype=int)
+    K = max(int(sizes.max(initial=0)), 1)
+    P = np.full((len(Qs), K, n), np.nan)
+    valid = np.arange(K) < sizes[:, None]
+    if len(Qs):
+        P[valid] = np.vstack([np.asarray(Q, dtype=float).reshape(-1, n) for Q in Qs])
+    return P, valid
 
 
 def plan(machine: Machine, Ts: np.ndarray, Qs: list[np.ndarray], task: str,
          threshold: np.ndarray, *, start: int | None = None, misses: dict | None = None,
-         limit_band: float = 0.05,
-         limit_weight: float = 1e-3, singular_band: float = 0.05,
-         singular_weight: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+         limit_band: float = LIMIT_BAND, limit_weight: float = LIMIT_WEIGHT,
+         singular_band: float = SINGULAR_BAND, singular_weight: float = SINGULAR_WEIGHT
+         ) -> tuple[np.ndarray, np.ndarray]:
     """The sequence of nodes with the least cost (see the module docstring):
     ``(q (N, n), found (N,))``, ``found`` False where the pose had no node.
 
@@ -353,59 +375,62 @@ def plan(machine: Machine, Ts: np.ndarray, Qs: list[np.ndarray], task: str,
         The same for the geometric mean of the singular values of the scaled task
         Jacobian below ``singular_band`` (:func:`_node_costs`).
     """
+    P, valid = _padded(list(Qs), machine.n)
+    return _plan(machine, P, valid, task, threshold, start, misses or {}, limit_band,
+                 limit_weight, singular_band, singular_weight)
+
+
+def _plan(machine: Machine, P: np.ndarray, valid: np.ndarray, task: str,
+          threshold: np.ndarray, start, misses: dict, *costs) -> tuple:
+    """:func:`plan` of the nodes ``P`` (N, K, n) of which ``valid`` (N, K) are."""
     scale = solver_constants(machine)[4]
-    n = machine.n
-    Qs = list(Qs)
-    empty = np.array([len(Q) == 0 for Q in Qs], dtype=bool)
-    for k, Q in enumerate(Qs):
-        if not len(Q):
-            best = (misses or {}).get(k)
-            Qs[k] = (np.asarray(best, dtype=float)[None] if best is not None
-                     else Qs[k - 1][:1] if k else np.zeros((1, n)))
-    node_cost = _node_costs(machine, Qs, task, limit_band, limit_weight, singular_band,
-                            singular_weight)
-    total = node_cost[0] + TIE_WEIGHT * (np.abs(Qs[0]) / scale).sum(axis=1)
+    N, K, n = P.shape
+    empty = ~valid.any(axis=1)
+    for k in np.flatnonzero(empty).tolist():      # the best attempt, or stay
+        best = misses.get(k)
+        P[k, 0] = (np.asarray(best, dtype=float) if best is not None
+                   else P[k - 1][valid[k - 1]][0] if k else np.zeros(n))
+        valid[k, 0] = True
+    node_cost = _node_costs(machine, P, valid, task, *costs)
+    total = node_cost[0] + TIE_WEIGHT * np.nan_to_num(np.abs(P[0]) / scale).sum(axis=1)
     if start is not None:
-        if not 0 <= start < len(total):
-            raise MachineError(f"branch {start}: the first pose has {len(total)} "
-                               f"solution(s), numbered 0 to {len(total) - 1}")
-        total[np.arange(len(total)) != start] = np.inf
-    back = []
-    for k, C in _transitions(Qs, 1 / scale, threshold):
+        count = int(valid[0].sum())
+        if not 0 <= start < count:
+            raise MachineError(f"branch {start}: the first pose has {count} "
+                               f"solution(s), numbered 0 to {count - 1}")
+        total[np.arange(K) != start] = np.inf
+    back = np.zeros((N, K), dtype=np.intp)
+    cols = np.arange(K)
+    for k, C in _transitions(P, 1 / scale, threshold):
         S = total[:, None] + C
         best = np.argmin(S, axis=0)
-        back.append(best)
-        total = S[best, np.arange(S.shape[1])] + node_cost[k]
-    idx = [int(np.argmin(total))]
-    for best in reversed(back):
-        idx.append(int(best[idx[-1]]))
-    idx.reverse()
-    q = np.array([Qs[k][i] for k, i in enumerate(idx)]).reshape(-1, n)
-    return q, ~empty
+        back[k] = best
+        total = S[best, cols] + node_cost[k]
+    idx = np.zeros(N, dtype=np.intp)
+    idx[-1] = int(np.argmin(total))
+    for k in range(N - 1, 0, -1):
+        idx[k - 1] = back[k, idx[k]]
+    return P[np.arange(N), idx], ~empty
 
 
 #: Entries of the transition costs computed at once (poses × nodes × nodes × joints).
 _BLOCK = 1 << 21
 
 
-def _transitions(Qs: list, w: np.ndarray, threshold: np.ndarray):
-    """``(k, C)`` for k = 1 … N − 1: the cost (k_{k−1}, k_k) of each step from a node
-    of pose k − 1 to one of pose k (the weighted joint motion, plus
-    :data:`RECONFIGURATION_COST` above the thresholds), computed for blocks of
-    poses at once."""
-    sizes = np.array([len(Q) for Q in Qs])
-    K, n = int(sizes.max()), Qs[0].shape[1]
+def _transitions(P: np.ndarray, w: np.ndarray, threshold: np.ndarray):
+    """``(k, C)`` for k = 1 … N − 1: the cost (K, K) of each step from a node of pose
+    k − 1 to one of pose k (the weighted joint motion, plus
+    :data:`RECONFIGURATION_COST` above the thresholds; ∞ from or to a padding
+    entry), computed for blocks of poses at once."""
+    N, K, n = P.shape
     step = max(1, _BLOCK // max(K * K * n, 1))
-    for a in range(1, len(Qs), step):
-        b = min(a + step, len(Qs))
-        P = np.full((b - a + 1, K, n), np.nan)
-        for i, Q in enumerate(Qs[a - 1:b]):
-            P[i, :len(Q)] = Q
-        d = np.abs(P[1:, None, :, :] - P[:-1, :, None, :])          # (m, prev, next, n)
+    for a in range(1, N, step):
+        b = min(a + step, N)
+        d = np.abs(P[a:b, None, :, :] - P[a - 1:b - 1, :, None, :])   # (m, prev, next, n)
         with np.errstate(invalid="ignore"):
             C = (d * w).sum(axis=3) + RECONFIGURATION_COST * (d > threshold).any(axis=3)
-        for i, k in enumerate(range(a, b)):
-            yield k, C[i, :sizes[k - 1], :sizes[k]]
+        C[np.isnan(C)] = np.inf
+        yield from zip(range(a, b), C)
 
 
 def follow_global(machine: Machine, Ts: np.ndarray, task: str, q0, branch, threshold,
@@ -429,17 +454,19 @@ def follow_global(machine: Machine, Ts: np.ndarray, task: str, q0, branch, thres
     misses: dict = {}
     cf = closed_form.closed_form(machine, task)
     if cf is None:
-        Qs = nodes(machine, Ts, task, threshold, q0=q0, options=options,
-                   progress=progress, misses=misses)
+        P, valid = _padded(nodes(machine, Ts, task, threshold, q0=q0, options=options,
+                                 progress=progress, misses=misses), n)
     else:
-        Qs = _closed_nodes(machine, cf, Ts, task, q0, options, misses)
+        P, valid = _closed_nodes(machine, cf, Ts, task, q0, options, misses)
         if progress is not None:
             for _ in range(N):
                 progress()
+    first = P[0][valid[0]]
     start = branch
-    if q0 is not None and len(Qs[0]):
-        start = int(np.argmin((np.abs(Qs[0] - q0) / scale).sum(axis=1)))
-    Q, found = plan(machine, Ts, Qs, task, threshold, start=start, misses=misses)
+    if q0 is not None and len(first):
+        start = int(np.argmin((np.abs(first - q0) / scale).sum(axis=1)))
+    Q, found = _plan(machine, P, valid, task, threshold, start, misses, LIMIT_BAND,
+                     LIMIT_WEIGHT, SINGULAR_BAND, SINGULAR_WEIGHT)
     tol_p = 1e-6 * L if options["tol_position"] is None else options["tol_position"]
     if cf is None:                                   # the closed form is exact already
         Q = _polished(machine, Ts, Q, task, threshold, dict(options, tol_position=tol_p))
@@ -447,7 +474,7 @@ def follow_global(machine: Machine, Ts: np.ndarray, task: str, q0, branch, thres
     k = task_of(task).lengths
     rp, ra = np.linalg.norm(e[:, :k], axis=1), np.linalg.norm(e[:, k:], axis=1)
     reached = found & (rp <= tol_p) & (ra <= options["tol_angle"])
-    return Q, reached, rp, ra, np.zeros(N, dtype=int), Qs[0]
+    return Q, reached, rp, ra, np.zeros(N, dtype=int), first
 
 
 def _start(machine: Machine, q0, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
