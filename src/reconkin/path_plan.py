@@ -227,7 +227,7 @@ def _place(Q: np.ndarray, ok: np.ndarray, lo, hi, rot, centre, slack
             C[..., j] = base + k * two_pi
             parts.append(C)
             oks.append(ok & (C[..., j] <= hi[j] + slack[j]))
-        Q, ok = np.concatenate(parts, axis=1), np.concatenate(oks, axis=1)
+        Q, ok = _compact(np.concatenate(parts, axis=1), np.concatenate(oks, axis=1))
     ok = ok & ((Q >= lo - slack) & (Q <= hi + slack)).all(axis=2)
     return np.clip(Q, lo, hi), ok
 

@@ -208,7 +208,7 @@ def _solve_all(machine, Tt, task, within_limits, starts, tol_position, tol_angle
         else:
             out += _solve_closed(machine, solver, cf, Tt[s:s + _CHUNK], *opts[:2],
                                  *opts[3:7])
-    reason = closed_form.why_not(machine, task)
+    reason = cf.everywhere if cf is not None else closed_form.why_not(machine, task)
     if reason and reason.startswith("singular everywhere"):
         out = [dataclasses.replace(r, singular=f"{reason} (infinitely many solutions "
                                    f"where there are any); these are samples")

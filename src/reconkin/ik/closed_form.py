@@ -32,7 +32,11 @@ elimination is degenerate, e.g. a₁ = 0: the shoulder's two sides), then joint 
 
 A structure whose joints 1 and 2 cannot place a point in 3-D (joints 1 and 2
 translating along parallel lines, or R joints 1 and 2 on one line: a₁ = 0 and
-sin α₁ = 0) is singular everywhere, and :func:`why_not` says so.
+sin α₁ = 0) is singular everywhere, and :func:`why_not` says so. So is one whose
+joint 3 does not move the wrist centre (its axis through it: ``f`` does not depend
+on q₃); that one is still solved: with q₃ held at a sample, the wrist centre is
+reached or not by joints 1–2 alone (exactly: the candidate is verified), and
+:attr:`ClosedForm.everywhere` says that q₃ is free.
 
 Examples
 --------
@@ -73,7 +77,9 @@ class Positioner:
     ``rows`` are the three DH rows, ``c3`` is ``Tx(a₃)Rx(α₃) c`` (the point before
     joint 3's screw), ``case`` the types of joints 1–2 (``"RR"``, ``"RT"``, ``"TR"``,
     ``"TT"``) and ``sub`` which elimination applies (``"full"``, or the degenerate
-    one: ``"a0"`` a₁ = 0, ``"s0"`` sin α₁ = 0, ``"c0"`` cos α₁ = 0).
+    one: ``"a0"`` a₁ = 0, ``"s0"`` sin α₁ = 0, ``"c0"`` cos α₁ = 0); ``span`` is
+    the range over which the samples of joint 3 are spread when it is a free T
+    joint.
     """
 
     rows: tuple
@@ -81,6 +87,7 @@ class Positioner:
     case: str
     sub: str
     L: float
+    span: tuple = (-1.0, 1.0)
 
     # --- the point w(q3) -----------------------------------------------------
     def _w(self, q3: np.ndarray):
@@ -188,16 +195,23 @@ class Positioner:
             q2 = gz - pair(t["wz"]) - r2.d
         return gx, gy, gz, q2, ok
 
-    def solve(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Joints 1–3 of each target point ``p`` (N, 3): ``(Q, ok)``, Q (N, S, 3)."""
+    def solve(self, p: np.ndarray, sample: "np.ndarray | None" = None
+              ) -> tuple[np.ndarray, np.ndarray, bool]:
+        """Joints 1–3 of each target point ``p`` (N, 3): ``(Q, ok, free)``, Q (N, S,
+        3); ``free``: joint 3 does not move the point (f constant), its value is then
+        ``sample`` (N,) (default 0) and the candidates are to be verified."""
         N = len(p)
         P = self._pose(p)
+
         def f(x):
             return self.residual(x, P)
         if self.rows[2].rot:
-            q3, ok3 = trig_roots(f, N, 2)
+            q3, ok3, free = trig_roots(f, N, 2, sample)
         else:
-            q3, ok3 = poly_roots(f, N, 4, self.L)
+            lo, hi = self.span
+            q3, ok3, free = poly_roots(f, N, 4, self.L,
+                                       np.full(N, (lo + hi) / 2) if sample is None
+                                       else sample, spread=hi - lo)
         r1 = self.rows[0]
         gx, gy, gz, q2, ok = self._g(q3, P)
         vx, vy, vz = r1.a + gx, r1.ca * gy - r1.sa * gz, r1.sa * gy + r1.ca * gz
@@ -209,19 +223,22 @@ class Positioner:
         q1 = np.broadcast_to(q1, q2.shape)
         q3 = np.broadcast_to(q3[..., None], q2.shape)
         Q = np.stack([q1, q2, q3], axis=-1).reshape(N, -1, 3)
-        return Q, (ok & ok3[..., None]).reshape(N, -1)
+        return Q, (ok & ok3[..., None]).reshape(N, -1), free
 
 
 @dataclass(frozen=True)
 class ClosedForm:
     """How a machine is solved in closed form (module docstring): ``kind`` is
     ``"arm"``, ``"position"`` or ``"five-axis"``; ``positioner`` places the wrist
-    centre or the tool point; ``rot`` the R joints of a five-axis machine."""
+    centre or the tool point; ``rot`` the R joints of a five-axis machine;
+    ``everywhere`` says why the machine is singular everywhere when it is (joint 3
+    does not move the point that joints 1–3 place: it is held at a sample)."""
 
     kind: str
     task: str
     positioner: "Positioner | None" = None
     rot: tuple = ()
+    everywhere: "str | None" = None
 
 
 def _exact(machine: Machine) -> bool:
@@ -229,7 +246,7 @@ def _exact(machine: Machine) -> bool:
     return all(j.kind.weights in ((1, 0), (0, 1)) for j in machine.joints)
 
 
-def _positioner(rows, point, L) -> "Positioner | str":
+def _positioner(rows, point, L, span=(-1.0, 1.0)) -> "Positioner | str":
     r1, r3 = rows[0], rows[2]
     c3 = (r3.a + point[0], r3.ca * point[1] - r3.sa * point[2],
           r3.sa * point[1] + r3.ca * point[2])
@@ -246,7 +263,15 @@ def _positioner(rows, point, L) -> "Positioner | str":
         sub = "full"
     else:
         sub = "c0" if zero_c else "full"
-    return Positioner(tuple(rows[:3]), tuple(float(x) for x in c3), case, sub, L)
+    return Positioner(tuple(rows[:3]), tuple(float(x) for x in c3), case, sub, L,
+                      tuple(float(x) for x in span))
+
+
+def _span(machine: Machine, L: float) -> tuple:
+    """The range of joint 3 where it is a T joint (its limits, else ±L): where the
+    samples of a free joint 3 are spread."""
+    lo, hi = machine.limits[2]
+    return (lo if np.isfinite(lo) else -L, hi if np.isfinite(hi) else L)
 
 
 def _analyse(machine: Machine, task: str) -> "ClosedForm | str":
@@ -264,13 +289,14 @@ def _analyse(machine: Machine, task: str) -> "ClosedForm | str":
             return "the wrist is not spherical (a4 = a5 = d5 = 0)"
         if abs(r4.sa) <= ZERO or abs(r5.sa) <= ZERO:
             return "singular everywhere: two wrist axes are parallel (sin alpha4 or sin alpha5 = 0)"
-        pos = _positioner(rows, (0.0, 0.0, r4.d), L)
+        pos = _positioner(rows, (0.0, 0.0, r4.d), L, _span(machine, L))
         kind = "arm"
     elif task == "position":
         if n != 3:
             return "not three joints"
         tool = compiled(machine).frames[1]
-        pos = _positioner(rows, (0.0, 0.0, 0.0) if tool is None else tuple(tool[:3, 3]), L)
+        pos = _positioner(rows, (0.0, 0.0, 0.0) if tool is None else tuple(tool[:3, 3]), L,
+                          _span(machine, L))
         kind = "position"
     else:
         rot = tuple(j for j, r in enumerate(rows) if r.rot)
@@ -280,8 +306,13 @@ def _analyse(machine: Machine, task: str) -> "ClosedForm | str":
     if isinstance(pos, str):
         return "singular everywhere: " + pos
     if _rank_deficient(machine, list(range(6 if kind == "arm" else 3)), list(range(n))):
-        return (f"singular everywhere: the {task} Jacobian loses rank at every "
-                f"configuration")
+        point = "wrist centre" if kind == "arm" else "tool point"
+        if not pos.solve(np.random.default_rng(0).normal(size=(2, 3)) * L)[2]:
+            return (f"singular everywhere: the {task} Jacobian loses rank at every "
+                    f"configuration")
+        return ClosedForm(kind, task, pos, everywhere=(
+            f"singular everywhere: joint 3 does not move the {point}, so q3 is free "
+            f"wherever the target is reached (the solutions are samples at one q3)"))
     return ClosedForm(kind, task, pos)
 
 
@@ -399,20 +430,21 @@ def solve(machine: Machine, cf: ClosedForm, Tt: np.ndarray,
     if cf.kind == "position":
         base = compiled(machine).frames[0]
         p = Tt[:, :3, 3] if base is None else (np.linalg.inv(base) @ Tt)[:, :3, 3]
-        return (*cf.positioner.solve(p), np.zeros(N, dtype=bool))
+        Q, ok, free = cf.positioner.solve(p, None if hint is None else hint[:, 2])
+        return Q, ok, np.full(N, free)
     if cf.kind == "five-axis":
         return _five_axis(machine, cf, Tt, hint)
     r6 = rows[5]
     R06 = T[:, :3, :3]
     pw = T[:, :3, 3] - R06 @ np.array([r6.a, r6.sa * r6.d, r6.ca * r6.d])
-    Q3, ok3 = cf.positioner.solve(pw)                        # (N, S, 3)
+    Q3, ok3, free3 = cf.positioner.solve(pw, None if hint is None else hint[:, 2])
     R03 = _frame_rotations(rows, Q3, 3)
     Qw, okw, free = _wrist(rows, R03, R06[:, None],
                            None if hint is None else hint[:, None, 3])   # (N, S, 2, 3)
     S = Q3.shape[1]
     Q = np.concatenate([np.broadcast_to(Q3[:, :, None], (N, S, 2, 3)), Qw], -1)
     return (Q.reshape(N, 2 * S, 6), (ok3[..., None] & okw).reshape(N, 2 * S),
-            (free & ok3).any(axis=1))
+            (free & ok3).any(axis=1) | free3)
 
 
 def _five_axis(machine: Machine, cf: ClosedForm, Tt: np.ndarray, hint):

@@ -23,7 +23,7 @@ Examples
 >>> th, ok, free = cos_sin(np.array([1.0]), np.array([0.0]), np.array([0.5]))
 >>> np.degrees(th[0]).round(6).tolist(), ok[0].tolist(), bool(free[0])
 ([60.0, -60.0], [True, True], False)
->>> q, ok = trig_roots(lambda t: np.cos(t) - 0.5, 1, degree=1)
+>>> q, ok, constant = trig_roots(lambda t: np.cos(t) - 0.5, 1, degree=1)
 >>> sorted(np.degrees(q[0][ok[0]]).round(9).tolist())
 [-60.0, 60.0]
 """
@@ -142,14 +142,17 @@ def _trim(c: np.ndarray, top: Callable[[np.ndarray], np.ndarray]) -> int:
     return bool(np.all(top(c) <= COEF_TOL * np.maximum(big, 1e-300)))
 
 
-def trig_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int = 2
-               ) -> tuple[np.ndarray, np.ndarray]:
+def trig_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int = 2,
+               sample: "np.ndarray | None" = None
+               ) -> tuple[np.ndarray, np.ndarray, bool]:
     """The real roots of ``f``, a trigonometric polynomial of degree ≤ ``degree`` in θ.
 
     ``f`` maps an (N, M) array of angles to the (N, M) values of the N targets'
-    polynomials. Returns ``(theta, ok)``, shape (N, 2·degree): the roots (radians, in
-    (−π, π]) and which are real. A polynomial that vanishes identically (every θ a
-    root) or is a nonzero constant has no root returned.
+    polynomials. Returns ``(theta, ok, constant)``: the roots (N, 2·degree) (radians,
+    in (−π, π]) and which are real; ``constant`` True when ``f`` does not depend on
+    θ for any target (θ is then free where f = 0, and nowhere else: the "roots"
+    returned are ``sample`` (N,), default 0, and 2·degree − 1 more values spread
+    over the turn, for the caller to verify).
     """
     M = 2 * degree + 2
     grid = 2 * np.pi * np.arange(M) / M
@@ -160,7 +163,7 @@ def trig_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int = 2
     out = np.zeros((N, 2 * degree))
     ok = np.zeros((N, 2 * degree), dtype=bool)
     if D == 0:
-        return out, ok
+        return _constant(out, ok, sample, 2 * np.pi / out.shape[1])
     k = np.arange(D, -D - 1, -1)                      # degree D down to −D
     coef = F[:, k % M]                                 # z^D f(z) highest first
     z = _real_roots(coef)
@@ -174,16 +177,28 @@ def trig_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int = 2
         theta = theta - np.clip(step, -0.1, 0.1)
     out[:, :2 * D] = np.remainder(theta + np.pi, 2 * np.pi) - np.pi
     ok[:, :2 * D] = keep
-    return out, ok
+    return out, ok, False
 
 
-def poly_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int, scale: float
-               ) -> tuple[np.ndarray, np.ndarray]:
+def _constant(out: np.ndarray, ok: np.ndarray, sample, spread: float) -> tuple:
+    """The candidates of a polynomial that does not depend on its variable:
+    ``sample`` (default 0) and values ``spread`` apart from it, one a slot."""
+    K = out.shape[1]
+    out[:] = (0.0 if sample is None else np.asarray(sample)[:, None]) + spread * (
+        np.arange(K) - (np.arange(K) > K // 2) * K)
+    ok[:] = True
+    return out, ok, True
+
+
+def poly_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int, scale: float,
+               sample: "np.ndarray | None" = None, spread: float | None = None
+               ) -> tuple[np.ndarray, np.ndarray, bool]:
     """The real roots of ``f``, a polynomial of degree ≤ ``degree`` in a length x.
 
     ``f`` maps an (N, M) array of lengths to values, as for :func:`trig_roots`;
-    ``scale`` is a typical length (the fit is in x / scale). Returns ``(x, ok)`` of
-    shape (N, degree).
+    ``scale`` is a typical length (the fit is in x / scale). Returns ``(x, ok,
+    constant)``, the roots of shape (N, degree), as for :func:`trig_roots` (the
+    samples of a constant polynomial ``spread`` apart in all, default ``scale``).
     """
     M = degree + 1
     y = np.cos(np.pi * (np.arange(M) + 0.5) / M)
@@ -195,7 +210,8 @@ def poly_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int, scale
     out = np.zeros((N, degree))
     ok = np.zeros((N, degree), dtype=bool)
     if D == 0:
-        return out, ok
+        return _constant(out, ok, sample, (scale if spread is None else spread)
+                         / out.shape[1])
     c = coef[:, degree - D:]
     z = _real_roots(c)
     keep = np.abs(z.imag) <= ROOT_TOL * np.maximum(1.0, np.abs(z))
@@ -208,4 +224,4 @@ def poly_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int, scale
         r = r - np.where(der != 0, val / np.where(der == 0, 1.0, der), 0.0)
     out[:, :D] = r * scale
     ok[:, :D] = keep
-    return out, ok
+    return out, ok, False
