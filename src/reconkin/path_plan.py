@@ -266,8 +266,11 @@ def _closed_nodes(machine: Machine, cf, poses: np.ndarray, task: str, q0, option
     order = np.argsort(dist, axis=1, kind="stable")[:, :MAX_NODES]
     Q = np.take_along_axis(Q, order[..., None], axis=1)
     ok = np.take_along_axis(ok, order, axis=1)
-    for i in np.flatnonzero(~ok.any(axis=1)):          # the solver's best attempt
-        misses[i] = ikine(machine, poses[i], task=task, wrap=False, **options).q
+    lost = np.flatnonzero(~ok.any(axis=1))             # the solver's best attempts
+    if len(lost):
+        best = ikine_batch(machine, poses[lost], task=task, wrap=False,
+                           **dict(options, restarts=0)).q
+        misses.update(zip(lost.tolist(), best))
     return np.where(ok[..., None], Q, np.nan), ok
 
 
