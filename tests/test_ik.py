@@ -57,7 +57,7 @@ def test_random_reachable_targets(name, task):
         if sol.success:
             found += 1
             _check(m, sol.q, T, task, L)
-            assert sol.reason == "converged"
+            assert sol.reason in ("converged", "closed form")
     assert found == len(Ts)
     batch = ikine_batch(m, Ts, task=task)
     assert batch.success.all()
@@ -323,9 +323,11 @@ def test_the_first_attempt_starts_at_the_nearest_seed():
     table = _seed_table(m, DEFAULT_SEEDS)
     for k, sizes in ((5, (DEFAULT_SEEDS, 256)), (3000, (DEFAULT_SEEDS,))):
         for K in sizes:                             # seed k is in the table of K seeds
-            s = ikine(m, m.fkine(table[k]), restarts=0, seeds=K, wrap=False)
+            s = ikine(m, m.fkine(table[k]), restarts=0, seeds=K, wrap=False,
+                      method="numeric")
             assert s.success and s.iterations == 0 and np.array_equal(s.q, table[k]), K
-    s = ikine(m, m.fkine(table[3000]), restarts=0, seeds=256)   # not among the first 256
+    s = ikine(m, m.fkine(table[3000]), restarts=0, seeds=256,   # not among the first 256
+              method="numeric")
     assert s.iterations > 0
     batch = ikine_batch(m, np.array([m.fkine(table[5]), m.fkine(table[3000])]), restarts=0)
     assert list(batch.iterations > 0) == [False, True]   # the first 1024 seeds in a batch
@@ -335,7 +337,8 @@ def test_the_first_attempt_starts_at_the_nearest_seed():
         k, gap = _nearest(F, T, L)
         if gap < 1e-4:                              # a near tie: float32 ranking may differ
             continue
-        start, ref = ikine(m, T, restarts=0), ikine(m, T, q0=table[k], restarts=0)
+        start = ikine(m, T, restarts=0, method="numeric")
+        ref = ikine(m, T, q0=table[k], restarts=0, method="numeric")
         assert np.allclose(start.q, ref.q, rtol=0, atol=1e-9)
         assert start.iterations == ref.iterations
         checked += 1

@@ -134,11 +134,11 @@ def test_backend_c_without_compiler_is_refused(monkeypatch):
     m = reconkin.load("cnc-fig1b")
     monkeypatch.setattr(compiled, "available", lambda: False)
     T = m.fkine([100.0, 200.0, 300.0, 0.1, 0.2, 0.3])
-    assert ikine(m, T).success            # auto: the Python iteration
+    assert ikine(m, T, method="numeric").success      # auto: the Python iteration
     monkeypatch.setattr(compiled, "library", _no_library)
     fresh = dataclasses.replace(m, name="not solved before")   # a state of its own
     with pytest.raises(MachineError, match="compiler"):
-        ikine(fresh, T, backend="c")
+        ikine(fresh, T, backend="c", method="numeric")
 
 
 def _no_library(n):

@@ -58,10 +58,10 @@ def test_near_a_singularity():
 def test_not_converged():
     m = reconkin.load("pa10-6c")
     T = m.fkine([0.3, 0.5, 1.0, 0.2, 0.7, 0.1])
-    sol = ikine(m, T, q0=np.full(6, 0.5), max_iterations=1, restarts=0)
+    sol = ikine(m, T, q0=np.full(6, 0.5), max_iterations=1, restarts=0, method="numeric")
     assert not sol.success
     assert sol.reason.endswith("rad: not converged"), sol.reason
-    assert ikine(m, T, q0=np.full(6, 0.5)).reason == "converged"
+    assert ikine(m, T, q0=np.full(6, 0.5), method="numeric").reason == "converged"
 
 
 def _axis_file(tmp_path, m, Q):

@@ -77,7 +77,8 @@ from ..options import BACKENDS, check_option
 from ..support import memory
 from ..tasks import check_task
 from .reasons import explain
-from .branches import DEFAULT_STARTS, ikine_all, ikine_all_batch
+from . import closed_form
+from .branches import DEFAULT_STARTS, ikine_all, ikine_all_batch, nearest_closed
 from .results import IKBatch, IKSolution, IKSolutions, IKSolutionsBatch, Residual
 from .seeds import DEFAULT_SEEDS
 from .solver import (DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, _batch_backend,
@@ -161,8 +162,17 @@ def _wrap(machine: Machine, q: np.ndarray) -> np.ndarray:
 def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float | None = None,
           tol_angle: float = 1e-6, max_iterations: int = DEFAULT_MAX_ITERATIONS,
           restarts: int = DEFAULT_RESTARTS, seed=0, wrap: bool = True,
-          seeds: int = DEFAULT_SEEDS, backend: str = "auto") -> IKSolution:
+          seeds: int = DEFAULT_SEEDS, backend: str = "auto",
+          method: str = "auto") -> IKSolution:
     """Joint values that bring the tool of ``machine`` to the pose ``T``.
+
+    A machine with a closed form for the task (:mod:`reconkin.ik.closed_form`: the
+    spherical-wrist arms, every full-rank structure of the CNC-R GKM, the five-axis
+    machines in the ``tool-axis`` task) gets the solution within the limits nearest
+    to ``q0`` (scaled joint units; default nearest to q = 0), reason
+    ``"closed form"``, 0 iterations. When the closed form has none within the limits
+    (or with ``method="numeric"``, or without a closed form) the numeric solver
+    runs: its answer, or its best attempt and why it failed.
 
     Parameters
     ----------
@@ -193,6 +203,8 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
         Size K of the seed table of the default start and the first restarts (built
         once per machine and size, fixed seed); 0: no table (start from zeros,
         clipped; random restarts only).
+    method : {"auto", "numeric"}
+        ``"numeric"``: the numeric solver even where there is a closed form.
     backend : {"auto", "c", "reference"}
         Where the iteration runs. ``"c"``: the compiled solver
         (:mod:`reconkin.ik.compiled`: one library per number of joints, for every
@@ -232,6 +244,12 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
         Q0 = [min(max(x, a), b) for x, a, b in zip(Q0, ctx.lo_list, ctx.hi_list)]
     else:
         Q0 = _check_q0(machine, q0, 1, ctx.lo, ctx.hi)[0].copy()
+    cf = (None if check_option("method", method, ("auto", "numeric")) == "numeric"
+          else closed_form.closed_form(machine, task))
+    if cf is not None:
+        found = nearest_closed(machine, cf, Tt, Q0, task, tol_position, tol_angle)
+        if found is not None:
+            return IKSolution(found[0], True, 0, Residual(*found[1]), "closed form")
     with np.errstate(over="ignore", invalid="ignore"):
         q, ok, it, pres, ares, attempts = _solve_one(machine, Tt, Q0, task,
                                                      tol_position, tol_angle,

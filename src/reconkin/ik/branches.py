@@ -73,7 +73,7 @@ from .results import IKSolutions, IKSolutionsBatch
 from .solver import _attempts, _batch_backend, _tolerance, context
 from .targets import _positive, check_targets
 
-__all__ = ["ikine_all", "ikine_all_batch", "labels", "DEFAULT_STARTS"]
+__all__ = ["ikine_all", "ikine_all_batch", "labels", "nearest_closed", "DEFAULT_STARTS"]
 
 #: Start values per target (half the nearest seeds, half spread ones).
 DEFAULT_STARTS = 96
@@ -248,6 +248,32 @@ def _solve_closed(machine, solver, cf, Tt, t, within_limits, tol_p, tol_angle,
     return _verified(machine, solver, Q.reshape(N * S, -1), rows, S, Tt[rows // S], t,
                      within_limits, tol_p, tol_angle, tol_distinct, tol_singular,
                      "closed-form")
+
+
+def nearest_closed(machine: Machine, cf, T: np.ndarray, q0, task: str,
+                   tol_position: float | None, tol_angle: float) -> "tuple | None":
+    """The closed-form solution of ``T`` (4×4) within the limits nearest to ``q0``
+    (scaled joint units, summed; default q = 0), verified by the forward kinematics
+    of the reference kernels: ``(q, (position residual, angle residual))``, or None
+    when there is none (what :func:`reconkin.ik.ikine` uses)."""
+    solver = _without_limits(machine)
+    ctx, limited = context(solver), context(machine)
+    Q, ok, _ = closed_form.solve(machine, cf, T[None])
+    Q = Q[0][ok[0]]
+    if not len(Q):
+        return None
+    e = task_error_batch(machine.fkine_batch(Q, backend="reference"),
+                         np.broadcast_to(T, (len(Q), 4, 4)), task)
+    k = task_of(task).lengths
+    res = np.stack([np.linalg.norm(e[:, :k], axis=1), np.linalg.norm(e[:, k:], axis=1)], 1)
+    good = (res[:, 0] <= _tolerance(ctx, tol_position)) & (res[:, 1] <= tol_angle)
+    none = np.zeros((int(good.sum()), machine.n), dtype=bool)
+    Qi, _, r = _in_range(limited, Q[good], none, res[good])
+    if not len(Qi):
+        return None
+    centre = np.zeros(machine.n) if q0 is None else np.asarray(q0, dtype=float)
+    best = int(np.argmin((np.abs(Qi - centre) / ctx.col_scale).sum(axis=1)))
+    return Qi[best], (float(r[best, 0]), float(r[best, 1]))
 
 
 def _verified(machine, solver, q, rows, S, Trows, t, within_limits, tol_p, tol_angle,
