@@ -3,10 +3,12 @@
 :func:`evaluate` follows the path with one concrete machine
 (:func:`reconkin.path.follow`: by default its global plan, every branch of the
 solutions tracked and the sequence chosen over the whole path) and measures the result (:class:`Evaluation`): the share of poses reached within the joint
-limits, the worst and median condition number and the smallest σ_min of the task
-Jacobian along the path, the joint travel, the jumps between branches of the solution
-and, when the structure's singular conditions are given, how close the solution comes
-to each of them.
+limits, the worst and median condition number, the smallest σ_min and the smallest
+manipulability of the task Jacobian along the path, the joint travel, the share of
+each joint's range the path uses, the machine's size (its module lengths and the
+strokes of its translational joints along the path), the jumps between branches of
+the solution, the events along the path and, when the structure's singular
+conditions are given, how close the solution comes to each of them.
 
 A structure is **feasible** for a path when it reaches every pose within its joint
 limits and without a jump. Every pose counted as reached is checked again, apart
@@ -81,6 +83,26 @@ class Evaluation:
     jumps : list of int
         Indices k where some joint jumped between poses k − 1 and k (a change of
         branch of the solution).
+    min_manipulability : float
+        Smallest Yoshikawa manipulability (the product of the singular values) of the
+        scaled task Jacobian over the poses reached (``nan`` when none is).
+    joint_range_use : ndarray, shape (n,)
+        Per joint, the share of its range the poses reached use:
+        ``(max q − min q) / (hi − lo)`` (0 for a joint whose limits are equal;
+        ``nan`` for a joint without limits, and for all when no pose is reached).
+    range_use : float
+        The largest of :attr:`joint_range_use` (0 when no joint has limits, ``nan``
+        when no pose is reached).
+    module_length : float
+        The machine's own module lengths: Σ|a_i| + Σ|d_i| of its DH table (the
+        constant d of a translational joint counted), in its length unit.
+    joint_stroke : ndarray, shape (n,)
+        Per translational joint, the stroke the poses reached use, ``max q − min q``
+        (length unit; ``nan`` for R joints, and for all when no pose is reached).
+    stroke : float
+        The strokes summed (0 without translational joints).
+    size : float
+        ``module_length + stroke``: how big the machine must be for the path.
     condition_distance : dict of str to float
         For each singular condition given, the smallest |value| of its factor over
         the poses reached (0: the path passes through that singular condition). The
@@ -92,6 +114,11 @@ class Evaluation:
         Every pose reached within the limits, no jump.
     pareto : bool
         On the Pareto front of a :func:`rank` (False from :func:`evaluate`).
+    rank : int or None
+        The place in a :func:`rank`, from 1; structures that tie share it (None from
+        :func:`evaluate`).
+    tie : bool
+        Another structure of the :func:`rank` has the same rank.
     """
 
     name: str
@@ -107,10 +134,19 @@ class Evaluation:
     travel: float
     travel_length: float
     jumps: list
+    min_manipulability: float = math.nan
+    joint_range_use: np.ndarray = None
+    range_use: float = math.nan
+    module_length: float = math.nan
+    joint_stroke: np.ndarray = None
+    stroke: float = math.nan
+    size: float = math.nan
     condition_distance: dict = field(default_factory=dict)
     skipped: list = field(default_factory=list)
     feasible: bool = False
     pareto: bool = False
+    rank: int | None = None
+    tie: bool = False
 
     @property
     def q(self) -> np.ndarray:
@@ -118,15 +154,25 @@ class Evaluation:
         return self.path.q
 
     def summary(self) -> dict:
-        """The evaluation as plain numbers, lists and strings."""
+        """The evaluation as plain numbers, lists and strings; ``events`` are the
+        path's events (:meth:`reconkin.path_events.PathEvent.as_dict`), their poses,
+        like ``jumps``, counted from ``pose_base`` (0)."""
         return {"name": self.name, "code": self.code, "task": self.task,
-                "feasible": self.feasible, "pareto": self.pareto,
+                "feasible": self.feasible, "pareto": self.pareto, "rank": self.rank,
+                "tie": self.tie,
                 "poses": int(len(self.reached)), "reached": int(self.reached.sum()),
                 "reach_fraction": self.reach_fraction,
                 "worst_condition": self.worst_condition,
                 "median_condition": self.median_condition,
-                "min_sigma_min": self.min_sigma_min, "travel": self.travel,
-                "joint_travel": self.joint_travel.tolist(), "jumps": list(self.jumps),
+                "min_sigma_min": self.min_sigma_min,
+                "min_manipulability": self.min_manipulability, "travel": self.travel,
+                "joint_travel": self.joint_travel.tolist(),
+                "range_use": self.range_use,
+                "joint_range_use": self.joint_range_use.tolist(),
+                "module_length": self.module_length, "stroke": self.stroke,
+                "joint_stroke": self.joint_stroke.tolist(), "size": self.size,
+                "jumps": list(self.jumps), "pose_base": 0,
+                "events": [e.as_dict() for e in self.path.events],
                 "condition_distance": dict(self.condition_distance),
                 "skipped": list(self.skipped)}
 
@@ -149,6 +195,42 @@ def _verified(machine: Machine, Q: np.ndarray, Ts: np.ndarray, task: str,
     k = task_of(task).lengths
     return ((np.linalg.norm(e[:, :k], axis=1) <= VERIFY_RTOL * L)
             & (np.linalg.norm(e[:, k:], axis=1) <= VERIFY_ANGLE))
+
+
+def _span(Q: np.ndarray, n: int) -> np.ndarray:
+    """``max − min`` of each column of ``Q`` (nan for every one when it has no row)."""
+    return Q.max(axis=0) - Q.min(axis=0) if len(Q) else np.full(n, math.nan)
+
+
+def _size_figures(machine: Machine, Q: np.ndarray) -> dict:
+    """The range use, module length and strokes of :class:`Evaluation` for the
+    joint values ``Q`` (N, n) of the poses reached."""
+    n = machine.n
+    span = _span(Q, n)
+    lo, hi = machine.limits.T
+    width = hi - lo
+    limited = np.isfinite(width)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        use = np.where(limited, np.where(width > 0, span / width, 0.0 * span), math.nan)
+    if not len(Q):
+        range_use = math.nan
+    else:
+        range_use = float(use[limited].max()) if limited.any() else 0.0
+    rot = np.array([j.is_rotational for j in machine.joints])
+    stroke = np.where(rot, math.nan, span)
+    total = float(np.sum(stroke[~rot])) if len(Q) else math.nan
+    module = float(sum(abs(j.a) + abs(j.d) for j in machine.joints))
+    return {"joint_range_use": use, "range_use": range_use, "module_length": module,
+            "joint_stroke": stroke, "stroke": total, "size": module + total}
+
+
+def _min_manipulability(machine: Machine, Q: np.ndarray, task: str) -> float:
+    """The smallest manipulability (product of the singular values of the scaled task
+    Jacobian, :func:`reconkin.path.task_singular_values`) at the rows of ``Q``."""
+    from ..path import task_singular_values
+    if not len(Q):
+        return math.nan
+    return float(np.prod(task_singular_values(machine, Q, task), axis=1).min())
 
 
 def _condition_exprs(conditions, machine: Machine) -> tuple[list, list[str]]:
@@ -298,14 +380,17 @@ def evaluate(machine: Machine, poses, task: str = "pose", *, conditions=None,
     travel = float(np.sum(np.where(rot, result.joint_travel,
                                    result.joint_travel / travel_length)))
     distance, skipped = {}, []
+    Qr = result.q[reached]
     if conditions is not None:
         pairs, skipped = _condition_exprs(conditions, machine)
         if isinstance(conditions, dict):
-            distance = _stored_distances(pairs, result.q[reached])
+            distance = _stored_distances(pairs, Qr)
         else:
-            distance = _distances(pairs, result.q[reached])
+            distance = _distances(pairs, Qr)
     feasible = bool(N > 0 and reached.all() and not result.jumps)
     return Evaluation(machine.name, _code_of(machine), task, result, reached, frac,
                       worst, median, smin, result.joint_travel, travel,
-                      float(travel_length), list(result.jumps), distance, skipped,
-                      feasible)
+                      float(travel_length), list(result.jumps),
+                      _min_manipulability(machine, Qr, task),
+                      **_size_figures(machine, Qr), condition_distance=distance,
+                      skipped=skipped, feasible=feasible)

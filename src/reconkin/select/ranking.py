@@ -1,9 +1,11 @@
-"""Many structures on one path: the default order (:func:`sort_key`), the Pareto front
-(:func:`pareto_front`) and :func:`rank`, which evaluates structure codes under one
+"""Many structures on one path: the order (:func:`sort_key`, on the criteria of
+:mod:`.criteria`), the Pareto front (:func:`pareto_front`), ranks and ties
+(:func:`order`), and :func:`rank`, which evaluates structure codes under one
 geometry in this process.
 
-:func:`sort_key` and :func:`pareto_front` take :class:`~.evaluation.Evaluation`
-objects or their :meth:`~.evaluation.Evaluation.summary` dicts (what a sweep stores,
+:func:`sort_key`, :func:`pareto_front` and :func:`order` take
+:class:`~.evaluation.Evaluation` objects or their
+:meth:`~.evaluation.Evaluation.summary` dicts (what a sweep stores,
 :func:`reconkin.select.sweep`), so that both are ordered alike.
 
 Examples
@@ -18,8 +20,8 @@ Examples
 
 from __future__ import annotations
 
-import math
 import os
+from collections import Counter
 from collections.abc import Mapping
 from typing import Callable, Iterable, Sequence
 
@@ -28,47 +30,127 @@ import numpy as np
 from ..errors import MachineError
 from ..machine import Machine
 from ..tasks import check_task
+from .criteria import (CRITERIA, DEFAULT_PARETO, RANK_RTOL, check_rank_by, close,
+                       figure)
 from .evaluation import Evaluation, evaluate
 
-__all__ = ["sort_key", "pareto_front", "rank", "selected_codes", "geometry_length",
+__all__ = ["sort_key", "compare", "order", "pareto_front", "rank", "selected_codes", "geometry_length",
            "evaluate_code", "as_geometry"]
 
 
-def _get(e, key: str):
-    """``key`` of an Evaluation (attribute) or of its summary (dict item)."""
-    return e[key] if isinstance(e, Mapping) else getattr(e, key)
+class _Key:
+    """The sort key of :func:`sort_key`: compares two evaluations by
+    :func:`compare`, then by code (or name)."""
+
+    __slots__ = ("e", "names", "rtol")
+
+    def __init__(self, e, names: tuple[str, ...], rtol: float) -> None:
+        self.e, self.names, self.rtol = e, names, rtol
+
+    def __lt__(self, other: "_Key") -> bool:
+        c = compare(self.e, other.e, self.names, rtol=self.rtol)
+        return c < 0 if c else _label(self.e) < _label(other.e)
 
 
-def _worst(e) -> float:
-    worst = _get(e, "worst_condition")
-    return math.inf if worst is None or math.isnan(worst) else worst
+def _label(e) -> str:
+    return figure(e, "code") or figure(e, "name")
 
 
-def sort_key(e: "Evaluation | Mapping") -> tuple:
-    """The default order of :func:`rank`: feasible first; then the larger reach
-    fraction; then the smaller worst condition number; then the smaller joint travel;
-    then fewer jumps; then the code (or name).
+def compare(a, b, rank_by: "str | Sequence[str] | None" = None, *,
+            rtol: float = RANK_RTOL) -> int:
+    """-1 when ``a`` comes before ``b``, 1 after, 0 when they tie: the feasible first,
+    then criterion by criterion of ``rank_by`` (:func:`~.criteria.check_rank_by`;
+    default :data:`~.criteria.DEFAULT_RANK_BY`), the first that differs by more than
+    ``rtol`` of the larger magnitude (:func:`~.criteria.close`) deciding."""
+    names = check_rank_by(rank_by)
+    fa, fb = bool(figure(a, "feasible")), bool(figure(b, "feasible"))
+    if fa != fb:
+        return -1 if fa else 1
+    for name in names:
+        ca, cb = CRITERIA[name].cost(a), CRITERIA[name].cost(b)
+        if not close(ca, cb, rtol):
+            return -1 if ca < cb else 1
+    return 0
+
+
+def sort_key(e: "Evaluation | Mapping", rank_by: "str | Sequence[str] | None" = None,
+             *, rtol: float = RANK_RTOL) -> _Key:
+    """The sort key of the ranking: feasible first; then the criteria of ``rank_by``
+    in turn (:mod:`.criteria`; default: the larger reach fraction, the smaller worst
+    condition number, the smaller joint travel, fewer jumps), values within ``rtol``
+    of each other counting as equal; then the code (or name), so that ties are broken
+    the same way every time.
 
     ``e`` is an :class:`~.evaluation.Evaluation` or its summary dict."""
-    return (not _get(e, "feasible"), -_get(e, "reach_fraction"), _worst(e),
-            _get(e, "travel"), len(_get(e, "jumps")), _get(e, "code") or _get(e, "name"))
+    return _Key(e, check_rank_by(rank_by), rtol)
 
 
-def pareto_front(evaluations: Sequence["Evaluation | Mapping"]) -> np.ndarray:
-    """Which evaluations no other one dominates on (reach fraction: larger is better,
-    worst condition: smaller, joint travel: smaller); a bool array.
+def pareto_front(evaluations: Sequence["Evaluation | Mapping"],
+                 criteria: "str | Sequence[str] | None" = None, *,
+                 rtol: float = RANK_RTOL) -> np.ndarray:
+    """Which evaluations no other one dominates on ``criteria`` (names of
+    :data:`~.criteria.CRITERIA`; default reach fraction, worst condition and joint
+    travel); a bool array.
 
-    ``a`` dominates ``b`` when it is at least as good in all three and better in one.
-    The evaluations are :class:`~.evaluation.Evaluation` objects or their summaries.
+    ``a`` dominates ``b`` when it is at least as good on every criterion and better on
+    one, values within ``rtol`` of each other counting as equal (so structures that
+    tie are on the front together, or off it together). The evaluations are
+    :class:`~.evaluation.Evaluation` objects or their summaries.
     """
+    names = check_rank_by(criteria, "criteria", DEFAULT_PARETO)
     if not evaluations:
         return np.zeros(0, dtype=bool)
-    V = np.array([[-_get(e, "reach_fraction"), _worst(e), _get(e, "travel")]
-                  for e in evaluations], dtype=float)
-    le = (V[:, None, :] <= V[None, :, :]).all(axis=2)       # [a, b]: a no worse than b
-    lt = (V[:, None, :] < V[None, :, :]).any(axis=2)
-    dominated = (le & lt).any(axis=0)
-    return ~dominated
+    C = np.array([[CRITERIA[n].cost(e) for n in names] for e in evaluations], dtype=float)
+    finite = np.isfinite(C)
+    front = np.ones(len(C), dtype=bool)
+    with np.errstate(invalid="ignore"):
+        for b, row in enumerate(C):
+            equal = (C == row) | (finite & finite[b]
+                                  & (np.abs(C - row) <= rtol * np.maximum(abs(C), abs(row))))
+            better = (C < row) & ~equal
+            front[b] = not ((better | equal).all(axis=1) & better.any(axis=1)).any()
+    return front
+
+
+def _put(e, key: str, value) -> None:
+    if isinstance(e, Mapping):
+        e[key] = value
+    else:
+        setattr(e, key, value)
+
+
+def order(evaluations: Iterable["Evaluation | Mapping"],
+          rank_by: "str | Sequence[str] | None" = None, *,
+          rtol: float = RANK_RTOL) -> list:
+    """The evaluations (or summaries) sorted by :func:`sort_key`, each marked: ``pareto``
+    (on the Pareto front over the ``rank_by`` criteria, or reach fraction, worst
+    condition and travel when ``rank_by`` is None), ``rank`` (1 for the first; the
+    same number for structures that tie: equal feasibility and every criterion
+    within ``rtol``) and ``tie`` (True when another structure has the same rank).
+
+    Examples
+    --------
+    >>> a = {"code": "A", "feasible": True, "reach_fraction": 1.0, "worst_condition": 8.0,
+    ...      "travel": 2.0, "jumps": []}
+    >>> b, c = dict(a, code="B"), dict(a, code="C", travel=1.0)
+    >>> [(e["code"], e["rank"], e["tie"], e["pareto"]) for e in order([b, a, c])]
+    [('C', 1, False, True), ('A', 2, True, False), ('B', 2, True, False)]
+    """
+    names = check_rank_by(rank_by)
+    out = sorted(evaluations, key=_label)           # the same result for any input order
+    for e, on in zip(out, pareto_front(out, None if rank_by is None else names,
+                                       rtol=rtol)):
+        _put(e, "pareto", bool(on))
+    out.sort(key=lambda e: _Key(e, names, rtol))
+    ranks = []
+    for k, e in enumerate(out):
+        tied = k > 0 and compare(out[k - 1], e, names, rtol=rtol) == 0
+        ranks.append(ranks[-1] if tied else k + 1)
+    count = Counter(ranks)
+    for k, e in zip(ranks, out):
+        _put(e, "rank", k)
+        _put(e, "tie", count[k] > 1)
+    return out
 
 
 def as_geometry(geometry):
@@ -126,6 +208,7 @@ def rank(geometry, poses, codes: Iterable[str] | None = None, task: str = "pose"
          types: "str | Sequence[str] | None" = None, family: str | None = None,
          top: int | None = None, conditions: Callable[[Machine], object] | None = None,
          progress: Callable[[Evaluation, int, int], None] | None = None,
+         rank_by: "str | Sequence[str] | None" = None,
          **follow_options) -> list[Evaluation]:
     """Evaluate structures of the CNC-R GKM on a path under one geometry, best first.
 
@@ -158,6 +241,11 @@ def rank(geometry, poses, codes: Iterable[str] | None = None, task: str = "pose"
         (seconds per structure).
     progress : callable, optional
         ``progress(evaluation, done, total)`` after each structure.
+    rank_by : str or sequence of str, optional
+        The criteria of the order after feasibility, names of
+        :data:`~.criteria.CRITERIA` (``"reach,size,manipulability"`` or a list);
+        default :data:`~.criteria.DEFAULT_RANK_BY` (reach, condition, travel, jumps).
+        The Pareto front is taken over them (default: reach, condition, travel).
     **follow_options
         As for :func:`~.evaluation.evaluate`. ``jump_length`` defaults to 0.1 × the
         geometry's length ``Σ|a_i| + Σ|d_i|`` (:func:`geometry_length`), the same for
@@ -166,9 +254,9 @@ def rank(geometry, poses, codes: Iterable[str] | None = None, task: str = "pose"
     Returns
     -------
     list of Evaluation
-        Sorted by :func:`sort_key` (feasible first, then larger reach, smaller worst
-        condition, smaller travel); :attr:`Evaluation.pareto` marks the Pareto front
-        on (reach fraction, worst condition, joint travel).
+        Sorted by :func:`sort_key` (feasible first, then by ``rank_by``), each marked
+        by :func:`order`: :attr:`Evaluation.pareto` (the Pareto front),
+        :attr:`Evaluation.rank` and :attr:`Evaluation.tie`.
 
     Examples
     --------
@@ -182,6 +270,7 @@ def rank(geometry, poses, codes: Iterable[str] | None = None, task: str = "pose"
     [('T90.T90.T0.R-90.R90.R0', True), ('R-90.R0.R90.R-90.R90.R0', False)]
     """
     task = check_task(task)
+    check_rank_by(rank_by)
     geometry = as_geometry(geometry)
     if top is not None and (isinstance(top, bool) or not isinstance(top, int) or top < 1):
         raise MachineError(f"top must be a positive integer, got {top!r}")
@@ -193,7 +282,5 @@ def rank(geometry, poses, codes: Iterable[str] | None = None, task: str = "pose"
         out.append(e)
         if progress is not None:
             progress(e, k, len(todo))
-    for e, on in zip(out, pareto_front(out)):
-        e.pareto = bool(on)
-    out.sort(key=sort_key)
+    out = order(out, rank_by)
     return out[:top] if top is not None else out

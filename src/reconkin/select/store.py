@@ -10,11 +10,14 @@ options is refused, never overwritten or mixed. The schema is public::
                                             -- geometry_sha256, poses_sha256, options, ...
     evaluations(code TEXT PRIMARY KEY, types, family, status, feasible, reach_fraction,
                 worst_condition, median_condition, min_sigma_min, travel, jumps,
+                range_use, size, min_manipulability,
                 summary, q, message, wall_time, worker, finished_at)
 
 ``summary`` is the JSON of :meth:`reconkin.select.Evaluation.summary`; ``q`` the
 joint values along the path of a feasible structure (float64, little-endian, shape
-(N, 6)), NULL otherwise. The file is checked like a catalogue
+(N, 6)), NULL otherwise. This is schema version 2; a file of version 1 (without
+``range_use``, ``size`` and ``min_manipulability``) is refused in one line: make a
+new one. The file is checked like a catalogue
 (:mod:`reconkin.catalogue.integrity`: header, ``PRAGMA quick_check``, tables, no
 triggers), each write is one transaction, and inserting a code present already is a
 no-op (unless its row is to be replaced: a retried ``timeout`` or ``error``), so a
@@ -61,13 +64,14 @@ __all__ = ["Results", "RESULTS", "SCHEMA", "COLUMNS", "IDENTITY"]
 #: Columns of ``evaluations``, in the order rows are written and read.
 COLUMNS = ("code", "types", "family", "status", "feasible", "reach_fraction",
            "worst_condition", "median_condition", "min_sigma_min", "travel", "jumps",
+           "range_use", "size", "min_manipulability",
            "summary", "q", "message", "wall_time", "worker", "finished_at")
 
 #: ``meta`` keys that say what a file was made for; a file must match all of them.
 IDENTITY = ("task", "geometry_sha256", "poses_sha256", "poses", "options")
 
 #: What a results file is (:class:`~reconkin.catalogue.integrity.DatabaseKind`).
-RESULTS = DatabaseKind("results database", int.from_bytes(b"RKSL", "big"), 1,
+RESULTS = DatabaseKind("results database", int.from_bytes(b"RKSL", "big"), 2,
                        "reconkin-select-results",
                        {"meta": ("key", "value"), "evaluations": COLUMNS},
                        "reconkin select --db {path} ...")
@@ -90,6 +94,9 @@ CREATE TABLE evaluations (
     min_sigma_min    REAL,                  -- NULL when no pose is reached
     travel           REAL,                  -- joint travel (rad + T travel / length)
     jumps            INTEGER,               -- number of jumps between branches
+    range_use        REAL,                  -- largest share of a joint range used
+    size             REAL,                  -- module lengths + strokes of the T joints
+    min_manipulability REAL,                -- smallest manipulability along the path
     summary          TEXT,                  -- JSON of Evaluation.summary(), NULL unless ok
     q                BLOB,                  -- feasible: joint values, float64 LE (N, 6)
     message          TEXT,                  -- why a row is 'timeout' or 'error'
@@ -103,7 +110,7 @@ PRAGMA user_version = {RESULTS.schema_version};
 """
 
 _SUMMARY_NUMBERS = ("reach_fraction", "worst_condition", "median_condition",
-                    "min_sigma_min", "travel")
+                    "min_sigma_min", "travel", "range_use", "size", "min_manipulability")
 
 
 class Results(OpenDatabase):
@@ -280,8 +287,8 @@ def _encode(r: dict, finished: str) -> tuple:
     return (r["code"], struct.types, family_of(struct), r["status"],
             None if s is None else int(bool(s["feasible"])), fig("reach_fraction"),
             fig("worst_condition"), fig("median_condition"), fig("min_sigma_min"),
-            fig("travel"), None if s is None else len(s["jumps"]),
-            None if s is None else json.dumps(s), blob, r.get("message"),
+            fig("travel"), None if s is None else len(s["jumps"]), fig("range_use"),
+            fig("size"), fig("min_manipulability"), None if s is None else json.dumps(s), blob, r.get("message"),
             float(r.get("wall_time", 0.0)), r.get("worker"), finished)
 
 

@@ -47,7 +47,8 @@ from ..catalogue.worker import DEFAULT_GRACE
 from ..catalogue.pool import default_workers
 from ..errors import MachineError
 from ..tasks import check_task
-from .ranking import as_geometry, pareto_front, selected_codes, sort_key
+from .criteria import check_rank_by
+from .ranking import as_geometry, order, selected_codes
 from ..catalogue.integrity import check_file
 from .store import RESULTS, Results
 
@@ -67,8 +68,9 @@ class SweepResult:
     ----------
     ranking : list of dict
         The :meth:`~.evaluation.Evaluation.summary` of every structure evaluated
-        (status ``ok``), sorted by :func:`~.ranking.sort_key`, ``pareto`` marking the
-        Pareto front over them all.
+        (status ``ok``), sorted by :func:`~.ranking.sort_key` on the sweep's
+        ``rank_by``, each with ``pareto`` (the Pareto front over them all), ``rank``
+        and ``tie`` (:func:`~.ranking.order`).
     failed : list of dict
         Structures that timed out or failed: ``code``, ``status``, ``message``.
     q : dict of str to ndarray
@@ -166,6 +168,7 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
           grace: float = DEFAULT_GRACE, batch_seconds: float = 1.0,
           progress_every: float = PROGRESS_LINE_SECONDS,
           before_commit: Callable[[int], None] | None = None,
+          rank_by: "str | Sequence[str] | None" = None,
           **follow_options) -> SweepResult:
     """Evaluate structures of the CNC-R GKM on a path, on worker processes or Dask.
 
@@ -211,6 +214,9 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
     before_commit : callable, optional
         ``before_commit(rows)`` before each commit of ``rows`` records (for tests
         that interrupt a sweep at a known point).
+    rank_by : str or sequence of str, optional
+        The criteria of the ranking, as for :func:`~.ranking.rank`. Only the order
+        depends on them: the database serves any ``rank_by``.
     **follow_options
         As for :func:`~.evaluation.evaluate` (plain numbers; ``q0`` a list). They
         are part of what the database is made for.
@@ -233,6 +239,7 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
     from ..ik import check_targets
     start = time.perf_counter()
     task = check_task(task)
+    check_rank_by(rank_by)
     retry = tuple(retry)
     check_options(time_limit, workers, None, retry, connect_timeout)
     geometry = as_geometry(geometry)
@@ -252,12 +259,12 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
     if db is None:
         with tempfile.TemporaryDirectory(prefix="reconkin-select-") as tmp:
             result = _run(os.path.join(tmp, "results.sqlite"), base, todo, ident, retry,
-                          before_commit, run)
+                          before_commit, run, rank_by)
         result.db = None
     else:
         check_file(db, create=True, kind=RESULTS)     # refuse a foreign file first
         check_db_writable(db)
-        result = _run(db, base, todo, ident, retry, before_commit, run)
+        result = _run(db, base, todo, ident, retry, before_commit, run, rank_by)
     result.summary.elapsed = time.perf_counter() - start
     return result
 
@@ -278,7 +285,7 @@ def _worker_options(options: dict, todo: list[str], geometry) -> dict:
 
 
 def _run(db, base: dict, todo: list[str], ident: dict, retry: tuple, before_commit,
-         run: dict) -> SweepResult:
+         run: dict, rank_by) -> SweepResult:
     """Plan, run and collect one sweep into the results file ``db``."""
     summary = BuildSummary(selected=len(todo), present=0)
     out = SweepResult(selected=len(todo), summary=summary, db=os.fspath(db))
@@ -297,7 +304,7 @@ def _run(db, base: dict, todo: list[str], ident: dict, retry: tuple, before_comm
         return res.insert(records, replace=replace)
 
     def finish(res: Results) -> None:
-        _collect(res.rows(todo), out)
+        _collect(res.rows(todo), out, rank_by)
         for f in out.failed:
             summary.unfinished[f["status"]] = summary.unfinished.get(f["status"], 0) + 1
 
@@ -306,8 +313,8 @@ def _run(db, base: dict, todo: list[str], ident: dict, retry: tuple, before_comm
     return out
 
 
-def _collect(rows: list[dict], out: SweepResult) -> None:
-    """Rank the stored rows into ``out``."""
+def _collect(rows: list[dict], out: SweepResult, rank_by) -> None:
+    """Rank the stored rows into ``out`` by ``rank_by``."""
     ranking = []
     for r in rows:
         if r["status"] != "ok":
@@ -317,7 +324,4 @@ def _collect(rows: list[dict], out: SweepResult) -> None:
         ranking.append(r["summary"])
         if r["q"] is not None:
             out.q[r["code"]] = r["q"]
-    for s, on in zip(ranking, pareto_front(ranking)):
-        s["pareto"] = bool(on)
-    ranking.sort(key=sort_key)
-    out.ranking = ranking
+    out.ranking = order(ranking, rank_by)
