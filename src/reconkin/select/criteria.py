@@ -41,9 +41,11 @@ __all__ = ["Criterion", "CRITERIA", "DEFAULT_RANK_BY", "DEFAULT_PARETO", "RANK_R
            "check_rank_by", "figure", "close"]
 
 #: Two values of a criterion are equal when they differ by at most RANK_RTOL times
-#: the larger magnitude (rounding, not a difference of structures): such structures
-#: tie on that criterion.
-RANK_RTOL = 1e-9
+#: the larger magnitude: such structures tie on that criterion. Structures that are
+#: mirror images of each other (twists of opposite sign) have the same figures up to
+#: the solver's tolerance, about 1e-8 relative; RANK_RTOL is well above that and well
+#: below differences that matter.
+RANK_RTOL = 1e-6
 
 
 def figure(e, key: str):
