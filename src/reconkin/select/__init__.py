@@ -8,11 +8,14 @@ which structures can do the task, and how well:
 
 * :func:`evaluate` (:mod:`.evaluation`) follows the path with one concrete machine and
   measures the result (:class:`Evaluation`): reach within the joint limits, condition
-  number and σ_min along the path, joint travel, jumps between branches;
+  number, σ_min and manipulability along the path, joint travel, the use of each
+  joint's range, the machine's size, jumps between branches, the path's events;
 * :func:`rank` (:mod:`.ranking`) does that for many structure codes under one
-  geometry in this process and orders them: feasible structures first, then by the
-  default order of :func:`sort_key`; the Pareto front on (reach fraction, worst
-  condition, joint travel) is marked (:func:`pareto_front`);
+  geometry in this process and orders them (:func:`order`): feasible structures
+  first, then by the criteria chosen (``rank_by``, :mod:`.criteria`; by default
+  reach, worst condition, travel, jumps), ties sharing a rank; the Pareto front over
+  the chosen criteria (by default reach fraction, worst condition, joint travel) is
+  marked (:func:`pareto_front`);
 * :func:`sweep` (:mod:`.sweep`) runs the same evaluations on worker processes or Dask,
   resumably, into a results database (:mod:`.store`); :func:`plot_ranking`
   (:mod:`.plots`) draws them.
@@ -32,9 +35,11 @@ Examples
 
 from .evaluation import VERIFY_ANGLE, VERIFY_RTOL, Evaluation, evaluate
 from .plots import plot_ranking
-from .ranking import pareto_front, rank, sort_key
+from .criteria import CRITERIA, DEFAULT_RANK_BY, RANK_RTOL
+from .ranking import compare, order, pareto_front, rank, sort_key
 from .sweep import SweepInterrupted, SweepResult, sweep
 
-__all__ = ["Evaluation", "evaluate", "rank", "sort_key", "pareto_front", "sweep",
+__all__ = ["Evaluation", "evaluate", "rank", "sort_key", "compare", "order",
+           "pareto_front", "CRITERIA", "DEFAULT_RANK_BY", "RANK_RTOL", "sweep",
            "SweepResult", "SweepInterrupted", "plot_ranking", "VERIFY_RTOL",
            "VERIFY_ANGLE"]
