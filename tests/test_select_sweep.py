@@ -146,6 +146,117 @@ def test_cli_table(pa10_run, capsys):
     assert (tmp / "r.svg").read_text().lstrip().startswith("<?xml")
 
 
+def _json(capsys, pa10_run, *extra):
+    _, _, path, db, _, _ = pa10_run
+    status, out, err = run(capsys, "select", "--poses", path, "--geometry", "pa10-modules",
+                           "--types", "RRR", "--family", "robot", "--db", db, "--json",
+                           "--top", "400", *extra)
+    assert status == 0, err
+    return json.loads(out)
+
+
+def _close(a, b, rtol=1e-6):
+    finite = np.isfinite(a) and np.isfinite(b)
+    return a == b or (finite and abs(a - b) <= rtol * max(abs(a), abs(b)))
+
+
+def test_cli_rank_by_orders_ranks_and_marks_the_front(pa10_run, capsys):
+    default = _json(capsys, pa10_run)
+    doc = _json(capsys, pa10_run, "--rank-by", "manipulability,range-use")
+    assert default["rank_by"] == ["reach", "condition", "travel", "jumps"]
+    assert doc["rank_by"] == ["manipulability", "range-use"]
+    rows = doc["structures"]
+    assert [r["code"] for r in rows] != [r["code"] for r in default["structures"]]
+    inf = float("inf")                          # null in the JSON: no pose reached
+    cost = lambda r: (inf if r["min_manipulability"] is None else -r["min_manipulability"],
+                      inf if r["range_use"] is None else r["range_use"])
+    feasible = [r for r in rows if r["feasible"]]
+    assert rows[:len(feasible)] == feasible                      # feasible first
+    assert len({round(r["min_manipulability"], 4) for r in feasible}) > 1
+    for a, b in zip(feasible, feasible[1:]):                     # independently
+        ca, cb = cost(a), cost(b)
+        if _close(ca[0], cb[0]) and _close(ca[1], cb[1]):
+            assert b["rank"] == a["rank"] and a["tie"] and b["tie"] and a["code"] < b["code"]
+        else:
+            assert b["rank"] == feasible.index(b) + 1
+            assert ca[0] < cb[0] or (_close(ca[0], cb[0]) and ca[1] < cb[1])
+    assert any(r["tie"] for r in feasible)      # mirror structures tie
+    costs = [cost(r) for r in rows]
+    for r, c in zip(rows, costs):               # the front over the chosen criteria
+        dominated = any(all(x <= y or _close(x, y) for x, y in zip(o, c)) and
+                        not all(_close(x, y) for x, y in zip(o, c)) for o in costs)
+        assert r["pareto"] == (not dominated), r["code"]
+    top = doc["ranking"]
+    assert [(t["code"], t["rank"], t["tie"], t["pareto"]) for t in top] == \
+        [(r["code"], r["rank"], r["tie"], r["pareto"]) for r in feasible]
+
+
+def test_cli_table_with_rank_by(pa10_run, capsys):
+    _, _, path, db, _, _ = pa10_run
+    status, out, err = run(capsys, "select", "--poses", path, "--geometry", "pa10-modules",
+                           "--types", "RRR", "--family", "robot", "--db", db, "--top", "4",
+                           "--rank-by", "range-use,size")
+    assert status == 0
+    lines = out.splitlines()
+    assert lines[0].split()[-5:] == ["jumps", "range", "use", "size", "pareto"]
+    doc = _json(capsys, pa10_run, "--rank-by", "range-use,size")
+    best = [r for r in doc["structures"] if r["feasible"]][:4]
+    assert [l.split()[1] for l in lines[1:]] == [r["code"] for r in best]
+    assert [l.split()[0] for l in lines[1:]] == [str(r["rank"]) for r in best]
+    assert "Pareto front over range-use, size" in err
+
+
+def test_cli_json_events_counted_from_one(pa10_run, capsys):
+    _, _, _, db, _, poses = pa10_run
+    doc = _json(capsys, pa10_run)
+    assert doc["pose_base"] == 1
+    con = sqlite3.connect(db)
+    try:                          # what the workers stored: the library's 0-based events
+        stored = {c: json.loads(t) for c, t in
+                  con.execute("SELECT code, summary FROM evaluations")}
+    finally:
+        con.close()
+    with_events = [r for r in doc["structures"] if r["events"]]
+    assert with_events and all(r["pose_base"] == 1 for r in doc["structures"])
+    for r in doc["structures"]:
+        s = stored[r["code"]]
+        assert s["pose_base"] == 0
+        assert r["events"] == [dict(v, pose=v["pose"] + 1) for v in s["events"]]
+        assert r["jumps"] == [j + 1 for j in s["jumps"]]
+        assert all(1 <= v["pose"] <= len(poses) for v in r["events"])
+    kinds = {v["kind"] for r in with_events for v in r["events"]}
+    assert "branch-change" in kinds
+
+
+def test_bad_rank_by_names_the_criterion(capsys, tmp_path):
+    path = _write_csv(tmp_path / "p.csv", _pa10_path(3))
+    before = sorted(os.listdir(tmp_path))
+    status, out, err = run(capsys, "select", "--poses", path, "--geometry", "pa10-modules",
+                           "--types", "TTT", "--rank-by", "reach,speed", "--db",
+                           tmp_path / "r.sqlite", "-o", tmp_path / "r.png", "--json")
+    assert status == 2 and out == ""
+    _assert_one_line(err, "--rank-by", "'speed'", "reach, condition, travel, jumps, "
+                     "range-use, size, manipulability")
+    assert sorted(os.listdir(tmp_path)) == before
+
+
+def test_db_of_the_previous_schema_is_refused(capsys, tmp_path):
+    poses = _pa10_path(3)
+    path = _write_csv(tmp_path / "p.csv", poses)
+    db = tmp_path / "old.sqlite"
+    sweep("pa10-modules", poses, "pose", [PA10], workers=1, db=db, progress=False)
+    con = sqlite3.connect(db)
+    con.execute("PRAGMA user_version = 1")
+    con.commit()
+    con.close()
+    before = _digest(db)
+    status, out, err = run(capsys, "select", "--poses", path, "--geometry", "pa10-modules",
+                           "--types", "RRR", "--db", db)
+    assert status == 2 and out == ""
+    _assert_one_line(err, str(db), "schema version 1", "version 2")
+    assert _digest(db) == before
+
+
 def test_line_out_of_reach_feasible_only_with_translational_axes(geometry):
     codes = [s.code for block in ("RRR", "TTT", "RTT", "TRR")
              for s in list(structures(types=block))[:6]] + [PA10, GANTRY]
@@ -272,7 +383,7 @@ def test_filters_matching_nothing(capsys, tmp_path):
 @pytest.mark.parametrize("case", ["missing-csv", "bad-header", "odd-name", "no-geometry",
                                   "bad-geometry", "pose-from-xyz", "top", "foreign-db",
                                   "damaged-db", "plot-suffix", "db-is-input", "types",
-                                  "workers"])
+                                  "workers", "rank-by"])
 def test_bad_input_is_one_line_exit_2(case, capsys, tmp_path):
     csv_path = _write_csv(tmp_path / "p.csv", _pa10_path(3))
     xyz = _write_csv(tmp_path / "x.csv", _pa10_path(3), "position")
@@ -313,6 +424,8 @@ def test_bad_input_is_one_line_exit_2(case, capsys, tmp_path):
         argv[-1] = "TXT"
     elif case == "workers":
         argv += ["--workers", "0"]
+    elif case == "rank-by":
+        argv += ["--rank-by", "size,", "--db", str(tmp_path / "r.sqlite")]
     before = sorted(os.listdir(tmp_path))
     status, out, err = run(capsys, *argv)
     assert status == 2 and out == "", err
