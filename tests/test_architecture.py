@@ -84,7 +84,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("the machine: the data with the algorithms as methods", ("machine", "api")),
     ("studies: machines made from structures", (
         "gkm", "catalogue.analysis", "catalogue.structures", "select.evaluation",
-        "select.ranking")),
+        "select.criteria", "select.ranking")),
     ("I/O", ("io", "interop", "gkm.geometry_file",
              "catalogue", "select",           # stores, and sweeps run in child processes
              "symbolic", "symbolic.complexity", "symbolic.complexity_pass",
