@@ -1,7 +1,8 @@
 """The figure of a sweep: worst condition number against joint travel, every structure.
 
-Feasible structures are filled dots, the others grey crosses; the Pareto front (on
-reach fraction, worst condition, joint travel) is drawn as a line through its
+Feasible structures are filled dots, the others grey crosses; the Pareto front (the
+rows marked ``pareto``: by default on reach fraction, worst condition and joint
+travel, else on the criteria the ranking was made by) is drawn as a line through its
 structures in order of travel. A structure with no pose reached, or a singular one
 (infinite condition number), has no place on a log scale: the title counts them.
 

@@ -144,9 +144,11 @@ def _options(follow_options: dict) -> dict:
 #: and in each local worker (measured for a 6-joint structure: about 1.5 kB each, at
 #: 500 to 8000 poses), with a margin.
 POSE_BYTES = 2048
-#: Bytes per pose and structure of the joint values of the result (``q``, 48 B: every
-#: structure counted as feasible), with the records that carry them.
-RESULT_BYTES = 64
+#: Bytes per pose and structure of the result: the joint values (``q``, 48 B: every
+#: structure counted as feasible), with the records that carry them, and the events of
+#: each summary, also as the JSON of ``reconkin select --json`` (measured: about
+#: 1.4 kB on a 200-pose path where half the structures change branch at most poses).
+RESULT_BYTES = 1536
 
 
 def _require(N: int, structures: int, workers: int | None) -> None:
