@@ -38,18 +38,30 @@ __all__ = ["sort_key", "compare", "order", "pareto_front", "rank", "selected_cod
            "evaluate_code", "as_geometry"]
 
 
-class _Key:
-    """The sort key of :func:`sort_key`: compares two evaluations by
-    :func:`compare`, then by code (or name)."""
+def _costs(e, names: tuple[str, ...]) -> tuple:
+    """Infeasibility (0 or 1), then the cost of each criterion (smaller is better)."""
+    return (float(not figure(e, "feasible")), *(CRITERIA[n].cost(e) for n in names))
 
-    __slots__ = ("e", "names", "rtol")
+
+def _compare_costs(a: tuple, b: tuple, rtol: float) -> int:
+    for x, y in zip(a, b):
+        if not close(x, y, rtol):
+            return -1 if x < y else 1
+    return 0
+
+
+class _Key:
+    """The sort key of :func:`sort_key`: compares two evaluations by their costs, as
+    :func:`compare` does, then by code (or name)."""
+
+    __slots__ = ("costs", "label", "rtol")
 
     def __init__(self, e, names: tuple[str, ...], rtol: float) -> None:
-        self.e, self.names, self.rtol = e, names, rtol
+        self.costs, self.label, self.rtol = _costs(e, names), _label(e), rtol
 
     def __lt__(self, other: "_Key") -> bool:
-        c = compare(self.e, other.e, self.names, rtol=self.rtol)
-        return c < 0 if c else _label(self.e) < _label(other.e)
+        c = _compare_costs(self.costs, other.costs, self.rtol)
+        return c < 0 if c else self.label < other.label
 
 
 def _label(e) -> str:
@@ -63,14 +75,7 @@ def compare(a, b, rank_by: "str | Sequence[str] | None" = None, *,
     default :data:`~.criteria.DEFAULT_RANK_BY`), the first that differs by more than
     ``rtol`` of the larger magnitude (:func:`~.criteria.close`) deciding."""
     names = check_rank_by(rank_by)
-    fa, fb = bool(figure(a, "feasible")), bool(figure(b, "feasible"))
-    if fa != fb:
-        return -1 if fa else 1
-    for name in names:
-        ca, cb = CRITERIA[name].cost(a), CRITERIA[name].cost(b)
-        if not close(ca, cb, rtol):
-            return -1 if ca < cb else 1
-    return 0
+    return _compare_costs(_costs(a, names), _costs(b, names), rtol)
 
 
 def sort_key(e: "Evaluation | Mapping", rank_by: "str | Sequence[str] | None" = None,
@@ -83,6 +88,14 @@ def sort_key(e: "Evaluation | Mapping", rank_by: "str | Sequence[str] | None" = 
 
     ``e`` is an :class:`~.evaluation.Evaluation` or its summary dict."""
     return _Key(e, check_rank_by(rank_by), rtol)
+
+
+#: A missing figure's cost in :func:`pareto_front` (finite, so that the tolerance
+#: arithmetic holds; far beyond any figure).
+_WORST = 1e300
+#: Rows per block of :func:`pareto_front` (a block holds a few _BLOCK × N × criteria
+#: arrays: a few MB for N = 3,072).
+_BLOCK = 64
 
 
 def pareto_front(evaluations: Sequence["Evaluation | Mapping"],
@@ -101,15 +114,33 @@ def pareto_front(evaluations: Sequence["Evaluation | Mapping"],
     if not evaluations:
         return np.zeros(0, dtype=bool)
     C = np.array([[CRITERIA[n].cost(e) for n in names] for e in evaluations], dtype=float)
-    finite = np.isfinite(C)
-    front = np.ones(len(C), dtype=bool)
-    with np.errstate(invalid="ignore"):
-        for b, row in enumerate(C):
-            equal = (C == row) | (finite & finite[b]
-                                  & (np.abs(C - row) <= rtol * np.maximum(abs(C), abs(row))))
-            better = (C < row) & ~equal
-            front[b] = not ((better | equal).all(axis=1) & better.any(axis=1)).any()
-    return front
+    C[np.isinf(C)] = _WORST                         # the worst cost: equal to itself
+    A = rtol * np.abs(C)
+    # Candidates: in lexicographic order, each row not dominated by a candidate so far
+    # (a row so dominated is off the front). Then each candidate against every row.
+    cands: list[int] = []
+    off = np.zeros(len(C), dtype=bool)
+    for b in np.lexsort(C.T[::-1]):
+        if cands and _dominated(C, A, np.array([b]), np.array(cands))[0]:
+            off[b] = True
+        else:
+            cands.append(int(b))
+    idx = np.array(cands)
+    for start in range(0, len(idx), _BLOCK):
+        rows = idx[start:start + _BLOCK]
+        off[rows] = _dominated(C, A, rows, np.arange(len(C)))
+    return ~off
+
+
+def _dominated(C: np.ndarray, A: np.ndarray, rows: np.ndarray, by: np.ndarray
+               ) -> np.ndarray:
+    """Per row b of ``rows``: some row a of ``by`` dominates it (costs ``C``, tolerances
+    ``A`` = rtol·|C|): a is no worse on every criterion and better on one, beyond the
+    tolerance."""
+    B, Cb = C[rows, None, :], C[None, by, :]
+    tol = np.maximum(A[rows, None, :], A[None, by, :])
+    better = Cb < B - tol
+    return ((Cb <= B + tol).all(axis=2) & better.any(axis=2)).any(axis=1)
 
 
 def _put(e, key: str, value) -> None:
@@ -141,10 +172,11 @@ def order(evaluations: Iterable["Evaluation | Mapping"],
     for e, on in zip(out, pareto_front(out, None if rank_by is None else names,
                                        rtol=rtol)):
         _put(e, "pareto", bool(on))
-    out.sort(key=lambda e: _Key(e, names, rtol))
-    ranks = []
-    for k, e in enumerate(out):
-        tied = k > 0 and compare(out[k - 1], e, names, rtol=rtol) == 0
+    keyed = sorted(((_Key(e, names, rtol), e) for e in out), key=lambda pair: pair[0])
+    out = [e for _, e in keyed]
+    ranks: list[int] = []
+    for k, (key, _) in enumerate(keyed):
+        tied = k > 0 and _compare_costs(keyed[k - 1][0].costs, key.costs, rtol) == 0
         ranks.append(ranks[-1] if tied else k + 1)
     count = Counter(ranks)
     for k, e in zip(ranks, out):
