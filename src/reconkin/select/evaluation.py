@@ -100,9 +100,11 @@ class Evaluation:
         Per translational joint, the stroke the poses reached use, ``max q − min q``
         (length unit; ``nan`` for R joints, and for all when no pose is reached).
     stroke : float
-        The strokes summed (0 without translational joints).
+        The strokes summed (0 without translational joints; ``nan`` when no pose is
+        reached).
     size : float
-        ``module_length + stroke``: how big the machine must be for the path.
+        ``module_length + stroke``: how big the machine must be for the path (``nan``
+        when no pose is reached).
     condition_distance : dict of str to float
         For each singular condition given, the smallest |value| of its factor over
         the poses reached (0: the path passes through that singular condition). The
