@@ -225,6 +225,11 @@ def test_ties_share_a_rank_and_break_by_code():
     assert ranked[1]["pareto"] is ranked[2]["pareto"] is False        # W dominates
     again = order([dict(r) for r in reversed([x, y, w, v])])           # any input order
     assert [r["code"] for r in again] == [r["code"] for r in ranked]
+    exact = order([dict(r) for r in (x, y, w, v)], rtol=0.0)
+    assert [(r["code"], r["rank"]) for r in exact] == [("W", 1), ("Z", 2), ("Y", 3), ("X", 4)]
+    for bad in (-1e-6, float("nan"), True, "0"):
+        with pytest.raises(MachineError, match="rtol"):
+            order([x], rtol=bad)
     infeasible = _row("A", feasible=False, worst_condition=4.0)
     assert [(r["code"], r["rank"]) for r in order([x, infeasible])] == [("Z", 1), ("A", 2)]
 

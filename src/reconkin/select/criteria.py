@@ -38,7 +38,7 @@ from ..errors import MachineError
 from ..support.display import one_line
 
 __all__ = ["Criterion", "CRITERIA", "DEFAULT_RANK_BY", "DEFAULT_PARETO", "RANK_RTOL",
-           "check_rank_by", "figure", "close"]
+           "check_rank_by", "check_rtol", "figure", "close"]
 
 #: Two values of a criterion are equal when they differ by at most RANK_RTOL times
 #: the larger magnitude: such structures tie on that criterion. Structures that are
@@ -117,6 +117,20 @@ def check_rank_by(rank_by: "str | Sequence[str] | None", what: str = "rank_by",
             raise MachineError(f"{what}: criterion {name!r} is given twice")
         out.append(name)
     return tuple(out)
+
+
+def check_rtol(rtol: float, what: str = "rank_rtol") -> float:
+    """``rtol`` as a float, checked: a finite number ≥ 0.
+
+    Raises
+    ------
+    MachineError
+        One line naming ``what``.
+    """
+    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or \
+            not math.isfinite(rtol) or rtol < 0:
+        raise MachineError(f"{what} must be a finite number >= 0, got {rtol!r}")
+    return float(rtol)
 
 
 def close(a: float, b: float, rtol: float = RANK_RTOL) -> bool:

@@ -30,8 +30,8 @@ import numpy as np
 from ..errors import MachineError
 from ..machine import Machine
 from ..tasks import check_task
-from .criteria import (CRITERIA, DEFAULT_PARETO, RANK_RTOL, check_rank_by, close,
-                       figure)
+from .criteria import (CRITERIA, DEFAULT_PARETO, RANK_RTOL, check_rank_by, check_rtol,
+                       close, figure)
 from .evaluation import Evaluation, evaluate
 
 __all__ = ["sort_key", "compare", "order", "pareto_front", "rank", "selected_codes", "geometry_length",
@@ -111,6 +111,7 @@ def pareto_front(evaluations: Sequence["Evaluation | Mapping"],
     :class:`~.evaluation.Evaluation` objects or their summaries.
     """
     names = check_rank_by(criteria, "criteria", DEFAULT_PARETO)
+    rtol = check_rtol(rtol, "rtol")
     if not evaluations:
         return np.zeros(0, dtype=bool)
     C = np.array([[CRITERIA[n].cost(e) for n in names] for e in evaluations], dtype=float)
@@ -168,6 +169,7 @@ def order(evaluations: Iterable["Evaluation | Mapping"],
     [('C', 1, False, True), ('A', 2, True, False), ('B', 2, True, False)]
     """
     names = check_rank_by(rank_by)
+    rtol = check_rtol(rtol, "rtol")
     out = sorted(evaluations, key=_label)           # the same result for any input order
     for e, on in zip(out, pareto_front(out, None if rank_by is None else names,
                                        rtol=rtol)):
@@ -240,7 +242,7 @@ def rank(geometry, poses, codes: Iterable[str] | None = None, task: str = "pose"
          types: "str | Sequence[str] | None" = None, family: str | None = None,
          top: int | None = None, conditions: Callable[[Machine], object] | None = None,
          progress: Callable[[Evaluation, int, int], None] | None = None,
-         rank_by: "str | Sequence[str] | None" = None,
+         rank_by: "str | Sequence[str] | None" = None, rank_rtol: float = RANK_RTOL,
          **follow_options) -> list[Evaluation]:
     """Evaluate structures of the CNC-R GKM on a path under one geometry, best first.
 
@@ -278,6 +280,9 @@ def rank(geometry, poses, codes: Iterable[str] | None = None, task: str = "pose"
         :data:`~.criteria.CRITERIA` (``"reach,size,manipulability"`` or a list);
         default :data:`~.criteria.DEFAULT_RANK_BY` (reach, condition, travel, jumps).
         The Pareto front is taken over them (default: reach, condition, travel).
+    rank_rtol : float, default :data:`~.criteria.RANK_RTOL` (1e-6)
+        Values of a criterion within this share of the larger one are equal: the
+        structures tie on it (:func:`order`).
     **follow_options
         As for :func:`~.evaluation.evaluate`. ``jump_length`` defaults to 0.1 × the
         geometry's length ``Σ|a_i| + Σ|d_i|`` (:func:`geometry_length`), the same for
@@ -303,6 +308,7 @@ def rank(geometry, poses, codes: Iterable[str] | None = None, task: str = "pose"
     """
     task = check_task(task)
     check_rank_by(rank_by)
+    check_rtol(rank_rtol)
     geometry = as_geometry(geometry)
     if top is not None and (isinstance(top, bool) or not isinstance(top, int) or top < 1):
         raise MachineError(f"top must be a positive integer, got {top!r}")
@@ -314,5 +320,5 @@ def rank(geometry, poses, codes: Iterable[str] | None = None, task: str = "pose"
         out.append(e)
         if progress is not None:
             progress(e, k, len(todo))
-    out = order(out, rank_by)
+    out = order(out, rank_by, rtol=rank_rtol)
     return out[:top] if top is not None else out

@@ -47,7 +47,7 @@ from ..catalogue.worker import DEFAULT_GRACE
 from ..catalogue.pool import default_workers
 from ..errors import MachineError
 from ..tasks import check_task
-from .criteria import check_rank_by
+from .criteria import RANK_RTOL, check_rank_by, check_rtol
 from .ranking import as_geometry, order, selected_codes
 from ..catalogue.integrity import check_file
 from .store import RESULTS, Results
@@ -170,7 +170,7 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
           grace: float = DEFAULT_GRACE, batch_seconds: float = 1.0,
           progress_every: float = PROGRESS_LINE_SECONDS,
           before_commit: Callable[[int], None] | None = None,
-          rank_by: "str | Sequence[str] | None" = None,
+          rank_by: "str | Sequence[str] | None" = None, rank_rtol: float = RANK_RTOL,
           **follow_options) -> SweepResult:
     """Evaluate structures of the CNC-R GKM on a path, on worker processes or Dask.
 
@@ -219,6 +219,8 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
     rank_by : str or sequence of str, optional
         The criteria of the ranking, as for :func:`~.ranking.rank`. Only the order
         depends on them: the database serves any ``rank_by``.
+    rank_rtol : float, default :data:`~.criteria.RANK_RTOL` (1e-6)
+        The tolerance of ties, as for :func:`~.ranking.rank`.
     **follow_options
         As for :func:`~.evaluation.evaluate` (plain numbers; ``q0`` a list). They
         are part of what the database is made for.
@@ -241,6 +243,7 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
     from ..ik import check_targets
     start = time.perf_counter()
     task = check_task(task)
+    order_by = (rank_by, check_rtol(rank_rtol))
     check_rank_by(rank_by)
     retry = tuple(retry)
     check_options(time_limit, workers, None, retry, connect_timeout)
@@ -261,12 +264,12 @@ def sweep(geometry, poses, task: str = "pose", codes: Iterable[str] | None = Non
     if db is None:
         with tempfile.TemporaryDirectory(prefix="reconkin-select-") as tmp:
             result = _run(os.path.join(tmp, "results.sqlite"), base, todo, ident, retry,
-                          before_commit, run, rank_by)
+                          before_commit, run, order_by)
         result.db = None
     else:
         check_file(db, create=True, kind=RESULTS)     # refuse a foreign file first
         check_db_writable(db)
-        result = _run(db, base, todo, ident, retry, before_commit, run, rank_by)
+        result = _run(db, base, todo, ident, retry, before_commit, run, order_by)
     result.summary.elapsed = time.perf_counter() - start
     return result
 
@@ -287,7 +290,7 @@ def _worker_options(options: dict, todo: list[str], geometry) -> dict:
 
 
 def _run(db, base: dict, todo: list[str], ident: dict, retry: tuple, before_commit,
-         run: dict, rank_by) -> SweepResult:
+         run: dict, order_by: tuple) -> SweepResult:
     """Plan, run and collect one sweep into the results file ``db``."""
     summary = BuildSummary(selected=len(todo), present=0)
     out = SweepResult(selected=len(todo), summary=summary, db=os.fspath(db))
@@ -306,7 +309,7 @@ def _run(db, base: dict, todo: list[str], ident: dict, retry: tuple, before_comm
         return res.insert(records, replace=replace)
 
     def finish(res: Results) -> None:
-        _collect(res.rows(todo), out, rank_by)
+        _collect(res.rows(todo), out, order_by)
         for f in out.failed:
             summary.unfinished[f["status"]] = summary.unfinished.get(f["status"], 0) + 1
 
@@ -315,8 +318,8 @@ def _run(db, base: dict, todo: list[str], ident: dict, retry: tuple, before_comm
     return out
 
 
-def _collect(rows: list[dict], out: SweepResult, rank_by) -> None:
-    """Rank the stored rows into ``out`` by ``rank_by``."""
+def _collect(rows: list[dict], out: SweepResult, order_by: tuple) -> None:
+    """Rank the stored rows into ``out`` by ``order_by``: ``(rank_by, rtol)``."""
     ranking = []
     for r in rows:
         if r["status"] != "ok":
@@ -326,4 +329,5 @@ def _collect(rows: list[dict], out: SweepResult, rank_by) -> None:
         ranking.append(r["summary"])
         if r["q"] is not None:
             out.q[r["code"]] = r["q"]
-    out.ranking = order(ranking, rank_by)
+    rank_by, rtol = order_by
+    out.ranking = order(ranking, rank_by, rtol=rtol)
