@@ -207,3 +207,16 @@ def test_five_axis_spiral_rewinds_only_as_the_range_forces():
     steps = np.diff(planned.q[:, 0])[np.array(planned.jumps) - 1]
     turns = np.round(steps / (2 * np.pi))
     assert (turns != 0).all() and (np.abs(steps - 2 * np.pi * turns) < np.radians(30)).all()
+
+
+def test_a_branch_by_its_label(pa10):
+    """--branch and branch= take the label of ikine_all: the path starts in that
+    configuration; an unknown label is one line naming the ones there are."""
+    _, m, Q, Ts = pa10
+    first = m.ikine_all(Ts[0])
+    for label in first.branch[:3]:
+        r = follow(m, Ts[:10], branch=label)
+        k = first.branch.index(label)
+        assert np.allclose(r.q[0], first.q[k], atol=1e-6), label
+    with pytest.raises(MachineError, match=r"branch 'XYZ': .* \(it has: .*RUN"):
+        follow(m, Ts[:5], branch="XYZ")

@@ -233,9 +233,11 @@ def follow(machine: Machine, poses, task: str | None = None, q0=None, branch=Non
         ``q0`` (scaled joint units); ``"greedy"``: the start of the first pose's
         solver (default: the nearest pose of the solver's seed table,
         :func:`reconkin.ik.ikine`).
-    branch : int, optional
-        ``"global"`` only: start at this solution of the first pose (0-based, in the
-        order of :attr:`PathResult.starts`); not with ``q0``.
+    branch : int or str, optional
+        ``"global"`` only: start at this solution of the first pose: its index
+        (0-based, in the order of :attr:`PathResult.starts`) or its label (as
+        :func:`reconkin.ik.ikine_all` names them: ``"RUN"``, ``"A+"``, …); not with
+        ``q0``.
     plan : {"global", "greedy"}, default "global"
         ``"global"``: every branch of the first pose's solutions is tracked along the
         path and the sequence is chosen over the whole path (:mod:`reconkin.path_plan`):
@@ -308,7 +310,8 @@ def follow(machine: Machine, poses, task: str | None = None, q0=None, branch=Non
 
 
 def _greedy(machine: Machine, Ts: np.ndarray, task: str, q0, progress, options: dict):
-    """Each pose solved from the previous solution."""
+    """Each pose solved from the previous solution by the numeric solver (the local
+    follower the global plan is compared with)."""
     N, n = len(Ts), machine.n
     Q = np.zeros((N, n))
     reached = np.zeros(N, dtype=bool)
@@ -317,7 +320,7 @@ def _greedy(machine: Machine, Ts: np.ndarray, task: str, q0, progress, options: 
     seed = options.pop("seed")
     for k in range(N):
         sol = ikine(machine, Ts[k], q0=q, task=task, seed=None if seed is None else (seed, k),
-                    wrap=False, **options)
+                    wrap=False, method="numeric", **options)
         Q[k], reached[k], its[k] = sol.q, sol.success, sol.iterations
         rp[k], ra[k] = sol.residual
         q = sol.q

@@ -104,7 +104,7 @@ def _first(machine: Machine, T0: np.ndarray, task: str, q0, options: dict,
                     task=task, restarts=0, wrap=False, **options)
     found = r.q[r.success]
     if not len(found):
-        s = ikine(machine, T0, q0=q0, task=task, wrap=False, **options)
+        s = ikine(machine, T0, q0=q0, task=task, wrap=False, method="numeric", **options)
         found = s.q[None] if s.success else found
         if not s.success:
             misses[0] = s.q
@@ -188,12 +188,14 @@ def nodes(machine: Machine, poses: np.ndarray, task: str, threshold: np.ndarray,
         new, ok = _warm(machine, poses[k], Q, task, options)
         fresh = []
         for i in np.flatnonzero(~ok):                # re-seeded from the table
-            s = ikine(machine, poses[k], q0=Q[i], task=task, wrap=False, **options, **again)
+            s = ikine(machine, poses[k], q0=Q[i], task=task, wrap=False, method="numeric",
+                      **options, **again)
             new[i], ok[i] = s.q, s.success
             if s.success and (np.abs(s.q - Q[i]) > threshold).any():
                 fresh.append(s.q)
         if not ok.any():
-            s = ikine(machine, poses[k], task=task, wrap=False, **options, **again)
+            s = ikine(machine, poses[k], task=task, wrap=False, method="numeric",
+                      **options, **again)
             new, ok = s.q[None], np.array([s.success])
             fresh = [s.q] if s.success else []
             if not s.success:
@@ -445,9 +447,9 @@ def follow_global(machine: Machine, Ts: np.ndarray, task: str, q0, branch, thres
         if branch is not None:
             raise MachineError("give q0 or branch, not both")
         q0 = _start(machine, q0, lo, hi)
-    if branch is not None:
+    if branch is not None and not isinstance(branch, str):
         if isinstance(branch, bool) or not isinstance(branch, numbers.Integral):
-            raise MachineError(f"branch must be an integer, got {branch!r}")
+            raise MachineError(f"branch must be an integer or a label, got {branch!r}")
         branch = int(branch)
     N, n = len(Ts), machine.n
     if not N:
@@ -465,7 +467,7 @@ def follow_global(machine: Machine, Ts: np.ndarray, task: str, q0, branch, thres
             for _ in range(N):
                 progress()
     first = P[0][valid[0]]
-    start = branch
+    start = _label_index(machine, first, task, branch) if isinstance(branch, str) else branch
     if q0 is not None and len(first):
         start = int(np.argmin((np.abs(first - q0) / scale).sum(axis=1)))
     Q, found = _plan(machine, P, valid, task, threshold, start, misses, LIMIT_BAND,
@@ -478,6 +480,18 @@ def follow_global(machine: Machine, Ts: np.ndarray, task: str, q0, branch, thres
     rp, ra = np.linalg.norm(e[:, :k], axis=1), np.linalg.norm(e[:, k:], axis=1)
     reached = found & (rp <= tol_p) & (ra <= options["tol_angle"])
     return Q, reached, rp, ra, np.zeros(N, dtype=int), first
+
+
+def _label_index(machine: Machine, first: np.ndarray, task: str, label: str) -> int:
+    """The index of the first pose's solution labelled ``label`` (the labels of
+    :func:`reconkin.ik.branches.labels`, e.g. ``"RUN"``, ``"A+"``)."""
+    from .ik.branches import labels
+    names = labels(machine, first, task)
+    if label not in names:
+        known = ", ".join(names) or "none"
+        raise MachineError(f"branch {label!r}: the first pose has no solution of that "
+                           f"label (it has: {known})")
+    return names.index(label)
 
 
 def _start(machine: Machine, q0, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

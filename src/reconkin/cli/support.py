@@ -134,9 +134,11 @@ def add_plan_arguments(parser: argparse.ArgumentParser, branch: bool = True) -> 
     if not branch:
         parser.set_defaults(branch=None)
         return
-    parser.add_argument("--branch", type=int, default=None, metavar="K",
+    parser.add_argument("--branch", default=None, metavar="K|LABEL",
                         help="global plan: start at the first pose's K-th solution "
-                             "(from 0; the JSON output lists them as 'starts')")
+                             "(from 0; the JSON output lists them as 'starts') or at "
+                             "the one of this label (e.g. RUN, A+; 'reconkin ik --all' "
+                             "shows them)")
 
 
 def plan_options(args: argparse.Namespace, n: int) -> dict:
@@ -153,7 +155,12 @@ def plan_options(args: argparse.Namespace, n: int) -> dict:
     if args.branch is not None:
         if args.plan != "global":
             raise MachineError("--branch goes with --plan global")
-        if args.branch < 0:
-            raise MachineError(f"--branch must be 0 or more, got {args.branch}")
-        out["branch"] = args.branch
+        branch = args.branch.strip()
+        if branch.lstrip("+-").isdigit():
+            branch = int(branch)
+            if branch < 0:
+                raise MachineError(f"--branch must be 0 or more, got {branch}")
+        elif not branch:
+            raise MachineError("--branch: give an index or a label, got nothing")
+        out["branch"] = branch
     return out
