@@ -52,6 +52,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -60,7 +61,8 @@ import numpy as np
 from ..compiled_state import compiled
 from ..model import DHRow, MachineModel as Machine
 from ..tasks import check_task
-from .subproblems import poly_roots, rx_matrix, rz, trig_roots, two_rotations
+from .subproblems import (poly_degree, poly_roots, rx_matrix, rz, trig_degree, trig_roots,
+                          two_rotations)
 
 __all__ = ["ClosedForm", "Positioner", "closed_form", "why_not", "solve"]
 
@@ -79,7 +81,8 @@ class Positioner:
     ``"TT"``) and ``sub`` which elimination applies (``"full"``, or the degenerate
     one: ``"a0"`` a₁ = 0, ``"s0"`` sin α₁ = 0, ``"c0"`` cos α₁ = 0); ``span`` is
     the range over which the samples of joint 3 are spread when it is a free T
-    joint.
+    joint; ``degree`` is the degree of ``f`` in q₃ (a trigonometric polynomial when
+    joint 3 is R), found once from the machine (0: joint 3 is free).
     """
 
     rows: tuple
@@ -88,6 +91,7 @@ class Positioner:
     sub: str
     L: float
     span: tuple = (-1.0, 1.0)
+    degree: int = 2
 
     # --- the point w(q3) -----------------------------------------------------
     def _w(self, q3: np.ndarray):
@@ -206,12 +210,12 @@ class Positioner:
         def f(x):
             return self.residual(x, P)
         if self.rows[2].rot:
-            q3, ok3, free = trig_roots(f, N, 2, sample)
+            q3, ok3, free = trig_roots(f, N, self.degree, sample, exact=True)
         else:
             lo, hi = self.span
-            q3, ok3, free = poly_roots(f, N, 4, self.L,
+            q3, ok3, free = poly_roots(f, N, self.degree, self.L,
                                        np.full(N, (lo + hi) / 2) if sample is None
-                                       else sample, spread=hi - lo)
+                                       else sample, spread=hi - lo, exact=True)
         r1 = self.rows[0]
         gx, gy, gz, q2, ok = self._g(q3, P)
         vx, vy, vz = r1.a + gx, r1.ca * gy - r1.sa * gz, r1.sa * gy + r1.ca * gz
@@ -263,8 +267,14 @@ def _positioner(rows, point, L, span=(-1.0, 1.0)) -> "Positioner | str":
         sub = "full"
     else:
         sub = "c0" if zero_c else "full"
-    return Positioner(tuple(rows[:3]), tuple(float(x) for x in c3), case, sub, L,
-                      tuple(float(x) for x in span))
+    pos = Positioner(tuple(rows[:3]), tuple(float(x) for x in c3), case, sub, L,
+                     tuple(float(x) for x in span))
+    P = pos._pose(np.random.default_rng(0).normal(size=(8, 3)) * L)
+
+    def f(x):
+        return pos.residual(x, P)
+    degree = trig_degree(f, 8, 2) if r3.rot else poly_degree(f, 8, 4, L)
+    return dataclasses.replace(pos, degree=degree)
 
 
 def _span(machine: Machine, L: float) -> tuple:

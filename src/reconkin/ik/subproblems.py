@@ -34,7 +34,8 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["cos_sin", "two_rotations", "trig_roots", "poly_roots", "rz", "rx_matrix"]
+__all__ = ["cos_sin", "two_rotations", "trig_roots", "trig_degree", "poly_roots",
+           "poly_degree", "rz", "rx_matrix"]
 
 #: A root z of the polynomial in e^{iθ} counts as real when | |z| − 1 | is at most this.
 ROOT_TOL = 1e-6
@@ -59,8 +60,9 @@ def rx_matrix(ca: float, sa: float) -> np.ndarray:
     return np.array([[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]])
 
 
-def cos_sin(A: np.ndarray, B: np.ndarray, C: np.ndarray, *, scale: float = 1.0,
-            tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def cos_sin(A: np.ndarray, B: np.ndarray, C: np.ndarray, *,
+            scale: "float | np.ndarray" = 1.0, tol: float = 1e-9
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Solutions θ of ``A cos θ + B sin θ = C`` (arrays of one shape S).
 
     ``scale`` is the size A, B and C are made of (1 for products of unit vectors):
@@ -142,8 +144,27 @@ def _trim(c: np.ndarray, top: Callable[[np.ndarray], np.ndarray]) -> int:
     return bool(np.all(top(c) <= COEF_TOL * np.maximum(big, 1e-300)))
 
 
+def _trig_coefficients(f, N: int, degree: int) -> np.ndarray:
+    """c_k of ``f`` (N, M), k = 0, 1, …, −1 (the FFT order), from M = 2·degree + 2
+    samples over the turn."""
+    M = 2 * degree + 2
+    grid = 2 * np.pi * np.arange(M) / M
+    return np.fft.fft(f(np.broadcast_to(grid, (N, M))), axis=1) / M
+
+
+def trig_degree(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int = 2) -> int:
+    """The degree of the trigonometric polynomials ``f`` (at most ``degree``): the
+    highest whose coefficient is above :data:`COEF_TOL` of the largest for some of
+    the N targets (what :func:`trig_roots` is given as ``exact``)."""
+    F = _trig_coefficients(f, N, degree)
+    D = degree
+    while D > 0 and _trim(F, lambda c, D=D: np.abs(c[:, D])):
+        D -= 1
+    return D
+
+
 def trig_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int = 2,
-               sample: "np.ndarray | None" = None
+               sample: "np.ndarray | None" = None, exact: bool = False
                ) -> tuple[np.ndarray, np.ndarray, bool]:
     """The real roots of ``f``, a trigonometric polynomial of degree ≤ ``degree`` in θ.
 
@@ -152,18 +173,24 @@ def trig_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int = 2,
     in (−π, π]) and which are real; ``constant`` True when ``f`` does not depend on
     θ for any target (θ is then free where f = 0, and nowhere else: the "roots"
     returned are ``sample`` (N,), default 0, and 2·degree − 1 more values spread
-    over the turn, for the caller to verify).
+    over the turn, for the caller to verify). ``exact``: ``degree`` is the degree
+    (:func:`trig_degree`), not only a bound. Degree 1 is solved by :func:`cos_sin`,
+    degree 2 by the eigenvalues of the companion matrix of z²·f.
     """
-    M = 2 * degree + 2
-    grid = 2 * np.pi * np.arange(M) / M
-    F = np.fft.fft(f(np.broadcast_to(grid, (N, M))), axis=1) / M   # c_k, k = 0, 1, ..., −1
+    F = _trig_coefficients(f, N, degree)
+    M = F.shape[1]
     D = degree
-    while D > 0 and _trim(F, lambda c, D=D: np.abs(c[:, D])):
+    while not exact and D > 0 and _trim(F, lambda c, D=D: np.abs(c[:, D])):
         D -= 1
-    out = np.zeros((N, 2 * degree))
-    ok = np.zeros((N, 2 * degree), dtype=bool)
+    out = np.zeros((N, 2 * max(degree, 1)))
+    ok = np.zeros(out.shape, dtype=bool)
     if D == 0:
         return _constant(out, ok, sample, 2 * np.pi / out.shape[1])
+    if D == 1:                        # c0 + 2 Re(c1 e^{iθ}) = 0
+        A, B, C = 2 * F[:, 1].real, -2 * F[:, 1].imag, -F[:, 0].real
+        th, good, _ = cos_sin(A, B, C, scale=np.maximum(np.hypot(A, B), np.abs(C)))
+        out[:, :2], ok[:, :2] = np.remainder(th + np.pi, 2 * np.pi) - np.pi, good
+        return out, ok, False
     k = np.arange(D, -D - 1, -1)                      # degree D down to −D
     coef = F[:, k % M]                                 # z^D f(z) highest first
     z = _real_roots(coef)
@@ -190,29 +217,51 @@ def _constant(out: np.ndarray, ok: np.ndarray, sample, spread: float) -> tuple:
     return out, ok, True
 
 
+def _poly_coefficients(f, N: int, degree: int, scale: float) -> np.ndarray:
+    """Coefficients (N, degree + 1), highest first, of ``f`` in x / ``scale``, from
+    degree + 1 Chebyshev samples."""
+    M = degree + 1
+    y = np.cos(np.pi * (np.arange(M) + 0.5) / M)
+    return np.linalg.solve(np.vander(y, M), f(np.broadcast_to(y * scale, (N, M))).T).T
+
+
+def poly_degree(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int,
+                scale: float) -> int:
+    """The degree of the polynomials ``f`` (at most ``degree``), as
+    :func:`trig_degree`."""
+    coef = _poly_coefficients(f, N, degree, scale)
+    D = degree
+    while D > 0 and _trim(coef[:, degree - D:], lambda c: np.abs(c[:, 0])):
+        D -= 1
+    return D
+
+
 def poly_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int, scale: float,
-               sample: "np.ndarray | None" = None, spread: float | None = None
-               ) -> tuple[np.ndarray, np.ndarray, bool]:
+               sample: "np.ndarray | None" = None, spread: float | None = None,
+               exact: bool = False) -> tuple[np.ndarray, np.ndarray, bool]:
     """The real roots of ``f``, a polynomial of degree ≤ ``degree`` in a length x.
 
     ``f`` maps an (N, M) array of lengths to values, as for :func:`trig_roots`;
     ``scale`` is a typical length (the fit is in x / scale). Returns ``(x, ok,
     constant)``, the roots of shape (N, degree), as for :func:`trig_roots` (the
-    samples of a constant polynomial ``spread`` apart in all, default ``scale``).
+    samples of a constant polynomial ``spread`` apart in all, default ``scale``;
+    ``exact`` as there). Degree 1 and 2 are solved directly, higher ones by the
+    eigenvalues of the companion matrix.
     """
-    M = degree + 1
-    y = np.cos(np.pi * (np.arange(M) + 0.5) / M)
-    V = np.vander(y, M)                                 # highest power first
-    coef = np.linalg.solve(V, f(np.broadcast_to(y * scale, (N, M))).T).T
+    coef = _poly_coefficients(f, N, degree, scale)
     D = degree
-    while D > 0 and _trim(coef[:, degree - D:], lambda c: np.abs(c[:, 0])):
+    while not exact and D > 0 and _trim(coef[:, degree - D:], lambda c: np.abs(c[:, 0])):
         D -= 1
-    out = np.zeros((N, degree))
-    ok = np.zeros((N, degree), dtype=bool)
+    out = np.zeros((N, max(degree, 2)))
+    ok = np.zeros(out.shape, dtype=bool)
     if D == 0:
         return _constant(out, ok, sample, (scale if spread is None else spread)
                          / out.shape[1])
     c = coef[:, degree - D:]
+    if D <= 2:
+        r, keep = _low_roots(c)
+        out[:, :D], ok[:, :D] = r * scale, keep
+        return out, ok, False
     z = _real_roots(c)
     keep = np.abs(z.imag) <= ROOT_TOL * np.maximum(1.0, np.abs(z))
     r = z.real
@@ -225,3 +274,18 @@ def poly_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int, scale
     out[:, :D] = r * scale
     ok[:, :D] = keep
     return out, ok, False
+
+
+def _low_roots(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The real roots (N, D) of linear (D = 1) or quadratic (D = 2) polynomials
+    ``c`` (N, D + 1), highest first, and which are real (the quadratic by the
+    formula that does not cancel)."""
+    if c.shape[1] == 2:
+        return (-c[:, 1] / c[:, 0])[:, None], np.ones((len(c), 1), dtype=bool)
+    a, b, k = c[:, 0], c[:, 1], c[:, 2]
+    disc = b * b - 4 * a * k
+    ok = disc >= -ROOT_TOL * np.maximum(b * b, np.abs(4 * a * k))
+    q = -0.5 * (b + np.copysign(np.sqrt(np.maximum(disc, 0.0)), b))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.stack([q / a, np.where(q != 0, k / np.where(q == 0, 1.0, q), 0.0)], 1)
+    return r, np.stack([ok, ok], 1)
