@@ -66,7 +66,7 @@ from ..tasks import check_task, task_error_batch, task_of, task_rows
 from ..kinematics import chain
 from ..toolpoint import tool_pose_jacobian
 from ..transforms import numeric_links
-from . import closed_form, seeds as _seeds
+from . import closed_compiled, closed_form, seeds as _seeds
 from .constants import DEFAULT_MAX_ITERATIONS
 from .reasons import _without_limits
 from .results import IKSolutions, IKSolutionsBatch
@@ -258,17 +258,14 @@ def nearest_closed(machine: Machine, cf, T: np.ndarray, q0, task: str,
     when there is none (what :func:`reconkin.ik.ikine` uses)."""
     solver = _without_limits(machine)
     ctx, limited = context(solver), context(machine)
-    Q, ok, _ = closed_form.solve(machine, cf, T[None])
+    got = closed_compiled.nearest(machine, cf, T, q0, limited, LIMIT_SLACK,
+                                  _tolerance(ctx, tol_position), tol_angle)
+    if got is not False:
+        return got
+    Q, ok, _, res = closed_form.verified(machine, cf, T[None],
+                                         _tolerance(ctx, tol_position), tol_angle)
     Q = Q[0][ok[0]]
-    if not len(Q):
-        return None
-    e = task_error_batch(machine.fkine_batch(Q, backend="reference"),
-                         np.broadcast_to(T, (len(Q), 4, 4)), task)
-    k = task_of(task).lengths
-    res = np.stack([np.linalg.norm(e[:, :k], axis=1), np.linalg.norm(e[:, k:], axis=1)], 1)
-    good = (res[:, 0] <= _tolerance(ctx, tol_position)) & (res[:, 1] <= tol_angle)
-    none = np.zeros((int(good.sum()), machine.n), dtype=bool)
-    Qi, _, r = _in_range(limited, Q[good], none, res[good])
+    Qi, _, r = _in_range(limited, Q, np.zeros(Q.shape, dtype=bool), res[0][ok[0]])
     if not len(Qi):
         return None
     centre = np.zeros(machine.n) if q0 is None else np.asarray(q0, dtype=float)
@@ -381,23 +378,28 @@ def _in_range(ctx, Q: np.ndarray, free: np.ndarray, sigma: np.ndarray) -> tuple:
     without limits in (−π, π]); rows with a joint that cannot be within its range
     dropped."""
     lo, hi = ctx.lo, ctx.hi
-    for j in np.flatnonzero(ctx.rot):
-        if np.isfinite(lo[j]):
-            base = lo[j] + np.remainder(Q[:, j] - lo[j], _TWO_PI)  # lowest value ≥ lo
-        elif np.isfinite(hi[j]):
-            base = hi[j] - np.remainder(hi[j] - Q[:, j], _TWO_PI)
-        else:
-            base = math.pi - np.remainder(math.pi - Q[:, j], _TWO_PI)
-        turns = int((hi[j] - lo[j]) // _TWO_PI) if np.isfinite(hi[j] - lo[j]) else 0
+    slack = LIMIT_SLACK * ctx.col_scale
+    Q = np.array(Q, dtype=float)
+    rot = ctx.rot
+    for cols, value in ((rot & np.isfinite(lo),                    # lowest value ≥ lo
+                         lambda q, c: lo[c] + np.remainder(q - lo[c] + slack[c], _TWO_PI)
+                         - slack[c]),
+                        (rot & ~np.isfinite(lo) & np.isfinite(hi),
+                         lambda q, c: hi[c] - np.remainder(hi[c] - q, _TWO_PI)),
+                        (rot & ~np.isfinite(lo) & ~np.isfinite(hi),
+                         lambda q, c: math.pi - np.remainder(math.pi - q, _TWO_PI))):
+        if cols.any():
+            Q[:, cols] = value(Q[:, cols], cols)
+    span = hi - lo + slack
+    for j in np.flatnonzero(rot & np.isfinite(span) & (span >= _TWO_PI)):   # the wraps
         parts = []
-        for k in range(max(turns, 0) + 1):
-            v = base + k * _TWO_PI
-            ok = (v <= hi[j]) & ((k == 0) | ~free[:, j])
+        for k in range(int(span[j] // _TWO_PI) + 1):
+            v = Q[:, j] + k * _TWO_PI
+            ok = (v <= hi[j] + slack[j]) & ((k == 0) | ~free[:, j])
             C = Q[ok].copy()
             C[:, j] = v[ok]
             parts.append((C, free[ok], sigma[ok]))
         Q, free, sigma = (np.concatenate(x) for x in zip(*parts))
-    slack = LIMIT_SLACK * ctx.col_scale
     inside = ((Q >= lo - slack) & (Q <= hi + slack)).all(axis=1)
     return np.clip(Q[inside], lo, hi), free[inside], sigma[inside]
 

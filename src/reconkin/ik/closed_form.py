@@ -60,11 +60,13 @@ import numpy as np
 
 from ..compiled_state import compiled
 from ..model import DHRow, MachineModel as Machine
+from ..options import check_option
 from ..tasks import check_task
 from .subproblems import (poly_degree, poly_roots, rx_matrix, rz, trig_degree, trig_roots,
                           two_rotations)
 
-__all__ = ["ClosedForm", "Positioner", "closed_form", "why_not", "solve"]
+__all__ = ["ClosedForm", "Positioner", "closed_form", "why_not", "solve", "verified",
+           "five_axis_constants"]
 
 #: A table length is 0 when |x| ≤ this × L; a twist's sine or cosine when ≤ this.
 ZERO = 1e-12
@@ -412,7 +414,7 @@ def _wrist(rows, R03: np.ndarray, R06: np.ndarray, sample):
                    R06[..., 1] * r6.sa + R06[..., 2] * r6.ca)   # M z
     u = np.array([0.0, -r5.sa, r5.ca])
     t4, t5, ok, free = two_rotations(rx_matrix(r4.ca, r4.sa), m2, u,
-                                     sample=None if sample is None else sample + r4.theta)
+                                     sample=(0.0 if sample is None else sample) + r4.theta)
     c4, s4, c5, s5 = np.cos(t4), np.sin(t4), np.cos(t5), np.sin(t5)
     ca4, sa4, ca5, sa5 = r4.ca, r4.sa, r5.ca, r5.sa
     mx, my, mz = (m0[..., None, i] for i in range(3))
@@ -426,15 +428,28 @@ def _wrist(rows, R03: np.ndarray, R06: np.ndarray, sample):
 
 
 def solve(machine: Machine, cf: ClosedForm, Tt: np.ndarray,
-          hint: "np.ndarray | None" = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+          hint: "np.ndarray | None" = None, backend: str = "auto"
+          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every candidate solution of the targets ``Tt`` (N, 4, 4) in the world frame.
 
     Returns ``(Q, ok, free)`` of shapes (N, K, n), (N, K) and (N,): ``free`` marks
     the targets where a joint is free (joint 4 of an arm's wrist, the first rotary
-    axis of a five-axis machine at its pole), whose candidates are samples with that
-    joint at its value in ``hint`` (N, n), default 0. Candidates are not yet verified
-    nor placed within the limits (:func:`reconkin.ik.branches.ikine_all_batch` does).
+    axis of a five-axis machine at its pole, joint 3 where it does not move the
+    wrist centre), whose candidates are samples with that joint at its value in
+    ``hint`` (N, n), default 0 (joint 3, a T joint: the middle of its range).
+    Candidates are not yet verified nor placed within the limits
+    (:func:`reconkin.ik.branches.ikine_all_batch` does).
+
+    ``backend``: ``"c"`` the compiled solve (:mod:`reconkin.ik.closed_compiled`),
+    ``"numpy"`` this module's; ``"auto"``: ``"c"`` when a C compiler is found, else
+    (or, with one warning line per process, when the library cannot be built)
+    ``"numpy"``. Both follow the same steps.
     """
+    if check_option("backend", backend, ("auto", "c", "numpy")) != "numpy":
+        from . import closed_compiled
+        got = closed_compiled.solve(machine, cf, Tt, hint, required=backend == "c")
+        if got is not None:
+            return got
     T = _to_dh(machine, np.asarray(Tt, dtype=float))
     rows, N = machine.dh, len(T)
     if cf.kind == "position":
@@ -457,31 +472,68 @@ def solve(machine: Machine, cf: ClosedForm, Tt: np.ndarray,
             (free & ok3).any(axis=1) | free3)
 
 
+def verified(machine: Machine, cf: ClosedForm, Tt: np.ndarray, tol_position: float,
+             tol_angle: float, hint: "np.ndarray | None" = None, backend: str = "auto"
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`solve` and the residuals (N, K, 2) (position, angle; ∞ where none),
+    the candidates whose forward kinematics misses the target by
+    more than ``tol_position`` (length unit) or ``tol_angle`` (rad; the task's
+    angle: between the poses, or between the tool axes) no longer ``ok``. The
+    compiled solve checks them by its own forward kinematics (the product of eq. 1),
+    the NumPy one by the reference kernels."""
+    from ..tasks import task_error_batch, task_of
+    if check_option("backend", backend, ("auto", "c", "numpy")) != "numpy":
+        from . import closed_compiled
+        got = closed_compiled.solve(machine, cf, Tt, hint, required=backend == "c",
+                                    residuals=True)
+        if got is not None:
+            Q, ok, free, res = got
+            return (Q, ok & (res[..., 0] <= tol_position) & (res[..., 1] <= tol_angle),
+                    free, res)
+    Q, ok, free = solve(machine, cf, Tt, hint, backend="numpy")
+    N, K, n = Q.shape
+    rows = np.flatnonzero(ok.ravel())
+    e = task_error_batch(machine.fkine_batch(Q.reshape(-1, n)[rows], backend="reference"),
+                         Tt[rows // K], cf.task)
+    k = task_of(cf.task).lengths
+    res = np.full((N, K, 2), np.inf)
+    res.reshape(-1, 2)[rows] = np.stack([np.linalg.norm(e[:, :k], axis=1),
+                                         np.linalg.norm(e[:, k:], axis=1)], 1)
+    ok &= (res[..., 0] <= tol_position) & (res[..., 1] <= tol_angle)
+    return Q, ok, free, res
+
+
+def five_axis_constants(machine: Machine, cf: ClosedForm) -> tuple:
+    """``(P0, P1, P2)`` of a five-axis machine with R joints a < b: the tool's
+    rotation is ``P0 Rz(θa) P1 Rz(θb) P2`` (base and tool included)."""
+    rows, n = machine.dh, machine.n
+    a, b = cf.rot
+    base, tool = compiled(machine).frames
+
+    def product(P, ks):
+        for k in ks:
+            P = P @ rz(rows[k].theta) @ rx_matrix(rows[k].ca, rows[k].sa)
+        return P
+    P0 = product(np.eye(3) if base is None else base[:3, :3], range(a))
+    P1 = product(rx_matrix(rows[a].ca, rows[a].sa), range(a + 1, b))
+    P2 = product(rx_matrix(rows[b].ca, rows[b].sa), range(b + 1, n))
+    return P0, P1, P2 if tool is None else P2 @ tool[:3, :3]
+
+
 def _five_axis(machine: Machine, cf: ClosedForm, Tt: np.ndarray, hint):
     """The five-axis solve: the R joints from the tool axis, then the T joints."""
     from ..toolpoint import tool_pose_jacobian
     rows, n = machine.dh, machine.n
     a, b = cf.rot
-    base, tool = compiled(machine).frames
-    P0 = np.eye(3) if base is None else base[:3, :3]
-    for k in range(a):
-        P0 = P0 @ rz(rows[k].theta) @ rx_matrix(rows[k].ca, rows[k].sa)
-    P1 = rx_matrix(rows[a].ca, rows[a].sa)
-    for k in range(a + 1, b):
-        P1 = P1 @ rz(rows[k].theta) @ rx_matrix(rows[k].ca, rows[k].sa)
-    P2 = rx_matrix(rows[b].ca, rows[b].sa)
-    for k in range(b + 1, n):
-        P2 = P2 @ rz(rows[k].theta) @ rx_matrix(rows[k].ca, rows[k].sa)
-    if tool is not None:
-        P2 = P2 @ tool[:3, :3]
+    P0, P1, P2 = five_axis_constants(machine, cf)
     v = Tt[:, :3, 2] @ P0                                      # P0ᵀ z*
-    ta, tb, ok, free = two_rotations(P1, v, P2[:, 2], sample=None if hint is None
-                                     else hint[:, a] + rows[a].theta)   # (N, 2)
+    ta, tb, ok, free = two_rotations(P1, v, P2[:, 2], sample=(
+        0.0 if hint is None else hint[:, a]) + rows[a].theta)             # (N, 2)
     N = len(Tt)
     Q = np.zeros((N, 2, n))
     Q[..., a], Q[..., b] = ta - rows[a].theta, tb - rows[b].theta
     lin = [j for j in range(n) if j not in cf.rot]
-    F, J = tool_pose_jacobian(machine, Q.reshape(-1, n), "pose", "numpy")
+    F, J = tool_pose_jacobian(machine, Q.reshape(-1, n), "pose", "reference")
     A = J[:, :3, lin]
     rhs = (np.repeat(Tt[:, :3, 3], 2, axis=0) - F[:, :3, 3])[..., None]
     det = np.abs(np.linalg.det(A))

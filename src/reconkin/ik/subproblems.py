@@ -169,11 +169,11 @@ def trig_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int = 2,
     """The real roots of ``f``, a trigonometric polynomial of degree ≤ ``degree`` in θ.
 
     ``f`` maps an (N, M) array of angles to the (N, M) values of the N targets'
-    polynomials. Returns ``(theta, ok, constant)``: the roots (N, 2·degree) (radians,
+    polynomials. Returns ``(theta, ok, constant)``: the roots (N, 2·max(degree, 2)) (radians,
     in (−π, π]) and which are real; ``constant`` True when ``f`` does not depend on
     θ for any target (θ is then free where f = 0, and nowhere else: the "roots"
-    returned are ``sample`` (N,), default 0, and 2·degree − 1 more values spread
-    over the turn, for the caller to verify). ``exact``: ``degree`` is the degree
+    returned are ``sample`` (N,), default 0, and three more values spread over the
+    turn, for the caller to verify). ``exact``: ``degree`` is the degree
     (:func:`trig_degree`), not only a bound. Degree 1 is solved by :func:`cos_sin`,
     degree 2 by the eigenvalues of the companion matrix of z²·f.
     """
@@ -182,7 +182,7 @@ def trig_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int = 2,
     D = degree
     while not exact and D > 0 and _trim(F, lambda c, D=D: np.abs(c[:, D])):
         D -= 1
-    out = np.zeros((N, 2 * max(degree, 1)))
+    out = np.zeros((N, 2 * max(degree, 2)))
     ok = np.zeros(out.shape, dtype=bool)
     if D == 0:
         return _constant(out, ok, sample, 2 * np.pi / out.shape[1])
@@ -243,7 +243,7 @@ def poly_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int, scale
 
     ``f`` maps an (N, M) array of lengths to values, as for :func:`trig_roots`;
     ``scale`` is a typical length (the fit is in x / scale). Returns ``(x, ok,
-    constant)``, the roots of shape (N, degree), as for :func:`trig_roots` (the
+    constant)``, the roots of shape (N, max(degree, 4)), as for :func:`trig_roots` (the
     samples of a constant polynomial ``spread`` apart in all, default ``scale``;
     ``exact`` as there). Degree 1 and 2 are solved directly, higher ones by the
     eigenvalues of the companion matrix.
@@ -252,7 +252,7 @@ def poly_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int, scale
     D = degree
     while not exact and D > 0 and _trim(coef[:, degree - D:], lambda c: np.abs(c[:, 0])):
         D -= 1
-    out = np.zeros((N, max(degree, 2)))
+    out = np.zeros((N, max(degree, 4)))
     ok = np.zeros(out.shape, dtype=bool)
     if D == 0:
         return _constant(out, ok, sample, (scale if spread is None else spread)
