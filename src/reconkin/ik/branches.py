@@ -242,12 +242,12 @@ def _solve_closed(machine, solver, cf, Tt, t, within_limits, tol_p, tol_angle,
                   tol_distinct, tol_singular) -> list:
     """:func:`_solve_all` of targets by the closed form ``cf``
     (:mod:`reconkin.ik.closed_form`)."""
-    Q, ok, _ = closed_form.solve(machine, cf, Tt)               # (N, S, n)
+    Q, ok = closed_form.verified(machine, cf, Tt, tol_p, tol_angle)[:2]    # (N, S, n)
     N, S = ok.shape
     rows = np.flatnonzero(ok.ravel())
     return _verified(machine, solver, Q.reshape(N * S, -1), rows, S, Tt[rows // S], t,
                      within_limits, tol_p, tol_angle, tol_distinct, tol_singular,
-                     "closed-form")
+                     "closed-form", checked=True)
 
 
 def nearest_closed(machine: Machine, cf, T: np.ndarray, q0, task: str,
@@ -274,24 +274,27 @@ def nearest_closed(machine: Machine, cf, T: np.ndarray, q0, task: str,
 
 
 def _verified(machine, solver, q, rows, S, Trows, t, within_limits, tol_p, tol_angle,
-              tol_distinct, tol_singular, method: str) -> list:
+              tol_distinct, tol_singular, method: str, checked: bool = False) -> list:
     """The :class:`IKSolutions` of each target from the candidate rows ``rows`` of
     ``q`` (S candidates a target, ``Trows`` their targets): verified by the forward
-    kinematics of the reference kernels, deduplicated, within the limits, sorted."""
+    kinematics of the reference kernels (unless ``checked``: the closed form's were),
+    deduplicated, within the limits, sorted; all targets at once."""
     ctx, limited = context(solver), context(machine)
     N = len(q) // S
     F, J = tool_pose_jacobian(solver, q[rows], t.name, "reference")
-    good = _within(task_error_batch(F, Trows, t.name), tol_p, tol_angle)
-    rows = rows[good]
-    sigma, free = _free_joints(ctx, J[good], tol_singular)
-    bounds = np.searchsorted(rows // S, np.arange(N + 1))      # rows of each target
+    if not checked:
+        good = _within(task_error_batch(F, Trows, t.name), tol_p, tol_angle)
+        rows, J = rows[good], J[good]
+    sigma, free = _free_joints(ctx, J, tol_singular)
+    target = rows // S
+    keep = _distinct(ctx, q[rows], free, target, N, tol_distinct)
     box = limited if within_limits else ctx
-    found = []
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        mine = a + _distinct(ctx, q[rows[a:b]], free[a:b], tol_distinct)
-        Qi, Fi, si = _in_range(box, q[rows[mine]], free[mine], sigma[mine])
-        order = np.lexsort(Qi.T[::-1]) if len(Qi) else np.arange(0)
-        found.append((Qi[order], Fi[order], si[order]))
+    Qi, Fi, st = _in_range(box, q[rows[keep]], free[keep],
+                           np.column_stack([sigma[keep], target[keep]]))
+    order = np.lexsort((*Qi.T[::-1], st[:, 1]))
+    Qi, Fi, si, ti = Qi[order], Fi[order], st[order, 0], st[order, 1]
+    bounds = np.searchsorted(ti, np.arange(N + 1))            # rows of each target
+    found = [(Qi[a:b], Fi[a:b], si[a:b]) for a, b in zip(bounds[:-1], bounds[1:])]
     return _results(machine, t.name, found, method)
 
 
@@ -348,26 +351,55 @@ def _free_joints(ctx, J: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray
         return np.zeros(0), np.zeros((0, ctx.n), dtype=bool)
     scale = np.ones(J.shape[1:])
     scale[:3] /= ctx.L
-    _, s, Vt = np.linalg.svd(J * scale * ctx.col_scale)
-    null = np.abs(Vt[:, -1])
-    free = (s[:, -1] <= tol)[:, None] & (null > _FREE * null.max(axis=1)[:, None])
-    return s[:, -1], free
+    Js = J * scale * ctx.col_scale
+    sigma = np.full(len(J), np.inf)
+    free = np.zeros((len(J), ctx.n), dtype=bool)
+    near = np.ones(len(J), dtype=bool)
+    if J.shape[1] == J.shape[2]:
+        # σ_min = |det| / (σ_1 ⋯ σ_{n−1}) ≥ |det| / (‖Ĵ‖_F² / (n − 1))^((n − 1)/2): most
+        # rows need no SVD
+        m = J.shape[2] - 1
+        bound = (np.einsum("kij,kij->k", Js, Js) / max(m, 1)) ** (m / 2)
+        near = np.abs(np.linalg.det(Js)) <= tol * bound
+    if near.any():
+        _, s, Vt = np.linalg.svd(Js[near])
+        null = np.abs(Vt[:, -1])
+        sigma[near] = s[:, -1]
+        free[near] = (s[:, -1] <= tol)[:, None] & (null > _FREE * null.max(axis=1)[:, None])
+    return sigma, free
 
 
-def _distinct(ctx, Q: np.ndarray, free: np.ndarray, tol: float) -> np.ndarray:
-    """Indices of the rows of ``Q`` that are not the same as an earlier row: every
-    joint within ``tol`` (scaled, R joints modulo 2π); two rows on singular sets
-    (``free``: the joints that move along them) are the same when the joints free in
-    neither agree (points of one set of solutions)."""
+def _distinct(ctx, Q: np.ndarray, free: np.ndarray, target: np.ndarray, N: int,
+              tol: float) -> np.ndarray:
+    """Which rows of ``Q`` are not the same as an earlier row of the same target
+    (``target``: non-decreasing, in 0 … N − 1): every joint within ``tol`` (scaled,
+    R joints modulo 2π); two rows on singular sets (``free``: the joints that move
+    along them) are the same when the joints free in neither agree (points of one
+    set of solutions). All targets at once, padded to the most rows of one."""
     if not len(Q):
-        return np.zeros(0, dtype=np.intp)
-    d = Q[:, None] - Q[None]                              # (k, k, n)
-    d[..., ctx.rot] = np.remainder(d[..., ctx.rot] + math.pi, _TWO_PI) - math.pi
-    d = np.abs(d) / ctx.col_scale
-    d[free[:, None] | free[None]] = 0.0                   # free in either row
-    singular = free.any(axis=1)
-    same = (d.max(axis=2, initial=0.0) <= tol) & (singular[:, None] == singular[None])
-    return np.flatnonzero(same.argmax(axis=0) == np.arange(len(Q)))
+        return np.zeros(0, dtype=bool)
+    counts = np.bincount(target, minlength=N)
+    pos = np.arange(len(Q)) - np.repeat(np.cumsum(counts) - counts, counts)
+    K, n = int(counts.max()), Q.shape[1]
+    keep = np.zeros(len(Q), dtype=bool)
+    step = max(1, (1 << 21) // (K * K * n))
+    for a in range(0, N, step):                           # blocks of targets
+        mine = (target >= a) & (target < a + step)
+        t, p = target[mine] - a, pos[mine]
+        P = np.full((min(step, N - a), K, n), np.nan)
+        Fr = np.zeros(P.shape, dtype=bool)
+        P[t, p], Fr[t, p] = Q[mine], free[mine]
+        d = P[:, :, None] - P[:, None]                    # (m, K, K, n)
+        d[..., ctx.rot] = np.remainder(d[..., ctx.rot] + math.pi, _TWO_PI) - math.pi
+        d = np.abs(d) / ctx.col_scale
+        d[Fr[:, :, None] | Fr[:, None]] = 0.0             # free in either row
+        singular = Fr.any(axis=2)
+        with np.errstate(invalid="ignore"):
+            same = (d.max(axis=3, initial=0.0) <= tol) & (
+                singular[:, :, None] == singular[:, None])
+        first = same.argmax(axis=1)                       # the first row each equals
+        keep[mine] = first[t, p] == p
+    return keep
 
 
 def _in_range(ctx, Q: np.ndarray, free: np.ndarray, sigma: np.ndarray) -> tuple:
