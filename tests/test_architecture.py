@@ -77,7 +77,8 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
         "transforms", "jacobian", "poses", "symbolic.simplify", "symbolic.pointwise",
         "convention", "symbolic.engines", "codegen", "kernels", "native", "kernel_types",
         "reference", "compiled_state")),
-    ("algorithms", ("ik", "singularity", "path", "path_plan", "path_events", "toolpoint")),
+    ("algorithms", ("ik", "singularity", "path", "path_plan", "path_nodes", "path_events",
+                    "toolpoint")),
     ("pictures and exports: read a machine, make no machine", (
         "pictures", "singularity.plots", "interop._common", "interop.urdf_write",
         "interop.rtb", "interop.pinocchio")),

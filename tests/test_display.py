@@ -132,8 +132,10 @@ def test_ik_solution_and_batch_tables():
     Q = np.array([[0.3, 0.5, 1.0, 0.2, 0.7, 0.1], [0.1, 0.4, 1.2, -0.3, 0.6, 0.2]])
     sol = m.ikine(m.fkine(Q[0]))
     text = str(sol)
-    assert text.startswith("IK solution: success (converged)")
+    assert text.startswith("IK solution: success (closed form), 0 iterations")
     assert len(text.splitlines()) == 3 + m.n
+    text = str(m.ikine(m.fkine(Q[0]), method="numeric"))
+    assert text.startswith("IK solution: success (converged)")
     batch = m.ikine_batch(m.fkine_batch(Q, backend="reference"), backend="numpy")
     assert "2 of 2 targets solved" in str(batch)
     assert batch._repr_html_().count("<tr>") == 3

@@ -103,7 +103,7 @@ LIBRARY_CALLS = textwrap.dedent("""
     size = int(open("/proc/self/statm").read().split()[{field}]) * page  # in use
     resource.setrlimit(resource.{kind}, ({extra} + size, resource.RLIM_INFINITY))
     many = np.broadcast_to(T, (10 ** 8, 4, 4))                # no memory of its own
-    calls = [lambda: m.ikine_batch(many), lambda: m.ikine(T, seeds=10 ** 9),
+    calls = [lambda: m.ikine_batch(many), lambda: m.ikine(T, seeds=10 ** 9, method="numeric"),
              lambda: m.fkine_batch(np.broadcast_to(np.zeros(6), (10 ** 8, 6))),
              lambda: follow(m, many)]
     for call in calls:

@@ -50,7 +50,7 @@ CACHE_SIZE = 256
 #: :mod:`reconkin.kernels`), ``scales`` (the
 #: measures' Jacobian scales), ``ik`` (the solver context), ``seeds`` (the seed
 #: tables), ``constants`` (the solver's limits and scales), ``reach``, ``free``
-#: (the machine without limits), ``labels`` (how :func:`reconkin.ik.branches.labels`
+#: (the machine without limits), ``labels`` (how :func:`reconkin.ik.labels.labels`
 #: names its branches), ``closed`` (the closed-form IK of each task,
 #: :mod:`reconkin.ik.closed_form`).
 PARTS = ("kernels", "scales", "ik", "seeds", "constants", "reach",

@@ -105,7 +105,6 @@ def events(q: np.ndarray, margin: np.ndarray, sigma_min: np.ndarray, threshold: 
         ... when σ_min of the step's end pose is at most this (near a singularity).
     """
     out: list[PathEvent] = []
-    N = len(q)
     at_limit = margin <= limit_tol
     s = np.nan_to_num(sigma_min, nan=np.inf)
     step = np.diff(q, axis=0)

@@ -71,7 +71,6 @@ def _rows34(T: "np.ndarray | None") -> np.ndarray:
 def block(machine: Machine, cf) -> np.ndarray:
     """The doubles the library reads for ``machine`` solved by ``cf``
     (:data:`reconkin.ik.closed_csource.BLOCK` gives the offsets), read-only."""
-    from .closed_form import five_axis_constants
     b = np.zeros(BLOCK["size"])
     b[BLOCK["kind"]] = _KINDS[cf.kind]
     b[BLOCK["n"]] = machine.n
@@ -90,11 +89,11 @@ def block(machine: Machine, cf) -> np.ndarray:
                    ("tool_inv", None if tool is None else np.linalg.inv(tool))):
         b[BLOCK[key]:BLOCK[key] + 12] = _rows34(T)
     if cf.kind == "five-axis":
-        P0, P1, P2 = five_axis_constants(machine, cf)
+        P0, P1, P2 = cf.axes
         b[BLOCK["a"]], b[BLOCK["b"]] = cf.rot
-        b[BLOCK["P0"]:BLOCK["P0"] + 9] = P0.ravel()
-        b[BLOCK["P1"]:BLOCK["P1"] + 9] = P1.ravel()
-        b[BLOCK["u"]:BLOCK["u"] + 3] = P2[:, 2]
+        b[BLOCK["P0"]:BLOCK["P0"] + 9] = P0
+        b[BLOCK["P1"]:BLOCK["P1"] + 9] = P1
+        b[BLOCK["u"]:BLOCK["u"] + 3] = np.reshape(P2, (3, 3))[:, 2]
     b.flags.writeable = False
     return b
 

@@ -15,20 +15,9 @@ and :func:`why_not` why not), all for N targets at once:
   branches A+ and A−, or the pole where the first rotary axis is free), the T joints
   then place the tool point (a 3×3 linear system).
 
-The positioning by joints 1–3 (:class:`Positioner`). With ``A_i = Rz(θ_i) Tz(d_i)
-Tx(a_i) Rx(α_i)`` (eq. 1) the point is ``p = A₁ A₂ A₃ c``. Write ``w(q₃)`` for the
-point in frame 1 before joint 2 (``Tx(a₂)Rx(α₂) Rz(θ₃) (c₃ + d₃ z)``, affine in
-cos θ₃, sin θ₃ or in d₃), ``g = Rz(θ₂)(w + d₂ z)`` and ``v = Tx(a₁)Rx(α₁) g``. Joint 1
-leaves two quantities unchanged: ``p_z`` and ``|p|²`` (R: ``p = Rz(θ₁)(v + d₁ z)``)
-or ``p_x, p_y`` in its frame (T). Joint 2, R: ``g_x² + g_y² = w_x² + w_y²``; T: ``g_x,
-g_y`` known and ``g_z`` linear in d₂. Those give two equations that are linear in
-(g_x, g_y) or in g_z; eliminating them leaves one equation ``f(q₃) = 0``, a
-trigonometric polynomial of degree ≤ 2 (joint 3 R) or a polynomial of degree ≤ 4
-(joint 3 T) — Pieper's quartic when both are R. Its real roots give joint 3
-(:func:`~reconkin.ik.subproblems.trig_roots`, :func:`~.poly_roots`: each polished by
-Newton's method), each root one or two values of joint 2 (a square root when the
-elimination is degenerate, e.g. a₁ = 0: the shoulder's two sides), then joint 1 by
-``atan2`` (R) or directly (T). Up to 4 positions × 2 wrists for an arm.
+Joints 1–3 are placed by the elimination of :mod:`reconkin.ik.positioner` (one
+equation in q₃ whose real roots give joint 3, then joints 2 and 1): up to 4
+positions × 2 wrists for an arm.
 
 A structure whose joints 1 and 2 cannot place a point in 3-D (joints 1 and 2
 translating along parallel lines, or R joints 1 and 2 on one line: a₁ = 0 and
@@ -52,184 +41,20 @@ Examples
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..compiled_state import compiled
-from ..model import DHRow, MachineModel as Machine
+from ..model import MachineModel as Machine
 from ..options import check_option
 from ..tasks import check_task
-from .subproblems import (poly_degree, poly_roots, rx_matrix, rz, trig_degree, trig_roots,
-                          two_rotations)
+from .positioner import ZERO, Positioner, positioner
+from .subproblems import rx_matrix, rz, two_rotations
 
-__all__ = ["ClosedForm", "Positioner", "closed_form", "why_not", "solve", "verified",
-           "five_axis_constants"]
+__all__ = ["ClosedForm", "Positioner", "closed_form", "why_not", "solve", "verified"]
 
-#: A table length is 0 when |x| ≤ this × L; a twist's sine or cosine when ≤ this.
-ZERO = 1e-12
-#: The square root of x is real when x ≥ −this × the scale of the terms.
-SQRT_TOL = 1e-9
-
-
-@dataclass(frozen=True)
-class Positioner:
-    """Joints 1–3 placing the point ``c`` of frame 3 (module docstring).
-
-    ``rows`` are the three DH rows, ``c3`` is ``Tx(a₃)Rx(α₃) c`` (the point before
-    joint 3's screw), ``case`` the types of joints 1–2 (``"RR"``, ``"RT"``, ``"TR"``,
-    ``"TT"``) and ``sub`` which elimination applies (``"full"``, or the degenerate
-    one: ``"a0"`` a₁ = 0, ``"s0"`` sin α₁ = 0, ``"c0"`` cos α₁ = 0); ``span`` is
-    the range over which the samples of joint 3 are spread when it is a free T
-    joint; ``degree`` is the degree of ``f`` in q₃ (a trigonometric polynomial when
-    joint 3 is R), found once from the machine (0: joint 3 is free).
-    """
-
-    rows: tuple
-    c3: tuple
-    case: str
-    sub: str
-    L: float
-    span: tuple = (-1.0, 1.0)
-    degree: int = 2
-
-    # --- the point w(q3) -----------------------------------------------------
-    def _w(self, q3: np.ndarray):
-        r2, r3 = self.rows[1], self.rows[2]
-        th = r3.theta + q3 if r3.rot else r3.theta
-        d = r3.d if r3.rot else r3.d + q3
-        c, s = np.cos(th), np.sin(th)
-        cx, cy, cz = self.c3
-        hx, hy, hz = np.broadcast_arrays(c * cx - s * cy, s * cx + c * cy, cz + d + 0 * q3)
-        return r2.a + hx, r2.ca * hy - r2.sa * hz, r2.sa * hy + r2.ca * hz
-
-    def _pose(self, p: np.ndarray) -> dict:
-        r1 = self.rows[0]
-        if self.case[0] == "R":
-            pz = p[:, 2:3]
-            K = (p * p).sum(1, keepdims=True) - 2 * r1.d * pz + r1.d ** 2 - r1.a ** 2
-            return {"p": p, "pz": pz, "K": K}
-        c, s = math.cos(r1.theta), math.sin(r1.theta)
-        x, y = c * p[:, 0:1] + s * p[:, 1:2], -s * p[:, 0:1] + c * p[:, 1:2]
-        return {"px": x, "py": y, "pz": p[:, 2:3]}
-
-    def _g_xy(self, wx, wy):
-        r2 = self.rows[1]
-        c, s = math.cos(r2.theta), math.sin(r2.theta)
-        return c * wx - s * wy, s * wx + c * wy
-
-    # --- f(q3) and what follows from a root -----------------------------------
-    def _terms(self, q3, P):
-        """The quantities of the two equations at ``q3`` (module docstring)."""
-        r1, r2 = self.rows[0], self.rows[1]
-        wx, wy, wz = self._w(q3)
-        t = {"wx": wx, "wy": wy, "wz": wz}
-        if self.case[1] == "R":
-            t["gz"] = gz = wz + r2.d
-            t["rho"] = rho = wx * wx + wy * wy
-        else:
-            t["gx"], t["gy"] = gx, gy = self._g_xy(wx, wy)
-        if self.case == "RR":
-            t["beta"] = P["pz"] - r1.d - r1.ca * gz
-            t["gamma"] = P["K"] - rho - gz * gz
-        elif self.case == "RT":
-            t["beta"] = P["pz"] - r1.d - r1.sa * gy
-            t["gamma"] = P["K"] - 2 * r1.a * gx - gx * gx - gy * gy
-        elif self.case == "TR":
-            t["gamma"] = P["px"] - r1.a + 0 * wx
-            t["beta"] = P["py"] + r1.sa * gz
-        return t
-
-    def residual(self, q3: np.ndarray, P: dict) -> np.ndarray:
-        """``f(q3)`` for the targets of ``P`` (N, 1) at ``q3`` (N, M)."""
-        r1 = self.rows[0]
-        t = self._terms(q3, P)
-        case, sub = self.case, self.sub
-        if case == "TT":
-            return r1.a + t["gx"] - P["px"]
-        if sub != "full":
-            return t["gamma"] if sub == "a0" else t["beta"]
-        if case == "RR":
-            return ((t["gamma"] / (2 * r1.a)) ** 2 + (t["beta"] / r1.sa) ** 2 - t["rho"])
-        if case == "RT":
-            return (t["beta"] / r1.ca) ** 2 - t["gamma"]
-        return t["gamma"] ** 2 + (t["beta"] / r1.ca) ** 2 - t["rho"]
-
-    def _g(self, q3, P):
-        """``(gx, gy, gz)`` and joint 2 of each root: arrays (N, R, 2), two branches."""
-        r1, r2 = self.rows[0], self.rows[1]
-        t = self._terms(q3, P)
-        case, sub = self.case, self.sub
-        two = np.array([1.0, -1.0])
-
-        def root(x2, scale):
-            ok = x2 >= -SQRT_TOL * scale
-            return np.sqrt(np.maximum(x2, 0.0))[..., None] * two, np.stack([ok, ok], -1)
-
-        def pair(x):
-            return np.broadcast_to(x[..., None], x.shape + (2,))
-
-        ok = np.ones(q3.shape + (2,), dtype=bool)
-        ok[..., 1] = False                                  # one branch unless a root
-        if case[1] == "R":
-            rho, gz = t["rho"], t["gz"]
-            if case == "RR" and sub == "a0":
-                gy = pair(t["beta"] / r1.sa)
-                gx, ok = root(rho - gy[..., 0] ** 2, rho + self.L ** 2)
-            elif case == "RR" and sub == "s0":
-                gx = pair(t["gamma"] / (2 * r1.a))
-                gy, ok = root(rho - gx[..., 0] ** 2, rho + self.L ** 2)
-            elif case == "TR" and sub == "c0":
-                gx = pair(t["gamma"])
-                gy, ok = root(rho - t["gamma"] ** 2, rho + self.L ** 2)
-            else:                                           # full: one branch
-                gx = pair(t["gamma"] / (2 * r1.a) if case == "RR" else t["gamma"])
-                gy = pair(t["beta"] / (r1.sa if case == "RR" else r1.ca))
-            gz = pair(gz)
-            th2 = (np.arctan2(gy, gx) - pair(np.arctan2(t["wy"], t["wx"])))
-            q2 = th2 - r2.theta
-        else:
-            gx, gy = pair(t["gx"]), pair(t["gy"])
-            if case == "RT" and sub == "c0":
-                gz, ok = root(t["gamma"], np.abs(P["K"]) + self.L ** 2)
-            elif case == "RT":
-                gz = pair(t["beta"] / r1.ca)
-            else:                                           # TT
-                gz = pair((r1.ca * t["gy"] - P["py"]) / r1.sa)
-            q2 = gz - pair(t["wz"]) - r2.d
-        return gx, gy, gz, q2, ok
-
-    def solve(self, p: np.ndarray, sample: "np.ndarray | None" = None
-              ) -> tuple[np.ndarray, np.ndarray, bool]:
-        """Joints 1–3 of each target point ``p`` (N, 3): ``(Q, ok, free)``, Q (N, S,
-        3); ``free``: joint 3 does not move the point (f constant), its value is then
-        ``sample`` (N,) (default 0) and the candidates are to be verified."""
-        N = len(p)
-        P = self._pose(p)
-
-        def f(x):
-            return self.residual(x, P)
-        if self.rows[2].rot:
-            q3, ok3, free = trig_roots(f, N, self.degree, sample, exact=True)
-        else:
-            lo, hi = self.span
-            q3, ok3, free = poly_roots(f, N, self.degree, self.L,
-                                       np.full(N, (lo + hi) / 2) if sample is None
-                                       else sample, spread=hi - lo, exact=True)
-        r1 = self.rows[0]
-        gx, gy, gz, q2, ok = self._g(q3, P)
-        vx, vy, vz = r1.a + gx, r1.ca * gy - r1.sa * gz, r1.sa * gy + r1.ca * gz
-        if self.case[0] == "R":
-            px, py = p[:, 0][:, None, None], p[:, 1][:, None, None]
-            q1 = np.arctan2(py, px) - np.arctan2(vy, vx) - r1.theta
-        else:
-            q1 = P["pz"][..., None] - vz - r1.d
-        q1 = np.broadcast_to(q1, q2.shape)
-        q3 = np.broadcast_to(q3[..., None], q2.shape)
-        Q = np.stack([q1, q2, q3], axis=-1).reshape(N, -1, 3)
-        return Q, (ok & ok3[..., None]).reshape(N, -1), free
 
 
 @dataclass(frozen=True)
@@ -238,45 +63,21 @@ class ClosedForm:
     ``"arm"``, ``"position"`` or ``"five-axis"``; ``positioner`` places the wrist
     centre or the tool point; ``rot`` the R joints of a five-axis machine;
     ``everywhere`` says why the machine is singular everywhere when it is (joint 3
-    does not move the point that joints 1–3 place: it is held at a sample)."""
+    does not move the point that joints 1–3 place: it is held at a sample);
+    ``axes``, of a five-axis machine, the rotations ``P0, P1, P2`` (each 9 values,
+    row by row) with the tool's rotation ``P0 Rz(θa) P1 Rz(θb) P2``."""
 
     kind: str
     task: str
     positioner: "Positioner | None" = None
     rot: tuple = ()
     everywhere: "str | None" = None
+    axes: tuple = ()
 
 
 def _exact(machine: Machine) -> bool:
     """Every joint R or T (a weight of 1 on θ or on d)."""
     return all(j.kind.weights in ((1, 0), (0, 1)) for j in machine.joints)
-
-
-def _positioner(rows, point, L, span=(-1.0, 1.0)) -> "Positioner | str":
-    r1, r3 = rows[0], rows[2]
-    c3 = (r3.a + point[0], r3.ca * point[1] - r3.sa * point[2],
-          r3.sa * point[1] + r3.ca * point[2])
-    case = ("R" if r1.rot else "T") + ("R" if rows[1].rot else "T")
-    zero_a = abs(r1.a) <= ZERO * L
-    zero_s, zero_c = abs(r1.sa) <= ZERO, abs(r1.ca) <= ZERO
-    if case == "RR":
-        if zero_a and zero_s:
-            return "joints 1 and 2 are R joints on one line (a1 = 0, sin alpha1 = 0)"
-        sub = "a0" if zero_a else ("s0" if zero_s else "full")
-    elif case == "TT":
-        if zero_s:
-            return "joints 1 and 2 translate along parallel lines (sin alpha1 = 0)"
-        sub = "full"
-    else:
-        sub = "c0" if zero_c else "full"
-    pos = Positioner(tuple(rows[:3]), tuple(float(x) for x in c3), case, sub, L,
-                     tuple(float(x) for x in span))
-    P = pos._pose(np.random.default_rng(0).normal(size=(8, 3)) * L)
-
-    def f(x):
-        return pos.residual(x, P)
-    degree = trig_degree(f, 8, 2) if r3.rot else poly_degree(f, 8, 4, L)
-    return dataclasses.replace(pos, degree=degree)
 
 
 def _span(machine: Machine, L: float) -> tuple:
@@ -301,13 +102,13 @@ def _analyse(machine: Machine, task: str) -> "ClosedForm | str":
             return "the wrist is not spherical (a4 = a5 = d5 = 0)"
         if abs(r4.sa) <= ZERO or abs(r5.sa) <= ZERO:
             return "singular everywhere: two wrist axes are parallel (sin alpha4 or sin alpha5 = 0)"
-        pos = _positioner(rows, (0.0, 0.0, r4.d), L, _span(machine, L))
+        pos = positioner(rows, (0.0, 0.0, r4.d), L, _span(machine, L))
         kind = "arm"
     elif task == "position":
         if n != 3:
             return "not three joints"
         tool = compiled(machine).frames[1]
-        pos = _positioner(rows, (0.0, 0.0, 0.0) if tool is None else tuple(tool[:3, 3]), L,
+        pos = positioner(rows, (0.0, 0.0, 0.0) if tool is None else tuple(tool[:3, 3]), L,
                           _span(machine, L))
         kind = "position"
     else:
@@ -344,12 +145,30 @@ def _rank_deficient(machine: Machine, rows, cols) -> bool:
     return bool((s[:, -1] <= 1e-9 * np.maximum(s[:, 0], 1e-300)).all())
 
 
+def _five_axis_constants(machine: Machine, rot: tuple) -> tuple:
+    """``(P0, P1, P2)`` of a five-axis machine with R joints a < b: the tool's
+    rotation is ``P0 Rz(θa) P1 Rz(θb) P2`` (base and tool included)."""
+    rows, n = machine.dh, machine.n
+    a, b = rot
+    base, tool = compiled(machine).frames
+
+    def product(P, ks):
+        for k in ks:
+            P = P @ rz(rows[k].theta) @ rx_matrix(rows[k].ca, rows[k].sa)
+        return P
+    P0 = product(np.eye(3) if base is None else base[:3, :3], range(a))
+    P1 = product(rx_matrix(rows[a].ca, rows[a].sa), range(a + 1, b))
+    P2 = product(rx_matrix(rows[b].ca, rows[b].sa), range(b + 1, n))
+    return P0, P1, P2 if tool is None else P2 @ tool[:3, :3]
+
+
 def _five_axis_check(machine: Machine, rot: tuple) -> "ClosedForm | str":
     """A five-axis machine whose three T joints are independent somewhere."""
     lin = [j for j in range(machine.n) if j not in rot]
     if _rank_deficient(machine, [0, 1, 2], lin):
         return "singular everywhere: the three T joints do not span space"
-    return ClosedForm("five-axis", "tool-axis", None, rot)
+    axes = tuple(map(tuple, (P.ravel() for P in _five_axis_constants(machine, rot))))
+    return ClosedForm("five-axis", "tool-axis", None, rot, axes=axes)
 
 
 def closed_form(machine: Machine, task: str = "pose") -> "ClosedForm | None":
@@ -503,29 +322,12 @@ def verified(machine: Machine, cf: ClosedForm, Tt: np.ndarray, tol_position: flo
     return Q, ok, free, res
 
 
-def five_axis_constants(machine: Machine, cf: ClosedForm) -> tuple:
-    """``(P0, P1, P2)`` of a five-axis machine with R joints a < b: the tool's
-    rotation is ``P0 Rz(θa) P1 Rz(θb) P2`` (base and tool included)."""
-    rows, n = machine.dh, machine.n
-    a, b = cf.rot
-    base, tool = compiled(machine).frames
-
-    def product(P, ks):
-        for k in ks:
-            P = P @ rz(rows[k].theta) @ rx_matrix(rows[k].ca, rows[k].sa)
-        return P
-    P0 = product(np.eye(3) if base is None else base[:3, :3], range(a))
-    P1 = product(rx_matrix(rows[a].ca, rows[a].sa), range(a + 1, b))
-    P2 = product(rx_matrix(rows[b].ca, rows[b].sa), range(b + 1, n))
-    return P0, P1, P2 if tool is None else P2 @ tool[:3, :3]
-
-
 def _five_axis(machine: Machine, cf: ClosedForm, Tt: np.ndarray, hint):
     """The five-axis solve: the R joints from the tool axis, then the T joints."""
     from ..toolpoint import tool_pose_jacobian
     rows, n = machine.dh, machine.n
     a, b = cf.rot
-    P0, P1, P2 = five_axis_constants(machine, cf)
+    P0, P1, P2 = (np.reshape(P, (3, 3)) for P in cf.axes)
     v = Tt[:, :3, 2] @ P0                                      # P0ᵀ z*
     ta, tb, ok, free = two_rotations(P1, v, P2[:, 2], sample=(
         0.0 if hint is None else hint[:, a]) + rows[a].theta)             # (N, 2)

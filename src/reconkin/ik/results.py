@@ -105,7 +105,7 @@ class IKSolutions(Tabular):
     q : ndarray, shape (k, n)
         The solutions (rad for R joints, length unit for T joints), sorted.
     branch : tuple of str, length k
-        A short distinct label per solution (:func:`reconkin.ik.branches.labels`).
+        A short distinct label per solution (:func:`reconkin.ik.labels.labels`).
     method : str
         ``"numeric"``: the solver from many starts (it may miss a solution).
     singular : str or None
