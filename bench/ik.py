@@ -1,7 +1,8 @@
 """Benchmark of reconkin.ik and reconkin.path: success rates, false successes, timings.
 
 Usage: ``python bench/ik.py [--targets 1000] [--batch 10000] [--path 1000]
-[--machines pa10-6c,...] [--backend auto] [--seeds K] [--all-solutions]``; prints a
+[--machines pa10-6c,...] [--backend auto] [--seeds K] [--all-solutions | --plans]``;
+``--plans`` times ``follow`` (global and greedy) on a ``--path`` path; prints a
 Markdown table (the one in docs/ik.md), then, when the Robotics Toolbox is installed, its
 ``ik_LM`` (C++) on the PA10 on the same targets. Timings are medians (single calls) or
 totals divided by the count (batch, path). ``--all-solutions`` measures
@@ -107,11 +108,28 @@ def found_rate(m, Q, r) -> float:
     return hits / len(Q)
 
 
+def kernel_time(m, task: str, Ts: np.ndarray, backend: str, repeats: int = 5) -> float:
+    """Median µs a pose of the closed form's candidates (the solve alone: every
+    branch, each checked by its forward kinematics), ``backend`` "c" or "numpy"."""
+    from reconkin.ik import closed_form
+    cf = closed_form.closed_form(m, task)
+    closed_form.verified(m, cf, Ts[:4], 1e-6, 1e-6, backend=backend)        # built here
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        closed_form.verified(m, cf, Ts, 1e-6, 1e-6, backend=backend)
+        times.append(time.perf_counter() - t)
+    return float(np.median(times)) / len(Ts) * 1e6
+
+
 def all_solutions(machines: list, targets: int, batch: int, backend: str) -> None:
-    """ikine_all (median a call) and ikine_all_batch (per pose) against one ik_LM."""
-    print("| machine | task | generating configuration found | mean solutions | "
-          "median µs / ikine_all | µs / pose, ikine_all_batch N |")
-    print("|---|---|---|---|---|---|")
+    """ikine_all (median a call), ikine_all_batch (per pose) and the closed form's
+    kernel (per pose, compiled and NumPy), against one ik_LM."""
+    print("| machine | task | method | generating configuration found | mean solutions | "
+          "median µs / ikine_all | µs / pose, ikine_all_batch N | µs / pose, closed-form "
+          "kernel (C / NumPy) |")
+    print("|---|---|---|---|---|---|---|---|")
+    kernels = []
     for name in machines:
         m = reconkin.load(name)
         task = TASKS.get(name, ("pose",))[0]
@@ -129,17 +147,53 @@ def all_solutions(machines: list, targets: int, batch: int, backend: str) -> Non
         t = time.perf_counter()
         r = ikine_all_batch(m, Ts, task=task, backend=backend)
         per_pose = (time.perf_counter() - t) / len(Ts)
-        print(f"| {name} | {task} | {found_rate(m, Q, r):.2%} of {len(Ts)} | "
+        kernel = "–"
+        if r.method == "closed-form":
+            c, p = kernel_time(m, task, Ts, "c"), kernel_time(m, task, Ts, "numpy")
+            kernels.append(c)
+            kernel = f"{c:.2f} / {p:.1f}"
+        print(f"| {name} | {task} | {r.method} | {found_rate(m, Q, r):.2%} of {len(Ts)} | "
               f"{r.count.mean():.2f} | {np.median(times) * 1e6:.0f} | "
-              f"{per_pose * 1e6:.0f} (N={len(Ts)}) |", flush=True)
+              f"{per_pose * 1e6:.0f} (N={len(Ts)}) | {kernel} |", flush=True)
     m = reconkin.load("pa10-6c")
     robot = rtb_pa10(m)
     if robot is None:
         print("\n(roboticstoolbox not installed: no ik_LM in this run)")
         return
     times = [rtb_solve(robot, m, T)[0] for T in m.fkine_batch(random_q(m, targets, 1))]
+    lm = float(np.median(times)) * 1e6
     print(f"\nOne roboticstoolbox ik_LM (C++) solve of the PA10 from q0 = 0 in the same "
-          f"run: median {np.median(times) * 1e6:.0f} µs")
+          f"run: median {lm:.0f} µs; 1/60 of it: {lm / 60:.2f} µs"
+          + (f"; the compiled closed-form kernel: {min(kernels):.2f}–{max(kernels):.2f} µs "
+             f"a pose" if kernels else ""))
+
+
+def plans(machines: list, poses: int, repeats: int = 5) -> None:
+    """follow on a path of ``poses`` poses (a joint-space line between two random
+    configurations, within the limits): the global plan and the greedy one, median
+    ms of ``repeats`` runs, and what each reports."""
+    print("| machine | task | nodes | global plan (ms) | greedy (ms) | events, global | "
+          "events, greedy |")
+    print("|---|---|---|---|---|---|---|")
+    for name in machines:
+        m = reconkin.load(name)
+        task = TASKS.get(name, ("pose",))[0]
+        Q = np.linspace(random_q(m, 1, 4)[0], random_q(m, 1, 5)[0], poses) * 0.5
+        Tp = m.fkine_batch(Q)
+        follow(m, Tp[:5], task=task)                  # kernels and seed table built here
+        out = {}
+        for plan in ("global", "greedy"):
+            times = []
+            for _ in range(repeats):
+                t = time.perf_counter()
+                r = follow(m, Tp, task=task, plan=plan)
+                times.append(time.perf_counter() - t)
+            out[plan] = (float(np.median(times)) * 1e3, len(r.events))
+        from reconkin.ik import closed_form
+        kind = "closed form" if closed_form.closed_form(m, task) else "tracked"
+        print(f"| {name} | {task} | {kind} | {out['global'][0]:.0f} | "
+              f"{out['greedy'][0]:.0f} | {out['global'][1]} | {out['greedy'][1]} |",
+              flush=True)
 
 
 def main() -> None:
@@ -153,7 +207,12 @@ def main() -> None:
                    help="size of the seed table (default reconkin.ik.DEFAULT_SEEDS; 0: none)")
     p.add_argument("--all-solutions", action="store_true",
                    help="measure ikine_all and ikine_all_batch instead")
+    p.add_argument("--plans", action="store_true",
+                   help="measure follow's global and greedy plans on a --path path instead")
     a = p.parse_args()
+    if a.plans:
+        plans(a.machines.split(","), a.path)
+        return
     if a.all_solutions:
         all_solutions(a.machines.split(","), a.targets, a.batch, a.backend)
         return

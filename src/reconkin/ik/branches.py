@@ -45,7 +45,7 @@ import numpy as np
 from ..errors import MachineError
 from ..model import MachineModel as Machine
 from ..options import BACKENDS, check_option
-from ..tasks import check_task, task_error_batch, task_of, task_rows
+from ..tasks import check_task, select_rows, task_error_batch, task_of, task_rows
 from ..toolpoint import tool_pose_jacobian
 from . import closed_compiled, closed_form, seeds as _seeds
 from .constants import DEFAULT_MAX_ITERATIONS
@@ -261,7 +261,11 @@ def _verified(machine, solver, q, rows, S, Trows, t, within_limits, tol_p, tol_a
     deduplicated, within the limits, sorted; all targets at once."""
     ctx, limited = context(solver), context(machine)
     N = len(q) // S
-    F, J = tool_pose_jacobian(solver, q[rows], t.name, "reference")
+    if checked and _batch_backend(ctx, "auto") == "c":      # the compiled solver's
+        F, J = ctx.compiled.pose_jacobian(q[rows])           # (tool point, world)
+        J = select_rows(J, t.name, "base", F[:, :3, :3])
+    else:
+        F, J = tool_pose_jacobian(solver, q[rows], t.name, "reference")
     if not checked:
         good = _within(task_error_batch(F, Trows, t.name), tol_p, tol_angle)
         rows, J = rows[good], J[good]
