@@ -215,3 +215,12 @@ def test_ik_all_lists_every_solution(capsys):
     status, out, err = run(capsys, "ik", "pa10-6c", "--pose", "0,0,900,0,0,0", "--all",
                            "--q0", "0,0,0,0,0,0")
     assert status == 2 and out == "" and err.count("\n") == 1 and "--all" in err
+    for label, q in zip(labels, Q):                  # --branch: that configuration
+        status, out, _ = run(capsys, "ik", "puma560", f"--pose={pose}", "--branch", label,
+                             "--json")
+        assert status == 0 and np.abs(np.array(json.loads(out)["q"]) - q).max() < 1e-9
+    status, out, _ = run(capsys, "ik", "puma560", f"--pose={pose}", "--branch", "XYZ")
+    assert status == 1 and "no solution of branch 'XYZ'" in out and labels[0] in out
+    status, out, err = run(capsys, "ik", "puma560", f"--pose={pose}", "--branch", "RUN",
+                           "--q0", "0,0,0,0,0,0")
+    assert status == 2 and out == "" and "--q0 and --branch" in err

@@ -2,8 +2,9 @@
 
 Exit status 0 when the target is reached (within the tolerances and the joint
 limits), 1 when it is not (the best joint values found are printed), 2 for bad
-input. With ``--all``, every solution found (:func:`reconkin.ik.ikine_all`, its
-configuration label first); exit status 1 when there is none.
+input. With ``--all``, every solution (:func:`reconkin.ik.ikine_all`, its
+configuration label first); exit status 1 when there is none. ``--branch LABEL``:
+the solution of that label.
 """
 
 from __future__ import annotations
@@ -37,9 +38,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--degrees", action="store_true",
                         help="angles of --pose and R values of --q0 and of the output in "
                              "degrees")
+    parser.add_argument("--branch", default=None, metavar="LABEL",
+                        help="the solution of this configuration label (e.g. RUN, A+; "
+                             "--all lists them); exit 1 when the pose has none")
     parser.add_argument("--all", action="store_true",
-                        help="every solution found, each with its configuration label "
-                             "(numeric: it may miss one)")
+                        help="every solution, each with its configuration label (exact "
+                             "where there is a closed form; numeric: it may miss one)")
     parser.add_argument("--json", action="store_true", help="print JSON")
 
 
@@ -60,10 +64,21 @@ def run(args: argparse.Namespace) -> int:
     m = io.load(args.machine)
     T = parse_pose(args.pose, args.task, args.degrees)
     if args.all:
-        if args.q0 is not None:
-            raise MachineError("--all lists every solution: it takes no --q0")
+        if args.q0 is not None or args.branch is not None:
+            raise MachineError("--all lists every solution: it takes no --q0 or --branch")
         return _run_all(m, T, args)
-    q0 = parse_q(args.q0, m, args.degrees, option="--q0") if args.q0 is not None else None
+    if args.branch is not None:
+        if args.q0 is not None:
+            raise MachineError("--q0 and --branch: give one start, not both")
+        sols = ikine_all(m, T, task=args.task)
+        if args.branch not in sols.branch:
+            known = ", ".join(sols.branch) or "none"
+            print(f"{one_line(m.name)}: NOT reached: no solution of branch "
+                  f"{one_line(args.branch, 40)!r} ({args.task}; the pose has: {known})")
+            return 1
+        q0 = sols.q[sols.branch.index(args.branch)]
+    else:
+        q0 = parse_q(args.q0, m, args.degrees, option="--q0") if args.q0 is not None else None
     sol = ikine(m, T, q0=q0, task=args.task)
     rot = np.array([j.is_rotational for j in m.joints])
     shown = np.where(rot & args.degrees, np.degrees(sol.q), sol.q)
@@ -77,8 +92,10 @@ def run(args: argparse.Namespace) -> int:
                     "length_unit": m.length_unit})
     else:
         values = ", ".join(f"{x + 0.0:.10g}" for x in shown)
+        how = ("closed form" if sol.reason == "closed form"
+               else f"{sol.iterations} iterations")
         print(f"{one_line(m.name)}: {'reached' if sol.success else 'NOT reached'} "
-              f"({args.task}, {sol.iterations} iterations)")
+              f"({args.task}, {how})" + (f", branch {args.branch}" if args.branch else ""))
         print(f"q = [{values}]" + (" (R joints in degrees)" if args.degrees else ""))
         print(f"residual: position {sol.residual.position:.3g} "
               f"{one_line(m.length_unit)}, angle {sol.residual.angle:.3g} rad")
