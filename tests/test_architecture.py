@@ -71,7 +71,8 @@ OUTSIDE_NAMES: dict[str, str] = {
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("data", ("model", "joint_types", "values", "options", "errors", "version",
               "support",               # helpers that know no machine
-              "symbolic.opcount", "symbolic.markdown_html")),
+              "symbolic.opcount", "symbolic.markdown_html",
+              "machining.cl")),                 # cutter-location data: no machine
     ("equations", ("kinematics", "algebra", "frames", "tasks", "native.cemit")),
     ("kernels: the equations of a machine, compiled, and its compiled state", (
         "transforms", "jacobian", "poses", "symbolic.simplify", "symbolic.pointwise",
@@ -85,9 +86,11 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("the machine: the data with the algorithms as methods", ("machine", "api")),
     ("studies: machines made from structures", (
         "gkm", "catalogue.analysis", "catalogue.structures", "select.evaluation",
-        "select.criteria", "select.ranking")),
+        "select.criteria", "select.ranking",
+        "machining.machine_tool")),             # a machine tool as a DH machine
     ("I/O", ("io", "interop", "gkm.geometry_file",
              "catalogue", "select",           # stores, and sweeps run in child processes
+             "machining",
              "symbolic", "symbolic.complexity", "symbolic.complexity_pass",
              "symbolic.complexity_report", "symbolic.passes",
              "")),                            # the package's names
