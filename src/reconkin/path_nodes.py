@@ -250,9 +250,9 @@ def closed_nodes(machine: Machine, cf, poses: np.ndarray, task: str, q0, options
     order = np.argsort(dist, axis=1, kind="stable")[:, :MAX_NODES]
     Q = np.take_along_axis(Q, order[..., None], axis=1)
     ok = np.take_along_axis(ok, order, axis=1)
-    lost = np.flatnonzero(~ok.any(axis=1))             # the solver's best attempts
-    if len(lost):
-        best = ikine_batch(machine, poses[lost], task=task, wrap=False,
+    lost = np.flatnonzero(~ok.any(axis=1))     # not reached: the solver's best attempts
+    if len(lost):                              # from zeros (no seed table is made)
+        best = ikine_batch(machine, poses[lost], task=task, wrap=False, seeds=0,
                            **dict(options, restarts=0)).q
         misses.update(zip(lost.tolist(), best))
     return np.where(ok[..., None], Q, np.nan), ok
