@@ -72,7 +72,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("data", ("model", "joint_types", "values", "options", "errors", "version",
               "support",               # helpers that know no machine
               "symbolic.opcount", "symbolic.markdown_html",
-              "machining.cl")),                 # cutter-location data: no machine
+              "machining.cl", "machining.gcode")),   # CL data, G-code: no machine
     ("equations", ("kinematics", "algebra", "frames", "tasks", "native.cemit")),
     ("kernels: the equations of a machine, compiled, and its compiled state", (
         "transforms", "jacobian", "poses", "symbolic.simplify", "symbolic.pointwise",
