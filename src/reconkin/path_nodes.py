@@ -241,11 +241,12 @@ def closed_nodes(machine: Machine, cf, poses: np.ndarray, task: str, q0, options
         Q, ok = _free_samples(machine, cf, poses, Q, ok, free, tol)
     centre = np.zeros(n) if q0 is None else q0
     Q, ok = _compact(Q, ok)
+    d = Q[:, :, None] - Q[:, None]                                 # repeats, before the
+    d = np.where(rot, np.abs(np.mod(d + np.pi, 2 * np.pi) - np.pi), np.abs(d))  # wraps
+    same = (d / scale < SAME_TOL).all(axis=3) & ok[:, :, None] & ok[:, None]
+    ok &= ~np.tril(same, -1).any(axis=2)
     Q, ok = _place(Q, ok, lo, hi, rot, centre, 1e-9 * scale)
     Q, ok = _compact(Q, ok)
-    d = np.abs(Q[:, :, None] - Q[:, None]) / scale                 # repeats
-    same = (d < SAME_TOL).all(axis=3) & ok[:, :, None] & ok[:, None]
-    ok &= ~np.tril(same, -1).any(axis=2)
     dist = np.where(ok, (np.abs(Q - centre) / scale).sum(axis=2), np.inf)
     order = np.argsort(dist, axis=1, kind="stable")[:, :MAX_NODES]
     Q = np.take_along_axis(Q, order[..., None], axis=1)

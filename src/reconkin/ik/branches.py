@@ -55,7 +55,8 @@ from .results import IKSolutions, IKSolutionsBatch
 from .solver import _attempts, _batch_backend, _tolerance, context
 from .targets import _positive, check_targets
 
-__all__ = ["ikine_all", "ikine_all_batch", "nearest_closed", "DEFAULT_STARTS"]
+__all__ = ["ikine_all", "ikine_all_batch", "nearest_closed", "nearest_batch",
+           "DEFAULT_STARTS"]
 
 #: Start values per target (half the nearest seeds, half spread ones).
 DEFAULT_STARTS = 96
@@ -251,6 +252,28 @@ def nearest_closed(machine: Machine, cf, T: np.ndarray, q0, task: str,
     centre = np.zeros(machine.n) if q0 is None else np.asarray(q0, dtype=float)
     best = int(np.argmin((np.abs(Qi - centre) / ctx.col_scale).sum(axis=1)))
     return Qi[best], (float(r[best, 0]), float(r[best, 1]))
+
+
+def nearest_batch(machine: Machine, cf, Tt: np.ndarray, guess: np.ndarray,
+                  tol_position: float | None = None, tol_angle: float = 1e-6
+                  ) -> np.ndarray:
+    """For each target of ``Tt`` (N, 4, 4), its closed-form solution within the limits
+    nearest to ``guess`` (N, n) (summed scaled distance; each R joint at its value
+    ``q + 2πk`` nearest to the guess): (N, n), NaN rows where there is none."""
+    solver = _without_limits(machine)
+    ctx, limited = context(solver), context(machine)
+    Q, ok = closed_form.verified(machine, cf, Tt, _tolerance(ctx, tol_position),
+                                 tol_angle)[:2]
+    g = np.asarray(guess, dtype=float)[:, None]
+    rot = ctx.rot
+    Q = np.where(rot, Q + _TWO_PI * np.round((g - Q) / _TWO_PI), Q)
+    slack = LIMIT_SLACK * ctx.col_scale
+    ok &= ((Q >= limited.lo - slack) & (Q <= limited.hi + slack)).all(axis=2)
+    d = np.where(ok, (np.abs(Q - g) / ctx.col_scale).sum(axis=2), np.inf)
+    best = np.argmin(d, axis=1)
+    out = np.clip(Q[np.arange(len(Q)), best], limited.lo, limited.hi)
+    out[~ok.any(axis=1)] = np.nan
+    return out
 
 
 def _verified(machine, solver, q, rows, S, Trows, t, within_limits, tol_p, tol_angle,

@@ -47,13 +47,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..compiled_state import compiled
+from ..errors import MachineError
 from ..model import MachineModel as Machine
 from ..options import check_option
 from ..tasks import check_task
 from .positioner import ZERO, Positioner, positioner
 from .subproblems import rx_matrix, rz, two_rotations
 
-__all__ = ["ClosedForm", "Positioner", "closed_form", "why_not", "solve", "verified"]
+__all__ = ["ClosedForm", "Positioner", "closed_form", "why_not", "solve", "verified",
+           "held"]
 
 
 
@@ -291,6 +293,19 @@ def solve(machine: Machine, cf: ClosedForm, Tt: np.ndarray,
             (free & ok3).any(axis=1) | free3)
 
 
+def held(machine: Machine, cf: ClosedForm, Tt: np.ndarray, hold: np.ndarray
+         ) -> np.ndarray:
+    """A five-axis machine's joint values (N, n) for the targets ``Tt`` with its first
+    rotary axis held at ``hold`` (N,): the second rotary axis brings the tool axis
+    as near to the target's as that allows (exact when it can), the linear axes
+    place the tool point exactly — what a post-processor does near the pole, where
+    the held axis is nearly free. NaN rows where the linear axes cannot."""
+    if cf.kind != "five-axis":
+        raise MachineError("held: only a five-axis machine in the tool-axis task")
+    Q, ok, _ = _five_axis(machine, cf, np.asarray(Tt, dtype=float), None, hold)
+    return np.where(ok[:, :1], Q[:, 0], np.nan)
+
+
 def verified(machine: Machine, cf: ClosedForm, Tt: np.ndarray, tol_position: float,
              tol_angle: float, hint: "np.ndarray | None" = None, backend: str = "auto"
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -322,7 +337,7 @@ def verified(machine: Machine, cf: ClosedForm, Tt: np.ndarray, tol_position: flo
     return Q, ok, free, res
 
 
-def _five_axis(machine: Machine, cf: ClosedForm, Tt: np.ndarray, hint):
+def _five_axis(machine: Machine, cf: ClosedForm, Tt: np.ndarray, hint, hold=None):
     """The five-axis solve: the R joints from the tool axis, then the T joints."""
     from ..toolpoint import tool_pose_jacobian
     rows, n = machine.dh, machine.n
@@ -330,7 +345,8 @@ def _five_axis(machine: Machine, cf: ClosedForm, Tt: np.ndarray, hint):
     P0, P1, P2 = (np.reshape(P, (3, 3)) for P in cf.axes)
     v = Tt[:, :3, 2] @ P0                                      # P0ᵀ z*
     ta, tb, ok, free = two_rotations(P1, v, P2[:, 2], sample=(
-        0.0 if hint is None else hint[:, a]) + rows[a].theta)             # (N, 2)
+        0.0 if hint is None else hint[:, a]) + rows[a].theta,
+        fixed=None if hold is None else np.asarray(hold) + rows[a].theta)  # (N, 2)
     N = len(Tt)
     Q = np.zeros((N, 2, n))
     Q[..., a], Q[..., b] = ta - rows[a].theta, tb - rows[b].theta

@@ -92,7 +92,7 @@ def cos_sin(A: np.ndarray, B: np.ndarray, C: np.ndarray, *,
 
 
 def two_rotations(P1: np.ndarray, v: np.ndarray, u: np.ndarray, *, tol: float = 1e-9,
-                  sample: "np.ndarray | None" = None
+                  sample: "np.ndarray | None" = None, fixed: "np.ndarray | None" = None
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """θa, θb with ``P1ᵀ Rz(−θa) v = Rz(θb) u`` (Paden–Kahan subproblem 2).
 
@@ -107,6 +107,10 @@ def two_rotations(P1: np.ndarray, v: np.ndarray, u: np.ndarray, *, tol: float = 
     free : ndarray of bool, shape (...)
         θa is free (``v`` on the first axis and ``u`` on ``P1 z``: the pole); the
         sample returned is then θa = ``sample`` (shape (...), default 0).
+
+    With ``fixed`` (shape (...)), θa is that value and θb the one that brings ``u``
+    nearest to ``v`` (the first solution; the second not ok): exact when ``v`` can
+    be reached with that θa, else the least angle between them.
     """
     e = P1[:, 2]
     u = np.broadcast_to(u, v.shape)
@@ -116,6 +120,10 @@ def two_rotations(P1: np.ndarray, v: np.ndarray, u: np.ndarray, *, tol: float = 
     ta, ok, free = cos_sin(A, B, C, tol=tol)
     if sample is not None:
         ta = np.where(free[..., None], np.asarray(sample)[..., None], ta)
+    if fixed is not None:
+        ta = np.broadcast_to(np.asarray(fixed, dtype=float)[..., None], ta.shape).copy()
+        ok = np.zeros(ta.shape, dtype=bool)
+        ok[..., 0] = True
     c, s = np.cos(ta), np.sin(ta)
     vx, vy, vz = v[..., 0, None], v[..., 1, None], v[..., 2, None]
     x = np.stack([c * vx + s * vy, c * vy - s * vx, np.broadcast_to(vz, c.shape)], -1)
