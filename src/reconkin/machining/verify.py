@@ -1,0 +1,163 @@
+"""A program checked against its cutter-location data: :func:`verify`.
+
+The axes move linearly between the blocks of the program (a controller without
+tool-centre-point control, as :func:`reconkin.machining.post.post` assumes); each
+block is sampled at ``samples`` points, the tool tip and axis computed by the
+machine's forward kinematics, and compared with the CL polyline: the tip's distance
+from the nearest of its segments (searched near the segment of the block before:
+the program follows the CL data in order) and the tool axis's angle from the CL
+axis at the same place. Also per block: axis values beyond the limits, and, where
+``max_velocity`` is given, each axis's speed from the block's time (``G93``: 1 / F;
+``G94``: the tip's path over F).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import MachineError
+from ..model import MachineModel as Machine
+from .gcode import Program
+
+__all__ = ["verify", "VerifyResult", "SAMPLES", "WINDOW"]
+
+#: Points sampled along each block (its end included).
+SAMPLES = 8
+#: CL segments searched beyond the one of the block before.
+WINDOW = 64
+
+
+@dataclass(frozen=True)
+class VerifyResult:
+    """Per block (M,): ``distance`` (mm) and ``angle`` (rad), the largest of its
+    samples; ``end_distance`` and ``end_angle`` at its end; ``outside`` (an axis
+    beyond its limits: the axis words); ``speed`` (M, n), axis speeds (mm/min,
+    rad/min for rotary axes; NaN for G0); ``summary``."""
+
+    distance: np.ndarray
+    angle: np.ndarray
+    end_distance: np.ndarray
+    end_angle: np.ndarray
+    outside: list
+    speed: np.ndarray
+    summary: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        """Nothing over the tolerances, no axis beyond a limit or its speed."""
+        return bool(self.summary.get("ok", False))
+
+
+def verify(machine: Machine, program: Program, points, axes, *,
+           tolerance: float = 0.01, angle_tolerance: float = math.radians(0.5),
+           names: "Sequence[str] | None" = None, max_velocity=None,
+           samples: int = SAMPLES) -> VerifyResult:
+    """Check ``program`` (:func:`reconkin.machining.gcode.read_program`) on ``machine``
+    against the CL ``points`` and ``axes`` (N, 3) (module docstring)."""
+    from .post import _points, axis_words, tool_axis_sign
+    P, A = _points(points, axes)
+    if not len(program.q):
+        raise MachineError("the program has no motion block")
+    names = tuple(names or axis_words(machine))
+    Q = program.q
+    M, n = Q.shape
+    t = (np.arange(1, samples + 1) / samples)[None, :, None]
+    prev = np.vstack([Q[:1], Q[:-1]])
+    Qs = prev[:, None] + (Q - prev)[:, None] * t                 # (M, S, n)
+    F = machine.fkine_batch(Qs.reshape(-1, n), backend="reference").reshape(M, samples, 4, 4)
+    tip = F[..., :3, 3]
+    zax = F[..., :3, 2] * tool_axis_sign(machine)
+    seg = _segments(P, tip[:, -1])
+    dist, ang = _compare(P, A, tip, zax, seg)
+    lo, hi = machine.limits[:, 0], machine.limits[:, 1]
+    slack = 1e-9 * np.maximum(1.0, np.abs(Q))
+    outside = [[names[j] for j in np.flatnonzero((q < lo - s) | (q > hi + s))]
+               for q, s in zip(Q, slack)]
+    speed = _speeds(program, tip, Q)
+    over_v = np.zeros(M, dtype=bool)
+    if max_velocity is not None:
+        vmax = np.asarray(max_velocity, dtype=float).reshape(n)
+        over_v = np.nan_to_num(speed) > vmax * (1 + 1e-6)
+        over_v = over_v.any(axis=1)
+    bad_d, bad_a = dist > tolerance, ang > angle_tolerance
+    summary = {"blocks": M, "cl_points": len(P), "max_distance_mm": float(dist.max()),
+               "max_angle_rad": float(ang.max()),
+               "max_end_distance_mm": float(dist[:, -1].max()),
+               "blocks_over_tolerance": int((bad_d | bad_a).sum()),
+               "blocks_outside_limits": int(sum(bool(o) for o in outside)),
+               "blocks_over_speed": int(over_v.sum()),
+               "worst_block": int(np.argmax(dist.max(axis=1))),
+               "ok": not (bad_d.any() or bad_a.any() or any(outside) or over_v.any())}
+    return VerifyResult(dist.max(axis=1), ang.max(axis=1), dist[:, -1], ang[:, -1], outside,
+                        speed, summary)
+
+
+def _segments(P: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """For each block end (M, 3), the CL segment nearest to it, searched from the
+    segment of the block before up to :data:`WINDOW` segments on (in order)."""
+    S = max(len(P) - 1, 1)
+    a, b = P[:-1] if len(P) > 1 else P, P[1:] if len(P) > 1 else P
+    out = np.zeros(len(ends), dtype=int)
+    j = 0
+    for k, e in enumerate(ends):
+        lo, hi = max(j - 1, 0), min(j + WINDOW, S)
+        d = _point_segment(e[None], a[lo:hi], b[lo:hi])[0]
+        j = lo + int(np.argmin(d))
+        out[k] = j
+    return out
+
+
+def _point_segment(x: np.ndarray, a: np.ndarray, b: np.ndarray, u_out: bool = False):
+    """Distances (X, K) of the points ``x`` (X, 3) from the segments a→b (K, 3)
+    (and, with ``u_out``, the parameters of the nearest points)."""
+    ab = b - a
+    L2 = (ab * ab).sum(-1)
+    u = np.clip(((x[:, None] - a) * ab).sum(-1) / np.where(L2 > 0, L2, 1.0), 0, 1)
+    d = np.linalg.norm(x[:, None] - (a + u[..., None] * ab), axis=-1)
+    return (d, u) if u_out else (d,)
+
+
+def _compare(P, A, tip, zax, seg):
+    """Per block and sample: the tip's distance from the CL segments near the block
+    and the tool axis's angle from the CL axis there."""
+    M, S, _ = tip.shape
+    if len(P) == 1:
+        d = np.linalg.norm(tip - P[0], axis=-1)
+        return d, np.arccos(np.clip((zax * A[0]).sum(-1), -1, 1))
+    first = np.concatenate([[seg[0]], seg[:-1]])
+    start = np.maximum(np.minimum(first, seg) - 1, 0)
+    width = int(min(np.max(np.abs(seg - first)) + 3, WINDOW + 3))
+    idx = np.minimum(start[:, None] + np.arange(width), len(P) - 2)      # (M, W)
+    a, b = P[idx], P[idx + 1]                                    # (M, W, 3)
+    ab = b - a
+    L2 = (ab * ab).sum(-1)
+    rel = tip[:, :, None] - a[:, None]                           # (M, S, W, 3)
+    u = np.clip((rel * ab[:, None]).sum(-1) / np.where(L2 > 0, L2, 1.0)[:, None], 0, 1)
+    d = np.linalg.norm(rel - u[..., None] * ab[:, None], axis=-1)
+    best = np.argmin(d, axis=2)                                  # (M, S)
+    dist = np.take_along_axis(d, best[..., None], axis=2)[..., 0]
+    ub = np.take_along_axis(u, best[..., None], axis=2)[..., 0]
+    j = np.take_along_axis(idx, best, axis=1)
+    w = A[j] * (1 - ub[..., None]) + A[j + 1] * ub[..., None]
+    w /= np.linalg.norm(w, axis=-1, keepdims=True)
+    ang = np.arccos(np.clip((zax * w).sum(-1), -1, 1))
+    return dist, ang
+
+
+def _speeds(program: Program, tip: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """Axis speeds (M, n) per unit of time of each block (NaN for G0 and block 0)."""
+    M = len(Q)
+    dq = np.abs(np.diff(np.vstack([Q[:1], Q]), axis=0))
+    prev = np.vstack([tip[:1, -1], tip[:-1, -1]])
+    path = np.linalg.norm(np.diff(np.concatenate([prev[:, None], tip], axis=1), axis=1),
+                          axis=-1).sum(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        time = np.where(program.inverse, 1.0 / program.feed, path / program.feed)
+        speed = dq / time[:, None]
+    g0 = np.array([m == "G0" for m in program.motion])
+    speed[g0 | (np.arange(M) == 0)] = np.nan
+    return speed
