@@ -40,11 +40,15 @@ def _failing_compiler(tmp_path) -> dict:
 
 
 def _warning(err: str, *parts: str) -> None:
-    """``err`` is one warning line that names each of ``parts``."""
-    assert err.count("\n") == 1 and err.startswith("reconkin: no compiled solver"), err
+    """``err`` is one warning line of the solver that names each of ``parts`` (and,
+    for a machine with a closed form, one of the closed form's library)."""
+    lines = err.splitlines()
+    solver = [x for x in lines if x.startswith("reconkin: no compiled solver")]
+    closed = [x for x in lines if x.startswith("reconkin: no compiled closed form")]
+    assert len(solver) == 1 and len(closed) <= 1 and len(lines) == 1 + len(closed), err
     assert "Traceback" not in err
     for part in parts:
-        assert part in err, err
+        assert part in solver[0], err
 
 
 def test_ik_with_a_failing_compiler_solves_in_python(tmp_path):
@@ -124,4 +128,6 @@ def test_select_says_in_its_own_process_that_python_solves(tmp_path):
     assert len(said) == 1 and "failed with status 1" in said[0], run.stderr
     assert run.stdout.split() == ["2", "0"]
     builds = [line for line in calls.read_text().splitlines() if "--version" not in line]
-    assert len(builds) == 1, builds            # tried once, here, not again in the worker
+    # each library tried once, here, not again in the worker: the solver's and the
+    # closed form's
+    assert len(builds) == len(set(builds)) == 2, builds
