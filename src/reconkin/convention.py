@@ -103,7 +103,7 @@ def standard_equivalent(rows: Sequence[Joint], base: "Placement | None" = None,
         joints.append(Joint(row.type, theta=row.theta, d=row.d,
                             a=nxt.a if nxt is not None else 0,
                             alpha=nxt.alpha if nxt is not None else 0,
-                            angle_unit=row.angle_unit, qlim=row.qlim))
+                            angle_unit=row.angle_unit, qlim=row.qlim, name=row.name))
     first = rows[0]
     return tuple(joints), _compose(base, _link(first.a, first.alpha, angle_unit),
                                    angle_unit)
@@ -137,7 +137,8 @@ def to_convention(machine: Machine, convention: str) -> Machine:
     std = machine.joints
     rows = tuple(Joint(j.type, theta=j.theta, d=j.d,
                        a=std[i - 1].a if i else 0, alpha=std[i - 1].alpha if i else 0,
-                       angle_unit=j.angle_unit, qlim=j.qlim) for i, j in enumerate(std))
+                       angle_unit=j.angle_unit, qlim=j.qlim, name=j.name)
+                 for i, j in enumerate(std))
     last = std[-1]
     tool = _compose(_link(last.a, last.alpha, machine.angle_unit), machine.tool,
                     machine.angle_unit)

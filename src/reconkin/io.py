@@ -2,7 +2,8 @@
 
 A file names the machine, its source, its units, and one ``[[joints]]`` table per
 joint with the keys ``type``, ``theta``, ``d``, ``a``, ``alpha`` and optionally
-``qlim = [lo, hi]``; optional ``[base]`` and ``[tool]`` tables hold ``xyz`` and
+``qlim = [lo, hi]`` and ``name = "C"`` (the axis name every output uses; see
+:attr:`reconkin.model.Joint.name`); optional ``[base]`` and ``[tool]`` tables hold ``xyz`` and
 ``rpy`` (see :class:`reconkin.model.Placement`). Every error names the file, the
 line where it can be found, and the key or joint.
 
@@ -32,7 +33,8 @@ from .joint_types import joint_type
 from .machine import Machine
 from .support.toml_text import toml_list, toml_value
 from .model import (ANGLE_UNITS, CONVENTIONS, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH, Joint,
-                    Placement, finite_number, number_list, check_qlim, short_repr)
+                    Placement, finite_number, joint_name_problem, number_list, check_qlim,
+                    short_repr)
 
 __all__ = ["load", "loads", "save", "dumps", "builtin_names", "builtin_path",
            "MAX_FILE_BYTES", "read_text", "StructureName", "is_structure_code"]
@@ -44,7 +46,7 @@ _TOP_REQUIRED = ("name", "length_unit", "angle_unit", "joints")
 _TOP_KEYS = ("name", "source", "length_unit", "angle_unit", "convention", "base", "tool",
              "joints")
 _JOINT_KEYS = ("type", "theta", "d", "a", "alpha")
-_JOINT_OPTIONAL = ("qlim",)
+_JOINT_OPTIONAL = ("qlim", "name")
 _PLACEMENT_KEYS = ("xyz", "rpy")
 
 
@@ -293,6 +295,9 @@ def loads(text: str, origin: str = "<string>") -> Machine:
         raise fail("'name' must be a non-empty string", key="name")
     joints = [_joint(row, i, data["angle_unit"], fail, data["length_unit"])
               for i, row in enumerate(rows, 1)]
+    problem = joint_name_problem([j.name for j in joints])
+    if problem is not None:
+        raise fail(problem[1], problem[0], "name")
     base, tool = (parse_placement(data[key], key, fail, data["length_unit"],
                              data["angle_unit"]) if key in data else None
                   for key in ("base", "tool"))
@@ -357,8 +362,10 @@ def _joint(row: dict, i: int, angle_unit: str, fail, length_unit: str = "") -> J
             qlim = check_qlim(row["qlim"], row["type"], angle_unit, length_unit)
         except MachineError as exc:
             raise fail(str(exc), i, "qlim") from None
+    if row.get("name") == "":
+        raise fail(f"'name' is empty: leave it out for the default name q{i}", i, "name")
     return Joint(row["type"], row["theta"], row["d"], row["a"], row["alpha"], angle_unit,
-                 qlim=qlim)
+                 qlim=qlim, name=row.get("name", ""))
 
 
 def placement_lines(base: Placement | None, tool: Placement | None) -> list[str]:
@@ -394,6 +401,8 @@ def dumps(machine: Machine) -> str:
         lines += [f"{key} = {toml_value(getattr(joint, key))}" for key in _JOINT_KEYS]
         if joint.qlim is not None:
             lines.append(f"qlim = {toml_list(joint.qlim)}")
+        if joint.name:
+            lines.append(f"name = {toml_value(joint.name)}")
     return "\n".join(lines) + "\n"
 
 

@@ -20,6 +20,7 @@ rotational joint (type ``"R"``), ``d_i = q_i + d_table`` for a translational joi
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from typing import NamedTuple, Sequence
 
@@ -32,7 +33,7 @@ from .options import FRAMES, METHODS, short_repr
 from .values import (MAX_ANGLE, MAX_LENGTH, check_qlim, check_text, finite_number,
                      number_list, real_numbers, reduced_radians)
 
-__all__ = ["Joint", "MachineModel", "Placement", "ModifiedTable", "DHRow", "JOINT_TYPES",
+__all__ = ["Joint", "MachineModel", "joint_name_problem", "Placement", "ModifiedTable", "DHRow", "JOINT_TYPES",
            "ANGLE_UNITS", "CONVENTIONS", "METHODS", "FRAMES",
            "MAX_JOINTS", "MAX_LENGTH", "MAX_ANGLE", "check_text", "short_repr",
            "real_numbers", "reduced_radians"]
@@ -80,6 +81,13 @@ class Joint:
         joint, the machine's length unit for a T joint; ``lo <= hi``, finite. None
         (the default): no limits. Stored as written, so that a file saves back
         exactly; :attr:`MachineModel.limits` gives them in the library's units.
+    name : str, optional
+        The axis name that every output uses for the joint (``"C"``, ``"X"``): 1 to
+        16 characters, a letter then letters, digits or underscores (as a G-code
+        word). Empty (the default): the joint is ``q{i}``, i its place in the
+        machine. The rules that involve the other joints (unique ignoring case,
+        never another joint's default name) are checked by :class:`MachineModel`
+        (:func:`joint_name_problem`).
 
     Examples
     --------
@@ -95,6 +103,7 @@ class Joint:
     alpha: float = 0.0
     angle_unit: str = "rad"
     qlim: "tuple[float, float] | None" = None
+    name: str = ""
 
     def __post_init__(self) -> None:
         joint_type(self.type)
@@ -321,6 +330,13 @@ class MachineModel(Tabular):
                 raise MachineError(
                     f"joint {i}: angle unit {joint.angle_unit!r} differs from the machine's "
                     f"{self.angle_unit!r}")
+        problem = joint_name_problem([j.name for j in self.joints])
+        if problem is not None:
+            raise MachineError(f"joint {problem[0]}: {problem[1]}")
+        if self.modified is not None and ([j.name for j in self.modified.joints]
+                                          != [j.name for j in self.joints]):
+            raise MachineError("machine 'modified': the names of its table's rows differ "
+                               "from those of the joints")
         object.__setattr__(self, "dh", tuple(DHRow.of(j) for j in self.joints))
 
     # --- display ----------------------------------------------------------------
@@ -344,6 +360,18 @@ class MachineModel(Tabular):
     def n(self) -> int:
         """Number of joints."""
         return len(self.joints)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """The joints' names as every output shows them: the name a joint was given,
+        else ``q{i}`` (``('q1', 'q2', ...)`` for a machine without names).
+
+        Examples
+        --------
+        >>> MachineModel("m", (Joint("R", name="C"), Joint("T"))).joint_names
+        ('C', 'q2')
+        """
+        return tuple(j.name or f"q{i}" for i, j in enumerate(self.joints, start=1))
 
     @property
     def types(self) -> str:
@@ -392,6 +420,45 @@ class MachineModel(Tabular):
             raise MachineError(f"{where}: joint values must be finite, got "
                                f"{short_repr(arr.tolist(), 80)}")
         return arr
+
+
+#: What a joint's name looks like: a letter, then at most 15 letters, digits or
+#: underscores (ASCII, so that it is a word of G-code and of every file format).
+_JOINT_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,15}")
+
+
+def joint_name_problem(names: Sequence[object]) -> "tuple[int, str] | None":
+    """What is wrong with the names of a machine's joints, if anything: ``(i,
+    message)`` for the first bad one (i 1-based; the message names the value), else
+    None. An empty name is the default ``q{i}``. A name is 1 to 16 characters, a
+    letter then letters, digits or underscores; the names are unique ignoring case
+    (G-code words are), and none is the default name of another joint.
+
+    Examples
+    --------
+    >>> joint_name_problem(["C", "", "A"]) is None
+    True
+    >>> joint_name_problem(["q2", ""])
+    (1, "name 'q2' is the default name of joint 2; give it another name")
+    """
+    for i, name in enumerate(names, start=1):
+        if not isinstance(name, str):
+            return i, f"name must be a string, got {short_repr(name)}"
+        if name and not _JOINT_NAME.fullmatch(name):
+            return i, (f"name {short_repr(name)} is not a name: 1 to 16 characters, a "
+                       f"letter then letters, digits or underscores")
+        default = re.fullmatch(r"q([1-9][0-9]*)", name.lower())
+        if default and int(default.group(1)) != i and int(default.group(1)) <= len(names):
+            return i, (f"name {short_repr(name)} is the default name of joint "
+                       f"{default.group(1)}; give it another name")
+    seen: dict[str, int] = {}
+    for i, name in enumerate(names, start=1):
+        key = (name or f"q{i}").lower()
+        if key in seen:
+            return i, (f"name {short_repr(name)} is also the name of joint {seen[key]} "
+                       f"(names are unique ignoring case)")
+        seen[key] = i
+    return None
 
 
 class DHRow(NamedTuple):

@@ -22,7 +22,7 @@ from ..compiled_state import compiled
 from ..kinematics import link_transform
 from ..model import Joint, MachineModel as Machine
 
-__all__ = ["require", "peer_joint", "fixed_parts", "placements", "SI_SCALE", "si_scale",
+__all__ = ["require", "peer_joint", "peer_joint_names", "fixed_parts", "placements", "SI_SCALE", "si_scale",
            "clean"]
 
 #: Metres per unit of the length units a URDF can be written from.
@@ -51,6 +51,19 @@ def peer_joint(joint: Joint, i: int, peer: str, what: str) -> str:
         raise MachineError(f"{what}: joint {i}: type {joint.type!r} ({joint.kind.name}) "
                            f"has no {PEERS[peer]} joint")
     return name
+
+
+def peer_joint_names(machine: Machine, reserved: "set[str]", what: str) -> list[str]:
+    """The names of the machine's joints in a peer model: the name a joint was given
+    (:attr:`~reconkin.model.Joint.name`), else ``joint<i>``; a one-line MachineError
+    naming ``what`` when a given name is one the peer model holds already (another
+    joint's ``joint<k>``, or one of ``reserved``, e.g. the fixed joints of a URDF)."""
+    names = [j.name or f"joint{i}" for i, j in enumerate(machine.joints, start=1)]
+    for i, (joint, name) in enumerate(zip(machine.joints, names), start=1):
+        if joint.name and (name in reserved or names.count(name) > 1):
+            raise MachineError(f"{what}: joint {i}: name {name!r} is also the name of "
+                               f"another joint of the exported model; rename the joint")
+    return names
 
 
 def si_scale(length_unit: str, what: str) -> float:

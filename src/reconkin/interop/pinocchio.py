@@ -2,7 +2,8 @@
 
 :func:`to_pinocchio` builds the model directly, without a file: one ``JointModelRZ``
 (R) or ``JointModelPZ`` (T) per row, each placed in its parent joint's frame by the
-previous row's fixed part ``A_{i−1}(0)`` (the base placement for joint 1), and an
+previous row's fixed part ``A_{i−1}(0)`` (the base placement for joint 1) and named
+as the machine's joint (``joint<i>`` for a joint without a name), and an
 operational frame ``tool`` at ``A_n(0) · tool``. Lengths stay in the machine's unit
 (Pinocchio has none); no inertias (kinematics only). Then
 ``pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)`` is
@@ -18,7 +19,7 @@ import numpy as np
 
 from ..errors import MachineError
 from ..model import MachineModel as Machine, real_numbers
-from ._common import fixed_parts, peer_joint, placements, require
+from ._common import fixed_parts, peer_joint, peer_joint_names, placements, require
 
 __all__ = ["to_pinocchio", "configuration"]
 
@@ -50,6 +51,7 @@ def to_pinocchio(machine: Machine, tool_name: str = "tool"):
     model = pin.Model()
     model.name = machine.name
     parent, placement = 0, base
+    names = peer_joint_names(machine, {"universe"}, "to_pinocchio")
     for i, (joint, F) in enumerate(zip(machine.joints, fixed_parts(machine)), start=1):
         jmodel = getattr(pin, "JointModel" + peer_joint(joint, i, "pinocchio",
                                                         "to_pinocchio"))()
@@ -58,7 +60,8 @@ def to_pinocchio(machine: Machine, tool_name: str = "tool"):
             lo, hi = joint.limits
             kwargs = dict(max_effort=np.zeros(1), max_velocity=np.zeros(1),
                           min_config=np.array([lo]), max_config=np.array([hi]))
-        parent = model.addJoint(parent, jmodel, se3(placement), f"joint{i}", **kwargs)
+        parent = model.addJoint(parent, jmodel, se3(placement), names[i - 1],
+                                **kwargs)
         placement = F
     fid = model.addFrame(pin.Frame(tool_name, parent, se3(placement @ tool),
                                    pin.FrameType.OP_FRAME))

@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import MachineError
 from ..frames import rotation_to_rpy
 from ..model import MachineModel as Machine, short_repr
-from ._common import clean, fixed_parts, peer_joint, placements, si_scale
+from ._common import clean, fixed_parts, peer_joint, peer_joint_names, placements, si_scale
 
 __all__ = ["to_urdf", "urdf_scale", "UNBOUNDED"]
 
@@ -81,18 +81,21 @@ def to_urdf(machine: Machine) -> str:
     for name in names + ["tool"]:
         ET.SubElement(robot, "link", name=name)
     _joint(robot, "base", "fixed", "world", "link0", base)
+    what = f"URDF export of {short_repr(machine.name)}"
+    moving = peer_joint_names(machine, {"base", "tool_joint"} | {
+        f"joint{i}_dh" for i in range(1, machine.n + 1)}, what)
     for i, (joint, F) in enumerate(zip(machine.joints, fixed_parts(machine, scale)), 1):
         lo, hi = joint.limits
-        kind = peer_joint(joint, i, "urdf", f"URDF export of {short_repr(machine.name)}")
+        kind = peer_joint(joint, i, "urdf", what)
         if joint.is_rotational and joint.qlim is None:
             kind = "continuous"
         elif not joint.is_rotational:
             lo, hi = ((-UNBOUNDED, UNBOUNDED) if joint.qlim is None
                       else (lo * scale, hi * scale))
-        moving = _joint(robot, f"joint{i}", kind, f"link{i - 1}", f"joint{i}_child")
-        ET.SubElement(moving, "axis", xyz="0 0 1")
+        element = _joint(robot, moving[i - 1], kind, f"link{i - 1}", f"joint{i}_child")
+        ET.SubElement(element, "axis", xyz="0 0 1")
         if kind != "continuous":
-            ET.SubElement(moving, "limit", lower=_number(lo), upper=_number(hi),
+            ET.SubElement(element, "limit", lower=_number(lo), upper=_number(hi),
                           effort="0", velocity="0")
         _joint(robot, f"joint{i}_dh", "fixed", f"joint{i}_child", f"link{i}", F)
     _joint(robot, "tool_joint", "fixed", f"link{machine.n}", "tool", tool)

@@ -98,7 +98,7 @@ def _instances(machine: Machine, pc: PolyChain, count: int, rng) -> list[_Instan
                 alpha = rng.uniform(-np.pi, np.pi)
                 values[g["Ks"]], values[g["Kc"]] = math.sin(alpha), math.cos(alpha)
             joints.append(Joint(j.type, theta=val["theta"], d=val["d"], a=val["a"],
-                                alpha=alpha, angle_unit="rad"))
+                                alpha=alpha, angle_unit="rad", name=j.name))
         # the placements are in the machine's angle unit: carried over only when the
         # instance reads angles in that unit too (radians), else their rpy would change
         frames = ({"base": machine.base, "tool": machine.tool}
