@@ -306,7 +306,8 @@ def follow(machine: Machine, poses, task: str | None = None, q0=None, branch=Non
     jumps = [int(k) + 1 for k in np.flatnonzero((dq > threshold).any(axis=1))]
     return PathResult(task, reached, Q, rp, ra, its, smin, cond, margin, jumps,
                       dq.sum(axis=0) if N > 1 else np.zeros(n), plan,
-                      events(Q, margin, smin, threshold, rot), starts)
+                      events(Q, margin, smin, threshold, rot,
+                             names=machine.joint_names), starts)
 
 
 def _greedy(machine: Machine, Ts: np.ndarray, task: str, q0, progress, options: dict):

@@ -18,6 +18,7 @@ the command line's output, where pose 1 is the first):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
@@ -59,23 +60,25 @@ def _names(idx) -> tuple:
 
 
 def _step_events(k: int, step: np.ndarray, threshold: np.ndarray, rot: np.ndarray,
-                 swing: float, smin: float, swing_sigma: float) -> list[PathEvent]:
-    """The ``branch-change``, ``rewind`` or ``fast-swing`` of the step into pose k."""
+                 swing: float, smin: float, swing_sigma: float,
+                 names: Sequence[str]) -> list[PathEvent]:
+    """The ``branch-change``, ``rewind`` or ``fast-swing`` of the step into pose k
+    (the joints called ``names`` in the details)."""
     big = np.abs(step) > threshold
     if big.any():
         turns = np.round(step / (2 * np.pi))
         rest = np.abs(step - 2 * np.pi * turns)
         if (rot[big] & (turns[big] != 0) & (rest[big] <= threshold[big])).all() and \
                 not (np.abs(np.where(big, 0, step)) > threshold).any():
-            parts = [f"q{i + 1} by {int(turns[i]):+d} turn(s)" for i in np.flatnonzero(big)]
+            parts = [f"{names[i]} by {int(turns[i]):+d} turn(s)" for i in np.flatnonzero(big)]
             return [PathEvent(k, "rewind", _names(np.flatnonzero(big)),
                               "unwinds " + ", ".join(parts))]
-        parts = [f"q{i + 1} {step[i]:+.4g}" for i in np.flatnonzero(big)]
+        parts = [f"{names[i]} {step[i]:+.4g}" for i in np.flatnonzero(big)]
         return [PathEvent(k, "branch-change", _names(np.flatnonzero(big)),
                           "reconfiguration: " + ", ".join(parts))]
     fast = rot & (np.abs(step) > swing * threshold)
     if fast.any() and smin <= swing_sigma:
-        parts = [f"q{i + 1} {np.degrees(step[i]):+.3g} deg" for i in np.flatnonzero(fast)]
+        parts = [f"{names[i]} {np.degrees(step[i]):+.3g} deg" for i in np.flatnonzero(fast)]
         return [PathEvent(k, "fast-swing", _names(np.flatnonzero(fast)),
                           "fast rotary motion: " + ", ".join(parts)
                           + f" in one step (sigma_min {smin:.3g})")]
@@ -84,7 +87,8 @@ def _step_events(k: int, step: np.ndarray, threshold: np.ndarray, rot: np.ndarra
 
 def events(q: np.ndarray, margin: np.ndarray, sigma_min: np.ndarray, threshold: np.ndarray,
            rot: np.ndarray, *, limit_tol: float = 1e-3, singular_tol: float = 1e-3,
-           swing: float = 0.5, swing_sigma: float = 0.05) -> list[PathEvent]:
+           swing: float = 0.5, swing_sigma: float = 0.05,
+           names: Sequence[str] | None = None) -> list[PathEvent]:
     """The events along joint values ``q`` (N, n), in pose order.
 
     Parameters
@@ -103,7 +107,12 @@ def events(q: np.ndarray, margin: np.ndarray, sigma_min: np.ndarray, threshold: 
         Share of the jump threshold above which a continuous R step is fast.
     swing_sigma : float, default 0.05
         ... when σ_min of the step's end pose is at most this (near a singularity).
+    names : sequence of str, optional
+        The joints' names in the details (a machine's
+        :attr:`~reconkin.model.MachineModel.joint_names`); default ``q1``..``qn``.
     """
+    if names is None:
+        names = [f"q{i}" for i in range(1, q.shape[1] + 1)]
     out: list[PathEvent] = []
     at_limit = margin <= limit_tol
     s = np.nan_to_num(sigma_min, nan=np.inf)
@@ -117,11 +126,11 @@ def events(q: np.ndarray, margin: np.ndarray, sigma_min: np.ndarray, threshold: 
     for k in np.flatnonzero(np.concatenate([[False], moved]) | new.any(axis=1) | low).tolist():
         if k and moved[k - 1]:
             out += _step_events(k, step[k - 1], threshold, rot, swing, float(s[k]),
-                                swing_sigma)
+                                swing_sigma, names)
         if new[k].any():
             out.append(PathEvent(k, "limit", _names(np.flatnonzero(new[k])),
                                  "at its limit: " + ", ".join(
-                                     f"q{i + 1} = {q[k, i]:.6g}"
+                                     f"{names[i]} = {q[k, i]:.6g}"
                                      for i in np.flatnonzero(new[k]))))
         if low[k]:
             out.append(PathEvent(k, "singular-crossing", (),

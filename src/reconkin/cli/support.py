@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import MachineError
 from ..model import MachineModel as Machine
 
-__all__ = ["parse_q", "parse_values", "parse_numbers", "q_units", "print_json", "json_safe",
+__all__ = ["parse_q", "parse_values", "parse_numbers", "q_units", "joint_values", "print_json", "json_safe",
            "format_matrix", "add_machine_argument", "add_plan_arguments", "plan_options"]
 
 
@@ -80,6 +80,27 @@ def q_units(machine: Machine, degrees: bool = False) -> list[str]:
     length unit for T."""
     return [("deg" if degrees else "rad") if j.is_rotational
             else (machine.length_unit or "length") for j in machine.joints]
+
+
+def joint_values(machine: Machine, values: Sequence[float], vector: str = "q = [{}]",
+                 digits: int = 10) -> str:
+    """Joint values as text: ``vector`` with ``v1, v2, ...`` in its ``{}`` for a machine
+    whose joints have no names, ``C = v1, A = v2`` (its
+    :attr:`~reconkin.model.MachineModel.joint_names`) when some have; each value to
+    ``digits`` significant digits.
+
+    Examples
+    --------
+    >>> from reconkin import Joint, Machine
+    >>> joint_values(Machine("m", (Joint("R"), Joint("T"))), [0.5, 2])
+    'q = [0.5, 2]'
+    >>> joint_values(Machine("m", (Joint("R", name="C"), Joint("T"))), [0.5, 2])
+    'C = 0.5, q2 = 2'
+    """
+    texts = [f"{float(x) + 0.0:.{digits}g}" for x in values]
+    if not any(j.name for j in machine.joints):
+        return vector.format(", ".join(texts))
+    return ", ".join(f"{name} = {t}" for name, t in zip(machine.joint_names, texts))
 
 
 def json_safe(obj):

@@ -292,7 +292,7 @@ def _results(machine, task: str, found: list, method: str) -> list:
                  f"solutions (sets of dimension {n - dof}); these are samples"
                  if n > dof else None)
     return [IKSolutions(Qi, names[ends[i]:ends[i + 1]], method,
-                        redundant or _singular(si, Fi, Qi))
+                        redundant or _singular(si, Fi, Qi, machine.joint_names))
             for i, (Qi, Fi, si) in enumerate(found)]
 
 
@@ -420,14 +420,14 @@ def _in_range(ctx, Q: np.ndarray, free: np.ndarray, sigma: np.ndarray) -> tuple:
     return np.clip(Q[inside], lo, hi), free[inside], sigma[inside]
 
 
-def _singular(sigma: np.ndarray, free: np.ndarray, Q: np.ndarray):
+def _singular(sigma: np.ndarray, free: np.ndarray, Q: np.ndarray, joints: tuple):
     """One line when solutions (rows of ``Q``) lie on a singular set (``free``: its
-    joints), else None."""
+    joints, called ``joints`` in the line), else None."""
     low = np.flatnonzero(free.any(axis=1))
     if not low.size:
         return None
     k = low[0]
-    names = [f"q{j + 1}" for j in np.flatnonzero(free[k])]
+    names = [joints[j] for j in np.flatnonzero(free[k])]
     which = names[0] + " is" if len(names) == 1 else ", ".join(names) + " are"
     sample = ", ".join(f"{x:.10g}" for x in Q[k])
     return (f"singular target (sigma_min {sigma[k]:.2g} of the scaled task Jacobian): "

@@ -48,8 +48,10 @@ UNREACHED = "red"
 
 
 def joint_name(machine: Machine, i: int) -> str:
-    """The name of joint ``i`` (0-based) in figures: ``q1`` … ``qn``."""
-    return f"q{i + 1}"
+    """The name of joint ``i`` (0-based) in figures: its
+    :attr:`~reconkin.model.MachineModel.joint_names` entry (``q1`` … ``qn`` by
+    default)."""
+    return machine.joint_names[i]
 
 
 def _vertical_lines(ax, x: np.ndarray, colour: str, style, label: str, gid: str) -> None:

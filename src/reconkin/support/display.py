@@ -243,18 +243,21 @@ def machine_repr(machine) -> str:
     return out + ">"
 
 
-def _variable(offset, k: int) -> str:
-    """``q3``, ``q3 + 90``, ``q3 - 90``: the joint variable and the table's offset."""
+def _variable(offset, name: str) -> str:
+    """``q3``, ``q3 + 90``, ``q3 - 90``: the joint variable (named ``name``) and the
+    table's offset."""
     if not offset:
-        return f"q{k}"
+        return name
     text = number(offset)
-    return f"q{k} - {text[1:]}" if text.startswith("-") else f"q{k} + {text}"
+    return f"{name} - {text[1:]}" if text.startswith("-") else f"{name} + {text}"
 
 
 def machine_table(machine) -> Table:
     """The DH table of a machine: joint, type, θ, d, a, α (the joint variable where it
     enters: θ of an R joint, d of a T joint), limits of q, with units; the base and
-    tool frames and the source as notes.
+    tool frames and the source as notes. The joint variables are the machine's
+    :attr:`~reconkin.model.MachineModel.joint_names`; a joint with a name of its own
+    shows it after its number in the joint column (``2 A``).
 
     Examples
     --------
@@ -277,14 +280,17 @@ def machine_table(machine) -> Table:
         header[4:6] = [f"a(i-1){unit}", f"α(i-1) [{au}]"]
         order = [0, 1, 5, 4, 2, 3, 6]
     rows = []
+    names = machine.joint_names
     for k, j in enumerate(machine.joints if written is None else written.joints, start=1):
+        name = names[k - 1]
         moves_theta, moves_d = (w != 0 for w in j.kind.weights)   # eq. 3
         limits = "-" if j.qlim is None else (
             f"[{number(j.qlim[0])}, {number(j.qlim[1])}]"
             + (f" {au}" if j.is_rotational else (f" {lu}" if lu.strip() else "")))
-        cells = (str(k), j.type, _variable(j.theta, k) if moves_theta else number(j.theta),
-                 _variable(j.d, k) if moves_d else number(j.d), number(j.a), number(j.alpha),
-                 limits)
+        cells = (f"{k} {name}" if j.name else str(k), j.type,
+                 _variable(j.theta, name) if moves_theta else number(j.theta),
+                 _variable(j.d, name) if moves_d else number(j.d), number(j.a),
+                 number(j.alpha), limits)
         rows.append(tuple(cells[c] for c in order))
     base = machine.base if written is None else written.base
     notes = []

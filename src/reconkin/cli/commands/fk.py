@@ -8,8 +8,8 @@ import argparse
 import numpy as np
 
 from ... import io
-from ..support import (add_machine_argument, format_matrix, parse_q, parse_values,
-                       print_json, q_units)
+from ..support import (add_machine_argument, format_matrix, joint_values, parse_q,
+                       parse_values, print_json, q_units)
 from ...support.display import one_line
 
 NAME = "fk"
@@ -63,7 +63,8 @@ def run(args: argparse.Namespace) -> int:
         T = m.fkine(q)
     units = q_units(m, args.degrees)
     if args.json:      # q as given, in q_units; inf/nan (overflow) as null
-        print_json({"machine": m.name, "q": given.tolist(), "q_units": units,
+        print_json({"machine": m.name, "joints": list(m.joint_names), "q": given.tolist(),
+                    "q_units": units,
                     "pose": T.tolist(), "position": T[:3, 3].tolist(),
                     "length_unit": m.length_unit, **placements(m)})
     else:
@@ -71,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
         pose = (f"^0T_{m.n}" if m.base is None and m.tool is None else
                 " · ".join((["base"] if m.base is not None else []) + [f"^0T_{m.n}"]
                            + (["tool"] if m.tool is not None else [])))
-        print(f"{one_line(m.name)}: {pose} at q = [{_values(given)}]{unit}")
+        print(f"{one_line(m.name)}: {pose} at {joint_values(m, given)}{unit}")
         for line in describe(m):
             print(line)
         print(format_matrix(T, ["", "", "", ""], ["x", "y", "z", "p"]))

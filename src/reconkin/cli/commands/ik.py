@@ -14,7 +14,8 @@ import argparse
 import numpy as np
 
 from ... import io
-from ..support import add_machine_argument, parse_numbers, parse_q, print_json, q_units
+from ..support import (add_machine_argument, joint_values, parse_numbers, parse_q,
+                       print_json, q_units)
 from ...support.display import one_line
 from ...errors import MachineError
 from ...frames import pose_from_xyzrpy
@@ -84,19 +85,19 @@ def run(args: argparse.Namespace) -> int:
     shown = np.where(rot & args.degrees, np.degrees(sol.q), sol.q)
     units = q_units(m, args.degrees)
     if args.json:
-        print_json({"machine": m.name, "task": args.task, "q": shown.tolist(),
+        print_json({"machine": m.name, "task": args.task, "joints": list(m.joint_names),
+                    "q": shown.tolist(),
                     "q_units": units, "success": sol.success,
                     "residual": {"position": sol.residual.position,
                                  "angle": sol.residual.angle},
                     "iterations": sol.iterations, "reason": sol.reason,
                     "length_unit": m.length_unit})
     else:
-        values = ", ".join(f"{x + 0.0:.10g}" for x in shown)
         how = ("closed form" if sol.reason == "closed form"
                else f"{sol.iterations} iterations")
         print(f"{one_line(m.name)}: {'reached' if sol.success else 'NOT reached'} "
               f"({args.task}, {how})" + (f", branch {args.branch}" if args.branch else ""))
-        print(f"q = [{values}]" + (" (R joints in degrees)" if args.degrees else ""))
+        print(joint_values(m, shown) + (" (R joints in degrees)" if args.degrees else ""))
         print(f"residual: position {sol.residual.position:.3g} "
               f"{one_line(m.length_unit)}, angle {sol.residual.angle:.3g} rad")
         if not sol.success:
@@ -111,7 +112,8 @@ def _run_all(m, T: np.ndarray, args: argparse.Namespace) -> int:
     shown = np.where(rot & args.degrees, np.degrees(sols.q), sols.q) if len(sols) else sols.q
     if args.json:
         print_json({"machine": m.name, "task": args.task, "method": sols.method,
-                    "singular": sols.singular, "q_units": q_units(m, args.degrees),
+                    "singular": sols.singular, "joints": list(m.joint_names),
+                    "q_units": q_units(m, args.degrees),
                     "length_unit": m.length_unit,
                     "solutions": [{"branch": b, "q": q.tolist()}
                                   for b, q in zip(sols.branch, shown)]})
@@ -122,5 +124,5 @@ def _run_all(m, T: np.ndarray, args: argparse.Namespace) -> int:
         if sols.singular:
             print(one_line(sols.singular))
         for b, q in zip(sols.branch, shown):
-            print(f"{b}: [{', '.join(f'{x + 0.0:.10g}' for x in q)}]")
+            print(f"{b}: {joint_values(m, q, vector='[{}]')}")
     return 0 if len(sols) else 1

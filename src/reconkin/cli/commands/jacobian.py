@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
     rows = TASK_ROWS[(args.task, args.frame)]
     name = one_line(m.name)
     if args.json:      # q as given, in q_units; inf/nan as null
-        print_json({"machine": m.name, "q": given.tolist(),
+        print_json({"machine": m.name, "joints": list(m.joint_names), "q": given.tolist(),
                     "q_units": q_units(m, args.degrees),
                     "method": args.method, "frame": args.frame, "rows": list(rows),
                     "jacobian": J.tolist(), "condition_number": _json_number(cond),
@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
               + ("" if args.task == "pose" else f", task {args.task}"))
         for line in describe(m):
             print(line)
-        print(format_matrix(J, rows, [f"q{i}" for i in range(1, m.n + 1)]))
+        print(format_matrix(J, rows, m.joint_names))
         print(f"condition number: {cond:.6g} (linear rows / L, L = {length:g} "
               f"{one_line(m.length_unit)})")
     if cond > warn_cond:
@@ -127,6 +127,13 @@ def _condition_number(J: np.ndarray, singular_rtol: float = 1e-15) -> float:
         return math.inf
     s = np.linalg.svd(J, compute_uv=False)
     return float(s[0] / s[-1]) if s[-1] > s[0] * singular_rtol else math.inf
+
+
+def _aliases(m: Machine) -> str:
+    """`` (q1 = C, q2 = A)``: the names of the joints that have one, for the symbolic
+    Jacobian (whose variables are q1..qn); empty when none has."""
+    pairs = [f"q{i} = {j.name}" for i, j in enumerate(m.joints, start=1) if j.name]
+    return f" ({', '.join(pairs)})" if pairs else ""
 
 
 def _json_number(x: float) -> float | None:
@@ -171,7 +178,7 @@ def _symbolic(m: Machine | None, args: argparse.Namespace, code: str | None = No
                                                              frame=args.frame))
         temps, reduced = (), J
         title = (f"{one_line(m.name)}: geometric Jacobian, {args.method} method, "
-                 f"{args.frame} frame, rows (v, ω), in q1..q{m.n}, simplified")
+                 f"{args.frame} frame, rows (v, ω), in q1..q{m.n}{_aliases(m)}, simplified")
         n = m.n
     if args.latex:
         print(latex_document(title, temps, reduced), end="")

@@ -12,7 +12,8 @@ import io as _io
 from pathlib import Path
 
 from ... import io
-from ..support import add_machine_argument, add_plan_arguments, plan_options, print_json
+from ..support import (add_machine_argument, add_plan_arguments, joint_values, plan_options,
+                       print_json)
 from ...support.display import one_line
 from ...errors import MachineError
 from ...support.files import check_writable, set_inputs, write_all
@@ -51,7 +52,7 @@ def event_lines(events) -> list[str]:
 def _csv_text(m, r) -> str:
     buf = _io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["pose", "reached", *[f"q{i}" for i in range(1, m.n + 1)],
+    w.writerow(["pose", "reached", *m.joint_names,
                 "residual_position", "residual_angle", "sigma_min", "condition",
                 "min_margin"])
     for k in range(len(r.reached)):
@@ -93,7 +94,8 @@ def run(args: argparse.Namespace) -> int:
         counted = dict(s, jumps=[j + 1 for j in s["jumps"]], pose_base=1,
                        events=[e.as_dict(base=1) for e in r.events])
         print_json({"machine": m.name, "task": task, "summary": counted,
-                    "reached": r.reached.tolist(), "q": r.q.tolist(),
+                    "reached": r.reached.tolist(), "joints": list(m.joint_names),
+                    "q": r.q.tolist(),
                     "condition": r.condition.tolist(), "sigma_min": r.sigma_min.tolist(),
                     "plan": r.plan, "starts": r.starts.tolist(), "pose_base": 1,
                     "events": counted["events"]})
@@ -103,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"worst condition number {s['worst_condition']:.4g}, smallest sigma_min "
               f"{s['min_sigma_min']:.4g}")
         print(f"jumps at poses: {', '.join(str(j + 1) for j in s['jumps']) or 'none'}")
-        print("joint travel: " + ", ".join(f"{v:.6g}" for v in s["joint_travel"]))
+        print("joint travel: " + joint_values(m, s["joint_travel"], vector="{}", digits=6))
         print(f"{r.plan} plan, {len(r.events)} event(s) (pose 1 = first)"
               + (":" if r.events else ""))
         for line in event_lines(r.events):
