@@ -117,7 +117,8 @@ def explain(machine: Machine, Tt: np.ndarray, q: np.ndarray, task: str, solve,
         outside = (q_free < lim[:, 0]) | (q_free > lim[:, 1])
         if success and outside.any():
             units = [" rad" if j.is_rotational else unit for j in machine.joints]
-            names = ", ".join(f"q{k + 1} (limit {lim[k, int(q_free[k] > lim[k, 1])]:.4g}"
+            names = ", ".join(f"{machine.joint_names[k]} (limit "
+                              f"{lim[k, int(q_free[k] > lim[k, 1])]:.4g}"
                               f"{units[k]}, needs {q_free[k]:.4g})"
                               for k in np.flatnonzero(outside))
             plural = "s" if outside.sum() > 1 else ""
