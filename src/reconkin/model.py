@@ -33,8 +33,8 @@ from .options import FRAMES, METHODS, short_repr
 from .values import (MAX_ANGLE, MAX_LENGTH, check_qlim, check_text, finite_number,
                      number_list, real_numbers, reduced_radians)
 
-__all__ = ["Joint", "MachineModel", "joint_name_problem", "Placement", "ModifiedTable", "DHRow", "JOINT_TYPES",
-           "ANGLE_UNITS", "CONVENTIONS", "METHODS", "FRAMES",
+__all__ = ["Joint", "MachineModel", "joint_name_problem", "Placement", "ModifiedTable",
+           "DHRow", "JOINT_TYPES", "ANGLE_UNITS", "CONVENTIONS", "METHODS", "FRAMES",
            "MAX_JOINTS", "MAX_LENGTH", "MAX_ANGLE", "check_text", "short_repr",
            "real_numbers", "reduced_radians"]
 

@@ -22,8 +22,8 @@ from ..compiled_state import compiled
 from ..kinematics import link_transform
 from ..model import Joint, MachineModel as Machine
 
-__all__ = ["require", "peer_joint", "peer_joint_names", "fixed_parts", "placements", "SI_SCALE", "si_scale",
-           "clean"]
+__all__ = ["require", "peer_joint", "peer_joint_names", "fixed_parts", "placements",
+           "SI_SCALE", "si_scale", "clean"]
 
 #: Metres per unit of the length units a URDF can be written from.
 SI_SCALE = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}

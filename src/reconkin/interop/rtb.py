@@ -5,8 +5,7 @@
 ``"modified"``) of ``RevoluteMDH`` and ``PrismaticMDH`` links from its table as
 written. The table value of the joint variable is the link's ``offset`` (θ for an R
 joint, d for a T joint), limits become ``qlim`` (radians, the machine's length unit),
-the base and tool placements ``base`` and ``tool``, a joint's name (when it has one)
-the link's ``name``. Lengths stay in the machine's
+the base and tool placements ``base`` and ``tool``. Lengths stay in the machine's
 length unit (the Toolbox has none; its own models are in metres).
 
 :func:`reconkin.interop.rtb_read.from_rtb` reads such a robot back.
@@ -67,8 +66,6 @@ def to_rtb(machine: Machine):
         theta, alpha, d = joint.theta_rad, joint.alpha_rad, float(joint.d)
         fixed = {"d": d, "offset": theta} if joint.is_rotational else {"theta": theta,
                                                                        "offset": d}
-        if joint.name:
-            fixed["name"] = joint.name
         links.append(link(a=float(joint.a), alpha=alpha, qlim=_qlim(joint), **fixed))
     return rtb.DHRobot(links, name=machine.name, base=SE3(base, check=False),
                        tool=SE3(tool, check=False))
