@@ -20,7 +20,8 @@ from ..errors import MachineError
 from ..model import MachineModel as Machine
 
 __all__ = ["parse_q", "parse_values", "parse_numbers", "q_units", "joint_values", "print_json",
-           "json_safe", "format_matrix", "add_machine_argument", "add_plan_arguments", "plan_options"]
+           "json_safe", "format_matrix", "add_machine_argument", "add_plan_arguments",
+           "plan_options"]
 
 
 def parse_numbers(text: str, option: str) -> list[float]:

@@ -12,7 +12,8 @@ limits of R joints in radians. The layout makes every DH frame a link::
 ``z_{i−1}``, ``joint<i>_dh`` the rest of row i (``Rz(θ)·Tz(d)·Tx(a)·Rx(α)`` at q = 0),
 ``tool_joint`` the tool placement; a joint with a name (``name = "C"`` in its machine
 file) gives it to its moving joint in place of ``joint<i>``. So the pose of ``link<i>``
-is ``base · ⁰T_i`` and that of ``tool`` is reconkin's tool pose, at the same q (T joints in metres). An R
+is ``base · ⁰T_i`` and that of ``tool`` is reconkin's tool pose, at the same q (T joints
+in metres). An R
 joint without limits is ``continuous``; a T joint without limits gets
 ``lower="-1e9" upper="1e9"`` (URDF requires limits on a prismatic joint), which
 :func:`from_urdf` reads back as no limits. ``effort`` and ``velocity`` are written as
