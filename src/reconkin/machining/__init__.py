@@ -8,4 +8,6 @@ converted exactly to the DH model).
 
 from __future__ import annotations
 
-__all__: list[str] = []
+from .cl import CLData, Tool, parse_cl, read_cl, write_cl_csv
+
+__all__: list[str] = ["CLData", "Tool", "read_cl", "parse_cl", "write_cl_csv"]
