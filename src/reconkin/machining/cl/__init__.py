@@ -16,10 +16,10 @@ else by the first line that is not blank:
   ``FEDRAT/MMPM|IPM,f`` (the feed of the motions that follow, in the file's length unit
   per minute unless it says), ``RAPID`` (the next motion only is a rapid),
   ``UNITS/MM|INCHES`` (before the first motion), ``CUTTER/d[,r,...]`` and ``LOADTL/n``
-  (:class:`Tool`), ``PARTNO text``, ``END``, ``FINI`` (the end: nothing after it is
-  read). ``$$`` starts a comment (also after a statement); a ``$`` that ends a line
+  (:class:`Tool`), ``PARTNO text``, ``MULTAX[/ON|OFF]``, ``END``, ``FINI`` (the end:
+  nothing after it is read). ``$$`` starts a comment (also after a statement); a ``$`` that ends a line
   continues the statement on the next line. Every other statement (``SPINDL``,
-  ``COOLNT``, ``MULTAX/ON``, ``PPRINT``, ...) is kept in :attr:`CLData.notes` with its
+  ``COOLNT``, ``PPRINT``, ``MACHIN``, ...) is kept in :attr:`CLData.notes` with its
   line number.
 
 Lengths are converted to mm and feeds to mm/min as they are read: :attr:`CLData.units`

@@ -28,12 +28,10 @@ def read_lines(stream: BinaryIO, name: str, *,
     CR LF or CR; a UTF-8 byte-order mark skipped), read ``chunk`` bytes at a time;
     MachineError for a line of more than :data:`MAX_LINE_BYTES` or text that is not
     UTF-8."""
-    number, rest = 0, b""
+    number, rest = 0, stream.read(3).removeprefix(b"\xef\xbb\xbf")
     while True:
         more = stream.read(chunk)
         data = rest + more
-        if number == 0 and not rest:
-            data = data.removeprefix(b"\xef\xbb\xbf")
         cut = data.rfind(b"\n") + 1 if more else len(data)
         data, rest = data[:cut], data[cut:]
         if len(rest) > MAX_LINE_BYTES:
