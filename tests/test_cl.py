@@ -238,6 +238,7 @@ FILLER = "$$ line\n" * 16
     ("GOTO/1,2,3,0,0,nan", "part.apt:1: GOTO: field 6 (k) is not a number: 'nan'"),
     ("GOTO/1,2,inf", "part.apt:1: GOTO: field 3 (z) is not a number: 'inf'"),
     ("GOTO/1,2,1_0", "part.apt:1: GOTO: field 3 (z) is not a number: '1_0'"),
+    ("GOTO/1,2,\u0663", "part.apt:1: GOTO: field 3 (z) is not a number: '\u0663'"),
     ("GOTO/1e999,2,3", "part.apt:1: GOTO: field 1 (x) is not a finite number: inf"),
     ("GOTO 1,2,3", "part.apt:1: GOTO: expected GOTO/ and its values"),
     ("GOTO/1,2,$\n$$ only a comment", "part.apt:1: the statement continues ($) past the "

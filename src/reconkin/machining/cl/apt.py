@@ -10,7 +10,7 @@ from typing import Iterator
 from ...errors import MachineError
 from ...options import short_repr
 from .data import LABELS, CLData, Points, Tool
-from .text import MAX_LINE_BYTES, numbers
+from .text import MAX_LINE_BYTES, numbers, plain_numbers
 
 __all__ = ["read_apt", "STATEMENT", "WORDS", "MM_PER_INCH"]
 
@@ -69,22 +69,31 @@ class _Apt:
         self.units, self.scale = "mm", 1.0
         self.feed = math.nan
         self.rapid = False
-        self.axis = [0.0, 0.0, 1.0]
+        self.last = [0.0, 0.0, 0.0, 0.0, 0.0, 1.0]   # the last GOTO of six values
         self.tools: list[Tool] = []
         self.part = ""
         self.number = 0                          # the line of the statement being read
 
-    def goto(self, args: str, where: str) -> None:
-        v = numbers(args, where, LABELS[:6])
-        _expect(v, (3, 6), where, "3 values (x,y,z) or 6 (x,y,z,i,j,k)")
+    def at(self, word: str) -> str:
+        """``"part.apt:7: GOTO: "``: where the statement being read is, for a message."""
+        return f"{self.name}:{self.number}: {word}: "
+
+    def goto(self, args: str) -> None:
+        v = plain_numbers(args) or numbers(args, self.at("GOTO"), LABELS[:6])
         if len(v) == 6:
-            self.axis = v[3:]
-        s = self.scale
-        self.out.add(self.number, [v[0] * s, v[1] * s, v[2] * s, *self.axis,
-                                    math.nan if self.rapid else self.feed], self.rapid)
+            self.last = v
+        elif len(v) == 3:
+            v += self.last[3:6]
+        else:
+            _expect(v, (3, 6), self.at("GOTO"), "3 values (x,y,z) or 6 (x,y,z,i,j,k)")
+        if self.scale != 1.0:
+            v[:3] = [x * self.scale for x in v[:3]]
+        v.append(math.nan if self.rapid else self.feed)
+        self.out.add(self.number, v, self.rapid)
         self.rapid = False
 
-    def fedrat(self, args: str, where: str) -> None:
+    def fedrat(self, args: str) -> None:
+        where = self.at("FEDRAT")
         cells = [c.strip() for c in args.split(",")]
         unit = self.scale
         if len(cells) == 2 and cells[0].upper() in _FEED_UNITS:
@@ -100,7 +109,8 @@ class _Apt:
             raise MachineError(f"{where}field 1 (feed) must be a number > 0, got {f!r}")
         self.feed = f * unit
 
-    def units_(self, args: str, where: str) -> None:
+    def units_(self, args: str) -> None:
+        where = self.at("UNITS")
         word = args.strip().upper()
         if word not in _UNITS:
             raise MachineError(f"{where}expected MM or INCHES, got {short_repr(args)}")
@@ -116,7 +126,8 @@ class _Apt:
             self.tools.append(Tool(self.number, count))
         return self.tools[-1]
 
-    def cutter(self, args: str, where: str) -> None:
+    def cutter(self, args: str) -> None:
+        where = self.at("CUTTER")
         v = numbers(args, where, ("diameter", "corner radius"))
         if any(not math.isfinite(x) or x < 0 for x in v[:2]):
             raise MachineError(f"{where}the diameter and corner radius must be finite "
@@ -126,7 +137,8 @@ class _Apt:
         self.tools[-1] = Tool(last.line, last.start, last.number, d * self.scale,
                               r * self.scale)
 
-    def loadtl(self, args: str, where: str) -> None:
+    def loadtl(self, args: str) -> None:
+        where = self.at("LOADTL")
         first = args.split(",")[0].strip()
         if not first.isdigit() or not first.isascii():
             raise MachineError(f"{where}field 1 (tool number) is not a whole number: "
@@ -135,12 +147,13 @@ class _Apt:
         self.tools[-1] = Tool(last.line, last.start, int(first), last.diameter,
                               last.corner_radius)
 
-    def multax(self, args: str, where: str) -> None:
+    def multax(self, args: str) -> None:
         word = args.strip().upper()
         if word not in ("", "ON", "OFF"):
-            raise MachineError(f"{where}expected MULTAX, MULTAX/ON or MULTAX/OFF")
+            raise MachineError(f"{self.at('MULTAX')}expected MULTAX, MULTAX/ON or "
+                               f"MULTAX/OFF")
         if word == "OFF":
-            self.axis = [0.0, 0.0, 1.0]
+            self.last = [0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
 
 
 _HANDLERS = {"GOTO": _Apt.goto, "FEDRAT": _Apt.fedrat, "UNITS": _Apt.units_,
@@ -148,11 +161,12 @@ _HANDLERS = {"GOTO": _Apt.goto, "FEDRAT": _Apt.fedrat, "UNITS": _Apt.units_,
 
 
 def read_apt(lines: Iterator[tuple[int, str]], name: str) -> CLData:
+    """The CL data of the statements of an APT file (see :mod:`reconkin.machining.cl`)."""
     apt = _Apt(name)
     for number, text in _statements(lines, name):
         apt.number = number
         if text[:5].upper() == "GOTO/":
-            apt.goto(text[5:], f"{name}:{number}: GOTO: ")
+            apt.goto(text[5:])
             continue
         match = STATEMENT(text)
         word = match.group(1).upper() if match else ""
@@ -163,10 +177,9 @@ def read_apt(lines: Iterator[tuple[int, str]], name: str) -> CLData:
         elif word == "PARTNO":
             apt.part = apt.part or match.group(3).strip()
         elif word in _HANDLERS:
-            where = f"{name}:{number}: {word}: "
             if not match.group(2) and word != "MULTAX":
-                raise MachineError(f"{where}expected {word}/ and its values")
-            _HANDLERS[word](apt, match.group(3), where)
+                raise MachineError(f"{apt.at(word)}expected {word}/ and its values")
+            _HANDLERS[word](apt, match.group(3))
         elif word != "END":
             apt.out.note(number, text)
     return apt.out.result("GOTO", units=apt.units, tools=tuple(apt.tools), part=apt.part)

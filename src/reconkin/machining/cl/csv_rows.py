@@ -8,7 +8,7 @@ from typing import Iterator
 from ...errors import MachineError
 from ...options import short_repr
 from .data import LABELS, CLData, Points
-from .text import NUMBER, numbers
+from .text import NUMBER, numbers, plain_numbers
 
 __all__ = ["read_csv"]
 
@@ -56,21 +56,21 @@ def read_csv(lines: Iterator[tuple[int, str]], name: str) -> CLData:
     for number, line in lines:
         if not line.strip():
             continue
-        where = f"{name}:{number}: "
         if labels is None:
-            is_header, labels, columns = _layout(line, where)
+            is_header, labels, columns = _layout(line, f"{name}:{number}: ")
             in_order = columns[7] < 0 and columns[:len(labels)] == _IN_ORDER[:len(labels)]
             if is_header:
                 continue
-        values = numbers(line, where, labels, empty_ok=("feed",))
+        values = plain_numbers(line) or numbers(line, f"{name}:{number}: ", labels,
+                                                 empty_ok=("feed",))
         if len(values) != len(labels):
-            raise MachineError(f"{where}expected {len(labels)} values ({','.join(labels)})"
+            raise MachineError(f"{name}:{number}: expected {len(labels)} values ({','.join(labels)})"
                                f", separated by commas; got {len(values)}")
         if in_order:                                   # x,y,z,i,j,k[,feed]
             out.add(number, values if len(values) == 7 else values + [math.nan], False)
         else:
             out.add(number, [values[c] if c >= 0 else math.nan for c in columns[:7]],
-                    _rapid(values, columns[7], where))
+                    _rapid(values, columns[7], f"{name}:{number}: "))
     return out.result("")
 
 

@@ -13,13 +13,13 @@ from ...errors import MachineError
 from ...options import short_repr
 from ...support.files import file_kind
 
-__all__ = ["read_lines", "open_binary", "numbers", "NUMBER", "MAX_LINE_BYTES"]
+__all__ = ["read_lines", "open_binary", "numbers", "plain_numbers", "NUMBER", "MAX_LINE_BYTES"]
 
 #: The longest line, and the longest statement with its continuation lines, read.
 MAX_LINE_BYTES = 100_000
 #: A plain decimal number (no ``inf``, ``nan``, ``1_000``), as CAM systems write them.
-NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?").fullmatch
-_NUMERIC = re.compile(r"[0-9eE+\-.,\s]*").fullmatch        # a row of plain numbers only
+NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?", re.ASCII).fullmatch
+_NUMERIC = re.compile(r"[0-9eE+\-., \t]*").fullmatch        # a row of plain numbers only
 
 
 def read_lines(stream: BinaryIO, name: str, *,
@@ -77,19 +77,27 @@ def open_binary(path: str) -> BinaryIO:
     return open(fd, "rb")
 
 
+def plain_numbers(text: str) -> list[float] | None:
+    """The comma-separated numbers of ``text`` when each is a plain decimal number, else
+    None (the quick test of each line; :func:`numbers` says what is wrong)."""
+    if _NUMERIC(text):
+        try:
+            return [float(c) for c in text.split(",")]
+        except ValueError:
+            pass
+    return None
+
+
 def numbers(text: str, where: str, labels: tuple[str, ...], *,
             empty_ok: tuple[str, ...] = ()) -> list[float]:
     """The comma-separated numbers of ``text``; MachineError naming the first field
     that is not a plain decimal number (``where``: ``"part.apt:7: GOTO: "``). A field
     named in ``empty_ok`` may be empty (NaN)."""
-    cells = text.split(",")
-    if _NUMERIC(text):
-        try:
-            return [float(c) for c in cells]
-        except ValueError:
-            pass
+    quick = plain_numbers(text)
+    if quick is not None:
+        return quick
     out = []
-    for k, cell in enumerate(cells, start=1):
+    for k, cell in enumerate(text.split(","), start=1):
         label = f" ({labels[k - 1]})" if k <= len(labels) else ""
         if not cell.strip() and k <= len(labels) and labels[k - 1] in empty_ok:
             out.append(math.nan)
