@@ -150,6 +150,20 @@ def test_round_trip_csv_is_exact(tmp_path):
     assert os.listdir(tmp_path) == ["path.csv"]
 
 
+def test_round_trip_of_normalized_axes_is_exact(tmp_path):
+    rng = np.random.default_rng(7)
+    scale = 10.0 ** rng.integers(-3, 4, (1000, 1))
+    rows = np.column_stack([rng.uniform(-500, 500, (1000, 3)),
+                            rng.normal(size=(1000, 3)) * scale])
+    first = parse_cl("\n".join(",".join(map(repr, r)) for r in rows.tolist()), "r.csv")
+    unit = rows[:, 3:] / np.linalg.norm(rows[:, 3:], axis=1, keepdims=True)
+    np.testing.assert_allclose(first.axes, unit, rtol=0, atol=4e-16)
+    write_cl_csv(first, tmp_path / "again.csv")
+    again = read_cl(tmp_path / "again.csv")
+    np.testing.assert_array_equal(again.axes, first.axes)
+    np.testing.assert_array_equal(again.points, rows[:, :3])
+
+
 def test_write_refuses_a_folder_and_leaves_it(tmp_path):
     cl = parse_cl("GOTO/0,0,0", "x.apt")
     (tmp_path / "out.csv").mkdir()

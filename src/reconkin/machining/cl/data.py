@@ -165,8 +165,7 @@ class Points:
             row = int(np.argmin(scale))
             raise MachineError(f"{self.name}:{lines[row]}: {where}fields 4-6 (i,j,k): the "
                                f"tool axis is zero")
-        axes = V[:, 3:6] / scale[:, None]
-        axes /= np.sqrt(np.einsum("ij,ij->i", axes, axes))[:, None]
+        axes = _unit(V[:, 3:6], scale)
         with_feed = rapid & ~np.isnan(V[:, 6])
         if with_feed.any():
             row = int(np.argmax(with_feed))
@@ -174,6 +173,17 @@ class Points:
                                f"has no feed (leave the field empty)")
         return CLData(V[:, :3].copy(), axes, V[:, 6].copy(), rapid, lines.copy(),
                       notes=tuple(self.notes), source=self.name, **info)
+
+
+def _unit(A: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """The rows of ``A`` (N, 3) divided by their length, computed on ``A / scale`` (the
+    largest entry of each row: no overflow or underflow); a row whose squared length
+    is within 4 ε of 1 is kept as it is (a unit vector to rounding: written back and
+    read again, it stays the same)."""
+    B = A / scale[:, None]
+    B /= np.sqrt(np.einsum("ij,ij->i", B, B))[:, None]
+    unit = np.abs(np.einsum("ij,ij->i", A, A) - 1.0) <= 4 * np.finfo(float).eps
+    return np.where(unit[:, None], A, B)
 
 
 def write_cl_csv(data: CLData, path: str | os.PathLike) -> None:
