@@ -334,3 +334,16 @@ def test_memory_is_checked_as_the_points_grow(monkeypatch):
     assert message.startswith("big.apt: 4 cutter-location points and 0 notes so far needs "
                               "about ")
     assert message.endswith("is available (a test limit): split the file")
+
+
+def test_bench_runs():
+    """bench/cl.py runs (a few points: not a timing test), so that it cannot rot."""
+    import json
+    import subprocess
+    import sys
+    bench = Path(__file__).resolve().parents[1] / "bench" / "cl.py"
+    run = subprocess.run([sys.executable, str(bench), "--points", "300", "--repeat", "1",
+                          "--json"], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr[-2000:]
+    report = json.loads(run.stdout)
+    assert {kind: r["points"] for kind, r in report.items()} == {"csv": 300, "apt": 300}

@@ -17,10 +17,10 @@ else by the first line that is not blank:
   per minute unless it says), ``RAPID`` (the next motion only is a rapid),
   ``UNITS/MM|INCHES`` (before the first motion), ``CUTTER/d[,r,...]`` and ``LOADTL/n``
   (:class:`Tool`), ``PARTNO text``, ``MULTAX[/ON|OFF]``, ``END``, ``FINI`` (the end:
-  nothing after it is read). ``$$`` starts a comment (also after a statement); a ``$`` that ends a line
-  continues the statement on the next line. Every other statement (``SPINDL``,
-  ``COOLNT``, ``PPRINT``, ``MACHIN``, ...) is kept in :attr:`CLData.notes` with its
-  line number.
+  nothing after it is read). ``$$`` starts a comment (also after a statement); a
+  ``$`` that ends a line continues the statement on the next line. Every other
+  statement (``SPINDL``, ``COOLNT``, ``PPRINT``, ``MACHIN``, ...) is kept in
+  :attr:`CLData.notes` with its line number.
 
 Lengths are converted to mm and feeds to mm/min as they are read: :attr:`CLData.units`
 says what the file was written in. Text is UTF-8 (a byte-order mark is skipped), with
@@ -30,7 +30,8 @@ any line ends. Files are read line by line: the memory held is that of the point
 
 Examples
 --------
->>> cl = parse_cl("UNITS/MM\\nFEDRAT/500\\nGOTO/0,0,10,0,0,1\\nRAPID\\nGOTO/1,0,10", "demo.apt")
+>>> text = "UNITS/MM\\nFEDRAT/500\\nGOTO/0,0,10,0,0,1\\nRAPID\\nGOTO/1,0,10"
+>>> cl = parse_cl(text, "demo.apt")
 >>> cl.points.tolist(), cl.feed.tolist(), cl.rapid.tolist(), cl.line.tolist()
 ([[0.0, 0.0, 10.0], [1.0, 0.0, 10.0]], [500.0, nan], [False, True], [3, 5])
 >>> parse_cl("GOTO/0,0,1,0,abc,1", "part.apt")

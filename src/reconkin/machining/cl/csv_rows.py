@@ -64,8 +64,9 @@ def read_csv(lines: Iterator[tuple[int, str]], name: str) -> CLData:
         values = plain_numbers(line) or numbers(line, f"{name}:{number}: ", labels,
                                                  empty_ok=("feed",))
         if len(values) != len(labels):
-            raise MachineError(f"{name}:{number}: expected {len(labels)} values ({','.join(labels)})"
-                               f", separated by commas; got {len(values)}")
+            raise MachineError(f"{name}:{number}: expected {len(labels)} values "
+                               f"({','.join(labels)}), separated by commas; got "
+                               f"{len(values)}")
         if in_order:                                   # x,y,z,i,j,k[,feed]
             out.add(number, values if len(values) == 7 else values + [math.nan], False)
         else:

@@ -92,7 +92,8 @@ class CLData:
                                    ("feed", float, (-1,)), ("rapid", bool, (-1,)),
                                    ("line", np.int64, (-1,))):
             a = np.array(getattr(self, name), dtype=dtype)
-            if a.ndim != len(shape) or a.shape[1:] != shape[1:] or len(a) != len(self.points):
+            if (a.ndim != len(shape) or a.shape[1:] != shape[1:]
+                    or len(a) != len(self.points)):
                 raise MachineError(f"CLData: {name} must have shape {shape} with N = "
                                    f"{len(self.points)}, got {a.shape}")
             a.flags.writeable = False
@@ -159,7 +160,8 @@ class Points:
         if bad.any():
             row, col = np.argwhere(bad)[0]
             raise MachineError(f"{self.name}:{lines[row]}: {where}field {col + 1} "
-                               f"({LABELS[col]}) is not a finite number: {float(V[row, col])!r}")
+                               f"({LABELS[col]}) is not a finite number: "
+                               f"{float(V[row, col])!r}")
         scale = np.abs(V[:, 3:6]).max(axis=1)
         if not scale.all():
             row = int(np.argmin(scale))
