@@ -23,6 +23,7 @@ WORDS = {"GOTO", "FEDRAT", "RAPID", "UNITS", "CUTTER", "LOADTL", "SPINDL", "COOL
          "MULTAX", "PARTNO", "END", "FINI", "PPRINT", "INSERT", "TLAXIS", "CLRSRF"}
 _UNITS = {"MM": ("mm", 1.0), "INCHES": ("inch", MM_PER_INCH), "INCH": ("inch", MM_PER_INCH)}
 _FEED_UNITS = {"MMPM": 1.0, "IPM": MM_PER_INCH}
+_NO_GOTO = (0.0, 0.0, 0.0, 0.0, 0.0, 1.0)      # before the first GOTO: the axis (0, 0, 1)
 
 
 def _expect(values: list, counts: tuple[int, ...], where: str, what: str) -> None:
@@ -69,7 +70,7 @@ class _Apt:
         self.units, self.scale = "mm", 1.0
         self.feed = math.nan
         self.rapid = False
-        self.last = [0.0, 0.0, 0.0, 0.0, 0.0, 1.0]   # the last GOTO of six values
+        self.last: list | tuple = _NO_GOTO          # the last GOTO of six values
         self.tools: list[Tool] = []
         self.part = ""
         self.number = 0                          # the line of the statement being read
@@ -153,7 +154,7 @@ class _Apt:
             raise MachineError(f"{self.at('MULTAX')}expected MULTAX, MULTAX/ON or "
                                f"MULTAX/OFF")
         if word == "OFF":
-            self.last = [0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+            self.last = _NO_GOTO
 
 
 _HANDLERS = {"GOTO": _Apt.goto, "FEDRAT": _Apt.fedrat, "UNITS": _Apt.units_,
