@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, strategies as st
 
 from reconkin import MachineError
 from reconkin.machining import CLData, parse_cl, read_cl, write_cl_csv
@@ -214,6 +215,8 @@ def test_not_a_regular_file(tmp_path):
         read_cl(tmp_path)
     with pytest.raises(MachineError, match=r"missing.csv: cannot read: No such file"):
         read_cl(tmp_path / "missing.csv")
+    with pytest.raises(MachineError, match=r"cannot read: a file name cannot hold a NUL"):
+        read_cl("path\0.apt")
 
 
 # --- the format ----------------------------------------------------------------------
@@ -310,6 +313,20 @@ def test_malformed_apt_is_one_line(text, message):
 ])
 def test_malformed_csv_is_one_line(text, message):
     assert error(text, "part.csv") == message
+
+
+@given(st.text(alphabet="GOTFEDRAPIUNSMLX/$,.-+e0123456789 \n\r\t\x00\u00e9\ufeff",
+               max_size=120), st.sampled_from(["a.apt", "a.csv", "a"]))
+def test_any_text_is_cl_data_or_one_line(text, name):
+    try:
+        cl = parse_cl(text, name)
+    except MachineError as exc:
+        assert "\n" not in str(exc) and str(exc).startswith(name), str(exc)
+        return
+    assert cl.points.shape == cl.axes.shape == (len(cl), 3) and len(cl.line) == len(cl)
+    np.testing.assert_allclose(np.linalg.norm(cl.axes, axis=1), 1.0, rtol=0, atol=1e-15)
+    assert np.isfinite(cl.points).all()
+    assert ((cl.feed > 0) | np.isnan(cl.feed)).all() and np.isnan(cl.feed[cl.rapid]).all()
 
 
 def test_not_utf8_and_overlong_lines_name_the_line(tmp_path):
