@@ -130,8 +130,7 @@ def test_fini_stops_and_other_statements_are_notes_never_code(tmp_path):
 
 def test_csv_header_in_any_order_and_without_header():
     a = parse_cl("K, J, I, Z, Y, X, Feed\n1,0,0,3,2,1,\n0,2,0,6,5,4,100\n", "a.csv")
-    b = parse_cl("1,2,3,0,0,1\n4,5,6,0,2,0,100\n".replace("\n4,5,6,0,2,0,100", ""),
-                 "b.csv")
+    b = parse_cl("1,2,3,0,0,1\n", "b.csv")
     assert a.points.tolist() == [[1, 2, 3], [4, 5, 6]]
     assert a.axes.tolist() == [[0, 0, 1], [0, 1, 0]]
     assert np.isnan(a.feed[0]) and a.feed[1] == 100 and not a.rapid.any()
