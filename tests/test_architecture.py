@@ -73,7 +73,8 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
               "support",               # helpers that know no machine
               "symbolic.opcount", "symbolic.markdown_html",
               "machining.cl")),                 # cutter-location data: no machine
-    ("equations", ("kinematics", "algebra", "frames", "tasks", "native.cemit")),
+    ("equations", ("kinematics", "algebra", "frames", "tasks", "native.cemit",
+                   "axis_lines")),
     ("kernels: the equations of a machine, compiled, and its compiled state", (
         "transforms", "jacobian", "poses", "symbolic.simplify", "symbolic.pointwise",
         "convention", "symbolic.engines", "codegen", "kernels", "native", "kernel_types",
