@@ -19,15 +19,13 @@ from __future__ import annotations
 
 import os
 import re
-import stat
 import tomllib
-from importlib import resources
 from pathlib import Path
 from typing import Callable, Sequence
 
 
 from .errors import MachineError
-from .support.files import file_kind
+from .support.reading import MAX_FILE_BYTES, read_text, shipped_file, shipped_names
 from .joint_types import joint_type
 from .machine import Machine
 from .support.toml_text import toml_list, toml_value
@@ -37,31 +35,12 @@ from .model import (ANGLE_UNITS, CONVENTIONS, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH,
 __all__ = ["load", "loads", "save", "dumps", "builtin_names", "builtin_path",
            "MAX_FILE_BYTES", "read_text", "StructureName", "is_structure_code"]
 
-#: Largest machine file that :func:`load` reads (1 MiB; a 64-joint table is 5 kB).
-MAX_FILE_BYTES = 1 << 20
-
 _TOP_REQUIRED = ("name", "length_unit", "angle_unit", "joints")
 _TOP_KEYS = ("name", "source", "length_unit", "angle_unit", "convention", "base", "tool",
              "joints")
 _JOINT_KEYS = ("type", "theta", "d", "a", "alpha")
 _JOINT_OPTIONAL = ("qlim",)
 _PLACEMENT_KEYS = ("xyz", "rpy")
-
-
-def shipped_names(folder: str) -> list[str]:
-    """Names (without ``.toml``) of the TOML files shipped in the package's ``folder``."""
-    files = resources.files("reconkin") / folder
-    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml"))
-
-
-def shipped_file(folder: str, name: str, what: str) -> Path:
-    """Path of the shipped ``folder/name.toml``, else MachineError listing the names
-    (``what`` names the kind in the message: "machine", "geometry")."""
-    names = shipped_names(folder)
-    if name not in names:
-        raise MachineError(f"unknown built-in {what} {name!r}: built-ins are "
-                           f"{', '.join(names)}")
-    return Path(str(resources.files("reconkin") / folder / f"{name}.toml"))
 
 
 def builtin_names() -> list[str]:
@@ -149,57 +128,6 @@ def is_structure_code(text: object) -> bool:
     machine nor an existing file."""
     return (isinstance(text, str) and bool(_STRUCTURE_CODE.match(text))
             and text not in builtin_names() and not os.path.lexists(text))
-
-
-def read_text(path: Path, what: str = "machine file") -> str:
-    """The UTF-8 text of the regular file ``path``, at most :data:`MAX_FILE_BYTES`.
-
-    The type and size are checked with ``stat`` before opening, and again on the open
-    descriptor (opened non-blocking, so a FIFO swapped in meanwhile cannot block).
-    ``what`` names the kind of file in the messages (a machine file, a geometry file).
-    Raises MachineError (one line naming the path) for anything else."""
-    def refuse(reason: str) -> MachineError:
-        return MachineError(f"{path}: cannot read: {reason}")
-
-    def check(info: os.stat_result) -> None:
-        if not stat.S_ISREG(info.st_mode):
-            raise refuse(f"{file_kind(info.st_mode)}, not a {what}")
-        if info.st_size > MAX_FILE_BYTES:
-            raise refuse(f"{info.st_size} bytes; a {what} has at most "
-                         f"{MAX_FILE_BYTES} bytes (1 MiB)")
-
-    try:
-        check(os.stat(path))
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0)
-                     | getattr(os, "O_CLOEXEC", 0))
-        try:
-            check(os.fstat(fd))
-            chunks, size = [], 0
-            while size <= MAX_FILE_BYTES:
-                chunk = os.read(fd, MAX_FILE_BYTES + 1 - size)
-                if not chunk:
-                    break
-                chunks.append(chunk)
-                size += len(chunk)
-        finally:
-            os.close(fd)
-    except MachineError:
-        raise
-    except OSError as exc:
-        raise refuse(exc.strerror or str(exc)) from None
-    except ValueError:               # a NUL character in the path
-        raise MachineError(f"{short_repr(str(path))}: cannot read: a file name cannot "
-                           f"hold a NUL character") from None
-    if size > MAX_FILE_BYTES:
-        raise refuse(f"more than {MAX_FILE_BYTES} bytes (1 MiB), the most a {what} "
-                     f"may have")
-    data = b"".join(chunks)
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = data.count(b"\n", 0, exc.start) + 1
-        raise MachineError(f"{path}:{line}: not UTF-8 text (byte 0x{data[exc.start]:02x} "
-                           f"at offset {exc.start})") from None
 
 
 def _line_of(text: str, joint: int | None, key: str | None,

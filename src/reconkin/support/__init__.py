@@ -1,8 +1,9 @@
 """Helpers that know no machine: one-line messages, safe output files, recycled
-output memory, memory checks, the cores, progress, TOML text."""
+output memory, memory checks, the cores, progress, safe reading of input files, TOML text."""
 
 #: The submodules, each imported on first use as an attribute.
-SUBMODULES = ("display", "files", "memory", "outputs", "parallel", "progress", "toml_text")
+SUBMODULES = ("display", "files", "memory", "outputs", "parallel", "progress", "reading",
+              "toml_text")
 
 
 def __getattr__(name: str):
