@@ -19,15 +19,17 @@ from __future__ import annotations
 
 import os
 import re
-import tomllib
 from pathlib import Path
 from typing import Callable, Sequence
 
 
 from .errors import MachineError
-from .support.reading import MAX_FILE_BYTES, read_text, shipped_file, shipped_names
+from .support.reading import (MAX_FILE_BYTES, parse_toml, read_text, shipped_file,
+                              shipped_names)
 from .joint_types import joint_type
 from .machine import Machine
+from .machining.machine_tool import (is_machine_tool_text, loads_machine_tool,
+                                     machine_tool_names, to_machine)
 from .support.toml_text import toml_list, toml_value
 from .model import (ANGLE_UNITS, CONVENTIONS, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH, Joint,
                     Placement, finite_number, number_list, check_qlim, short_repr)
@@ -54,7 +56,9 @@ def builtin_path(name: str) -> Path:
 
 
 def load(name_or_path: str | os.PathLike) -> Machine:
-    """Load a machine: a built-in name (``"pa10-6c"``) or the path of a TOML file.
+    """Load a machine: a built-in name (``"pa10-6c"``), a shipped machine tool
+    (``"table-table-ac"``) or the path of a TOML file: a machine file, or a machine-tool
+    file (its exact DH equivalent, :mod:`reconkin.machining.machine_tool`).
 
     Only a regular file is read, of at most :data:`MAX_FILE_BYTES` bytes (1 MiB), in
     UTF-8; anything else (a FIFO, a device, a socket, a directory) is refused before
@@ -81,6 +85,8 @@ def load(name_or_path: str | os.PathLike) -> Machine:
     text = name_or_path
     if text in builtin_names():
         path = builtin_path(text)
+    elif text in machine_tool_names():
+        path = shipped_file("machine_tools", text, "machine tool")
     else:
         path = Path(text)
         try:
@@ -96,8 +102,9 @@ def load(name_or_path: str | os.PathLike) -> Machine:
             if path.suffix or os.sep in text or "/" in text:
                 raise MachineError(f"{text}: no such file") from None
             raise MachineError(f"unknown machine {text!r}: built-ins are "
-                               f"{', '.join(builtin_names())}, or give a path to a .toml "
-                               f"file") from None
+                               f"{', '.join(builtin_names())}; machine tools "
+                               f"{', '.join(machine_tool_names())}; or give a path to a "
+                               f".toml file") from None
         except OSError as exc:       # a name too long, a loop of links, no permission
             raise MachineError(f"{text}: cannot read: {exc.strerror or exc}") from None
         except ValueError:           # a NUL character
@@ -168,15 +175,7 @@ def parse_document(text: str, origin: str, what: str, top_keys: Sequence[str],
     Syntax errors, nesting thousands deep and integers of thousands of digits are
     one line too.
     """
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise MachineError(f"{origin}: TOML syntax error: {exc}") from None
-    except RecursionError:
-        raise MachineError(f"{origin}: TOML nested too deeply (arrays or tables inside "
-                           f"one another, thousands of levels); not a {what}") from None
-    except ValueError as exc:       # an integer of more than 4300 digits
-        raise MachineError(f"{origin}: TOML value out of range: {exc}") from None
+    data = parse_toml(text, origin, what)
 
     def fail(message: str, joint: int | None = None, key: str | None = None,
              table: str | None = None) -> MachineError:
@@ -203,12 +202,15 @@ def parse_document(text: str, origin: str, what: str, top_keys: Sequence[str],
 
 
 def loads(text: str, origin: str = "<string>") -> Machine:
-    """Parse machine-file TOML ``text``; ``origin`` names it in error messages."""
+    """Parse machine-file TOML ``text`` (or machine-tool TOML, converted to its DH
+    equivalent); ``origin`` names it in error messages."""
     if not isinstance(origin, str):
         origin = str(origin)
     if not isinstance(text, str):
         raise MachineError(f"{origin}: machine-file text must be a str, got "
                            f"{type(text).__name__}")
+    if is_machine_tool_text(text):      # a machine tool described by its axes
+        return to_machine(loads_machine_tool(text, origin))
     data, fail = parse_document(text, origin, "machine file", _TOP_KEYS, _TOP_REQUIRED)
     rows = data["joints"]
     if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):

@@ -2,7 +2,8 @@
 
 :func:`read_text` reads only a regular file of at most :data:`MAX_FILE_BYTES` (1 MiB)
 in UTF-8: a FIFO, a device, a socket or a directory is refused without being opened
-for reading, so nothing blocks. :func:`shipped_names` and :func:`shipped_file` list
+for reading, so nothing blocks; :func:`parse_toml` reads its TOML, every failure one
+line. :func:`shipped_names` and :func:`shipped_file` list
 and find the TOML files of the package's data folders (``machines``, ``geometries``,
 ``machine_tools``).
 """
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import os
 import stat
+import tomllib
 from importlib import resources
 from pathlib import Path
 
@@ -18,7 +20,7 @@ from ..errors import MachineError
 from ..options import short_repr
 from .files import file_kind
 
-__all__ = ["MAX_FILE_BYTES", "read_text", "shipped_names", "shipped_file"]
+__all__ = ["MAX_FILE_BYTES", "read_text", "parse_toml", "shipped_names", "shipped_file"]
 
 #: Largest machine file that :func:`load` reads (1 MiB; a 64-joint table is 5 kB).
 MAX_FILE_BYTES = 1 << 20
@@ -89,3 +91,18 @@ def read_text(path: Path, what: str = "machine file") -> str:
         line = data.count(b"\n", 0, exc.start) + 1
         raise MachineError(f"{path}:{line}: not UTF-8 text (byte 0x{data[exc.start]:02x} "
                            f"at offset {exc.start})") from None
+
+
+def parse_toml(text: str, origin: str, what: str) -> dict:
+    """The TOML ``text`` (from ``origin``, a ``what`` such as "machine file") as a
+    table; a syntax error, nesting thousands deep or an integer of thousands of digits
+    is one MachineError line naming ``origin``."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise MachineError(f"{origin}: TOML syntax error: {exc}") from None
+    except RecursionError:
+        raise MachineError(f"{origin}: TOML nested too deeply (arrays or tables inside "
+                           f"one another, thousands of levels); not a {what}") from None
+    except ValueError as exc:       # an integer of more than 4300 digits
+        raise MachineError(f"{origin}: TOML value out of range: {exc}") from None
