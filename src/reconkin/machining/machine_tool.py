@@ -249,8 +249,8 @@ def _axes_problem(axes: tuple) -> str:
     for axis in axes:
         key = axis.name.upper()
         if key in seen:
-            return (f"axis {axis.name!r}: duplicate name (axis {seen[key]!r} already; "
-                    f"names differ in more than case)")
+            return (f"axis {axis.name!r}: duplicate name (axis {seen[key]!r} has it; names "
+                    f"must differ in more than case)")
         seen[key] = axis.name
     return ""
 
@@ -291,10 +291,11 @@ class _Locator:
         self.text, self.origin = text, origin
 
     def fail(self, message: str, table: "str | None" = None, index: "int | None" = None,
-             key: "str | None" = None, label: str = "") -> MachineError:
+             key: "str | None" = None, label: "str | None" = None) -> MachineError:
         line = _line_of(self.text, table, index, key) if table else None
         where = f"{self.origin}:{line}" if line else self.origin
-        label = label or (f"[{table}]" if table else "")
+        if label is None:
+            label = f"[{table}]" if table and table != "axes" else ""
         return MachineError(f"{where}: {label + ': ' if label else ''}{message}")
 
 
