@@ -3,9 +3,14 @@ and the programs that run them.
 
 Submodules: :mod:`~reconkin.machining.cl` (cutter-location data: CSV and APT CL
 files), :mod:`~reconkin.machining.machine_tool` (a machine tool described by its axes,
-converted exactly to the DH model).
+converted exactly to the DH model: :class:`MachineTool`, :func:`load_machine_tool`,
+:func:`to_machine`, :func:`axis_names`).
 """
 
 from __future__ import annotations
 
-__all__: list[str] = []
+from .machine_tool import (Axis, MachineTool, axis_names, joint_axes, load_machine_tool,
+                           loads_machine_tool, machine_tool_names, to_machine)
+
+__all__: list[str] = ["Axis", "MachineTool", "load_machine_tool", "loads_machine_tool",
+                      "machine_tool_names", "to_machine", "axis_names", "joint_axes"]

@@ -260,8 +260,6 @@ def _axes_problem(axes: tuple) -> str:
 _TABLES = {"machine_tool": ("name", "units", "source"),
            "spindle": ("gauge_point", "direction"),
            "tool": ("length",), "part": ("zero",)}
-_REQUIRED = {"machine_tool": ("name", "units"), "spindle": ("gauge_point", "direction"),
-             "tool": ("length",), "part": ("zero",)}
 _TOP = ("machine_tool", "axes", "spindle", "tool", "part")
 
 
@@ -307,8 +305,8 @@ def _table(data: dict, key: str, where: _Locator) -> dict:
         if name not in _TABLES[key]:
             raise where.fail(f"unknown key {short_repr(name)} (expected "
                              f"{', '.join(_TABLES[key])})", key, key=name)
-    for name in _REQUIRED[key]:
-        if name not in table and key in data:
+    for name in _TABLES[key]:
+        if name not in table and key in data and name != "source":
             raise where.fail(f"missing key {name!r}", key)
     return table
 
