@@ -282,3 +282,10 @@ def test_cli_bad_machine_tool_one_line_nothing_written(tmp_path, capsys):
     assert not target.exists()
     status, _, err = run(capsys, "fk", str(path), "--q", "0,0")
     assert status == 2 and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_cli_machines_lists_the_machine_tools(capsys):
+    status, out, _ = run(capsys, "machines", "--json")
+    rows = {r["name"]: r for r in json.loads(out)["machines"]}
+    assert status == 0 and set(SHIPPED) <= set(rows)
+    assert rows["head-head-ac"]["types"] == "TTTRR"

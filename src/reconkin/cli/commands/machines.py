@@ -1,15 +1,18 @@
-"""``reconkin machines``: list the built-in machines (joint types, source)."""
+"""``reconkin machines``: list the built-in machines and the shipped machine tools
+(joint types, source)."""
 
 from __future__ import annotations
 
 import argparse
 
 from ... import io
+from ...machining.machine_tool import machine_tool_names
 from ..support import print_json
 from ...support.display import one_line
 
 NAME = "machines"
-HELP = "list the built-in machines: name, joint types, title and the source of the table"
+HELP = ("list the built-in machines and machine tools: name, joint types, title and the "
+        "source of the table")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -18,7 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     rows = []
-    for name in io.builtin_names():
+    for name in io.builtin_names() + machine_tool_names():
         m = io.load(name)
         rows.append({"name": name, "title": m.name, "types": m.types, "joints": m.n,
                      "length_unit": m.length_unit, "convention": m.convention,
