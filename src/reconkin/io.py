@@ -20,17 +20,17 @@ from __future__ import annotations
 
 import os
 import re
-import stat
-import tomllib
-from importlib import resources
 from pathlib import Path
 from typing import Callable, Sequence
 
 
 from .errors import MachineError
-from .support.files import file_kind
+from .support.reading import (MAX_FILE_BYTES, parse_toml, read_text, shipped_file,
+                              shipped_names)
 from .joint_types import joint_type
 from .machine import Machine
+from .machining.machine_tool import (is_machine_tool_text, loads_machine_tool,
+                                     machine_tool_names, to_machine)
 from .support.toml_text import toml_list, toml_value
 from .model import (ANGLE_UNITS, CONVENTIONS, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH, Joint,
                     Placement, finite_number, joint_name_problem, number_list, check_qlim,
@@ -39,31 +39,12 @@ from .model import (ANGLE_UNITS, CONVENTIONS, MAX_ANGLE, MAX_JOINTS, MAX_LENGTH,
 __all__ = ["load", "loads", "save", "dumps", "builtin_names", "builtin_path",
            "MAX_FILE_BYTES", "read_text", "StructureName", "is_structure_code"]
 
-#: Largest machine file that :func:`load` reads (1 MiB; a 64-joint table is 5 kB).
-MAX_FILE_BYTES = 1 << 20
-
 _TOP_REQUIRED = ("name", "length_unit", "angle_unit", "joints")
 _TOP_KEYS = ("name", "source", "length_unit", "angle_unit", "convention", "base", "tool",
              "joints")
 _JOINT_KEYS = ("type", "theta", "d", "a", "alpha")
 _JOINT_OPTIONAL = ("qlim", "name")
 _PLACEMENT_KEYS = ("xyz", "rpy")
-
-
-def shipped_names(folder: str) -> list[str]:
-    """Names (without ``.toml``) of the TOML files shipped in the package's ``folder``."""
-    files = resources.files("reconkin") / folder
-    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml"))
-
-
-def shipped_file(folder: str, name: str, what: str) -> Path:
-    """Path of the shipped ``folder/name.toml``, else MachineError listing the names
-    (``what`` names the kind in the message: "machine", "geometry")."""
-    names = shipped_names(folder)
-    if name not in names:
-        raise MachineError(f"unknown built-in {what} {name!r}: built-ins are "
-                           f"{', '.join(names)}")
-    return Path(str(resources.files("reconkin") / folder / f"{name}.toml"))
 
 
 def builtin_names() -> list[str]:
@@ -77,7 +58,9 @@ def builtin_path(name: str) -> Path:
 
 
 def load(name_or_path: str | os.PathLike) -> Machine:
-    """Load a machine: a built-in name (``"pa10-6c"``) or the path of a TOML file.
+    """Load a machine: a built-in name (``"pa10-6c"``), a shipped machine tool
+    (``"table-table-ac"``) or the path of a TOML file: a machine file, or a machine-tool
+    file (its exact DH equivalent, :mod:`reconkin.machining.machine_tool`).
 
     Only a regular file is read, of at most :data:`MAX_FILE_BYTES` bytes (1 MiB), in
     UTF-8; anything else (a FIFO, a device, a socket, a directory) is refused before
@@ -104,6 +87,8 @@ def load(name_or_path: str | os.PathLike) -> Machine:
     text = name_or_path
     if text in builtin_names():
         path = builtin_path(text)
+    elif text in machine_tool_names():
+        path = shipped_file("machine_tools", text, "machine tool")
     else:
         path = Path(text)
         try:
@@ -119,8 +104,9 @@ def load(name_or_path: str | os.PathLike) -> Machine:
             if path.suffix or os.sep in text or "/" in text:
                 raise MachineError(f"{text}: no such file") from None
             raise MachineError(f"unknown machine {text!r}: built-ins are "
-                               f"{', '.join(builtin_names())}, or give a path to a .toml "
-                               f"file") from None
+                               f"{', '.join(builtin_names())}; machine tools "
+                               f"{', '.join(machine_tool_names())}; or give a path to a "
+                               f".toml file") from None
         except OSError as exc:       # a name too long, a loop of links, no permission
             raise MachineError(f"{text}: cannot read: {exc.strerror or exc}") from None
         except ValueError:           # a NUL character
@@ -151,57 +137,6 @@ def is_structure_code(text: object) -> bool:
     machine nor an existing file."""
     return (isinstance(text, str) and bool(_STRUCTURE_CODE.match(text))
             and text not in builtin_names() and not os.path.lexists(text))
-
-
-def read_text(path: Path, what: str = "machine file") -> str:
-    """The UTF-8 text of the regular file ``path``, at most :data:`MAX_FILE_BYTES`.
-
-    The type and size are checked with ``stat`` before opening, and again on the open
-    descriptor (opened non-blocking, so a FIFO swapped in meanwhile cannot block).
-    ``what`` names the kind of file in the messages (a machine file, a geometry file).
-    Raises MachineError (one line naming the path) for anything else."""
-    def refuse(reason: str) -> MachineError:
-        return MachineError(f"{path}: cannot read: {reason}")
-
-    def check(info: os.stat_result) -> None:
-        if not stat.S_ISREG(info.st_mode):
-            raise refuse(f"{file_kind(info.st_mode)}, not a {what}")
-        if info.st_size > MAX_FILE_BYTES:
-            raise refuse(f"{info.st_size} bytes; a {what} has at most "
-                         f"{MAX_FILE_BYTES} bytes (1 MiB)")
-
-    try:
-        check(os.stat(path))
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0)
-                     | getattr(os, "O_CLOEXEC", 0))
-        try:
-            check(os.fstat(fd))
-            chunks, size = [], 0
-            while size <= MAX_FILE_BYTES:
-                chunk = os.read(fd, MAX_FILE_BYTES + 1 - size)
-                if not chunk:
-                    break
-                chunks.append(chunk)
-                size += len(chunk)
-        finally:
-            os.close(fd)
-    except MachineError:
-        raise
-    except OSError as exc:
-        raise refuse(exc.strerror or str(exc)) from None
-    except ValueError:               # a NUL character in the path
-        raise MachineError(f"{short_repr(str(path))}: cannot read: a file name cannot "
-                           f"hold a NUL character") from None
-    if size > MAX_FILE_BYTES:
-        raise refuse(f"more than {MAX_FILE_BYTES} bytes (1 MiB), the most a {what} "
-                     f"may have")
-    data = b"".join(chunks)
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = data.count(b"\n", 0, exc.start) + 1
-        raise MachineError(f"{path}:{line}: not UTF-8 text (byte 0x{data[exc.start]:02x} "
-                           f"at offset {exc.start})") from None
 
 
 def _line_of(text: str, joint: int | None, key: str | None,
@@ -242,15 +177,7 @@ def parse_document(text: str, origin: str, what: str, top_keys: Sequence[str],
     Syntax errors, nesting thousands deep and integers of thousands of digits are
     one line too.
     """
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise MachineError(f"{origin}: TOML syntax error: {exc}") from None
-    except RecursionError:
-        raise MachineError(f"{origin}: TOML nested too deeply (arrays or tables inside "
-                           f"one another, thousands of levels); not a {what}") from None
-    except ValueError as exc:       # an integer of more than 4300 digits
-        raise MachineError(f"{origin}: TOML value out of range: {exc}") from None
+    data = parse_toml(text, origin, what)
 
     def fail(message: str, joint: int | None = None, key: str | None = None,
              table: str | None = None) -> MachineError:
@@ -277,12 +204,15 @@ def parse_document(text: str, origin: str, what: str, top_keys: Sequence[str],
 
 
 def loads(text: str, origin: str = "<string>") -> Machine:
-    """Parse machine-file TOML ``text``; ``origin`` names it in error messages."""
+    """Parse machine-file TOML ``text`` (or machine-tool TOML, converted to its DH
+    equivalent); ``origin`` names it in error messages."""
     if not isinstance(origin, str):
         origin = str(origin)
     if not isinstance(text, str):
         raise MachineError(f"{origin}: machine-file text must be a str, got "
                            f"{type(text).__name__}")
+    if is_machine_tool_text(text):      # a machine tool described by its axes
+        return to_machine(loads_machine_tool(text, origin))
     data, fail = parse_document(text, origin, "machine file", _TOP_KEYS, _TOP_REQUIRED)
     rows = data["joints"]
     if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
