@@ -480,7 +480,8 @@ def to_machine(mt: MachineTool) -> Machine:
     joints = tuple(Joint("R" if axis.is_rotary else "T", theta=_short(degrees(theta)),
                          d=_short(length(d, 1.0, size)), a=_short(length(a, 1.0, size)),
                          alpha=_short(degrees(alpha)), angle_unit="deg",
-                         qlim=axis.limits and tuple(map(_short, axis.limits)))
+                         qlim=axis.limits and tuple(map(_short, axis.limits)),
+                         name=axis.name)
                    for axis, (theta, d, a, alpha) in zip(joint_axes(mt), rows))
     base, tool = (placement(T, 1.0, size, "deg") for T in (base, tool))
     return Machine(name=mt.name, joints=joints, source=mt.source, length_unit=mt.units,

@@ -202,7 +202,7 @@ def post(machine: Machine, points, axes, feed=None, rapid=None, *,
          cone: float = DEFAULT_CONE, tolerance: float = DEFAULT_TOLERANCE,
          angle_tolerance: float = DEFAULT_ANGLE_TOLERANCE, default_feed: float = DEFAULT_FEED,
          max_velocity: "Sequence[float] | None" = None, q0=None, branch=None,
-         progress=None) -> PostResult:
+         retract: float | None = None, progress=None) -> PostResult:
     """The program of the CL points (N, 3) and tool axes (N, 3) on ``machine`` (a
     five-axis machine: two rotary and three linear axes). See the module docstring.
 
@@ -224,6 +224,10 @@ def post(machine: Machine, points, axes, feed=None, rapid=None, *,
         Per axis: mm/min, rad/min for rotary axes.
     q0, branch
         Where to start (:func:`reconkin.path.follow`), e.g. ``branch="A+"``.
+    retract : float, optional
+        A clearance (mm): a forced rewind or change of branch is then done as a
+        retract along the tool axis, the rotation and a plunge, at rapid (three
+        blocks); without it the axes move in one block, which the verifier flags.
     """
     from ..path import follow
     cf = closed_form.closed_form(machine, "tool-axis")
@@ -261,8 +265,14 @@ def post(machine: Machine, points, axes, feed=None, rapid=None, *,
                                               cone, r.reached, held, jump)
     events = [PostEvent(e.kind, int(np.searchsorted(src, e.first)),     # CL point → block
                         int(np.searchsorted(src, e.last)), e.axes, e.detail) for e in events]
-    motion = tuple("G0" if k == 0 or R[int(math.ceil(s - 1e-9))] else "G1"
-                   for k, s in enumerate(src))             # the first: a rapid to it
+    rapid_block = np.array([k == 0 or bool(R[int(math.ceil(s - 1e-9))])
+                            for k, s in enumerate(src)])   # the first: a rapid to it
+    if retract is not None:
+        if not (isinstance(retract, (int, float)) and math.isfinite(retract) and retract > 0):
+            raise MachineError(f"retract must be a positive clearance, got {retract!r}")
+        Q, src, rapid_block, events = _retracts(machine, Ts, Q, src, rapid_block, jump,
+                                                retract, events, names)
+    motion = tuple("G0" if g else "G1" for g in rapid_block)
     feeds = np.interp(np.ceil(src - 1e-9), np.arange(N), np.where(np.isnan(F), default_feed, F))
     time, fval, inv, limited = _feeds(machine, Ts, src, Q, motion, feeds, rot, max_velocity,
                                       names)
@@ -411,6 +421,36 @@ def _linearize(machine, cf, Ts, Q, tolerance, angle_tolerance, cone, reached, he
         dist[redo], ang[redo] = d, g
         inserted += len(at)
     return Q, src, inserted, (0.0, 0.0), 0
+
+
+def _retracts(machine, Ts, Q, src, rapid, jump, clearance, events, names):
+    """Each block where an axis jumps (a rewind, a change of branch) made a retract
+    along the tool axis by ``clearance``, the turn at that height and the plunge:
+    two rapid blocks inserted before it (their source: the point they leave)."""
+    steps = (np.abs(np.diff(Q, axis=0)) > jump).any(axis=1)
+    where = np.flatnonzero(steps) + 1
+    if not len(where):
+        return Q, src, rapid, events
+    lin = [j for j, r in enumerate(machine.dh) if not r.rot]
+    sign = tool_axis_sign(machine)                   # the target's z: towards the spindle
+    up = []
+    for k in where.tolist():
+        for q, s in ((Q[k - 1], src[k - 1]), (Q[k], src[k])):
+            J = machine.jacobian(q)[:3, lin]
+            axis = _at(Ts, np.array([s]))[1][0]
+            lift = np.array(q)
+            lift[lin] += np.linalg.lstsq(J, clearance * axis * sign, rcond=None)[0]
+            up.append(lift)
+    at = np.repeat(where, 2)
+    Q = np.insert(Q, at, np.array(up), axis=0)
+    src = np.insert(src, at, np.repeat(src[where - 1], 2))
+    rapid = np.insert(rapid, at, True)
+    moved = [PostEvent(e.kind, e.first + 2 * int(np.searchsorted(where, e.first, "right")),
+                       e.last + 2 * int(np.searchsorted(where, e.last, "right")), e.axes,
+                       e.detail + (f"; done as a retract by {clearance:g} mm, the turn and "
+                                   f"the plunge" if e.first in where.tolist() else ""))
+             for e in events]
+    return Q, src, rapid, moved
 
 
 def _between(Ts, s):

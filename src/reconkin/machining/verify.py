@@ -6,7 +6,8 @@ block is sampled at ``samples`` points, the tool tip and axis computed by the
 machine's forward kinematics, and compared with the CL polyline: the tip's distance
 from the nearest of its segments (searched near the segment of the block before:
 the program follows the CL data in order) and the tool axis's angle from the CL
-axis at the same place. Also per block: axis values beyond the limits, and, where
+axis at the same place; rapid blocks (``G0``: positioning, a retract) are not
+compared. Also per block: axis values beyond the limits, and, where
 ``max_velocity`` is given, each axis's speed from the block's time (``G93``: 1 / F;
 ``G94``: the tip's path over F).
 """
@@ -23,12 +24,17 @@ from ..errors import MachineError
 from ..model import MachineModel as Machine
 from .gcode import Program
 
-__all__ = ["verify", "VerifyResult", "SAMPLES", "WINDOW"]
+__all__ = ["verify", "VerifyResult", "SAMPLES", "WINDOW", "LOOKAHEAD"]
 
 #: Points sampled along each block (its end included).
 SAMPLES = 8
-#: CL segments searched beyond the one of the block before.
+#: CL segments searched beyond the one of the block before, at most.
 WINDOW = 64
+#: Segments looked at past the nearest so far before the search stops.
+LOOKAHEAD = 3
+#: Segments compared with each sample in one array (blocks that span more are
+#: compared in a pass of their own).
+_NARROW = 4
 
 
 @dataclass(frozen=True)
@@ -71,7 +77,8 @@ def verify(machine: Machine, program: Program, points, axes, *,
     F = machine.fkine_batch(Qs.reshape(-1, n), backend="reference").reshape(M, samples, 4, 4)
     tip = F[..., :3, 3]
     zax = F[..., :3, 2] * tool_axis_sign(machine)
-    seg = _segments(P, tip[:, -1])
+    g0 = np.array([k == "G0" for k in program.motion])
+    seg = _segments(P, tip[:, -1], g0)
     dist, ang = _compare(P, A, tip, zax, seg)
     lo, hi = machine.limits[:, 0], machine.limits[:, 1]
     slack = 1e-9 * np.maximum(1.0, np.abs(Q))
@@ -83,31 +90,59 @@ def verify(machine: Machine, program: Program, points, axes, *,
         vmax = np.asarray(max_velocity, dtype=float).reshape(n)
         over_v = np.nan_to_num(speed) > vmax * (1 + 1e-6)
         over_v = over_v.any(axis=1)
+    dist[g0], ang[g0] = 0.0, 0.0                     # rapids: positioning, not cutting
     bad_d, bad_a = dist > tolerance, ang > angle_tolerance
     summary = {"blocks": M, "cl_points": len(P), "max_distance_mm": float(dist.max()),
                "max_angle_rad": float(ang.max()),
                "max_end_distance_mm": float(dist[:, -1].max()),
-               "blocks_over_tolerance": int((bad_d | bad_a).sum()),
+               "blocks_over_tolerance": int((bad_d | bad_a).any(axis=1).sum()),
                "blocks_outside_limits": int(sum(bool(o) for o in outside)),
                "blocks_over_speed": int(over_v.sum()),
                "worst_block": int(np.argmax(dist.max(axis=1))),
                "ok": not (bad_d.any() or bad_a.any() or any(outside) or over_v.any())}
+    # (a block counts once, however many of its samples are over)
     return VerifyResult(dist.max(axis=1), ang.max(axis=1), dist[:, -1], ang[:, -1], outside,
                         speed, summary)
 
 
-def _segments(P: np.ndarray, ends: np.ndarray) -> np.ndarray:
-    """For each block end (M, 3), the CL segment nearest to it, searched from the
-    segment of the block before up to :data:`WINDOW` segments on (in order)."""
+def _segments(P: np.ndarray, ends: np.ndarray, skip: np.ndarray) -> np.ndarray:
+    """For each block end (M, 3), the CL segment nearest to it, searched on from the
+    segment of the block before (the program follows the CL data in order): forward
+    while the next segments come nearer (looking :data:`LOOKAHEAD` further), at
+    most :data:`WINDOW` segments. Blocks in ``skip`` (rapids) keep the segment."""
     S = max(len(P) - 1, 1)
-    a, b = P[:-1] if len(P) > 1 else P, P[1:] if len(P) > 1 else P
+    a = P[:-1] if len(P) > 1 else P
+    ab = (P[1:] - a) if len(P) > 1 else np.zeros_like(P)
+    A, D = a.tolist(), ab.tolist()
+    L2 = [x * x + y * y + z * z for x, y, z in D]
+
+    def dist2(j, e):
+        (ax, ay, az), (dx, dy, dz), l2 = A[j], D[j], L2[j]
+        rx, ry, rz = e[0] - ax, e[1] - ay, e[2] - az
+        u = (rx * dx + ry * dy + rz * dz) / l2 if l2 > 0 else 0.0
+        u = 0.0 if u < 0 else (1.0 if u > 1 else u)
+        rx, ry, rz = rx - u * dx, ry - u * dy, rz - u * dz
+        return rx * rx + ry * ry + rz * rz
+
     out = np.zeros(len(ends), dtype=int)
     j = 0
-    for k, e in enumerate(ends):
-        lo, hi = max(j - 1, 0), min(j + WINDOW, S)
-        d = _point_segment(e[None], a[lo:hi], b[lo:hi])[0]
-        j = lo + int(np.argmin(d))
-        out[k] = j
+    for k, e in enumerate(ends.tolist()):
+        if skip[k]:
+            out[k] = j
+            continue
+        best, d_best = j, dist2(j, e)
+        lo = max(j - 1, 0)
+        if lo < j and dist2(lo, e) < d_best:
+            best, d_best = lo, dist2(lo, e)
+        i, misses = j + 1, 0
+        while i < min(j + WINDOW, S) and misses <= LOOKAHEAD:
+            d = dist2(i, e)
+            if d < d_best:
+                best, d_best, misses = i, d, 0
+            else:
+                misses += 1
+            i += 1
+        j = out[k] = best
     return out
 
 
@@ -123,6 +158,7 @@ def _point_segment(x: np.ndarray, a: np.ndarray, b: np.ndarray, u_out: bool = Fa
 
 def _compare(P, A, tip, zax, seg):
     """Per block and sample: the tip's distance from the CL segments near the block
+    (from the segment of the block before to the block's own, one more each side)
     and the tool axis's angle from the CL axis there."""
     M, S, _ = tip.shape
     if len(P) == 1:
@@ -130,7 +166,18 @@ def _compare(P, A, tip, zax, seg):
         return d, np.arccos(np.clip((zax * A[0]).sum(-1), -1, 1))
     first = np.concatenate([[seg[0]], seg[:-1]])
     start = np.maximum(np.minimum(first, seg) - 1, 0)
-    width = int(min(np.max(np.abs(seg - first)) + 3, WINDOW + 3))
+    span = np.abs(seg - first) + 3
+    dist, ang = np.zeros((M, S)), np.zeros((M, S))
+    narrow = span <= _NARROW
+    for rows, width in ((np.flatnonzero(narrow), _NARROW),
+                        (np.flatnonzero(~narrow), int(span.max(initial=0)))):
+        if len(rows):
+            dist[rows], ang[rows] = _window(P, A, tip[rows], zax[rows], start[rows], width)
+    return dist, ang
+
+
+def _window(P, A, tip, zax, start, width):
+    """:func:`_compare` of blocks whose segments are ``start`` … ``start + width − 1``."""
     idx = np.minimum(start[:, None] + np.arange(width), len(P) - 2)      # (M, W)
     a, b = P[idx], P[idx + 1]                                    # (M, W, 3)
     ab = b - a
@@ -144,8 +191,7 @@ def _compare(P, A, tip, zax, seg):
     j = np.take_along_axis(idx, best, axis=1)
     w = A[j] * (1 - ub[..., None]) + A[j + 1] * ub[..., None]
     w /= np.linalg.norm(w, axis=-1, keepdims=True)
-    ang = np.arccos(np.clip((zax * w).sum(-1), -1, 1))
-    return dist, ang
+    return dist, np.arccos(np.clip((zax * w).sum(-1), -1, 1))
 
 
 def _speeds(program: Program, tip: np.ndarray, Q: np.ndarray) -> np.ndarray:
