@@ -55,8 +55,12 @@ DEFAULT_TOLERANCE = 0.01
 DEFAULT_ANGLE_TOLERANCE = math.radians(0.05)
 #: Feed where the CL data gives none (mm/min).
 DEFAULT_FEED = 1000.0
-#: Points along each block where the deviation is measured.
-SAMPLES = 4
+#: Points along each block where the deviation is measured (as the verifier does:
+#: at k / SAMPLES, k = 1 … SAMPLES).
+SAMPLES = 8
+#: What the rounding of the G-code words (1e-5 mm, 1e-5°) may add to a deviation,
+#: kept free of the tolerance (mm; rad for the axis).
+ROUNDING = 5e-4
 #: Halvings of a block at most.
 MAX_DEPTH = 16
 
@@ -342,7 +346,7 @@ def _deviation(machine, Ts, Q, src, samples=SAMPLES, blocks=None):
     the programmed line, and of the tool axis from the programmed axes' turn (rad),
     sampled at ``samples`` inner points."""
     k = np.arange(len(Q) - 1) if blocks is None else np.asarray(blocks)
-    t = (np.arange(1, samples + 1) / (samples + 1))[None, :, None]
+    t = (np.arange(1, samples + 1) / samples)[None, :, None]
     Qs = Q[k, None] + (Q[k + 1, None] - Q[k, None]) * t          # (B, S, n)
     F = machine.fkine_batch(Qs.reshape(-1, Q.shape[1]), backend="reference")
     F = F.reshape(len(k), samples, 4, 4)
@@ -393,7 +397,8 @@ def _linearize(machine, cf, Ts, Q, tolerance, angle_tolerance, cone, reached, he
         jumps = (np.abs(np.diff(Q, axis=0)) > jump).any(axis=1) & ~pole
         use = ends[1:] & ends[:-1] & ~jumps
         slack = np.where(pole, cone, 0.0)
-        over = use & ((dist > tolerance) | (ang > angle_tolerance + slack))
+        over = use & ((dist > tolerance - ROUNDING)
+                      | (ang > angle_tolerance + slack - ROUNDING * 1e-3))
         bad = np.flatnonzero(over & ~stuck)
         if not len(bad) or depth == MAX_DEPTH:
             return (Q, src, inserted, (float(np.where(use, dist, 0).max()),

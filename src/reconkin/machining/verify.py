@@ -23,11 +23,10 @@ import numpy as np
 from ..errors import MachineError
 from ..model import MachineModel as Machine
 from .gcode import Program
+from .post import SAMPLES  # the points along each block the post-processor measures
 
 __all__ = ["verify", "VerifyResult", "SAMPLES", "WINDOW", "LOOKAHEAD"]
 
-#: Points sampled along each block (its end included).
-SAMPLES = 8
 #: CL segments searched beyond the one of the block before, at most.
 WINDOW = 64
 #: Segments looked at past the nearest so far before the search stops.
