@@ -7,7 +7,7 @@ machine's forward kinematics, and compared with the CL polyline: the tip's dista
 from the nearest of its segments (searched near the segment of the block before:
 the program follows the CL data in order) and the tool axis's angle from the CL
 axis at the same place; rapid blocks (``G0``: positioning, a retract) are not
-compared. Also per block: axis values beyond the limits, and, where
+compared, and of a feed block after a rapid (an approach, a plunge) only the end. Also per block: axis values beyond the limits, and, where
 ``max_velocity`` is given, each axis's speed from the block's time (``G93``: 1 / F;
 ``G94``: the tip's path over F).
 """
@@ -90,6 +90,8 @@ def verify(machine: Machine, program: Program, points, axes, *,
         over_v = np.nan_to_num(speed) > vmax * (1 + 1e-6)
         over_v = over_v.any(axis=1)
     dist[g0], ang[g0] = 0.0, 0.0                     # rapids: positioning, not cutting
+    approach = ~g0 & np.concatenate([[False], g0[:-1]])  # the feed after a rapid: its end
+    dist[approach, :-1], ang[approach, :-1] = 0.0, 0.0
     bad_d, bad_a = dist > tolerance, ang > angle_tolerance
     summary = {"blocks": M, "cl_points": len(P), "max_distance_mm": float(dist.max()),
                "max_angle_rad": float(ang.max()),
