@@ -190,7 +190,8 @@ def _grid_roots(f, lo, hi, count=20000):
         a, b = x[k], x[k + 1]
         for _ in range(60):
             c = (a + b) / 2
-            a, b = (c, b) if np.sign(f(np.array([c]))[0]) == np.sign(f(np.array([a]))[0]) else (a, c)
+            same = np.sign(f(np.array([c]))[0]) == np.sign(f(np.array([a]))[0])
+            a, b = (c, b) if same else (a, c)
         roots.append((a + b) / 2)
     return np.array(roots)
 
@@ -208,7 +209,7 @@ def test_trig_roots_of_random_polynomials(degree):
     assert np.abs(f(theta)[ok]).max() < 1e-10              # each verifies
     for i in range(len(coef)):
         g = _trig(coef[i:i + 1])
-        ref = _grid_roots(lambda t: g(t[None])[0], -np.pi, np.pi)
+        ref = _grid_roots(lambda t, g=g: g(t[None])[0], -np.pi, np.pi)
         mine = theta[i][ok[i]]
         assert len(mine) == len(ref), i                    # random: no tangent roots
         d = np.abs(np.remainder(mine[:, None] - ref[None] + np.pi, TWO_PI) - np.pi)
@@ -225,6 +226,7 @@ def test_trig_roots_with_known_roots():
         return ((np.cos(t - r[:, :1]) - np.cos(h[:, :1]))
                 * (np.cos(t - r[:, 1:]) - np.cos(h[:, 1:])))
     theta, ok, constant = trig_roots(f, 30, degree=2)
+    assert not constant
     known = np.concatenate([r - h, r + h], axis=1)
     for i in range(30):
         # distinct known roots (more than 1e-3 apart) are each found once
@@ -239,7 +241,7 @@ def test_trig_roots_with_known_roots():
 def test_trig_roots_of_a_constant():
     """A polynomial that does not depend on θ: ``constant``, the sample first and
     the others spread a quarter turn apart (degree 2: 4 slots), all to be verified."""
-    f = lambda t: 0 * t + np.array([[0.0], [2.0]])        # noqa: E731
+    f = lambda t: 0 * t + np.array([[0.0], [2.0]])
     theta, ok, constant = trig_roots(f, 2, degree=2, sample=np.array([0.3, -1.0]))
     assert constant and ok.all() and theta[:, 0].tolist() == [0.3, -1.0]
     steps = np.remainder(theta - theta[:, :1], TWO_PI) / (np.pi / 2)
@@ -278,7 +280,7 @@ def test_poly_roots_of_lower_degree_and_constant():
     x, ok, constant = poly_roots(lambda x: 2 * x - 30.0 + 0 * x, 3, 4, L)
     assert not constant and ok.sum(axis=1).tolist() == [1, 1, 1]
     np.testing.assert_allclose(x[ok], 15.0, atol=1e-10)
-    f = lambda x: 0 * x + np.array([[0.0], [1.0]])        # noqa: E731
+    f = lambda x: 0 * x + np.array([[0.0], [1.0]])
     x, ok, constant = poly_roots(f, 2, 4, L)
     assert constant and ok.all() and x[:, 0].tolist() == [0.0, 0.0]
     np.testing.assert_allclose(np.sort(x[0]), [-25.0, 0.0, 25.0, 50.0])   # scale / 4 apart
@@ -289,12 +291,13 @@ def test_poly_roots_of_lower_degree_and_constant():
 
 @pytest.mark.xfail(strict=True, reason="trig_roots: a target of lower degree than "
                    "another in one batch divides by its zero leading coefficient "
-                   "(LinAlgError)")
+                   "(LinAlgError)", raises=np.linalg.LinAlgError)
 def test_trig_roots_of_a_batch_of_mixed_degrees():
     """−2 − sin θ (its degree-2 DFT terms exactly 0) next to a polynomial of degree
     2: the roots of each as when alone (the first has none)."""
     coef = np.array([[-2.0, 0.0, -1.0, 0.0, 0.0], [0.2, 0.1, 0.3, 0.5, -0.4]])
     theta, ok, constant = trig_roots(_trig(coef), 2, degree=2)
+    assert not constant
     alone = trig_roots(_trig(coef[1:]), 1, degree=2)
     np.testing.assert_allclose(theta[1][ok[1]], alone[0][0][alone[1][0]], atol=1e-12)
     assert not ok[0].any()
@@ -302,13 +305,14 @@ def test_trig_roots_of_a_batch_of_mixed_degrees():
 
 @pytest.mark.xfail(strict=True, reason="poly_roots: a target of lower degree than "
                    "another in one batch divides by its zero leading coefficient "
-                   "(LinAlgError)")
+                   "(LinAlgError)", raises=np.linalg.LinAlgError)
 def test_poly_roots_of_a_batch_of_mixed_degrees():
     p = np.array([[1.0, 0.0, -1.0, 0.0, 0.1], [0.0, 0.0, 1.0, 0.0, -0.25]])
 
     def f(x):
         return sum(p[:, k:k + 1] * x ** (4 - k) for k in range(5))
     x, ok, constant = poly_roots(f, 2, 4, 1.0)
+    assert not constant
     np.testing.assert_allclose(np.sort(x[1][ok[1]]), [-0.5, 0.5], atol=1e-12)
 
 
@@ -398,6 +402,18 @@ def test_rank_deficient_samples_reach_the_target(gkm):
         assert len(sols.q) >= 1, m.name
         assert _reaches(m.fkine_batch(sols.q, backend="reference"), T, "pose",
                         characteristic_length(m)).all(), m.name
+
+
+@pytest.mark.xfail(strict=True, reason="a joint at exactly ±π with a range of one "
+                   "turn [-180, 180] deg is listed twice, at -π and at π (duplicate "
+                   "solutions, labels X and X.2)", raises=AssertionError)
+@pytest.mark.parametrize("joint", [0, 3, 5])
+def test_a_joint_at_half_a_turn_is_one_solution(joint):
+    m = concrete_machine("R-90.R0.R90.R-90.R90.R0", "pa10-modules")   # the PA10-6C
+    q = np.array([0.3, 0.5, 1.0, 0.2, 0.7, 0.1])
+    q[joint] = np.pi
+    sols = m.ikine_all(m.fkine(q), method="closed-form")
+    assert _no_duplicates(m, sols.q) and len(sols.q) == 8
 
 
 # --- 3. the Robotics Toolbox --------------------------------------------------------
@@ -555,6 +571,37 @@ def test_five_axis_at_the_pole(name, model, tilt, c, other):
         assert _independent_reaches(model, np.array([sample]), T).all()
 
 
+@pytest.mark.parametrize("name, model, tilt, c, other", FIVE, ids=[f[0] for f in FIVE])
+def test_five_axis_without_limits_and_ikine_nearest_q0(name, model, tilt, c, other):
+    m = reconkin.load(name)
+    q = np.array([0.5, 0.3, 100, -50, -200] if c == 0 else [100, -50, -200, 0.5, 0.3])
+    T = model(*q)
+    free = m.ikine_all(T, task="tool-axis", method="closed-form", within_limits=False)
+    assert sorted(free.branch) == ["A+", "A-"] and (np.abs(free.q[:, c]) <= np.pi).all()
+    assert _independent_reaches(model, free.q, T).all()
+    sols = m.ikine_all(T, task="tool-axis", method="closed-form")
+    assert len(sols.q) == 4                                # two branches × two turns of C
+    for s in sols.q:                                       # each wrap of C is reachable
+        r = m.ikine(T, q0=s, task="tool-axis")
+        assert r.reason == "closed form" and np.abs(r.q - s).max() < 1e-9
+
+
+@pytest.mark.xfail(strict=True, reason="ikine's closed form ignores q0 for the joint "
+                   "that is free at a singular target (solve's hint is never passed): "
+                   "it returns the sample with that joint's θ at 0, not q0",
+                   raises=AssertionError)
+@pytest.mark.parametrize("name, q, task", [
+    ("pa10-6c", [0.3, 0.5, 1.0, 0.2, 0.0, 0.1], "pose"),
+    ("five-axis-head-head", [100, -50, -200, 0.5, 0.0], "tool-axis"),
+    ("five-axis-table-table", [0.5, 0.0, 100, -50, -200], "tool-axis")])
+def test_ikine_at_a_singular_target_keeps_q0(name, q, task):
+    """q0 is itself an exact solution of the (singular) target: the nearest one."""
+    m = reconkin.load(name)
+    r = m.ikine(m.fkine(q), q0=q, task=task)
+    assert r.reason == "closed form"
+    np.testing.assert_allclose(r.q, q, atol=1e-9)
+
+
 # --- 5. ikine with the closed form ----------------------------------------------------
 
 def test_ikine_returns_the_closed_form_solution_nearest_q0():
@@ -628,7 +675,8 @@ THREE = {
 def test_three_joints_in_the_position_task(name):
     m = THREE[name]
     cf = closed_form(m, "position")
-    assert cf is not None and cf.kind == "position" and cf.everywhere is None, why_not(m, "position")
+    assert cf is not None and cf.kind == "position", why_not(m, "position")
+    assert cf.everywhere is None
     Q = _away(m, "position", 12, np.random.default_rng(16), least=0.02)
     Ts = m.fkine_batch(Q)
     r = m.ikine_all_batch(Ts, task="position", method="closed-form")
