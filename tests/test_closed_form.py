@@ -62,11 +62,15 @@ def _reaches(F, T, task, L, tol_angle=1e-6) -> np.ndarray:
     return ok
 
 
-def _distance(m, A, B) -> np.ndarray:
-    """Largest joint difference (A rows × B rows): R joints modulo 2π, T joints in
-    units of L."""
+def _distance(m, A, B, wraps=True) -> np.ndarray:
+    """Largest joint difference (A rows × B rows): R joints modulo 2π (with
+    ``wraps``, not those whose range spans more than a turn: each turn is a
+    solution), T joints in units of L."""
     d = np.abs(A[:, None] - B[None])
     rot = _rot(m)
+    if wraps:
+        span = m.limits[:, 1] - m.limits[:, 0]
+        rot = rot & ~(np.isfinite(span) & (span > TWO_PI + 1e-9))
     d[..., rot] = np.abs(np.remainder(d[..., rot] + np.pi, TWO_PI) - np.pi)
     d[..., ~rot] /= characteristic_length(m)
     return d.max(axis=-1, initial=0.0)
@@ -236,6 +240,19 @@ def test_trig_roots_with_known_roots():
         d = np.abs(np.remainder(theta[i][ok[i]][:, None] - known[i][None] + np.pi, TWO_PI)
                    - np.pi)
         assert ok[i].sum() == 4 and d.min(axis=0).max() < 1e-9, i
+
+
+def test_trig_roots_tangent():
+    """(cos θ − 1)(cos(θ − 1) − 0.3): a double (tangent) root at 0 is found, with the
+    simple ones 1 ± acos 0.3."""
+    def f(t):
+        return (np.cos(t) - 1) * (np.cos(t - 1) - 0.3)
+    theta, ok, constant = trig_roots(f, 1, degree=2)
+    assert not constant
+    found = theta[0][ok[0]]
+    assert np.abs(found).min() < 1e-6
+    for r in (1 + math.acos(0.3), 1 - math.acos(0.3)):
+        assert np.abs(np.remainder(found - r + np.pi, TWO_PI) - np.pi).min() < 1e-9
 
 
 def test_trig_roots_of_a_constant():
@@ -462,7 +479,7 @@ def test_the_puma_matches_the_robotics_toolbox_analytic_solver():
             assert s.success, branch
             theirs.append(s.q)
         theirs = np.array(theirs)
-        d = _distance(m, sols.q, theirs)
+        d = _distance(m, sols.q, theirs, wraps=False)
         assert np.diag(d).max() < 1e-6                     # the same configuration each
         assert _no_duplicates(m, theirs)
 
@@ -687,6 +704,20 @@ def test_three_joints_in_the_position_task(name):
         mine = r.q[i, :r.count[i]]
         assert _distance(m, numeric.q[i, :numeric.count[i]], mine).min(
             axis=1, initial=0).max(initial=0) < 1e-5, (name, i)
+
+
+# --- other arms, and tables written in the modified convention ------------------------
+
+@pytest.mark.parametrize("name", ["stanford", "kr5", "puma560", "pa10-6c"])
+@pytest.mark.parametrize("convention", ["standard", "modified"])
+def test_other_arms_and_the_modified_convention(name, convention):
+    from reconkin.convention import to_convention
+    m = to_convention(reconkin.load(name), convention)
+    assert m.convention == convention and closed_form(m, "pose") is not None
+    Q = _away(m, "pose", 8, np.random.default_rng(18))
+    Ts = reconkin.load(name).fkine_batch(Q)                   # the table as shipped
+    r = m.ikine_all_batch(Ts, method="closed-form")
+    assert not _check_solutions(m, "pose", Q, Ts, r)
 
 
 # --- 7. base and tool placements -------------------------------------------------------
