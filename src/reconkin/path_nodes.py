@@ -208,7 +208,8 @@ def _place(Q: np.ndarray, ok: np.ndarray, lo, hi, rot, centre, slack
             Q[..., j] = centre[j] + np.mod(Q[..., j] - centre[j] + np.pi, two_pi) - np.pi
             continue
         base = lo[j] + np.mod(Q[..., j] - lo[j] + slack[j], two_pi) - slack[j]
-        turns = int((hi[j] - lo[j] + slack[j]) // two_pi)
+        turns = (int((hi[j] - lo[j] + slack[j]) // two_pi)     # more than one turn: wraps
+                 if hi[j] - lo[j] > two_pi + slack[j] else 0)
         if not turns:
             Q[..., j] = base
             continue

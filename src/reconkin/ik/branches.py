@@ -243,8 +243,9 @@ def nearest_closed(machine: Machine, cf, T: np.ndarray, q0, task: str,
                                   _tolerance(ctx, tol_position), tol_angle)
     if got is not False:
         return got
+    hint = None if q0 is None else np.asarray(q0, dtype=float)[None]
     Q, ok, _, res = closed_form.verified(machine, cf, T[None],
-                                         _tolerance(ctx, tol_position), tol_angle)
+                                         _tolerance(ctx, tol_position), tol_angle, hint)
     Q = Q[0][ok[0]]
     Qi, _, r = _in_range(limited, Q, np.zeros(Q.shape, dtype=bool), res[0][ok[0]])
     if not len(Qi):
@@ -429,10 +430,11 @@ def _in_range(ctx, Q: np.ndarray, free: np.ndarray, sigma: np.ndarray) -> tuple:
                          lambda q, c: math.pi - np.remainder(math.pi - q, _TWO_PI))):
         if cols.any():
             Q[:, cols] = value(Q[:, cols], cols)
-    span = hi - lo + slack
-    for j in np.flatnonzero(rot & np.isfinite(span) & (span >= _TWO_PI)):   # the wraps
+    span = hi - lo
+    more = np.isfinite(span) & (span > _TWO_PI + slack)       # more than one turn: wraps
+    for j in np.flatnonzero(rot & more):
         parts = []
-        for k in range(int(span[j] // _TWO_PI) + 1):
+        for k in range(int((span[j] + slack[j]) // _TWO_PI) + 1):
             v = Q[:, j] + k * _TWO_PI
             ok = (v <= hi[j] + slack[j]) & ((k == 0) | ~free[:, j])
             C = Q[ok].copy()

@@ -297,7 +297,7 @@ int rk_closed_nearest(const double *blk, const double *T, const double *q0,
     int n = B.n, S = B.kind == 0 ? 16 : (B.kind == 1 ? 8 : 2), found = 0;
     double Q[16 * 6], R[16 * 2], best = INFINITY;
     unsigned char ok[16], fr;
-    rk_closed(blk, 1, T, 0, Q, ok, &fr, R);
+    rk_closed(blk, 1, T, q0, Q, ok, &fr, R);        /* a free joint: its value in q0 */
     for (int s = 0; s < S; s++) {
         if (!ok[s] || R[2 * s] > tol_p || R[2 * s + 1] > tol_a) continue;
         double v[6], dist = 0.0; int inside = 1;

@@ -186,7 +186,6 @@ def trig_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int = 2,
     degree 2 by the eigenvalues of the companion matrix of z²·f.
     """
     F = _trig_coefficients(f, N, degree)
-    M = F.shape[1]
     D = degree
     while not exact and D > 0 and _trim(F, lambda c, D=D: np.abs(c[:, D])):
         D -= 1
@@ -194,11 +193,35 @@ def trig_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int = 2,
     ok = np.zeros(out.shape, dtype=bool)
     if D == 0:
         return _constant(out, ok, sample, 2 * np.pi / out.shape[1])
+    rows = _row_degrees(np.abs(F[:, :D + 1]), D, exact)
+    for d in np.unique(rows).tolist():               # targets of one degree together
+        i = np.flatnonzero(rows == d)
+        if d == 0:                                   # a target that is constant: a root
+            ok[i, 0] = np.abs(F[i, 0]) <= COEF_TOL   # everywhere (sampled) or none
+            out[i, 0] = 0.0 if sample is None else np.asarray(sample)[i]
+        else:
+            out[i, :2 * d], ok[i, :2 * d] = _trig_solve(F[i], d)
+    return out, ok, False
+
+
+def _row_degrees(C: np.ndarray, D: int, exact: bool) -> np.ndarray:
+    """Each target's degree (N,) from its absolute coefficients ``C`` (N, D + 1),
+    lowest first: ``D`` for all when ``exact``."""
+    if exact:
+        return np.full(len(C), D)
+    big = np.maximum(C.max(axis=1, keepdims=True), 1e-300)
+    above = C > COEF_TOL * big
+    return np.where(above.any(axis=1), D - np.argmax(above[:, ::-1], axis=1), 0)
+
+
+def _trig_solve(F: np.ndarray, D: int) -> tuple[np.ndarray, np.ndarray]:
+    """The 2D roots and which are real of the trigonometric polynomials of degree
+    ``D`` ≥ 1 whose coefficients are ``F`` (FFT order)."""
+    M = F.shape[1]
     if D == 1:                        # c0 + 2 Re(c1 e^{iθ}) = 0
         A, B, C = 2 * F[:, 1].real, -2 * F[:, 1].imag, -F[:, 0].real
         th, good, _ = cos_sin(A, B, C, scale=np.maximum(np.hypot(A, B), np.abs(C)))
-        out[:, :2], ok[:, :2] = np.remainder(th + np.pi, 2 * np.pi) - np.pi, good
-        return out, ok, False
+        return np.remainder(th + np.pi, 2 * np.pi) - np.pi, good
     k = np.arange(D, -D - 1, -1)                      # degree D down to −D
     coef = F[:, k % M]                                 # z^D f(z) highest first
     z = _real_roots(coef)
@@ -210,9 +233,7 @@ def trig_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int = 2,
         der = (coef[:, None, :] * e * 1j * k).sum(-1).real
         step = np.where(np.abs(der) > 0, val / np.where(der == 0, 1.0, der), 0.0)
         theta = theta - np.clip(step, -0.1, 0.1)
-    out[:, :2 * D] = np.remainder(theta + np.pi, 2 * np.pi) - np.pi
-    ok[:, :2 * D] = keep
-    return out, ok, False
+    return np.remainder(theta + np.pi, 2 * np.pi) - np.pi, keep
 
 
 def _constant(out: np.ndarray, ok: np.ndarray, sample, spread: float) -> tuple:
@@ -266,10 +287,24 @@ def poly_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int, scale
         return _constant(out, ok, sample, (scale if spread is None else spread)
                          / out.shape[1])
     c = coef[:, degree - D:]
+    rows = _row_degrees(np.abs(c[:, ::-1]), D, exact)
+    for d in np.unique(rows).tolist():               # targets of one degree together
+        i = np.flatnonzero(rows == d)
+        if d == 0:
+            ok[i, 0] = np.abs(c[i, -1]) <= COEF_TOL
+            out[i, 0] = 0.0 if sample is None else np.asarray(sample)[i]
+        else:
+            r, good = _poly_solve(c[i][:, D - d:])
+            out[i, :d], ok[i, :d] = r * scale, good
+    return out, ok, False
+
+
+def _poly_solve(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The real roots (in x / scale) and which are real of the polynomials ``c``
+    (N, D + 1), highest first, leading coefficients nonzero."""
+    D = c.shape[1] - 1
     if D <= 2:
-        r, keep = _low_roots(c)
-        out[:, :D], ok[:, :D] = r * scale, keep
-        return out, ok, False
+        return _low_roots(c)
     z = _real_roots(c)
     keep = np.abs(z.imag) <= ROOT_TOL * np.maximum(1.0, np.abs(z))
     r = z.real
@@ -279,9 +314,7 @@ def poly_roots(f: Callable[[np.ndarray], np.ndarray], N: int, degree: int, scale
         val = (c[:, None, :] * P).sum(-1)
         der = (c[:, None, :-1] * p[:-1] * r[..., None] ** (p[:-1] - 1)).sum(-1)
         r = r - np.where(der != 0, val / np.where(der == 0, 1.0, der), 0.0)
-    out[:, :D] = r * scale
-    ok[:, :D] = keep
-    return out, ok, False
+    return r, keep
 
 
 def _low_roots(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
