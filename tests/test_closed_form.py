@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import reconkin
+from five_axis_models import head_head, table_table
 from reconkin.errors import MachineError
 from reconkin.gkm import concrete_machine, configurations
 from reconkin.ik.closed_form import closed_form, why_not
@@ -481,35 +482,7 @@ def test_the_puma_matches_the_robotics_toolbox_analytic_solver():
 
 # --- 4. five-axis against independent models ----------------------------------------
 
-def tr(x, y, z):
-    T = np.eye(4)
-    T[:3, 3] = (x, y, z)
-    return T
-
-
-def rx(a):
-    c, s = np.cos(a), np.sin(a)
-    T = np.eye(4)
-    T[1:3, 1:3] = [[c, -s], [s, c]]
-    return T
-
-
-def rz(a):
-    c, s = np.cos(a), np.sin(a)
-    T = np.eye(4)
-    T[:2, :2] = [[c, -s], [s, c]]
-    return T
-
-
-def head_head(X, Y, Z, C, A):
-    """"five-axis-head-head", joints (X, Y, Z, C, A)."""
-    return tr(X, Y, Z + 600) @ rz(C) @ tr(0, 0, -150) @ rx(A) @ tr(0, 0, -200) @ rx(np.pi)
-
-
-def table_table(C, A, X, Y, Z):
-    """"five-axis-table-table", joints (C, A, X, Y, Z): the tool in the part frame."""
-    part = tr(0, 0, -100) @ rx(A) @ tr(0, 0, 100) @ rz(C)
-    return np.linalg.inv(part) @ tr(X, Y, Z + 280) @ rx(np.pi)
+# the independent models: tests/five_axis_models.py
 
 
 def _head_head_other(q):                 # (X, Y, Z, C + π, −A): the same tool axis

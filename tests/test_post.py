@@ -12,42 +12,11 @@ import numpy as np
 import pytest
 
 import reconkin
+from five_axis_models import head_head, table_table
 from reconkin.errors import MachineError
 from reconkin.machining.gcode import read_program, write_program
 from reconkin.machining.post import axis_words, post
 from reconkin.machining.verify import verify
-
-
-def tr(x, y, z):
-    T = np.eye(4)
-    T[:3, 3] = (x, y, z)
-    return T
-
-
-def rx(a):
-    c, s = math.cos(a), math.sin(a)
-    T = np.eye(4)
-    T[1:3, 1:3] = [[c, -s], [s, c]]
-    return T
-
-
-def rz(a):
-    c, s = math.cos(a), math.sin(a)
-    T = np.eye(4)
-    T[:2, :2] = [[c, -s], [s, c]]
-    return T
-
-
-def head_head(X, Y, Z, C, A):
-    """The spindle's pose on the head-head mill: slides, C about z, A about x."""
-    return tr(X, Y, Z + 600) @ rz(C) @ tr(0, 0, -150) @ rx(A) @ tr(0, 0, -200) @ rx(math.pi)
-
-
-def table_table(C, A, X, Y, Z):
-    """The tool's pose in the part frame of the table-table mill: the A cradle about
-    x through (0, 0, -100), the C table on it, the spindle on the slides."""
-    part = tr(0, 0, -100) @ rx(A) @ tr(0, 0, 100) @ rz(C)
-    return np.linalg.inv(part) @ tr(X, Y, Z + 280) @ rx(math.pi)
 
 
 MODELS = {"five-axis-head-head": (head_head, -100.0),
