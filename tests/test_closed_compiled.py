@@ -111,3 +111,30 @@ def test_a_failed_build_warns_once_and_the_numpy_solve_answers(monkeypatch):
     assert a[1].sum() == 8
     with pytest.raises(BuildError, match="planted"):
         closed_form.solve(m, cf, T, backend="c")
+
+
+def test_eight_threads_get_the_serial_answers():
+    """The compiled closed form from 8 threads at once (a fresh machine: its block and
+    closed form made by whichever thread comes first): every answer the serial one."""
+    import dataclasses
+    import threading
+    m = reconkin.load("pa10-6c")
+    Ts = _targets(m, 64, seed=9)
+    serial = m.ikine_all_batch(Ts)
+    fresh = dataclasses.replace(m, name="threads")           # a compiled state of its own
+    barrier, out = threading.Barrier(8), [None] * 8
+
+    def work(k):
+        barrier.wait()
+        out[k] = [fresh.ikine_all_batch(Ts), [fresh.ikine(T) for T in Ts[k::8]]]
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for k, (batch, singles) in enumerate(out):
+        np.testing.assert_array_equal(batch.count, serial.count)
+        np.testing.assert_allclose(np.nan_to_num(batch.q), np.nan_to_num(serial.q), atol=1e-12)
+        for T, s in zip(Ts[k::8], singles):
+            assert s.success and s.reason == "closed form"
+            assert np.abs(m.fkine(s.q) - T).max() < 1e-6
