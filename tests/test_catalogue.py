@@ -275,7 +275,7 @@ def _rows(db):
 @pytest.mark.slow
 def test_local_build_resumes_and_times_out_then_retries(tmp_path):
     db = tmp_path / "c.sqlite"
-    s = build(db, types="TTT", limit=3, workers=2, time_limit=0.001, progress=False)
+    s = build(db, types="TTT", limit=3, workers=2, time_limit=1e-6, progress=False)
     assert s.added == 3 and s.statuses == {"timeout": 3}
     s = build(db, types="TTT", limit=4, workers=2, progress=False)
     assert (s.present, s.added, s.statuses) == (3, 1, {"ok": 1})

@@ -63,6 +63,16 @@ def folder(tmp_path_factory) -> Path:
     (root / "g.toml").write_text(_hostile(geometry.read_text(), "PA10-sized modules"))
     (root / "p.csv").write_text("x,y,z,roll,pitch,yaw\n500,0,600,0,180,0\n"
                                 "510,0,600,0,180,0\n")
+    mill = _hostile(builtin_path("five-axis-table-table").read_text(),
+                    "Five-axis table-table mill (X Y Z A C)")
+    (root / "mill.toml").write_text(mill)
+    (root / "cl.csv").write_text("x,y,z,i,j,k\n0,10,150,0.1,0,1\n5,10,150,0.15,0,1\n"
+                                 "10,10,150,0.2,0,1\n")
+    from reconkin.machining import read_cl
+    from reconkin.machining.post import post
+    cl = read_cl(root / "cl.csv")
+    (root / "prog.ngc").write_text(post(reconkin.load(root / "mill.toml"), cl.points,
+                                        cl.axes).program(title=NAME))
     return root
 
 
@@ -114,6 +124,16 @@ def _cases(f: Path) -> dict[str, tuple[list, int, str | None]]:
         "compare": (["compare", str(f / "arm.toml"), "--repeat", "1", "--report",
                      out(f, ".md")], 0, None),
         "machines": (["machines"], 0, None),
+        "post": (["post", str(f / "mill.toml"), "--cl", str(f / "cl.csv"), "-o",
+                  out(f, ".ngc"), "--csv", out(f, "b.csv")], 0, None),
+        "post --json": (["post", str(f / "mill.toml"), "--cl", str(f / "cl.csv"), "-o",
+                         out(f, "j.ngc"), "--json"], 0, "machine"),
+        "post bad machine": (["post", m, "--cl", str(f / "cl.csv"), "-o", out(f, "x.ngc")],
+                             2, None),
+        "verify": (["verify", str(f / "mill.toml"), str(f / "prog.ngc"), "--cl",
+                    str(f / "cl.csv")], 0, None),
+        "verify --json": (["verify", str(f / "mill.toml"), str(f / "prog.ngc"), "--cl",
+                           str(f / "cl.csv"), "--json"], 0, "machine"),
         "select": (["select", "--poses", poses, "--geometry", g, "--types", "RRR",
                     "--family", "robot", "--workers", "1", "--db", db, "--top", "2",
                     "-o", out(f, "s.png")], 0, None),

@@ -103,8 +103,9 @@ def write_program(names: Sequence[str], rotary: Sequence[bool], q: np.ndarray, *
 
 
 def _comment(text: str) -> str:
-    """A comment's text without parentheses or line ends (G-code cannot hold them)."""
-    return re.sub(r"[()\r\n]", " ", str(text)).strip()
+    """A comment's text: printable ASCII only, without parentheses (G-code cannot hold
+    them or line ends; a controller may choke on anything else)."""
+    return "".join(c if " " <= c <= "~" and c not in "()" else " " for c in str(text)).strip()
 
 
 @dataclass(frozen=True)
