@@ -163,3 +163,27 @@ def test_post_refuses_what_it_cannot_do():
         post(m, P[:3], np.array([[0, 0, 1.0], [0, 0, 0], [0, 0, 1]]))
     with pytest.raises(MachineError, match="tolerance must be a positive number"):
         post(m, P, A, tolerance=0)
+
+
+def test_axis_velocity_and_acceleration_limits_hold():
+    """With a maximum velocity and acceleration per axis, the blocks' times make
+    every axis's speed and its change between feed blocks within them (computed here
+    from the blocks), and the slowed blocks are reported."""
+    m = reconkin.load("five-axis-table-table")
+    P, A = _through_the_pole(150.0, 200)
+    vmax = np.array([math.radians(3600), math.radians(3600), 5000, 5000, 5000])   # /min
+    amax = np.array([math.radians(200), math.radians(200), 500, 500, 500])         # /s²
+    r = post(m, P, A, feed=np.full(len(P), 3000.0), max_velocity=vmax, max_acceleration=amax)
+    g1 = np.array([k == "G1" for k in r.motion])
+    dq = np.diff(r.q, axis=0)
+    t = r.time[1:]
+    assert (t[g1[1:]] > 0).all()
+    speed = np.abs(dq) / np.where(t > 0, t, np.inf)[:, None]              # per minute
+    assert (speed <= vmax * (1 + 1e-9)).all()
+    v = dq / np.where(t > 0, t * 60, np.inf)[:, None]                     # per second
+    both = g1[2:] & g1[1:-1]
+    acc = np.abs(v[1:] - v[:-1]) / ((t[1:] + t[:-1]) * 30)[:, None]
+    assert (acc[both] <= amax * (1 + 1e-6)).all()
+    limited = [e for e in r.events if e.kind == "feed-limited"]
+    assert any("acceleration" in e.detail for e in limited)
+    assert r.summary["feed_limited_blocks"] == len(limited)

@@ -26,7 +26,8 @@ The steps, each on the whole program at once:
    ``angle_tolerance``.
 5. **Feed and axis limits.** Each feed block's time is its tip path over its feed
    (the CL feed, else ``feed``), lengthened where an axis would pass its maximum
-   velocity (an event); a block that moves a rotary axis is programmed in inverse
+   velocity, or its velocity would change faster than its maximum acceleration
+   between two blocks (events); a block that moves a rotary axis is programmed in inverse
    time (``G93``, F = 1 / minutes), the others in mm/min (``G94``). Rapid points
    become ``G0``.
 """
@@ -205,7 +206,8 @@ def _pole_angle(cf, axes_world: np.ndarray) -> np.ndarray:
 def post(machine: Machine, points, axes, feed=None, rapid=None, *,
          cone: float = DEFAULT_CONE, tolerance: float = DEFAULT_TOLERANCE,
          angle_tolerance: float = DEFAULT_ANGLE_TOLERANCE, default_feed: float = DEFAULT_FEED,
-         max_velocity: "Sequence[float] | None" = None, q0=None, branch=None,
+         max_velocity: "Sequence[float] | None" = None,
+         max_acceleration: "Sequence[float] | None" = None, q0=None, branch=None,
          retract: float | None = None, progress=None) -> PostResult:
     """The program of the CL points (N, 3) and tool axes (N, 3) on ``machine`` (a
     five-axis machine: two rotary and three linear axes). See the module docstring.
@@ -226,6 +228,9 @@ def post(machine: Machine, points, axes, feed=None, rapid=None, *,
     default_feed : float, default 1000 (mm/min)
     max_velocity : sequence of float, optional
         Per axis: mm/min, rad/min for rotary axes.
+    max_acceleration : sequence of float, optional
+        Per axis: mm/s², rad/s² for rotary axes (a block's time is lengthened where
+        an axis's velocity would change faster between it and the next).
     q0, branch
         Where to start (:func:`reconkin.path.follow`), e.g. ``branch="A+"``.
     retract : float, optional
@@ -279,7 +284,7 @@ def post(machine: Machine, points, axes, feed=None, rapid=None, *,
     motion = tuple("G0" if g else "G1" for g in rapid_block)
     feeds = np.interp(np.ceil(src - 1e-9), np.arange(N), np.where(np.isnan(F), default_feed, F))
     time, fval, inv, limited = _feeds(machine, Ts, src, Q, motion, feeds, rot, max_velocity,
-                                      names)
+                                      names, max_acceleration)
     events += limited
     events.sort(key=lambda e: (e.first, e.kind))
     if short:
@@ -471,7 +476,8 @@ def _between(Ts, s):
     return T
 
 
-def _feeds(machine, Ts, src, Q, motion, feeds, rot, max_velocity, names):
+def _feeds(machine, Ts, src, Q, motion, feeds, rot, max_velocity, names,
+           max_acceleration=None):
     """Block times (min), F words, inverse-time flags and the feed-limited events."""
     p, _ = _at(Ts, src)
     length = np.concatenate([[0.0], np.linalg.norm(np.diff(p, axis=0), axis=1)])
@@ -488,6 +494,10 @@ def _feeds(machine, Ts, src, Q, motion, feeds, rot, max_velocity, names):
                                      f"{names[j]} at its maximum velocity: the block takes "
                                      f"{need[k] * 60:.4g} s, not {time[k] * 60:.4g} s"))
         time = np.where(slow, need, time)
+    if max_acceleration is not None:
+        time, more = _accelerations(Q, time, np.array(motion) == "G1",
+                                    np.asarray(max_acceleration, dtype=float), names)
+        limited += more
     rotary_moves = (dq[:, np.array(rot)] > 1e-12).any(axis=1)
     inverse = (np.array(motion) == "G1") & rotary_moves
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -496,3 +506,56 @@ def _feeds(machine, Ts, src, Q, motion, feeds, rot, max_velocity, names):
                                  np.where(time > 0, length / np.maximum(time, 1e-300),
                                           feeds)))
     return time, fval, inverse, limited
+
+
+#: Rounds of :func:`_accelerations` at most (a slowed block changes its neighbours'
+#: junctions: a long run of them settles in a few hundred).
+ACCELERATION_ROUNDS = 1000
+
+
+def _accelerations(Q, time, feed, amax, names):
+    """Block times lengthened where an axis's velocity changes faster than its
+    maximum acceleration between two consecutive feed blocks (the velocity of a
+    block its step over its time, constant along it; the change taken over the
+    mean of the two blocks' times): both blocks slowed by the square root of the
+    excess, repeated until none is over (:data:`ACCELERATION_ROUNDS` at most). A
+    simple model: no look-ahead, no jerk. Returns the times and the events."""
+    t = time.astype(float).copy()
+    step = np.concatenate([np.zeros((1, Q.shape[1])), np.diff(Q, axis=0)])
+    both = feed[1:] & feed[:-1] & (t[1:] > 0) & (t[:-1] > 0)
+    slowed = np.zeros(len(t), dtype=bool)
+    worst = np.zeros(len(t), dtype=int)
+    active = np.flatnonzero(both)                  # the junctions to look at: all, then
+    over = np.zeros(0, dtype=bool)                 # those next to a block just slowed
+    for _ in range(ACCELERATION_ROUNDS):
+        if not len(active):
+            break
+        a, b = active, active + 1
+        v0 = step[a] / (t[a, None] * 60.0)                       # per second
+        v1 = step[b] / (t[b, None] * 60.0)
+        ratio = (np.abs(v1 - v0) / ((t[a] + t[b]) * 30.0)[:, None] / amax).max(axis=1)
+        over = ratio > 1 + 1e-9
+        if not over.any():
+            break
+        grow = np.sqrt(ratio[over]) * (1 + 1e-6)        # a hair more: no endless approach
+        f = np.ones(len(t))
+        np.maximum.at(f, a[over], grow)
+        np.maximum.at(f, b[over], grow)
+        worst[b[over]] = (np.abs(v1 - v0)[over] / amax).argmax(axis=1)
+        changed = np.flatnonzero(f > 1)
+        slowed[changed] = True
+        t *= f
+        near = np.unique(np.concatenate([changed - 1, changed]))
+        near = near[(near >= 0) & (near < len(both))]
+        active = near[both[near]]
+    events = [PostEvent("feed-limited", k, k, (names[worst[k]],),
+                        f"{names[worst[k]]} at its maximum acceleration: the block takes "
+                        f"{t[k] * 60:.4g} s, not {time[k] * 60:.4g} s")
+              for k in np.flatnonzero(slowed & (t > time * (1 + 1e-9))).tolist()]
+    if over.any():
+        first = int(active[over][0]) + 1
+        events.append(PostEvent("over-tolerance", first, first, (),
+                                f"{int(over.sum())} junction(s) still over an axis's "
+                                f"maximum acceleration after {ACCELERATION_ROUNDS} rounds"))
+    return t, events
+

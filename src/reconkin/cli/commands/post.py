@@ -61,18 +61,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
 
 
-def _velocities(name, m):
-    """Each axis's maximum velocity (mm/min, rad/min) when MACHINE is a machine-tool
-    file or a shipped machine tool (its axes say them), else None."""
+def _limits(name, m) -> tuple:
+    """Each axis's maximum velocity (mm/min, rad/min) and acceleration (mm/s², rad/s²)
+    when MACHINE is a machine-tool file or a shipped machine tool (its axes say them),
+    else (None, None)."""
     from ...machining.machine_tool import joint_axes, load_machine_tool
     try:
         mt = load_machine_tool(name)
     except MachineError:
-        return None                                      # a DH machine file: no speeds
-    v = [math.inf if a.max_velocity is None else
-         (math.radians(a.max_velocity) if a.is_rotary else a.max_velocity)
-         for a in joint_axes(mt)]
-    return v if len(v) == m.n else None
+        return None, None                                # a DH machine file: no limits
+    axes = joint_axes(mt)
+    if len(axes) != m.n:
+        return None, None
+
+    def each(key):
+        return [math.inf if getattr(a, key) is None else
+                (math.radians(getattr(a, key)) if a.is_rotary else getattr(a, key))
+                for a in axes]
+    return each("max_velocity"), each("max_acceleration")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -92,12 +98,13 @@ def run(args: argparse.Namespace) -> int:
     q0 = parse_q(args.q0, m, args.degrees, option="--q0") if args.q0 is not None else None
     if q0 is not None and args.branch is not None:
         raise MachineError("--q0 and --branch: give one start, not both")
+    limits = _limits(args.machine, m)
     with progress_bar(len(cl.points), "post", unit="points",
                       enabled=None if len(cl.points) >= PROGRESS_FROM else False) as bar:
         r = post(m, cl.points, cl.axes, cl.feed, cl.rapid, cone=math.radians(args.cone),
                  tolerance=args.tolerance, angle_tolerance=math.radians(args.angle_tolerance),
                  default_feed=args.feed, q0=q0, branch=args.branch, retract=args.retract,
-                 max_velocity=_velocities(args.machine, m), progress=bar.advance)
+                 max_velocity=limits[0], max_acceleration=limits[1], progress=bar.advance)
     text = r.program(args.dialect, title=f"reconkin post: {one_line(m.name, 80)}, "
                                          f"{Path(args.cl).name}", tolerance=args.tolerance)
     items = [(args.output, lambda name: Path(name).write_text(text, encoding="utf-8"))]
