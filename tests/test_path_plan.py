@@ -220,3 +220,18 @@ def test_a_branch_by_its_label(pa10):
         assert np.allclose(r.q[0], first.q[k], atol=1e-6), label
     with pytest.raises(MachineError, match=r"branch 'XYZ': .* \(it has: .*RUN"):
         follow(m, Ts[:5], branch="XYZ")
+
+
+def test_selection_starts_at_a_branch_label_where_a_structure_has_it(pa10):
+    """``select --branch LABEL``: each structure starts at its first pose's solution of
+    that label; one without it starts where its plan chooses, and says so."""
+    from reconkin.ik.labels import labels
+    from reconkin.select import evaluate
+    g, m, Q, Ts = pa10
+    first = m.ikine_all(Ts[0])
+    for label in first.branch[:2]:
+        e = evaluate(m, Ts[:20], branch=label)
+        assert labels(m, e.path.q[:1])[0] == label and not e.skipped
+    other = gkm.concrete_machine("T90.T90.T0.R-90.R90.R0", g)    # no shoulder, no "RUN"
+    e = evaluate(other, other.fkine_batch(np.zeros((5, 6))), branch="RUN")
+    assert e.skipped and e.skipped[0].startswith("branch 'RUN': the first pose has no")

@@ -142,9 +142,10 @@ def add_machine_argument(parser: argparse.ArgumentParser) -> None:
                              "structure code with --geometry")
 
 
-def add_plan_arguments(parser: argparse.ArgumentParser, branch: bool = True) -> None:
-    """``--plan``, ``--q0`` and (with ``branch``) ``--branch``: the start and plan of
-    :func:`reconkin.path.follow`, for ``path`` and ``select``."""
+def add_plan_arguments(parser: argparse.ArgumentParser, labels_only: bool = False) -> None:
+    """``--plan``, ``--q0`` and ``--branch``: the start and plan of
+    :func:`reconkin.path.follow`, for ``path`` and ``select`` (``labels_only``: a
+    branch by its label only, as an index differs from machine to machine)."""
     from ..path import PLANS
     parser.add_argument("--plan", default="global", choices=PLANS,
                         help="global (default): the best sequence over the whole path, "
@@ -153,8 +154,11 @@ def add_plan_arguments(parser: argparse.ArgumentParser, branch: bool = True) -> 
     parser.add_argument("--q0", default=None, metavar="Q1,...,Qn",
                         help="start at the solution of the first pose nearest these "
                              "joint values (rad for R, length unit for T)")
-    if not branch:
-        parser.set_defaults(branch=None)
+    if labels_only:
+        parser.add_argument("--branch", default=None, metavar="LABEL",
+                            help="global plan: start each structure at the first pose's "
+                                 "solution of this label (e.g. RUN) where it has one")
+        parser.set_defaults(labels_only=True)
         return
     parser.add_argument("--branch", default=None, metavar="K|LABEL",
                         help="global plan: start at the first pose's K-th solution "
@@ -178,6 +182,9 @@ def plan_options(args: argparse.Namespace, n: int) -> dict:
         if args.plan != "global":
             raise MachineError("--branch goes with --plan global")
         branch = args.branch.strip()
+        if branch.lstrip("+-").isdigit() and getattr(args, "labels_only", False):
+            raise MachineError(f"--branch {branch}: give a label (e.g. RUN): a solution's "
+                               f"index differs from structure to structure")
         if branch.lstrip("+-").isdigit():
             branch = int(branch)
             if branch < 0:

@@ -339,7 +339,10 @@ def evaluate(machine: Machine, poses, task: str = "pose", *, conditions=None,
         default the machine's characteristic length
         (:func:`reconkin.singularity.measures.characteristic_length`).
     **follow_options
-        Passed to :func:`reconkin.path.follow` (``plan``, ``q0``, ``branch``,
+        Passed to :func:`reconkin.path.follow` (``plan``, ``q0``, ``branch``: an index,
+        or a label such as ``"RUN"``, which a structure without a solution of that
+        label at the first pose does not take: the plan chooses its start and
+        :attr:`Evaluation.skipped` says so,
         ``jump_angle``, ``jump_length``, ``tol_position``, ``tol_angle``,
         ``max_iterations``, ``restarts``, ``seed``); the global plan by default, so a
         structure is feasible when some continuous sequence reaches every pose.
@@ -359,6 +362,16 @@ def evaluate(machine: Machine, poses, task: str = "pose", *, conditions=None,
     if "progress" in follow_options:
         raise MachineError("evaluate: 'progress' is an option of rank and sweep, not of "
                            "evaluate")
+    notes = []
+    branch = follow_options.get("branch")
+    if isinstance(branch, str):                   # a label: where the structure has it
+        from ..ik import ikine_all
+        first = ikine_all(machine, check_targets(poses, "poses")[0][0], task=task)
+        if branch not in first.branch:
+            follow_options = {k: v for k, v in follow_options.items() if k != "branch"}
+            notes.append(f"branch {branch!r}: the first pose has no solution of that "
+                         f"label (it has: {', '.join(first.branch) or 'none'}); the plan "
+                         f"chose the start")
     result = follow(machine, poses, task=task, **follow_options)
     Ts, _ = check_targets(poses, "poses")
     L = characteristic_length(machine)
@@ -395,4 +408,4 @@ def evaluate(machine: Machine, poses, task: str = "pose", *, conditions=None,
                       float(travel_length), list(result.jumps),
                       _min_manipulability(machine, Qr, task),
                       **_size_figures(machine, Qr), condition_distance=distance,
-                      skipped=skipped, feasible=feasible)
+                      skipped=notes + list(skipped), feasible=feasible)

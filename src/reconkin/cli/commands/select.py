@@ -60,7 +60,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         choices=[s for s in STATUSES if s != "ok"],
                         help="with --db: evaluate again the structures stored with this "
                              "status (repeatable)")
-    add_plan_arguments(parser, branch=False)   # a solution's index differs per structure
+    add_plan_arguments(parser, labels_only=True)   # an index differs per structure
     parser.add_argument("--json", action="store_true",
                         help="print every structure evaluated, with its figures, as JSON")
     parser.add_argument("-o", "--output", default=None, metavar="F.png",
