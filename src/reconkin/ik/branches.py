@@ -315,8 +315,9 @@ def _results(machine, task: str, found: list, method: str) -> list:
     redundant = (f"redundant: {n} joints for {dof} task rows, infinitely many "
                  f"solutions (sets of dimension {n - dof}); these are samples"
                  if n > dof else None)
+    joints = machine.joint_names
     return [IKSolutions(Qi, names[ends[i]:ends[i + 1]], method,
-                        redundant or _singular(si, Fi, Qi, machine.joint_names))
+                        redundant or _singular(si, Fi, Qi, joints))
             for i, (Qi, Fi, si) in enumerate(found)]
 
 

@@ -59,12 +59,26 @@ def labels(machine: Machine, Q: np.ndarray, task: str = "pose",
     else:
         rot = [j for j, row in enumerate(machine.dh) if row.rot]
         raw = ["".join(_sign(math.sin(q[j])) for j in rot) or "T" for q in Q.tolist()]
-    seen: dict = {}
-    out = []
-    for name, g in zip(raw, [0] * len(raw) if group is None else group.tolist()):
-        count = seen[g, name] = seen.get((g, name), 0) + 1
-        out.append(name if count == 1 else f"{name}.{count}")
-    return tuple(out)
+    return tuple(_counted(list(raw), np.zeros(len(raw), dtype=np.int64) if group is None
+                          else np.asarray(group, dtype=np.int64)))
+
+
+def _counted(raw: list, group: np.ndarray) -> list:
+    """``raw`` with a counter from the second on of each label repeated in a group
+    (``"RUN"``, ``"RUN.2"``), all rows at once."""
+    if not raw:
+        return []
+    names, code = np.unique(np.array(raw, dtype=object).astype(str), return_inverse=True)
+    key = group * len(names) + code
+    order = np.argsort(key, kind="stable")
+    k = key[order]
+    start = np.r_[0, np.flatnonzero(np.diff(k)) + 1]
+    count = np.empty(len(k), dtype=np.int64)
+    count[order] = np.arange(len(k)) - np.repeat(start, np.diff(np.r_[start, len(k)])) + 1
+    out = list(raw)
+    for i in np.flatnonzero(count > 1).tolist():
+        out[i] = f"{raw[i]}.{count[i]}"
+    return out
 
 
 def _label_kind(machine: Machine) -> tuple:
@@ -105,9 +119,9 @@ def _arm_labels(machine: Machine, Q: np.ndarray) -> list:
     along = (r * u).sum(axis=0) / np.maximum((u * u).sum(axis=0), 1e-300)
     elbow = r[2] - along * u[2] >= 0                      # along joint 1's axis z0
     wrist = np.sin(Q[:, 4])
-    return [("R" if a else "L") + ("U" if b else "D")
-            + {"+": "F", "-": "N", "0": "0"}[_sign(c)]
-            for a, b, c in zip(shoulder.tolist(), elbow.tolist(), wrist.tolist())]
+    letters = np.char.add(np.char.add(np.where(shoulder, "R", "L"), np.where(elbow, "U", "D")),
+                          np.where(np.abs(wrist) <= _ZERO, "0", np.where(wrist > 0, "F", "N")))
+    return letters.tolist()
 
 
 def _sign(x: float) -> str:
