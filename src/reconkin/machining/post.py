@@ -537,7 +537,7 @@ def _accelerations(Q, time, feed, amax, names):
         over = ratio > 1 + 1e-9
         if not over.any():
             break
-        grow = np.sqrt(ratio[over]) * (1 + 1e-6)        # a hair more: no endless approach
+        grow = np.sqrt(ratio[over]) * 1.01        # a little more: no endless approach
         f = np.ones(len(t))
         np.maximum.at(f, a[over], grow)
         np.maximum.at(f, b[over], grow)
