@@ -150,6 +150,7 @@ class Sandbox:
         self._err = None
         self._status: int | None = None
         self._detail = ""
+        self._shared: tuple | None = None     # (a task's big list, its JSON text)
 
     # --- life cycle -----------------------------------------------------------------
     def start(self) -> None:
@@ -290,6 +291,18 @@ class Sandbox:
                 return self._buf_line()
 
     # --- one task -------------------------------------------------------------------
+    def _encoded(self, task: dict) -> bytes:
+        """The task as one JSON line. A big list that every task of a sweep shares (its
+        ``poses``, the same object each time) is encoded once and the text reused."""
+        big = task.get("poses")
+        if not (isinstance(big, list) and len(big) > 16):
+            return (json.dumps(task) + "\n").encode()
+        if self._shared is None or self._shared[0] is not big:
+            self._shared = (big, json.dumps(big))
+        rest = json.dumps({k: v for k, v in task.items() if k != "poses"})
+        return (rest[:-1] + (", " if len(rest) > 2 else "") + '"poses": '
+                + self._shared[1] + "}\n").encode()
+
     def submit(self, task: dict) -> None:
         """Send one task; its record comes from :meth:`poll` (or :meth:`expire`).
 
@@ -302,7 +315,7 @@ class Sandbox:
             The new child did not start, or died before it read the task (the child
             is gone and the task not taken: submit it again).
         """
-        data = (json.dumps(task) + "\n").encode()
+        data = self._encoded(task)
         for attempt in (1, 2):
             if self.proc is None or self.proc.poll() is not None:
                 self.kill()
