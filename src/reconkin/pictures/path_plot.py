@@ -76,20 +76,23 @@ def _marks(ax, result, pose_base: int) -> None:
                             f"event:{kind}")
 
 
-def _joints(ax, machine: Machine, result, x: np.ndarray, which: np.ndarray,
-            scale) -> None:
-    """Joints ``which`` along the path and their finite limits, in the units
-    ``scale`` gives (degrees or the length unit), each named in the legend."""
+def _joints(ax, machine: Machine, q: np.ndarray, x: np.ndarray, which: np.ndarray,
+            scale, names=None) -> None:
+    """Joints ``which`` of ``q`` (N, n) against ``x`` and their finite limits, in the
+    units ``scale`` gives (degrees or the length unit), each named in the legend
+    (``names[i]``, by default :func:`joint_name`)."""
     from matplotlib.lines import Line2D
+    if names is None:
+        names = machine.joint_names
     limits = machine.limits
     limited = False
     for i in which:
         colour = f"C{i % 10}"
-        ax.plot(x, scale(result.q[:, i]), color=colour, label=joint_name(machine, i))
+        ax.plot(x, scale(q[:, i]), color=colour, label=names[i])
         for end, value in zip(("lower", "upper"), limits[i]):
             if np.isfinite(value):
                 ax.axhline(scale(value), color=colour, linestyle="--", linewidth=0.8,
-                           gid=f"limit:{joint_name(machine, i)}:{end}")
+                           gid=f"limit:{names[i]}:{end}")
                 limited = True
     handles, _ = ax.get_legend_handles_labels()
     if limited:
@@ -106,14 +109,20 @@ def _from(ax, bottom: float, values: np.ndarray, room: float) -> None:
         ax.set_ylim(bottom, float(finite.max()) * room)
 
 
-def _groups(machine: Machine) -> list[tuple[np.ndarray, object, str]]:
-    """The joint panels: (the joints, their scale to the drawn unit, the axis label),
-    R joints in degrees, then T joints in the length unit, each where there is one."""
-    rot = np.array([j.is_rotational for j in machine.joints], dtype=bool)
-    unit = (figure_text(machine.length_unit, 20) if machine.length_unit.strip()
+def _unit(machine: Machine) -> str:
+    """The machine's length unit as drawn (``length`` when it has none)."""
+    return (figure_text(machine.length_unit, 20) if machine.length_unit.strip()
             else "length")
-    groups = [(np.flatnonzero(rot), np.degrees, "R joints [deg]"),
-              (np.flatnonzero(~rot), lambda v: v, f"T joints [{unit}]")]
+
+
+def _groups(machine: Machine, words: tuple[str, str] = ("R joints", "T joints")
+            ) -> list[tuple[np.ndarray, object, str]]:
+    """The joint panels: (the joints, their scale to the drawn unit, the axis label),
+    R joints in degrees, then T joints in the length unit, each where there is one;
+    ``words`` name the two kinds in the labels."""
+    rot = np.array([j.is_rotational for j in machine.joints], dtype=bool)
+    groups = [(np.flatnonzero(rot), np.degrees, f"{words[0]} [deg]"),
+              (np.flatnonzero(~rot), lambda v: v, f"{words[1]} [{_unit(machine)}]")]
     return [g for g in groups if len(g[0])]
 
 
@@ -166,7 +175,7 @@ def path_figure(machine: Machine, result, fig=None, *, pose_base: int = 1):
     _from(axes[1], 0.0, result.sigma_min, 1.08)
     axes[1].set_ylabel("σ_min")
     for ax, (which, scale, label) in zip(axes[2:], groups):
-        _joints(ax, machine, result, x, which, scale)
+        _joints(ax, machine, result.q, x, which, scale)
         ax.set_ylabel(label)
     for ax in axes:
         _marks(ax, result, pose_base)
