@@ -42,7 +42,8 @@ WORKSPACE_MEASURES = {
 
 
 def workspace_points(machine: Machine, samples: int = 5000, *, seed: int = 0,
-                     measure: str = "manipulability", length: float | None = None
+                     measure: str = "manipulability", length: float | None = None,
+                     task: str | None = None
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Random tool points of ``machine`` within its joint limits and a measure at each:
     ``(Q (N, n), points (N, 3), values (N,))``.
@@ -53,7 +54,10 @@ def workspace_points(machine: Machine, samples: int = 5000, *, seed: int = 0,
     tool``, world frame, reference backend: no code generated); ``values`` the
     measure of :data:`WORKSPACE_MEASURES` from the singular values of the scaled
     Jacobian (:func:`reconkin.singularity.measures.singular_values`, characteristic
-    length ``length``).
+    length ``length``): of the pose Jacobian by default, of the task Jacobian of the
+    tool point with ``task`` (``"pose"``, ``"position"``, ``"tool-axis"``: e.g. the
+    five rows of a five-axis machine's tool-axis task, which leaves the turn about
+    the tool axis free).
 
     Examples
     --------
@@ -64,6 +68,7 @@ def workspace_points(machine: Machine, samples: int = 5000, *, seed: int = 0,
     """
     from ..poses import sample_poses
     from ..singularity.measures import singular_values
+    from ..tasks import check_task
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or not (
             1 <= samples <= MAX_SAMPLES):
         raise MachineError(f"samples must be an integer from 1 to {MAX_SAMPLES}, got "
@@ -73,6 +78,8 @@ def workspace_points(machine: Machine, samples: int = 5000, *, seed: int = 0,
                            f"{measure!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise MachineError(f"seed must be an integer of at least 0, got {short_repr(seed)}")
+    if task is not None:
+        check_task(task)
     memory.require(int(samples) * max(machine.n, 6) * SAMPLE_BYTES,
                    f"a workspace of {int(samples):,} samples")
     rng = np.random.default_rng(seed)
@@ -84,17 +91,20 @@ def workspace_points(machine: Machine, samples: int = 5000, *, seed: int = 0,
                                     (int(samples), int(limited.sum())))
     with np.errstate(all="ignore"):
         P = machine.fkine_batch(Q, backend="reference")[:, :3, 3]
-        s = singular_values(machine, Q, length=length, backend="reference")
+        s = singular_values(machine, Q, length=length, task=task, backend="reference")
         values = WORKSPACE_MEASURES[measure](s)
     return Q, P, values
 
 
 def draw_workspace(machine: Machine, points: np.ndarray, values: np.ndarray, fig=None, *,
-                   measure: str = "manipulability", section: float = 0.05):
+                   measure: str = "manipulability", section: float = 0.05,
+                   task: str | None = None):
     """Draw the workspace: a 3D scatter of ``points`` (N, 3) coloured by ``values``
     (N,), and three sections through the points' centre (the planes xy, xz, yz): the
     points within ± ``section`` × the extent of each plane coloured, all points
-    projected in light grey behind them (the envelope). Returns the figure.
+    projected in light grey behind them (the envelope); the colour bar names
+    ``measure`` and the ``task`` whose Jacobian it is of (none: the pose Jacobian).
+    Returns the figure.
     """
     import matplotlib.cm as cm
     from matplotlib.colors import Normalize
@@ -130,7 +140,8 @@ def draw_workspace(machine: Machine, points: np.ndarray, values: np.ndarray, fig
         a.set_title(f"section {'xyz'[i]}{'xyz'[j]} at {'xyz'[other]} = "
                     f"{centre[other]:.4g} (±{half:.3g})", fontsize=9)
     fig.colorbar(cm.ScalarMappable(norm=norm, cmap="viridis"), ax=fig.axes,
-                 shrink=0.6, label=f"{measure} (scaled Jacobian)")
+                 shrink=0.6, label=f"{measure} (scaled "
+                                   f"{'' if task is None else task + ' '}Jacobian)")
     fig.suptitle(f"{figure_text(machine.name)}: workspace, {len(points)} random poses "
                  f"within the joint limits", fontsize=10)
     return fig
@@ -138,17 +149,17 @@ def draw_workspace(machine: Machine, points: np.ndarray, values: np.ndarray, fig
 
 def save_workspace(machine: Machine, path: str | os.PathLike, samples: int = 5000, *,
                    seed: int = 0, measure: str = "manipulability",
-                   length: float | None = None, option: str = "-o", dpi: int = 90
-                   ) -> int:
+                   length: float | None = None, task: str | None = None,
+                   option: str = "-o", dpi: int = 90) -> int:
     """Write the workspace picture (:func:`workspace_points`, :func:`draw_workspace`)
     to ``path`` atomically; returns the number of points drawn (the finite ones)."""
     check_output(path, option=option)
     _, P, values = workspace_points(machine, samples, seed=seed, measure=measure,
-                                    length=length)
+                                    length=length, task=task)
     keep = np.isfinite(P).all(axis=1)
     if not keep.any():
         raise MachineError(f"{machine.name}: no finite tool point in {samples} samples")
     fig = agg_figure(figsize=(10, 9), dpi=dpi)
-    draw_workspace(machine, P[keep], values[keep], fig, measure=measure)
+    draw_workspace(machine, P[keep], values[keep], fig, measure=measure, task=task)
     save_figure(fig, path, option)
     return int(keep.sum())

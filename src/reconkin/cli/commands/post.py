@@ -58,6 +58,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                                                                 "degrees")
     parser.add_argument("--dialect", default="generic", choices=("generic", "linuxcnc"))
     parser.add_argument("--csv", default=None, metavar="FILE", help="the blocks as CSV")
+    parser.add_argument("--plot", default=None, metavar="F.png",
+                        help="plot of the axes, the tip feed and the events against the "
+                             "block number (any format matplotlib writes)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
 
 
@@ -82,6 +85,9 @@ def run(args: argparse.Namespace) -> int:
     check_writable(args.output, option="-o")
     if args.csv is not None:
         check_writable(args.csv, option="--csv")
+    if args.plot is not None:                             # before any work: fail fast
+        from ...singularity.plots import check_outputs
+        check_outputs(args.plot, args.output, options=("--plot", "-o"))
     for value, what in ((args.cone, "--cone"), (args.tolerance, "--tolerance"),
                         (args.angle_tolerance, "--angle-tolerance"), (args.feed, "--feed"),
                         (args.retract, "--retract")):
@@ -104,7 +110,11 @@ def run(args: argparse.Namespace) -> int:
     if args.csv:
         table = r.csv()
         items.append((args.csv, lambda name: Path(name).write_text(table, encoding="utf-8")))
-    write_all(items, option=["-o"] + (["--csv"] if args.csv else []))
+    if args.plot:
+        from ...pictures.program_plot import write_program_figure
+        items.append((args.plot, lambda name: write_program_figure(m, r, name)))
+    write_all(items, option=["-o"] + [o for o, p in (("--csv", args.csv),
+                                                     ("--plot", args.plot)) if p])
     s = r.summary
     bad = any(e.kind in ("not-reached", "over-tolerance") for e in r.events)
     if args.json:

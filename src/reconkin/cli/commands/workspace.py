@@ -13,6 +13,7 @@ from ...support.display import one_line
 from ...pictures.drawing import (MAX_SAMPLES, WORKSPACE_MEASURES, check_output,
                                  save_workspace)
 from ...errors import MachineError
+from ...tasks import TASKS
 from ...support.files import set_inputs
 
 NAME = "workspace"
@@ -28,6 +29,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         default="manipulability",
                         help="colour: a measure of the scaled Jacobian (default "
                              "manipulability)")
+    parser.add_argument("--task", default=None, choices=TASKS,
+                        help="the measure of the task Jacobian of the tool point, e.g. "
+                             "tool-axis (five rows: the turn about the tool axis left "
+                             "free; default: the pose Jacobian)")
     parser.add_argument("--length", type=float, default=None, metavar="L",
                         help="characteristic length of the scaling (default: the sum of "
                              "the arm's link lengths)")
@@ -48,7 +53,9 @@ def run(args: argparse.Namespace) -> int:
     check_output(args.output)                       # before any work: fail fast
     m = io.load(args.machine)
     count = save_workspace(m, args.output, args.samples, seed=args.seed,
-                           measure=args.measure, length=args.length, dpi=args.dpi)
-    print(f"{one_line(m.name)}: workspace, {count} tool points coloured by {args.measure} "
-          f"-> {one_line(args.output)}")
+                           measure=args.measure, length=args.length, task=args.task,
+                           dpi=args.dpi)
+    of = "" if args.task is None else f" of the {args.task} task"
+    print(f"{one_line(m.name)}: workspace, {count} tool points coloured by {args.measure}"
+          f"{of} -> {one_line(args.output)}")
     return 0
