@@ -2,7 +2,8 @@
 the figures share."""
 
 #: The submodules, each imported on first use as an attribute.
-SUBMODULES = ("drawing", "figures", "path_plot", "program_plot", "workspace")
+SUBMODULES = ("drawing", "figures", "machine_tool", "path_plot", "program_plot",
+              "workspace")
 
 
 def __getattr__(name: str):

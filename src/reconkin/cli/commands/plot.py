@@ -42,6 +42,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"most frames of a GIF (default {MAX_FRAMES}; a longer path "
                              f"is shown at evenly spaced poses)")
     parser.add_argument("--fps", type=int, default=10, help="frames per second of a GIF")
+    parser.add_argument("--view", default="chain", choices=("chain", "machine"),
+                        help="chain: the DH chain (default); machine: a machine tool "
+                             "(a shipped one or a machine-tool file) as it stands, with "
+                             "its table, the part zero, the spindle and the tool, at --q")
     parser.add_argument("--dpi", type=int, default=None,
                         help="dots per inch (default 100 for a picture, 80 for a GIF)")
     parser.add_argument("-o", "--output", required=True, metavar="F.png",
@@ -63,6 +67,20 @@ def _solve(m, poses, task: str, q0):
     return r.q
 
 
+def _machine_view(args: argparse.Namespace, q, dpi: dict) -> int:
+    """The machine tool MACHINE at ``q`` with its table and spindle."""
+    from ...machining.machine_tool import load_machine_tool
+    from ...machining.picture import save_machine_tool_picture
+    try:
+        mt = load_machine_tool(args.machine)
+    except MachineError as exc:
+        raise MachineError(f"--view machine: {args.machine} is not a machine tool "
+                           f"({exc})") from None
+    save_machine_tool_picture(mt, q, args.output, **dpi)
+    print(one_line(f"{mt.name}: the machine at q = [{args.q}] -> {args.output}"))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     set_inputs(args.machine, args.path, getattr(args, "structure_geometry", None))
     animate = args.output.lower().endswith(ANIMATION_SUFFIX)
@@ -77,9 +95,14 @@ def run(args: argparse.Namespace) -> int:
     if args.dpi is not None and not 10 <= args.dpi <= 1000:
         raise MachineError(f"--dpi must be from 10 to 1000, got {args.dpi}")
     dpi = {} if args.dpi is None else {"dpi": args.dpi}
+    if args.view == "machine" and (args.path is not None or args.q is None):
+        raise MachineError("--view machine draws the machine tool at one pose: give --q "
+                           "Q1,...,Qn, without --path")
     check_output(args.output, animation=animate)           # before any work: fail fast
     m = io.load(args.machine)
     q = None if args.q is None else parse_q(args.q, m, args.degrees)
+    if args.view == "machine":
+        return _machine_view(args, q, dpi)
     if args.path is None:
         if q is None:
             raise MachineError("plot: give --q Q1,...,Qn (or --path FILE.csv)")
