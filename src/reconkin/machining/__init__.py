@@ -4,7 +4,10 @@ and the programs that run them.
 Submodules: :mod:`~reconkin.machining.cl` (cutter-location data: CSV and APT CL
 files), :mod:`~reconkin.machining.machine_tool` (a machine tool described by its axes,
 converted exactly to the DH model: :class:`MachineTool`, :func:`load_machine_tool`,
-:func:`to_machine`, :func:`axis_names`).
+:func:`to_machine`, :func:`axis_names`), :mod:`~reconkin.machining.post` (CL data to
+a program), :mod:`~reconkin.machining.verify` (a program checked against its CL data),
+:mod:`~reconkin.machining.picture` (a machine tool as it stands, with its table and
+spindle).
 """
 
 from __future__ import annotations
