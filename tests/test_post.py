@@ -187,3 +187,16 @@ def test_axis_velocity_and_acceleration_limits_hold():
     limited = [e for e in r.events if e.kind == "feed-limited"]
     assert any("acceleration" in e.detail for e in limited)
     assert r.summary["feed_limited_blocks"] == len(limited)
+
+
+def test_a_machine_without_rotary_axes_is_refused(tmp_path):
+    """A three-axis mill given a tool-axis program: one line, nothing solved."""
+    from reconkin.model import Joint
+    mill = reconkin.Machine("XYZ mill", [Joint("T", theta=0, alpha=-90),
+                                         Joint("T", theta=-90, alpha=-90),
+                                         Joint("T", theta=0, alpha=0)])
+    P, A = _through_the_pole(150.0, 5)
+    with pytest.raises(MachineError) as exc:
+        post(mill, P, A)
+    assert "post needs a five-axis machine" in str(exc.value)
+    assert "\n" not in str(exc.value)

@@ -496,4 +496,3 @@ def _short(value: float) -> "int | float":
 
 def _short_placement(p: Placement) -> Placement:
     return Placement(xyz=tuple(map(_short, p.xyz)), rpy=tuple(map(_short, p.rpy)))
-

@@ -43,6 +43,8 @@ import numpy as np
 from ..errors import MachineError
 from ..ik import closed_form
 from ..model import MachineModel as Machine
+from .blocks import PostEvent, at
+from .feeds import feeds_and_times
 from .gcode import write_program
 
 __all__ = ["post", "PostResult", "PostEvent", "axis_words", "tool_axis_sign",
@@ -64,23 +66,6 @@ SAMPLES = 8
 ROUNDING = 5e-4
 #: Halvings of a block at most.
 MAX_DEPTH = 16
-
-
-@dataclass(frozen=True)
-class PostEvent:
-    """Something the post-processor did or met: ``kind`` (``"pole"``, ``"rewind"``,
-    ``"branch-change"``, ``"feed-limited"``, ``"not-reached"``), the first and last
-    block (0-based), the axes concerned, one line of detail."""
-
-    kind: str
-    first: int
-    last: int
-    axes: tuple
-    detail: str
-
-    def as_dict(self, base: int = 0) -> dict:
-        return {"kind": self.kind, "first": self.first + base, "last": self.last + base,
-                "axes": list(self.axes), "detail": self.detail}
 
 
 @dataclass(frozen=True)
@@ -283,8 +268,8 @@ def post(machine: Machine, points, axes, feed=None, rapid=None, *,
                                                 retract, events, names)
     motion = tuple("G0" if g else "G1" for g in rapid_block)
     feeds = np.interp(np.ceil(src - 1e-9), np.arange(N), np.where(np.isnan(F), default_feed, F))
-    time, fval, inv, limited = _feeds(machine, Ts, src, Q, motion, feeds, rot, max_velocity,
-                                      names, max_acceleration)
+    time, fval, inv, limited = feeds_and_times(Ts, src, Q, motion, feeds, rot, max_velocity,
+                                               names, max_acceleration)
     events += limited
     events.sort(key=lambda e: (e.first, e.kind))
     if short:
@@ -355,7 +340,7 @@ def _deviation(machine, Ts, Q, src, samples=SAMPLES, blocks=None):
     Qs = Q[k, None] + (Q[k + 1, None] - Q[k, None]) * t          # (B, S, n)
     F = machine.fkine_batch(Qs.reshape(-1, Q.shape[1]), backend="reference")
     F = F.reshape(len(k), samples, 4, 4)
-    p0, p1 = _at(Ts, src[k]), _at(Ts, src[k + 1])
+    p0, p1 = at(Ts, src[k]), at(Ts, src[k + 1])
     seg = (p1[0] - p0[0])[:, None]
     rel = F[..., :3, 3] - p0[0][:, None]
     L2 = (seg * seg).sum(-1)
@@ -366,16 +351,6 @@ def _deviation(machine, Ts, Q, src, samples=SAMPLES, blocks=None):
     w /= np.linalg.norm(w, axis=-1, keepdims=True)
     ang = np.arccos(np.clip((F[..., :3, 2] * w).sum(-1), -1, 1)).max(axis=1)
     return dist, ang
-
-
-def _at(Ts, s):
-    """The programmed tip and axis at fractional CL indices ``s``."""
-    i = np.clip(np.floor(s).astype(int), 0, len(Ts) - 1)
-    j = np.clip(i + 1, 0, len(Ts) - 1)
-    f = (s - i)[:, None]
-    p = Ts[i, :3, 3] * (1 - f) + Ts[j, :3, 3] * f
-    z = Ts[i, :3, 2] * (1 - f) + Ts[j, :3, 2] * f
-    return p, z / np.linalg.norm(z, axis=1, keepdims=True)
 
 
 def _linearize(machine, cf, Ts, Q, tolerance, angle_tolerance, cone, reached, held, jump):
@@ -421,15 +396,15 @@ def _linearize(machine, cf, Ts, Q, tolerance, angle_tolerance, cone, reached, he
         bad, mid, q = bad[keep], mid[keep], q[keep]
         if not len(bad):
             continue
-        at = bad + 1                                         # the new points' places
-        Q, src = np.insert(Q, at, q, axis=0), np.insert(src, at, mid)
-        new = at + np.arange(len(at))                        # in the new order
-        dist, ang = np.insert(dist, at, 0.0), np.insert(ang, at, 0.0)
-        stuck = np.insert(stuck, at, False)
+        place = bad + 1                                      # the new points' places
+        Q, src = np.insert(Q, place, q, axis=0), np.insert(src, place, mid)
+        new = place + np.arange(len(place))                  # in the new order
+        dist, ang = np.insert(dist, place, 0.0), np.insert(ang, place, 0.0)
+        stuck = np.insert(stuck, place, False)
         redo = np.unique(np.concatenate([new - 1, new]))
         d, g = _deviation(machine, Ts, Q, src, blocks=redo)
         dist[redo], ang[redo] = d, g
-        inserted += len(at)
+        inserted += len(place)
     return Q, src, inserted, (0.0, 0.0), 0
 
 
@@ -447,14 +422,14 @@ def _retracts(machine, Ts, Q, src, rapid, jump, clearance, events, names):
     for k in where.tolist():
         for q, s in ((Q[k - 1], src[k - 1]), (Q[k], src[k])):
             J = machine.jacobian(q)[:3, lin]
-            axis = _at(Ts, np.array([s]))[1][0]
+            axis = at(Ts, np.array([s]))[1][0]
             lift = np.array(q)
             lift[lin] += np.linalg.lstsq(J, clearance * axis * sign, rcond=None)[0]
             up.append(lift)
-    at = np.repeat(where, 2)
-    Q = np.insert(Q, at, np.array(up), axis=0)
-    src = np.insert(src, at, np.repeat(src[where - 1], 2))
-    rapid = np.insert(rapid, at, True)
+    places = np.repeat(where, 2)
+    Q = np.insert(Q, places, np.array(up), axis=0)
+    src = np.insert(src, places, np.repeat(src[where - 1], 2))
+    rapid = np.insert(rapid, places, True)
     moved = [PostEvent(e.kind, e.first + 2 * int(np.searchsorted(where, e.first, "right")),
                        e.last + 2 * int(np.searchsorted(where, e.last, "right")), e.axes,
                        e.detail + (f"; done as a retract by {clearance:g} mm, the turn and "
@@ -466,7 +441,7 @@ def _retracts(machine, Ts, Q, src, rapid, jump, clearance, events, names):
 def _between(Ts, s):
     """Targets at fractional CL indices ``s``: the tip interpolated on the line, the
     axis on its turn."""
-    p, z = _at(Ts, s)
+    p, z = at(Ts, s)
     T = np.zeros((len(s), 4, 4))
     a = np.where(np.abs(z[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
     x = a - (a * z).sum(1, keepdims=True) * z
@@ -474,88 +449,3 @@ def _between(Ts, s):
     T[:, :3, 0], T[:, :3, 1], T[:, :3, 2], T[:, :3, 3] = x, np.cross(z, x), z, p
     T[:, 3, 3] = 1.0
     return T
-
-
-def _feeds(machine, Ts, src, Q, motion, feeds, rot, max_velocity, names,
-           max_acceleration=None):
-    """Block times (min), F words, inverse-time flags and the feed-limited events."""
-    p, _ = _at(Ts, src)
-    length = np.concatenate([[0.0], np.linalg.norm(np.diff(p, axis=0), axis=1)])
-    dq = np.abs(np.concatenate([np.zeros((1, Q.shape[1])), np.diff(Q, axis=0)]))
-    time = np.where(np.array(motion) == "G1", length / feeds, 0.0)
-    limited = []
-    if max_velocity is not None:
-        vmax = np.asarray(max_velocity, dtype=float).reshape(Q.shape[1])
-        need = (dq / vmax).max(axis=1)
-        slow = (np.array(motion) == "G1") & (need > time * (1 + 1e-9))
-        for k in np.flatnonzero(slow).tolist():
-            j = int(np.argmax(dq[k] / vmax))
-            limited.append(PostEvent("feed-limited", k, k, (names[j],),
-                                     f"{names[j]} at its maximum velocity: the block takes "
-                                     f"{need[k] * 60:.4g} s, not {time[k] * 60:.4g} s"))
-        time = np.where(slow, need, time)
-    if max_acceleration is not None:
-        time, more = _accelerations(Q, time, np.array(motion) == "G1",
-                                    np.asarray(max_acceleration, dtype=float), names)
-        limited += more
-    rotary_moves = (dq[:, np.array(rot)] > 1e-12).any(axis=1)
-    inverse = (np.array(motion) == "G1") & rotary_moves
-    with np.errstate(divide="ignore", invalid="ignore"):
-        fval = np.where(np.array(motion) == "G0", np.nan,
-                        np.where(inverse, 1.0 / np.maximum(time, 1e-12),
-                                 np.where(time > 0, length / np.maximum(time, 1e-300),
-                                          feeds)))
-    return time, fval, inverse, limited
-
-
-#: Rounds of :func:`_accelerations` at most (a slowed block changes its neighbours'
-#: junctions: a long run of them settles in a few hundred).
-ACCELERATION_ROUNDS = 1000
-
-
-def _accelerations(Q, time, feed, amax, names):
-    """Block times lengthened where an axis's velocity changes faster than its
-    maximum acceleration between two consecutive feed blocks (the velocity of a
-    block its step over its time, constant along it; the change taken over the
-    mean of the two blocks' times): both blocks slowed by the square root of the
-    excess, repeated until none is over (:data:`ACCELERATION_ROUNDS` at most). A
-    simple model: no look-ahead, no jerk. Returns the times and the events."""
-    t = time.astype(float).copy()
-    step = np.concatenate([np.zeros((1, Q.shape[1])), np.diff(Q, axis=0)])
-    both = feed[1:] & feed[:-1] & (t[1:] > 0) & (t[:-1] > 0)
-    slowed = np.zeros(len(t), dtype=bool)
-    worst = np.zeros(len(t), dtype=int)
-    active = np.flatnonzero(both)                  # the junctions to look at: all, then
-    over = np.zeros(0, dtype=bool)                 # those next to a block just slowed
-    for _ in range(ACCELERATION_ROUNDS):
-        if not len(active):
-            break
-        a, b = active, active + 1
-        v0 = step[a] / (t[a, None] * 60.0)                       # per second
-        v1 = step[b] / (t[b, None] * 60.0)
-        ratio = (np.abs(v1 - v0) / ((t[a] + t[b]) * 30.0)[:, None] / amax).max(axis=1)
-        over = ratio > 1 + 1e-9
-        if not over.any():
-            break
-        grow = np.sqrt(ratio[over]) * 1.01        # a little more: no endless approach
-        f = np.ones(len(t))
-        np.maximum.at(f, a[over], grow)
-        np.maximum.at(f, b[over], grow)
-        worst[b[over]] = (np.abs(v1 - v0)[over] / amax).argmax(axis=1)
-        changed = np.flatnonzero(f > 1)
-        slowed[changed] = True
-        t *= f
-        near = np.unique(np.concatenate([changed - 1, changed]))
-        near = near[(near >= 0) & (near < len(both))]
-        active = near[both[near]]
-    events = [PostEvent("feed-limited", k, k, (names[worst[k]],),
-                        f"{names[worst[k]]} at its maximum acceleration: the block takes "
-                        f"{t[k] * 60:.4g} s, not {time[k] * 60:.4g} s")
-              for k in np.flatnonzero(slowed & (t > time * (1 + 1e-9))).tolist()]
-    if over.any():
-        first = int(active[over][0]) + 1
-        events.append(PostEvent("over-tolerance", first, first, (),
-                                f"{int(over.sum())} junction(s) still over an axis's "
-                                f"maximum acceleration after {ACCELERATION_ROUNDS} rounds"))
-    return t, events
-

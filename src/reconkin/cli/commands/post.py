@@ -64,28 +64,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
 
 
-def _limits(name, m) -> tuple:
-    """Each axis's maximum velocity (mm/min, rad/min) and acceleration (mm/s², rad/s²)
-    when MACHINE is a machine-tool file or a shipped machine tool (its axes say them),
-    else (None, None)."""
-    from ...machining.machine_tool import joint_axes, load_machine_tool
-    try:
-        mt = load_machine_tool(name)
-    except MachineError:
-        return None, None                                # a DH machine file: no limits
-    axes = joint_axes(mt)
-    if len(axes) != m.n:
-        return None, None
-
-    def each(key):
-        return [math.inf if getattr(a, key) is None else
-                (math.radians(getattr(a, key)) if a.is_rotary else getattr(a, key))
-                for a in axes]
-    return each("max_velocity"), each("max_acceleration")
-
-
 def run(args: argparse.Namespace) -> int:
     from ...machining.cl import read_cl
+    from ...machining.feeds import axis_limits
     from ...machining.post import post
     set_inputs(args.machine, args.cl)
     check_writable(args.output, option="-o")
@@ -104,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
     q0 = parse_q(args.q0, m, args.degrees, option="--q0") if args.q0 is not None else None
     if q0 is not None and args.branch is not None:
         raise MachineError("--q0 and --branch: give one start, not both")
-    limits = _limits(args.machine, m)
+    limits = axis_limits(args.machine, m)
     with progress_bar(len(cl.points), "post", unit="points",
                       enabled=None if len(cl.points) >= PROGRESS_FROM else False) as bar:
         r = post(m, cl.points, cl.axes, cl.feed, cl.rapid, cone=math.radians(args.cone),

@@ -54,8 +54,10 @@ def run(args: argparse.Namespace) -> int:
                            f"{one_line(str(exc), 120)}") from None
     program = read_program(text, names, [r.rot for r in m.dh], source=args.program)
     cl = read_cl(args.cl)
+    from ...machining.feeds import axis_limits
     v = verify(m, program, cl.points, cl.axes, tolerance=args.tolerance,
-               angle_tolerance=math.radians(args.angle_tolerance), names=names)
+               angle_tolerance=math.radians(args.angle_tolerance), names=names,
+               max_velocity=axis_limits(args.machine, m)[0])
     s = v.summary
     over = np.flatnonzero((v.distance > args.tolerance)
                           | (v.angle > math.radians(args.angle_tolerance)))
@@ -64,7 +66,10 @@ def run(args: argparse.Namespace) -> int:
                     "over": [int(k) + 1 for k in over],
                     "outside": [{"block": k + 1, "axes": o} for k, o in enumerate(v.outside)
                                 if o],
-                    "distance": v.distance.tolist(), "angle": v.angle.tolist()})
+                    "distance": v.distance.tolist(), "angle": v.angle.tolist(),
+                    "max_speed": {n: float(np.nanmax(v.speed[:, j], initial=0.0))
+                                  for j, n in enumerate(names)},
+                    "speed_units": ["rad/min" if r.rot else "mm/min" for r in m.dh]})
     else:
         print(f"{one_line(m.name)}: {s['blocks']} blocks against {s['cl_points']} CL points: "
               f"{'ok' if s['ok'] else 'NOT ok'}")
@@ -72,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
               f"{s['max_end_distance_mm']:.3g} mm), tool axis "
               f"{math.degrees(s['max_angle_rad']):.3g} deg")
         print(f"blocks over the tolerances {s['blocks_over_tolerance']}, outside the "
-              f"limits {s['blocks_outside_limits']} (block 1 = first)")
+              f"limits {s['blocks_outside_limits']}, over an axis's speed "
+              f"{s['blocks_over_speed']} (block 1 = first)")
         for k in over[:10].tolist():
             print(f"  block {k + 1} (line {program.line[k]}): tip {v.distance[k]:.3g} mm, "
                   f"axis {math.degrees(v.angle[k]):.3g} deg")
