@@ -264,3 +264,11 @@ def test_pinocchio_joint_names(trunnion):
     pytest.importorskip("pinocchio")
     model, _ = m.to_pinocchio()
     assert list(model.names)[1:] == ["Z", "A", "C"]
+
+
+def test_the_table_of_an_ik_solution_uses_the_names():
+    m = reconkin.load("table-table-ac")
+    sol = m.ikine(m.fkine([0.3, 0.2, 10, 20, -30]), task="tool-axis")
+    rows = str(sol).splitlines()[3:]
+    assert [r.split()[0] for r in rows] == ["C", "A", "X", "Y", "Z"]
+    assert sol.joints == m.joint_names

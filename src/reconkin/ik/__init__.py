@@ -249,7 +249,8 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
     if cf is not None:
         found = nearest_closed(machine, cf, Tt, Q0, task, tol_position, tol_angle)
         if found is not None:
-            return IKSolution(found[0], True, 0, Residual(*found[1]), "closed form")
+            return IKSolution(found[0], True, 0, Residual(*found[1]), "closed form",
+                              machine.joint_names)
     with np.errstate(over="ignore", invalid="ignore"):
         q, ok, it, pres, ares, attempts = _solve_one(machine, Tt, Q0, task,
                                                      tol_position, tol_angle,
@@ -274,7 +275,7 @@ def ikine(machine: Machine, T, q0=None, task: str = "pose", tol_position: float 
                   + f", angle {ares:.3g} rad: "
                   + explain(machine, Tt, raw, task, solve))
     return IKSolution(q, success, int(it), Residual(float(pres), float(ares)),
-                      reason)
+                      reason, machine.joint_names)
 
 
 def ikine_batch(machine: Machine, Ts, q0=None, task: str = "pose",

@@ -41,6 +41,9 @@ class IKSolution(Tabular):
         which failure it is (beyond the machine's reach, blocked by the joint limit
         of a joint, not converged near a singularity, or not converged; see
         :mod:`reconkin.ik.reasons`).
+    joints : tuple of str
+        The joints' names (the machine's, e.g. ``("X", "Y", "Z", "C", "A")``), for
+        the table; empty: ``q1`` … ``qn``.
     """
 
     q: np.ndarray
@@ -48,6 +51,7 @@ class IKSolution(Tabular):
     iterations: int
     residual: Residual
     reason: str
+    joints: tuple = ()
 
     def _table(self) -> Table:
         """The joint values as a table (``str()``, notebooks), the outcome above."""
@@ -56,7 +60,8 @@ class IKSolution(Tabular):
                  f"{number(self.residual.position, 3)}, angle "
                  f"{number(self.residual.angle, 3)} rad")
         return Table(title, ("joint", "q"),
-                     [(f"q{k}", number(v, 10)) for k, v in enumerate(self.q, start=1)])
+                     [(self.joints[k - 1] if k <= len(self.joints) else f"q{k}",
+                       number(v, 10)) for k, v in enumerate(self.q, start=1)])
 
 
 @dataclass(frozen=True)
