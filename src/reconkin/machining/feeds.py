@@ -51,9 +51,11 @@ def feeds_and_times(Ts, src, Q, motion, feeds, rot, max_velocity, names,
     return time, fval, inverse, limited
 
 
-#: Rounds of :func:`_accelerations` at most (a slowed block changes its neighbours'
-#: junctions: a long run of them settles in a few hundred).
-ACCELERATION_ROUNDS = 1000
+#: Rounds of :func:`_accelerations` at most. A slowed block changes its neighbours'
+#: junctions, so a slowing travels one block a round; only the junctions next to a
+#: block just slowed are looked at again, so a round is cheap once the front is
+#: narrow (a 100,000-point program with a 20-turn spiral settles in some 10,000).
+ACCELERATION_ROUNDS = 50_000
 
 
 def _accelerations(Q, time, feed, amax, names):
