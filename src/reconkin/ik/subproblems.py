@@ -145,8 +145,8 @@ def _real_roots(coef: np.ndarray) -> np.ndarray:
     return np.linalg.eigvals(comp)
 
 
-def _trim(c: np.ndarray, top: Callable[[np.ndarray], np.ndarray]) -> int:
-    """How many leading degrees are negligible for every target (``top(c)`` the
+def _trim(c: np.ndarray, top: Callable[[np.ndarray], np.ndarray]) -> bool:
+    """Whether the leading degree is negligible for every target (``top(c)`` the
     absolute leading coefficient of each target at the current degree)."""
     big = np.abs(c).max(axis=1)
     return bool(np.all(top(c) <= COEF_TOL * np.maximum(big, 1e-300)))

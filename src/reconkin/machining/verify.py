@@ -147,16 +147,6 @@ def _segments(P: np.ndarray, ends: np.ndarray, skip: np.ndarray) -> np.ndarray:
     return out
 
 
-def _point_segment(x: np.ndarray, a: np.ndarray, b: np.ndarray, u_out: bool = False):
-    """Distances (X, K) of the points ``x`` (X, 3) from the segments a→b (K, 3)
-    (and, with ``u_out``, the parameters of the nearest points)."""
-    ab = b - a
-    L2 = (ab * ab).sum(-1)
-    u = np.clip(((x[:, None] - a) * ab).sum(-1) / np.where(L2 > 0, L2, 1.0), 0, 1)
-    d = np.linalg.norm(x[:, None] - (a + u[..., None] * ab), axis=-1)
-    return (d, u) if u_out else (d,)
-
-
 def _compare(P, A, tip, zax, seg):
     """Per block and sample: the tip's distance from the CL segments near the block
     (from the segment of the block before to the block's own, one more each side)
